@@ -1,0 +1,34 @@
+"""skicarve: the ski–snow interaction in carved turns.
+
+An implementation of P. Kaps, M. Mössner, W. Nachbauer and R. Stenberg,
+*Pressure Distribution Under a Ski During Carved Turns* (Science and Skiing II,
+2001), and beyond.
+"""
+
+import logging
+
+from ._errors import InputError, NoCarvedTurnError
+from .builtin import BUILTIN_SKIS, builtin_ski
+from .constants import DEFAULT_SNOW_STIFFNESS, GRAVITY
+from .equilibrium import Equilibrium, equilibrium
+from .ski import Ski, load_ski
+from .snow import LinearSnow, SnowLaw
+
+__version__ = "0.1.0"
+
+logging.getLogger(__name__).addHandler(logging.NullHandler())
+
+__all__ = [
+    "BUILTIN_SKIS",
+    "DEFAULT_SNOW_STIFFNESS",
+    "GRAVITY",
+    "Equilibrium",
+    "InputError",
+    "LinearSnow",
+    "NoCarvedTurnError",
+    "Ski",
+    "SnowLaw",
+    "builtin_ski",
+    "equilibrium",
+    "load_ski",
+]

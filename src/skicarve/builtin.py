@@ -1,0 +1,33 @@
+"""Built-in skis.
+
+* ``"example"``: a documented parametric 2001-style carving ski built with
+  :meth:`Ski.from_catalogue` defaults (170 cm, 110/66/100 mm, R ≈ 15 m).
+"""
+
+from __future__ import annotations
+
+from functools import cache
+from importlib import resources
+
+from ._errors import InputError
+from .ski import Ski, load_ski
+
+#: Names accepted by :func:`builtin_ski`, with a one-line description.
+BUILTIN_SKIS = {
+    "example": "parametric 170 cm carving ski, 110/66/100 mm, R ≈ 15 m (Ski.from_catalogue defaults)",
+}
+
+_FILES: dict[str, str] = {}
+
+
+@cache
+def builtin_ski(name: str = "example") -> Ski:
+    """Return a built-in ski by name (see :data:`BUILTIN_SKIS`)."""
+    key = str(name)
+    if key not in BUILTIN_SKIS:
+        raise InputError("ski", f"unknown built-in ski {name!r}; expected one of "
+                                f"{', '.join(BUILTIN_SKIS)} or a path to a .toml file")
+    if key == "example":
+        return Ski.from_catalogue(name="example")
+    with resources.as_file(resources.files("skicarve") / "data" / _FILES[key]) as p:
+        return load_ski(p)

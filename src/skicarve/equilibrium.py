@@ -1,0 +1,571 @@
+"""The static equilibrium of a loaded ski on snow, and everything derived from it.
+
+:func:`equilibrium` wires the ski, the snow law and the loads into the discrete
+problem of :mod:`skicarve.fem` (or the shooting solvers), solves it, and fills an
+:class:`Equilibrium` with the outputs of MODEL.md §6: contact, penetration,
+pressure, the loaded edge and the turn radius of its least-squares circle.
+
+References
+----------
+.. [1] P. Kaps, M. Mössner, W. Nachbauer, R. Stenberg, "Pressure distribution
+   under a ski during carved turns", Science and Skiing II, 2001.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+from dataclasses import dataclass, field
+from functools import lru_cache
+
+import numpy as np
+
+from . import geometry, loads
+from ._errors import InputError, check_finite_range
+from .constants import DEFAULT_BOOT_HALF_LENGTH, GRAVITY
+from .fem import BeamProblem, BeamSections, HermiteMesh, NewtonResult, hermite_basis, solve_newton
+from .ski import Ski
+from .snow import LinearSnow, SnowLaw, contact_bounds
+
+logger = logging.getLogger(__name__)
+
+METHODS = ("fem",)
+
+
+@dataclass(eq=False)
+class Equilibrium:
+    """Result of :func:`equilibrium`. All fields in SI units.
+
+    Scalars
+    -------
+    converged : bool
+        Whether the solver met its tolerance.
+    message : str
+        What the solver says (reason of failure, if any).
+    iterations : int
+        Newton iterations (summed over continuation steps).
+    Fz : float
+        Normal force of the skier [N].
+    My : float
+        Transversal (forward-lean) torque [N m].
+    Mx : float
+        Edging torque [N m] (given, or solved for from the edging angle).
+    edging_angle_deg : float
+        Torsion angle at the binding, φ(0) [deg].
+    contact_area : float
+        Area A_c [m²] of the running surface in contact with the snow.
+    contact_ratio : float
+        A_c / A [-], with A = ∫ 2 w dx.
+    max_pressure : float
+        Largest contact pressure [Pa].
+    max_pressure_x : float
+        Where it occurs along the ski [m].
+    turn_radius : float or None
+        Radius [m] of the least-squares circle through the projected loaded edge
+        where it is in contact; None without edging or edge contact.
+    edge_penetration : float
+        Howe's e [m]: edge penetration at the waist minus its mean at the shovel
+        and tail contact points.
+    deflection_at_binding : float
+        h(0) [m].
+    force_residual : float
+        ∫ f dx [N] over the whole ski (zero at equilibrium).
+    torque_residual : float
+        ∫ m dx [N m] (zero at equilibrium).
+    moment_residual : float
+        ∫ x f dx [N m] (zero at equilibrium).
+
+    Arrays along ``x`` (shape (nx,))
+    --------------------------------
+    x : positions [m] (the FE nodes and element midpoints)
+    h : deflection [m];  psi : slope h' [-];  phi : torsion angle [rad]
+    M : bending moment [N m];  Q : shear force [N];  N : torsion moment [N m]
+    f, m : total line force [N/m] and line torque [N m/m]
+    half_width, camber : the ski's w and c [m]
+    contact_lo, contact_hi : contact interval in y [m] (equal where no contact)
+    edge_penetration_x : penetration of the loaded edge [m] (negative: above snow)
+    edge_pressure : pressure at the loaded edge [Pa]
+    edge_Y : transverse coordinate of the loaded edge projected on the snow [m]
+    edge_contact : bool mask, loaded edge in contact
+
+    Pressure field (shape (nx, ny))
+    -------------------------------
+    y : transverse positions [m], ``y[i] = eta * w(x[i])`` with eta in [-1, 1]
+    pressure : p(x, y) [Pa]
+    """
+
+    converged: bool
+    message: str
+    iterations: int
+    Fz: float
+    My: float
+    Mx: float
+    edging_angle_deg: float
+    contact_area: float
+    contact_ratio: float
+    max_pressure: float
+    max_pressure_x: float
+    turn_radius: float | None
+    edge_penetration: float
+    deflection_at_binding: float
+    force_residual: float
+    torque_residual: float
+    moment_residual: float
+    x: np.ndarray = field(repr=False)
+    h: np.ndarray = field(repr=False)
+    psi: np.ndarray = field(repr=False)
+    phi: np.ndarray = field(repr=False)
+    M: np.ndarray = field(repr=False)
+    Q: np.ndarray = field(repr=False)
+    N: np.ndarray = field(repr=False)
+    f: np.ndarray = field(repr=False)
+    m: np.ndarray = field(repr=False)
+    half_width: np.ndarray = field(repr=False)
+    camber: np.ndarray = field(repr=False)
+    contact_lo: np.ndarray = field(repr=False)
+    contact_hi: np.ndarray = field(repr=False)
+    edge_penetration_x: np.ndarray = field(repr=False)
+    edge_pressure: np.ndarray = field(repr=False)
+    edge_Y: np.ndarray = field(repr=False)
+    edge_contact: np.ndarray = field(repr=False)
+    y: np.ndarray = field(repr=False)
+    pressure: np.ndarray = field(repr=False)
+    method: str = "fem"
+    n_elements: int = 0
+    k: float = float("nan")
+    ski_name: str = ""
+    damping: list = field(default_factory=list, repr=False)
+    #: the solver state for warm starts (opaque)
+    state: object = field(default=None, repr=False)
+
+    @property
+    def success(self) -> bool:
+        """Alias of ``converged`` (scipy style)."""
+        return self.converged
+
+    def summary(self) -> dict:
+        """The scalar outputs with units in the keys (kPa, deg, m, N)."""
+        return {
+            "converged": bool(self.converged),
+            "iterations": int(self.iterations),
+            "Fz_N": self.Fz,
+            "Mx_Nm": self.Mx,
+            "My_Nm": self.My,
+            "edging_angle_deg": self.edging_angle_deg,
+            "contact_ratio": self.contact_ratio,
+            "max_pressure_kPa": self.max_pressure / 1e3,
+            "turn_radius_m": self.turn_radius,
+            "edge_penetration_m": self.edge_penetration,
+            "deflection_at_binding_m": self.deflection_at_binding,
+            "force_residual_N": self.force_residual,
+            "torque_residual_Nm": self.torque_residual,
+        }
+
+
+@dataclass(frozen=True, eq=False)
+class _State:
+    """Warm-start state: nodal dofs on a given mesh, and Mx."""
+
+    nodes: np.ndarray
+    u: np.ndarray
+    Mx: float
+
+
+def _validate(ski, snow, Fz, My, Mx, edging_angle_deg, n_elements, method, boot_half_length):
+    if not isinstance(ski, Ski):
+        raise InputError("ski", f"expected a skicarve.Ski, got {type(ski).__name__}")
+    if not isinstance(snow, SnowLaw):
+        raise InputError("snow", f"expected a snow law such as LinearSnow, got "
+                                 f"{type(snow).__name__}")
+    Fz = check_finite_range("Fz", Fz, 0.0, 1e5, "N")
+    My = check_finite_range("My", My, -1e4, 1e4, "N m")
+    if (Mx is None) == (edging_angle_deg is None):
+        raise InputError("Mx", "give exactly one of Mx and edging_angle_deg")
+    if Mx is not None:
+        Mx = check_finite_range("Mx", Mx, -1e4, 1e4, "N m")
+    if edging_angle_deg is not None:
+        edging_angle_deg = check_finite_range("edging_angle_deg", edging_angle_deg, -89.0, 89.0,
+                                              "deg")
+    if isinstance(n_elements, bool) or not isinstance(n_elements, (int, np.integer)):
+        raise InputError("n_elements", f"expected an integer in [10, 100000], got {n_elements!r}")
+    if not 10 <= n_elements <= 100000:
+        raise InputError("n_elements", f"expected [10, 100000], got {n_elements}")
+    if method not in METHODS:
+        raise InputError("method", f"expected one of {', '.join(METHODS)}, got {method!r}")
+    b = check_finite_range("boot_half_length", boot_half_length, 0.0, 0.5, "m", lo_open=True)
+    if not (ski.x_tail < -b and b < ski.x_tip):
+        raise InputError("boot_half_length", f"{b:g} m does not fit between the ski ends")
+    return Fz, My, Mx, edging_angle_deg, int(n_elements), b
+
+
+class Discretisation:
+    """A ski on a mesh: solver sections plus the post-processing grid (immutable).
+
+    The post-processing grid is the FE nodes and element midpoints; its half
+    elements carry their own Gauss points, so that integrals of the loads to any
+    grid point (Q, M, N, the global balance, the contact area) are sums of exact
+    Gauss quadratures of the FE solution.
+    """
+
+    def __init__(self, ski: Ski, n_elements: int, boot_half_length: float, n_gauss: int = 4):
+        self.ski = ski
+        b = boot_half_length
+        self.boot_half_length = b
+        mesh = HermiteMesh.with_node_at_zero(ski.x_tail, ski.x_tip, n_elements, n_gauss)
+        self.mesh = mesh
+        xg = mesh.xg
+        self.sections = BeamSections(
+            mesh=mesh,
+            half_width=ski.interp("half_width", xg),
+            camber=ski.interp("camber", xg),
+            EI=ski.interp("EI", xg),
+            GJ=ski.interp("GJ", xg),
+            line_density=ski.interp("line_density", xg),
+            force_shape=loads.boot_hat(xg, b),
+            moment_shape=loads.boot_moment_shape(xg, b),
+        )
+        nodes = mesh.nodes
+        x = np.empty(2 * nodes.size - 1)
+        x[0::2], x[1::2] = nodes, 0.5 * (nodes[1:] + nodes[:-1])
+        self.x = x
+        self.post = HermiteMesh(x, n_gauss)
+        # coarse-element basis at the post points: midpoints and half-element Gauss points
+        xi_g = self.post.xg[:2] - x[:2, None]  # offsets inside the first two half elements
+        le = mesh.le
+        xi_half = np.concatenate([0.5 * (xi_g[0] / (x[1] - x[0])), 0.5 + 0.5 * (xi_g[1] / (x[2] - x[1]))])
+        self._Ng = [hermite_basis(xi_half[None, :], le[:, None])[d] for d in (0, 1)]
+        self._Nmid = [hermite_basis(np.full(le.shape, 0.5), le)[d] for d in (0, 1)]
+        self._Nnode = hermite_basis(np.array([0.0]), np.array([1.0]))
+        self.area = float(np.sum(self.post.wg * 2.0 * ski.interp("half_width", self.post.xg)))
+        self.sec_x = {k: ski.interp(k, x) for k in ("half_width", "camber", "line_density")}
+        self.sec_g = {k: ski.interp(k, self.post.xg) for k in ("half_width", "camber",
+                                                               "line_density")}
+        self.shape_x = (loads.boot_hat(x, b), loads.boot_moment_shape(x, b))
+        self.shape_g = (loads.boot_hat(self.post.xg, b), loads.boot_moment_shape(self.post.xg, b))
+        self.i0 = 2 * mesh.zero_node
+        self.waist_points = np.array([ski.x_waist, ski.x_shovel_contact, ski.x_tail_contact])
+
+    def problem(self, snow, *, Fz, My, Mx, phi0) -> BeamProblem:
+        return BeamProblem(self.sections, snow, Fz=Fz, My=My, Mx=Mx, phi0=phi0)
+
+    def field_on_grid(self, u, field_index: int, derivative: int = 0):
+        """A Hermite field (0: h, 1: φ) at the grid ``x`` and at the post Gauss points."""
+        U = u.reshape(-1, 4)
+        j = 2 * field_index
+        ue = np.concatenate([U[:-1, j:j + 2], U[1:, j:j + 2]], axis=1)  # [e, 4]
+        out = np.empty(self.x.size)
+        out[0::2] = U[:, j + derivative]
+        out[1::2] = np.sum(self._Nmid[derivative] * ue, axis=1)
+        g = np.matmul(self._Ng[derivative], ue[:, :, None])[..., 0]  # [e, 2 ng]
+        return out, g.reshape(self.post.xg.shape)
+
+
+@lru_cache(maxsize=16)
+def discretise(ski: Ski, n_elements: int = 200,
+               boot_half_length: float = DEFAULT_BOOT_HALF_LENGTH) -> Discretisation:
+    """The cached :class:`Discretisation` of an (immutable) ski."""
+    return Discretisation(ski, n_elements, boot_half_length)
+
+
+def _uniform_edge_penetration(q, t, w, k):
+    """Edge penetration e0 [m] of a section of half width w carrying the line force q
+    [N/m] at uniform tilt t = tan φ ≥ 0 (closed form of the linear law)."""
+    if t * 2.0 * w > 0:
+        e_tri = math.sqrt(2.0 * t * q / k)
+        if e_tri <= 2.0 * w * t:
+            return e_tri
+    return q / (2.0 * w * k) + t * w
+
+
+def initial_guess(disc: Discretisation, snow: SnowLaw, *, Fz: float, Mx: float | None,
+                  phi0: float | None) -> tuple[np.ndarray, float]:
+    """Default start: the ski conforms to its sidecut at uniform tilt.
+
+    Between the widest points the loaded edge penetrates uniformly by ``e0``, with
+    ``e0`` balancing the skier's force and the ski's weight (closed form of the
+    linear law); beyond them h is held constant, so tip and tail rise.  Given Mx
+    instead of φ(0), the tilt comes from the lever arm Mx/Fz of the snow force.
+    The start value of an unknown Mx balances the snow torque of the start.
+    """
+    ski = disc.ski
+    nodes = disc.mesh.nodes
+    x_tc, x_sc = ski.x_tail_contact, ski.x_shovel_contact
+    Lc = max(x_sc - x_tc, 0.5 * ski.length)
+    w_mean = float(np.mean(ski.interp("half_width", np.linspace(x_tc, x_sc, 21))))
+    k = snow.k
+    weight = ski.mass * GRAVITY
+    t_max = math.tan(math.radians(85.0))
+    if phi0 is None:
+        q = (Fz + weight) / Lc
+        lever = abs(Mx) / max(Fz + weight, 1e-9)
+        cw = 3.0 * (w_mean - lever)
+        t_tri = 2.0 * q / (k * cw * cw) if cw > 1e-4 else t_max
+        t_full = abs(Mx) / (k * (2.0 / 3.0) * w_mean**3 * Lc)
+        e_full = q / (2.0 * w_mean * k)
+        t = t_full if t_full * w_mean < e_full else min(t_tri, t_max)
+        t = math.copysign(t, Mx) if Mx != 0 else 0.0
+        phi_start = math.atan(t)
+    else:
+        phi_start = phi0
+        t = math.tan(phi0)
+    q = (Fz + weight * math.cos(phi_start)) / Lc
+    e0 = _uniform_edge_penetration(q, abs(t), w_mean, k)
+    xc = np.clip(nodes, x_tc, x_sc)
+    h = ski.interp("half_width", xc) * abs(t) - e0 - ski.interp("camber", xc)
+    u = np.zeros((nodes.size, 4))
+    u[:, 0] = h
+    u[:, 1] = np.gradient(h, nodes)
+    u[:, 2] = phi_start
+    u = u.ravel()
+    if Mx is not None:
+        return u, Mx
+    prob = disc.problem(snow, Fz=Fz, My=0.0, Mx=None, phi0=phi_start)
+    _, mom, _, _, _ = prob.loads_at_gauss(u, 0.0)
+    return u, -float(np.sum(disc.mesh.wg * mom))
+
+
+def _transfer(state: _State, mesh: HermiteMesh) -> np.ndarray:
+    """Interpolate a warm-start state onto ``mesh``."""
+    if state.nodes.size == mesh.nodes.size and np.allclose(state.nodes, mesh.nodes):
+        return state.u.copy()
+    old = HermiteMesh(state.nodes)
+    u = np.zeros((mesh.nodes.size, 4))
+    for fi in (0, 1):
+        u[:, 2 * fi] = old.evaluate(state.u, mesh.nodes, fi, 0)
+        u[:, 2 * fi + 1] = old.evaluate(state.u, mesh.nodes, fi, 1)
+    return u.ravel()
+
+
+def _solve_fem(disc, snow, *, Fz, My, Mx, phi0, warm_start, tol, max_iter):
+    problem = disc.problem(snow, Fz=Fz, My=My, Mx=Mx, phi0=phi0)
+    attempts = []
+    if warm_start is not None:
+        attempts.append(("warm start", lambda: (_transfer(warm_start, disc.mesh),
+                                                warm_start.Mx if Mx is None else Mx)))
+    attempts.append(("default start", lambda: initial_guess(disc, snow, Fz=Fz, Mx=Mx, phi0=phi0)))
+    total_it = 0
+    res: NewtonResult | None = None
+    for label, start in attempts:
+        u0, Mx0 = start()
+        res = solve_newton(problem, u0, Mx0, tol=tol, max_iter=max_iter)
+        total_it += res.iterations
+        if res.converged:
+            res.iterations = total_it
+            return res
+        logger.info("Newton from %s failed: %s", label, res.message)
+    logger.info("falling back to load continuation")
+    cont = _continuation(disc, snow, Fz=Fz, My=My, Mx=Mx, phi0=phi0, tol=tol, max_iter=max_iter)
+    if cont is not None:
+        cont.iterations += total_it
+        return cont
+    res.iterations = total_it
+    res.message += "; load continuation failed too"
+    return res
+
+
+def _continuation(disc, snow, *, Fz, My, Mx, phi0, tol, max_iter, s_start=0.1):
+    """Ramp Fz, My and Mx (or φ0) up from a fraction, warm-starting each step."""
+    s, ds = 0.0, s_start
+    u, Mx_cur = None, None
+    its = 0
+    res = None
+    while s < 1.0:
+        st = min(1.0, s + ds)
+        kw = dict(Fz=st * Fz, Mx=None if Mx is None else st * Mx,
+                  phi0=None if phi0 is None else st * phi0)
+        prob = disc.problem(snow, My=st * My, **kw)
+        u0, M0 = initial_guess(disc, snow, **kw) if u is None else (u, Mx_cur)
+        res = solve_newton(prob, u0, M0 if Mx is None else kw["Mx"], tol=tol, max_iter=max_iter)
+        its += res.iterations
+        if res.converged:
+            s, u, Mx_cur = st, res.u, res.Mx
+            ds = min(2.0 * ds, 0.5)
+        else:
+            ds *= 0.5
+            if ds < 1e-3:
+                return None
+    res.iterations = its
+    res.message = "converged (after load continuation)"
+    return res
+
+
+def equilibrium(
+    ski: Ski,
+    snow: SnowLaw | None = None,
+    *,
+    Fz: float,
+    My: float = 0.0,
+    Mx: float | None = None,
+    edging_angle_deg: float | None = None,
+    n_elements: int = 200,
+    method: str = "fem",
+    boot_half_length: float = DEFAULT_BOOT_HALF_LENGTH,
+    warm_start: Equilibrium | None = None,
+    tol: float = 1e-7,
+    max_iter: int = 60,
+    n_width: int = 41,
+) -> Equilibrium:
+    """Deflection, torsion, contact and pressure of a loaded ski on snow.
+
+    Solves the free-free bending–torsion problem of MODEL.md §4 (Eq. 8 of [1]_)
+    with the skier's loads on the boot region, the dead load and the snow
+    reaction.
+
+    Parameters
+    ----------
+    ski : Ski
+    snow : SnowLaw, optional
+        Default ``LinearSnow()`` (k = 1e7 N/m³).
+    Fz : float
+        Normal force [N] of the skier, 0 to 1e5.
+    My : float
+        Forward-lean torque [N m].
+    Mx : float, optional
+        Edging torque [N m]. Give exactly one of ``Mx`` and ``edging_angle_deg``.
+    edging_angle_deg : float, optional
+        Edging angle φ(0) [deg] at the binding, within ±89°; Mx is then solved
+        for in the same Newton iteration.
+    n_elements : int
+        Number of finite elements.
+    method : {"fem"}
+        Solver.
+    boot_half_length : float
+        Half-length b [m] of the boot region.
+    warm_start : Equilibrium, optional
+        A previous result to start from.
+    tol : float
+        Newton tolerance on the scaled step norm (scales: 1 mm for h, 0.01 rad for φ,
+        1 N m for Mx), so 1e-7 means about 1e-10 m.
+    max_iter : int
+        Newton iterations per attempt.
+    n_width : int
+        Points across the width of the pressure field.
+
+    Returns
+    -------
+    Equilibrium
+        With ``converged=False`` and a message when the solver failed; it never
+        raises for a non-convergence.
+
+    Raises
+    ------
+    InputError
+        For bad input (one line, naming the field).
+    """
+    if snow is None:
+        snow = LinearSnow()
+    Fz, My, Mx, edging_angle_deg, n_elements, b = _validate(
+        ski, snow, Fz, My, Mx, edging_angle_deg, n_elements, method, boot_half_length)
+    phi0 = None if edging_angle_deg is None else math.radians(edging_angle_deg)
+    disc = discretise(ski, n_elements, b)
+    if Mx is not None:
+        limit = (Fz + ski.mass * GRAVITY) * float(ski.half_width.max())
+        if abs(Mx) >= limit:
+            u0, _ = initial_guess(disc, snow, Fz=Fz, Mx=Mx, phi0=None)
+            msg = (f"no equilibrium: |Mx| = {abs(Mx):.4g} N m exceeds the largest edging moment "
+                   f"the snow can resist, (Fz + ski weight) x max half width = {limit:.4g} N m")
+            logger.warning(msg)
+            return postprocess(disc, snow, u0, Mx, Fz=Fz, My=My, converged=False, message=msg,
+                               iterations=0, method=method, n_width=n_width)
+    ws = warm_start.state if isinstance(warm_start, Equilibrium) else None
+    res = _solve_fem(disc, snow, Fz=Fz, My=My, Mx=Mx, phi0=phi0, warm_start=ws, tol=tol,
+                     max_iter=max_iter)
+    if not res.converged:
+        if Mx is not None:
+            res.message += (f" (Mx = {Mx:g} N m may be more than the snow can resist under "
+                            f"Fz = {Fz:g} N: the ski turns onto its edge)")
+        logger.warning("equilibrium did not converge: %s", res.message)
+    return postprocess(disc, snow, res.u, res.Mx, Fz=Fz, My=My, converged=res.converged,
+                       message=res.message, iterations=res.iterations, damping=res.damping,
+                       method=method, n_width=n_width)
+
+
+def _cumulative(nodes, xg, wg, vals):
+    """∫_{x0}^{x_i} v and ∫_{x0}^{x_i} (x_i - x) v at the nodes, by element Gauss sums."""
+    e_int = np.sum(wg * vals, axis=1)
+    e_mom = np.sum(wg * (nodes[1:, None] - xg) * vals, axis=1)
+    F = np.concatenate([[0.0], np.cumsum(e_int)])
+    le = np.diff(nodes)
+    # M(x_{i+1}) = M(x_i) + F(x_i) le + ∫_e (x_{i+1} - x) v
+    Mm = np.concatenate([[0.0], np.cumsum(F[:-1] * le + e_mom)])
+    return F, Mm
+
+
+def postprocess(disc: Discretisation, snow: SnowLaw, u: np.ndarray, Mx: float, *,
+                Fz: float, My: float, converged: bool, message: str, iterations: int,
+                damping=(), method: str = "fem", n_width: int = 41) -> Equilibrium:
+    """Fill an :class:`Equilibrium` from the solved nodal dofs (MODEL.md §6)."""
+    x = disc.x
+    post = disc.post
+    h, hg = disc.field_on_grid(u, 0)
+    phi, phig = disc.field_on_grid(u, 1)
+    psi, _ = disc.field_on_grid(u, 0, 1)
+
+    def loads_at(h, phi, sec, shapes):
+        w, c = sec["half_width"], sec["camber"]
+        t = np.tan(phi)
+        r = snow.line_reaction(h + c, t, w)
+        f = -Fz * shapes[0] - My * shapes[1] + loads.dead_load(sec["line_density"], phi) + r.f
+        mm = Mx * shapes[0] + r.m
+        return f, mm, r, w, c, t
+
+    fg, mg, rg, wgw, cg, tg = loads_at(hg, phig, disc.sec_g, disc.shape_g)
+    Qx, Mxx = _cumulative(x, post.xg, post.wg, fg)
+    Nint, _ = _cumulative(x, post.xg, post.wg, mg)
+    f, mm, r, w, c, t = loads_at(h, phi, disc.sec_x, disc.shape_x)
+    contact_area = float(np.sum(post.wg * rg.width))
+    a = h + c
+    y_lo, y_hi = contact_bounds(a, t, w)
+    i0 = disc.i0
+    phi_b = float(phi[i0])
+    edge_sign = -1.0 if phi_b >= 0 else 1.0
+    y_e = edge_sign * w
+    e_edge = -(a + t * y_e)
+    p_edge = snow.pressure(e_edge)
+    Y = y_e * np.cos(phi) - a * np.sin(phi)
+    contact_edge = e_edge > 0
+    eta = np.linspace(-1.0, 1.0, n_width)
+    yy = w[:, None] * eta[None, :]
+    pressure = snow.pressure(-(a[:, None] + t[:, None] * yy))
+    psec = snow.max_pressure_section(a, t, w)
+    psec_g = snow.max_pressure_section(hg + cg, tg, wgw)
+    i_max = int(np.argmax(psec))
+    pmax, x_pmax = float(psec[i_max]), float(x[i_max])
+    if psec_g.max() > pmax:
+        j = np.unravel_index(np.argmax(psec_g), psec_g.shape)
+        pmax, x_pmax = float(psec_g[j]), float(post.xg[j])
+    turn_radius = None
+    if abs(phi_b) > 1e-12 and np.count_nonzero(contact_edge) >= 5:
+        _, _, rr = geometry.fit_circle(x[contact_edge], Y[contact_edge])
+        turn_radius = float(rr) if np.isfinite(rr) else None
+    e_w, e_s, e_t = np.interp(disc.waist_points, x, e_edge)
+    howe_e = float(e_w - 0.5 * (e_s + e_t))
+    fin = [contact_area, pmax, float(h[i0]), float(Qx[-1]), float(Nint[-1]), Mx]
+    if converged and not all(np.isfinite(fin)):
+        converged, message = False, "non-finite result"
+    return Equilibrium(
+        converged=bool(converged),
+        message=message,
+        iterations=int(iterations),
+        Fz=float(Fz),
+        My=float(My),
+        Mx=float(Mx),
+        edging_angle_deg=math.degrees(phi_b),
+        contact_area=contact_area,
+        contact_ratio=contact_area / disc.area,
+        max_pressure=pmax,
+        max_pressure_x=x_pmax,
+        turn_radius=turn_radius,
+        edge_penetration=howe_e,
+        deflection_at_binding=float(h[i0]),
+        force_residual=float(Qx[-1]),
+        torque_residual=float(Nint[-1]),
+        moment_residual=float(Mxx[-1]),
+        x=x, h=h, psi=psi, phi=phi, M=Mxx, Q=Qx, N=-Nint, f=f, m=mm,
+        half_width=w, camber=c, contact_lo=y_lo, contact_hi=y_hi,
+        edge_penetration_x=e_edge, edge_pressure=p_edge, edge_Y=Y, edge_contact=contact_edge,
+        y=yy, pressure=pressure,
+        method=method, n_elements=disc.mesh.n_elements, k=float(snow.k),
+        ski_name=disc.ski.name, damping=list(damping),
+        state=_State(disc.mesh.nodes, np.asarray(u).copy(), float(Mx)),
+    )

@@ -1,0 +1,476 @@
+"""Galerkin finite elements for the coupled bending–torsion problem (MODEL.md §4).
+
+The weak form of ``(EI h'')'' = f`` and ``(GJ φ')' = -m`` with free ends
+(``M = Q = N = 0``, natural conditions that need no code) reads, for all test
+functions v, u::
+
+    ∫ EI h'' v'' dx - ∫ f(h, φ) v dx = 0
+    ∫ GJ φ' u'  dx - ∫ m(h, φ) u dx = 0
+
+Both h and φ use cubic Hermite elements.  The nonlinear snow reaction is
+integrated with Gauss quadrature, and the system is solved by a damped Newton
+method (Deuflhard's natural-monotonicity test) with the analytic Jacobian and a
+banded LU factorisation (LAPACK ``dgbtrf``/``dgbtrs``).
+
+Degrees of freedom are node-major: node ``i`` owns ``4i + [0, 1, 2, 3]`` =
+``(h, h', φ, φ')``.  An element couples the 8 consecutive dofs ``4e .. 4e+7``,
+so the Jacobian is banded with 7 sub- and 7 super-diagonals::
+
+    element e:  [h_i h'_i φ_i φ'_i | h_j h'_j φ_j φ'_j]      (j = i + 1)
+    J = ■■■■■■■■
+        ■■■■■■■■
+        ■■■■■■■■
+        ■■■■■■■■■■■■      <- the 4x4 blocks of shared nodes overlap
+        ...
+
+When the edging angle at the binding is prescribed, the edging moment ``Mx``
+is an extra unknown with the extra equation ``φ(0) - φ₀ = 0``.  The bordered
+system is solved by block elimination with the same banded factorisation (two
+right-hand sides), so the band structure is kept.
+
+This module knows nothing about skis: it sees arrays at Gauss points and a snow
+law (:class:`skicarve.snow.SnowLaw`).
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+from dataclasses import dataclass, field
+from functools import cache
+
+import numpy as np
+from scipy.linalg.lapack import dgbtrf, dgbtrs
+
+from .constants import GRAVITY
+from .snow import SnowLaw
+
+logger = logging.getLogger(__name__)
+
+KL = KU = 7  # band half-widths of the Jacobian
+
+#: Scales [m, -, rad, 1/m] of the dofs (h, h', φ, φ') and of Mx [N m] in the step norm.
+DOF_SCALES = np.array([1e-3, 1e-3, 1e-2, 1e-2])
+MX_SCALE = 1.0
+#: A scaled Newton step below which a failed monotonicity test is taken as the round-off
+#: floor (0.1 µm in h, 1e-6 rad in φ); the floor grows like n_elements⁴ (conditioning of
+#: the free-free beam), reaching about 5e-5 at 3200 elements on a 1.7 m ski.
+ROUNDOFF_STEP = 1e-4
+
+
+def hermite_basis(xi, le):
+    """Cubic Hermite basis on an element of length ``le`` at ``xi`` ∈ [0, 1].
+
+    Returns ``(N, dN, d2N)`` of shape ``xi.shape + (4,)`` for the dofs
+    ``(v_i, v'_i, v_j, v'_j)``; derivatives are with respect to x [1/m, 1/m²].
+    """
+    xi, lz = np.broadcast_arrays(np.asarray(xi, float), np.asarray(le, float))
+    x1, x2, x3 = xi, xi * xi, xi * xi * xi
+    N = np.stack([1 - 3 * x2 + 2 * x3, lz * (x1 - 2 * x2 + x3), 3 * x2 - 2 * x3, lz * (x3 - x2)],
+                 axis=-1)
+    dN = np.stack([(-6 * x1 + 6 * x2) / lz, 1 - 4 * x1 + 3 * x2, (6 * x1 - 6 * x2) / lz,
+                   -2 * x1 + 3 * x2], axis=-1)
+    d2N = np.stack([(-6 + 12 * x1) / lz**2, (-4 + 6 * x1) / lz, (6 - 12 * x1) / lz**2,
+                    (-2 + 6 * x1) / lz], axis=-1)
+    return N, dN, d2N
+
+
+@cache
+def _gauss(n: int):
+    gp, gw = np.polynomial.legendre.leggauss(n)
+    return 0.5 * (gp + 1.0), gw
+
+
+@dataclass(frozen=True, eq=False)
+class HermiteMesh:
+    """A 1-D mesh of cubic Hermite elements with Gauss quadrature.
+
+    Parameters
+    ----------
+    nodes : ndarray, shape (n_nodes,)
+        Strictly increasing node positions [m].
+    n_gauss : int
+        Gauss points per element.
+
+    Attributes (derived)
+    --------------------
+    le : (ne,) element lengths [m]
+    xg, wg : (ne, ng) Gauss points [m] and weights [m]
+    N, dN, d2N : (ne, ng, 4) basis values and x-derivatives at the Gauss points
+    """
+
+    nodes: np.ndarray
+    n_gauss: int = 4
+    le: np.ndarray = field(init=False, repr=False)
+    xg: np.ndarray = field(init=False, repr=False)
+    wg: np.ndarray = field(init=False, repr=False)
+    N: np.ndarray = field(init=False, repr=False)
+    dN: np.ndarray = field(init=False, repr=False)
+    d2N: np.ndarray = field(init=False, repr=False)
+
+    def __post_init__(self):
+        nodes = np.asarray(self.nodes, float)
+        if nodes.ndim != 1 or nodes.size < 2 or np.any(np.diff(nodes) <= 0):
+            raise ValueError("nodes must be a strictly increasing 1-D array of >= 2 points")
+        xi, gw = _gauss(self.n_gauss)
+        le = np.diff(nodes)
+        N, dN, d2N = hermite_basis(xi[None, :], le[:, None])
+        object.__setattr__(self, "nodes", nodes)
+        object.__setattr__(self, "le", le)
+        object.__setattr__(self, "xg", nodes[:-1, None] + le[:, None] * xi[None, :])
+        object.__setattr__(self, "wg", 0.5 * le[:, None] * gw[None, :])
+        object.__setattr__(self, "N", N)
+        object.__setattr__(self, "dN", dN)
+        object.__setattr__(self, "d2N", d2N)
+
+    @classmethod
+    def with_node_at_zero(cls, x_start: float, x_end: float, n_elements: int,
+                          n_gauss: int = 4) -> HermiteMesh:
+        """Near-uniform mesh of ``[x_start, x_end]`` (``x_start < 0 < x_end``) with a node at 0."""
+        span = x_end - x_start
+        n_left = int(np.clip(round(n_elements * (-x_start) / span), 1, n_elements - 1))
+        n_right = n_elements - n_left
+        nodes = np.concatenate([np.linspace(x_start, 0.0, n_left + 1),
+                                np.linspace(0.0, x_end, n_right + 1)[1:]])
+        return cls(nodes, n_gauss)
+
+    @property
+    def n_elements(self) -> int:
+        return self.le.size
+
+    @property
+    def n_dofs(self) -> int:
+        return 4 * self.nodes.size
+
+    @property
+    def zero_node(self) -> int:
+        """Index of the node at x = 0 (raises if there is none)."""
+        i = int(np.argmin(np.abs(self.nodes)))
+        if abs(self.nodes[i]) > 1e-12:
+            raise ValueError("mesh has no node at x = 0")
+        return i
+
+    def refined(self) -> HermiteMesh:
+        """A new mesh with every element split in two."""
+        mid = 0.5 * (self.nodes[1:] + self.nodes[:-1])
+        return HermiteMesh(np.sort(np.concatenate([self.nodes, mid])), self.n_gauss)
+
+    def evaluate(self, u: np.ndarray, x, field_index: int, derivative: int = 0) -> np.ndarray:
+        """Evaluate a Hermite field of the dof vector ``u`` at points ``x`` [m].
+
+        ``field_index`` 0 is h, 1 is φ; ``derivative`` is 0, 1 or 2.
+        """
+        x = np.asarray(x, float)
+        e = np.clip(np.searchsorted(self.nodes, x, side="right") - 1, 0, self.n_elements - 1)
+        xi = (x - self.nodes[e]) / self.le[e]
+        basis = hermite_basis(xi, self.le[e])[derivative]
+        U = u.reshape(-1, 4)
+        vals = np.stack([U[e, 2 * field_index], U[e, 2 * field_index + 1],
+                         U[e + 1, 2 * field_index], U[e + 1, 2 * field_index + 1]], axis=-1)
+        return np.sum(basis * vals, axis=-1)
+
+
+@dataclass(frozen=True, eq=False)
+class BeamSections:
+    """Section data at the Gauss points of ``mesh``, with everything that does not
+    depend on the loads or the state precomputed (stiffness, products of basis
+    functions, band indices).
+
+    All section arrays have shape ``(ne, ng)`` (``mesh.xg.shape``).
+
+    Parameters
+    ----------
+    mesh : HermiteMesh
+    half_width, camber, EI, GJ, line_density : ndarray
+        w [m], c [m], EI [N m²], GJ [N m²], ρ [kg/m].
+    force_shape : ndarray
+        s(x) [1/m]: the skier's line force is ``-Fz s - My g`` and line torque ``Mx s``.
+    moment_shape : ndarray
+        g(x) [1/m²].
+    """
+
+    mesh: HermiteMesh
+    half_width: np.ndarray
+    camber: np.ndarray
+    EI: np.ndarray
+    GJ: np.ndarray
+    line_density: np.ndarray
+    force_shape: np.ndarray
+    moment_shape: np.ndarray
+    _c: dict = field(default_factory=dict, init=False, repr=False)
+
+    def __post_init__(self):
+        shape = self.mesh.xg.shape
+        for name in ("half_width", "camber", "EI", "GJ", "line_density", "force_shape",
+                     "moment_shape"):
+            arr = np.asarray(getattr(self, name), float)
+            if arr.shape != shape:
+                raise ValueError(f"{name} has shape {arr.shape}, expected {shape}")
+            object.__setattr__(self, name, arr)
+        m = self.mesh
+        ne, ng = shape
+        n = m.n_dofs
+        wg = m.wg
+        c = self._c
+        # dof of (element e, field F, Hermite index a=(node, deriv)): 4e + 4 node + 2F + deriv
+        a_off = np.array([0, 1, 4, 5])
+        dof = 4 * np.arange(ne)[:, None, None] + 2 * np.arange(2)[None, :, None] + a_off[None, None]
+        c["res_idx"] = dof.reshape(-1)  # [e, F, a]
+        # block c = (F1, F2) in the order hh, hφ, φh, φφ
+        F1 = np.array([0, 0, 1, 1])
+        F2 = np.array([0, 1, 0, 1])
+        rows = dof[:, F1, :, None]  # [e, c, a, 1]
+        cols = dof[:, F2, None, :]  # [e, c, 1, b]
+        band = (KL + KU + rows - cols) * n + cols
+        c["band_idx"] = band.reshape(-1)
+        c["band_size"] = (2 * KL + KU + 1) * n
+        Kh = np.einsum("eg,ega,egb->eab", wg * self.EI, m.d2N, m.d2N)
+        Kp = np.einsum("eg,ega,egb->eab", wg * self.GJ, m.dN, m.dN)
+        Z = np.zeros_like(Kh)
+        Kblocks = np.stack([Kh, Z, Z, Kp], axis=1)  # [e, c, a, b]
+        c["K_band"] = np.bincount(c["band_idx"], Kblocks.ravel(), minlength=c["band_size"])
+        ii = np.broadcast_to(rows, band.shape).ravel()
+        jj = np.broadcast_to(cols, band.shape).ravel()
+        from scipy.sparse import csr_matrix
+
+        c["K_csr"] = csr_matrix((Kblocks.ravel(), (ii, jj)), shape=(n, n))
+        # w_g N_a N_b, flattened over (a, b): [e, g, 16]
+        c["NNw"] = (wg[:, :, None, None] * m.N[:, :, :, None] * m.N[:, :, None, :]).reshape(
+            ne, ng, 16)
+        c["NwT"] = np.ascontiguousarray(np.swapaxes(m.N, 1, 2) * wg[:, None, :])  # [e, a, g]
+        # -∫ s u on the φ dofs: the derivative of R with respect to Mx
+        bv = -np.einsum("eg,ega->ea", wg * self.force_shape, m.N)
+        be = np.stack([np.zeros_like(bv), bv], axis=1)
+        c["dR_dMx"] = np.bincount(c["res_idx"], be.ravel(), minlength=n)
+        c["rho_g"] = self.line_density * GRAVITY
+        # u -> value at Gauss points, one sparse matrix per field: [(e, g), dof]
+        from scipy.sparse import csr_matrix as _csr
+
+        gi = np.broadcast_to(np.arange(ne * ng).reshape(ne, ng, 1), (ne, ng, 4)).ravel()
+        for F, name in ((0, "G_h"), (1, "G_phi")):
+            gj = np.broadcast_to(dof[:, F, None, :], (ne, ng, 4)).ravel()
+            G = _csr((m.N.ravel(), (gi, gj)), shape=(ne * ng, n))
+            c[name] = G
+            c[name + "_Tw"] = _csr(G.T.multiply(wg.reshape(1, -1)))  # ∫ (.) N_a: [dof, (e, g)]
+        c["inv_scale"] = 1.0 / np.tile(DOF_SCALES, n // 4)
+        c["i0"] = int(np.argmin(np.abs(m.nodes)))
+
+    def dense(self, ab):
+        """The dense matrix of band storage ``ab`` (for tests)."""
+        n = ab.shape[1]
+        A = np.zeros((n, n))
+        for i in range(n):
+            for j in range(max(0, i - KL), min(n, i + KU + 1)):
+                A[i, j] = ab[KL + KU + i - j, j]
+        return A
+
+
+@dataclass(frozen=True, eq=False)
+class BeamProblem:
+    """The discrete problem: sections, a snow law and the skier's loads.
+
+    Parameters
+    ----------
+    sections : BeamSections
+    snow : SnowLaw
+    Fz, My : float
+        Skier normal force [N] and forward-lean torque [N m].
+    Mx : float or None
+        Fixed edging moment [N m], or ``None`` to solve for it from ``phi0``.
+    phi0 : float or None
+        Prescribed torsion angle φ(0) [rad] when ``Mx`` is None.
+    """
+
+    sections: BeamSections
+    snow: SnowLaw
+    Fz: float
+    My: float = 0.0
+    Mx: float | None = None
+    phi0: float | None = None
+
+    def __post_init__(self):
+        if (self.Mx is None) == (self.phi0 is None):
+            raise ValueError("give exactly one of Mx and phi0")
+        s = self.sections
+        object.__setattr__(self, "skier_force",
+                           -self.Fz * s.force_shape - self.My * s.moment_shape)
+
+    @property
+    def mesh(self) -> HermiteMesh:
+        return self.sections.mesh
+
+    @property
+    def dR_dMx(self) -> np.ndarray:
+        """∂R/∂Mx (n_dofs,)."""
+        return self.sections._c["dR_dMx"]
+
+    def fields_at_gauss(self, u):
+        """h, φ at the Gauss points for the dof vector ``u``, shape (ne, ng)."""
+        c = self.sections._c
+        shape = self.mesh.xg.shape
+        return (c["G_h"] @ u).reshape(shape), (c["G_phi"] @ u).reshape(shape)
+
+    def loads_at_gauss(self, u, Mx):
+        """Total line force f [N/m], line torque m [N], the snow reaction, φ and tan φ."""
+        s = self.sections
+        h, phi = self.fields_at_gauss(u)
+        t = np.tan(phi)
+        snow = self.snow.line_reaction(h + s.camber, t, s.half_width)
+        f = self.skier_force - s._c["rho_g"] * np.cos(phi) + snow.f
+        mom = Mx * s.force_shape + snow.m
+        return f, mom, snow, phi, t
+
+    def _rigid(self, u):
+        i0 = 4 * self.sections._c["i0"]
+        r = np.empty_like(u)
+        r[0::4] = u[i0] + u[i0 + 1] * self.mesh.nodes
+        r[1::4] = u[i0 + 1]
+        r[2::4] = u[i0 + 2]
+        r[3::4] = 0.0
+        return r
+
+    def assemble(self, u, Mx, jacobian: bool = True):
+        """Residual R (n_dofs,) and, if asked, the Jacobian ∂R/∂u in LAPACK band storage.
+
+        Returns ``(R, ab)``; ``ab`` has shape ``(2 KL + KU + 1, n_dofs)`` as
+        required by ``dgbtrf`` (``None`` without ``jacobian``).
+        """
+        s = self.sections
+        c = s._c
+        m = self.mesh
+        ne, ng = m.xg.shape
+        n = m.n_dofs
+        f, mom, snow, phi, t = self.loads_at_gauss(u, Mx)
+        # K annihilates rigid motions (h linear, φ constant) exactly; subtracting the rigid
+        # motion of node 0 before the product removes most of the round-off of K u.
+        R = c["K_csr"] @ (u - self._rigid(u)) - c["G_h_Tw"] @ f.ravel() - c["G_phi_Tw"] @ mom.ravel()
+        if not jacobian:
+            return R, None
+        sec2 = 1.0 + t * t
+        C = np.empty((ne, 4, ng))
+        C[:, 0] = -snow.df_da
+        C[:, 1] = -(snow.df_dt * sec2 + c["rho_g"] * np.sin(phi))
+        C[:, 2] = -snow.dm_da
+        C[:, 3] = -snow.dm_dt * sec2
+        blocks = np.matmul(C, c["NNw"])  # [e, c, 16]
+        ab = np.bincount(c["band_idx"], blocks.ravel(), minlength=c["band_size"])
+        ab += c["K_band"]
+        return R, ab.reshape(2 * KL + KU + 1, n)
+
+
+@dataclass
+class NewtonResult:
+    """Outcome of :func:`solve_newton`."""
+
+    u: np.ndarray
+    Mx: float
+    converged: bool
+    message: str
+    iterations: int
+    damping: list[float]
+    step_norms: list[float]
+
+
+def _scaled_norm(inv_scale, du, dMx, free_mx: bool):
+    """Max norm of the step in the units of :data:`DOF_SCALES` (and MX_SCALE)."""
+    v = float(np.max(np.abs(du * inv_scale)))
+    if free_mx:
+        v = max(v, abs(dMx) / MX_SCALE)
+    return v if math.isfinite(v) else math.inf
+
+
+class _Factor:
+    """A banded LU factorisation with the bordered (Mx, φ(0)) elimination."""
+
+    def __init__(self, problem: BeamProblem, ab):
+        self.lu, self.piv, info = dgbtrf(ab, KL, KU, overwrite_ab=1)
+        self.ok = info == 0
+        self.free_mx = problem.Mx is None
+        self.i_phi0 = 4 * problem.mesh.zero_node + 2 if self.free_mx else -1
+        self.dR_dMx = problem.dR_dMx
+
+    def step(self, R, r_phi):
+        """Newton correction for residual R (and constraint residual ``r_phi``)."""
+        if not self.free_mx:
+            z1, _ = dgbtrs(self.lu, KL, KU, -R, self.piv)
+            return z1, 0.0
+        Z, _ = dgbtrs(self.lu, KL, KU, np.column_stack([-R, self.dR_dMx]), self.piv)
+        z1, z2 = Z[:, 0], Z[:, 1]
+        cz2 = z2[self.i_phi0]
+        if cz2 == 0.0:
+            return z1 * np.nan, np.nan
+        dMx = (z1[self.i_phi0] + r_phi) / cz2
+        return z1 - z2 * dMx, dMx
+
+
+def solve_newton(problem: BeamProblem, u0: np.ndarray, Mx0: float, *, tol: float = 1e-7,
+                 max_iter: int = 60, lambda_min: float = 1e-4) -> NewtonResult:
+    """Damped Newton with Deuflhard's natural-monotonicity test.
+
+    A trial ``u + λ Δ`` is accepted when the simplified Newton step Δ̄ (old
+    Jacobian, new residual) satisfies ``‖Δ̄‖ ≤ (1 - λ/4) ‖Δ‖`` in the scaled norm
+    (max norm) of :data:`DOF_SCALES`; otherwise λ is reduced with Deuflhard's predictor.
+    Converged when ``‖Δ‖ ≤ tol`` after a full step.
+
+    Never raises on non-convergence; the result says what happened.
+    """
+    u = np.array(u0, float)
+    free_mx = problem.Mx is None
+    Mx = float(Mx0) if free_mx else float(problem.Mx)
+    i_phi0 = 4 * problem.mesh.zero_node + 2 if free_mx else -1
+    damping: list[float] = []
+    norms: list[float] = []
+    inv_s = problem.sections._c["inv_scale"]
+    lam = 1.0
+    R, ab = problem.assemble(u, Mx)
+    for it in range(1, max_iter + 1):
+        if not np.all(np.isfinite(R)):
+            return NewtonResult(u, Mx, False, "non-finite residual or Jacobian", it - 1,
+                                damping, norms)
+        fac = _Factor(problem, ab)
+        if not fac.ok:
+            return NewtonResult(u, Mx, False, "singular Jacobian (the ski has lost contact with "
+                                "the snow, or the load cannot be balanced)", it - 1, damping, norms)
+        r_phi = u[i_phi0] - problem.phi0 if free_mx else 0.0
+        du, dMx = fac.step(R, r_phi)
+        nrm = _scaled_norm(inv_s, du, dMx, free_mx)
+        norms.append(nrm)
+        if not np.isfinite(nrm):
+            return NewtonResult(u, Mx, False, "non-finite Newton step", it, damping, norms)
+        if nrm <= tol:
+            u = u + du
+            Mx = Mx + dMx
+            damping.append(1.0)
+            return NewtonResult(u, Mx, True, "converged", it, damping, norms)
+        # limit the torsion update to keep |φ| < 90°
+        max_dphi = np.max(np.abs(du[2::4]))
+        lam = min(1.0, lam, 0.5 / max_dphi) if max_dphi > 0 else min(1.0, lam)
+        while True:
+            ut = u + lam * du
+            Mt = Mx + lam * dMx
+            Rt, abt = problem.assemble(ut, Mt)
+            if np.all(np.isfinite(Rt)) and np.max(np.abs(ut[2::4])) < 1.55:
+                rt_phi = ut[i_phi0] - problem.phi0 if free_mx else 0.0
+                dub, dMb = fac.step(Rt, rt_phi)
+                nb = _scaled_norm(inv_s, dub, dMb, free_mx)
+                if np.isfinite(nb) and nb <= (1.0 - lam / 4.0) * nrm:
+                    break
+                dev = _scaled_norm(inv_s, dub - (1.0 - lam) * du, dMb - (1.0 - lam) * dMx, free_mx)
+                mu = 0.5 * nrm * lam * lam / dev if dev > 0 else 0.5 * lam
+                lam_new = min(0.5 * lam, mu)
+                lam = max(lam_new, 0.1 * lam)
+            else:
+                lam *= 0.25
+            if lam < lambda_min or (nrm <= ROUNDOFF_STEP and lam < 0.5):
+                if nrm <= ROUNDOFF_STEP:
+                    # the monotonicity test is lost in round-off: the iterate is converged
+                    damping.append(1.0)
+                    return NewtonResult(u + du, Mx + dMx, True, "converged (round-off level)",
+                                        it, damping, norms)
+                return NewtonResult(u, Mx, False, f"damped Newton stalled (damping factor below "
+                                    f"{lambda_min:g}); step norm {nrm:.3g}", it, damping, norms)
+        damping.append(lam)
+        u, Mx, R, ab = ut, Mt, Rt, abt
+        lam = min(1.0, 4.0 * lam)
+    return NewtonResult(u, Mx, False, f"no convergence in {max_iter} Newton iterations "
+                        f"(last step norm {norms[-1]:.3g})", max_iter, damping, norms)

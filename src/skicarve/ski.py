@@ -1,0 +1,504 @@
+"""The ski: a tabulated beam with planform, camber, stiffness and mass.
+
+A :class:`Ski` holds stations ``x`` [m] from the tail (negative) to the shovel tip
+(positive), with the origin at the binding mounting point (Fig. 1 of [1]_).
+Between stations every profile is interpolated linearly.
+
+References
+----------
+.. [1] P. Kaps, M. Mössner, W. Nachbauer, R. Stenberg, "Pressure distribution
+   under a ski during carved turns", Science and Skiing II, 2001.
+"""
+
+from __future__ import annotations
+
+import csv
+import dataclasses
+import functools
+import logging
+import sys
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from . import geometry
+from ._errors import InputError
+
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # pragma: no cover
+    import tomli as tomllib
+
+logger = logging.getLogger(__name__)
+
+PROFILE_FIELDS = ("half_width", "camber", "EI", "GJ", "line_density", "thickness")
+_REQUIRED = ("x", "half_width", "camber", "EI", "GJ")
+
+# Plausibility ranges for an alpine ski, with the unit mistake each bound suggests.
+_PLAUSIBLE = {
+    # field: (lo, hi, hint_if_too_small, hint_if_too_large)
+    "length": (0.5, 3.5, "is x in m?", "x looks like millimetres; give x in m"),
+    "half_width": (0.005, 0.2, "half_width looks too small; give it in m",
+                   "half_width looks like millimetres (or a full width); give the half width in m"),
+    "camber": (-0.2, 0.2, "", "camber looks like millimetres; give it in m"),
+    "EI": (1.0, 1.0e5, "EI looks too small; give it in N m²",
+           "EI looks like N mm² (1e6 too large); give it in N m²"),
+    "GJ": (1.0, 1.0e5, "GJ looks too small; give it in N m²",
+           "GJ looks like N mm² (1e6 too large); give it in N m²"),
+    "line_density": (0.0, 50.0, "", "line_density looks like g/m; give it in kg/m"),
+    "thickness": (0.0, 0.1, "", "thickness looks like millimetres; give it in m"),
+    "mass": (0.0, 20.0, "", "mass looks like grams; give it in kg"),
+}
+
+
+def _as_profile(name: str, values, n: int | None) -> np.ndarray:
+    try:
+        arr = np.array(values, dtype=float)
+    except (TypeError, ValueError):
+        raise InputError(name, "expected a list of numbers") from None
+    if arr.ndim != 1:
+        raise InputError(name, f"expected a 1-D list of numbers, got shape {arr.shape}")
+    if n is not None and arr.size != n:
+        raise InputError(name, f"has {arr.size} values but x has {n}; all arrays need one per station")
+    if not np.all(np.isfinite(arr)):
+        raise InputError(name, "contains NaN or inf")
+    return arr
+
+
+def _check_plausible(name: str, arr: np.ndarray, *, positive: bool, field_name: str | None = None
+                     ) -> None:
+    lo, hi, hint_lo, hint_hi = _PLAUSIBLE[name]
+    if field_name is not None:
+        name = field_name
+    if positive and np.any(arr <= 0.0):
+        raise InputError(name, f"must be > 0 at every station, got min {arr.min():g}")
+    if np.max(arr) > hi:
+        raise InputError(name, f"max {np.max(arr):g} exceeds the plausible {hi:g}: {hint_hi}")
+    if np.min(arr) < lo:
+        msg = f"min {np.min(arr):g} is below the plausible {lo:g}"
+        raise InputError(name, msg + (f": {hint_lo}" if hint_lo else ""))
+
+
+def mass_to_line_density(x, half_width, mass: float, thickness=None) -> np.ndarray:
+    """Spread a total mass [kg] along the ski as a line density ρ [kg/m].
+
+    ρ is proportional to the cross-section area ``2 w d`` when the thickness ``d``
+    is known, and uniform over the length otherwise.
+    """
+    x = np.asarray(x, float)
+    if thickness is None:
+        shape = np.ones_like(x)
+    else:
+        shape = 2.0 * np.asarray(half_width, float) * np.asarray(thickness, float)
+    return mass * shape / np.trapezoid(shape, x)
+
+
+@dataclass(frozen=True, eq=False)
+class Ski:
+    """A ski tabulated at stations along its axis (SI units).
+
+    Parameters
+    ----------
+    x : array_like
+        Stations [m], strictly increasing, from the tail (< 0) to the tip (> 0);
+        the origin is the binding mounting point.
+    half_width : array_like
+        Half width w [m] of the running surface.
+    camber : array_like
+        Unloaded height c [m] of the running surface, positive up (tip and tail
+        rise included).
+    EI : array_like
+        Flexural stiffness [N m²].
+    GJ : array_like
+        Torsional stiffness [N m²].
+    line_density : array_like
+        ρ [kg/m] (ski, plate and binding).
+    thickness : array_like, optional
+        Thickness d [m]; used for plots and to spread a total mass.
+    name : str
+        A label.
+
+    Notes
+    -----
+    Use :meth:`from_mass` to give a total mass instead of ``line_density``, and
+    :meth:`from_catalogue` to build a ski from catalogue numbers.
+    """
+
+    x: np.ndarray
+    half_width: np.ndarray
+    camber: np.ndarray
+    EI: np.ndarray
+    GJ: np.ndarray
+    line_density: np.ndarray
+    thickness: np.ndarray | None = None
+    name: str = "ski"
+    notes: str = field(default="", repr=False)
+
+    def __post_init__(self):
+        x = _as_profile("x", self.x, None)
+        if x.size < 5:
+            raise InputError("x", f"need at least 5 stations, got {x.size}")
+        if np.any(np.diff(x) <= 0):
+            i = int(np.argmax(np.diff(x) <= 0))
+            raise InputError("x", f"must be strictly increasing (station {i + 1}: {x[i + 1]:g} "
+                                  f"after {x[i]:g})")
+        if not (x[0] < 0.0 < x[-1]):
+            raise InputError("x", f"must span 0 (the mounting point): got [{x[0]:g}, {x[-1]:g}] m")
+        _check_plausible("length", np.array([x[-1] - x[0]]), positive=True,
+                         field_name="x (ski length)")
+        n = x.size
+        vals = {"x": x}
+        for name in PROFILE_FIELDS:
+            v = getattr(self, name)
+            if v is None:
+                if name != "thickness":
+                    raise InputError(name, "is required")
+                vals[name] = None
+                continue
+            arr = _as_profile(name, v, n)
+            _check_plausible(name, arr, positive=name != "camber")
+            vals[name] = arr
+        for name, arr in vals.items():
+            if arr is not None:
+                arr.setflags(write=False)
+            object.__setattr__(self, name, arr)
+
+    # ------------------------------------------------------------------ builders
+    @classmethod
+    def from_mass(cls, *, x, half_width, camber, EI, GJ, mass: float, thickness=None,
+                  name: str = "ski", notes: str = "") -> Ski:
+        """Build a ski from a total mass [kg], spread by :func:`mass_to_line_density`."""
+        try:
+            m = float(mass)
+        except (TypeError, ValueError):
+            raise InputError("mass", f"expected a number in kg, got {mass!r}") from None
+        if not np.isfinite(m) or m <= 0:
+            raise InputError("mass", f"must be a positive finite number of kg, got {m:g}")
+        _check_plausible("mass", np.array([m]), positive=True)
+        xa = _as_profile("x", x, None)
+        w = _as_profile("half_width", half_width, xa.size)
+        d = None if thickness is None else _as_profile("thickness", thickness, xa.size)
+        if np.any(w <= 0) or (d is not None and np.any(d <= 0)):
+            raise InputError("half_width" if np.any(w <= 0) else "thickness", "must be > 0")
+        rho = mass_to_line_density(xa, w, m, d)
+        return cls(x=xa, half_width=w, camber=camber, EI=EI, GJ=GJ, line_density=rho,
+                   thickness=d, name=name, notes=notes)
+
+    @classmethod
+    def from_catalogue(
+        cls,
+        *,
+        length: float = 1.70,
+        tip_width: float = 0.110,
+        waist_width: float = 0.066,
+        tail_width: float = 0.100,
+        sidecut_radius: float = 15.0,
+        camber_height: float = 0.004,
+        tip_rise: float = 0.030,
+        tail_rise: float = 0.012,
+        EI_max: float = 600.0,
+        EI_end_ratio: float = 0.06,
+        EI_plate_half_length: float = 0.20,
+        EI_decay_exponent: float = 1.5,
+        GJ_ratio: float = 1.2,
+        mass: float = 2.5,
+        thickness_max: float = 0.022,
+        thickness_end: float = 0.007,
+        mount_offset: float = 0.0,
+        n_stations: int = 121,
+        name: str = "catalogue ski",
+    ) -> Ski:
+        """Build a ski from the numbers a ski catalogue gives.
+
+        Parameters
+        ----------
+        length : float
+            Projected length l [m].
+        tip_width, waist_width, tail_width : float
+            Full widths S, W, T [m].
+        sidecut_radius : float
+            Sidecut radius R [m] (Eq. 2); with D from Eq. 1 it fixes the contact
+            length ``L = sqrt(8 D R)``, which must fit in ``length``.
+        camber_height : float
+            Height [m] of the camber arch at the waist above the contact points.
+        tip_rise, tail_rise : float
+            Rise [m] of the running surface at the tip and tail ends above the
+            contact points.
+        EI_max : float
+            Maximum flexural stiffness [N m²] (in the binding region).
+        EI_end_ratio : float
+            EI at the ski ends as a fraction of ``EI_max``.
+        EI_plate_half_length : float
+            Half-length [m] of the stiff plateau under the binding plate.
+        EI_decay_exponent : float
+            Shape of the decay from the plateau to the ends: the stiffness falls as
+            ``(1 - s)^p`` with s the normalised distance from the plateau; larger p
+            gives softer ends.
+        GJ_ratio : float
+            GJ / EI (the paper uses 1.2).
+        mass : float
+            Mass [kg] of one ski with plate and binding, spread ∝ ``2 w d``.
+        thickness_max, thickness_end : float
+            Thickness [m] at the binding and at the ends (a linear taper).
+        mount_offset : float
+            Position [m] of the waist relative to the mounting point (positive:
+            waist ahead of the boot centre).
+        n_stations : int
+            Number of stations.
+
+        Notes
+        -----
+        The planform is a circular arc between the waist and each widest point
+        (front and rear arcs of their own radius, so tip and tail widths are
+        honoured); beyond the widest points the width falls along a quarter
+        ellipse to 60 % (tip) and 85 % (tail) of the widest value.  The tail end
+        gets a third and the shovel two thirds of ``length - L``.
+        """
+        S, W, T = float(tip_width), float(waist_width), float(tail_width)
+        if not (W < S and W < T):
+            raise InputError("waist_width", f"must be below tip and tail widths, got W={W}, "
+                                            f"S={S}, T={T} m")
+        D = float(geometry.sidecut_depth(W, S, T))
+        if not np.isfinite(sidecut_radius) or sidecut_radius <= 0:
+            raise InputError("sidecut_radius", f"must be > 0 m, got {sidecut_radius}")
+        L = float(np.sqrt(8.0 * D * sidecut_radius))
+        if not (0.0 < L < length):
+            raise InputError("sidecut_radius", f"implies a contact length {L:.3f} m that does "
+                                               f"not fit the ski length {length} m")
+        ext = length - L
+        x_t_c, x_s_c = mount_offset - L / 2.0, mount_offset + L / 2.0
+        x_tail, x_tip = x_t_c - ext / 3.0, x_s_c + 2.0 * ext / 3.0
+        x = np.linspace(x_tail, x_tip, int(n_stations))
+        # make sure the widest points and 0 are stations
+        x = np.unique(np.concatenate([x, [x_t_c, x_s_c, mount_offset, 0.0]]))
+        u = x - mount_offset
+        w = np.empty_like(x)
+        half = L / 2.0
+        for _side, width, mask in (("front", S, u >= 0), ("rear", T, u < 0)):
+            dw = (width - W) / 2.0
+            rad = (half**2 + dw**2) / (2.0 * dw)
+            uu = np.minimum(np.abs(u[mask]), half)
+            w[mask] = W / 2.0 + rad - np.sqrt(rad**2 - uu**2)
+        tip = u > half
+        s = (u[tip] - half) / (x_tip - x_s_c)
+        w[tip] = S / 2.0 * (1.0 - 0.4 * (1.0 - np.sqrt(np.clip(1.0 - s**2, 0, 1))))
+        tail = u < -half
+        s = (-half - u[tail]) / (x_t_c - x_tail)
+        w[tail] = T / 2.0 * (1.0 - 0.15 * (1.0 - np.sqrt(np.clip(1.0 - s**2, 0, 1))))
+        c = camber_height * np.clip(1.0 - (u / half) ** 2, 0.0, None)
+        c[tip] = tip_rise * ((u[tip] - half) / (x_tip - x_s_c)) ** 2
+        c[tail] = tail_rise * ((-half - u[tail]) / (x_t_c - x_tail)) ** 2
+        dist = np.abs(x)
+        reach = np.where(x >= 0, x_tip, -x_tail) - EI_plate_half_length
+        sn = np.clip((dist - EI_plate_half_length) / reach, 0.0, 1.0)
+        shape = (1.0 - sn) ** EI_decay_exponent
+        EI = EI_max * (EI_end_ratio + (1.0 - EI_end_ratio) * shape)
+        d_reach = np.where(x >= 0, x_tip, -x_tail)
+        d = thickness_max - (thickness_max - thickness_end) * dist / d_reach
+        return cls.from_mass(x=x, half_width=w, camber=c, EI=EI, GJ=GJ_ratio * EI, mass=mass,
+                             thickness=d, name=name)
+
+    def replace(self, **changes) -> Ski:
+        """A copy with some fields changed (validated again)."""
+        return dataclasses.replace(self, **changes)
+
+    # ---------------------------------------------------------- interpolation
+    def interp(self, name: str, x) -> np.ndarray:
+        """Profile ``name`` linearly interpolated at ``x`` [m]."""
+        return np.interp(x, self.x, getattr(self, name))
+
+    # ------------------------------------------------------- derived geometry
+    @property
+    def x_tail(self) -> float:
+        """Tail end [m]."""
+        return float(self.x[0])
+
+    @property
+    def x_tip(self) -> float:
+        """Shovel tip end [m]."""
+        return float(self.x[-1])
+
+    @property
+    def length(self) -> float:
+        """Projected length l [m]."""
+        return self.x_tip - self.x_tail
+
+    @functools.cached_property
+    def _i_waist(self) -> int:
+        # narrowest station between the widest points of the tail and shovel halves
+        w = self.half_width
+        i_mid = int(np.argmin(np.abs(self.x)))
+        i_s = i_mid + (w.size - i_mid - 1) - int(np.argmax(w[i_mid:][::-1]))
+        i_t = int(np.argmax(w[: i_mid + 1]))
+        return i_t + int(np.argmin(w[i_t : i_s + 1]))
+
+    @functools.cached_property
+    def x_waist(self) -> float:
+        """Position of the waist (narrowest point between shovel and tail) [m]."""
+        return float(self.x[self._i_waist])
+
+    @functools.cached_property
+    def x_shovel_contact(self) -> float:
+        """Position of the widest point of the shovel [m]."""
+        iw = self._i_waist
+        front = self.half_width[iw:]
+        return float(self.x[iw + front.size - 1 - int(np.argmax(front[::-1]))])
+
+    @functools.cached_property
+    def x_tail_contact(self) -> float:
+        """Position of the widest point of the tail [m]."""
+        iw = self._i_waist
+        return float(self.x[int(np.argmax(self.half_width[: iw + 1]))])
+
+    @functools.cached_property
+    def waist_width(self) -> float:
+        """W [m], full width at the waist."""
+        return 2.0 * float(self.half_width[self._i_waist])
+
+    @functools.cached_property
+    def shovel_width(self) -> float:
+        """S [m], full width at the shovel."""
+        return 2.0 * float(self.interp("half_width", self.x_shovel_contact))
+
+    @functools.cached_property
+    def tail_width(self) -> float:
+        """T [m], full width at the tail."""
+        return 2.0 * float(self.interp("half_width", self.x_tail_contact))
+
+    @functools.cached_property
+    def contact_length(self) -> float:
+        """L [m], distance between the widest points at shovel and tail."""
+        return self.x_shovel_contact - self.x_tail_contact
+
+    @functools.cached_property
+    def side_cut(self) -> float:
+        """D [m], Eq. 1."""
+        return float(geometry.sidecut_depth(self.waist_width, self.shovel_width, self.tail_width))
+
+    @functools.cached_property
+    def sidecut_radius(self) -> float:
+        """R [m], Eq. 2 (``L²/8D``); ``inf`` for a ski without side cut."""
+        if self.side_cut <= 0:
+            return float("inf")
+        return float(geometry.sidecut_radius(self.contact_length, self.side_cut))
+
+    @functools.cached_property
+    def sidecut_radius_exact(self) -> float:
+        """R [m] of the exact three-point circle, ``(L²/4 + D²)/(2D)``."""
+        if self.side_cut <= 0:
+            return float("inf")
+        return float(geometry.sidecut_radius_exact(self.contact_length, self.side_cut))
+
+    @functools.cached_property
+    def running_surface_area(self) -> float:
+        """A = ∫ 2 w dx [m²]."""
+        return float(np.trapezoid(2.0 * self.half_width, self.x))
+
+    @functools.cached_property
+    def mass(self) -> float:
+        """Total mass ∫ ρ dx [kg]."""
+        return float(np.trapezoid(self.line_density, self.x))
+
+    @functools.cached_property
+    def mean_EI(self) -> float:
+        """Length-averaged EI [N m²]."""
+        return float(np.trapezoid(self.EI, self.x) / self.length)
+
+    def summary(self) -> dict[str, float]:
+        """Catalogue-style properties (SI units)."""
+        return {
+            "length_m": self.length,
+            "contact_length_m": self.contact_length,
+            "shovel_width_m": self.shovel_width,
+            "waist_width_m": self.waist_width,
+            "tail_width_m": self.tail_width,
+            "side_cut_m": self.side_cut,
+            "sidecut_radius_m": self.sidecut_radius,
+            "sidecut_radius_exact_m": self.sidecut_radius_exact,
+            "running_surface_area_m2": self.running_surface_area,
+            "mass_kg": self.mass,
+            "EI_max_Nm2": float(self.EI.max()),
+            "EI_mean_Nm2": self.mean_EI,
+        }
+
+    # ------------------------------------------------------------------ files
+    def to_toml(self, path) -> Path:
+        """Write the ski as TOML in the format read by :func:`load_ski`."""
+        path = Path(path)
+        lines = [f"name = {_toml_str(self.name)}"]
+        if self.notes:
+            lines.append(f"notes = {_toml_str(self.notes)}")
+        lines.append("")
+        lines.append("[stations]")
+        for name in ("x",) + PROFILE_FIELDS:
+            arr = getattr(self, name)
+            if arr is None:
+                continue
+            lines.append(f"{name} = [" + ", ".join(repr(float(v)) for v in arr) + "]")
+        path.write_text("\n".join(lines) + "\n", encoding="utf-8")
+        return path
+
+
+def _toml_str(s: str) -> str:
+    return '"' + s.replace("\\", "\\\\").replace('"', '\\"').replace("\n", "\\n") + '"'
+
+
+def _read_csv_stations(path: Path) -> dict[str, list[float]]:
+    if not path.is_file():
+        raise InputError("stations", f"CSV file not found: {path}")
+    with path.open(newline="", encoding="utf-8") as fh:
+        reader = csv.DictReader(fh)
+        if reader.fieldnames is None:
+            raise InputError("stations", f"CSV file {path} is empty")
+        cols: dict[str, list[float]] = {name.strip(): [] for name in reader.fieldnames}
+        for lineno, row in enumerate(reader, start=2):
+            for key, val in row.items():
+                if key is None:
+                    raise InputError("stations", f"{path}:{lineno}: more values than header names")
+                try:
+                    cols[key.strip()].append(float(val))
+                except (TypeError, ValueError):
+                    raise InputError(key.strip(), f"{path}:{lineno}: not a number: {val!r}") from None
+    return cols
+
+
+def load_ski(path) -> Ski:
+    """Read a ski from a TOML file (see the README for the format).
+
+    ``[stations]`` holds the arrays; alternatively ``stations = "file.csv"`` names
+    a CSV file (relative to the TOML file) whose header uses the same names.  A
+    top-level ``mass = <kg>`` may replace ``line_density``; the mass is then
+    spread in proportion to ``2 w d`` (uniformly when there is no thickness).
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise InputError("ski", f"file not found: {path}")
+    try:
+        doc = tomllib.loads(path.read_text(encoding="utf-8"))
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
+        raise InputError("ski", f"{path} is not valid TOML: {exc}") from None
+    st = doc.get("stations")
+    if isinstance(st, str):
+        st = _read_csv_stations(path.parent / st)
+    if not isinstance(st, dict):
+        raise InputError("stations", "missing: give a [stations] table or a CSV file name")
+    unknown = set(st) - set(("x",) + PROFILE_FIELDS)
+    if unknown:
+        raise InputError("stations", f"unknown column(s) {sorted(unknown)}; expected "
+                                     f"{', '.join(('x',) + PROFILE_FIELDS)}")
+    for name in _REQUIRED:
+        if name not in st:
+            raise InputError(name, "is required in [stations]")
+    name = str(doc.get("name", path.stem))
+    notes = str(doc.get("notes", ""))
+    kw = {k: st[k] for k in ("x", "half_width", "camber", "EI", "GJ")}
+    if "line_density" in st:
+        if "mass" in doc:
+            raise InputError("mass", "give either mass or stations.line_density, not both")
+        return Ski(**kw, line_density=st["line_density"], thickness=st.get("thickness"),
+                   name=name, notes=notes)
+    if "mass" not in doc:
+        raise InputError("line_density", "is required in [stations] (or give a top-level mass)")
+    return Ski.from_mass(**kw, mass=doc["mass"], thickness=st.get("thickness"), name=name,
+                         notes=notes)
