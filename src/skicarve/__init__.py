@@ -7,12 +7,14 @@ An implementation of P. Kaps, M. Mössner, W. Nachbauer and R. Stenberg,
 
 import logging
 
+from . import dynamics
 from ._errors import InputError, NoCarvedTurnError
 from .builtin import BUILTIN_SKIS, builtin_ski
 from .constants import DEFAULT_SNOW_STIFFNESS, GRAVITY
 from .equilibrium import Equilibrium, equilibrium
 from .ski import Ski, load_ski
 from .snow import LinearSnow, SnowLaw
+from .turn import Turn, TurnSweep, carved_turn, schuss, turn_sweep
 
 __version__ = "0.1.0"
 
@@ -27,6 +29,12 @@ __all__ = [
     "LinearSnow",
     "NoCarvedTurnError",
     "Ski",
+    "Turn",
+    "TurnSweep",
+    "carved_turn",
+    "dynamics",
+    "schuss",
+    "turn_sweep",
     "SnowLaw",
     "builtin_ski",
     "equilibrium",

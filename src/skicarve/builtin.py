@@ -1,5 +1,7 @@
 """Built-in skis.
 
+* ``"A"``, ``"B"``: reconstructions of the paper's skis; every choice and its reason
+  is in :mod:`skicarve.paper_skis`.
 * ``"example"``: a documented parametric 2001-style carving ski built with
   :meth:`Ski.from_catalogue` defaults (170 cm, 110/66/100 mm, R ≈ 15 m).
 """
@@ -14,6 +16,8 @@ from .ski import Ski, load_ski
 
 #: Names accepted by :func:`builtin_ski`, with a one-line description.
 BUILTIN_SKIS = {
+    "A": "the paper's ski A, reconstructed (R = 15.8 m, EI max 763 / mean 246 N m²)",
+    "B": "the paper's ski B, reconstructed (R = 20.9 m, EI max 631 / mean 235 N m²)",
     "example": "parametric 170 cm carving ski, 110/66/100 mm, R ≈ 15 m (Ski.from_catalogue defaults)",
 }
 
@@ -29,5 +33,9 @@ def builtin_ski(name: str = "example") -> Ski:
                                 f"{', '.join(BUILTIN_SKIS)} or a path to a .toml file")
     if key == "example":
         return Ski.from_catalogue(name="example")
+    if key in ("A", "B"):
+        from .paper_skis import catalogue_parameters
+
+        return Ski.from_catalogue(**catalogue_parameters(key))
     with resources.as_file(resources.files("skicarve") / "data" / _FILES[key]) as p:
         return load_ski(p)

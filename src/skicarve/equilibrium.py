@@ -415,7 +415,7 @@ def equilibrium(
     ----------
     ski : Ski
     snow : SnowLaw, optional
-        Default ``LinearSnow()`` (k = 1e7 N/m³).
+        Default ``LinearSnow()`` (k = 1.2e7 N/m³).
     Fz : float
         Normal force [N] of the skier, 0 to 1e5.
     My : float

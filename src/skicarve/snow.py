@@ -103,7 +103,8 @@ class LinearSnow(SnowLaw):
     Parameters
     ----------
     k : float
-        Snow stiffness [N/m³], within 1e5 to 1e10.
+        Snow stiffness [N/m³], within 1e5 to 1e10. Default 1.2e7, the value
+        calibrated for the paper study ("rather soft snow").
     yield_pressure : float, optional
         Yield (shear) pressure p_y [Pa] for the carve-or-skid check; the law itself
         stays linear.

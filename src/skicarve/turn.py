@@ -1,0 +1,379 @@
+"""The equilibrium carved turn (MODEL.md §5; Section 2 of [1]_).
+
+For a skier of mass m at speed v on a slope α at traverse angle β, find the
+radius r such that the ski, loaded with ``Fz = T(r)`` and edged to
+``φ = atan(L(r)/N) + angulation``, carves exactly r:
+``r_model(r) − r = 0``.  This is solved as a scalar root problem by a
+safeguarded secant method with bracketing, each equilibrium warm-started from
+the previous one.  The paper's plain fixed-point iteration is available for
+comparison (``method="fixed-point"``).
+
+References
+----------
+.. [1] P. Kaps, M. Mössner, W. Nachbauer, R. Stenberg, "Pressure distribution
+   under a ski during carved turns", Science and Skiing II, 2001.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from . import dynamics, geometry
+from ._errors import InputError, NoCarvedTurnError, check_finite_range
+from .equilibrium import Equilibrium, equilibrium
+from .ski import Ski
+from .snow import LinearSnow, SnowLaw
+
+logger = logging.getLogger(__name__)
+
+#: Largest edging angle [deg] the turn search will try (the solver is robust to 89°,
+#: the physics of a ski on its side is not).
+MAX_EDGING_DEG = 85.0
+
+
+@dataclass(eq=False)
+class Turn:
+    """An equilibrium carved turn. SI units; angles in degrees where named ``_deg``.
+
+    Attributes
+    ----------
+    radius : float or None
+        Model turn radius r [m] (None in schuss).
+    r_seq : float or None
+        Radius from the skiing equation, Eq. 12 [m].
+    r_hard, r_soft : float or None
+        Howe's radii, Eq. 3 and 4, at the turn's edging angle [m].
+    normal_force, lateral_force, total_force : float
+        N, L, T [N] (Eq. 10, 13).
+    edging_angle_deg : float
+        φ [deg] (Eq. 11 plus angulation).
+    edging_moment : float
+        Mx [N m] that edges the ski to φ at the binding.
+    iterations : int
+        Outer iterations (equilibrium solves).
+    converged : bool
+    message : str
+    equilibrium : Equilibrium
+        The final ski equilibrium, with all its fields and arrays.
+    """
+
+    radius: float | None
+    r_seq: float | None
+    r_hard: float | None
+    r_soft: float | None
+    normal_force: float
+    lateral_force: float
+    total_force: float
+    edging_angle_deg: float
+    edging_moment: float
+    iterations: int
+    converged: bool
+    message: str
+    equilibrium: Equilibrium = field(repr=False)
+    mass: float = 0.0
+    speed: float = 0.0
+    slope_deg: float = 0.0
+    traverse_deg: float | None = None
+    angulation_deg: float = 0.0
+    history: list = field(default_factory=list, repr=False)
+
+    @property
+    def contact_ratio(self) -> float:
+        return self.equilibrium.contact_ratio
+
+    @property
+    def max_pressure(self) -> float:
+        return self.equilibrium.max_pressure
+
+    def summary(self) -> dict:
+        """Scalars with units in the keys (the CLI's JSON)."""
+        return {
+            "converged": bool(self.converged),
+            "iterations": int(self.iterations),
+            "normal_force_N": self.normal_force,
+            "lateral_force_N": self.lateral_force,
+            "total_force_N": self.total_force,
+            "edging_moment_Nm": self.edging_moment,
+            "edging_angle_deg": self.edging_angle_deg,
+            "turn_radius_m": self.radius,
+            "r_seq_m": self.r_seq,
+            "r_hard_m": self.r_hard,
+            "r_soft_m": self.r_soft,
+            "contact_ratio": self.contact_ratio,
+            "max_pressure_kPa": self.max_pressure / 1e3,
+        }
+
+
+def _validate(ski, snow, mass, speed, slope_deg, traverse_deg, angulation_deg):
+    if not isinstance(ski, Ski):
+        raise InputError("ski", f"expected a skicarve.Ski, got {type(ski).__name__}")
+    if not isinstance(snow, SnowLaw):
+        raise InputError("snow", f"expected a snow law, got {type(snow).__name__}")
+    mass = check_finite_range("mass", mass, 0.0, 300.0, "kg", lo_open=True)
+    speed = check_finite_range("speed", speed, 0.0, 60.0, "m/s", lo_open=True)
+    slope_deg = check_finite_range("slope_deg", slope_deg, 0.0, 60.0, "deg")
+    if traverse_deg is not None:
+        traverse_deg = check_finite_range("traverse_deg", traverse_deg, 0.0, 180.0, "deg")
+    angulation_deg = check_finite_range("angulation_deg", angulation_deg, 0.0, 60.0, "deg")
+    return mass, speed, slope_deg, traverse_deg, angulation_deg
+
+
+class _TurnModel:
+    """r ↦ loads ↦ equilibrium ↦ r_model, with warm starts."""
+
+    def __init__(self, ski, snow, mass, speed, alpha, beta, ang, eq_kw, warm):
+        self.ski, self.snow = ski, snow
+        self.mass, self.speed, self.alpha, self.beta, self.ang = mass, speed, alpha, beta, ang
+        self.N = float(dynamics.normal_force(mass, alpha))
+        self.eq_kw = eq_kw
+        self.last: Equilibrium | None = warm
+        self.calls = 0
+        self.history: list[tuple[float, float | None]] = []
+
+    def loads(self, r):
+        L = float(dynamics.lateral_force(self.mass, self.speed, r, self.alpha, self.beta))
+        T = float(dynamics.total_force(self.N, L))
+        phi = float(dynamics.edging_angle(self.N, L)) + self.ang
+        return L, T, phi
+
+    def r_min(self):
+        """Radius at which φ reaches MAX_EDGING_DEG."""
+        t = math.tan(math.radians(MAX_EDGING_DEG) - self.ang)
+        denom = self.N * t + self.mass * 9.81 * math.sin(self.alpha) * math.cos(self.beta)
+        return self.mass * self.speed**2 / denom
+
+    def __call__(self, r) -> tuple[float | None, Equilibrium]:
+        L, T, phi = self.loads(r)
+        eq = equilibrium(self.ski, self.snow, Fz=T, edging_angle_deg=math.degrees(phi),
+                         warm_start=self.last, **self.eq_kw)
+        self.calls += 1
+        if eq.converged:
+            self.last = eq
+        rm = eq.turn_radius if eq.converged else None
+        self.history.append((r, rm))
+        return rm, eq
+
+
+def _secant_root(model: _TurnModel, r0: float, rtol: float, max_iter: int):
+    """Safeguarded secant/bisection for g(r) = r_model(r) − r on (r_min, r0]."""
+    r_lo = model.r_min()
+    rm, eq = model(r0)
+    if rm is None:
+        return None, eq, f"equilibrium failed at the start radius: {eq.message}"
+    g0 = rm - r0
+    if abs(g0) <= rtol * r0:
+        return r0, eq, "converged"
+    # bracket [a, b] with g(a) > 0 > g(b) once known
+    a = b = None
+    if g0 < 0:
+        b, _gb = r0, g0
+    else:
+        a, _ga = r0, g0
+    x_prev, g_prev = r0, g0
+    x = max(rm, 0.5 * (r_lo + r0)) if g0 < 0 else rm  # first step: a fixed-point step
+    last_eq = eq
+    for _ in range(max_iter):
+        rm, eq = model(x)
+        if rm is None:
+            # failed equilibrium (too much edging): treat as lying below the root
+            if b is None or x < b:
+                pass
+            x = 0.5 * (x + (b if b is not None else x_prev))
+            continue
+        last_eq = eq
+        g = rm - x
+        if abs(g) <= rtol * x:
+            return x, eq, "converged"
+        if g > 0:
+            a, _ga = x, g
+        else:
+            b, _gb = x, g
+        # secant step
+        x_new = x - g * (x - x_prev) / (g - g_prev) if g != g_prev else 0.5 * x
+        x_prev, g_prev = x, g
+        if a is not None and b is not None:
+            lo, hi = min(a, b), max(a, b)
+            if not (lo < x_new < hi):
+                x_new = 0.5 * (a + b)  # bisection safeguard (Illinois would also do)
+        elif a is None:  # only g < 0 seen: root lies at smaller r
+            x_new = min(x_new, x) if np.isfinite(x_new) else 0.7 * x
+            if x_new <= r_lo:
+                x_new = 0.5 * (x + r_lo)
+                if x - r_lo < 1e-6 * x:
+                    return None, last_eq, ("no equilibrium turn: even at the largest edging angle "
+                                           f"({MAX_EDGING_DEG:g}°) the ski carves wider than the "
+                                           "radius the speed requires")
+        else:  # only g > 0 seen: root at larger r
+            x_new = max(x_new, x) if np.isfinite(x_new) else 1.3 * x
+        x = x_new
+    return None, last_eq, f"no convergence of the turn radius in {max_iter} iterations"
+
+
+def _fixed_point(model: _TurnModel, r0: float, rtol: float, max_iter: int):
+    r = r0
+    eq = None
+    for _ in range(max_iter):
+        rm, eq = model(r)
+        if rm is None:
+            return None, eq, f"equilibrium failed: {eq.message}"
+        if abs(rm - r) <= rtol * r:
+            return rm, eq, "converged"
+        r = rm
+    return None, eq, f"fixed point did not converge in {max_iter} iterations"
+
+
+def carved_turn(ski: Ski, snow: SnowLaw | None = None, *, mass: float, speed: float,
+                slope_deg: float, traverse_deg: float, angulation_deg: float = 0.0,
+                method: str = "secant", rtol: float = 1e-6, max_iter: int = 40,
+                warm_start: Equilibrium | None = None, n_elements: int = 200) -> Turn:
+    """The equilibrium carved turn of MODEL.md §5.
+
+    Parameters
+    ----------
+    ski : Ski
+    snow : SnowLaw, optional
+        Default ``LinearSnow()``.
+    mass : float
+        Skier mass [kg].
+    speed : float
+        Speed v [m/s].
+    slope_deg : float
+        Slope inclination α [deg].
+    traverse_deg : float
+        Traverse angle β [deg]: 0 traverse, 90 fall line, > 90 end of the turn.
+    angulation_deg : float
+        Extra edging beyond atan(L/N) [deg], ≥ 0 (the paper assumes negative
+        angulation impossible).
+    method : {"secant", "fixed-point"}
+        Safeguarded secant with bracketing (default), or the paper's plain
+        fixed-point iteration r ← r_model(r).
+    rtol : float
+        Relative tolerance on r_model(r) − r.
+    warm_start : Equilibrium, optional
+        Start the first equilibrium from this one.
+
+    Returns
+    -------
+    Turn
+        ``converged=False`` with a message if the iteration failed.
+
+    Raises
+    ------
+    InputError
+        Bad input.
+    NoCarvedTurnError
+        No carved turn exists (skiing equation has no root, negative lateral
+        force, or no equilibrium up to the largest edging angle).
+    """
+    if snow is None:
+        snow = LinearSnow()
+    mass, speed, slope_deg, traverse_deg, angulation_deg = _validate(
+        ski, snow, mass, speed, slope_deg, traverse_deg, angulation_deg)
+    if traverse_deg is None:
+        raise InputError("traverse_deg", "is required (use schuss() for a straight run)")
+    if method not in ("secant", "fixed-point"):
+        raise InputError("method", f"expected 'secant' or 'fixed-point', got {method!r}")
+    alpha, beta, ang = map(math.radians, (slope_deg, traverse_deg, angulation_deg))
+    R = ski.sidecut_radius
+    r_seq = dynamics.skiing_equation_radius(R, speed, alpha, beta)
+    model = _TurnModel(ski, snow, mass, speed, alpha, beta, ang, {"n_elements": n_elements},
+                       warm_start)
+    L0, _, phi0 = model.loads(r_seq)
+    if math.degrees(phi0) > MAX_EDGING_DEG:
+        raise NoCarvedTurnError(f"the edging angle would be {math.degrees(phi0):.1f}°",
+                                speed_limit=float(dynamics.carving_speed_limit(R, alpha, beta)))
+    solver = _secant_root if method == "secant" else _fixed_point
+    r, eq, msg = solver(model, r_seq, rtol, max_iter)
+    if r is None and msg.startswith("no equilibrium turn"):
+        raise NoCarvedTurnError(msg)
+    converged = r is not None and eq.converged
+    r_final = r if r is not None else (eq.turn_radius if eq.converged else None)
+    L, T, phi = model.loads(r_final if r_final else r_seq)
+    r_hard = float(geometry.howe_radius_hard(R, phi))
+    r_soft = float(geometry.howe_radius_soft(R, phi, eq.edge_penetration, ski.side_cut))
+    if not converged:
+        logger.warning("carved turn did not converge: %s", msg)
+    return Turn(radius=r_final, r_seq=r_seq, r_hard=r_hard, r_soft=r_soft, normal_force=model.N,
+                lateral_force=L, total_force=T, edging_angle_deg=math.degrees(phi),
+                edging_moment=eq.Mx, iterations=model.calls, converged=converged, message=msg,
+                equilibrium=eq, mass=mass, speed=speed, slope_deg=slope_deg,
+                traverse_deg=traverse_deg, angulation_deg=angulation_deg,
+                history=list(model.history))
+
+
+def schuss(ski: Ski, snow: SnowLaw | None = None, mass: float = 80.0, slope_deg: float = 20.0,
+           *, n_elements: int = 200) -> Turn:
+    """A straight run down the fall line: Fz = N = m g cos α, no edging."""
+    if snow is None:
+        snow = LinearSnow()
+    mass, _, slope_deg, _, _ = _validate(ski, snow, mass, 1.0, slope_deg, None, 0.0)
+    N = float(dynamics.normal_force(mass, math.radians(slope_deg)))
+    eq = equilibrium(ski, snow, Fz=N, edging_angle_deg=0.0, n_elements=n_elements)
+    return Turn(radius=None, r_seq=None, r_hard=None, r_soft=None, normal_force=N,
+                lateral_force=0.0, total_force=N, edging_angle_deg=0.0, edging_moment=eq.Mx,
+                iterations=1, converged=eq.converged, message=eq.message, equilibrium=eq,
+                mass=mass, speed=0.0, slope_deg=slope_deg, traverse_deg=None)
+
+
+@dataclass(eq=False)
+class TurnSweep:
+    """A turn along its arc: one :class:`Turn` per traverse angle, until carving stops.
+
+    Arrays have one entry per angle that was solved; ``stopped_at`` is the first
+    traverse angle [deg] at which no carved turn existed (None if all did).
+    """
+
+    traverse_deg: np.ndarray
+    turns: list
+    stopped_at: float | None
+    stop_reason: str
+
+    def column(self, name: str) -> np.ndarray:
+        return np.array([getattr(t, name) if getattr(t, name) is not None else np.nan
+                         for t in self.turns], float)
+
+    def rows(self) -> list[dict]:
+        return [{"traverse_deg": b, **t.summary()} for b, t in zip(self.traverse_deg, self.turns,
+                                                                      strict=True)]
+
+
+def turn_sweep(ski: Ski, snow: SnowLaw | None = None, *, mass: float, speed: float,
+               slope_deg: float, traverse_deg: Sequence[float], angulation_deg: float = 0.0,
+               n_elements: int = 200, progress: Callable[[int, int], None] | None = None
+               ) -> TurnSweep:
+    """Carved turns across traverse angles, warm-started from angle to angle.
+
+    Angles where no carved turn exists are skipped and the first of them is
+    reported in ``stopped_at``; angles below it, e.g. at the start of a turn where
+    gravity alone turns the skier, do not stop the sweep.
+    """
+    angles = [float(b) for b in traverse_deg]
+    if not angles:
+        raise InputError("traverse_deg", "needs at least one angle")
+    turns, done = [], []
+    warm = None
+    stopped_at, reason = None, ""
+    for i, b in enumerate(angles):
+        try:
+            t = carved_turn(ski, snow, mass=mass, speed=speed, slope_deg=slope_deg,
+                            traverse_deg=b, angulation_deg=angulation_deg, warm_start=warm,
+                            n_elements=n_elements)
+        except NoCarvedTurnError as exc:
+            if turns:  # carving became impossible along the arc
+                stopped_at, reason = b, str(exc)
+                break
+            if stopped_at is None:
+                reason = f"no carved turn before {b:g}°: {exc}"
+            continue
+        turns.append(t)
+        done.append(b)
+        if t.converged:
+            warm = t.equilibrium
+        if progress:
+            progress(i + 1, len(angles))
+    return TurnSweep(np.array(done), turns, stopped_at, reason)
