@@ -235,7 +235,6 @@ class Discretisation:
         xi_half = np.concatenate([0.5 * (xi_g[0] / (x[1] - x[0])), 0.5 + 0.5 * (xi_g[1] / (x[2] - x[1]))])
         self._Ng = [hermite_basis(xi_half[None, :], le[:, None])[d] for d in (0, 1)]
         self._Nmid = [hermite_basis(np.full(le.shape, 0.5), le)[d] for d in (0, 1)]
-        self._Nnode = hermite_basis(np.array([0.0]), np.array([1.0]))
         self.area = float(np.sum(self.post.wg * 2.0 * ski.interp("half_width", self.post.xg)))
         self.sec_x = {k: ski.interp(k, x) for k in ("half_width", "camber", "line_density")}
         self.sec_g = {k: ski.interp(k, self.post.xg) for k in ("half_width", "camber",

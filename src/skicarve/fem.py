@@ -237,7 +237,6 @@ class BeamSections:
         # w_g N_a N_b, flattened over (a, b): [e, g, 16]
         c["NNw"] = (wg[:, :, None, None] * m.N[:, :, :, None] * m.N[:, :, None, :]).reshape(
             ne, ng, 16)
-        c["NwT"] = np.ascontiguousarray(np.swapaxes(m.N, 1, 2) * wg[:, None, :])  # [e, a, g]
         # -∫ s u on the φ dofs: the derivative of R with respect to Mx
         bv = -np.einsum("eg,ega->ea", wg * self.force_shape, m.N)
         be = np.stack([np.zeros_like(bv), bv], axis=1)

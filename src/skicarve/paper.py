@@ -245,34 +245,35 @@ def figures(study: StudyResult) -> dict[str, object]:
                 a.text(e.x[0], off + 0.06, f"{lab(c)}: {100 * t.contact_ratio:.0f} %", fontsize=7)
             a.set(title=f"ski {k}, {v:g} m/s", xlabel="x [m]", yticks=[])
     figs["fig08_contact"] = fig
-    # Fig 9: projection of the loaded edge on the snow
-    fig, ax = _fig_grid(plt, study, len(SPEEDS), "Fig. 9: loaded edge projected onto the snow surface")
-    for i, v in enumerate(SPEEDS):
-        for j, k in enumerate(keys):
-            a = ax[i, j]
-            for c, t in cases(k, v):
-                e = t.equilibrium
-                Y = (e.edge_Y - np.interp(0.0, e.x, e.edge_Y)) * 1e3
-                a.plot(e.x, Y, color=colors[c], lw=0.8)
-                a.plot(e.x, np.where(e.edge_contact, Y, np.nan), color=colors[c], lw=2.5,
-                       label=lab(c) + (f", r = {t.radius:.1f} m" if t.radius else ""))
-            a.set(title=f"ski {k}, {v:g} m/s", xlabel="x [m]", ylabel="Y − Y(0) [mm]")
-            a.legend(fontsize=7)
-    figs["fig09_edge_projection"] = fig
-    # Fig 10: edge penetration
-    fig, ax = _fig_grid(plt, study, len(SPEEDS), "Fig. 10: penetration of the loaded edge (thick: contact)")
-    for i, v in enumerate(SPEEDS):
-        for j, k in enumerate(keys):
-            a = ax[i, j]
-            for c, t in cases(k, v):
-                e = t.equilibrium
-                pen = e.edge_penetration_x * 1e3
-                a.plot(e.x, pen, color=colors[c], lw=0.8)
-                a.plot(e.x, np.where(e.edge_contact, pen, np.nan), color=colors[c], lw=2.5, label=lab(c))
-            a.axhline(0, color="0.6", lw=0.5)
-            a.set(title=f"ski {k}, {v:g} m/s", xlabel="x [m]", ylabel="edge penetration [mm]")
-            a.legend(fontsize=7)
-    figs["fig10_edge_penetration"] = fig
+    def edge_figure(title, ylabel, value, label, thick_in_contact=True, zero_line=False):
+        """One panel per speed and ski: an edge quantity along x for every case, drawn
+        thick where the loaded edge touches the snow."""
+        fig, ax = _fig_grid(plt, study, len(SPEEDS), title)
+        for i, v in enumerate(SPEEDS):
+            for j, k in enumerate(keys):
+                a = ax[i, j]
+                for c, t in cases(k, v):
+                    e = t.equilibrium
+                    y = value(e)
+                    if thick_in_contact:
+                        a.plot(e.x, y, color=colors[c], lw=0.8)
+                        a.plot(e.x, np.where(e.edge_contact, y, np.nan), color=colors[c], lw=2.5,
+                               label=label(c, t))
+                    else:
+                        a.plot(e.x, y, color=colors[c], label=label(c, t))
+                if zero_line:
+                    a.axhline(0, color="0.6", lw=0.5)
+                a.set(title=f"ski {k}, {v:g} m/s", xlabel="x [m]", ylabel=ylabel)
+                a.legend(fontsize=7)
+        return fig
+
+    figs["fig09_edge_projection"] = edge_figure(
+        "Fig. 9: loaded edge projected onto the snow surface", "Y − Y(0) [mm]",
+        lambda e: (e.edge_Y - np.interp(0.0, e.x, e.edge_Y)) * 1e3,
+        lambda c, t: lab(c) + (f", r = {t.radius:.1f} m" if t.radius else ""))
+    figs["fig10_edge_penetration"] = edge_figure(
+        "Fig. 10: penetration of the loaded edge (thick: contact)", "edge penetration [mm]",
+        lambda e: e.edge_penetration_x * 1e3, lambda c, t: lab(c), zero_line=True)
     # Fig 11: pressure contours in schuss
     pmax_all = max(t.max_pressure for t in [*study.schuss.values(), *study.turns.values()]) / 1e3
     fig, ax = _fig_grid(plt, study, 1, "Fig. 11: pressure in schuss (contours in kPa)", h=3.2)
@@ -310,17 +311,9 @@ def figures(study: StudyResult) -> dict[str, object]:
                 a.set_xlabel("x [m]")
     fig.colorbar(cf, ax=ax, label="p [kPa]")
     figs["fig12_pressure_turns"] = fig
-    # Fig 13: edge pressure
-    fig, ax = _fig_grid(plt, study, len(SPEEDS), "Fig. 13: pressure along the loaded edge")
-    for i, v in enumerate(SPEEDS):
-        for j, k in enumerate(keys):
-            a = ax[i, j]
-            for c, t in cases(k, v):
-                e = t.equilibrium
-                a.plot(e.x, e.edge_pressure / 1e3, color=colors[c], label=lab(c))
-            a.set(title=f"ski {k}, {v:g} m/s", xlabel="x [m]", ylabel="edge pressure [kPa]")
-            a.legend(fontsize=7)
-    figs["fig13_edge_pressure"] = fig
+    figs["fig13_edge_pressure"] = edge_figure(
+        "Fig. 13: pressure along the loaded edge", "edge pressure [kPa]",
+        lambda e: e.edge_pressure / 1e3, lambda c, t: lab(c), thick_in_contact=False)
     return figs
 
 

@@ -65,14 +65,19 @@ CHOICES = {
 MEAN_EI = {"A": 246.0, "B": 235.0}
 
 
-def ei_decay_exponent(name: str) -> float:
-    """Exponent p of the EI decay such that the length-mean EI equals the surviving mean."""
+def ei_decay_exponent(name: str, **overrides) -> float:
+    """Exponent p of the EI decay such that the length-mean EI equals the surviving mean.
+
+    ``overrides`` are other :meth:`Ski.from_catalogue` arguments that replace the
+    choices of :data:`CHOICES` (as in the calibration).
+    """
     from .ski import Ski
 
-    base = {k: v for k, (v, _) in CHOICES[name].items()}
+    kw = {k: v for k, (v, _) in CHOICES[name].items()}
+    kw.update(overrides)
 
     def gap(p):
-        return Ski.from_catalogue(**base, EI_decay_exponent=p).mean_EI - MEAN_EI[name]
+        return Ski.from_catalogue(**kw, EI_decay_exponent=p).mean_EI - MEAN_EI[name]
 
     return float(brentq(gap, 0.05, 20.0, xtol=1e-10))
 
@@ -82,12 +87,7 @@ def catalogue_parameters(name: str, **overrides) -> dict:
     kw = {k: v for k, (v, _) in CHOICES[name].items()}
     kw.update(overrides)
     if "EI_decay_exponent" not in overrides:
-        from .ski import Ski
-
-        def gap(p):
-            return Ski.from_catalogue(**kw, EI_decay_exponent=p).mean_EI - MEAN_EI[name]
-
-        kw["EI_decay_exponent"] = float(brentq(gap, 0.05, 20.0, xtol=1e-10))
+        kw["EI_decay_exponent"] = ei_decay_exponent(name, **overrides)
     kw["name"] = f"ski {name} (reconstruction)"
     return kw
 
