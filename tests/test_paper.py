@@ -32,16 +32,33 @@ def test_outputs_exist_and_figures_are_not_blank(study):
     from matplotlib.image import imread
 
     st, out = study
-    for name in ("tab1_ski_properties", "tab2_turns", "tab3_radii", "tab4_contact", "targets"):
+    for name in ("tab1_ski_properties", "tab2_turns", "tab3_radii", "tab4_contact", "tab5_yield",
+                 "targets"):
         assert (out / f"{name}.csv").stat().st_size > 50
         assert (out / f"{name}.md").read_text().count("|") > 10
     pngs = sorted(out.glob("fig*.png"))
-    assert [p.stem[:5] for p in pngs] == [f"fig{i:02d}" for i in range(6, 14)]
+    assert [p.stem[:5] for p in pngs] == [f"fig{i:02d}" for i in range(6, 15)]
     for p in pngs:
         img = imread(p)
         assert img.shape[0] > 200 and np.std(img[..., :3]) > 0.05
     html = (out / "report.html").read_text()
-    assert html.count("data:image/png;base64") == 8 and "Reconstruction choices" in html
+    assert html.count("data:image/png;base64") == 9 and "Reconstruction choices" in html
+
+
+def test_the_soft_snow_does_not_hold_the_carve(study):
+    """The paper's conclusion: with its 320 kPa against soft snow's 40 kPa, "the ski would
+    not carve purely"; and the yielding law caps and spreads the pressure (Fig. 14)."""
+    st, _ = study
+    assert st.snow.yield_pressure == 40e3
+    for t in st.turns.values():
+        assert t.equilibrium.yield_exceeded and t.verdict().startswith("skids")
+    from skicarve.paper import YIELD_CASE, YIELD_LAW_PRESSURE
+
+    for ski, t in st.yielding.items():
+        assert t is not None and t.converged
+        lin = st.turns[(ski, *YIELD_CASE)].equilibrium
+        assert t.equilibrium.max_pressure <= YIELD_LAW_PRESSURE * (1 + 1e-12) < lin.max_pressure
+        assert t.equilibrium.contact_area > lin.contact_area
 
 
 def test_qualitative_claims(study):

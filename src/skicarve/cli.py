@@ -13,13 +13,15 @@ import math
 import sys
 from pathlib import Path
 
+import numpy as np
+
 from . import __version__
 from ._errors import InputError, NoCarvedTurnError
 from .builtin import BUILTIN_SKIS, builtin_ski
 from .constants import DEFAULT_SNOW_STIFFNESS
 from .equilibrium import equilibrium
 from .ski import Ski, load_ski
-from .snow import LinearSnow
+from .snow import SNOW_PRESETS, SnowLaw, make_snow, snow_preset
 
 EXIT_INPUT, EXIT_NOT_CONVERGED, EXIT_NO_TURN = 2, 3, 4
 
@@ -62,7 +64,8 @@ def _fmt(v, unit="", digits=4):
     return f"{v} {unit}".rstrip()
 
 
-def print_table(rows: list[tuple[str, str]], out=sys.stdout) -> None:
+def print_table(rows: list[tuple[str, str]], out=None) -> None:
+    out = sys.stdout if out is None else out
     width = max(len(r[0]) for r in rows)
     for name, val in rows:
         print(f"  {name:<{width}}  {val}", file=out)
@@ -74,16 +77,58 @@ def _json_value(v):
     return v
 
 
+def add_snow_args(p: argparse.ArgumentParser, *, default_k: str = f"{DEFAULT_SNOW_STIFFNESS:g}") -> None:
+    """--snow PRESET, --k, --yield-pressure, --law."""
+    g = p.add_argument_group("snow")
+    g.add_argument("--snow", default=None, metavar="PRESET",
+                   help=f"named snow with k and yield pressure: {', '.join(SNOW_PRESETS)}")
+    g.add_argument("--k", type=_float("--k"), default=None,
+                   help=f"snow stiffness [N/m³] (default: the preset's, else {default_k})")
+    g.add_argument("--yield-pressure", type=_float("--yield-pressure"), default=None,
+                   metavar="KPA", help="yield pressure of the snow [kPa] (default: the preset's; "
+                                       "none without a preset)")
+    g.add_argument("--law", choices=("linear", "yielding"), default="linear",
+                   help="snow law: linear (with the yield check) or yielding, p = min(k e, p_y) "
+                        "(default linear)")
+
+
+def snow_from_args(args, default_k: float = DEFAULT_SNOW_STIFFNESS) -> SnowLaw:
+    """The snow law named by the --snow/--k/--yield-pressure/--law options."""
+    py = None if args.yield_pressure is None else args.yield_pressure * 1e3
+    if py is not None and py <= 0:
+        raise InputError("--yield-pressure", f"expected (0, 1e6] kPa, got {args.yield_pressure:g}")
+    if args.snow is not None:
+        return snow_preset(args.snow, law=args.law, k=args.k, yield_pressure=py)
+    if args.law == "yielding" and py is None:
+        raise InputError("--yield-pressure", "the yielding law needs --yield-pressure (kPa) or --snow")
+    return make_snow(args.law, k=default_k if args.k is None else args.k, yield_pressure=py)
+
+
+def describe_snow(snow: SnowLaw) -> str:
+    txt = f"k = {snow.k:.3g} N/m³"
+    if snow.yield_pressure is not None:
+        txt += f", p_y = {snow.yield_pressure / 1e3:.0f} kPa"
+    if type(snow).__name__ != "LinearSnow":
+        txt += f" ({type(snow).__name__})"
+    return txt
+
+
+def verdict_rows(res) -> list[tuple[str, str]]:
+    if res.yield_pressure is None:
+        return []
+    return [("verdict", res.verdict())]
+
+
 def cmd_solve(args) -> int:
     ski = resolve_ski(args.ski)
-    snow = LinearSnow(args.k)
+    snow = snow_from_args(args)
     res = equilibrium(ski, snow, Fz=args.Fz, My=args.My, Mx=args.Mx,
                       edging_angle_deg=args.edging_angle if args.Mx is None else None,
                       n_elements=args.n_elements)
     if args.json:
         print(json.dumps({k: _json_value(v) for k, v in res.summary().items()}))
     else:
-        print(f"skicarve solve: {ski.name} on k = {snow.k:.3g} N/m³")
+        print(f"skicarve solve: {ski.name} on {describe_snow(snow)}")
         if not res.converged:
             print_table([("converged", f"NO ({res.message})"),
                          ("Newton iterations", _fmt(res.iterations))])
@@ -103,6 +148,7 @@ def cmd_solve(args) -> int:
             ("deflection h(0)", _fmt(res.deflection_at_binding * 1e3, "mm")),
             ("force residual ∫f", _fmt(res.force_residual, "N", 2)),
             ("torque residual ∫m", _fmt(res.torque_residual, "N m", 2)),
+            *verdict_rows(res),
         ])
     if not res.converged:
         print(f"skicarve: solver did not converge: {res.message}", file=sys.stderr)
@@ -141,7 +187,7 @@ def cmd_turn(args) -> int:
     from .turn import carved_turn, turn_sweep
 
     ski = resolve_ski(args.ski)
-    snow = LinearSnow(args.k)
+    snow = snow_from_args(args)
     angles = parse_angles(args.traverse)
     if len(angles) == 1:
         t = carved_turn(ski, snow, mass=args.mass, speed=args.speed, slope_deg=args.slope,
@@ -150,7 +196,7 @@ def cmd_turn(args) -> int:
             print(json.dumps({k: _json_value(v) for k, v in t.summary().items()}))
         else:
             print(f"skicarve turn: {ski.name}, {args.mass:g} kg at {args.speed:g} m/s, slope "
-                  f"{args.slope:g}°, traverse {angles[0]:g}°, k = {snow.k:.3g} N/m³")
+                  f"{args.slope:g}°, traverse {angles[0]:g}°, {describe_snow(snow)}")
             print_table([
                 ("converged", _fmt(t.converged) + ("" if t.converged else f" ({t.message})")),
                 ("outer iterations", _fmt(t.iterations)),
@@ -164,6 +210,7 @@ def cmd_turn(args) -> int:
                 ("Howe r_hard / r_soft", f"{_fmt(t.r_hard, 'm')} / {_fmt(t.r_soft, 'm')}"),
                 ("contact A_c/A", _fmt(t.contact_ratio * 100, "%", 3)),
                 ("max pressure", _fmt(t.max_pressure / 1e3, "kPa")),
+                *verdict_rows(t.equilibrium),
             ])
         if not t.converged:
             print(f"skicarve: turn did not converge: {t.message}", file=sys.stderr)
@@ -183,12 +230,13 @@ def cmd_turn(args) -> int:
         print(json.dumps({"turns": rows, "stopped_at_deg": sweep.stopped_at,
                           "stop_reason": sweep.stop_reason}))
     else:
+        yc = snow.yield_pressure is not None
         print(f"{'β [deg]':>8} {'r [m]':>8} {'φ [deg]':>8} {'Mx [N m]':>9} {'A_c/A':>7} "
-              f"{'p_max [kPa]':>11} ok")
+              f"{'p_max [kPa]':>11} ok" + ("  verdict" if yc else ""))
         for b, t in zip(sweep.traverse_deg, sweep.turns, strict=True):
             print(f"{b:>8.1f} {_fmt(t.radius, '', 4):>8} {t.edging_angle_deg:>8.1f} "
                   f"{t.edging_moment:>9.1f} {t.contact_ratio:>7.3f} {t.max_pressure / 1e3:>11.0f} "
-                  f"{'yes' if t.converged else 'NO'}")
+                  f"{'yes' if t.converged else 'NO ':<3}" + (f"  {t.verdict()}" if yc else ""))
         if sweep.stop_reason:
             print(f"stopped: {sweep.stop_reason}")
     if not sweep.turns:
@@ -206,8 +254,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     s = sub.add_parser("solve", help="static equilibrium of a loaded ski on snow")
     s.add_argument("ski", metavar="SKI", help=f"ski TOML file or built-in name ({', '.join(BUILTIN_SKIS)})")
-    s.add_argument("--k", type=_float("--k"), default=DEFAULT_SNOW_STIFFNESS,
-                   help="snow stiffness [N/m³] (default %(default)g)")
+    add_snow_args(s)
     s.add_argument("--Fz", type=_float("--Fz"), required=True, help="normal force [N]")
     g = s.add_mutually_exclusive_group()
     g.add_argument("--edging-angle", type=_float("--edging-angle"), default=None,
@@ -225,8 +272,7 @@ def build_parser() -> argparse.ArgumentParser:
     t.add_argument("--slope", type=_float("--slope"), required=True, help="slope [deg]")
     t.add_argument("--traverse", default="90",
                    help="traverse angle [deg], or start:stop:step for a sweep (default 90)")
-    t.add_argument("--k", type=_float("--k"), default=DEFAULT_SNOW_STIFFNESS,
-                   help="snow stiffness [N/m³] (default %(default)g)")
+    add_snow_args(t)
     t.add_argument("--angulation", type=_float("--angulation"), default=0.0,
                    help="angulation [deg], >= 0 (default 0)")
     t.add_argument("--csv", default=None, help="write the sweep table to this CSV file")
@@ -239,16 +285,140 @@ def build_parser() -> argparse.ArgumentParser:
                     help="snow stiffness [N/m³] (default: the calibrated value)")
     pp.add_argument("--ski", action="append", default=None,
                     help="ski to study (repeatable; built-in name or TOML; default A and B)")
+    pp.add_argument("--yield-pressure", type=_float("--yield-pressure"), default=40.0, metavar="KPA",
+                    help="yield pressure for the carve-or-skid check [kPa] (default %(default)g, the "
+                         "paper's soft snow)")
+    pp.add_argument("--no-yield-check", action="store_true", help="skip the yield check and Fig. 14")
     pp.set_defaults(func=cmd_paper)
+
+    lim = sub.add_parser("limit", help="highest carving speed before the snow yields, per traverse angle")
+    lim.add_argument("ski", metavar="SKI", help="ski TOML file or built-in name")
+    lim.add_argument("--mass", type=_float("--mass"), required=True, help="skier mass [kg]")
+    lim.add_argument("--slope", type=_float("--slope"), required=True, help="slope [deg]")
+    lim.add_argument("--traverse", default="0:180:15",
+                     help="traverse angle [deg] or start:stop:step (default %(default)s)")
+    lim.add_argument("--angulation", type=_float("--angulation"), default=0.0, help="angulation [deg]")
+    add_snow_args(lim)
+    lim.add_argument("--csv", default=None, help="write the table to this CSV file")
+    lim.add_argument("--json", action="store_true", help="print JSON")
+    lim.set_defaults(func=cmd_limit)
+
+    dg = sub.add_parser("diagram", help="carving diagram: max pressure over speed and traverse angle")
+    dg.add_argument("ski", metavar="SKI", help="ski TOML file or built-in name")
+    dg.add_argument("--mass", type=_float("--mass"), required=True, help="skier mass [kg]")
+    dg.add_argument("--slope", type=_float("--slope"), required=True, help="slope [deg]")
+    dg.add_argument("--speeds", default=None, metavar="START:STOP:N",
+                    help="N speeds from START to STOP [m/s] (default 40 from 1 m/s to 5%% past the "
+                         "skiing-equation limit)")
+    dg.add_argument("--traverse", default="0:180:5",
+                    help="traverse angles start:stop:step [deg] (default %(default)s)")
+    dg.add_argument("--angulation", type=_float("--angulation"), default=0.0, help="angulation [deg]")
+    add_snow_args(dg)
+    dg.add_argument("--out", default="diagram.png", help="figure file (default %(default)s)")
+    dg.add_argument("--csv", default=None, help="also write the grid as CSV (one row per cell)")
+    dg.add_argument("--quiet", action="store_true", help="no progress bar")
+    dg.set_defaults(func=cmd_diagram)
     return p
+
+
+def parse_speeds(text: str) -> list[float]:
+    """``start:stop:n`` [m/s], n >= 2 points."""
+    parts = text.split(":")
+    try:
+        a, b, n = float(parts[0]), float(parts[1]), int(parts[2])
+        if len(parts) != 3:
+            raise ValueError
+    except (ValueError, IndexError):
+        raise InputError("--speeds", f"expected START:STOP:N in m/s (N an integer), got {text!r}") from None
+    if not (0 < a < b <= 60 and 2 <= n <= 1000):
+        raise InputError("--speeds", f"expected 0 < START < STOP <= 60 m/s and N in [2, 1000], got {text!r}")
+    return [a + (b - a) * i / (n - 1) for i in range(n)]
+
+
+def cmd_limit(args) -> int:
+    from .limits import carving_limit
+
+    ski = resolve_ski(args.ski)
+    snow = snow_from_args(args)
+    angles = parse_angles(args.traverse)
+    if snow.yield_pressure is None:
+        raise InputError("--snow", "the carving limit needs a yield pressure: give --snow PRESET or "
+                                   "--yield-pressure KPA")
+    rows = []
+    for b in angles:
+        lim = carving_limit(ski, snow, args.mass, args.slope, b, angulation_deg=args.angulation)
+        rows.append(lim.summary())
+    if args.csv:
+        import csv
+
+        with open(args.csv, "w", newline="", encoding="utf-8") as fh:
+            wr = csv.DictWriter(fh, fieldnames=list(rows[0]))
+            wr.writeheader()
+            wr.writerows(rows)
+    if args.json:
+        print(json.dumps([{k: _json_value(v) for k, v in r.items()} for r in rows]))
+        return 0
+    print(f"skicarve limit: {ski.name}, {args.mass:g} kg, slope {args.slope:g}°, {describe_snow(snow)}")
+    print(f"{'β [deg]':>8} {'v_limit [m/s]':>13} {'limited by':<21} {'p_max [kPa]':>11} {'r [m]':>7} "
+          f"{'φ [deg]':>7} {'v_seq [m/s]':>11}")
+    for r in rows:
+        print(f"{r['traverse_deg']:>8.1f} {_fmt(r['limit_speed_m_s'], '', 4):>13} {r['limited_by']:<21} "
+              f"{_fmt(r['max_pressure_kPa'], '', 4):>11} {_fmt(r['turn_radius_m'], '', 4):>7} "
+              f"{_fmt(r['edging_angle_deg'], '', 3):>7} {r['skiing_equation_limit_m_s']:>11.3f}")
+    return 0
+
+
+def cmd_diagram(args) -> int:
+    from .limits import carving_diagram, diagram_figure
+
+    ski = resolve_ski(args.ski)
+    snow = snow_from_args(args)
+    speeds = None if args.speeds is None else parse_speeds(args.speeds)
+    angles = parse_angles(args.traverse)
+    out = Path(args.out)
+    if out.suffix.lower() not in (".png", ".pdf", ".svg"):
+        raise InputError("--out", f"expected a .png, .pdf or .svg file, got {args.out!r}")
+    diag = carving_diagram(ski, snow, mass=args.mass, slope_deg=args.slope, speeds=speeds,
+                           traverse_deg=angles, angulation_deg=args.angulation,
+                           progress=None if args.quiet else _progress(True))
+    fig = diagram_figure(diag)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(out, dpi=120)
+    if args.csv:
+        import csv
+
+        with open(args.csv, "w", newline="", encoding="utf-8") as fh:
+            wr = csv.writer(fh)
+            wr.writerow(["traverse_deg", "speed_m_s", "max_pressure_kPa", "status"])
+            names = {0: "carved", 1: "no carved turn (skiing equation)", 2: "no equilibrium"}
+            for i, b in enumerate(diag.traverse_deg):
+                for j, v in enumerate(diag.speed):
+                    p = diag.max_pressure[i, j]
+                    wr.writerow([f"{b:g}", f"{v:.4g}", "" if not math.isfinite(p) else f"{p / 1e3:.2f}",
+                                 names[int(diag.status[i, j])]])
+    n = diag.status.size
+    print(f"skicarve diagram: {ski.name}, {args.mass:g} kg, slope {args.slope:g}°, {describe_snow(snow)}")
+    print(f"  {diag.traverse_deg.size} traverse angles x {diag.speed.size} speeds in {diag.seconds:.1f} s "
+          f"({diag.per_cell_ms:.1f} ms per cell)")
+    print(f"  carved: {(diag.status == 0).sum()}/{n} cells; no carved turn: {(diag.status == 1).sum()}; "
+          f"no equilibrium: {(diag.status == 2).sum()}")
+    if snow.yield_pressure is not None:
+        ok = np.isfinite(diag.max_pressure)
+        print(f"  snow yields in {(diag.max_pressure[ok] > snow.yield_pressure).sum()} of the "
+              f"{ok.sum()} carved cells")
+    print(f"  written to {out.resolve()}")
+    return 0
 
 
 def cmd_paper(args) -> int:
     from .paper import run_study
 
     skis = args.ski or ["A", "B"]
+    py = None if args.no_yield_check else args.yield_pressure * 1e3
+    if py is not None and not 0 < py <= 1e9:
+        raise InputError("--yield-pressure", f"expected (0, 1e6] kPa, got {args.yield_pressure:g}")
     study = run_study([resolve_ski(s) for s in skis], out=Path(args.out), k=args.k,
-                      progress=lambda msg: print(f"  {msg}", file=sys.stderr, flush=True))
+                      yield_pressure=py, progress=lambda msg: print(f"  {msg}", file=sys.stderr, flush=True))
     print(study.text_report)
     print(f"\nwritten to {Path(args.out).resolve()}/ (report.html, tables, figures)")
     return 0 if study.all_converged else EXIT_NOT_CONVERGED

@@ -31,6 +31,13 @@ logger = logging.getLogger(__name__)
 
 METHODS = ("fem",)
 
+#: Deepest depth [m] below the snow surface (penetration times cos φ) the model
+#: stands for. A ski 10 cm deep in the snow
+#: ploughs it with binding and boot, and the piste surface is no longer a plane
+#: half space: results beyond it are marked ``converged=False`` ("outside the
+#: model"). Only very soft or yielding snow gets there.
+MAX_PENETRATION = 0.10
+
 
 @dataclass(eq=False)
 class Equilibrium:
@@ -92,6 +99,30 @@ class Equilibrium:
     -------------------------------
     y : transverse positions [m], ``y[i] = eta * w(x[i])`` with eta in [-1, 1]
     pressure : p(x, y) [Pa]
+    yielded : bool mask, where the elastic pressure ``k e`` exceeds p_y
+
+    Yield check (when the snow law has a ``yield_pressure``)
+    ---------------------------------------------------------
+    yield_pressure : float or None
+        p_y [Pa] of the snow law.
+    yield_exceeded : bool
+        Whether the elastic pressure ``k e`` exceeds p_y anywhere: the snow cannot
+        hold the carve there and the ski skids. Under :class:`YieldingSnow` the
+        pressure is capped at p_y, and this flags the yielded (plastic) zone.
+    yield_area : float
+        Area [m²] of the running surface where ``k e > p_y`` (exact per section).
+    yield_share : float
+        yield_area / contact_area [-].
+    yield_margin : float or None
+        max(k e) / p_y [-]; above 1 the snow yields.
+    yield_stretches : list of (x_from, x_to)
+        Stretches [m] of the loaded edge where ``k e > p_y``, ends interpolated.
+    elastic_max_pressure : float
+        max(k e) [Pa] (equal to max_pressure under the linear law).
+    max_penetration : float
+        Deepest penetration e [m], normal to the running surface. Where ``e cos φ``
+        (the depth below the snow surface) passes MAX_PENETRATION, the result is
+        outside the model and marked not converged.
     """
 
     converged: bool
@@ -137,6 +168,26 @@ class Equilibrium:
     damping: list = field(default_factory=list, repr=False)
     #: the solver state for warm starts (opaque)
     state: object = field(default=None, repr=False)
+    yield_pressure: float | None = None
+    yield_exceeded: bool = False
+    yield_area: float = 0.0
+    yield_share: float = 0.0
+    yield_margin: float | None = None
+    yield_stretches: list = field(default_factory=list)
+    elastic_max_pressure: float = float("nan")
+    yielded: np.ndarray | None = field(default=None, repr=False)
+    max_penetration: float = float("nan")
+
+    @property
+    def yield_x(self) -> tuple[float, float] | None:
+        """(first, last) x [m] of the loaded edge where the snow yields, or None."""
+        if not self.yield_stretches:
+            return None
+        return self.yield_stretches[0][0], self.yield_stretches[-1][1]
+
+    def verdict(self) -> str:
+        """Plain words: "carves", or where it skids (needs a yield pressure)."""
+        return yield_verdict(self)
 
     @property
     def success(self) -> bool:
@@ -159,6 +210,7 @@ class Equilibrium:
             "deflection_at_binding_m": self.deflection_at_binding,
             "force_residual_N": self.force_residual,
             "torque_residual_Nm": self.torque_residual,
+            **yield_summary(self),
         }
 
 
@@ -479,6 +531,103 @@ def equilibrium(
                        method=method, n_width=n_width)
 
 
+def yield_summary(res: Equilibrium) -> dict:
+    """The yield-check scalars with units in the keys (empty without p_y)."""
+    if res.yield_pressure is None:
+        return {}
+    x = res.yield_x
+    return {
+        "yield_pressure_kPa": res.yield_pressure / 1e3,
+        "yield_exceeded": bool(res.yield_exceeded),
+        "yield_margin": res.yield_margin,
+        "yield_area_m2": res.yield_area,
+        "yield_share": res.yield_share,
+        "yield_from_x_m": None if x is None else x[0],
+        "yield_to_x_m": None if x is None else x[1],
+        "verdict": res.verdict(),
+    }
+
+
+def yield_verdict(res: Equilibrium) -> str:
+    """"carves" or "skids at the edge between x = a and b m" (MODEL.md §2)."""
+    if res.yield_pressure is None:
+        return "no yield pressure given: cannot tell carving from skidding"
+    if not res.yield_exceeded:
+        return f"carves (max pressure {res.yield_margin:.0%} of the yield pressure)"
+    where = res.yield_x
+    if where is None:
+        where = (res.max_pressure_x, res.max_pressure_x)
+    return (f"skids at the edge between x = {where[0]:+.2f} and {where[1]:+.2f} m "
+            f"(pressure up to {res.yield_margin:.2f} x the yield pressure)")
+
+
+def _stretches(x: np.ndarray, v: np.ndarray) -> list[tuple[float, float]]:
+    """Intervals of x where v > 0, with the ends linearly interpolated."""
+    pos = v > 0
+    if not pos.any():
+        return []
+    d = np.diff(pos.astype(np.int8))
+    starts = list(np.flatnonzero(d == 1) + 1)
+    ends = list(np.flatnonzero(d == -1))
+    if pos[0]:
+        starts.insert(0, 0)
+    if pos[-1]:
+        ends.append(x.size - 1)
+    out = []
+    for i, j in zip(starts, ends, strict=True):
+        lo = x[i] if i == 0 else x[i - 1] + (x[i] - x[i - 1]) * v[i - 1] / (v[i - 1] - v[i])
+        hi = x[j] if j == x.size - 1 else x[j] + (x[j + 1] - x[j]) * v[j] / (v[j] - v[j + 1])
+        out.append((float(lo), float(hi)))
+    return out
+
+
+#: Points of the circle fit, spread evenly over the loaded edge's contact.
+N_FIT_POINTS = 201
+
+
+def _edge_fit_points(x: np.ndarray, e_edge: np.ndarray) -> np.ndarray | None:
+    """Evenly spaced x [m] over the contact stretches of the loaded edge (MODEL.md §6).
+
+    The stretch ends are interpolated where ``e_edge = 0``, so the fitted circle,
+    and with it the turn radius, depends continuously on the solution; fitting
+    through the grid points in contact instead makes ``r`` jump whenever a grid
+    point enters the contact, which stalls the turn-radius root search. None if
+    the edge touches over less than four grid spacings.
+    """
+    st = _stretches(x, e_edge)
+    lengths = np.array([hi - lo for lo, hi in st])
+    total = float(lengths.sum()) if st else 0.0
+    if total < 4.0 * (x[-1] - x[0]) / (x.size - 1):
+        return None
+    s = np.linspace(0.0, total, N_FIT_POINTS)
+    starts = np.concatenate([[0.0], np.cumsum(lengths)[:-1]])
+    k = np.clip(np.searchsorted(starts, s, side="right") - 1, 0, len(st) - 1)
+    lo = np.array([a for a, _ in st])
+    return lo[k] + (s - starts[k])
+
+
+def _yield_check(snow: SnowLaw, x, a, t, w, ag, tg, wg_half, post_w, pen, e_edge, contact_area):
+    """The yield-check fields of :class:`Equilibrium` (MODEL.md §2, issue: carve or skid)."""
+    py = snow.yield_pressure
+    if py is None:
+        return {}
+    pe = snow.elastic_pressure
+    sec = pe(-a + np.abs(t) * w)
+    sec_g = pe(-ag + np.abs(tg) * wg_half)
+    emax = float(max(sec.max(), sec_g.max()))
+    area = float(np.sum(post_w * snow.yield_width(ag, tg, wg_half)))
+    return dict(
+        yield_pressure=float(py),
+        yield_exceeded=bool(emax > py),
+        yield_area=area,
+        yield_share=area / contact_area if contact_area > 0 else 0.0,
+        yield_margin=emax / py,
+        yield_stretches=_stretches(x, pe(e_edge) - py),
+        elastic_max_pressure=emax,
+        yielded=pe(pen) > py,
+    )
+
+
 def _cumulative(nodes, xg, wg, vals):
     """∫_{x0}^{x_i} v and ∫_{x0}^{x_i} (x_i - x) v at the nodes, by element Gauss sums."""
     e_int = np.sum(wg * vals, axis=1)
@@ -525,7 +674,8 @@ def postprocess(disc: Discretisation, snow: SnowLaw, u: np.ndarray, Mx: float, *
     contact_edge = e_edge > 0
     eta = np.linspace(-1.0, 1.0, n_width)
     yy = w[:, None] * eta[None, :]
-    pressure = snow.pressure(-(a[:, None] + t[:, None] * yy))
+    pen = -(a[:, None] + t[:, None] * yy)
+    pressure = snow.pressure(pen)
     psec = snow.max_pressure_section(a, t, w)
     psec_g = snow.max_pressure_section(hg + cg, tg, wgw)
     i_max = int(np.argmax(psec))
@@ -534,14 +684,24 @@ def postprocess(disc: Discretisation, snow: SnowLaw, u: np.ndarray, Mx: float, *
         j = np.unravel_index(np.argmax(psec_g), psec_g.shape)
         pmax, x_pmax = float(psec_g[j]), float(post.xg[j])
     turn_radius = None
-    if abs(phi_b) > 1e-12 and np.count_nonzero(contact_edge) >= 5:
-        _, _, rr = geometry.fit_circle(x[contact_edge], Y[contact_edge])
-        turn_radius = float(rr) if np.isfinite(rr) else None
+    if abs(phi_b) > 1e-12:
+        xs = _edge_fit_points(x, e_edge)
+        if xs is not None:
+            _, _, rr = geometry.fit_circle(xs, np.interp(xs, x, Y))
+            turn_radius = float(rr) if np.isfinite(rr) else None
     e_w, e_s, e_t = np.interp(disc.waist_points, x, e_edge)
     howe_e = float(e_w - 0.5 * (e_s + e_t))
     fin = [contact_area, pmax, float(h[i0]), float(Qx[-1]), float(Nint[-1]), Mx]
     if converged and not all(np.isfinite(fin)):
         converged, message = False, "non-finite result"
+    ycheck = _yield_check(snow, x, a, t, w, hg + cg, tg, wgw, post.wg, pen, e_edge, contact_area)
+    e_max = float(max(np.max(-a + np.abs(t) * w), np.max(-(hg + cg) + np.abs(tg) * wgw)))
+    depth = float(max(np.max((-a + np.abs(t) * w) * np.cos(phi)),
+                      np.max((-(hg + cg) + np.abs(tg) * wgw) * np.cos(phig))))
+    if converged and depth > MAX_PENETRATION:
+        converged = False
+        message = (f"outside the model: the loaded edge sinks {depth:.3g} m deep into the snow "
+                   f"(more than {MAX_PENETRATION:g} m); the snow cannot carry this load")
     return Equilibrium(
         converged=bool(converged),
         message=message,
@@ -567,4 +727,6 @@ def postprocess(disc: Discretisation, snow: SnowLaw, u: np.ndarray, Mx: float, *
         method=method, n_elements=disc.mesh.n_elements, k=float(snow.k),
         ski_name=disc.ski.name, damping=list(damping),
         state=_State(disc.mesh.nodes, np.asarray(u).copy(), float(Mx)),
+        max_penetration=e_max,
+        **({"elastic_max_pressure": pmax} | ycheck),
     )

@@ -94,12 +94,15 @@ def fit_circle(x: ArrayLike, y: ArrayLike, *, iterations: int = 20) -> tuple[flo
     Returns
     -------
     (xc, yc, r) : tuple of float
-        Centre [m] and radius [m]. ``r`` is ``inf`` for (numerically) collinear points.
+        Centre [m] and radius [m]. ``r`` is ``inf`` for (numerically) collinear points
+        and NaN for non-finite input.
     """
     x = np.asarray(x, dtype=float)
     y = np.asarray(y, dtype=float)
     if x.size < 3:
         raise ValueError("fit_circle needs at least 3 points")
+    if not (np.all(np.isfinite(x)) and np.all(np.isfinite(y))):
+        return float("nan"), float("nan"), float("nan")
     # Centre the data for conditioning.
     x0, y0 = x.mean(), y.mean()
     u, v = x - x0, y - y0
@@ -116,7 +119,9 @@ def fit_circle(x: ArrayLike, y: ArrayLike, *, iterations: int = 20) -> tuple[flo
         du, dv = u - uc, v - vc
         dist = np.hypot(du, dv)
         J = np.column_stack([-du / dist, -dv / dist, -np.ones_like(dist)])
-        step = np.linalg.solve(J.T @ J, -(J.T @ (dist - r)))
+        step, *_ = np.linalg.lstsq(J, -(dist - r), rcond=None)
+        if not np.all(np.isfinite(step)):
+            break
         uc, vc, r = uc + step[0], vc + step[1], r + step[2]
         if np.max(np.abs(step)) < 1e-12 * max(r, 1.0):
             break

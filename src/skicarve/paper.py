@@ -24,9 +24,10 @@ from pathlib import Path
 
 import numpy as np
 
+from ._errors import NoCarvedTurnError
 from .paper_skis import PAPER_K, choices_table
 from .ski import Ski
-from .snow import LinearSnow, SnowLaw
+from .snow import LinearSnow, SnowLaw, YieldingSnow
 from .turn import carved_turn, schuss
 
 logger = logging.getLogger(__name__)
@@ -35,6 +36,16 @@ MASS = 80.0  #: skier mass [kg]
 SLOPE_DEG = 20.0  #: slope [deg]
 SPEEDS = (9.0, 10.0)  #: [m/s]
 TRAVERSES = (45.0, 90.0, 135.0)  #: [deg]
+#: Yield pressure of the study's snow [Pa]: the paper classes its snow as soft, and
+#: gives 40 kPa for the shear strength of soft snow (its discussion, citing [12]).
+PAPER_YIELD_PRESSURE = 40e3
+#: The case (v [m/s], β [deg]) and yield pressure [Pa] of Fig. 14, the yielding law
+#: against the linear law. On the study's own 40 kPa the yielding law finds a
+#: carved turn only at 9 m/s and 45°: in the other turns the equilibrium needs the
+#: ski to sink more than 10 cm (MAX_PENETRATION), i.e. the snow cannot hold the
+#: carve (the paper: "the ski would not carve purely"). 120 kPa is the "medium" preset.
+YIELD_CASE = (9.0, 90.0)
+YIELD_LAW_PRESSURE = 120e3
 
 #: The paper's surviving results (MODEL.md §8): (description, value, unit).
 TARGETS = {
@@ -57,6 +68,8 @@ class StudyResult:
     compute_seconds: float
     failures: list = field(default_factory=list)
     text_report: str = ""
+    #: turns on YieldingSnow at YIELD_CASE, ``yielding[ski_label]`` (None if it failed)
+    yielding: dict = field(default_factory=dict)
 
     @property
     def all_converged(self) -> bool:
@@ -101,7 +114,22 @@ def compute_study(skis: dict[str, Ski], snow: SnowLaw, *,
                 warm = t.equilibrium
         if progress:
             progress(f"solved {label}: schuss and {len(SPEEDS) * len(TRAVERSES)} turns")
-    return StudyResult(skis, snow, sch, turns, time.perf_counter() - t0, failures)
+    yielding = {}
+    py = snow.yield_pressure
+    if py is not None and np.isfinite(py):
+        ysnow = YieldingSnow(snow.k, YIELD_LAW_PRESSURE)
+        v, b = YIELD_CASE
+        for label, ski in skis.items():
+            try:
+                t = carved_turn(ski, ysnow, mass=MASS, speed=v, slope_deg=SLOPE_DEG, traverse_deg=b,
+                                warm_start=turns[(label, v, b)].equilibrium
+                                if (label, v, b) in turns else None)
+                yielding[label] = t if t.converged else None
+            except NoCarvedTurnError as exc:  # beyond the paper: reported in Tab. 5, no failure
+                logger.warning("%s %g m/s %g° on yielding snow: %s", label, v, b, exc)
+                yielding[label] = None
+    return StudyResult(skis, snow, sch, turns, time.perf_counter() - t0, failures,
+                       yielding=yielding)
 
 
 # ----------------------------------------------------------------------------- tables
@@ -146,6 +174,27 @@ def tables(study: StudyResult) -> dict[str, tuple[list[str], list[list[str]]]]:
                          *[_r(study.turns[(s, v, b)].contact_ratio, 3) if (s, v, b) in study.turns
                            else "" for b in TRAVERSES]])
     out["tab4_contact"] = (hdr, rows)
+    if study.snow.yield_pressure is not None:
+        hdr = ["ski", "v [m/s]", "β [deg]", "max p [kPa]", "p_y [kPa]", "max p / p_y",
+               "yielded area [cm²]", "verdict"]
+        rows = []
+        cases = [(s, None, None, study.schuss[s]) for s in keys]
+        cases += [(s, v, b, t) for (s, v, b), t in study.turns.items()]
+        for s, v, b, t in cases:
+            e = t.equilibrium
+            rows.append([s, "schuss" if v is None else f"{v:g}", "" if b is None else f"{b:g}",
+                         _r(e.elastic_max_pressure / 1e3, 0), _r(e.yield_pressure / 1e3, 0),
+                         _r(e.yield_margin, 2), _r(e.yield_area * 1e4, 1), e.verdict()])
+        for s, t in study.yielding.items():
+            v, b = YIELD_CASE
+            if t is None:
+                rows.append([s, f"{v:g}", f"{b:g}", "", "", "", "", "yielding law: no carved turn"])
+                continue
+            e = t.equilibrium
+            rows.append([s, f"{v:g}", f"{b:g}", _r(e.max_pressure / 1e3, 0), _r(e.yield_pressure / 1e3, 0),
+                         _r(e.yield_margin, 2), _r(e.yield_area * 1e4, 1),
+                         f"yielding law: r = {_r(t.radius)} m, contact {100 * e.contact_ratio:.0f} %"])
+        out["tab5_yield"] = (hdr, rows)
     m = study.metrics()
     rows = []
     for key, (desc, v, unit) in TARGETS.items():
@@ -176,6 +225,8 @@ TABLE_TITLES = {
                   "and the model (r)",
     "tab4_contact": "Tab. 4: ratio of contact area A_c to running-surface area A",
     "targets": "The paper's surviving figures beside ours",
+    "tab5_yield": "Tab. 5 (beyond the paper): does the snow hold? Elastic pressure against the "
+                  "yield pressure",
 }
 
 # ---------------------------------------------------------------------------- figures
@@ -196,6 +247,7 @@ def figures(study: StudyResult) -> dict[str, object]:
 
     figs = {}
     keys = list(study.skis)
+    py = study.snow.yield_pressure
     colors = {"schuss": "k", 45.0: "tab:blue", 90.0: "tab:orange", 135.0: "tab:red"}
     # Fig 6: top and side view
     fig, ax = _fig_grid(plt, study, 2, "Fig. 6: top view (half widths) and side view (camber, thickness)")
@@ -305,16 +357,57 @@ def figures(study: StudyResult) -> dict[str, object]:
             X = np.broadcast_to(e.x[:, None], e.y.shape)[:, :half]
             cf = a.contourf(X, e.y[:, :half] * 1e3, e.pressure[:, :half] / 1e3, levels=levels,
                             cmap="viridis", extend="max")
+            if py is not None and e.yield_exceeded:
+                a.contourf(X, e.y[:, :half] * 1e3, e.pressure[:, :half] / 1e3,
+                           levels=[py / 1e3, np.inf], colors="none", hatches=["////"])
+                a.contour(X, e.y[:, :half] * 1e3, e.pressure[:, :half] / 1e3, levels=[py / 1e3],
+                          colors="red", linewidths=1.0)
             a.plot(e.x, -e.half_width * 1e3, "k")
             a.set(title=f"ski {k}, β = {b:g}°: max {t.max_pressure / 1e3:.0f} kPa", ylabel="y [mm]")
             if i == len(TRAVERSES) - 1:
                 a.set_xlabel("x [m]")
     fig.colorbar(cf, ax=ax, label="p [kPa]")
     figs["fig12_pressure_turns"] = fig
-    figs["fig13_edge_pressure"] = edge_figure(
-        "Fig. 13: pressure along the loaded edge", "edge pressure [kPa]",
-        lambda e: e.edge_pressure / 1e3, lambda c, t: lab(c), thick_in_contact=False)
+    fig = edge_figure(
+        "Fig. 13: pressure along the loaded edge" + ("" if py is None else
+                                                      f" (red: yield pressure {py / 1e3:.0f} kPa)"),
+        "edge pressure [kPa]", lambda e: e.edge_pressure / 1e3, lambda c, t: lab(c),
+        thick_in_contact=False)
+    if py is not None:
+        for a in fig.axes:
+            if a.get_label() != "<colorbar>":
+                a.axhline(py / 1e3, color="red", ls="--", lw=1.0)
+    figs["fig13_edge_pressure"] = fig
+    if study.yielding:
+        figs["fig14_yielding_law"] = _yielding_figure(plt, study, keys)
     return figs
+
+
+def _yielding_figure(plt, study, keys):
+    """Linear against yielding snow at YIELD_CASE: edge pressure and contact width."""
+    v, b = YIELD_CASE
+    py = YIELD_LAW_PRESSURE
+    fig, ax = _fig_grid(plt, study, 2, f"Fig. 14 (beyond the paper): linear against yielding snow, "
+                                       f"{v:g} m/s, β = {b:g}°, p_y = {py / 1e3:.0f} kPa")
+    for j, k in enumerate(keys):
+        lin = study.turns.get((k, v, b))
+        yl = study.yielding.get(k)
+        for t, name, style in ((lin, "linear", "k"), (yl, "yielding", "tab:red")):
+            if t is None:
+                continue
+            e = t.equilibrium
+            lab = f"{name}: r = {t.radius:.1f} m, contact {100 * e.contact_ratio:.0f} %"
+            ax[0, j].plot(e.x, e.edge_pressure / 1e3, color=style, label=lab)
+            ax[1, j].plot(e.x, (e.contact_hi - e.contact_lo) * 1e3, color=style, label=name)
+        ax[0, j].axhline(py / 1e3, color="red", ls="--", lw=0.8)
+        ax[0, j].set(title=f"ski {k}", ylabel="edge pressure [kPa]")
+        ax[1, j].set(xlabel="x [m]", ylabel="contact width [mm]")
+        ax[0, j].legend(fontsize=7)
+        ax[1, j].legend(fontsize=7)
+        if yl is None:
+            ax[0, j].text(0.5, 0.5, "yielding law: no carved turn", transform=ax[0, j].transAxes,
+                          ha="center")
+    return fig
 
 
 FIGURE_NOTES = {
@@ -327,7 +420,12 @@ FIGURE_NOTES = {
     "fig10_edge_penetration": "Penetration of the loaded edge: deepest under the boot.",
     "fig11_pressure_schuss": "Pressure in schuss, largest below the boot.",
     "fig12_pressure_turns": "Pressure in turns concentrates along the edge as edging grows.",
-    "fig13_edge_pressure": "Edge pressure: peaks at the boot, rising through the turn and with speed.",
+    "fig13_edge_pressure": "Edge pressure: peaks at the boot, rising through the turn and with speed. "
+                           "The dashed line is the yield pressure of soft snow: above it the snow "
+                           "shears off and the ski skids, as the paper concludes.",
+    "fig14_yielding_law": "Beyond the paper: with elastic-perfectly plastic snow the pressure is "
+                          "capped at p_y, so the load spreads along the edge and across the base: "
+                          "the contact grows, and the turn radius changes.",
 }
 
 
@@ -338,19 +436,25 @@ def _png(fig) -> bytes:
 
 
 def run_study(skis: Sequence[Ski] | dict, out: Path | str | None = "skicarve-paper", *,
-              k: float | None = None, progress: Callable[[str], None] | None = None,
+              k: float | None = None, yield_pressure: float | None = PAPER_YIELD_PRESSURE,
+              progress: Callable[[str], None] | None = None,
               make_figures: bool = True) -> StudyResult:
-    """Run the whole study; write tables (CSV, Markdown), figures (PNG) and report.html."""
+    """Run the whole study; write tables (CSV, Markdown), figures (PNG) and report.html.
+
+    ``k`` [N/m³] defaults to the calibrated PAPER_K, ``yield_pressure`` [Pa] to the
+    paper's soft snow (40 kPa); None skips the yield check and Fig. 14.
+    """
     if not isinstance(skis, dict):
         labels = []
         for s in skis:
             lab = s.name.split(" ")[1] if s.name.startswith("ski ") else s.name
             labels.append(lab)
         skis = dict(zip(labels, skis, strict=True))
-    snow = LinearSnow(PAPER_K if k is None else k)
+    snow = LinearSnow(PAPER_K if k is None else k, yield_pressure)
     study = compute_study(skis, snow, progress=progress)
     tabs = tables(study)
-    text = [f"skicarve paper: {', '.join(skis)} on k = {snow.k:.3g} N/m³ "
+    py_txt = "" if yield_pressure is None else f", p_y = {yield_pressure / 1e3:.0f} kPa"
+    text = [f"skicarve paper: {', '.join(skis)} on k = {snow.k:.3g} N/m³{py_txt} "
             f"(compute {study.compute_seconds:.2f} s)"]
     for name, (hdr, rows) in tabs.items():
         text += ["", TABLE_TITLES[name], _text(hdr, rows)]
@@ -405,7 +509,12 @@ def _write_report(path: Path, study, tabs, images):
         "tab3_radii": "The model's radius is below the skiing equation's, as in the paper.",
         "tab4_contact": "Contact shrinks as the edging grows along the turn.",
     }
-    for name in ("targets", "tab1_ski_properties", "tab2_turns", "tab3_radii", "tab4_contact"):
+    notes["tab5_yield"] = ("Beyond the paper: the elastic pressure against the yield pressure of "
+                           "the snow, and the same end-of-turn case on yielding snow.")
+    for name in ("targets", "tab1_ski_properties", "tab2_turns", "tab3_radii", "tab4_contact",
+                 "tab5_yield"):
+        if name not in tabs:
+            continue
         hdr, rows = tabs[name]
         parts += [f"<h2>{html.escape(TABLE_TITLES[name])}</h2><p>{html.escape(notes[name])}</p>",
                   _html_table(hdr, rows)]

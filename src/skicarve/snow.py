@@ -24,7 +24,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from ._errors import check_finite_range
+from ._errors import InputError, check_finite_range
 from .constants import DEFAULT_SNOW_STIFFNESS
 
 #: Range of snow stiffness k [N/m³] accepted by :class:`LinearSnow`.
@@ -75,6 +75,44 @@ def contact_bounds(a, t, w):
     return y_lo, y_hi
 
 
+def linear_line_reaction(k, a, t, w) -> LineReaction:
+    """Exact line resultants of the linear law ``p = k max(e, 0)`` (MODEL.md §3).
+
+    ``f3 = k(-a I0 - t I1)``, ``m3 = k(-a I1 - t I2)`` with
+    ``In = (y_hi^(n+1) - y_lo^(n+1))/(n+1)``; the integrand vanishes at a moving
+    bound, so ``∂f3/∂a = -k I0``, ``∂f3/∂t = ∂m3/∂a = -k I1``, ``∂m3/∂t = -k I2``.
+    There is no 1/tan φ: the form is exact and smooth at φ = 0.
+
+    Parameters
+    ----------
+    k : float
+        Snow stiffness [N/m³].
+    a, t, w : array_like
+        ``h + c`` [m], ``tan φ`` [-] and the half width [m].
+    """
+    a = np.asarray(a, float)
+    t = np.asarray(t, float)
+    # Mirror to |t|: the contact is [-w, y_c] in y' = sign(t) y; I1 flips sign.
+    ta = np.abs(t)
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        yc = -a / np.maximum(ta, 1e-300)
+    yc = np.clip(yc, -w, w)
+    I0 = yc + w
+    w2 = w * w
+    I1 = 0.5 * (yc * yc - w2)
+    I1 = np.where(t < 0.0, -I1, I1)
+    I2 = (yc * yc * yc + w2 * w) / 3.0
+    return LineReaction(
+        f=k * (-a * I0 - t * I1),
+        m=k * (-a * I1 - t * I2),
+        df_da=-k * I0,
+        df_dt=-k * I1,
+        dm_da=-k * I1,
+        dm_dt=-k * I2,
+        width=I0,
+    )
+
+
 class SnowLaw(abc.ABC):
     """Interface of a snow law; see the module docstring."""
 
@@ -95,6 +133,22 @@ class SnowLaw(abc.ABC):
         """Largest pressure [Pa] over each cross section (at the deeper edge)."""
         return self.pressure(-np.asarray(a) + np.abs(np.asarray(t)) * np.asarray(w))
 
+    def elastic_pressure(self, penetration):
+        """Elastic (trial) pressure ``k max(e, 0)`` [Pa]: the pressure the snow would
+        carry if it did not yield. The yield check compares it with p_y."""
+        return self.k * np.maximum(np.asarray(penetration, float), 0.0)
+
+    def yield_width(self, a, t, w):
+        """Width [m] of each cross section where ``k e > p_y`` (0 without p_y).
+
+        ``k e > p_y`` is ``e > e_y = p_y/k``, i.e. the contact set of the section
+        lowered by ``e_y``: ``a + e_y + t y < 0``.
+        """
+        if self.yield_pressure is None:
+            return np.zeros(np.broadcast(np.asarray(a), np.asarray(t), np.asarray(w)).shape)
+        lo, hi = contact_bounds(np.asarray(a, float) + self.yield_pressure / self.k, t, w)
+        return hi - lo
+
 
 @dataclass(frozen=True)
 class LinearSnow(SnowLaw):
@@ -106,8 +160,8 @@ class LinearSnow(SnowLaw):
         Snow stiffness [N/m³], within 1e5 to 1e10. Default 1.2e7, the value
         calibrated for the paper study ("rather soft snow").
     yield_pressure : float, optional
-        Yield (shear) pressure p_y [Pa] for the carve-or-skid check; the law itself
-        stays linear.
+        Yield (shear) pressure p_y [Pa] for the carve-or-skid check, in (0, 1e9];
+        the law itself stays linear (use :class:`YieldingSnow` to cap the pressure).
     """
 
     k: float = DEFAULT_SNOW_STIFFNESS
@@ -127,31 +181,142 @@ class LinearSnow(SnowLaw):
         return self.k * np.maximum(np.asarray(penetration, float), 0.0)
 
     def line_reaction(self, a, t, w) -> LineReaction:
-        """Exact line resultants of MODEL.md §3 (no 1/tan φ; smooth at φ = 0).
+        """Exact line resultants of MODEL.md §3; see :func:`linear_line_reaction`."""
+        return linear_line_reaction(self.k, a, t, w)
 
-        ``f3 = k(-a I0 - t I1)``, ``m3 = k(-a I1 - t I2)`` with
-        ``In = (y_hi^(n+1) - y_lo^(n+1))/(n+1)``; the integrand vanishes at a moving
-        bound, so ``∂f3/∂a = -k I0``, ``∂f3/∂t = ∂m3/∂a = -k I1``, ``∂m3/∂t = -k I2``.
-        """
-        a = np.asarray(a, float)
-        t = np.asarray(t, float)
-        # Mirror to |t|: the contact is [-w, y_c] in y' = sign(t) y; I1 flips sign.
-        ta = np.abs(t)
-        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-            yc = -a / np.maximum(ta, 1e-300)
-        yc = np.clip(yc, -w, w)
-        I0 = yc + w
-        w2 = w * w
-        I1 = 0.5 * (yc * yc - w2)
-        I1 = np.where(t < 0.0, -I1, I1)
-        I2 = (yc * yc * yc + w2 * w) / 3.0
-        k = self.k
-        return LineReaction(
-            f=k * (-a * I0 - t * I1),
-            m=k * (-a * I1 - t * I2),
-            df_da=-k * I0,
-            df_dt=-k * I1,
-            dm_da=-k * I1,
-            dm_dt=-k * I2,
-            width=I0,
-        )
+
+@dataclass(frozen=True)
+class YieldingSnow(SnowLaw):
+    """Elastic–perfectly plastic snow: ``p = min(k max(e, 0), p_y)``.
+
+    Beyond the yield penetration ``e_y = p_y/k`` the snow flows at constant
+    pressure, so the load spreads along the ski instead of peaking at the boot.
+
+    The line resultants are exact, with no extra parameter: since
+    ``min(k e⁺, p_y) = k e⁺ - k (e - e_y)⁺``, the yielding law is the linear law
+    minus the linear law of the section lowered by ``e_y``, and so are its line
+    force, torque and their derivatives (MODEL.md §3 applied twice).
+
+    Smoothness: integrating over the width smooths the kink of ``p(e)``, so the
+    resultants are C¹ in ``(a, t)`` wherever ``t = tan φ ≠ 0``; the transition
+    from elastic to yielded spans a change of ``2 w |tan φ|`` in ``a``. Only a flat
+    section (``φ = 0``) yields across its whole width at once, exactly as it makes
+    contact at once under the linear law. The Newton solver uses the exact
+    (one-sided) Jacobian, i.e. a semismooth Newton method, with the same damping
+    and the same load-continuation fallback as for the linear law.
+
+    Parameters
+    ----------
+    k : float
+        Snow stiffness [N/m³], within 1e5 to 1e10.
+    yield_pressure : float
+        Yield pressure p_y [Pa], within (0, 1e9]. Required: ``float("inf")`` is
+        accepted and gives the linear law.
+    """
+
+    k: float = DEFAULT_SNOW_STIFFNESS
+    yield_pressure: float = float("nan")
+
+    def __post_init__(self):
+        object.__setattr__(self, "k", check_finite_range("k", self.k, *K_RANGE, "N/m³"))
+        py = self.yield_pressure
+        if not (isinstance(py, (int, float, np.floating)) and py == float("inf")):
+            py = check_finite_range("yield_pressure", py, 0.0, 1e9, "Pa", lo_open=True)
+        object.__setattr__(self, "yield_pressure", float(py))
+
+    @property
+    def yield_penetration(self) -> float:
+        """e_y = p_y / k [m]."""
+        return self.yield_pressure / self.k
+
+    def pressure(self, penetration):
+        e = np.maximum(np.asarray(penetration, float), 0.0)
+        return np.minimum(self.k * e, self.yield_pressure)
+
+    def line_reaction(self, a, t, w) -> LineReaction:
+        """Linear resultants at ``a`` minus those at ``a + e_y`` (exact)."""
+        el = linear_line_reaction(self.k, a, t, w)
+        ey = self.yield_penetration
+        if not np.isfinite(ey):
+            return el
+        pl = linear_line_reaction(self.k, np.asarray(a, float) + ey, t, w)
+        return LineReaction(el.f - pl.f, el.m - pl.m, el.df_da - pl.df_da, el.df_dt - pl.df_dt,
+                            el.dm_da - pl.dm_da, el.dm_dt - pl.dm_dt, el.width)
+
+
+class SnowPreset(NamedTuple):
+    """A named snow: stiffness, yield pressure and where each number comes from."""
+
+    name: str
+    k: float  #: [N/m³]
+    yield_pressure: float  #: [Pa]
+    description: str
+    k_source: str
+    yield_source: str
+
+
+_MOESSNER_2013 = ("Mössner et al., 'Measurement of mechanical properties of snow for simulation of "
+                  "skiing', J. Glaciology 59 (2013): snow hardness on groomed slopes 0.04 to 90 N/mm³ "
+                  "(4e7 to 9e10 N/m³)")
+_KAPS_2001 = "Kaps et al. 2001, citing Mössner & Nachbauer's shear tests"
+
+#: Named snows. k is a skicarve choice inside the measured range wherever no
+#: source gives the value for that snow; each entry says which.
+SNOW_PRESETS: dict[str, SnowPreset] = {p.name: p for p in (
+    SnowPreset("soft", 1.2e7, 40e3, "soft groomed snow, the paper's study",
+               "skicarve calibration of the paper study (the paper's k is lost; it calls its "
+               "snow 'rather soft'); see skicarve.paper_skis.PAPER_K",
+               f"{_KAPS_2001}: yielding starts at 40 kPa in soft snow"),
+    SnowPreset("medium", 4e7, 120e3, "well-groomed piste",
+               f"lower end of the hardness measured by {_MOESSNER_2013}",
+               "skicarve choice: geometric middle of the paper's 40 and 340 kPa"),
+    SnowPreset("hard", 1.5e8, 220e3, "hard, cold piste",
+               f"skicarve choice inside the range of {_MOESSNER_2013}",
+               "skicarve choice between the paper's 40 and 340 kPa"),
+    SnowPreset("very-hard", 5e8, 340e3, "very hard snow",
+               f"skicarve choice inside the range of {_MOESSNER_2013}",
+               f"{_KAPS_2001}: up to 340 kPa for very hard snow"),
+    SnowPreset("world-cup", 1e9, 500e3, "injected race slope",
+               f"skicarve choice in the upper part of the range of {_MOESSNER_2013}",
+               "skicarve choice: the paper says prepared world-cup slopes 'might even be higher' "
+               "than 340 kPa"),
+)}
+
+
+def _preset_key(name: str) -> str:
+    return str(name).strip().lower().replace("_", "-").replace(" ", "-")
+
+
+def snow_preset(name: str, *, law: str = "linear", k: float | None = None,
+                yield_pressure: float | None = None) -> SnowLaw:
+    """A snow law from a named preset (see :data:`SNOW_PRESETS`).
+
+    Parameters
+    ----------
+    name : str
+        ``"soft"``, ``"medium"``, ``"hard"``, ``"very-hard"`` or ``"world-cup"``
+        (case, spaces and underscores do not matter).
+    law : {"linear", "yielding"}
+        :class:`LinearSnow` with the yield check, or :class:`YieldingSnow`.
+    k, yield_pressure : float, optional
+        Override the preset's stiffness [N/m³] or yield pressure [Pa].
+    """
+    key = _preset_key(name)
+    if key not in SNOW_PRESETS:
+        raise InputError("snow", f"unknown preset {name!r}; expected one of "
+                                 f"{', '.join(SNOW_PRESETS)}")
+    p = SNOW_PRESETS[key]
+    return make_snow(law, k=p.k if k is None else k,
+                     yield_pressure=p.yield_pressure if yield_pressure is None else yield_pressure)
+
+
+def make_snow(law: str = "linear", *, k: float = DEFAULT_SNOW_STIFFNESS,
+              yield_pressure: float | None = None) -> SnowLaw:
+    """:class:`LinearSnow` or :class:`YieldingSnow` by name."""
+    if law == "linear":
+        return LinearSnow(k, yield_pressure)
+    if law == "yielding":
+        if yield_pressure is None:
+            raise InputError("yield_pressure", "the yielding law needs a yield pressure in (0, 1e9] Pa")
+        return YieldingSnow(k, yield_pressure)
+    raise InputError("law", f"expected 'linear' or 'yielding', got {law!r}")

@@ -25,7 +25,7 @@ import numpy as np
 
 from . import dynamics, geometry
 from ._errors import InputError, NoCarvedTurnError, check_finite_range
-from .equilibrium import Equilibrium, equilibrium
+from .equilibrium import Equilibrium, equilibrium, yield_summary
 from .ski import Ski
 from .snow import LinearSnow, SnowLaw
 
@@ -106,7 +106,12 @@ class Turn:
             "r_soft_m": self.r_soft,
             "contact_ratio": self.contact_ratio,
             "max_pressure_kPa": self.max_pressure / 1e3,
+            **yield_summary(self.equilibrium),
         }
+
+    def verdict(self) -> str:
+        """"carves", or where the ski skids (see :meth:`Equilibrium.verdict`)."""
+        return self.equilibrium.verdict()
 
 
 def _validate(ski, snow, mass, speed, slope_deg, traverse_deg, angulation_deg):
@@ -177,12 +182,17 @@ def _secant_root(model: _TurnModel, r0: float, rtol: float, max_iter: int):
     x_prev, g_prev = r0, g0
     x = max(rm, 0.5 * (r_lo + r0)) if g0 < 0 else rm  # first step: a fixed-point step
     last_eq = eq
+    failed: tuple[float, str] | None = None  # largest r whose equilibrium failed, and why
     for _ in range(max_iter):
         rm, eq = model(x)
         if rm is None:
-            # failed equilibrium (too much edging): treat as lying below the root
-            if b is None or x < b:
-                pass
+            # failed equilibrium (too much edging): it bounds the search from below
+            if failed is None or x > failed[0]:
+                failed = (x, eq.message)
+            if a is None and b is not None and b - x < 1e-4 * b:
+                return None, last_eq, (
+                    f"no equilibrium turn: the ski carves tighter than the assumed radius down "
+                    f"to r = {b:.4g} m, and below it the equilibrium fails ({eq.message})")
             x = 0.5 * (x + (b if b is not None else x_prev))
             continue
         last_eq = eq
@@ -201,17 +211,28 @@ def _secant_root(model: _TurnModel, r0: float, rtol: float, max_iter: int):
             if not (lo < x_new < hi):
                 x_new = 0.5 * (a + b)  # bisection safeguard (Illinois would also do)
         elif a is None:  # only g < 0 seen: root lies at smaller r
-            x_new = min(x_new, x) if np.isfinite(x_new) else 0.7 * x
-            if x_new <= r_lo:
-                x_new = 0.5 * (x + r_lo)
-                if x - r_lo < 1e-6 * x:
+            if not np.isfinite(x_new) or x_new >= x:  # secant points the wrong way (g not
+                x_new = rm  # monotonic here): take a fixed-point step, rm < x
+            floor = r_lo if failed is None else max(r_lo, failed[0])
+            if x_new <= floor:
+                x_new = 0.5 * (x + floor)
+                if x - floor < 1e-4 * x:
+                    if failed is not None and failed[0] > r_lo:
+                        return None, last_eq, (
+                            f"no equilibrium turn: the ski carves tighter than the assumed radius "
+                            f"down to r = {x:.4g} m, and below it the equilibrium fails "
+                            f"({failed[1]})")
                     return None, last_eq, ("no equilibrium turn: even at the largest edging angle "
-                                           f"({MAX_EDGING_DEG:g}°) the ski carves wider than the "
-                                           "radius the speed requires")
+                                           f"({MAX_EDGING_DEG:g}°) the ski carves tighter than the "
+                                           "radius it was loaded for")
         else:  # only g > 0 seen: root at larger r
-            x_new = max(x_new, x) if np.isfinite(x_new) else 1.3 * x
+            if not np.isfinite(x_new) or x_new <= x:
+                x_new = rm  # fixed-point step, rm > x
         x = x_new
-    return None, last_eq, f"no convergence of the turn radius in {max_iter} iterations"
+    msg = f"no convergence of the turn radius in {max_iter} iterations"
+    if failed is not None:
+        msg += f"; the equilibrium fails at r = {failed[0]:.4g} m: {failed[1]}"
+    return None, last_eq, msg
 
 
 def _fixed_point(model: _TurnModel, r0: float, rtol: float, max_iter: int):
