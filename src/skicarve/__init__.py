@@ -12,9 +12,13 @@ from ._errors import InputError, NoCarvedTurnError
 from .builtin import BUILTIN_SKIS, builtin_ski
 from .constants import DEFAULT_SNOW_STIFFNESS, GRAVITY
 from .equilibrium import Equilibrium, equilibrium
+from .limits import CarvingDiagram, CarvingLimit, carving_diagram, carving_limit
 from .ski import Ski, load_ski
-from .snow import LinearSnow, SnowLaw
+from .snow import SNOW_PRESETS, LinearSnow, SnowLaw, YieldingSnow, snow_preset
 from .turn import Turn, TurnSweep, carved_turn, schuss, turn_sweep
+
+#: The snow law with the optional yield check (``Snow(k, yield_pressure)``).
+Snow = LinearSnow
 
 __version__ = "0.1.0"
 
@@ -22,6 +26,14 @@ logging.getLogger(__name__).addHandler(logging.NullHandler())
 
 __all__ = [
     "BUILTIN_SKIS",
+    "SNOW_PRESETS",
+    "CarvingDiagram",
+    "CarvingLimit",
+    "Snow",
+    "YieldingSnow",
+    "carving_diagram",
+    "carving_limit",
+    "snow_preset",
     "DEFAULT_SNOW_STIFFNESS",
     "GRAVITY",
     "Equilibrium",

@@ -277,7 +277,7 @@ SNOW_PRESETS: dict[str, SnowPreset] = {p.name: p for p in (
                f"skicarve choice inside the range of {_MOESSNER_2013}",
                f"{_KAPS_2001}: up to 340 kPa for very hard snow"),
     SnowPreset("world-cup", 1e9, 500e3, "injected race slope",
-               f"skicarve choice in the upper part of the range of {_MOESSNER_2013}",
+               f"skicarve choice inside the range of {_MOESSNER_2013}",
                "skicarve choice: the paper says prepared world-cup slopes 'might even be higher' "
                "than 340 kPa"),
 )}
