@@ -318,7 +318,118 @@ def build_parser() -> argparse.ArgumentParser:
     dg.add_argument("--csv", default=None, help="also write the grid as CSV (one row per cell)")
     dg.add_argument("--quiet", action="store_true", help="no progress bar")
     dg.set_defaults(func=cmd_diagram)
+
+    ly = sub.add_parser("layup", help="EI, GJ and mass from a ski's construction; writes a ski file")
+    ly.add_argument("layup", metavar="LAYUP", help="layup TOML file (see skicarve.stiffness)")
+    ly.add_argument("--out", default=None, help="ski TOML to write (default: LAYUP name + _ski.toml)")
+    ly.add_argument("--plot", default=None, help="figure of EI, GJ and z0 along x (.png/.pdf/.svg)")
+    ly.add_argument("--csv", default=None, help="write the per-station table as CSV")
+    ly.add_argument("--method", choices=("prandtl", "series"), default="prandtl",
+                    help="GJ from the Prandtl stress function (default) or the paper's rectangle series")
+    ly.set_defaults(func=cmd_layup)
+
+    fe = sub.add_parser("fit-ei", help="EI(x) from a three-point bending test with two loads")
+    fe.add_argument("data", metavar="CSV", help="columns x_m, deflection_F1_m, deflection_F2_m")
+    fe.add_argument("--a", type=_float("--a"), required=True, help="rear support position [m]")
+    fe.add_argument("--b", type=_float("--b"), required=True, help="front support position [m]")
+    fe.add_argument("--p", type=_float("--p"), required=True, help="load position [m]")
+    fe.add_argument("--F1", type=_float("--F1"), required=True, help="smaller load [N]")
+    fe.add_argument("--F2", type=_float("--F2"), required=True, help="larger load [N]")
+    fe.add_argument("--sigma-mm", type=_float("--sigma-mm"), default=None,
+                    help="noise of one deflection reading [mm] (default: estimated, GCV)")
+    fe.add_argument("--into", default=None, metavar="SKI.toml",
+                    help="merge the fitted EI into this ski file (rewritten in place)")
+    fe.add_argument("--out", default=None, help="write x, EI, EI_sigma as CSV")
+    fe.add_argument("--plot", default=None, help="figure of data, fit and EI (.png/.pdf/.svg)")
+    fe.set_defaults(func=cmd_fit_ei)
     return p
+
+
+def _check_figure_path(name: str, path: str | None) -> Path | None:
+    if path is None:
+        return None
+    out = Path(path)
+    if out.suffix.lower() not in (".png", ".pdf", ".svg"):
+        raise InputError(name, f"expected a .png, .pdf or .svg file, got {path!r}")
+    return out
+
+
+def cmd_layup(args) -> int:
+    from .stiffness import layup_to_ski, load_layup, stiffness_figure
+
+    plot = _check_figure_path("--plot", args.plot)
+    lay = load_layup(args.layup)
+    ski, prof = layup_to_ski(lay, method=args.method)
+    out = Path(args.out) if args.out else Path(args.layup).with_name(Path(args.layup).stem + "_ski.toml")
+    ski.to_toml(out)
+    print(f"skicarve layup: {lay.name}: {len(lay.layers)} layers, {prof.x.size} stations, "
+          f"GJ by {args.method}")
+    print(f"{'x [m]':>7} {'d [mm]':>7} {'z0 [mm]':>7} {'EI [N m²]':>9} {'GJ [N m²]':>9} "
+          f"{'GJ bounds':>17} {'series':>8} {'ρA [kg/m]':>9}")
+    for i in range(prof.x.size):
+        print(f"{prof.x[i]:>7.3f} {prof.thickness[i] * 1e3:>7.2f} {prof.z0[i] * 1e3:>7.2f} "
+              f"{prof.EI[i]:>9.1f} {prof.GJ[i]:>9.1f} {prof.GJ_lower[i]:>8.1f}–{prof.GJ_upper[i]:<8.1f} "
+              f"{prof.GJ_series[i]:>8.1f} {prof.line_density[i]:>9.3f}")
+    print(f"  mass {ski.mass:.3f} kg, sidecut radius {ski.sidecut_radius:.2f} m, mean EI "
+          f"{ski.mean_EI:.0f} N m²; ski file written to {out.resolve()}")
+    if args.csv:
+        import csv
+
+        with open(args.csv, "w", newline="", encoding="utf-8") as fh:
+            wr = csv.writer(fh)
+            wr.writerow(["x_m", "thickness_m", "z0_m", "EI_Nm2", "GJ_Nm2", "GJ_lower_Nm2",
+                         "GJ_upper_Nm2", "GJ_series_Nm2", "line_density_kg_m"])
+            for i in range(prof.x.size):
+                wr.writerow([f"{v:.6g}" for v in (prof.x[i], prof.thickness[i], prof.z0[i], prof.EI[i],
+                                                  prof.GJ[i], prof.GJ_lower[i], prof.GJ_upper[i],
+                                                  prof.GJ_series[i], prof.line_density[i])])
+    if plot:
+        stiffness_figure(prof, title=f"{lay.name}: stiffness from the layup").savefig(plot, dpi=120)
+        print(f"  figure written to {plot.resolve()}")
+    return 0
+
+
+def cmd_fit_ei(args) -> int:
+    from .bending import bending_figure, fit_bending_stiffness, read_bending_csv
+
+    plot = _check_figure_path("--plot", args.plot)
+    x, d1, d2 = read_bending_csv(args.data)
+    sigma = None
+    if args.sigma_mm is not None:
+        if not 0 < args.sigma_mm <= 10:
+            raise InputError("--sigma-mm", f"expected (0, 10] mm, got {args.sigma_mm:g}")
+        sigma = args.sigma_mm * 1e-3
+    ski = load_ski(args.into) if args.into else None
+    fit = fit_bending_stiffness(x, d1, d2, a=args.a, b=args.b, p=args.p, F1=args.F1, F2=args.F2,
+                                sigma=sigma)
+    m = fit.reliable()
+    print(f"skicarve fit-ei: {Path(args.data).name}: {fit.x_data.size} points between the supports, "
+          f"ΔF = {fit.dF:g} N")
+    print(f"  smoothing by {fit.criterion.upper()}: {fit.dof:.1f} effective parameters, noise σ = "
+          f"{fit.sigma * 1e3:.3f} mm ({'given' if fit.sigma_given else 'estimated'}), rms residual "
+          f"{np.sqrt(np.mean(fit.residuals**2)) * 1e3:.3f} mm")
+    for note in fit.notes:
+        print(f"  note: {note}")
+    print(f"{'x [m]':>8} {'EI [N m²]':>10} {'± 2σ':>8}")
+    for i in np.flatnonzero(m)[::max(1, m.sum() // 15)]:
+        print(f"{fit.x[i]:>8.3f} {fit.EI[i]:>10.1f} {2 * fit.EI_sigma[i]:>8.1f}")
+    print(f"  EI at the load: {fit.EI_at_load:.1f} N m²; reliable range: the middle 80 % of [a, b]")
+    if args.out:
+        import csv
+
+        with open(args.out, "w", newline="", encoding="utf-8") as fh:
+            wr = csv.writer(fh)
+            wr.writerow(["x_m", "EI_Nm2", "EI_sigma_Nm2", "in_reliable_range"])
+            for i in range(fit.x.size):
+                wr.writerow([f"{fit.x[i]:.6g}", f"{fit.EI[i]:.6g}", f"{fit.EI_sigma[i]:.6g}", int(m[i])])
+    if plot:
+        bending_figure(fit, title=f"{Path(args.data).name}: three-point bending").savefig(plot, dpi=120)
+        print(f"  figure written to {plot.resolve()}")
+    if ski is not None:
+        merged = fit.merge_into(ski)
+        merged.to_toml(args.into)
+        print(f"  EI merged into {Path(args.into).resolve()}")
+    return 0
 
 
 def parse_speeds(text: str) -> list[float]:

@@ -1,0 +1,420 @@
+"""EI(x) from a three-point bending test: the paper's method (MODEL.md §7, Eq. 5 of [1]_).
+
+The ski lies on supports at ``a < b`` and is loaded at ``p`` with two loads
+``F1 < F2``. The difference of the two measured deflections cancels the dead
+weight and is the deflection under ``ΔF = F2 − F1``, for which the bending moment
+is known, ``M(x) = ΔF (b − p)(x − a)/(b − a) − ΔF max(x − p, 0)`` on ``[a, b]``.
+Then ``EI = M / δ''`` (Eq. 5), with δ the deflection in the direction of the load.
+
+δ'' of noisy data needs an approximation, not an interpolation. Following the
+paper, ``δ = h1 + h2``:
+
+* ``h1 = c · g(x)``, with g the deflection of a uniform beam of unit EI under a
+  unit load at p: piecewise cubic on ``[a, p]`` and ``[p, b]``, with
+  ``h = h'' = 0`` at the supports and the jump of ``h'''`` at p, ``c = ΔF/EI(p)``;
+* ``h2`` a smoothing spline with vanishing boundary conditions
+  ``h2 = h2'' = 0`` at a and b: quintic, with its roughness penalty on the
+  fourth derivative (see :data:`DEGREE`), since it is δ'' that we need.
+
+``c`` and ``h2`` are fitted together by penalised least squares,
+``Σ (δ_i − h1 − h2)² + λ ∫ (h2'''')² dx``. The spline is a B-spline
+(``scipy.interpolate.BSpline``, the de Boor–Dierckx representation of FITPACK)
+whose coefficients are restricted to the null space of the four boundary
+conditions, which FITPACK's own smoothing routines cannot impose.
+
+Choosing the smoothing λ:
+
+* with a known measurement noise σ: Mallows' C_p (the unbiased risk estimate),
+  minimising ``RSS + 2 γ σ² tr H``;
+* without: generalized cross-validation (GCV), minimising
+  ``n RSS / (n − γ tr H)²``; σ is then estimated as ``RSS / (n − tr H)``.
+
+with γ = :data:`SMOOTHING_GAMMA` = 1.4.
+
+The band: the fit is linear in the data, so the covariance of δ'' follows from
+σ; ``EI_sigma`` propagates it to EI. It covers the noise, not the smoothing bias.
+
+References
+----------
+.. [1] P. Kaps, M. Mössner, W. Nachbauer, R. Stenberg, "Pressure distribution
+   under a ski during carved turns", Science and Skiing II, 2001.
+.. [2] P. Dierckx, *Curve and Surface Fitting with Splines*, Oxford, 1993.
+.. [3] P. Craven, G. Wahba, "Smoothing noisy data with spline functions",
+   Numer. Math. 31 (1979) 377–403.
+"""
+
+from __future__ import annotations
+
+import csv
+import logging
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+from scipy.interpolate import BSpline
+from scipy.linalg import null_space
+from scipy.optimize import minimize_scalar
+
+from ._errors import InputError, check_finite_range
+from .ski import Ski
+
+logger = logging.getLogger(__name__)
+
+CSV_COLUMNS = ("x_m", "deflection_F1_m", "deflection_F2_m")
+#: Inflation γ of the effective degrees of freedom in both criteria (as mgcv's
+#: ``gamma``; Kim & Gu, J. R. Stat. Soc. B 66, 2004). The criteria aim at the
+#: deflection, but we need its second derivative, which wants more smoothing: with
+#: γ = 1 both sometimes undersmoothed (EI errors above 100 % on 1 of 20 synthetic
+#: tests), with γ = 1.4 the worst of 20 was 3 % (σ = 0.02 mm) and 12 % (0.1 mm).
+SMOOTHING_GAMMA = 1.4
+#: Fewest measurement points inside [a, b], and on each side of the load.
+MIN_POINTS, MIN_POINTS_SIDE = 12, 4
+
+
+def three_point_moment(x, a: float, b: float, p: float, F: float):
+    """Bending moment M(x) [N m] of the three-point test on [a, b] (zero outside)."""
+    x = np.asarray(x, float)
+    M = F * (b - p) * (x - a) / (b - a) - F * np.maximum(x - p, 0.0)
+    return np.where((x >= a) & (x <= b), M, 0.0)
+
+
+def unit_deflection(x, a: float, b: float, p: float, derivative: int = 0):
+    """Deflection g (or g'') [m, 1/m] of a simply supported uniform beam, unit load at p,
+    unit EI, positive in the load direction (the h1 of the paper)."""
+    x = np.asarray(x, float)
+    ell = b - a
+    al, be = p - a, b - p
+    u, v = x - a, b - x
+    if derivative == 2:
+        return -three_point_moment(x, a, b, p, 1.0)
+    left = be * u * (ell**2 - be**2 - u**2) / (6 * ell)
+    right = al * v * (ell**2 - al**2 - v**2) / (6 * ell)
+    return np.where(x <= p, left, right)
+
+
+@dataclass(eq=False)
+class BendingFit:
+    """Result of :func:`fit_bending_stiffness`. SI units.
+
+    Attributes
+    ----------
+    x : ndarray
+        Evaluation points on [a, b] [m].
+    EI, EI_sigma : ndarray
+        Flexural stiffness [N m²] and its standard deviation from the noise [N m².
+    EI_at_load : float
+        EI at the load position p [N m²], from the fitted curve. (The paper's h1
+        carries it as the jump ΔF/EI(p) of h''', but noisy data hardly determine a
+        third-derivative jump, so the fitted jump is not used on its own.)
+    deflection : ndarray
+        Fitted δ at x [m].
+    x_data, dy_data, residuals : ndarray
+        The measured deflection difference [m] at the points inside [a, b] and the
+        fit's residuals [m].
+    sigma : float
+        Noise σ [m] of the deflection difference (given, or estimated).
+    sigma_given : bool
+    smoothing : float
+        λ (in units scaled to the data) chosen by ``criterion``.
+    criterion : str
+        "cp" (σ given) or "gcv".
+    dof : float
+        tr H, effective number of parameters.
+    a, b, p, dF : float
+        Test geometry [m] and load difference [N].
+    sign : float
+        +1 if the data were in the load direction, −1 if they were flipped.
+    """
+
+    x: np.ndarray
+    EI: np.ndarray
+    EI_sigma: np.ndarray
+    EI_at_load: float
+    deflection: np.ndarray
+    x_data: np.ndarray
+    dy_data: np.ndarray
+    residuals: np.ndarray
+    sigma: float
+    sigma_given: bool
+    smoothing: float
+    criterion: str
+    dof: float
+    a: float
+    b: float
+    p: float
+    dF: float
+    sign: float = 1.0
+    notes: list = field(default_factory=list)
+
+    @property
+    def EI_lo(self) -> np.ndarray:
+        """EI − 2σ [N m²]."""
+        return self.EI - 2 * self.EI_sigma
+
+    @property
+    def EI_hi(self) -> np.ndarray:
+        """EI + 2σ [N m²]."""
+        return self.EI + 2 * self.EI_sigma
+
+    def reliable(self, share: float = 0.8) -> np.ndarray:
+        """Mask of x in the middle ``share`` of the span (near the supports M → 0 and
+        EI = M/δ'' is 0/0)."""
+        mid, half = 0.5 * (self.a + self.b), 0.5 * share * (self.b - self.a)
+        return np.abs(self.x - mid) <= half
+
+    def merge_into(self, ski: Ski, share: float = 0.8) -> Ski:
+        """``ski`` with EI replaced by the fit at its stations in the middle ``share`` of
+        the span; elsewhere the ski keeps its own EI. GJ is kept."""
+        m = self.reliable(share)
+        lo, hi = self.x[m].min(), self.x[m].max()
+        inside = (ski.x >= lo) & (ski.x <= hi)
+        if not inside.any():
+            raise InputError("--into", f"no station of the ski lies in the fitted range "
+                                       f"[{lo:.3f}, {hi:.3f}] m")
+        EI = ski.EI.copy()
+        EI[inside] = np.interp(ski.x[inside], self.x, self.EI)
+        note = (f"EI at {inside.sum()} stations in [{lo:.3f}, {hi:.3f}] m from a three-point "
+                f"bending test (a = {self.a:g}, b = {self.b:g}, p = {self.p:g} m, ΔF = {self.dF:g} N)")
+        return ski.replace(EI=EI, notes=(ski.notes + "; " if ski.notes else "") + note)
+
+    def summary(self) -> dict:
+        m = self.reliable()
+        return {"EI_at_load_Nm2": self.EI_at_load, "EI_min_Nm2": float(self.EI[m].min()),
+                "EI_max_Nm2": float(self.EI[m].max()), "sigma_mm": self.sigma * 1e3,
+                "sigma_given": self.sigma_given, "criterion": self.criterion, "dof": self.dof,
+                "rms_residual_mm": float(np.sqrt(np.mean(self.residuals**2))) * 1e3}
+
+
+#: Degree of the h2 spline and the derivative its roughness penalty acts on. To
+#: estimate a second derivative, penalise the fourth (two orders above the one
+#: needed; Ramsay & Silverman, *Functional Data Analysis*, 2005, ch. 5): a quintic
+#: smoothing spline. A cubic spline with the usual penalty on h2'' biases δ'' and
+#: EI by 5-30 % on ski-like EI profiles (measured on the synthetic tests).
+DEGREE, PENALTY_ORDER = 5, 4
+
+
+def _spline_basis(a, b, n_interior, k=DEGREE):
+    t_in = np.linspace(a, b, n_interior + 2)
+    t = np.concatenate([[a] * k, t_in, [b] * k])
+    nb = t.size - k - 1
+    return t, nb
+
+
+def _design(t, nb, x, nu=0, k=DEGREE):
+    out = np.empty((np.size(x), nb))
+    for j in range(nb):
+        c = np.zeros(nb)
+        c[j] = 1.0
+        out[:, j] = BSpline(t, c, k, extrapolate=False)(x, nu)
+    return np.nan_to_num(out)
+
+
+def _penalty(t, nb, nu=PENALTY_ORDER):
+    """Gram matrix of the nu-th derivatives, 4-point Gauss per knot interval (exact)."""
+    g, w = np.polynomial.legendre.leggauss(4)
+    knots = np.unique(t)
+    xs = (0.5 * (knots[1:] + knots[:-1])[:, None] + 0.5 * np.diff(knots)[:, None] * g).ravel()
+    ws = (0.5 * np.diff(knots)[:, None] * w).ravel()
+    D = _design(t, nb, xs, nu)
+    return D.T @ (ws[:, None] * D)
+
+
+def read_bending_csv(path) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """x, δ(F1), δ(F2) [m] from a CSV with the columns of :data:`CSV_COLUMNS`."""
+    p = Path(path)
+    if not p.is_file():
+        raise InputError("CSV", f"no such file: {p}")
+    with p.open(newline="", encoding="utf-8") as fh:
+        rows = list(csv.DictReader(fh))
+    if not rows:
+        raise InputError("CSV", f"{p.name} has no data rows")
+    missing = [c for c in CSV_COLUMNS if c not in rows[0]]
+    if missing:
+        raise InputError("CSV", f"missing column(s) {', '.join(missing)}; expected the header "
+                                f"{','.join(CSV_COLUMNS)}")
+    out = []
+    for c in CSV_COLUMNS:
+        try:
+            out.append(np.array([float(r[c]) for r in rows]))
+        except (TypeError, ValueError):
+            raise InputError(c, f"non-numeric value in {p.name}") from None
+    return out[0], out[1], out[2]
+
+
+def fit_bending_stiffness(x, deflection_F1, deflection_F2, *, a: float, b: float, p: float,
+                          F1: float, F2: float, sigma: float | None = None,
+                          n_knots: int | None = None, smoothing: float | None = None,
+                          n_eval: int = 201) -> BendingFit:
+    """EI(x) from two deflection curves of a three-point bending test.
+
+    Parameters
+    ----------
+    x : array_like
+        Measurement positions [m], strictly increasing, in the ski's coordinates.
+        Points outside [a, b] are ignored.
+    deflection_F1, deflection_F2 : array_like
+        Deflections [m] under the loads F1 and F2, in the direction of the load (if
+        the difference points the other way it is flipped, and a note says so).
+    a, b : float
+        Support positions [m], a < b.
+    p : float
+        Load position [m], a < p < b.
+    F1, F2 : float
+        Loads [N], 0 ≤ F1 < F2.
+    sigma : float, optional
+        Standard deviation [m] of one measured deflection. The difference then has
+        σ√2. Without it, λ comes from GCV and σ is estimated.
+    n_knots : int, optional
+        Interior knots of the spline (default: one per 2.5 points, at most 60).
+    smoothing : float, optional
+        Fix λ (scaled to the data, as reported in ``BendingFit.smoothing``) instead of
+        choosing it.
+    n_eval : int
+        Points of the returned EI curve.
+
+    Returns
+    -------
+    BendingFit
+    """
+    a = check_finite_range("a", a, -5.0, 5.0, "m")
+    b = check_finite_range("b", b, -5.0, 5.0, "m")
+    if not b > a:
+        raise InputError("b", f"the supports need a < b, got a = {a:g}, b = {b:g} m")
+    p = check_finite_range("p", p, -5.0, 5.0, "m")
+    if not a < p < b:
+        raise InputError("p", f"the load must lie between the supports ({a:g}, {b:g}) m, got {p:g}")
+    F1 = check_finite_range("F1", F1, 0.0, 1e5, "N")
+    F2 = check_finite_range("F2", F2, 0.0, 1e5, "N")
+    if F2 == F1:
+        raise InputError("F2", f"the two loads must differ (F1 < F2), got F1 = F2 = {F1:g} N")
+    if F2 < F1:
+        raise InputError("F2", f"expected F1 < F2, got F1 = {F1:g} N, F2 = {F2:g} N")
+    if sigma is not None:
+        sigma = check_finite_range("sigma", sigma, 0.0, 0.01, "m", lo_open=True)
+    x = np.asarray(x, float)
+    d1 = np.asarray(deflection_F1, float)
+    d2 = np.asarray(deflection_F2, float)
+    if x.ndim != 1 or d1.shape != x.shape or d2.shape != x.shape:
+        raise InputError("x_m", "x and the two deflections need equal lengths")
+    for name, arr in zip(CSV_COLUMNS, (x, d1, d2), strict=True):
+        if not np.all(np.isfinite(arr)):
+            raise InputError(name, "contains NaN or infinite values")
+    if np.any(np.diff(x) <= 0):
+        i = int(np.argmax(np.diff(x) <= 0))
+        raise InputError("x_m", f"must be strictly increasing (row {i + 2}: {x[i + 1]:g} after {x[i]:g})")
+    inside = (x > a) & (x < b)
+    if inside.sum() < MIN_POINTS:
+        raise InputError("x_m", f"too few points between the supports: {inside.sum()}, need at "
+                                f"least {MIN_POINTS}")
+    if min(((x > a) & (x < p)).sum(), ((x > p) & (x < b)).sum()) < MIN_POINTS_SIDE:
+        raise InputError("x_m", f"need at least {MIN_POINTS_SIDE} points on each side of the load")
+    xs, dy = x[inside], (d2 - d1)[inside]
+    dF = F2 - F1
+    notes = []
+    g = unit_deflection(xs, a, b, p)
+    sign = 1.0 if float(np.dot(g, dy)) >= 0 else -1.0
+    if sign < 0:
+        notes.append("the deflection difference points against the load: flipped")
+        dy = -dy
+    n = xs.size
+    nk = n_knots if n_knots is not None else int(min(60, max(4, n // 2.5)))
+    if isinstance(nk, bool) or not isinstance(nk, (int, np.integer)) or not 2 <= nk <= 500:
+        raise InputError("n_knots", f"expected an integer in [2, 500], got {n_knots!r}")
+    t, nb = _spline_basis(a, b, nk)
+    # h2 = h2'' = 0 at the supports, and h2''(p) = 0: then c = ΔF/EI(p) is exactly the
+    # curvature of δ at the load, so the kink of δ'' at p has its physical size
+    C = np.vstack([_design(t, nb, np.array([a, b]), 0), _design(t, nb, np.array([a, b, p]), 2)])
+    Z = null_space(C)
+    X = np.column_stack([g, _design(t, nb, xs) @ Z])
+    P = np.zeros((X.shape[1], X.shape[1]))
+    P[1:, 1:] = Z.T @ _penalty(t, nb) @ Z
+    # P = Rᵀ R; the penalised fit is the least-squares solution of [X; √λ R] θ = [δ; 0],
+    # solved by QR for stability at any λ (the normal equations are not).
+    ev, V = np.linalg.eigh(P)
+    R = (np.sqrt(np.clip(ev, 0.0, None)) * V).T
+    scale = np.sum(X * X) / max(np.sum(R * R), 1e-300)
+    sig_diff = None if sigma is None else sigma * np.sqrt(2.0)
+
+    def solve(loglam):
+        Aug = np.vstack([X, np.sqrt(10.0**loglam * scale) * R])
+        Q, Ra = np.linalg.qr(Aug)
+        Q1 = Q[:n]
+        theta = np.linalg.solve(Ra, Q1.T @ dy)
+        res = dy - X @ theta
+        trH = float(np.sum(Q1 * Q1))
+        Rinv = np.linalg.inv(Ra)
+        return theta, res, trH, (Rinv, Q1)
+
+    def crit(loglam):
+        _, res, trH, _ = solve(loglam)
+        rss = float(res @ res)
+        if sig_diff is not None:
+            return rss + 2.0 * SMOOTHING_GAMMA * sig_diff**2 * trH
+        return n * rss / max(n - SMOOTHING_GAMMA * trH, 1e-9) ** 2
+
+    if smoothing is not None:
+        best = np.log10(check_finite_range("smoothing", smoothing, 0.0, 1e10, lo_open=True))
+    else:
+        grid = np.arange(-10.0, 12.01, 0.5)
+        vals = [crit(q) for q in grid]
+        j = int(np.argmin(vals))
+        lo, hi = grid[max(j - 1, 0)], grid[min(j + 1, grid.size - 1)]
+        best = minimize_scalar(crit, bounds=(lo, hi), method="bounded",
+                               options={"xatol": 1e-3}).x if hi > lo else grid[j]
+    theta, res, trH, Ainv = solve(best)
+    if sig_diff is None:
+        sig_est = float(np.sqrt(res @ res / max(n - trH, 1.0)))
+    else:
+        sig_est = float(sig_diff)
+    if float(unit_deflection(np.array([p]), a, b, p)[0] * theta[0]
+             + (_design(t, nb, np.array([p])) @ Z @ theta[1:])[0]) <= 0:
+        raise InputError("CSV", "the fitted deflection does not bend under the load; check the "
+                                "columns, the supports and the load position")
+    xe = np.linspace(a, b, n_eval)
+    De = np.column_stack([unit_deflection(xe, a, b, p), _design(t, nb, xe) @ Z])
+    D2 = np.column_stack([unit_deflection(xe, a, b, p, 2), _design(t, nb, xe, 2) @ Z])
+    d2 = D2 @ theta  # δ''
+    M = three_point_moment(xe, a, b, p, dF)
+    Rinv, Q1 = Ainv
+    G = Rinv @ Q1.T  # θ = G δ: Cov θ = σ² G Gᵀ
+    cov = sig_est**2 * (G @ G.T)
+    var_d2 = np.einsum("ij,jk,ik->i", D2, cov, D2)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        EI = np.where(np.abs(d2) > 0, -M / d2, np.nan)
+        EI_sigma = np.abs(EI) * np.sqrt(var_d2) / np.abs(d2)
+    if np.any(EI[1:-1] <= 0):
+        notes.append("EI <= 0 somewhere between the supports: the noise is too large for the "
+                     "smoothing; give sigma or more points")
+    logger.info("bending fit: %d points, criterion %s, log10 λ = %.2f, dof %.1f, σ = %.3g m",
+                n, "cp" if sig_diff is not None else "gcv", best, trH, sig_est)
+    return BendingFit(x=xe, EI=EI, EI_sigma=EI_sigma, EI_at_load=float(np.interp(p, xe, EI)),
+                      deflection=De @ theta,
+                      x_data=xs, dy_data=dy, residuals=res, sigma=sig_est,
+                      sigma_given=sig_diff is not None, smoothing=float(10.0**best),
+                      criterion="cp" if sig_diff is not None else "gcv", dof=trH, a=a, b=b, p=p,
+                      dF=dF, sign=sign, notes=notes)
+
+
+def bending_figure(fit: BendingFit, title: str = ""):
+    """Data and fit, residuals, and EI with its ±2σ band (matplotlib Figure)."""
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(8, 7), layout="constrained")
+    ax = fig.subplots(3, 1, sharex=True, height_ratios=[2, 1, 2])
+    ax[0].plot(fit.x_data, fit.dy_data * 1e3, "k.", ms=4, label="measured δ(F2) − δ(F1)")
+    ax[0].plot(fit.x, fit.deflection * 1e3, "tab:blue", label="fit h1 + h2")
+    ax[0].set(ylabel="deflection [mm]", title=title or f"three-point bending, ΔF = {fit.dF:g} N")
+    ax[1].plot(fit.x_data, fit.residuals * 1e3, "k.", ms=4)
+    ax[1].axhline(0, color="0.6", lw=0.8)
+    ax[1].set(ylabel="residual [mm]")
+    m = fit.reliable()
+    ax[2].fill_between(fit.x[m], fit.EI_lo[m], fit.EI_hi[m], color="tab:blue", alpha=0.25,
+                       label="±2σ (noise)")
+    ax[2].plot(fit.x[m], fit.EI[m], "tab:blue", label="EI = M / δ''")
+    ax[2].plot([fit.p], [fit.EI_at_load], "rv", label=f"EI at the load: {fit.EI_at_load:.0f} N m²")
+    ax[2].set(ylabel="EI [N m²]", xlabel="x [m]")
+    for a in ax:
+        a.grid(alpha=0.3)
+    ax[0].legend(fontsize=8)
+    ax[2].legend(fontsize=8)
+    return fig

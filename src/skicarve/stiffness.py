@@ -1,0 +1,375 @@
+"""EI and GJ from a ski's construction: layups, materials and the ski they make.
+
+A :class:`Layup` is the planform (half width and camber along x) and a stack of
+layers from the base to the top sheet. Each layer has a material (E, G, density),
+a thickness (constant, or a profile along x, e.g. a milled core) and a width:
+the full ski width, a centred strip, the two side strips of the steel edges, or
+the full width minus those strips. Layers are stacked in order; a layer with
+``level = "previous"`` sits on the same level as the layer before it (the base
+between the two steel edges).
+
+:func:`layup_to_ski` computes, per station, the neutral axis, EI, GJ and the line
+density (:mod:`skicarve.section`) and returns a :class:`~skicarve.Ski` ready for
+:func:`skicarve.equilibrium` and :func:`skicarve.carved_turn`.
+
+Layup file (TOML)::
+
+    name = "my ski"
+    [planform]
+    x = [-0.8, ..., 0.9]            # m, tail < 0 < tip, origin at the binding
+    half_width = [0.06, ..., 0.065] # m
+    camber = [0.01, ..., 0.02]      # m (optional, default 0)
+
+    [materials.my_core]             # optional extra materials
+    E = 11e9                        # Pa
+    G = 0.8e9                       # Pa
+    density = 600                   # kg/m³
+    source = "supplier data sheet"
+
+    [[layers]]
+    name = "base"
+    material = "ptex"
+    thickness = 0.0013              # m
+    width = {inner = 0.0022}        # full width minus 2.2 mm at each side
+    [[layers]]
+    name = "edges"
+    material = "steel"
+    thickness = 0.0013
+    width = {edges = 0.0022}        # two 2.2 mm strips at the sides
+    level = "previous"              # beside the base
+    [[layers]]
+    name = "core"
+    material = "ash"
+    thickness = {x = [-0.8, 0, 0.9], value = [0.002, 0.011, 0.002]}
+    # width = "full" is the default; {strip = 0.05} is a centred 50 mm strip
+
+References
+----------
+.. [1] P. Kaps, M. Mössner, W. Nachbauer, R. Stenberg, "Pressure distribution
+   under a ski during carved turns", Science and Skiing II, 2001.
+"""
+
+from __future__ import annotations
+
+import logging
+import sys
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from ._errors import InputError
+from .section import Section, torsion_prandtl, torsion_series, torsion_warping
+from .ski import Ski
+
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # pragma: no cover
+    import tomli as tomllib
+
+logger = logging.getLogger(__name__)
+
+
+@dataclass(frozen=True)
+class Material:
+    """A homogeneous isotropic material: E, G [Pa], density [kg/m³], and its source."""
+
+    name: str
+    E: float
+    G: float
+    density: float
+    source: str = ""
+
+    def __post_init__(self):
+        for f, lo, hi in (("E", 1e6, 1e12), ("G", 1e5, 1e12), ("density", 0.0, 2.5e4)):
+            v = getattr(self, f)
+            if not isinstance(v, (int, float)) or not (lo <= v <= hi):
+                raise InputError(f"materials.{self.name}.{f}",
+                                 f"expected a number in [{lo:g}, {hi:g}] (SI units), got {v!r}")
+
+
+_WOOD = ("USDA Forest Products Laboratory, Wood Handbook (FPL-GTR-190, 2010), Tables 5-3a "
+         "(E along the grain, 12 % moisture) and 4-3a (specific gravity); G ≈ E/14, a typical "
+         "G_LR/E_L of hardwoods (Table 5-1)")
+#: Representative materials of ski construction. Override them with your
+#: supplier's data: laminates vary with fibre content and orientation.
+MATERIALS: dict[str, Material] = {m.name: m for m in (
+    Material("ptex", 0.7e9, 0.25e9, 940.0,
+             "UHMW polyethylene (sintered P-tex base): typical data-sheet values, E 0.5–0.9 GPa"),
+    Material("steel", 210e9, 80e9, 7850.0, "carbon/spring steel, standard handbook values"),
+    Material("glass-epoxy", 25e9, 5e9, 1900.0,
+             "E-glass/epoxy triaxial laminate, about 50 % fibre by volume: typical values "
+             "(unidirectional E ≈ 40 GPa, ±45° layers raise G)"),
+    Material("carbon", 60e9, 5e9, 1550.0,
+             "carbon/epoxy laminate, mostly 0° fibres: typical values"),
+    Material("titanal", 71e9, 26.7e9, 2810.0,
+             "AlZnMgCu1.5 (EN AW-7075-like) alloy sold as Titanal: handbook values for 7075"),
+    Material("ash", 12.0e9, 0.86e9, 670.0, f"white ash; {_WOOD}"),
+    Material("poplar", 10.9e9, 0.78e9, 460.0, f"yellow-poplar; {_WOOD}"),
+    Material("beech", 11.9e9, 0.85e9, 720.0, f"American beech; {_WOOD}"),
+    Material("abs", 2.3e9, 0.85e9, 1050.0, "ABS top sheet / sidewall: typical data-sheet values"),
+)}
+
+
+@dataclass(frozen=True)
+class Layer:
+    """One layer of the stack.
+
+    Attributes
+    ----------
+    name : str
+    material : Material
+    thickness : float or (x, values)
+        [m], constant or tabulated along x (linear between points, constant beyond).
+    width : ("full", 0) | ("strip", s) | ("edges", s) | ("inner", s)
+        The full width 2w; a centred strip of width s [m]; the two strips of width s
+        at the sides; the full width minus those strips.
+    level : {"stack", "previous"}
+        On top of the layers below, or on the same level as the previous layer.
+    """
+
+    name: str
+    material: Material
+    thickness: float | tuple
+    width: tuple = ("full", 0.0)
+    level: str = "stack"
+
+    def thickness_at(self, x):
+        if isinstance(self.thickness, tuple):
+            xs, vs = self.thickness
+            return np.interp(x, xs, vs)
+        return np.full(np.shape(x), float(self.thickness))
+
+    def y_intervals(self, w: float) -> list[tuple[float, float]]:
+        kind, s = self.width
+        if kind == "full":
+            return [(-w, w)]
+        if kind == "strip":
+            h = min(s / 2, w)
+            return [(-h, h)]
+        s = min(s, w)
+        if kind == "edges":
+            return [(-w, -w + s), (w - s, w)]
+        return [(-w + s, w - s)] if w - s > 0 else []  # inner
+
+
+@dataclass(frozen=True)
+class Layup:
+    """Planform and layer stack of a ski; see the module docstring."""
+
+    name: str
+    x: np.ndarray
+    half_width: np.ndarray
+    camber: np.ndarray
+    layers: tuple
+    notes: str = ""
+
+    def section(self, x: float) -> Section:
+        """The cross section at ``x`` [m], base at z = 0."""
+        w = float(np.interp(x, self.x, self.half_width))
+        rects = []
+        z_level = 0.0  # bottom of the current level
+        z_top = 0.0  # top of everything so far
+        for layer in self.layers:
+            t = float(layer.thickness_at(x))
+            if layer.level == "stack":
+                z_level = z_top
+            if t <= 0:
+                continue
+            for y0, y1 in layer.y_intervals(w):
+                rects.append((y0, y1, z_level, z_level + t, layer.material))
+            z_top = max(z_top, z_level + t)
+        if not rects:
+            raise InputError("layers", f"no material at x = {x:g} m")
+        m = [r[4] for r in rects]
+        return Section([r[0] for r in rects], [r[1] for r in rects], [r[2] for r in rects],
+                       [r[3] for r in rects], [q.E for q in m], [q.G for q in m],
+                       [q.density for q in m])
+
+
+@dataclass(eq=False)
+class StiffnessProfile:
+    """Per-station results of :func:`layup_to_ski` (SI units).
+
+    ``x`` [m], ``thickness`` [m], neutral axis ``z0`` [m] above the base, ``EI`` and
+    ``GJ`` [N m²], ``GJ_lower``/``GJ_upper`` the Prandtl and warping bounds on the
+    finer grid, ``GJ_series`` the paper's rectangle series, ``line_density`` [kg/m].
+    """
+
+    x: np.ndarray
+    thickness: np.ndarray
+    z0: np.ndarray
+    EI: np.ndarray
+    GJ: np.ndarray
+    GJ_lower: np.ndarray
+    GJ_upper: np.ndarray
+    GJ_series: np.ndarray
+    line_density: np.ndarray
+    method: str = "prandtl"
+    extra: dict = field(default_factory=dict)
+
+
+def _width_spec(value, where: str) -> tuple:
+    if value is None or value == "full":
+        return ("full", 0.0)
+    if isinstance(value, dict) and len(value) == 1:
+        (kind, s), = value.items()
+        if kind in ("strip", "edges", "inner") and isinstance(s, (int, float)) and 0 < s < 0.2:
+            return (kind, float(s))
+    raise InputError(f"{where}.width", "expected \"full\", {strip = s}, {edges = s} or {inner = s} "
+                                       f"with s in (0, 0.2) m, got {value!r}")
+
+
+def _thickness_spec(value, where: str):
+    if isinstance(value, (int, float)) and not isinstance(value, bool):
+        if not 0 <= value <= 0.05:
+            raise InputError(f"{where}.thickness", f"expected [0, 0.05] m, got {value:g}")
+        return float(value)
+    if isinstance(value, dict) and set(value) == {"x", "value"}:
+        try:
+            xs = np.array(value["x"], float)
+            vs = np.array(value["value"], float)
+        except (TypeError, ValueError):
+            raise InputError(f"{where}.thickness", "x and value must be lists of numbers") from None
+        if xs.ndim != 1 or xs.shape != vs.shape or xs.size < 2 or np.any(np.diff(xs) <= 0):
+            raise InputError(f"{where}.thickness", "needs x (strictly increasing, >= 2 points) "
+                                                   "and value lists of equal length")
+        if np.any(vs < 0) or np.any(vs > 0.05) or not np.all(np.isfinite(vs)):
+            raise InputError(f"{where}.thickness", "values must lie in [0, 0.05] m")
+        return (xs, vs)
+    raise InputError(f"{where}.thickness", f"expected a number [m] or {{x = [...], value = [...]}}, "
+                                           f"got {value!r}")
+
+
+def layup_from_dict(data: dict, *, name: str = "layup") -> Layup:
+    """Build a :class:`Layup` from the parsed TOML structure (see the module docstring)."""
+    if "planform" not in data or not isinstance(data["planform"], dict):
+        raise InputError("planform", "missing table [planform] with x and half_width")
+    pf = data["planform"]
+    try:
+        x = np.array(pf["x"], float)
+        w = np.array(pf["half_width"], float)
+        c = np.array(pf.get("camber", np.zeros_like(x)), float)
+    except KeyError as exc:
+        raise InputError(f"planform.{exc.args[0]}", "missing") from None
+    except (TypeError, ValueError):
+        raise InputError("planform", "x, half_width and camber must be lists of numbers") from None
+    if x.ndim != 1 or x.size < 5 or w.shape != x.shape or c.shape != x.shape:
+        raise InputError("planform", "x, half_width (and camber) need equal lengths, >= 5 stations")
+    mats = dict(MATERIALS)
+    for mname, md in (data.get("materials") or {}).items():
+        if not isinstance(md, dict):
+            raise InputError(f"materials.{mname}", "expected a table with E, G, density")
+        try:
+            mats[mname] = Material(mname, md["E"], md["G"], md["density"], str(md.get("source", "")))
+        except KeyError as exc:
+            raise InputError(f"materials.{mname}.{exc.args[0]}", "missing (SI units)") from None
+    layers_in = data.get("layers")
+    if not isinstance(layers_in, list) or not layers_in:
+        raise InputError("layers", "expected at least one [[layers]] table")
+    layers = []
+    for i, ld in enumerate(layers_in):
+        where = f"layers[{i}]"
+        lname = str(ld.get("name", f"layer {i}"))
+        if "material" in ld:
+            key = str(ld["material"]).lower().replace("_", "-").replace(" ", "-")
+            if key not in mats and ld["material"] not in mats:
+                raise InputError(f"{where}.material", f"unknown material {ld['material']!r}; "
+                                 f"expected one of {', '.join(mats)} or a [materials.NAME] table")
+            mat = mats.get(key, mats.get(ld["material"]))
+        else:
+            try:
+                mat = Material(lname, ld["E"], ld["G"], ld["density"], "given in the layup")
+            except KeyError as exc:
+                raise InputError(f"{where}.{exc.args[0]}", "missing: give a material or E, G, "
+                                                           "density") from None
+        if "thickness" not in ld:
+            raise InputError(f"{where}.thickness", "missing")
+        level = ld.get("level", "stack")
+        if level not in ("stack", "previous") or (level == "previous" and i == 0):
+            raise InputError(f"{where}.level", "expected \"stack\" or \"previous\" (not on the "
+                                               "first layer)")
+        layers.append(Layer(lname, mat, _thickness_spec(ld["thickness"], where),
+                            _width_spec(ld.get("width"), where), level))
+    lay = Layup(str(data.get("name", name)), x, w, c, tuple(layers), str(data.get("notes", "")))
+    # validate the planform through the Ski checks (units, ordering) early
+    Ski(x=x, half_width=w, camber=c, EI=np.full_like(x, 100.0), GJ=np.full_like(x, 100.0),
+        line_density=np.ones_like(x), name=lay.name)
+    return lay
+
+
+def load_layup(path) -> Layup:
+    """Read a layup TOML file (see the module docstring)."""
+    p = Path(path)
+    if not p.is_file():
+        raise InputError("LAYUP", f"no such file: {p}")
+    try:
+        data = tomllib.loads(p.read_text(encoding="utf-8"))
+    except tomllib.TOMLDecodeError as exc:
+        raise InputError("LAYUP", f"not valid TOML: {exc}") from None
+    return layup_from_dict(data, name=p.stem)
+
+
+def stiffness_profile(layup: Layup, x=None, *, n_y: int = 80, n_z: int = 20,
+                      method: str = "prandtl") -> StiffnessProfile:
+    """Neutral axis, EI, GJ and line density at the stations ``x`` (default: the layup's).
+
+    ``method`` chooses the GJ reported: ``"prandtl"`` (default, Q1 elements with
+    Richardson extrapolation, see :func:`skicarve.section.torsion_prandtl`) or
+    ``"series"`` (the paper's rectangle series). Both bounds are always computed
+    on the finer grid as the accuracy check.
+    """
+    if method not in ("prandtl", "series"):
+        raise InputError("method", f"expected 'prandtl' or 'series', got {method!r}")
+    xs = layup.x if x is None else np.asarray(x, float)
+    out = {k: np.empty(xs.size) for k in ("thickness", "z0", "EI", "GJ", "lo", "hi", "series", "rho")}
+    for i, xi in enumerate(xs):
+        s = layup.section(float(xi))
+        out["thickness"][i] = s.bounds[3] - s.bounds[2]
+        out["z0"][i] = s.neutral_axis
+        out["EI"][i] = s.EI
+        out["rho"][i] = s.line_density
+        coarse = torsion_prandtl(s, n_y, n_z, richardson=False)
+        fine = torsion_prandtl(s, 2 * n_y, 2 * n_z, richardson=False)
+        out["lo"][i] = fine
+        out["hi"][i] = torsion_warping(s, 2 * n_y, 2 * n_z)
+        out["series"][i] = torsion_series(s)
+        # Richardson extrapolation of the two Prandtl grids (as torsion_prandtl does)
+        out["GJ"][i] = (4.0 * fine - coarse) / 3.0 if method == "prandtl" else out["series"][i]
+    bracket = (out["hi"] - out["lo"]) / out["lo"]
+    logger.info("GJ bracket (warping - Prandtl)/Prandtl: max %.2e", bracket.max())
+    return StiffnessProfile(xs, out["thickness"], out["z0"], out["EI"], out["GJ"], out["lo"],
+                            out["hi"], out["series"], out["rho"], method)
+
+
+def layup_to_ski(layup: Layup, *, method: str = "prandtl", n_y: int = 80, n_z: int = 20
+                 ) -> tuple[Ski, StiffnessProfile]:
+    """The :class:`~skicarve.Ski` made by a layup, and its stiffness profile."""
+    prof = stiffness_profile(layup, n_y=n_y, n_z=n_z, method=method)
+    notes = (f"EI, GJ ({method}) and line density computed by skicarve from the layup "
+             f"{layup.name!r}: " + ", ".join(f"{la.name} ({la.material.name})" for la in layup.layers))
+    ski = Ski(x=layup.x, half_width=layup.half_width, camber=layup.camber, EI=prof.EI, GJ=prof.GJ,
+              line_density=prof.line_density, thickness=prof.thickness, name=layup.name,
+              notes=notes)
+    return ski, prof
+
+
+def stiffness_figure(prof: StiffnessProfile, title: str = ""):
+    """EI, GJ (with the series and the bounds) and z0 along x (matplotlib Figure)."""
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(8, 6.5), layout="constrained")
+    ax = fig.subplots(3, 1, sharex=True)
+    ax[0].plot(prof.x, prof.EI, "k.-", label="EI")
+    ax[0].set(ylabel="EI [N m²]", title=title or "stiffness from the layup")
+    ax[1].plot(prof.x, prof.GJ, "k.-", label=f"GJ ({prof.method})")
+    ax[1].fill_between(prof.x, prof.GJ_lower, prof.GJ_upper, color="0.8", label="Prandtl–warping bounds")
+    ax[1].plot(prof.x, prof.GJ_series, "--", color="tab:red", label="rectangle series (paper)")
+    ax[1].set(ylabel="GJ [N m²]")
+    ax[2].plot(prof.x, prof.z0 * 1e3, "k.-", label="neutral axis z0")
+    ax[2].plot(prof.x, prof.thickness * 1e3, color="0.5", label="thickness")
+    ax[2].set(ylabel="[mm]", xlabel="x [m]")
+    for a in ax:
+        a.legend(fontsize=8)
+        a.grid(alpha=0.3)
+    return fig
