@@ -9,12 +9,14 @@ import logging
 
 from . import dynamics
 from ._errors import InputError, NoCarvedTurnError
+from .bending import BendingFit, fit_bending_stiffness
 from .builtin import BUILTIN_SKIS, builtin_ski
 from .constants import DEFAULT_SNOW_STIFFNESS, GRAVITY
 from .equilibrium import Equilibrium, equilibrium
 from .limits import CarvingDiagram, CarvingLimit, carving_diagram, carving_limit
 from .ski import Ski, load_ski
 from .snow import SNOW_PRESETS, LinearSnow, SnowLaw, YieldingSnow, snow_preset
+from .stiffness import Layup, layup_to_ski, load_layup
 from .turn import Turn, TurnSweep, carved_turn, schuss, turn_sweep
 
 #: The snow law with the optional yield check (``Snow(k, yield_pressure)``).
@@ -25,6 +27,11 @@ __version__ = "0.1.0"
 logging.getLogger(__name__).addHandler(logging.NullHandler())
 
 __all__ = [
+    "BendingFit",
+    "Layup",
+    "fit_bending_stiffness",
+    "layup_to_ski",
+    "load_layup",
     "BUILTIN_SKIS",
     "SNOW_PRESETS",
     "CarvingDiagram",
