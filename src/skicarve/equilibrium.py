@@ -24,12 +24,23 @@ from . import geometry, loads
 from ._errors import InputError, check_finite_range
 from .constants import DEFAULT_BOOT_HALF_LENGTH, GRAVITY
 from .fem import BeamProblem, BeamSections, HermiteMesh, NewtonResult, hermite_basis, solve_newton
+from .shooting import (
+    ShootingProblem,
+    ShootingResult,
+    dense_states,
+    shooting_nodes,
+    solve_multiple,
+    solve_outer,
+    solve_simple,
+)
 from .ski import Ski
 from .snow import LinearSnow, SnowLaw, contact_bounds
 
 logger = logging.getLogger(__name__)
 
-METHODS = ("fem",)
+METHODS = ("fem", "shooting", "multiple-shooting")
+#: How the shooting methods find Mx for a given edging angle.
+MX_ITERATIONS = ("coupled", "outer")
 
 #: Deepest depth [m] below the snow surface (penetration times cos φ) the model
 #: stands for. A ski 10 cm deep in the snow
@@ -440,6 +451,100 @@ def _continuation(disc, snow, *, Fz, My, Mx, phi0, tol, max_iter, s_start=0.1):
     return res
 
 
+def _shoot(prob, method, start, Mx0, phi0, Mx_given, tol, max_iter, mx_iteration) -> ShootingResult:
+    """One shooting solve from the state arrays of ``start`` (an Equilibrium)."""
+    i0 = int(np.argmin(np.abs(start.x)))
+    fields = (start.h, start.psi, start.M, start.Q, start.phi, start.N)
+    y0 = np.array([f[i0] for f in fields])
+    if phi0 is not None:
+        y0[4] = phi0
+    if method == "shooting":
+        if phi0 is not None and mx_iteration == "outer":
+            return solve_outer(prob, y0, Mx0, phi0=phi0, tol=tol, max_iter=max_iter)
+        return solve_simple(prob, y0, Mx0 if Mx_given is None else Mx_given, phi0=phi0, tol=tol,
+                            max_iter=max_iter)
+    nodes = shooting_nodes(prob)
+    Y0 = np.column_stack([np.interp(nodes, start.x, f) for f in fields])
+    if phi0 is not None:
+        Y0[:, 4] = np.where(np.abs(nodes) < 1e-12, phi0, Y0[:, 4])
+    return solve_multiple(prob, nodes, Y0, Mx0 if Mx_given is None else Mx_given, phi0=phi0,
+                          tol=tol, max_iter=max_iter)
+
+
+def _solve_shooting(disc, snow, *, Fz, My, Mx, phi0, method, warm_start, tol, max_iter,
+                    mx_iteration, rtol) -> NewtonResult:
+    """Shooting solve (MODEL.md §4, the paper's method) returned as FE nodal dofs."""
+    ski = disc.ski
+    prob = ShootingProblem(ski, snow, Fz=Fz, My=My, boot_half_length=disc.boot_half_length,
+                           rtol=rtol)
+    if mx_iteration == "outer" and method == "multiple-shooting":
+        raise InputError("mx_iteration", "'outer' is the paper's iteration for simple shooting "
+                                         "(method='shooting')")
+
+    def start_from(u, M0):
+        return postprocess(disc, snow, u, M0, Fz=Fz, My=My, converged=False, message="start",
+                           iterations=0, n_width=3)
+
+    starts = []
+    if warm_start is not None:
+        starts.append(("warm start", lambda: (_transfer(warm_start, disc.mesh),
+                                               warm_start.Mx if Mx is None else Mx)))
+    starts.append(("default start", lambda: initial_guess(disc, snow, Fz=Fz, Mx=Mx, phi0=phi0)))
+    total, res = 0, None
+    for label, make in starts:
+        u, M0 = make()
+        res = _shoot(prob, method, start_from(u, M0), M0, phi0, Mx, tol, max_iter, mx_iteration)
+        total += res.iterations
+        if res.converged:
+            break
+        logger.info("%s from %s failed: %s", method, label, res.message)
+    if not res.converged:
+        # load continuation: ramp the loads (and the edging) up from 10 %
+        u, M0 = initial_guess(disc, snow, Fz=0.1 * Fz, Mx=None if Mx is None else 0.1 * Mx,
+                              phi0=None if phi0 is None else 0.1 * phi0)
+        st_prev = None
+        for sfrac in (0.1, 0.25, 0.5, 0.75, 1.0):
+            sub = ShootingProblem(ski, snow, Fz=sfrac * Fz, My=sfrac * My,
+                                  boot_half_length=disc.boot_half_length, rtol=rtol)
+            start = start_from(u, M0) if st_prev is None else st_prev
+            r = _shoot(sub, method, start, M0, None if phi0 is None else sfrac * phi0,
+                       None if Mx is None else sfrac * Mx, tol, max_iter, mx_iteration)
+            total += r.iterations
+            if not r.converged:
+                break
+            ys = dense_states(sub, r, disc.mesh.nodes)
+            if ys is None:
+                break
+            u = _dofs_from_states(disc, ys)
+            M0 = r.Mx
+            st_prev = start_from(u, M0)
+            res = r
+        else:
+            res.message = "converged (after load continuation)"
+    if not res.converged:
+        u, M0 = initial_guess(disc, snow, Fz=Fz, Mx=Mx, phi0=phi0)
+        return NewtonResult(u, M0, False, f"{method}: {res.message}", total, res.damping, res.norms)
+    ys = dense_states(prob, res, disc.mesh.nodes)
+    if ys is None:
+        u, M0 = initial_guess(disc, snow, Fz=Fz, Mx=Mx, phi0=phi0)
+        return NewtonResult(u, M0, False, f"{method}: the final integration failed", total,
+                            res.damping, res.norms)
+    msg = res.message
+    if res.outer_iterations:
+        msg += f" ({res.outer_iterations} outer Mx iterations)"
+    return NewtonResult(_dofs_from_states(disc, ys), res.Mx, True, msg, total, res.damping,
+                        res.norms)
+
+
+def _dofs_from_states(disc, ys) -> np.ndarray:
+    """FE nodal dofs (h, h', φ, φ') from states (h, ψ, M, Q, φ, N) at the mesh nodes."""
+    nodes = disc.mesh.nodes
+    u = np.empty((nodes.size, 4))
+    u[:, 0], u[:, 1], u[:, 2] = ys[:, 0], ys[:, 1], ys[:, 4]
+    u[:, 3] = ys[:, 5] / disc.ski.interp("GJ", nodes)
+    return u.ravel()
+
+
 def equilibrium(
     ski: Ski,
     snow: SnowLaw | None = None,
@@ -455,6 +560,8 @@ def equilibrium(
     tol: float = 1e-7,
     max_iter: int = 60,
     n_width: int = 41,
+    mx_iteration: str = "coupled",
+    rtol: float = 1e-9,
 ) -> Equilibrium:
     """Deflection, torsion, contact and pressure of a loaded ski on snow.
 
@@ -478,8 +585,11 @@ def equilibrium(
         for in the same Newton iteration.
     n_elements : int
         Number of finite elements.
-    method : {"fem"}
-        Solver.
+    method : {"fem", "shooting", "multiple-shooting"}
+        Solver: Galerkin finite elements (default, :mod:`skicarve.fem`), or the
+        paper's simple shooting, or multiple shooting (:mod:`skicarve.shooting`).
+        All return the same result; the shooting solution is post-processed on
+        the FE grid of ``n_elements``.
     boot_half_length : float
         Half-length b [m] of the boot region.
     warm_start : Equilibrium, optional
@@ -491,6 +601,11 @@ def equilibrium(
         Newton iterations per attempt.
     n_width : int
         Points across the width of the pressure field.
+    mx_iteration : {"coupled", "outer"}
+        Shooting methods with an edging angle: Mx as a Newton unknown (default), or
+        the paper's outer secant iteration on Mx.
+    rtol : float
+        Relative tolerance of the shooting integrator.
 
     Returns
     -------
@@ -519,16 +634,34 @@ def equilibrium(
             return postprocess(disc, snow, u0, Mx, Fz=Fz, My=My, converged=False, message=msg,
                                iterations=0, method=method, n_width=n_width)
     ws = warm_start.state if isinstance(warm_start, Equilibrium) else None
-    res = _solve_fem(disc, snow, Fz=Fz, My=My, Mx=Mx, phi0=phi0, warm_start=ws, tol=tol,
-                     max_iter=max_iter)
-    if not res.converged:
-        if Mx is not None:
-            res.message += (f" (Mx = {Mx:g} N m may be more than the snow can resist under "
+    if method != "fem":
+        if mx_iteration not in MX_ITERATIONS:
+            raise InputError("mx_iteration", f"expected one of {', '.join(MX_ITERATIONS)}, got "
+                                             f"{mx_iteration!r}")
+        rtol = check_finite_range("rtol", rtol, 1e-13, 1e-3, "")
+        res = _solve_shooting(disc, snow, Fz=Fz, My=My, Mx=Mx, phi0=phi0, method=method,
+                                warm_start=ws, tol=tol, max_iter=max_iter,
+                                mx_iteration=mx_iteration, rtol=rtol)
+    else:
+        res = _solve_fem(disc, snow, Fz=Fz, My=My, Mx=Mx, phi0=phi0, warm_start=ws, tol=tol,
+                         max_iter=max_iter)
+    out = postprocess(disc, snow, res.u, res.Mx, Fz=Fz, My=My, converged=res.converged,
+                      message=res.message, iterations=res.iterations, damping=res.damping,
+                      method=method, n_width=n_width)
+    if method != "fem" and out.converged:
+        # a posteriori check of the shooting solution on the FE grid: global balance
+        load = Fz + ski.mass * GRAVITY
+        off = abs(out.force_residual) / load
+        if off > 1e-3:
+            out.converged = False
+            out.message = (f"{method}: the solution fails the global force balance by "
+                           f"{out.force_residual:.3g} N ({off:.1%} of the load): lost accuracy")
+    if not out.converged:
+        if Mx is not None and method == "fem":
+            out.message += (f" (Mx = {Mx:g} N m may be more than the snow can resist under "
                             f"Fz = {Fz:g} N: the ski turns onto its edge)")
-        logger.warning("equilibrium did not converge: %s", res.message)
-    return postprocess(disc, snow, res.u, res.Mx, Fz=Fz, My=My, converged=res.converged,
-                       message=res.message, iterations=res.iterations, damping=res.damping,
-                       method=method, n_width=n_width)
+        logger.warning("equilibrium did not converge: %s", out.message)
+    return out
 
 
 def yield_summary(res: Equilibrium) -> dict:

@@ -19,6 +19,7 @@ References
 from __future__ import annotations
 
 import abc
+import math
 from dataclasses import dataclass
 from typing import NamedTuple
 
@@ -75,6 +76,19 @@ def contact_bounds(a, t, w):
     return y_lo, y_hi
 
 
+def linear_line_reaction_scalar(k: float, a: float, t: float, w: float) -> tuple:
+    """:func:`linear_line_reaction` for one section in plain floats (no numpy)."""
+    ta = abs(t)
+    yc = -a / ta if ta > 1e-300 else (math.inf if a < 0 else -math.inf)
+    yc = min(max(yc, -w), w)
+    I0 = yc + w
+    I1 = 0.5 * (yc * yc - w * w)
+    if t < 0.0:
+        I1 = -I1
+    I2 = (yc * yc * yc + w * w * w) / 3.0
+    return (k * (-a * I0 - t * I1), k * (-a * I1 - t * I2), -k * I0, -k * I1, -k * I1, -k * I2)
+
+
 def linear_line_reaction(k, a, t, w) -> LineReaction:
     """Exact line resultants of the linear law ``p = k max(e, 0)`` (MODEL.md §3).
 
@@ -128,6 +142,13 @@ class SnowLaw(abc.ABC):
     @abc.abstractmethod
     def line_reaction(self, a, t, w) -> LineReaction:
         """Line force, line torque and their derivatives; see :class:`LineReaction`."""
+
+    def line_reaction_scalar(self, a: float, t: float, w: float) -> tuple:
+        """:meth:`line_reaction` for one section, as a tuple of floats
+        ``(f, m, df_da, df_dt, dm_da, dm_dt)`` (the shooting solvers call this in their
+        right-hand side; laws may override it with a faster scalar version)."""
+        r = self.line_reaction(a, t, w)
+        return tuple(float(v) for v in r[:6])
 
     def max_pressure_section(self, a, t, w):
         """Largest pressure [Pa] over each cross section (at the deeper edge)."""
@@ -183,6 +204,9 @@ class LinearSnow(SnowLaw):
     def line_reaction(self, a, t, w) -> LineReaction:
         """Exact line resultants of MODEL.md §3; see :func:`linear_line_reaction`."""
         return linear_line_reaction(self.k, a, t, w)
+
+    def line_reaction_scalar(self, a, t, w):
+        return linear_line_reaction_scalar(self.k, a, t, w)
 
 
 @dataclass(frozen=True)
@@ -242,6 +266,14 @@ class YieldingSnow(SnowLaw):
         pl = linear_line_reaction(self.k, np.asarray(a, float) + ey, t, w)
         return LineReaction(el.f - pl.f, el.m - pl.m, el.df_da - pl.df_da, el.df_dt - pl.df_dt,
                             el.dm_da - pl.dm_da, el.dm_dt - pl.dm_dt, el.width)
+
+    def line_reaction_scalar(self, a, t, w):
+        el = linear_line_reaction_scalar(self.k, a, t, w)
+        ey = self.yield_penetration
+        if not math.isfinite(ey):
+            return el
+        pl = linear_line_reaction_scalar(self.k, a + ey, t, w)
+        return tuple(p - q for p, q in zip(el, pl, strict=True))
 
 
 class SnowPreset(NamedTuple):

@@ -1,0 +1,118 @@
+"""FE against the paper's shooting, multiple shooting and scipy's solve_bvp (medians).
+
+Run: ``python benchmarks/bench_shooting.py [--quick]``. No pass/fail; it prints:
+
+1. On three problems (soft, medium and hard snow, ski A, Fz = 1200 N, 35°):
+   the median time of each solver at its default and a tight tolerance, and the
+   error of h(0) and Mx against a refined FE reference (1600 elements; more hits the
+   round-off floor of the free-free problem, see the README).
+2. The share of a 36-case grid (k 1e6-1e9, Fz 300-3000 N, 0-70°) on which each
+   solver converged (solve_bvp on a 12-case subset: it takes seconds per case).
+
+Tolerances: FE "default" is 200 elements and "tight" 800; shooting rtol 1e-7 and
+1e-10 (Newton tol 1e-7 on the scaled step for both); solve_bvp tol 1e-3 and 1e-6.
+"""
+
+from __future__ import annotations
+
+import argparse
+import itertools
+import math
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).parent))
+from bench_equilibrium import bvp_solve  # noqa: E402
+
+import skicarve as sc  # noqa: E402
+from skicarve.snow import LinearSnow  # noqa: E402
+
+
+def timed(fn, repeat):
+    ts, out = [], None
+    for _ in range(repeat):
+        t = time.perf_counter()
+        out = fn()
+        ts.append(time.perf_counter() - t)
+    return float(np.median(ts)), out
+
+
+SOLVERS = {
+    "FE 200 elements": dict(method="fem", n_elements=200),
+    "FE 800 elements": dict(method="fem", n_elements=800),
+    "shooting rtol 1e-7": dict(method="shooting", rtol=1e-7),
+    "shooting rtol 1e-10": dict(method="shooting", rtol=1e-10),
+    "multiple shooting rtol 1e-7": dict(method="multiple-shooting", rtol=1e-7),
+    "multiple shooting rtol 1e-10": dict(method="multiple-shooting", rtol=1e-10),
+}
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--quick", action="store_true", help="fewer repeats, smaller grid")
+    args = ap.parse_args()
+    rep_fast, rep_slow = (3, 1) if args.quick else (9, 3)
+    ski = sc.builtin_ski("A")
+    print("skicarve solver comparison (ski A, Fz = 1200 N, edging 35°; medians)")
+    for k in (1e7, 1e8, 1e9):
+        snow = LinearSnow(k)
+        case = dict(Fz=1200.0, edging_angle_deg=35.0)
+        ref = sc.equilibrium(ski, snow, n_elements=1600, **case)
+        print(f"\nk = {k:.0e} N/m³ (reference FE-1600: h(0) = {ref.deflection_at_binding:.9f} m, "
+              f"Mx = {ref.Mx:.6f} N m)")
+        print(f"  {'solver':<30} {'time [ms]':>10} {'x FE-200':>9} {'|dh(0)| [m]':>12} "
+              f"{'|dMx| [N m]':>12}  converged")
+        t_fe = None
+        for name, kw in SOLVERS.items():
+            rep = rep_fast if kw["method"] == "fem" else rep_slow
+            t, r = timed(lambda kw=kw: sc.equilibrium(ski, snow, **case, **kw), rep)
+            if t_fe is None:
+                t_fe = t
+            ok = r.converged
+            dh = abs(r.deflection_at_binding - ref.deflection_at_binding) if ok else float("nan")
+            dm = abs(r.Mx - ref.Mx) if ok else float("nan")
+            print(f"  {name:<30} {t * 1e3:>10.1f} {t / t_fe:>9.0f} {dh:>12.2e} {dm:>12.2e}  "
+                  f"{'yes' if ok else 'NO: ' + r.message[:60]}")
+        for tol in (1e-3, 1e-6):
+            t, sol = timed(lambda tol=tol, snow=snow: bvp_solve(ski, snow, 1200.0, math.radians(35),
+                                                                 tol), 1)
+            ok = bool(sol.success)
+            dh = abs(float(sol.sol(0.0)[0]) - ref.deflection_at_binding) if ok else float("nan")
+            dm = abs(float(sol.p[0]) - ref.Mx) if ok else float("nan")
+            print(f"  {'solve_bvp tol ' + format(tol, 'g'):<30} {t * 1e3:>10.1f} {t / t_fe:>9.0f} "
+                  f"{dh:>12.2e} {dm:>12.2e}  {'yes' if ok else 'NO: ' + sol.message[:50]}")
+
+    ks = [1e6, 1e7, 1e8, 1e9]
+    Fzs = [300.0, 3000.0] if args.quick else [300.0, 1200.0, 3000.0]
+    phis = [0.0, 35.0, 70.0]
+    grid = list(itertools.product(ks, Fzs, phis))
+    print(f"\nconverged share on the {len(grid)}-case grid (k {ks[0]:g}-{ks[-1]:g}, Fz {Fzs[0]:g}-"
+          f"{Fzs[-1]:g} N, edging 0-70°), and where it failed")
+    for name, kw in [("FE 200 elements", SOLVERS["FE 200 elements"]),
+                     ("shooting", dict(method="shooting", max_iter=40)),
+                     ("multiple shooting", dict(method="multiple-shooting"))]:
+        ok, fails, t0 = 0, [], time.perf_counter()
+        for k, Fz, phi in grid:
+            r = sc.equilibrium(ski, LinearSnow(k), Fz=Fz, edging_angle_deg=phi, **kw)
+            ok += r.converged
+            if not r.converged:
+                fails.append(f"{k:.0e}/{Fz:g}/{phi:g}")
+        dt = time.perf_counter() - t0
+        print(f"  {name:<20} {ok}/{len(grid)} ({100 * ok / len(grid):.0f} %) in {dt:.1f} s"
+              + (f"; failed: {', '.join(fails)}" if fails else ""))
+    sub = [c for c in grid if c[1] == Fzs[-1] or c[1] == Fzs[0]][::2]
+    ok, fails, t0 = 0, [], time.perf_counter()
+    for k, Fz, phi in sub:
+        sol = bvp_solve(ski, LinearSnow(k), Fz, math.radians(phi), 1e-3)
+        ok += bool(sol.success)
+        if not sol.success:
+            fails.append(f"{k:.0e}/{Fz:g}/{phi:g}")
+    print(f"  {'solve_bvp tol 1e-3':<20} {ok}/{len(sub)} ({100 * ok / len(sub):.0f} %) in "
+          f"{time.perf_counter() - t0:.1f} s" + (f"; failed: {', '.join(fails)}" if fails else ""))
+
+
+if __name__ == "__main__":
+    main()

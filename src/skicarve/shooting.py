@@ -1,0 +1,451 @@
+"""The paper's numerical method: shooting with damped Newton and variational equations.
+
+The boundary value problem of MODEL.md §4 (Eq. 9 of [1]_) is written as the
+first-order system ``y' = F(x, y)`` for ``y = (h, ψ, M, Q, φ, N)``::
+
+    h' = ψ,  ψ' = M/EI,  M' = Q,  Q' = f,  φ' = N/GJ,  N' = −m
+
+with free ends, ``M = Q = N = 0`` at ``x_T`` and ``x_S``.
+
+* **Simple shooting** (``method="shooting"``), the paper's: pick ``y(0)`` at the
+  binding, integrate to the tail and to the shovel, and drive the six end
+  conditions ``B(y0) = 0`` to zero by damped Newton. The sensitivity matrix
+  ``∂B/∂y0`` comes from the variational equations ``S' = (∂F/∂y) S``,
+  integrated together with the state, with the same analytic snow-law
+  derivatives as the FE solver.
+* **Multiple shooting** (``method="multiple-shooting"``): the ski is cut into
+  segments no longer than about two decay lengths ``λ = (4EI/(k·2w))^¼``; the
+  states at the segment starts are unknowns too, tied by continuity. Simple
+  shooting loses accuracy like ``exp(ℓ/λ)``; multiple shooting keeps every
+  segment short.
+
+Given the edging angle, ``Mx`` joins the unknowns and ``φ(0) = φ0`` joins the
+equations, as in the FE solver (in simple shooting φ(0) is itself an unknown, so
+the equation simply fixes it and Mx takes its place). The paper's own outer
+adjustment of Mx (a secant iteration on ``φ(0)(Mx) = φ0`` around shooting solves
+with Mx given) is ``edging="outer"``.
+
+**Integrator.** Dormand–Prince 5(4) (``scipy.integrate.solve_ivp``, "RK45") with
+error control, ``rtol`` and ``atol`` per component scaled to the problem, and the
+integration broken at every kink of the data: the ski stations (linear
+interpolation), the boot-region hat (``0``, ``±b``). Inside an interval the only
+non-smoothness is the onset of contact, where the snow force is C¹ in the state
+(C⁰ in schuss, when a whole section touches at once); error control shrinks the
+step there, which is cheaper and as accurate as locating every contact change
+with events, of which there can be dozens along an edged ski.
+
+References
+----------
+.. [1] P. Kaps, M. Mössner, W. Nachbauer, R. Stenberg, "Pressure distribution
+   under a ski during carved turns", Science and Skiing II, 2001.
+.. [2] P. Deuflhard, *Newton Methods for Nonlinear Problems*, Springer, 2004.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.integrate import solve_ivp
+
+from .constants import GRAVITY
+
+logger = logging.getLogger(__name__)
+
+#: Scales of y = (h, ψ, M, Q, φ, N) and of Mx for norms and tolerances.
+STATE_SCALE = np.array([1e-3, 1e-3, 1.0, 10.0, 1e-2, 1.0])
+MX_SCALE = 1.0
+#: The Newton tolerance of the shooting solvers on the scaled step (as the FE solver).
+TOL = 1e-7
+#: Simple shooting's domain: it gives up at once where the amplification
+#: exp(ℓ/λ) over the longer half ℓ of the ski, with the shortest decay length λ,
+#: exceeds this. Measured on ski A (Fz 300-3000 N, 0-70°): converged everywhere
+#: at k ≤ 1e7 N/m³ (exp(ℓ/λ) ≤ 1e4), in most cases at 1e8 (1.5e7, slowly), in
+#: none at 3e8 (2.9e9) or 1e9 (6e12), where the Newton basin has shrunk to nothing.
+AMPLIFICATION_MAX = 1e9
+
+
+@dataclass
+class ShootingResult:
+    """Outcome of a shooting solve (the internal counterpart of NewtonResult)."""
+
+    converged: bool
+    message: str
+    iterations: int
+    y0: np.ndarray  # state at x = 0
+    Mx: float
+    damping: list = field(default_factory=list)
+    norms: list = field(default_factory=list)
+    nodes_x: np.ndarray | None = None  # multiple shooting: segment starts
+    nodes_y: np.ndarray | None = None
+    outer_iterations: int = 0
+
+
+class ShootingProblem:
+    """The ODE of a loaded ski on snow, its Jacobian and piecewise-smooth integration."""
+
+    def __init__(self, ski, snow, *, Fz, My, boot_half_length, rtol=1e-9, integrator="RK45",
+                 fixed_step: float | None = None):
+        self.ski, self.snow = ski, snow
+        self.integrator = integrator
+        #: with a fixed step [m] the error control is off (for tests of the variational
+        #: equations: the numerical solution is then a smooth function of y0)
+        self.fixed_step = fixed_step
+        self.Fz, self.My, self.b = float(Fz), float(My), float(boot_half_length)
+        self.rtol = rtol
+        self.atol = STATE_SCALE * rtol
+        xs = ski.x
+        self.xs = xs
+        # per station interval: value and slope of every profile (linear interpolation)
+        self._prof = {}
+        for name in ("half_width", "camber", "EI", "GJ", "line_density"):
+            v = getattr(ski, name)
+            self._prof[name] = (v[:-1], np.diff(v) / np.diff(xs))
+        b = self.b
+        self.breaks = np.unique(np.concatenate([xs, [-b, 0.0, b]]))
+        self.x_T, self.x_S = float(xs[0]), float(xs[-1])
+        self.k = float(snow.k)
+
+    def decay_length(self) -> float:
+        """Shortest λ = (4 EI/(k · 2w))^¼ [m] along the ski (full-width contact)."""
+        return float(np.min((4.0 * self.ski.EI / (self.k * 2.0 * self.ski.half_width)) ** 0.25))
+
+    def amplification(self) -> float:
+        """exp(ℓ/λ): how simple shooting amplifies errors over the longer half ℓ of the ski."""
+        ell = max(-self.x_T, self.x_S)
+        return math.exp(min(ell / self.decay_length(), 700.0))
+
+    def _interval(self, x_mid: float) -> tuple:
+        """Value and slope of (w, c, EI, GJ, ρ) on the station interval around x_mid."""
+        i = min(max(int(np.searchsorted(self.xs, x_mid, side="right")) - 1, 0), self.xs.size - 2)
+        return (float(self.xs[i]), tuple(float(v[i]) for v, _ in self._prof.values()),
+                tuple(float(sl[i]) for _, sl in self._prof.values()))
+
+    def rhs(self, x, Y, Mx, sens: bool, iv: tuple, A: np.ndarray):
+        x0, v0, sl = iv
+        dx = x - x0
+        w, c, EI, GJ, rho = (v0[0] + sl[0] * dx, v0[1] + sl[1] * dx, v0[2] + sl[2] * dx,
+                             v0[3] + sl[3] * dx, v0[4] + sl[4] * dx)
+        h, psi, M, Q, phi, N = Y[0], Y[1], Y[2], Y[3], Y[4], Y[5]
+        b = self.b
+        ax = abs(x)
+        s = (1.0 - ax / b) / b if ax < b else 0.0
+        g = 6.0 * x * s / (b * b)
+        t = math.tan(phi)
+        r = self.snow.line_reaction_scalar(h + c, t, w)
+        f = -self.Fz * s - self.My * g - rho * GRAVITY * math.cos(phi) + r[0]
+        m = Mx * s + r[1]
+        if not sens:
+            return np.array((psi, M / EI, Q, f, N / GJ, -m))
+        dY = np.empty(48)
+        dY[:6] = (psi, M / EI, Q, f, N / GJ, -m)
+        sec2 = 1.0 + t * t
+        A[1, 2] = 1.0 / EI
+        A[3, 0] = r[2]
+        A[3, 4] = r[3] * sec2 + rho * GRAVITY * math.sin(phi)
+        A[4, 5] = 1.0 / GJ
+        A[5, 0] = -r[4]
+        A[5, 4] = -r[5] * sec2
+        dS = A @ Y[6:].reshape(6, 7)
+        dS[5, 6] -= s  # ∂(−m)/∂Mx
+        dY[6:] = dS.ravel()
+        return dY
+
+    def integrate(self, x0, x1, y0, Mx, *, sens=False, S0=None, t_eval=None):
+        """State (and sensitivity 6×7 w.r.t. (y0, Mx)) from x0 to x1, broken at the kinks.
+
+        Returns ``(y1, S1, ok, (xs, ys))`` with the states at ``t_eval`` if given.
+        """
+        lo, hi = min(x0, x1), max(x0, x1)
+        inner = self.breaks[(self.breaks > lo) & (self.breaks < hi)]
+        pts = np.concatenate([[x0], inner if x1 > x0 else inner[::-1], [x1]])
+        Y = np.array(y0, float)
+        if sens:
+            S = np.hstack([np.eye(6), np.zeros((6, 1))]) if S0 is None else S0
+            Y = np.concatenate([Y, S.ravel()])
+        atol = np.concatenate([self.atol, np.full(42, self.rtol)]) if sens else self.atol
+        out_x, out_y = [], []
+        for a, bnd in zip(pts[:-1], pts[1:], strict=True):
+            if a == bnd:
+                continue
+            te = sel = None
+            if t_eval is not None:
+                sel = t_eval[(t_eval >= min(a, bnd)) & (t_eval <= max(a, bnd))]
+                te = np.unique(np.concatenate([sel, [a, bnd]]))
+                te = te if bnd > a else te[::-1]
+            A = np.zeros((6, 6))
+            A[0, 1] = A[2, 3] = 1.0
+            iv = self._interval(0.5 * (a + bnd))
+            opts = dict(rtol=self.rtol, atol=atol)
+            if self.fixed_step is not None:
+                h = min(self.fixed_step, abs(bnd - a))
+                opts = dict(rtol=1e-1, atol=1e10, first_step=h, max_step=h)
+            with np.errstate(over="ignore", invalid="ignore"):
+                sol = solve_ivp(self.rhs, (a, bnd), Y, method=self.integrator,
+                                args=(Mx, sens, iv, A), t_eval=te, **opts)
+            if sol.status != 0 or not np.all(np.isfinite(sol.y[:, -1])):
+                logger.debug("integration %g -> %g failed: %s", a, bnd, sol.message)
+                return None, None, False, None
+            Y = sol.y[:, -1]
+            if np.max(np.abs(Y[:6] / STATE_SCALE)) > 1e12:
+                return None, None, False, None
+            if sel is not None and sel.size:
+                keep = np.isin(sol.t, sel)
+                out_x.append(sol.t[keep])
+                out_y.append(sol.y[:6, keep].T)
+        S = Y[6:].reshape(6, 7) if sens else None
+        dense = None
+        if t_eval is not None and out_x:
+            xs = np.concatenate(out_x)
+            ys = np.concatenate(out_y)
+            _, idx = np.unique(xs, return_index=True)
+            dense = (xs[idx], ys[idx])
+        return Y[:6], S, True, dense
+
+
+# ---------------------------------------------------------------------------- Newton
+def damped_newton(residual, u0, scale, *, tol=TOL, max_iter=40, lambda_min=1e-4):
+    """Damped Newton with Deuflhard's natural-monotonicity test (dense Jacobian).
+
+    ``residual(u) -> (R, J)`` or ``(None, None)`` when ``u`` cannot be evaluated (the
+    integration blew up); such trials are damped like failed monotonicity tests.
+    Accepts ``u + λΔ`` when the simplified step ``Δ̄ = −J(u)⁻¹ R(u + λΔ)`` satisfies
+    ``‖Δ̄‖ ≤ (1 − λ/4)‖Δ‖`` in the scaled max norm; λ follows Deuflhard's
+    prediction. Returns ``(u, converged, message, iterations, damping, norms)``.
+    """
+    u = np.array(u0, float)
+    R, J = residual(u)
+    if R is None:
+        return u, False, "the integration from the start value blew up", 0, [], []
+    damping, norms = [], []
+    lam = 1.0
+    for it in range(1, max_iter + 1):
+        if not np.all(np.isfinite(J)):
+            return u, False, "non-finite sensitivity matrix", it - 1, damping, norms
+        try:
+            du = -np.linalg.solve(J, R)
+        except np.linalg.LinAlgError:
+            return u, False, "singular sensitivity matrix", it - 1, damping, norms
+        nrm = float(np.max(np.abs(du / scale)))
+        norms.append(nrm)
+        if nrm <= tol:
+            damping.append(1.0)
+            return u + du, True, "converged", it, damping, norms
+        lam = min(1.0, 2.0 * lam)
+        while True:
+            ut = u + lam * du
+            Rt, Jt = residual(ut)
+            if Rt is not None:
+                dub = -np.linalg.solve(J, Rt)
+                nb = float(np.max(np.abs(dub / scale)))
+                if nb <= (1.0 - lam / 4.0) * nrm:
+                    break
+                dev = float(np.max(np.abs((dub - (1.0 - lam) * du) / scale)))
+                mu = 0.5 * nrm * lam * lam / dev if dev > 0 else 0.5 * lam
+                lam = max(min(0.5 * lam, mu), 0.1 * lam)
+            else:
+                lam *= 0.25
+            if lam < lambda_min:
+                return u, False, (f"damped Newton stalled (damping factor below {lambda_min:g}); "
+                                  f"step norm {nrm:.3g}"), it, damping, norms
+        damping.append(lam)
+        u, R, J = ut, Rt, Jt
+    return u, False, f"no convergence in {max_iter} Newton iterations", max_iter, damping, norms
+
+
+# ---------------------------------------------------------------------------- simple shooting
+def _unknown_map(free_mx: bool):
+    """Columns of S (6 states + Mx) that are unknowns: with a given edging angle φ(0)
+    is fixed and Mx is unknown."""
+    return [0, 1, 2, 3, 5, 6] if free_mx else [0, 1, 2, 3, 4, 5]
+
+
+_END_ROWS = [2, 3, 5]  # M, Q, N
+#: Scales [N m, N, N m] of the end conditions (M, Q, N at the tail, then the shovel).
+END_SCALE = np.array([1.0, 10.0, 1.0, 1.0, 10.0, 1.0])
+
+
+def solve_simple(prob: ShootingProblem, y0, Mx0, *, phi0=None, tol=TOL, max_iter=40
+                 ) -> ShootingResult:
+    """Simple shooting from x = 0 to both ends; Mx unknown when ``phi0`` is given."""
+    free_mx = phi0 is not None
+    amp = prob.amplification()
+    if amp > AMPLIFICATION_MAX:
+        return ShootingResult(False, (f"outside the domain of simple shooting: exp(ℓ/λ) = {amp:.1e} "
+                                      f"(λ = {prob.decay_length() * 1e3:.0f} mm on k = {prob.k:.3g} "
+                                      "N/m³); use method='multiple-shooting'"), 0,
+                              np.asarray(y0, float), float(Mx0))
+    cols = _unknown_map(free_mx)
+    scale = np.concatenate([STATE_SCALE, [MX_SCALE]])[cols]
+
+    def unpack(u):
+        y = np.array(y0, float)
+        Mx = float(Mx0)
+        if free_mx:
+            y[[0, 1, 2, 3, 5]] = u[:5]
+            y[4] = phi0
+            Mx = u[5]
+        else:
+            y[:] = u
+        return y, Mx
+
+    def residual(u):
+        y, Mx = unpack(u)
+        if abs(y[4]) > 1.55:
+            return None, None
+        yT, ST, okT, _ = prob.integrate(0.0, prob.x_T, y, Mx, sens=True)
+        if not okT:
+            return None, None
+        yS, SS, okS, _ = prob.integrate(0.0, prob.x_S, y, Mx, sens=True)
+        if not okS:
+            return None, None
+        R = np.concatenate([yT[_END_ROWS], yS[_END_ROWS]])
+        J = np.vstack([ST[_END_ROWS][:, cols], SS[_END_ROWS][:, cols]])
+        return R, J
+
+    u0 = np.array([*np.asarray(y0, float)[[0, 1, 2, 3, 5]], Mx0]) if free_mx else np.array(y0, float)
+    u, ok, msg, its, damping, norms = damped_newton(residual, u0, scale, tol=tol, max_iter=max_iter)
+    if ok:
+        # the end conditions at the final y0: on hard snow a step of 1e-7 at x = 0 can
+        # grow by exp(ℓ/λ) on the way to the ends
+        R, _ = residual(u)
+        bad = None if R is None else float(np.max(np.abs(R) / END_SCALE))
+        if bad is None or bad > 1e-3:
+            ok = False
+            msg = (f"lost accuracy: the Newton step converged but the end conditions are off by "
+                   f"{'an overflow' if bad is None else f'{bad:.2g} (scaled)'}; exp(ℓ/λ) = "
+                   f"{prob.amplification():.1e}: use method='multiple-shooting'")
+    y, Mx = unpack(u)
+    return ShootingResult(ok, msg, its, y, Mx, damping, norms)
+
+
+def solve_outer(prob: ShootingProblem, y0, Mx0, *, phi0, tol=TOL, max_iter=40,
+                max_outer=40) -> ShootingResult:
+    """The paper's outer adjustment of Mx (MODEL.md §5, step 3): a safeguarded secant on
+    ``φ(0)(Mx) − φ0``, each inner problem solved by simple shooting with Mx given and
+    warm-started from the previous one. Steps in Mx are limited to 30 % (at least
+    1 N m); a failed inner solve halves the step back towards the last good Mx."""
+    y_start = np.array(y0, float)
+    y_start[4] = phi0
+    its = 0
+
+    def inner(Mx, ys):
+        nonlocal its
+        r = solve_simple(prob, ys, Mx, phi0=None, tol=tol, max_iter=max_iter)
+        its += r.iterations
+        return r
+
+    cands = [Mx0, 0.025 * prob.Fz]  # the start value, then the paper's "T × 2-3 cm"
+    good = None
+    for Mx in cands:
+        r = inner(Mx, y_start)
+        if r.converged:
+            good = (Mx, r.y0[4] - phi0, r)
+            break
+    if good is None:
+        return ShootingResult(False, f"inner shooting failed: {r.message}", its, r.y0, cands[-1],
+                              outer_iterations=len(cands))
+    prev = None
+    for k in range(1, max_outer + 1):
+        Mx, g, r = good
+        if abs(g) <= 1e-11:
+            return ShootingResult(True, "converged", its, r.y0, Mx, r.damping, r.norms,
+                                  outer_iterations=k)
+        if prev is None or prev[1] == g:
+            slope = 1.0 / 40.0  # dφ/dMx of a typical ski [rad per N m], for the first step
+        else:
+            slope = (g - prev[1]) / (Mx - prev[0])
+        step = -g / slope if slope != 0 else 0.1 * max(abs(Mx), 1.0)
+        lim = 0.3 * max(abs(Mx), 1.0)
+        step = max(-lim, min(lim, step))
+        for _ in range(8):
+            rn = inner(Mx + step, r.y0)
+            if rn.converged:
+                break
+            step *= 0.5
+        else:
+            return ShootingResult(False, f"inner shooting failed near Mx = {Mx + step:.4g} N m: "
+                                  f"{rn.message}", its, r.y0, Mx, outer_iterations=k)
+        prev, good = (Mx, g), (Mx + step, rn.y0[4] - phi0, rn)
+    return ShootingResult(False, f"outer Mx iteration did not converge in {max_outer} steps", its,
+                          good[2].y0, good[0], outer_iterations=max_outer)
+
+
+# ---------------------------------------------------------------------------- multiple shooting
+def shooting_nodes(prob: ShootingProblem, max_segment: float | None = None) -> np.ndarray:
+    """Segment starts from x_T to x_S, including 0, no longer than ``max_segment``
+    (default: twice the shortest decay length, at most 0.2 m)."""
+    if max_segment is None:
+        max_segment = min(0.2, 2.0 * prob.decay_length())
+    left = np.linspace(prob.x_T, 0.0, max(1, int(math.ceil(-prob.x_T / max_segment))) + 1)
+    right = np.linspace(0.0, prob.x_S, max(1, int(math.ceil(prob.x_S / max_segment))) + 1)
+    return np.concatenate([left, right[1:]])
+
+
+def solve_multiple(prob: ShootingProblem, nodes, Y0, Mx0, *, phi0=None, tol=TOL, max_iter=40
+                   ) -> ShootingResult:
+    """Multiple shooting on ``nodes`` with start states ``Y0`` [K+1, 6]."""
+    free_mx = phi0 is not None
+    K = nodes.size - 1
+    j0 = int(np.argmin(np.abs(nodes)))
+    n_u = 6 * (K + 1) + (1 if free_mx else 0)
+    scale = np.concatenate([np.tile(STATE_SCALE, K + 1), [MX_SCALE] if free_mx else []])
+
+    def residual(u):
+        Ys = u[:6 * (K + 1)].reshape(K + 1, 6)
+        Mx = u[-1] if free_mx else Mx0
+        if np.any(np.abs(Ys[:, 4]) > 1.55):
+            return None, None
+        R = np.zeros(n_u)
+        J = np.zeros((n_u, n_u))
+        R[0:3] = Ys[0, _END_ROWS]
+        J[0:3, [2, 3, 5]] = np.eye(3)
+        row = 3
+        for j in range(K):
+            y1, S, ok, _ = prob.integrate(nodes[j], nodes[j + 1], Ys[j], Mx, sens=True)
+            if not ok:
+                return None, None
+            R[row:row + 6] = y1 - Ys[j + 1]
+            J[row:row + 6, 6 * j:6 * j + 6] = S[:, :6]
+            J[row:row + 6, 6 * (j + 1):6 * (j + 1) + 6] = -np.eye(6)
+            if free_mx:
+                J[row:row + 6, -1] = S[:, 6]
+            row += 6
+        R[row:row + 3] = Ys[K, _END_ROWS]
+        J[row:row + 3, 6 * K + np.array([2, 3, 5])] = np.eye(3)
+        row += 3
+        if free_mx:
+            R[row] = Ys[j0, 4] - phi0
+            J[row, 6 * j0 + 4] = 1.0
+        return R, J
+
+    u0 = np.concatenate([np.asarray(Y0, float).ravel(), [Mx0] if free_mx else []])
+    u, ok, msg, its, damping, norms = damped_newton(residual, u0, scale, tol=tol, max_iter=max_iter)
+    Ys = u[:6 * (K + 1)].reshape(K + 1, 6)
+    Mx = float(u[-1]) if free_mx else float(Mx0)
+    return ShootingResult(ok, msg, its, Ys[j0].copy(), Mx, damping, norms, nodes_x=nodes,
+                          nodes_y=Ys)
+
+
+def dense_states(prob: ShootingProblem, res: ShootingResult, x_eval) -> np.ndarray | None:
+    """The solution y(x) [len(x_eval), 6] of a converged shooting result."""
+    out = np.full((x_eval.size, 6), np.nan)
+    if res.nodes_x is None:
+        spans = [(0.0, prob.x_T, res.y0), (0.0, prob.x_S, res.y0)]
+    else:
+        nx, ny = res.nodes_x, res.nodes_y
+        spans = [(nx[j], nx[j + 1], ny[j]) for j in range(nx.size - 1)]
+    for a, b, y in spans:
+        # with the sensitivities, as in the solve: the same steps (simple shooting on hard
+        # snow amplifies any other path by exp(ℓ/λ))
+        _, _, ok, dense = prob.integrate(a, b, y, res.Mx, sens=True, t_eval=x_eval)
+        if not ok or dense is None:
+            return None
+        xs, ys = dense
+        idx = np.searchsorted(x_eval, xs)
+        out[idx] = ys
+    if np.any(np.isnan(out)):
+        return None
+    return out
