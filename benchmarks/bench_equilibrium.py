@@ -7,8 +7,9 @@ Prints medians; no pass/fail. Run: ``python benchmarks/bench_equilibrium.py``.
    n_elements, 100 to 10 000: it should grow linearly.
 3. Baseline: ``scipy.integrate.solve_bvp`` on the first-order system of MODEL.md §4
    (with Mx as an unknown parameter), default and tight tolerances; accuracy of
-   both against a 1600-element FE reference (3200 elements sit at the round-off
-   floor of the free-free fourth-order problem, see the README).
+   both against multiple shooting at rtol 1e-11, an independent solution of the
+   ODE more accurate than FE with 3200 elements (which sits at the round-off floor
+   of the free-free fourth-order problem, see the README; printed for comparison).
 """
 
 from __future__ import annotations
@@ -95,12 +96,15 @@ def main():
             return fac.step(R, 0.0)
         t, _ = median_time(it, 15)
         print(f"   {n:>10} {t * 1e6:>10.0f} {t * 1e6 / n:>16.2f}")
-    print("\n3. against scipy.integrate.solve_bvp (reference: FE with 1600 elements)")
-    ref = sc.equilibrium(ski, snow, n_elements=1600, **case)
-    print(f"   reference converged: {ref.converged}; h(0) = {ref.deflection_at_binding:.9f} m, "
-          f"Mx = {ref.Mx:.6f} N m")
+    print("\n3. against scipy.integrate.solve_bvp; reference: multiple shooting at rtol 1e-11")
+    ref = sc.equilibrium(ski, snow, n_elements=1600, method="multiple-shooting", rtol=1e-11, **case)
+    print(f"   reference converged: {ref.converged}; h(0) = {ref.deflection_at_binding:.10f} m, "
+          f"Mx = {ref.Mx:.7f} N m (FE with 3200 elements: ", end="")
+    fe3200 = sc.equilibrium(ski, snow, n_elements=3200, **case)
+    print(f"{fe3200.message}; |dh(0)| = "
+          f"{abs(fe3200.deflection_at_binding - ref.deflection_at_binding):.1e} m)")
     print(f"   {'method':<28} {'time [ms]':>10} {'|dh(0)| [m]':>12} {'|dMx| [N m]':>12} ok")
-    for n in (100, 200, 400):
+    for n in (100, 200, 400, 800, 1600):
         t, rr = median_time(lambda n=n: sc.equilibrium(ski, snow, n_elements=n, **case), 10)
         print(f"   {'FE ' + str(n) + ' elements':<28} {t * 1e3:>10.2f} "
               f"{abs(rr.deflection_at_binding - ref.deflection_at_binding):>12.2e} "

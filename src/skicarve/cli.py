@@ -124,7 +124,7 @@ def cmd_solve(args) -> int:
     snow = snow_from_args(args)
     res = equilibrium(ski, snow, Fz=args.Fz, My=args.My, Mx=args.Mx,
                       edging_angle_deg=args.edging_angle if args.Mx is None else None,
-                      n_elements=args.n_elements)
+                      n_elements=args.n_elements, method=args.method)
     if args.json:
         print(json.dumps({k: _json_value(v) for k, v in res.summary().items()}))
     else:
@@ -136,7 +136,7 @@ def cmd_solve(args) -> int:
             return EXIT_NOT_CONVERGED
         print_table([
             ("converged", _fmt(res.converged) + ("" if res.converged else f" ({res.message})")),
-            ("Newton iterations", _fmt(res.iterations)),
+            ("solver", f"{res.method}, {res.iterations} Newton iterations"),
             ("normal force Fz", _fmt(res.Fz, "N")),
             ("edging moment Mx", _fmt(res.Mx, "N m")),
             ("forward-lean torque My", _fmt(res.My, "N m")),
@@ -262,6 +262,9 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("--Mx", type=_float("--Mx"), default=None, help="edging moment [N m]")
     s.add_argument("--My", type=_float("--My"), default=0.0, help="forward-lean torque [N m]")
     s.add_argument("--n-elements", type=int, default=200, help="finite elements (default 200)")
+    s.add_argument("--method", choices=("fem", "shooting", "multiple-shooting"), default="fem",
+                   help="solver: finite elements (default), the paper's simple shooting, or "
+                        "multiple shooting")
     s.add_argument("--json", action="store_true", help="print one JSON object")
     s.set_defaults(func=cmd_solve)
 

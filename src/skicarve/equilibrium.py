@@ -13,6 +13,7 @@ References
 
 from __future__ import annotations
 
+import functools
 import logging
 import math
 from dataclasses import dataclass, field
@@ -593,7 +594,7 @@ def equilibrium(
     boot_half_length : float
         Half-length b [m] of the boot region.
     warm_start : Equilibrium, optional
-        A previous result to start from.
+        A previous result to start from (or a :class:`Solved`).
     tol : float
         Newton tolerance on the scaled step norm (scales: 1 mm for h, 0.01 rad for φ,
         1 N m for Mx), so 1e-7 means about 1e-10 m.
@@ -618,12 +619,95 @@ def equilibrium(
     InputError
         For bad input (one line, naming the field).
     """
+    return solve_equilibrium(ski, snow, Fz=Fz, My=My, Mx=Mx, edging_angle_deg=edging_angle_deg,
+                             n_elements=n_elements, method=method,
+                             boot_half_length=boot_half_length, warm_start=warm_start, tol=tol,
+                             max_iter=max_iter, mx_iteration=mx_iteration,
+                             rtol=rtol).full(n_width)
+
+
+@dataclass(eq=False)
+class Solved:
+    """A solved equilibrium before post-processing (:func:`solve_equilibrium`).
+
+    The carved-turn iteration needs only the turn radius of each trial; computing
+    the full :class:`Equilibrium` (pressure field, Q, M, N, yield check) for the
+    final one only saves most of its time. ``full()`` gives the Equilibrium.
+    """
+
+    disc: Discretisation
+    snow: SnowLaw
+    u: np.ndarray
+    Mx: float
+    Fz: float
+    My: float
+    converged: bool
+    message: str
+    iterations: int
+    damping: list
+    method: str
+    given_Mx: bool
+
+    @property
+    def state(self) -> _State:
+        return _State(self.disc.mesh.nodes, np.asarray(self.u).copy(), float(self.Mx))
+
+    @functools.cached_property
+    def _edge(self):
+        return edge_geometry(self.disc, self.u)
+
+    @property
+    def turn_radius(self) -> float | None:
+        """Radius [m] of the least-squares circle of the loaded edge (as Equilibrium's)."""
+        return self._edge["turn_radius"]
+
+    @property
+    def inside_model(self) -> bool:
+        """False when the loaded edge sinks deeper than MAX_PENETRATION (on the x grid)."""
+        return self._edge["depth"] <= MAX_PENETRATION
+
+    def full(self, n_width: int = 41) -> Equilibrium:
+        """Post-process into an :class:`Equilibrium` (with the a-posteriori checks)."""
+        out = postprocess(self.disc, self.snow, self.u, self.Mx, Fz=self.Fz, My=self.My,
+                          converged=self.converged, message=self.message,
+                          iterations=self.iterations, damping=self.damping, method=self.method,
+                          n_width=n_width)
+        if self.method != "fem" and out.converged:
+            # a posteriori check of the shooting solution on the FE grid: global balance
+            load = self.Fz + self.disc.ski.mass * GRAVITY
+            off = abs(out.force_residual) / load
+            if off > 1e-3:
+                out.converged = False
+                out.message = (f"{self.method}: the solution fails the global force balance by "
+                               f"{out.force_residual:.3g} N ({off:.1%} of the load): lost accuracy")
+        if not out.converged:
+            if self.given_Mx and self.method == "fem" and self.iterations > 0:
+                out.message += (f" (Mx = {self.Mx:g} N m may be more than the snow can resist "
+                                f"under Fz = {self.Fz:g} N: the ski turns onto its edge)")
+            logger.warning("equilibrium did not converge: %s", out.message)
+        return out
+
+
+def solve_equilibrium(ski: Ski, snow: SnowLaw | None = None, *, Fz: float, My: float = 0.0,
+                      Mx: float | None = None, edging_angle_deg: float | None = None,
+                      n_elements: int = 200, method: str = "fem",
+                      boot_half_length: float = DEFAULT_BOOT_HALF_LENGTH,
+                      warm_start=None, tol: float = 1e-7, max_iter: int = 60,
+                      mx_iteration: str = "coupled", rtol: float = 1e-9) -> Solved:
+    """:func:`equilibrium` without the post-processing: same arguments, returns
+    :class:`Solved` (``.turn_radius``, ``.state``, ``.full()``). ``warm_start`` may be
+    an :class:`Equilibrium` or a :class:`Solved`."""
     if snow is None:
         snow = LinearSnow()
     Fz, My, Mx, edging_angle_deg, n_elements, b = _validate(
         ski, snow, Fz, My, Mx, edging_angle_deg, n_elements, method, boot_half_length)
     phi0 = None if edging_angle_deg is None else math.radians(edging_angle_deg)
     disc = discretise(ski, n_elements, b)
+
+    def solved(res):
+        return Solved(disc, snow, res.u, res.Mx, Fz, My, res.converged, res.message,
+                      res.iterations, list(res.damping), method, Mx is not None)
+
     if Mx is not None:
         limit = (Fz + ski.mass * GRAVITY) * float(ski.half_width.max())
         if abs(Mx) >= limit:
@@ -631,37 +715,54 @@ def equilibrium(
             msg = (f"no equilibrium: |Mx| = {abs(Mx):.4g} N m exceeds the largest edging moment "
                    f"the snow can resist, (Fz + ski weight) x max half width = {limit:.4g} N m")
             logger.warning(msg)
-            return postprocess(disc, snow, u0, Mx, Fz=Fz, My=My, converged=False, message=msg,
-                               iterations=0, method=method, n_width=n_width)
-    ws = warm_start.state if isinstance(warm_start, Equilibrium) else None
+            return solved(NewtonResult(u0, Mx, False, msg, 0, [], []))
+    if isinstance(warm_start, _State):
+        ws = warm_start
+    else:
+        ws = warm_start.state if isinstance(warm_start, (Equilibrium, Solved)) else None
     if method != "fem":
         if mx_iteration not in MX_ITERATIONS:
             raise InputError("mx_iteration", f"expected one of {', '.join(MX_ITERATIONS)}, got "
                                              f"{mx_iteration!r}")
         rtol = check_finite_range("rtol", rtol, 1e-13, 1e-3, "")
         res = _solve_shooting(disc, snow, Fz=Fz, My=My, Mx=Mx, phi0=phi0, method=method,
-                                warm_start=ws, tol=tol, max_iter=max_iter,
-                                mx_iteration=mx_iteration, rtol=rtol)
+                              warm_start=ws, tol=tol, max_iter=max_iter,
+                              mx_iteration=mx_iteration, rtol=rtol)
     else:
         res = _solve_fem(disc, snow, Fz=Fz, My=My, Mx=Mx, phi0=phi0, warm_start=ws, tol=tol,
                          max_iter=max_iter)
-    out = postprocess(disc, snow, res.u, res.Mx, Fz=Fz, My=My, converged=res.converged,
-                      message=res.message, iterations=res.iterations, damping=res.damping,
-                      method=method, n_width=n_width)
-    if method != "fem" and out.converged:
-        # a posteriori check of the shooting solution on the FE grid: global balance
-        load = Fz + ski.mass * GRAVITY
-        off = abs(out.force_residual) / load
-        if off > 1e-3:
-            out.converged = False
-            out.message = (f"{method}: the solution fails the global force balance by "
-                           f"{out.force_residual:.3g} N ({off:.1%} of the load): lost accuracy")
-    if not out.converged:
-        if Mx is not None and method == "fem":
-            out.message += (f" (Mx = {Mx:g} N m may be more than the snow can resist under "
-                            f"Fz = {Fz:g} N: the ski turns onto its edge)")
-        logger.warning("equilibrium did not converge: %s", out.message)
-    return out
+    return solved(res)
+
+
+def extrapolated_state(a: Solved, b: Solved, s: float) -> _State:
+    """The start ``a + s (b − a)`` between two solutions on the same mesh (a warm start
+    for the next equilibrium of a continuation, e.g. the turn-radius iteration)."""
+    return _State(b.disc.mesh.nodes, np.asarray(a.u) + s * (np.asarray(b.u) - np.asarray(a.u)),
+                  float(a.Mx + s * (b.Mx - a.Mx)))
+
+
+def edge_geometry(disc: Discretisation, u: np.ndarray) -> dict:
+    """The loaded edge on the grid: penetration, projection Y, turn radius, and the
+    depth below the snow surface (MODEL.md §6), without the rest of the post-processing."""
+    x = disc.x
+    h, _ = disc.field_on_grid(u, 0)
+    phi, _ = disc.field_on_grid(u, 1)
+    w, c = disc.sec_x["half_width"], disc.sec_x["camber"]
+    a = h + c
+    t = np.tan(phi)
+    phi_b = float(phi[disc.i0])
+    y_e = (-1.0 if phi_b >= 0 else 1.0) * w
+    e_edge = -(a + t * y_e)
+    Y = y_e * np.cos(phi) - a * np.sin(phi)
+    radius = None
+    if abs(phi_b) > 1e-12:
+        xs = _edge_fit_points(x, e_edge)
+        if xs is not None:
+            _, _, rr = geometry.fit_circle(xs, np.interp(xs, x, Y))
+            radius = float(rr) if np.isfinite(rr) else None
+    depth = float(np.max((-a + np.abs(t) * w) * np.cos(phi)))
+    return {"h": h, "phi": phi, "a": a, "t": t, "w": w, "c": c, "e_edge": e_edge, "Y": Y,
+            "y_e": y_e, "phi_b": phi_b, "turn_radius": radius, "depth": depth}
 
 
 def yield_summary(res: Equilibrium) -> dict:
@@ -778,8 +879,10 @@ def postprocess(disc: Discretisation, snow: SnowLaw, u: np.ndarray, Mx: float, *
     """Fill an :class:`Equilibrium` from the solved nodal dofs (MODEL.md §6)."""
     x = disc.x
     post = disc.post
-    h, hg = disc.field_on_grid(u, 0)
-    phi, phig = disc.field_on_grid(u, 1)
+    edge = edge_geometry(disc, u)
+    h, phi = edge["h"], edge["phi"]
+    _, hg = disc.field_on_grid(u, 0)
+    _, phig = disc.field_on_grid(u, 1)
     psi, _ = disc.field_on_grid(u, 0, 1)
 
     def loads_at(h, phi, sec, shapes):
@@ -795,15 +898,12 @@ def postprocess(disc: Discretisation, snow: SnowLaw, u: np.ndarray, Mx: float, *
     Nint, _ = _cumulative(x, post.xg, post.wg, mg)
     f, mm, r, w, c, t = loads_at(h, phi, disc.sec_x, disc.shape_x)
     contact_area = float(np.sum(post.wg * rg.width))
-    a = h + c
+    a = edge["a"]
     y_lo, y_hi = contact_bounds(a, t, w)
     i0 = disc.i0
-    phi_b = float(phi[i0])
-    edge_sign = -1.0 if phi_b >= 0 else 1.0
-    y_e = edge_sign * w
-    e_edge = -(a + t * y_e)
+    phi_b = edge["phi_b"]
+    e_edge, Y = edge["e_edge"], edge["Y"]
     p_edge = snow.pressure(e_edge)
-    Y = y_e * np.cos(phi) - a * np.sin(phi)
     contact_edge = e_edge > 0
     eta = np.linspace(-1.0, 1.0, n_width)
     yy = w[:, None] * eta[None, :]
@@ -816,12 +916,7 @@ def postprocess(disc: Discretisation, snow: SnowLaw, u: np.ndarray, Mx: float, *
     if psec_g.max() > pmax:
         j = np.unravel_index(np.argmax(psec_g), psec_g.shape)
         pmax, x_pmax = float(psec_g[j]), float(post.xg[j])
-    turn_radius = None
-    if abs(phi_b) > 1e-12:
-        xs = _edge_fit_points(x, e_edge)
-        if xs is not None:
-            _, _, rr = geometry.fit_circle(xs, np.interp(xs, x, Y))
-            turn_radius = float(rr) if np.isfinite(rr) else None
+    turn_radius = edge["turn_radius"]
     e_w, e_s, e_t = np.interp(disc.waist_points, x, e_edge)
     howe_e = float(e_w - 0.5 * (e_s + e_t))
     fin = [contact_area, pmax, float(h[i0]), float(Qx[-1]), float(Nint[-1]), Mx]
@@ -829,8 +924,7 @@ def postprocess(disc: Discretisation, snow: SnowLaw, u: np.ndarray, Mx: float, *
         converged, message = False, "non-finite result"
     ycheck = _yield_check(snow, x, a, t, w, hg + cg, tg, wgw, post.wg, pen, e_edge, contact_area)
     e_max = float(max(np.max(-a + np.abs(t) * w), np.max(-(hg + cg) + np.abs(tg) * wgw)))
-    depth = float(max(np.max((-a + np.abs(t) * w) * np.cos(phi)),
-                      np.max((-(hg + cg) + np.abs(tg) * wgw) * np.cos(phig))))
+    depth = max(edge["depth"], float(np.max((-(hg + cg) + np.abs(tg) * wgw) * np.cos(phig))))
     if converged and depth > MAX_PENETRATION:
         converged = False
         message = (f"outside the model: the loaded edge sinks {depth:.3g} m deep into the snow "

@@ -386,15 +386,16 @@ class _Factor:
         self.ok = info == 0
         self.free_mx = problem.Mx is None
         self.i_phi0 = 4 * problem.mesh.zero_node + 2 if self.free_mx else -1
-        self.dR_dMx = problem.dR_dMx
+        if self.free_mx and self.ok:
+            # J⁻¹ ∂R/∂Mx once per factorisation; every step then needs one solve
+            self.z2, _ = dgbtrs(self.lu, KL, KU, problem.dR_dMx, self.piv)
 
     def step(self, R, r_phi):
         """Newton correction for residual R (and constraint residual ``r_phi``)."""
+        z1, _ = dgbtrs(self.lu, KL, KU, -R, self.piv)
         if not self.free_mx:
-            z1, _ = dgbtrs(self.lu, KL, KU, -R, self.piv)
             return z1, 0.0
-        Z, _ = dgbtrs(self.lu, KL, KU, np.column_stack([-R, self.dR_dMx]), self.piv)
-        z1, z2 = Z[:, 0], Z[:, 1]
+        z2 = self.z2
         cz2 = z2[self.i_phi0]
         if cz2 == 0.0:
             return z1 * np.nan, np.nan
@@ -409,7 +410,8 @@ def solve_newton(problem: BeamProblem, u0: np.ndarray, Mx0: float, *, tol: float
     A trial ``u + λ Δ`` is accepted when the simplified Newton step Δ̄ (old
     Jacobian, new residual) satisfies ``‖Δ̄‖ ≤ (1 - λ/4) ‖Δ‖`` in the scaled norm
     (max norm) of :data:`DOF_SCALES`; otherwise λ is reduced with Deuflhard's predictor.
-    Converged when ``‖Δ‖ ≤ tol`` after a full step.
+    Converged when ``‖Δ‖ ≤ tol``, or when a full step's simplified correction
+    ``‖Δ̄‖ ≤ tol`` (then ``u + Δ + Δ̄`` is returned, saving the last factorisation).
 
     Never raises on non-convergence; the result says what happened.
     """
@@ -453,6 +455,14 @@ def solve_newton(problem: BeamProblem, u0: np.ndarray, Mx0: float, *, tol: float
                 dub, dMb = fac.step(Rt, rt_phi)
                 nb = _scaled_norm(inv_s, dub, dMb, free_mx)
                 if np.isfinite(nb) and nb <= (1.0 - lam / 4.0) * nrm:
+                    if lam == 1.0 and nb <= tol:
+                        # Deuflhard's convergence test on the simplified Newton correction:
+                        # Δ̄ differs from the next Newton step by O(‖Δ‖ ‖Δ̄‖), so u + Δ + Δ̄
+                        # is converged without another Jacobian and factorisation
+                        damping.append(1.0)
+                        norms.append(nb)
+                        return NewtonResult(ut + dub, Mt + dMb, True, "converged", it, damping,
+                                            norms)
                     break
                 dev = _scaled_norm(inv_s, dub - (1.0 - lam) * du, dMb - (1.0 - lam) * dMx, free_mx)
                 mu = 0.5 * nrm * lam * lam / dev if dev > 0 else 0.5 * lam

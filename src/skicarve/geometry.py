@@ -119,10 +119,13 @@ def fit_circle(x: ArrayLike, y: ArrayLike, *, iterations: int = 20) -> tuple[flo
         du, dv = u - uc, v - vc
         dist = np.hypot(du, dv)
         J = np.column_stack([-du / dist, -dv / dist, -np.ones_like(dist)])
-        step, *_ = np.linalg.lstsq(J, -(dist - r), rcond=None)
+        try:  # Gauss-Newton on the 3x3 normal equations (the fit is well-posed here)
+            step = np.linalg.solve(J.T @ J, -(J.T @ (dist - r)))
+        except np.linalg.LinAlgError:
+            step, *_ = np.linalg.lstsq(J, -(dist - r), rcond=None)
         if not np.all(np.isfinite(step)):
             break
         uc, vc, r = uc + step[0], vc + step[1], r + step[2]
-        if np.max(np.abs(step)) < 1e-12 * max(r, 1.0):
+        if np.max(np.abs(step)) < 1e-10 * max(r, 1.0):
             break
     return float(uc + x0), float(vc + y0), float(abs(r))

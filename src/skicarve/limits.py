@@ -29,7 +29,6 @@ from scipy.optimize import brentq
 
 from . import dynamics
 from ._errors import InputError, NoCarvedTurnError, check_finite_range
-from .equilibrium import Equilibrium
 from .ski import Ski
 from .snow import SnowLaw
 from .turn import MAX_EDGING_DEG, Turn, carved_turn
@@ -132,11 +131,12 @@ class _Evaluator:
         self.solved: dict[float, Turn] = {}
         self.calls = 0
 
-    def warm(self, v) -> Equilibrium | None:
+    def warm(self, v) -> Turn | None:
+        """The solved turn at the nearest speed (its equilibrium and effective radius)."""
         if not self.solved:
             return None
         vn = min(self.solved, key=lambda s: abs(s - v))
-        return self.solved[vn].equilibrium
+        return self.solved[vn]
 
     def __call__(self, v: float) -> Turn | None:
         """The converged turn at v, or None (no carved turn or no equilibrium)."""
@@ -417,7 +417,7 @@ def carving_diagram(ski: Ski, snow: SnowLaw, *, mass: float, slope_deg: float,
                 status[i, j] = 2
                 continue
             pmax[i, j] = t.equilibrium.elastic_max_pressure
-            warm = t.equilibrium
+            warm = t
         if progress:
             progress(i + 1, betas.size)
     secs = time.perf_counter() - t0

@@ -25,7 +25,15 @@ import numpy as np
 
 from . import dynamics, geometry
 from ._errors import InputError, NoCarvedTurnError, check_finite_range
-from .equilibrium import Equilibrium, equilibrium, yield_summary
+from .equilibrium import (
+    MAX_PENETRATION,
+    Equilibrium,
+    Solved,
+    equilibrium,
+    extrapolated_state,
+    solve_equilibrium,
+    yield_summary,
+)
 from .ski import Ski
 from .snow import LinearSnow, SnowLaw
 
@@ -81,6 +89,10 @@ class Turn:
     traverse_deg: float | None = None
     angulation_deg: float = 0.0
     history: list = field(default_factory=list, repr=False)
+    #: r / cos atan(L/N) [m]: the sidecut radius for which Howe's hard-snow radius
+    #: (Eq. 3) equals the model's r at this load, i.e. the ski's effective sidecut
+    #: radius on this snow (None in schuss)
+    effective_radius: float | None = None
 
     @property
     def contact_ratio(self) -> float:
@@ -136,7 +148,8 @@ class _TurnModel:
         self.mass, self.speed, self.alpha, self.beta, self.ang = mass, speed, alpha, beta, ang
         self.N = float(dynamics.normal_force(mass, alpha))
         self.eq_kw = eq_kw
-        self.last: Equilibrium | None = warm
+        self.last: Equilibrium | Solved | None = warm
+        self.solved: list[tuple[float, Solved]] = []
         self.calls = 0
         self.history: list[tuple[float, float | None]] = []
 
@@ -152,13 +165,26 @@ class _TurnModel:
         denom = self.N * t + self.mass * 9.81 * math.sin(self.alpha) * math.cos(self.beta)
         return self.mass * self.speed**2 / denom
 
-    def __call__(self, r) -> tuple[float | None, Equilibrium]:
+    def __call__(self, r) -> tuple[float | None, Solved]:
+        """r_model(r), from an equilibrium without its full post-processing (only the
+        turn radius is needed; the final one is post-processed by carved_turn)."""
         L, T, phi = self.loads(r)
-        eq = equilibrium(self.ski, self.snow, Fz=T, edging_angle_deg=math.degrees(phi),
-                         warm_start=self.last, **self.eq_kw)
+        warm = self.last
+        if len(self.solved) >= 2:
+            # extrapolate the state linearly in φ from the two latest solutions
+            (p1, s1), (p2, s2) = self.solved[-2:]
+            if p2 != p1 and s1.disc is s2.disc:
+                warm = extrapolated_state(s1, s2, (phi - p1) / (p2 - p1))
+        eq = solve_equilibrium(self.ski, self.snow, Fz=T, edging_angle_deg=math.degrees(phi),
+                               warm_start=warm, **self.eq_kw)
         self.calls += 1
+        if eq.converged and not eq.inside_model:
+            eq.converged = False
+            eq.message = (f"outside the model: the loaded edge sinks more than "
+                          f"{MAX_PENETRATION:g} m deep into the snow")
         if eq.converged:
             self.last = eq
+            self.solved.append((phi, eq))
         rm = eq.turn_radius if eq.converged else None
         self.history.append((r, rm))
         return rm, eq
@@ -235,6 +261,66 @@ def _secant_root(model: _TurnModel, r0: float, rtol: float, max_iter: int):
     return None, last_eq, msg
 
 
+def _effective_radius_root(model: _TurnModel, R: float, rtol: float, max_iter: int,
+                           start: float | None = None):
+    """Secant on the effective sidecut radius R' of the loaded ski on this snow.
+
+    For a trial R' the skiing equation gives r = S(R') (Eq. 12 with R'), the
+    equilibrium at r gives r_model, and ``F(R') = r_model / cos φ_dyn(r)`` is the
+    sidecut radius that would make Howe's hard-snow relation exact for this ski,
+    load and snow (φ_dyn = atan(L/N), without angulation, so that the fixed point
+    ``F(R') = R'`` is ``r_model(r) = R' cos φ_dyn(r) = r``). F depends only weakly
+    on R' (a contraction of about 0.2 in the paper's cases), so a secant on
+    ``F(R') − R'`` from R' = R converges in 3–4 equilibria, against 5–6 for the
+    secant in r and 15–28 for the paper's fixed point in r.
+
+    ``start``: the first R' (default R); a neighbouring turn's effective radius
+    makes a sweep along the turn converge in 2–3 equilibria.
+
+    Returns ``(r, eq, "converged")``, or ``None`` when a step leaves the domain (no
+    root of the skiing equation, too much edging, a failed equilibrium); the caller
+    then falls back to the safeguarded secant in r.
+    """
+    v, alpha, beta = model.speed, model.alpha, model.beta
+
+    def F(Rp):
+        try:
+            r = dynamics.skiing_equation_radius(Rp, v, alpha, beta)
+        except NoCarvedTurnError:
+            return None
+        L, _, phi = model.loads(r)
+        if math.degrees(phi) > MAX_EDGING_DEG:
+            return None
+        rm, eq = model(r)
+        if rm is None:
+            return None
+        phi_dyn = float(dynamics.edging_angle(model.N, L))
+        return rm / math.cos(phi_dyn), r, rm, eq
+
+    def done(fx):
+        return abs(fx[2] - fx[1]) <= rtol * fx[1]
+
+    x0 = R if start is None else start
+    f0 = F(x0)
+    if f0 is None:
+        return None
+    if done(f0):
+        return f0[1], f0[3], "converged"
+    x1 = f0[0]  # first step: the fixed point
+    for _ in range(max_iter):
+        f1 = F(x1)
+        if f1 is None:
+            return None
+        if done(f1):
+            return f1[1], f1[3], "converged"
+        h0, h1 = f0[0] - x0, f1[0] - x1
+        x2 = x1 - h1 * (x1 - x0) / (h1 - h0) if h1 != h0 else f1[0]
+        if not (0.2 * R < x2 < 5.0 * R):
+            return None
+        x0, f0, x1 = x1, f1, x2
+    return None
+
+
 def _fixed_point(model: _TurnModel, r0: float, rtol: float, max_iter: int):
     r = r0
     eq = None
@@ -251,7 +337,7 @@ def _fixed_point(model: _TurnModel, r0: float, rtol: float, max_iter: int):
 def carved_turn(ski: Ski, snow: SnowLaw | None = None, *, mass: float, speed: float,
                 slope_deg: float, traverse_deg: float, angulation_deg: float = 0.0,
                 method: str = "secant", rtol: float = 1e-6, max_iter: int = 40,
-                warm_start: Equilibrium | None = None, n_elements: int = 200) -> Turn:
+                warm_start: Equilibrium | Turn | None = None, n_elements: int = 200) -> Turn:
     """The equilibrium carved turn of MODEL.md §5.
 
     Parameters
@@ -275,8 +361,9 @@ def carved_turn(ski: Ski, snow: SnowLaw | None = None, *, mass: float, speed: fl
         fixed-point iteration r ← r_model(r).
     rtol : float
         Relative tolerance on r_model(r) − r.
-    warm_start : Equilibrium, optional
-        Start the first equilibrium from this one.
+    warm_start : Equilibrium or Turn, optional
+        Start the first equilibrium from this one; a Turn (e.g. the previous angle of
+        a sweep) also lends its effective radius as the start of the radius search.
 
     Returns
     -------
@@ -302,14 +389,25 @@ def carved_turn(ski: Ski, snow: SnowLaw | None = None, *, mass: float, speed: fl
     alpha, beta, ang = map(math.radians, (slope_deg, traverse_deg, angulation_deg))
     R = ski.sidecut_radius
     r_seq = dynamics.skiing_equation_radius(R, speed, alpha, beta)
+    start_R = None
+    if isinstance(warm_start, Turn):
+        start_R = warm_start.effective_radius
+        warm_start = warm_start.equilibrium if warm_start.equilibrium.converged else None
     model = _TurnModel(ski, snow, mass, speed, alpha, beta, ang, {"n_elements": n_elements},
                        warm_start)
     L0, _, phi0 = model.loads(r_seq)
     if math.degrees(phi0) > MAX_EDGING_DEG:
         raise NoCarvedTurnError(f"the edging angle would be {math.degrees(phi0):.1f}°",
                                 speed_limit=float(dynamics.carving_speed_limit(R, alpha, beta)))
-    solver = _secant_root if method == "secant" else _fixed_point
-    r, eq, msg = solver(model, r_seq, rtol, max_iter)
+    if method == "secant":
+        found = _effective_radius_root(model, R, rtol, 12, start=start_R)
+        if found is None:
+            logger.info("effective-radius secant left its domain; safeguarded secant in r")
+            found = _secant_root(model, r_seq, rtol, max_iter)
+        r, solved, msg = found
+    else:
+        r, solved, msg = _fixed_point(model, r_seq, rtol, max_iter)
+    eq = solved.full()
     if r is None and msg.startswith("no equilibrium turn"):
         raise NoCarvedTurnError(msg)
     converged = r is not None and eq.converged
@@ -324,7 +422,9 @@ def carved_turn(ski: Ski, snow: SnowLaw | None = None, *, mass: float, speed: fl
                 edging_moment=eq.Mx, iterations=model.calls, converged=converged, message=msg,
                 equilibrium=eq, mass=mass, speed=speed, slope_deg=slope_deg,
                 traverse_deg=traverse_deg, angulation_deg=angulation_deg,
-                history=list(model.history))
+                history=list(model.history),
+                effective_radius=(r_final / math.cos(float(dynamics.edging_angle(model.N, L)))
+                                  if r_final else None))
 
 
 def schuss(ski: Ski, snow: SnowLaw | None = None, mass: float = 80.0, slope_deg: float = 20.0,
@@ -394,7 +494,7 @@ def turn_sweep(ski: Ski, snow: SnowLaw | None = None, *, mass: float, speed: flo
         turns.append(t)
         done.append(b)
         if t.converged:
-            warm = t.equilibrium
+            warm = t
         if progress:
             progress(i + 1, len(angles))
     return TurnSweep(np.array(done), turns, stopped_at, reason)
