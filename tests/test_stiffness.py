@@ -294,3 +294,32 @@ def test_cli_fit_ei_round_trip(tmp_path, capsys):
     # the example data were made from the example ski's own EI (scripts/make_bending_example.py)
     assert np.max(np.abs(merged.EI / orig.EI - 1)) < 0.10
     assert png.stat().st_size > 10_000 and out.read_text().startswith("x_m,EI_Nm2")
+
+
+def test_custom_materials_and_layup_files(tmp_path):
+    data = _minimal(material="mywood")
+    data["materials"] = {"mywood": {"E": 9e9, "G": 6e8, "density": 500.0, "source": "test"}}
+    lay = layup_from_dict(data)
+    s = lay.section(0.0)
+    assert s.E[0] == 9e9 and s.G[0] == 6e8
+    # EI of the single 10 mm layer by hand: E (2w) d³/12
+    assert s.EI == pytest.approx(9e9 * 2 * 0.035 * 0.01**3 / 12, rel=1e-12)
+    data["materials"]["mywood"].pop("E")
+    with pytest.raises(sc.InputError) as ei:
+        layup_from_dict(data)
+    assert ei.value.field == "materials.mywood.E"
+    with pytest.raises(sc.InputError, match="LAYUP: no such file"):
+        load_layup(tmp_path / "missing.toml")
+    bad = tmp_path / "bad.toml"
+    bad.write_text("name = [unclosed\n")
+    with pytest.raises(sc.InputError, match="LAYUP: not valid TOML"):
+        load_layup(bad)
+
+
+def test_merge_needs_overlap():
+    """A fit in other coordinates than the ski's (here shifted by 3 m) is refused."""
+    d1, d2 = _measure(0.02e-3, 3)
+    x_shifted = XS + 3.0
+    fit = fit_bending_stiffness(x_shifted, d1, d2, a=A + 3, b=B + 3, p=P + 3, F1=F1, F2=F2)
+    with pytest.raises(sc.InputError, match="--into: no station of the ski"):
+        fit.merge_into(sc.builtin_ski("example"))

@@ -266,3 +266,16 @@ def test_cli_limit_and_diagram(tmp_path, capsys):
                  "2:12:4", "--traverse", "0:180:60", "--out", str(png), "--quiet"]) == 0
     assert png.stat().st_size > 10_000
     assert "ms per cell" in capsys.readouterr().out
+
+
+def test_cli_limit_json_and_diagram_csv(tmp_path, capsys):
+    assert main(["limit", "A", "--snow", "soft", "--mass", "80", "--slope", "20", "--traverse", "90",
+                 "--json"]) == 0
+    rows = json.loads(capsys.readouterr().out)
+    assert rows[0]["limited_by"] == "yield" and rows[0]["limit_speed_m_s"] > 0
+    csvp = tmp_path / "d.csv"
+    assert main(["diagram", "A", "--snow", "soft", "--mass", "80", "--slope", "20", "--speeds",
+                 "2:10:3", "--traverse", "0:90:90", "--out", str(tmp_path / "d.png"), "--csv",
+                 str(csvp), "--quiet"]) == 0
+    lines = csvp.read_text().splitlines()
+    assert lines[0] == "traverse_deg,speed_m_s,max_pressure_kPa,status" and len(lines) == 1 + 2 * 3
