@@ -459,9 +459,12 @@ def cmd_limit(args) -> int:
         raise InputError("--snow", "the carving limit needs a yield pressure: give --snow PRESET or "
                                    "--yield-pressure KPA")
     rows = []
-    for b in angles:
+    bar = _progress(len(angles) > 5 and not args.json and sys.stderr.isatty())
+    for i, b in enumerate(angles):
         lim = carving_limit(ski, snow, args.mass, args.slope, b, angulation_deg=args.angulation)
         rows.append(lim.summary())
+        if bar:
+            bar(i + 1, len(angles))
     if args.csv:
         import csv
 
