@@ -51,9 +51,6 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
-from scipy.interpolate import BSpline
-from scipy.linalg import null_space
-from scipy.optimize import minimize_scalar
 
 from ._errors import InputError, check_finite_range
 from .ski import Ski
@@ -201,6 +198,8 @@ def _spline_basis(a, b, n_interior, k=DEGREE):
 
 
 def _design(t, nb, x, nu=0, k=DEGREE):
+    from scipy.interpolate import BSpline  # here, not at import: it costs 0.3 s of start-up
+
     out = np.empty((np.size(x), nb))
     for j in range(nb):
         c = np.zeros(nb)
@@ -324,6 +323,9 @@ def fit_bending_stiffness(x, deflection_F1, deflection_F2, *, a: float, b: float
     # h2 = h2'' = 0 at the supports, and h2''(p) = 0: then c = ΔF/EI(p) is exactly the
     # curvature of δ at the load, so the kink of δ'' at p has its physical size
     C = np.vstack([_design(t, nb, np.array([a, b]), 0), _design(t, nb, np.array([a, b, p]), 2)])
+    from scipy.linalg import null_space
+    from scipy.optimize import minimize_scalar
+
     Z = null_space(C)
     X = np.column_stack([g, _design(t, nb, xs) @ Z])
     P = np.zeros((X.shape[1], X.shape[1]))

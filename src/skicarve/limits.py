@@ -25,7 +25,6 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.optimize import brentq
 
 from . import dynamics
 from ._errors import InputError, NoCarvedTurnError, check_finite_range
@@ -282,6 +281,8 @@ def _solve_crossing(ev, lo, hi, py, pm, result, v_min):
             return 1.0
         cache[v] = t
         return pm(t) / py - 1.0
+
+    from scipy.optimize import brentq  # here, not at import: 0.1 s of start-up
 
     v = brentq(g, lo[0], hi[0], xtol=1e-9, rtol=1e-10, maxiter=60)
     # the root's turn: the cached speed nearest v whose pressure is within tolerance

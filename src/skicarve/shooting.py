@@ -48,7 +48,6 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.integrate import solve_ivp
 
 from .constants import GRAVITY
 
@@ -158,6 +157,8 @@ class ShootingProblem:
 
         Returns ``(y1, S1, ok, (xs, ys))`` with the states at ``t_eval`` if given.
         """
+        from scipy.integrate import solve_ivp  # here: 0.15 s of start-up the FE path never needs
+
         lo, hi = min(x0, x1), max(x0, x1)
         inner = self.breaks[(self.breaks > lo) & (self.breaks < hi)]
         pts = np.concatenate([[x0], inner if x1 > x0 else inner[::-1], [x1]])
