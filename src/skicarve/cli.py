@@ -156,6 +156,29 @@ def cmd_solve(args) -> int:
     return 0
 
 
+def write_csv_rows(path, rows: list[dict]) -> None:
+    """One CSV row per dict, the header from the first (just ``traverse_deg`` if none)."""
+    import csv
+
+    with open(path, "w", newline="", encoding="utf-8") as fh:
+        wr = csv.DictWriter(fh, fieldnames=list(rows[0]) if rows else ["traverse_deg"])
+        wr.writeheader()
+        wr.writerows(rows)
+
+
+def _add_skier_args(p: argparse.ArgumentParser, *, speed: bool, traverse: str,
+                    traverse_help: str) -> None:
+    """SKI, --mass, [--speed], --slope, --traverse, --angulation (turn, limit, diagram)."""
+    p.add_argument("ski", metavar="SKI", help="ski TOML file or built-in name")
+    p.add_argument("--mass", type=_float("--mass"), required=True, help="skier mass [kg]")
+    if speed:
+        p.add_argument("--speed", type=_float("--speed"), required=True, help="speed [m/s]")
+    p.add_argument("--slope", type=_float("--slope"), required=True, help="slope [deg]")
+    p.add_argument("--traverse", default=traverse, help=traverse_help)
+    p.add_argument("--angulation", type=_float("--angulation"), default=0.0,
+                   help="angulation [deg], >= 0 (default 0)")
+
+
 def parse_angles(text: str) -> list[float]:
     """``90`` or ``start:stop:step`` (inclusive) in degrees."""
     parts = text.split(":")
@@ -221,11 +244,7 @@ def cmd_turn(args) -> int:
                        progress=_progress(len(angles) > 5 and not args.json and sys.stderr.isatty()))
     rows = sweep.rows()
     if args.csv:
-        import csv
-        with open(args.csv, "w", newline="", encoding="utf-8") as fh:
-            wr = csv.DictWriter(fh, fieldnames=list(rows[0]) if rows else ["traverse_deg"])
-            wr.writeheader()
-            wr.writerows(rows)
+        write_csv_rows(args.csv, rows)
     if args.json:
         print(json.dumps({"turns": rows, "stopped_at_deg": sweep.stopped_at,
                           "stop_reason": sweep.stop_reason}))
@@ -269,15 +288,9 @@ def build_parser() -> argparse.ArgumentParser:
     s.set_defaults(func=cmd_solve)
 
     t = sub.add_parser("turn", help="equilibrium carved turn (or a sweep over traverse angles)")
-    t.add_argument("ski", metavar="SKI", help="ski TOML file or built-in name")
-    t.add_argument("--mass", type=_float("--mass"), required=True, help="skier mass [kg]")
-    t.add_argument("--speed", type=_float("--speed"), required=True, help="speed [m/s]")
-    t.add_argument("--slope", type=_float("--slope"), required=True, help="slope [deg]")
-    t.add_argument("--traverse", default="90",
-                   help="traverse angle [deg], or start:stop:step for a sweep (default 90)")
+    _add_skier_args(t, speed=True, traverse="90",
+                    traverse_help="traverse angle [deg], or start:stop:step for a sweep (default 90)")
     add_snow_args(t)
-    t.add_argument("--angulation", type=_float("--angulation"), default=0.0,
-                   help="angulation [deg], >= 0 (default 0)")
     t.add_argument("--csv", default=None, help="write the sweep table to this CSV file")
     t.add_argument("--json", action="store_true", help="print JSON")
     t.set_defaults(func=cmd_turn)
@@ -295,27 +308,19 @@ def build_parser() -> argparse.ArgumentParser:
     pp.set_defaults(func=cmd_paper)
 
     lim = sub.add_parser("limit", help="highest carving speed before the snow yields, per traverse angle")
-    lim.add_argument("ski", metavar="SKI", help="ski TOML file or built-in name")
-    lim.add_argument("--mass", type=_float("--mass"), required=True, help="skier mass [kg]")
-    lim.add_argument("--slope", type=_float("--slope"), required=True, help="slope [deg]")
-    lim.add_argument("--traverse", default="0:180:15",
-                     help="traverse angle [deg] or start:stop:step (default %(default)s)")
-    lim.add_argument("--angulation", type=_float("--angulation"), default=0.0, help="angulation [deg]")
+    _add_skier_args(lim, speed=False, traverse="0:180:15",
+                    traverse_help="traverse angle [deg] or start:stop:step (default %(default)s)")
     add_snow_args(lim)
     lim.add_argument("--csv", default=None, help="write the table to this CSV file")
     lim.add_argument("--json", action="store_true", help="print JSON")
     lim.set_defaults(func=cmd_limit)
 
     dg = sub.add_parser("diagram", help="carving diagram: max pressure over speed and traverse angle")
-    dg.add_argument("ski", metavar="SKI", help="ski TOML file or built-in name")
-    dg.add_argument("--mass", type=_float("--mass"), required=True, help="skier mass [kg]")
-    dg.add_argument("--slope", type=_float("--slope"), required=True, help="slope [deg]")
+    _add_skier_args(dg, speed=False, traverse="0:180:5",
+                    traverse_help="traverse angles start:stop:step [deg] (default %(default)s)")
     dg.add_argument("--speeds", default=None, metavar="START:STOP:N",
                     help="N speeds from START to STOP [m/s] (default 40 from 1 m/s to 5%% past the "
                          "skiing-equation limit)")
-    dg.add_argument("--traverse", default="0:180:5",
-                    help="traverse angles start:stop:step [deg] (default %(default)s)")
-    dg.add_argument("--angulation", type=_float("--angulation"), default=0.0, help="angulation [deg]")
     add_snow_args(dg)
     dg.add_argument("--out", default="diagram.png", help="figure file (default %(default)s)")
     dg.add_argument("--csv", default=None, help="also write the grid as CSV (one row per cell)")
@@ -466,12 +471,7 @@ def cmd_limit(args) -> int:
         if bar:
             bar(i + 1, len(angles))
     if args.csv:
-        import csv
-
-        with open(args.csv, "w", newline="", encoding="utf-8") as fh:
-            wr = csv.DictWriter(fh, fieldnames=list(rows[0]))
-            wr.writeheader()
-            wr.writerows(rows)
+        write_csv_rows(args.csv, rows)
     if args.json:
         print(json.dumps([{k: _json_value(v) for k, v in r.items()} for r in rows]))
         return 0
@@ -492,9 +492,7 @@ def cmd_diagram(args) -> int:
     snow = snow_from_args(args)
     speeds = None if args.speeds is None else parse_speeds(args.speeds)
     angles = parse_angles(args.traverse)
-    out = Path(args.out)
-    if out.suffix.lower() not in (".png", ".pdf", ".svg"):
-        raise InputError("--out", f"expected a .png, .pdf or .svg file, got {args.out!r}")
+    out = _check_figure_path("--out", args.out)
     diag = carving_diagram(ski, snow, mass=args.mass, slope_deg=args.slope, speeds=speeds,
                            traverse_deg=angles, angulation_deg=args.angulation,
                            progress=None if args.quiet else _progress(True))

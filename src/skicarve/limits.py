@@ -27,10 +27,11 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import dynamics
-from ._errors import InputError, NoCarvedTurnError, check_finite_range
+from ._errors import InputError, NoCarvedTurnError
 from .ski import Ski
 from .snow import SnowLaw
 from .turn import MAX_EDGING_DEG, Turn, carved_turn
+from .turn import _validate as _validate_turn
 
 logger = logging.getLogger(__name__)
 
@@ -200,12 +201,8 @@ def carving_limit(ski: Ski, snow: SnowLaw, mass: float, slope_deg: float, traver
     highest such speed.
     """
     py = _check_snow(snow)
-    if not isinstance(ski, Ski):
-        raise InputError("ski", f"expected a skicarve.Ski, got {type(ski).__name__}")
-    mass = check_finite_range("mass", mass, 0.0, 300.0, "kg", lo_open=True)
-    slope_deg = check_finite_range("slope_deg", slope_deg, 0.0, 60.0, "deg")
-    traverse_deg = check_finite_range("traverse_deg", traverse_deg, 0.0, 180.0, "deg")
-    angulation_deg = check_finite_range("angulation_deg", angulation_deg, 0.0, 60.0, "deg")
+    mass, _, slope_deg, traverse_deg, angulation_deg = _validate_turn(
+        ski, snow, mass, 1.0, slope_deg, traverse_deg, angulation_deg)
     if isinstance(n_scan, bool) or not isinstance(n_scan, (int, np.integer)) or not 4 <= n_scan <= 200:
         raise InputError("n_scan", f"expected an integer in [4, 200], got {n_scan!r}")
     alpha, beta, ang = map(math.radians, (slope_deg, traverse_deg, angulation_deg))
@@ -387,12 +384,8 @@ def carving_diagram(ski: Ski, snow: SnowLaw, *, mass: float, slope_deg: float,
     """
     import time
 
-    if not isinstance(ski, Ski):
-        raise InputError("ski", f"expected a skicarve.Ski, got {type(ski).__name__}")
-    if not isinstance(snow, SnowLaw):
-        raise InputError("snow", f"expected a snow law, got {type(snow).__name__}")
-    mass = check_finite_range("mass", mass, 0.0, 300.0, "kg", lo_open=True)
-    slope_deg = check_finite_range("slope_deg", slope_deg, 0.0, 60.0, "deg")
+    mass, _, slope_deg, _, angulation_deg = _validate_turn(ski, snow, mass, 1.0, slope_deg, None,
+                                                           angulation_deg)
     alpha = math.radians(slope_deg)
     R = ski.sidecut_radius
     betas = _grid("traverse_deg", np.arange(0.0, 181.0, 5.0) if traverse_deg is None else traverse_deg,
@@ -471,13 +464,13 @@ def diagram_figure(diag: CarvingDiagram):
         pm = np.ma.masked_invalid(p)
         if np.nanmin(p) < py / 1e3 < np.nanmax(p):
             ax.contour(V, B, pm, levels=[py / 1e3], colors="white", linewidths=2.0)
-            handles.append(plt_line("white", f"yield: p = {py / 1e3:.0f} kPa"))
+            handles.append(_legend_line("white", f"yield: p = {py / 1e3:.0f} kPa"))
         if np.nanmax(p) > py / 1e3:
             ax.contourf(V, B, pm, levels=[py / 1e3, np.inf], colors="none", hatches=["//"])
             handles.append(Patch(facecolor="none", edgecolor="k", hatch="//",
                                  label="snow yields: skids"))
     ax.plot(diag.skiing_equation_limit, diag.traverse_deg, "k--", lw=1.2)
-    handles.append(plt_line("k", "skiing-equation limit", "--"))
+    handles.append(_legend_line("k", "skiing-equation limit", "--"))
     ax.set_xlim(diag.speed[0], diag.speed[-1])
     ax.set_xlabel("speed v [m/s]")
     ax.set_ylabel("traverse angle β [deg]  (90 = fall line)")
@@ -487,7 +480,7 @@ def diagram_figure(diag: CarvingDiagram):
     return fig
 
 
-def plt_line(colour, label, ls="-"):
+def _legend_line(colour, label, ls="-"):
     from matplotlib.lines import Line2D
 
     return Line2D([], [], color=colour, ls=ls, lw=2.0, label=label)
