@@ -463,6 +463,18 @@ def _read_csv_stations(path: Path) -> dict[str, list[float]]:
     return cols
 
 
+def read_toml(path, field: str) -> dict:
+    """The parsed TOML file at ``path``; a missing or unreadable file is an InputError
+    naming ``field``."""
+    path = Path(path)
+    if not path.is_file():
+        raise InputError(field, f"no such file: {path}")
+    try:
+        return tomllib.loads(path.read_text(encoding="utf-8"))
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
+        raise InputError(field, f"not valid TOML ({path}): {exc}") from None
+
+
 def load_ski(path) -> Ski:
     """Read a ski from a TOML file (see the README for the format).
 
@@ -472,12 +484,7 @@ def load_ski(path) -> Ski:
     spread in proportion to ``2 w d`` (uniformly when there is no thickness).
     """
     path = Path(path)
-    if not path.is_file():
-        raise InputError("ski", f"file not found: {path}")
-    try:
-        doc = tomllib.loads(path.read_text(encoding="utf-8"))
-    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
-        raise InputError("ski", f"{path} is not valid TOML: {exc}") from None
+    doc = read_toml(path, "ski")
     st = doc.get("stations")
     if isinstance(st, str):
         st = _read_csv_stations(path.parent / st)

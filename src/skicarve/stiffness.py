@@ -52,7 +52,6 @@ References
 from __future__ import annotations
 
 import logging
-import sys
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -60,12 +59,7 @@ import numpy as np
 
 from ._errors import InputError
 from .section import Section, torsion_prandtl, torsion_series, torsion_warping
-from .ski import Ski
-
-if sys.version_info >= (3, 11):
-    import tomllib
-else:  # pragma: no cover
-    import tomli as tomllib
+from .ski import Ski, read_toml
 
 logger = logging.getLogger(__name__)
 
@@ -300,14 +294,7 @@ def layup_from_dict(data: dict, *, name: str = "layup") -> Layup:
 
 def load_layup(path) -> Layup:
     """Read a layup TOML file (see the module docstring)."""
-    p = Path(path)
-    if not p.is_file():
-        raise InputError("LAYUP", f"no such file: {p}")
-    try:
-        data = tomllib.loads(p.read_text(encoding="utf-8"))
-    except tomllib.TOMLDecodeError as exc:
-        raise InputError("LAYUP", f"not valid TOML: {exc}") from None
-    return layup_from_dict(data, name=p.stem)
+    return layup_from_dict(read_toml(path, "LAYUP"), name=Path(path).stem)
 
 
 def stiffness_profile(layup: Layup, x=None, *, n_y: int = 80, n_z: int = 20,
