@@ -662,9 +662,14 @@ class Solved:
         return self._edge["turn_radius"]
 
     @property
+    def depth(self) -> float:
+        """Deepest point of the loaded edge below the snow surface [m] (on the x grid)."""
+        return self._edge["depth"]
+
+    @property
     def inside_model(self) -> bool:
         """False when the loaded edge sinks deeper than MAX_PENETRATION (on the x grid)."""
-        return self._edge["depth"] <= MAX_PENETRATION
+        return self.depth <= MAX_PENETRATION
 
     def full(self, n_width: int = 41) -> Equilibrium:
         """Post-process into an :class:`Equilibrium` (with the a-posteriori checks)."""
@@ -734,6 +739,12 @@ def solve_equilibrium(ski: Ski, snow: SnowLaw | None = None, *, Fz: float, My: f
     return solved(res)
 
 
+def outside_model_message(depth: float) -> str:
+    """Why a result deeper than MAX_PENETRATION is not an equilibrium of the model."""
+    return (f"outside the model: the loaded edge sinks {depth:.3g} m deep into the snow "
+            f"(more than {MAX_PENETRATION:g} m); the snow cannot carry this load")
+
+
 def extrapolated_state(a: Solved, b: Solved, s: float) -> _State:
     """The start ``a + s (b − a)`` between two solutions on the same mesh (a warm start
     for the next equilibrium of a continuation, e.g. the turn-radius iteration)."""
@@ -745,8 +756,8 @@ def edge_geometry(disc: Discretisation, u: np.ndarray) -> dict:
     """The loaded edge on the grid: penetration, projection Y, turn radius, and the
     depth below the snow surface (MODEL.md §6), without the rest of the post-processing."""
     x = disc.x
-    h, _ = disc.field_on_grid(u, 0)
-    phi, _ = disc.field_on_grid(u, 1)
+    h, hg = disc.field_on_grid(u, 0)
+    phi, phig = disc.field_on_grid(u, 1)
     w, c = disc.sec_x["half_width"], disc.sec_x["camber"]
     a = h + c
     t = np.tan(phi)
@@ -760,9 +771,11 @@ def edge_geometry(disc: Discretisation, u: np.ndarray) -> dict:
         if xs is not None:
             _, _, rr = geometry.fit_circle(xs, np.interp(xs, x, Y))
             radius = float(rr) if np.isfinite(rr) else None
-    depth = float(np.max((-a + np.abs(t) * w) * np.cos(phi)))
-    return {"h": h, "phi": phi, "a": a, "t": t, "w": w, "c": c, "e_edge": e_edge, "Y": Y,
-            "y_e": y_e, "phi_b": phi_b, "turn_radius": radius, "depth": depth}
+    pen_max = -a + np.abs(t) * w  # deepest penetration of each section (its loaded edge)
+    depth = float(np.max(pen_max * np.cos(phi)))
+    return {"h": h, "phi": phi, "hg": hg, "phig": phig, "a": a, "t": t, "w": w, "c": c,
+            "e_edge": e_edge, "Y": Y, "y_e": y_e, "phi_b": phi_b, "turn_radius": radius,
+            "pen_max": pen_max, "depth": depth}
 
 
 def yield_summary(res: Equilibrium) -> dict:
@@ -840,15 +853,14 @@ def _edge_fit_points(x: np.ndarray, e_edge: np.ndarray) -> np.ndarray | None:
     return lo[k] + (s - starts[k])
 
 
-def _yield_check(snow: SnowLaw, x, a, t, w, ag, tg, wg_half, post_w, pen, e_edge, contact_area):
-    """The yield-check fields of :class:`Equilibrium` (MODEL.md §2, issue: carve or skid)."""
+def _yield_check(snow: SnowLaw, x, e_max, ag, tg, wg_half, post_w, pen, e_edge, contact_area):
+    """The yield-check fields of :class:`Equilibrium` (MODEL.md §2, issue: carve or skid);
+    ``e_max`` is the deepest penetration of the whole ski [m]."""
     py = snow.yield_pressure
     if py is None:
         return {}
     pe = snow.elastic_pressure
-    sec = pe(-a + np.abs(t) * w)
-    sec_g = pe(-ag + np.abs(tg) * wg_half)
-    emax = float(max(sec.max(), sec_g.max()))
+    emax = float(pe(e_max))
     area = float(np.sum(post_w * snow.yield_width(ag, tg, wg_half)))
     return dict(
         yield_pressure=float(py),
@@ -880,9 +892,7 @@ def postprocess(disc: Discretisation, snow: SnowLaw, u: np.ndarray, Mx: float, *
     x = disc.x
     post = disc.post
     edge = edge_geometry(disc, u)
-    h, phi = edge["h"], edge["phi"]
-    _, hg = disc.field_on_grid(u, 0)
-    _, phig = disc.field_on_grid(u, 1)
+    h, phi, hg, phig = edge["h"], edge["phi"], edge["hg"], edge["phig"]
     psi, _ = disc.field_on_grid(u, 0, 1)
 
     def loads_at(h, phi, sec, shapes):
@@ -922,13 +932,13 @@ def postprocess(disc: Discretisation, snow: SnowLaw, u: np.ndarray, Mx: float, *
     fin = [contact_area, pmax, float(h[i0]), float(Qx[-1]), float(Nint[-1]), Mx]
     if converged and not all(np.isfinite(fin)):
         converged, message = False, "non-finite result"
-    ycheck = _yield_check(snow, x, a, t, w, hg + cg, tg, wgw, post.wg, pen, e_edge, contact_area)
-    e_max = float(max(np.max(-a + np.abs(t) * w), np.max(-(hg + cg) + np.abs(tg) * wgw)))
-    depth = max(edge["depth"], float(np.max((-(hg + cg) + np.abs(tg) * wgw) * np.cos(phig))))
+    pen_max_g = -(hg + cg) + np.abs(tg) * wgw
+    e_max = float(max(np.max(edge["pen_max"]), np.max(pen_max_g)))
+    ycheck = _yield_check(snow, x, e_max, hg + cg, tg, wgw, post.wg, pen, e_edge, contact_area)
+    depth = max(edge["depth"], float(np.max(pen_max_g * np.cos(phig))))
     if converged and depth > MAX_PENETRATION:
         converged = False
-        message = (f"outside the model: the loaded edge sinks {depth:.3g} m deep into the snow "
-                   f"(more than {MAX_PENETRATION:g} m); the snow cannot carry this load")
+        message = outside_model_message(depth)
     return Equilibrium(
         converged=bool(converged),
         message=message,

@@ -26,11 +26,11 @@ import numpy as np
 from . import dynamics, geometry
 from ._errors import InputError, NoCarvedTurnError, check_finite_range
 from .equilibrium import (
-    MAX_PENETRATION,
     Equilibrium,
     Solved,
     equilibrium,
     extrapolated_state,
+    outside_model_message,
     solve_equilibrium,
     yield_summary,
 )
@@ -180,8 +180,7 @@ class _TurnModel:
         self.calls += 1
         if eq.converged and not eq.inside_model:
             eq.converged = False
-            eq.message = (f"outside the model: the loaded edge sinks more than "
-                          f"{MAX_PENETRATION:g} m deep into the snow")
+            eq.message = outside_model_message(eq.depth)
         if eq.converged:
             self.last = eq
             self.solved.append((phi, eq))
