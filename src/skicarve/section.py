@@ -288,7 +288,12 @@ def torsion_prandtl(section: Section, n_y: int = 160, n_z: int = 40, *,
     if not richardson:
         return gj_h
     gj_h2, _ = _prandtl_once(section, 2 * n_y, 2 * n_z)
-    return (4.0 * gj_h2 - gj_h) / 3.0
+    return richardson_h2(gj_h, gj_h2)
+
+
+def richardson_h2(coarse: float, fine: float) -> float:
+    """Richardson extrapolation of an O(h²) value from grids h and h/2."""
+    return (4.0 * fine - coarse) / 3.0
 
 
 def torsion_warping(section: Section, n_y: int = 160, n_z: int = 40) -> float:

@@ -58,7 +58,7 @@ from pathlib import Path
 import numpy as np
 
 from ._errors import InputError
-from .section import Section, torsion_prandtl, torsion_series, torsion_warping
+from .section import Section, richardson_h2, torsion_prandtl, torsion_series, torsion_warping
 from .ski import Ski, read_toml
 
 logger = logging.getLogger(__name__)
@@ -321,8 +321,8 @@ def stiffness_profile(layup: Layup, x=None, *, n_y: int = 80, n_z: int = 20,
         out["lo"][i] = fine
         out["hi"][i] = torsion_warping(s, 2 * n_y, 2 * n_z)
         out["series"][i] = torsion_series(s)
-        # Richardson extrapolation of the two Prandtl grids (as torsion_prandtl does)
-        out["GJ"][i] = (4.0 * fine - coarse) / 3.0 if method == "prandtl" else out["series"][i]
+        # the fine grid serves as the lower bound and, with the coarse one, as torsion_prandtl
+        out["GJ"][i] = richardson_h2(coarse, fine) if method == "prandtl" else out["series"][i]
     bracket = (out["hi"] - out["lo"]) / out["lo"]
     logger.info("GJ bracket (warping - Prandtl)/Prandtl: max %.2e", bracket.max())
     return StiffnessProfile(xs, out["thickness"], out["z0"], out["EI"], out["GJ"], out["lo"],
