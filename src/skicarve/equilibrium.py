@@ -308,6 +308,20 @@ class Discretisation:
         self.i0 = 2 * mesh.zero_node
         self.waist_points = np.array([ski.x_waist, ski.x_shovel_contact, ski.x_tail_contact])
 
+    @functools.cached_property
+    def start_profile(self):
+        """What :func:`initial_guess` needs of the ski: the contact length Lc [m], the mean
+        half width w̄ [m] between the widest points, and w, c and their x-derivatives at
+        the nodes with x clipped to the contact stretch (the start h is ``w |t| - e0 - c``)."""
+        ski = self.ski
+        nodes = self.mesh.nodes
+        x_tc, x_sc = ski.x_tail_contact, ski.x_shovel_contact
+        Lc = max(x_sc - x_tc, 0.5 * ski.length)
+        w_mean = float(np.mean(ski.interp("half_width", np.linspace(x_tc, x_sc, 21))))
+        xc = np.clip(nodes, x_tc, x_sc)
+        W, C = ski.interp("half_width", xc), ski.interp("camber", xc)
+        return Lc, w_mean, W, C, np.gradient(W, nodes), np.gradient(C, nodes)
+
     def problem(self, snow, *, Fz, My, Mx, phi0) -> BeamProblem:
         return BeamProblem(self.sections, snow, Fz=Fz, My=My, Mx=Mx, phi0=phi0)
 
@@ -351,10 +365,7 @@ def initial_guess(disc: Discretisation, snow: SnowLaw, *, Fz: float, Mx: float |
     The start value of an unknown Mx balances the snow torque of the start.
     """
     ski = disc.ski
-    nodes = disc.mesh.nodes
-    x_tc, x_sc = ski.x_tail_contact, ski.x_shovel_contact
-    Lc = max(x_sc - x_tc, 0.5 * ski.length)
-    w_mean = float(np.mean(ski.interp("half_width", np.linspace(x_tc, x_sc, 21))))
+    Lc, w_mean, W, C, dW, dC = disc.start_profile
     k = snow.k
     weight = ski.mass * GRAVITY
     t_max = math.tan(math.radians(85.0))
@@ -373,18 +384,15 @@ def initial_guess(disc: Discretisation, snow: SnowLaw, *, Fz: float, Mx: float |
         t = math.tan(phi0)
     q = (Fz + weight * math.cos(phi_start)) / Lc
     e0 = _uniform_edge_penetration(q, abs(t), w_mean, k)
-    xc = np.clip(nodes, x_tc, x_sc)
-    h = ski.interp("half_width", xc) * abs(t) - e0 - ski.interp("camber", xc)
-    u = np.zeros((nodes.size, 4))
-    u[:, 0] = h
-    u[:, 1] = np.gradient(h, nodes)
+    u = np.zeros((W.size, 4))
+    u[:, 0] = W * abs(t) - e0 - C
+    u[:, 1] = dW * abs(t) - dC
     u[:, 2] = phi_start
     u = u.ravel()
     if Mx is not None:
         return u, Mx
     prob = disc.problem(snow, Fz=Fz, My=0.0, Mx=None, phi0=phi_start)
-    _, mom, _, _, _ = prob.loads_at_gauss(u, 0.0)
-    return u, -float(np.sum(disc.mesh.wg * mom))
+    return u, -prob.snow_torque(u)
 
 
 def _transfer(state: _State, mesh: HermiteMesh) -> np.ndarray:

@@ -37,11 +37,12 @@ from __future__ import annotations
 import logging
 import math
 from dataclasses import dataclass, field
-from functools import cache
+from functools import cache, cached_property
 
 import numpy as np
 from scipy.linalg.lapack import dgbtrf, dgbtrs
 
+from . import _kernels
 from .constants import GRAVITY
 from .snow import SnowLaw
 
@@ -142,7 +143,7 @@ class HermiteMesh:
     def n_dofs(self) -> int:
         return 4 * self.nodes.size
 
-    @property
+    @cached_property
     def zero_node(self) -> int:
         """Index of the node at x = 0 (raises if there is none)."""
         i = int(np.argmin(np.abs(self.nodes)))
@@ -228,7 +229,9 @@ class BeamSections:
         Kp = np.einsum("eg,ega,egb->eab", wg * self.GJ, m.dN, m.dN)
         Z = np.zeros_like(Kh)
         Kblocks = np.stack([Kh, Z, Z, Kp], axis=1)  # [e, c, a, b]
+        c["Kh"], c["Kp"] = Kh, Kp
         c["K_band"] = np.bincount(c["band_idx"], Kblocks.ravel(), minlength=c["band_size"])
+        c["K_bandT"] = np.ascontiguousarray(c["K_band"].reshape(2 * KL + KU + 1, n).T)
         ii = np.broadcast_to(rows, band.shape).ravel()
         jj = np.broadcast_to(cols, band.shape).ravel()
         from scipy.sparse import csr_matrix
@@ -286,6 +289,7 @@ class BeamProblem:
     My: float = 0.0
     Mx: float | None = None
     phi0: float | None = None
+    compiled: bool | None = None
 
     def __post_init__(self):
         if (self.Mx is None) == (self.phi0 is None):
@@ -293,6 +297,13 @@ class BeamProblem:
         s = self.sections
         object.__setattr__(self, "skier_force",
                            -self.Fz * s.force_shape - self.My * s.moment_shape)
+        params = self.snow.kernel_parameters()
+        kern = _kernels.kernels() if params is not None and self.compiled is not False else None
+        if self.compiled and kern is None:
+            raise RuntimeError("compiled kernels requested, but numba is not available "
+                               "(or SKICARVE_NUMBA=0) or the snow law has no kernel")
+        object.__setattr__(self, "_kern", kern)
+        object.__setattr__(self, "_kern_params", params)
 
     @property
     def mesh(self) -> HermiteMesh:
@@ -319,6 +330,16 @@ class BeamProblem:
         mom = Mx * s.force_shape + snow.m
         return f, mom, snow, phi, t
 
+    def snow_torque(self, u) -> float:
+        """∫ m3 dx [N m]: the snow's total torque about the ski axis for the dofs ``u``."""
+        if self._kern is not None:
+            s = self.sections
+            k, ey = self._kern_params
+            return float(self._kern.snow_torque(u, k, ey, self.mesh.N, self.mesh.wg, s.camber,
+                                                s.half_width))
+        _, _, snow, _, _ = self.loads_at_gauss(u, 0.0)
+        return float(np.sum(self.mesh.wg * snow.m))
+
     def _rigid(self, u):
         i0 = 4 * self.sections._c["i0"]
         r = np.empty_like(u)
@@ -339,6 +360,14 @@ class BeamProblem:
         m = self.mesh
         ne, ng = m.xg.shape
         n = m.n_dofs
+        if self._kern is not None:
+            R = np.empty(n)
+            abT = np.empty((n, 2 * KL + KU + 1))
+            k, ey = self._kern_params
+            self._kern.assemble(u, u - self._rigid(u), float(Mx), k, ey, m.N, c["NNw"], m.wg,
+                                s.camber, s.half_width, self.skier_force, s.force_shape,
+                                c["rho_g"], c["Kh"], c["Kp"], c["K_bandT"], R, abT)
+            return R, (abT.T if jacobian else None)
         f, mom, snow, phi, t = self.loads_at_gauss(u, Mx)
         # K annihilates rigid motions (h linear, φ constant) exactly; subtracting the rigid
         # motion of node 0 before the product removes most of the round-off of K u.
@@ -378,21 +407,49 @@ def _scaled_norm(inv_scale, du, dMx, free_mx: bool):
     return v if math.isfinite(v) else math.inf
 
 
+#: Largest entry growth max|U|/max|J| accepted from the unpivoted compiled LU before
+#: the factorisation is redone with LAPACK's partial pivoting.
+MAX_GROWTH = 1e8
+
+
 class _Factor:
-    """A banded LU factorisation with the bordered (Mx, φ(0)) elimination."""
+    """A banded LU factorisation with the bordered (Mx, φ(0)) elimination.
+
+    With the compiled kernels (:mod:`skicarve._kernels`) the band is factored
+    without pivoting when that is safe (bounded growth), else, and always without
+    them, by LAPACK ``dgbtrf`` with partial pivoting.
+    """
 
     def __init__(self, problem: BeamProblem, ab):
-        self.lu, self.piv, info = dgbtrf(ab, KL, KU, overwrite_ab=1)
-        self.ok = info == 0
+        kern = problem._kern
+        self.kern = None
+        abT = ab.T
+        if kern is not None and abT.flags.c_contiguous:
+            lu = np.empty_like(abT)
+            if kern.band_lu(abT, lu, MAX_GROWTH):
+                self.kern, self.lu, self.ok = kern, lu, True
+            else:
+                logger.debug("unpivoted LU refused (growth or zero pivot): using dgbtrf")
+        if self.kern is None:
+            self.lu, self.piv, info = dgbtrf(ab, KL, KU, overwrite_ab=1)
+            self.ok = info == 0
         self.free_mx = problem.Mx is None
         self.i_phi0 = 4 * problem.mesh.zero_node + 2 if self.free_mx else -1
         if self.free_mx and self.ok:
             # J⁻¹ ∂R/∂Mx once per factorisation; every step then needs one solve
-            self.z2, _ = dgbtrs(self.lu, KL, KU, problem.dR_dMx, self.piv)
+            self.z2 = self.solve(problem.dR_dMx)
+
+    def solve(self, b):
+        """J⁻¹ b."""
+        if self.kern is not None:
+            x = np.empty_like(b)
+            self.kern.band_solve(self.lu, b, x)
+            return x
+        return dgbtrs(self.lu, KL, KU, b, self.piv)[0]
 
     def step(self, R, r_phi):
         """Newton correction for residual R (and constraint residual ``r_phi``)."""
-        z1, _ = dgbtrs(self.lu, KL, KU, -R, self.piv)
+        z1 = self.solve(-R)
         if not self.free_mx:
             return z1, 0.0
         z2 = self.z2

@@ -150,6 +150,12 @@ class SnowLaw(abc.ABC):
         r = self.line_reaction(a, t, w)
         return tuple(float(v) for v in r[:6])
 
+    def kernel_parameters(self) -> tuple[float, float] | None:
+        """``(k, e_y)`` when the law is ``min(k e⁺, k e_y)`` (``e_y = inf``: linear), which
+        the compiled kernels of :mod:`skicarve._kernels` evaluate; None for any other law
+        (the solver then uses :meth:`line_reaction`)."""
+        return None
+
     def max_pressure_section(self, a, t, w):
         """Largest pressure [Pa] over each cross section (at the deeper edge)."""
         return self.pressure(-np.asarray(a) + np.abs(np.asarray(t)) * np.asarray(w))
@@ -207,6 +213,9 @@ class LinearSnow(SnowLaw):
 
     def line_reaction_scalar(self, a, t, w):
         return linear_line_reaction_scalar(self.k, a, t, w)
+
+    def kernel_parameters(self):
+        return (self.k, math.inf)
 
 
 @dataclass(frozen=True)
@@ -274,6 +283,9 @@ class YieldingSnow(SnowLaw):
             return el
         pl = linear_line_reaction_scalar(self.k, a + ey, t, w)
         return tuple(p - q for p, q in zip(el, pl, strict=True))
+
+    def kernel_parameters(self):
+        return (self.k, self.yield_penetration)
 
 
 class SnowPreset(NamedTuple):

@@ -1,0 +1,250 @@
+"""Compiled kernels (numba) for the FE Newton iteration: optional, same results.
+
+The vectorised numpy assembly of :meth:`skicarve.fem.BeamProblem.assemble` is the
+reference; these kernels compute the same residual and banded Jacobian in one
+pass over the Gauss points (no temporaries), and the Newton correction with a
+banded LU, which makes one equilibrium about 4x faster (``benchmarks/
+bench_equilibrium.py`` prints both). They are used when
+
+- numba is installed (``pip install skicarve[fast]``),
+- the environment variable ``SKICARVE_NUMBA`` is not ``0``, and
+- the snow law is one the kernels know: :class:`~skicarve.snow.LinearSnow` or
+  :class:`~skicarve.snow.YieldingSnow` (it then provides ``kernel_parameters()``);
+  any other :class:`~skicarve.snow.SnowLaw` goes through the numpy code.
+
+numba compiles the kernels on their first use and caches the machine code next
+to this file (``cache=True``), so only the first run of a new installation pays
+the compilation (a few seconds).
+
+The functions below are plain Python; :func:`kernels` returns their compiled
+versions, or ``None``. Their layout follows :mod:`skicarve.fem`: node-major dofs
+``(h, h', φ, φ')``, LAPACK band storage with ``KL = KU = 7``.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import os
+from functools import cache
+
+import numpy as np
+
+logger = logging.getLogger(__name__)
+
+KL = KU = 7
+_U = np.uint64  # cast of an index known to be >= 0 (see band_lu)
+
+
+def _linear_section(k, a, t, w):
+    """Linear-law line resultants of one section (as snow.linear_line_reaction_scalar)."""
+    ta = abs(t)
+    if ta > 1e-300:
+        yc = -a / ta
+    else:
+        yc = math.inf if a < 0.0 else -math.inf
+    yc = min(max(yc, -w), w)
+    i0 = yc + w
+    i1 = 0.5 * (yc * yc - w * w)
+    if t < 0.0:
+        i1 = -i1
+    i2 = (yc * yc * yc + w * w * w) / 3.0
+    return k * (-a * i0 - t * i1), k * (-a * i1 - t * i2), -k * i0, -k * i1, -k * i2
+
+
+def assemble(u, ur, Mx, k, ey, N, NNw, wg, camber, half_width, skier_force, force_shape, rho_g,
+             Kh, Kp, K_band, R, abT):
+    """Residual ``R`` and banded Jacobian of :meth:`BeamProblem.assemble`, in place.
+
+    The Jacobian goes to ``abT`` (n_dofs, 2 KL + KU + 1), the transpose of LAPACK's
+    band storage: ``abT[j, KL + KU + i - j] = J[i, j]``, so ``abT.T`` is the LAPACK
+    array in Fortran order and each column of J is contiguous for :func:`band_lu`.
+
+    ``ur`` is ``u`` minus its rigid motion (K is applied to it, as in the numpy
+    code); ``ey`` the yield penetration p_y/k [m] (``inf`` for the linear law);
+    ``NNw[e, g, 4 a + b] = w_g N_a N_b``.
+    """
+    ne, ng = wg.shape
+    R[:] = 0.0
+    abT[:, :] = K_band
+    yielding = math.isfinite(ey)
+    fw = np.empty(ng)  # w_g f at the Gauss points of an element
+    mw = np.empty(ng)
+    cg = np.empty((4, ng))  # -∂(f, m)/∂(h, φ) in the block order hh, hφ, φh, φφ
+    re = np.empty(8)  # element residual, local dofs [h_i h'_i φ_i φ'_i h_j h'_j φ_j φ'_j]
+    for e in range(ne):
+        b = 4 * e
+        for g in range(ng):
+            h = 0.0
+            phi = 0.0
+            for ia in range(4):
+                d = b + ia + (ia & 2)
+                h += N[_U(e), _U(g), _U(ia)] * u[_U(d)]
+                phi += N[_U(e), _U(g), _U(ia)] * u[_U(d + 2)]
+            cphi = math.cos(phi)
+            sphi = math.sin(phi)
+            t = sphi / cphi
+            a = h + camber[_U(e), _U(g)]
+            w = half_width[_U(e), _U(g)]
+            sf, sm, dfa, dft, dmt = _linear_section(k, a, t, w)
+            if yielding:
+                pf, pm, pfa, pft, pmt = _linear_section(k, a + ey, t, w)
+                sf -= pf
+                sm -= pm
+                dfa -= pfa
+                dft -= pft
+                dmt -= pmt
+            sec2 = 1.0 + t * t
+            wq = wg[_U(e), _U(g)]
+            fw[_U(g)] = wq * (skier_force[_U(e), _U(g)] - rho_g[_U(e), _U(g)] * cphi + sf)
+            mw[_U(g)] = wq * (Mx * force_shape[_U(e), _U(g)] + sm)
+            cg[_U(0), _U(g)] = -dfa
+            cg[_U(1), _U(g)] = -(dft * sec2 + rho_g[_U(e), _U(g)] * sphi)
+            cg[_U(2), _U(g)] = -dft  # ∂m/∂a = ∂f/∂t
+            cg[_U(3), _U(g)] = -dmt * sec2
+        for ia in range(4):
+            ra = ia + (ia & 2)
+            sh = 0.0
+            sp = 0.0
+            for ib in range(4):
+                cb = b + ib + (ib & 2)
+                sh += Kh[_U(e), _U(ia), _U(ib)] * ur[_U(cb)]
+                sp += Kp[_U(e), _U(ia), _U(ib)] * ur[_U(cb + 2)]
+            for g in range(ng):
+                sh -= fw[_U(g)] * N[_U(e), _U(g), _U(ia)]
+                sp -= mw[_U(g)] * N[_U(e), _U(g), _U(ia)]
+            re[_U(ra)] = sh
+            re[_U(ra + 2)] = sp
+        for r in range(8):
+            R[_U(b + r)] += re[_U(r)]
+        for ia in range(4):
+            ra = b + ia + (ia & 2)
+            for ib in range(4):
+                cb = b + ib + (ib & 2)
+                j0 = 0.0
+                j1 = 0.0
+                j2 = 0.0
+                j3 = 0.0
+                for g in range(ng):
+                    nn = NNw[_U(e), _U(g), _U(4 * ia + ib)]
+                    j0 += cg[_U(0), _U(g)] * nn
+                    j1 += cg[_U(1), _U(g)] * nn
+                    j2 += cg[_U(2), _U(g)] * nn
+                    j3 += cg[_U(3), _U(g)] * nn
+                abT[_U(cb), _U(KL + KU + ra - cb)] += j0
+                abT[_U(cb + 2), _U(KL + KU + ra - cb - 2)] += j1
+                abT[_U(cb), _U(KL + KU + ra - cb + 2)] += j2
+                abT[_U(cb + 2), _U(KL + KU + ra - cb)] += j3
+
+
+def snow_torque(u, k, ey, N, wg, camber, half_width):
+    """∫ m3 dx [N m] of the snow reaction (as BeamProblem.snow_torque)."""
+    ne, ng = wg.shape
+    yielding = math.isfinite(ey)
+    total = 0.0
+    for e in range(ne):
+        b = 4 * e
+        for g in range(ng):
+            h = 0.0
+            phi = 0.0
+            for ia in range(4):
+                d = b + ia + (ia & 2)
+                h += N[_U(e), _U(g), _U(ia)] * u[_U(d)]
+                phi += N[_U(e), _U(g), _U(ia)] * u[_U(d + 2)]
+            t = math.tan(phi)
+            a = h + camber[_U(e), _U(g)]
+            w = half_width[_U(e), _U(g)]
+            sm = _linear_section(k, a, t, w)[1]
+            if yielding:
+                sm -= _linear_section(k, a + ey, t, w)[1]
+            total += wg[_U(e), _U(g)] * sm
+    return total
+
+
+def band_lu(abT, lu, max_growth):
+    """LU factorisation without pivoting of the band matrix ``abT`` (layout of
+    :func:`assemble`) into ``lu`` (same layout: unit-lower L below, U on and above
+    the diagonal, within the original band: no fill-in without pivoting).
+
+    Gaussian elimination without pivoting is backward stable when the growth of
+    the entries stays bounded; the FE Jacobian is a stiffness matrix (symmetric,
+    positive semi-definite) plus a much smaller snow term, where it does. Returns
+    False, and the caller factors with LAPACK's partially pivoted ``dgbtrf``
+    instead, when a pivot is zero or not finite, or when the entries of U outgrow
+    ``max_growth`` times the largest diagonal entry of the matrix.
+
+    Indices are cast to unsigned (``_U``) in the inner loops: numba then skips the
+    negative-index wrap-around, which halves the time.
+    """
+    n, wd = abT.shape
+    d = KL + KU
+    f = lu.ravel()
+    f[:] = abT.ravel()
+    amax = 0.0  # the largest diagonal entry: the largest entry of a semi-definite matrix
+    for j in range(n):
+        amax = max(amax, abs(f[_U(j * wd + d)]))
+    if not (amax > 0.0 and math.isfinite(amax)):
+        return False
+    umax = 0.0
+    for j in range(n):
+        offj = j * wd + d - j  # flat index of L/U entry (i, j) is offj + i
+        piv = f[_U(offj + j)]
+        if piv == 0.0 or not math.isfinite(piv):
+            return False
+        inv = 1.0 / piv
+        i_end = min(n, j + KL + 1)
+        for i in range(j + 1, i_end):
+            f[_U(offj + i)] *= inv
+        for c in range(j + 1, min(n, j + KU + 1)):
+            offc = c * wd + d - c
+            ajc = f[_U(offc + j)]
+            umax = max(umax, abs(ajc))
+            for i in range(j + 1, i_end):
+                f[_U(offc + i)] -= f[_U(offj + i)] * ajc
+    return umax <= max_growth * amax
+
+
+def band_solve(lu, b, x):
+    """Solve ``L U x = b`` with the factors of :func:`band_lu`."""
+    n, wd = lu.shape
+    d = KL + KU
+    f = lu.ravel()
+    for i in range(n):
+        x[i] = b[i]
+    for j in range(n):
+        xj = x[j]
+        offj = j * wd + d - j
+        for i in range(j + 1, min(n, j + KL + 1)):
+            x[_U(i)] -= f[_U(offj + i)] * xj
+    for j in range(n - 1, -1, -1):
+        offj = j * wd + d - j
+        xj = x[j] / f[_U(offj + j)]
+        x[j] = xj
+        for i in range(max(0, j - KU), j):
+            x[_U(i)] -= f[_U(offj + i)] * xj
+
+
+#: Use the compiled kernels when numba is installed (``SKICARVE_NUMBA=0`` turns them off;
+#: tests set this to False to run the numpy reference).
+ENABLED = os.environ.get("SKICARVE_NUMBA", "1").strip() != "0"
+
+
+def kernels():
+    """The compiled kernels as a namespace, or None (no numba, or disabled)."""
+    return _compiled() if ENABLED else None
+
+
+@cache
+def _compiled():
+    try:
+        import numba
+    except ImportError:
+        logger.info("numba is not installed: the numpy assembly is used")
+        return None
+    from types import SimpleNamespace
+
+    jit = numba.njit(cache=True, fastmath=False, nogil=True)
+    global _linear_section
+    _linear_section = jit(_linear_section)
+    return SimpleNamespace(assemble=jit(assemble), snow_torque=jit(snow_torque), band_lu=jit(band_lu),
+                           band_solve=jit(band_solve))
