@@ -37,7 +37,8 @@ _U = np.uint64  # cast of an index known to be >= 0 (see band_lu)
 
 
 def _linear_section(k, a, t, w):
-    """Linear-law line resultants of one section (as snow.linear_line_reaction_scalar)."""
+    """Linear-law line resultants of one section (as snow.linear_line_reaction_scalar):
+    ``f, m, ∂f/∂a, ∂f/∂t (= ∂m/∂a), ∂m/∂t`` and the contact width."""
     ta = abs(t)
     if ta > 1e-300:
         yc = -a / ta
@@ -49,7 +50,7 @@ def _linear_section(k, a, t, w):
     if t < 0.0:
         i1 = -i1
     i2 = (yc * yc * yc + w * w * w) / 3.0
-    return k * (-a * i0 - t * i1), k * (-a * i1 - t * i2), -k * i0, -k * i1, -k * i2
+    return k * (-a * i0 - t * i1), k * (-a * i1 - t * i2), -k * i0, -k * i1, -k * i2, i0
 
 
 def assemble(u, ur, Mx, k, ey, N, NNw, wg, camber, half_width, skier_force, force_shape, rho_g,
@@ -86,9 +87,9 @@ def assemble(u, ur, Mx, k, ey, N, NNw, wg, camber, half_width, skier_force, forc
             t = sphi / cphi
             a = h + camber[_U(e), _U(g)]
             w = half_width[_U(e), _U(g)]
-            sf, sm, dfa, dft, dmt = _linear_section(k, a, t, w)
+            sf, sm, dfa, dft, dmt, _ = _linear_section(k, a, t, w)
             if yielding:
-                pf, pm, pfa, pft, pmt = _linear_section(k, a + ey, t, w)
+                pf, pm, pfa, pft, pmt, _ = _linear_section(k, a + ey, t, w)
                 sf -= pf
                 sm -= pm
                 dfa -= pfa
@@ -137,6 +138,33 @@ def assemble(u, ur, Mx, k, ey, N, NNw, wg, camber, half_width, skier_force, forc
                 abT[_U(cb + 2), _U(KL + KU + ra - cb)] += j3
 
 
+def line_reaction(k, ey, a, t, w, out):
+    """The line resultants of :func:`skicarve.snow.linear_line_reaction` (``ey = inf``)
+    or of the yielding law (linear minus linear lowered by ``ey``) at the points
+    ``a, t, w`` (1-D, same length), into the rows ``f, m, ∂f/∂a, ∂f/∂t, ∂m/∂a, ∂m/∂t,
+    width`` of ``out`` (7, n)."""
+    yielding = math.isfinite(ey)
+    for i in range(a.size):
+        ai = a[_U(i)]
+        ti = t[_U(i)]
+        wi = w[_U(i)]
+        sf, sm, dfa, dft, dmt, width = _linear_section(k, ai, ti, wi)
+        if yielding:
+            pf, pm, pfa, pft, pmt, _ = _linear_section(k, ai + ey, ti, wi)
+            sf -= pf
+            sm -= pm
+            dfa -= pfa
+            dft -= pft
+            dmt -= pmt
+        out[_U(0), _U(i)] = sf
+        out[_U(1), _U(i)] = sm
+        out[_U(2), _U(i)] = dfa
+        out[_U(3), _U(i)] = dft
+        out[_U(4), _U(i)] = dft
+        out[_U(5), _U(i)] = dmt
+        out[_U(6), _U(i)] = width
+
+
 def snow_torque(u, k, ey, N, wg, camber, half_width):
     """∫ m3 dx [N m] of the snow reaction (as BeamProblem.snow_torque)."""
     ne, ng = wg.shape
@@ -163,8 +191,9 @@ def snow_torque(u, k, ey, N, wg, camber, half_width):
 
 def band_lu(abT, lu, max_growth):
     """LU factorisation without pivoting of the band matrix ``abT`` (layout of
-    :func:`assemble`) into ``lu`` (same layout: unit-lower L below, U on and above
-    the diagonal, within the original band: no fill-in without pivoting).
+    :func:`assemble`) into ``lu`` (same layout: unit-lower L below, U above the
+    diagonal, within the original band: no fill-in without pivoting; the diagonal
+    holds ``1/u_jj``, so the solve has no division).
 
     Gaussian elimination without pivoting is backward stable when the growth of
     the entries stays bounded; the FE Jacobian is a stiffness matrix (symmetric,
@@ -192,6 +221,7 @@ def band_lu(abT, lu, max_growth):
         if piv == 0.0 or not math.isfinite(piv):
             return False
         inv = 1.0 / piv
+        f[_U(offj + j)] = inv  # the solve multiplies by 1/u_jj
         i_end = min(n, j + KL + 1)
         for i in range(j + 1, i_end):
             f[_U(offj + i)] *= inv
@@ -204,24 +234,103 @@ def band_lu(abT, lu, max_growth):
     return umax <= max_growth * amax
 
 
-def band_solve(lu, b, x):
-    """Solve ``L U x = b`` with the factors of :func:`band_lu`."""
+def band_solve(lu, b, c, x, y):
+    """Solve ``L U x = b`` and ``L U y = c`` with the factors of :func:`band_lu`.
+
+    Two right-hand sides in one sweep (the Newton step and J⁻¹ ∂R/∂Mx): the sweep is
+    bound by the latency of its recurrence, so the second one costs almost nothing.
+    """
     n, wd = lu.shape
     d = KL + KU
     f = lu.ravel()
     for i in range(n):
-        x[i] = b[i]
+        x[_U(i)] = b[_U(i)]
+        y[_U(i)] = c[_U(i)]
     for j in range(n):
-        xj = x[j]
         offj = j * wd + d - j
+        xj = x[_U(j)]
+        yj = y[_U(j)]
         for i in range(j + 1, min(n, j + KL + 1)):
-            x[_U(i)] -= f[_U(offj + i)] * xj
+            lij = f[_U(offj + i)]
+            x[_U(i)] -= lij * xj
+            y[_U(i)] -= lij * yj
     for j in range(n - 1, -1, -1):
         offj = j * wd + d - j
-        xj = x[j] / f[_U(offj + j)]
-        x[j] = xj
+        inv = f[_U(offj + j)]
+        xj = x[_U(j)] * inv
+        yj = y[_U(j)] * inv
+        x[_U(j)] = xj
+        y[_U(j)] = yj
         for i in range(max(0, j - KU), j):
-            x[_U(i)] -= f[_U(offj + i)] * xj
+            uij = f[_U(offj + i)]
+            x[_U(i)] -= uij * xj
+            y[_U(i)] -= uij * yj
+
+
+def _solve3(a00, a01, a02, a11, a12, a22, b0, b1, b2):
+    """Solve the symmetric 3x3 system ``A s = b`` by Cramer's rule (NaNs if singular)."""
+    m00 = a11 * a22 - a12 * a12
+    m01 = a01 * a22 - a12 * a02
+    m02 = a01 * a12 - a11 * a02
+    det = a00 * m00 - a01 * m01 + a02 * m02
+    if det == 0.0:
+        return math.nan, math.nan, math.nan
+    s0 = (b0 * m00 - a01 * (b1 * a22 - a12 * b2) + a02 * (b1 * a12 - a11 * b2)) / det
+    s1 = (a00 * (b1 * a22 - a12 * b2) - b0 * m01 + a02 * (a01 * b2 - b1 * a02)) / det
+    s2 = (a00 * (a11 * b2 - b1 * a12) - a01 * (a01 * b2 - b1 * a02) + b0 * m02) / det
+    return s0, s1, s2
+
+
+def fit_circle_centred(u, v, scale, iterations):
+    """:func:`skicarve.geometry.fit_circle` of centred points ``(u, v)`` (spread
+    ``scale`` [m]): the algebraic (Kåsa) fit, here from its normal equations, then
+    the same Gauss–Newton steps and stopping rule. Returns ``(uc, vc, r)``; ``r`` is
+    inf for collinear points."""
+    n = u.size
+    suu = suv = svv = su = sv = sbu = sbv = sb = 0.0
+    for i in range(n):
+        b = u[i] * u[i] + v[i] * v[i]
+        suu += u[i] * u[i]
+        suv += u[i] * v[i]
+        svv += v[i] * v[i]
+        su += u[i]
+        sv += v[i]
+        sbu += b * u[i]
+        sbv += b * v[i]
+        sb += b
+    k0, k1, k2 = _solve3(suu, suv, su, svv, sv, float(n), sbu, sbv, sb)
+    uc = 0.5 * k0
+    vc = 0.5 * k1
+    r2 = k2 + uc * uc + vc * vc
+    if not (math.isfinite(r2) and r2 > 0.0) or math.sqrt(r2) > 1e8 * scale:
+        return math.nan, math.nan, math.inf
+    r = math.sqrt(r2)
+    for _ in range(iterations):
+        saa = sab = sbb = sa = sb = ra = rb = rs = 0.0
+        for i in range(n):
+            du = u[i] - uc
+            dv = v[i] - vc
+            dist = math.hypot(du, dv)
+            ca = du / dist
+            cb = dv / dist
+            res = dist - r
+            saa += ca * ca
+            sab += ca * cb
+            sbb += cb * cb
+            sa += ca
+            sb += cb
+            ra += ca * res
+            rb += cb * res
+            rs += res
+        s0, s1, s2 = _solve3(saa, sab, sa, sbb, sb, float(n), ra, rb, rs)
+        if not (math.isfinite(s0) and math.isfinite(s1) and math.isfinite(s2)):
+            break
+        uc += s0
+        vc += s1
+        r += s2
+        if max(abs(s0), abs(s1), abs(s2)) < 1e-10 * max(r, 1.0):
+            break
+    return uc, vc, abs(r)
 
 
 #: Use the compiled kernels when numba is installed (``SKICARVE_NUMBA=0`` turns them off;
@@ -244,7 +353,10 @@ def _compiled():
     from types import SimpleNamespace
 
     jit = numba.njit(cache=True, fastmath=False, nogil=True)
-    global _linear_section
+    global _linear_section, _solve3
     _linear_section = jit(_linear_section)
-    return SimpleNamespace(assemble=jit(assemble), snow_torque=jit(snow_torque), band_lu=jit(band_lu),
-                           band_solve=jit(band_solve))
+    _solve3 = jit(_solve3)
+    return SimpleNamespace(assemble=jit(assemble), snow_torque=jit(snow_torque),
+                           line_reaction=jit(line_reaction), band_lu=jit(band_lu),
+                           band_solve=jit(band_solve),
+                           fit_circle_centred=jit(fit_circle_centred))

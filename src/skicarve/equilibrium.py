@@ -300,13 +300,15 @@ class Discretisation:
         self._Ng = [hermite_basis(xi_half[None, :], le[:, None])[d] for d in (0, 1)]
         self._Nmid = [hermite_basis(np.full(le.shape, 0.5), le)[d] for d in (0, 1)]
         self.area = float(np.sum(self.post.wg * 2.0 * ski.interp("half_width", self.post.xg)))
-        self.sec_x = {k: ski.interp(k, x) for k in ("half_width", "camber", "line_density")}
-        self.sec_g = {k: ski.interp(k, self.post.xg) for k in ("half_width", "camber",
-                                                               "line_density")}
-        self.shape_x = (loads.boot_hat(x, b), loads.boot_moment_shape(x, b))
-        self.shape_g = (loads.boot_hat(self.post.xg, b), loads.boot_moment_shape(self.post.xg, b))
+        # The post-processing evaluates the grid x and the post Gauss points together:
+        # "all points" are x followed by post.xg (raveled).
+        x_all = np.concatenate([x, self.post.xg.ravel()])
+        self.sec_all = {k: ski.interp(k, x_all) for k in ("half_width", "camber", "line_density")}
+        self.shape_all = (loads.boot_hat(x_all, b), loads.boot_moment_shape(x_all, b))
+        self.sec_x = {k: v[:x.size] for k, v in self.sec_all.items()}
         self.i0 = 2 * mesh.zero_node
         self.waist_points = np.array([ski.x_waist, ski.x_shovel_contact, ski.x_tail_contact])
+        self._width_grids: dict[int, np.ndarray] = {}
 
     @functools.cached_property
     def start_profile(self):
@@ -322,19 +324,62 @@ class Discretisation:
         W, C = ski.interp("half_width", xc), ski.interp("camber", xc)
         return Lc, w_mean, W, C, np.gradient(W, nodes), np.gradient(C, nodes)
 
+    def width_grid(self, n_width: int) -> np.ndarray:
+        """y [m] of the pressure field: ``n_width`` points across each section of the grid x,
+        shape (x.size, n_width) (cached; do not modify)."""
+        yy = self._width_grids.get(n_width)
+        if yy is None:
+            yy = self.sec_x["half_width"][:, None] * np.linspace(-1.0, 1.0, n_width)[None, :]
+            yy.flags.writeable = False
+            self._width_grids[n_width] = yy
+        return yy
+
     def problem(self, snow, *, Fz, My, Mx, phi0) -> BeamProblem:
         return BeamProblem(self.sections, snow, Fz=Fz, My=My, Mx=Mx, phi0=phi0)
 
-    def field_on_grid(self, u, field_index: int, derivative: int = 0):
-        """A Hermite field (0: h, 1: φ) at the grid ``x`` and at the post Gauss points."""
-        U = u.reshape(-1, 4)
-        j = 2 * field_index
-        ue = np.concatenate([U[:-1, j:j + 2], U[1:, j:j + 2]], axis=1)  # [e, 4]
-        out = np.empty(self.x.size)
-        out[0::2] = U[:, j + derivative]
-        out[1::2] = np.sum(self._Nmid[derivative] * ue, axis=1)
-        g = np.matmul(self._Ng[derivative], ue[:, :, None])[..., 0]  # [e, 2 ng]
-        return out, g.reshape(self.post.xg.shape)
+    @functools.cached_property
+    def _grid_operator(self):
+        """Sparse map of the dofs to ``[h (all points), φ (all points), h' (grid x)]``, all
+        points being the grid x and then the post Gauss points: the coarse Hermite
+        basis at the nodes, the element midpoints and the Gauss points of the half
+        elements."""
+        from scipy.sparse import csr_matrix
+
+        ne = self.mesh.n_elements
+        nx, ngp = self.x.size, self.post.xg.size
+        e = np.arange(ne)
+        rows, cols, vals = [], [], []
+
+        def block(row0, field, d, gauss):
+            j = 2 * field
+            nodes = np.arange(ne + 1)
+            rows.append(row0 + 2 * nodes)
+            cols.append(4 * nodes + j + d)
+            vals.append(np.ones(ne + 1))
+            edofs = 4 * e[:, None] + j + np.array([0, 1, 4, 5])[None, :]  # [e, 4]
+            rows.append(np.repeat(row0 + 2 * e + 1, 4))
+            cols.append(edofs.ravel())
+            vals.append(self._Nmid[d].ravel())
+            if gauss is not None:
+                Ng = self._Ng[d]  # [e, 2 ng, 4]
+                q = Ng.shape[1]
+                rows.append(np.repeat(gauss + (e[:, None] * q + np.arange(q)[None, :]).ravel(), 4))
+                cols.append(np.repeat(edofs[:, None, :], q, axis=1).ravel())
+                vals.append(Ng.ravel())
+
+        nall = nx + ngp
+        block(0, 0, 0, nx)
+        block(nall, 1, 0, nall + nx)
+        block(2 * nall, 0, 1, None)
+        return csr_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
+                          shape=(2 * nall + nx, self.mesh.n_dofs))
+
+    def fields(self, u):
+        """``h, φ`` at all post points (the grid x, then the post Gauss points raveled) and
+        ``h'`` on the grid x, for the dof vector ``u`` [m, rad, -]."""
+        v = self._grid_operator @ u
+        nall = self.x.size + self.post.xg.size
+        return v[:nall], v[nall:2 * nall], v[2 * nall:]
 
 
 @lru_cache(maxsize=16)
@@ -762,13 +807,17 @@ def extrapolated_state(a: Solved, b: Solved, s: float) -> _State:
 
 def edge_geometry(disc: Discretisation, u: np.ndarray) -> dict:
     """The loaded edge on the grid: penetration, projection Y, turn radius, and the
-    depth below the snow surface (MODEL.md §6), without the rest of the post-processing."""
+    depth below the snow surface (MODEL.md §6), without the rest of the post-processing.
+
+    Also returns the fields at all post points (grid x, then post Gauss points) that
+    :func:`postprocess` goes on with: keys ending in ``_all``."""
     x = disc.x
-    h, hg = disc.field_on_grid(u, 0)
-    phi, phig = disc.field_on_grid(u, 1)
-    w, c = disc.sec_x["half_width"], disc.sec_x["camber"]
-    a = h + c
-    t = np.tan(phi)
+    nx = x.size
+    h_all, phi_all, psi = disc.fields(u)
+    w_all = disc.sec_all["half_width"]
+    a_all = h_all + disc.sec_all["camber"]
+    t_all = np.tan(phi_all)
+    h, phi, a, t, w = h_all[:nx], phi_all[:nx], a_all[:nx], t_all[:nx], w_all[:nx]
     phi_b = float(phi[disc.i0])
     y_e = (-1.0 if phi_b >= 0 else 1.0) * w
     e_edge = -(a + t * y_e)
@@ -779,11 +828,12 @@ def edge_geometry(disc: Discretisation, u: np.ndarray) -> dict:
         if xs is not None:
             _, _, rr = geometry.fit_circle(xs, np.interp(xs, x, Y))
             radius = float(rr) if np.isfinite(rr) else None
-    pen_max = -a + np.abs(t) * w  # deepest penetration of each section (its loaded edge)
-    depth = float(np.max(pen_max * np.cos(phi)))
-    return {"h": h, "phi": phi, "hg": hg, "phig": phig, "a": a, "t": t, "w": w, "c": c,
+    pen_max_all = -a_all + np.abs(t_all) * w_all  # deepest penetration of each section
+    depth = float(np.max(pen_max_all * np.cos(phi_all)))
+    return {"h": h, "phi": phi, "psi": psi, "a": a, "t": t, "w": w,
             "e_edge": e_edge, "Y": Y, "y_e": y_e, "phi_b": phi_b, "turn_radius": radius,
-            "pen_max": pen_max, "depth": depth}
+            "depth": depth, "h_all": h_all, "phi_all": phi_all, "a_all": a_all, "t_all": t_all,
+            "pen_max_all": pen_max_all}
 
 
 def yield_summary(res: Equilibrium) -> dict:
@@ -819,25 +869,18 @@ def yield_verdict(res: Equilibrium) -> str:
 def _stretches(x: np.ndarray, v: np.ndarray) -> list[tuple[float, float]]:
     """Intervals of x where v > 0, with the ends linearly interpolated."""
     pos = v > 0
-    if not pos.any():
-        return []
-    d = np.diff(pos.astype(np.int8))
-    starts = list(np.flatnonzero(d == 1) + 1)
-    ends = list(np.flatnonzero(d == -1))
-    if pos[0]:
-        starts.insert(0, 0)
-    if pos[-1]:
-        ends.append(x.size - 1)
-    out = []
-    for i, j in zip(starts, ends, strict=True):
-        lo = x[i] if i == 0 else x[i - 1] + (x[i] - x[i - 1]) * v[i - 1] / (v[i - 1] - v[i])
-        hi = x[j] if j == x.size - 1 else x[j] + (x[j + 1] - x[j]) * v[j] / (v[j] - v[j + 1])
-        out.append((float(lo), float(hi)))
-    return out
+    change = np.flatnonzero(pos[1:] != pos[:-1])  # v changes sign between change and change + 1
+    if change.size == 0:
+        return [(float(x[0]), float(x[-1]))] if pos[0] else []
+    i, j = change, change + 1
+    xc = (x[i] + (x[j] - x[i]) * v[i] / (v[i] - v[j])).tolist()
+    ends = ([float(x[0])] if pos[0] else []) + xc + ([float(x[-1])] if pos[-1] else [])
+    return list(zip(ends[0::2], ends[1::2], strict=True))
 
 
 #: Points of the circle fit, spread evenly over the loaded edge's contact.
 N_FIT_POINTS = 201
+_FIT_UNIT = np.linspace(0.0, 1.0, N_FIT_POINTS)
 
 
 def _edge_fit_points(x: np.ndarray, e_edge: np.ndarray) -> np.ndarray | None:
@@ -850,11 +893,13 @@ def _edge_fit_points(x: np.ndarray, e_edge: np.ndarray) -> np.ndarray | None:
     the edge touches over less than four grid spacings.
     """
     st = _stretches(x, e_edge)
-    lengths = np.array([hi - lo for lo, hi in st])
-    total = float(lengths.sum()) if st else 0.0
+    lengths = [hi - lo for lo, hi in st]
+    total = sum(lengths)
     if total < 4.0 * (x[-1] - x[0]) / (x.size - 1):
         return None
-    s = np.linspace(0.0, total, N_FIT_POINTS)
+    if len(st) == 1:
+        return st[0][0] + total * _FIT_UNIT
+    s = total * _FIT_UNIT
     starts = np.concatenate([[0.0], np.cumsum(lengths)[:-1]])
     k = np.clip(np.searchsorted(starts, s, side="right") - 1, 0, len(st) - 1)
     lo = np.array([a for a, _ in st])
@@ -882,15 +927,23 @@ def _yield_check(snow: SnowLaw, x, e_max, ag, tg, wg_half, post_w, pen, e_edge, 
     )
 
 
-def _cumulative(nodes, xg, wg, vals):
-    """∫_{x0}^{x_i} v and ∫_{x0}^{x_i} (x_i - x) v at the nodes, by element Gauss sums."""
-    e_int = np.sum(wg * vals, axis=1)
-    e_mom = np.sum(wg * (nodes[1:, None] - xg) * vals, axis=1)
-    F = np.concatenate([[0.0], np.cumsum(e_int)])
-    le = np.diff(nodes)
+def _cumulative(mesh: HermiteMesh, vals):
+    """∫_{x0}^{x_i} v and ∫_{x0}^{x_i} (x_i - x) v at the nodes of ``mesh``, by element
+    Gauss sums; ``vals`` has shape ``mesh.xg.shape`` or ``(k,) + mesh.xg.shape``."""
+    e_int = np.sum(mesh.wg * vals, axis=-1)
+    e_mom = np.sum(_moment_weights(mesh) * vals, axis=-1)
+    F = np.zeros(e_int.shape[:-1] + (mesh.nodes.size,))
+    np.cumsum(e_int, axis=-1, out=F[..., 1:])
     # M(x_{i+1}) = M(x_i) + F(x_i) le + ∫_e (x_{i+1} - x) v
-    Mm = np.concatenate([[0.0], np.cumsum(F[:-1] * le + e_mom)])
+    Mm = np.zeros_like(F)
+    np.cumsum(F[..., :-1] * mesh.le + e_mom, axis=-1, out=Mm[..., 1:])
     return F, Mm
+
+
+@functools.lru_cache(maxsize=16)
+def _moment_weights(mesh: HermiteMesh) -> np.ndarray:
+    """``w_g (x_{e+1} - x_g)``: Gauss weights of ∫_e (x_{e+1} - x) v dx."""
+    return mesh.wg * (mesh.nodes[1:, None] - mesh.xg)
 
 
 def postprocess(disc: Discretisation, snow: SnowLaw, u: np.ndarray, Mx: float, *,
@@ -898,52 +951,45 @@ def postprocess(disc: Discretisation, snow: SnowLaw, u: np.ndarray, Mx: float, *
                 damping=(), method: str = "fem", n_width: int = 41) -> Equilibrium:
     """Fill an :class:`Equilibrium` from the solved nodal dofs (MODEL.md §6)."""
     x = disc.x
+    nx = x.size
     post = disc.post
     edge = edge_geometry(disc, u)
-    h, phi, hg, phig = edge["h"], edge["phi"], edge["hg"], edge["phig"]
-    psi, _ = disc.field_on_grid(u, 0, 1)
-
-    def loads_at(h, phi, sec, shapes):
-        w, c = sec["half_width"], sec["camber"]
-        t = np.tan(phi)
-        r = snow.line_reaction(h + c, t, w)
-        f = -Fz * shapes[0] - My * shapes[1] + loads.dead_load(sec["line_density"], phi) + r.f
-        mm = Mx * shapes[0] + r.m
-        return f, mm, r, w, c, t
-
-    fg, mg, rg, wgw, cg, tg = loads_at(hg, phig, disc.sec_g, disc.shape_g)
-    Qx, Mxx = _cumulative(x, post.xg, post.wg, fg)
-    Nint, _ = _cumulative(x, post.xg, post.wg, mg)
-    f, mm, r, w, c, t = loads_at(h, phi, disc.sec_x, disc.shape_x)
-    contact_area = float(np.sum(post.wg * rg.width))
-    a = edge["a"]
+    h, phi, psi, a, t, w = edge["h"], edge["phi"], edge["psi"], edge["a"], edge["t"], edge["w"]
+    phi_all, a_all, t_all = edge["phi_all"], edge["a_all"], edge["t_all"]
+    sec = disc.sec_all
+    w_all = sec["half_width"]
+    # line force and torque at all points (grid x and post Gauss points) in one go
+    r = snow.line_reaction(a_all, t_all, w_all)
+    s0, s1 = disc.shape_all
+    f_all = -Fz * s0 - My * s1 + loads.dead_load(sec["line_density"], phi_all) + r.f
+    m_all = Mx * s0 + r.m
+    gshape = (2,) + post.xg.shape
+    (Qx, Nint), (Mxx, _) = _cumulative(post, np.stack([f_all[nx:], m_all[nx:]]).reshape(gshape))
+    contact_area = float(np.sum(post.wg.ravel() * r.width[nx:]))
     y_lo, y_hi = contact_bounds(a, t, w)
     i0 = disc.i0
     phi_b = edge["phi_b"]
     e_edge, Y = edge["e_edge"], edge["Y"]
     p_edge = snow.pressure(e_edge)
     contact_edge = e_edge > 0
-    eta = np.linspace(-1.0, 1.0, n_width)
-    yy = w[:, None] * eta[None, :]
+    yy = disc.width_grid(n_width)
     pen = -(a[:, None] + t[:, None] * yy)
     pressure = snow.pressure(pen)
-    psec = snow.max_pressure_section(a, t, w)
-    psec_g = snow.max_pressure_section(hg + cg, tg, wgw)
-    i_max = int(np.argmax(psec))
-    pmax, x_pmax = float(psec[i_max]), float(x[i_max])
-    if psec_g.max() > pmax:
-        j = np.unravel_index(np.argmax(psec_g), psec_g.shape)
-        pmax, x_pmax = float(psec_g[j]), float(post.xg[j])
+    pen_max_all = edge["pen_max_all"]
+    psec = snow.max_pressure_section(a_all, t_all, w_all)
+    j = int(np.argmax(psec))
+    pmax = float(psec[j])
+    x_pmax = float(x[j]) if j < nx else float(post.xg.ravel()[j - nx])
     turn_radius = edge["turn_radius"]
     e_w, e_s, e_t = np.interp(disc.waist_points, x, e_edge)
     howe_e = float(e_w - 0.5 * (e_s + e_t))
     fin = [contact_area, pmax, float(h[i0]), float(Qx[-1]), float(Nint[-1]), Mx]
     if converged and not all(np.isfinite(fin)):
         converged, message = False, "non-finite result"
-    pen_max_g = -(hg + cg) + np.abs(tg) * wgw
-    e_max = float(max(np.max(edge["pen_max"]), np.max(pen_max_g)))
-    ycheck = _yield_check(snow, x, e_max, hg + cg, tg, wgw, post.wg, pen, e_edge, contact_area)
-    depth = max(edge["depth"], float(np.max(pen_max_g * np.cos(phig))))
+    e_max = float(np.max(pen_max_all))
+    ycheck = _yield_check(snow, x, e_max, a_all[nx:], t_all[nx:], w_all[nx:], post.wg.ravel(),
+                          pen, e_edge, contact_area)
+    depth = edge["depth"]
     if converged and depth > MAX_PENETRATION:
         converged = False
         message = outside_model_message(depth)
@@ -965,8 +1011,8 @@ def postprocess(disc: Discretisation, snow: SnowLaw, u: np.ndarray, Mx: float, *
         force_residual=float(Qx[-1]),
         torque_residual=float(Nint[-1]),
         moment_residual=float(Mxx[-1]),
-        x=x, h=h, psi=psi, phi=phi, M=Mxx, Q=Qx, N=-Nint, f=f, m=mm,
-        half_width=w, camber=c, contact_lo=y_lo, contact_hi=y_hi,
+        x=x, h=h, psi=psi, phi=phi, M=Mxx, Q=Qx, N=-Nint, f=f_all[:nx], m=m_all[:nx],
+        half_width=w, camber=disc.sec_x["camber"], contact_lo=y_lo, contact_hi=y_hi,
         edge_penetration_x=e_edge, edge_pressure=p_edge, edge_Y=Y, edge_contact=contact_edge,
         y=yy, pressure=pressure,
         method=method, n_elements=disc.mesh.n_elements, k=float(snow.k),

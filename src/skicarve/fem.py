@@ -435,23 +435,29 @@ class _Factor:
             self.ok = info == 0
         self.free_mx = problem.Mx is None
         self.i_phi0 = 4 * problem.mesh.zero_node + 2 if self.free_mx else -1
-        if self.free_mx and self.ok:
-            # J⁻¹ ∂R/∂Mx once per factorisation; every step then needs one solve
-            self.z2 = self.solve(problem.dR_dMx)
+        self.dR_dMx = problem.dR_dMx
+        self.z2 = None  # J⁻¹ ∂R/∂Mx, once per factorisation (with the first step)
 
-    def solve(self, b):
-        """J⁻¹ b."""
+    def solve(self, b, c=None):
+        """J⁻¹ b, or (J⁻¹ b, J⁻¹ c)."""
         if self.kern is not None:
             x = np.empty_like(b)
-            self.kern.band_solve(self.lu, b, x)
-            return x
-        return dgbtrs(self.lu, KL, KU, b, self.piv)[0]
+            y = np.empty_like(b)
+            self.kern.band_solve(self.lu, b, b if c is None else c, x, y)
+            return x if c is None else (x, y)
+        if c is None:
+            return dgbtrs(self.lu, KL, KU, b, self.piv)[0]
+        X = dgbtrs(self.lu, KL, KU, np.column_stack([b, c]), self.piv)[0]
+        return X[:, 0], X[:, 1]
 
     def step(self, R, r_phi):
         """Newton correction for residual R (and constraint residual ``r_phi``)."""
-        z1 = self.solve(-R)
         if not self.free_mx:
-            return z1, 0.0
+            return self.solve(-R), 0.0
+        if self.z2 is None:
+            z1, self.z2 = self.solve(-R, self.dR_dMx)
+        else:
+            z1 = self.solve(-R)
         z2 = self.z2
         cz2 = z2[self.i_phi0]
         if cz2 == 0.0:

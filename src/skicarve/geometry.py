@@ -14,6 +14,8 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike
 
+from . import _kernels
+
 
 def sidecut_depth(waist, shovel, tail):
     """Side cut D [m], Eq. 1 in [1]_: ``D = (T + S - 2 W) / 4``.
@@ -106,23 +108,34 @@ def fit_circle(x: ArrayLike, y: ArrayLike, *, iterations: int = 20) -> tuple[flo
     # Centre the data for conditioning.
     x0, y0 = x.mean(), y.mean()
     u, v = x - x0, y - y0
+    n = float(u.size)
+    scale = max(np.ptp(u), np.ptp(v), 1e-300)
+    kern = _kernels.kernels()
+    if kern is not None:
+        uc, vc, r = kern.fit_circle_centred(u, v, scale, iterations)
+        return float(uc + x0), float(vc + y0), float(r)
     A = np.column_stack([u, v, np.ones_like(u)])
     b = u**2 + v**2
     sol, *_ = np.linalg.lstsq(A, b, rcond=None)
     uc, vc = sol[0] / 2.0, sol[1] / 2.0
     r2 = sol[2] + uc**2 + vc**2
-    scale = max(np.ptp(u), np.ptp(v), 1e-300)
     if not np.isfinite(r2) or r2 <= 0 or np.sqrt(r2) > 1e8 * scale:
         return float("nan"), float("nan"), float("inf")
     r = np.sqrt(r2)
     for _ in range(iterations):
         du, dv = u - uc, v - vc
         dist = np.hypot(du, dv)
-        J = np.column_stack([-du / dist, -dv / dist, -np.ones_like(dist)])
-        try:  # Gauss-Newton on the 3x3 normal equations (the fit is well-posed here)
-            step = np.linalg.solve(J.T @ J, -(J.T @ (dist - r)))
+        ca, cb = du / dist, dv / dist  # the Jacobian of (|p - c| - r) is -(ca, cb, 1)
+        res = dist - r
+        # Gauss–Newton on the 3x3 normal equations, formed from dot products
+        saa, sab, sbb = ca @ ca, ca @ cb, cb @ cb
+        sa, sb = ca.sum(), cb.sum()
+        JTJ = np.array([[saa, sab, sa], [sab, sbb, sb], [sa, sb, n]])
+        rhs = np.array([ca @ res, cb @ res, res.sum()])
+        try:  # the step solves JTJ s = -J^T res = (ca, cb, 1) . res
+            step = np.linalg.solve(JTJ, rhs)
         except np.linalg.LinAlgError:
-            step, *_ = np.linalg.lstsq(J, -(dist - r), rcond=None)
+            break
         if not np.all(np.isfinite(step)):
             break
         uc, vc, r = uc + step[0], vc + step[1], r + step[2]

@@ -25,6 +25,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from . import _kernels
 from ._errors import InputError, check_finite_range
 from .constants import DEFAULT_SNOW_STIFFNESS
 
@@ -87,6 +88,20 @@ def linear_line_reaction_scalar(k: float, a: float, t: float, w: float) -> tuple
         I1 = -I1
     I2 = (yc * yc * yc + w * w * w) / 3.0
     return (k * (-a * I0 - t * I1), k * (-a * I1 - t * I2), -k * I0, -k * I1, -k * I1, -k * I2)
+
+
+def _compiled_line_reaction(k: float, ey: float, a, t, w) -> LineReaction | None:
+    """:func:`linear_line_reaction` (``ey = inf``) or the yielding law's resultants by the
+    compiled kernel (:mod:`skicarve._kernels`), or None without it."""
+    kern = _kernels.kernels()
+    if kern is None:
+        return None
+    a, t, w = np.broadcast_arrays(np.asarray(a, float), np.asarray(t, float), np.asarray(w, float))
+    shape = a.shape
+    out = np.empty((7, a.size))
+    kern.line_reaction(float(k), float(ey), np.ascontiguousarray(a).ravel(),
+                       np.ascontiguousarray(t).ravel(), np.ascontiguousarray(w).ravel(), out)
+    return LineReaction(*(row.reshape(shape) for row in out))
 
 
 def linear_line_reaction(k, a, t, w) -> LineReaction:
@@ -208,8 +223,10 @@ class LinearSnow(SnowLaw):
         return self.k * np.maximum(np.asarray(penetration, float), 0.0)
 
     def line_reaction(self, a, t, w) -> LineReaction:
-        """Exact line resultants of MODEL.md §3; see :func:`linear_line_reaction`."""
-        return linear_line_reaction(self.k, a, t, w)
+        """Exact line resultants of MODEL.md §3; see :func:`linear_line_reaction` (computed
+        by the compiled kernel when numba is installed)."""
+        fast = _compiled_line_reaction(self.k, math.inf, a, t, w)
+        return fast if fast is not None else linear_line_reaction(self.k, a, t, w)
 
     def line_reaction_scalar(self, a, t, w):
         return linear_line_reaction_scalar(self.k, a, t, w)
@@ -267,9 +284,13 @@ class YieldingSnow(SnowLaw):
         return np.minimum(self.k * e, self.yield_pressure)
 
     def line_reaction(self, a, t, w) -> LineReaction:
-        """Linear resultants at ``a`` minus those at ``a + e_y`` (exact)."""
-        el = linear_line_reaction(self.k, a, t, w)
+        """Linear resultants at ``a`` minus those at ``a + e_y`` (exact; computed by the
+        compiled kernel when numba is installed)."""
         ey = self.yield_penetration
+        fast = _compiled_line_reaction(self.k, ey, a, t, w)
+        if fast is not None:
+            return fast
+        el = linear_line_reaction(self.k, a, t, w)
         if not np.isfinite(ey):
             return el
         pl = linear_line_reaction(self.k, np.asarray(a, float) + ey, t, w)
