@@ -53,25 +53,33 @@ def _linear_section(k, a, t, w):
     return k * (-a * i0 - t * i1), k * (-a * i1 - t * i2), -k * i0, -k * i1, -k * i2, i0
 
 
-def assemble(u, ur, Mx, k, ey, N, NNw, wg, camber, half_width, skier_force, force_shape, rho_g,
-             Kh, Kp, K_band, R, abT):
+def assemble(u, nodes, i0, Mx, k, ey, N, wg, camber, half_width, skier_force, force_shape,
+             rho_g, Kh, Kp, R, abT):
     """Residual ``R`` and banded Jacobian of :meth:`BeamProblem.assemble`, in place.
 
     The Jacobian goes to ``abT`` (n_dofs, 2 KL + KU + 1), the transpose of LAPACK's
     band storage: ``abT[j, KL + KU + i - j] = J[i, j]``, so ``abT.T`` is the LAPACK
     array in Fortran order and each column of J is contiguous for :func:`band_lu`.
 
-    ``ur`` is ``u`` minus its rigid motion (K is applied to it, as in the numpy
-    code); ``ey`` the yield penetration p_y/k [m] (``inf`` for the linear law);
-    ``NNw[e, g, 4 a + b] = w_g N_a N_b``.
+    K is applied to ``u`` minus the rigid motion of node ``i0`` (as in the numpy code:
+    it removes most of the round-off of K u); ``ey`` is the yield penetration p_y/k [m]
+    (``inf`` for the linear law);
+    ``Kh``, ``Kp`` are the element stiffness matrices of bending and torsion.
     """
     ne, ng = wg.shape
     R[:] = 0.0
-    abT[:, :] = K_band
+    abT[:, :] = 0.0
     yielding = math.isfinite(ey)
+    ur = np.empty_like(u)
+    h0, s0, p0 = u[4 * i0], u[4 * i0 + 1], u[4 * i0 + 2]
+    for i in range(nodes.size):
+        ur[_U(4 * i)] = u[_U(4 * i)] - (h0 + s0 * nodes[_U(i)])
+        ur[_U(4 * i + 1)] = u[_U(4 * i + 1)] - s0
+        ur[_U(4 * i + 2)] = u[_U(4 * i + 2)] - p0
+        ur[_U(4 * i + 3)] = u[_U(4 * i + 3)]
     fw = np.empty(ng)  # w_g f at the Gauss points of an element
     mw = np.empty(ng)
-    cg = np.empty((4, ng))  # -∂(f, m)/∂(h, φ) in the block order hh, hφ, φh, φφ
+    cg = np.empty((4, ng))  # -w_g ∂(f, m)/∂(h, φ) in the block order hh, hφ, φh, φφ
     re = np.empty(8)  # element residual, local dofs [h_i h'_i φ_i φ'_i h_j h'_j φ_j φ'_j]
     for e in range(ne):
         b = 4 * e
@@ -99,10 +107,10 @@ def assemble(u, ur, Mx, k, ey, N, NNw, wg, camber, half_width, skier_force, forc
             wq = wg[_U(e), _U(g)]
             fw[_U(g)] = wq * (skier_force[_U(e), _U(g)] - rho_g[_U(e), _U(g)] * cphi + sf)
             mw[_U(g)] = wq * (Mx * force_shape[_U(e), _U(g)] + sm)
-            cg[_U(0), _U(g)] = -dfa
-            cg[_U(1), _U(g)] = -(dft * sec2 + rho_g[_U(e), _U(g)] * sphi)
-            cg[_U(2), _U(g)] = -dft  # ∂m/∂a = ∂f/∂t
-            cg[_U(3), _U(g)] = -dmt * sec2
+            cg[_U(0), _U(g)] = -dfa * wq
+            cg[_U(1), _U(g)] = -(dft * sec2 + rho_g[_U(e), _U(g)] * sphi) * wq
+            cg[_U(2), _U(g)] = -dft * wq  # ∂m/∂a = ∂f/∂t
+            cg[_U(3), _U(g)] = -dmt * sec2 * wq
         for ia in range(4):
             ra = ia + (ia & 2)
             sh = 0.0
@@ -122,12 +130,12 @@ def assemble(u, ur, Mx, k, ey, N, NNw, wg, camber, half_width, skier_force, forc
             ra = b + ia + (ia & 2)
             for ib in range(4):
                 cb = b + ib + (ib & 2)
-                j0 = 0.0
+                j0 = Kh[_U(e), _U(ia), _U(ib)]
                 j1 = 0.0
                 j2 = 0.0
-                j3 = 0.0
+                j3 = Kp[_U(e), _U(ia), _U(ib)]
                 for g in range(ng):
-                    nn = NNw[_U(e), _U(g), _U(4 * ia + ib)]
+                    nn = N[_U(e), _U(g), _U(ia)] * N[_U(e), _U(g), _U(ib)]
                     j0 += cg[_U(0), _U(g)] * nn
                     j1 += cg[_U(1), _U(g)] * nn
                     j2 += cg[_U(2), _U(g)] * nn
@@ -281,11 +289,24 @@ def _solve3(a00, a01, a02, a11, a12, a22, b0, b1, b2):
     return s0, s1, s2
 
 
-def fit_circle_centred(u, v, scale, iterations):
-    """:func:`skicarve.geometry.fit_circle` of centred points ``(u, v)`` (spread
-    ``scale`` [m]): the algebraic (Kåsa) fit, here from its normal equations, then
-    the same Gauss–Newton steps and stopping rule. Returns ``(uc, vc, r)``; ``r`` is
-    inf for collinear points."""
+def fit_circle(x, y, iterations):
+    """:func:`skicarve.geometry.fit_circle`: the algebraic (Kåsa) fit of the centred
+    points, here from its normal equations, then the same Gauss–Newton steps and
+    stopping rule. Returns ``(xc, yc, r)``: NaNs for non-finite input, ``r = inf``
+    for collinear points."""
+    n = x.size
+    x0 = 0.0
+    y0 = 0.0
+    for i in range(n):
+        if not (math.isfinite(x[i]) and math.isfinite(y[i])):
+            return math.nan, math.nan, math.nan
+        x0 += x[i]
+        y0 += y[i]
+    x0 /= n
+    y0 /= n
+    u = x - x0
+    v = y - y0
+    scale = max(u.max() - u.min(), v.max() - v.min(), 1e-300)
     n = u.size
     suu = suv = svv = su = sv = sbu = sbv = sb = 0.0
     for i in range(n):
@@ -330,7 +351,7 @@ def fit_circle_centred(u, v, scale, iterations):
         r += s2
         if max(abs(s0), abs(s1), abs(s2)) < 1e-10 * max(r, 1.0):
             break
-    return uc, vc, abs(r)
+    return uc + x0, vc + y0, abs(r)
 
 
 #: Use the compiled kernels when numba is installed (``SKICARVE_NUMBA=0`` turns them off;
@@ -359,4 +380,4 @@ def _compiled():
     return SimpleNamespace(assemble=jit(assemble), snow_torque=jit(snow_torque),
                            line_reaction=jit(line_reaction), band_lu=jit(band_lu),
                            band_solve=jit(band_solve),
-                           fit_circle_centred=jit(fit_circle_centred))
+                           fit_circle=jit(fit_circle))

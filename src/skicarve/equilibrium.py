@@ -24,7 +24,15 @@ import numpy as np
 from . import geometry, loads
 from ._errors import InputError, check_finite_range
 from .constants import DEFAULT_BOOT_HALF_LENGTH, GRAVITY
-from .fem import BeamProblem, BeamSections, HermiteMesh, NewtonResult, hermite_basis, solve_newton
+from .fem import (
+    BeamProblem,
+    BeamSections,
+    HermiteMesh,
+    NewtonResult,
+    hermite_basis,
+    snow_torque,
+    solve_newton,
+)
 from .shooting import (
     ShootingProblem,
     ShootingResult,
@@ -436,8 +444,7 @@ def initial_guess(disc: Discretisation, snow: SnowLaw, *, Fz: float, Mx: float |
     u = u.ravel()
     if Mx is not None:
         return u, Mx
-    prob = disc.problem(snow, Fz=Fz, My=0.0, Mx=None, phi0=phi_start)
-    return u, -prob.snow_torque(u)
+    return u, -snow_torque(disc.sections, snow, u)
 
 
 def _transfer(state: _State, mesh: HermiteMesh) -> np.ndarray:
@@ -929,21 +936,22 @@ def _yield_check(snow: SnowLaw, x, e_max, ag, tg, wg_half, post_w, pen, e_edge, 
 
 def _cumulative(mesh: HermiteMesh, vals):
     """∫_{x0}^{x_i} v and ∫_{x0}^{x_i} (x_i - x) v at the nodes of ``mesh``, by element
-    Gauss sums; ``vals`` has shape ``mesh.xg.shape`` or ``(k,) + mesh.xg.shape``."""
-    e_int = np.sum(mesh.wg * vals, axis=-1)
-    e_mom = np.sum(_moment_weights(mesh) * vals, axis=-1)
-    F = np.zeros(e_int.shape[:-1] + (mesh.nodes.size,))
-    np.cumsum(e_int, axis=-1, out=F[..., 1:])
+    Gauss sums; ``vals`` has shape ``(k,) + mesh.xg.shape`` (k fields at once), and so
+    have the two results but for the last axis, the nodes."""
+    # E[j, k, e]: element integrals of v_k with the weights j (w_g, w_g (x_{e+1} - x_g))
+    E = np.einsum("jeg,keg->jke", _integral_weights(mesh), vals)
+    F = np.zeros(E.shape[1:-1] + (mesh.nodes.size,))
+    np.cumsum(E[0], axis=-1, out=F[..., 1:])
     # M(x_{i+1}) = M(x_i) + F(x_i) le + ∫_e (x_{i+1} - x) v
     Mm = np.zeros_like(F)
-    np.cumsum(F[..., :-1] * mesh.le + e_mom, axis=-1, out=Mm[..., 1:])
+    np.cumsum(F[..., :-1] * mesh.le + E[1], axis=-1, out=Mm[..., 1:])
     return F, Mm
 
 
 @functools.lru_cache(maxsize=16)
-def _moment_weights(mesh: HermiteMesh) -> np.ndarray:
-    """``w_g (x_{e+1} - x_g)``: Gauss weights of ∫_e (x_{e+1} - x) v dx."""
-    return mesh.wg * (mesh.nodes[1:, None] - mesh.xg)
+def _integral_weights(mesh: HermiteMesh) -> np.ndarray:
+    """``[w_g, w_g (x_{e+1} - x_g)]``: Gauss weights of ∫_e v dx and ∫_e (x_{e+1} - x) v dx."""
+    return np.stack([mesh.wg, mesh.wg * (mesh.nodes[1:, None] - mesh.xg)])
 
 
 def postprocess(disc: Discretisation, snow: SnowLaw, u: np.ndarray, Mx: float, *,
@@ -963,8 +971,8 @@ def postprocess(disc: Discretisation, snow: SnowLaw, u: np.ndarray, Mx: float, *
     s0, s1 = disc.shape_all
     f_all = -Fz * s0 - My * s1 + loads.dead_load(sec["line_density"], phi_all) + r.f
     m_all = Mx * s0 + r.m
-    gshape = (2,) + post.xg.shape
-    (Qx, Nint), (Mxx, _) = _cumulative(post, np.stack([f_all[nx:], m_all[nx:]]).reshape(gshape))
+    fm_g = np.stack([f_all[nx:], m_all[nx:]]).reshape((2,) + post.xg.shape)
+    (Qx, Nint), (Mxx, _) = _cumulative(post, fm_g)
     contact_area = float(np.sum(post.wg.ravel() * r.width[nx:]))
     y_lo, y_hi = contact_bounds(a, t, w)
     i0 = disc.i0

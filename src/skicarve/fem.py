@@ -231,7 +231,6 @@ class BeamSections:
         Kblocks = np.stack([Kh, Z, Z, Kp], axis=1)  # [e, c, a, b]
         c["Kh"], c["Kp"] = Kh, Kp
         c["K_band"] = np.bincount(c["band_idx"], Kblocks.ravel(), minlength=c["band_size"])
-        c["K_bandT"] = np.ascontiguousarray(c["K_band"].reshape(2 * KL + KU + 1, n).T)
         ii = np.broadcast_to(rows, band.shape).ravel()
         jj = np.broadcast_to(cols, band.shape).ravel()
         from scipy.sparse import csr_matrix
@@ -330,16 +329,6 @@ class BeamProblem:
         mom = Mx * s.force_shape + snow.m
         return f, mom, snow, phi, t
 
-    def snow_torque(self, u) -> float:
-        """∫ m3 dx [N m]: the snow's total torque about the ski axis for the dofs ``u``."""
-        if self._kern is not None:
-            s = self.sections
-            k, ey = self._kern_params
-            return float(self._kern.snow_torque(u, k, ey, self.mesh.N, self.mesh.wg, s.camber,
-                                                s.half_width))
-        _, _, snow, _, _ = self.loads_at_gauss(u, 0.0)
-        return float(np.sum(self.mesh.wg * snow.m))
-
     def _rigid(self, u):
         i0 = 4 * self.sections._c["i0"]
         r = np.empty_like(u)
@@ -364,9 +353,9 @@ class BeamProblem:
             R = np.empty(n)
             abT = np.empty((n, 2 * KL + KU + 1))
             k, ey = self._kern_params
-            self._kern.assemble(u, u - self._rigid(u), float(Mx), k, ey, m.N, c["NNw"], m.wg,
-                                s.camber, s.half_width, self.skier_force, s.force_shape,
-                                c["rho_g"], c["Kh"], c["Kp"], c["K_bandT"], R, abT)
+            self._kern.assemble(u, m.nodes, c["i0"], float(Mx), k, ey, m.N, m.wg, s.camber,
+                                s.half_width, self.skier_force, s.force_shape, c["rho_g"],
+                                c["Kh"], c["Kp"], R, abT)
             return R, (abT.T if jacobian else None)
         f, mom, snow, phi, t = self.loads_at_gauss(u, Mx)
         # K annihilates rigid motions (h linear, φ constant) exactly; subtracting the rigid
@@ -384,6 +373,21 @@ class BeamProblem:
         ab = np.bincount(c["band_idx"], blocks.ravel(), minlength=c["band_size"])
         ab += c["K_band"]
         return R, ab.reshape(2 * KL + KU + 1, n)
+
+
+def snow_torque(sections: BeamSections, snow: SnowLaw, u: np.ndarray) -> float:
+    """∫ m3 dx [N m]: the snow's total torque about the ski axis for the dofs ``u``."""
+    params = snow.kernel_parameters()
+    kern = _kernels.kernels() if params is not None else None
+    m = sections.mesh
+    if kern is not None:
+        return float(kern.snow_torque(u, *params, m.N, m.wg, sections.camber,
+                                      sections.half_width))
+    c = sections._c
+    h = (c["G_h"] @ u).reshape(m.xg.shape)
+    phi = (c["G_phi"] @ u).reshape(m.xg.shape)
+    r = snow.line_reaction(h + sections.camber, np.tan(phi), sections.half_width)
+    return float(np.sum(m.wg * r.m))
 
 
 @dataclass

@@ -103,6 +103,9 @@ def fit_circle(x: ArrayLike, y: ArrayLike, *, iterations: int = 20) -> tuple[flo
     y = np.asarray(y, dtype=float)
     if x.size < 3:
         raise ValueError("fit_circle needs at least 3 points")
+    kern = _kernels.kernels()
+    if kern is not None and x.ndim == y.ndim == 1 and x.size == y.size:
+        return kern.fit_circle(np.ascontiguousarray(x), np.ascontiguousarray(y), iterations)
     if not (np.all(np.isfinite(x)) and np.all(np.isfinite(y))):
         return float("nan"), float("nan"), float("nan")
     # Centre the data for conditioning.
@@ -110,10 +113,6 @@ def fit_circle(x: ArrayLike, y: ArrayLike, *, iterations: int = 20) -> tuple[flo
     u, v = x - x0, y - y0
     n = float(u.size)
     scale = max(np.ptp(u), np.ptp(v), 1e-300)
-    kern = _kernels.kernels()
-    if kern is not None:
-        uc, vc, r = kern.fit_circle_centred(u, v, scale, iterations)
-        return float(uc + x0), float(vc + y0), float(r)
     A = np.column_stack([u, v, np.ones_like(u)])
     b = u**2 + v**2
     sol, *_ = np.linalg.lstsq(A, b, rcond=None)

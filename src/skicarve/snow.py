@@ -68,12 +68,15 @@ def contact_bounds(a, t, w):
         Bounds [m]; ``y_lo == y_hi`` where there is no contact.
     """
     a, t, w = np.broadcast_arrays(np.asarray(a, float), np.asarray(t, float), np.asarray(w, float))
-    with np.errstate(divide="ignore", invalid="ignore"):
-        ycut = np.where(t != 0.0, -a / np.where(t != 0.0, t, 1.0), 0.0)
-    ycut = np.clip(ycut, -w, w)
-    flat_in = a < 0.0
-    y_lo = np.where(t > 0.0, -w, np.where(t < 0.0, ycut, np.where(flat_in, -w, 0.0)))
-    y_hi = np.where(t > 0.0, ycut, np.where(t < 0.0, w, np.where(flat_in, w, 0.0)))
+    # mirrored to |t| (as in linear_line_reaction): the contact is [-w, yc] in sign(t) y;
+    # a flat section (t = 0) is in contact across its width where a < 0, else nowhere
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        yc = -a / np.abs(t)
+    yc = np.where(t != 0.0, yc, np.where(a < 0.0, w, -w))
+    yc = np.clip(yc, -w, w)
+    neg = t < 0.0
+    y_lo = np.where(neg, -yc, -w)
+    y_hi = np.where(neg, w, yc)
     return y_lo, y_hi
 
 
@@ -96,11 +99,14 @@ def _compiled_line_reaction(k: float, ey: float, a, t, w) -> LineReaction | None
     kern = _kernels.kernels()
     if kern is None:
         return None
-    a, t, w = np.broadcast_arrays(np.asarray(a, float), np.asarray(t, float), np.asarray(w, float))
-    shape = a.shape
-    out = np.empty((7, a.size))
-    kern.line_reaction(float(k), float(ey), np.ascontiguousarray(a).ravel(),
-                       np.ascontiguousarray(t).ravel(), np.ascontiguousarray(w).ravel(), out)
+    arrs = (a, t, w)
+    if not all(type(v) is np.ndarray and v.dtype == np.float64 and v.ndim == 1
+               and v.flags.c_contiguous for v in arrs) or not a.shape == t.shape == w.shape:
+        arrs = np.broadcast_arrays(*(np.asarray(v, float) for v in arrs))
+    shape = arrs[0].shape
+    flat = [np.ascontiguousarray(v).reshape(-1) for v in arrs]
+    out = np.empty((7, flat[0].size))
+    kern.line_reaction(float(k), float(ey), *flat, out)
     return LineReaction(*(row.reshape(shape) for row in out))
 
 
