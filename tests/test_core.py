@@ -13,6 +13,9 @@ from skicarve.equilibrium import discretise, initial_guess
 from skicarve.geometry import fit_circle, howe_radius_hard
 from skicarve.snow import LinearSnow
 
+# every test runs with the compiled kernels and with the numpy code
+pytestmark = pytest.mark.usefixtures("both_paths")
+
 
 @settings(max_examples=60, deadline=None)
 @given(a=st.floats(-0.05, 0.05), phi=st.floats(-1.4, 1.4), w=st.floats(0.02, 0.06))

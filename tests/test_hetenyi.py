@@ -16,6 +16,9 @@ from helpers import straight_beam
 import skicarve as sc
 from skicarve.constants import GRAVITY
 
+# every test runs with the compiled kernels and with the numpy code
+pytestmark = pytest.mark.usefixtures("both_paths")
+
 
 def _hat(x, b):
     return np.maximum(1 - np.abs(x) / b, 0) / b

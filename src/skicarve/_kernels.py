@@ -7,7 +7,8 @@ banded LU, which makes one equilibrium about 4x faster (``benchmarks/
 bench_equilibrium.py`` prints both). They are used when
 
 - numba is installed (``pip install skicarve[fast]``),
-- the environment variable ``SKICARVE_NUMBA`` is not ``0``, and
+- the environment variable ``SKICARVE_NUMBA`` is not ``0`` (the command line also
+  turns them off for its single-solve commands, see :func:`prefer`), and
 - the snow law is one the kernels know: :class:`~skicarve.snow.LinearSnow` or
   :class:`~skicarve.snow.YieldingSnow` (it then provides ``kernel_parameters()``);
   any other :class:`~skicarve.snow.SnowLaw` goes through the numpy code.
@@ -228,6 +229,7 @@ def band_lu(abT, lu, max_growth):
         piv = f[_U(offj + j)]
         if piv == 0.0 or not math.isfinite(piv):
             return False
+        umax = max(umax, abs(piv))
         inv = 1.0 / piv
         f[_U(offj + j)] = inv  # the solve multiplies by 1/u_jj
         i_end = min(n, j + KL + 1)
@@ -354,9 +356,24 @@ def fit_circle(x, y, iterations):
     return uc + x0, vc + y0, abs(r)
 
 
-#: Use the compiled kernels when numba is installed (``SKICARVE_NUMBA=0`` turns them off;
-#: tests set this to False to run the numpy reference).
-ENABLED = os.environ.get("SKICARVE_NUMBA", "1").strip() != "0"
+#: Whether to use the compiled kernels: from the environment variable ``SKICARVE_NUMBA``
+#: ("0": never, "1": always when numba is installed; unset: the default, on when numba is
+#: installed, except where :func:`prefer` turns them off). Tests set it to False to run
+#: the numpy reference.
+_ENV = os.environ.get("SKICARVE_NUMBA", "").strip()
+ENABLED = _ENV != "0"
+
+
+def prefer(enabled: bool) -> None:
+    """Turn the kernels on or off for this process unless ``SKICARVE_NUMBA`` says which.
+
+    Loading the compiled kernels costs about half a second per process (importing numba,
+    reading the cache), so the command line turns them off for the commands that solve
+    only a few equilibria, where the numpy code is done sooner.
+    """
+    global ENABLED
+    if _ENV not in ("0", "1"):
+        ENABLED = bool(enabled)
 
 
 def kernels():

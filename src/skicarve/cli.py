@@ -15,7 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import __version__
+from . import __version__, _kernels
 from ._errors import InputError, NoCarvedTurnError
 from .builtin import BUILTIN_SKIS, builtin_ski
 from .constants import DEFAULT_SNOW_STIFFNESS
@@ -120,6 +120,7 @@ def verdict_rows(res) -> list[tuple[str, str]]:
 
 
 def cmd_solve(args) -> int:
+    _kernels.prefer(False)  # one equilibrium: loading the compiled kernels takes longer
     ski = resolve_ski(args.ski)
     snow = snow_from_args(args)
     res = equilibrium(ski, snow, Fz=args.Fz, My=args.My, Mx=args.Mx,
@@ -212,6 +213,7 @@ def cmd_turn(args) -> int:
     ski = resolve_ski(args.ski)
     snow = snow_from_args(args)
     angles = parse_angles(args.traverse)
+    _kernels.prefer(len(angles) > 20)  # a few turns are done before the kernels are loaded
     if len(angles) == 1:
         t = carved_turn(ski, snow, mass=args.mass, speed=args.speed, slope_deg=args.slope,
                         traverse_deg=angles[0], angulation_deg=args.angulation)
@@ -552,6 +554,7 @@ def main(argv: list[str] | None = None) -> int:
                         format="%(levelname)s %(name)s: %(message)s")
     if getattr(args, "edging_angle", None) is None and getattr(args, "Mx", 0) is None:
         args.edging_angle = 0.0
+    kernels_enabled = _kernels.ENABLED  # commands may prefer the numpy code (cmd_solve)
     try:
         return args.func(args)
     except InputError as exc:
@@ -560,6 +563,8 @@ def main(argv: list[str] | None = None) -> int:
     except NoCarvedTurnError as exc:
         print(f"skicarve: no carved turn: {exc}", file=sys.stderr)
         return EXIT_NO_TURN
+    finally:
+        _kernels.ENABLED = kernels_enabled
 
 
 if __name__ == "__main__":  # pragma: no cover

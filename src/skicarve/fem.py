@@ -439,7 +439,7 @@ class _Factor:
             self.ok = info == 0
         self.free_mx = problem.Mx is None
         self.i_phi0 = 4 * problem.mesh.zero_node + 2 if self.free_mx else -1
-        self.dR_dMx = problem.dR_dMx
+        self.dR_dMx = problem.dR_dMx if self.free_mx else None
         self.z2 = None  # J⁻¹ ∂R/∂Mx, once per factorisation (with the first step)
 
     def solve(self, b, c=None):

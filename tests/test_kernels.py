@@ -1,0 +1,266 @@
+"""The compiled kernels (skicarve._kernels) against the numpy reference code.
+
+The numpy assembly, snow law and circle fit are checked against quadrature, finite
+differences and closed forms elsewhere; here every kernel must reproduce them
+(to round-off), and the LU without pivoting must solve the system (and hand over
+to LAPACK when it cannot).
+"""
+
+import math
+
+import numpy as np
+import pytest
+from scipy.linalg.lapack import dgbtrf, dgbtrs
+from scipy.optimize import least_squares
+
+import skicarve as sc
+from skicarve import _kernels, geometry
+from skicarve.equilibrium import discretise, initial_guess
+from skicarve.fem import KL, KU, BeamProblem, _Factor, snow_torque
+from skicarve.snow import LinearSnow, SnowLaw, YieldingSnow, linear_line_reaction
+
+pytest.importorskip("numba")
+
+LAWS = [LinearSnow(1e7), YieldingSnow(1e7, 40e3), LinearSnow(1e9), YieldingSnow(4e7, 120e3)]
+
+
+@pytest.fixture
+def numpy_only(monkeypatch):
+    """Run the numpy reference code (as without numba)."""
+    monkeypatch.setattr(_kernels, "ENABLED", False)
+
+
+def _state(ski, snow, n=200, phi_deg=50.0, Fz=1200.0, noise=1e-3, seed=1):
+    disc = discretise(ski, n, 0.15)
+    u, Mx = initial_guess(disc, snow, Fz=Fz, Mx=None, phi0=math.radians(phi_deg))
+    rng = np.random.default_rng(seed)
+    scale = np.tile([1.0, 1.0, 10.0, 10.0], u.size // 4)  # φ, φ' noise in 0.01 rad
+    return disc, u + noise * scale * rng.standard_normal(u.size), Mx
+
+
+def test_kernels_are_available():
+    assert _kernels.kernels() is not None
+
+
+@pytest.mark.parametrize("snow", LAWS, ids=repr)
+@pytest.mark.parametrize("phi_deg", [0.0, 20.0, 50.0, -35.0])
+def test_assembly_kernel_matches_numpy(example_ski, snow, phi_deg):
+    disc, u, Mx = _state(example_ski, snow, phi_deg=phi_deg)
+    fast = BeamProblem(disc.sections, snow, Fz=1200.0, My=15.0, phi0=math.radians(phi_deg))
+    ref = BeamProblem(disc.sections, snow, Fz=1200.0, My=15.0, phi0=math.radians(phi_deg),
+                      compiled=False)
+    assert fast._kern is not None and ref._kern is None
+    Rf, abf = fast.assemble(u, Mx)
+    Rr, abr = ref.assemble(u, Mx)
+    assert np.max(np.abs(Rf - Rr)) <= 1e-12 * np.max(np.abs(Rr))
+    assert np.max(np.abs(abf - abr)) <= 1e-13 * np.max(np.abs(abr))
+
+
+def test_compiled_true_without_a_kernel_says_so(example_ski):
+    class Plain(SnowLaw):
+        k = 1e7
+        yield_pressure = None
+
+        def pressure(self, e):
+            return self.k * np.maximum(e, 0.0)
+
+        def line_reaction(self, a, t, w):
+            return linear_line_reaction(self.k, a, t, w)
+
+    disc = discretise(example_ski, 50, 0.15)
+    with pytest.raises(RuntimeError, match="compiled kernels requested"):
+        BeamProblem(disc.sections, Plain(), Fz=1000.0, phi0=0.5, compiled=True)
+
+
+@pytest.mark.parametrize("snow", LAWS, ids=repr)
+def test_line_reaction_kernel_matches_numpy(snow, monkeypatch):
+    rng = np.random.default_rng(3)
+    a = rng.normal(0.0, 0.01, (300, 4))
+    t = rng.normal(0.0, 1.0, (300, 4))
+    t[0, :2] = 0.0, -0.0
+    a[1, 0] = 0.0
+    w = 0.03 + 0.01 * rng.random((300, 4))
+    fast = snow.line_reaction(a, t, w)
+    monkeypatch.setattr(_kernels, "ENABLED", False)
+    ref = snow.line_reaction(a, t, w)
+    for name, x, y in zip(ref._fields, fast, ref, strict=True):
+        assert x.shape == y.shape
+        assert np.max(np.abs(x - y)) <= 1e-14 * max(np.max(np.abs(y)), 1e-300), name
+    # scalars and broadcasting keep their numpy shapes
+    assert snow.line_reaction(-0.01, 0.3, 0.04).f.shape == ()
+    assert snow.line_reaction(a[:, :1], 0.2, w).f.shape == (300, 4)
+
+
+@pytest.mark.parametrize("snow", LAWS[:2], ids=repr)
+def test_snow_torque_kernel_matches_numpy(example_ski, snow, monkeypatch):
+    disc, u, _ = _state(example_ski, snow, phi_deg=40.0)
+    fast = snow_torque(disc.sections, snow, u)
+    monkeypatch.setattr(_kernels, "ENABLED", False)
+    ref = snow_torque(disc.sections, snow, u)
+    assert abs(fast - ref) <= 1e-12 * abs(ref)
+
+
+def test_unpivoted_band_lu_solves_the_fe_jacobian(example_ski):
+    snow = LinearSnow(1e7)
+    disc, u, Mx = _state(example_ski, snow)
+    prob = disc.problem(snow, Fz=1200.0, My=0.0, Mx=None, phi0=math.radians(50))
+    R, ab = prob.assemble(u, Mx)
+    A = disc.sections.dense(ab)
+    fac = _Factor(prob, ab)
+    assert fac.kern is not None  # no pivoting needed here
+    x, y = fac.solve(R, prob.dR_dMx)
+    lu, piv, _ = dgbtrf(np.asfortranarray(ab), KL, KU)
+    normA = np.max(np.sum(np.abs(A), axis=1))
+    for rhs, sol in ((R, x), (prob.dR_dMx, y)):
+        ref = dgbtrs(lu, KL, KU, rhs, piv)[0]  # LAPACK, partial pivoting
+        # backward error at round-off level, as small as LAPACK's own
+        err = np.max(np.abs(A @ sol - rhs)) / (normA * np.max(np.abs(sol)))
+        err_ref = np.max(np.abs(A @ ref - rhs)) / (normA * np.max(np.abs(ref)))
+        assert err < 1e-15 and err < 10 * max(err_ref, 1e-17)
+        # forward error within cond(A) eps (the free-free beam: cond ~ 1e10)
+        assert np.max(np.abs(sol - ref)) <= 1e-5 * np.max(np.abs(ref))
+    assert np.array_equal(fac.solve(R), x)
+
+
+def test_band_lu_refuses_a_matrix_that_needs_pivoting_and_lapack_takes_over():
+    """A band matrix with a zero pivot: the kernel refuses, _Factor falls back to
+    dgbtrf with partial pivoting, and the solution is right."""
+    n = 40
+    rng = np.random.default_rng(0)
+    A = np.zeros((n, n))
+    for i in range(n):
+        for j in range(max(0, i - KL), min(n, i + KU + 1)):
+            A[i, j] = rng.normal()
+    A[0, 0] = 0.0  # the first pivot of elimination without pivoting
+    abT = np.zeros((n, 2 * KL + KU + 1))
+    for j in range(n):
+        for i in range(max(0, j - KU), min(n, j + KL + 1)):
+            abT[j, KL + KU + i - j] = A[i, j]
+    kern = _kernels.kernels()
+    assert not kern.band_lu(abT, np.empty_like(abT), 1e8)
+
+    class Dummy:
+        _kern = kern
+        Mx = 0.0
+        mesh = None
+
+    fac = _Factor(Dummy(), abT.T)
+    assert fac.kern is None and fac.ok
+    b = rng.normal(size=n)
+    assert np.allclose(A @ fac.solve(b), b, atol=1e-10)
+    # and a well-conditioned diagonally dominant band: same answer as LAPACK
+    A2 = A + np.diag(np.full(n, 20.0))
+    ab2 = np.zeros_like(abT)
+    for j in range(n):
+        for i in range(max(0, j - KU), min(n, j + KL + 1)):
+            ab2[j, KL + KU + i - j] = A2[i, j]
+    lu = np.empty_like(ab2)
+    assert kern.band_lu(ab2, lu, 1e8)
+    x, y = np.empty(n), np.empty(n)
+    kern.band_solve(lu, b, 2 * b, x, y)
+    lu_l, piv, _ = dgbtrf(np.asfortranarray(ab2.T), KL, KU)
+    ref = dgbtrs(lu_l, KL, KU, b, piv)[0]
+    assert np.allclose(x, ref, rtol=1e-12) and np.allclose(y, 2 * ref, rtol=1e-12)
+
+
+def test_band_lu_refuses_growth():
+    """Entries of U that outgrow the matrix are refused (growth test)."""
+    n = 30
+    A = np.eye(n)
+    A[0, 0] = 1e-12  # tiny first pivot: the Schur complement blows up by 1e12
+    A[0, 1] = A[1, 0] = 1.0
+    abT = np.zeros((n, 2 * KL + KU + 1))
+    for j in range(n):
+        for i in range(max(0, j - KU), min(n, j + KL + 1)):
+            abT[j, KL + KU + i - j] = A[i, j]
+    assert not _kernels.kernels().band_lu(abT, np.empty_like(abT), 1e8)
+
+
+@pytest.mark.parametrize("R", [7.8, 15.0, 40.0])
+def test_circle_fit_kernel_matches_numpy_and_least_squares(R, monkeypatch):
+    rng = np.random.default_rng(int(R))
+    th = np.linspace(-0.08, 0.1, 201)
+    x = R * np.sin(th) + 0.3
+    y = R * (1 - np.cos(th)) - 0.1 + 1e-4 * rng.standard_normal(th.size)
+    fast = geometry.fit_circle(x, y)
+    monkeypatch.setattr(_kernels, "ENABLED", False)
+    ref = geometry.fit_circle(x, y)
+    geo = least_squares(lambda p: np.hypot(x - p[0], y - p[1]) - p[2], ref, xtol=1e-15,
+                        ftol=1e-15, gtol=1e-15).x
+    assert np.allclose(fast, ref, rtol=0, atol=1e-9)
+    assert np.allclose(fast, geo, rtol=0, atol=1e-7)
+
+
+def test_circle_fit_kernel_edge_cases():
+    x = np.linspace(0, 1, 11)
+    assert geometry.fit_circle(x, 2 * x + 1)[2] == math.inf  # collinear
+    y = np.sqrt(4 - (x - 0.5) ** 2)
+    y[3] = np.nan
+    assert all(math.isnan(v) for v in geometry.fit_circle(x, y))
+
+
+@pytest.mark.parametrize("snow", LAWS[:2], ids=repr)
+@pytest.mark.parametrize("case", [dict(Fz=1200.0, edging_angle_deg=50.0),
+                                  dict(Fz=600.0, edging_angle_deg=0.0),
+                                  dict(Fz=1500.0, Mx=40.0)])
+def test_equilibrium_with_and_without_kernels_agree(example_ski, snow, case, monkeypatch):
+    fast = sc.equilibrium(example_ski, snow, **case)
+    monkeypatch.setattr(_kernels, "ENABLED", False)
+    ref = sc.equilibrium(example_ski, snow, **case)
+    assert fast.converged and ref.converged
+    assert fast.iterations == ref.iterations
+    # both stop at the Newton tolerance (1e-7 in the scaled norm: 1e-10 m in h,
+    # 1e-9 rad in φ, 1e-7 N m in Mx), and agree within ten times that
+    assert abs(fast.deflection_at_binding - ref.deflection_at_binding) < 1e-9
+    assert abs(fast.Mx - ref.Mx) < 1e-6
+    assert abs(np.radians(fast.edging_angle_deg - ref.edging_angle_deg)) < 1e-8
+    for name in ("contact_area", "max_pressure", "edge_penetration"):
+        a, b = getattr(fast, name), getattr(ref, name)
+        assert abs(a - b) <= 1e-6 * abs(b), name
+    # the balance residuals are round-off-level numbers: compare them with the load
+    assert abs(fast.force_residual - ref.force_residual) <= 1e-8 * case["Fz"]
+    assert abs(fast.torque_residual - ref.torque_residual) <= 1e-8 * case["Fz"]
+    if ref.turn_radius is None:
+        assert fast.turn_radius is None
+    else:
+        assert abs(fast.turn_radius - ref.turn_radius) < 1e-6
+    assert np.allclose(fast.pressure, ref.pressure, rtol=1e-6, atol=1e-3)
+
+
+def test_a_law_without_a_kernel_goes_through_the_numpy_code(example_ski):
+    """The snow-law interface: a law the kernels do not know (here the linear law
+    written anew) is solved by the numpy assembly, to the same equilibrium."""
+
+    class MyLinear(SnowLaw):
+        def __init__(self, k):
+            self.k = k
+            self.yield_pressure = None
+
+        def pressure(self, e):
+            return self.k * np.maximum(np.asarray(e, float), 0.0)
+
+        def line_reaction(self, a, t, w):
+            return linear_line_reaction(self.k, a, t, w)
+
+    mine = MyLinear(1e7)
+    disc = discretise(example_ski, 200, 0.15)
+    assert disc.problem(mine, Fz=1.0, My=0.0, Mx=None, phi0=0.1)._kern is None
+    a = sc.equilibrium(example_ski, mine, Fz=1200.0, edging_angle_deg=45.0)
+    b = sc.equilibrium(example_ski, LinearSnow(1e7), Fz=1200.0, edging_angle_deg=45.0)
+    assert a.converged and b.converged
+    assert abs(a.Mx - b.Mx) < 1e-8 and abs(a.turn_radius - b.turn_radius) < 1e-7
+
+
+def test_post_fields_match_hermite_evaluation(example_ski):
+    """Discretisation.fields (one sparse product) against HermiteMesh.evaluate."""
+    disc, u, _ = _state(example_ski, LinearSnow(1e7), n=37)
+    h_all, phi_all, psi = disc.fields(u)
+    pts = np.concatenate([disc.x, disc.post.xg.ravel()])
+    assert np.allclose(h_all, disc.mesh.evaluate(u, pts, 0), rtol=0, atol=1e-15)
+    assert np.allclose(phi_all, disc.mesh.evaluate(u, pts, 1), rtol=0, atol=1e-15)
+    assert np.allclose(psi, disc.mesh.evaluate(u, disc.x, 0, 1), rtol=0, atol=1e-13)
+
+
+def test_numpy_only_fixture_turns_the_kernels_off(numpy_only, example_ski):
+    disc = discretise(example_ski, 50, 0.15)
+    assert disc.problem(LinearSnow(1e7), Fz=1.0, My=0.0, Mx=None, phi0=0.1)._kern is None
