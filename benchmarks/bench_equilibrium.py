@@ -2,9 +2,11 @@
 
 Prints medians; no pass/fail. Run: ``python benchmarks/bench_equilibrium.py``.
 
-1. One equilibrium at 200 elements, edging angle given (Fz = 1200 N, 50°, k = 1e7).
+1. One equilibrium at 200 elements, edging angle given (Fz = 1200 N, 50°, k = 1e7),
+   with the compiled kernels (numba, if installed) and with the numpy code, in the
+   same run; the solve and the post-processing also apart.
 2. Cost per Newton iteration (assemble + banded factorisation + solve) against
-   n_elements, 100 to 10 000: it should grow linearly.
+   n_elements, 100 to 10 000, on both paths: it should grow linearly.
 3. Baseline: ``scipy.integrate.solve_bvp`` on the first-order system of MODEL.md §4
    (with Mx as an unknown parameter), default and tight tolerances; accuracy of
    both against multiple shooting at rtol 1e-11, an independent solution of the
@@ -22,8 +24,9 @@ from scipy.integrate import solve_bvp
 
 import skicarve as sc
 from skicarve.constants import GRAVITY
-from skicarve.equilibrium import discretise, initial_guess
-from skicarve.fem import _Factor
+from skicarve import _kernels
+from skicarve.equilibrium import discretise, initial_guess, solve_equilibrium
+from skicarve.fem import BeamProblem, _Factor
 from skicarve.loads import boot_hat
 
 
@@ -77,25 +80,44 @@ def main():
     snow = sc.LinearSnow(1e7)
     case = dict(Fz=1200.0, edging_angle_deg=50.0)
     print("skicarve equilibrium benchmark (medians)")
-    sc.equilibrium(ski, snow, **case)  # warm caches (discretisation)
-    t_fe, r = median_time(lambda: sc.equilibrium(ski, snow, **case), 30)
-    t_fe_cold, _ = median_time(lambda: (sc.equilibrium.__globals__["discretise"].cache_clear(),
-                                        sc.equilibrium(ski, snow, **case)), 10)
-    print(f"\n1. one equilibrium, 200 elements, Fz=1200 N, 50°, k=1e7: {t_fe * 1e3:.2f} ms "
-          f"(Newton iterations {r.iterations}); {t_fe_cold * 1e3:.2f} ms including the "
-          "discretisation of a new ski")
+    have_kernels = _kernels.kernels() is not None
+    paths = (True, False) if have_kernels else (False,)
+    if not have_kernels:
+        print("numba is not installed: only the numpy code is timed (pip install skicarve[fast])")
+    print("\n1. one equilibrium, 200 elements, Fz=1200 N, 50°, k=1e7")
+    t_fe = {}
+    for compiled in paths:
+        _kernels.ENABLED = compiled
+        sc.equilibrium(ski, snow, **case)  # warm caches (discretisation, kernels)
+        t, r = median_time(lambda: sc.equilibrium(ski, snow, **case), 300)
+        ts, s = median_time(lambda: solve_equilibrium(ski, snow, **case), 300)
+        tp, _ = median_time(lambda: s.full(), 300)
+        t_cold, _ = median_time(lambda: (sc.equilibrium.__globals__["discretise"].cache_clear(),
+                                         sc.equilibrium(ski, snow, **case)), 10)
+        t_fe[compiled] = t
+        print(f"   {'compiled kernels' if compiled else 'numpy code':<17} {t * 1e3:6.3f} ms "
+              f"(solve {ts * 1e3:.3f} ms with {r.iterations} Newton iterations, post-processing "
+              f"{tp * 1e3:.3f} ms); {t_cold * 1e3:.2f} ms including the discretisation of a new ski")
+    if have_kernels:
+        print(f"   numpy / compiled: {t_fe[False] / t_fe[True]:.2f}x")
+    _kernels.ENABLED = have_kernels
     print("\n2. cost per Newton iteration (assemble + band LU + bordered solve)")
-    print(f"   {'n_elements':>10} {'us/iter':>10} {'us/iter/element':>16}")
+    print(f"   {'n_elements':>10} " + " ".join(
+        f"{('compiled' if c else 'numpy') + ' us/iter':>18} {'us/iter/element':>16}" for c in paths))
     for n in (100, 200, 400, 1000, 2000, 5000, 10000):
         disc = discretise(ski, n, 0.15)
-        prob = disc.problem(snow, Fz=1200.0, My=0.0, Mx=None, phi0=math.radians(50))
         u, M0 = initial_guess(disc, snow, Fz=1200.0, Mx=None, phi0=math.radians(50))
-        def it():
-            R, ab = prob.assemble(u, M0)
-            fac = _Factor(prob, ab)
-            return fac.step(R, 0.0)
-        t, _ = median_time(it, 15)
-        print(f"   {n:>10} {t * 1e6:>10.0f} {t * 1e6 / n:>16.2f}")
+        row = f"   {n:>10} "
+        for compiled in paths:
+            prob = BeamProblem(disc.sections, snow, Fz=1200.0, phi0=math.radians(50),
+                               compiled=compiled)
+            def it():
+                R, ab = prob.assemble(u, M0)
+                fac = _Factor(prob, ab)
+                return fac.step(R, 0.0)
+            t, _ = median_time(it, 15)
+            row += f"{t * 1e6:>18.0f} {t * 1e6 / n:>16.2f} "
+        print(row)
     print("\n3. against scipy.integrate.solve_bvp; reference: multiple shooting at rtol 1e-11")
     ref = sc.equilibrium(ski, snow, n_elements=1600, method="multiple-shooting", rtol=1e-11, **case)
     print(f"   reference converged: {ref.converged}; h(0) = {ref.deflection_at_binding:.10f} m, "
@@ -109,7 +131,7 @@ def main():
         print(f"   {'FE ' + str(n) + ' elements':<28} {t * 1e3:>10.2f} "
               f"{abs(rr.deflection_at_binding - ref.deflection_at_binding):>12.2e} "
               f"{abs(rr.Mx - ref.Mx):>12.2e} {rr.converged}")
-    t200 = t_fe
+    t200 = t_fe[have_kernels]
     for tol in (1e-3, 1e-6):
         t, sol = median_time(lambda tol=tol: bvp_solve(ski, snow, 1200.0, math.radians(50), tol), 3)
         h0 = float(sol.sol(0.0)[0]) if sol.success else float("nan")

@@ -139,10 +139,13 @@ def test_band_lu_refuses_a_matrix_that_needs_pivoting_and_lapack_takes_over():
     kern = _kernels.kernels()
     assert not kern.band_lu(abT, np.empty_like(abT), 1e8)
 
-    class Dummy:
+    class Dummy:  # the parts of a BeamProblem that _Factor reads (Mx given: no border)
         _kern = kern
         Mx = 0.0
         mesh = None
+
+        class sections:
+            _c = {"inv_scale": np.ones(n)}
 
     fac = _Factor(Dummy(), abT.T)
     assert fac.kern is None and fac.ok

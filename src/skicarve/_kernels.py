@@ -277,6 +277,41 @@ def band_solve(lu, b, c, x, y):
             y[_U(i)] -= uij * yj
 
 
+def newton_step(lu, R, dR_dMx, z2, need_z2, i_phi, r_phi, inv_scale, mx_scale, du):
+    """The bordered Newton correction of :class:`skicarve.fem._Factor` in one call.
+
+    Solves ``J z1 = -R`` (and ``J z2 = ∂R/∂Mx`` into ``z2`` when ``need_z2``), then,
+    when ``i_phi >= 0`` (Mx unknown, fixed by φ(0)), ``dMx = (z1[i_phi] + r_phi) /
+    z2[i_phi]`` and ``du = z1 - dMx z2``; else ``du = z1``, ``dMx = 0``. Returns
+    ``(dMx, norm)`` with the scaled max norm of the step (``inf`` if not finite).
+    """
+    n = R.size
+    b = np.empty(n)
+    for i in range(n):
+        b[_U(i)] = -R[_U(i)]
+    if need_z2:
+        band_solve(lu, b, dR_dMx, du, z2)
+    else:
+        band_solve(lu, b, b, du, b)  # the second sweep overwrites its own input
+    dMx = 0.0
+    norm = 0.0
+    if i_phi >= 0:
+        cz2 = z2[i_phi]
+        if cz2 == 0.0:
+            return math.nan, math.inf
+        dMx = (du[i_phi] + r_phi) / cz2
+        if not math.isfinite(dMx):
+            return dMx, math.inf
+        for i in range(n):
+            du[_U(i)] -= dMx * z2[_U(i)]
+        norm = abs(dMx) / mx_scale
+    for i in range(n):
+        v = abs(du[_U(i)]) * inv_scale[_U(i)]
+        if not v <= norm:  # also catches NaN
+            norm = v if math.isfinite(v) else math.inf
+    return dMx, norm
+
+
 def _solve3(a00, a01, a02, a11, a12, a22, b0, b1, b2):
     """Solve the symmetric 3x3 system ``A s = b`` by Cramer's rule (NaNs if singular)."""
     m00 = a11 * a22 - a12 * a12
@@ -391,10 +426,12 @@ def _compiled():
     from types import SimpleNamespace
 
     jit = numba.njit(cache=True, fastmath=False, nogil=True)
-    global _linear_section, _solve3
+    # the helpers are called from other kernels, which numba compiles against these globals
+    global _linear_section, _solve3, band_solve
     _linear_section = jit(_linear_section)
     _solve3 = jit(_solve3)
+    band_solve = jit(band_solve)
     return SimpleNamespace(assemble=jit(assemble), snow_torque=jit(snow_torque),
                            line_reaction=jit(line_reaction), band_lu=jit(band_lu),
-                           band_solve=jit(band_solve),
+                           band_solve=band_solve, newton_step=jit(newton_step),
                            fit_circle=jit(fit_circle))

@@ -440,6 +440,7 @@ class _Factor:
         self.free_mx = problem.Mx is None
         self.i_phi0 = 4 * problem.mesh.zero_node + 2 if self.free_mx else -1
         self.dR_dMx = problem.dR_dMx if self.free_mx else None
+        self.inv_scale = problem.sections._c["inv_scale"]
         self.z2 = None  # J⁻¹ ∂R/∂Mx, once per factorisation (with the first step)
 
     def solve(self, b, c=None):
@@ -455,9 +456,20 @@ class _Factor:
         return X[:, 0], X[:, 1]
 
     def step(self, R, r_phi):
-        """Newton correction for residual R (and constraint residual ``r_phi``)."""
+        """Newton correction ``(du, dMx, norm)`` for the residual R (and the constraint
+        residual ``r_phi``), with its scaled max norm (:func:`_scaled_norm`)."""
+        if self.kern is not None:
+            du = np.empty_like(R)
+            need = self.free_mx and self.z2 is None
+            if need:
+                self.z2 = np.empty_like(R)
+            z2 = self.z2 if self.free_mx else du
+            dMx, nrm = self.kern.newton_step(self.lu, R, self.dR_dMx if need else R, z2, need,
+                                             self.i_phi0, r_phi, self.inv_scale, MX_SCALE, du)
+            return du, dMx, nrm
         if not self.free_mx:
-            return self.solve(-R), 0.0
+            du = self.solve(-R)
+            return du, 0.0, _scaled_norm(self.inv_scale, du, 0.0, False)
         if self.z2 is None:
             z1, self.z2 = self.solve(-R, self.dR_dMx)
         else:
@@ -465,9 +477,10 @@ class _Factor:
         z2 = self.z2
         cz2 = z2[self.i_phi0]
         if cz2 == 0.0:
-            return z1 * np.nan, np.nan
+            return z1 * np.nan, np.nan, math.inf
         dMx = (z1[self.i_phi0] + r_phi) / cz2
-        return z1 - z2 * dMx, dMx
+        du = z1 - z2 * dMx
+        return du, dMx, _scaled_norm(self.inv_scale, du, dMx, True)
 
 
 def solve_newton(problem: BeamProblem, u0: np.ndarray, Mx0: float, *, tol: float = 1e-7,
@@ -500,8 +513,7 @@ def solve_newton(problem: BeamProblem, u0: np.ndarray, Mx0: float, *, tol: float
             return NewtonResult(u, Mx, False, "singular Jacobian (the ski has lost contact with "
                                 "the snow, or the load cannot be balanced)", it - 1, damping, norms)
         r_phi = u[i_phi0] - problem.phi0 if free_mx else 0.0
-        du, dMx = fac.step(R, r_phi)
-        nrm = _scaled_norm(inv_s, du, dMx, free_mx)
+        du, dMx, nrm = fac.step(R, r_phi)
         norms.append(nrm)
         if not np.isfinite(nrm):
             return NewtonResult(u, Mx, False, "non-finite Newton step", it, damping, norms)
@@ -519,8 +531,7 @@ def solve_newton(problem: BeamProblem, u0: np.ndarray, Mx0: float, *, tol: float
             Rt, abt = problem.assemble(ut, Mt)
             if np.all(np.isfinite(Rt)) and np.max(np.abs(ut[2::4])) < 1.55:
                 rt_phi = ut[i_phi0] - problem.phi0 if free_mx else 0.0
-                dub, dMb = fac.step(Rt, rt_phi)
-                nb = _scaled_norm(inv_s, dub, dMb, free_mx)
+                dub, dMb, nb = fac.step(Rt, rt_phi)
                 if np.isfinite(nb) and nb <= (1.0 - lam / 4.0) * nrm:
                     if lam == 1.0 and nb <= tol:
                         # Deuflhard's convergence test on the simplified Newton correction:
