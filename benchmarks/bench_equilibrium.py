@@ -23,8 +23,8 @@ import numpy as np
 from scipy.integrate import solve_bvp
 
 import skicarve as sc
-from skicarve.constants import GRAVITY
 from skicarve import _kernels
+from skicarve.constants import GRAVITY
 from skicarve.equilibrium import discretise, initial_guess, solve_equilibrium
 from skicarve.fem import BeamProblem, _Factor
 from skicarve.loads import boot_hat
