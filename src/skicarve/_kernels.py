@@ -62,6 +62,9 @@ def assemble(u, nodes, i0, Mx, k, ey, N, wg, camber, half_width, skier_force, fo
     band storage: ``abT[j, KL + KU + i - j] = J[i, j]``, so ``abT.T`` is the LAPACK
     array in Fortran order and each column of J is contiguous for :func:`band_lu`.
 
+    Returns ``max |φ|`` over the nodes when all of R is finite, else ``inf`` (the checks
+    of the Newton iteration).
+
     K is applied to ``u`` minus the rigid motion of node ``i0`` (as in the numpy code:
     it removes most of the round-off of K u); ``ey`` is the yield penetration p_y/k [m]
     (``inf`` for the linear law);
@@ -145,6 +148,13 @@ def assemble(u, nodes, i0, Mx, k, ey, N, wg, camber, half_width, skier_force, fo
                 abT[_U(cb + 2), _U(KL + KU + ra - cb - 2)] += j1
                 abT[_U(cb), _U(KL + KU + ra - cb + 2)] += j2
                 abT[_U(cb + 2), _U(KL + KU + ra - cb)] += j3
+    status = 0.0
+    for i in range(nodes.size):
+        status = max(status, abs(u[_U(4 * i + 2)]))
+    for i in range(R.size):
+        if not math.isfinite(R[_U(i)]):
+            return math.inf
+    return status
 
 
 def line_reaction(k, ey, a, t, w, out):
@@ -283,7 +293,8 @@ def newton_step(lu, R, dR_dMx, z2, need_z2, i_phi, r_phi, inv_scale, mx_scale, d
     Solves ``J z1 = -R`` (and ``J z2 = ∂R/∂Mx`` into ``z2`` when ``need_z2``), then,
     when ``i_phi >= 0`` (Mx unknown, fixed by φ(0)), ``dMx = (z1[i_phi] + r_phi) /
     z2[i_phi]`` and ``du = z1 - dMx z2``; else ``du = z1``, ``dMx = 0``. Returns
-    ``(dMx, norm)`` with the scaled max norm of the step (``inf`` if not finite).
+    ``(dMx, norm, max |dφ|)`` with the scaled max norm of the step (``inf`` if not
+    finite) and the largest change of φ at the nodes.
     """
     n = R.size
     b = np.empty(n)
@@ -298,10 +309,10 @@ def newton_step(lu, R, dR_dMx, z2, need_z2, i_phi, r_phi, inv_scale, mx_scale, d
     if i_phi >= 0:
         cz2 = z2[i_phi]
         if cz2 == 0.0:
-            return math.nan, math.inf
+            return math.nan, math.inf, math.inf
         dMx = (du[i_phi] + r_phi) / cz2
         if not math.isfinite(dMx):
-            return dMx, math.inf
+            return dMx, math.inf, math.inf
         for i in range(n):
             du[_U(i)] -= dMx * z2[_U(i)]
         norm = abs(dMx) / mx_scale
@@ -309,7 +320,10 @@ def newton_step(lu, R, dR_dMx, z2, need_z2, i_phi, r_phi, inv_scale, mx_scale, d
         v = abs(du[_U(i)]) * inv_scale[_U(i)]
         if not v <= norm:  # also catches NaN
             norm = v if math.isfinite(v) else math.inf
-    return dMx, norm
+    dphi = 0.0
+    for i in range(2, n, 4):
+        dphi = max(dphi, abs(du[_U(i)]))
+    return dMx, norm, dphi
 
 
 def _solve3(a00, a01, a02, a11, a12, a22, b0, b1, b2):

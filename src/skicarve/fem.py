@@ -57,6 +57,8 @@ MX_SCALE = 1.0
 #: floor (0.1 µm in h, 1e-6 rad in φ); the floor grows like n_elements⁴ (conditioning of
 #: the free-free beam), reaching about 5e-5 at 3200 elements on a 1.7 m ski.
 ROUNDOFF_STEP = 1e-4
+#: Newton trial points must keep |φ| below this [rad] (89°; tan φ is infinite at 90°).
+PHI_GUARD = 1.55
 
 
 def hermite_basis(xi, le):
@@ -344,6 +346,12 @@ class BeamProblem:
         Returns ``(R, ab)``; ``ab`` has shape ``(2 KL + KU + 1, n_dofs)`` as
         required by ``dgbtrf`` (``None`` without ``jacobian``).
         """
+        R, ab, _ = self.assemble_checked(u, Mx, jacobian)
+        return R, ab
+
+    def assemble_checked(self, u, Mx, jacobian: bool = True):
+        """:meth:`assemble` and ``status``: max |φ| [rad] over the nodes, or ``inf`` when R
+        is not finite (what the Newton iteration checks at every trial point)."""
         s = self.sections
         c = s._c
         m = self.mesh
@@ -353,16 +361,17 @@ class BeamProblem:
             R = np.empty(n)
             abT = np.empty((n, 2 * KL + KU + 1))
             k, ey = self._kern_params
-            self._kern.assemble(u, m.nodes, c["i0"], float(Mx), k, ey, m.N, m.wg, s.camber,
-                                s.half_width, self.skier_force, s.force_shape, c["rho_g"],
-                                c["Kh"], c["Kp"], R, abT)
-            return R, (abT.T if jacobian else None)
+            status = self._kern.assemble(u, m.nodes, c["i0"], float(Mx), k, ey, m.N, m.wg,
+                                         s.camber, s.half_width, self.skier_force, s.force_shape,
+                                         c["rho_g"], c["Kh"], c["Kp"], R, abT)
+            return R, (abT.T if jacobian else None), status
         f, mom, snow, phi, t = self.loads_at_gauss(u, Mx)
         # K annihilates rigid motions (h linear, φ constant) exactly; subtracting the rigid
         # motion of node 0 before the product removes most of the round-off of K u.
         R = c["K_csr"] @ (u - self._rigid(u)) - c["G_h_Tw"] @ f.ravel() - c["G_phi_Tw"] @ mom.ravel()
+        status = float(np.max(np.abs(u[2::4]))) if np.all(np.isfinite(R)) else math.inf
         if not jacobian:
-            return R, None
+            return R, None, status
         sec2 = 1.0 + t * t
         C = np.empty((ne, 4, ng))
         C[:, 0] = -snow.df_da
@@ -372,7 +381,7 @@ class BeamProblem:
         blocks = np.matmul(C, c["NNw"])  # [e, c, 16]
         ab = np.bincount(c["band_idx"], blocks.ravel(), minlength=c["band_size"])
         ab += c["K_band"]
-        return R, ab.reshape(2 * KL + KU + 1, n)
+        return R, ab.reshape(2 * KL + KU + 1, n), status
 
 
 def snow_torque(sections: BeamSections, snow: SnowLaw, u: np.ndarray) -> float:
@@ -409,6 +418,11 @@ def _scaled_norm(inv_scale, du, dMx, free_mx: bool):
     if free_mx:
         v = max(v, abs(dMx) / MX_SCALE)
     return v if math.isfinite(v) else math.inf
+
+
+def _max_dphi(du) -> float:
+    """Largest change of φ [rad] at the nodes in the step ``du``."""
+    return float(np.max(np.abs(du[2::4])))
 
 
 #: Largest entry growth max|U|/max|J| accepted from the unpivoted compiled LU before
@@ -456,20 +470,22 @@ class _Factor:
         return X[:, 0], X[:, 1]
 
     def step(self, R, r_phi):
-        """Newton correction ``(du, dMx, norm)`` for the residual R (and the constraint
-        residual ``r_phi``), with its scaled max norm (:func:`_scaled_norm`)."""
+        """Newton correction ``(du, dMx, norm, dphi)`` for the residual R (and the
+        constraint residual ``r_phi``), with its scaled max norm (:func:`_scaled_norm`) and
+        the largest change of φ [rad] at the nodes."""
         if self.kern is not None:
             du = np.empty_like(R)
             need = self.free_mx and self.z2 is None
             if need:
                 self.z2 = np.empty_like(R)
             z2 = self.z2 if self.free_mx else du
-            dMx, nrm = self.kern.newton_step(self.lu, R, self.dR_dMx if need else R, z2, need,
-                                             self.i_phi0, r_phi, self.inv_scale, MX_SCALE, du)
-            return du, dMx, nrm
+            dMx, nrm, dphi = self.kern.newton_step(self.lu, R, self.dR_dMx if need else R, z2,
+                                                   need, self.i_phi0, r_phi, self.inv_scale,
+                                                   MX_SCALE, du)
+            return du, dMx, nrm, dphi
         if not self.free_mx:
             du = self.solve(-R)
-            return du, 0.0, _scaled_norm(self.inv_scale, du, 0.0, False)
+            return du, 0.0, _scaled_norm(self.inv_scale, du, 0.0, False), _max_dphi(du)
         if self.z2 is None:
             z1, self.z2 = self.solve(-R, self.dR_dMx)
         else:
@@ -477,10 +493,10 @@ class _Factor:
         z2 = self.z2
         cz2 = z2[self.i_phi0]
         if cz2 == 0.0:
-            return z1 * np.nan, np.nan, math.inf
+            return z1 * np.nan, np.nan, math.inf, math.inf
         dMx = (z1[self.i_phi0] + r_phi) / cz2
         du = z1 - z2 * dMx
-        return du, dMx, _scaled_norm(self.inv_scale, du, dMx, True)
+        return du, dMx, _scaled_norm(self.inv_scale, du, dMx, True), _max_dphi(du)
 
 
 def solve_newton(problem: BeamProblem, u0: np.ndarray, Mx0: float, *, tol: float = 1e-7,
@@ -503,9 +519,9 @@ def solve_newton(problem: BeamProblem, u0: np.ndarray, Mx0: float, *, tol: float
     norms: list[float] = []
     inv_s = problem.sections._c["inv_scale"]
     lam = 1.0
-    R, ab = problem.assemble(u, Mx)
+    R, ab, status = problem.assemble_checked(u, Mx)
     for it in range(1, max_iter + 1):
-        if not np.all(np.isfinite(R)):
+        if not math.isfinite(status):
             return NewtonResult(u, Mx, False, "non-finite residual or Jacobian", it - 1,
                                 damping, norms)
         fac = _Factor(problem, ab)
@@ -513,7 +529,7 @@ def solve_newton(problem: BeamProblem, u0: np.ndarray, Mx0: float, *, tol: float
             return NewtonResult(u, Mx, False, "singular Jacobian (the ski has lost contact with "
                                 "the snow, or the load cannot be balanced)", it - 1, damping, norms)
         r_phi = u[i_phi0] - problem.phi0 if free_mx else 0.0
-        du, dMx, nrm = fac.step(R, r_phi)
+        du, dMx, nrm, max_dphi = fac.step(R, r_phi)
         norms.append(nrm)
         if not np.isfinite(nrm):
             return NewtonResult(u, Mx, False, "non-finite Newton step", it, damping, norms)
@@ -523,15 +539,14 @@ def solve_newton(problem: BeamProblem, u0: np.ndarray, Mx0: float, *, tol: float
             damping.append(1.0)
             return NewtonResult(u, Mx, True, "converged", it, damping, norms)
         # limit the torsion update to keep |φ| < 90°
-        max_dphi = np.max(np.abs(du[2::4]))
         lam = min(1.0, lam, 0.5 / max_dphi) if max_dphi > 0 else min(1.0, lam)
         while True:
             ut = u + lam * du
             Mt = Mx + lam * dMx
-            Rt, abt = problem.assemble(ut, Mt)
-            if np.all(np.isfinite(Rt)) and np.max(np.abs(ut[2::4])) < 1.55:
+            Rt, abt, status = problem.assemble_checked(ut, Mt)
+            if status < PHI_GUARD:  # R finite and |φ| below about 89°
                 rt_phi = ut[i_phi0] - problem.phi0 if free_mx else 0.0
-                dub, dMb, nb = fac.step(Rt, rt_phi)
+                dub, dMb, nb, _ = fac.step(Rt, rt_phi)
                 if np.isfinite(nb) and nb <= (1.0 - lam / 4.0) * nrm:
                     if lam == 1.0 and nb <= tol:
                         # Deuflhard's convergence test on the simplified Newton correction:
@@ -557,7 +572,7 @@ def solve_newton(problem: BeamProblem, u0: np.ndarray, Mx0: float, *, tol: float
                 return NewtonResult(u, Mx, False, f"damped Newton stalled (damping factor below "
                                     f"{lambda_min:g}); step norm {nrm:.3g}", it, damping, norms)
         damping.append(lam)
-        u, Mx, R, ab = ut, Mt, Rt, abt
+        u, Mx, R, ab = ut, Mt, Rt, abt  # (status of ut passed the trial check)
         lam = min(1.0, 4.0 * lam)
     return NewtonResult(u, Mx, False, f"no convergence in {max_iter} Newton iterations "
                         f"(last step norm {norms[-1]:.3g})", max_iter, damping, norms)
