@@ -100,7 +100,7 @@ def test_snow_torque_kernel_matches_numpy(example_ski, snow, monkeypatch):
     assert abs(fast - ref) <= 1e-12 * abs(ref)
 
 
-def test_unpivoted_band_lu_solves_the_fe_jacobian(example_ski):
+def test_block_lu_without_pivoting_solves_the_fe_jacobian(example_ski):
     snow = LinearSnow(1e7)
     disc, u, Mx = _state(example_ski, snow)
     prob = disc.problem(snow, Fz=1200.0, My=0.0, Mx=None, phi0=math.radians(50))
@@ -122,22 +122,36 @@ def test_unpivoted_band_lu_solves_the_fe_jacobian(example_ski):
     assert np.array_equal(fac.solve(R), x)
 
 
-def test_band_lu_refuses_a_matrix_that_needs_pivoting_and_lapack_takes_over():
-    """A band matrix with a zero pivot: the kernel refuses, _Factor falls back to
-    dgbtrf with partial pivoting, and the solution is right."""
-    n = 40
-    rng = np.random.default_rng(0)
+def _block_tridiagonal(rng, n_nodes, diag=0.0):
+    """A random block-tridiagonal matrix of 4x4 node blocks (the structure of the FE
+    Jacobian with node-major dofs) and its band storage (layout of _kernels.assemble)."""
+    n = 4 * n_nodes
     A = np.zeros((n, n))
-    for i in range(n):
-        for j in range(max(0, i - KL), min(n, i + KU + 1)):
-            A[i, j] = rng.normal()
-    A[0, 0] = 0.0  # the first pivot of elimination without pivoting
+    for i in range(n_nodes):
+        for j in range(max(0, i - 1), min(n_nodes, i + 2)):
+            A[4 * i:4 * i + 4, 4 * j:4 * j + 4] = rng.normal(size=(4, 4))
+    A += diag * np.eye(n)
+    return A, _band(A)
+
+
+def _band(A):
+    n = A.shape[0]
     abT = np.zeros((n, 2 * KL + KU + 1))
     for j in range(n):
         for i in range(max(0, j - KU), min(n, j + KL + 1)):
             abT[j, KL + KU + i - j] = A[i, j]
+    return abT
+
+
+def test_block_lu_refuses_a_matrix_that_needs_pivoting_and_lapack_takes_over():
+    """A zero pivot: the kernel refuses, _Factor falls back to dgbtrf with partial
+    pivoting, and the solution is right."""
+    rng = np.random.default_rng(0)
+    A, abT = _block_tridiagonal(rng, 10)
+    n = A.shape[0]
+    A[0, 0] = abT[0, KL + KU] = 0.0  # the first pivot of elimination without pivoting
     kern = _kernels.kernels()
-    assert not kern.band_lu(abT, np.empty_like(abT), 1e8)
+    assert not kern.block_lu(abT, np.empty((n // 4, 3, 4, 4)), 1e8)
 
     class Dummy:  # the parts of a BeamProblem that _Factor reads (Mx given: no border)
         _kern = kern
@@ -151,32 +165,40 @@ def test_band_lu_refuses_a_matrix_that_needs_pivoting_and_lapack_takes_over():
     assert fac.kern is None and fac.ok
     b = rng.normal(size=n)
     assert np.allclose(A @ fac.solve(b), b, atol=1e-10)
-    # and a well-conditioned diagonally dominant band: same answer as LAPACK
-    A2 = A + np.diag(np.full(n, 20.0))
-    ab2 = np.zeros_like(abT)
-    for j in range(n):
-        for i in range(max(0, j - KU), min(n, j + KL + 1)):
-            ab2[j, KL + KU + i - j] = A2[i, j]
-    lu = np.empty_like(ab2)
-    assert kern.band_lu(ab2, lu, 1e8)
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_block_lu_matches_lapack_on_block_tridiagonal_matrices(seed):
+    """Diagonally dominant (no pivoting needed): the same solution as dgbtrf/dgbtrs,
+    for both right-hand sides, and in place for the second."""
+    rng = np.random.default_rng(seed)
+    A, abT = _block_tridiagonal(rng, 12, diag=20.0)
+    n = A.shape[0]
+    kern = _kernels.kernels()
+    lu = np.empty((n // 4, 3, 4, 4))
+    assert kern.block_lu(abT, lu, 1e8)
+    b, c = rng.normal(size=n), rng.normal(size=n)
     x, y = np.empty(n), np.empty(n)
-    kern.band_solve(lu, b, 2 * b, x, y)
-    lu_l, piv, _ = dgbtrf(np.asfortranarray(ab2.T), KL, KU)
-    ref = dgbtrs(lu_l, KL, KU, b, piv)[0]
-    assert np.allclose(x, ref, rtol=1e-12) and np.allclose(y, 2 * ref, rtol=1e-12)
+    kern.block_solve(lu, b, c, x, y)
+    lu_l, piv, _ = dgbtrf(np.asfortranarray(abT.T), KL, KU)
+    for rhs, sol in ((b, x), (c, y)):
+        ref = dgbtrs(lu_l, KL, KU, rhs, piv)[0]
+        assert np.allclose(sol, ref, rtol=1e-12, atol=1e-14)
+    c2 = c.copy()
+    kern.block_solve(lu, b, c2, x, c2)
+    assert np.array_equal(c2, y)
 
 
-def test_band_lu_refuses_growth():
-    """Entries of U that outgrow the matrix are refused (growth test)."""
-    n = 30
+def test_block_lu_refuses_growth():
+    """A tiny pivot makes the next Schur complement grow by 1e12: refused."""
+    n = 32
     A = np.eye(n)
-    A[0, 0] = 1e-12  # tiny first pivot: the Schur complement blows up by 1e12
+    A[0, 0] = 1e-12
     A[0, 1] = A[1, 0] = 1.0
-    abT = np.zeros((n, 2 * KL + KU + 1))
-    for j in range(n):
-        for i in range(max(0, j - KU), min(n, j + KL + 1)):
-            abT[j, KL + KU + i - j] = A[i, j]
-    assert not _kernels.kernels().band_lu(abT, np.empty_like(abT), 1e8)
+    assert not _kernels.kernels().block_lu(_band(A), np.empty((n // 4, 3, 4, 4)), 1e8)
+    A[0, 0] = 1.0  # and without the tiny pivot it factors
+    A[0, 1] = A[1, 0] = 0.5
+    assert _kernels.kernels().block_lu(_band(A), np.empty((n // 4, 3, 4, 4)), 1e8)
 
 
 @pytest.mark.parametrize("R", [7.8, 15.0, 40.0])

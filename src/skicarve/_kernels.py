@@ -34,7 +34,7 @@ import numpy as np
 logger = logging.getLogger(__name__)
 
 KL = KU = 7
-_U = np.uint64  # cast of an index known to be >= 0 (see band_lu)
+_U = np.uint64  # cast of an index known to be >= 0 (see block_lu)
 
 
 def _linear_section(k, a, t, w):
@@ -60,7 +60,7 @@ def assemble(u, nodes, i0, Mx, k, ey, N, wg, camber, half_width, skier_force, fo
 
     The Jacobian goes to ``abT`` (n_dofs, 2 KL + KU + 1), the transpose of LAPACK's
     band storage: ``abT[j, KL + KU + i - j] = J[i, j]``, so ``abT.T`` is the LAPACK
-    array in Fortran order and each column of J is contiguous for :func:`band_lu`.
+    array in Fortran order (for the LAPACK fallback of :func:`block_lu`).
 
     Returns ``max |φ|`` over the nodes when all of R is finite, else ``inf`` (the checks
     of the Newton iteration).
@@ -208,87 +208,134 @@ def snow_torque(u, k, ey, N, wg, camber, half_width):
     return total
 
 
-def band_lu(abT, lu, max_growth):
-    """LU factorisation without pivoting of the band matrix ``abT`` (layout of
-    :func:`assemble`) into ``lu`` (same layout: unit-lower L below, U above the
-    diagonal, within the original band: no fill-in without pivoting; the diagonal
-    holds ``1/u_jj``, so the solve has no division).
+def block_lu(abT, lu, max_growth):
+    """Block LU factorisation, without pivoting, of the band matrix ``abT`` (layout of
+    :func:`assemble`) seen as block tridiagonal with the 4x4 blocks of the nodes.
 
-    Gaussian elimination without pivoting is backward stable when the growth of
-    the entries stays bounded; the FE Jacobian is a stiffness matrix (symmetric,
-    positive semi-definite) plus a much smaller snow term, where it does. Returns
-    False, and the caller factors with LAPACK's partially pivoted ``dgbtrf``
-    instead, when a pivot is zero or not finite, or when the entries of U outgrow
-    ``max_growth`` times the largest diagonal entry of the matrix.
+    With node-major dofs the Jacobian is exactly block tridiagonal: ``A[i, i±1]`` couple
+    the nodes of one element. Block elimination ``S_0 = A_00``, ``L_i = A[i, i-1]
+    S_{i-1}⁻¹``, ``S_i = A_ii - L_i A[i-1, i]`` makes the same pivots as the scalar
+    elimination without pivoting, in fixed 4x4 loops that the compiler unrolls.
+    Into ``lu`` (n_nodes, 3, 4, 4): ``[i, 0] = S_i⁻¹``, ``[i, 1] = L_i``, ``[i, 2] =
+    A[i, i+1]``.
 
-    Indices are cast to unsigned (``_U``) in the inner loops: numba then skips the
+    Gaussian elimination without pivoting is backward stable when the growth of the
+    entries stays bounded; the FE Jacobian is a stiffness matrix (symmetric, positive
+    semi-definite) plus a much smaller snow term, where it does. Returns False, and
+    the caller factors with LAPACK's partially pivoted ``dgbtrf`` instead, when a
+    pivot is zero or not finite, or when a pivot or an entry of a Schur complement
+    ``S_i`` outgrows ``max_growth`` times the largest diagonal entry of the matrix.
+
+    Indices are cast to unsigned (``_U``) in the loops: numba then skips the
     negative-index wrap-around, which halves the time.
     """
     n, wd = abT.shape
-    d = KL + KU
-    f = lu.ravel()
-    f[:] = abT.ravel()
+    nn = n // 4
+    d = KL + KU  # abT[j, d + i - j] = A[i, j]
     amax = 0.0  # the largest diagonal entry: the largest entry of a semi-definite matrix
     for j in range(n):
-        amax = max(amax, abs(f[_U(j * wd + d)]))
+        amax = max(amax, abs(abT[_U(j), _U(d)]))
     if not (amax > 0.0 and math.isfinite(amax)):
         return False
-    umax = 0.0
-    for j in range(n):
-        offj = j * wd + d - j  # flat index of L/U entry (i, j) is offj + i
-        piv = f[_U(offj + j)]
-        if piv == 0.0 or not math.isfinite(piv):
-            return False
-        umax = max(umax, abs(piv))
-        inv = 1.0 / piv
-        f[_U(offj + j)] = inv  # the solve multiplies by 1/u_jj
-        i_end = min(n, j + KL + 1)
-        for i in range(j + 1, i_end):
-            f[_U(offj + i)] *= inv
-        for c in range(j + 1, min(n, j + KU + 1)):
-            offc = c * wd + d - c
-            ajc = f[_U(offc + j)]
-            umax = max(umax, abs(ajc))
-            for i in range(j + 1, i_end):
-                f[_U(offc + i)] -= f[_U(offj + i)] * ajc
-    return umax <= max_growth * amax
+    limit = max_growth * amax
+    S = np.empty((4, 4))
+    T = np.empty((4, 4))
+    for i in range(nn):
+        r = 4 * i
+        for a in range(4):
+            for b in range(4):
+                S[_U(a), _U(b)] = abT[_U(r + b), _U(d + a - b)]
+        if i > 0:
+            q = r - 4
+            for a in range(4):  # L_i = A[i, i-1] S_{i-1}⁻¹
+                for b in range(4):
+                    acc = 0.0
+                    for c in range(4):
+                        acc += abT[_U(q + c), _U(d + 4 + a - c)] * lu[_U(i - 1), 0, _U(c), _U(b)]
+                    lu[_U(i), 1, _U(a), _U(b)] = acc
+            for a in range(4):  # S_i = A_ii - L_i A[i-1, i]
+                for b in range(4):
+                    acc = S[_U(a), _U(b)]
+                    for c in range(4):
+                        acc -= lu[_U(i), 1, _U(a), _U(c)] * lu[_U(i - 1), 2, _U(c), _U(b)]
+                    S[_U(a), _U(b)] = acc
+        if i + 1 < nn:
+            for a in range(4):
+                for b in range(4):
+                    lu[_U(i), 2, _U(a), _U(b)] = abT[_U(r + 4 + b), _U(d + a - 4 - b)]
+        for a in range(4):
+            for b in range(4):
+                if not abs(S[_U(a), _U(b)]) <= limit:  # growth, or not finite
+                    return False
+                T[_U(a), _U(b)] = 1.0 if a == b else 0.0
+        for k in range(4):  # S_i⁻¹ by Gauss–Jordan, pivots in order (no pivoting)
+            p = S[_U(k), _U(k)]
+            if p == 0.0 or not abs(p) <= limit:
+                return False
+            ip = 1.0 / p
+            for b in range(4):
+                S[_U(k), _U(b)] *= ip
+                T[_U(k), _U(b)] *= ip
+            for a in range(4):
+                if a != k:
+                    g = S[_U(a), _U(k)]
+                    for b in range(4):
+                        S[_U(a), _U(b)] -= g * S[_U(k), _U(b)]
+                        T[_U(a), _U(b)] -= g * T[_U(k), _U(b)]
+        for a in range(4):
+            for b in range(4):
+                lu[_U(i), 0, _U(a), _U(b)] = T[_U(a), _U(b)]
+    return True
 
 
-def band_solve(lu, b, c, x, y):
-    """Solve ``L U x = b`` and ``L U y = c`` with the factors of :func:`band_lu`.
+def block_solve(lu, b, c, x, y):
+    """Solve ``A x = b`` and ``A y = c`` with the factors of :func:`block_lu`.
 
     Two right-hand sides in one sweep (the Newton step and J⁻¹ ∂R/∂Mx): the sweep is
-    bound by the latency of its recurrence, so the second one costs almost nothing.
+    bound by the latency of its recurrence, so the second one costs little. ``y`` may
+    be ``c`` (solved in place); ``x`` must not alias ``b``.
     """
-    n, wd = lu.shape
-    d = KL + KU
-    f = lu.ravel()
-    for i in range(n):
-        x[_U(i)] = b[_U(i)]
-        y[_U(i)] = c[_U(i)]
-    for j in range(n):
-        offj = j * wd + d - j
-        xj = x[_U(j)]
-        yj = y[_U(j)]
-        for i in range(j + 1, min(n, j + KL + 1)):
-            lij = f[_U(offj + i)]
-            x[_U(i)] -= lij * xj
-            y[_U(i)] -= lij * yj
-    for j in range(n - 1, -1, -1):
-        offj = j * wd + d - j
-        inv = f[_U(offj + j)]
-        xj = x[_U(j)] * inv
-        yj = y[_U(j)] * inv
-        x[_U(j)] = xj
-        y[_U(j)] = yj
-        for i in range(max(0, j - KU), j):
-            uij = f[_U(offj + i)]
-            x[_U(i)] -= uij * xj
-            y[_U(i)] -= uij * yj
+    nn = lu.shape[0]
+    for i in range(nn):  # forward: z_i = b_i - L_i z_{i-1}
+        r = 4 * i
+        for a in range(4):
+            sx = b[_U(r + a)]
+            sy = c[_U(r + a)]
+            if i > 0:
+                for k in range(4):
+                    lk = lu[_U(i), 1, _U(a), _U(k)]
+                    sx -= lk * x[_U(r - 4 + k)]
+                    sy -= lk * y[_U(r - 4 + k)]
+            x[_U(r + a)] = sx
+            y[_U(r + a)] = sy
+    tx = np.empty(4)
+    ty = np.empty(4)
+    for i in range(nn - 1, -1, -1):  # backward: x_i = S_i⁻¹ (z_i - A[i, i+1] x_{i+1})
+        r = 4 * i
+        for a in range(4):
+            sx = x[_U(r + a)]
+            sy = y[_U(r + a)]
+            if i + 1 < nn:
+                for k in range(4):
+                    uk = lu[_U(i), 2, _U(a), _U(k)]
+                    sx -= uk * x[_U(r + 4 + k)]
+                    sy -= uk * y[_U(r + 4 + k)]
+            tx[_U(a)] = sx
+            ty[_U(a)] = sy
+        for a in range(4):
+            sx = 0.0
+            sy = 0.0
+            for k in range(4):
+                dk = lu[_U(i), 0, _U(a), _U(k)]
+                sx += dk * tx[_U(k)]
+                sy += dk * ty[_U(k)]
+            x[_U(r + a)] = sx
+            y[_U(r + a)] = sy
 
 
 def newton_step(lu, R, dR_dMx, z2, need_z2, i_phi, r_phi, inv_scale, mx_scale, du):
-    """The bordered Newton correction of :class:`skicarve.fem._Factor` in one call.
+    """The bordered Newton correction of :class:`skicarve.fem._Factor` in one call, with
+    the factors of :func:`block_lu`.
 
     Solves ``J z1 = -R`` (and ``J z2 = ∂R/∂Mx`` into ``z2`` when ``need_z2``), then,
     when ``i_phi >= 0`` (Mx unknown, fixed by φ(0)), ``dMx = (z1[i_phi] + r_phi) /
@@ -301,9 +348,9 @@ def newton_step(lu, R, dR_dMx, z2, need_z2, i_phi, r_phi, inv_scale, mx_scale, d
     for i in range(n):
         b[_U(i)] = -R[_U(i)]
     if need_z2:
-        band_solve(lu, b, dR_dMx, du, z2)
+        block_solve(lu, b, dR_dMx, du, z2)
     else:
-        band_solve(lu, b, b, du, b)  # the second sweep overwrites its own input
+        block_solve(lu, b, b, du, b)  # the unneeded second solve goes in place
     dMx = 0.0
     norm = 0.0
     if i_phi >= 0:
@@ -441,11 +488,11 @@ def _compiled():
 
     jit = numba.njit(cache=True, fastmath=False, nogil=True)
     # the helpers are called from other kernels, which numba compiles against these globals
-    global _linear_section, _solve3, band_solve
+    global _linear_section, _solve3, block_solve
     _linear_section = jit(_linear_section)
     _solve3 = jit(_solve3)
-    band_solve = jit(band_solve)
+    block_solve = jit(block_solve)
     return SimpleNamespace(assemble=jit(assemble), snow_torque=jit(snow_torque),
-                           line_reaction=jit(line_reaction), band_lu=jit(band_lu),
-                           band_solve=band_solve, newton_step=jit(newton_step),
+                           line_reaction=jit(line_reaction), block_lu=jit(block_lu),
+                           block_solve=block_solve, newton_step=jit(newton_step),
                            fit_circle=jit(fit_circle))

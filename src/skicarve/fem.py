@@ -425,8 +425,9 @@ def _max_dphi(du) -> float:
     return float(np.max(np.abs(du[2::4])))
 
 
-#: Largest entry growth max|U|/max|J| accepted from the unpivoted compiled LU before
-#: the factorisation is redone with LAPACK's partial pivoting.
+#: Largest growth (pivots and Schur complements against max|diag J|) accepted from the
+#: compiled LU without pivoting before the factorisation is redone with LAPACK's
+#: partial pivoting.
 MAX_GROWTH = 1e8
 
 
@@ -443,8 +444,8 @@ class _Factor:
         self.kern = None
         abT = ab.T
         if kern is not None and abT.flags.c_contiguous:
-            lu = np.empty_like(abT)
-            if kern.band_lu(abT, lu, MAX_GROWTH):
+            lu = np.empty((abT.shape[0] // 4, 3, 4, 4))
+            if kern.block_lu(abT, lu, MAX_GROWTH):
                 self.kern, self.lu, self.ok = kern, lu, True
             else:
                 logger.debug("unpivoted LU refused (growth or zero pivot): using dgbtrf")
@@ -462,7 +463,7 @@ class _Factor:
         if self.kern is not None:
             x = np.empty_like(b)
             y = np.empty_like(b)
-            self.kern.band_solve(self.lu, b, b if c is None else c, x, y)
+            self.kern.block_solve(self.lu, b, b if c is None else c, x, y)
             return x if c is None else (x, y)
         if c is None:
             return dgbtrs(self.lu, KL, KU, b, self.piv)[0]
