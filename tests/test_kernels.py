@@ -289,3 +289,13 @@ def test_post_fields_match_hermite_evaluation(example_ski):
 def test_numpy_only_fixture_turns_the_kernels_off(numpy_only, example_ski):
     disc = discretise(example_ski, 50, 0.15)
     assert disc.problem(LinearSnow(1e7), Fz=1.0, My=0.0, Mx=None, phi0=0.1)._kern is None
+
+
+def test_meshes_with_other_gauss_counts_use_the_numpy_code(example_ski):
+    from skicarve.equilibrium import Discretisation
+
+    disc = Discretisation(example_ski, 60, 0.15, n_gauss=3)
+    snow = LinearSnow(1e7)
+    assert disc.problem(snow, Fz=1.0, My=0.0, Mx=None, phi0=0.1)._kern is None
+    u, Mx = initial_guess(disc, snow, Fz=1000.0, Mx=None, phi0=0.5)
+    assert np.isfinite(snow_torque(disc.sections, snow, u))

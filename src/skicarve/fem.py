@@ -299,10 +299,12 @@ class BeamProblem:
         object.__setattr__(self, "skier_force",
                            -self.Fz * s.force_shape - self.My * s.moment_shape)
         params = self.snow.kernel_parameters()
-        kern = _kernels.kernels() if params is not None and self.compiled is not False else None
+        usable = params is not None and s.mesh.n_gauss == _kernels.NG
+        kern = _kernels.kernels() if usable and self.compiled is not False else None
         if self.compiled and kern is None:
             raise RuntimeError("compiled kernels requested, but numba is not available "
-                               "(or SKICARVE_NUMBA=0) or the snow law has no kernel")
+                               "(or SKICARVE_NUMBA=0), or the snow law has no kernel, or the "
+                               f"mesh does not have {_kernels.NG} Gauss points per element")
         object.__setattr__(self, "_kern", kern)
         object.__setattr__(self, "_kern_params", params)
 
@@ -387,8 +389,8 @@ class BeamProblem:
 def snow_torque(sections: BeamSections, snow: SnowLaw, u: np.ndarray) -> float:
     """∫ m3 dx [N m]: the snow's total torque about the ski axis for the dofs ``u``."""
     params = snow.kernel_parameters()
-    kern = _kernels.kernels() if params is not None else None
     m = sections.mesh
+    kern = _kernels.kernels() if params is not None and m.n_gauss == _kernels.NG else None
     if kern is not None:
         return float(kern.snow_torque(u, *params, m.N, m.wg, sections.camber,
                                       sections.half_width))
