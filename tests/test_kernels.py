@@ -299,3 +299,13 @@ def test_meshes_with_other_gauss_counts_use_the_numpy_code(example_ski):
     assert disc.problem(snow, Fz=1.0, My=0.0, Mx=None, phi0=0.1)._kern is None
     u, Mx = initial_guess(disc, snow, Fz=1000.0, Mx=None, phi0=0.5)
     assert np.isfinite(snow_torque(disc.sections, snow, u))
+
+
+@pytest.mark.parametrize("phi_deg", [0.0, 35.0, -20.0])
+def test_result_contact_interval_is_contact_bounds(example_ski, phi_deg):
+    from skicarve.snow import contact_bounds
+
+    r = sc.equilibrium(example_ski, LinearSnow(1e7), Fz=900.0, edging_angle_deg=phi_deg)
+    lo, hi = contact_bounds(r.h + r.camber, np.tan(r.phi), r.half_width)
+    assert np.allclose(r.contact_lo, lo, rtol=0, atol=1e-12)
+    assert np.allclose(r.contact_hi, hi, rtol=0, atol=1e-12)

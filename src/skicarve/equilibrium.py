@@ -43,7 +43,7 @@ from .shooting import (
     solve_simple,
 )
 from .ski import Ski
-from .snow import LinearSnow, SnowLaw, contact_bounds
+from .snow import LinearSnow, SnowLaw
 
 logger = logging.getLogger(__name__)
 
@@ -824,11 +824,12 @@ def edge_geometry(disc: Discretisation, u: np.ndarray) -> dict:
     w_all = disc.sec_all["half_width"]
     a_all = h_all + disc.sec_all["camber"]
     t_all = np.tan(phi_all)
+    cos_all = np.cos(phi_all)
     h, phi, a, t, w = h_all[:nx], phi_all[:nx], a_all[:nx], t_all[:nx], w_all[:nx]
     phi_b = float(phi[disc.i0])
     y_e = (-1.0 if phi_b >= 0 else 1.0) * w
     e_edge = -(a + t * y_e)
-    Y = y_e * np.cos(phi) - a * np.sin(phi)
+    Y = y_e * cos_all[:nx] - a * np.sin(phi)
     radius = None
     if abs(phi_b) > 1e-12:
         xs = _edge_fit_points(x, e_edge)
@@ -836,11 +837,11 @@ def edge_geometry(disc: Discretisation, u: np.ndarray) -> dict:
             _, _, rr = geometry.fit_circle(xs, np.interp(xs, x, Y))
             radius = float(rr) if np.isfinite(rr) else None
     pen_max_all = -a_all + np.abs(t_all) * w_all  # deepest penetration of each section
-    depth = float(np.max(pen_max_all * np.cos(phi_all)))
+    depth = float(np.max(pen_max_all * cos_all))
     return {"h": h, "phi": phi, "psi": psi, "a": a, "t": t, "w": w,
             "e_edge": e_edge, "Y": Y, "y_e": y_e, "phi_b": phi_b, "turn_radius": radius,
             "depth": depth, "h_all": h_all, "phi_all": phi_all, "a_all": a_all, "t_all": t_all,
-            "pen_max_all": pen_max_all}
+            "cos_all": cos_all, "pen_max_all": pen_max_all}
 
 
 def yield_summary(res: Equilibrium) -> dict:
@@ -969,19 +970,28 @@ def postprocess(disc: Discretisation, snow: SnowLaw, u: np.ndarray, Mx: float, *
     # line force and torque at all points (grid x and post Gauss points) in one go
     r = snow.line_reaction(a_all, t_all, w_all)
     s0, s1 = disc.shape_all
-    f_all = -Fz * s0 - My * s1 + loads.dead_load(sec["line_density"], phi_all) + r.f
-    m_all = Mx * s0 + r.m
-    fm_g = np.stack([f_all[nx:], m_all[nx:]]).reshape((2,) + post.xg.shape)
-    (Qx, Nint), (Mxx, _) = _cumulative(post, fm_g)
+    fm = np.empty((2, a_all.size))
+    f_all, m_all = fm
+    np.add(loads.dead_load(sec["line_density"], phi_all), r.f, out=f_all)
+    f_all -= Fz * s0
+    f_all -= My * s1
+    np.multiply(Mx, s0, out=m_all)
+    m_all += r.m
+    (Qx, Nint), (Mxx, _) = _cumulative(post, fm[:, nx:].reshape((2,) + post.xg.shape))
     contact_area = float(np.sum(post.wg.ravel() * r.width[nx:]))
-    y_lo, y_hi = contact_bounds(a, t, w)
+    # the contact interval from the contact width: [-w, -w + I0] for t >= 0, [w - I0, w]
+    # for t < 0 (contact_bounds, without computing the cut again)
+    y_lo = np.where(t < 0.0, w - r.width[:nx], -w)
+    y_hi = y_lo + r.width[:nx]
     i0 = disc.i0
     phi_b = edge["phi_b"]
     e_edge, Y = edge["e_edge"], edge["Y"]
     p_edge = snow.pressure(e_edge)
     contact_edge = e_edge > 0
     yy = disc.width_grid(n_width)
-    pen = -(a[:, None] + t[:, None] * yy)
+    pen = np.multiply(t[:, None], yy)  # e = -(a + t y), in place
+    pen += a[:, None]
+    np.negative(pen, out=pen)
     pressure = snow.pressure(pen)
     pen_max_all = edge["pen_max_all"]
     psec = snow.max_pressure_section(a_all, t_all, w_all)
