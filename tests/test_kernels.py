@@ -309,3 +309,21 @@ def test_result_contact_interval_is_contact_bounds(example_ski, phi_deg):
     lo, hi = contact_bounds(r.h + r.camber, np.tan(r.phi), r.half_width)
     assert np.allclose(r.contact_lo, lo, rtol=0, atol=1e-12)
     assert np.allclose(r.contact_hi, hi, rtol=0, atol=1e-12)
+
+
+def test_kernels_that_fail_to_build_leave_the_numpy_code(monkeypatch, caplog, example_ski):
+    def broken(ns):
+        raise ArithmeticError("simulated miscompilation")
+
+    monkeypatch.setattr(_kernels, "_smoke_test", broken)
+    _kernels._compiled.cache_clear()
+    try:
+        with caplog.at_level("WARNING", logger="skicarve._kernels"):
+            assert _kernels.kernels() is None
+        assert "failed to build" in caplog.text
+        r = sc.equilibrium(example_ski, LinearSnow(1e7), Fz=1000.0, edging_angle_deg=30.0)
+        assert r.converged
+    finally:
+        monkeypatch.undo()
+        _kernels._compiled.cache_clear()
+    assert _kernels.kernels() is not None

@@ -1,25 +1,28 @@
-"""Compiled kernels (numba) for the FE Newton iteration: optional, same results.
+"""Compiled kernels (numba) for the FE solver and its post-processing: optional.
 
-The vectorised numpy assembly of :meth:`skicarve.fem.BeamProblem.assemble` is the
-reference; these kernels compute the same residual and banded Jacobian in one
-pass over the Gauss points (no temporaries), and the Newton correction with a
-banded LU, which makes one equilibrium about 4x faster (``benchmarks/
-bench_equilibrium.py`` prints both). They are used when
+The vectorised numpy code (:meth:`skicarve.fem.BeamProblem.assemble`,
+:func:`skicarve.snow.linear_line_reaction`, :func:`skicarve.geometry.fit_circle`,
+LAPACK's banded LU) is the reference; these kernels compute the same things in
+single passes without temporaries: the residual and banded Jacobian, a block LU and
+the bordered Newton correction, the line resultants of the built-in snow laws and
+the circle fit. One equilibrium is about 3x faster, a Newton iteration 5x
+(``benchmarks/bench_equilibrium.py`` prints both paths). They are used when
 
 - numba is installed (``pip install skicarve[fast]``),
 - the environment variable ``SKICARVE_NUMBA`` is not ``0`` (the command line also
-  turns them off for its single-solve commands, see :func:`prefer`), and
+  turns them off for its single-solve commands, see :func:`prefer`),
 - the snow law is one the kernels know: :class:`~skicarve.snow.LinearSnow` or
   :class:`~skicarve.snow.YieldingSnow` (it then provides ``kernel_parameters()``);
-  any other :class:`~skicarve.snow.SnowLaw` goes through the numpy code.
+  any other :class:`~skicarve.snow.SnowLaw` goes through the numpy code, and
+- the mesh has :data:`NG` Gauss points per element (the discretisation's default).
 
 numba compiles the kernels on their first use and caches the machine code next
 to this file (``cache=True``), so only the first run of a new installation pays
-the compilation (a few seconds).
+the compilation (about 10 s); loading them costs about 0.5 s per process.
 
 The functions below are plain Python; :func:`kernels` returns their compiled
 versions, or ``None``. Their layout follows :mod:`skicarve.fem`: node-major dofs
-``(h, h', φ, φ')``, LAPACK band storage with ``KL = KU = 7``.
+``(h, h', φ, φ')``, band storage with ``KL = KU = 7``.
 """
 
 from __future__ import annotations
@@ -494,10 +497,56 @@ def _compiled():
     jit = numba.njit(cache=True, fastmath=False, nogil=True)
     # the helpers are called from other kernels, which numba compiles against these globals
     global _linear_section, _solve3, block_solve
-    _linear_section = jit(_linear_section)
-    _solve3 = jit(_solve3)
-    block_solve = jit(block_solve)
-    return SimpleNamespace(assemble=jit(assemble), snow_torque=jit(snow_torque),
-                           line_reaction=jit(line_reaction), block_lu=jit(block_lu),
-                           block_solve=block_solve, newton_step=jit(newton_step),
-                           fit_circle=jit(fit_circle))
+
+    def plain(f):  # the Python function, also when a previous call compiled it already
+        return getattr(f, "py_func", f)
+
+    _linear_section = jit(plain(_linear_section))
+    _solve3 = jit(plain(_solve3))
+    block_solve = jit(plain(block_solve))
+    ns = SimpleNamespace(assemble=jit(assemble), snow_torque=jit(snow_torque),
+                         line_reaction=jit(line_reaction), block_lu=jit(block_lu),
+                         block_solve=block_solve, newton_step=jit(newton_step),
+                         fit_circle=jit(fit_circle))
+    try:
+        _smoke_test(ns)
+    except Exception as exc:  # a numba that cannot compile them: the numpy code still works
+        logger.warning("the compiled kernels failed to build (%s: %s); using the numpy code",
+                       type(exc).__name__, exc)
+        return None
+    return ns
+
+
+def _smoke_test(ns) -> None:
+    """Compile (or load from the cache) every kernel with the argument types the solver
+    uses, on a two-element problem, and check a few values."""
+    ne, nodes = 2, np.array([-0.5, 0.0, 0.5])
+    n = 4 * nodes.size
+    rng = np.random.default_rng(0)
+    u = 1e-3 * rng.standard_normal(n)
+    N = np.ascontiguousarray(rng.random((ne, NG, 4)))
+    sec = [np.full((ne, NG), v) for v in (0.1, 0.0, 0.03, -100.0, 1.0, 10.0)]
+    wg, camber, half_width, skier_force, force_shape, rho_g = sec
+    K = np.broadcast_to(np.eye(4) * 1e3, (ne, 4, 4)).copy()
+    R, abT = np.empty(n), np.empty((n, 2 * KL + KU + 1))
+    ns.assemble(u, nodes, 1, 1.0, 1e7, math.inf, N, wg, camber, half_width, skier_force,
+                force_shape, rho_g, K, K, R, abT)
+    ns.snow_torque(u, 1e7, 1e-3, N, wg, camber, half_width)
+    out = np.empty((7, 3))
+    ns.line_reaction(1e7, math.inf, np.array([-0.01, 0.0, 0.01]), np.zeros(3), np.full(3, 0.03),
+                     out)
+    if abs(out[0, 0] - 1e7 * 0.01 * 0.06) > 1e-6:  # flat section, 1 cm deep: k e 2w
+        raise ArithmeticError("line_reaction gives a wrong flat-section force")
+    lu = np.empty((n // 4, 3, 4, 4))
+    eye = np.zeros((n, 2 * KL + KU + 1))
+    eye[:, KL + KU] = 2.0
+    if not ns.block_lu(eye, lu, 1e8):
+        raise ArithmeticError("block_lu refused the identity")
+    du, z2 = np.empty(n), np.empty(n)
+    ns.newton_step(lu, u, u, z2, True, 2, 0.0, np.ones(n), 1.0, du)
+    if not np.allclose(z2, 0.5 * u):
+        raise ArithmeticError("block_solve does not invert 2 I")
+    th = np.linspace(0.0, 1.0, 7)
+    xc, yc, r = ns.fit_circle(2.0 * np.cos(th), 2.0 * np.sin(th), 20)
+    if abs(r - 2.0) > 1e-9:
+        raise ArithmeticError("fit_circle misses a circle of radius 2")
