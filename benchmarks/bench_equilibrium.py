@@ -17,6 +17,7 @@ Prints medians; no pass/fail. Run: ``python benchmarks/bench_equilibrium.py``.
 from __future__ import annotations
 
 import math
+import os
 import time
 
 import numpy as np
@@ -75,11 +76,21 @@ def bvp_solve(ski, snow, Fz, phi0, tol, n_nodes=400):
     return solve_bvp(fun, bc, s, Y, p=[Mx0], tol=tol, max_nodes=200000)
 
 
+def pin_to_one_core() -> str:
+    """Run on one core (the target is for one core); returns which, for the printout."""
+    if hasattr(os, "sched_setaffinity"):
+        core = min(os.sched_getaffinity(0))
+        os.sched_setaffinity(0, {core})
+        return f"pinned to core {core}"
+    return "not pinned (no sched_setaffinity here)"
+
+
 def main():
+    where = pin_to_one_core()
     ski = sc.builtin_ski("example")
     snow = sc.LinearSnow(1e7)
     case = dict(Fz=1200.0, edging_angle_deg=50.0)
-    print("skicarve equilibrium benchmark (medians)")
+    print(f"skicarve equilibrium benchmark (medians; {where})")
     have_kernels = _kernels.kernels() is not None
     paths = (True, False) if have_kernels else (False,)
     if not have_kernels:

@@ -327,3 +327,23 @@ def test_kernels_that_fail_to_build_leave_the_numpy_code(monkeypatch, caplog, ex
         monkeypatch.undo()
         _kernels._compiled.cache_clear()
     assert _kernels.kernels() is not None
+
+
+def test_prefer_respects_the_environment_and_the_cli_restores_the_switch(monkeypatch, capsys):
+    from skicarve import cli
+
+    monkeypatch.setattr(_kernels, "_ENV", "")
+    monkeypatch.setattr(_kernels, "ENABLED", True)
+    _kernels.prefer(False)
+    assert _kernels.ENABLED is False
+    monkeypatch.setattr(_kernels, "_ENV", "1")  # SKICARVE_NUMBA=1: always
+    _kernels.prefer(False)
+    assert _kernels.ENABLED is False  # unchanged from before (prefer does nothing)
+    monkeypatch.setattr(_kernels, "ENABLED", True)
+    _kernels.prefer(False)
+    assert _kernels.ENABLED is True
+    # a CLI command may prefer the numpy code, but only while it runs
+    monkeypatch.setattr(_kernels, "_ENV", "")
+    assert cli.main(["solve", "example", "--Fz", "800", "--edging-angle", "20", "--json"]) == 0
+    assert _kernels.ENABLED is True
+    assert '"converged": true' in capsys.readouterr().out

@@ -362,6 +362,10 @@ def _grid(name, values, lo, hi, unit):
     return arr
 
 
+#: Speeds of the default carving diagram.
+DIAGRAM_SPEEDS = 40
+
+
 def carving_diagram(ski: Ski, snow: SnowLaw, *, mass: float, slope_deg: float,
                     speeds: Sequence[float] | None = None,
                     traverse_deg: Sequence[float] | None = None, angulation_deg: float = 0.0,
@@ -375,7 +379,7 @@ def carving_diagram(ski: Ski, snow: SnowLaw, *, mass: float, slope_deg: float,
     Parameters
     ----------
     speeds : sequence of float, optional
-        Speeds [m/s], increasing, in (0, 60]. Default 40 speeds from 1 m/s to 5 %
+        Speeds [m/s], increasing, in (0, 60]. Default DIAGRAM_SPEEDS (40) from 1 m/s to 5 %
         beyond the largest skiing-equation limit.
     traverse_deg : sequence of float, optional
         Traverse angles [deg], increasing, in [0, 180]. Default 0 to 180 by 5 (37).
@@ -392,7 +396,7 @@ def carving_diagram(ski: Ski, snow: SnowLaw, *, mass: float, slope_deg: float,
                   0.0, 180.0, "deg")
     v_lim = np.asarray(dynamics.carving_speed_limit(R, alpha, np.radians(betas)), float)
     if speeds is None:
-        speeds = np.linspace(1.0, 1.05 * float(v_lim.max()), 40)
+        speeds = np.linspace(1.0, 1.05 * float(v_lim.max()), DIAGRAM_SPEEDS)
     vs = _grid("speeds", speeds, 1e-3, 60.0, "m/s")
     pmax = np.full((betas.size, vs.size), np.nan)
     status = np.zeros((betas.size, vs.size), int)
