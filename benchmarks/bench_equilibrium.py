@@ -99,8 +99,10 @@ def main():
     t_fe = {}
     for compiled in paths:
         _kernels.ENABLED = compiled
-        sc.equilibrium(ski, snow, **case)  # warm caches (discretisation, kernels)
-        t, r = median_time(lambda: sc.equilibrium(ski, snow, **case), 300)
+        # warm up: discretisation, kernels, and the machine's caches (the first few hundred
+        # calls run ~8 % slower); the cold start of a new ski is timed below
+        median_time(lambda: sc.equilibrium(ski, snow, **case), 200)
+        t, r = median_time(lambda: sc.equilibrium(ski, snow, **case), 500)
         ts, s = median_time(lambda: solve_equilibrium(ski, snow, **case), 300)
         tp, _ = median_time(lambda: s.full(), 300)
         t_cold, _ = median_time(lambda: (sc.equilibrium.__globals__["discretise"].cache_clear(),
