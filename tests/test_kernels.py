@@ -347,3 +347,13 @@ def test_prefer_respects_the_environment_and_the_cli_restores_the_switch(monkeyp
     assert cli.main(["solve", "example", "--Fz", "800", "--edging-angle", "20", "--json"]) == 0
     assert _kernels.ENABLED is True
     assert '"converged": true' in capsys.readouterr().out
+
+
+def test_result_arrays_shared_with_the_discretisation_are_read_only(example_ski):
+    r = sc.equilibrium(example_ski, LinearSnow(1e7), Fz=800.0, edging_angle_deg=30.0)
+    for name in ("x", "half_width", "camber", "y"):
+        with pytest.raises(ValueError, match="read-only"):
+            getattr(r, name)[0] = 1.0
+    r.h[0] += 1.0  # the solution's own arrays are the result's
+    again = sc.equilibrium(example_ski, LinearSnow(1e7), Fz=800.0, edging_angle_deg=30.0)
+    assert again.h[0] != r.h[0]

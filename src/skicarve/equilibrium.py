@@ -102,8 +102,9 @@ class Equilibrium:
     moment_residual : float
         ∫ x f dx [N m] (zero at equilibrium).
 
-    Arrays along ``x`` (shape (nx,))
-    --------------------------------
+    Arrays along ``x`` (shape (nx,)); ``x``, ``half_width``, ``camber`` and ``y`` are
+    shared with the cached discretisation and read-only (copy them to edit)
+    --------------------------------------------------------------------------
     x : positions [m] (the FE nodes and element midpoints)
     h : deflection [m];  psi : slope h' [-];  phi : torsion angle [rad]
     M : bending moment [N m];  Q : shear force [N];  N : torsion moment [N m]
@@ -314,6 +315,10 @@ class Discretisation:
         self.sec_all = {k: ski.interp(k, x_all) for k in ("half_width", "camber", "line_density")}
         self.shape_all = (loads.boot_hat(x_all, b), loads.boot_moment_shape(x_all, b))
         self.sec_x = {k: v[:x.size] for k, v in self.sec_all.items()}
+        # results share these arrays (x, half_width, camber): read-only, so that editing a
+        # result cannot change the cached discretisation
+        for arr in (x, *self.sec_all.values(), *self.sec_x.values()):
+            arr.flags.writeable = False  # (views made before keep their own flag)
         self.i0 = 2 * mesh.zero_node
         self.waist_points = np.array([ski.x_waist, ski.x_shovel_contact, ski.x_tail_contact])
         self._width_grids: dict[int, np.ndarray] = {}
