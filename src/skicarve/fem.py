@@ -10,7 +10,9 @@ functions v, u::
 Both h and φ use cubic Hermite elements.  The nonlinear snow reaction is
 integrated with Gauss quadrature, and the system is solved by a damped Newton
 method (Deuflhard's natural-monotonicity test) with the analytic Jacobian and a
-banded LU factorisation (LAPACK ``dgbtrf``/``dgbtrs``).
+banded LU factorisation: LAPACK ``dgbtrf``/``dgbtrs`` in the numpy code, or, with
+numba, the compiled block LU of :mod:`skicarve._kernels` (which also assembles;
+it hands over to ``dgbtrf`` when elimination without pivoting is not safe).
 
 Degrees of freedom are node-major: node ``i`` owns ``4i + [0, 1, 2, 3]`` =
 ``(h, h', φ, φ')``.  An element couples the 8 consecutive dofs ``4e .. 4e+7``,
