@@ -492,8 +492,12 @@ def _compiled():
     except ImportError:
         logger.info("numba is not installed: the numpy assembly is used")
         return None
+    import time
     from types import SimpleNamespace
 
+    logger.info("loading the compiled kernels (numba %s); the first run after installing "
+                "compiles them, ~10 s", numba.__version__)
+    t0 = time.perf_counter()
     jit = numba.njit(cache=True, fastmath=False, nogil=True)
     # the helpers are called from other kernels, which numba compiles against these globals
     global _linear_section, _solve3, block_solve
@@ -514,6 +518,7 @@ def _compiled():
         logger.warning("the compiled kernels failed to build (%s: %s); using the numpy code",
                        type(exc).__name__, exc)
         return None
+    logger.info("compiled kernels ready in %.2f s", time.perf_counter() - t0)
     return ns
 
 
