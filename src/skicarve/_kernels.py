@@ -44,8 +44,9 @@ NG = 4
 
 
 def _linear_section(k, a, t, w):
-    """Linear-law line resultants of one section (as snow.linear_line_reaction_scalar):
-    ``f, m, ∂f/∂a, ∂f/∂t (= ∂m/∂a), ∂m/∂t`` and the contact width."""
+    """Linear-law line resultants of one section, MODEL.md §3 (as
+    :func:`skicarve.snow.linear_line_reaction_scalar`): ``f, m, ∂f/∂a, ∂f/∂t (= ∂m/∂a),
+    ∂m/∂t`` and the contact width, for ``a = h + c`` [m], ``t = tan φ``, half width ``w``."""
     ta = abs(t)
     if ta > 1e-300:
         yc = -a / ta
@@ -62,7 +63,8 @@ def _linear_section(k, a, t, w):
 
 def assemble(u, nodes, i0, Mx, k, ey, N, wg, camber, half_width, skier_force, force_shape,
              rho_g, Kh, Kp, R, abT):
-    """Residual ``R`` and banded Jacobian of :meth:`BeamProblem.assemble`, in place.
+    """Residual ``R`` and banded Jacobian of :meth:`BeamProblem.assemble`, in place: the
+    Galerkin weak form of MODEL.md §4 (Eq. 8 of Kaps et al. 2001), see :mod:`skicarve.fem`.
 
     The Jacobian goes to ``abT`` (n_dofs, 2 KL + KU + 1), the transpose of LAPACK's
     band storage: ``abT[j, KL + KU + i - j] = J[i, j]``, so ``abT.T`` is the LAPACK
