@@ -19,7 +19,8 @@ from skicarve.equilibrium import discretise, initial_guess
 from skicarve.fem import KL, KU, BeamProblem, _Factor, snow_torque
 from skicarve.snow import LinearSnow, SnowLaw, YieldingSnow, linear_line_reaction
 
-pytest.importorskip("numba")
+if _kernels.kernels() is None:  # no numba, or SKICARVE_NUMBA=0
+    pytest.skip("the compiled kernels are not available", allow_module_level=True)
 
 LAWS = [LinearSnow(1e7), YieldingSnow(1e7, 40e3), LinearSnow(1e9), YieldingSnow(4e7, 120e3)]
 
