@@ -19,8 +19,9 @@ from skicarve.equilibrium import discretise, initial_guess
 from skicarve.fem import KL, KU, BeamProblem, _Factor, snow_torque
 from skicarve.snow import LinearSnow, SnowLaw, YieldingSnow, linear_line_reaction
 
-if _kernels.kernels() is None:  # no numba, or SKICARVE_NUMBA=0
-    pytest.skip("the compiled kernels are not available", allow_module_level=True)
+pytest.importorskip("numba")
+if not _kernels.ENABLED:
+    pytest.skip("the compiled kernels are turned off (SKICARVE_NUMBA=0)", allow_module_level=True)
 
 LAWS = [LinearSnow(1e7), YieldingSnow(1e7, 40e3), LinearSnow(1e9), YieldingSnow(4e7, 120e3)]
 
@@ -39,7 +40,9 @@ def _state(ski, snow, n=200, phi_deg=50.0, Fz=1200.0, noise=1e-3, seed=1):
     return disc, u + noise * scale * rng.standard_normal(u.size), Mx
 
 
-def test_kernels_are_available():
+def test_kernels_build_where_numba_is_installed():
+    """With numba present the kernels must build: a failed build would otherwise pass
+    unnoticed, since the solver then quietly runs the numpy code."""
     assert _kernels.kernels() is not None
 
 
