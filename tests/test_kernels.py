@@ -361,3 +361,40 @@ def test_result_arrays_shared_with_the_discretisation_are_read_only(example_ski)
     r.h[0] += 1.0  # the solution's own arrays are the result's
     again = sc.equilibrium(example_ski, LinearSnow(1e7), Fz=800.0, edging_angle_deg=30.0)
     assert again.h[0] != r.h[0]
+
+
+@pytest.mark.parametrize("snow", [LinearSnow(1e7), YieldingSnow(4e7, 120e3)], ids=repr)
+@pytest.mark.parametrize("sens", [False, True])
+def test_compiled_rk45_takes_the_steps_of_solve_ivp(snow, sens, monkeypatch):
+    """The shooting integration, compiled, against scipy's solve_ivp(RK45) on the same
+    right-hand side: the same steps, so the same states (to round-off), also at t_eval."""
+    from skicarve.shooting import ShootingProblem
+
+    ski = sc.builtin_ski("A")
+    fast = ShootingProblem(ski, snow, Fz=1200.0, My=20.0, boot_half_length=0.15, rtol=1e-8)
+    monkeypatch.setattr(_kernels, "ENABLED", False)
+    ref = ShootingProblem(ski, snow, Fz=1200.0, My=20.0, boot_half_length=0.15, rtol=1e-8)
+    assert fast._kern is not None and ref._kern is None
+    y0 = np.array([-0.004, 0.001, 0.0, 0.0, 0.6, 0.0])
+    te = np.linspace(0.0, ski.x_tip, 17)
+    a = fast.integrate(0.0, ski.x_tip, y0, 35.0, sens=sens, t_eval=te)
+    b = ref.integrate(0.0, ski.x_tip, y0, 35.0, sens=sens, t_eval=te)
+    assert a[2] and b[2]
+    scale = np.array([1e-3, 1e-2, 10.0, 100.0, 1e-2, 10.0])
+    assert np.max(np.abs(a[0] - b[0]) / scale) < 1e-10
+    assert np.allclose(a[3][0], b[3][0], rtol=0, atol=1e-15)
+    assert np.max(np.abs(a[3][1] - b[3][1]) / scale) < 1e-10
+    if sens:
+        assert np.max(np.abs(a[1] - b[1])) <= 1e-9 * np.max(np.abs(b[1]))
+
+
+@pytest.mark.parametrize("method", ["shooting", "multiple-shooting"])
+def test_shooting_equilibria_with_and_without_kernels_agree(method, monkeypatch):
+    ski = sc.builtin_ski("A")
+    case = dict(Fz=1200.0, edging_angle_deg=35.0, method=method)
+    fast = sc.equilibrium(ski, LinearSnow(1e7), **case)
+    monkeypatch.setattr(_kernels, "ENABLED", False)
+    ref = sc.equilibrium(ski, LinearSnow(1e7), **case)
+    assert fast.converged and ref.converged and fast.iterations == ref.iterations
+    assert abs(fast.deflection_at_binding - ref.deflection_at_binding) < 1e-12
+    assert abs(fast.Mx - ref.Mx) < 1e-9

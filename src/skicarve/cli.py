@@ -132,7 +132,9 @@ def _kernels_for(n_turns: int) -> None:
 
 
 def cmd_solve(args) -> int:
-    _kernels_for(0)  # one equilibrium: loading the compiled kernels takes longer
+    # one FE equilibrium is done before the compiled kernels are loaded; the shooting
+    # methods, 10x faster compiled, repay the load
+    _kernels.prefer(args.method != "fem")
     ski = resolve_ski(args.ski)
     snow = snow_from_args(args)
     res = equilibrium(ski, snow, Fz=args.Fz, My=args.My, Mx=args.Mx,

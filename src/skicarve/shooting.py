@@ -46,9 +46,11 @@ from __future__ import annotations
 import logging
 import math
 from dataclasses import dataclass, field
+from types import SimpleNamespace
 
 import numpy as np
 
+from . import _kernels
 from .constants import GRAVITY
 
 logger = logging.getLogger(__name__)
@@ -106,6 +108,10 @@ class ShootingProblem:
         self.breaks = np.unique(np.concatenate([xs, [-b, 0.0, b]]))
         self.x_T, self.x_S = float(xs[0]), float(xs[-1])
         self.k = float(snow.k)
+        # the compiled RK45 (same steps as solve_ivp's) for the built-in laws
+        params = snow.kernel_parameters() if integrator == "RK45" else None
+        self._kern = _kernels.kernels() if params is not None else None
+        self._kern_ey = params[1] if params is not None else math.inf
 
     def decay_length(self) -> float:
         """Shortest λ = (4 EI/(k · 2w))^¼ [m] along the ski (full-width contact)."""
@@ -152,6 +158,28 @@ class ShootingProblem:
         dY[6:] = dS.ravel()
         return dY
 
+    def _rk45_compiled(self, a, bnd, Y, Mx, iv, te, opts):
+        """One smooth piece by the compiled RK45 (:func:`skicarve._kernels.rk45_piece`,
+        the steps of solve_ivp's RK45), returned like solve_ivp's result."""
+        x0, v0, sl = iv
+        par = np.array([Mx, self.Fz, self.My, self.b, self.k, self._kern_ey, GRAVITY], float)
+        prof = np.array([x0, *v0, *sl], float)
+        te = np.empty(0) if te is None else np.asarray(te, float)
+        y_eval = np.empty((te.size, Y.size))
+        atol = np.broadcast_to(np.asarray(opts["atol"], float), Y.shape).copy()
+        status, y1 = self._kern.rk45_piece(float(a), float(bnd), Y, float(opts["rtol"]), atol,
+                                           float(opts.get("first_step", 0.0)),
+                                           float(opts.get("max_step", math.inf)), te, y_eval,
+                                           par, prof)
+        if te.size:
+            t_out, y_out = te, y_eval.T
+        else:
+            t_out, y_out = np.array([a, bnd]), np.column_stack([Y, y1])
+        messages = {0: "ok", -1: "step size too small", -2: "state not finite",
+                    -3: "too many steps"}
+        return SimpleNamespace(status=0 if status == 0 else -1, t=t_out, y=y_out,
+                               message=messages.get(status, str(status)))
+
     def integrate(self, x0, x1, y0, Mx, *, sens=False, S0=None, t_eval=None):
         """State (and sensitivity 6×7 w.r.t. (y0, Mx)) from x0 to x1, broken at the kinks.
 
@@ -176,16 +204,19 @@ class ShootingProblem:
                 sel = t_eval[(t_eval >= min(a, bnd)) & (t_eval <= max(a, bnd))]
                 te = np.unique(np.concatenate([sel, [a, bnd]]))
                 te = te if bnd > a else te[::-1]
-            A = np.zeros((6, 6))
-            A[0, 1] = A[2, 3] = 1.0
             iv = self._interval(0.5 * (a + bnd))
             opts = dict(rtol=self.rtol, atol=atol)
             if self.fixed_step is not None:
                 h = min(self.fixed_step, abs(bnd - a))
                 opts = dict(rtol=1e-1, atol=1e10, first_step=h, max_step=h)
-            with np.errstate(over="ignore", invalid="ignore"):
-                sol = solve_ivp(self.rhs, (a, bnd), Y, method=self.integrator,
-                                args=(Mx, sens, iv, A), t_eval=te, **opts)
+            if self._kern is not None:
+                sol = self._rk45_compiled(a, bnd, Y, Mx, iv, te, opts)
+            else:
+                A = np.zeros((6, 6))
+                A[0, 1] = A[2, 3] = 1.0
+                with np.errstate(over="ignore", invalid="ignore"):
+                    sol = solve_ivp(self.rhs, (a, bnd), Y, method=self.integrator,
+                                    args=(Mx, sens, iv, A), t_eval=te, **opts)
             if sol.status != 0 or not np.all(np.isfinite(sol.y[:, -1])):
                 logger.debug("integration %g -> %g failed: %s", a, bnd, sol.message)
                 return None, None, False, None
