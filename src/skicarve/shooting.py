@@ -23,7 +23,7 @@ Given the edging angle, ``Mx`` joins the unknowns and ``φ(0) = φ0`` joins the
 equations, as in the FE solver (in simple shooting φ(0) is itself an unknown, so
 the equation simply fixes it and Mx takes its place). The paper's own outer
 adjustment of Mx (a secant iteration on ``φ(0)(Mx) = φ0`` around shooting solves
-with Mx given) is ``edging="outer"``.
+with Mx given) is ``mx_iteration="outer"``.
 
 **Integrator.** Dormand–Prince 5(4) (``scipy.integrate.solve_ivp``, "RK45") with
 error control, ``rtol`` and ``atol`` per component scaled to the problem, and the
@@ -33,6 +33,11 @@ non-smoothness is the onset of contact, where the snow force is C¹ in the state
 (C⁰ in schuss, when a whole section touches at once); error control shrinks the
 step there, which is cheaper and as accurate as locating every contact change
 with events, of which there can be dozens along an edged ski.
+
+With numba (:mod:`skicarve._kernels`) and a built-in snow law, the same method
+runs compiled: :func:`skicarve._kernels.rk45_piece` has scipy's tableau, initial
+step, error norm and step-size control and so takes the same steps as
+``solve_ivp`` (states equal to round-off, tested), about 12x faster.
 
 References
 ----------
