@@ -5,8 +5,10 @@ The vectorised numpy code (:meth:`skicarve.fem.BeamProblem.assemble`,
 LAPACK's banded LU) is the reference; these kernels compute the same things in
 single passes without temporaries: the residual and banded Jacobian, a block LU and
 the bordered Newton correction, the line resultants of the built-in snow laws and
-the circle fit. One equilibrium is about 3x faster, a Newton iteration 5x
-(``benchmarks/bench_equilibrium.py`` prints both paths). They are used when
+the circle fit; and, for the shooting methods, scipy's RK45 with the shooting
+right-hand side. One equilibrium is about 3x faster, a Newton iteration 5x, a
+shooting solve 12x (``benchmarks/bench_equilibrium.py`` and ``bench_shooting.py``
+print both paths). They are used when
 
 - numba is installed (``pip install skicarve[fast]``),
 - the environment variable ``SKICARVE_NUMBA`` is not ``0`` (the command line also
