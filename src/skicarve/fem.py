@@ -452,7 +452,7 @@ class _Factor:
             if kern.block_lu(abT, lu, MAX_GROWTH):
                 self.kern, self.lu, self.ok = kern, lu, True
             else:
-                logger.debug("unpivoted LU refused (growth or zero pivot): using dgbtrf")
+                logger.debug("block LU without pivoting refused (growth or zero pivot): dgbtrf")
         if self.kern is None:
             self.lu, self.piv, info = dgbtrf(ab, KL, KU, overwrite_ab=1)
             self.ok = info == 0
