@@ -212,3 +212,19 @@ def test_constant_edging_reproduces_howe_soft():
     phi = np.radians(30)
     r_soft = howe_radius_soft(ski.sidecut_radius, phi, r.edge_penetration, ski.side_cut)
     assert abs(r.turn_radius - r_soft) / r_soft < 0.05
+
+
+def test_load_continuation_reaches_the_direct_solution(example_ski):
+    """The fallback of the FE solver (loads ramped up by _load_ramp) gives the same
+    equilibrium as Newton from the default start."""
+    from skicarve.equilibrium import _continuation
+
+    snow = LinearSnow(1e8)
+    disc = discretise(example_ski, 200, 0.15)
+    cont = _continuation(disc, snow, Fz=1500.0, My=10.0, Mx=None, phi0=np.radians(55),
+                         tol=1e-9, max_iter=60)
+    direct = sc.equilibrium(example_ski, snow, Fz=1500.0, My=10.0, edging_angle_deg=55, tol=1e-9)
+    assert cont is not None and cont.converged and direct.converged
+    assert "load continuation" in cont.message
+    assert abs(cont.Mx - direct.Mx) < 1e-6
+    assert np.max(np.abs(cont.u[0::4] - direct.state.u[0::4])) < 1e-10

@@ -164,3 +164,17 @@ def test_shooting_turn_matches_fe_turn(ski_a):
                         n_elements=800)
     assert eq.turn_radius == pytest.approx(fe.radius, rel=REL)
     assert math.isclose(eq.edging_angle_deg, fe.edging_angle_deg, rel_tol=1e-9)
+
+
+@pytest.mark.parametrize("method,Fz,phi", [("shooting", 1200.0, 35.0),
+                                           ("multiple-shooting", 5000.0, 80.0)])
+def test_load_continuation_rescues_hard_snow(ski_a, method, Fz, phi):
+    """On k = 1e8 a direct simple-shooting start loses accuracy; the load continuation
+    (each step started from the last solution, with its M, Q, N under that step's loads)
+    converges, to the FE solution."""
+    snow = LinearSnow(1e8)
+    res = sc.equilibrium(ski_a, snow, Fz=Fz, edging_angle_deg=phi, method=method)
+    ref = sc.equilibrium(ski_a, snow, Fz=Fz, edging_angle_deg=phi, n_elements=1600)
+    assert res.converged, res.message
+    assert "load continuation" in res.message
+    _compare(res, ref)

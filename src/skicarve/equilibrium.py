@@ -491,27 +491,43 @@ def _solve_fem(disc, snow, *, Fz, My, Mx, phi0, warm_start, tol, max_iter):
     return res
 
 
-def _continuation(disc, snow, *, Fz, My, Mx, phi0, tol, max_iter, s_start=0.1):
-    """Ramp Fz, My and Mx (or φ0) up from a fraction, warm-starting each step."""
-    s, ds = 0.0, s_start
-    u, Mx_cur = None, None
-    its = 0
-    res = None
+def _load_ramp(solve_at, s_start: float = 0.1, ds_max: float = 0.5):
+    """Load continuation: solve at load fractions s = s_start ... 1, each from the last
+    solution, doubling the step after a success (up to ``ds_max``) and halving it after
+    a failure (down to 1e-3).
+
+    ``solve_at(s, previous)`` returns ``(result, iterations)``, with ``result`` None when
+    that fraction did not converge; ``previous`` is the last converged result (None at
+    first). Returns ``(result at s = 1 or None, total iterations)``.
+    """
+    s, ds, last, its = 0.0, s_start, None, 0
     while s < 1.0:
         st = min(1.0, s + ds)
-        kw = dict(Fz=st * Fz, Mx=None if Mx is None else st * Mx,
-                  phi0=None if phi0 is None else st * phi0)
-        prob = disc.problem(snow, My=st * My, **kw)
-        u0, M0 = initial_guess(disc, snow, **kw) if u is None else (u, Mx_cur)
-        res = solve_newton(prob, u0, M0 if Mx is None else kw["Mx"], tol=tol, max_iter=max_iter)
-        its += res.iterations
-        if res.converged:
-            s, u, Mx_cur = st, res.u, res.Mx
-            ds = min(2.0 * ds, 0.5)
+        res, n = solve_at(st, last)
+        its += n
+        if res is not None:
+            s, last = st, res
+            ds = min(2.0 * ds, ds_max)
         else:
             ds *= 0.5
             if ds < 1e-3:
-                return None
+                return None, its
+    return last, its
+
+
+def _continuation(disc, snow, *, Fz, My, Mx, phi0, tol, max_iter):
+    """FE load continuation: Fz, My and Mx (or φ0) ramped up by :func:`_load_ramp`."""
+    def solve_at(st, last):
+        kw = dict(Fz=st * Fz, Mx=None if Mx is None else st * Mx,
+                  phi0=None if phi0 is None else st * phi0)
+        prob = disc.problem(snow, My=st * My, **kw)
+        u0, M0 = initial_guess(disc, snow, **kw) if last is None else (last.u, last.Mx)
+        res = solve_newton(prob, u0, M0 if Mx is None else kw["Mx"], tol=tol, max_iter=max_iter)
+        return (res if res.converged else None), res.iterations
+
+    res, its = _load_ramp(solve_at)
+    if res is None:
+        return None
     res.iterations = its
     res.message = "converged (after load continuation)"
     return res
@@ -547,9 +563,11 @@ def _solve_shooting(disc, snow, *, Fz, My, Mx, phi0, method, warm_start, tol, ma
         raise InputError("mx_iteration", "'outer' is the paper's iteration for simple shooting "
                                          "(method='shooting')")
 
-    def start_from(u, M0):
-        return postprocess(disc, snow, u, M0, Fz=Fz, My=My, converged=False, message="start",
-                           iterations=0, n_width=3)
+    def start_from(u, M0, frac=1.0):
+        """The shooting start (states M, Q, N included) of the dofs u under the loads
+        scaled by ``frac``."""
+        return postprocess(disc, snow, u, M0, Fz=frac * Fz, My=frac * My, converged=False,
+                           message="start", iterations=0, n_width=3)
 
     starts = []
     if warm_start is not None:
@@ -565,27 +583,28 @@ def _solve_shooting(disc, snow, *, Fz, My, Mx, phi0, method, warm_start, tol, ma
             break
         logger.info("%s from %s failed: %s", method, label, res.message)
     if not res.converged:
-        # load continuation: ramp the loads (and the edging) up from 10 %
-        u, M0 = initial_guess(disc, snow, Fz=0.1 * Fz, Mx=None if Mx is None else 0.1 * Mx,
-                              phi0=None if phi0 is None else 0.1 * phi0)
-        st_prev = None
-        for sfrac in (0.1, 0.25, 0.5, 0.75, 1.0):
-            sub = ShootingProblem(ski, snow, Fz=sfrac * Fz, My=sfrac * My,
+        # load continuation: the loads (and the edging) ramped up as for FE
+        def solve_at(st, last):
+            sub = ShootingProblem(ski, snow, Fz=st * Fz, My=st * My,
                                   boot_half_length=disc.boot_half_length, rtol=rtol)
-            start = start_from(u, M0) if st_prev is None else st_prev
-            r = _shoot(sub, method, start, M0, None if phi0 is None else sfrac * phi0,
-                       None if Mx is None else sfrac * Mx, tol, max_iter, mx_iteration)
-            total += r.iterations
-            if not r.converged:
-                break
-            ys = dense_states(sub, r, disc.mesh.nodes)
+            if last is None:
+                u, M0 = initial_guess(disc, snow, Fz=st * Fz, Mx=None if Mx is None else st * Mx,
+                                      phi0=None if phi0 is None else st * phi0)
+            else:  # the last solution, its M, Q, N under this fraction's loads
+                u, M0, _ = last
+            r = _shoot(sub, method, start_from(u, M0, st), M0, None if phi0 is None else st * phi0,
+                       None if Mx is None else st * Mx, tol, max_iter, mx_iteration)
+            ys = dense_states(sub, r, disc.mesh.nodes) if r.converged else None
             if ys is None:
-                break
-            u = _dofs_from_states(disc, ys)
-            M0 = r.Mx
-            st_prev = start_from(u, M0)
-            res = r
-        else:
+                return None, r.iterations
+            return (_dofs_from_states(disc, ys), r.Mx, r), r.iterations
+
+        # steps of at most a quarter of the load: a shooting start far from the solution
+        # blows up where the FE Newton would still be damped back
+        ramped, n = _load_ramp(solve_at, ds_max=0.25)
+        total += n
+        if ramped is not None:
+            res = ramped[2]
             res.message = "converged (after load continuation)"
     if not res.converged:
         u, M0 = initial_guess(disc, snow, Fz=Fz, Mx=Mx, phi0=phi0)
