@@ -63,6 +63,32 @@ def _linear_section(k, a, t, w):
     return k * (-a * i0 - t * i1), k * (-a * i1 - t * i2), -k * i0, -k * i1, -k * i2, i0
 
 
+def _law_section(k, ey, a, t, w):
+    """:func:`_linear_section` of the built-in laws: linear (``ey = inf``), or yielding,
+    the linear law minus the linear law lowered by ``ey`` (see snow.YieldingSnow)."""
+    f, m, dfa, dft, dmt, width = _linear_section(k, a, t, w)
+    if math.isfinite(ey):
+        pf, pm, pfa, pft, pmt, _ = _linear_section(k, a + ey, t, w)
+        f -= pf
+        m -= pm
+        dfa -= pfa
+        dft -= pft
+        dmt -= pmt
+    return f, m, dfa, dft, dmt, width
+
+
+def _gauss_fields(u, N, e, g):
+    """h [m] and φ [rad] at Gauss point ``g`` of element ``e`` (cubic Hermite basis N)."""
+    b = 4 * e
+    h = 0.0
+    phi = 0.0
+    for ia in range(4):
+        d = b + ia + (ia & 2)
+        h += N[_U(e), _U(g), _U(ia)] * u[_U(d)]
+        phi += N[_U(e), _U(g), _U(ia)] * u[_U(d + 2)]
+    return h, phi
+
+
 def assemble(u, nodes, i0, Mx, k, ey, N, wg, camber, half_width, skier_force, force_shape,
              rho_g, Kh, Kp, R, abT):
     """Residual ``R`` and banded Jacobian of :meth:`BeamProblem.assemble`, in place: the
@@ -84,7 +110,6 @@ def assemble(u, nodes, i0, Mx, k, ey, N, wg, camber, half_width, skier_force, fo
     ng = NG
     R[:] = 0.0
     abT[:, :] = 0.0
-    yielding = math.isfinite(ey)
     ur = np.empty_like(u)
     h0, s0, p0 = u[4 * i0], u[4 * i0 + 1], u[4 * i0 + 2]
     for i in range(nodes.size):
@@ -99,25 +124,12 @@ def assemble(u, nodes, i0, Mx, k, ey, N, wg, camber, half_width, skier_force, fo
     for e in range(ne):
         b = 4 * e
         for g in range(ng):
-            h = 0.0
-            phi = 0.0
-            for ia in range(4):
-                d = b + ia + (ia & 2)
-                h += N[_U(e), _U(g), _U(ia)] * u[_U(d)]
-                phi += N[_U(e), _U(g), _U(ia)] * u[_U(d + 2)]
+            h, phi = _gauss_fields(u, N, e, g)
             cphi = math.cos(phi)
             sphi = math.sin(phi)
             t = sphi / cphi
             a = h + camber[_U(e), _U(g)]
-            w = half_width[_U(e), _U(g)]
-            sf, sm, dfa, dft, dmt, _ = _linear_section(k, a, t, w)
-            if yielding:
-                pf, pm, pfa, pft, pmt, _ = _linear_section(k, a + ey, t, w)
-                sf -= pf
-                sm -= pm
-                dfa -= pfa
-                dft -= pft
-                dmt -= pmt
+            sf, sm, dfa, dft, dmt, _ = _law_section(k, ey, a, t, half_width[_U(e), _U(g)])
             sec2 = 1.0 + t * t
             wq = wg[_U(e), _U(g)]
             fw[_U(g)] = wq * (skier_force[_U(e), _U(g)] - rho_g[_U(e), _U(g)] * cphi + sf)
@@ -173,19 +185,8 @@ def line_reaction(k, ey, a, t, w, out):
     or of the yielding law (linear minus linear lowered by ``ey``) at the points
     ``a, t, w`` (1-D, same length), into the rows ``f, m, ∂f/∂a, ∂f/∂t, ∂m/∂a, ∂m/∂t,
     width`` of ``out`` (7, n)."""
-    yielding = math.isfinite(ey)
     for i in range(a.size):
-        ai = a[_U(i)]
-        ti = t[_U(i)]
-        wi = w[_U(i)]
-        sf, sm, dfa, dft, dmt, width = _linear_section(k, ai, ti, wi)
-        if yielding:
-            pf, pm, pfa, pft, pmt, _ = _linear_section(k, ai + ey, ti, wi)
-            sf -= pf
-            sm -= pm
-            dfa -= pfa
-            dft -= pft
-            dmt -= pmt
+        sf, sm, dfa, dft, dmt, width = _law_section(k, ey, a[_U(i)], t[_U(i)], w[_U(i)])
         out[_U(0), _U(i)] = sf
         out[_U(1), _U(i)] = sm
         out[_U(2), _U(i)] = dfa
@@ -199,23 +200,12 @@ def snow_torque(u, k, ey, N, wg, camber, half_width):
     """∫ m3 dx [N m] of the snow reaction (as fem.snow_torque; :data:`NG` Gauss points)."""
     ne = wg.shape[0]
     ng = NG
-    yielding = math.isfinite(ey)
     total = 0.0
     for e in range(ne):
-        b = 4 * e
         for g in range(ng):
-            h = 0.0
-            phi = 0.0
-            for ia in range(4):
-                d = b + ia + (ia & 2)
-                h += N[_U(e), _U(g), _U(ia)] * u[_U(d)]
-                phi += N[_U(e), _U(g), _U(ia)] * u[_U(d + 2)]
-            t = math.tan(phi)
-            a = h + camber[_U(e), _U(g)]
-            w = half_width[_U(e), _U(g)]
-            sm = _linear_section(k, a, t, w)[1]
-            if yielding:
-                sm -= _linear_section(k, a + ey, t, w)[1]
+            h, phi = _gauss_fields(u, N, e, g)
+            sm = _law_section(k, ey, h + camber[_U(e), _U(g)], math.tan(phi),
+                              half_width[_U(e), _U(g)])[1]
             total += wg[_U(e), _U(g)] * sm
     return total
 
@@ -512,14 +502,7 @@ def shoot_rhs(x, Y, dY, par, prof):
     s = (1.0 - ax / b) / b if ax < b else 0.0
     g = 6.0 * x * s / (b * b)
     t = math.tan(phi)
-    f_s, m_s, dfa, dft, dmt, _ = _linear_section(k, h + c, t, w)
-    if math.isfinite(ey):
-        pf, pm, pfa, pft, pmt, _ = _linear_section(k, h + c + ey, t, w)
-        f_s -= pf
-        m_s -= pm
-        dfa -= pfa
-        dft -= pft
-        dmt -= pmt
+    f_s, m_s, dfa, dft, dmt, _ = _law_section(k, ey, h + c, t, w)
     dY[0] = psi
     dY[1] = M / EI
     dY[2] = Q
@@ -705,12 +688,14 @@ def _compiled():
     t0 = time.perf_counter()
     jit = numba.njit(cache=True, fastmath=False, nogil=True)
     # the helpers are called from other kernels, which numba compiles against these globals
-    global _linear_section, _solve3, block_solve, shoot_rhs, _rms
+    global _linear_section, _law_section, _gauss_fields, _solve3, block_solve, shoot_rhs, _rms
 
     def plain(f):  # the Python function, also when a previous call compiled it already
         return getattr(f, "py_func", f)
 
     _linear_section = jit(plain(_linear_section))
+    _law_section = jit(plain(_law_section))
+    _gauss_fields = jit(plain(_gauss_fields))
     _solve3 = jit(plain(_solve3))
     block_solve = jit(plain(block_solve))
     shoot_rhs = jit(plain(shoot_rhs))
