@@ -260,6 +260,12 @@ class BeamSections:
         c["inv_scale"] = 1.0 / np.tile(DOF_SCALES, n // 4)
         c["i0"] = int(np.argmin(np.abs(m.nodes)))
 
+    def fields_at_gauss(self, u):
+        """h [m], φ [rad] at the Gauss points for the dof vector ``u``, shape (ne, ng)."""
+        c = self._c
+        shape = self.mesh.xg.shape
+        return (c["G_h"] @ u).reshape(shape), (c["G_phi"] @ u).reshape(shape)
+
     def dense(self, ab):
         """The dense matrix of band storage ``ab`` (for tests)."""
         n = ab.shape[1]
@@ -300,9 +306,7 @@ class BeamProblem:
         s = self.sections
         object.__setattr__(self, "skier_force",
                            -self.Fz * s.force_shape - self.My * s.moment_shape)
-        params = self.snow.kernel_parameters()
-        usable = params is not None and s.mesh.n_gauss == _kernels.NG
-        kern = _kernels.kernels() if usable and self.compiled is not False else None
+        kern, params = (None, None) if self.compiled is False else _kernels_for(s, self.snow)
         if self.compiled and kern is None:
             raise RuntimeError("compiled kernels requested, but numba is not available "
                                "(or SKICARVE_NUMBA=0), or the snow law has no kernel, or the "
@@ -321,9 +325,7 @@ class BeamProblem:
 
     def fields_at_gauss(self, u):
         """h, φ at the Gauss points for the dof vector ``u``, shape (ne, ng)."""
-        c = self.sections._c
-        shape = self.mesh.xg.shape
-        return (c["G_h"] @ u).reshape(shape), (c["G_phi"] @ u).reshape(shape)
+        return self.sections.fields_at_gauss(u)
 
     def loads_at_gauss(self, u, Mx):
         """Total line force f [N/m], line torque m [N], the snow reaction, φ and tan φ."""
@@ -388,17 +390,24 @@ class BeamProblem:
         return R, ab.reshape(2 * KL + KU + 1, n), status
 
 
+def _kernels_for(sections: BeamSections, snow: SnowLaw):
+    """``(kernels, (k, e_y))`` when the compiled kernels can do this mesh and law (numba
+    present and on, a built-in law, :data:`skicarve._kernels.NG` Gauss points), else
+    ``(None, params)``."""
+    params = snow.kernel_parameters()
+    if params is None or sections.mesh.n_gauss != _kernels.NG:
+        return None, params
+    return _kernels.kernels(), params
+
+
 def snow_torque(sections: BeamSections, snow: SnowLaw, u: np.ndarray) -> float:
     """∫ m3 dx [N m]: the snow's total torque about the ski axis for the dofs ``u``."""
-    params = snow.kernel_parameters()
     m = sections.mesh
-    kern = _kernels.kernels() if params is not None and m.n_gauss == _kernels.NG else None
+    kern, params = _kernels_for(sections, snow)
     if kern is not None:
         return float(kern.snow_torque(u, *params, m.N, m.wg, sections.camber,
                                       sections.half_width))
-    c = sections._c
-    h = (c["G_h"] @ u).reshape(m.xg.shape)
-    phi = (c["G_phi"] @ u).reshape(m.xg.shape)
+    h, phi = sections.fields_at_gauss(u)
     r = snow.line_reaction(h + sections.camber, np.tan(phi), sections.half_width)
     return float(np.sum(m.wg * r.m))
 
