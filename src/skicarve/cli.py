@@ -126,7 +126,7 @@ KERNEL_LOAD_S = 0.7
 TURN_SAVING_S = 0.007
 
 
-def _kernels_for(n_turns: int) -> None:
+def _prefer_kernels(n_turns: int) -> None:
     """Use the compiled kernels if a command's ``n_turns`` carved turns repay loading them."""
     _kernels.prefer(n_turns * TURN_SAVING_S > KERNEL_LOAD_S)
 
@@ -227,7 +227,7 @@ def cmd_turn(args) -> int:
     ski = resolve_ski(args.ski)
     snow = snow_from_args(args)
     angles = parse_angles(args.traverse)
-    _kernels_for(len(angles))
+    _prefer_kernels(len(angles))
     if len(angles) == 1:
         t = carved_turn(ski, snow, mass=args.mass, speed=args.speed, slope_deg=args.slope,
                         traverse_deg=angles[0], angulation_deg=args.angulation)
@@ -480,7 +480,7 @@ def cmd_limit(args) -> int:
         raise InputError("--snow", "the carving limit needs a yield pressure: give --snow PRESET or "
                                    "--yield-pressure KPA")
     rows = []
-    _kernels_for(11 * len(angles))  # a carving limit takes about 11 turns
+    _prefer_kernels(11 * len(angles))  # a carving limit takes about 11 turns
     bar = _progress(len(angles) > 5 and not args.json and sys.stderr.isatty())
     for i, b in enumerate(angles):
         lim = carving_limit(ski, snow, args.mass, args.slope, b, angulation_deg=args.angulation)
@@ -510,7 +510,7 @@ def cmd_diagram(args) -> int:
     speeds = None if args.speeds is None else parse_speeds(args.speeds)
     angles = parse_angles(args.traverse)
     out = _check_figure_path("--out", args.out)
-    _kernels_for(len(angles) * (DIAGRAM_SPEEDS if speeds is None else len(speeds)))
+    _prefer_kernels(len(angles) * (DIAGRAM_SPEEDS if speeds is None else len(speeds)))
     diag = carving_diagram(ski, snow, mass=args.mass, slope_deg=args.slope, speeds=speeds,
                            traverse_deg=angles, angulation_deg=args.angulation,
                            progress=None if args.quiet else _progress(True))
@@ -547,7 +547,7 @@ def cmd_paper(args) -> int:
     from .paper import run_study
 
     skis = args.ski or ["A", "B"]
-    _kernels_for(7 * len(skis))  # schuss and 6 turns per ski (the figures take the time)
+    _prefer_kernels(7 * len(skis))  # schuss and 6 turns per ski (the figures take the time)
     py = None if args.no_yield_check else args.yield_pressure * 1e3
     if py is not None and not 0 < py <= 1e9:
         raise InputError("--yield-pressure", f"expected (0, 1e6] kPa, got {args.yield_pressure:g}")
