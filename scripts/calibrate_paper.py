@@ -3,11 +3,11 @@
 Free parameters: the snow stiffness k, the camber height and the half-length of
 the stiff EI plateau under the binding plate (each common to both skis).
 The EI end shape is fixed by the surviving mean EI (see
-``skicarve.paper_skis``). The objective is the sum of squared relative errors of
+``skicarve.paper.skis``). The objective is the sum of squared relative errors of
 the surviving figures (``skicarve.paper.TARGETS``), minimised over the points
 that satisfy the paper's qualitative claims (contact in schuss 0.5–0.75, in
 every turn 0.08–0.25, and r(45°)/r(135°) in 1.6–2.6 for each ski and speed). Prints the grid and the best
-point; copy the best values into ``src/skicarve/paper_skis.py`` (PAPER_K and
+point; copy the best values into ``src/skicarve/paper/skis.py`` (PAPER_K and
 camber_height) and re-pin the regression values (tests/test_paper.py).
 
 Run: python scripts/calibrate_paper.py
@@ -19,7 +19,7 @@ import numpy as np
 
 from skicarve import LinearSnow, Ski
 from skicarve.paper import TARGETS, compute_study
-from skicarve.paper_skis import catalogue_parameters
+from skicarve.paper.skis import catalogue_parameters
 
 
 def feasible(study):

@@ -7,6 +7,12 @@ paper, and copy the new values of ``compute_study(...).metrics()`` (printed by
 script) into ``PINNED`` below, with the reason in the commit message.
 """
 
+import base64
+import io
+import re
+import shutil
+import subprocess
+from html import unescape
 from pathlib import Path
 
 import numpy as np
@@ -14,7 +20,7 @@ import pytest
 
 import skicarve as sc
 from skicarve.cli import main
-from skicarve.paper import TRAVERSES, run_study
+from skicarve.paper import MASS, SLOPE_DEG, SPEEDS, TARGETS, TRAVERSES, run_study, summary
 
 #: Regression values of the reconstruction (calibrated k = 1.2e7 N/m³, camber 7 mm, plate 0.15 m),
 #: recorded from a run on 2026-12-13 (not computed by the test).
@@ -88,6 +94,159 @@ def test_cli_paper(tmp_path, capsys):
     assert main(["paper", "--out", str(tmp_path / "p"), "--ski", "B"]) == 0
     assert (Path(tmp_path) / "p" / "report.html").exists()
     assert "Tab. 3" in capsys.readouterr().out
+
+
+def _html_images(html):
+    """(alt, PNG bytes) of every <img> of the report; fails on an image that is not embedded."""
+    out = []
+    for alt, src in re.findall(r"<img alt='([^']*)' src='([^']*)'>", html):
+        assert src.startswith("data:image/png;base64,"), f"{alt} is not embedded"
+        out.append((alt, base64.b64decode(src.split(",", 1)[1])))
+    return out
+
+
+def test_every_figure_of_the_report_is_embedded_and_not_blank(study):
+    from matplotlib.image import imread
+
+    st, out = study
+    html = (out / "report.html").read_text()
+    assert html.count("<img") == len(_html_images(html)) == 9
+    captions = re.findall(r"<figcaption><b>(Fig\. \d+)\.</b>", html)
+    alts = [alt for alt, _ in _html_images(html)]
+    assert captions == alts == [f"Fig. {i}" for i in range(6, 15)]  # the paper's order
+    for alt, data in _html_images(html):
+        assert data[:8] == b"\x89PNG\r\n\x1a\n", alt
+        img = imread(io.BytesIO(data))
+        assert img.shape[0] > 200 and np.std(img[..., :3]) > 0.05, alt
+    referenced = set(re.findall(r"\bFig\. (\d+)\b", html))  # every figure the text mentions
+    assert referenced <= {a.split()[1] for a in alts}
+
+
+def _decimals(s):
+    return len(s.split(".")[1]) if "." in s else 0
+
+
+def test_tables_keep_one_format_per_column_and_units_in_headers(study):
+    from skicarve.paper import tables
+
+    num = re.compile(r"^[-+]?\d+(\.\d+)?$")
+    for name, (hdr, rows) in tables(study[0]).items():
+        if name in ("tab1_ski_properties", "targets"):  # one quantity per row
+            for r in rows:
+                assert "[" in r[0], (name, r[0])
+                cells = [c for c in r[1:] if num.match(c)]
+                assert len({_decimals(c) for c in cells[:-1] if name != "targets"} or {0}) == 1, r
+                if name == "targets":  # skicarve and difference columns: one format
+                    assert _decimals(r[2]) == _decimals(r[3]), r
+            continue
+        for j, h in enumerate(hdr):
+            cells = [r[j] for r in rows if num.match(r[j])]
+            if cells and j > 0:
+                assert len({_decimals(c) for c in cells}) == 1, (name, h, cells)
+                assert "[" in h, (name, h)
+
+
+def _close_to_one_of(x, decimals, values):
+    return any(np.isfinite(v) and round(v, decimals) == pytest.approx(x, abs=1e-9) for v in values)
+
+
+def test_every_number_in_the_summary_comes_from_the_study(study):
+    """Each number of the summary paragraph is an input of the study, a paper figure, or a
+    value the test computes here from the study's turns (rounded as printed); each headline
+    value the test computes appears in it."""
+    st, out = study
+    py = st.snow.yield_pressure
+    turns = list(st.turns.values())
+    pmax = {v: max(t.max_pressure for (s, vv, b), t in st.turns.items() if vv == v and b == 135.0) / 1e3
+            for v in SPEEDS}
+    paper = {k: v for k, (_, v, _) in TARGETS.items()}
+    ratios = [st.turns[(s, v, 45.0)].radius / st.turns[(s, v, 135.0)].radius for s in st.skis for v in SPEEDS]
+    margins = [t.equilibrium.elastic_max_pressure / py for t in turns]
+    shares = [100 * t.equilibrium.elastic_max_pressure / py for t in st.schuss.values()]
+    computed = [100 * np.mean([t.contact_ratio for t in st.schuss.values()]),
+                100 * np.mean([t.contact_ratio for t in turns]),
+                100 * min(t.contact_ratio for t in turns), 100 * max(t.contact_ratio for t in turns),
+                *pmax.values(),
+                *[100 * (pmax[v] - paper[f"pmax_{v:g}"]) / paper[f"pmax_{v:g}"] for v in SPEEDS],
+                float(np.mean(ratios)), min(margins), max(margins), min(shares), max(shares)]
+    inputs = [MASS, SLOPE_DEG, *SPEEDS, *TRAVERSES, py / 1e3, len(turns), len(turns) + len(st.schuss),
+              sum(t.converged for t in [*turns, *st.schuss.values()]), 100 * paper["schuss_contact"],
+              100 * paper["turn_contact"], paper["pmax_9"], paper["pmax_10"], paper["r45_over_r135"]]
+    html = (out / "report.html").read_text()
+    text = unescape(re.search(r"<p class='summary' id='summary'>(.*?)</p>", html, re.S).group(1))
+    assert text == summary(st)
+    k_text = re.findall(r"k = (\S+) N/m³", text)
+    assert [float(k) for k in k_text] == [pytest.approx(st.snow.k, rel=1e-3)]
+    text = text.replace(k_text[0], "")
+    found = [(float(m), _decimals(m.lstrip("+-"))) for m in re.findall(r"[-+]?\d+(?:\.\d+)?", text)]
+    for x, d in found:
+        assert _close_to_one_of(abs(x), d, [abs(v) for v in computed + inputs]), x
+    for v in computed:
+        assert any(round(abs(v), d) == pytest.approx(abs(x), abs=1e-9) for x, d in found), v
+    assert "does not hold" in text and all(t.equilibrium.yield_exceeded for t in turns)
+
+
+def test_the_library_never_switches_the_matplotlib_backend(study, monkeypatch):
+    import matplotlib
+
+    from skicarve.paper import study_figures
+
+    backend = matplotlib.get_backend()
+
+    def refuse(*a, **k):
+        raise AssertionError("the library called matplotlib.use")
+
+    monkeypatch.setattr(matplotlib, "use", refuse)
+    figs = study_figures(study[0])
+    assert len(figs) == 9 and matplotlib.get_backend() == backend
+
+
+def test_plot_functions_draw_on_the_given_axes(study):
+    from matplotlib.figure import Figure
+
+    from skicarve.paper import figures as pf
+
+    st = study[0]
+    ax = Figure().subplots()
+    assert pf.plot_contact(st.turns[("A", 9.0, 90.0)], ax, label="x") is ax
+    assert ax.collections and "A_c/A" in ax.texts[0].get_text()
+    ax = Figure().subplots()
+    assert pf.plot_edge(st.cases("B", 10.0), lambda e: e.edge_pressure, ax, ylabel="p") is ax
+    assert len(ax.get_legend().get_texts()) == 4
+
+
+def test_the_failures_of_the_study_are_data_with_their_reason(monkeypatch):
+    """At 40 m/s no carved turn exists (the edging angle would pass 90°): the study records
+    each such case with the reason, and goes on with the others."""
+    from skicarve.paper import study as ps
+
+    monkeypatch.setattr(ps, "SPEEDS", (9.0, 40.0))
+    sch, turns, failures = ps._solve_ski("A", sc.builtin_ski("A"), sc.LinearSnow(1.2e7))
+    assert sch.converged and sorted(turns) == [("A", 9.0, b) for b in TRAVERSES]
+    assert [(f.ski, f.speed, f.traverse_deg) for f in failures] == [("A", 40.0, b) for b in TRAVERSES]
+    for f in failures:
+        assert isinstance(f, ps.Failure) and f.reason and str(f).startswith("A 40 m/s")
+
+
+@pytest.mark.browser
+def test_the_report_displays_all_its_images_in_chromium(study, tmp_path):
+    exe = next((shutil.which(n) for n in ("chromium", "chromium-browser", "google-chrome")
+                if shutil.which(n)), None)
+    if exe is None:
+        pytest.skip("no chromium found")
+    html = (study[1] / "report.html").read_text()
+    probe = ("<script>window.addEventListener('load',()=>{const i=[...document.images];"
+             "document.body.setAttribute('data-shown',i.filter(x=>x.complete&&x.naturalWidth>0).length"
+             "+'/'+i.length);});</script></body>")
+    page = tmp_path / "probe.html"
+    page.write_text(html.replace("</body>", probe), encoding="utf-8")
+    res = subprocess.run([exe, "--headless", "--no-sandbox", "--disable-gpu", "--no-first-run",
+                          "--disable-background-networking", "--disable-component-update", "--disable-sync",
+                          f"--user-data-dir={tmp_path / 'profile'}", "--virtual-time-budget=10000",
+                          "--dump-dom", page.as_uri()], capture_output=True, text=True, timeout=120)
+    shown = re.search(r'data-shown="(\d+)/(\d+)"', res.stdout)
+    assert shown, res.stderr[-2000:]
+    assert shown.group(1) == shown.group(2) == "9"
 
 
 def show():  # pragma: no cover

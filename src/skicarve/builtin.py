@@ -1,7 +1,7 @@
 """Built-in skis.
 
 * ``"A"``, ``"B"``: reconstructions of the paper's skis; every choice and its reason
-  is in :mod:`skicarve.paper_skis`.
+  is in :mod:`skicarve.paper.skis`.
 * ``"example"``: a documented parametric 2001-style carving ski built with
   :meth:`Ski.from_catalogue` defaults (170 cm, 110/66/100 mm, R ≈ 15 m).
 """
@@ -34,7 +34,7 @@ def builtin_ski(name: str = "example") -> Ski:
     if key == "example":
         return Ski.from_catalogue(name="example")
     if key in ("A", "B"):
-        from .paper_skis import catalogue_parameters
+        from .paper.skis import catalogue_parameters
 
         return Ski.from_catalogue(**catalogue_parameters(key))
     with resources.as_file(resources.files("skicarve") / "data" / _FILES[key]) as p:

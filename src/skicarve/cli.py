@@ -544,6 +544,9 @@ def cmd_diagram(args) -> int:
 
 
 def cmd_paper(args) -> int:
+    import matplotlib
+
+    matplotlib.use("Agg")  # files only: the CLI chooses the backend, the library never does
     from .paper import run_study
 
     skis = args.ski or ["A", "B"]

@@ -336,7 +336,7 @@ _KAPS_2001 = "Kaps et al. 2001, citing Mössner & Nachbauer's shear tests"
 SNOW_PRESETS: dict[str, SnowPreset] = {p.name: p for p in (
     SnowPreset("soft", 1.2e7, 40e3, "soft groomed snow, the paper's study",
                "skicarve calibration of the paper study (the paper's k is lost; it calls its "
-               "snow 'rather soft'); see skicarve.paper_skis.PAPER_K",
+               "snow 'rather soft'); see skicarve.paper.skis.PAPER_K",
                f"{_KAPS_2001}: yielding starts at 40 kPa in soft snow"),
     SnowPreset("medium", 4e7, 120e3, "well-groomed piste",
                f"lower end of the hardness measured by {_MOESSNER_2013}",
