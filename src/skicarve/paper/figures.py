@@ -224,7 +224,7 @@ def fig11_pressure_schuss(study: StudyResult) -> Figure:
 def fig12_pressure_turns(study: StudyResult) -> Figure:
     v = SPEEDS[0]
     py = study.snow.yield_pressure
-    pmax = max(t.max_pressure for t in study.turns.values()) / 1e3
+    pmax = max((t.max_pressure for (_, vv, _), t in study.turns.items() if vv == v), default=1.0) / 1e3
     levels = np.linspace(0, pmax, 15)
     note = "" if py is None else f"; hatched: above the yield pressure {py / 1e3:.0f} kPa"
     fig, ax = _grid(study, len(TRAVERSES), f"Fig. 12: pressure in carved turns at {v:g} m/s, "

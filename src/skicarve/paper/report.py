@@ -13,6 +13,7 @@ import html
 import io
 import logging
 import platform
+import re
 import shlex
 import textwrap
 from collections.abc import Callable, Sequence
@@ -176,6 +177,20 @@ def provenance(study: StudyResult, command: str) -> list[tuple[str, str]]:
     ]
 
 
+def grows(study: StudyResult, value: Callable) -> bool:
+    """True when ``value(turn)`` grows with β at each speed and with the speed at each β, for
+    every ski (the trend the captions state)."""
+    def increasing(keys):
+        return bool(np.all(np.diff([value(study.turns[k]) for k in keys if k in study.turns]) > 0))
+
+    return all(increasing([(s, v, b) for b in TRAVERSES]) for s in study.skis for v in SPEEDS) and all(
+        increasing([(s, v, b) for v in SPEEDS]) for s in study.skis for b in TRAVERSES)
+
+
+def _trend(study: StudyResult, value: Callable, words: str) -> str:
+    return f", {words} as β and the speed grow" if grows(study, value) else ""
+
+
 def _spread(study: StudyResult) -> str:
     """How the contact changes from the linear to the yielding law, per ski."""
     parts = []
@@ -201,22 +216,25 @@ def captions(study: StudyResult) -> dict[str, str]:
                            "where the ski bends.",
         "fig08_contact": f"The contact covers {h['schuss_contact']:.0f} % of the base in schuss (tip, "
                          f"centre and tail) and shrinks in the turns to a strip along the loaded edge "
-                         f"({h['turn_contact_min']:.0f}–{h['turn_contact_max']:.0f} %), narrower as "
-                         "β and the speed grow.",
+                         f"({h['turn_contact_min']:.0f}–{h['turn_contact_max']:.0f} %)"
+                         + _trend(study, lambda t: -t.contact_ratio, "narrower") + ".",
         "fig09_edge_projection": "The loaded edge as it lies on the snow, thick where it touches: its "
                                  "least-squares circle gives the turn radius r of the legend.",
-        "fig10_edge_penetration": "How deep the loaded edge sinks into the snow: deepest under the boot, "
-                                  "deeper as β and the speed grow.",
+        "fig10_edge_penetration": "How deep the loaded edge sinks into the snow: deepest under the boot"
+                                  + _trend(study, lambda t: t.equilibrium.edge_penetration, "deeper")
+                                  + ".",
         "fig11_pressure_schuss": "In schuss the pressure is spread over the whole width, largest below "
                                  "the boot.",
-        "fig12_pressure_turns": "In the turns the pressure concentrates along the loaded edge and rises "
-                                "with β" + ("" if py is None else
+        "fig12_pressure_turns": "In the turns the pressure concentrates along the loaded edge"
+                                + (", higher as β grows" if grows(study, lambda t: t.max_pressure) else "")
+                                + ("" if py is None else
                                             f"; hatched is where it passes the {py / 1e3:.0f} kPa yield "
                                             "pressure") + ".",
-        "fig13_edge_pressure": "The pressure along the loaded edge peaks under the boot and rises "
-                               f"through the turn and with speed, to {h['pmax_10']:.0f} kPa"
+        "fig13_edge_pressure": "The pressure along the loaded edge peaks under the boot"
+                               + _trend(study, lambda t: t.max_pressure, "higher")
+                               + f", up to {max(t.max_pressure for t in study.turns.values()) / 1e3:.0f} kPa"
                                + ("" if py is None else
-                                  f", far above the dashed {py / 1e3:.0f} kPa at which the snow yields")
+                                  f", against the dashed {py / 1e3:.0f} kPa at which the snow yields")
                                + ".",
         "fig14_yielding_law": f"Beyond the paper, at {v:g} m/s and β = {b:g}°: with elastic-perfectly "
                               f"plastic snow the pressure is capped at {YIELD_LAW_PRESSURE / 1e3:.0f} kPa "
@@ -230,7 +248,7 @@ TABLE_NOTES = {
                "k, camber and the plate length; the remaining gaps are listed as they are.",
     "tab1_ski_properties": "Reconstructed geometry, mass and stiffness.",
     "tab2_turns": "Loads and results of the equilibrium carved turns.",
-    "tab3_radii": "The model's radius r against the formulas of Howe and the skiing equation.",
+    "tab3_radii": "The model's radius r against Howe's formulas and the skiing equation.",
     "tab4_contact": "The contact area of each case, in % of the running surface.",
     "tab5_yield": "Beyond the paper: the elastic pressure against the yield pressure of the snow, "
                   "and the turn of Fig. 14 on yielding snow.",
@@ -241,8 +259,8 @@ def _table_notes(study: StudyResult) -> dict[str, str]:
     below = sum(t.radius is not None and t.r_seq is not None and t.radius < t.r_seq
                 for t in study.turns.values())
     notes = dict(TABLE_NOTES)
-    notes["tab3_radii"] += (f" The model's r is below the skiing equation's r_seq in {below} of the "
-                            f"{len(study.turns)} turns (the paper: in every turn).")
+    notes["tab3_radii"] += (f" r is below r_seq in {below} of the {len(study.turns)} turns (the paper: "
+                            "in every turn).")
     return notes
 
 
@@ -256,16 +274,22 @@ ORDER = ("targets", "tab1_ski_properties", "fig06_geometry", "fig07_stiffness", 
 _CSS = ("body{font-family:sans-serif;max-width:1150px;margin:2em auto;line-height:1.4}"
         "table{border-collapse:collapse;margin:0.5em 0 1.5em}td,th{border:1px solid #bbb;"
         "padding:2px 8px;text-align:right;font-variant-numeric:tabular-nums}"
-        "td:first-child,th:first-child{text-align:left}img{max-width:100%}"
+        "td.t,td:first-child,th:first-child{text-align:left}img{max-width:100%}"
         "table.prov td,table.prov th{text-align:left}"
         "table.prov td:first-child{font-weight:bold;white-space:nowrap}"
         "p.summary{background:#f3f6fa;padding:0.8em 1em;border-left:4px solid #4a7ab5}"
         "figure{margin:1.5em 0 2.5em}figcaption{margin-top:0.3em}code{background:#eee;padding:0 3px}")
 
 
+_NUMBER = re.compile(r"^(≈ )?[-+]?\d+(\.\d+)?$|^$")
+
+
 def _html_table(hdr, rows, cls=""):
     h = "".join(f"<th>{html.escape(c)}</th>" for c in hdr)
-    b = "".join("<tr>" + "".join(f"<td>{html.escape(c)}</td>" for c in r) + "</tr>" for r in rows)
+    def td(c):
+        return f"<td>{html.escape(c)}</td>" if _NUMBER.match(c) else f"<td class='t'>{html.escape(c)}</td>"
+
+    b = "".join("<tr>" + "".join(map(td, r)) + "</tr>" for r in rows)
     c = f" class='{cls}'" if cls else ""
     return f"<table{c}><thead><tr>{h}</tr></thead><tbody>{b}</tbody></table>"
 
