@@ -16,8 +16,8 @@ import time
 import numpy as np
 
 import skicarve as sc
-from skicarve.limits import carving_diagram, carving_limit
-from skicarve.snow import snow_preset
+from skicarve.analyses.limits import carving_diagram, carving_limit
+from skicarve.model.snow import snow_preset
 
 
 def main() -> None:

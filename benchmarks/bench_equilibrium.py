@@ -25,10 +25,11 @@ from scipy.integrate import solve_bvp
 
 import skicarve as sc
 from skicarve import _kernels
-from skicarve.constants import GRAVITY
-from skicarve.equilibrium import discretise, initial_guess, solve_equilibrium
-from skicarve.fem import BeamProblem, _Factor
-from skicarve.loads import boot_hat
+from skicarve.analyses.equilibrium import initial_guess, solve_equilibrium
+from skicarve.model.constants import GRAVITY
+from skicarve.model.loads import boot_hat
+from skicarve.solvers.discretisation import discretise
+from skicarve.solvers.fem import BeamProblem, _Factor
 
 
 def median_time(fn, repeat=15):

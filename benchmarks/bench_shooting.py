@@ -28,7 +28,7 @@ sys.path.insert(0, str(Path(__file__).parent))
 from bench_equilibrium import bvp_solve  # noqa: E402
 
 import skicarve as sc  # noqa: E402
-from skicarve.snow import LinearSnow  # noqa: E402
+from skicarve.model.snow import LinearSnow  # noqa: E402
 
 
 def timed(fn, repeat):

@@ -14,7 +14,7 @@ import numpy as np
 from scipy.integrate import cumulative_simpson
 
 import skicarve as sc
-from skicarve.bending import three_point_moment
+from skicarve.analyses.bending import three_point_moment
 
 A, B, P, F1, F2, NOISE = -0.70, 0.75, 0.0, 50.0, 250.0, 0.05e-3
 

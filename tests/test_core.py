@@ -9,9 +9,10 @@ from hypothesis import strategies as st
 from scipy.integrate import quad
 
 import skicarve as sc
-from skicarve.equilibrium import discretise, initial_guess
-from skicarve.geometry import fit_circle, howe_radius_hard
-from skicarve.snow import LinearSnow
+from skicarve.analyses.equilibrium import initial_guess
+from skicarve.model.geometry import fit_circle, howe_radius_hard
+from skicarve.model.snow import LinearSnow
+from skicarve.solvers.discretisation import discretise
 
 # every test runs with the compiled kernels and with the numpy code
 pytestmark = pytest.mark.usefixtures("both_paths")
@@ -208,7 +209,7 @@ def test_constant_edging_reproduces_howe_soft():
     r = sc.equilibrium(ski, LinearSnow(1e8), Fz=1500, edging_angle_deg=30)
     assert r.converged
     assert np.ptp(r.phi[r.edge_contact]) < 2e-3
-    from skicarve.geometry import howe_radius_soft
+    from skicarve.model.geometry import howe_radius_soft
     phi = np.radians(30)
     r_soft = howe_radius_soft(ski.sidecut_radius, phi, r.edge_penetration, ski.side_cut)
     assert abs(r.turn_radius - r_soft) / r_soft < 0.05
@@ -217,7 +218,7 @@ def test_constant_edging_reproduces_howe_soft():
 def test_load_continuation_reaches_the_direct_solution(example_ski):
     """The fallback of the FE solver (loads ramped up by _load_ramp) gives the same
     equilibrium as Newton from the default start."""
-    from skicarve.equilibrium import _continuation
+    from skicarve.analyses.equilibrium import _continuation
 
     snow = LinearSnow(1e8)
     disc = discretise(example_ski, 200, 0.15)

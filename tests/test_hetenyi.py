@@ -14,7 +14,7 @@ import pytest
 from helpers import straight_beam
 
 import skicarve as sc
-from skicarve.constants import GRAVITY
+from skicarve.model.constants import GRAVITY
 
 # every test runs with the compiled kernels and with the numpy code
 pytestmark = pytest.mark.usefixtures("both_paths")

@@ -14,10 +14,12 @@ from scipy.linalg.lapack import dgbtrf, dgbtrs
 from scipy.optimize import least_squares
 
 import skicarve as sc
-from skicarve import _kernels, geometry
-from skicarve.equilibrium import discretise, initial_guess
-from skicarve.fem import KL, KU, BeamProblem, _Factor, snow_torque
-from skicarve.snow import LinearSnow, SnowLaw, YieldingSnow, linear_line_reaction
+from skicarve import _kernels
+from skicarve.analyses.equilibrium import initial_guess
+from skicarve.model import geometry
+from skicarve.model.snow import LinearSnow, SnowLaw, YieldingSnow, linear_line_reaction
+from skicarve.solvers.discretisation import discretise
+from skicarve.solvers.fem import KL, KU, BeamProblem, _Factor, snow_torque
 
 pytest.importorskip("numba")
 if not _kernels.ENABLED:
@@ -296,7 +298,7 @@ def test_numpy_only_fixture_turns_the_kernels_off(numpy_only, example_ski):
 
 
 def test_meshes_with_other_gauss_counts_use_the_numpy_code(example_ski):
-    from skicarve.equilibrium import Discretisation
+    from skicarve.solvers.discretisation import Discretisation
 
     disc = Discretisation(example_ski, 60, 0.15, n_gauss=3)
     snow = LinearSnow(1e7)
@@ -307,7 +309,7 @@ def test_meshes_with_other_gauss_counts_use_the_numpy_code(example_ski):
 
 @pytest.mark.parametrize("phi_deg", [0.0, 35.0, -20.0])
 def test_result_contact_interval_is_contact_bounds(example_ski, phi_deg):
-    from skicarve.snow import contact_bounds
+    from skicarve.model.snow import contact_bounds
 
     r = sc.equilibrium(example_ski, LinearSnow(1e7), Fz=900.0, edging_angle_deg=phi_deg)
     lo, hi = contact_bounds(r.h + r.camber, np.tan(r.phi), r.half_width)
@@ -368,7 +370,7 @@ def test_result_arrays_shared_with_the_discretisation_are_read_only(example_ski)
 def test_compiled_rk45_takes_the_steps_of_solve_ivp(snow, sens, monkeypatch):
     """The shooting integration, compiled, against scipy's solve_ivp(RK45) on the same
     right-hand side: the same steps, so the same states (to round-off), also at t_eval."""
-    from skicarve.shooting import ShootingProblem
+    from skicarve.solvers.shooting import ShootingProblem
 
     ski = sc.builtin_ski("A")
     fast = ShootingProblem(ski, snow, Fz=1200.0, My=20.0, boot_half_length=0.15, rtol=1e-8)

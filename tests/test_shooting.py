@@ -7,9 +7,9 @@ import numpy as np
 import pytest
 
 import skicarve as sc
+from skicarve.model.snow import LinearSnow
 from skicarve.paper import MASS, SLOPE_DEG, SPEEDS, TRAVERSES
-from skicarve.shooting import ShootingProblem
-from skicarve.snow import LinearSnow
+from skicarve.solvers.shooting import ShootingProblem
 
 REL = 1e-4
 

@@ -7,16 +7,18 @@ import pytest
 from scipy.integrate import cumulative_simpson, quad
 
 import skicarve as sc
-from skicarve.bending import fit_bending_stiffness, read_bending_csv, three_point_moment
+from skicarve.analyses.bending import fit_bending_stiffness, three_point_moment
+from skicarve.analyses.stiffness import MATERIALS, layup_to_ski
 from skicarve.cli import main
-from skicarve.section import (
+from skicarve.io.bending_files import read_bending_csv
+from skicarve.io.layup_files import layup_from_dict, load_layup
+from skicarve.model.section import (
     Section,
     saint_venant_rectangle,
     torsion_prandtl,
     torsion_series,
     torsion_warping,
 )
-from skicarve.stiffness import MATERIALS, layup_from_dict, layup_to_ski, load_layup
 
 ROOT = Path(__file__).resolve().parents[1]
 LAYUP = ROOT / "examples" / "layup_allmountain.toml"

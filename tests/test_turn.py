@@ -11,7 +11,7 @@ from hypothesis import strategies as st
 import skicarve as sc
 from skicarve import dynamics
 from skicarve.cli import main
-from skicarve.constants import GRAVITY
+from skicarve.model.constants import GRAVITY
 
 
 @settings(max_examples=200, deadline=None)

@@ -11,9 +11,10 @@ from hypothesis import strategies as st
 from scipy.integrate import quad
 
 import skicarve as sc
+from skicarve.analyses.limits import carving_diagram, carving_limit
 from skicarve.cli import main
-from skicarve.limits import carving_diagram, carving_limit, diagram_figure
-from skicarve.snow import SNOW_PRESETS, LinearSnow, YieldingSnow, snow_preset
+from skicarve.model.snow import SNOW_PRESETS, LinearSnow, YieldingSnow, snow_preset
+from skicarve.plotting import diagram_figure
 
 
 @pytest.fixture(scope="module")

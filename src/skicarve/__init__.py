@@ -7,17 +7,20 @@ An implementation of P. Kaps, M. Mössner, W. Nachbauer and R. Stenberg,
 
 import logging
 
-from . import dynamics
 from ._errors import InputError, NoCarvedTurnError
-from .bending import BendingFit, fit_bending_stiffness
+from .analyses.bending import BendingFit, fit_bending_stiffness
+from .analyses.equilibrium import equilibrium
+from .analyses.limits import CarvingDiagram, CarvingLimit, carving_diagram, carving_limit
+from .analyses.result import Equilibrium
+from .analyses.stiffness import Layup, layup_to_ski
+from .analyses.turn import Turn, TurnSweep, carved_turn, schuss, turn_sweep
 from .builtin import BUILTIN_SKIS, builtin_ski
-from .constants import DEFAULT_SNOW_STIFFNESS, GRAVITY
-from .equilibrium import Equilibrium, equilibrium
-from .limits import CarvingDiagram, CarvingLimit, carving_diagram, carving_limit
-from .ski import Ski, load_ski
-from .snow import SNOW_PRESETS, LinearSnow, SnowLaw, YieldingSnow, snow_preset
-from .stiffness import Layup, layup_to_ski, load_layup
-from .turn import Turn, TurnSweep, carved_turn, schuss, turn_sweep
+from .io.layup_files import load_layup
+from .io.ski_files import load_ski
+from .model import dynamics
+from .model.constants import DEFAULT_SNOW_STIFFNESS, GRAVITY
+from .model.ski import Ski
+from .model.snow import SNOW_PRESETS, LinearSnow, SnowLaw, YieldingSnow, snow_preset
 
 #: The snow law with the optional yield check (``Snow(k, yield_pressure)``).
 Snow = LinearSnow

@@ -12,7 +12,8 @@ from functools import cache
 from importlib import resources
 
 from ._errors import InputError
-from .ski import Ski, load_ski
+from .io.ski_files import load_ski
+from .model.ski import Ski
 
 #: Names accepted by :func:`builtin_ski`, with a one-line description.
 BUILTIN_SKIS = {

@@ -17,11 +17,12 @@ import numpy as np
 
 from . import __version__, _kernels
 from ._errors import InputError, NoCarvedTurnError
+from .analyses.equilibrium import equilibrium
 from .builtin import BUILTIN_SKIS, builtin_ski
-from .constants import DEFAULT_SNOW_STIFFNESS
-from .equilibrium import equilibrium
-from .ski import Ski, load_ski
-from .snow import SNOW_PRESETS, SnowLaw, make_snow, snow_preset
+from .io.ski_files import load_ski
+from .model.constants import DEFAULT_SNOW_STIFFNESS
+from .model.ski import Ski
+from .model.snow import SNOW_PRESETS, SnowLaw, make_snow, snow_preset
 
 EXIT_INPUT, EXIT_NOT_CONVERGED, EXIT_NO_TURN = 2, 3, 4
 
@@ -222,7 +223,7 @@ def _progress(enabled: bool):
 
 
 def cmd_turn(args) -> int:
-    from .turn import carved_turn, turn_sweep
+    from .analyses.turn import carved_turn, turn_sweep
 
     ski = resolve_ski(args.ski)
     snow = snow_from_args(args)
@@ -379,7 +380,9 @@ def _check_figure_path(name: str, path: str | None) -> Path | None:
 
 
 def cmd_layup(args) -> int:
-    from .stiffness import layup_to_ski, load_layup, stiffness_figure
+    from .analyses.stiffness import layup_to_ski
+    from .io.layup_files import load_layup
+    from .plotting import stiffness_figure
 
     plot = _check_figure_path("--plot", args.plot)
     lay = load_layup(args.layup)
@@ -414,7 +417,9 @@ def cmd_layup(args) -> int:
 
 
 def cmd_fit_ei(args) -> int:
-    from .bending import bending_figure, fit_bending_stiffness, read_bending_csv
+    from .analyses.bending import fit_bending_stiffness
+    from .io.bending_files import read_bending_csv
+    from .plotting import bending_figure
 
     plot = _check_figure_path("--plot", args.plot)
     x, d1, d2 = read_bending_csv(args.data)
@@ -471,7 +476,7 @@ def parse_speeds(text: str) -> list[float]:
 
 
 def cmd_limit(args) -> int:
-    from .limits import carving_limit
+    from .analyses.limits import carving_limit
 
     ski = resolve_ski(args.ski)
     snow = snow_from_args(args)
@@ -503,7 +508,8 @@ def cmd_limit(args) -> int:
 
 
 def cmd_diagram(args) -> int:
-    from .limits import DIAGRAM_SPEEDS, carving_diagram, diagram_figure
+    from .analyses.limits import DIAGRAM_SPEEDS, carving_diagram
+    from .plotting import diagram_figure
 
     ski = resolve_ski(args.ski)
     snow = snow_from_args(args)

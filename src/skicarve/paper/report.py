@@ -22,8 +22,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ..ski import Ski
-from ..snow import LinearSnow
+from ..model.ski import Ski
+from ..model.snow import LinearSnow
 from . import tables as tb
 from .figures import study_figures
 from .skis import CHOICES, PAPER_K, choices_table, ei_decay_exponent

@@ -71,7 +71,7 @@ def ei_decay_exponent(name: str, **overrides) -> float:
     ``overrides`` are other :meth:`Ski.from_catalogue` arguments that replace the
     choices of :data:`CHOICES` (as in the calibration).
     """
-    from ..ski import Ski
+    from ..model.ski import Ski
 
     kw = {k: v for k, (v, _) in CHOICES[name].items()}
     kw.update(overrides)

@@ -20,9 +20,9 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .._errors import NoCarvedTurnError
-from ..ski import Ski
-from ..snow import SnowLaw, YieldingSnow
-from ..turn import Turn, carved_turn, schuss
+from ..analyses.turn import Turn, carved_turn, schuss
+from ..model.ski import Ski
+from ..model.snow import SnowLaw, YieldingSnow
 
 logger = logging.getLogger(__name__)
 

@@ -9,7 +9,7 @@ the full width minus those strips. Layers are stacked in order; a layer with
 between the two steel edges).
 
 :func:`layup_to_ski` computes, per station, the neutral axis, EI, GJ and the line
-density (:mod:`skicarve.section`) and returns a :class:`~skicarve.Ski` ready for
+density (:mod:`skicarve.model.section`) and returns a :class:`~skicarve.Ski` ready for
 :func:`skicarve.equilibrium` and :func:`skicarve.carved_turn`.
 
 Layup file (TOML)::
@@ -53,13 +53,12 @@ from __future__ import annotations
 
 import logging
 from dataclasses import dataclass, field
-from pathlib import Path
 
 import numpy as np
 
-from ._errors import InputError
-from .section import Section, richardson_h2, torsion_prandtl, torsion_series, torsion_warping
-from .ski import Ski, read_toml
+from .._errors import InputError
+from ..model.section import Section, richardson_h2, torsion_prandtl, torsion_series, torsion_warping
+from ..model.ski import Ski
 
 logger = logging.getLogger(__name__)
 
@@ -203,106 +202,12 @@ class StiffnessProfile:
     extra: dict = field(default_factory=dict)
 
 
-def _width_spec(value, where: str) -> tuple:
-    if value is None or value == "full":
-        return ("full", 0.0)
-    if isinstance(value, dict) and len(value) == 1:
-        (kind, s), = value.items()
-        if kind in ("strip", "edges", "inner") and isinstance(s, (int, float)) and 0 < s < 0.2:
-            return (kind, float(s))
-    raise InputError(f"{where}.width", "expected \"full\", {strip = s}, {edges = s} or {inner = s} "
-                                       f"with s in (0, 0.2) m, got {value!r}")
-
-
-def _thickness_spec(value, where: str):
-    if isinstance(value, (int, float)) and not isinstance(value, bool):
-        if not 0 <= value <= 0.05:
-            raise InputError(f"{where}.thickness", f"expected [0, 0.05] m, got {value:g}")
-        return float(value)
-    if isinstance(value, dict) and set(value) == {"x", "value"}:
-        try:
-            xs = np.array(value["x"], float)
-            vs = np.array(value["value"], float)
-        except (TypeError, ValueError):
-            raise InputError(f"{where}.thickness", "x and value must be lists of numbers") from None
-        if xs.ndim != 1 or xs.shape != vs.shape or xs.size < 2 or np.any(np.diff(xs) <= 0):
-            raise InputError(f"{where}.thickness", "needs x (strictly increasing, >= 2 points) "
-                                                   "and value lists of equal length")
-        if np.any(vs < 0) or np.any(vs > 0.05) or not np.all(np.isfinite(vs)):
-            raise InputError(f"{where}.thickness", "values must lie in [0, 0.05] m")
-        return (xs, vs)
-    raise InputError(f"{where}.thickness", f"expected a number [m] or {{x = [...], value = [...]}}, "
-                                           f"got {value!r}")
-
-
-def layup_from_dict(data: dict, *, name: str = "layup") -> Layup:
-    """Build a :class:`Layup` from the parsed TOML structure (see the module docstring)."""
-    if "planform" not in data or not isinstance(data["planform"], dict):
-        raise InputError("planform", "missing table [planform] with x and half_width")
-    pf = data["planform"]
-    try:
-        x = np.array(pf["x"], float)
-        w = np.array(pf["half_width"], float)
-        c = np.array(pf.get("camber", np.zeros_like(x)), float)
-    except KeyError as exc:
-        raise InputError(f"planform.{exc.args[0]}", "missing") from None
-    except (TypeError, ValueError):
-        raise InputError("planform", "x, half_width and camber must be lists of numbers") from None
-    if x.ndim != 1 or x.size < 5 or w.shape != x.shape or c.shape != x.shape:
-        raise InputError("planform", "x, half_width (and camber) need equal lengths, >= 5 stations")
-    mats = dict(MATERIALS)
-    for mname, md in (data.get("materials") or {}).items():
-        if not isinstance(md, dict):
-            raise InputError(f"materials.{mname}", "expected a table with E, G, density")
-        try:
-            mats[mname] = Material(mname, md["E"], md["G"], md["density"], str(md.get("source", "")))
-        except KeyError as exc:
-            raise InputError(f"materials.{mname}.{exc.args[0]}", "missing (SI units)") from None
-    layers_in = data.get("layers")
-    if not isinstance(layers_in, list) or not layers_in:
-        raise InputError("layers", "expected at least one [[layers]] table")
-    layers = []
-    for i, ld in enumerate(layers_in):
-        where = f"layers[{i}]"
-        lname = str(ld.get("name", f"layer {i}"))
-        if "material" in ld:
-            key = str(ld["material"]).lower().replace("_", "-").replace(" ", "-")
-            if key not in mats and ld["material"] not in mats:
-                raise InputError(f"{where}.material", f"unknown material {ld['material']!r}; "
-                                 f"expected one of {', '.join(mats)} or a [materials.NAME] table")
-            mat = mats.get(key, mats.get(ld["material"]))
-        else:
-            try:
-                mat = Material(lname, ld["E"], ld["G"], ld["density"], "given in the layup")
-            except KeyError as exc:
-                raise InputError(f"{where}.{exc.args[0]}", "missing: give a material or E, G, "
-                                                           "density") from None
-        if "thickness" not in ld:
-            raise InputError(f"{where}.thickness", "missing")
-        level = ld.get("level", "stack")
-        if level not in ("stack", "previous") or (level == "previous" and i == 0):
-            raise InputError(f"{where}.level", "expected \"stack\" or \"previous\" (not on the "
-                                               "first layer)")
-        layers.append(Layer(lname, mat, _thickness_spec(ld["thickness"], where),
-                            _width_spec(ld.get("width"), where), level))
-    lay = Layup(str(data.get("name", name)), x, w, c, tuple(layers), str(data.get("notes", "")))
-    # validate the planform through the Ski checks (units, ordering) early
-    Ski(x=x, half_width=w, camber=c, EI=np.full_like(x, 100.0), GJ=np.full_like(x, 100.0),
-        line_density=np.ones_like(x), name=lay.name)
-    return lay
-
-
-def load_layup(path) -> Layup:
-    """Read a layup TOML file (see the module docstring)."""
-    return layup_from_dict(read_toml(path, "LAYUP"), name=Path(path).stem)
-
-
 def stiffness_profile(layup: Layup, x=None, *, n_y: int = 80, n_z: int = 20,
                       method: str = "prandtl") -> StiffnessProfile:
     """Neutral axis, EI, GJ and line density at the stations ``x`` (default: the layup's).
 
     ``method`` chooses the GJ reported: ``"prandtl"`` (default, Q1 elements with
-    Richardson extrapolation, see :func:`skicarve.section.torsion_prandtl`) or
+    Richardson extrapolation, see :func:`skicarve.model.section.torsion_prandtl`) or
     ``"series"`` (the paper's rectangle series). Both bounds are always computed
     on the finer grid as the accuracy check.
     """
@@ -339,24 +244,3 @@ def layup_to_ski(layup: Layup, *, method: str = "prandtl", n_y: int = 80, n_z: i
               line_density=prof.line_density, thickness=prof.thickness, name=layup.name,
               notes=notes)
     return ski, prof
-
-
-def stiffness_figure(prof: StiffnessProfile, title: str = ""):
-    """EI, GJ (with the series and the bounds) and z0 along x (matplotlib Figure)."""
-    from matplotlib.figure import Figure
-
-    fig = Figure(figsize=(8, 6.5), layout="constrained")
-    ax = fig.subplots(3, 1, sharex=True)
-    ax[0].plot(prof.x, prof.EI, "k.-", label="EI")
-    ax[0].set(ylabel="EI [N m²]", title=title or "stiffness from the layup")
-    ax[1].plot(prof.x, prof.GJ, "k.-", label=f"GJ ({prof.method})")
-    ax[1].fill_between(prof.x, prof.GJ_lower, prof.GJ_upper, color="0.8", label="Prandtl–warping bounds")
-    ax[1].plot(prof.x, prof.GJ_series, "--", color="tab:red", label="rectangle series (paper)")
-    ax[1].set(ylabel="GJ [N m²]")
-    ax[2].plot(prof.x, prof.z0 * 1e3, "k.-", label="neutral axis z0")
-    ax[2].plot(prof.x, prof.thickness * 1e3, color="0.5", label="thickness")
-    ax[2].set(ylabel="[mm]", xlabel="x [m]")
-    for a in ax:
-        a.legend(fontsize=8)
-        a.grid(alpha=0.3)
-    return fig

@@ -44,9 +44,9 @@ from functools import cache, cached_property
 import numpy as np
 from scipy.linalg.lapack import dgbtrf, dgbtrs
 
-from . import _kernels
-from .constants import GRAVITY
-from .snow import SnowLaw
+from .. import _kernels
+from ..model.constants import GRAVITY
+from ..model.snow import SnowLaw
 
 logger = logging.getLogger(__name__)
 

@@ -23,19 +23,12 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from . import dynamics, geometry
-from ._errors import InputError, NoCarvedTurnError, check_finite_range
-from .equilibrium import (
-    Equilibrium,
-    Solved,
-    equilibrium,
-    extrapolated_state,
-    outside_model_message,
-    solve_equilibrium,
-    yield_summary,
-)
-from .ski import Ski
-from .snow import LinearSnow, SnowLaw
+from .._errors import InputError, NoCarvedTurnError, check_finite_range
+from ..model import dynamics, geometry
+from ..model.ski import Ski
+from ..model.snow import LinearSnow, SnowLaw
+from .equilibrium import Solved, equilibrium, extrapolated_state, solve_equilibrium
+from .result import Equilibrium, outside_model_message, yield_summary
 
 logger = logging.getLogger(__name__)
 

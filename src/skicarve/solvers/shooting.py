@@ -55,8 +55,8 @@ from types import SimpleNamespace
 
 import numpy as np
 
-from . import _kernels
-from .constants import GRAVITY
+from .. import _kernels
+from ..model.constants import GRAVITY
 
 logger = logging.getLogger(__name__)
 

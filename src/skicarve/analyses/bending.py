@@ -45,15 +45,13 @@ References
 
 from __future__ import annotations
 
-import csv
 import logging
 from dataclasses import dataclass, field
-from pathlib import Path
 
 import numpy as np
 
-from ._errors import InputError, check_finite_range
-from .ski import Ski
+from .._errors import InputError, check_finite_range
+from ..model.ski import Ski
 
 logger = logging.getLogger(__name__)
 
@@ -218,28 +216,6 @@ def _penalty(t, nb, nu=PENALTY_ORDER):
     return D.T @ (ws[:, None] * D)
 
 
-def read_bending_csv(path) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """x, δ(F1), δ(F2) [m] from a CSV with the columns of :data:`CSV_COLUMNS`."""
-    p = Path(path)
-    if not p.is_file():
-        raise InputError("CSV", f"no such file: {p}")
-    with p.open(newline="", encoding="utf-8") as fh:
-        rows = list(csv.DictReader(fh))
-    if not rows:
-        raise InputError("CSV", f"{p.name} has no data rows")
-    missing = [c for c in CSV_COLUMNS if c not in rows[0]]
-    if missing:
-        raise InputError("CSV", f"missing column(s) {', '.join(missing)}; expected the header "
-                                f"{','.join(CSV_COLUMNS)}")
-    out = []
-    for c in CSV_COLUMNS:
-        try:
-            out.append(np.array([float(r[c]) for r in rows]))
-        except (TypeError, ValueError):
-            raise InputError(c, f"non-numeric value in {p.name}") from None
-    return out[0], out[1], out[2]
-
-
 def fit_bending_stiffness(x, deflection_F1, deflection_F2, *, a: float, b: float, p: float,
                           F1: float, F2: float, sigma: float | None = None,
                           n_knots: int | None = None, smoothing: float | None = None,
@@ -395,28 +371,3 @@ def fit_bending_stiffness(x, deflection_F1, deflection_F2, *, a: float, b: float
                       sigma_given=sig_diff is not None, smoothing=float(10.0**best),
                       criterion="cp" if sig_diff is not None else "gcv", dof=trH, a=a, b=b, p=p,
                       dF=dF, sign=sign, notes=notes)
-
-
-def bending_figure(fit: BendingFit, title: str = ""):
-    """Data and fit, residuals, and EI with its ±2σ band (matplotlib Figure)."""
-    from matplotlib.figure import Figure
-
-    fig = Figure(figsize=(8, 7), layout="constrained")
-    ax = fig.subplots(3, 1, sharex=True, height_ratios=[2, 1, 2])
-    ax[0].plot(fit.x_data, fit.dy_data * 1e3, "k.", ms=4, label="measured δ(F2) − δ(F1)")
-    ax[0].plot(fit.x, fit.deflection * 1e3, "tab:blue", label="fit h1 + h2")
-    ax[0].set(ylabel="deflection [mm]", title=title or f"three-point bending, ΔF = {fit.dF:g} N")
-    ax[1].plot(fit.x_data, fit.residuals * 1e3, "k.", ms=4)
-    ax[1].axhline(0, color="0.6", lw=0.8)
-    ax[1].set(ylabel="residual [mm]")
-    m = fit.reliable()
-    ax[2].fill_between(fit.x[m], fit.EI_lo[m], fit.EI_hi[m], color="tab:blue", alpha=0.25,
-                       label="±2σ (noise)")
-    ax[2].plot(fit.x[m], fit.EI[m], "tab:blue", label="EI = M / δ''")
-    ax[2].plot([fit.p], [fit.EI_at_load], "rv", label=f"EI at the load: {fit.EI_at_load:.0f} N m²")
-    ax[2].set(ylabel="EI [N m²]", xlabel="x [m]")
-    for a in ax:
-        a.grid(alpha=0.3)
-    ax[0].legend(fontsize=8)
-    ax[2].legend(fontsize=8)
-    return fig

@@ -26,10 +26,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from . import dynamics
-from ._errors import InputError, NoCarvedTurnError
-from .ski import Ski
-from .snow import SnowLaw
+from .._errors import InputError, NoCarvedTurnError
+from ..model import dynamics
+from ..model.ski import Ski
+from ..model.snow import SnowLaw
 from .turn import MAX_EDGING_DEG, Turn, carved_turn
 from .turn import _validate as _validate_turn
 
@@ -436,55 +436,3 @@ def _snow_label(snow: SnowLaw) -> str:
     if py is not None and math.isfinite(py):
         s += f", p_y = {py / 1e3:.0f} kPa"
     return s
-
-
-def diagram_figure(diag: CarvingDiagram):
-    """The carving diagram as a matplotlib figure (Agg; call ``savefig``)."""
-    from matplotlib.colors import ListedColormap
-    from matplotlib.figure import Figure
-    from matplotlib.patches import Patch
-
-    fig = Figure(figsize=(8.0, 5.2), layout="constrained")
-    ax = fig.add_subplot()
-    V, B = np.meshgrid(diag.speed, diag.traverse_deg)
-    p = diag.max_pressure / 1e3
-    finite = np.isfinite(p)
-    vmax = np.nanpercentile(p, 99) if finite.any() else 1.0
-    py = diag.yield_pressure
-    if py is not None and math.isfinite(py):
-        vmax = min(vmax, 3.0 * py / 1e3)
-    mesh = ax.pcolormesh(V, B, np.ma.masked_invalid(p), shading="nearest", cmap="viridis",
-                         vmin=0.0, vmax=vmax)
-    fig.colorbar(mesh, ax=ax, label="max pressure [kPa]", extend="max")
-    handles = []
-    for code, colour, label in ((1, "#d9d9d9", "no carved turn (skiing equation)"),
-                                (2, "#e07b7b", "no equilibrium")):
-        mask = diag.status == code
-        if mask.any():
-            ax.pcolormesh(V, B, np.ma.masked_where(~mask, np.ones_like(p)), shading="nearest",
-                          cmap=ListedColormap([colour]), vmin=0, vmax=1)
-            handles.append(Patch(color=colour, label=label))
-    if py is not None and math.isfinite(py) and finite.sum() >= 4:
-        pm = np.ma.masked_invalid(p)
-        if np.nanmin(p) < py / 1e3 < np.nanmax(p):
-            ax.contour(V, B, pm, levels=[py / 1e3], colors="white", linewidths=2.0)
-            handles.append(_legend_line("white", f"yield: p = {py / 1e3:.0f} kPa"))
-        if np.nanmax(p) > py / 1e3:
-            ax.contourf(V, B, pm, levels=[py / 1e3, np.inf], colors="none", hatches=["//"])
-            handles.append(Patch(facecolor="none", edgecolor="k", hatch="//",
-                                 label="snow yields: skids"))
-    ax.plot(diag.skiing_equation_limit, diag.traverse_deg, "k--", lw=1.2)
-    handles.append(_legend_line("k", "skiing-equation limit", "--"))
-    ax.set_xlim(diag.speed[0], diag.speed[-1])
-    ax.set_xlabel("speed v [m/s]")
-    ax.set_ylabel("traverse angle β [deg]  (90 = fall line)")
-    ax.set_title(f"Carving diagram: {diag.ski_name}, {diag.mass:g} kg, slope {diag.slope_deg:g}°\n"
-                 f"{diag.snow_label}", fontsize=10)
-    ax.legend(handles=handles, loc="upper left", fontsize=8, framealpha=0.85)
-    return fig
-
-
-def _legend_line(colour, label, ls="-"):
-    from matplotlib.lines import Line2D
-
-    return Line2D([], [], color=colour, ls=ls, lw=2.0, label=label)

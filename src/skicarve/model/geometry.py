@@ -14,7 +14,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike
 
-from . import _kernels
+from .. import _kernels
 
 
 def sidecut_depth(waist, shovel, tail):

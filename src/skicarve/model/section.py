@@ -44,7 +44,7 @@ import numpy as np
 import scipy.sparse as sp
 from scipy.sparse.linalg import spsolve
 
-from ._errors import InputError
+from .._errors import InputError
 
 logger = logging.getLogger(__name__)
 

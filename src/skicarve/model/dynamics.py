@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ._errors import NoCarvedTurnError
+from .._errors import NoCarvedTurnError
 from .constants import GRAVITY
 
 

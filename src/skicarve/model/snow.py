@@ -25,8 +25,8 @@ from typing import NamedTuple
 
 import numpy as np
 
-from . import _kernels
-from ._errors import InputError, check_finite_range
+from .. import _kernels
+from .._errors import InputError, check_finite_range
 from .constants import DEFAULT_SNOW_STIFFNESS
 
 #: Range of snow stiffness k [N/m³] accepted by :class:`LinearSnow`.

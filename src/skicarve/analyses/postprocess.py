@@ -1,0 +1,220 @@
+"""Post-processing of a solved equilibrium (MODEL.md §6): the loaded edge and its circle,
+the pressure field, Q, M, N, the global balance and the yield check.
+
+References
+----------
+.. [1] P. Kaps, M. Mössner, W. Nachbauer, R. Stenberg, "Pressure distribution
+   under a ski during carved turns", Science and Skiing II, 2001.
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+
+import numpy as np
+
+from ..model import geometry, loads
+from ..model.snow import SnowLaw
+from ..solvers.discretisation import Discretisation
+from ..solvers.fem import HermiteMesh
+from .result import MAX_PENETRATION, Equilibrium, _State, outside_model_message
+
+
+def edge_geometry(disc: Discretisation, u: np.ndarray) -> dict:
+    """The loaded edge on the grid: penetration, projection Y, turn radius, and the
+    depth below the snow surface (MODEL.md §6), without the rest of the post-processing.
+
+    Also returns the fields at all post points (grid x, then post Gauss points) that
+    :func:`postprocess` goes on with: keys ending in ``_all``."""
+    x = disc.x
+    nx = x.size
+    h_all, phi_all, psi = disc.fields(u)
+    w_all = disc.sec_all["half_width"]
+    a_all = h_all + disc.sec_all["camber"]
+    t_all = np.tan(phi_all)
+    cos_all = np.cos(phi_all)
+    h, phi, a, t, w = h_all[:nx], phi_all[:nx], a_all[:nx], t_all[:nx], w_all[:nx]
+    phi_b = float(phi[disc.i0])
+    y_e = (-1.0 if phi_b >= 0 else 1.0) * w
+    e_edge = -(a + t * y_e)
+    Y = y_e * cos_all[:nx] - a * np.sin(phi)
+    radius = None
+    if abs(phi_b) > 1e-12:
+        xs = _edge_fit_points(x, e_edge)
+        if xs is not None:
+            _, _, rr = geometry.fit_circle(xs, np.interp(xs, x, Y))
+            radius = float(rr) if np.isfinite(rr) else None
+    pen_max_all = -a_all + np.abs(t_all) * w_all  # deepest penetration of each section
+    depth = float(np.max(pen_max_all * cos_all))
+    return {"h": h, "phi": phi, "psi": psi, "a": a, "t": t, "w": w,
+            "e_edge": e_edge, "Y": Y, "y_e": y_e, "phi_b": phi_b, "turn_radius": radius,
+            "depth": depth, "h_all": h_all, "phi_all": phi_all, "a_all": a_all, "t_all": t_all,
+            "cos_all": cos_all, "pen_max_all": pen_max_all}
+
+
+def _stretches(x: np.ndarray, v: np.ndarray) -> list[tuple[float, float]]:
+    """Intervals of x where v > 0, with the ends linearly interpolated."""
+    pos = v > 0
+    change = np.flatnonzero(pos[1:] != pos[:-1])  # v changes sign between change and change + 1
+    if change.size == 0:
+        return [(float(x[0]), float(x[-1]))] if pos[0] else []
+    i, j = change, change + 1
+    xc = (x[i] + (x[j] - x[i]) * v[i] / (v[i] - v[j])).tolist()
+    ends = ([float(x[0])] if pos[0] else []) + xc + ([float(x[-1])] if pos[-1] else [])
+    return list(zip(ends[0::2], ends[1::2], strict=True))
+
+
+#: Points of the circle fit, spread evenly over the loaded edge's contact.
+N_FIT_POINTS = 201
+_FIT_UNIT = np.linspace(0.0, 1.0, N_FIT_POINTS)
+
+
+def _edge_fit_points(x: np.ndarray, e_edge: np.ndarray) -> np.ndarray | None:
+    """Evenly spaced x [m] over the contact stretches of the loaded edge (MODEL.md §6).
+
+    The stretch ends are interpolated where ``e_edge = 0``, so the fitted circle,
+    and with it the turn radius, depends continuously on the solution; fitting
+    through the grid points in contact instead makes ``r`` jump whenever a grid
+    point enters the contact, which stalls the turn-radius root search. None if
+    the edge touches over less than four grid spacings.
+    """
+    st = _stretches(x, e_edge)
+    lengths = [hi - lo for lo, hi in st]
+    total = sum(lengths)
+    if total < 4.0 * (x[-1] - x[0]) / (x.size - 1):
+        return None
+    if len(st) == 1:
+        return st[0][0] + total * _FIT_UNIT
+    s = total * _FIT_UNIT
+    starts = np.concatenate([[0.0], np.cumsum(lengths)[:-1]])
+    k = np.clip(np.searchsorted(starts, s, side="right") - 1, 0, len(st) - 1)
+    lo = np.array([a for a, _ in st])
+    return lo[k] + (s - starts[k])
+
+
+def _yield_check(snow: SnowLaw, x, e_max, ag, tg, wg_half, post_w, pen, e_edge, contact_area):
+    """The yield-check fields of :class:`Equilibrium` (MODEL.md §2, issue: carve or skid);
+    ``e_max`` is the deepest penetration of the whole ski [m]."""
+    py = snow.yield_pressure
+    if py is None:
+        return {}
+    pe = snow.elastic_pressure
+    emax = float(pe(e_max))
+    area = float(np.sum(post_w * snow.yield_width(ag, tg, wg_half)))
+    return dict(
+        yield_pressure=float(py),
+        yield_exceeded=bool(emax > py),
+        yield_area=area,
+        yield_share=area / contact_area if contact_area > 0 else 0.0,
+        yield_margin=emax / py,
+        yield_stretches=_stretches(x, pe(e_edge) - py),
+        elastic_max_pressure=emax,
+        yielded=pe(pen) > py,
+    )
+
+
+def _cumulative(mesh: HermiteMesh, vals):
+    """∫_{x0}^{x_i} v and ∫_{x0}^{x_i} (x_i - x) v at the nodes of ``mesh``, by element
+    Gauss sums; ``vals`` has shape ``(k,) + mesh.xg.shape`` (k fields at once), and so
+    have the two results but for the last axis, the nodes."""
+    # E[j, k, e]: element integrals of v_k with the weights j (w_g, w_g (x_{e+1} - x_g))
+    E = np.einsum("jeg,keg->jke", _integral_weights(mesh), vals)
+    F = np.zeros(E.shape[1:-1] + (mesh.nodes.size,))
+    np.cumsum(E[0], axis=-1, out=F[..., 1:])
+    # M(x_{i+1}) = M(x_i) + F(x_i) le + ∫_e (x_{i+1} - x) v
+    Mm = np.zeros_like(F)
+    np.cumsum(F[..., :-1] * mesh.le + E[1], axis=-1, out=Mm[..., 1:])
+    return F, Mm
+
+
+@functools.lru_cache(maxsize=16)
+def _integral_weights(mesh: HermiteMesh) -> np.ndarray:
+    """``[w_g, w_g (x_{e+1} - x_g)]``: Gauss weights of ∫_e v dx and ∫_e (x_{e+1} - x) v dx."""
+    return np.stack([mesh.wg, mesh.wg * (mesh.nodes[1:, None] - mesh.xg)])
+
+
+def postprocess(disc: Discretisation, snow: SnowLaw, u: np.ndarray, Mx: float, *,
+                Fz: float, My: float, converged: bool, message: str, iterations: int,
+                damping=(), method: str = "fem", n_width: int = 41) -> Equilibrium:
+    """Fill an :class:`Equilibrium` from the solved nodal dofs (MODEL.md §6)."""
+    x = disc.x
+    nx = x.size
+    post = disc.post
+    edge = edge_geometry(disc, u)
+    h, phi, psi, a, t, w = edge["h"], edge["phi"], edge["psi"], edge["a"], edge["t"], edge["w"]
+    phi_all, a_all, t_all = edge["phi_all"], edge["a_all"], edge["t_all"]
+    sec = disc.sec_all
+    w_all = sec["half_width"]
+    # line force and torque at all points (grid x and post Gauss points) in one go
+    r = snow.line_reaction(a_all, t_all, w_all)
+    s0, s1 = disc.shape_all
+    fm = np.empty((2, a_all.size))
+    f_all, m_all = fm
+    np.add(loads.dead_load(sec["line_density"], phi_all), r.f, out=f_all)
+    f_all -= Fz * s0
+    f_all -= My * s1
+    np.multiply(Mx, s0, out=m_all)
+    m_all += r.m
+    (Qx, Nint), (Mxx, _) = _cumulative(post, fm[:, nx:].reshape((2,) + post.xg.shape))
+    contact_area = float(np.sum(post.wg.ravel() * r.width[nx:]))
+    # the contact interval from the contact width: [-w, -w + I0] for t >= 0, [w - I0, w]
+    # for t < 0 (contact_bounds, without computing the cut again)
+    y_lo = np.where(t < 0.0, w - r.width[:nx], -w)
+    y_hi = y_lo + r.width[:nx]
+    i0 = disc.i0
+    phi_b = edge["phi_b"]
+    e_edge, Y = edge["e_edge"], edge["Y"]
+    p_edge = snow.pressure(e_edge)
+    contact_edge = e_edge > 0
+    yy = disc.width_grid(n_width)
+    pen = np.multiply(t[:, None], yy)  # e = -(a + t y), in place
+    pen += a[:, None]
+    np.negative(pen, out=pen)
+    pressure = snow.pressure(pen)
+    pen_max_all = edge["pen_max_all"]
+    psec = snow.max_pressure_section(a_all, t_all, w_all)
+    j = int(np.argmax(psec))
+    pmax = float(psec[j])
+    x_pmax = float(x[j]) if j < nx else float(post.xg.ravel()[j - nx])
+    turn_radius = edge["turn_radius"]
+    e_w, e_s, e_t = np.interp(disc.waist_points, x, e_edge)
+    howe_e = float(e_w - 0.5 * (e_s + e_t))
+    fin = [contact_area, pmax, float(h[i0]), float(Qx[-1]), float(Nint[-1]), Mx]
+    if converged and not all(np.isfinite(fin)):
+        converged, message = False, "non-finite result"
+    e_max = float(np.max(pen_max_all))
+    ycheck = _yield_check(snow, x, e_max, a_all[nx:], t_all[nx:], w_all[nx:], post.wg.ravel(),
+                          pen, e_edge, contact_area)
+    depth = edge["depth"]
+    if converged and depth > MAX_PENETRATION:
+        converged = False
+        message = outside_model_message(depth)
+    return Equilibrium(
+        converged=bool(converged),
+        message=message,
+        iterations=int(iterations),
+        Fz=float(Fz),
+        My=float(My),
+        Mx=float(Mx),
+        edging_angle_deg=math.degrees(phi_b),
+        contact_area=contact_area,
+        contact_ratio=contact_area / disc.area,
+        max_pressure=pmax,
+        max_pressure_x=x_pmax,
+        turn_radius=turn_radius,
+        edge_penetration=howe_e,
+        deflection_at_binding=float(h[i0]),
+        force_residual=float(Qx[-1]),
+        torque_residual=float(Nint[-1]),
+        moment_residual=float(Mxx[-1]),
+        x=x, h=h, psi=psi, phi=phi, M=Mxx, Q=Qx, N=-Nint, f=f_all[:nx], m=m_all[:nx],
+        half_width=w, camber=disc.sec_x["camber"], contact_lo=y_lo, contact_hi=y_hi,
+        edge_penetration_x=e_edge, edge_pressure=p_edge, edge_Y=Y, edge_contact=contact_edge,
+        y=yy, pressure=pressure,
+        method=method, n_elements=disc.mesh.n_elements, k=float(snow.k),
+        ski_name=disc.ski.name, damping=list(damping),
+        state=_State(disc.mesh.nodes, np.asarray(u).copy(), float(Mx)),
+        max_penetration=e_max,
+        **({"elastic_max_pressure": pmax} | ycheck),
+    )

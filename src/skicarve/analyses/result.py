@@ -1,0 +1,241 @@
+"""The result of an equilibrium: :class:`Equilibrium`, its warm-start state and its verdict.
+
+References
+----------
+.. [1] P. Kaps, M. Mössner, W. Nachbauer, R. Stenberg, "Pressure distribution
+   under a ski during carved turns", Science and Skiing II, 2001.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+#: Deepest depth [m] below the snow surface (penetration times cos φ) the model
+#: stands for. A ski 10 cm deep in the snow
+#: ploughs it with binding and boot, and the piste surface is no longer a plane
+#: half space: results beyond it are marked ``converged=False`` ("outside the
+#: model"). Only very soft or yielding snow gets there.
+MAX_PENETRATION = 0.10
+
+
+@dataclass(eq=False)
+class Equilibrium:
+    """Result of :func:`equilibrium`. All fields in SI units.
+
+    Scalars
+    -------
+    converged : bool
+        Whether the solver met its tolerance.
+    message : str
+        What the solver says (reason of failure, if any).
+    iterations : int
+        Newton iterations (summed over continuation steps).
+    Fz : float
+        Normal force of the skier [N].
+    My : float
+        Transversal (forward-lean) torque [N m].
+    Mx : float
+        Edging torque [N m] (given, or solved for from the edging angle).
+    edging_angle_deg : float
+        Torsion angle at the binding, φ(0) [deg].
+    contact_area : float
+        Area A_c [m²] of the running surface in contact with the snow.
+    contact_ratio : float
+        A_c / A [-], with A = ∫ 2 w dx.
+    max_pressure : float
+        Largest contact pressure [Pa].
+    max_pressure_x : float
+        Where it occurs along the ski [m].
+    turn_radius : float or None
+        Radius [m] of the least-squares circle through the projected loaded edge
+        where it is in contact; None without edging or edge contact.
+    edge_penetration : float
+        Howe's e [m]: edge penetration at the waist minus its mean at the shovel
+        and tail contact points.
+    deflection_at_binding : float
+        h(0) [m].
+    force_residual : float
+        ∫ f dx [N] over the whole ski (zero at equilibrium).
+    torque_residual : float
+        ∫ m dx [N m] (zero at equilibrium).
+    moment_residual : float
+        ∫ x f dx [N m] (zero at equilibrium).
+
+    Arrays along ``x`` (shape (nx,)); ``x``, ``half_width``, ``camber`` and ``y`` are
+    shared with the cached discretisation and read-only (copy them to edit)
+    --------------------------------------------------------------------------
+    x : positions [m] (the FE nodes and element midpoints)
+    h : deflection [m];  psi : slope h' [-];  phi : torsion angle [rad]
+    M : bending moment [N m];  Q : shear force [N];  N : torsion moment [N m]
+    f, m : total line force [N/m] and line torque [N m/m]
+    half_width, camber : the ski's w and c [m]
+    contact_lo, contact_hi : contact interval in y [m] (equal where no contact)
+    edge_penetration_x : penetration of the loaded edge [m] (negative: above snow)
+    edge_pressure : pressure at the loaded edge [Pa]
+    edge_Y : transverse coordinate of the loaded edge projected on the snow [m]
+    edge_contact : bool mask, loaded edge in contact
+
+    Pressure field (shape (nx, ny))
+    -------------------------------
+    y : transverse positions [m], ``y[i] = eta * w(x[i])`` with eta in [-1, 1]
+    pressure : p(x, y) [Pa]
+    yielded : bool mask, where the elastic pressure ``k e`` exceeds p_y
+
+    Yield check (when the snow law has a ``yield_pressure``)
+    ---------------------------------------------------------
+    yield_pressure : float or None
+        p_y [Pa] of the snow law.
+    yield_exceeded : bool
+        Whether the elastic pressure ``k e`` exceeds p_y anywhere: the snow cannot
+        hold the carve there and the ski skids. Under :class:`YieldingSnow` the
+        pressure is capped at p_y, and this flags the yielded (plastic) zone.
+    yield_area : float
+        Area [m²] of the running surface where ``k e > p_y`` (exact per section).
+    yield_share : float
+        yield_area / contact_area [-].
+    yield_margin : float or None
+        max(k e) / p_y [-]; above 1 the snow yields.
+    yield_stretches : list of (x_from, x_to)
+        Stretches [m] of the loaded edge where ``k e > p_y``, ends interpolated.
+    elastic_max_pressure : float
+        max(k e) [Pa] (equal to max_pressure under the linear law).
+    max_penetration : float
+        Deepest penetration e [m], normal to the running surface. Where ``e cos φ``
+        (the depth below the snow surface) passes MAX_PENETRATION, the result is
+        outside the model and marked not converged.
+    """
+
+    converged: bool
+    message: str
+    iterations: int
+    Fz: float
+    My: float
+    Mx: float
+    edging_angle_deg: float
+    contact_area: float
+    contact_ratio: float
+    max_pressure: float
+    max_pressure_x: float
+    turn_radius: float | None
+    edge_penetration: float
+    deflection_at_binding: float
+    force_residual: float
+    torque_residual: float
+    moment_residual: float
+    x: np.ndarray = field(repr=False)
+    h: np.ndarray = field(repr=False)
+    psi: np.ndarray = field(repr=False)
+    phi: np.ndarray = field(repr=False)
+    M: np.ndarray = field(repr=False)
+    Q: np.ndarray = field(repr=False)
+    N: np.ndarray = field(repr=False)
+    f: np.ndarray = field(repr=False)
+    m: np.ndarray = field(repr=False)
+    half_width: np.ndarray = field(repr=False)
+    camber: np.ndarray = field(repr=False)
+    contact_lo: np.ndarray = field(repr=False)
+    contact_hi: np.ndarray = field(repr=False)
+    edge_penetration_x: np.ndarray = field(repr=False)
+    edge_pressure: np.ndarray = field(repr=False)
+    edge_Y: np.ndarray = field(repr=False)
+    edge_contact: np.ndarray = field(repr=False)
+    y: np.ndarray = field(repr=False)
+    pressure: np.ndarray = field(repr=False)
+    method: str = "fem"
+    n_elements: int = 0
+    k: float = float("nan")
+    ski_name: str = ""
+    damping: list = field(default_factory=list, repr=False)
+    #: the solver state for warm starts (opaque)
+    state: object = field(default=None, repr=False)
+    yield_pressure: float | None = None
+    yield_exceeded: bool = False
+    yield_area: float = 0.0
+    yield_share: float = 0.0
+    yield_margin: float | None = None
+    yield_stretches: list = field(default_factory=list)
+    elastic_max_pressure: float = float("nan")
+    yielded: np.ndarray | None = field(default=None, repr=False)
+    max_penetration: float = float("nan")
+
+    @property
+    def yield_x(self) -> tuple[float, float] | None:
+        """(first, last) x [m] of the loaded edge where the snow yields, or None."""
+        if not self.yield_stretches:
+            return None
+        return self.yield_stretches[0][0], self.yield_stretches[-1][1]
+
+    def verdict(self) -> str:
+        """Plain words: "carves", or where it skids (needs a yield pressure)."""
+        return yield_verdict(self)
+
+    @property
+    def success(self) -> bool:
+        """Alias of ``converged`` (scipy style)."""
+        return self.converged
+
+    def summary(self) -> dict:
+        """The scalar outputs with units in the keys (kPa, deg, m, N)."""
+        return {
+            "converged": bool(self.converged),
+            "iterations": int(self.iterations),
+            "Fz_N": self.Fz,
+            "Mx_Nm": self.Mx,
+            "My_Nm": self.My,
+            "edging_angle_deg": self.edging_angle_deg,
+            "contact_ratio": self.contact_ratio,
+            "max_pressure_kPa": self.max_pressure / 1e3,
+            "turn_radius_m": self.turn_radius,
+            "edge_penetration_m": self.edge_penetration,
+            "deflection_at_binding_m": self.deflection_at_binding,
+            "force_residual_N": self.force_residual,
+            "torque_residual_Nm": self.torque_residual,
+            **yield_summary(self),
+        }
+
+
+@dataclass(frozen=True, eq=False)
+class _State:
+    """Warm-start state: nodal dofs on a given mesh, and Mx."""
+
+    nodes: np.ndarray
+    u: np.ndarray
+    Mx: float
+
+
+def outside_model_message(depth: float) -> str:
+    """Why a result deeper than MAX_PENETRATION is not an equilibrium of the model."""
+    return (f"outside the model: the loaded edge sinks {depth:.3g} m deep into the snow "
+            f"(more than {MAX_PENETRATION:g} m); the snow cannot carry this load")
+
+
+def yield_summary(res: Equilibrium) -> dict:
+    """The yield-check scalars with units in the keys (empty without p_y)."""
+    if res.yield_pressure is None:
+        return {}
+    x = res.yield_x
+    return {
+        "yield_pressure_kPa": res.yield_pressure / 1e3,
+        "yield_exceeded": bool(res.yield_exceeded),
+        "yield_margin": res.yield_margin,
+        "yield_area_m2": res.yield_area,
+        "yield_share": res.yield_share,
+        "yield_from_x_m": None if x is None else x[0],
+        "yield_to_x_m": None if x is None else x[1],
+        "verdict": res.verdict(),
+    }
+
+
+def yield_verdict(res: Equilibrium) -> str:
+    """"carves" or "skids at the edge between x = a and b m" (MODEL.md §2)."""
+    if res.yield_pressure is None:
+        return "no yield pressure given: cannot tell carving from skidding"
+    if not res.yield_exceeded:
+        return f"carves (max pressure {res.yield_margin:.0%} of the yield pressure)"
+    where = res.yield_x
+    if where is None:
+        where = (res.max_pressure_x, res.max_pressure_x)
+    return (f"skids at the edge between x = {where[0]:+.2f} and {where[1]:+.2f} m "
+            f"(pressure up to {res.yield_margin:.2f} x the yield pressure)")

@@ -1,0 +1,1 @@
+"""File input and output: skis (TOML/CSV), layups (TOML), bending tests (CSV)."""

@@ -1,0 +1,34 @@
+"""Reading three-point bending tests from CSV (the columns of
+:data:`skicarve.analyses.bending.CSV_COLUMNS`)."""
+
+from __future__ import annotations
+
+import csv
+from pathlib import Path
+
+import numpy as np
+
+from .._errors import InputError
+from ..analyses.bending import CSV_COLUMNS
+
+
+def read_bending_csv(path) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """x, δ(F1), δ(F2) [m] from a CSV with the columns of :data:`CSV_COLUMNS`."""
+    p = Path(path)
+    if not p.is_file():
+        raise InputError("CSV", f"no such file: {p}")
+    with p.open(newline="", encoding="utf-8") as fh:
+        rows = list(csv.DictReader(fh))
+    if not rows:
+        raise InputError("CSV", f"{p.name} has no data rows")
+    missing = [c for c in CSV_COLUMNS if c not in rows[0]]
+    if missing:
+        raise InputError("CSV", f"missing column(s) {', '.join(missing)}; expected the header "
+                                f"{','.join(CSV_COLUMNS)}")
+    out = []
+    for c in CSV_COLUMNS:
+        try:
+            out.append(np.array([float(r[c]) for r in rows]))
+        except (TypeError, ValueError):
+            raise InputError(c, f"non-numeric value in {p.name}") from None
+    return out[0], out[1], out[2]

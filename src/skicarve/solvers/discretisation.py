@@ -1,0 +1,149 @@
+"""The discretisation of a ski on a mesh: solver sections and the post-processing grid.
+
+:func:`discretise` builds (and caches) the :class:`Discretisation` that
+:mod:`skicarve.analyses.equilibrium` hands to :mod:`skicarve.solvers.fem` or
+:mod:`skicarve.solvers.shooting`, and that :mod:`skicarve.analyses.postprocess` reads.
+"""
+
+from __future__ import annotations
+
+import functools
+from functools import lru_cache
+
+import numpy as np
+
+from ..model import loads
+from ..model.constants import DEFAULT_BOOT_HALF_LENGTH
+from ..model.ski import Ski
+from .fem import BeamProblem, BeamSections, HermiteMesh, hermite_basis
+
+
+class Discretisation:
+    """A ski on a mesh: solver sections plus the post-processing grid (immutable).
+
+    The post-processing grid is the FE nodes and element midpoints; its half
+    elements carry their own Gauss points, so that integrals of the loads to any
+    grid point (Q, M, N, the global balance, the contact area) are sums of exact
+    Gauss quadratures of the FE solution.
+    """
+
+    def __init__(self, ski: Ski, n_elements: int, boot_half_length: float, n_gauss: int = 4):
+        self.ski = ski
+        b = boot_half_length
+        self.boot_half_length = b
+        mesh = HermiteMesh.with_node_at_zero(ski.x_tail, ski.x_tip, n_elements, n_gauss)
+        self.mesh = mesh
+        xg = mesh.xg
+        self.sections = BeamSections(
+            mesh=mesh,
+            half_width=ski.interp("half_width", xg),
+            camber=ski.interp("camber", xg),
+            EI=ski.interp("EI", xg),
+            GJ=ski.interp("GJ", xg),
+            line_density=ski.interp("line_density", xg),
+            force_shape=loads.boot_hat(xg, b),
+            moment_shape=loads.boot_moment_shape(xg, b),
+        )
+        nodes = mesh.nodes
+        x = np.empty(2 * nodes.size - 1)
+        x[0::2], x[1::2] = nodes, 0.5 * (nodes[1:] + nodes[:-1])
+        self.x = x
+        self.post = HermiteMesh(x, n_gauss)
+        # coarse-element basis at the post points: midpoints and half-element Gauss points
+        xi_g = self.post.xg[:2] - x[:2, None]  # offsets inside the first two half elements
+        le = mesh.le
+        xi_half = np.concatenate([0.5 * (xi_g[0] / (x[1] - x[0])), 0.5 + 0.5 * (xi_g[1] / (x[2] - x[1]))])
+        self._Ng = [hermite_basis(xi_half[None, :], le[:, None])[d] for d in (0, 1)]
+        self._Nmid = [hermite_basis(np.full(le.shape, 0.5), le)[d] for d in (0, 1)]
+        self.area = float(np.sum(self.post.wg * 2.0 * ski.interp("half_width", self.post.xg)))
+        # The post-processing evaluates the grid x and the post Gauss points together:
+        # "all points" are x followed by post.xg (raveled).
+        x_all = np.concatenate([x, self.post.xg.ravel()])
+        self.sec_all = {k: ski.interp(k, x_all) for k in ("half_width", "camber", "line_density")}
+        self.shape_all = (loads.boot_hat(x_all, b), loads.boot_moment_shape(x_all, b))
+        self.sec_x = {k: v[:x.size] for k, v in self.sec_all.items()}
+        # results share these arrays (x, half_width, camber): read-only, so that editing a
+        # result cannot change the cached discretisation
+        for arr in (x, *self.sec_all.values(), *self.sec_x.values()):
+            arr.flags.writeable = False  # (views made before keep their own flag)
+        self.i0 = 2 * mesh.zero_node
+        self.waist_points = np.array([ski.x_waist, ski.x_shovel_contact, ski.x_tail_contact])
+        self._width_grids: dict[int, np.ndarray] = {}
+
+    @functools.cached_property
+    def start_profile(self):
+        """What :func:`initial_guess` needs of the ski: the contact length Lc [m], the mean
+        half width w̄ [m] between the widest points, and w, c and their x-derivatives at
+        the nodes with x clipped to the contact stretch (the start h is ``w |t| - e0 - c``)."""
+        ski = self.ski
+        nodes = self.mesh.nodes
+        x_tc, x_sc = ski.x_tail_contact, ski.x_shovel_contact
+        Lc = max(x_sc - x_tc, 0.5 * ski.length)
+        w_mean = float(np.mean(ski.interp("half_width", np.linspace(x_tc, x_sc, 21))))
+        xc = np.clip(nodes, x_tc, x_sc)
+        W, C = ski.interp("half_width", xc), ski.interp("camber", xc)
+        return Lc, w_mean, W, C, np.gradient(W, nodes), np.gradient(C, nodes)
+
+    def width_grid(self, n_width: int) -> np.ndarray:
+        """y [m] of the pressure field: ``n_width`` points across each section of the grid x,
+        shape (x.size, n_width) (cached; do not modify)."""
+        yy = self._width_grids.get(n_width)
+        if yy is None:
+            yy = self.sec_x["half_width"][:, None] * np.linspace(-1.0, 1.0, n_width)[None, :]
+            yy.flags.writeable = False
+            self._width_grids[n_width] = yy
+        return yy
+
+    def problem(self, snow, *, Fz, My, Mx, phi0) -> BeamProblem:
+        return BeamProblem(self.sections, snow, Fz=Fz, My=My, Mx=Mx, phi0=phi0)
+
+    @functools.cached_property
+    def _grid_operator(self):
+        """Sparse map of the dofs to ``[h (all points), φ (all points), h' (grid x)]``, all
+        points being the grid x and then the post Gauss points: the coarse Hermite
+        basis at the nodes, the element midpoints and the Gauss points of the half
+        elements."""
+        from scipy.sparse import csr_matrix
+
+        ne = self.mesh.n_elements
+        nx, ngp = self.x.size, self.post.xg.size
+        e = np.arange(ne)
+        rows, cols, vals = [], [], []
+
+        def block(row0, field, d, gauss):
+            j = 2 * field
+            nodes = np.arange(ne + 1)
+            rows.append(row0 + 2 * nodes)
+            cols.append(4 * nodes + j + d)
+            vals.append(np.ones(ne + 1))
+            edofs = 4 * e[:, None] + j + np.array([0, 1, 4, 5])[None, :]  # [e, 4]
+            rows.append(np.repeat(row0 + 2 * e + 1, 4))
+            cols.append(edofs.ravel())
+            vals.append(self._Nmid[d].ravel())
+            if gauss is not None:
+                Ng = self._Ng[d]  # [e, 2 ng, 4]
+                q = Ng.shape[1]
+                rows.append(np.repeat(gauss + (e[:, None] * q + np.arange(q)[None, :]).ravel(), 4))
+                cols.append(np.repeat(edofs[:, None, :], q, axis=1).ravel())
+                vals.append(Ng.ravel())
+
+        nall = nx + ngp
+        block(0, 0, 0, nx)
+        block(nall, 1, 0, nall + nx)
+        block(2 * nall, 0, 1, None)
+        return csr_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
+                          shape=(2 * nall + nx, self.mesh.n_dofs))
+
+    def fields(self, u):
+        """``h, φ`` at all post points (the grid x, then the post Gauss points raveled) and
+        ``h'`` on the grid x, for the dof vector ``u`` [m, rad, -]."""
+        v = self._grid_operator @ u
+        nall = self.x.size + self.post.xg.size
+        return v[:nall], v[nall:2 * nall], v[2 * nall:]
+
+
+@lru_cache(maxsize=16)
+def discretise(ski: Ski, n_elements: int = 200,
+               boot_half_length: float = DEFAULT_BOOT_HALF_LENGTH) -> Discretisation:
+    """The cached :class:`Discretisation` of an (immutable) ski."""
+    return Discretisation(ski, n_elements, boot_half_length)
