@@ -186,6 +186,25 @@ def test_every_number_in_the_summary_comes_from_the_study(study):
     assert "does not hold" in text and all(t.equilibrium.yield_exceeded for t in turns)
 
 
+def test_the_provenance_names_version_parameters_and_a_command_that_reproduces_them(tmp_path):
+    import shlex
+
+    from skicarve.cli import build_parser
+
+    st = run_study([sc.builtin_ski("B")], tmp_path / "p", k=1e7, yield_pressure=None, make_figures=False)
+    html = unescape((tmp_path / "p" / "report.html").read_text())
+    prov = dict(re.findall(r"<tr><td[^>]*>([^<]*)</td><td[^>]*>([^<]*)</td></tr>",
+                           html.split("<h2>Provenance</h2>")[1].split("</table>")[0]))
+    assert prov["skicarve"] == sc.__version__
+    assert f"{st.n_elements} elements" in prov["solver"]
+    assert st.n_elements == st.turns[("B", 9.0, 90.0)].equilibrium.n_elements > 0
+    assert "camber 7 mm" in prov["ski"] and "plate ±0.15 m" in prov["ski"]
+    args = build_parser().parse_args(shlex.split(prov["reproduce with"])[1:])
+    assert (args.command, args.ski, args.k, args.no_yield_check) == ("paper", ["B"], 1e7, True)
+    assert args.out == str(tmp_path / "p")
+    assert "yield check was skipped" in html
+
+
 def test_the_library_never_switches_the_matplotlib_backend(study, monkeypatch):
     import matplotlib
 

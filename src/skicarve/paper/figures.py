@@ -64,8 +64,9 @@ def plot_stiffness(ski, ax=None):
     ax = _ax(ax)
     ax.plot(ski.x, ski.EI, "k", label=f"EI (max {ski.EI.max():.0f}, mean {ski.mean_EI:.0f} N m²)")
     ax.plot(ski.x, ski.GJ, "k--", label=f"GJ (max {ski.GJ.max():.0f} N m²)")
-    ax.set(xlabel="x [m]", ylabel="stiffness [N m²]")
-    ax.legend(fontsize=8, loc="upper left")
+    top = max(ski.EI.max(), ski.GJ.max())
+    ax.set(xlabel="x [m]", ylabel="stiffness [N m²]", ylim=(0, 1.4 * top))  # room for the legend
+    ax.legend(fontsize=8, loc="upper right")
     return ax
 
 
@@ -84,9 +85,10 @@ def plot_contact(turn, ax=None, *, label: str = "", color: str = "tab:blue", edg
         ax.plot(e.x, np.where(e.edge_contact, ye, np.nan), color="k", lw=3.0, solid_capstyle="butt",
                 label="loaded edge in contact")
     ax.axvline(0.0, color="0.5", lw=0.5, ls=":")
-    ax.text(0.5, 0.5, f"{label}   A_c/A = {100 * e.contact_ratio:.1f} %", transform=ax.transAxes,
-            ha="center", va="center", fontsize=9,
-            bbox={"facecolor": "white", "edgecolor": "none", "alpha": 0.8, "pad": 1.5})
+    # on the unloaded half when edged, so that the label never hides the contact
+    box = None if edged else {"facecolor": "white", "edgecolor": "none", "alpha": 0.8, "pad": 1.5}
+    ax.text(0.5, 0.66 if edged else 0.5, f"{label}   A_c/A = {100 * e.contact_ratio:.1f} %",
+            transform=ax.transAxes, ha="center", va="center", fontsize=9, bbox=box)
     ax.set(ylim=(-1.15 * w.max(), 1.15 * w.max()), ylabel="y [mm]")
     return ax
 
@@ -163,11 +165,16 @@ def fig07_stiffness(study: StudyResult) -> Figure:
     return fig
 
 
+#: Fig. 8 draws the widths (y) at this multiple of the length scale (x)
+FIG8_WIDTH_SCALE = 3.0
+
+
 def fig08_contact(study: StudyResult) -> Figure:
-    """One thin panel per case (rows) and ski (columns), planform at about 2:1 exaggeration."""
+    """One thin panel per case (rows) and ski (columns), widths at FIG8_WIDTH_SCALE x the lengths."""
     rows = [("schuss", None)] + [(b, v) for v in SPEEDS for b in TRAVERSES]
-    fig, ax = _grid(study, len(rows), "Fig. 8: contact area (filled) on the running surface; "
-                    "thick black: the loaded edge in contact", h=0.95, w=5.6)
+    fig, ax = _grid(study, len(rows), "Fig. 8: contact area (filled) on the running surface; thick "
+                    f"black: the loaded edge in contact; widths drawn {FIG8_WIDTH_SCALE:g}× the lengths",
+                    h=1.15, w=5.6)
     for j, k in enumerate(study.skis):
         for i, (c, v) in enumerate(rows):
             t = study.schuss[k] if c == "schuss" else study.turns.get((k, v, c))
@@ -179,6 +186,7 @@ def fig08_contact(study: StudyResult) -> Figure:
             name = f"ski {k}, schuss" if c == "schuss" else f"ski {k}, {v:g} m/s, {case_label(c)}"
             plot_contact(t, a, label=name, color="0.45" if c == "schuss" else COLORS[c],
                          edged=c != "schuss")
+            a.set_aspect(FIG8_WIDTH_SCALE * 1e-3, adjustable="box")  # y [mm] against x [m]
         ax[-1, j].set_xlabel("x [m] (tail < 0 < tip)")
     return fig
 
