@@ -78,7 +78,8 @@ def headline(study: StudyResult) -> dict:
     if py is not None:
         margins = [t.equilibrium.elastic_max_pressure / py for t in turns]
         sch = [t.equilibrium.elastic_max_pressure / py for t in study.schuss.values()]
-        h.update(yield_kPa=py / 1e3, n_turns=len(turns),
+        h.update(yield_kPa=py / 1e3, snow_name="soft snow (the paper's value)"
+                 if py == PAPER_YIELD_PRESSURE else "the snow", n_turns=len(turns),
                  n_exceed=sum(t.equilibrium.yield_exceeded for t in turns),
                  margin_min=min(margins, default=np.nan), margin_max=max(margins, default=np.nan),
                  schuss_share_min=100 * min(sch), schuss_share_max=100 * max(sch))
@@ -94,10 +95,10 @@ def _verdict_sentence(h: dict) -> str:
               if h["schuss_share_max"] < 100 else "and so does schuss")
     if ne == n and n:
         return (f"The snow does not hold the carve: in all {n} turns the pressure exceeds the {py} "
-                f"yield pressure of the snow, by {h['margin_min']:.1f}–{h['margin_max']:.1f} times, "
+                f"yield pressure of {h['snow_name']}, by {h['margin_min']:.1f}–{h['margin_max']:.1f} times, "
                 f"{schuss}; this is the paper's conclusion that the ski would not carve purely.")
     if ne == 0:
-        return f"The snow holds the carve: no turn exceeds the {py} yield pressure of the snow."
+        return f"The snow holds the carve: no turn exceeds the {py} yield pressure of {h['snow_name']}."
     return (f"The snow holds in {n - ne} of the {n} turns; in the other {ne} the pressure exceeds "
             f"the {py} yield pressure (up to {h['margin_max']:.1f} times).")
 
@@ -111,6 +112,7 @@ def summary(study: StudyResult) -> str:
     p_rel = _and([f"{h[f'pmax_{v:g}_rel']:+.0f} % at {v:g} m/s" for v in SPEEDS])
     p_ours = _and([f"{h[f'pmax_{v:g}']:.0f} kPa at {v:g} m/s" for v in SPEEDS])
     p_paper = _and([f"≈ {paper[f'pmax_{v:g}']:g} kPa" for v in SPEEDS])
+    either = " of either ski" if len(study.skis) > 1 else ""
     return (
         f"skicarve solved the paper's study for {_skis(study)}: a skier of {MASS:g} kg "
         f"on a {SLOPE_DEG:g}° slope in schuss and in carved turns at {speeds} m/s and traverse "
@@ -119,7 +121,7 @@ def summary(study: StudyResult) -> str:
         f"surviving figures: the contact covers {h['schuss_contact']:.0f} % of the running surface "
         f"in schuss (paper ≈ {100 * paper['schuss_contact']:g} %) and {h['turn_contact']:.0f} % on "
         f"average in the turns ({h['turn_contact_min']:.0f}–{h['turn_contact_max']:.0f} %; paper "
-        f"≈ {100 * paper['turn_contact']:g} %); the largest pressure at the end of the turn "
+        f"≈ {100 * paper['turn_contact']:g} %); the largest pressure{either} at the end of the turn "
         f"(β = 135°) is {p_ours}, against the paper's {p_paper} ({p_rel}); the turn radius at "
         f"β = 45° is {h['r_ratio']:.2f} times that at 135° (paper ≈ {paper['r45_over_r135']:g}). "
         + _verdict_sentence(h))
@@ -281,7 +283,7 @@ _CSS = ("body{font-family:sans-serif;max-width:1150px;margin:2em auto;line-heigh
         "figure{margin:1.5em 0 2.5em}figcaption{margin-top:0.3em}code{background:#eee;padding:0 3px}")
 
 
-_NUMBER = re.compile(r"^(≈ )?[-+]?\d+(\.\d+)?$|^$")
+_NUMBER = re.compile(r"^[-+]?\d+(\.\d+)?$|^$")
 
 
 def _html_table(hdr, rows, cls=""):

@@ -119,10 +119,10 @@ def targets(study: StudyResult) -> Table:
     for key, (desc, paper, _) in TARGETS.items():
         unit, scale, nd = _TARGET_FORMAT[key]
         ours = m[key]
-        rows.append([f"{desc} [{unit}]", f"≈ {paper * scale:g}", fmt(ours * scale, nd),
+        rows.append([f"{desc} [{unit}]", f"{paper * scale:g}", fmt(ours * scale, nd),
                      fmt((ours - paper) * scale, nd, sign=True),
                      fmt(100 * (ours - paper) / paper, 0, sign=True)])
-    return ["surviving figure [unit]", "paper", "skicarve", "difference", "relative [%]"], rows
+    return ["surviving figure [unit]", "paper (≈)", "skicarve", "difference", "relative [%]"], rows
 
 
 def tables(study: StudyResult) -> dict[str, Table]:
