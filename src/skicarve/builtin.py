@@ -9,10 +9,8 @@
 from __future__ import annotations
 
 from functools import cache
-from importlib import resources
 
 from ._errors import InputError
-from .io.ski_files import load_ski
 from .model.ski import Ski
 
 #: Names accepted by :func:`builtin_ski`, with a one-line description.
@@ -21,8 +19,6 @@ BUILTIN_SKIS = {
     "B": "the paper's ski B, reconstructed (R = 20.9 m, EI max 631 / mean 235 N m²)",
     "example": "parametric 170 cm carving ski, 110/66/100 mm, R ≈ 15 m (Ski.from_catalogue defaults)",
 }
-
-_FILES: dict[str, str] = {}
 
 
 @cache
@@ -34,9 +30,6 @@ def builtin_ski(name: str = "example") -> Ski:
                                 f"{', '.join(BUILTIN_SKIS)} or a path to a .toml file")
     if key == "example":
         return Ski.from_catalogue(name="example")
-    if key in ("A", "B"):
-        from .paper.skis import catalogue_parameters
+    from .paper.skis import catalogue_parameters
 
-        return Ski.from_catalogue(**catalogue_parameters(key))
-    with resources.as_file(resources.files("skicarve") / "data" / _FILES[key]) as p:
-        return load_ski(p)
+    return Ski.from_catalogue(**catalogue_parameters(key))

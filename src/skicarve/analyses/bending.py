@@ -45,6 +45,7 @@ References
 
 from __future__ import annotations
 
+import contextlib
 import logging
 from dataclasses import dataclass, field
 
@@ -64,6 +65,22 @@ CSV_COLUMNS = ("x_m", "deflection_F1_m", "deflection_F2_m")
 SMOOTHING_GAMMA = 1.4
 #: Fewest measurement points inside [a, b], and on each side of the load.
 MIN_POINTS, MIN_POINTS_SIDE = 12, 4
+#: BLAS threads during a fit (None: the BLAS default). The fit makes ~55 QR
+#: factorisations of matrices of ~200 x 60; with OpenBLAS's default threads they
+#: fight over the cores (7x slower on 2 cores, benchmarks/bench_bending.py). Needs
+#: threadpoolctl (in the ``fast`` extra); without it the BLAS default applies.
+BLAS_THREADS: int | None = 1
+
+
+def _blas_threads_limited():
+    """Context limiting the BLAS threads to :data:`BLAS_THREADS`, where threadpoolctl is."""
+    if BLAS_THREADS is None:
+        return contextlib.nullcontext()
+    try:
+        from threadpoolctl import threadpool_limits
+    except ImportError:
+        return contextlib.nullcontext()
+    return threadpool_limits(limits=BLAS_THREADS, user_api="blas")
 
 
 def three_point_moment(x, a: float, b: float, p: float, F: float):
@@ -332,14 +349,15 @@ def fit_bending_stiffness(x, deflection_F1, deflection_F2, *, a: float, b: float
 
     if smoothing is not None:
         best = np.log10(check_finite_range("smoothing", smoothing, 0.0, 1e10, lo_open=True))
-    else:
-        grid = np.arange(-10.0, 12.01, 0.5)
-        vals = [crit(q) for q in grid]
-        j = int(np.argmin(vals))
-        lo, hi = grid[max(j - 1, 0)], grid[min(j + 1, grid.size - 1)]
-        best = minimize_scalar(crit, bounds=(lo, hi), method="bounded",
-                               options={"xatol": 1e-3}).x if hi > lo else grid[j]
-    theta, res, trH, Ainv = solve(best)
+    with _blas_threads_limited():
+        if smoothing is None:
+            grid = np.arange(-10.0, 12.01, 0.5)
+            vals = [crit(q) for q in grid]
+            j = int(np.argmin(vals))
+            lo, hi = grid[max(j - 1, 0)], grid[min(j + 1, grid.size - 1)]
+            best = minimize_scalar(crit, bounds=(lo, hi), method="bounded",
+                                   options={"xatol": 1e-3}).x if hi > lo else grid[j]
+        theta, res, trH, Ainv = solve(best)
     if sig_diff is None:
         sig_est = float(np.sqrt(res @ res / max(n - trH, 1.0)))
     else:
