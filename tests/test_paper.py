@@ -205,6 +205,26 @@ def test_the_provenance_names_version_parameters_and_a_command_that_reproduces_t
     assert "yield check was skipped" in html
 
 
+def test_the_provenance_command_names_a_toml_ski_by_its_path(tmp_path):
+    from skicarve.paper.report import reproduce_command
+
+    path = sc.builtin_ski("B").to_toml(tmp_path / "my ski.toml")
+    assert main(["paper", "--out", str(tmp_path / "p"), "--ski", str(path), "--no-yield-check"]) == 0
+    html = unescape((tmp_path / "p" / "report.html").read_text())
+    st = run_study([sc.load_ski(path)], None, yield_pressure=None)
+    assert reproduce_command(st, tmp_path / "p", [str(path)]) in html
+    assert f"--ski '{path}'" in html
+
+
+def test_captions_state_a_trend_only_where_the_study_shows_it(study):
+    from skicarve.paper.report import captions, grows
+
+    st = study[0]
+    assert grows(st, lambda t: t.max_pressure) and not grows(st, lambda t: t.contact_ratio)
+    assert grows(st, lambda t: -t.contact_ratio)  # Tab. 4: contact shrinks with β and speed
+    assert "narrower as β and the speed grow" in captions(st)["fig08_contact"]
+
+
 def test_the_library_never_switches_the_matplotlib_backend(study, monkeypatch):
     import matplotlib
 

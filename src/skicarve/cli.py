@@ -560,8 +560,8 @@ def cmd_paper(args) -> int:
     py = None if args.no_yield_check else args.yield_pressure * 1e3
     if py is not None and not 0 < py <= 1e9:
         raise InputError("--yield-pressure", f"expected (0, 1e6] kPa, got {args.yield_pressure:g}")
-    study = run_study([resolve_ski(s) for s in skis], out=Path(args.out), k=args.k,
-                      yield_pressure=py, progress=lambda msg: print(f"  {msg}", file=sys.stderr, flush=True))
+    study = run_study([resolve_ski(s) for s in skis], out=Path(args.out), k=args.k, yield_pressure=py,
+                      ski_sources=skis, progress=lambda msg: print(f"  {msg}", file=sys.stderr, flush=True))
     print(study.text_report)
     print(f"\nwritten to {Path(args.out).resolve()}/ (report.html, tables, figures)")
     return 0 if study.all_converged else EXIT_NOT_CONVERGED

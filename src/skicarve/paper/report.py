@@ -136,12 +136,14 @@ def _ski_provenance(label: str, ski: Ski) -> str:
     return f"ski {label}: {ski.name} (user ski, length {ski.length:.3f} m)"
 
 
-def reproduce_command(study: StudyResult, out: Path | str) -> str:
-    """The ``skicarve paper`` command line of this study (built-in or named skis)."""
+def reproduce_command(study: StudyResult, out: Path | str, ski_sources: Sequence[str] | None = None) -> str:
+    """The ``skicarve paper`` command line of this study; ``ski_sources`` are the ``--ski``
+    values (built-in names or TOML paths), by default the study's labels."""
     cmd = ["skicarve", "paper", "--out", str(out)]
-    if list(study.skis) != ["A", "B"]:
-        for label in study.skis:
-            cmd += ["--ski", label]
+    sources = list(study.skis) if ski_sources is None else list(ski_sources)
+    if sources != ["A", "B"]:
+        for src in sources:
+            cmd += ["--ski", str(src)]
     if study.snow.k != PAPER_K:
         cmd += ["--k", f"{study.snow.k:g}"]
     py = study.snow.yield_pressure
@@ -378,7 +380,7 @@ def _labelled(skis: Sequence[Ski] | dict) -> dict[str, Ski]:
 def run_study(skis: Sequence[Ski] | dict, out: Path | str | None = "skicarve-paper", *,
               k: float | None = None, yield_pressure: float | None = PAPER_YIELD_PRESSURE,
               progress: Callable[[str], None] | None = None, make_figures: bool = True,
-              command: str | None = None) -> StudyResult:
+              ski_sources: Sequence[str] | None = None) -> StudyResult:
     """Run the whole study; write tables (CSV, Markdown), figures (PNG) and report.html.
 
     Parameters
@@ -395,8 +397,9 @@ def run_study(skis: Sequence[Ski] | dict, out: Path | str | None = "skicarve-pap
         Called with one line of text per step.
     make_figures : bool
         False writes the tables and a report without figures.
-    command : str, optional
-        The command line shown in the provenance (default: the equivalent ``skicarve paper``).
+    ski_sources : sequence of str, optional
+        How the skis were named on the command line (built-in names or TOML paths), for the
+        ``skicarve paper`` command the provenance shows; default the labels.
 
     Returns
     -------
@@ -416,6 +419,6 @@ def run_study(skis: Sequence[Ski] | dict, out: Path | str | None = "skicarve-pap
     tabs = tb.tables(study)
     study.text_report = text_report(study, tabs)
     if out is not None:
-        write_files(study, Path(out), tabs, command=command or reproduce_command(study, out),
+        write_files(study, Path(out), tabs, command=reproduce_command(study, out, ski_sources),
                     make_figures=make_figures, progress=progress)
     return study
