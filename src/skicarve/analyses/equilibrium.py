@@ -380,6 +380,11 @@ def equilibrium(
     ------
     InputError
         For bad input (one line, naming the field).
+
+    References
+    ----------
+    .. [1] P. Kaps, M. Mössner, W. Nachbauer, R. Stenberg, "Pressure distribution
+       under a ski during carved turns", Science and Skiing II, 2001.
     """
     return solve_equilibrium(ski, snow, Fz=Fz, My=My, Mx=Mx, edging_angle_deg=edging_angle_deg,
                              n_elements=n_elements, method=method,

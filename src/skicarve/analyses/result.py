@@ -24,8 +24,13 @@ MAX_PENETRATION = 0.10
 class Equilibrium:
     """Result of :func:`equilibrium`. All fields in SI units.
 
-    Scalars
-    -------
+    The scalars come first, then the arrays along ``x`` (shape (nx,)), the pressure
+    field on the grid ``x`` × ``y`` (shape (nx, ny)) and the yield check (when the
+    snow law has a ``yield_pressure``). ``x``, ``half_width``, ``camber`` and ``y``
+    are shared with the cached discretisation and read-only (copy them to edit).
+
+    Attributes
+    ----------
     converged : bool
         Whether the solver met its tolerance.
     message : str
@@ -62,29 +67,32 @@ class Equilibrium:
         ∫ m dx [N m] (zero at equilibrium).
     moment_residual : float
         ∫ x f dx [N m] (zero at equilibrium).
-
-    Arrays along ``x`` (shape (nx,)); ``x``, ``half_width``, ``camber`` and ``y`` are
-    shared with the cached discretisation and read-only (copy them to edit)
-    --------------------------------------------------------------------------
-    x : positions [m] (the FE nodes and element midpoints)
-    h : deflection [m];  psi : slope h' [-];  phi : torsion angle [rad]
-    M : bending moment [N m];  Q : shear force [N];  N : torsion moment [N m]
-    f, m : total line force [N/m] and line torque [N m/m]
-    half_width, camber : the ski's w and c [m]
-    contact_lo, contact_hi : contact interval in y [m] (equal where no contact)
-    edge_penetration_x : penetration of the loaded edge [m] (negative: above snow)
-    edge_pressure : pressure at the loaded edge [Pa]
-    edge_Y : transverse coordinate of the loaded edge projected on the snow [m]
-    edge_contact : bool mask, loaded edge in contact
-
-    Pressure field (shape (nx, ny))
-    -------------------------------
-    y : transverse positions [m], ``y[i] = eta * w(x[i])`` with eta in [-1, 1]
-    pressure : p(x, y) [Pa]
-    yielded : bool mask, where the elastic pressure ``k e`` exceeds p_y
-
-    Yield check (when the snow law has a ``yield_pressure``)
-    ---------------------------------------------------------
+    x : ndarray, shape (nx,)
+        Positions [m] (the FE nodes and element midpoints).
+    h, psi, phi : ndarray, shape (nx,)
+        Deflection [m], slope h' [-] and torsion angle [rad].
+    M, Q, N : ndarray, shape (nx,)
+        Bending moment [N m], shear force [N] and torsion moment [N m].
+    f, m : ndarray, shape (nx,)
+        Total line force [N/m] and line torque [N m/m].
+    half_width, camber : ndarray, shape (nx,)
+        The ski's w and c [m].
+    contact_lo, contact_hi : ndarray, shape (nx,)
+        Contact interval in y [m] (equal where there is no contact).
+    edge_penetration_x : ndarray, shape (nx,)
+        Penetration of the loaded edge [m] (negative: above the snow).
+    edge_pressure : ndarray, shape (nx,)
+        Pressure at the loaded edge [Pa].
+    edge_Y : ndarray, shape (nx,)
+        Transverse coordinate of the loaded edge projected on the snow [m].
+    edge_contact : ndarray of bool, shape (nx,)
+        Where the loaded edge is in contact.
+    y : ndarray, shape (nx, ny)
+        Transverse positions [m], ``y[i] = eta * w(x[i])`` with eta in [-1, 1].
+    pressure : ndarray, shape (nx, ny)
+        p(x, y) [Pa].
+    yielded : ndarray of bool, shape (nx, ny), or None
+        Where the elastic pressure ``k e`` exceeds p_y.
     yield_pressure : float or None
         p_y [Pa] of the snow law.
     yield_exceeded : bool

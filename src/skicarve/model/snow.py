@@ -158,7 +158,7 @@ class SnowLaw(abc.ABC):
 
     @abc.abstractmethod
     def pressure(self, penetration):
-        """Contact pressure p [Pa] for the penetration e [m] (Eq. 6 in [1]_)."""
+        """Contact pressure p [Pa] for the penetration e [m] (Eq. 6 of Kaps et al., 2001)."""
 
     @abc.abstractmethod
     def line_reaction(self, a, t, w) -> LineReaction:
@@ -210,6 +210,11 @@ class LinearSnow(SnowLaw):
     yield_pressure : float, optional
         Yield (shear) pressure p_y [Pa] for the carve-or-skid check, in (0, 1e9];
         the law itself stays linear (use :class:`YieldingSnow` to cap the pressure).
+
+    References
+    ----------
+    .. [1] P. Kaps, M. Mössner, W. Nachbauer, R. Stenberg, "Pressure distribution
+       under a ski during carved turns", Science and Skiing II, 2001.
     """
 
     k: float = DEFAULT_SNOW_STIFFNESS
