@@ -367,7 +367,20 @@ def build_parser() -> argparse.ArgumentParser:
     fe.add_argument("--out", default=None, help="write x, EI, EI_sigma as CSV")
     fe.add_argument("--plot", default=None, help="figure of data, fit and EI (.png/.pdf/.svg)")
     fe.set_defaults(func=cmd_fit_ei)
+
+    ex = sub.add_parser("explore", help="interactive explorer in the browser (needs skicarve[explorer])")
+    ex.add_argument("--port", type=int, default=5006, help="port on 127.0.0.1 (default %(default)s)")
+    ex.add_argument("--no-browser", action="store_true", help="do not open a browser")
+    ex.set_defaults(func=cmd_explore)
     return p
+
+
+def cmd_explore(args) -> int:
+    from .explorer import serve
+
+    serve(args.port, open_browser=not args.no_browser,
+          ready=lambda url: print(f"skicarve explorer: {url} (Ctrl+C to stop)", flush=True))
+    return 0
 
 
 def _check_figure_path(name: str, path: str | None) -> Path | None:
