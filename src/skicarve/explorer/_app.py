@@ -63,8 +63,8 @@ class _Cancelled(Exception):
 class _Job:
     """A library call in a background thread, with its progress and outcome."""
 
-    def __init__(self, name: str, key, fn):
-        self.name, self.key = name, key
+    def __init__(self, name: str, key, fn, inputs=None):
+        self.name, self.key, self.inputs = name, key, inputs
         self.cancel = threading.Event()
         self.progress = (0, 0)
         self.result = None
@@ -203,6 +203,7 @@ class Explorer(pn.viewable.Viewer):
         self._jobs: dict[str, _Job] = {}
         self._pending: dict[str, tuple[float, object, object]] = {}
         self._shown: dict[str, object] = {}
+        self._done_html: dict[str, str] = {}
         self._inputs: Inputs | None = None
         self._busy = False
         self._poller = None
@@ -525,18 +526,22 @@ class Explorer(pn.viewable.Viewer):
 
     # -------------------------------------------------------- background jobs
     def _schedule(self, name: str, key, inp: Inputs, delay: float):
-        if self._shown.get(name) == key:
+        if self._shown.get(name) == key:  # back to what is drawn: nothing to compute
             self._pending.pop(name, None)
             job = self._jobs.get(name)
             if job is not None and not job.done and job.key != key:
                 job.cancel.set()
+            else:
+                self._status(name).object = self._done_html.get(name, "")
             return
         job = self._jobs.get(name)
         if job is not None and not job.done and job.key == key:
             return
         self._pending[name] = (time.perf_counter() + delay, key, inp)
-        status = self.sweep_status if name == "sweep" else self.diagram_status
-        status.object = "<span style='color:#777'>waiting for the inputs to settle…</span>"
+        self._status(name).object = "<span style='color:#777'>waiting for the inputs to settle…</span>"
+
+    def _status(self, name: str):
+        return {"sweep": self.sweep_status, "diagram": self.diagram_status, "ski": self.upload_status}[name]
 
     def _start(self, name: str, key, inp: Inputs):
         old = self._jobs.get(name)
@@ -551,7 +556,7 @@ class Explorer(pn.viewable.Viewer):
             def fn(progress):
                 return sc.carving_diagram(inp.ski, inp.snow, mass=inp.mass, slope_deg=inp.slope,
                                           angulation_deg=inp.angulation, progress=progress)
-        self._jobs[name] = _Job(name, key, fn)
+        self._jobs[name] = _Job(name, key, fn, inp)
 
     def _poll(self):
         now = time.perf_counter()
@@ -561,8 +566,7 @@ class Explorer(pn.viewable.Viewer):
                 self._start(name, key, inp)
         for name, job in list(self._jobs.items()):
             bar = {"sweep": self.sweep_progress, "diagram": self.diagram_progress, "ski": None}[name]
-            status = {"sweep": self.sweep_status, "diagram": self.diagram_status,
-                      "ski": self.upload_status}[name]
+            status = self._status(name)
             if not job.done:
                 i, n = job.progress
                 if bar is not None:
@@ -574,10 +578,12 @@ class Explorer(pn.viewable.Viewer):
                     status.object = "<span style='color:#777'>computing the ski from the file…</span>"
                 continue
             del self._jobs[name]
-            if job.cancel.is_set():
-                continue
-            if bar is not None:
+            if bar is not None and name not in self._pending:
                 bar.visible = False
+            if job.cancel.is_set():
+                if name not in self._pending:  # cancelled with nothing newer to do
+                    status.object = self._done_html.get(name, "")
+                continue
             if job.error is not None:
                 status.object = f"<div class='sc-error' data-q='{name}-error'>{html.escape(job.error)}</div>"
                 if name == "ski":
@@ -595,14 +601,15 @@ class Explorer(pn.viewable.Viewer):
         sw = job.result
         self.sw_src.data = dict(beta=sw.traverse_deg, r=sw.column("radius"),
                                 p=np.array([t.max_pressure for t in sw.turns], float) / 1e3)
-        py = self._inputs.snow.yield_pressure if self._inputs is not None else None
+        py = job.inputs.snow.yield_pressure
         self.sw_py.visible = py is not None
         if py is not None:
             self.sw_py.location = py / 1e3
         msg = f"whole turn: {len(sw.turns)} angles in {job.seconds:.2f} s"
         if sw.stop_reason:
             msg += f"; {sw.stop_reason}"
-        self.sweep_status.object = f"<span style='color:#555' data-q='sweep-done'>{html.escape(msg)}</span>"
+        self.sweep_status.object = self._done_html["sweep"] = (
+            f"<span style='color:#555' data-q='sweep-done'>{html.escape(msg)}</span>")
 
     def _draw_diagram(self, job: _Job):
         d = job.result
@@ -628,7 +635,7 @@ class Explorer(pn.viewable.Viewer):
                 self.d_contour.set_data(data)
             self.d_contour.visible = data is not None
         n = d.status.size
-        self.diagram_status.object = (
+        self.diagram_status.object = self._done_html["diagram"] = (
             f"<span style='color:#555' data-q='diagram-done'>diagram: {d.traverse_deg.size} × {d.speed.size} "
             f"cells in {job.seconds:.1f} s, carved {(d.status == 0).sum()}/{n}"
             + (f"; white line: p_y = {py / 1e3:.0f} kPa" if data is not None else "") + "</span>")
