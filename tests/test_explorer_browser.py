@@ -145,16 +145,15 @@ class Page:
     def slider_handle(self, key: str):
         return self.page.locator(f".sc-{key} .noUi-handle")
 
-    def settle(self, quiet: float = 0.6, timeout: float = 20.0):
-        """Wait until the numbers stop changing for ``quiet`` seconds."""
+    def wait_case(self, *parts: str, timeout: float = 30.0) -> str:
+        """Wait until the line above the numbers (the case they belong to) names ``parts``."""
         t_end = time.monotonic() + timeout
-        last, since = None, time.monotonic()
-        while time.monotonic() < t_end:
-            now = self.page.locator(".sc-table").first.inner_text()
-            if now != last:
-                last, since = now, time.monotonic()
-            elif time.monotonic() - since >= quiet:
-                return
+        while True:
+            case = self.value("case")
+            if all(p in case for p in parts):
+                return case
+            if time.monotonic() > t_end:
+                raise AssertionError(f"the page shows the case {case!r}, expected {parts}")
             time.sleep(0.05)
 
     def close(self):
@@ -196,7 +195,8 @@ def test_sliders_and_snow_match_carved_turn(page, tmp_path):
     for _ in range(15):  # step 1 deg
         trav_h.press("ArrowLeft")
     pg.page.locator(".sc-snow select").select_option("soft")
-    pg.settle()
+    soft = sc.snow_preset("soft")
+    pg.wait_case(f"k = {soft.k:.3g} N/m³", "9.6 m/s", "β 75°")
     speed = float(pg.slider_input("speed").input_value())
     traverse = float(pg.slider_input("traverse").input_value())
     assert speed == pytest.approx(9.6) and traverse == pytest.approx(75.0)
@@ -244,7 +244,7 @@ def test_malformed_ski_file_shows_the_one_line_error(page, tmp_path):
 def test_static_tab_matches_equilibrium(page):
     pg = page
     pg.page.get_by_text("Static load", exact=True).click()
-    pg.settle()
+    pg.wait_case("static: Fz = 1200 N, φ₀ = 50.0°")
     eq = sc.equilibrium(sc.builtin_ski("A"), sc.snow_preset("medium"), Fz=1200, edging_angle_deg=50)
     assert pg.value("radius") == f"{eq.turn_radius:.2f} m"
     assert pg.value("edging") == f"{eq.edging_angle_deg:.1f} °"

@@ -48,6 +48,7 @@ UPLOAD_PREFIX = "uploaded: "
 
 _CSS = """
 .sc-table td { padding: 1px 8px; } .sc-table td:first-child { color: #555; }
+.sc-case { color: #555; font-size: 90%; margin-bottom: 4px; }
 .sc-value { font-weight: 600; font-variant-numeric: tabular-nums; }
 .sc-error { color: #a00; background: #fee; border: 1px solid #d99; padding: 6px 10px;
             border-radius: 4px; font-family: monospace; }
@@ -130,6 +131,20 @@ def compute(inp: Inputs):
                               edging_angle_deg=inp.edging_angle)
     return sc.carved_turn(inp.ski, inp.snow, mass=inp.mass, speed=inp.speed, slope_deg=inp.slope,
                           traverse_deg=inp.traverse, angulation_deg=inp.angulation)
+
+
+def describe(inp: Inputs) -> str:
+    """The case the numbers belong to, in one line (shown above them)."""
+    snow = inp.snow
+    law = "" if isinstance(snow, sc.LinearSnow) else f" {type(snow).__name__}"
+    txt = f"ski {inp.ski.name} · snow{law} k = {snow.k:.3g} N/m³"
+    if snow.yield_pressure is not None:
+        txt += f", p_y = {snow.yield_pressure / 1e3:.0f} kPa"
+    if inp.static:
+        load = (f"φ₀ = {inp.edging_angle:.1f}°" if inp.edging_angle is not None else f"Mx = {inp.Mx:.0f} N m")
+        return txt + f" · static: Fz = {inp.Fz:.0f} N, {load}"
+    txt += f" · {inp.mass:.0f} kg · slope {inp.slope:.1f}° · {inp.speed:.1f} m/s · β {inp.traverse:.0f}°"
+    return txt + (f" · angulation {inp.angulation:.1f}°" if inp.angulation else "")
 
 
 def _fmt(v, fmt: str, unit: str = "") -> str:
@@ -450,7 +465,7 @@ class Explorer(pn.viewable.Viewer):
         conv = res.converged
         self._show_message("" if conv else f"not converged: {res.message}", "warn")
         eq = res if inp.static else res.equilibrium
-        self._show_numbers(res)
+        self._show_numbers(res, inp)
         self._draw_equilibrium(eq)
         self._mark_current()
         t2 = time.perf_counter()
@@ -460,7 +475,7 @@ class Explorer(pn.viewable.Viewer):
             self._schedule("sweep", inp.sweep_key(), inp, SWEEP_DELAY)
         self._schedule("diagram", inp.diagram_key(), inp, DIAGRAM_DELAY)
 
-    def _show_numbers(self, res):
+    def _show_numbers(self, res, inp: Inputs | None = None):
         if res is None:
             self.numbers.object = "<table class='sc-table'><tr><td>no result</td></tr></table>"
             return
@@ -489,7 +504,8 @@ class Explorer(pn.viewable.Viewer):
             cls = "sc-verdict-carves" if verdict == "carves" else "sc-verdict-skids"
             body += (f"<tr><td>verdict</td><td class='{cls}' data-q='verdict'>{html.escape(verdict)}"
                      "</td></tr>")
-        self.numbers.object = f"<table class='sc-table'>{body}</table>"
+        self.numbers.object = (f"<div class='sc-case' data-q='case'>{html.escape(describe(inp))}</div>"
+                               f"<table class='sc-table'>{body}</table>")
 
     def _draw_equilibrium(self, eq):
         xu, yu, img = pressure_image(eq)
