@@ -84,7 +84,7 @@ def ei_decay_exponent(name: str, **overrides) -> float:
 
 def catalogue_parameters(name: str, **overrides) -> dict:
     """Keyword arguments of :meth:`Ski.from_catalogue` for ski ``name`` ("A" or "B")."""
-    kw = {k: v for k, (v, _) in CHOICES[name].items()}
+    kw: dict[str, float | str] = {k: v for k, (v, _) in CHOICES[name].items()}
     kw.update(overrides)
     if "EI_decay_exponent" not in overrides:
         kw["EI_decay_exponent"] = ei_decay_exponent(name, **overrides)

@@ -141,7 +141,8 @@ def _solve_ski(label: str, ski: Ski, snow: SnowLaw) -> tuple[Turn, dict, list[Fa
 
 def _solve_yielding(skis: dict[str, Ski], snow: SnowLaw, turns: dict) -> tuple[dict, dict]:
     """The turn of :data:`YIELD_CASE` on yielding snow for each ski (beyond the paper)."""
-    yielding, reasons = {}, {}
+    yielding: dict[str, Turn | None] = {}
+    reasons: dict[str, str] = {}
     ysnow = YieldingSnow(snow.k, YIELD_LAW_PRESSURE)
     v, b = YIELD_CASE
     for label, ski in skis.items():
@@ -186,7 +187,8 @@ def compute_study(skis: dict[str, Ski], snow: SnowLaw, *,
         failures += f
         if progress:
             progress(f"solved {label}: schuss and {len(SPEEDS) * len(TRAVERSES)} turns")
-    yielding, reasons = {}, {}
+    yielding: dict[str, Turn | None] = {}
+    reasons: dict[str, str] = {}
     py = snow.yield_pressure
     if py is not None and np.isfinite(py):
         yielding, reasons = _solve_yielding(skis, snow, turns)

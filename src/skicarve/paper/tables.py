@@ -87,6 +87,8 @@ def tab5_yield(study: StudyResult) -> Table:
     hdr = ["ski", "case", "snow law", "max p [kPa]", "p_y [kPa]", "max p / p_y [-]",
            "yielded area [cm²]", "verdict"]
     py = study.snow.yield_pressure
+    if py is None:
+        raise ValueError("Tab. 5 needs a snow with a yield pressure")
     law = f"linear, p_y {py / 1e3:.0f} kPa"
     cases = [(s, "schuss", study.schuss[s]) for s in study.skis]
     cases += [(s, f"{v:g} m/s, β = {b:g}°", t) for (s, v, b), t in study.turns.items()]
