@@ -9,6 +9,7 @@ script) into ``PINNED`` below, with the reason in the commit message.
 
 import base64
 import io
+import os
 import re
 import shutil
 import subprocess
@@ -272,6 +273,8 @@ def test_the_report_displays_all_its_images_in_chromium(study, tmp_path):
     exe = next((shutil.which(n) for n in ("chromium", "chromium-browser", "google-chrome")
                 if shutil.which(n)), None)
     if exe is None:
+        if os.environ.get("SKICARVE_REQUIRE_BROWSER") == "1":  # CI: the browser group must run
+            pytest.fail("SKICARVE_REQUIRE_BROWSER=1 but no chromium found")
         pytest.skip("no chromium found")
     html = (study[1] / "report.html").read_text()
     probe = ("<script>window.addEventListener('load',()=>{const i=[...document.images];"
