@@ -7,7 +7,7 @@ Prints medians; no pass/fail. Run: ``python benchmarks/bench_equilibrium.py``.
    same run; the solve and the post-processing also apart.
 2. Cost per Newton iteration (assemble + banded factorisation + solve) against
    n_elements, 100 to 10 000, on both paths: it should grow linearly.
-3. Baseline: ``scipy.integrate.solve_bvp`` on the first-order system of MODEL.md §4
+3. Baseline: ``scipy.integrate.solve_bvp`` on the first-order system of docs/model.md §4
    (with Mx as an unknown parameter), default and tight tolerances; accuracy of
    both against multiple shooting at rtol 1e-11, an independent solution of the
    ODE more accurate than FE with 3200 elements (which sits at the round-off floor

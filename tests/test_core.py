@@ -201,7 +201,7 @@ def test_fit_circle_recovers_a_circle():
 
 
 def test_constant_edging_reproduces_howe_soft():
-    """MODEL.md §6 check: with φ constant, the projected-edge circle has sagitta
+    """docs/model.md §6 check: with φ constant, the projected-edge circle has sagitta
     D/cos φ + e sin φ, i.e. Howe's r_soft (Eq. 4) — here on a very torsion-stiff
     ski so that φ(x) is constant to 1e-4."""
     base = sc.builtin_ski("example")

@@ -46,7 +46,7 @@ NG = 4
 
 
 def _linear_section(k, a, t, w):
-    """Linear-law line resultants of one section, MODEL.md §3 (as
+    """Linear-law line resultants of one section, docs/model.md §3 (as
     :func:`skicarve.snow.linear_line_reaction_scalar`): ``f, m, ∂f/∂a, ∂f/∂t (= ∂m/∂a),
     ∂m/∂t`` and the contact width, for ``a = h + c`` [m], ``t = tan φ``, half width ``w``."""
     ta = abs(t)
@@ -92,7 +92,7 @@ def _gauss_fields(u, N, e, g):
 def assemble(u, nodes, i0, Mx, k, ey, N, wg, camber, half_width, skier_force, force_shape,
              rho_g, Kh, Kp, R, abT):
     """Residual ``R`` and banded Jacobian of :meth:`BeamProblem.assemble`, in place: the
-    Galerkin weak form of MODEL.md §4 (Eq. 8 of Kaps et al. 2001), see :mod:`skicarve.fem`.
+    Galerkin weak form of docs/model.md §4 (Eq. 8 of Kaps et al. 2001), see :mod:`skicarve.fem`.
 
     The Jacobian goes to ``abT`` (n_dofs, 2 KL + KU + 1), the transpose of LAPACK's
     band storage: ``abT[j, KL + KU + i - j] = J[i, j]``, so ``abT.T`` is the LAPACK
@@ -483,7 +483,7 @@ _MAX_STEPS = 1_000_000
 
 
 def shoot_rhs(x, Y, dY, par, prof):
-    """The first-order system of MODEL.md §4 (as ShootingProblem.rhs), into ``dY``.
+    """The first-order system of docs/model.md §4 (as ShootingProblem.rhs), into ``dY``.
 
     ``Y`` holds (h, ψ, M, Q, φ, N) and, when it has 48 entries, the 6x7 sensitivity
     matrix S (row-major) of the variational equations ``S' = A S`` (+ ∂f/∂Mx).

@@ -1,4 +1,4 @@
-"""EI(x) from a three-point bending test: the paper's method (MODEL.md §7, Eq. 5 of [1]_).
+"""EI(x) from a three-point bending test: the paper's method (docs/model.md §7, Eq. 5 of [1]_).
 
 The ski lies on supports at ``a < b`` and is loaded at ``p`` with two loads
 ``F1 < F2``. The difference of the two measured deflections cancels the dead

@@ -2,7 +2,7 @@
 
 :func:`equilibrium` wires the ski, the snow law and the loads into the discrete
 problem of :mod:`skicarve.solvers.fem` (or the shooting solvers), solves it, and fills an
-:class:`Equilibrium` with the outputs of MODEL.md §6: contact, penetration,
+:class:`Equilibrium` with the outputs of docs/model.md §6: contact, penetration,
 pressure, the loaded edge and the turn radius of its least-squares circle.
 
 References
@@ -233,7 +233,7 @@ def _shoot(prob, method, start, Mx0, phi0, Mx_given, tol, max_iter, mx_iteration
 
 def _solve_shooting(disc, snow, *, Fz, My, Mx, phi0, method, warm_start, tol, max_iter,
                     mx_iteration, rtol) -> NewtonResult:
-    """Shooting solve (MODEL.md §4, the paper's method) returned as FE nodal dofs."""
+    """Shooting solve (docs/model.md §4, the paper's method) returned as FE nodal dofs."""
     ski = disc.ski
     prob = ShootingProblem(ski, snow, Fz=Fz, My=My, boot_half_length=disc.boot_half_length,
                            rtol=rtol)
@@ -328,7 +328,7 @@ def equilibrium(
 ) -> Equilibrium:
     """Deflection, torsion, contact and pressure of a loaded ski on snow.
 
-    Solves the free-free bending–torsion problem of MODEL.md §4 (Eq. 8 of [1]_)
+    Solves the free-free bending–torsion problem of docs/model.md §4 (Eq. 8 of [1]_)
     with the skier's loads on the boot region, the dead load and the snow
     reaction.
 

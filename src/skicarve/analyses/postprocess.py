@@ -1,4 +1,4 @@
-"""Post-processing of a solved equilibrium (MODEL.md §6): the loaded edge and its circle,
+"""Post-processing of a solved equilibrium (docs/model.md §6): the loaded edge and its circle,
 the pressure field, Q, M, N, the global balance and the yield check.
 
 References
@@ -23,7 +23,7 @@ from .result import MAX_PENETRATION, Equilibrium, _State, outside_model_message
 
 def edge_geometry(disc: Discretisation, u: np.ndarray) -> dict:
     """The loaded edge on the grid: penetration, projection Y, turn radius, and the
-    depth below the snow surface (MODEL.md §6), without the rest of the post-processing.
+    depth below the snow surface (docs/model.md §6), without the rest of the post-processing.
 
     Also returns the fields at all post points (grid x, then post Gauss points) that
     :func:`postprocess` goes on with: keys ending in ``_all``."""
@@ -71,7 +71,7 @@ _FIT_UNIT = np.linspace(0.0, 1.0, N_FIT_POINTS)
 
 
 def _edge_fit_points(x: np.ndarray, e_edge: np.ndarray) -> np.ndarray | None:
-    """Evenly spaced x [m] over the contact stretches of the loaded edge (MODEL.md §6).
+    """Evenly spaced x [m] over the contact stretches of the loaded edge (docs/model.md §6).
 
     The stretch ends are interpolated where ``e_edge = 0``, so the fitted circle,
     and with it the turn radius, depends continuously on the solution; fitting
@@ -94,7 +94,7 @@ def _edge_fit_points(x: np.ndarray, e_edge: np.ndarray) -> np.ndarray | None:
 
 
 def _yield_check(snow: SnowLaw, x, e_max, ag, tg, wg_half, post_w, pen, e_edge, contact_area):
-    """The yield-check fields of :class:`Equilibrium` (MODEL.md §2, issue: carve or skid);
+    """The yield-check fields of :class:`Equilibrium` (docs/model.md §2, issue: carve or skid);
     ``e_max`` is the deepest penetration of the whole ski [m]."""
     py = snow.yield_pressure
     if py is None:
@@ -137,7 +137,7 @@ def _integral_weights(mesh: HermiteMesh) -> np.ndarray:
 def postprocess(disc: Discretisation, snow: SnowLaw, u: np.ndarray, Mx: float, *,
                 Fz: float, My: float, converged: bool, message: str, iterations: int,
                 damping=(), method: str = "fem", n_width: int = 41) -> Equilibrium:
-    """Fill an :class:`Equilibrium` from the solved nodal dofs (MODEL.md §6)."""
+    """Fill an :class:`Equilibrium` from the solved nodal dofs (docs/model.md §6)."""
     x = disc.x
     nx = x.size
     post = disc.post

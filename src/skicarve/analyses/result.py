@@ -237,7 +237,7 @@ def yield_summary(res: Equilibrium) -> dict:
 
 
 def yield_verdict(res: Equilibrium) -> str:
-    """"carves" or "skids at the edge between x = a and b m" (MODEL.md §2)."""
+    """"carves" or "skids at the edge between x = a and b m" (docs/model.md §2)."""
     if res.yield_pressure is None:
         return "no yield pressure given: cannot tell carving from skidding"
     if not res.yield_exceeded:

@@ -1,4 +1,4 @@
-"""The equilibrium carved turn (MODEL.md §5; Section 2 of [1]_).
+"""The equilibrium carved turn (docs/model.md §5; Section 2 of [1]_).
 
 For a skier of mass m at speed v on a slope α at traverse angle β, find the
 radius r such that the ski, loaded with ``Fz = T(r)`` and edged to
@@ -330,7 +330,7 @@ def carved_turn(ski: Ski, snow: SnowLaw | None = None, *, mass: float, speed: fl
                 slope_deg: float, traverse_deg: float, angulation_deg: float = 0.0,
                 method: str = "secant", rtol: float = 1e-6, max_iter: int = 40,
                 warm_start: Equilibrium | Turn | None = None, n_elements: int = 200) -> Turn:
-    """The equilibrium carved turn of MODEL.md §5.
+    """The equilibrium carved turn of docs/model.md §5.
 
     Parameters
     ----------

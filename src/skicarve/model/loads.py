@@ -1,6 +1,6 @@
 """Line loads on the ski: the skier in the boot region and the dead load.
 
-Sign conventions (MODEL.md §3): the line force f [N/m] is positive in +z (up,
+Sign conventions (docs/model.md §3): the line force f [N/m] is positive in +z (up,
 normal to the running surface); the line torque m [N m/m] is about +x.
 
 References
@@ -19,7 +19,7 @@ from .constants import DEFAULT_BOOT_HALF_LENGTH, GRAVITY
 def boot_hat(x, b: float = DEFAULT_BOOT_HALF_LENGTH):
     """Unit hat ``s(x) = (1 - |x|/b)/b`` on ``|x| <= b`` [1/m], so that ``∫ s dx = 1``.
 
-    This is the **[choice]** of MODEL.md §3 for the paper's "piecewise linear"
+    This is the **[choice]** of docs/model.md §3 for the paper's "piecewise linear"
     boot-region loading [1]_.
     """
     x = np.asarray(x, float)

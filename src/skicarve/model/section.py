@@ -1,4 +1,4 @@
-"""Cross-section stiffness of a layered ski: neutral axis, EI and GJ (MODEL.md §7).
+"""Cross-section stiffness of a layered ski: neutral axis, EI and GJ (docs/model.md §7).
 
 A section is a set of axis-aligned rectangles ``y0 ≤ y ≤ y1``, ``z0 ≤ z ≤ z1`` [m],
 each of one homogeneous isotropic material (E, G [Pa], density [kg/m³]); space

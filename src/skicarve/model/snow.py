@@ -49,7 +49,7 @@ class LineReaction(NamedTuple):
 
 
 def contact_bounds(a, t, w):
-    """Contact interval ``[y_lo, y_hi]`` [m] of a cross section (MODEL.md §3).
+    """Contact interval ``[y_lo, y_hi]`` [m] of a cross section (docs/model.md §3).
 
     The section touches the snow where ``a + t y < 0`` on ``-w <= y <= w``.
 
@@ -111,7 +111,7 @@ def _compiled_line_reaction(k: float, ey: float, a, t, w) -> LineReaction | None
 
 
 def linear_line_reaction(k, a, t, w) -> LineReaction:
-    """Exact line resultants of the linear law ``p = k max(e, 0)`` (MODEL.md §3).
+    """Exact line resultants of the linear law ``p = k max(e, 0)`` (docs/model.md §3).
 
     ``f3 = k(-a I0 - t I1)``, ``m3 = k(-a I1 - t I2)`` with
     ``In = (y_hi^(n+1) - y_lo^(n+1))/(n+1)``; the integrand vanishes at a moving
@@ -234,7 +234,7 @@ class LinearSnow(SnowLaw):
         return self.k * np.maximum(np.asarray(penetration, float), 0.0)
 
     def line_reaction(self, a, t, w) -> LineReaction:
-        """Exact line resultants of MODEL.md §3; see :func:`linear_line_reaction` (computed
+        """Exact line resultants of docs/model.md §3; see :func:`linear_line_reaction` (computed
         by the compiled kernel when numba is installed)."""
         fast = _compiled_line_reaction(self.k, math.inf, a, t, w)
         return fast if fast is not None else linear_line_reaction(self.k, a, t, w)
@@ -256,7 +256,7 @@ class YieldingSnow(SnowLaw):
     The line resultants are exact, with no extra parameter: since
     ``min(k e⁺, p_y) = k e⁺ - k (e - e_y)⁺``, the yielding law is the linear law
     minus the linear law of the section lowered by ``e_y``, and so are its line
-    force, torque and their derivatives (MODEL.md §3 applied twice).
+    force, torque and their derivatives (docs/model.md §3 applied twice).
 
     Smoothness: integrating over the width smooths the kink of ``p(e)``, so the
     resultants are C¹ in ``(a, t)`` wherever ``t = tan φ ≠ 0``; the transition

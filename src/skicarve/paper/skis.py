@@ -1,6 +1,6 @@
 """Reconstructions of the paper's ski A and ski B (Tab. 1, Fig. 6–7 of [1]_ are lost).
 
-What survived (MODEL.md §8): R = 15.8 m (A) and 20.9 m (B); EI maximum 763 and
+What survived (docs/model.md §8): R = 15.8 m (A) and 20.9 m (B); EI maximum 763 and
 631 N m², mean 246 and 235 N m²; GJ = 1.2 EI; A is more waisted, has a wider
 shovel and tail, is thicker and has softer ends; both are 2001 carving skis with a
 binding plate and bindings; the line density comes from the total mass and the

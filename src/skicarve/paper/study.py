@@ -41,7 +41,7 @@ PAPER_YIELD_PRESSURE = 40e3
 YIELD_CASE = (9.0, 90.0)
 YIELD_LAW_PRESSURE = 120e3
 
-#: The paper's surviving results (MODEL.md §8): (description, value, unit).
+#: The paper's surviving results (docs/model.md §8): (description, value, unit).
 TARGETS = {
     "schuss_contact": ("contact A_c/A in schuss", 0.63, "-"),
     "turn_contact": ("contact A_c/A in turns (mean)", 0.15, "-"),

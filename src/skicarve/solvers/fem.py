@@ -1,4 +1,4 @@
-"""Galerkin finite elements for the coupled bending–torsion problem (MODEL.md §4).
+"""Galerkin finite elements for the coupled bending–torsion problem (docs/model.md §4).
 
 The weak form of ``(EI h'')'' = f`` and ``(GJ φ')' = -m`` with free ends
 (``M = Q = N = 0``, natural conditions that need no code) reads, for all test

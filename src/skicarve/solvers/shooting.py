@@ -1,6 +1,6 @@
 """The paper's numerical method: shooting with damped Newton and variational equations.
 
-The boundary value problem of MODEL.md §4 (Eq. 9 of [1]_) is written as the
+The boundary value problem of docs/model.md §4 (Eq. 9 of [1]_) is written as the
 first-order system ``y' = F(x, y)`` for ``y = (h, ψ, M, Q, φ, N)``::
 
     h' = ψ,  ψ' = M/EI,  M' = Q,  Q' = f,  φ' = N/GJ,  N' = −m
@@ -360,7 +360,7 @@ def solve_simple(prob: ShootingProblem, y0, Mx0, *, phi0=None, tol=TOL, max_iter
 
 def solve_outer(prob: ShootingProblem, y0, Mx0, *, phi0, tol=TOL, max_iter=40,
                 max_outer=40) -> ShootingResult:
-    """The paper's outer adjustment of Mx (MODEL.md §5, step 3): a safeguarded secant on
+    """The paper's outer adjustment of Mx (docs/model.md §5, step 3): a safeguarded secant on
     ``φ(0)(Mx) − φ0``, each inner problem solved by simple shooting with Mx given and
     warm-started from the previous one. Steps in Mx are limited to 30 % (at least
     1 N m); a failed inner solve halves the step back towards the last good Mx."""
