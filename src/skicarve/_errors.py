@@ -9,7 +9,18 @@ from __future__ import annotations
 
 
 class InputError(ValueError):
-    """Bad user input: one line, naming the field and the expected range."""
+    """Bad user input: one line, naming the field and the expected range.
+
+    Examples
+    --------
+    >>> import skicarve as sc
+    >>> try:
+    ...     sc.LinearSnow(k=-1.0)
+    ... except sc.InputError as exc:
+    ...     print(exc.field, "|", exc)
+    ...
+    k | k: expected [100000, 1e+10] N/m³, got -1
+    """
 
     def __init__(self, field: str, message: str):
         self.field = field
@@ -25,6 +36,16 @@ class NoCarvedTurnError(ValueError):
         Why no turn exists.
     speed_limit : float or None
         The highest speed [m/s] at which a carved turn exists, where known.
+
+    Examples
+    --------
+    >>> import skicarve as sc
+    >>> try:
+    ...     sc.carved_turn(sc.builtin_ski("A"), mass=80, speed=15, slope_deg=20, traverse_deg=90)
+    ... except sc.NoCarvedTurnError as exc:
+    ...     print(f"no carved turn; the limit is {exc.speed_limit:.1f} m/s")
+    ...
+    no carved turn; the limit is 12.1 m/s
     """
 
     def __init__(self, reason: str, speed_limit: float | None = None):

@@ -23,7 +23,17 @@ BUILTIN_SKIS = {
 
 @cache
 def builtin_ski(name: str = "example") -> Ski:
-    """Return a built-in ski by name (see :data:`BUILTIN_SKIS`)."""
+    """Return a built-in ski by name (see :data:`BUILTIN_SKIS`).
+
+    Examples
+    --------
+    >>> import skicarve as sc
+    >>> ski = sc.builtin_ski("A")
+    >>> print(f"{ski.name}: R = {ski.sidecut_radius:.1f} m, mean EI {ski.mean_EI:.0f} N m²")
+    ski A (reconstruction): R = 15.8 m, mean EI 246 N m²
+    >>> sorted(sc.BUILTIN_SKIS)
+    ['A', 'B', 'example']
+    """
     key = str(name)
     if key not in BUILTIN_SKIS:
         raise InputError("ski", f"unknown built-in ski {name!r}; expected one of "

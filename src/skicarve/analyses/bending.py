@@ -136,6 +136,19 @@ class BendingFit:
         Test geometry [m] and load difference [N].
     sign : float
         +1 if the data were in the load direction, −1 if they were flipped.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> import skicarve as sc
+    >>> x, d1, d2 = np.loadtxt("examples/bending_test.csv", delimiter=",", skiprows=1, unpack=True)
+    >>> fit = sc.fit_bending_stiffness(x, d1, d2, a=-0.70, b=0.75, p=0.0, F1=50, F2=250,
+    ...                                sigma=0.05e-3)
+    >>> print(f"EI at the load {fit.EI_at_load:.0f} N m², criterion {fit.criterion}")
+    EI at the load 615 N m², criterion cp
+    >>> m = fit.reliable(0.8)  # the middle 80 % of the span
+    >>> print(f"{fit.x[m][0]:.2f} to {fit.x[m][-1]:.2f} m, band ±{np.median(fit.EI_sigma[m]):.0f} N m²")
+    -0.55 to 0.60 m, band ±11 N m²
     """
 
     x: np.ndarray
@@ -267,6 +280,24 @@ def fit_bending_stiffness(x, deflection_F1, deflection_F2, *, a: float, b: float
     Returns
     -------
     BendingFit
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> import skicarve as sc
+    >>> a, b, p, F1, F2, EI = -0.7, 0.75, 0.0, 50.0, 250.0, 400.0
+    >>> x = np.linspace(-0.69, 0.74, 144)
+    >>> def sag(F):  # a uniform beam of EI = 400 N m², load F at p
+    ...     xs = np.linspace(a, b, 20001)
+    ...     M = F * (b - p) * (xs - a) / (b - a) - F * np.maximum(xs - p, 0)
+    ...     d1 = np.concatenate([[0], np.cumsum((M[1:] + M[:-1]) / 2 * np.diff(xs))]) / EI
+    ...     d0 = np.concatenate([[0], np.cumsum((d1[1:] + d1[:-1]) / 2 * np.diff(xs))])
+    ...     return np.interp(x, xs, d0 - d0[-1] * (xs - a) / (b - a))
+    ...
+    >>> fit = sc.fit_bending_stiffness(x, sag(F1), sag(F2), a=a, b=b, p=p, F1=F1, F2=F2, sigma=1e-6)
+    >>> m = fit.reliable(0.8)
+    >>> print(f"EI = {fit.EI[m].min():.0f} to {fit.EI[m].max():.0f} N m²")
+    EI = 400 to 400 N m²
     """
     a = check_finite_range("a", a, -5.0, 5.0, "m")
     b = check_finite_range("b", b, -5.0, 5.0, "m")

@@ -385,6 +385,20 @@ def equilibrium(
     ----------
     .. [1] P. Kaps, M. Mössner, W. Nachbauer, R. Stenberg, "Pressure distribution
        under a ski during carved turns", Science and Skiing II, 2001.
+
+    Examples
+    --------
+    >>> import skicarve as sc
+    >>> ski = sc.builtin_ski("A")
+    >>> res = sc.equilibrium(ski, sc.LinearSnow(k=1.2e7), Fz=1200, edging_angle_deg=40)
+    >>> res.converged
+    True
+    >>> print(f"Mx = {res.Mx:.1f} N m, contact {100 * res.contact_ratio:.1f} %")
+    Mx = 36.5 N m, contact 13.6 %
+    >>> print(f"max pressure {res.max_pressure / 1e3:.0f} kPa, turn radius {res.turn_radius:.2f} m")
+    max pressure 174 kPa, turn radius 9.32 m
+    >>> abs(res.force_residual) < 1e-3 * res.Fz  # the snow carries the load
+    True
     """
     return solve_equilibrium(ski, snow, Fz=Fz, My=My, Mx=Mx, edging_angle_deg=edging_angle_deg,
                              n_elements=n_elements, method=method,

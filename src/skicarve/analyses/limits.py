@@ -78,6 +78,16 @@ class CarvingLimit:
     evaluations : int
         Carved turns computed.
     message : str
+
+    Examples
+    --------
+    >>> import skicarve as sc
+    >>> lim = sc.carving_limit(sc.builtin_ski("A"), sc.snow_preset("medium"), mass=80,
+    ...                        slope_deg=20, traverse_deg=45)
+    >>> print(f"{lim.speed:.2f} m/s; the skiing equation allows up to {lim.skiing_equation_limit:.1f} m/s")
+    7.52 m/s; the skiing equation allows up to 12.3 m/s
+    >>> round(lim.max_pressure / lim.yield_pressure, 2)
+    1.0
     """
 
     speed: float | None
@@ -199,6 +209,14 @@ def carving_limit(ski: Ski, snow: SnowLaw, mass: float, slope_deg: float, traver
     turn carves without interruption. Max pressure rises with speed in every
     case we have computed (more edging and more force), so this is also the
     highest such speed.
+
+    Examples
+    --------
+    >>> import skicarve as sc
+    >>> lim = sc.carving_limit(sc.builtin_ski("A"), sc.snow_preset("hard"), mass=80, slope_deg=20,
+    ...                        traverse_deg=90)
+    >>> print(f"carves up to {lim.speed:.1f} m/s, limited by {lim.limited_by}")
+    carves up to 3.9 m/s, limited by yield
     """
     py = _check_snow(snow)
     mass, _, slope_deg, traverse_deg, angulation_deg = _validate_turn(
@@ -385,6 +403,22 @@ def carving_diagram(ski: Ski, snow: SnowLaw, *, mass: float, slope_deg: float,
         Traverse angles [deg], increasing, in [0, 180]. Default 0 to 180 by 5 (37).
     progress : callable(i, n), optional
         Called after each traverse angle.
+
+    Examples
+    --------
+    >>> import skicarve as sc
+    >>> d = sc.carving_diagram(sc.builtin_ski("A"), sc.snow_preset("hard"), mass=80, slope_deg=20,
+    ...                        speeds=[3, 6, 9], traverse_deg=[45, 90, 135])
+    >>> d.max_pressure.shape
+    (3, 3)
+    >>> (d.max_pressure / 1e3).round(-1)
+    array([[ nan,  nan, 370.],
+           [170., 320., 530.],
+           [360., 460., 730.]])
+    >>> d.status
+    array([[1, 1, 0],
+           [0, 0, 0],
+           [0, 0, 0]])
     """
     import time
 

@@ -113,6 +113,19 @@ class Equilibrium:
         Deepest penetration e [m], normal to the running surface. Where ``e cos φ``
         (the depth below the snow surface) passes MAX_PENETRATION, the result is
         outside the model and marked not converged.
+
+    Examples
+    --------
+    >>> import skicarve as sc
+    >>> res = sc.equilibrium(sc.builtin_ski("A"), Fz=1200, edging_angle_deg=40)
+    >>> res.x.shape == res.edge_pressure.shape
+    True
+    >>> res.pressure.shape == res.y.shape
+    True
+    >>> print(f"{res.deflection_at_binding * 1e3:.1f} mm at the binding")
+    5.3 mm at the binding
+    >>> res.verdict()
+    'no yield pressure given: cannot tell carving from skidding'
     """
 
     converged: bool

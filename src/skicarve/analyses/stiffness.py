@@ -148,7 +148,28 @@ class Layer:
 
 @dataclass(frozen=True)
 class Layup:
-    """Planform and layer stack of a ski; see the module docstring."""
+    """Planform and layer stack of a ski; see the module docstring.
+
+    Attributes
+    ----------
+    name : str
+        Name of the layup.
+    x, half_width, camber : ndarray
+        Planform stations [m], tail (< 0) to tip, origin at the binding.
+    layers : tuple of Layer
+        From the base to the top sheet, each with its material (E, G [Pa],
+        density [kg/m³]), thickness [m] and width.
+    notes : str
+        Free text.
+
+    Examples
+    --------
+    >>> import skicarve as sc
+    >>> layup = sc.load_layup("examples/layup_allmountain.toml")
+    >>> s = layup.section(0.0)  # the cross section at the binding
+    >>> print(f"EI = {s.EI:.0f} N m², neutral axis {s.neutral_axis * 1e3:.2f} mm above the base")
+    EI = 248 N m², neutral axis 6.13 mm above the base
+    """
 
     name: str
     x: np.ndarray
@@ -236,7 +257,38 @@ def stiffness_profile(layup: Layup, x=None, *, n_y: int = 80, n_z: int = 20,
 
 def layup_to_ski(layup: Layup, *, method: str = "prandtl", n_y: int = 80, n_z: int = 20
                  ) -> tuple[Ski, StiffnessProfile]:
-    """The :class:`~skicarve.Ski` made by a layup, and its stiffness profile."""
+    """The :class:`~skicarve.Ski` made by a layup, and its stiffness profile.
+
+    Per station: the neutral axis ``z0 = ∫E z / ∫E``, ``EI = ∫E (z − z0)²`` (exact
+    per layer), the line density, and GJ (model §7 of docs/model.md).
+
+    Parameters
+    ----------
+    layup : Layup
+        From :func:`load_layup`.
+    method : {"prandtl", "series"}
+        GJ from the Prandtl stress function of the composite (bilinear elements,
+        Richardson-extrapolated, bracketed by the warping formulation), or the
+        paper's rectangle series weighted by G (too stiff for a layered section).
+    n_y, n_z : int
+        Grid cells across the width and through the thickness for GJ.
+
+    Returns
+    -------
+    ski : Ski
+        Planform of the layup with EI, GJ [N m²] and line density [kg/m].
+    stiffness : StiffnessProfile
+        The per-station values, with the GJ bounds and the series value.
+
+    Examples
+    --------
+    >>> import skicarve as sc
+    >>> ski, stiffness = sc.layup_to_ski(sc.load_layup("examples/layup_allmountain.toml"))
+    >>> print(f"R = {ski.sidecut_radius:.1f} m, mass {ski.mass:.2f} kg, EI max {stiffness.EI.max():.0f} N m²")
+    R = 14.1 m, mass 1.68 kg, EI max 248 N m²
+    >>> bool((stiffness.GJ_lower <= stiffness.GJ_upper).all())
+    True
+    """
     prof = stiffness_profile(layup, n_y=n_y, n_z=n_z, method=method)
     notes = (f"EI, GJ ({method}) and line density computed by skicarve from the layup "
              f"{layup.name!r}: " + ", ".join(f"{la.name} ({la.material.name})" for la in layup.layers))

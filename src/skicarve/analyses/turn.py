@@ -61,6 +61,15 @@ class Turn:
     message : str
     equilibrium : Equilibrium
         The final ski equilibrium, with all its fields and arrays.
+
+    Examples
+    --------
+    >>> import skicarve as sc
+    >>> turn = sc.carved_turn(sc.builtin_ski("B"), mass=80, speed=10, slope_deg=20, traverse_deg=135)
+    >>> print(f"r = {turn.radius:.2f} m (skiing equation {turn.r_seq:.2f} m, Howe {turn.r_hard:.2f} m)")
+    r = 6.65 m (skiing equation 14.88 m, Howe 9.78 m)
+    >>> print(f"max pressure {turn.max_pressure / 1e3:.0f} kPa, contact {100 * turn.contact_ratio:.1f} %")
+    max pressure 302 kPa, contact 10.8 %
     """
 
     radius: float | None
@@ -369,6 +378,18 @@ def carved_turn(ski: Ski, snow: SnowLaw | None = None, *, mass: float, speed: fl
     NoCarvedTurnError
         No carved turn exists (skiing equation has no root, negative lateral
         force, or no equilibrium up to the largest edging angle).
+
+    Examples
+    --------
+    >>> import skicarve as sc
+    >>> turn = sc.carved_turn(sc.builtin_ski("A"), sc.LinearSnow(1.2e7), mass=80, speed=9,
+    ...                       slope_deg=20, traverse_deg=90)
+    >>> turn.converged
+    True
+    >>> print(f"r = {turn.radius:.2f} m at {turn.edging_angle_deg:.1f} deg, T = {turn.total_force:.0f} N")
+    r = 9.06 m at 44.1 deg, T = 1027 N
+    >>> turn.radius < turn.r_seq
+    True
     """
     if snow is None:
         snow = LinearSnow()
@@ -421,7 +442,33 @@ def carved_turn(ski: Ski, snow: SnowLaw | None = None, *, mass: float, speed: fl
 
 def schuss(ski: Ski, snow: SnowLaw | None = None, mass: float = 80.0, slope_deg: float = 20.0,
            *, n_elements: int = 200) -> Turn:
-    """A straight run down the fall line: Fz = N = m g cos α, no edging."""
+    """A straight run down the fall line: Fz = N = m g cos α, no edging.
+
+    Parameters
+    ----------
+    ski : Ski
+        The ski.
+    snow : SnowLaw, optional
+        Default ``LinearSnow()`` (k = 1.2e7 N/m³).
+    mass : float
+        Skier's mass [kg].
+    slope_deg : float
+        Slope α [deg].
+    n_elements : int
+        Finite elements of the equilibrium.
+
+    Returns
+    -------
+    Turn
+        With ``radius`` None (a straight run) and the flat equilibrium.
+
+    Examples
+    --------
+    >>> import skicarve as sc
+    >>> s = sc.schuss(sc.builtin_ski("A"), mass=80, slope_deg=20)
+    >>> print(f"contact {100 * s.contact_ratio:.0f} %, edging {s.edging_angle_deg:.0f} deg")
+    contact 69 %, edging 0 deg
+    """
     if snow is None:
         snow = LinearSnow()
     mass, _, slope_deg, _, _ = _validate(ski, snow, mass, 1.0, slope_deg, None, 0.0)
@@ -439,6 +486,14 @@ class TurnSweep:
 
     Arrays have one entry per angle that was solved; ``stopped_at`` is the first
     traverse angle [deg] at which no carved turn existed (None if all did).
+
+    Examples
+    --------
+    >>> import skicarve as sc
+    >>> sweep = sc.turn_sweep(sc.builtin_ski("A"), mass=80, speed=12, slope_deg=20,
+    ...                       traverse_deg=[30, 90, 150])
+    >>> sweep.traverse_deg, sweep.stopped_at
+    (array([30., 90.]), 150.0)
     """
 
     traverse_deg: np.ndarray
@@ -464,6 +519,28 @@ def turn_sweep(ski: Ski, snow: SnowLaw | None = None, *, mass: float, speed: flo
     Angles where no carved turn exists are skipped and the first of them is
     reported in ``stopped_at``; angles below it, e.g. at the start of a turn where
     gravity alone turns the skier, do not stop the sweep.
+
+    Parameters
+    ----------
+    ski, snow, mass, speed, slope_deg, angulation_deg, n_elements
+        As in :func:`carved_turn`: mass [kg], speed [m/s], slope [deg],
+        angulation [deg].
+    traverse_deg : sequence of float
+        Traverse angles β [deg], 0 across the slope, 90 in the fall line.
+    progress : callable, optional
+        Called as ``progress(i, n)`` after each angle.
+
+    Returns
+    -------
+    TurnSweep
+
+    Examples
+    --------
+    >>> import skicarve as sc
+    >>> sweep = sc.turn_sweep(sc.builtin_ski("A"), mass=80, speed=9, slope_deg=20,
+    ...                       traverse_deg=[45, 90, 135])
+    >>> [round(t.radius, 1) for t in sweep.turns]
+    [12.9, 9.1, 6.5]
     """
     angles = [float(b) for b in traverse_deg]
     if not angles:

@@ -102,5 +102,31 @@ def layup_from_dict(data: dict, *, name: str = "layup") -> Layup:
 
 
 def load_layup(path) -> Layup:
-    """Read a layup TOML file (see the module docstring)."""
+    """Read a layup TOML file (see the module docstring).
+
+    Parameters
+    ----------
+    path : str or path-like
+        The TOML file: ``[planform]`` (x, half_width, camber [m]), optional
+        ``[materials.NAME]`` (E, G [Pa], density [kg/m³], source) and the
+        ``[[layers]]`` from the base up.
+
+    Returns
+    -------
+    Layup
+
+    Raises
+    ------
+    InputError
+        For a missing, unreadable or inconsistent file (one line, naming the field).
+
+    Examples
+    --------
+    >>> import skicarve as sc
+    >>> layup = sc.load_layup("examples/layup_allmountain.toml")  # a file of the repository
+    >>> [layer.name for layer in layup.layers][:4]
+    ['base', 'steel edges', 'bottom laminate', 'titanal']
+    >>> print(f"{layup.x[0]:.2f} to {layup.x[-1]:.2f} m, {len(layup.layers)} layers")
+    -0.80 to 0.90 m, 7 layers
+    """
     return layup_from_dict(read_toml(path, "LAYUP"), name=Path(path).stem)

@@ -54,6 +54,16 @@ def load_ski(path) -> Ski:
     a CSV file (relative to the TOML file) whose header uses the same names.  A
     top-level ``mass = <kg>`` may replace ``line_density``; the mass is then
     spread in proportion to ``2 w d`` (uniformly when there is no thickness).
+
+    Examples
+    --------
+    >>> import skicarve as sc
+    >>> import tempfile, pathlib
+    >>> path = pathlib.Path(tempfile.mkdtemp()) / "my_ski.toml"
+    >>> _ = sc.builtin_ski("A").to_toml(path)
+    >>> ski = sc.load_ski(path)
+    >>> print(f"{ski.name}: R = {ski.sidecut_radius:.1f} m")
+    ski A (reconstruction): R = 15.8 m
     """
     path = Path(path)
     doc = read_toml(path, "ski")

@@ -8,6 +8,15 @@ References
 ----------
 .. [1] P. Kaps, M. Mössner, W. Nachbauer, R. Stenberg, "Pressure distribution
    under a ski during carved turns", Science and Skiing II, 2001.
+
+Examples
+--------
+>>> import numpy as np
+>>> from skicarve import dynamics
+>>> N = dynamics.normal_force(80, np.radians(20))
+>>> r = dynamics.skiing_equation_radius(15.8, 9.0, np.radians(20), np.radians(90))
+>>> print(f"N = {float(N):.0f} N, r_seq = {r:.2f} m")
+N = 737 N, r_seq = 13.13 m
 """
 
 from __future__ import annotations

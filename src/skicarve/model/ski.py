@@ -116,6 +116,16 @@ class Ski:
     -----
     Use :meth:`from_mass` to give a total mass instead of ``line_density``, and
     :meth:`from_catalogue` to build a ski from catalogue numbers.
+
+    Examples
+    --------
+    >>> import skicarve as sc
+    >>> ski = sc.Ski.from_catalogue(name="my ski")
+    >>> print(f"{ski.length:.2f} m, waist {ski.waist_width * 1e3:.0f} mm, R = {ski.sidecut_radius:.1f} m")
+    1.70 m, waist 66 mm, R = 15.0 m
+    >>> stiffer = ski.replace(EI=1.2 * ski.EI)
+    >>> print(f"mean EI {ski.mean_EI:.0f} -> {stiffer.mean_EI:.0f} N m²")
+    mean EI 341 -> 409 N m²
     """
 
     x: np.ndarray

@@ -149,7 +149,22 @@ def linear_line_reaction(k, a, t, w) -> LineReaction:
 
 
 class SnowLaw(abc.ABC):
-    """Interface of a snow law; see the module docstring."""
+    """Interface of a snow law; see the module docstring.
+
+    A snow law is a frozen dataclass with the stiffness ``k`` [N/m³] and an
+    optional yield pressure ``yield_pressure`` [Pa]. It maps the penetration e [m]
+    to the pressure [Pa] (:meth:`pressure`) and gives, per cross section, the line
+    force [N/m] and line torque [N] of the snow and their derivatives with respect
+    to ``a = h + c`` [m] and ``t = tan φ`` (:meth:`line_reaction`, model §3 of
+    docs/model.md). Any subclass can be passed to the solvers; the compiled kernels
+    cover only the built-in laws, so a new law runs through numpy.
+
+    Examples
+    --------
+    >>> import skicarve as sc
+    >>> isinstance(sc.LinearSnow(), sc.SnowLaw), isinstance(sc.YieldingSnow(1e7, 1e5), sc.SnowLaw)
+    (True, True)
+    """
 
     #: Elastic stiffness k [N/m³] of the loading branch.
     k: float
@@ -215,6 +230,15 @@ class LinearSnow(SnowLaw):
     ----------
     .. [1] P. Kaps, M. Mössner, W. Nachbauer, R. Stenberg, "Pressure distribution
        under a ski during carved turns", Science and Skiing II, 2001.
+
+    Examples
+    --------
+    >>> import skicarve as sc
+    >>> snow = sc.LinearSnow(k=1e7, yield_pressure=120e3)
+    >>> float(snow.pressure(0.01))
+    100000.0
+    >>> float(snow.pressure(-0.01))
+    0.0
     """
 
     k: float = DEFAULT_SNOW_STIFFNESS
@@ -273,6 +297,13 @@ class YieldingSnow(SnowLaw):
     yield_pressure : float
         Yield pressure p_y [Pa], within (0, 1e9]. Required: ``float("inf")`` is
         accepted and gives the linear law.
+
+    Examples
+    --------
+    >>> import skicarve as sc
+    >>> snow = sc.YieldingSnow(k=1e7, yield_pressure=120e3)
+    >>> float(snow.pressure(0.01)), float(snow.pressure(0.02))
+    (100000.0, 120000.0)
     """
 
     k: float = DEFAULT_SNOW_STIFFNESS
@@ -376,6 +407,15 @@ def snow_preset(name: str, *, law: str = "linear", k: float | None = None,
         :class:`LinearSnow` with the yield check, or :class:`YieldingSnow`.
     k, yield_pressure : float, optional
         Override the preset's stiffness [N/m³] or yield pressure [Pa].
+
+    Examples
+    --------
+    >>> import skicarve as sc
+    >>> snow = sc.snow_preset("hard")
+    >>> snow.k, snow.yield_pressure
+    (150000000.0, 220000.0)
+    >>> sc.snow_preset("hard", law="yielding", k=2e8)
+    YieldingSnow(k=200000000.0, yield_pressure=220000.0)
     """
     key = _preset_key(name)
     if key not in SNOW_PRESETS:
