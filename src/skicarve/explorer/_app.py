@@ -11,6 +11,7 @@ the running job at its next progress report.
 
 from __future__ import annotations
 
+import functools
 import html
 import logging
 import math
@@ -23,6 +24,7 @@ from pathlib import Path
 
 import numpy as np
 import panel as pn
+from bokeh.core.property.validation import without_property_validation
 from bokeh.models import ColorBar, ColumnDataSource, LinearColorMapper, Span
 from bokeh.palettes import Turbo256
 from bokeh.plotting import figure
@@ -153,6 +155,23 @@ def _fmt(v, fmt: str, unit: str = "") -> str:
     return f"{v:{fmt}}" + (f" {unit}" if unit else "")
 
 
+@functools.lru_cache(maxsize=8)
+def _image_grid(x_bytes: bytes, w_bytes: bytes, neta: int, nx: int, ny: int):
+    """Interpolation weights of :func:`pressure_image`; they depend on the ski only."""
+    x, w = np.frombuffer(x_bytes), np.frombuffer(w_bytes)
+    xu = np.linspace(x[0], x[-1], nx)
+    wu = np.interp(xu, x, w)
+    ix = np.clip(np.searchsorted(x, xu) - 1, 0, x.size - 2)
+    fx = ((xu - x[ix]) / (x[ix + 1] - x[ix]))[:, None]
+    wmax = float(w.max())
+    yu = np.linspace(-wmax, wmax, ny)
+    eta = yu[None, :] / wu[:, None]
+    s = (eta + 1.0) * 0.5 * (neta - 1)
+    j = np.clip(np.floor(s).astype(int), 0, neta - 2)
+    flat = (np.arange(nx)[:, None] * neta + j).ravel()  # index into pu.ravel()
+    return xu, yu, ix, fx, flat, (s - j).ravel(), (np.abs(eta) > 1.0).ravel()
+
+
 def pressure_image(eq, nx: int = 301, ny: int = 161):
     """The pressure field p(x, y) resampled on a regular grid over x and the width.
 
@@ -161,24 +180,14 @@ def pressure_image(eq, nx: int = 301, ny: int = 161):
     The library gives p on ``y = eta w(x)`` with eta uniform in [-1, 1]; this
     interpolates linearly in x and eta.
     """
-    x, w, p = eq.x, eq.half_width, eq.pressure
-    neta = p.shape[1]
-    xu = np.linspace(x[0], x[-1], nx)
-    wu = np.interp(xu, x, w)
-    # p on the regular x, per eta column
-    ix = np.clip(np.searchsorted(x, xu) - 1, 0, x.size - 2)
-    fx = ((xu - x[ix]) / (x[ix + 1] - x[ix]))[:, None]
-    pu = p[ix] * (1 - fx) + p[ix + 1] * fx
-    wmax = float(w.max())
-    yu = np.linspace(-wmax, wmax, ny)
-    eta = yu[None, :] / wu[:, None]
-    s = (eta + 1.0) * 0.5 * (neta - 1)
-    j = np.clip(np.floor(s).astype(int), 0, neta - 2)
-    fj = s - j
-    rows = np.arange(nx)[:, None]
-    img = pu[rows, j] * (1 - fj) + pu[rows, j + 1] * fj
-    img[(np.abs(eta) > 1.0) | (img <= 0.0)] = np.nan  # outside the ski, or no contact
-    return xu, yu, img.T / 1e3
+    p = eq.pressure
+    xu, yu, ix, fx, flat, fj, outside = _image_grid(
+        np.ascontiguousarray(eq.x, float).tobytes(), np.ascontiguousarray(eq.half_width, float).tobytes(),
+        p.shape[1], nx, ny)
+    pu = (p[ix] * (1 - fx) + p[ix + 1] * fx).ravel()  # p on the regular x, per eta column
+    img = pu[flat] * (1 - fj) + pu[flat + 1] * fj
+    img[outside | (img <= 0.0)] = np.nan  # outside the ski, or no contact
+    return xu, yu, img.reshape(nx, ny).T / 1e3
 
 
 def _kasa_circle(x, y):
@@ -447,6 +456,19 @@ class Explorer(pn.viewable.Viewer):
     def update(self):
         """Recompute the single turn (or static case) now; schedule the background jobs."""
         t0 = time.perf_counter()
+        with pn.io.hold():  # one message to the browser for all the changes
+            inp, t1 = self._update()
+        t2 = time.perf_counter()
+        if t1 is not None:
+            self.timing.object = (f"<div style='color:#777;font-size:85%' data-q='timing'>computed in "
+                                  f"{1e3 * (t1 - t0):.1f} ms, drawn and sent in {1e3 * (t2 - t1):.1f} ms"
+                                  "</div>")
+        if inp is not None:
+            if not inp.static:
+                self._schedule("sweep", inp.sweep_key(), inp, SWEEP_DELAY)
+            self._schedule("diagram", inp.diagram_key(), inp, DIAGRAM_DELAY)
+
+    def _update(self):
         try:
             inp = self.inputs()
             res = compute(inp)
@@ -455,25 +477,18 @@ class Explorer(pn.viewable.Viewer):
             self._show_message(str(exc))
             self._show_numbers(None)
             self._mark_current()
-            return
+            return None, None
         except Exception as exc:
             logger.exception("explorer update failed")
             self._show_message(f"internal error: {type(exc).__name__}: {exc}")
-            return
+            return None, None
         t1 = time.perf_counter()
         self._inputs = inp
-        conv = res.converged
-        self._show_message("" if conv else f"not converged: {res.message}", "warn")
-        eq = res if inp.static else res.equilibrium
+        self._show_message("" if res.converged else f"not converged: {res.message}", "warn")
         self._show_numbers(res, inp)
-        self._draw_equilibrium(eq)
+        self._draw_equilibrium(res if inp.static else res.equilibrium)
         self._mark_current()
-        t2 = time.perf_counter()
-        self.timing.object = (f"<div style='color:#777;font-size:85%'>computed in {1e3 * (t1 - t0):.1f} ms, "
-                              f"drawn in {1e3 * (t2 - t1):.1f} ms</div>")
-        if not inp.static:
-            self._schedule("sweep", inp.sweep_key(), inp, SWEEP_DELAY)
-        self._schedule("diagram", inp.diagram_key(), inp, DIAGRAM_DELAY)
+        return inp, t1
 
     def _show_numbers(self, res, inp: Inputs | None = None):
         if res is None:
@@ -507,11 +522,12 @@ class Explorer(pn.viewable.Viewer):
         self.numbers.object = (f"<div class='sc-case' data-q='case'>{html.escape(describe(inp))}</div>"
                                f"<table class='sc-table'>{body}</table>")
 
+    @without_property_validation  # the arrays are ours and well formed: ~2x faster
     def _draw_equilibrium(self, eq):
         xu, yu, img = pressure_image(eq)
         dy = yu[1] - yu[0]
         dx = xu[1] - xu[0]
-        self.p_src.data = dict(image=[img], x=[xu[0] - dx / 2], y=[1e3 * (yu[0] - dy / 2)],
+        self.p_src.data = dict(image=[img.astype(np.float32)], x=[xu[0] - dx / 2], y=[1e3 * (yu[0] - dy / 2)],
                                dw=[xu[-1] - xu[0] + dx], dh=[1e3 * (yu[-1] - yu[0] + dy)])
         self.p_mapper.high = max(eq.max_pressure / 1e3, 1e-3)  # the library's max, not the image's
         self.outline_src.data = dict(x=eq.x, top=1e3 * eq.half_width, bottom=-1e3 * eq.half_width)
@@ -575,6 +591,10 @@ class Explorer(pn.viewable.Viewer):
         self._jobs[name] = _Job(name, key, fn, inp)
 
     def _poll(self):
+        with pn.io.hold():
+            self._poll_jobs()
+
+    def _poll_jobs(self):
         now = time.perf_counter()
         for name, (due, key, inp) in list(self._pending.items()):
             if now >= due:
