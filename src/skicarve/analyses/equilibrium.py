@@ -17,6 +17,7 @@ import functools
 import logging
 import math
 from dataclasses import dataclass
+from typing import Literal, get_args
 
 import numpy as np
 
@@ -49,9 +50,12 @@ from .result import (
 
 logger = logging.getLogger(__name__)
 
-METHODS = ("fem", "shooting", "multiple-shooting")
+#: The solvers (docs/model.md §4).
+Method = Literal["fem", "shooting", "multiple-shooting"]
+METHODS: tuple[Method, ...] = get_args(Method)
 #: How the shooting methods find Mx for a given edging angle.
-MX_ITERATIONS = ("coupled", "outer")
+MxIteration = Literal["coupled", "outer"]
+MX_ITERATIONS: tuple[MxIteration, ...] = get_args(MxIteration)
 
 def _validate(ski, snow, Fz, My, Mx, edging_angle_deg, n_elements, method, boot_half_length):
     if not isinstance(ski, Ski):
@@ -317,13 +321,13 @@ def equilibrium(
     Mx: float | None = None,
     edging_angle_deg: float | None = None,
     n_elements: int = 200,
-    method: str = "fem",
+    method: Method = "fem",
     boot_half_length: float = DEFAULT_BOOT_HALF_LENGTH,
     warm_start: Equilibrium | None = None,
     tol: float = 1e-7,
     max_iter: int = 60,
     n_width: int = 41,
-    mx_iteration: str = "coupled",
+    mx_iteration: MxIteration = "coupled",
     rtol: float = 1e-9,
 ) -> Equilibrium:
     """Deflection, torsion, contact and pressure of a loaded ski on snow.
@@ -476,10 +480,10 @@ class Solved:
 
 def solve_equilibrium(ski: Ski, snow: SnowLaw | None = None, *, Fz: float, My: float = 0.0,
                       Mx: float | None = None, edging_angle_deg: float | None = None,
-                      n_elements: int = 200, method: str = "fem",
+                      n_elements: int = 200, method: Method = "fem",
                       boot_half_length: float = DEFAULT_BOOT_HALF_LENGTH,
                       warm_start=None, tol: float = 1e-7, max_iter: int = 60,
-                      mx_iteration: str = "coupled", rtol: float = 1e-9) -> Solved:
+                      mx_iteration: MxIteration = "coupled", rtol: float = 1e-9) -> Solved:
     """:func:`equilibrium` without the post-processing: same arguments, returns
     :class:`Solved` (``.turn_radius``, ``.state``, ``.full()``). ``warm_start`` may be
     an :class:`Equilibrium` or a :class:`Solved`."""

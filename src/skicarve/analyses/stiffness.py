@@ -53,6 +53,7 @@ from __future__ import annotations
 
 import logging
 from dataclasses import dataclass, field
+from typing import Literal
 
 import numpy as np
 
@@ -80,6 +81,9 @@ class Material:
                 raise InputError(f"materials.{self.name}.{f}",
                                  f"expected a number in [{lo:g}, {hi:g}] (SI units), got {v!r}")
 
+
+#: How :func:`layup_to_ski` computes GJ (docs/model.md §7).
+TorsionMethod = Literal["prandtl", "series"]
 
 _WOOD = ("USDA Forest Products Laboratory, Wood Handbook (FPL-GTR-190, 2010), Tables 5-3a "
          "(E along the grain, 12 % moisture) and 4-3a (specific gravity); G ≈ E/14, a typical "
@@ -224,7 +228,7 @@ class StiffnessProfile:
 
 
 def stiffness_profile(layup: Layup, x=None, *, n_y: int = 80, n_z: int = 20,
-                      method: str = "prandtl") -> StiffnessProfile:
+                      method: TorsionMethod = "prandtl") -> StiffnessProfile:
     """Neutral axis, EI, GJ and line density at the stations ``x`` (default: the layup's).
 
     ``method`` chooses the GJ reported: ``"prandtl"`` (default, Q1 elements with
@@ -255,7 +259,7 @@ def stiffness_profile(layup: Layup, x=None, *, n_y: int = 80, n_z: int = 20,
                             out["hi"], out["series"], out["rho"], method)
 
 
-def layup_to_ski(layup: Layup, *, method: str = "prandtl", n_y: int = 80, n_z: int = 20
+def layup_to_ski(layup: Layup, *, method: TorsionMethod = "prandtl", n_y: int = 80, n_z: int = 20
                  ) -> tuple[Ski, StiffnessProfile]:
     """The :class:`~skicarve.Ski` made by a layup, and its stiffness profile.
 

@@ -20,6 +20,7 @@ import logging
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
+from typing import Literal
 
 import numpy as np
 
@@ -337,7 +338,7 @@ def _fixed_point(model: _TurnModel, r0: float, rtol: float, max_iter: int):
 
 def carved_turn(ski: Ski, snow: SnowLaw | None = None, *, mass: float, speed: float,
                 slope_deg: float, traverse_deg: float, angulation_deg: float = 0.0,
-                method: str = "secant", rtol: float = 1e-6, max_iter: int = 40,
+                method: Literal["secant", "fixed-point"] = "secant", rtol: float = 1e-6, max_iter: int = 40,
                 warm_start: Equilibrium | Turn | None = None, n_elements: int = 200) -> Turn:
     """The equilibrium carved turn of docs/model.md §5.
 

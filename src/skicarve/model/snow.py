@@ -21,7 +21,7 @@ from __future__ import annotations
 import abc
 import math
 from dataclasses import dataclass
-from typing import NamedTuple
+from typing import Literal, NamedTuple
 
 import numpy as np
 
@@ -31,6 +31,8 @@ from .constants import DEFAULT_SNOW_STIFFNESS
 
 #: Range of snow stiffness k [N/m³] accepted by :class:`LinearSnow`.
 K_RANGE = (1.0e5, 1.0e10)
+#: The built-in laws by name: :class:`LinearSnow` and :class:`YieldingSnow`.
+SnowLawName = Literal["linear", "yielding"]
 
 
 class LineReaction(NamedTuple):
@@ -394,7 +396,7 @@ def _preset_key(name: str) -> str:
     return str(name).strip().lower().replace("_", "-").replace(" ", "-")
 
 
-def snow_preset(name: str, *, law: str = "linear", k: float | None = None,
+def snow_preset(name: str, *, law: SnowLawName = "linear", k: float | None = None,
                 yield_pressure: float | None = None) -> SnowLaw:
     """A snow law from a named preset (see :data:`SNOW_PRESETS`).
 
@@ -426,7 +428,7 @@ def snow_preset(name: str, *, law: str = "linear", k: float | None = None,
                      yield_pressure=p.yield_pressure if yield_pressure is None else yield_pressure)
 
 
-def make_snow(law: str = "linear", *, k: float = DEFAULT_SNOW_STIFFNESS,
+def make_snow(law: SnowLawName = "linear", *, k: float = DEFAULT_SNOW_STIFFNESS,
               yield_pressure: float | None = None) -> SnowLaw:
     """:class:`LinearSnow` or :class:`YieldingSnow` by name."""
     if law == "linear":
