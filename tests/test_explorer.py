@@ -90,3 +90,14 @@ def test_explorer_numbers_are_the_librarys():
         sc.carved_turn(sc.builtin_ski("B"), sc.snow_preset("medium"), mass=75, speed=40, slope_deg=25,
                        traverse_deg=120)
     assert str(exc.value) in ex.message.object
+
+
+def test_app_builds_its_bokeh_model_as_jupyter_display_does():
+    from skicarve.explorer import app
+
+    ex = app(ski="example", snow="hard", speed=8.0, traverse=60.0)
+    root = pn.panel(ex).get_root()  # what the notebook's display does first
+    assert type(root).__name__ == "Row" and len(root.children) == 2
+    t = sc.carved_turn(sc.builtin_ski("example"), sc.snow_preset("hard"), mass=80, speed=8.0, slope_deg=20,
+                       traverse_deg=60.0)
+    assert f"{t.radius:.2f} m" in ex.numbers.object

@@ -139,7 +139,7 @@ def describe(inp: Inputs) -> str:
     """The case the numbers belong to, in one line (shown above them)."""
     snow = inp.snow
     law = "" if isinstance(snow, sc.LinearSnow) else f" {type(snow).__name__}"
-    txt = f"ski {inp.ski.name} · snow{law} k = {snow.k:.3g} N/m³"
+    txt = f"{inp.ski.name} · snow{law} k = {snow.k:.3g} N/m³"
     if snow.yield_pressure is not None:
         txt += f", p_y = {snow.yield_pressure / 1e3:.0f} kPa"
     if inp.static:
