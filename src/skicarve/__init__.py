@@ -19,6 +19,7 @@ from .io.layup_files import load_layup
 from .io.ski_files import load_ski
 from .model import dynamics
 from .model.constants import DEFAULT_SNOW_STIFFNESS, GRAVITY
+from .model.groove import GrooveSnow
 from .model.ski import Ski
 from .model.snow import SNOW_PRESETS, LinearSnow, SnowLaw, YieldingSnow, snow_preset
 
@@ -41,6 +42,7 @@ __all__ = [
     "CarvingLimit",
     "Snow",
     "YieldingSnow",
+    "GrooveSnow",
     "carving_diagram",
     "carving_limit",
     "snow_preset",

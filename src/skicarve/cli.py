@@ -88,9 +88,12 @@ def add_snow_args(p: argparse.ArgumentParser, *, default_k: str = f"{DEFAULT_SNO
     g.add_argument("--yield-pressure", type=_float("--yield-pressure"), default=None,
                    metavar="KPA", help="yield pressure of the snow [kPa] (default: the preset's; "
                                        "none without a preset)")
-    g.add_argument("--law", choices=("linear", "yielding"), default="linear",
-                   help="snow law: linear (with the yield check) or yielding, p = min(k e, p_y) "
-                        "(default linear)")
+    g.add_argument("--unloading-stiffness", type=_float("--unloading-stiffness"), default=None,
+                   metavar="N/M3",
+                   help="groove law: unloading stiffness k_u [N/m³], at least k (default 10 k)")
+    g.add_argument("--law", choices=("linear", "yielding", "groove"), default="linear",
+                   help="snow law: linear (with the yield check), yielding, p = min(k e, p_y), "
+                        "or groove, the snow remembers the stations ahead (default linear)")
 
 
 def snow_from_args(args, default_k: float = DEFAULT_SNOW_STIFFNESS) -> SnowLaw:
@@ -98,11 +101,32 @@ def snow_from_args(args, default_k: float = DEFAULT_SNOW_STIFFNESS) -> SnowLaw:
     py = None if args.yield_pressure is None else args.yield_pressure * 1e3
     if py is not None and py <= 0:
         raise InputError("--yield-pressure", f"expected (0, 1e6] kPa, got {args.yield_pressure:g}")
+    if args.law == "groove" or getattr(args, "unloading_stiffness", None) is not None:
+        return _groove_from_args(args, py, default_k)
     if args.snow is not None:
         return snow_preset(args.snow, law=args.law, k=args.k, yield_pressure=py)
     if args.law == "yielding" and py is None:
         raise InputError("--yield-pressure", "the yielding law needs --yield-pressure (kPa) or --snow")
     return make_snow(args.law, k=default_k if args.k is None else args.k, yield_pressure=py)
+
+
+def _groove_from_args(args, py, default_k) -> SnowLaw:
+    """GrooveSnow from --law groove, --unloading-stiffness and the other snow options."""
+    from .model.groove import GrooveSnow
+
+    if args.law != "groove":
+        raise InputError("--unloading-stiffness", "is an option of --law groove")
+    k = args.k
+    if args.snow is not None:
+        preset = snow_preset(args.snow, k=args.k, yield_pressure=py)
+        k, py = preset.k, preset.yield_pressure
+    k = default_k if k is None else k
+    try:
+        return GrooveSnow(k, args.unloading_stiffness, yield_pressure=py)
+    except InputError as err:
+        if err.field == "unloading_stiffness":
+            raise InputError("--unloading-stiffness", str(err).split(": ", 1)[1]) from None
+        raise
 
 
 def describe_snow(snow: SnowLaw) -> str:

@@ -23,6 +23,7 @@ import numpy as np
 
 from .._errors import InputError, check_finite_range
 from ..model.constants import DEFAULT_BOOT_HALF_LENGTH, GRAVITY
+from ..model.groove import GrooveSnow
 from ..model.ski import Ski
 from ..model.snow import LinearSnow, SnowLaw
 from ..solvers.discretisation import Discretisation, discretise
@@ -41,6 +42,7 @@ from ..solvers.shooting import (
     solve_outer,
     solve_simple,
 )
+from .groove import PostGrooveSnow, solve_groove
 from .postprocess import edge_geometry, postprocess
 from .result import (
     MAX_PENETRATION,
@@ -462,14 +464,20 @@ class Solved:
                           converged=self.converged, message=self.message,
                           iterations=self.iterations, damping=self.damping, method=self.method,
                           n_width=n_width)
-        if self.method != "fem" and out.converged:
-            # a posteriori check of the shooting solution on the FE grid: global balance
+        groove = isinstance(self.snow, PostGrooveSnow)
+        if (self.method != "fem" or groove) and out.converged:
+            # a posteriori check of the shooting solution on the FE grid (and of the groove
+            # law's FE quadrature, which a near-discontinuous unloading branch can defeat):
+            # global balance
             load = self.Fz + self.disc.ski.mass * GRAVITY
             off = abs(out.force_residual) / load
             if off > 1e-3:
                 out.converged = False
-                out.message = (f"{self.method}: the solution fails the global force balance by "
-                               f"{out.force_residual:.3g} N ({off:.1%} of the load): lost accuracy")
+                what = "groove law" if groove else self.method
+                out.message = (f"{what}: the solution fails the global force balance by "
+                               f"{out.force_residual:.3g} N ({off:.1%} of the load): lost accuracy"
+                               + (" (refine the mesh, or a smaller unloading stiffness)"
+                                  if groove else ""))
         if not out.converged:
             if self.given_Mx and self.method == "fem" and self.iterations > 0:
                 out.message += (f" (Mx = {self.Mx:g} N m may be more than the snow can resist "
@@ -510,6 +518,9 @@ def solve_equilibrium(ski: Ski, snow: SnowLaw | None = None, *, Fz: float, My: f
         ws = warm_start
     else:
         ws = warm_start.state if isinstance(warm_start, (Equilibrium, Solved)) else None
+    if isinstance(snow, GrooveSnow):
+        return _solve_groove(disc, snow, Fz=Fz, My=My, Mx=Mx, phi0=phi0, method=method,
+                             warm_start=ws, tol=tol, max_iter=max_iter, given_Mx=Mx is not None)
     if method != "fem":
         if mx_iteration not in MX_ITERATIONS:
             raise InputError("mx_iteration", f"expected one of {', '.join(MX_ITERATIONS)}, got "
@@ -522,6 +533,26 @@ def solve_equilibrium(ski: Ski, snow: SnowLaw | None = None, *, Fz: float, My: f
         res = _solve_fem(disc, snow, Fz=Fz, My=My, Mx=Mx, phi0=phi0, warm_start=ws, tol=tol,
                          max_iter=max_iter)
     return solved(res)
+
+
+def _solve_groove(disc, snow, *, Fz, My, Mx, phi0, method, warm_start, tol, max_iter,
+                  given_Mx) -> Solved:
+    """The groove law (:mod:`skicarve.analyses.groove`), FE only."""
+    if method != "fem":
+        raise InputError("method", "the groove law is solved by finite elements only "
+                                   "(method='fem')")
+    warm_u = None if warm_start is None else _transfer(warm_start, disc.mesh)
+    warm_Mx = None if warm_start is None else (warm_start.Mx if Mx is None else Mx)
+
+    def solve_linear():
+        return _solve_fem(disc, LinearSnow(snow.k), Fz=Fz, My=My, Mx=Mx, phi0=phi0,
+                          warm_start=None, tol=tol, max_iter=max_iter)
+
+    res, post = solve_groove(disc, snow, Fz=Fz, My=My, Mx=Mx, phi0=phi0, warm_u=warm_u,
+                             warm_Mx=warm_Mx, tol=tol, max_iter=max_iter,
+                             solve_linear=solve_linear)
+    return Solved(disc, post, res.u, res.Mx, Fz, My, res.converged, res.message,
+                  res.iterations, list(res.damping), method, given_Mx)
 
 
 def extrapolated_state(a: Solved, b: Solved, s: float) -> _State:

@@ -1,0 +1,367 @@
+"""The carved groove: a snow law that remembers the stations ahead (issue 15, item 1).
+
+Under the paper's linear law (Eq. 6 in [1]_) every station of the ski presses fresh
+snow, and a station that sinks in less than the one ahead of it is pushed back
+up by the same spring. In a carved turn that is not what happens: the shovel cuts a
+groove, the rest of the ski runs in it, and compacted snow does not spring back.
+The Innsbruck group's sledge experiments ([2]_) found that with a hypoplastic
+contact, in which the compaction stays, the afterbody keeps nearly the depth of the
+most loaded part, and Federolf et al. ([3]_) that the rear of the ski interacts with
+the groove formed by the front.
+
+The law
+-------
+Let ``s`` be the distance across the running surface from the loaded edge (``s = y
++ w`` for ``φ(0) ≥ 0``, ``s = w - y`` otherwise; ``0 ≤ s ≤ 2 w(x)``). In pure
+carving the ski turns about the centre of the circle its edge lies on, so every
+point of the running surface follows the circle of the points at the same ``s``
+ahead of it (toward the shovel, ``x' > x``). The snow under ``(x, s)`` has
+therefore already been compacted to the *groove floor*
+
+.. math:: g(x, s) = \\max_{x' > x} e(x', s),
+
+the deepest penetration of the stations ahead on the same track (``g`` may be
+negative: that track has not touched yet). The pressure is
+
+.. math:: p = \\max\\bigl(0,\\; k e - (k_u - k)\\,(g - e)^+\\bigr),
+
+that is ``p = k e`` on loading beyond the floor (``e ≥ g``: the compaction law,
+the paper's Eq. 6), and on unloading ``p = k g - k_u (g - e)`` down to zero, with
+the unloading stiffness ``k_u ≥ k``. Two limits check it: ``k_u = k`` is the
+linear law exactly (unloading along the loading line: elastic snow), and ``k_u →
+∞`` is snow that does not spring back at all. Wherever ``e`` at a point is at
+least the penetration of every station ahead on its track (in particular
+everywhere if ``e`` grows monotonically from the shovel toward the tail), ``g ≤
+e`` and the law *is* the linear law, exactly.
+
+Tracks from the loaded edge, not lines of constant y. Issue 15 writes the
+floor with ``e(x', y)``; on a ski with sidecut the lines of constant ``y`` are not
+the tracks: the edge at the waist runs in the track of the edge at the shovel,
+which in ski coordinates lies ``S/2 - W/2`` farther out. Measuring across the
+ski from the loaded edge makes the two the same for a ski of constant width and
+follows the edge for every other (it neglects the change of ``cos φ`` along the
+ski in the projection of ``s`` onto the snow, as Eq. 7 neglects it in ``e``).
+
+How it is solved
+----------------
+The floor is non-local along ``x``: ``g`` at a station depends on every station
+ahead through an ``argmax``. :mod:`skicarve.analyses.groove` solves the full law
+by a damped *semismooth Newton* method: the residual is the FE residual with the
+floor of the iterate itself, and the Jacobian is the banded local one (floor
+frozen) plus ``∂R/∂g · ∂g/∂u``, in which the floor on track ``j`` under Gauss point
+``i`` moves with the Gauss point ``k*(i, j)`` ahead that attains the maximum. Only
+points on the unloading branch contribute, and their argmax is nearly always the
+most loaded station of their track, so the extra entries are few; they break the
+band, and the bordered system is solved by sparse LU. The start is the linear
+law's solution. The alternative, an outer fixed point on the floor around the
+existing local FE solve (``scheme="fixed-point"``), converges to the same solution
+but only linearly, with a contraction of 0.85–0.95 per outer step on the built-in
+skis (23 to more than 60 outer steps), because the afterbody resting on the floor
+feeds a change of the floor almost fully back into the forebody; it is kept as the
+second solver the tests compare with.
+
+The width integral for a given floor. ``g`` is the upper envelope of the lines
+``e(x', s)`` (linear in ``s`` at each ``x'``), a piecewise linear function of
+``s``. It is sampled on a fixed grid of tracks ``s_j`` (:func:`track_grid`,
+graded toward the loaded edge, where contact is narrowest) and interpolated
+linearly in between. With that floor the integrand of each track interval is
+piecewise linear with known kinks (where ``e = g`` and where ``p = 0``), so
+:func:`floor_line_reaction` integrates it exactly (Simpson's rule on every linear
+piece) and its derivatives with respect to ``a`` and ``t`` need no boundary
+terms (``p`` is continuous): ``∂p/∂e = k`` on loading, ``k_u`` on unloading.
+The only width error is the interpolation of the floor between tracks, which
+``tests/test_groove.py`` measures by refining the grid.
+
+Along ``x`` the floor at a Gauss point is the maximum over the Gauss points
+ahead of it (:func:`running_floor`), an O(h²) approximation of the maximum over
+the continuum that the mesh-convergence test measures.
+
+References
+----------
+.. [1] P. Kaps, M. Mössner, W. Nachbauer, R. Stenberg, "Pressure distribution
+   under a ski during carved turns", Science and Skiing II, 2001.
+.. [2] M. Mössner, D. Heinrich, K. Schindelwig, P. Kaps, P. Lugner, H.-B.
+   Schmiedmayer, H. Schretter, W. Nachbauer, sledge experiments on hypoplastic
+   against elastic ski–snow contact (see ``../shared/VALIDATION.md``).
+.. [3] P. Federolf, M. Roos, A. Lüthi, J. Dual, "Finite element simulation of the
+   ski–snow interaction of an alpine ski in a carved turn", Sports Engineering 12
+   (2010) 123–133.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .._errors import InputError, check_finite_range
+from .constants import DEFAULT_SNOW_STIFFNESS
+from .snow import K_RANGE, LineReaction, SnowLaw, linear_line_reaction
+
+#: Default unloading stiffness, as a multiple of k (a skicarve choice: no measured
+#: unloading stiffness of groomed snow was found; 10 k makes the snow give back a
+#: tenth of the penetration it gives on loading).
+DEFAULT_UNLOADING_RATIO = 10.0
+#: Largest accepted k_u / k.
+MAX_UNLOADING_RATIO = 1.0e6
+#: Default number of tracks across the widest section (:func:`track_grid`).
+DEFAULT_TRACKS = 41
+#: Floor of a track no station ahead has touched or reaches [m]: below every
+#: penetration of the model (the validity limit is 0.1 m of depth).
+NO_FLOOR = -1.0
+
+
+@dataclass(frozen=True)
+class GrooveSnow(SnowLaw):
+    """Snow that remembers the groove cut by the stations ahead (module docstring).
+
+    ``p = max(0, k e - (k_u - k)(g - e)⁺)`` with the groove floor ``g(x, s)`` the
+    deepest penetration of the stations ahead on the same track. The solvers solve
+    it through :func:`skicarve.analyses.groove.solve_groove` (``equilibrium`` and
+    ``carved_turn`` dispatch there); the methods of this class evaluate it for
+    fresh snow (no floor), where it is the linear law.
+
+    Parameters
+    ----------
+    k : float
+        Stiffness of the compaction (loading) branch [N/m³], within 1e5 to 1e10.
+    unloading_stiffness : float, optional
+        k_u [N/m³], at least k and at most 1e6 k; default 10 k. ``k_u = k`` is the
+        linear law; large k_u approaches snow that does not spring back.
+    yield_pressure : float, optional
+        p_y [Pa] for the carve-or-skid check, as for :class:`LinearSnow`.
+    n_tracks : int
+        Tracks across the widest section on which the floor is sampled (9 to 401).
+
+    Examples
+    --------
+    >>> import skicarve as sc
+    >>> from skicarve.model.groove import GrooveSnow
+    >>> snow = GrooveSnow(k=1e8, unloading_stiffness=1e9)
+    >>> snow.unloading_ratio
+    10.0
+    """
+
+    k: float = DEFAULT_SNOW_STIFFNESS
+    unloading_stiffness: float | None = None
+    yield_pressure: float | None = None
+    n_tracks: int = DEFAULT_TRACKS
+
+    def __post_init__(self):
+        k = check_finite_range("k", self.k, *K_RANGE, "N/m³")
+        object.__setattr__(self, "k", k)
+        ku = self.unloading_stiffness
+        if ku is None:
+            ku = DEFAULT_UNLOADING_RATIO * k
+        try:
+            ku = float(ku)
+        except (TypeError, ValueError):
+            raise InputError("unloading_stiffness",
+                             f"expected a number in [k, {MAX_UNLOADING_RATIO:g} k] N/m³, "
+                             f"got {self.unloading_stiffness!r}") from None
+        if not math.isfinite(ku) or not k <= ku <= MAX_UNLOADING_RATIO * k:
+            raise InputError("unloading_stiffness",
+                             f"expected a finite value in [k, {MAX_UNLOADING_RATIO:g} k] = "
+                             f"[{k:g}, {MAX_UNLOADING_RATIO * k:g}] N/m³, got {ku:g}")
+        object.__setattr__(self, "unloading_stiffness", ku)
+        if self.yield_pressure is not None:
+            object.__setattr__(self, "yield_pressure",
+                               check_finite_range("yield_pressure", self.yield_pressure, 0.0,
+                                                  1e9, "Pa", lo_open=True))
+        n = self.n_tracks
+        if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or not 9 <= n <= 401:
+            raise InputError("n_tracks", f"expected an integer in [9, 401], got {n!r}")
+        object.__setattr__(self, "n_tracks", int(n))
+
+    @property
+    def unloading_ratio(self) -> float:
+        """k_u / k [-]."""
+        return self.unloading_stiffness / self.k
+
+    def pressure(self, penetration):
+        """Pressure [Pa] of fresh snow (no groove): ``k max(e, 0)``."""
+        return self.k * np.maximum(np.asarray(penetration, float), 0.0)
+
+    def line_reaction(self, a, t, w) -> LineReaction:
+        """Line resultants in fresh snow (no groove): the linear law's."""
+        return linear_line_reaction(self.k, a, t, w)
+
+    def groove_pressure(self, penetration, floor):
+        """Pressure [Pa] at the penetration e [m] under the groove floor g [m]."""
+        return groove_pressure(self.k, self.unloading_stiffness, penetration, floor)
+
+
+def groove_pressure(k: float, ku: float, e, g):
+    """``max(0, k e - (k_u - k)(g - e)⁺)`` [Pa] for penetrations e and floors g [m]."""
+    e = np.asarray(e, float)
+    return np.maximum(0.0, k * e - (ku - k) * np.maximum(np.asarray(g, float) - e, 0.0))
+
+
+def track_grid(w_max: float, n: int = DEFAULT_TRACKS) -> np.ndarray:
+    """Tracks ``s_j`` [m] from the loaded edge (0) to ``2 w_max``, graded toward the edge,
+    where the contact of an edged ski is narrowest: ``s = 2 w_max (ξ + 3 ξ²)/4`` for n
+    evenly spaced ξ in [0, 1] (the first interval is about a quarter of the even one,
+    the last about 1.75 times)."""
+    xi = np.linspace(0.0, 1.0, n)
+    return 2.0 * w_max * (0.25 * xi + 0.75 * xi * xi)
+
+
+def edge_line(a, t, w, sigma: float):
+    """``(E, T)`` of ``e(s) = E - T s`` [m, -]: the penetration across a section as a
+    line in the distance s from the loaded edge (``sigma = ±1``: the loaded edge is at
+    ``y = -sigma w``)."""
+    t = np.asarray(t, float)
+    return sigma * t * np.asarray(w, float) - np.asarray(a, float), sigma * t
+
+
+def section_penetrations(a, t, w, sigma: float, s):
+    """Penetration [m] of every section (1-D a, t, w) on every track ``s`` (2-D result);
+    tracks beyond the section's width get :data:`NO_FLOOR`."""
+    E, T = edge_line(a, t, w, sigma)
+    e = E[:, None] - T[:, None] * s[None, :]
+    return np.where(s[None, :] <= 2.0 * np.asarray(w, float)[:, None] * (1 + 1e-12), e, NO_FLOOR)
+
+
+def running_floor(e_tracks: np.ndarray) -> np.ndarray:
+    """Groove floor of each section: the maximum of ``e_tracks`` over the sections after
+    it (rows sorted by x, from the tail to the tip), :data:`NO_FLOOR` for the last."""
+    n = e_tracks.shape[0]
+    g = np.full_like(e_tracks, NO_FLOOR)
+    if n > 1:
+        g[:-1] = np.maximum.accumulate(e_tracks[::-1], axis=0)[::-1][1:]
+    return g
+
+
+@dataclass(frozen=True)
+class FloorReaction:
+    """:class:`LineReaction` fields plus what the post-processing needs of a section."""
+
+    reaction: LineReaction
+    p_max: np.ndarray  #: largest pressure over the section [Pa]
+    width_above: np.ndarray | None  #: width where p > level [m] (None without a level)
+    df_dg: np.ndarray | None = None  #: ∂f3/∂g_j at the track nodes (n, m) [N/m²]
+    dm_dg: np.ndarray | None = None  #: ∂m3/∂g_j at the track nodes (n, m) [N/m]
+
+
+def floor_line_reaction(k: float, ku: float, a, t, w, sigma: float, s: np.ndarray,
+                        floor: np.ndarray, level: float | None = None,
+                        floor_derivative: bool = False) -> FloorReaction:
+    """Exact line resultants of the groove law under a given floor (module docstring).
+
+    Parameters
+    ----------
+    k, ku : float
+        Loading and unloading stiffness [N/m³].
+    a, t, w : ndarray, shape (n,)
+        ``h + c`` [m], ``tan φ`` and the half width [m] of n sections.
+    sigma : {1, -1}
+        Side of the loaded edge (``y = -sigma w``).
+    s : ndarray, shape (m,)
+        Tracks [m] (increasing from 0, covering the widest section).
+    floor : ndarray, shape (n, m)
+        Floor g [m] of each section on each track; linear in between.
+    level : float, optional
+        Also return the width [m] where ``p > level`` (the yield check).
+    floor_derivative : bool
+        Also return the derivatives of f3 and m3 with respect to the floor values at the
+        track nodes (``∂p/∂g = -(k_u - k)`` on the unloading branch where p > 0, times
+        the hat function of the node), for the Newton method on the full law.
+    """
+    a = np.asarray(a, float)
+    t = np.asarray(t, float)
+    w = np.asarray(w, float)
+    n, nt = floor.shape
+    E, T = edge_line(a, t, w, sigma)
+    S = np.minimum(s[None, :], 2.0 * w[:, None])  # nodes clipped to the section: (n, m)
+    # floor at the clipped nodes (the first node beyond 2w gets the value at 2w)
+    ds = np.diff(s)
+    lam = np.clip((S[:, 1:] - s[None, :-1]) / ds[None, :], 0.0, 1.0)
+    Gc = np.empty_like(floor)
+    Gc[:, 0] = floor[:, 0]
+    Gc[:, 1:] = floor[:, :-1] + lam * (floor[:, 1:] - floor[:, :-1])
+    en = E[:, None] - T[:, None] * S
+    # only intervals where the snow can push (p <= k e) are integrated
+    act = (np.maximum(en[:, :-1], en[:, 1:]) > 0.0) & (S[:, 1:] > S[:, :-1])
+    sec, jj = np.nonzero(act)
+    zeros = np.zeros(n)
+    if sec.size == 0:
+        z = LineReaction(zeros, zeros.copy(), zeros.copy(), zeros.copy(), zeros.copy(),
+                         zeros.copy(), zeros.copy())
+        return FloorReaction(z, zeros.copy(), None if level is None else zeros.copy(),
+                             np.zeros_like(floor) if floor_derivative else None,
+                             np.zeros_like(floor) if floor_derivative else None)
+    S0, S1 = S[sec, jj], S[sec, jj + 1]
+    G0, G1 = Gc[sec, jj], Gc[sec, jj + 1]
+    Ek, Tk, wk = E[sec], T[sec], w[sec]
+    d0 = G0 - en[sec, jj]
+    d1 = G1 - en[sec, jj + 1]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        cross = (d0 > 0) != (d1 > 0)
+        sm = np.where(cross, S0 + (S1 - S0) * d0 / (d0 - d1), S1)
+    sm = np.clip(sm, S0, S1)
+    dG = ((G1 - G0) / (S1 - S0))[:, None]
+    # two pieces per interval: [S0, sm] and [sm, S1]
+    P0 = np.stack([S0, sm], axis=-1)
+    P1 = np.stack([sm, S1], axis=-1)
+    Ex, Tx, Sa, Ga = Ek[:, None], Tk[:, None], S0[:, None], G0[:, None]
+    qm = 0.5 * (P0 + P1)
+    unload = (Ga + dG * (qm - Sa)) - (Ex - Tx * qm) > 0.0  # branch of each piece
+    c = np.where(unload, ku, k)
+    cg = np.where(unload, ku - k, 0.0)
+
+    def L_at(q):
+        e = Ex - Tx * q
+        return c * e - cg * (Ga + dG * (q - Sa))
+
+    L0, L1 = L_at(P0), L_at(P1)
+
+    def positive(lo_val, hi_val, lo_q, hi_q, lev):
+        """The sub-interval where the linear function (values at lo_q, hi_q) exceeds lev."""
+        a0, a1 = lo_val - lev, hi_val - lev
+        with np.errstate(divide="ignore", invalid="ignore"):
+            zc = lo_q + (hi_q - lo_q) * a0 / (a0 - a1)
+        p0, p1 = a0 > 0, a1 > 0
+        q0 = np.where(p0, lo_q, np.where(p1, zc, lo_q))
+        q1 = np.where(p1, hi_q, np.where(p0, zc, lo_q))
+        return q0, np.maximum(q1, q0)
+
+    q0, q1 = positive(L0, L1, P0, P1, 0.0)
+    qm = 0.5 * (q0 + q1)
+    Lq0, Lqm, Lq1 = L_at(q0), L_at(qm), L_at(q1)
+    wv = wk[:, None]
+    y0, ym, y1 = sigma * (q0 - wv), sigma * (qm - wv), sigma * (q1 - wv)
+    h6 = (q1 - q0) / 6.0
+
+    def acc(v):
+        return np.bincount(sec, weights=v.sum(axis=1), minlength=n)
+
+    f = acc(h6 * (Lq0 + 4.0 * Lqm + Lq1))
+    m = acc(h6 * (Lq0 * y0 + 4.0 * Lqm * ym + Lq1 * y1))
+    length = q1 - q0
+    J0 = acc(c * length)
+    J1 = acc(c * h6 * (y0 + 4.0 * ym + y1))
+    J2 = acc(c * h6 * (y0 * y0 + 4.0 * ym * ym + y1 * y1))
+    width = acc(length)
+    pm = np.max(np.maximum(np.maximum(L0, L1), 0.0), axis=1)
+    pmax = np.zeros(n)
+    np.maximum.at(pmax, sec, pm)
+    above = None
+    if level is not None:
+        r0, r1 = positive(L0, L1, P0, P1, level)
+        above = acc(r1 - r0)
+    dfg = dmg = None
+    if floor_derivative:
+        sl, sr, dsv = s[jj][:, None], s[jj + 1][:, None], ds[jj][:, None]
+        hl0, hlm, hl1 = (sr - q0) / dsv, (sr - qm) / dsv, (sr - q1) / dsv
+        hr0, hrm, hr1 = (q0 - sl) / dsv, (qm - sl) / dsv, (q1 - sl) / dsv
+        g6 = -cg * h6
+        fl = (g6 * (hl0 + 4.0 * hlm + hl1)).sum(axis=1)
+        fr = (g6 * (hr0 + 4.0 * hrm + hr1)).sum(axis=1)
+        ml = (g6 * (hl0 * y0 + 4.0 * hlm * ym + hl1 * y1)).sum(axis=1)
+        mr = (g6 * (hr0 * y0 + 4.0 * hrm * ym + hr1 * y1)).sum(axis=1)
+        flat = sec * nt + jj
+        size = n * nt
+        dfg = (np.bincount(flat, fl, size) + np.bincount(flat + 1, fr, size)).reshape(n, nt)
+        dmg = (np.bincount(flat, ml, size) + np.bincount(flat + 1, mr, size)).reshape(n, nt)
+    return FloorReaction(LineReaction(f, m, -J0, -J1, -J1, -J2, width), pmax, above, dfg, dmg)

@@ -1,0 +1,295 @@
+"""The groove law (issue 15, item 1): GrooveSnow and its semismooth Newton solve.
+
+Independent checks: brute-force width quadrature of the law, finite differences of
+every derivative, the two exact reductions to the linear law (k_u = k; penetration
+growing monotonically toward the tail), the outer fixed point as a second solver,
+the k_u → ∞ limit, the rigid-snow limit (Howe), mesh convergence, global balance.
+"""
+
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+from helpers import straight_beam
+
+import skicarve as sc
+from skicarve.analyses.equilibrium import solve_equilibrium
+from skicarve.analyses.groove import GrooveNewton, solve_groove, suffix_argmax
+from skicarve.model.groove import (
+    GrooveSnow,
+    floor_line_reaction,
+    groove_pressure,
+    section_penetrations,
+    track_grid,
+)
+from skicarve.model.snow import linear_line_reaction
+from skicarve.solvers.discretisation import discretise
+from skicarve.solvers.fem import BeamProblem
+
+
+@pytest.fixture(scope="module")
+def sections():
+    rng = np.random.default_rng(3)
+    n = 60
+    return dict(w=rng.uniform(0.03, 0.06, n), t=rng.uniform(-1.0, 2.0, n),
+                a=rng.uniform(-0.05, 0.05, n), s=track_grid(0.06, 21),
+                G=rng.uniform(-0.05, 0.05, (n, 21)))
+
+
+def test_ku_equal_k_is_the_linear_law(sections):
+    d = sections
+    for sigma in (1.0, -1.0):
+        r = floor_line_reaction(1e7, 1e7, d["a"], d["t"], d["w"], sigma, d["s"], d["G"]).reaction
+        lin = linear_line_reaction(1e7, d["a"], d["t"], d["w"])
+        for f in lin._fields:
+            ref = getattr(lin, f)
+            assert np.max(np.abs(getattr(r, f) - ref)) <= 1e-13 * np.max(np.abs(ref)) + 1e-18
+
+
+def test_line_reaction_against_brute_force_quadrature(sections):
+    """The exact piecewise integration against 2e5-point trapezoid sums of the law."""
+    d = sections
+    k, ku = 1e7, 1e8
+    r = floor_line_reaction(k, ku, d["a"], d["t"], d["w"], 1.0, d["s"], d["G"]).reaction
+    u = np.linspace(0.0, 1.0, 200001)
+    for q in range(d["a"].size):
+        sq = 2 * d["w"][q] * u
+        e = (d["w"][q] * d["t"][q] - d["a"][q]) - d["t"][q] * sq
+        p = groove_pressure(k, ku, e, np.interp(sq, d["s"], d["G"][q]))
+        y = sq - d["w"][q]
+        f, m = np.trapezoid(p, sq), np.trapezoid(p * y, sq)
+        scale = k * 0.05 * 0.12
+        assert abs(f - r.f[q]) < 1e-6 * scale
+        assert abs(m - r.m[q]) < 1e-6 * scale * 0.06
+
+
+def test_line_reaction_derivatives_by_finite_differences(sections):
+    d = sections
+    k, ku, h = 1e7, 1e8, 1e-7
+    for sigma in (1.0, -1.0):
+        args = (d["a"], d["t"], d["w"], sigma, d["s"], d["G"])
+        r = floor_line_reaction(k, ku, *args, floor_derivative=True)
+        R = r.reaction
+
+        def at(a=d["a"], t=d["t"], G=d["G"], sigma=sigma):
+            return floor_line_reaction(k, ku, a, t, d["w"], sigma, d["s"], G).reaction
+
+        pairs = [((at(a=d["a"] + h).f - at(a=d["a"] - h).f) / (2 * h), R.df_da),
+                 ((at(a=d["a"] + h).m - at(a=d["a"] - h).m) / (2 * h), R.dm_da),
+                 ((at(t=d["t"] + h).f - at(t=d["t"] - h).f) / (2 * h), R.df_dt),
+                 ((at(t=d["t"] + h).m - at(t=d["t"] - h).m) / (2 * h), R.dm_dt)]
+        for j in (0, 5, 13, 20):
+            Gp, Gm = d["G"].copy(), d["G"].copy()
+            Gp[:, j] += h
+            Gm[:, j] -= h
+            pairs.append(((at(G=Gp).f - at(G=Gm).f) / (2 * h), r.df_dg[:, j]))
+            pairs.append(((at(G=Gp).m - at(G=Gm).m) / (2 * h), r.dm_dg[:, j]))
+        for num, ana in pairs:
+            # a kink inside the FD stencil costs O(h) at a few sections: median and bound
+            err = np.abs(num - ana) / (np.max(np.abs(ana)) + 1e-30)
+            assert np.median(err) < 1e-7 and np.max(err) < 1e-3
+
+
+def test_suffix_argmax():
+    e = np.array([[3.0, 0.0], [1.0, 2.0], [2.0, 1.0], [0.5, 0.0]])
+    g, k = suffix_argmax(e)
+    assert np.array_equal(g[:, 0], [2.0, 2.0, 0.5, -1.0]) and np.array_equal(k[:, 0], [2, 2, 3, -1])
+    assert np.array_equal(g[:, 1], [2.0, 1.0, 0.0, -1.0]) and np.array_equal(k[:, 1], [1, 2, 3, -1])
+
+
+@pytest.fixture(scope="module")
+def ski_a():
+    return sc.builtin_ski("A")
+
+
+def test_ku_equal_k_equilibrium_is_the_linear_one(ski_a):
+    lin = sc.equilibrium(ski_a, sc.LinearSnow(1e8), Fz=1200, edging_angle_deg=50)
+    gr = sc.equilibrium(ski_a, GrooveSnow(1e8, 1e8), Fz=1200, edging_angle_deg=50)
+    assert gr.converged
+    assert np.max(np.abs(gr.h - lin.h)) < 1e-10 and abs(gr.Mx - lin.Mx) < 1e-6
+    assert np.max(np.abs(gr.pressure - lin.pressure)) < 1e-3 * lin.max_pressure * 1e-3
+
+
+def test_monotone_penetration_gives_the_linear_law_exactly():
+    """A stiff flat beam loaded behind the binding penetrates deeper toward the tail on
+    every track: the floor never exceeds e and the groove law is the linear law."""
+    beam = straight_beam(EI=1e5, GJ=1e5)
+    kw = dict(Fz=800.0, My=-120.0, edging_angle_deg=30.0)
+    lin = sc.equilibrium(beam, sc.LinearSnow(1e7), **kw)
+    # the premise: e(x, s) = E(x) - tan φ(x) s falls toward the tip on both outer tracks
+    # (s = 0 and s = 2w; it is linear in s), over the whole contact
+    c = lin.edge_contact
+    dE = np.diff(lin.edge_penetration_x[c])
+    dt = np.diff(np.tan(lin.phi[c]))
+    assert lin.converged and c.all() and np.all(dE < 0) and np.all(dE - dt * 0.07 < 0)
+    snow = GrooveSnow(1e7, 1e10)
+    gr = sc.equilibrium(beam, snow, **kw)
+    assert gr.converged
+    # the same solution to the Newton tolerance (1e-7 of 1 mm) ...
+    assert np.max(np.abs(gr.h - lin.h)) < 1e-10 and np.max(np.abs(gr.phi - lin.phi)) < 1e-10
+    assert np.max(np.abs(gr.pressure - lin.pressure)) < 1e-5 * lin.max_pressure
+    # ... because the equations are the same: at the linear solution the groove residual
+    # is the linear one to round-off, and no point is on the unloading branch
+    disc = discretise(beam, 200, 0.15)
+    nt = GrooveNewton(disc, snow, Fz=800.0, My=-120.0, Mx=None, phi0=np.radians(30), sigma=1.0)
+    u = lin.state.u
+    F, J, _ = nt.evaluate(u, lin.Mx)
+    R_lin, _ = BeamProblem(disc.sections, sc.LinearSnow(1e7), Fz=800.0, My=-120.0,
+                           phi0=np.radians(30), compiled=False).assemble(u, lin.Mx)
+    assert np.max(np.abs(F[:-1] - R_lin)) < 1e-12
+    g, _, t = nt.floor_of(u)
+    a = (disc.sections.fields_at_gauss(u)[0] + disc.sections.camber).ravel()
+    e = section_penetrations(a, t, disc.sections.half_width.ravel(), 1.0, nt.s)
+    assert np.max(g - e) < 0
+
+
+def test_newton_and_outer_fixed_point_agree(ski_a):
+    """Two solvers of the same discrete law: the semismooth Newton and the outer fixed
+    point on the floor (slow: about 25 outer steps here)."""
+    snow = GrooveSnow(1.2e7, 1.2e8)
+    disc = discretise(ski_a, 200, 0.15)
+    kw = dict(Fz=1200.0, My=0.0, Mx=None, phi0=np.radians(60), warm_u=None, warm_Mx=None,
+              tol=1e-9, max_iter=60)
+    lin = solve_equilibrium(ski_a, sc.LinearSnow(1.2e7), Fz=1200, edging_angle_deg=60)
+    from skicarve.solvers.fem import NewtonResult
+
+    def linear():
+        return NewtonResult(lin.u, lin.Mx, True, "", 1, [], [])
+
+    a, post_a = solve_groove(disc, snow, solve_linear=linear, scheme="newton", **kw)
+    b, post_b = solve_groove(disc, snow, solve_linear=linear, scheme="fixed-point", **kw)
+    assert a.converged and b.converged
+    assert post_b.info.outer_iterations > 5
+    changes = np.array(post_b.info.floor_changes)
+    assert changes[-1] < 1e-9 and np.all(changes[-5:] < changes[-6:-1])  # contracting
+    assert np.max(np.abs(a.u[0::4] - b.u[0::4])) < 1e-7
+    assert abs(a.Mx - b.Mx) < 1e-3
+    # and Newton's last steps are superlinear
+    st = post_a.info.floor_changes
+    assert st[-1] < 1e-7 and st[-2] < 1e-2 * st[-3]
+
+
+def test_full_jacobian_by_finite_differences(ski_a):
+    """J v against central differences of the full (non-local) residual."""
+    snow = GrooveSnow(1.2e7, 1.2e8)
+    sol = solve_equilibrium(ski_a, snow, Fz=1200, edging_angle_deg=45, n_elements=80)
+    assert sol.converged
+    disc = sol.disc
+    nt = GrooveNewton(disc, snow, Fz=1200.0, My=0.0, Mx=None, phi0=np.radians(45), sigma=1.0)
+    rng = np.random.default_rng(0)
+    z = np.append(sol.u, sol.Mx)
+    z[:-1] += 1e-5 * rng.standard_normal(sol.u.size) * np.tile([1, 1, 0.1, 0.1], sol.u.size // 4)
+    F, J, _ = nt.evaluate(z[:-1], z[-1])
+    for _ in range(3):
+        v = rng.standard_normal(z.size) * np.append(np.tile([1e-3, 1e-3, 1e-2, 1e-2],
+                                                            sol.u.size // 4), 1.0)
+        h = 1e-6
+        Fp = nt.evaluate(*(lambda q: (q[:-1], q[-1]))(z + h * v), jacobian=False)[0]
+        Fm = nt.evaluate(*(lambda q: (q[:-1], q[-1]))(z - h * v), jacobian=False)[0]
+        num = (Fp - Fm) / (2 * h)
+        assert np.linalg.norm(J @ v - num) < 1e-4 * np.linalg.norm(num)
+
+
+@pytest.fixture(scope="module")
+def ku_series(ski_a):
+    # 400 elements: at k_u = 1000 k the 200-element quadrature misses the global balance
+    # by 0.6 % and the result says so (test_large_ku_imbalance_is_reported)
+    return {r: sc.equilibrium(ski_a, GrooveSnow(1e8, r * 1e8), Fz=1200, edging_angle_deg=45,
+                              n_elements=400)
+            for r in (10.0, 30.0, 100.0, 300.0)}
+
+
+def test_no_spring_back_limit_converges(ku_series):
+    """r(k_u) settles like 1/k_u as k_u grows (each step a factor of 10/3)."""
+    r = {q: e.turn_radius for q, e in ku_series.items()}
+    assert all(e.converged for e in ku_series.values())
+    d1, d2, d3 = r[30] - r[10], r[100] - r[30], r[300] - r[100]
+    assert d1 > d2 > d3 > 0
+    assert 0.2 < d3 / d2 < 0.45 and d3 < 5e-3 * r[300]  # measured: 0.34, 0.27 %
+
+
+def test_large_ku_imbalance_is_reported(ski_a):
+    e = sc.equilibrium(ski_a, GrooveSnow(1e8, 1e11), Fz=1200, edging_angle_deg=45)
+    load = 1200 + ski_a.mass * 9.81
+    assert abs(e.force_residual) > 1e-3 * load  # measured: 0.6 %
+    assert not e.converged and "global force balance" in e.message
+
+
+def test_afterbody_keeps_the_depth_of_the_most_loaded_part(ski_a, ku_series):
+    """VALIDATION.md: with compaction that stays, the afterbody keeps nearly the depth
+    of the most loaded part (the Innsbruck sledge experiments)."""
+    lin = sc.equilibrium(ski_a, sc.LinearSnow(1e8), Fz=1200, edging_angle_deg=45)
+
+    def afterbody_ratio(e):
+        x, ee = e.x, e.edge_penetration_x
+        i = int(np.argmax(ee))
+        xa = 0.5 * (x[ee > 0][0] + x[i])
+        return np.interp(xa, x, ee) / ee[i]
+
+    assert afterbody_ratio(lin) < 0.7
+    assert afterbody_ratio(ku_series[10.0]) > 0.9
+    assert afterbody_ratio(ku_series[300.0]) > 0.98
+
+
+def test_rigid_snow_limit_is_howe():
+    """k → large, torsion-stiff ski: the edge carves R cos φ."""
+    base = sc.builtin_ski("example")
+    ski = base.replace(GJ=base.GJ * 1e5 / base.GJ.max())
+    e = sc.equilibrium(ski, GrooveSnow(1e10, 3e10), Fz=1200, edging_angle_deg=40, n_elements=400)
+    assert e.converged
+    howe = ski.sidecut_radius_exact * np.cos(np.radians(40))
+    assert abs(e.turn_radius - howe) / howe < 0.02
+
+
+def test_mesh_convergence_and_balance(ski_a):
+    snow = GrooveSnow(1e8, 1e9)
+    rr = {}
+    for n in (100, 200, 400):
+        e = sc.equilibrium(ski_a, snow, Fz=1200, edging_angle_deg=45, n_elements=n)
+        assert e.converged
+        load = 1200 + ski_a.mass * 9.81
+        assert abs(e.force_residual) < 1e-3 * load
+        assert abs(e.moment_residual) < 1e-3 * load * 0.5
+        assert abs(e.torque_residual) < 1e-3 * load * 0.05
+        rr[n] = e.turn_radius
+    assert abs(rr[400] - rr[200]) < 0.5 * abs(rr[200] - rr[100]) + 1e-4 * rr[400]
+    assert abs(rr[400] - rr[200]) < 5e-3 * rr[400]
+
+
+def test_carved_turn_on_the_groove_law(ski_a):
+    lin = sc.carved_turn(ski_a, sc.LinearSnow(1e8), mass=80, speed=12, slope_deg=20,
+                         traverse_deg=90)
+    gr = sc.carved_turn(ski_a, GrooveSnow(1e8), mass=80, speed=12, slope_deg=20, traverse_deg=90)
+    assert lin.converged and gr.converged
+    assert gr.radius > lin.radius
+
+
+@pytest.mark.parametrize("ku", [-1.0, float("nan"), float("inf"), 5e7, "x"])
+def test_bad_unloading_stiffness(ku):
+    with pytest.raises(sc.InputError, match="^unloading_stiffness: "):
+        GrooveSnow(1e8, ku)
+
+
+def test_groove_needs_fem(ski_a):
+    with pytest.raises(sc.InputError, match="^method: "):
+        sc.equilibrium(ski_a, GrooveSnow(1e8), Fz=1000, edging_angle_deg=30, method="shooting")
+
+
+@pytest.mark.parametrize("value", ["-1", "nan", "1e6"])
+def test_cli_bad_unloading_stiffness(value):
+    p = subprocess.run([sys.executable, "-m", "skicarve", "solve", "A", "--Fz", "1000",
+                        "--edging-angle", "30", "--law", "groove", "--k", "1e8",
+                        "--unloading-stiffness", value], capture_output=True, text=True)
+    assert p.returncode == 2
+    lines = p.stderr.strip().splitlines()
+    assert len(lines) == 1 and "--unloading-stiffness" in lines[0]
+    assert "Traceback" not in p.stderr
+
+
+def test_cli_groove_solve():
+    p = subprocess.run([sys.executable, "-m", "skicarve", "solve", "A", "--Fz", "1000",
+                        "--edging-angle", "45", "--law", "groove", "--snow", "hard"],
+                       capture_output=True, text=True)
+    assert p.returncode == 0, p.stderr
+    assert "GrooveSnow" in p.stdout
