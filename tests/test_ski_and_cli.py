@@ -71,11 +71,11 @@ def test_ski_validation_cli(tmp_path, capsys, field, change, text):
 
 
 @pytest.mark.parametrize("args,field", [
-    (["--Fz", "-5"], "Fz"),
-    (["--Fz", "800", "--k", "1e3"], "k"),
-    (["--Fz", "800", "--edging-angle", "95"], "edging_angle"),
-    (["--Fz", "abc"], "--Fz"),
-    (["--Fz", "800", "--n-elements", "3"], "n_elements"),
+    (["--Fz", "-5"], "--Fz: "),
+    (["--Fz", "800", "--k", "1e3"], "--k: "),
+    (["--Fz", "800", "--edging-angle", "95"], "--edging-angle: "),
+    (["--Fz", "abc"], "--Fz: "),
+    (["--Fz", "800", "--n-elements", "3"], "--n-elements: "),
 ])
 def test_cli_bad_numbers(capsys, args, field):
     rc = main(["solve", "example", *args])

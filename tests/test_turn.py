@@ -128,11 +128,15 @@ def test_cli_turn_json_and_bad_input(capsys):
 
 def test_sweep_stops_cleanly(tmp_path, capsys):
     csvp = tmp_path / "s.csv"
+    # the sweep stops part-way: exit 5 (partial), the reason on stderr, the CSV says so
     assert main(["turn", "A", "--mass", "80", "--speed", "12.1", "--slope", "20", "--traverse",
-                 "0:180:30", "--csv", str(csvp)]) == 0
-    text = capsys.readouterr().out
-    assert "β [deg]" in text
-    assert csvp.read_text().startswith("traverse_deg,")
+                 "0:180:30", "--csv", str(csvp)]) == 5
+    cap = capsys.readouterr()
+    assert "β [deg]" in cap.out and "stopped" not in cap.out
+    assert cap.err.count("\n") == 1 and "partial result" in cap.err and "90°" in cap.err
+    lines = csvp.read_text().splitlines()
+    assert lines[0].startswith("traverse_deg,") and lines[-1].startswith("# partial")
+    assert len(lines) == 1 + 3 + 1  # 0, 30, 60 degrees
     sw = sc.turn_sweep(sc.builtin_ski("A"), mass=80, speed=12.1, slope_deg=20,
                        traverse_deg=np.arange(0, 181, 30))
     assert sw.stopped_at is not None and "90°" in sw.stop_reason

@@ -7,9 +7,45 @@ turns it into exit code 2.
 
 from __future__ import annotations
 
+import numpy as np
+
+#: Longest message an :class:`InputError` carries [characters]; longer ones are cut with "…".
+MAX_MESSAGE = 200
+
+
+def short(value, limit: int = 60) -> str:
+    """``repr(value)`` cut to at most ``limit`` characters with "…" (for messages)."""
+    try:
+        text = repr(value)
+    except Exception:  # pragma: no cover - a broken __repr__
+        text = f"<{type(value).__name__}>"
+    return text if len(text) <= limit else text[: limit - 1] + "…"
+
+
+def bound(v: float) -> str:
+    """A range bound for messages: ``1e5`` rather than ``100000``, ``1e10`` rather than ``1e+10``."""
+    if v != 0 and (abs(v) >= 1e5 or abs(v) < 1e-3):
+        m, e = f"{v:.6g}".split("e") if "e" in f"{v:.6g}" else (f"{v:.6e}".split("e"))
+        m = m.rstrip("0").rstrip(".") if "." in m else m
+        return f"{m}e{int(e)}"
+    return f"{v:g}"
+
+
+def clip(text: str, limit: int = MAX_MESSAGE) -> str:
+    """``text`` on one line, cut to ``limit`` characters with "…"."""
+    text = " ".join(str(text).split())
+    return text if len(text) <= limit else text[: limit - 1] + "…"
+
 
 class InputError(ValueError):
     """Bad user input: one line, naming the field and the expected range.
+
+    Attributes
+    ----------
+    field : str
+        The argument, flag or file field at fault.
+    detail : str
+        The message without the field.
 
     Examples
     --------
@@ -19,12 +55,13 @@ class InputError(ValueError):
     ... except sc.InputError as exc:
     ...     print(exc.field, "|", exc)
     ...
-    k | k: expected [100000, 1e+10] N/m³, got -1
+    k | k: expected [1e5, 1e10] N/m³, got -1
     """
 
     def __init__(self, field: str, message: str):
-        self.field = field
-        super().__init__(f"{field}: {message}")
+        self.field = str(field)
+        self.detail = clip(message, MAX_MESSAGE - len(self.field) - 2)
+        super().__init__(f"{self.field}: {self.detail}")
 
 
 class NoCarvedTurnError(ValueError):
@@ -35,7 +72,11 @@ class NoCarvedTurnError(ValueError):
     reason : str
         Why no turn exists.
     speed_limit : float or None
-        The highest speed [m/s] at which a carved turn exists, where known.
+        The highest speed [m/s] at which a carved turn exists, where known (the
+        skier is too fast).
+    min_speed : float or None
+        The lowest speed [m/s] at which a carved turn exists, where known (the
+        skier is too slow: gravity alone turns them at this traverse angle).
 
     Examples
     --------
@@ -48,27 +89,70 @@ class NoCarvedTurnError(ValueError):
     no carved turn; the limit is 12.1 m/s
     """
 
-    def __init__(self, reason: str, speed_limit: float | None = None):
+    def __init__(self, reason: str, speed_limit: float | None = None, *,
+                 min_speed: float | None = None):
         self.reason = reason
         self.speed_limit = speed_limit
+        self.min_speed = min_speed
         msg = reason
-        if speed_limit is not None:
+        if min_speed is not None:
+            msg += f" (carving needs at least {min_speed:.3f} m/s)"
+        elif speed_limit is not None:
             msg += f" (carving limit: {speed_limit:.3f} m/s)"
         super().__init__(msg)
+
+
+class Interrupted(KeyboardInterrupt):
+    """A long computation was interrupted (Ctrl-C); carries what was finished.
+
+    It is a :class:`KeyboardInterrupt`, so code that does not know it behaves as
+    for any Ctrl-C; the CLI uses ``partial`` to keep the finished rows.
+
+    Attributes
+    ----------
+    partial : object
+        The result of the finished part (e.g. a ``TurnSweep`` or ``CarvingDiagram``
+        with the rows computed so far).
+    done, total : int
+        Finished and planned units (``unit``, e.g. "traverse angles").
+    """
+
+    def __init__(self, partial, done: int, total: int, unit: str):
+        self.partial, self.done, self.total, self.unit = partial, done, total, unit
+        super().__init__(f"interrupted after {done} of {total} {unit}")
 
 
 def check_finite_range(
     field: str, value: float, lo: float, hi: float, unit: str = "", *, lo_open: bool = False
 ) -> float:
-    """Return ``float(value)`` or raise :class:`InputError` if outside ``[lo, hi]``."""
+    """Return ``float(value)`` or raise :class:`InputError` if outside ``[lo, hi]``.
+
+    Booleans and strings are not numbers here.
+    """
+    if isinstance(value, (bool, np.bool_, str, bytes)):
+        raise InputError(field, f"expected a number, got {short(value)}")
     try:
         v = float(value)
     except (TypeError, ValueError):
-        raise InputError(field, f"expected a number, got {value!r}") from None
+        raise InputError(field, f"expected a number, got {short(value)}") from None
+    lb = "(" if lo_open else "["
+    rng = f"{lb}{bound(lo)}, {bound(hi)}] {unit}".rstrip()
     if v != v or v in (float("inf"), float("-inf")):
-        raise InputError(field, f"must be finite, got {v}")
+        raise InputError(field, f"must be finite, in {rng}; got {v}")
     bad = (v <= lo) if lo_open else (v < lo)
     if bad or v > hi:
-        lb = "(" if lo_open else "["
-        raise InputError(field, f"expected {lb}{lo:g}, {hi:g}] {unit}".rstrip() + f", got {v:g}")
+        raise InputError(field, f"expected {rng}, got {v:g}")
+    return v
+
+
+def check_int(field: str, value, lo: int, hi: int | None = None) -> int:
+    """Return ``int(value)`` for an integer (not a bool) in ``[lo, hi]``, else InputError."""
+    import numbers
+
+    rng = f"[{lo}, {hi}]" if hi is not None else f">= {lo}"
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Integral):
+        raise InputError(field, f"expected an integer {rng}, got {short(value)}")
+    v = int(value)
+    if v < lo or (hi is not None and v > hi):
+        raise InputError(field, f"expected an integer {rng}, got {v}")
     return v

@@ -26,7 +26,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .._errors import InputError, NoCarvedTurnError
+from .._errors import InputError, Interrupted, NoCarvedTurnError
 from ..model import dynamics
 from ..model.ski import Ski
 from ..model.snow import SnowLaw
@@ -435,28 +435,38 @@ def carving_diagram(ski: Ski, snow: SnowLaw, *, mass: float, slope_deg: float,
     pmax = np.full((betas.size, vs.size), np.nan)
     status = np.zeros((betas.size, vs.size), int)
     t0 = time.perf_counter()
-    for i, b in enumerate(betas):
-        warm = None
-        for j, v in enumerate(vs):
-            try:
-                t = carved_turn(ski, snow, mass=mass, speed=float(v), slope_deg=slope_deg,
-                                traverse_deg=float(b), angulation_deg=angulation_deg,
-                                warm_start=warm, n_elements=n_elements)
-            except NoCarvedTurnError as exc:
-                status[i, j] = 1 if _is_seq_limit(str(exc)) else 2
-                continue
-            if not t.converged:
-                status[i, j] = 2
-                continue
-            pmax[i, j] = t.equilibrium.elastic_max_pressure
-            warm = t
-        if progress:
-            progress(i + 1, betas.size)
-    secs = time.perf_counter() - t0
-    logger.info("carving diagram %d x %d in %.1f s", betas.size, vs.size, secs)
-    return CarvingDiagram(vs, betas, pmax, status, snow.yield_pressure, v_lim, secs,
-                          ski_name=ski.name, snow_label=_snow_label(snow), mass=mass,
-                          slope_deg=slope_deg)
+
+    def result(n_rows):
+        secs = time.perf_counter() - t0
+        return CarvingDiagram(vs, betas[:n_rows], pmax[:n_rows], status[:n_rows], snow.yield_pressure,
+                              v_lim[:n_rows], secs, ski_name=ski.name, snow_label=_snow_label(snow),
+                              mass=mass, slope_deg=slope_deg)
+
+    n_done = 0
+    try:
+        for i, b in enumerate(betas):
+            warm = None
+            for j, v in enumerate(vs):
+                try:
+                    t = carved_turn(ski, snow, mass=mass, speed=float(v), slope_deg=slope_deg,
+                                    traverse_deg=float(b), angulation_deg=angulation_deg,
+                                    warm_start=warm, n_elements=n_elements)
+                except NoCarvedTurnError as exc:
+                    status[i, j] = 1 if _is_seq_limit(str(exc)) else 2
+                    continue
+                if not t.converged:
+                    status[i, j] = 2
+                    continue
+                pmax[i, j] = t.equilibrium.elastic_max_pressure
+                warm = t
+            n_done = i + 1
+            if progress:
+                progress(n_done, betas.size)
+    except KeyboardInterrupt:
+        raise Interrupted(result(n_done), n_done, betas.size, "traverse angles") from None
+    diag = result(betas.size)
+    logger.info("carving diagram %d x %d in %.1f s", betas.size, vs.size, diag.seconds)
+    return diag
 
 
 def _is_seq_limit(message: str) -> bool:

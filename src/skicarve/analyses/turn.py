@@ -24,7 +24,7 @@ from typing import Literal
 
 import numpy as np
 
-from .._errors import InputError, NoCarvedTurnError, check_finite_range
+from .._errors import InputError, Interrupted, NoCarvedTurnError, check_finite_range, short
 from ..model import dynamics, geometry
 from ..model.ski import Ski
 from ..model.snow import LinearSnow, SnowLaw
@@ -411,7 +411,8 @@ def carved_turn(ski: Ski, snow: SnowLaw | None = None, *, mass: float, speed: fl
                        warm_start)
     L0, _, phi0 = model.loads(r_seq)
     if math.degrees(phi0) > MAX_EDGING_DEG:
-        raise NoCarvedTurnError(f"the edging angle would be {math.degrees(phi0):.1f}°",
+        raise NoCarvedTurnError(f"the edging angle would be {math.degrees(phi0):.1f}°, more than "
+                                f"the {MAX_EDGING_DEG:g}° a carved turn may have",
                                 speed_limit=float(dynamics.carving_speed_limit(R, alpha, beta)))
     if method == "secant":
         found = _effective_radius_root(model, R, rtol, 12, start=start_R)
@@ -543,28 +544,41 @@ def turn_sweep(ski: Ski, snow: SnowLaw | None = None, *, mass: float, speed: flo
     >>> [round(t.radius, 1) for t in sweep.turns]
     [12.9, 9.1, 6.5]
     """
-    angles = [float(b) for b in traverse_deg]
+    if isinstance(traverse_deg, (str, bytes)) or not hasattr(traverse_deg, "__iter__"):
+        raise InputError("traverse_deg", f"expected a sequence of angles in deg, got "
+                                         f"{short(traverse_deg)} (use carved_turn for one angle)")
+    angles = [check_finite_range("traverse_deg", b, 0.0, 180.0, "deg") for b in traverse_deg]
     if not angles:
         raise InputError("traverse_deg", "needs at least one angle")
-    turns, done = [], []
+    solved: list[tuple[float, Turn]] = []  # one list, so that an interrupt cannot split it
     warm = None
     stopped_at, reason = None, ""
-    for i, b in enumerate(angles):
-        try:
-            t = carved_turn(ski, snow, mass=mass, speed=speed, slope_deg=slope_deg,
-                            traverse_deg=b, angulation_deg=angulation_deg, warm_start=warm,
-                            n_elements=n_elements)
-        except NoCarvedTurnError as exc:
-            if turns:  # carving became impossible along the arc
-                stopped_at, reason = b, str(exc)
-                break
-            if stopped_at is None:
-                reason = f"no carved turn before {b:g}°: {exc}"
-            continue
-        turns.append(t)
-        done.append(b)
-        if t.converged:
-            warm = t
-        if progress:
-            progress(i + 1, len(angles))
-    return TurnSweep(np.array(done), turns, stopped_at, reason)
+    n_done = 0
+
+    def sweep(stop, why):
+        return TurnSweep(np.array([b for b, _ in solved]), [t for _, t in solved], stop, why)
+
+    try:
+        for i, b in enumerate(angles):
+            try:
+                t = carved_turn(ski, snow, mass=mass, speed=speed, slope_deg=slope_deg,
+                                traverse_deg=b, angulation_deg=angulation_deg, warm_start=warm,
+                                n_elements=n_elements)
+            except NoCarvedTurnError as exc:
+                if solved:  # carving became impossible along the arc
+                    stopped_at, reason = b, str(exc)
+                    break
+                first = angles[0]
+                where = f"at {b:g}°" if b == first else f"from {first:g}° to {b:g}°"
+                reason = f"no carved turn {where}: {exc}"
+                n_done = i + 1
+                continue
+            solved.append((b, t))
+            n_done = i + 1
+            if t.converged:
+                warm = t
+            if progress:
+                progress(n_done, len(angles))
+    except KeyboardInterrupt:
+        raise Interrupted(sweep(None, "interrupted"), n_done, len(angles), "traverse angles") from None
+    return sweep(stopped_at, reason)

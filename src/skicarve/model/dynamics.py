@@ -81,6 +81,19 @@ def carving_speed_limit(ski_radius, slope, traverse):
     return float(out) if np.ndim(out) == 0 else out
 
 
+def carving_speed_min(ski_radius, slope, traverse):
+    """Lowest speed [m/s] at which Eq. 12 gives a non-negative lateral force.
+
+    Below it gravity alone pulls the skier round faster than the ski carves: the
+    root of Eq. 12 needs L < 0. At the limit L = 0, so φ = 0 and r = R, and
+    ``v² / R = g sin α cos β`` gives ``v_min = sqrt(g R sin α cos β)``; for
+    cos β ≤ 0 (the second half of the turn) there is no lower limit (0).
+    """
+    cb = np.maximum(np.cos(traverse), 0.0)
+    out = np.sqrt(GRAVITY * np.asarray(ski_radius) * np.sin(slope) * cb)
+    return float(out) if np.ndim(out) == 0 else out
+
+
 def skiing_equation_radius(ski_radius: float, speed: float, slope: float, traverse: float) -> float:
     """Turn radius r [m] from the skiing equation (Eq. 12, signs restored).
 
@@ -91,9 +104,10 @@ def skiing_equation_radius(ski_radius: float, speed: float, slope: float, traver
     Raises
     ------
     NoCarvedTurnError
-        When there is no real root (too fast: the limit speed is given), or when
-        the root needs a negative lateral force (too slow for this traverse angle:
-        gravity alone pulls the skier round).
+        When there is no real root (too fast: ``speed_limit`` is the highest
+        speed), or when the root needs a negative lateral force (too slow for this
+        traverse angle: gravity alone pulls the skier round; ``min_speed`` is the
+        lowest speed, :func:`carving_speed_min`).
     """
     A, B, C = _quadratic(ski_radius, speed, slope, traverse)
     disc = B * B / 4.0 - A * C
@@ -106,7 +120,8 @@ def skiing_equation_radius(ski_radius: float, speed: float, slope: float, traver
         raise NoCarvedTurnError(f"at {speed:g} m/s the skiing equation's radius reaches 0: the "
                                 "edging angle would have to reach 90°", speed_limit=vlim)
     if lateral_force(1.0, speed, r, slope, traverse) < 0:
-        raise NoCarvedTurnError(f"at {speed:g} m/s and this traverse angle gravity exceeds the "
-                                "centripetal force needed (negative lateral force): the skier "
-                                "would edge the other way", speed_limit=vlim)
+        raise NoCarvedTurnError(f"too slow: at {speed:g} m/s and this traverse angle gravity "
+                                "exceeds the centripetal force needed (negative lateral force): "
+                                "the skier would edge the other way", speed_limit=vlim,
+                                min_speed=float(carving_speed_min(ski_radius, slope, traverse)))
     return r

@@ -1,0 +1,372 @@
+"""What every ``skicarve`` command shares: the parser, numbers and ranges from the
+command line, output paths checked before any computation, atomic writes,
+progress, and the exit codes.
+
+Exit codes: 0 ok, 2 bad input, 3 not converged, 4 no carved turn, 5 partial
+result (a sweep that stopped early), 130 interrupted (Ctrl-C).
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import csv
+import math
+import os
+import re
+import stat
+import sys
+import tempfile
+from collections.abc import Callable, Iterator, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+from .._errors import InputError, bound, clip, short
+
+EXIT_OK, EXIT_INPUT, EXIT_NOT_CONVERGED, EXIT_NO_TURN, EXIT_PARTIAL = 0, 2, 3, 4, 5
+EXIT_INTERRUPTED = 130
+
+#: Largest sweep (traverse angles for ``turn`` and ``limit``, traverse angles x speeds for
+#: ``diagram``) a command runs without ``--force``. At 2-20 ms per cell that is 3-30 min.
+MAX_CELLS = 100_000
+#: Largest sweep even with ``--force`` (the rows are held in memory).
+MAX_CELLS_FORCED = 10_000_000
+
+
+class Parser(argparse.ArgumentParser):
+    """argparse with one-line errors and exit code 2."""
+
+    def error(self, message):
+        self.exit(EXIT_INPUT, f"skicarve: error: {clip(message)} (see {self.prog} --help)\n")
+
+
+# ------------------------------------------------------------------------ numbers
+_NUMBER = re.compile(r"-(\d|\.\d|inf|nan|infinity)", re.IGNORECASE)
+
+
+def fix_negative_numbers(argv: Sequence[str], value_options: set[str]) -> list[str]:
+    """Join ``--k -1e7`` into ``--k=-1e7`` so that argparse does not read a negative
+    number in e-notation (or ``-inf``, ``-10:20:5``) as an option."""
+    out: list[str] = []
+    for tok in argv:
+        prev = out[-1] if out else ""
+        if (_NUMBER.match(tok) and prev.startswith("-") and "=" not in prev
+                and prev in value_options):
+            out[-1] = f"{prev}={tok}"
+        else:
+            out.append(tok)
+    return out
+
+
+def value_options(parser: argparse.ArgumentParser) -> set[str]:
+    """Every option string (of the parser and its subcommands) that takes a value."""
+    found: set[str] = set()
+    stack = [parser]
+    while stack:
+        p = stack.pop()
+        for act in p._actions:
+            if isinstance(act, argparse._SubParsersAction):
+                stack.extend(act.choices.values())
+            elif act.option_strings and act.nargs != 0:
+                found.update(act.option_strings)
+    return found
+
+
+def number(text: str) -> float:
+    """An argparse type: a float (range checks come later, naming the flag)."""
+    try:
+        return float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number, got {short(text, 40)}") from None
+
+
+def check_range(flag: str, v: float | None, lo: float, hi: float, unit: str = "", *,
+                lo_open: bool = False, hi_open: bool = False) -> float | None:
+    """``v`` if finite and in the interval (None passes), else InputError naming ``flag``."""
+    if v is None:
+        return None
+    rng = f"{'(' if lo_open else '['}{bound(lo)}, {bound(hi)}{')' if hi_open else ']'} {unit}".rstrip()
+    if not math.isfinite(v):
+        raise InputError(flag, f"expected a finite number in {rng}, got {v}")
+    if (v <= lo if lo_open else v < lo) or (v >= hi if hi_open else v > hi):
+        raise InputError(flag, f"expected {rng}, got {fmt_num(v)}")
+    return v
+
+
+def fmt_num(v: float, spec: str = "g") -> str:
+    """``format(v, spec)`` without a negative zero ("-0", "-0.0")."""
+    s = format(v, spec)
+    if s.startswith("-") and not any(c in "123456789" for c in s.split("e")[0]):
+        s = s[1:]
+    return s
+
+
+@dataclass(frozen=True)
+class Span:
+    """``start:stop:step`` (inclusive) or one value, as parsed by :func:`parse_span`."""
+
+    start: float
+    step: float
+    n: int
+
+    def values(self) -> list[float]:
+        return [self.start + i * self.step for i in range(self.n)]
+
+
+def parse_span(flag: str, text: str, lo: float, hi: float, unit: str) -> Span:
+    """One value, or ``start:stop:step`` with step > 0 that lands on stop (inclusive)."""
+    what = f"a value or START:STOP:STEP in {unit}"
+    parts = text.split(":")
+    try:
+        nums = [float(p) for p in parts]
+    except ValueError:
+        raise InputError(flag, f"expected {what}, got {short(text, 40)}") from None
+    if len(nums) not in (1, 3):
+        raise InputError(flag, f"expected {what}, got {short(text, 40)}")
+    if not all(math.isfinite(v) for v in nums):
+        raise InputError(flag, f"expected finite numbers ({what}), got {short(text, 40)}")
+    for v in nums[:2]:
+        check_range(flag, v, lo, hi, unit)
+    if len(nums) == 1:
+        return Span(nums[0], 0.0, 1)
+    a, b, step = nums
+    if step <= 0:
+        raise InputError(flag, f"STEP must be > 0, got {fmt_num(step)} in {short(text, 40)}")
+    if b < a:
+        raise InputError(flag, f"STOP must be >= START, got {short(text, 40)}")
+    nf = (b - a) / step
+    if nf + 1 > MAX_CELLS_FORCED:
+        return Span(a, step, int(min(nf + 1, 1e18)))  # refused by check_cells
+    n = round(nf)
+    if abs(nf - n) > 1e-9 * max(1.0, nf):
+        last = a + math.floor(nf) * step
+        raise InputError(flag, f"STEP {fmt_num(step)} does not reach STOP {fmt_num(b)} from "
+                               f"{fmt_num(a)} (the last value would be {fmt_num(last, '.6g')}); "
+                               "give a STEP that divides STOP - START")
+    return Span(a, (b - a) / n if n else 0.0, n + 1)
+
+
+def check_cells(flag: str, n: int, force: bool, what: str) -> None:
+    """Refuse a sweep of more than MAX_CELLS cells (unless ``force``), or of more than
+    MAX_CELLS_FORCED in any case, before it starts."""
+    if n > MAX_CELLS_FORCED:
+        raise InputError(flag, f"{n:,} {what} exceed the most skicarve runs ({MAX_CELLS_FORCED:,}, "
+                               "even with --force)")
+    if n > MAX_CELLS and not force:
+        raise InputError(flag, f"{n:,} {what} exceed the maximum {MAX_CELLS:,}; use a larger step, "
+                               "or --force to run it anyway")
+
+
+# ------------------------------------------------------------------ output paths
+def _same_file(a: Path, b: Path) -> bool:
+    try:
+        return a.exists() and b.exists() and os.path.samefile(a, b)
+    except OSError:
+        return os.path.realpath(a) == os.path.realpath(b)
+
+
+def check_output(flag: str, path: str | os.PathLike | None, *,
+                 inputs: Sequence[tuple[str, str | os.PathLike | None]] = (),
+                 suffixes: Sequence[str] | None = None, folder: bool = False) -> Path | None:
+    """Check that ``path`` can be written, before anything is computed.
+
+    A file must not be a folder, nor one of the ``inputs`` (``(flag, path)`` pairs); its
+    folder must exist and be writable (a missing folder is an error, never created).
+    With ``folder=True`` the path is an output folder: an existing folder, or a new
+    one in an existing, writable parent. Returns the path (None passes).
+    """
+    if path is None:
+        return None
+    text = os.fspath(path)
+    if not text.strip():
+        raise InputError(flag, "empty path; give a file name")
+    p = Path(text)
+    if suffixes is not None and not folder and p.suffix.lower() not in suffixes:
+        raise InputError(flag, f"expected a {', '.join(suffixes)} file, got {short(text, 80)}")
+    if folder:
+        if p.exists() and not p.is_dir():
+            raise InputError(flag, f"{short(text, 80)} exists and is not a folder")
+        probe_dir = p if p.is_dir() else p.parent
+    else:
+        if p.is_dir():
+            raise InputError(flag, f"{short(text, 80)} is a folder; give a file name")
+        probe_dir = p.parent
+        if p.exists() and not os.access(p, os.W_OK):
+            raise InputError(flag, f"{short(text, 80)} is not writable")
+    if not probe_dir.exists():
+        raise InputError(flag, f"the folder {short(str(probe_dir), 80)} does not exist")
+    if not probe_dir.is_dir():
+        raise InputError(flag, f"{short(str(probe_dir), 80)} is not a folder")
+    if not (p.exists() and not p.is_file() and not folder):  # devices (/dev/null) are written as they are
+        try:
+            fd, tmp = tempfile.mkstemp(dir=probe_dir, prefix=".skicarve-probe-")
+            os.close(fd)
+            os.unlink(tmp)
+        except OSError as exc:
+            raise InputError(flag, f"cannot write in {short(str(probe_dir), 80)}: "
+                                   f"{exc.strerror or exc}") from None
+    for in_flag, in_path in inputs:
+        if in_path is not None and _same_file(p, Path(in_path)):
+            raise InputError(flag, f"{short(text, 80)} is also the input {in_flag}; "
+                                   "choose another output name")
+    return p
+
+
+def distinct_outputs(*pairs: tuple[str, Path | None]) -> None:
+    """Two output flags must not name the same file."""
+    seen: dict[str, str] = {}
+    for flag, p in pairs:
+        if p is None:
+            continue
+        key = os.path.realpath(p)
+        if key in seen:
+            raise InputError(flag, f"{short(str(p), 80)} is also the output of {seen[key]}")
+        seen[key] = flag
+
+
+def _umask() -> int:
+    m = os.umask(0)
+    os.umask(m)
+    return m
+
+
+@contextlib.contextmanager
+def atomic_path(path: Path) -> Iterator[Path]:
+    """A temporary path in ``path``'s folder; renamed to ``path`` when the block ends
+    normally, removed otherwise, so a crash or Ctrl-C never leaves half a file.
+
+    Devices and pipes (``/dev/null``, ``/dev/stdout``) are written directly.
+    """
+    path = Path(path)
+    if path.exists() and not path.is_file():
+        yield path
+        return
+    target = Path(os.path.realpath(path))
+    fd, tmp = tempfile.mkstemp(dir=target.parent, prefix=f".{target.name}.",
+                               suffix=f".part{target.suffix}")
+    os.close(fd)
+    try:
+        yield Path(tmp)
+        mode = (stat.S_IMODE(target.stat().st_mode) if target.exists()
+                else 0o666 & ~_umask())
+        os.chmod(tmp, mode)
+        os.replace(tmp, target)
+    except BaseException:
+        with contextlib.suppress(OSError):
+            os.unlink(tmp)
+        raise
+
+
+def write_csv(path: Path, header: Sequence[str], rows: Sequence[Sequence], *,
+              comment: str | None = None) -> None:
+    """Write a CSV atomically; ``comment`` is a trailing ``# ...`` line (e.g. partial)."""
+    with atomic_path(path) as tmp, open(tmp, "w", newline="", encoding="utf-8") as fh:
+        wr = csv.writer(fh)
+        wr.writerow(list(header))
+        wr.writerows(rows)
+        if comment:
+            fh.write(f"# {clip(comment, 500)}\n")
+
+
+def write_dict_rows(path: Path, rows: list[dict], *, comment: str | None = None,
+                    empty_header: Sequence[str] = ("traverse_deg",)) -> None:
+    """One CSV row per dict (header from the first), values formatted by :func:`cell`."""
+    header = list(rows[0]) if rows else list(empty_header)
+    write_csv(path, header, [[cell(r.get(k)) for k in header] for r in rows], comment=comment)
+
+
+def cell(v) -> str:
+    """A CSV cell: '' for None/NaN, no negative zero, bools as True/False."""
+    if v is None:
+        return ""
+    if isinstance(v, bool):
+        return str(v)
+    if isinstance(v, float):
+        return "" if not math.isfinite(v) else fmt_num(v, ".10g")
+    return str(v)
+
+
+def save_figure(fig, path: Path, dpi: int = 120) -> None:
+    """``fig.savefig`` atomically (the format from ``path``'s suffix)."""
+    fmt = path.suffix.lower().lstrip(".") or "png"
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, dpi=dpi, format=fmt)
+
+
+# ---------------------------------------------------------------------- output
+def json_value(v):
+    """JSON-safe scalar: None for NaN/inf, no negative zero."""
+    if isinstance(v, float):
+        if not math.isfinite(v):
+            return None
+        return v + 0.0
+    return v
+
+
+def fmt(v, unit: str = "", digits: int = 4) -> str:
+    if v is None:
+        return "—"
+    if isinstance(v, bool):
+        return "yes" if v else "NO"
+    if isinstance(v, float):
+        return f"{fmt_num(v, f'.{digits}g')} {unit}".rstrip()
+    return f"{v} {unit}".rstrip()
+
+
+def print_table(rows: list[tuple[str, str]], out=None) -> None:
+    out = sys.stdout if out is None else out
+    width = max(len(r[0]) for r in rows)
+    for name, val in rows:
+        print(f"  {name:<{width}}  {val}", file=out)
+
+
+def stderr_line(text: str) -> None:
+    """One line on stderr, at most ~200 characters."""
+    print(clip(text, 240), file=sys.stderr, flush=True)
+
+
+def progress(args, unit: str) -> Callable[[int, int], None] | None:
+    """A progress callback: a ``\\r`` bar on a terminal, plain lines with ``--progress``
+    when stderr is not one, nothing with ``--quiet`` or ``--json``."""
+    if getattr(args, "quiet", False) or getattr(args, "json", False):
+        return None
+    if sys.stderr.isatty():
+        def bar(i, n):
+            w = 30
+            done = int(w * i / n)
+            print(f"\r  [{'#' * done}{'.' * (w - done)}] {i}/{n}", end="" if i < n else "\n",
+                  file=sys.stderr, flush=True)
+        return bar
+    if getattr(args, "progress", False):
+        def lines(i, n):
+            print(f"  progress: {i}/{n} {unit}", file=sys.stderr, flush=True)
+        return lines
+    return None
+
+
+def add_progress_args(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--progress", action="store_true",
+                   help="progress lines on stderr even when it is not a terminal (a bar on a "
+                        "terminal is the default)")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+
+
+def add_force_arg(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--force", action="store_true",
+                   help=f"run a sweep of more than {MAX_CELLS:,} cells (at most {MAX_CELLS_FORCED:,})")
+
+
+@contextlib.contextmanager
+def sigint_ignored() -> Iterator[None]:
+    """Ignore Ctrl-C inside the block (while partial results are written)."""
+    import signal
+
+    try:
+        old = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    except ValueError:  # not the main thread
+        yield
+        return
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, old)

@@ -1,0 +1,118 @@
+"""The ski argument and the snow options, shared by the commands."""
+
+from __future__ import annotations
+
+import argparse
+import os
+from pathlib import Path
+
+from .._errors import InputError, short
+from ..builtin import BUILTIN_SKIS, builtin_ski
+from ..io.ski_files import load_ski
+from ..model.constants import DEFAULT_SNOW_STIFFNESS
+from ..model.ski import Ski
+from ..model.snow import K_RANGE, SNOW_PRESETS, SnowLaw, make_snow, snow_preset
+from ._common import check_range, number
+
+#: Range of --yield-pressure [kPa] (the library's (0, 1e9] Pa).
+YIELD_KPA = (0.0, 1e6)
+
+
+def check_input_file(flag: str, spec: str | os.PathLike) -> Path:
+    """An existing, readable regular file, else InputError naming ``flag`` and what is wrong."""
+    text = os.fspath(spec)
+    if not text.strip():
+        raise InputError(flag, "empty path; give a file name")
+    p = Path(text)
+    if not p.exists():
+        raise InputError(flag, f"no such file: {short(text, 80)}")
+    if p.is_dir():
+        raise InputError(flag, f"{short(text, 80)} is a folder, not a file")
+    if not p.is_file():
+        raise InputError(flag, f"{short(text, 80)} is not a regular file")
+    if not os.access(p, os.R_OK):
+        raise InputError(flag, f"{short(text, 80)} is not readable (permission denied)")
+    return p
+
+
+def resolve_ski(spec: str, flag: str = "SKI") -> Ski:
+    """A built-in ski name, or a path to a ski TOML file."""
+    if spec in BUILTIN_SKIS:
+        return builtin_ski(spec)
+    p = Path(spec)
+    if spec.strip() and p.suffix.lower() != ".toml" and not p.exists():
+        raise InputError(flag, f"{short(spec, 60)} is neither a built-in ski ({', '.join(BUILTIN_SKIS)}) "
+                               "nor a .toml file")
+    return load_ski(check_input_file(flag, spec))
+
+
+def add_ski_arg(p: argparse.ArgumentParser) -> None:
+    p.add_argument("ski", metavar="SKI", help=f"ski TOML file or built-in name ({', '.join(BUILTIN_SKIS)})")
+
+
+def add_snow_args(p: argparse.ArgumentParser, *, default_k: str = f"{DEFAULT_SNOW_STIFFNESS:g}") -> None:
+    """--snow PRESET, --k, --yield-pressure, --law."""
+    g = p.add_argument_group("snow")
+    g.add_argument("--snow", default=None, metavar="PRESET",
+                   help=f"named snow with k and yield pressure: {', '.join(SNOW_PRESETS)}")
+    g.add_argument("--k", type=number, default=None,
+                   help=f"snow stiffness [N/m³], {K_RANGE[0]:g} to {K_RANGE[1]:g} (default: the "
+                        f"preset's, else {default_k})")
+    g.add_argument("--yield-pressure", type=number, default=None,
+                   metavar="KPA", help="yield pressure of the snow [kPa], > 0 (default: the preset's; "
+                                       "none without a preset)")
+    g.add_argument("--unloading-stiffness", type=number, default=None, metavar="N/M3",
+                   help="groove law: unloading stiffness k_u [N/m³], at least k (default 10 k)")
+    g.add_argument("--law", choices=("linear", "yielding", "groove"), default="linear",
+                   help="snow law: linear (with the yield check), yielding, p = min(k e, p_y), "
+                        "or groove, the snow remembers the stations ahead (default linear)")
+
+
+def snow_from_args(args, default_k: float = DEFAULT_SNOW_STIFFNESS) -> SnowLaw:
+    """The snow law named by the --snow/--k/--yield-pressure/--law options."""
+    check_range("--k", args.k, *K_RANGE, "N/m³")
+    check_range("--yield-pressure", args.yield_pressure, *YIELD_KPA, "kPa", lo_open=True)
+    py = None if args.yield_pressure is None else args.yield_pressure * 1e3
+    if args.law == "groove" or getattr(args, "unloading_stiffness", None) is not None:
+        return _groove_from_args(args, py, default_k)
+    if args.snow is not None:
+        return snow_preset(args.snow, law=args.law, k=args.k, yield_pressure=py)
+    if args.law == "yielding" and py is None:
+        raise InputError("--yield-pressure", "the yielding law needs --yield-pressure (kPa) or --snow")
+    return make_snow(args.law, k=default_k if args.k is None else args.k, yield_pressure=py)
+
+
+def _groove_from_args(args, py, default_k) -> SnowLaw:
+    """GrooveSnow from --law groove, --unloading-stiffness and the other snow options."""
+    from ..model.groove import GrooveSnow
+
+    if args.law != "groove":
+        raise InputError("--unloading-stiffness", "is an option of --law groove")
+    check_range("--unloading-stiffness", args.unloading_stiffness, 0.0, float("inf"), "N/m³",
+                lo_open=True, hi_open=True)
+    k = args.k
+    if args.snow is not None:
+        preset = snow_preset(args.snow, k=args.k, yield_pressure=py)
+        k, py = preset.k, preset.yield_pressure
+    k = default_k if k is None else k
+    return GrooveSnow(k, args.unloading_stiffness, yield_pressure=py)  # its messages: SNOW_FLAGS
+
+
+def describe_snow(snow: SnowLaw) -> str:
+    txt = f"k = {snow.k:.3g} N/m³"
+    if snow.yield_pressure is not None:
+        txt += f", p_y = {snow.yield_pressure / 1e3:.0f} kPa"
+    if type(snow).__name__ != "LinearSnow":
+        txt += f" ({type(snow).__name__})"
+    return txt
+
+
+def verdict_rows(res) -> list[tuple[str, str]]:
+    if res.yield_pressure is None:
+        return []
+    return [("verdict", res.verdict())]
+
+
+#: Library argument names and the flags that set them (for messages).
+SNOW_FLAGS = {"k": "--k", "yield_pressure": "--yield-pressure", "snow": "--snow", "law": "--law",
+              "unloading_stiffness": "--unloading-stiffness", "ski": "SKI"}
