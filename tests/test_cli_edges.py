@@ -21,10 +21,7 @@ from pathlib import Path
 import pytest
 
 import skicarve as sc
-try:
-    from skicarve.model.constants import GRAVITY
-except ImportError:  # before the package layout
-    from skicarve.constants import GRAVITY
+GRAVITY = sc.GRAVITY
 
 EXAMPLES = Path(__file__).parent.parent / "examples"
 FIT = ["--a", "-0.7", "--b", "0.75", "--p", "0", "--F1", "50", "--F2", "250"]

@@ -156,3 +156,104 @@ def check_int(field: str, value, lo: int, hi: int | None = None) -> int:
     if v < lo or (hi is not None and v > hi):
         raise InputError(field, f"expected an integer {rng}, got {v}")
     return v
+
+
+def _bad_element(values) -> object | None:
+    """The first boolean, string, bytes or nested sequence in a flat sequence, else None."""
+    for v in values:
+        if isinstance(v, (bool, np.bool_, str, bytes, dict)) or isinstance(v, (list, tuple)):
+            return v
+    return None
+
+
+def number_array(field: str, values, n: int | None = None, *, what: str = "a list of numbers"
+                 ) -> np.ndarray:
+    """A finite 1-D float array from ``values``; booleans and strings are not numbers.
+
+    Raises InputError naming ``field`` for anything else: a scalar, nested lists,
+    booleans, strings, NaN or inf, or a length other than ``n``.
+    """
+    if (isinstance(values, (str, bytes, bool, np.bool_, dict))
+            or (isinstance(values, np.ndarray) and values.ndim == 0)
+            or not hasattr(values, "__iter__")):
+        raise InputError(field, f"expected {what}, got {short(values)}")
+    if isinstance(values, np.ndarray):
+        if values.dtype.kind not in "iuf":
+            raise InputError(field, f"expected {what}, got an array of {values.dtype}")
+    else:
+        try:
+            seq = list(values)
+        except TypeError:
+            raise InputError(field, f"expected {what}, got {short(values)}") from None
+        bad = _bad_element(seq)
+        if bad is not None:
+            kind = "a nested list" if isinstance(bad, (list, tuple, dict)) else type(bad).__name__
+            raise InputError(field, f"expected {what}, found {kind} {short(bad, 30)}")
+        values = seq
+    try:
+        arr = np.array(values, dtype=float)
+    except (TypeError, ValueError, OverflowError):
+        raise InputError(field, f"expected {what}") from None
+    if arr.ndim != 1:
+        raise InputError(field, f"expected a 1-D list of numbers, got shape {arr.shape}")
+    if n is not None and arr.size != n:
+        raise InputError(field, f"has {arr.size} values but x has {n}; all arrays need one per station")
+    if not np.all(np.isfinite(arr)):
+        raise InputError(field, "contains NaN or inf")
+    return arr
+
+
+def check_string(field: str, value) -> str:
+    """``value`` if it is a string (of at most 1000 characters), else InputError."""
+    if not isinstance(value, str):
+        raise InputError(field, f"expected a string, got {type(value).__name__} {short(value, 40)}")
+    if len(value) > 1000:
+        raise InputError(field, f"expected at most 1000 characters, got {len(value)}")
+    return value
+
+
+def check_keys(where: str, table: dict, allowed, *, required=()) -> None:
+    """Unknown keys of a parsed table are errors, with a "did you mean" suggestion."""
+    import difflib
+
+    allowed = list(allowed)
+    for key in table:
+        if key in allowed:
+            continue
+        near = difflib.get_close_matches(str(key).strip().lower(), allowed, n=1, cutoff=0.6)
+        hint = f"; did you mean {near[0]!r}?" if near else f"; expected {', '.join(allowed)}"
+        shown = str(key) if str(key).isidentifier() else short(str(key), 40)
+        raise InputError(f"{where}.{shown}" if where else shown, f"unknown key{hint}")
+    for key in required:
+        if key not in table:
+            raise InputError(f"{where}.{key}" if where else key, "is required")
+
+
+def read_text(path, field: str, *, what: str = "file") -> str:
+    """The UTF-8 text of the file at ``path``; every way it can fail is an InputError
+    naming ``field``: empty path, missing, a folder, not a regular file, unreadable,
+    not UTF-8 text (a binary file)."""
+    import os
+    from pathlib import Path
+
+    text = os.fspath(path)
+    if not text.strip():
+        raise InputError(field, f"empty path; give a {what}")
+    p = Path(text)
+    shown = short(text, 80)
+    if not p.exists():
+        raise InputError(field, f"no such file: {shown}")
+    if p.is_dir():
+        raise InputError(field, f"{shown} is a folder, not a {what}")
+    if not p.is_file():
+        raise InputError(field, f"{shown} is not a regular file")
+    try:
+        data = p.read_bytes()
+    except OSError as exc:
+        raise InputError(field, f"cannot read {shown}: {exc.strerror or exc}") from None
+    if b"\0" in data:
+        raise InputError(field, f"{shown} is a binary file, not a text {what}")
+    try:
+        return data.decode("utf-8-sig")
+    except UnicodeDecodeError as exc:
+        raise InputError(field, f"{shown} is not UTF-8 text (byte {exc.start}): a binary file?") from None
