@@ -127,7 +127,9 @@ BAD_INPUT = [
     (["solve", "{work}/stations_dir.toml", "--Fz", "1000"], "stations", "somedir"),
     (["layup", "{work}/binary.bin"], "LAYUP", "TOML"),
     # row 8: deflections in mm
-    (["fit-ei", "{work}/bt_mm.csv", *FIT], "deflection", "mm"),
+    (["fit-ei", "{work}/bt_mm.csv", *FIT], "deflection_F1_m", "millimetres"),
+    (["fit-ei", "{work}/bt.csv", "--a", "-0.7", "--b", "0.75", "--p", "0", "--F1", "0.05", "--F2",
+      "0.25"], "CSV", "kN"),  # loads in kN: EI 1000 times too small
     # row 14: negative numbers in e-notation
     (["solve", "A", "--Fz", "1000", "--k", "-1e7"], "--k", "[1e5, 1e10] N/m³"),
     (["solve", "A", "--Fz", "-1e3"], "--Fz", "[0, 1e5] N"),
@@ -163,10 +165,8 @@ BAD_INPUT = [
 
 @pytest.mark.parametrize("args,flag,text", BAD_INPUT)
 def test_bad_input_is_one_line_naming_the_flag(work, args, flag, text):
-    if "{work}/stations_bin.toml" in args:
-        _ski_variant(work, "stations_bin.toml", "[stations]", 'stations = "binary.bin"\n[unused]')
-    if "{work}/stations_dir.toml" in args:
-        _ski_variant(work, "stations_dir.toml", "[stations]", 'stations = "somedir"\n[unused]')
+    (work / "stations_bin.toml").write_text('name = "b"\nstations = "binary.bin"\n')
+    (work / "stations_dir.toml").write_text('name = "d"\nstations = "somedir"\n')
     args = [a.replace("{work}", str(work)) for a in args]
     rc, out, err = run(*args, cwd=work)
     line = one_line(err)

@@ -189,6 +189,24 @@ def test_ski_loader_mutations(tmp_path, ski_doc, data):
         _solves_or_says_why(ski)
 
 
+@settings(max_examples=25, **SETTINGS)
+@given(factors=st.dictionaries(st.sampled_from(["half_width", "camber", "EI", "GJ", "line_density"]),
+                               st.floats(0.3, 3.0), min_size=1),
+       name=st.text(max_size=30))
+def test_plausible_ski_files_load_and_solve_or_say_why(tmp_path, ski_doc, factors, name):
+    """Scaled profiles and any unicode name: these mostly load, and every one that loads
+    must solve or report why."""
+    doc = json.loads(json.dumps(ski_doc))
+    doc["name"] = name
+    for k, f in factors.items():
+        doc["stations"][k] = [v * f for v in doc["stations"][k]]
+    ski = _load(sc.load_ski, tmp_path, dumps(doc))
+    if ski is not None:
+        assert ski.name == name
+        _finite_ski(ski)
+        _solves_or_says_why(ski)
+
+
 @settings(max_examples=30, **SETTINGS)
 @given(doc=st.dictionaries(st.sampled_from(["name", "mass", "stations", "notes", "x", "Stations"]),
                            values, max_size=5))

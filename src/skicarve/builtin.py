@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from functools import cache
 
-from ._errors import InputError
+from ._errors import InputError, short
 from .model.ski import Ski
 
 #: Names accepted by :func:`builtin_ski`, with a one-line description.
@@ -21,7 +21,6 @@ BUILTIN_SKIS = {
 }
 
 
-@cache
 def builtin_ski(name: str = "example") -> Ski:
     """Return a built-in ski by name (see :data:`BUILTIN_SKIS`).
 
@@ -34,7 +33,15 @@ def builtin_ski(name: str = "example") -> Ski:
     >>> sorted(sc.BUILTIN_SKIS)
     ['A', 'B', 'example']
     """
-    key = str(name)
+    if not isinstance(name, str):
+        raise InputError("ski", f"expected the name of a built-in ski ({', '.join(BUILTIN_SKIS)}), "
+                                f"got {type(name).__name__} {short(name, 30)}")
+    return _builtin_ski(name)
+
+
+@cache
+def _builtin_ski(name: str) -> Ski:
+    key = name
     if key not in BUILTIN_SKIS:
         raise InputError("ski", f"unknown built-in ski {name!r}; expected one of "
                                 f"{', '.join(BUILTIN_SKIS)} or a path to a .toml file")

@@ -52,7 +52,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .._errors import InputError, check_finite_range
-from ..model.ski import Ski
+from ..model.ski import _PLAUSIBLE, Ski
 
 logger = logging.getLogger(__name__)
 
@@ -81,6 +81,14 @@ def _blas_threads_limited():
     except ImportError:
         return contextlib.nullcontext()
     return threadpool_limits(limits=BLAS_THREADS, user_api="blas")
+
+
+#: Largest plausible |x| [m] of a measuring station and |deflection| [m] of a bending test
+#: (a ski is at most ~2 m long and bends a few cm under a few hundred N).
+MAX_POSITION = 5.0
+MAX_DEFLECTION = 0.3
+#: Plausible EI [N m²] of a ski: the range the ski loader accepts.
+EI_PLAUSIBLE = _PLAUSIBLE["EI"][:2]
 
 
 def three_point_moment(x, a: float, b: float, p: float, F: float):
@@ -325,6 +333,15 @@ def fit_bending_stiffness(x, deflection_F1, deflection_F2, *, a: float, b: float
     if np.any(np.diff(x) <= 0):
         i = int(np.argmax(np.diff(x) <= 0))
         raise InputError("x_m", f"must be strictly increasing (row {i + 2}: {x[i + 1]:g} after {x[i]:g})")
+    # the unit mistakes the ski loader also names: positions or deflections in mm
+    if np.max(np.abs(x)) > MAX_POSITION:
+        raise InputError("x_m", f"max |x| = {np.max(np.abs(x)):g} m is not a ski's: x looks like "
+                                "millimetres; give it in m")
+    for name, arr in zip(CSV_COLUMNS[1:], (d1, d2), strict=True):
+        if np.max(np.abs(arr)) > MAX_DEFLECTION:
+            raise InputError(name, f"max |δ| = {np.max(np.abs(arr)):g} m exceeds the plausible "
+                                   f"{MAX_DEFLECTION:g} m of a bending test: the deflections look "
+                                   "like millimetres; give them in m")
     inside = (x > a) & (x < b)
     if inside.sum() < MIN_POINTS:
         raise InputError("x_m", f"too few points between the supports: {inside.sum()}, need at "
@@ -409,6 +426,13 @@ def fit_bending_stiffness(x, deflection_F1, deflection_F2, *, a: float, b: float
     with np.errstate(divide="ignore", invalid="ignore"):
         EI = np.where(np.abs(d2) > 0, -M / d2, np.nan)
         EI_sigma = np.abs(EI) * np.sqrt(var_d2) / np.abs(d2)
+    lo, hi = EI_PLAUSIBLE
+    EI_p = float(np.interp(p, xe, EI))
+    if not lo <= EI_p <= hi:
+        hint = ("deflections in mm or the loads in kN? Give m and N" if EI_p < lo else
+                "deflections in km or the loads in mN? Give m and N")
+        raise InputError("CSV", f"the fitted EI at the load, {EI_p:.3g} N m², is outside the plausible "
+                                f"{lo:g} to {hi:g} N m² of a ski: {hint}")
     if np.any(EI[1:-1] <= 0):
         notes.append("EI <= 0 somewhere between the supports: the noise is too large for the "
                      "smoothing; give sigma or more points")

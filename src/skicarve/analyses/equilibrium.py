@@ -21,7 +21,7 @@ from typing import Literal, get_args
 
 import numpy as np
 
-from .._errors import InputError, check_finite_range
+from .._errors import InputError, check_finite_range, check_int
 from ..model.constants import DEFAULT_BOOT_HALF_LENGTH, GRAVITY
 from ..model.groove import GrooveSnow
 from ..model.ski import Ski
@@ -406,6 +406,7 @@ def equilibrium(
     >>> abs(res.force_residual) < 1e-3 * res.Fz  # the snow carries the load
     True
     """
+    n_width = check_int("n_width", n_width, 3, 10_001)
     return solve_equilibrium(ski, snow, Fz=Fz, My=My, Mx=Mx, edging_angle_deg=edging_angle_deg,
                              n_elements=n_elements, method=method,
                              boot_half_length=boot_half_length, warm_start=warm_start, tol=tol,
@@ -460,6 +461,7 @@ class Solved:
 
     def full(self, n_width: int = 41) -> Equilibrium:
         """Post-process into an :class:`Equilibrium` (with the a-posteriori checks)."""
+        n_width = check_int("n_width", n_width, 3, 10_001)
         out = postprocess(self.disc, self.snow, self.u, self.Mx, Fz=self.Fz, My=self.My,
                           converged=self.converged, message=self.message,
                           iterations=self.iterations, damping=self.damping, method=self.method,
@@ -499,6 +501,8 @@ def solve_equilibrium(ski: Ski, snow: SnowLaw | None = None, *, Fz: float, My: f
         snow = LinearSnow()
     Fz, My, Mx, edging_angle_deg, n_elements, b = _validate(
         ski, snow, Fz, My, Mx, edging_angle_deg, n_elements, method, boot_half_length)
+    max_iter = check_int("max_iter", max_iter, 1, 10_000)
+    tol = check_finite_range("tol", tol, 0.0, 1e-2, "", lo_open=True)
     phi0 = None if edging_angle_deg is None else math.radians(edging_angle_deg)
     disc = discretise(ski, n_elements, b)
 

@@ -8,6 +8,7 @@ References
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -228,8 +229,14 @@ class _State:
 
 def outside_model_message(depth: float) -> str:
     """Why a result deeper than MAX_PENETRATION is not an equilibrium of the model."""
-    return (f"outside the model: the loaded edge sinks {depth:.3g} m deep into the snow "
-            f"(more than {MAX_PENETRATION:g} m); the snow cannot carry this load")
+    limit = MAX_PENETRATION * 1e3
+    txt = f"{depth * 1e3:.0f}"
+    for digits in range(1, 7):  # enough digits that the depth does not print as the limit
+        if float(txt) > limit or not math.isfinite(depth):
+            break
+        txt = f"{depth * 1e3:.{digits}f}"
+    return (f"outside the model: the loaded edge sinks {txt} mm deep into the snow, more than the "
+            f"{limit:g} mm the model allows; the snow cannot carry this load")
 
 
 def yield_summary(res: Equilibrium) -> dict:

@@ -57,7 +57,7 @@ from typing import Literal
 
 import numpy as np
 
-from .._errors import InputError
+from .._errors import InputError, short
 from ..model.section import Section, richardson_h2, torsion_prandtl, torsion_series, torsion_warping
 from ..model.ski import Ski
 
@@ -77,9 +77,9 @@ class Material:
     def __post_init__(self):
         for f, lo, hi in (("E", 1e6, 1e12), ("G", 1e5, 1e12), ("density", 0.0, 2.5e4)):
             v = getattr(self, f)
-            if not isinstance(v, (int, float)) or not (lo <= v <= hi):
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not (lo <= v <= hi):
                 raise InputError(f"materials.{self.name}.{f}",
-                                 f"expected a number in [{lo:g}, {hi:g}] (SI units), got {v!r}")
+                                 f"expected a number in [{lo:g}, {hi:g}] (SI units), got {short(v, 30)}")
 
 
 #: How :func:`layup_to_ski` computes GJ (docs/model.md §7).

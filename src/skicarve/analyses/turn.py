@@ -24,7 +24,7 @@ from typing import Literal
 
 import numpy as np
 
-from .._errors import InputError, Interrupted, NoCarvedTurnError, check_finite_range, short
+from .._errors import InputError, Interrupted, NoCarvedTurnError, check_finite_range, check_int, short
 from ..model import dynamics, geometry
 from ..model.ski import Ski
 from ..model.snow import LinearSnow, SnowLaw
@@ -399,7 +399,9 @@ def carved_turn(ski: Ski, snow: SnowLaw | None = None, *, mass: float, speed: fl
     if traverse_deg is None:
         raise InputError("traverse_deg", "is required (use schuss() for a straight run)")
     if method not in ("secant", "fixed-point"):
-        raise InputError("method", f"expected 'secant' or 'fixed-point', got {method!r}")
+        raise InputError("method", f"expected 'secant' or 'fixed-point', got {short(method, 30)}")
+    max_iter = check_int("max_iter", max_iter, 1, 10_000)
+    rtol = check_finite_range("rtol", rtol, 1e-14, 0.1, "", lo_open=True)
     alpha, beta, ang = map(math.radians, (slope_deg, traverse_deg, angulation_deg))
     R = ski.sidecut_radius
     r_seq = dynamics.skiing_equation_radius(R, speed, alpha, beta)

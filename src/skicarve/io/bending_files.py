@@ -4,21 +4,23 @@
 from __future__ import annotations
 
 import csv
+import io
 from pathlib import Path
 
 import numpy as np
 
-from .._errors import InputError
+from .._errors import InputError, read_text, short
 from ..analyses.bending import CSV_COLUMNS
 
 
 def read_bending_csv(path) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """x, δ(F1), δ(F2) [m] from a CSV with the columns of :data:`CSV_COLUMNS`."""
     p = Path(path)
-    if not p.is_file():
-        raise InputError("CSV", f"no such file: {p}")
-    with p.open(newline="", encoding="utf-8") as fh:
-        rows = list(csv.DictReader(fh))
+    text = read_text(path, "CSV", what="CSV file")
+    try:
+        rows = list(csv.DictReader(io.StringIO(text, newline="")))
+    except csv.Error as exc:
+        raise InputError("CSV", f"{short(p.name, 60)} is not a valid CSV file: {exc}") from None
     if not rows:
         raise InputError("CSV", f"{p.name} has no data rows")
     missing = [c for c in CSV_COLUMNS if c not in rows[0]]
@@ -30,5 +32,5 @@ def read_bending_csv(path) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         try:
             out.append(np.array([float(r[c]) for r in rows]))
         except (TypeError, ValueError):
-            raise InputError(c, f"non-numeric value in {p.name}") from None
+            raise InputError(c, f"non-numeric value in {short(p.name, 60)}") from None
     return out[0], out[1], out[2]

@@ -6,10 +6,20 @@ from pathlib import Path
 
 import numpy as np
 
-from .._errors import InputError
+from .._errors import InputError, check_keys, check_string, number_array, short
 from ..analyses.stiffness import MATERIALS, Layer, Layup, Material
 from ..model.ski import Ski
 from .ski_files import read_toml
+
+#: Keys of a layup file, of its tables and of a layer.
+LAYUP_KEYS = ("name", "notes", "planform", "materials", "layers")
+PLANFORM_KEYS = ("x", "half_width", "camber")
+MATERIAL_KEYS = ("E", "G", "density", "source")
+LAYER_KEYS = ("name", "material", "thickness", "width", "level", "E", "G", "density")
+
+
+def _is_number(v) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool)
 
 
 def _width_spec(value, where: str) -> tuple:
@@ -17,75 +27,96 @@ def _width_spec(value, where: str) -> tuple:
         return ("full", 0.0)
     if isinstance(value, dict) and len(value) == 1:
         (kind, s), = value.items()
-        if kind in ("strip", "edges", "inner") and isinstance(s, (int, float)) and 0 < s < 0.2:
+        if kind in ("strip", "edges", "inner") and _is_number(s) and 0 < s < 0.2:
             return (kind, float(s))
     raise InputError(f"{where}.width", "expected \"full\", {strip = s}, {edges = s} or {inner = s} "
-                                       f"with s in (0, 0.2) m, got {value!r}")
+                                       f"with s in (0, 0.2) m, got {short(value, 40)}")
 
 
 def _thickness_spec(value, where: str):
-    if isinstance(value, (int, float)) and not isinstance(value, bool):
+    if _is_number(value):
         if not 0 <= value <= 0.05:
-            raise InputError(f"{where}.thickness", f"expected [0, 0.05] m, got {value:g}")
+            hint = ": looks like millimetres; give it in m" if 0.05 < value <= 50 else ""
+            raise InputError(f"{where}.thickness", f"expected [0, 0.05] m, got {value:g}{hint}")
         return float(value)
     if isinstance(value, dict) and set(value) == {"x", "value"}:
-        try:
-            xs = np.array(value["x"], float)
-            vs = np.array(value["value"], float)
-        except (TypeError, ValueError):
-            raise InputError(f"{where}.thickness", "x and value must be lists of numbers") from None
-        if xs.ndim != 1 or xs.shape != vs.shape or xs.size < 2 or np.any(np.diff(xs) <= 0):
+        xs = number_array(f"{where}.thickness.x", value["x"])
+        vs = number_array(f"{where}.thickness.value", value["value"])
+        if xs.shape != vs.shape or xs.size < 2 or np.any(np.diff(xs) <= 0):
             raise InputError(f"{where}.thickness", "needs x (strictly increasing, >= 2 points) "
                                                    "and value lists of equal length")
-        if np.any(vs < 0) or np.any(vs > 0.05) or not np.all(np.isfinite(vs)):
+        if np.any(vs < 0) or np.any(vs > 0.05):
             raise InputError(f"{where}.thickness", "values must lie in [0, 0.05] m")
         return (xs, vs)
     raise InputError(f"{where}.thickness", f"expected a number [m] or {{x = [...], value = [...]}}, "
-                                           f"got {value!r}")
+                                           f"got {short(value, 40)}")
+
+
+def _material(name: str, table: dict, where: str, source: str) -> Material:
+    for key in ("E", "G", "density"):
+        if key not in table:
+            raise InputError(f"{where}.{key}", "missing (SI units: Pa, Pa, kg/m³)")
+        v = table[key]
+        if not _is_number(v):
+            raise InputError(f"{where}.{key}", f"expected a number (SI units), got {short(v, 30)}")
+    E = table["E"]
+    if 0 < E < 1e6:  # the unit mistakes: E in GPa or in MPa (N/mm²)
+        unit = "GPa" if E < 1e2 else "MPa (N/mm²)"
+        raise InputError(f"{where}.E", f"expected [1e6, 1e12] Pa, got {E:g}: E looks like {unit}; "
+                                       "give it in Pa")
+    return Material(name, table["E"], table["G"], table["density"], source)
 
 
 def layup_from_dict(data: dict, *, name: str = "layup") -> Layup:
-    """Build a :class:`Layup` from the parsed TOML structure (see the module docstring)."""
+    """Build a :class:`Layup` from the parsed TOML structure (see the module docstring).
+
+    Types are strict (numbers are numbers, names strings) and an unknown key is an
+    error that suggests the nearest known one.
+    """
+    if not isinstance(data, dict):
+        raise InputError("LAYUP", f"expected a table, got {type(data).__name__}")
+    check_keys("", data, LAYUP_KEYS)
     if "planform" not in data or not isinstance(data["planform"], dict):
         raise InputError("planform", "missing table [planform] with x and half_width")
     pf = data["planform"]
-    try:
-        x = np.array(pf["x"], float)
-        w = np.array(pf["half_width"], float)
-        c = np.array(pf.get("camber", np.zeros_like(x)), float)
-    except KeyError as exc:
-        raise InputError(f"planform.{exc.args[0]}", "missing") from None
-    except (TypeError, ValueError):
-        raise InputError("planform", "x, half_width and camber must be lists of numbers") from None
-    if x.ndim != 1 or x.size < 5 or w.shape != x.shape or c.shape != x.shape:
-        raise InputError("planform", "x, half_width (and camber) need equal lengths, >= 5 stations")
+    check_keys("planform", pf, PLANFORM_KEYS, required=("x", "half_width"))
+    x = number_array("planform.x", pf["x"])
+    w = number_array("planform.half_width", pf["half_width"], x.size)
+    c = number_array("planform.camber", pf["camber"], x.size) if "camber" in pf else np.zeros_like(x)
+    if x.size < 5:
+        raise InputError("planform.x", f"need at least 5 stations, got {x.size}")
     mats = dict(MATERIALS)
-    for mname, md in (data.get("materials") or {}).items():
+    materials = data.get("materials", {})
+    if not isinstance(materials, dict):
+        raise InputError("materials", f"expected tables [materials.NAME], got {short(materials, 30)}")
+    for mname, md in materials.items():
+        where = f"materials.{short(mname, 30) if not str(mname).isidentifier() else mname}"
         if not isinstance(md, dict):
-            raise InputError(f"materials.{mname}", "expected a table with E, G, density")
-        try:
-            mats[mname] = Material(mname, md["E"], md["G"], md["density"], str(md.get("source", "")))
-        except KeyError as exc:
-            raise InputError(f"materials.{mname}.{exc.args[0]}", "missing (SI units)") from None
+            raise InputError(where, "expected a table with E, G, density")
+        check_keys(where, md, MATERIAL_KEYS)
+        src = check_string(f"{where}.source", md["source"]) if "source" in md else ""
+        mats[mname] = _material(mname, md, where, src)
     layers_in = data.get("layers")
     if not isinstance(layers_in, list) or not layers_in:
         raise InputError("layers", "expected at least one [[layers]] table")
+    if len(layers_in) > 200:
+        raise InputError("layers", f"expected at most 200 layers, got {len(layers_in)}")
     layers = []
     for i, ld in enumerate(layers_in):
         where = f"layers[{i}]"
-        lname = str(ld.get("name", f"layer {i}"))
+        if not isinstance(ld, dict):
+            raise InputError(where, f"expected a [[layers]] table, got {short(ld, 30)}")
+        check_keys(where, ld, LAYER_KEYS)
+        lname = check_string(f"{where}.name", ld["name"]) if "name" in ld else f"layer {i}"
         if "material" in ld:
-            key = str(ld["material"]).lower().replace("_", "-").replace(" ", "-")
-            if key not in mats and ld["material"] not in mats:
-                raise InputError(f"{where}.material", f"unknown material {ld['material']!r}; "
+            given = check_string(f"{where}.material", ld["material"])
+            key = given.lower().replace("_", "-").replace(" ", "-")
+            if key not in mats and given not in mats:
+                raise InputError(f"{where}.material", f"unknown material {short(given, 30)}; "
                                  f"expected one of {', '.join(mats)} or a [materials.NAME] table")
-            mat = mats.get(key, mats.get(ld["material"]))
+            mat = mats.get(key, mats.get(given))
         else:
-            try:
-                mat = Material(lname, ld["E"], ld["G"], ld["density"], "given in the layup")
-            except KeyError as exc:
-                raise InputError(f"{where}.{exc.args[0]}", "missing: give a material or E, G, "
-                                                           "density") from None
+            mat = _material(lname, ld, where, "given in the layup")
         if "thickness" not in ld:
             raise InputError(f"{where}.thickness", "missing")
         level = ld.get("level", "stack")
@@ -94,7 +125,9 @@ def layup_from_dict(data: dict, *, name: str = "layup") -> Layup:
                                                "first layer)")
         layers.append(Layer(lname, mat, _thickness_spec(ld["thickness"], where),
                             _width_spec(ld.get("width"), where), level))
-    lay = Layup(str(data.get("name", name)), x, w, c, tuple(layers), str(data.get("notes", "")))
+    lay_name = check_string("name", data["name"]) if "name" in data else name
+    notes = check_string("notes", data["notes"]) if "notes" in data else ""
+    lay = Layup(lay_name, x, w, c, tuple(layers), notes)
     # validate the planform through the Ski checks (units, ordering) early
     Ski(x=x, half_width=w, camber=c, EI=np.full_like(x, 100.0), GJ=np.full_like(x, 100.0),
         line_density=np.ones_like(x), name=lay.name)

@@ -4,10 +4,19 @@
 from __future__ import annotations
 
 import csv
+import io
 import sys
 from pathlib import Path
 
-from .._errors import InputError
+from .._errors import (
+    InputError,
+    check_finite_range,
+    check_keys,
+    check_string,
+    number_array,
+    read_text,
+    short,
+)
 from ..model.ski import _REQUIRED, PROFILE_FIELDS, Ski
 
 if sys.version_info >= (3, 11):
@@ -16,35 +25,40 @@ else:  # pragma: no cover
     import tomli as tomllib
 
 
+#: Top-level keys of a ski file.
+SKI_KEYS = ("name", "notes", "mass", "stations")
+
+
 def _read_csv_stations(path: Path) -> dict[str, list[float]]:
-    if not path.is_file():
-        raise InputError("stations", f"CSV file not found: {path}")
-    with path.open(newline="", encoding="utf-8") as fh:
-        reader = csv.DictReader(fh)
+    text = read_text(path, "stations", what="CSV file of stations")
+    shown = short(str(path), 60)
+    try:
+        reader = csv.DictReader(io.StringIO(text, newline=""))
         if reader.fieldnames is None:
-            raise InputError("stations", f"CSV file {path} is empty")
-        cols: dict[str, list[float]] = {name.strip(): [] for name in reader.fieldnames}
+            raise InputError("stations", f"CSV file {shown} is empty")
+        cols: dict[str, list[float]] = {str(name).strip(): [] for name in reader.fieldnames}
         for lineno, row in enumerate(reader, start=2):
             for key, val in row.items():
                 if key is None:
-                    raise InputError("stations", f"{path}:{lineno}: more values than header names")
+                    raise InputError("stations", f"{shown}:{lineno}: more values than header names")
                 try:
                     cols[key.strip()].append(float(val))
                 except (TypeError, ValueError):
-                    raise InputError(key.strip(), f"{path}:{lineno}: not a number: {val!r}") from None
+                    raise InputError(f"stations.{short(key.strip(), 30)}",
+                                     f"{shown}:{lineno}: not a number: {short(val, 30)}") from None
+    except csv.Error as exc:
+        raise InputError("stations", f"{shown} is not a valid CSV file: {exc}") from None
     return cols
 
 
 def read_toml(path, field: str) -> dict:
-    """The parsed TOML file at ``path``; a missing or unreadable file is an InputError
-    naming ``field``."""
-    path = Path(path)
-    if not path.is_file():
-        raise InputError(field, f"no such file: {path}")
+    """The parsed TOML file at ``path``; a missing, unreadable, binary or invalid file
+    is an InputError naming ``field``."""
+    text = read_text(path, field, what="TOML file")
     try:
-        return tomllib.loads(path.read_text(encoding="utf-8"))
-    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
-        raise InputError(field, f"not valid TOML ({path}): {exc}") from None
+        return tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise InputError(field, f"not valid TOML ({short(str(path), 60)}): {exc}") from None
 
 
 def load_ski(path) -> Ski:
@@ -54,6 +68,10 @@ def load_ski(path) -> Ski:
     a CSV file (relative to the TOML file) whose header uses the same names.  A
     top-level ``mass = <kg>`` may replace ``line_density``; the mass is then
     spread in proportion to ``2 w d`` (uniformly when there is no thickness).
+
+    Types are strict: numbers must be numbers (not booleans or strings), ``name``
+    and ``notes`` strings, and an unknown key is an error that suggests the
+    nearest known one.
 
     Examples
     --------
@@ -67,27 +85,28 @@ def load_ski(path) -> Ski:
     """
     path = Path(path)
     doc = read_toml(path, "ski")
+    check_keys("", doc, SKI_KEYS)
     st = doc.get("stations")
     if isinstance(st, str):
         st = _read_csv_stations(path.parent / st)
     if not isinstance(st, dict):
-        raise InputError("stations", "missing: give a [stations] table or a CSV file name")
-    unknown = set(st) - set(("x",) + PROFILE_FIELDS)
-    if unknown:
-        raise InputError("stations", f"unknown column(s) {sorted(unknown)}; expected "
-                                     f"{', '.join(('x',) + PROFILE_FIELDS)}")
+        raise InputError("stations", "missing: give a [stations] table or a CSV file name"
+                         if st is None else f"expected a table or a CSV file name, got {short(st, 40)}")
+    check_keys("stations", st, ("x",) + PROFILE_FIELDS)
     for name in _REQUIRED:
         if name not in st:
             raise InputError(name, "is required in [stations]")
-    name = str(doc.get("name", path.stem))
-    notes = str(doc.get("notes", ""))
-    kw = {k: st[k] for k in ("x", "half_width", "camber", "EI", "GJ")}
-    if "line_density" in st:
+    arrays = {k: number_array(k, v) for k, v in st.items()}
+    name = check_string("name", doc["name"]) if "name" in doc else path.stem
+    notes = check_string("notes", doc["notes"]) if "notes" in doc else ""
+    kw = {k: arrays[k] for k in ("x", "half_width", "camber", "EI", "GJ")}
+    if "line_density" in arrays:
         if "mass" in doc:
             raise InputError("mass", "give either mass or stations.line_density, not both")
-        return Ski(**kw, line_density=st["line_density"], thickness=st.get("thickness"),
+        return Ski(**kw, line_density=arrays["line_density"], thickness=arrays.get("thickness"),
                    name=name, notes=notes)
     if "mass" not in doc:
         raise InputError("line_density", "is required in [stations] (or give a top-level mass)")
-    return Ski.from_mass(**kw, mass=doc["mass"], thickness=st.get("thickness"), name=name,
+    mass = check_finite_range("mass", doc["mass"], 0.0, 1e9, "kg", lo_open=True)
+    return Ski.from_mass(**kw, mass=mass, thickness=arrays.get("thickness"), name=name,
                          notes=notes)

@@ -20,7 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .._errors import InputError
+from .._errors import InputError, check_string, number_array, short
 from . import geometry
 
 logger = logging.getLogger(__name__)
@@ -46,17 +46,8 @@ _PLAUSIBLE = {
 
 
 def _as_profile(name: str, values, n: int | None) -> np.ndarray:
-    try:
-        arr = np.array(values, dtype=float)
-    except (TypeError, ValueError):
-        raise InputError(name, "expected a list of numbers") from None
-    if arr.ndim != 1:
-        raise InputError(name, f"expected a 1-D list of numbers, got shape {arr.shape}")
-    if n is not None and arr.size != n:
-        raise InputError(name, f"has {arr.size} values but x has {n}; all arrays need one per station")
-    if not np.all(np.isfinite(arr)):
-        raise InputError(name, "contains NaN or inf")
-    return arr
+    # strict: booleans, strings and nested lists are not numbers (skicarve._errors.number_array)
+    return number_array(name, values, n)
 
 
 def _check_plausible(name: str, arr: np.ndarray, *, positive: bool, field_name: str | None = None
@@ -139,6 +130,8 @@ class Ski:
     notes: str = field(default="", repr=False)
 
     def __post_init__(self):
+        check_string("name", self.name)
+        check_string("notes", self.notes)
         x = _as_profile("x", self.x, None)
         if x.size < 5:
             raise InputError("x", f"need at least 5 stations, got {x.size}")
@@ -172,10 +165,12 @@ class Ski:
     def from_mass(cls, *, x, half_width, camber, EI, GJ, mass: float, thickness=None,
                   name: str = "ski", notes: str = "") -> Ski:
         """Build a ski from a total mass [kg], spread by :func:`mass_to_line_density`."""
+        if isinstance(mass, (bool, np.bool_, str, bytes)):
+            raise InputError("mass", f"expected a number in kg, got {short(mass)}")
         try:
             m = float(mass)
         except (TypeError, ValueError):
-            raise InputError("mass", f"expected a number in kg, got {mass!r}") from None
+            raise InputError("mass", f"expected a number in kg, got {short(mass)}") from None
         if not np.isfinite(m) or m <= 0:
             raise InputError("mass", f"must be a positive finite number of kg, got {m:g}")
         _check_plausible("mass", np.array([m]), positive=True)
