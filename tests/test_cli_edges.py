@@ -21,6 +21,7 @@ from pathlib import Path
 import pytest
 
 import skicarve as sc
+
 GRAVITY = sc.GRAVITY
 
 EXAMPLES = Path(__file__).parent.parent / "examples"
