@@ -13,6 +13,7 @@ from .._errors import (
     check_finite_range,
     check_keys,
     check_string,
+    clip,
     number_array,
     read_text,
     short,
@@ -58,7 +59,7 @@ def read_toml(path, field: str) -> dict:
     try:
         return tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
-        raise InputError(field, f"not valid TOML ({short(str(path), 60)}): {exc}") from None
+        raise InputError(field, f"not valid TOML ({clip(str(path), 60)}): {exc}") from None
 
 
 def load_ski(path) -> Ski:
