@@ -350,10 +350,10 @@ def test_ctrl_c_in_the_paper_study_leaves_the_folder_as_it_was(work):
 
 def test_closed_stdout_ends_quietly():
     """Row 6: `skicarve turn ... | head`: exit 0, nothing on stderr."""
-    p = subprocess.Popen([sys.executable, "-m", "skicarve", *TURN, "--traverse", "0:180:1", "--json"],
+    p = subprocess.Popen([sys.executable, "-m", "skicarve", *TURN, "--traverse", "0:180:0.5", "--json"],
                          env=ENV, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
     try:
-        assert p.stdout.read(100)  # more than a pipe buffer follows (181 turns of JSON)
+        assert p.stdout.read(100)  # much more than a pipe buffer follows (361 turns of JSON, ~0.2 MB)
         p.stdout.close()
         err = p.stderr.read().decode()
         rc = p.wait(timeout=120)

@@ -5,6 +5,7 @@ from __future__ import annotations
 import contextlib
 import os
 import shutil
+import sys
 import tempfile
 from pathlib import Path
 
@@ -79,7 +80,7 @@ def cmd_paper(args) -> int:
 
     def prog(msg):
         steps[0] += 1
-        stderr_line(f"  {msg}")
+        print(f"  {msg}", file=sys.stderr, flush=True)
 
     try:
         # compute, then write the files (their provenance names --out, not the hidden folder)
