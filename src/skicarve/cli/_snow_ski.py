@@ -88,8 +88,6 @@ def _groove_from_args(args, py, default_k) -> SnowLaw:
 
     if args.law != "groove":
         raise InputError("--unloading-stiffness", "is an option of --law groove")
-    check_range("--unloading-stiffness", args.unloading_stiffness, 0.0, float("inf"), "N/m³",
-                lo_open=True, hi_open=True)
     k = args.k
     if args.snow is not None:
         preset = snow_preset(args.snow, k=args.k, yield_pressure=py)
