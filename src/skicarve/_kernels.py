@@ -89,8 +89,190 @@ def _gauss_fields(u, N, e, g):
     return h, phi
 
 
+_GX, _GW = np.polynomial.legendre.leggauss(NG)
+_GX = 0.5 * (_GX + 1.0)  # on [0, 1]
+_GW = 0.5 * _GW
+#: Most iterations and tolerance (relative to the element) of the kink search (as fem).
+KINK_ITERATIONS = 8
+KINK_XTOL = 1e-6
+
+
+def _interp1(x, xs, v):
+    """``np.interp(x, xs, v)`` for one point (xs increasing)."""
+    n = xs.size
+    if x <= xs[0]:
+        return v[0]
+    if x >= xs[_U(n - 1)]:
+        return v[_U(n - 1)]
+    lo = 0
+    hi = n - 1
+    while hi - lo > 1:
+        mid = (lo + hi) // 2
+        if xs[_U(mid)] <= x:
+            lo = mid
+        else:
+            hi = mid
+    s = (x - xs[_U(lo)]) / (xs[_U(hi)] - xs[_U(lo)])
+    return v[_U(lo)] + s * (v[_U(hi)] - v[_U(lo)])
+
+
+def _point_fields(u, e, x0, x1, x):
+    """h [m], φ [rad] and the four Hermite values at ``x`` in element ``e`` = [x0, x1]."""
+    le = x1 - x0
+    xi = (x - x0) / le
+    x2 = xi * xi
+    x3 = x2 * xi
+    n0 = 1.0 - 3.0 * x2 + 2.0 * x3
+    n1 = le * (xi - 2.0 * x2 + x3)
+    n2 = 3.0 * x2 - 2.0 * x3
+    n3 = le * (x3 - x2)
+    b = 4 * e
+    h = n0 * u[_U(b)] + n1 * u[_U(b + 1)] + n2 * u[_U(b + 4)] + n3 * u[_U(b + 5)]
+    phi = n0 * u[_U(b + 2)] + n1 * u[_U(b + 3)] + n2 * u[_U(b + 6)] + n3 * u[_U(b + 7)]
+    return h, phi, n0, n1, n2, n3
+
+
+def _kink_value(u, e, x0, x1, x, j, ey, xs, ws, cs):
+    """Function ``j`` of :func:`skicarve.fem.kink_functions` at ``x`` in element e."""
+    h, phi, _, _, _, _ = _point_fields(u, e, x0, x1, x)
+    a = h + _interp1(x, xs, cs)
+    tw = abs(math.tan(phi)) * _interp1(x, xs, ws)
+    v = (tw if j % 2 == 0 else -tw) - a
+    return v - ey if j >= 2 else v
+
+
+def _snow_piece(u, e, x0, x1, p0, p1, sign, k, ey, xs, ws, cs, re, jb):
+    """Add ``sign`` times the NG-point Gauss rule on [p0, p1] of the snow terms of element
+    e = [x0, x1] to its residual ``re`` (8) and Jacobian blocks ``jb`` (4, 4, 4)."""
+    L = p1 - p0
+    if L <= 0.0:
+        return
+    for g in range(NG):
+        x = p0 + L * _GX[g]
+        wq = sign * L * _GW[g]
+        h, phi, n0, n1, n2, n3 = _point_fields(u, e, x0, x1, x)
+        t = math.tan(phi)
+        sf, sm, dfa, dft, dmt, _ = _law_section(k, ey, h + _interp1(x, xs, cs), t,
+                                                _interp1(x, xs, ws))
+        sec2 = 1.0 + t * t
+        nv = (n0, n1, n2, n3)
+        c0 = -dfa * wq
+        c1 = -dft * sec2 * wq
+        c2 = -dft * wq
+        c3 = -dmt * sec2 * wq
+        for ia in range(4):
+            ra = ia + (ia & 2)
+            re[_U(ra)] -= wq * sf * nv[ia]
+            re[_U(ra + 2)] -= wq * sm * nv[ia]
+            for ib in range(4):
+                nn = nv[ia] * nv[ib]
+                jb[0, ia, ib] += c0 * nn
+                jb[1, ia, ib] += c1 * nn
+                jb[2, ia, ib] += c2 * nn
+                jb[3, ia, ib] += c3 * nn
+
+
+def _select_kinks(u, nodes, ey, xg, nc, c_e, c_i, c_j, bound, C, tmax, stations, budget, xs,
+                  ws, cs):
+    """The kinks to split at, sorted along x, and their elements: the choice of
+    :func:`skicarve.fem.split_rule` (same bounds, same budget rule), from the ``nc``
+    contact candidates (element, sample, function, bound without the factor C_e) found
+    by :func:`assemble` and the stations."""
+    ns = NG + 2
+    nst = stations.shape[1]
+    nb = nc
+    for c in range(nb):
+        bound[c] *= C[c_e[c]]
+    for s in range(nst):
+        e = int(stations[0, s])
+        c_e[nc] = e
+        bound[nc] = C[e] * (stations[2, s] + tmax[e] * stations[3, s])
+        nc += 1
+    total = 0.0
+    for c in range(nc):
+        total += bound[c]
+    if not total > budget:
+        return np.empty(0), np.empty(0, np.int64)
+    order = np.argsort(bound[:nc], kind="mergesort")
+    flag = np.ones(nc, np.bool_)
+    acc = 0.0
+    for r in range(nc):
+        acc += bound[order[r]]
+        if acc <= budget:
+            flag[order[r]] = False
+        else:
+            break
+    nflag = 0
+    for c in range(nc):
+        if flag[c]:
+            nflag += 1
+    kx = np.empty(nflag)
+    ke = np.empty(nflag, np.int64)
+    m = 0
+    x_tol = math.inf
+    for e in range(nodes.size - 1):
+        x_tol = min(x_tol, KINK_XTOL * (nodes[_U(e + 1)] - nodes[_U(e)]))
+    for c in range(nc):
+        if not flag[c]:
+            continue
+        e = c_e[c]
+        if c < nb:
+            q = c_i[c]
+            j = c_j[c]
+            x0 = nodes[_U(e)]
+            x1 = nodes[_U(e + 1)]
+            xa = x0 if q == 0 else xg[_U(e), _U(q - 1)]
+            xb = x1 if q + 1 == ns - 1 else xg[_U(e), _U(q)]
+            fa = _kink_value(u, e, x0, x1, xa, j, ey, xs, ws, cs)
+            fb = _kink_value(u, e, x0, x1, xb, j, ey, xs, ws, cs)
+            # Illinois, as in fem.split_rule
+            for _ in range(KINK_ITERATIONS):
+                d = fb - fa
+                xc = xb - fb * (xb - xa) / d if d != 0.0 else xb
+                xc = min(max(xc, min(xa, xb)), max(xa, xb))
+                fc = _kink_value(u, e, x0, x1, xc, j, ey, xs, ws, cs)
+                if (fc > 0.0) == (fb > 0.0):
+                    fa = 0.5 * fa
+                else:
+                    xa = xb
+                    fa = fb
+                step = abs(xc - xb)
+                xb = xc
+                fb = fc
+                if step <= x_tol:
+                    break
+            kx[m] = xb
+        else:
+            kx[m] = stations[1, c - nb]
+        ke[m] = e
+        m += 1
+    # sorted by x, which orders them by element too (the elements are ordered along x)
+    o = np.argsort(kx, kind="mergesort")
+    return kx[o], ke[o]
+
+
+def _add_element(R, abT, b, re, jb, Kh, Kp, e, with_k):
+    """Add an element's residual ``re`` and Jacobian blocks ``jb`` (plus its stiffness
+    when ``with_k``) to R and the band ``abT`` (dofs ``b .. b + 7``)."""
+    for r in range(8):
+        R[_U(b + r)] += re[_U(r)]
+    for ia in range(4):
+        ra = b + ia + (ia & 2)
+        for ib in range(4):
+            cb = b + ib + (ib & 2)
+            j0 = jb[0, ia, ib]
+            j3 = jb[3, ia, ib]
+            if with_k:
+                j0 += Kh[_U(e), _U(ia), _U(ib)]
+                j3 += Kp[_U(e), _U(ia), _U(ib)]
+            abT[_U(cb), _U(KL + KU + ra - cb)] += j0
+            abT[_U(cb + 2), _U(KL + KU + ra - cb - 2)] += jb[1, ia, ib]
+            abT[_U(cb), _U(KL + KU + ra - cb + 2)] += jb[2, ia, ib]
+            abT[_U(cb + 2), _U(KL + KU + ra - cb)] += j3
+
+
 def assemble(u, nodes, i0, Mx, k, ey, N, wg, camber, half_width, skier_force, force_shape,
-             rho_g, Kh, Kp, R, abT):
+             rho_g, Kh, Kp, R, abT, xg, nodal, prof, stations, par, info):
     """Residual ``R`` and banded Jacobian of :meth:`BeamProblem.assemble`, in place: the
     Galerkin weak form of docs/model.md §4 (Eq. 8 of Kaps et al. 2001), see :mod:`skicarve.fem`.
 
@@ -105,7 +287,23 @@ def assemble(u, nodes, i0, Mx, k, ey, N, wg, camber, half_width, skier_force, fo
     it removes most of the round-off of K u); ``ey`` is the yield penetration p_y/k [m]
     (``inf`` for the linear law);
     ``Kh``, ``Kp`` are the element stiffness matrices of bending and torsion.
+
+    The snow terms are integrated contact-aware as in :func:`skicarve.fem.split_rule`
+    (same bounds, same choice of the kinks to split): ``xg`` the Gauss points, ``nodal``
+    (2, n_nodes) camber and half width at the nodes, ``prof`` (3, n_stations) the ski's
+    stations with w and c, ``stations`` (4, m) the station table of the mesh (element,
+    x, |Δc'|, |Δw'|), ``par = (C, budget)`` the Gauss rule's kink constant and the error
+    [N] the plain rule may leave; ``info[0]`` receives the number of elements split (0:
+    the plain rule everywhere). (Packed into few arrays: every argument costs ~0.5 µs of
+    dispatch per call.)
     """
+    c_nodes = nodal[0]
+    w_nodes = nodal[1]
+    xs = prof[0]
+    ws = prof[1]
+    cs = prof[2]
+    kconst = par[0]
+    budget = par[1]
     ne = wg.shape[0]
     ng = NG
     R[:] = 0.0
@@ -117,27 +315,85 @@ def assemble(u, nodes, i0, Mx, k, ey, N, wg, camber, half_width, skier_force, fo
         ur[_U(4 * i + 1)] = u[_U(4 * i + 1)] - s0
         ur[_U(4 * i + 2)] = u[_U(4 * i + 2)] - p0
         ur[_U(4 * i + 3)] = u[_U(4 * i + 3)]
+    # kink candidates of the contact-aware rule (fem.split_rule): the kink functions
+    # ±|t| w - a (- ey) at the samples node, Gauss points, node of every element
+    nf = 4 if math.isfinite(ey) else 2
+    nmax = ne * (ng + 1) * nf
+    c_e = np.empty(nmax + stations.shape[1], np.int64)
+    c_i = np.empty(nmax, np.int64)
+    c_j = np.empty(nmax, np.int64)
+    bound = np.empty(nmax + stations.shape[1])
+    C = np.empty(ne)
+    tmax = np.empty(ne)
+    nc = 0
+    fprev = np.empty(4)
+    fcur = np.empty(4)
     fw = np.empty(ng)  # w_g f at the Gauss points of an element
     mw = np.empty(ng)
     cg = np.empty((4, ng))  # -w_g ∂(f, m)/∂(h, φ) in the block order hh, hφ, φh, φφ
     re = np.empty(8)  # element residual, local dofs [h_i h'_i φ_i φ'_i h_j h'_j φ_j φ'_j]
+    jb = np.empty((4, 4, 4))  # Jacobian blocks of an element [c, a, b]
+    # the first node's kink functions
+    tn = abs(math.tan(u[2]))
+    an = u[0] + c_nodes[0]
+    wn = w_nodes[0]
+    xprev = nodes[0]
+    fprev[0] = tn * wn - an
+    fprev[1] = -tn * wn - an
+    fprev[2] = fprev[0] - ey
+    fprev[3] = fprev[1] - ey
+    i0n = min(2.0 * wn, max(fprev[0], 0.0) / max(tn, 1e-300))
     for e in range(ne):
         b = 4 * e
-        for g in range(ng):
-            h, phi = _gauss_fields(u, N, e, g)
-            cphi = math.cos(phi)
-            sphi = math.sin(phi)
-            t = sphi / cphi
-            a = h + camber[_U(e), _U(g)]
-            sf, sm, dfa, dft, dmt, _ = _law_section(k, ey, a, t, half_width[_U(e), _U(g)])
-            sec2 = 1.0 + t * t
-            wq = wg[_U(e), _U(g)]
-            fw[_U(g)] = wq * (skier_force[_U(e), _U(g)] - rho_g[_U(e), _U(g)] * cphi + sf)
-            mw[_U(g)] = wq * (Mx * force_shape[_U(e), _U(g)] + sm)
-            cg[_U(0), _U(g)] = -dfa * wq
-            cg[_U(1), _U(g)] = -(dft * sec2 + rho_g[_U(e), _U(g)] * sphi) * wq
-            cg[_U(2), _U(g)] = -dft * wq  # ∂m/∂a = ∂f/∂t
-            cg[_U(3), _U(g)] = -dmt * sec2 * wq
+        i0e = i0n
+        tm = tn
+        for q in range(ng + 1):
+            if q < ng:
+                h, phi = _gauss_fields(u, N, e, q)
+                cphi = math.cos(phi)
+                sphi = math.sin(phi)
+                t = sphi / cphi
+                a = h + camber[_U(e), _U(q)]
+                w = half_width[_U(e), _U(q)]
+                sf, sm, dfa, dft, dmt, _ = _law_section(k, ey, a, t, w)
+                sec2 = 1.0 + t * t
+                wq = wg[_U(e), _U(q)]
+                fw[_U(q)] = wq * (skier_force[_U(e), _U(q)] - rho_g[_U(e), _U(q)] * cphi + sf)
+                mw[_U(q)] = wq * (Mx * force_shape[_U(e), _U(q)] + sm)
+                cg[_U(0), _U(q)] = -dfa * wq
+                cg[_U(1), _U(q)] = -(dft * sec2 + rho_g[_U(e), _U(q)] * sphi) * wq
+                cg[_U(2), _U(q)] = -dft * wq  # ∂m/∂a = ∂f/∂t
+                cg[_U(3), _U(q)] = -dmt * sec2 * wq
+                ta = abs(t)
+                xcur = xg[_U(e), _U(q)]
+            else:  # the element's second node
+                ta = abs(math.tan(u[_U(b + 6)]))
+                a = u[_U(b + 4)] + c_nodes[_U(e + 1)]
+                w = w_nodes[_U(e + 1)]
+                xcur = nodes[_U(e + 1)]
+                tn = ta
+            fcur[0] = ta * w - a
+            fcur[1] = -ta * w - a
+            fcur[2] = fcur[0] - ey
+            fcur[3] = fcur[1] - ey
+            i0q = min(2.0 * w, max(fcur[0], 0.0) / max(ta, 1e-300))
+            i0e = max(i0e, i0q)
+            tm = max(tm, ta)
+            for j in range(nf):
+                if (fprev[j] > 0.0) != (fcur[j] > 0.0):
+                    c_e[nc] = e
+                    c_i[nc] = q
+                    c_j[nc] = j
+                    bound[nc] = abs(fcur[j] - fprev[j]) / (xcur - xprev)
+                    nc += 1
+            for j in range(4):
+                fprev[j] = fcur[j]
+            xprev = xcur
+            if q == ng:
+                i0n = i0q
+        le = nodes[_U(e + 1)] - nodes[_U(e)]
+        C[e] = kconst * k * i0e * le * le
+        tmax[e] = tm
         for ia in range(4):
             ra = ia + (ia & 2)
             sh = 0.0
@@ -151,26 +407,45 @@ def assemble(u, nodes, i0, Mx, k, ey, N, wg, camber, half_width, skier_force, fo
                 sp -= mw[_U(g)] * N[_U(e), _U(g), _U(ia)]
             re[_U(ra)] = sh
             re[_U(ra + 2)] = sp
-        for r in range(8):
-            R[_U(b + r)] += re[_U(r)]
         for ia in range(4):
-            ra = b + ia + (ia & 2)
             for ib in range(4):
-                cb = b + ib + (ib & 2)
-                j0 = Kh[_U(e), _U(ia), _U(ib)]
+                j0 = 0.0
                 j1 = 0.0
                 j2 = 0.0
-                j3 = Kp[_U(e), _U(ia), _U(ib)]
+                j3 = 0.0
                 for g in range(ng):
                     nn = N[_U(e), _U(g), _U(ia)] * N[_U(e), _U(g), _U(ib)]
                     j0 += cg[_U(0), _U(g)] * nn
                     j1 += cg[_U(1), _U(g)] * nn
                     j2 += cg[_U(2), _U(g)] * nn
                     j3 += cg[_U(3), _U(g)] * nn
-                abT[_U(cb), _U(KL + KU + ra - cb)] += j0
-                abT[_U(cb + 2), _U(KL + KU + ra - cb - 2)] += j1
-                abT[_U(cb), _U(KL + KU + ra - cb + 2)] += j2
-                abT[_U(cb + 2), _U(KL + KU + ra - cb)] += j3
+                jb[0, ia, ib] = j0
+                jb[1, ia, ib] = j1
+                jb[2, ia, ib] = j2
+                jb[3, ia, ib] = j3
+        _add_element(R, abT, b, re, jb, Kh, Kp, e, True)
+    # the contact-aware rule: in the elements split, the split rule's snow terms minus
+    # the plain rule's
+    kx, ke = _select_kinks(u, nodes, ey, xg, nc, c_e, c_i, c_j, bound, C, tmax, stations,
+                           budget, xs, ws, cs)
+    info[0] = 0
+    ik = 0
+    nk = kx.size
+    while ik < nk:
+        e = ke[_U(ik)]
+        info[0] += 1
+        re.fill(0.0)
+        jb.fill(0.0)
+        x0 = nodes[_U(e)]
+        x1 = nodes[_U(e + 1)]
+        _snow_piece(u, e, x0, x1, x0, x1, -1.0, k, ey, xs, ws, cs, re, jb)
+        pa = x0
+        while ik < nk and ke[_U(ik)] == e:
+            _snow_piece(u, e, x0, x1, pa, kx[_U(ik)], 1.0, k, ey, xs, ws, cs, re, jb)
+            pa = kx[_U(ik)]
+            ik += 1
+        _snow_piece(u, e, x0, x1, pa, x1, 1.0, k, ey, xs, ws, cs, re, jb)
+        _add_element(R, abT, 4 * e, re, jb, Kh, Kp, e, False)
     status = 0.0
     for i in range(nodes.size):
         status = max(status, abs(u[_U(4 * i + 2)]))
@@ -689,6 +964,7 @@ def _compiled():
     jit = numba.njit(cache=True, fastmath=False, nogil=True)
     # the helpers are called from other kernels, which numba compiles against these globals
     global _linear_section, _law_section, _gauss_fields, _solve3, block_solve, shoot_rhs, _rms
+    global _interp1, _point_fields, _kink_value, _snow_piece, _select_kinks, _add_element
 
     def plain(f):  # the Python function, also when a previous call compiled it already
         return getattr(f, "py_func", f)
@@ -700,6 +976,12 @@ def _compiled():
     block_solve = jit(plain(block_solve))
     shoot_rhs = jit(plain(shoot_rhs))
     _rms = jit(plain(_rms))
+    _interp1 = jit(plain(_interp1))
+    _point_fields = jit(plain(_point_fields))
+    _kink_value = jit(plain(_kink_value))
+    _snow_piece = jit(plain(_snow_piece))
+    _select_kinks = jit(plain(_select_kinks))
+    _add_element = jit(plain(_add_element))
     ns = SimpleNamespace(assemble=jit(assemble), snow_torque=jit(snow_torque),
                          line_reaction=jit(line_reaction), block_lu=jit(block_lu),
                          block_solve=block_solve, newton_step=jit(newton_step),
@@ -727,8 +1009,15 @@ def _smoke_test(ns) -> None:
     wg, camber, half_width, skier_force, force_shape, rho_g = sec
     K = np.broadcast_to(np.eye(4) * 1e3, (ne, 4, 4)).copy()
     R, abT = np.empty(n), np.empty((n, 2 * KL + KU + 1))
-    ns.assemble(u, nodes, 1, 1.0, 1e7, math.inf, N, wg, camber, half_width, skier_force,
-                force_shape, rho_g, K, K, R, abT)
+    xg = nodes[:-1, None] + 0.5 * _GX[None, :]
+    xs = np.array([-0.5, -0.25, 0.25, 0.5])
+    ws, cs = np.full(4, 0.03), np.array([0.0, 0.001, -0.001, 0.0])
+    info = np.zeros(1, np.int64)
+    for budget in (math.inf, 0.0):  # plain rule, and every kink split
+        ns.assemble(u, nodes, 1, 1.0, 1e7, math.inf, N, wg, camber, half_width, skier_force,
+                    force_shape, rho_g, K, K, R, abT, xg, np.vstack([np.zeros(3), np.full(3, 0.03)]),
+                    np.vstack([xs, ws, cs]), np.array([[0.0, 1.0], [-0.25, 0.25], [0.008, 0.008],
+                                                       [0.0, 0.0]]), np.array([0.01, budget]), info)
     ns.snow_torque(u, 1e7, 1e-3, N, wg, camber, half_width)
     out = np.empty((7, 3))
     ns.line_reaction(1e7, math.inf, np.array([-0.01, 0.0, 0.01]), np.zeros(3), np.full(3, 0.03),

@@ -435,6 +435,9 @@ class Solved:
     damping: list
     method: str
     given_Mx: bool
+    #: whether the solver's rule split elements at contact kinks (then the post-processing
+    #: integrates contact-aware too; without, its half elements are accurate enough)
+    split: bool = True
 
     @property
     def state(self) -> _State:
@@ -465,7 +468,7 @@ class Solved:
         out = postprocess(self.disc, self.snow, self.u, self.Mx, Fz=self.Fz, My=self.My,
                           converged=self.converged, message=self.message,
                           iterations=self.iterations, damping=self.damping, method=self.method,
-                          n_width=n_width)
+                          n_width=n_width, split=self.split)
         groove = isinstance(self.snow, PostGrooveSnow)
         if (self.method != "fem" or groove) and out.converged:
             # a posteriori check of the shooting solution on the FE grid (and of the groove
@@ -508,7 +511,8 @@ def solve_equilibrium(ski: Ski, snow: SnowLaw | None = None, *, Fz: float, My: f
 
     def solved(res):
         return Solved(disc, snow, res.u, res.Mx, Fz, My, res.converged, res.message,
-                      res.iterations, list(res.damping), method, Mx is not None)
+                      res.iterations, list(res.damping), method, Mx is not None,
+                      res.split or method != "fem")
 
     if Mx is not None:
         limit = (Fz + ski.mass * GRAVITY) * float(ski.half_width.max())

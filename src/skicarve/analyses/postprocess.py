@@ -15,9 +15,10 @@ import math
 import numpy as np
 
 from ..model import geometry, loads
+from ..model.constants import GRAVITY
 from ..model.snow import SnowLaw
 from ..solvers.discretisation import Discretisation
-from ..solvers.fem import HermiteMesh
+from ..solvers.fem import QUADRATURE_BUDGET, HermiteMesh, split_rule
 from .result import MAX_PENETRATION, Equilibrium, _State, outside_model_message
 
 
@@ -114,18 +115,61 @@ def _yield_check(snow: SnowLaw, x, e_max, ag, tg, wg_half, post_w, pen, e_edge, 
     )
 
 
-def _cumulative(mesh: HermiteMesh, vals):
+def _cumulative(mesh: HermiteMesh, vals, dE=None):
     """∫_{x0}^{x_i} v and ∫_{x0}^{x_i} (x_i - x) v at the nodes of ``mesh``, by element
     Gauss sums; ``vals`` has shape ``(k,) + mesh.xg.shape`` (k fields at once), and so
-    have the two results but for the last axis, the nodes."""
+    have the two results but for the last axis, the nodes. ``dE`` (2, k, ne): corrections
+    of the element integrals (the contact-aware rule, :func:`_split_correction`)."""
     # E[j, k, e]: element integrals of v_k with the weights j (w_g, w_g (x_{e+1} - x_g))
     E = np.einsum("jeg,keg->jke", _integral_weights(mesh), vals)
+    if dE is not None:
+        E += dE
     F = np.zeros(E.shape[1:-1] + (mesh.nodes.size,))
     np.cumsum(E[0], axis=-1, out=F[..., 1:])
     # M(x_{i+1}) = M(x_i) + F(x_i) le + ∫_e (x_{i+1} - x) v
     Mm = np.zeros_like(F)
     np.cumsum(F[..., :-1] * mesh.le + E[1], axis=-1, out=Mm[..., 1:])
     return F, Mm
+
+
+def _split_correction(disc: Discretisation, snow: SnowLaw, u, Fz, a_all, t_all, w_all, r):
+    """Corrections ``(dE, d_area)`` of the post-processing integrals (snow line force,
+    line torque; contact area) from the plain Gauss rule of the post mesh to its
+    contact-aware rule (:func:`skicarve.solvers.fem.split_rule`, the solver's rule on the
+    half elements), or None when no element is cut."""
+    post = disc.post
+    nx = disc.x.size
+    shape = post.xg.shape
+    params = snow.kernel_parameters()
+    ey = math.inf if params is None else float(params[1])
+    ski = disc.ski
+    mesh = disc.mesh
+
+    def fields_at(x, e):
+        return (mesh.evaluate(u, x, 0) + ski.interp("camber", x),
+                np.tan(mesh.evaluate(u, x, 1)), ski.interp("half_width", x))
+
+    width_g = r.width[nx:].reshape(shape)
+    budget = QUADRATURE_BUDGET * (abs(Fz) + ski.mass * GRAVITY)
+    cut, eq, xq, wq = split_rule(post, disc.post_stations, a_all[nx:].reshape(shape),
+                                 t_all[nx:].reshape(shape), w_all[nx:].reshape(shape),
+                                 a_all[:nx], t_all[:nx], w_all[:nx], fields_at, snow.k, ey,
+                                 budget)
+    if cut is None:
+        return None
+    aq, tq, wq_ = fields_at(xq, eq)
+    rq = snow.line_reaction(aq, tq, wq_)
+    ne = post.n_elements
+    dE = np.zeros((2, 2, ne))
+    lever = post.nodes[eq + 1] - xq
+    for kk, v in enumerate((rq.f, rq.m)):
+        dE[0, kk] += np.bincount(eq, wq * v, minlength=ne)
+        dE[1, kk] += np.bincount(eq, wq * lever * v, minlength=ne)
+    W = _integral_weights(post)[:, cut]  # [j, c, g]
+    base = np.stack([r.f[nx:].reshape(shape)[cut], r.m[nx:].reshape(shape)[cut]])  # [k, c, g]
+    dE[:, :, cut] -= np.einsum("jcg,kcg->jkc", W, base)
+    d_area = float(np.sum(wq * rq.width) - np.sum(post.wg[cut] * width_g[cut]))
+    return dE, d_area
 
 
 @functools.lru_cache(maxsize=16)
@@ -136,8 +180,15 @@ def _integral_weights(mesh: HermiteMesh) -> np.ndarray:
 
 def postprocess(disc: Discretisation, snow: SnowLaw, u: np.ndarray, Mx: float, *,
                 Fz: float, My: float, converged: bool, message: str, iterations: int,
-                damping=(), method: str = "fem", n_width: int = 41) -> Equilibrium:
-    """Fill an :class:`Equilibrium` from the solved nodal dofs (docs/model.md §6)."""
+                damping=(), method: str = "fem", n_width: int = 41,
+                split: bool = True) -> Equilibrium:
+    """Fill an :class:`Equilibrium` from the solved nodal dofs (docs/model.md §6).
+
+    The integrals of the loads (Q, M, N, the residuals, the contact area) use the
+    contact-aware rule of :func:`skicarve.solvers.fem.split_rule` on the half elements
+    when ``split`` (the solver split some element); otherwise the plain rule of the half
+    elements is within the budget already (their errors are a quarter of the
+    solver's)."""
     x = disc.x
     nx = x.size
     post = disc.post
@@ -156,8 +207,12 @@ def postprocess(disc: Discretisation, snow: SnowLaw, u: np.ndarray, Mx: float, *
     f_all -= My * s1
     np.multiply(Mx, s0, out=m_all)
     m_all += r.m
-    (Qx, Nint), (Mxx, _) = _cumulative(post, fm[:, nx:].reshape((2,) + post.xg.shape))
+    corr = _split_correction(disc, snow, u, Fz, a_all, t_all, w_all, r) if split else None
+    (Qx, Nint), (Mxx, _) = _cumulative(post, fm[:, nx:].reshape((2,) + post.xg.shape),
+                                       None if corr is None else corr[0])
     contact_area = float(np.sum(post.wg.ravel() * r.width[nx:]))
+    if corr is not None:
+        contact_area += corr[1]
     # the contact interval from the contact width: [-w, -w + I0] for t >= 0, [w - I0, w]
     # for t < 0 (contact_bounds, without computing the cut again)
     y_lo = np.where(t < 0.0, w - r.width[:nx], -w)

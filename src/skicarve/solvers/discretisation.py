@@ -15,7 +15,7 @@ import numpy as np
 from ..model import loads
 from ..model.constants import DEFAULT_BOOT_HALF_LENGTH
 from ..model.ski import Ski
-from .fem import BeamProblem, BeamSections, HermiteMesh, hermite_basis
+from .fem import BeamProblem, BeamSections, HermiteMesh, hermite_basis, station_table
 
 
 class Discretisation:
@@ -43,6 +43,7 @@ class Discretisation:
             line_density=ski.interp("line_density", xg),
             force_shape=loads.boot_hat(xg, b),
             moment_shape=loads.boot_moment_shape(xg, b),
+            profile=(ski.x, ski.half_width, ski.camber),
         )
         nodes = mesh.nodes
         x = np.empty(2 * nodes.size - 1)
@@ -68,6 +69,7 @@ class Discretisation:
             arr.flags.writeable = False  # (views made before keep their own flag)
         self.i0 = 2 * mesh.zero_node
         self.waist_points = np.array([ski.x_waist, ski.x_shovel_contact, ski.x_tail_contact])
+        self.post_stations = station_table(self.post, (ski.x, ski.half_width, ski.camber))
         self._width_grids: dict[int, np.ndarray] = {}
 
     @functools.cached_property

@@ -80,10 +80,184 @@ def hermite_basis(xi, le):
     return N, dN, d2N
 
 
+def hermite_values(xi, le):
+    """The cubic Hermite basis values ``N`` of :func:`hermite_basis` (1-D ``xi``, ``le``),
+    shape ``xi.shape + (4,)``, without the derivatives."""
+    x2 = xi * xi
+    x3 = x2 * xi
+    N = np.empty(xi.shape + (4,))
+    N[..., 0] = 1.0 - 3.0 * x2 + 2.0 * x3
+    N[..., 1] = le * (xi - 2.0 * x2 + x3)
+    N[..., 2] = 3.0 * x2 - 2.0 * x3
+    N[..., 3] = le * (x3 - x2)
+    return N
+
+
 @cache
 def _gauss(n: int):
     gp, gw = np.polynomial.legendre.leggauss(n)
     return 0.5 * (gp + 1.0), gw
+
+
+def kink_functions(a, t, w, ey: float = math.inf):
+    """The functions of x whose zeros are the kinks of the snow reaction, shape ``a.shape
+    + (nf,)``: the penetrations ``-a ± |t| w`` of the two edges (contact begins at the
+    deeper one and spans the width from the shallower one), and with a yield penetration
+    ``ey`` [m] the same minus ``ey`` (where the yielding law's cap begins)."""
+    a, t, w = np.broadcast_arrays(np.asarray(a, float), np.asarray(t, float),
+                                  np.asarray(w, float))
+    tw = np.abs(t) * w
+    F = [tw - a, -tw - a]
+    if math.isfinite(ey):
+        F += [F[0] - ey, F[1] - ey]
+    return np.stack(F, axis=-1)
+
+
+@cache
+def _gauss_kink_constant(n: int) -> float:
+    """Largest error of the n-point Gauss rule on [0, 1] for ``(x - ξ)⁺`` over ξ: a kink
+    of slope jump J inside an element of length le costs at most ``C J le²``."""
+    xi, gw = _gauss(n)
+    s = np.linspace(0.0, 1.0, 2001)
+    err = 0.5 * (1.0 - s) ** 2 - np.sum(0.5 * gw * np.maximum(xi[None, :] - s[:, None], 0.0), 1)
+    return float(np.max(np.abs(err)))
+
+
+#: Budget, relative to Fz + the ski's weight, of the quadrature error the plain Gauss rule
+#: may leave at kinks of the snow reaction (contact boundaries, stations of the ski data
+#: in contact): the kinks with the largest error bounds are split until the bounds of
+#: the rest sum to less (:func:`split_rule`). A tenth of the balance the results promise.
+QUADRATURE_BUDGET = 1e-4
+
+#: Most iterations of the Illinois (modified regula falsi) search for a kink inside an
+#: element, and its tolerance relative to the shortest element (a kink misplaced by δ
+#: costs O(J δ²), with J the jump of slope).
+KINK_ITERATIONS = 8
+KINK_XTOL = 1e-6
+
+
+def station_table(mesh, profile) -> dict:
+    """The stations of the ski data ``profile = (x_s, w_s, c_s)`` strictly inside the
+    elements of ``mesh`` (``st_e``, ``st_x``), and the jumps of c' and w' there (``st_jc``,
+    ``st_jw``): kinks of the snow reaction where the section touches."""
+    xs, ws, cs = profile
+    nodes = mesh.nodes
+    ne = mesh.n_elements
+    dx = np.diff(xs)
+    jc = np.abs(np.diff(np.diff(cs) / dx))
+    jw = np.abs(np.diff(np.diff(ws) / dx))
+    xi = xs[1:-1]
+    e = np.clip(np.searchsorted(nodes, xi, side="right") - 1, 0, ne - 1)
+    tol = 1e-12 * (nodes[-1] - nodes[0])
+    inside = (xi > nodes[e] + tol) & (xi < nodes[e + 1] - tol)
+    return {"st_e": e[inside], "st_x": xi[inside], "st_jc": jc[inside], "st_jw": jw[inside]}
+
+
+def split_rule(mesh, table: dict, ag, tg, wg, an, tn, wn, fields_at, k: float, ey: float,
+               budget: float):
+    """The contact-aware Gauss rule of ``mesh``: the elements that contain a kink of the
+    snow reaction whose error would matter are split there.
+
+    The line force of the snow has a kink (C⁰ flat, C¹ edged) where a section begins to
+    touch and where its contact spans the whole width (:func:`kink_functions`), and
+    at the stations of the piecewise-linear ski data where the section touches. The
+    Gauss rule of an element across a kink of slope jump J errs by up to ``C J le²``
+    (:func:`_gauss_kink_constant`) instead of O(le⁸); at hard snow and low loads this
+    broke the global force balance of FE-200 by percent (issue 12), although the
+    Galerkin solution balances exactly under exact integration (the test functions
+    contain 1 and x). Splitting an element at its kinks makes the integrand smooth on
+    each piece.
+
+    Each kink is bounded by ``C k I0 |∂e/∂x| le²`` (contact boundaries; I0 the element's
+    largest contact width, e the function changing sign) or ``C k I0 (|Δc'| + |t| |Δw'|)
+    le²`` (stations); the largest are split until the rest sum to less than ``budget``
+    [N]. Contact boundaries are located by the Illinois method between the samples (nodes
+    and Gauss points) where a function of :func:`kink_functions` changes sign; a contact
+    patch entirely between two samples is left to the plain rule.
+
+    Parameters
+    ----------
+    mesh : HermiteMesh
+    table : dict
+        :func:`station_table` of the mesh.
+    ag, tg, wg : (ne, ng)
+        ``a = h + c`` [m], ``t = tan φ`` and w [m] at the Gauss points; ``an, tn, wn`` the
+        same at the nodes.
+    fields_at : callable
+        ``fields_at(x, e) -> (a, t, w)`` at points ``x`` of the elements ``e``.
+    k, ey : float
+        Snow stiffness [N/m³]; yield penetration [m] (``inf`` without).
+    budget : float
+        Error [N] the plain rule may leave.
+
+    Returns
+    -------
+    cut : (m,) the elements split (sorted), or None;
+    eq, xq, wq : element, position [m] and weight [m] of every point of their split rule.
+    """
+    nodes = mesh.nodes
+    le = mesh.le
+    X = np.concatenate([nodes[:-1, None], mesh.xg, nodes[1:, None]], axis=1)
+    A = np.concatenate([an[:-1, None], ag, an[1:, None]], axis=1)
+    T = np.abs(np.concatenate([tn[:-1, None], tg, tn[1:, None]], axis=1))
+    W = np.concatenate([wn[:-1, None], wg, wn[1:, None]], axis=1)
+    F = kink_functions(A, T, W, ey)
+    with np.errstate(over="ignore"):
+        I0 = np.max(np.minimum(2.0 * W, np.maximum(F[..., 0], 0.0) / np.maximum(T, 1e-300)),
+                    axis=1)  # the element's largest contact width (ne,)
+    C = _gauss_kink_constant(mesh.n_gauss) * k * I0 * le * le
+    pos = F > 0.0
+    e, i, j = np.nonzero(pos[:, 1:] != pos[:, :-1])
+    fa, fb = F[e, i, j], F[e, i + 1, j]
+    xa, xb = X[e, i], X[e, i + 1]
+    b_contact = C[e] * np.abs(fb - fa) / (xb - xa)
+    se = table["st_e"]
+    b_station = C[se] * (table["st_jc"] + np.max(T, axis=1)[se] * table["st_jw"])
+    bounds = np.concatenate([b_contact, b_station])
+    total = float(np.sum(bounds))
+    if not total > budget:
+        return None, None, None, None
+    order = np.argsort(bounds, kind="stable")  # keep the smallest while their sum fits
+    keep = np.cumsum(bounds[order]) <= budget
+    flag = np.ones(bounds.size, bool)
+    flag[order[keep]] = False
+    fc_, fs_ = flag[:e.size], flag[e.size:]
+    e, j, xa, xb, fa, fb = e[fc_], j[fc_], xa[fc_], xb[fc_], fa[fc_], fb[fc_]
+    if e.size:
+        sign = np.where(j % 2 == 0, 1.0, -1.0)
+        shift = np.where(j >= 2, ey, 0.0) if math.isfinite(ey) else 0.0
+        # Illinois: (xb, fb) the newest point, (xa, fa) the retained end of the bracket
+        x_tol = KINK_XTOL * float(np.min(le))
+        for _ in range(KINK_ITERATIONS):
+            d = fb - fa
+            xc = np.where(d != 0.0, xb - fb * (xb - xa) / np.where(d != 0.0, d, 1.0), xb)
+            xc = np.clip(xc, np.minimum(xa, xb), np.maximum(xa, xb))
+            a, t, w = fields_at(xc, e)
+            fc = sign * np.abs(t) * w - a - shift
+            same = (fc > 0.0) == (fb > 0.0)
+            fa = np.where(same, 0.5 * fa, fb)
+            xa = np.where(same, xa, xb)
+            step = float(np.max(np.abs(xc - xb)))
+            xb, fb = xc, fc
+            if step <= x_tol:
+                break
+    e = np.concatenate([e, se[fs_]])
+    xb = np.concatenate([xb, table["st_x"][fs_]])
+    cut = np.unique(e)
+    pe = np.concatenate([cut, e])
+    p0 = np.concatenate([nodes[cut], xb])
+    order = np.lexsort((p0, pe))
+    pe, p0 = pe[order], p0[order]
+    last = np.ones(pe.size, bool)
+    last[:-1] = pe[1:] != pe[:-1]
+    p1 = np.empty_like(p0)
+    p1[:-1] = p0[1:]
+    p1[last] = nodes[pe[last] + 1]
+    xi, gw = _gauss(mesh.n_gauss)
+    L = p1 - p0
+    xq = p0[:, None] + L[:, None] * xi[None, :]
+    wq = 0.5 * L[:, None] * gw[None, :]
+    return cut, np.repeat(pe, mesh.n_gauss), xq.ravel(), wq.ravel()
 
 
 @dataclass(frozen=True, eq=False)
@@ -192,6 +366,11 @@ class BeamSections:
         s(x) [1/m]: the skier's line force is ``-Fz s - My g`` and line torque ``Mx s``.
     moment_shape : ndarray
         g(x) [1/m²].
+    profile : tuple of ndarray, optional
+        ``(x_s, w_s, c_s)``: stations [m] and the half width and camber [m] there,
+        linearly interpolated in between (what ``half_width`` and ``camber`` sample).
+        With it the snow reaction is integrated contact-aware (:func:`split_rule`);
+        without it by the plain Gauss rule of the mesh.
     """
 
     mesh: HermiteMesh
@@ -202,6 +381,7 @@ class BeamSections:
     line_density: np.ndarray
     force_shape: np.ndarray
     moment_shape: np.ndarray
+    profile: tuple | None = None
     _c: dict = field(default_factory=dict, init=False, repr=False)
 
     def __post_init__(self):
@@ -259,6 +439,30 @@ class BeamSections:
             c[name + "_Tw"] = _csr(G.T.multiply(wg.reshape(1, -1)))  # ∫ (.) N_a: [dof, (e, g)]
         c["inv_scale"] = 1.0 / np.tile(DOF_SCALES, n // 4)
         c["i0"] = int(np.argmin(np.abs(m.nodes)))
+        c["dofs"] = dof  # [e, F, a]
+        if self.profile is not None:
+            xs, ws, cs = (np.ascontiguousarray(v, dtype=float) for v in self.profile)
+            object.__setattr__(self, "profile", (xs, ws, cs))
+            c["w_nodes"] = np.interp(m.nodes, xs, ws)
+            c["c_nodes"] = np.interp(m.nodes, xs, cs)
+            c.update(station_table(m, self.profile))
+
+    @cached_property
+    def _kernel_profile(self):
+        """``(xg, nodal, prof, stations)`` of the compiled assembly (see
+        :func:`skicarve._kernels.assemble`)."""
+        c = self._c
+        m = self.mesh
+        if self.profile is None:
+            return (m.xg, np.zeros((2, m.nodes.size)), np.array([[0.0, 1.0]] + [[0.0, 0.0]] * 2),
+                    np.zeros((4, 0)))
+        return (m.xg, np.vstack([c["c_nodes"], c["w_nodes"]]), np.vstack(self.profile),
+                np.vstack([c["st_e"].astype(float), c["st_x"], c["st_jc"], c["st_jw"]]))
+
+    def section_at(self, x):
+        """Half width w and camber c [m] at the points ``x`` [m] (needs ``profile``)."""
+        xs, ws, cs = self.profile
+        return np.interp(x, xs, ws), np.interp(x, xs, cs)
 
     def fields_at_gauss(self, u):
         """h [m], φ [rad] at the Gauss points for the dof vector ``u``, shape (ne, ng)."""
@@ -313,6 +517,20 @@ class BeamProblem:
                                f"mesh does not have {_kernels.NG} Gauss points per element")
         object.__setattr__(self, "_kern", kern)
         object.__setattr__(self, "_kern_params", params)
+        object.__setattr__(self, "_ey", math.inf if params is None else float(params[1]))
+        weight = float(np.sum(s.mesh.wg * s._c["rho_g"]))
+        budget = QUADRATURE_BUDGET * (abs(self.Fz) + weight) if s.profile is not None else math.inf
+        object.__setattr__(self, "_budget", budget)
+        object.__setattr__(self, "_info", np.zeros(1, np.int64))  # elements split, last assembly
+        if kern is not None:
+            object.__setattr__(self, "_kargs", (*s._kernel_profile,
+                                                np.array([_gauss_kink_constant(_kernels.NG),
+                                                          budget]), self._info))
+
+    @property
+    def split_used(self) -> bool:
+        """Whether the last assembly split an element (:func:`split_rule`)."""
+        return bool(self._info[0])
 
     @property
     def mesh(self) -> HermiteMesh:
@@ -369,12 +587,16 @@ class BeamProblem:
             k, ey = self._kern_params
             status = self._kern.assemble(u, m.nodes, c["i0"], float(Mx), k, ey, m.N, m.wg,
                                          s.camber, s.half_width, self.skier_force, s.force_shape,
-                                         c["rho_g"], c["Kh"], c["Kp"], R, abT)
+                                         c["rho_g"], c["Kh"], c["Kp"], R, abT, *self._kargs)
             return R, (abT.T if jacobian else None), status
         f, mom, snow, phi, t = self.loads_at_gauss(u, Mx)
         # K annihilates rigid motions (h linear, φ constant) exactly; subtracting the rigid
         # motion of node 0 before the product removes most of the round-off of K u.
         R = c["K_csr"] @ (u - self._rigid(u)) - c["G_h_Tw"] @ f.ravel() - c["G_phi_Tw"] @ mom.ravel()
+        split = self._split_snow(u, snow, phi, t, jacobian)
+        self._info[0] = 0 if split is None else split[2]
+        if split is not None:
+            R -= split[0]
         status = float(np.max(np.abs(u[2::4]))) if np.all(np.isfinite(R)) else math.inf
         if not jacobian:
             return R, None, status
@@ -387,7 +609,70 @@ class BeamProblem:
         blocks = np.matmul(C, c["NNw"])  # [e, c, 16]
         ab = np.bincount(c["band_idx"], blocks.ravel(), minlength=c["band_size"])
         ab += c["K_band"]
+        if split is not None:
+            ab += split[1]
         return R, ab.reshape(2 * KL + KU + 1, n), status
+
+    def _fields_in(self, u, x, e):
+        """h [m], φ [rad] at the points ``x`` of the elements ``e``."""
+        m = self.mesh
+        N = hermite_values((x - m.nodes[e]) / m.le[e], m.le[e])
+        d = self.sections._c["dofs"][e]  # [p, F, a]
+        return np.einsum("pa,pa->p", N, u[d[:, 0]]), np.einsum("pa,pa->p", N, u[d[:, 1]]), N, d
+
+    def _split_snow(self, u, snow, phi, t, jacobian=True):
+        """The contact-aware correction of the snow terms (:func:`split_rule`): the
+        split rule's ∫ (f3, m3) N minus the plain rule's over the cut elements, as
+        ``(ΔR_snow, Δab_flat, elements cut)`` (``R -= ΔR``, ``ab += Δab``), or None (no
+        profile, no element cut)."""
+        s = self.sections
+        if s.profile is None:
+            return None
+        c = s._c
+        m = self.mesh
+        ey = self._ey
+        a_g = (c["G_h"] @ u).reshape(m.xg.shape) + s.camber
+
+        def fields_at(x, e):
+            h, ph, _, _ = self._fields_in(u, x, e)
+            w, cam = s.section_at(x)
+            return h + cam, np.tan(ph), w
+
+        cut, eq, xq, wq = split_rule(m, c, a_g, t, s.half_width, u[0::4] + c["c_nodes"],
+                                     np.tan(u[2::4]), c["w_nodes"], fields_at, self.snow.k, ey,
+                                     self._budget)
+        if cut is None:
+            return None
+        h, ph, N, d = self._fields_in(u, xq, eq)
+        w, cam = s.section_at(xq)
+        tq = np.tan(ph)
+        r = self.snow.line_reaction(h + cam, tq, w)
+        n = m.n_dofs
+        # split rule on the cut elements minus their plain rule
+        Nb = m.N[cut]  # [c, g, a]
+        wb = m.wg[cut]
+        db = c["dofs"][cut]  # [c, F, a]
+        vals = np.concatenate([((wq * r.f)[:, None] * N).ravel(), ((wq * r.m)[:, None] * N).ravel(),
+                               -np.einsum("cg,cga->ca", wb * snow.f[cut], Nb).ravel(),
+                               -np.einsum("cg,cga->ca", wb * snow.m[cut], Nb).ravel()])
+        idx = np.concatenate([d[:, 0].ravel(), d[:, 1].ravel(), db[:, 0].ravel(),
+                              db[:, 1].ravel()])
+        dR = np.bincount(idx, vals, minlength=n)
+        if not jacobian:
+            return dR, None, cut.size
+        sec2 = 1.0 + tq * tq
+        Cq = -np.stack([r.df_da, r.df_dt * sec2, r.dm_da, r.dm_dt * sec2], axis=1) * wq[:, None]
+        NN = (N[:, :, None] * N[:, None, :]).reshape(-1, 16)
+        bs = Cq[:, :, None] * NN[:, None, :]  # [p, c, 16]
+        tb = t[cut]
+        sb = 1.0 + tb * tb
+        Cb = -np.stack([snow.df_da[cut], snow.df_dt[cut] * sb, snow.dm_da[cut],
+                        snow.dm_dt[cut] * sb], axis=1)  # [c, comp, g]
+        bb = np.matmul(Cb, c["NNw"][cut])  # [c, comp, 16]
+        band = c["band_idx"].reshape(m.n_elements, 4, 16)
+        dab = np.bincount(np.concatenate([band[eq].ravel(), band[cut].ravel()]),
+                          np.concatenate([bs.ravel(), -bb.ravel()]), minlength=c["band_size"])
+        return dR, dab, cut.size
 
 
 def _kernels_for(sections: BeamSections, snow: SnowLaw):
@@ -423,6 +708,9 @@ class NewtonResult:
     iterations: int
     damping: list[float]
     step_norms: list[float]
+    #: whether the last assembly split elements at kinks of the snow reaction
+    #: (:func:`split_rule`); the post-processing integrates contact-aware only then
+    split: bool = True
 
 
 def _scaled_norm(inv_scale, du, dMx, free_mx: bool):
@@ -551,7 +839,7 @@ def solve_newton(problem: BeamProblem, u0: np.ndarray, Mx0: float, *, tol: float
             u = u + du
             Mx = Mx + dMx
             damping.append(1.0)
-            return NewtonResult(u, Mx, True, "converged", it, damping, norms)
+            return NewtonResult(u, Mx, True, "converged", it, damping, norms, problem.split_used)
         # limit the torsion update to keep |φ| < 90°
         lam = min(1.0, lam, 0.5 / max_dphi) if max_dphi > 0 else min(1.0, lam)
         while True:
@@ -569,7 +857,7 @@ def solve_newton(problem: BeamProblem, u0: np.ndarray, Mx0: float, *, tol: float
                         damping.append(1.0)
                         norms.append(nb)
                         return NewtonResult(ut + dub, Mt + dMb, True, "converged", it, damping,
-                                            norms)
+                                            norms, problem.split_used)
                     break
                 dev = _scaled_norm(inv_s, dub - (1.0 - lam) * du, dMb - (1.0 - lam) * dMx, free_mx)
                 mu = 0.5 * nrm * lam * lam / dev if dev > 0 else 0.5 * lam
@@ -582,7 +870,7 @@ def solve_newton(problem: BeamProblem, u0: np.ndarray, Mx0: float, *, tol: float
                     # the monotonicity test is lost in round-off: the iterate is converged
                     damping.append(1.0)
                     return NewtonResult(u + du, Mx + dMx, True, "converged (round-off level)",
-                                        it, damping, norms)
+                                        it, damping, norms, problem.split_used)
                 return NewtonResult(u, Mx, False, f"damped Newton stalled (damping factor below "
                                     f"{lambda_min:g}); step norm {nrm:.3g}", it, damping, norms)
         damping.append(lam)
