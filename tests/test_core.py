@@ -102,17 +102,19 @@ def test_mesh_convergence_rate(example_ski):
 @pytest.mark.parametrize("angle", [0.0, 30.0, 70.0])
 def test_global_balance(example_ski, k, angle):
     """∫ f = 0, ∫ m = 0 and ∫ x f = 0, integrated on half elements (a finer quadrature
-    than the solver's): small, and shrinking under mesh refinement."""
+    than the solver's): small on every mesh. The Galerkin solution balances exactly under
+    exact integration (1 and x are test functions); what remains is the quadrature error
+    the contact-aware rule leaves, within QUADRATURE_BUDGET (1e-4) of the load whatever
+    the mesh (issue 12), so it need not shrink under refinement any more."""
     load = 1200 + example_ski.mass * sc.GRAVITY
     res = {n: sc.equilibrium(example_ski, LinearSnow(k), Fz=1200, edging_angle_deg=angle,
                              n_elements=n) for n in (200, 800)}
     for r in res.values():
         assert r.converged
-        assert abs(r.force_residual) < 1e-3 * load
+        assert abs(r.force_residual) < 1e-4 * load
         assert abs(r.torque_residual) < 1e-3 * load * 0.03
         assert abs(r.moment_residual) < 1e-3 * load * 0.5
         assert r.M[-1] == r.moment_residual and r.Q[-1] == r.force_residual
-    assert abs(res[800].force_residual) < abs(res[200].force_residual)
 
 
 def test_symmetry_in_schuss():

@@ -239,7 +239,11 @@ def test_equilibrium_with_and_without_kernels_agree(example_ski, snow, case, mon
     monkeypatch.setattr(_kernels, "ENABLED", False)
     ref = sc.equilibrium(example_ski, snow, **case)
     assert fast.converged and ref.converged
-    assert fast.iterations == ref.iterations
+    # the two paths factor differently (block LU, LAPACK), and their iterates differ by
+    # round-off amplified by the conditioning (~1e-9 relative after one step); the last
+    # simplified Newton correction can then land on either side of the tolerance (with
+    # Mx = 40 N m: 1.41e-7 compiled, 7.6e-8 numpy, tol 1e-7), costing one more iteration
+    assert abs(fast.iterations - ref.iterations) <= 1
     # both stop at the Newton tolerance (1e-7 in the scaled norm: 1e-10 m in h,
     # 1e-9 rad in φ, 1e-7 N m in Mx), and agree within ten times that
     assert abs(fast.deflection_at_binding - ref.deflection_at_binding) < 1e-9

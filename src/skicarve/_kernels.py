@@ -251,24 +251,28 @@ def _select_kinks(u, nodes, ey, xg, nc, c_e, c_i, c_j, bound, C, tmax, stations,
     return kx[o], ke[o]
 
 
-def _add_element(R, abT, b, re, jb, Kh, Kp, e, with_k):
-    """Add an element's residual ``re`` and Jacobian blocks ``jb`` (plus its stiffness
-    when ``with_k``) to R and the band ``abT`` (dofs ``b .. b + 7``)."""
+def _candidate(c_e, c_i, c_j, bound, nc, e, q, j, df, dx):
+    """Record a kink candidate (element, sample, function, |Δf|/Δx); returns nc + 1."""
+    c_e[nc] = e
+    c_i[nc] = q
+    c_j[nc] = j
+    bound[nc] = abs(df) / dx
+    return nc + 1
+
+
+def _add_element(R, abT, b, re, jb):
+    """Add an element's residual ``re`` and Jacobian blocks ``jb`` [c, a, b] (block order
+    hh, hφ, φh, φφ) to R and the band ``abT`` (the element's dofs ``b .. b + 7``)."""
     for r in range(8):
         R[_U(b + r)] += re[_U(r)]
     for ia in range(4):
         ra = b + ia + (ia & 2)
         for ib in range(4):
             cb = b + ib + (ib & 2)
-            j0 = jb[0, ia, ib]
-            j3 = jb[3, ia, ib]
-            if with_k:
-                j0 += Kh[_U(e), _U(ia), _U(ib)]
-                j3 += Kp[_U(e), _U(ia), _U(ib)]
-            abT[_U(cb), _U(KL + KU + ra - cb)] += j0
+            abT[_U(cb), _U(KL + KU + ra - cb)] += jb[0, ia, ib]
             abT[_U(cb + 2), _U(KL + KU + ra - cb - 2)] += jb[1, ia, ib]
             abT[_U(cb), _U(KL + KU + ra - cb + 2)] += jb[2, ia, ib]
-            abT[_U(cb + 2), _U(KL + KU + ra - cb)] += j3
+            abT[_U(cb + 2), _U(KL + KU + ra - cb)] += jb[3, ia, ib]
 
 
 def assemble(u, nodes, i0, Mx, k, ey, N, wg, camber, half_width, skier_force, force_shape,
@@ -326,23 +330,22 @@ def assemble(u, nodes, i0, Mx, k, ey, N, wg, camber, half_width, skier_force, fo
     C = np.empty(ne)
     tmax = np.empty(ne)
     nc = 0
-    fprev = np.empty(4)
-    fcur = np.empty(4)
     fw = np.empty(ng)  # w_g f at the Gauss points of an element
     mw = np.empty(ng)
     cg = np.empty((4, ng))  # -w_g ∂(f, m)/∂(h, φ) in the block order hh, hφ, φh, φφ
     re = np.empty(8)  # element residual, local dofs [h_i h'_i φ_i φ'_i h_j h'_j φ_j φ'_j]
     jb = np.empty((4, 4, 4))  # Jacobian blocks of an element [c, a, b]
     # the first node's kink functions
+    yielding = math.isfinite(ey)
     tn = abs(math.tan(u[2]))
     an = u[0] + c_nodes[0]
     wn = w_nodes[0]
     xprev = nodes[0]
-    fprev[0] = tn * wn - an
-    fprev[1] = -tn * wn - an
-    fprev[2] = fprev[0] - ey
-    fprev[3] = fprev[1] - ey
-    i0n = min(2.0 * wn, max(fprev[0], 0.0) / max(tn, 1e-300))
+    f0p = tn * wn - an
+    f1p = -tn * wn - an
+    i0n = 0.0
+    if f0p > 0.0:
+        i0n = 2.0 * wn if f1p >= 0.0 else f0p / tn
     for e in range(ne):
         b = 4 * e
         i0e = i0n
@@ -372,22 +375,27 @@ def assemble(u, nodes, i0, Mx, k, ey, N, wg, camber, half_width, skier_force, fo
                 w = w_nodes[_U(e + 1)]
                 xcur = nodes[_U(e + 1)]
                 tn = ta
-            fcur[0] = ta * w - a
-            fcur[1] = -ta * w - a
-            fcur[2] = fcur[0] - ey
-            fcur[3] = fcur[1] - ey
-            i0q = min(2.0 * w, max(fcur[0], 0.0) / max(ta, 1e-300))
-            i0e = max(i0e, i0q)
-            tm = max(tm, ta)
-            for j in range(nf):
-                if (fprev[j] > 0.0) != (fcur[j] > 0.0):
-                    c_e[nc] = e
-                    c_i[nc] = q
-                    c_j[nc] = j
-                    bound[nc] = abs(fcur[j] - fprev[j]) / (xcur - xprev)
-                    nc += 1
-            for j in range(4):
-                fprev[j] = fcur[j]
+            tw = ta * w
+            g0 = tw - a  # the kink functions ±|t| w - a (- ey), fem.kink_functions
+            g1 = -tw - a
+            i0q = 0.0  # contact width
+            if g0 > 0.0:
+                i0q = 2.0 * w if g1 >= 0.0 else g0 / ta
+            if i0q > i0e:
+                i0e = i0q
+            if ta > tm:
+                tm = ta
+            if (f0p > 0.0) != (g0 > 0.0):
+                nc = _candidate(c_e, c_i, c_j, bound, nc, e, q, 0, g0 - f0p, xcur - xprev)
+            if (f1p > 0.0) != (g1 > 0.0):
+                nc = _candidate(c_e, c_i, c_j, bound, nc, e, q, 1, g1 - f1p, xcur - xprev)
+            if yielding:
+                if (f0p > ey) != (g0 > ey):
+                    nc = _candidate(c_e, c_i, c_j, bound, nc, e, q, 2, g0 - f0p, xcur - xprev)
+                if (f1p > ey) != (g1 > ey):
+                    nc = _candidate(c_e, c_i, c_j, bound, nc, e, q, 3, g1 - f1p, xcur - xprev)
+            f0p = g0
+            f1p = g1
             xprev = xcur
             if q == ng:
                 i0n = i0q
@@ -407,23 +415,26 @@ def assemble(u, nodes, i0, Mx, k, ey, N, wg, camber, half_width, skier_force, fo
                 sp -= mw[_U(g)] * N[_U(e), _U(g), _U(ia)]
             re[_U(ra)] = sh
             re[_U(ra + 2)] = sp
+        for r in range(8):
+            R[_U(b + r)] += re[_U(r)]
         for ia in range(4):
+            ra = b + ia + (ia & 2)
             for ib in range(4):
-                j0 = 0.0
+                cb = b + ib + (ib & 2)
+                j0 = Kh[_U(e), _U(ia), _U(ib)]
                 j1 = 0.0
                 j2 = 0.0
-                j3 = 0.0
+                j3 = Kp[_U(e), _U(ia), _U(ib)]
                 for g in range(ng):
                     nn = N[_U(e), _U(g), _U(ia)] * N[_U(e), _U(g), _U(ib)]
                     j0 += cg[_U(0), _U(g)] * nn
                     j1 += cg[_U(1), _U(g)] * nn
                     j2 += cg[_U(2), _U(g)] * nn
                     j3 += cg[_U(3), _U(g)] * nn
-                jb[0, ia, ib] = j0
-                jb[1, ia, ib] = j1
-                jb[2, ia, ib] = j2
-                jb[3, ia, ib] = j3
-        _add_element(R, abT, b, re, jb, Kh, Kp, e, True)
+                abT[_U(cb), _U(KL + KU + ra - cb)] += j0
+                abT[_U(cb + 2), _U(KL + KU + ra - cb - 2)] += j1
+                abT[_U(cb), _U(KL + KU + ra - cb + 2)] += j2
+                abT[_U(cb + 2), _U(KL + KU + ra - cb)] += j3
     # the contact-aware rule: in the elements split, the split rule's snow terms minus
     # the plain rule's
     kx, ke = _select_kinks(u, nodes, ey, xg, nc, c_e, c_i, c_j, bound, C, tmax, stations,
@@ -445,7 +456,7 @@ def assemble(u, nodes, i0, Mx, k, ey, N, wg, camber, half_width, skier_force, fo
             pa = kx[_U(ik)]
             ik += 1
         _snow_piece(u, e, x0, x1, pa, x1, 1.0, k, ey, xs, ws, cs, re, jb)
-        _add_element(R, abT, 4 * e, re, jb, Kh, Kp, e, False)
+        _add_element(R, abT, 4 * e, re, jb)
     status = 0.0
     for i in range(nodes.size):
         status = max(status, abs(u[_U(4 * i + 2)]))
@@ -965,6 +976,7 @@ def _compiled():
     # the helpers are called from other kernels, which numba compiles against these globals
     global _linear_section, _law_section, _gauss_fields, _solve3, block_solve, shoot_rhs, _rms
     global _interp1, _point_fields, _kink_value, _snow_piece, _select_kinks, _add_element
+    global _candidate
 
     def plain(f):  # the Python function, also when a previous call compiled it already
         return getattr(f, "py_func", f)
@@ -982,6 +994,7 @@ def _compiled():
     _snow_piece = jit(plain(_snow_piece))
     _select_kinks = jit(plain(_select_kinks))
     _add_element = jit(plain(_add_element))
+    _candidate = jit(plain(_candidate))
     ns = SimpleNamespace(assemble=jit(assemble), snow_torque=jit(snow_torque),
                          line_reaction=jit(line_reaction), block_lu=jit(block_lu),
                          block_solve=block_solve, newton_step=jit(newton_step),

@@ -469,26 +469,35 @@ class Solved:
                           converged=self.converged, message=self.message,
                           iterations=self.iterations, damping=self.damping, method=self.method,
                           n_width=n_width, split=self.split)
-        groove = isinstance(self.snow, PostGrooveSnow)
-        if (self.method != "fem" or groove) and out.converged:
-            # a posteriori check of the shooting solution on the FE grid (and of the groove
-            # law's FE quadrature, which a near-discontinuous unloading branch can defeat):
-            # global balance
-            load = self.Fz + self.disc.ski.mass * GRAVITY
-            off = abs(out.force_residual) / load
-            if off > 1e-3:
-                out.converged = False
-                what = "groove law" if groove else self.method
-                out.message = (f"{what}: the solution fails the global force balance by "
-                               f"{out.force_residual:.3g} N ({off:.1%} of the load): lost accuracy"
-                               + (" (refine the mesh, or a smaller unloading stiffness)"
-                                  if groove else ""))
+        load = self.Fz + self.disc.ski.mass * GRAVITY
+        off = abs(out.force_residual) / load
+        if out.converged and off > BALANCE_TOL:
+            # converged means balanced (issue 12): the a posteriori check of every method
+            # (the shooting solutions on the FE grid; the FE quadrature, contact-aware, which
+            # the groove law's near-discontinuous unloading branch can still defeat)
+            groove = isinstance(self.snow, PostGrooveSnow)
+            out.converged = False
+            what = "groove law" if groove else self.method
+            if self.method != "fem":
+                why = "lost accuracy"
+            elif groove:
+                why = "lost accuracy (refine the mesh, or a smaller unloading stiffness)"
+            else:
+                why = "the mesh does not resolve the contact; try more elements"
+            out.message = (f"{what}: the solution fails the global force balance by "
+                           f"{out.force_residual:.3g} N ({off:.1%} of the load): {why}")
         if not out.converged:
-            if self.given_Mx and self.method == "fem" and self.iterations > 0:
+            if self.given_Mx and self.method == "fem" and self.iterations > 0 and off <= BALANCE_TOL:
                 out.message += (f" (Mx = {self.Mx:g} N m may be more than the snow can resist "
                                 f"under Fz = {self.Fz:g} N: the ski turns onto its edge)")
             logger.warning("equilibrium did not converge: %s", out.message)
         return out
+
+
+#: Largest global force residual, relative to Fz + the ski's weight, of a result reported
+#: as converged (issue 12: "converged means balanced"); the contact-aware quadrature
+#: keeps FE results within a tenth of it (``solvers.fem.QUADRATURE_BUDGET``).
+BALANCE_TOL = 1e-3
 
 
 def solve_equilibrium(ski: Ski, snow: SnowLaw | None = None, *, Fz: float, My: float = 0.0,

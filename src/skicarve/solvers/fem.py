@@ -227,7 +227,9 @@ def split_rule(mesh, table: dict, ag, tg, wg, an, tn, wn, fields_at, k: float, e
         sign = np.where(j % 2 == 0, 1.0, -1.0)
         shift = np.where(j >= 2, ey, 0.0) if math.isfinite(ey) else 0.0
         # Illinois: (xb, fb) the newest point, (xa, fa) the retained end of the bracket
+        # (each bracket stops on its own, as in the compiled kernel)
         x_tol = KINK_XTOL * float(np.min(le))
+        active = np.ones(e.size, bool)
         for _ in range(KINK_ITERATIONS):
             d = fb - fa
             xc = np.where(d != 0.0, xb - fb * (xb - xa) / np.where(d != 0.0, d, 1.0), xb)
@@ -235,11 +237,13 @@ def split_rule(mesh, table: dict, ag, tg, wg, an, tn, wn, fields_at, k: float, e
             a, t, w = fields_at(xc, e)
             fc = sign * np.abs(t) * w - a - shift
             same = (fc > 0.0) == (fb > 0.0)
-            fa = np.where(same, 0.5 * fa, fb)
-            xa = np.where(same, xa, xb)
-            step = float(np.max(np.abs(xc - xb)))
-            xb, fb = xc, fc
-            if step <= x_tol:
+            fa = np.where(active, np.where(same, 0.5 * fa, fb), fa)
+            xa = np.where(active & ~same, xb, xa)
+            step = np.abs(xc - xb)
+            xb = np.where(active, xc, xb)
+            fb = np.where(active, fc, fb)
+            active &= step > x_tol
+            if not active.any():
                 break
     e = np.concatenate([e, se[fs_]])
     xb = np.concatenate([xb, table["st_x"][fs_]])
@@ -448,6 +452,11 @@ class BeamSections:
             c.update(station_table(m, self.profile))
 
     @cached_property
+    def _weight(self) -> float:
+        """∫ ρ g dx [N]: the ski's weight."""
+        return float(np.sum(self.mesh.wg * self._c["rho_g"]))
+
+    @cached_property
     def _kernel_profile(self):
         """``(xg, nodal, prof, stations)`` of the compiled assembly (see
         :func:`skicarve._kernels.assemble`)."""
@@ -517,9 +526,10 @@ class BeamProblem:
                                f"mesh does not have {_kernels.NG} Gauss points per element")
         object.__setattr__(self, "_kern", kern)
         object.__setattr__(self, "_kern_params", params)
-        object.__setattr__(self, "_ey", math.inf if params is None else float(params[1]))
-        weight = float(np.sum(s.mesh.wg * s._c["rho_g"]))
-        budget = QUADRATURE_BUDGET * (abs(self.Fz) + weight) if s.profile is not None else math.inf
+        law = self.snow.kernel_parameters()  # the yield penetration, kernels or not
+        object.__setattr__(self, "_ey", math.inf if law is None else float(law[1]))
+        budget = (QUADRATURE_BUDGET * (abs(self.Fz) + s._weight) if s.profile is not None
+                  else math.inf)
         object.__setattr__(self, "_budget", budget)
         object.__setattr__(self, "_info", np.zeros(1, np.int64))  # elements split, last assembly
         if kern is not None:
