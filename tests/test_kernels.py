@@ -48,16 +48,26 @@ def test_kernels_build_where_numba_is_installed():
     assert _kernels.kernels() is not None
 
 
+@pytest.mark.parametrize("contact_aware", [False, True])
 @pytest.mark.parametrize("snow", LAWS, ids=repr)
 @pytest.mark.parametrize("phi_deg", [0.0, 20.0, 50.0, -35.0])
-def test_assembly_kernel_matches_numpy(example_ski, snow, phi_deg):
+def test_assembly_kernel_matches_numpy(example_ski, snow, phi_deg, contact_aware):
+    """Both rules: the plain Gauss rule, and the contact-aware one (fem.split_rule), which
+    must choose the same kinks and split the same elements on both paths."""
     disc, u, Mx = _state(example_ski, snow, phi_deg=phi_deg)
     fast = BeamProblem(disc.sections, snow, Fz=1200.0, My=15.0, phi0=math.radians(phi_deg))
     ref = BeamProblem(disc.sections, snow, Fz=1200.0, My=15.0, phi0=math.radians(phi_deg),
                       compiled=False)
     assert fast._kern is not None and ref._kern is None
+    fast.set_contact_aware(contact_aware)
+    ref.set_contact_aware(contact_aware)
     Rf, abf = fast.assemble(u, Mx)
     Rr, abr = ref.assemble(u, Mx)
+    assert fast._info[0] == ref._info[0]
+    if contact_aware:
+        assert fast.split_count(u) == ref.split_count(u) == ref._info[0]
+        if snow.k >= 1e9:
+            assert fast._info[0] > 0  # hard snow: this noisy start has kinks to split
     assert np.max(np.abs(Rf - Rr)) <= 1e-12 * np.max(np.abs(Rr))
     assert np.max(np.abs(abf - abr)) <= 1e-13 * np.max(np.abs(abr))
 
@@ -239,11 +249,7 @@ def test_equilibrium_with_and_without_kernels_agree(example_ski, snow, case, mon
     monkeypatch.setattr(_kernels, "ENABLED", False)
     ref = sc.equilibrium(example_ski, snow, **case)
     assert fast.converged and ref.converged
-    # the two paths factor differently (block LU, LAPACK), and their iterates differ by
-    # round-off amplified by the conditioning (~1e-9 relative after one step); the last
-    # simplified Newton correction can then land on either side of the tolerance (with
-    # Mx = 40 N m: 1.41e-7 compiled, 7.6e-8 numpy, tol 1e-7), costing one more iteration
-    assert abs(fast.iterations - ref.iterations) <= 1
+    assert fast.iterations == ref.iterations
     # both stop at the Newton tolerance (1e-7 in the scaled norm: 1e-10 m in h,
     # 1e-9 rad in φ, 1e-7 N m in Mx), and agree within ten times that
     assert abs(fast.deflection_at_binding - ref.deflection_at_binding) < 1e-9

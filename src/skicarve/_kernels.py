@@ -296,10 +296,11 @@ def assemble(u, nodes, i0, Mx, k, ey, N, wg, camber, half_width, skier_force, fo
     (same bounds, same choice of the kinks to split): ``xg`` the Gauss points, ``nodal``
     (2, n_nodes) camber and half width at the nodes, ``prof`` (3, n_stations) the ski's
     stations with w and c, ``stations`` (4, m) the station table of the mesh (element,
-    x, |Δc'|, |Δw'|), ``par = (C, budget)`` the Gauss rule's kink constant and the error
-    [N] the plain rule may leave; ``info[0]`` receives the number of elements split (0:
-    the plain rule everywhere). (Packed into few arrays: every argument costs ~0.5 µs of
-    dispatch per call.)
+    x, |Δc'|, |Δw'|), ``par = (C, budget, mode)`` the Gauss rule's kink constant, the error
+    [N] the plain rule may leave and the mode: 0 the plain rule everywhere, 1 the
+    contact-aware rule, 2 only count the elements it would split (R and abT are then
+    zeros). ``info[0]`` receives the number of elements split. (Packed into few arrays:
+    every argument costs ~0.5 µs of dispatch per call.)
     """
     c_nodes = nodal[0]
     w_nodes = nodal[1]
@@ -308,6 +309,9 @@ def assemble(u, nodes, i0, Mx, k, ey, N, wg, camber, half_width, skier_force, fo
     cs = prof[2]
     kconst = par[0]
     budget = par[1]
+    mode = int(par[2])  # 0 the plain rule, 1 contact-aware, 2 only count the elements to split
+    track = mode >= 1
+    full = mode <= 1
     ne = wg.shape[0]
     ng = NG
     R[:] = 0.0
@@ -358,23 +362,29 @@ def assemble(u, nodes, i0, Mx, k, ey, N, wg, camber, half_width, skier_force, fo
                 t = sphi / cphi
                 a = h + camber[_U(e), _U(q)]
                 w = half_width[_U(e), _U(q)]
-                sf, sm, dfa, dft, dmt, _ = _law_section(k, ey, a, t, w)
-                sec2 = 1.0 + t * t
-                wq = wg[_U(e), _U(q)]
-                fw[_U(q)] = wq * (skier_force[_U(e), _U(q)] - rho_g[_U(e), _U(q)] * cphi + sf)
-                mw[_U(q)] = wq * (Mx * force_shape[_U(e), _U(q)] + sm)
-                cg[_U(0), _U(q)] = -dfa * wq
-                cg[_U(1), _U(q)] = -(dft * sec2 + rho_g[_U(e), _U(q)] * sphi) * wq
-                cg[_U(2), _U(q)] = -dft * wq  # ∂m/∂a = ∂f/∂t
-                cg[_U(3), _U(q)] = -dmt * sec2 * wq
                 ta = abs(t)
                 xcur = xg[_U(e), _U(q)]
+                if full:
+                    sf, sm, dfa, dft, dmt, _ = _law_section(k, ey, a, t, w)
+                    sec2 = 1.0 + t * t
+                    wq = wg[_U(e), _U(q)]
+                    fw[_U(q)] = wq * (skier_force[_U(e), _U(q)] - rho_g[_U(e), _U(q)] * cphi
+                                      + sf)
+                    mw[_U(q)] = wq * (Mx * force_shape[_U(e), _U(q)] + sm)
+                    cg[_U(0), _U(q)] = -dfa * wq
+                    cg[_U(1), _U(q)] = -(dft * sec2 + rho_g[_U(e), _U(q)] * sphi) * wq
+                    cg[_U(2), _U(q)] = -dft * wq  # ∂m/∂a = ∂f/∂t
+                    cg[_U(3), _U(q)] = -dmt * sec2 * wq
+            elif not track:
+                break
             else:  # the element's second node
                 ta = abs(math.tan(u[_U(b + 6)]))
                 a = u[_U(b + 4)] + c_nodes[_U(e + 1)]
                 w = w_nodes[_U(e + 1)]
                 xcur = nodes[_U(e + 1)]
                 tn = ta
+            if not track:
+                continue
             tw = ta * w
             g0 = tw - a  # the kink functions ±|t| w - a (- ey), fem.kink_functions
             g1 = -tw - a
@@ -402,6 +412,8 @@ def assemble(u, nodes, i0, Mx, k, ey, N, wg, camber, half_width, skier_force, fo
         le = nodes[_U(e + 1)] - nodes[_U(e)]
         C[e] = kconst * k * i0e * le * le
         tmax[e] = tm
+        if not full:
+            continue
         for ia in range(4):
             ra = ia + (ia & 2)
             sh = 0.0
@@ -437,11 +449,21 @@ def assemble(u, nodes, i0, Mx, k, ey, N, wg, camber, half_width, skier_force, fo
                 abT[_U(cb + 2), _U(KL + KU + ra - cb)] += j3
     # the contact-aware rule: in the elements split, the split rule's snow terms minus
     # the plain rule's
-    kx, ke = _select_kinks(u, nodes, ey, xg, nc, c_e, c_i, c_j, bound, C, tmax, stations,
-                           budget, xs, ws, cs)
     info[0] = 0
+    if not track:
+        nk = 0
+        kx = np.empty(0)
+        ke = np.empty(0, np.int64)
+    else:
+        kx, ke = _select_kinks(u, nodes, ey, xg, nc, c_e, c_i, c_j, bound, C, tmax, stations,
+                               budget, xs, ws, cs)
+        nk = kx.size
+    if not full:
+        for i in range(nk):
+            if i == 0 or ke[_U(i)] != ke[_U(i - 1)]:
+                info[0] += 1
+        return 0.0
     ik = 0
-    nk = kx.size
     while ik < nk:
         e = ke[_U(ik)]
         info[0] += 1
@@ -1026,11 +1048,12 @@ def _smoke_test(ns) -> None:
     xs = np.array([-0.5, -0.25, 0.25, 0.5])
     ws, cs = np.full(4, 0.03), np.array([0.0, 0.001, -0.001, 0.0])
     info = np.zeros(1, np.int64)
-    for budget in (math.inf, 0.0):  # plain rule, and every kink split
+    for mode in (0.0, 1.0, 2.0):  # plain rule, contact-aware, count only
         ns.assemble(u, nodes, 1, 1.0, 1e7, math.inf, N, wg, camber, half_width, skier_force,
                     force_shape, rho_g, K, K, R, abT, xg, np.vstack([np.zeros(3), np.full(3, 0.03)]),
                     np.vstack([xs, ws, cs]), np.array([[0.0, 1.0], [-0.25, 0.25], [0.008, 0.008],
-                                                       [0.0, 0.0]]), np.array([0.01, budget]), info)
+                                                       [0.0, 0.0]]), np.array([0.01, 0.0, mode]),
+                    info)
     ns.snow_torque(u, 1e7, 1e-3, N, wg, camber, half_width)
     out = np.empty((7, 3))
     ns.line_reaction(1e7, math.inf, np.array([-0.01, 0.0, 0.01]), np.zeros(3), np.full(3, 0.03),

@@ -532,15 +532,55 @@ class BeamProblem:
                   else math.inf)
         object.__setattr__(self, "_budget", budget)
         object.__setattr__(self, "_info", np.zeros(1, np.int64))  # elements split, last assembly
+        # (kink constant, budget, rule): the rule is 0 plain, 1 contact-aware (set_rule)
+        object.__setattr__(self, "_par", np.array([_gauss_kink_constant(s.mesh.n_gauss), budget,
+                                                   0.0]))
         if kern is not None:
-            object.__setattr__(self, "_kargs", (*s._kernel_profile,
-                                                np.array([_gauss_kink_constant(_kernels.NG),
-                                                          budget]), self._info))
+            object.__setattr__(self, "_kargs", (*s._kernel_profile, self._par, self._info))
 
     @property
     def split_used(self) -> bool:
         """Whether the last assembly split an element (:func:`split_rule`)."""
         return bool(self._info[0])
+
+    @property
+    def contact_aware(self) -> bool:
+        """Whether :meth:`assemble` integrates the snow terms by :func:`split_rule` (else
+        by the plain Gauss rule); :func:`solve_newton` switches it on when needed."""
+        return self._par[2] == 1.0
+
+    def set_contact_aware(self, on: bool) -> None:
+        self._par[2] = 1.0 if on else 0.0
+
+    @property
+    def can_split(self) -> bool:
+        """Whether the sections carry the ski profile the contact-aware rule needs."""
+        return self.sections.profile is not None
+
+    def split_count(self, u) -> int:
+        """How many elements :func:`split_rule` would split at the state ``u`` (0: the
+        plain Gauss rule is within :data:`QUADRATURE_BUDGET` there)."""
+        if not self.can_split:
+            return 0
+        if self._kern is not None:
+            n = self.mesh.n_dofs
+            s = self.sections
+            c = s._c
+            m = self.mesh
+            k, ey = self._kern_params
+            mode = self._par[2]
+            self._par[2] = 2.0
+            try:
+                self._kern.assemble(u, m.nodes, c["i0"], 0.0, k, ey, m.N, m.wg, s.camber,
+                                    s.half_width, self.skier_force, s.force_shape, c["rho_g"],
+                                    c["Kh"], c["Kp"], np.empty(n),
+                                    np.empty((n, 2 * KL + KU + 1)), *self._kargs)
+            finally:
+                self._par[2] = mode
+            return int(self._info[0])
+        h, phi = self.fields_at_gauss(u)
+        rule = self._rule(u, h, np.tan(phi))
+        return 0 if rule[0] is None else int(rule[0].size)
 
     @property
     def mesh(self) -> HermiteMesh:
@@ -603,7 +643,7 @@ class BeamProblem:
         # K annihilates rigid motions (h linear, φ constant) exactly; subtracting the rigid
         # motion of node 0 before the product removes most of the round-off of K u.
         R = c["K_csr"] @ (u - self._rigid(u)) - c["G_h_Tw"] @ f.ravel() - c["G_phi_Tw"] @ mom.ravel()
-        split = self._split_snow(u, snow, phi, t, jacobian)
+        split = self._split_snow(u, snow, phi, t, jacobian) if self.contact_aware else None
         self._info[0] = 0 if split is None else split[2]
         if split is not None:
             R -= split[0]
@@ -623,6 +663,20 @@ class BeamProblem:
             ab += split[1]
         return R, ab.reshape(2 * KL + KU + 1, n), status
 
+    def _rule(self, u, h, t):
+        """:func:`split_rule` at the state u (h and tan φ at the Gauss points given)."""
+        s = self.sections
+        c = s._c
+
+        def fields_at(x, e):
+            hq, ph, _, _ = self._fields_in(u, x, e)
+            w, cam = s.section_at(x)
+            return hq + cam, np.tan(ph), w
+
+        return split_rule(self.mesh, c, h + s.camber, t, s.half_width, u[0::4] + c["c_nodes"],
+                          np.tan(u[2::4]), c["w_nodes"], fields_at, self.snow.k, self._ey,
+                          self._budget)
+
     def _fields_in(self, u, x, e):
         """h [m], φ [rad] at the points ``x`` of the elements ``e``."""
         m = self.mesh
@@ -640,17 +694,7 @@ class BeamProblem:
             return None
         c = s._c
         m = self.mesh
-        ey = self._ey
-        a_g = (c["G_h"] @ u).reshape(m.xg.shape) + s.camber
-
-        def fields_at(x, e):
-            h, ph, _, _ = self._fields_in(u, x, e)
-            w, cam = s.section_at(x)
-            return h + cam, np.tan(ph), w
-
-        cut, eq, xq, wq = split_rule(m, c, a_g, t, s.half_width, u[0::4] + c["c_nodes"],
-                                     np.tan(u[2::4]), c["w_nodes"], fields_at, self.snow.k, ey,
-                                     self._budget)
+        cut, eq, xq, wq = self._rule(u, (c["G_h"] @ u).reshape(m.xg.shape), t)
         if cut is None:
             return None
         h, ph, N, d = self._fields_in(u, xq, eq)
@@ -813,6 +857,33 @@ class _Factor:
 
 def solve_newton(problem: BeamProblem, u0: np.ndarray, Mx0: float, *, tol: float = 1e-7,
                  max_iter: int = 60, lambda_min: float = 1e-4) -> NewtonResult:
+    """Damped Newton (:func:`_newton`) with the plain Gauss rule, then, if the kinks of the
+    snow reaction at the solution need it (:meth:`BeamProblem.split_count`), on with the
+    contact-aware rule (:func:`split_rule`) from there: most equilibria need no split,
+    and checking once at the end costs less than tracking the kinks at every iteration.
+
+    Never raises on non-convergence; the result says what happened.
+    """
+    problem.set_contact_aware(False)
+    res = _newton(problem, u0, Mx0, tol=tol, max_iter=max_iter, lambda_min=lambda_min)
+    res.split = False
+    if not res.converged or problem.split_count(res.u) == 0:
+        return res
+    problem.set_contact_aware(True)
+    try:
+        more = _newton(problem, res.u, res.Mx, tol=tol, max_iter=max_iter,
+                       lambda_min=lambda_min)
+    finally:
+        problem.set_contact_aware(False)
+    more.iterations += res.iterations
+    more.damping = res.damping + more.damping
+    more.step_norms = res.step_norms + more.step_norms
+    more.split = True
+    return more
+
+
+def _newton(problem: BeamProblem, u0: np.ndarray, Mx0: float, *, tol: float = 1e-7,
+            max_iter: int = 60, lambda_min: float = 1e-4) -> NewtonResult:
     """Damped Newton with Deuflhard's natural-monotonicity test.
 
     A trial ``u + λ Δ`` is accepted when the simplified Newton step Δ̄ (old
