@@ -13,7 +13,9 @@ the running surface (20 001 sections x 81 points across the contact of each),
 moment about the binding and the torque about the ski axis.
 
 Run: ``python benchmarks/bench_balance_grid.py`` (``--every N`` for every N-th case,
-``--no-check`` to skip the independent check, ``--n-elements``). Prints counts,
+``--no-check`` to skip the independent check, ``--n-elements``; ``--time-only`` times
+the case of ``bench_equilibrium.py``: run it alternately with ``PYTHONPATH`` on another
+checkout's ``src`` for the old/new ratio in the same session). Prints counts,
 the worst residuals and the times; no pass/fail (the test suite asserts the rule on
 a 200-case subset, tests/test_balance.py).
 """
@@ -143,12 +145,34 @@ def report(rows, label=""):
     return len(bad)
 
 
+def time_benchmark_case(repeat: int = 600) -> float:
+    """Median time [s] of ``bench_equilibrium.py``'s case (example ski, k = 1e7, 1200 N,
+    50°, 200 elements), after 200 warm-up calls. Only the public API, so that it runs on
+    an older checkout too (``PYTHONPATH=<checkout>/src``) for the old/new ratio."""
+    ski, snow = sc.builtin_ski("example"), sc.LinearSnow(1e7)
+    for _ in range(200):
+        sc.equilibrium(ski, snow, Fz=1200.0, edging_angle_deg=50.0)
+    ts = []
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        sc.equilibrium(ski, snow, Fz=1200.0, edging_angle_deg=50.0)
+        ts.append(time.perf_counter() - t0)
+    return float(np.median(ts))
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--every", type=int, default=1, help="only every N-th case")
     ap.add_argument("--no-check", action="store_true", help="skip the independent check")
     ap.add_argument("--n-elements", type=int, default=200)
+    ap.add_argument("--time-only", action="store_true",
+                    help="only time the benchmark case of bench_equilibrium.py (run it "
+                         "alternately on two checkouts for the ratio)")
     args = ap.parse_args()
+    if args.time_only:
+        print(f"{sc.__file__}: one equilibrium (example, 1e7, 1200 N, 50°) median "
+              f"{time_benchmark_case() * 1e3:.3f} ms")
+        return
     cases = grid()[::args.every]
     sc.equilibrium(sc.builtin_ski("A"), sc.LinearSnow(), Fz=1000, edging_angle_deg=30)  # warm-up
     t0 = time.perf_counter()

@@ -249,7 +249,14 @@ def test_equilibrium_with_and_without_kernels_agree(example_ski, snow, case, mon
     monkeypatch.setattr(_kernels, "ENABLED", False)
     ref = sc.equilibrium(example_ski, snow, **case)
     assert fast.converged and ref.converged
-    assert fast.iterations == ref.iterations
+    if not _split(example_ski, snow, case):
+        assert fast.iterations == ref.iterations
+    else:
+        # the contact-aware rule was switched on after a first convergence: each path goes
+        # on from its own first solution, and these agree only to the Newton tolerance,
+        # so the last correction may land on either side of it (YieldingSnow(1e7, 40e3),
+        # Mx = 40 N m: 8.6e-8 compiled, 1.7e-7 numpy, tol 1e-7): one iteration either way
+        assert abs(fast.iterations - ref.iterations) <= 1
     # both stop at the Newton tolerance (1e-7 in the scaled norm: 1e-10 m in h,
     # 1e-9 rad in φ, 1e-7 N m in Mx), and agree within ten times that
     assert abs(fast.deflection_at_binding - ref.deflection_at_binding) < 1e-9
@@ -266,6 +273,13 @@ def test_equilibrium_with_and_without_kernels_agree(example_ski, snow, case, mon
     else:
         assert abs(fast.turn_radius - ref.turn_radius) < 1e-6
     assert np.allclose(fast.pressure, ref.pressure, rtol=1e-6, atol=1e-3)
+
+
+def _split(ski, snow, case) -> bool:
+    """Whether the FE solve of ``case`` switched the contact-aware rule on."""
+    from skicarve.analyses.equilibrium import solve_equilibrium
+
+    return solve_equilibrium(ski, snow, **case).split
 
 
 def test_a_law_without_a_kernel_goes_through_the_numpy_code(example_ski):

@@ -275,6 +275,84 @@ def _add_element(R, abT, b, re, jb):
             abT[_U(cb + 2), _U(KL + KU + ra - cb)] += jb[3, ia, ib]
 
 
+def _assemble_plain(u, nodes, i0, Mx, k, ey, N, wg, camber, half_width, skier_force,
+                    force_shape, rho_g, Kh, Kp, R, abT):
+    """:func:`assemble` with the plain Gauss rule (mode 0): the loop without the kink
+    tracking, which costs ~10 % of it."""
+    ne = wg.shape[0]
+    ng = NG
+    R[:] = 0.0
+    abT[:, :] = 0.0
+    ur = np.empty_like(u)
+    h0, s0, p0 = u[4 * i0], u[4 * i0 + 1], u[4 * i0 + 2]
+    for i in range(nodes.size):
+        ur[_U(4 * i)] = u[_U(4 * i)] - (h0 + s0 * nodes[_U(i)])
+        ur[_U(4 * i + 1)] = u[_U(4 * i + 1)] - s0
+        ur[_U(4 * i + 2)] = u[_U(4 * i + 2)] - p0
+        ur[_U(4 * i + 3)] = u[_U(4 * i + 3)]
+    fw = np.empty(ng)  # w_g f at the Gauss points of an element
+    mw = np.empty(ng)
+    cg = np.empty((4, ng))  # -w_g ∂(f, m)/∂(h, φ) in the block order hh, hφ, φh, φφ
+    re = np.empty(8)  # element residual, local dofs [h_i h'_i φ_i φ'_i h_j h'_j φ_j φ'_j]
+    for e in range(ne):
+        b = 4 * e
+        for g in range(ng):
+            h, phi = _gauss_fields(u, N, e, g)
+            cphi = math.cos(phi)
+            sphi = math.sin(phi)
+            t = sphi / cphi
+            a = h + camber[_U(e), _U(g)]
+            sf, sm, dfa, dft, dmt, _ = _law_section(k, ey, a, t, half_width[_U(e), _U(g)])
+            sec2 = 1.0 + t * t
+            wq = wg[_U(e), _U(g)]
+            fw[_U(g)] = wq * (skier_force[_U(e), _U(g)] - rho_g[_U(e), _U(g)] * cphi + sf)
+            mw[_U(g)] = wq * (Mx * force_shape[_U(e), _U(g)] + sm)
+            cg[_U(0), _U(g)] = -dfa * wq
+            cg[_U(1), _U(g)] = -(dft * sec2 + rho_g[_U(e), _U(g)] * sphi) * wq
+            cg[_U(2), _U(g)] = -dft * wq  # ∂m/∂a = ∂f/∂t
+            cg[_U(3), _U(g)] = -dmt * sec2 * wq
+        for ia in range(4):
+            ra = ia + (ia & 2)
+            sh = 0.0
+            sp = 0.0
+            for ib in range(4):
+                cb = b + ib + (ib & 2)
+                sh += Kh[_U(e), _U(ia), _U(ib)] * ur[_U(cb)]
+                sp += Kp[_U(e), _U(ia), _U(ib)] * ur[_U(cb + 2)]
+            for g in range(ng):
+                sh -= fw[_U(g)] * N[_U(e), _U(g), _U(ia)]
+                sp -= mw[_U(g)] * N[_U(e), _U(g), _U(ia)]
+            re[_U(ra)] = sh
+            re[_U(ra + 2)] = sp
+        for r in range(8):
+            R[_U(b + r)] += re[_U(r)]
+        for ia in range(4):
+            ra = b + ia + (ia & 2)
+            for ib in range(4):
+                cb = b + ib + (ib & 2)
+                j0 = Kh[_U(e), _U(ia), _U(ib)]
+                j1 = 0.0
+                j2 = 0.0
+                j3 = Kp[_U(e), _U(ia), _U(ib)]
+                for g in range(ng):
+                    nn = N[_U(e), _U(g), _U(ia)] * N[_U(e), _U(g), _U(ib)]
+                    j0 += cg[_U(0), _U(g)] * nn
+                    j1 += cg[_U(1), _U(g)] * nn
+                    j2 += cg[_U(2), _U(g)] * nn
+                    j3 += cg[_U(3), _U(g)] * nn
+                abT[_U(cb), _U(KL + KU + ra - cb)] += j0
+                abT[_U(cb + 2), _U(KL + KU + ra - cb - 2)] += j1
+                abT[_U(cb), _U(KL + KU + ra - cb + 2)] += j2
+                abT[_U(cb + 2), _U(KL + KU + ra - cb)] += j3
+    status = 0.0
+    for i in range(nodes.size):
+        status = max(status, abs(u[_U(4 * i + 2)]))
+    for i in range(R.size):
+        if not math.isfinite(R[_U(i)]):
+            return math.inf
+    return status
+
+
 def assemble(u, nodes, i0, Mx, k, ey, N, wg, camber, half_width, skier_force, force_shape,
              rho_g, Kh, Kp, R, abT, xg, nodal, prof, stations, par, info):
     """Residual ``R`` and banded Jacobian of :meth:`BeamProblem.assemble`, in place: the
@@ -312,17 +390,22 @@ def assemble(u, nodes, i0, Mx, k, ey, N, wg, camber, half_width, skier_force, fo
     mode = int(par[2])  # 0 the plain rule, 1 contact-aware, 2 only count the elements to split
     track = mode >= 1
     full = mode <= 1
+    if not track:
+        info[0] = 0
+        return _assemble_plain(u, nodes, i0, Mx, k, ey, N, wg, camber, half_width, skier_force,
+                               force_shape, rho_g, Kh, Kp, R, abT)
     ne = wg.shape[0]
     ng = NG
-    R[:] = 0.0
-    abT[:, :] = 0.0
     ur = np.empty_like(u)
-    h0, s0, p0 = u[4 * i0], u[4 * i0 + 1], u[4 * i0 + 2]
-    for i in range(nodes.size):
-        ur[_U(4 * i)] = u[_U(4 * i)] - (h0 + s0 * nodes[_U(i)])
-        ur[_U(4 * i + 1)] = u[_U(4 * i + 1)] - s0
-        ur[_U(4 * i + 2)] = u[_U(4 * i + 2)] - p0
-        ur[_U(4 * i + 3)] = u[_U(4 * i + 3)]
+    if full:  # (R and abT are not touched when only counting: they may be empty)
+        R[:] = 0.0
+        abT[:, :] = 0.0
+        h0, s0, p0 = u[4 * i0], u[4 * i0 + 1], u[4 * i0 + 2]
+        for i in range(nodes.size):
+            ur[_U(4 * i)] = u[_U(4 * i)] - (h0 + s0 * nodes[_U(i)])
+            ur[_U(4 * i + 1)] = u[_U(4 * i + 1)] - s0
+            ur[_U(4 * i + 2)] = u[_U(4 * i + 2)] - p0
+            ur[_U(4 * i + 3)] = u[_U(4 * i + 3)]
     # kink candidates of the contact-aware rule (fem.split_rule): the kink functions
     # ±|t| w - a (- ey) at the samples node, Gauss points, node of every element
     nf = 4 if math.isfinite(ey) else 2
@@ -357,9 +440,12 @@ def assemble(u, nodes, i0, Mx, k, ey, N, wg, camber, half_width, skier_force, fo
         for q in range(ng + 1):
             if q < ng:
                 h, phi = _gauss_fields(u, N, e, q)
-                cphi = math.cos(phi)
-                sphi = math.sin(phi)
-                t = sphi / cphi
+                if full:
+                    cphi = math.cos(phi)
+                    sphi = math.sin(phi)
+                    t = sphi / cphi
+                else:
+                    t = math.tan(phi)
                 a = h + camber[_U(e), _U(q)]
                 w = half_width[_U(e), _U(q)]
                 ta = abs(t)
@@ -486,6 +572,17 @@ def assemble(u, nodes, i0, Mx, k, ey, N, wg, camber, half_width, skier_force, fo
         if not math.isfinite(R[_U(i)]):
             return math.inf
     return status
+
+
+def split_count(u, nodes, k, ey, N, camber, half_width, xg, nodal, prof, stations, par, info):
+    """The number of elements the contact-aware rule would split at ``u`` (into
+    ``info[0]``): :func:`assemble` in its counting mode, with fewer arguments (each costs
+    dispatch time)."""
+    par[2] = 2.0
+    assemble(u, nodes, 0, 0.0, k, ey, N, camber, camber, half_width, camber, camber, camber,
+             N, N, np.empty(0), np.empty((0, 2 * KL + KU + 1)), xg, nodal, prof, stations, par,
+             info)
+    return info[0]
 
 
 def line_reaction(k, ey, a, t, w, out):
@@ -998,7 +1095,7 @@ def _compiled():
     # the helpers are called from other kernels, which numba compiles against these globals
     global _linear_section, _law_section, _gauss_fields, _solve3, block_solve, shoot_rhs, _rms
     global _interp1, _point_fields, _kink_value, _snow_piece, _select_kinks, _add_element
-    global _candidate
+    global _candidate, _assemble_plain, assemble
 
     def plain(f):  # the Python function, also when a previous call compiled it already
         return getattr(f, "py_func", f)
@@ -1017,7 +1114,9 @@ def _compiled():
     _select_kinks = jit(plain(_select_kinks))
     _add_element = jit(plain(_add_element))
     _candidate = jit(plain(_candidate))
-    ns = SimpleNamespace(assemble=jit(assemble), snow_torque=jit(snow_torque),
+    _assemble_plain = jit(plain(_assemble_plain))
+    assemble = jit(plain(assemble))
+    ns = SimpleNamespace(assemble=assemble, split_count=jit(split_count), snow_torque=jit(snow_torque),
                          line_reaction=jit(line_reaction), block_lu=jit(block_lu),
                          block_solve=block_solve, newton_step=jit(newton_step),
                          fit_circle=jit(fit_circle), shoot_rhs=shoot_rhs,
@@ -1048,12 +1147,15 @@ def _smoke_test(ns) -> None:
     xs = np.array([-0.5, -0.25, 0.25, 0.5])
     ws, cs = np.full(4, 0.03), np.array([0.0, 0.001, -0.001, 0.0])
     info = np.zeros(1, np.int64)
-    for mode in (0.0, 1.0, 2.0):  # plain rule, contact-aware, count only
+    nodal = np.vstack([np.zeros(3), np.full(3, 0.03)])
+    prof = np.vstack([xs, ws, cs])
+    stations = np.array([[0.0, 1.0], [-0.25, 0.25], [0.008, 0.008], [0.0, 0.0]])
+    for mode in (0.0, 1.0):  # plain rule, contact-aware
         ns.assemble(u, nodes, 1, 1.0, 1e7, math.inf, N, wg, camber, half_width, skier_force,
-                    force_shape, rho_g, K, K, R, abT, xg, np.vstack([np.zeros(3), np.full(3, 0.03)]),
-                    np.vstack([xs, ws, cs]), np.array([[0.0, 1.0], [-0.25, 0.25], [0.008, 0.008],
-                                                       [0.0, 0.0]]), np.array([0.01, 0.0, mode]),
-                    info)
+                    force_shape, rho_g, K, K, R, abT, xg, nodal, prof, stations,
+                    np.array([0.01, 0.0, mode]), info)
+    ns.split_count(u, nodes, 1e7, math.inf, N, camber, half_width, xg, nodal, prof, stations,
+                   np.array([0.01, 0.0, 0.0]), info)
     ns.snow_torque(u, 1e7, 1e-3, N, wg, camber, half_width)
     out = np.empty((7, 3))
     ns.line_reaction(1e7, math.inf, np.array([-0.01, 0.0, 0.01]), np.zeros(3), np.full(3, 0.03),

@@ -563,21 +563,15 @@ class BeamProblem:
         if not self.can_split:
             return 0
         if self._kern is not None:
-            n = self.mesh.n_dofs
             s = self.sections
-            c = s._c
             m = self.mesh
             k, ey = self._kern_params
             mode = self._par[2]
-            self._par[2] = 2.0
             try:
-                self._kern.assemble(u, m.nodes, c["i0"], 0.0, k, ey, m.N, m.wg, s.camber,
-                                    s.half_width, self.skier_force, s.force_shape, c["rho_g"],
-                                    c["Kh"], c["Kp"], np.empty(n),
-                                    np.empty((n, 2 * KL + KU + 1)), *self._kargs)
+                return int(self._kern.split_count(u, m.nodes, k, ey, m.N, s.camber, s.half_width,
+                                                  *self._kargs))
             finally:
                 self._par[2] = mode
-            return int(self._info[0])
         h, phi = self.fields_at_gauss(u)
         rule = self._rule(u, h, np.tan(phi))
         return 0 if rule[0] is None else int(rule[0].size)
