@@ -140,8 +140,7 @@ def _split_correction(disc: Discretisation, snow: SnowLaw, u, Fz, a_all, t_all, 
     post = disc.post
     nx = disc.x.size
     shape = post.xg.shape
-    params = snow.kernel_parameters()
-    ey = math.inf if params is None else float(params[1])
+    ey = float(snow.kernel_parameters()[1])
     ski = disc.ski
     mesh = disc.mesh
 
@@ -207,7 +206,9 @@ def postprocess(disc: Discretisation, snow: SnowLaw, u: np.ndarray, Mx: float, *
     f_all -= My * s1
     np.multiply(Mx, s0, out=m_all)
     m_all += r.m
-    corr = _split_correction(disc, snow, u, Fz, a_all, t_all, w_all, r) if split else None
+    # (the contact-aware rule knows the kinks of the built-in laws only)
+    corr = (_split_correction(disc, snow, u, Fz, a_all, t_all, w_all, r)
+            if split and snow.kernel_parameters() is not None else None)
     (Qx, Nint), (Mxx, _) = _cumulative(post, fm[:, nx:].reshape((2,) + post.xg.shape),
                                        None if corr is None else corr[0])
     contact_area = float(np.sum(post.wg.ravel() * r.width[nx:]))

@@ -526,10 +526,12 @@ class BeamProblem:
                                f"mesh does not have {_kernels.NG} Gauss points per element")
         object.__setattr__(self, "_kern", kern)
         object.__setattr__(self, "_kern_params", params)
-        law = self.snow.kernel_parameters()  # the yield penetration, kernels or not
+        # the contact-aware rule knows the kinks of the built-in laws (linear, yielding:
+        # those with kernel parameters); any other law keeps the plain Gauss rule
+        law = self.snow.kernel_parameters()
         object.__setattr__(self, "_ey", math.inf if law is None else float(law[1]))
-        budget = (QUADRATURE_BUDGET * (abs(self.Fz) + s._weight) if s.profile is not None
-                  else math.inf)
+        budget = (QUADRATURE_BUDGET * (abs(self.Fz) + s._weight)
+                  if s.profile is not None and law is not None else math.inf)
         object.__setattr__(self, "_budget", budget)
         object.__setattr__(self, "_info", np.zeros(1, np.int64))  # elements split, last assembly
         # (kink constant, budget, rule): the rule is 0 plain, 1 contact-aware (set_rule)
@@ -554,8 +556,9 @@ class BeamProblem:
 
     @property
     def can_split(self) -> bool:
-        """Whether the sections carry the ski profile the contact-aware rule needs."""
-        return self.sections.profile is not None
+        """Whether the contact-aware rule applies: the sections carry the ski profile it
+        needs, and the law is a built-in one whose kinks it knows."""
+        return math.isfinite(self._budget)
 
     def split_count(self, u) -> int:
         """How many elements :func:`split_rule` would split at the state ``u`` (0: the
@@ -684,7 +687,7 @@ class BeamProblem:
         ``(ΔR_snow, Δab_flat, elements cut)`` (``R -= ΔR``, ``ab += Δab``), or None (no
         profile, no element cut)."""
         s = self.sections
-        if s.profile is None:
+        if not self.can_split:
             return None
         c = s._c
         m = self.mesh
