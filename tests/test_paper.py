@@ -293,3 +293,21 @@ def test_the_report_displays_all_its_images_in_chromium(study, tmp_path):
 
 def show():  # pragma: no cover
     print(run_study([sc.builtin_ski("A"), sc.builtin_ski("B")], None).metrics())
+
+
+def test_the_summary_of_a_study_with_failed_turns_says_so_and_prints_no_nan():
+    """On k = 1e5 N/m³ most turns of the study have no carved turn (the ski would sink more
+    than 10 cm): the summary must name how many failed, restrict the yield verdict to the
+    others, and never print 'nan' for the radius ratio it cannot form."""
+    from skicarve.paper import compute_study
+
+    st = compute_study({"A": sc.builtin_ski("A"), "B": sc.builtin_ski("B")},
+                       sc.LinearSnow(1e5, yield_pressure=40e3))
+    assert st.failures, "the case is meant to have turns without a carved turn"
+    text = summary(st)
+    assert "nan" not in text.lower()
+    n_total = len(st.failures) + len(st.turns)
+    assert f"{len(st.failures)} of the {n_total} turns have no carved turn" in text
+    assert "holds the carve" not in text
+    if not np.isfinite(st.metrics()["r45_over_r135"]):
+        assert "cannot be formed" in text

@@ -80,6 +80,7 @@ def headline(study: StudyResult) -> dict:
         sch = [t.equilibrium.elastic_max_pressure / py for t in study.schuss.values()]
         h.update(yield_kPa=py / 1e3, snow_name="soft snow (the paper's value)"
                  if py == PAPER_YIELD_PRESSURE else "the snow", n_turns=len(turns),
+                 n_failed=len(study.failures),
                  n_exceed=sum(t.equilibrium.yield_exceeded for t in turns),
                  margin_min=min(margins, default=np.nan), margin_max=max(margins, default=np.nan),
                  schuss_share_min=100 * min(sch), schuss_share_max=100 * max(sch))
@@ -93,6 +94,14 @@ def _verdict_sentence(h: dict) -> str:
     n, ne = h["n_turns"], h["n_exceed"]
     schuss = (f"while schuss stays at {h['schuss_share_min']:.0f}–{h['schuss_share_max']:.0f} % of it"
               if h["schuss_share_max"] < 100 else "and so does schuss")
+    failed = h.get("n_failed", 0)
+    if failed:
+        if n == 0:
+            return f"The yield check has nothing to check: none of the {failed} turns is a carved turn."
+        excess = f" (up to {h['margin_max']:.1f} times)" if ne else ""
+        return (f"{failed} of the {n + failed} turns have no carved turn at all (listed below), so the "
+                f"yield check covers only the other {n}: {ne} of them exceed the {py} yield pressure "
+                f"of {h['snow_name']}{excess}.")
     if ne == n and n:
         return (f"The snow does not hold the carve: in all {n} turns the pressure exceeds the {py} "
                 f"yield pressure of {h['snow_name']}, by {h['margin_min']:.1f}–{h['margin_max']:.1f} times, "
@@ -109,8 +118,10 @@ def summary(study: StudyResult) -> str:
     paper = {k: v for k, (_, v, _) in TARGETS.items()}
     speeds = _and([f"{v:g}" for v in SPEEDS])
     betas = _and([f"{b:g}°" for b in TRAVERSES])
-    p_rel = _and([f"{h[f'pmax_{v:g}_rel']:+.0f} % at {v:g} m/s" for v in SPEEDS])
-    p_ours = _and([f"{h[f'pmax_{v:g}']:.0f} kPa at {v:g} m/s" for v in SPEEDS])
+    p_rel = _and([f"{h[f'pmax_{v:g}_rel']:+.0f} % at {v:g} m/s" if np.isfinite(h[f"pmax_{v:g}"])
+                  else f"none at {v:g} m/s" for v in SPEEDS])
+    p_ours = _and([f"{h[f'pmax_{v:g}']:.0f} kPa at {v:g} m/s" if np.isfinite(h[f"pmax_{v:g}"])
+                   else f"not computed at {v:g} m/s (no carved turn)" for v in SPEEDS])
     p_paper = _and([f"≈ {paper[f'pmax_{v:g}']:g} kPa" for v in SPEEDS])
     either = " of either ski" if len(study.skis) > 1 else ""
     return (
@@ -122,9 +133,17 @@ def summary(study: StudyResult) -> str:
         f"in schuss (paper ≈ {100 * paper['schuss_contact']:g} %) and {h['turn_contact']:.0f} % on "
         f"average in the turns ({h['turn_contact_min']:.0f}–{h['turn_contact_max']:.0f} %; paper "
         f"≈ {100 * paper['turn_contact']:g} %); the largest pressure{either} at the end of the turn "
-        f"(β = 135°) is {p_ours}, against the paper's {p_paper} ({p_rel}); the turn radius at "
-        f"β = 45° is {h['r_ratio']:.2f} times that at 135° (paper ≈ {paper['r45_over_r135']:g}). "
+        f"(β = 135°) is {p_ours}, against the paper's {p_paper} ({p_rel}); "
+        + _ratio_clause(h, paper["r45_over_r135"]) + ". "
         + _verdict_sentence(h))
+
+
+def _ratio_clause(h: dict, paper_ratio: float) -> str:
+    """The radius-ratio clause; without a carved turn at both 45° and 135° there is no ratio."""
+    if not np.isfinite(h["r_ratio"]):
+        return (f"the ratio of the turn radii at β = 45° and 135° (paper ≈ {paper_ratio:g}) cannot "
+                "be formed: no ski has a carved turn at both angles at the same speed")
+    return f"the turn radius at β = 45° is {h['r_ratio']:.2f} times that at 135° (paper ≈ {paper_ratio:g})"
 
 
 def _ski_provenance(label: str, ski: Ski) -> str:
