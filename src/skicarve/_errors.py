@@ -7,6 +7,8 @@ turns it into exit code 2.
 
 from __future__ import annotations
 
+from typing import Literal, get_args
+
 import numpy as np
 
 #: Longest message an :class:`InputError` carries [characters]; longer ones are cut with "…".
@@ -35,6 +37,20 @@ def clip(text: str, limit: int = MAX_MESSAGE) -> str:
     """``text`` on one line, cut to ``limit`` characters with "…"."""
     text = " ".join(str(text).split())
     return text if len(text) <= limit else text[: limit - 1] + "…"
+#: Why no carved turn exists (:attr:`NoCarvedTurnError.reason`).
+NoTurnReason = Literal["no-real-root", "zero-radius", "negative-lateral-force", "edging-angle",
+                       "no-equilibrium"]
+
+#: The reasons of :data:`NoTurnReason` in words.
+NO_TURN_REASONS: dict[str, str] = {
+    "no-real-root": "the skiing equation has no real root (too fast: the edging angle would "
+                    "reach 90°)",
+    "zero-radius": "the skiing equation's radius reaches 0 (too fast)",
+    "negative-lateral-force": "gravity exceeds the centripetal force needed (too slow for this "
+                              "traverse angle)",
+    "edging-angle": "the edging angle needed passes the largest one the turn search tries",
+    "no-equilibrium": "no equilibrium of the ski on the snow carves the radius it is loaded for",
+}
 
 
 class InputError(ValueError):
@@ -70,7 +86,10 @@ class NoCarvedTurnError(ValueError):
     Attributes
     ----------
     reason : str
-        Why no turn exists.
+        Why, as data: one of :data:`NoTurnReason` (described in :data:`NO_TURN_REASONS`).
+        All but ``"no-equilibrium"`` come from the skiing equation (Eq. 12 of the paper).
+    message : str
+        Why, in words, with the numbers of the case.
     speed_limit : float or None
         The highest speed [m/s] at which a carved turn exists, where known (the
         skier is too fast).
@@ -89,17 +108,25 @@ class NoCarvedTurnError(ValueError):
     no carved turn; the limit is 12.1 m/s
     """
 
-    def __init__(self, reason: str, speed_limit: float | None = None, *,
-                 min_speed: float | None = None):
-        self.reason = reason
+    def __init__(self, message: str, speed_limit: float | None = None, *,
+                 reason: NoTurnReason, min_speed: float | None = None):
+        if reason not in get_args(NoTurnReason):
+            raise ValueError(f"reason: expected one of {get_args(NoTurnReason)}, got {reason!r}")
+        self.reason: NoTurnReason = reason
+        self.message = message
         self.speed_limit = speed_limit
         self.min_speed = min_speed
-        msg = reason
+        msg = message
         if min_speed is not None:
             msg += f" (carving needs at least {min_speed:.3f} m/s)"
         elif speed_limit is not None:
             msg += f" (carving limit: {speed_limit:.3f} m/s)"
         super().__init__(msg)
+
+    @property
+    def from_skiing_equation(self) -> bool:
+        """Whether the skiing equation rules the turn out (not the equilibrium search)."""
+        return self.reason != "no-equilibrium"
 
 
 class Interrupted(KeyboardInterrupt):

@@ -13,6 +13,7 @@ References
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import logging
 import math
@@ -43,17 +44,21 @@ from ..solvers.shooting import (
     solve_simple,
 )
 from .groove import PostGrooveSnow, solve_groove
-from .postprocess import edge_geometry, postprocess
+from .postprocess import EdgeGeometry, edge_geometry, postprocess
 from .result import (
+    CONVERGED,
     MAX_PENETRATION,
+    MX_TOO_LARGE,
+    NOT_CONVERGED,
+    UNBALANCED,
     Equilibrium,
+    Method,
     _State,
 )
 
 logger = logging.getLogger(__name__)
 
-#: The solvers (docs/model.md §4).
-Method = Literal["fem", "shooting", "multiple-shooting"]
+#: The solvers (docs/model.md §4): :data:`skicarve.analyses.result.Method`.
 METHODS: tuple[Method, ...] = get_args(Method)
 #: How the shooting methods find Mx for a given edging angle.
 MxIteration = Literal["coupled", "outer"]
@@ -250,7 +255,7 @@ def _solve_shooting(disc, snow, *, Fz, My, Mx, phi0, method, warm_start, tol, ma
     def start_from(u, M0, frac=1.0):
         """The shooting start (states M, Q, N included) of the dofs u under the loads
         scaled by ``frac``."""
-        return postprocess(disc, snow, u, M0, Fz=frac * Fz, My=frac * My, converged=False,
+        return postprocess(disc, snow, u, M0, Fz=frac * Fz, My=frac * My, status=NOT_CONVERGED,
                            message="start", iterations=0, n_width=3)
 
     starts = []
@@ -414,13 +419,14 @@ def equilibrium(
                              rtol=rtol).full(n_width)
 
 
-@dataclass(eq=False)
+@dataclass(frozen=True, eq=False)
 class Solved:
     """A solved equilibrium before post-processing (:func:`solve_equilibrium`).
 
     The carved-turn iteration needs only the turn radius of each trial; computing
     the full :class:`Equilibrium` (pressure field, Q, M, N, yield check) for the
     final one only saves most of its time. ``full()`` gives the Equilibrium.
+    ``status`` is that of :data:`~skicarve.analyses.result.EQUILIBRIUM_STATUS`.
     """
 
     disc: Discretisation
@@ -429,33 +435,37 @@ class Solved:
     Mx: float
     Fz: float
     My: float
-    converged: bool
+    status: int
     message: str
     iterations: int
     damping: list
-    method: str
+    method: Method
     given_Mx: bool
     #: whether the solver's rule split elements at contact kinks (then the post-processing
     #: integrates contact-aware too; without, its half elements are accurate enough)
     split: bool = True
 
     @property
+    def converged(self) -> bool:
+        return self.status == CONVERGED
+
+    @property
     def state(self) -> _State:
         return _State(self.disc.mesh.nodes, np.asarray(self.u).copy(), float(self.Mx))
 
     @functools.cached_property
-    def _edge(self):
+    def _edge(self) -> EdgeGeometry:
         return edge_geometry(self.disc, self.u)
 
     @property
     def turn_radius(self) -> float | None:
         """Radius [m] of the least-squares circle of the loaded edge (as Equilibrium's)."""
-        return self._edge["turn_radius"]
+        return self._edge.turn_radius
 
     @property
     def depth(self) -> float:
         """Deepest point of the loaded edge below the snow surface [m] (on the x grid)."""
-        return self._edge["depth"]
+        return self._edge.depth
 
     @property
     def inside_model(self) -> bool:
@@ -466,17 +476,28 @@ class Solved:
         """Post-process into an :class:`Equilibrium` (with the a-posteriori checks)."""
         n_width = check_int("n_width", n_width, 3, 10_001)
         out = postprocess(self.disc, self.snow, self.u, self.Mx, Fz=self.Fz, My=self.My,
-                          converged=self.converged, message=self.message,
+                          status=self.status, message=self.message,
                           iterations=self.iterations, damping=self.damping, method=self.method,
                           n_width=n_width, split=self.split)
+        status, message = self._checked(out)
+        if status != out.status or message != out.message:
+            out = dataclasses.replace(out, status=status, message=message)
+        if not out.converged:
+            logger.warning("equilibrium did not converge: %s", out.message)
+        return out
+
+    def _checked(self, out: Equilibrium) -> tuple[int, str]:
+        """The status and message after the a-posteriori checks: the global balance (of
+        every method), and the hint on a too large given Mx."""
+        status, message = out.status, out.message
         load = self.Fz + self.disc.ski.mass * GRAVITY
         off = abs(out.force_residual) / load
-        if out.converged and off > BALANCE_TOL:
+        if status == CONVERGED and off > BALANCE_TOL:
             # converged means balanced (issue 12): the a posteriori check of every method
             # (the shooting solutions on the FE grid; the FE quadrature, contact-aware, which
             # the groove law's near-discontinuous unloading branch can still defeat)
             groove = isinstance(self.snow, PostGrooveSnow)
-            out.converged = False
+            status = UNBALANCED
             what = "groove law" if groove else self.method
             if self.method != "fem":
                 why = "lost accuracy"
@@ -484,14 +505,13 @@ class Solved:
                 why = "lost accuracy (refine the mesh, or a smaller unloading stiffness)"
             else:
                 why = "the mesh does not resolve the contact; try more elements"
-            out.message = (f"{what}: the solution fails the global force balance by "
-                           f"{out.force_residual:.3g} N ({off:.1%} of the load): {why}")
-        if not out.converged:
-            if self.given_Mx and self.method == "fem" and self.iterations > 0 and off <= BALANCE_TOL:
-                out.message += (f" (Mx = {self.Mx:g} N m may be more than the snow can resist "
-                                f"under Fz = {self.Fz:g} N: the ski turns onto its edge)")
-            logger.warning("equilibrium did not converge: %s", out.message)
-        return out
+            message = (f"{what}: the solution fails the global force balance by "
+                       f"{out.force_residual:.3g} N ({off:.1%} of the load): {why}")
+        if (status != CONVERGED and self.given_Mx and self.method == "fem" and self.iterations > 0
+                and off <= BALANCE_TOL):
+            message += (f" (Mx = {self.Mx:g} N m may be more than the snow can resist "
+                        f"under Fz = {self.Fz:g} N: the ski turns onto its edge)")
+        return status, message
 
 
 #: Largest global force residual, relative to Fz + the ski's weight, of a result reported
@@ -518,8 +538,10 @@ def solve_equilibrium(ski: Ski, snow: SnowLaw | None = None, *, Fz: float, My: f
     phi0 = None if edging_angle_deg is None else math.radians(edging_angle_deg)
     disc = discretise(ski, n_elements, b)
 
-    def solved(res):
-        return Solved(disc, snow, res.u, res.Mx, Fz, My, res.converged, res.message,
+    def solved(res, status=None):
+        if status is None:
+            status = CONVERGED if res.converged else NOT_CONVERGED
+        return Solved(disc, snow, res.u, res.Mx, Fz, My, status, res.message,
                       res.iterations, list(res.damping), method, Mx is not None,
                       res.split or method != "fem")
 
@@ -530,7 +552,7 @@ def solve_equilibrium(ski: Ski, snow: SnowLaw | None = None, *, Fz: float, My: f
             msg = (f"no equilibrium: |Mx| = {abs(Mx):.4g} N m exceeds the largest edging moment "
                    f"the snow can resist, (Fz + ski weight) x max half width = {limit:.4g} N m")
             logger.warning(msg)
-            return solved(NewtonResult(u0, Mx, False, msg, 0, [], []))
+            return solved(NewtonResult(u0, Mx, False, msg, 0, [], []), MX_TOO_LARGE)
     if isinstance(warm_start, _State):
         ws = warm_start
     else:

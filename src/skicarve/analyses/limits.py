@@ -23,10 +23,12 @@ import logging
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
+from typing import Literal
 
 import numpy as np
 
 from .._errors import InputError, Interrupted, NoCarvedTurnError
+from .._format import html_table, text_table
 from ..model import dynamics
 from ..model.ski import Ski
 from ..model.snow import SnowLaw
@@ -35,8 +37,13 @@ from .turn import _validate as _validate_turn
 
 logger = logging.getLogger(__name__)
 
-#: What stops carving, as reported in :attr:`CarvingLimit.limited_by`.
-LIMITS = {
+#: What stops carving (:attr:`CarvingLimit.limited_by`).
+LimitedBy = Literal["yield", "skiing-equation", "equilibrium", "yield-at-every-speed",
+                    "no-carved-turn"]
+
+#: What stops carving, as reported in :attr:`CarvingLimit.limited_by`; in this order,
+#: the keys are the codes 0, 1, ... of :attr:`CarvingLimit.status`.
+LIMITS: dict[LimitedBy, str] = {
     "yield": "the snow yields (max pressure reaches p_y)",
     "skiing-equation": "the skiing equation (the edging angle needed passes "
                        f"{MAX_EDGING_DEG:g}° or the equation has no root)",
@@ -49,9 +56,13 @@ LIMITS = {
 PRESSURE_RTOL = 1e-3
 
 
-@dataclass(eq=False)
+#: :attr:`CarvingLimit.status`: the code of each :data:`LIMITS` key (scipy style).
+CARVING_LIMIT_STATUS: dict[int, str] = dict(enumerate(LIMITS.values()))
+
+
+@dataclass(frozen=True, eq=False)
 class CarvingLimit:
-    """Result of :func:`carving_limit`. SI units.
+    """Result of :func:`carving_limit`. SI units. Frozen.
 
     Attributes
     ----------
@@ -61,7 +72,8 @@ class CarvingLimit:
     limited_by : str
         One of :data:`LIMITS`: ``"yield"`` when p_y is reached first,
         ``"skiing-equation"`` or ``"equilibrium"`` when carving ends before the
-        snow yields, ``"yield-at-every-speed"``, ``"no-carved-turn"``.
+        snow yields, ``"yield-at-every-speed"``, ``"no-carved-turn"``. The same as a
+        number: :attr:`status` (the table :data:`CARVING_LIMIT_STATUS`).
     max_pressure : float or None
         max k e [Pa] of the turn at ``speed``.
     yield_pressure : float
@@ -91,7 +103,7 @@ class CarvingLimit:
     """
 
     speed: float | None
-    limited_by: str
+    limited_by: LimitedBy
     max_pressure: float | None
     yield_pressure: float
     skiing_equation_limit: float
@@ -103,6 +115,25 @@ class CarvingLimit:
     mass: float = 0.0
     slope_deg: float = 0.0
     traverse_deg: float = 0.0
+
+    @property
+    def status(self) -> int:
+        """:attr:`limited_by` as a code: 0 the snow yields (a limit speed within carving),
+        1 to 4 the other keys of :data:`LIMITS` in order."""
+        return list(LIMITS).index(self.limited_by)
+
+    def __repr__(self) -> str:
+        v = "no limit speed" if self.speed is None else f"{self.speed:.3f} m/s"
+        return (f"<CarvingLimit {self.mass:g} kg, slope {self.slope_deg:g}°, traverse "
+                f"{self.traverse_deg:g}°: {v}, limited by {self.limited_by} "
+                f"(p_y = {self.yield_pressure / 1e3:.0f} kPa, {self.evaluations} turns)>")
+
+    def table(self) -> str:
+        """:meth:`summary` as a two-column text table (name, value)."""
+        return text_table(self.summary(), title="Carving limit")
+
+    def _repr_html_(self) -> str:
+        return html_table(self.summary(), title="Carving limit")
 
     def summary(self) -> dict:
         """Scalars with units in the keys (the CLI's table and CSV)."""
@@ -452,7 +483,7 @@ def carving_diagram(ski: Ski, snow: SnowLaw, *, mass: float, slope_deg: float,
                                     traverse_deg=float(b), angulation_deg=angulation_deg,
                                     warm_start=warm, n_elements=n_elements)
                 except NoCarvedTurnError as exc:
-                    status[i, j] = 1 if _is_seq_limit(str(exc)) else 2
+                    status[i, j] = 1 if _is_seq_limit(exc) else 2
                     continue
                 if not t.converged:
                     status[i, j] = 2
@@ -469,9 +500,9 @@ def carving_diagram(ski: Ski, snow: SnowLaw, *, mass: float, slope_deg: float,
     return diag
 
 
-def _is_seq_limit(message: str) -> bool:
+def _is_seq_limit(exc: NoCarvedTurnError) -> bool:
     """NoCarvedTurnError from the skiing equation (vs. from the equilibrium search)."""
-    return not message.startswith("no equilibrium turn")
+    return exc.from_skiing_equation
 
 
 def _snow_label(snow: SnowLaw) -> str:

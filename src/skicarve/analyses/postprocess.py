@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import functools
 import math
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -19,15 +20,54 @@ from ..model.constants import GRAVITY
 from ..model.snow import SnowLaw
 from ..solvers.discretisation import Discretisation
 from ..solvers.fem import QUADRATURE_BUDGET, HermiteMesh, split_rule
-from .result import MAX_PENETRATION, Equilibrium, _State, outside_model_message
+from .result import (
+    CONVERGED,
+    MAX_PENETRATION,
+    NON_FINITE,
+    OUTSIDE_MODEL,
+    Equilibrium,
+    _State,
+    outside_model_message,
+)
 
 
-def edge_geometry(disc: Discretisation, u: np.ndarray) -> dict:
+@dataclass(frozen=True, eq=False)
+class EdgeGeometry:
+    """The loaded edge of a solution (:func:`edge_geometry`), SI units.
+
+    On the x grid (shape (nx,)): ``h``, ``phi``, ``psi`` (h'), ``a = h + c``,
+    ``t = tan φ``, ``w`` (half width), ``e_edge`` (penetration of the loaded edge),
+    ``Y`` (its projection on the snow), ``y_e`` (its y, ±w). At all post points (the
+    grid x, then the post Gauss points), for :func:`postprocess`: the ``*_all`` fields
+    and ``pen_max_all``, the deepest penetration of each section. Scalars: ``phi_b``
+    (φ at the binding [rad]), ``turn_radius`` [m] (None without edging or contact) and
+    ``depth``, the deepest point below the snow surface [m].
+    """
+
+    h: np.ndarray
+    phi: np.ndarray
+    psi: np.ndarray
+    a: np.ndarray
+    t: np.ndarray
+    w: np.ndarray
+    e_edge: np.ndarray
+    Y: np.ndarray
+    y_e: np.ndarray
+    phi_b: float
+    turn_radius: float | None
+    depth: float
+    h_all: np.ndarray
+    phi_all: np.ndarray
+    a_all: np.ndarray
+    t_all: np.ndarray
+    cos_all: np.ndarray
+    pen_max_all: np.ndarray
+
+
+def edge_geometry(disc: Discretisation, u: np.ndarray) -> EdgeGeometry:
     """The loaded edge on the grid: penetration, projection Y, turn radius, and the
-    depth below the snow surface (docs/model.md §6), without the rest of the post-processing.
-
-    Also returns the fields at all post points (grid x, then post Gauss points) that
-    :func:`postprocess` goes on with: keys ending in ``_all``."""
+    depth below the snow surface (docs/model.md §6), without the rest of the post-processing,
+    and the fields at all post points that :func:`postprocess` goes on with."""
     x = disc.x
     nx = x.size
     h_all, phi_all, psi = disc.fields(u)
@@ -40,18 +80,23 @@ def edge_geometry(disc: Discretisation, u: np.ndarray) -> dict:
     y_e = (-1.0 if phi_b >= 0 else 1.0) * w
     e_edge = -(a + t * y_e)
     Y = y_e * cos_all[:nx] - a * np.sin(phi)
-    radius = None
-    if abs(phi_b) > 1e-12:
-        xs = _edge_fit_points(x, e_edge)
-        if xs is not None:
-            _, _, rr = geometry.fit_circle(xs, np.interp(xs, x, Y))
-            radius = float(rr) if np.isfinite(rr) else None
+    radius = _edge_radius(x, e_edge, Y) if abs(phi_b) > 1e-12 else None
     pen_max_all = -a_all + np.abs(t_all) * w_all  # deepest penetration of each section
     depth = float(np.max(pen_max_all * cos_all))
-    return {"h": h, "phi": phi, "psi": psi, "a": a, "t": t, "w": w,
-            "e_edge": e_edge, "Y": Y, "y_e": y_e, "phi_b": phi_b, "turn_radius": radius,
-            "depth": depth, "h_all": h_all, "phi_all": phi_all, "a_all": a_all, "t_all": t_all,
-            "cos_all": cos_all, "pen_max_all": pen_max_all}
+    return EdgeGeometry(h=h, phi=phi, psi=psi, a=a, t=t, w=w, e_edge=e_edge, Y=Y, y_e=y_e,
+                        phi_b=phi_b, turn_radius=radius, depth=depth, h_all=h_all,
+                        phi_all=phi_all, a_all=a_all, t_all=t_all, cos_all=cos_all,
+                        pen_max_all=pen_max_all)
+
+
+def _edge_radius(x: np.ndarray, e_edge: np.ndarray, Y: np.ndarray) -> float | None:
+    """Radius [m] of the least-squares circle through the contact of the projected loaded
+    edge (MODEL.md §6), or None when it touches too little or the fit has no circle."""
+    xs = _edge_fit_points(x, e_edge)
+    if xs is None:
+        return None
+    _, _, rr = geometry.fit_circle(xs, np.interp(xs, x, Y))
+    return float(rr) if np.isfinite(rr) else None
 
 
 def _stretches(x: np.ndarray, v: np.ndarray) -> list[tuple[float, float]]:
@@ -178,7 +223,7 @@ def _integral_weights(mesh: HermiteMesh) -> np.ndarray:
 
 
 def postprocess(disc: Discretisation, snow: SnowLaw, u: np.ndarray, Mx: float, *,
-                Fz: float, My: float, converged: bool, message: str, iterations: int,
+                Fz: float, My: float, status: int, message: str, iterations: int,
                 damping=(), method: str = "fem", n_width: int = 41,
                 split: bool = True) -> Equilibrium:
     """Fill an :class:`Equilibrium` from the solved nodal dofs (docs/model.md §6).
@@ -192,8 +237,8 @@ def postprocess(disc: Discretisation, snow: SnowLaw, u: np.ndarray, Mx: float, *
     nx = x.size
     post = disc.post
     edge = edge_geometry(disc, u)
-    h, phi, psi, a, t, w = edge["h"], edge["phi"], edge["psi"], edge["a"], edge["t"], edge["w"]
-    phi_all, a_all, t_all = edge["phi_all"], edge["a_all"], edge["t_all"]
+    h, phi, psi, a, t, w = edge.h, edge.phi, edge.psi, edge.a, edge.t, edge.w
+    phi_all, a_all, t_all = edge.phi_all, edge.a_all, edge.t_all
     sec = disc.sec_all
     w_all = sec["half_width"]
     # line force and torque at all points (grid x and post Gauss points) in one go
@@ -219,8 +264,8 @@ def postprocess(disc: Discretisation, snow: SnowLaw, u: np.ndarray, Mx: float, *
     y_lo = np.where(t < 0.0, w - r.width[:nx], -w)
     y_hi = y_lo + r.width[:nx]
     i0 = disc.i0
-    phi_b = edge["phi_b"]
-    e_edge, Y = edge["e_edge"], edge["Y"]
+    phi_b = edge.phi_b
+    e_edge, Y = edge.e_edge, edge.Y
     p_edge = snow.pressure(e_edge)
     contact_edge = e_edge > 0
     yy = disc.width_grid(n_width)
@@ -228,26 +273,25 @@ def postprocess(disc: Discretisation, snow: SnowLaw, u: np.ndarray, Mx: float, *
     pen += a[:, None]
     np.negative(pen, out=pen)
     pressure = snow.pressure(pen)
-    pen_max_all = edge["pen_max_all"]
+    pen_max_all = edge.pen_max_all
     psec = snow.max_pressure_section(a_all, t_all, w_all)
     j = int(np.argmax(psec))
     pmax = float(psec[j])
     x_pmax = float(x[j]) if j < nx else float(post.xg.ravel()[j - nx])
-    turn_radius = edge["turn_radius"]
+    turn_radius = edge.turn_radius
     e_w, e_s, e_t = np.interp(disc.waist_points, x, e_edge)
     howe_e = float(e_w - 0.5 * (e_s + e_t))
     fin = [contact_area, pmax, float(h[i0]), float(Qx[-1]), float(Nint[-1]), Mx]
-    if converged and not all(np.isfinite(fin)):
-        converged, message = False, "non-finite result"
+    if status == CONVERGED and not all(np.isfinite(fin)):
+        status, message = NON_FINITE, "non-finite result"
     e_max = float(np.max(pen_max_all))
     ycheck = _yield_check(snow, x, e_max, a_all[nx:], t_all[nx:], w_all[nx:], post.wg.ravel(),
                           pen, e_edge, contact_area)
-    depth = edge["depth"]
-    if converged and depth > MAX_PENETRATION:
-        converged = False
-        message = outside_model_message(depth)
+    depth = edge.depth
+    if status == CONVERGED and depth > MAX_PENETRATION:
+        status, message = OUTSIDE_MODEL, outside_model_message(depth)
     return Equilibrium(
-        converged=bool(converged),
+        status=int(status),
         message=message,
         iterations=int(iterations),
         Fz=float(Fz),

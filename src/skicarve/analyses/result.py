@@ -10,8 +10,11 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import Literal
 
 import numpy as np
+
+from .._format import html_table, text_table
 
 #: Deepest depth [m] below the snow surface (penetration times cos φ) the model
 #: stands for. A ski 10 cm deep in the snow
@@ -20,8 +23,23 @@ import numpy as np
 #: model"). Only very soft or yielding snow gets there.
 MAX_PENETRATION = 0.10
 
+#: The solvers of :func:`skicarve.equilibrium`.
+Method = Literal["fem", "shooting", "multiple-shooting"]
 
-@dataclass(eq=False)
+#: :attr:`Equilibrium.status`: 0 is success; ``message`` has the details of the case.
+EQUILIBRIUM_STATUS: dict[int, str] = {
+    0: "converged",
+    1: "the solver did not converge (from the start, the default start and by load continuation)",
+    2: "no equilibrium: the edging moment exceeds what the snow can resist",
+    3: f"outside the model: the ski sinks more than {MAX_PENETRATION:g} m into the snow",
+    4: "non-finite result",
+    5: "the solution fails the global force balance (lost accuracy of a shooting solution or "
+       "of the groove law, or an FE mesh that does not resolve the contact)",
+}
+CONVERGED, NOT_CONVERGED, MX_TOO_LARGE, OUTSIDE_MODEL, NON_FINITE, UNBALANCED = range(6)
+
+
+@dataclass(frozen=True, eq=False)
 class Equilibrium:
     """Result of :func:`equilibrium`. All fields in SI units.
 
@@ -29,13 +47,15 @@ class Equilibrium:
     field on the grid ``x`` × ``y`` (shape (nx, ny)) and the yield check (when the
     snow law has a ``yield_pressure``). ``x``, ``half_width``, ``camber`` and ``y``
     are shared with the cached discretisation and read-only (copy them to edit).
+    Frozen: use :func:`dataclasses.replace` for a changed copy.
 
     Attributes
     ----------
-    converged : bool
-        Whether the solver met its tolerance.
+    status : int
+        0 when the solver met its tolerance; otherwise a key of :data:`EQUILIBRIUM_STATUS`
+        (``converged``, a property, is ``status == 0``).
     message : str
-        What the solver says (reason of failure, if any).
+        What the solver says (the reason of a failure, with the numbers of the case).
     iterations : int
         Newton iterations (summed over continuation steps).
     Fz : float
@@ -129,7 +149,7 @@ class Equilibrium:
     'no yield pressure given: cannot tell carving from skidding'
     """
 
-    converged: bool
+    status: int
     message: str
     iterations: int
     Fz: float
@@ -165,7 +185,7 @@ class Equilibrium:
     edge_contact: np.ndarray = field(repr=False)
     y: np.ndarray = field(repr=False)
     pressure: np.ndarray = field(repr=False)
-    method: str = "fem"
+    method: Method = "fem"
     n_elements: int = 0
     k: float = float("nan")
     ski_name: str = ""
@@ -194,9 +214,29 @@ class Equilibrium:
         return yield_verdict(self)
 
     @property
+    def converged(self) -> bool:
+        """Whether the solver met its tolerance (``status == 0``)."""
+        return self.status == CONVERGED
+
+    @property
     def success(self) -> bool:
         """Alias of ``converged`` (scipy style)."""
         return self.converged
+
+    def __repr__(self) -> str:
+        state = "converged" if self.converged else f"status {self.status}: {self.message}"
+        r = "no turn radius" if self.turn_radius is None else f"r = {self.turn_radius:.3f} m"
+        return (f"<Equilibrium {self.ski_name!r} ({self.method}, {self.n_elements} elements): "
+                f"{state}; Fz = {self.Fz:.0f} N, edging {self.edging_angle_deg:.2f}°, {r}, "
+                f"max pressure {self.max_pressure / 1e3:.1f} kPa, contact "
+                f"{self.contact_ratio:.0%}>")
+
+    def table(self) -> str:
+        """:meth:`summary` as a two-column text table (name, value)."""
+        return text_table(self.summary(), title=f"Equilibrium of {self.ski_name}")
+
+    def _repr_html_(self) -> str:
+        return html_table(self.summary(), title=f"Equilibrium of {self.ski_name}")
 
     def summary(self) -> dict:
         """The scalar outputs with units in the keys (kPa, deg, m, N)."""

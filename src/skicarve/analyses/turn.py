@@ -19,17 +19,18 @@ from __future__ import annotations
 import logging
 import math
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field
-from typing import Literal
+from dataclasses import dataclass, field, replace
+from typing import Literal, NamedTuple
 
 import numpy as np
 
 from .._errors import InputError, Interrupted, NoCarvedTurnError, check_finite_range, check_int, short
+from .._format import html_table, text_table
 from ..model import dynamics, geometry
 from ..model.ski import Ski
 from ..model.snow import LinearSnow, SnowLaw
 from .equilibrium import Solved, equilibrium, extrapolated_state, solve_equilibrium
-from .result import Equilibrium, outside_model_message, yield_summary
+from .result import OUTSIDE_MODEL, Equilibrium, outside_model_message, yield_summary
 
 logger = logging.getLogger(__name__)
 
@@ -37,10 +38,36 @@ logger = logging.getLogger(__name__)
 #: the physics of a ski on its side is not).
 MAX_EDGING_DEG = 85.0
 
+#: The radius searches of :func:`carved_turn`.
+TurnMethod = Literal["secant", "fixed-point"]
 
-@dataclass(eq=False)
+#: :attr:`Turn.status`: 0 is success; ``message`` has the details of the case.
+TURN_STATUS: dict[int, str] = {
+    0: "converged",
+    1: "the turn-radius iteration did not converge in max_iter iterations",
+    2: "an equilibrium of the turn-radius iteration failed",
+    3: "the final equilibrium did not converge",
+}
+CONVERGED, RADIUS_NOT_CONVERGED, EQUILIBRIUM_FAILED, FINAL_NOT_CONVERGED = range(4)
+#: What the radius searches return when there is no equilibrium turn (raised as
+#: NoCarvedTurnError by carved_turn, never a Turn status).
+_NO_TURN = -1
+
+
+class _Found(NamedTuple):
+    """The outcome of a radius search: r (None on failure), the last equilibrium, a
+    status (:data:`TURN_STATUS`, or _NO_TURN) and the message."""
+
+    radius: float | None
+    solved: Solved
+    status: int
+    message: str
+
+
+@dataclass(frozen=True, eq=False)
 class Turn:
     """An equilibrium carved turn. SI units; angles in degrees where named ``_deg``.
+    Frozen: use :func:`dataclasses.replace` for a changed copy.
 
     Attributes
     ----------
@@ -58,8 +85,11 @@ class Turn:
         Mx [N m] that edges the ski to φ at the binding.
     iterations : int
         Outer iterations (equilibrium solves).
-    converged : bool
+    status : int
+        0 when the turn converged; otherwise a key of :data:`TURN_STATUS`
+        (``converged`` is ``status == 0``).
     message : str
+        The details, in words.
     equilibrium : Equilibrium
         The final ski equilibrium, with all its fields and arrays.
 
@@ -83,7 +113,7 @@ class Turn:
     edging_angle_deg: float
     edging_moment: float
     iterations: int
-    converged: bool
+    status: int
     message: str
     equilibrium: Equilibrium = field(repr=False)
     mass: float = 0.0
@@ -98,8 +128,30 @@ class Turn:
     effective_radius: float | None = None
 
     @property
+    def converged(self) -> bool:
+        """Whether the turn converged (``status == 0``)."""
+        return self.status == CONVERGED
+
+    @property
     def contact_ratio(self) -> float:
         return self.equilibrium.contact_ratio
+
+    def __repr__(self) -> str:
+        state = "converged" if self.converged else f"status {self.status}: {self.message}"
+        where = ("schuss" if self.traverse_deg is None
+                 else f"traverse {self.traverse_deg:g}°")
+        r = "no radius" if self.radius is None else f"r = {self.radius:.3f} m"
+        return (f"<Turn {self.equilibrium.ski_name!r}, {self.mass:g} kg at {self.speed:g} m/s, "
+                f"slope {self.slope_deg:g}°, {where}: {state}; {r}, edging "
+                f"{self.edging_angle_deg:.2f}°, T = {self.total_force:.0f} N, max pressure "
+                f"{self.max_pressure / 1e3:.1f} kPa>")
+
+    def table(self) -> str:
+        """:meth:`summary` as a two-column text table (name, value)."""
+        return text_table(self.summary(), title=f"Carved turn of {self.equilibrium.ski_name}")
+
+    def _repr_html_(self) -> str:
+        return html_table(self.summary(), title=f"Carved turn of {self.equilibrium.ski_name}")
 
     @property
     def max_pressure(self) -> float:
@@ -182,8 +234,7 @@ class _TurnModel:
                                warm_start=warm, **self.eq_kw)
         self.calls += 1
         if eq.converged and not eq.inside_model:
-            eq.converged = False
-            eq.message = outside_model_message(eq.depth)
+            eq = replace(eq, status=OUTSIDE_MODEL, message=outside_model_message(eq.depth))
         if eq.converged:
             self.last = eq
             self.solved.append((phi, eq))
@@ -192,75 +243,106 @@ class _TurnModel:
         return rm, eq
 
 
-def _secant_root(model: _TurnModel, r0: float, rtol: float, max_iter: int):
+@dataclass
+class _Bracket:
+    """What the safeguarded secant knows about g(r) = r_model(r) − r: g(a) > 0 > g(b) once
+    seen, and the largest r whose equilibrium failed (with why), which bounds the search
+    from below."""
+
+    r_lo: float
+    a: float | None = None
+    b: float | None = None
+    failed: tuple[float, str] | None = None
+
+    def record(self, x: float, g: float) -> None:
+        if g > 0:
+            self.a = x
+        else:
+            self.b = x
+
+    def floor(self) -> float:
+        """The smallest r worth trying: r_min, or above the largest failed r."""
+        return self.r_lo if self.failed is None else max(self.r_lo, self.failed[0])
+
+
+def _tighter_than_loaded(r: float, why: str) -> str:
+    return (f"no equilibrium turn: the ski carves tighter than the assumed radius down to "
+            f"r = {r:.4g} m, and below it the equilibrium fails ({why})")
+
+
+def _after_failure(br: _Bracket, x: float, x_prev: float, eq: Solved, last_eq: Solved
+                   ) -> float | _Found:
+    """The next r after a failed equilibrium at x (too much edging), or the end."""
+    if br.failed is None or x > br.failed[0]:
+        br.failed = (x, eq.message)
+    if br.a is None and br.b is not None and br.b - x < 1e-4 * br.b:
+        return _Found(None, last_eq, _NO_TURN, _tighter_than_loaded(br.b, eq.message))
+    return 0.5 * (x + (br.b if br.b is not None else x_prev))
+
+
+def _safeguard(br: _Bracket, x: float, x_new: float, rm: float, last_eq: Solved
+               ) -> float | _Found:
+    """Keep the secant step x → x_new inside what is known of the root, or end the search
+    when the root would lie below where the equilibrium exists."""
+    if br.a is not None and br.b is not None:
+        lo, hi = min(br.a, br.b), max(br.a, br.b)
+        if not (lo < x_new < hi):
+            x_new = 0.5 * (br.a + br.b)  # bisection safeguard (Illinois would also do)
+        return x_new
+    if br.a is not None:  # only g > 0 seen: root at larger r
+        if not np.isfinite(x_new) or x_new <= x:
+            x_new = rm  # fixed-point step, rm > x
+        return x_new
+    # only g < 0 seen: the root lies at smaller r
+    if not np.isfinite(x_new) or x_new >= x:  # secant points the wrong way (g not
+        x_new = rm  # monotonic here): take a fixed-point step, rm < x
+    floor = br.floor()
+    if x_new > floor:
+        return x_new
+    if x - floor >= 1e-4 * x:
+        return 0.5 * (x + floor)
+    if br.failed is not None and br.failed[0] > br.r_lo:
+        return _Found(None, last_eq, _NO_TURN, _tighter_than_loaded(x, br.failed[1]))
+    return _Found(None, last_eq, _NO_TURN,
+                  "no equilibrium turn: even at the largest edging angle "
+                  f"({MAX_EDGING_DEG:g}°) the ski carves tighter than the radius it was loaded for")
+
+
+def _secant_root(model: _TurnModel, r0: float, rtol: float, max_iter: int) -> _Found:
     """Safeguarded secant/bisection for g(r) = r_model(r) − r on (r_min, r0]."""
-    r_lo = model.r_min()
+    br = _Bracket(model.r_min())
     rm, eq = model(r0)
     if rm is None:
-        return None, eq, f"equilibrium failed at the start radius: {eq.message}"
+        return _Found(None, eq, EQUILIBRIUM_FAILED,
+                      f"equilibrium failed at the start radius: {eq.message}")
     g0 = rm - r0
     if abs(g0) <= rtol * r0:
-        return r0, eq, "converged"
-    # bracket [a, b] with g(a) > 0 > g(b) once known
-    a = b = None
-    if g0 < 0:
-        b, _gb = r0, g0
-    else:
-        a, _ga = r0, g0
+        return _Found(r0, eq, CONVERGED, "converged")
+    br.record(r0, g0)
     x_prev, g_prev = r0, g0
-    x = max(rm, 0.5 * (r_lo + r0)) if g0 < 0 else rm  # first step: a fixed-point step
+    x = max(rm, 0.5 * (br.r_lo + r0)) if g0 < 0 else rm  # first step: a fixed-point step
     last_eq = eq
-    failed: tuple[float, str] | None = None  # largest r whose equilibrium failed, and why
     for _ in range(max_iter):
         rm, eq = model(x)
+        step: float | _Found
         if rm is None:
-            # failed equilibrium (too much edging): it bounds the search from below
-            if failed is None or x > failed[0]:
-                failed = (x, eq.message)
-            if a is None and b is not None and b - x < 1e-4 * b:
-                return None, last_eq, (
-                    f"no equilibrium turn: the ski carves tighter than the assumed radius down "
-                    f"to r = {b:.4g} m, and below it the equilibrium fails ({eq.message})")
-            x = 0.5 * (x + (b if b is not None else x_prev))
-            continue
-        last_eq = eq
-        g = rm - x
-        if abs(g) <= rtol * x:
-            return x, eq, "converged"
-        if g > 0:
-            a, _ga = x, g
+            step = _after_failure(br, x, x_prev, eq, last_eq)
         else:
-            b, _gb = x, g
-        # secant step
-        x_new = x - g * (x - x_prev) / (g - g_prev) if g != g_prev else 0.5 * x
-        x_prev, g_prev = x, g
-        if a is not None and b is not None:
-            lo, hi = min(a, b), max(a, b)
-            if not (lo < x_new < hi):
-                x_new = 0.5 * (a + b)  # bisection safeguard (Illinois would also do)
-        elif a is None:  # only g < 0 seen: root lies at smaller r
-            if not np.isfinite(x_new) or x_new >= x:  # secant points the wrong way (g not
-                x_new = rm  # monotonic here): take a fixed-point step, rm < x
-            floor = r_lo if failed is None else max(r_lo, failed[0])
-            if x_new <= floor:
-                x_new = 0.5 * (x + floor)
-                if x - floor < 1e-4 * x:
-                    if failed is not None and failed[0] > r_lo:
-                        return None, last_eq, (
-                            f"no equilibrium turn: the ski carves tighter than the assumed radius "
-                            f"down to r = {x:.4g} m, and below it the equilibrium fails "
-                            f"({failed[1]})")
-                    return None, last_eq, ("no equilibrium turn: even at the largest edging angle "
-                                           f"({MAX_EDGING_DEG:g}°) the ski carves tighter than the "
-                                           "radius it was loaded for")
-        else:  # only g > 0 seen: root at larger r
-            if not np.isfinite(x_new) or x_new <= x:
-                x_new = rm  # fixed-point step, rm > x
-        x = x_new
+            last_eq = eq
+            g = rm - x
+            if abs(g) <= rtol * x:
+                return _Found(x, eq, CONVERGED, "converged")
+            br.record(x, g)
+            x_new = x - g * (x - x_prev) / (g - g_prev) if g != g_prev else 0.5 * x  # secant
+            x_prev, g_prev = x, g
+            step = _safeguard(br, x, x_new, rm, last_eq)
+        if isinstance(step, _Found):
+            return step
+        x = step
     msg = f"no convergence of the turn radius in {max_iter} iterations"
-    if failed is not None:
-        msg += f"; the equilibrium fails at r = {failed[0]:.4g} m: {failed[1]}"
-    return None, last_eq, msg
+    if br.failed is not None:
+        msg += f"; the equilibrium fails at r = {br.failed[0]:.4g} m: {br.failed[1]}"
+    return _Found(None, last_eq, RADIUS_NOT_CONVERGED, msg)
 
 
 def _effective_radius_root(model: _TurnModel, R: float, rtol: float, max_iter: int,
@@ -279,7 +361,7 @@ def _effective_radius_root(model: _TurnModel, R: float, rtol: float, max_iter: i
     ``start``: the first R' (default R); a neighbouring turn's effective radius
     makes a sweep along the turn converge in 2–3 equilibria.
 
-    Returns ``(r, eq, "converged")``, or ``None`` when a step leaves the domain (no
+    Returns a converged :class:`_Found`, or ``None`` when a step leaves the domain (no
     root of the skiing equation, too much edging, a failed equilibrium); the caller
     then falls back to the safeguarded secant in r.
     """
@@ -307,14 +389,14 @@ def _effective_radius_root(model: _TurnModel, R: float, rtol: float, max_iter: i
     if f0 is None:
         return None
     if done(f0):
-        return f0[1], f0[3], "converged"
+        return _Found(f0[1], f0[3], CONVERGED, "converged")
     x1 = f0[0]  # first step: the fixed point
     for _ in range(max_iter):
         f1 = F(x1)
         if f1 is None:
             return None
         if done(f1):
-            return f1[1], f1[3], "converged"
+            return _Found(f1[1], f1[3], CONVERGED, "converged")
         h0, h1 = f0[0] - x0, f1[0] - x1
         x2 = x1 - h1 * (x1 - x0) / (h1 - h0) if h1 != h0 else f1[0]
         if not (0.2 * R < x2 < 5.0 * R):
@@ -323,22 +405,25 @@ def _effective_radius_root(model: _TurnModel, R: float, rtol: float, max_iter: i
     return None
 
 
-def _fixed_point(model: _TurnModel, r0: float, rtol: float, max_iter: int):
+def _fixed_point(model: _TurnModel, r0: float, rtol: float, max_iter: int) -> _Found:
+    """The paper's iteration r ← r_model(r)."""
     r = r0
     eq = None
     for _ in range(max_iter):
         rm, eq = model(r)
         if rm is None:
-            return None, eq, f"equilibrium failed: {eq.message}"
+            return _Found(None, eq, EQUILIBRIUM_FAILED, f"equilibrium failed: {eq.message}")
         if abs(rm - r) <= rtol * r:
-            return rm, eq, "converged"
+            return _Found(rm, eq, CONVERGED, "converged")
         r = rm
-    return None, eq, f"fixed point did not converge in {max_iter} iterations"
+    assert eq is not None  # max_iter >= 1
+    return _Found(None, eq, RADIUS_NOT_CONVERGED,
+                  f"fixed point did not converge in {max_iter} iterations")
 
 
 def carved_turn(ski: Ski, snow: SnowLaw | None = None, *, mass: float, speed: float,
                 slope_deg: float, traverse_deg: float, angulation_deg: float = 0.0,
-                method: Literal["secant", "fixed-point"] = "secant", rtol: float = 1e-6, max_iter: int = 40,
+                method: TurnMethod = "secant", rtol: float = 1e-6, max_iter: int = 40,
                 warm_start: Equilibrium | Turn | None = None, n_elements: int = 200) -> Turn:
     """The equilibrium carved turn of docs/model.md §5.
 
@@ -411,35 +496,62 @@ def carved_turn(ski: Ski, snow: SnowLaw | None = None, *, mass: float, speed: fl
         warm_start = warm_start.equilibrium if warm_start.equilibrium.converged else None
     model = _TurnModel(ski, snow, mass, speed, alpha, beta, ang, {"n_elements": n_elements},
                        warm_start)
-    L0, _, phi0 = model.loads(r_seq)
+    _check_edging(model, R, r_seq)
+    found = _find_radius(model, method, R, r_seq, rtol, max_iter, start_R)
+    eq = found.solved.full()
+    if found.status == _NO_TURN:
+        raise NoCarvedTurnError(found.message, reason="no-equilibrium")
+    return _build_turn(model, found, eq, r_seq, (slope_deg, traverse_deg, angulation_deg))
+
+
+def _check_edging(model: _TurnModel, R: float, r_seq: float) -> None:
+    """NoCarvedTurnError when the skiing equation's turn already needs more edging than
+    MAX_EDGING_DEG."""
+    _, _, phi0 = model.loads(r_seq)
     if math.degrees(phi0) > MAX_EDGING_DEG:
-        raise NoCarvedTurnError(f"the edging angle would be {math.degrees(phi0):.1f}°, more than "
-                                f"the {MAX_EDGING_DEG:g}° a carved turn may have",
-                                speed_limit=float(dynamics.carving_speed_limit(R, alpha, beta)))
-    if method == "secant":
-        found = _effective_radius_root(model, R, rtol, 12, start=start_R)
-        if found is None:
-            logger.info("effective-radius secant left its domain; safeguarded secant in r")
-            found = _secant_root(model, r_seq, rtol, max_iter)
-        r, solved, msg = found
+        raise NoCarvedTurnError(
+            f"the edging angle would be {math.degrees(phi0):.1f}°, more than the "
+            f"{MAX_EDGING_DEG:g}° a carved turn may have",
+            speed_limit=float(dynamics.carving_speed_limit(R, model.alpha, model.beta)),
+            reason="edging-angle")
+
+
+def _find_radius(model: _TurnModel, method: TurnMethod, R: float, r_seq: float, rtol: float,
+                 max_iter: int, start_R: float | None) -> _Found:
+    """The radius search of ``method``: for "secant", the secant on the effective radius,
+    falling back to the safeguarded secant in r."""
+    if method == "fixed-point":
+        return _fixed_point(model, r_seq, rtol, max_iter)
+    found = _effective_radius_root(model, R, rtol, 12, start=start_R)
+    if found is None:
+        logger.info("effective-radius secant left its domain; safeguarded secant in r")
+        found = _secant_root(model, r_seq, rtol, max_iter)
+    return found
+
+
+def _build_turn(model: _TurnModel, found: _Found, eq: Equilibrium, r_seq: float,
+                angles_deg: tuple[float, float, float]) -> Turn:
+    """The :class:`Turn` of a finished radius search, with ``eq`` its final equilibrium
+    and ``angles_deg`` the case's (slope, traverse, angulation) [deg]."""
+    ski = model.ski
+    R = ski.sidecut_radius
+    r = found.radius
+    if r is None:
+        status = found.status
     else:
-        r, solved, msg = _fixed_point(model, r_seq, rtol, max_iter)
-    eq = solved.full()
-    if r is None and msg.startswith("no equilibrium turn"):
-        raise NoCarvedTurnError(msg)
-    converged = r is not None and eq.converged
+        status = CONVERGED if eq.converged else FINAL_NOT_CONVERGED
     r_final = r if r is not None else (eq.turn_radius if eq.converged else None)
     L, T, phi = model.loads(r_final if r_final else r_seq)
     r_hard = float(geometry.howe_radius_hard(R, phi))
     r_soft = float(geometry.howe_radius_soft(R, phi, eq.edge_penetration, ski.side_cut))
-    if not converged:
-        logger.warning("carved turn did not converge: %s", msg)
+    if status != CONVERGED:
+        logger.warning("carved turn did not converge: %s", found.message)
     return Turn(radius=r_final, r_seq=r_seq, r_hard=r_hard, r_soft=r_soft, normal_force=model.N,
                 lateral_force=L, total_force=T, edging_angle_deg=math.degrees(phi),
-                edging_moment=eq.Mx, iterations=model.calls, converged=converged, message=msg,
-                equilibrium=eq, mass=mass, speed=speed, slope_deg=slope_deg,
-                traverse_deg=traverse_deg, angulation_deg=angulation_deg,
-                history=list(model.history),
+                edging_moment=eq.Mx, iterations=model.calls, status=status,
+                message=found.message, equilibrium=eq, mass=model.mass, speed=model.speed,
+                slope_deg=angles_deg[0], traverse_deg=angles_deg[1],
+                angulation_deg=angles_deg[2], history=list(model.history),
                 effective_radius=(r_final / math.cos(float(dynamics.edging_angle(model.N, L)))
                                   if r_final else None))
 
@@ -480,7 +592,8 @@ def schuss(ski: Ski, snow: SnowLaw | None = None, mass: float = 80.0, slope_deg:
     eq = equilibrium(ski, snow, Fz=N, edging_angle_deg=0.0, n_elements=n_elements)
     return Turn(radius=None, r_seq=None, r_hard=None, r_soft=None, normal_force=N,
                 lateral_force=0.0, total_force=N, edging_angle_deg=0.0, edging_moment=eq.Mx,
-                iterations=1, converged=eq.converged, message=eq.message, equilibrium=eq,
+                iterations=1, status=CONVERGED if eq.converged else FINAL_NOT_CONVERGED,
+                message=eq.message, equilibrium=eq,
                 mass=mass, speed=0.0, slope_deg=slope_deg, traverse_deg=None)
 
 

@@ -53,7 +53,7 @@ TARGETS = {
 
 @dataclass(frozen=True)
 class Failure:
-    """A case of the study without a carved turn, and why (``NoCarvedTurnError.reason``)."""
+    """A case of the study without a carved turn, and why (``NoCarvedTurnError.message``)."""
 
     ski: str
     speed: float  #: [m/s]
@@ -132,7 +132,7 @@ def _solve_ski(label: str, ski: Ski, snow: SnowLaw) -> tuple[Turn, dict, list[Fa
                 t = carved_turn(ski, snow, mass=MASS, speed=v, slope_deg=SLOPE_DEG,
                                 traverse_deg=b, warm_start=warm)
             except NoCarvedTurnError as exc:
-                failures.append(Failure(label, v, b, exc.reason, exc.speed_limit))
+                failures.append(Failure(label, v, b, exc.message, exc.speed_limit))
                 continue
             turns[(label, v, b)] = t
             warm = t.equilibrium
@@ -152,7 +152,7 @@ def _solve_yielding(skis: dict[str, Ski], snow: SnowLaw, turns: dict) -> tuple[d
                             warm_start=None if lin is None else lin.equilibrium)
         except NoCarvedTurnError as exc:
             logger.warning("%s %g m/s %g° on yielding snow: %s", label, v, b, exc)
-            yielding[label], reasons[label] = None, exc.reason
+            yielding[label], reasons[label] = None, exc.message
             continue
         yielding[label] = t if t.converged else None
         if not t.converged:
