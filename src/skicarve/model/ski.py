@@ -21,6 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from .._errors import InputError, check_string, number_array, short
+from .._format import html_table, text_table
 from . import geometry
 
 logger = logging.getLogger(__name__)
@@ -402,6 +403,19 @@ class Ski:
     def mean_EI(self) -> float:
         """Length-averaged EI [N m²]."""
         return float(np.trapezoid(self.EI, self.x) / self.length)
+
+    def __repr__(self) -> str:
+        return (f"<Ski {self.name!r}: {self.length:.3f} m, {self.x.size} stations, sidecut "
+                f"radius {self.sidecut_radius:.2f} m, widths {1e3 * self.shovel_width:.0f}/"
+                f"{1e3 * self.waist_width:.0f}/{1e3 * self.tail_width:.0f} mm, "
+                f"{self.mass:.2f} kg, EI max {float(self.EI.max()):.0f} N m²>")
+
+    def table(self) -> str:
+        """:meth:`summary` as a two-column text table (name, value)."""
+        return text_table(self.summary(), title=self.name)
+
+    def _repr_html_(self) -> str:
+        return html_table(self.summary(), title=self.name)
 
     def summary(self) -> dict[str, float]:
         """Catalogue-style properties (SI units)."""

@@ -1,0 +1,89 @@
+"""The results as data (issue 13): status codes with message tables, NoCarvedTurnError's
+reason, frozen results, short reprs and tables."""
+
+import dataclasses
+
+import pytest
+
+import skicarve as sc
+from skicarve._errors import NO_TURN_REASONS
+from skicarve.analyses import limits, result, turn
+
+
+@pytest.fixture(scope="module")
+def ski_a():
+    return sc.builtin_ski("A")
+
+
+@pytest.fixture(scope="module")
+def turn_a(ski_a):
+    return sc.carved_turn(ski_a, mass=80, speed=9, slope_deg=20, traverse_deg=90)
+
+
+def test_converged_is_status_zero(turn_a):
+    assert turn_a.status == 0 and turn_a.converged
+    assert turn_a.equilibrium.status == 0 and turn_a.equilibrium.converged
+    assert result.EQUILIBRIUM_STATUS[0] == turn.TURN_STATUS[0] == "converged"
+
+
+def test_results_are_frozen(turn_a):
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        turn_a.status = 1
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        turn_a.equilibrium.message = "changed"
+    changed = dataclasses.replace(turn_a.equilibrium, status=result.NON_FINITE, message="x")
+    assert not changed.converged and turn_a.equilibrium.converged
+
+
+def test_mx_beyond_the_snow_has_its_status(ski_a):
+    limit = (800 + ski_a.mass * 9.81) * float(ski_a.half_width.max())
+    eq = sc.equilibrium(ski_a, Fz=800, Mx=1.01 * limit)
+    assert eq.status == result.MX_TOO_LARGE and not eq.converged
+    assert eq.message.startswith("no equilibrium: |Mx|")
+    assert eq.status in result.EQUILIBRIUM_STATUS
+
+
+def test_outside_the_model_has_its_status():
+    # very soft snow and a heavy load: the ski sinks more than MAX_PENETRATION
+    ski = sc.builtin_ski("A")
+    eq = sc.equilibrium(ski, sc.LinearSnow(k=2e5), Fz=3000, edging_angle_deg=10)
+    assert eq.status == result.OUTSIDE_MODEL, eq.message
+    assert eq.message.startswith("outside the model")
+
+
+@pytest.mark.parametrize("speed, traverse, reason", [
+    (14.0, 90.0, "no-real-root"),             # too fast for the skiing equation
+    (1.0, 10.0, "negative-lateral-force"),    # too slow for this traverse angle
+])
+def test_no_carved_turn_reason(ski_a, speed, traverse, reason):
+    with pytest.raises(sc.NoCarvedTurnError) as exc:
+        sc.carved_turn(ski_a, mass=80, speed=speed, slope_deg=20, traverse_deg=traverse)
+    assert exc.value.reason == reason and reason in NO_TURN_REASONS
+    assert exc.value.from_skiing_equation
+    assert limits._is_seq_limit(exc.value)
+    assert str(exc.value).startswith(exc.value.message)
+
+
+def test_no_carved_turn_reason_is_checked():
+    with pytest.raises(ValueError, match="reason"):
+        sc.NoCarvedTurnError("why", reason="because")
+    e = sc.NoCarvedTurnError("no equilibrium turn: ...", reason="no-equilibrium")
+    assert not e.from_skiing_equation and not limits._is_seq_limit(e)
+
+
+def test_carving_limit_status_follows_limited_by():
+    assert limits.CARVING_LIMIT_STATUS[0] == limits.LIMITS["yield"]
+    assert list(limits.CARVING_LIMIT_STATUS.values()) == list(limits.LIMITS.values())
+
+
+def test_short_reprs_and_tables(ski_a, turn_a):
+    for obj in (ski_a, turn_a, turn_a.equilibrium):
+        text = repr(obj)
+        assert len(text) < 250 and "\n" not in text and "array" not in text, text
+    assert "r = 9.0" in repr(turn_a) and "converged" in repr(turn_a)
+    assert "sidecut" in repr(ski_a)
+    for obj in (ski_a, turn_a, turn_a.equilibrium):
+        table = obj.table().splitlines()
+        assert len(table) == len(obj.summary()) + 1  # a title and one line per entry
+        html = obj._repr_html_()
+        assert html.startswith("<table>") and html.count("<tr>") == len(obj.summary())
