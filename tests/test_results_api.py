@@ -87,3 +87,28 @@ def test_short_reprs_and_tables(ski_a, turn_a):
         assert len(table) == len(obj.summary()) + 1  # a title and one line per entry
         html = obj._repr_html_()
         assert html.startswith("<table>") and html.count("<tr>") == len(obj.summary())
+
+
+def test_plots_draw_on_the_given_axes():
+    import matplotlib
+
+    matplotlib.use("Agg")  # the test chooses the backend; the library never does
+    import matplotlib.pyplot as plt
+    import numpy as np
+
+    from skicarve import plotting
+
+    speeds, betas = np.array([2.0, 6.0, 10.0]), np.array([30.0, 90.0])
+    p = np.array([[np.nan, 150e3, 250e3], [120e3, 180e3, np.nan]])
+    status = np.where(np.isnan(p), 1, 0)
+    diag = limits.CarvingDiagram(speeds, betas, p, status, 200e3, np.array([11.0, 12.0]), 1.0,
+                                 ski_name="A", snow_label="test", mass=80.0, slope_deg=20.0)
+    fig, ax = plt.subplots()
+    assert plotting.plot_carving_diagram(diag, ax=ax) is ax
+    assert ax.get_xlabel() == "speed v [m/s]" and len(ax.collections) >= 2
+    fig2, axes = plt.subplots(3, 1)
+    with pytest.raises(ValueError, match="axes"):
+        plotting.plot_stiffness(None, axes=axes[:2])
+    fig3 = plotting.diagram_figure(diag)
+    assert len(fig3.axes) == 2  # the diagram and its colour bar
+    plt.close("all")

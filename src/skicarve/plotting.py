@@ -1,27 +1,79 @@
-"""Figures of the analyses (matplotlib :class:`~matplotlib.figure.Figure` objects, no pyplot
-and no backend switching): the stiffness profile of a layup, a bending-test fit and the
-carving diagram. Call ``savefig`` on the result, or show it in a notebook.
+"""Figures of the analyses: the stiffness profile of a layup, a bending-test fit and the
+carving diagram.
+
+The ``plot_*`` functions draw on the matplotlib axes they are given (``ax=`` for one
+panel, ``axes=`` for a multi-panel plot, as many as it needs) and return them; without
+axes they draw on new ones from :func:`matplotlib.pyplot.subplots`, so they show inline
+in a notebook. The ``*_figure`` functions build a whole
+:class:`~matplotlib.figure.Figure` without pyplot (what the command line saves). The
+library never switches the matplotlib backend: the command line chooses it.
+
+Examples
+--------
+>>> import matplotlib.pyplot as plt                                  # doctest: +SKIP
+>>> fig, ax = plt.subplots()                                         # doctest: +SKIP
+>>> plot_carving_diagram(diag, ax=ax)                                # doctest: +SKIP
 """
 
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 if TYPE_CHECKING:
+    from matplotlib.axes import Axes
+    from matplotlib.figure import Figure
+
     from .analyses.bending import BendingFit
     from .analyses.limits import CarvingDiagram
     from .analyses.stiffness import StiffnessProfile
 
 
-def stiffness_figure(prof: StiffnessProfile, title: str = ""):
-    """EI, GJ (with the series and the bounds) and z0 along x (matplotlib Figure)."""
+def _axes(axes, n: int, **subplots_kw: Any) -> np.ndarray:
+    """``axes`` as an array of n axes; new ones from pyplot when None."""
+    if axes is None:
+        import matplotlib.pyplot as plt
+
+        _, axes = plt.subplots(n, 1, squeeze=False, layout="constrained", **subplots_kw)
+    arr = np.asarray(axes, dtype=object).ravel()
+    if arr.size != n:
+        raise ValueError(f"axes: expected {n} matplotlib axes, got {arr.size}")
+    return arr
+
+
+def _ax(ax) -> Axes:
+    if ax is None:
+        import matplotlib.pyplot as plt
+
+        _, ax = plt.subplots(layout="constrained")
+    return ax
+
+
+def _figure(**kw: Any) -> Figure:
     from matplotlib.figure import Figure
 
-    fig = Figure(figsize=(8, 6.5), layout="constrained")
-    ax = fig.subplots(3, 1, sharex=True)
+    return Figure(layout="constrained", **kw)
+
+
+def plot_stiffness(prof: StiffnessProfile, axes=None, title: str = "") -> np.ndarray:
+    """EI, GJ (with the series and the bounds) and z0 along x, on three axes.
+
+    Parameters
+    ----------
+    prof : StiffnessProfile
+        From :func:`skicarve.stiffness_profile`.
+    axes : sequence of 3 matplotlib Axes, optional
+        Where to draw (top to bottom); new ones when None.
+    title : str
+        Title of the top panel.
+
+    Returns
+    -------
+    ndarray of 3 Axes
+    """
+    ax = _axes(axes, 3, sharex=True, figsize=(8, 6.5))
     ax[0].plot(prof.x, prof.EI, "k.-", label="EI")
     ax[0].set(ylabel="EI [N m²]", title=title or "stiffness from the layup")
     ax[1].plot(prof.x, prof.GJ, "k.-", label=f"GJ ({prof.method})")
@@ -34,15 +86,34 @@ def stiffness_figure(prof: StiffnessProfile, title: str = ""):
     for a in ax:
         a.legend(fontsize=8)
         a.grid(alpha=0.3)
+    return ax
+
+
+def stiffness_figure(prof: StiffnessProfile, title: str = "") -> Figure:
+    """:func:`plot_stiffness` on a new Figure (no pyplot); call ``savefig`` on it."""
+    fig = _figure(figsize=(8, 6.5))
+    plot_stiffness(prof, fig.subplots(3, 1, sharex=True), title)
     return fig
 
 
-def bending_figure(fit: BendingFit, title: str = ""):
-    """Data and fit, residuals, and EI with its ±2σ band (matplotlib Figure)."""
-    from matplotlib.figure import Figure
+def plot_bending_fit(fit: BendingFit, axes=None, title: str = "") -> np.ndarray:
+    """Data and fit, residuals, and EI with its ±2σ band, on three axes.
 
-    fig = Figure(figsize=(8, 7), layout="constrained")
-    ax = fig.subplots(3, 1, sharex=True, height_ratios=[2, 1, 2])
+    Parameters
+    ----------
+    fit : BendingFit
+        From :func:`skicarve.fit_bending_stiffness`.
+    axes : sequence of 3 matplotlib Axes, optional
+        Where to draw (top to bottom; the middle one for the residuals); new ones when
+        None.
+    title : str
+        Title of the top panel.
+
+    Returns
+    -------
+    ndarray of 3 Axes
+    """
+    ax = _axes(axes, 3, sharex=True, height_ratios=[2, 1, 2], figsize=(8, 7))
     ax[0].plot(fit.x_data, fit.dy_data * 1e3, "k.", ms=4, label="measured δ(F2) − δ(F1)")
     ax[0].plot(fit.x, fit.deflection * 1e3, "tab:blue", label="fit h1 + h2")
     ax[0].set(ylabel="deflection [mm]", title=title or f"three-point bending, ΔF = {fit.dF:g} N")
@@ -59,27 +130,45 @@ def bending_figure(fit: BendingFit, title: str = ""):
         a.grid(alpha=0.3)
     ax[0].legend(fontsize=8)
     ax[2].legend(fontsize=8)
+    return ax
+
+
+def bending_figure(fit: BendingFit, title: str = "") -> Figure:
+    """:func:`plot_bending_fit` on a new Figure (no pyplot); call ``savefig`` on it."""
+    fig = _figure(figsize=(8, 7))
+    plot_bending_fit(fit, fig.subplots(3, 1, sharex=True, height_ratios=[2, 1, 2]), title)
     return fig
 
 
-def diagram_figure(diag: CarvingDiagram):
-    """The carving diagram as a matplotlib figure (Agg; call ``savefig``)."""
+def plot_carving_diagram(diag: CarvingDiagram, ax=None, *, colorbar: bool = True) -> Axes:
+    """The carving diagram on one axes: max pressure over speed and traverse angle, the
+    regions without a carved turn, the yield contour and the skiing-equation limit.
+
+    Parameters
+    ----------
+    diag : CarvingDiagram
+        From :func:`skicarve.carving_diagram`.
+    ax : matplotlib Axes, optional
+        Where to draw; a new one when None.
+    colorbar : bool
+        Add a colour bar of the pressure beside ``ax``.
+
+    Returns
+    -------
+    Axes
+    """
     from matplotlib.colors import ListedColormap
-    from matplotlib.figure import Figure
     from matplotlib.patches import Patch
 
-    fig = Figure(figsize=(8.0, 5.2), layout="constrained")
-    ax = fig.add_subplot()
+    ax = _ax(ax)
     V, B = np.meshgrid(diag.speed, diag.traverse_deg)
     p = diag.max_pressure / 1e3
     finite = np.isfinite(p)
-    vmax = np.nanpercentile(p, 99) if finite.any() else 1.0
     py = diag.yield_pressure
-    if py is not None and math.isfinite(py):
-        vmax = min(vmax, 3.0 * py / 1e3)
     mesh = ax.pcolormesh(V, B, np.ma.masked_invalid(p), shading="nearest", cmap="viridis",
-                         vmin=0.0, vmax=vmax)
-    fig.colorbar(mesh, ax=ax, label="max pressure [kPa]", extend="max")
+                         vmin=0.0, vmax=_pressure_scale(p, py))
+    if colorbar:
+        ax.figure.colorbar(mesh, ax=ax, label="max pressure [kPa]", extend="max")
     handles = []
     for code, colour, label in ((1, "#d9d9d9", "no carved turn (skiing equation)"),
                                 (2, "#e07b7b", "no equilibrium")):
@@ -89,14 +178,7 @@ def diagram_figure(diag: CarvingDiagram):
                           cmap=ListedColormap([colour]), vmin=0, vmax=1)
             handles.append(Patch(color=colour, label=label))
     if py is not None and math.isfinite(py) and finite.sum() >= 4:
-        pm = np.ma.masked_invalid(p)
-        if np.nanmin(p) < py / 1e3 < np.nanmax(p):
-            ax.contour(V, B, pm, levels=[py / 1e3], colors="white", linewidths=2.0)
-            handles.append(_legend_line("white", f"yield: p = {py / 1e3:.0f} kPa"))
-        if np.nanmax(p) > py / 1e3:
-            ax.contourf(V, B, pm, levels=[py / 1e3, np.inf], colors="none", hatches=["//"])
-            handles.append(Patch(facecolor="none", edgecolor="k", hatch="//",
-                                 label="snow yields: skids"))
+        handles += _yield_contour(ax, V, B, p, py)
     ax.plot(diag.skiing_equation_limit, diag.traverse_deg, "k--", lw=1.2)
     handles.append(_legend_line("k", "skiing-equation limit", "--"))
     ax.set_xlim(diag.speed[0], diag.speed[-1])
@@ -105,6 +187,37 @@ def diagram_figure(diag: CarvingDiagram):
     ax.set_title(f"Carving diagram: {diag.ski_name}, {diag.mass:g} kg, slope {diag.slope_deg:g}°\n"
                  f"{diag.snow_label}", fontsize=10)
     ax.legend(handles=handles, loc="upper left", fontsize=8, framealpha=0.85)
+    return ax
+
+
+def _pressure_scale(p_kpa: np.ndarray, py: float | None) -> float:
+    """Top of the colour scale [kPa]: the 99th percentile, at most 3 p_y."""
+    vmax = float(np.nanpercentile(p_kpa, 99)) if np.isfinite(p_kpa).any() else 1.0
+    if py is not None and math.isfinite(py):
+        vmax = min(vmax, 3.0 * py / 1e3)
+    return vmax
+
+
+def _yield_contour(ax, V, B, p_kpa, py) -> list:
+    """The p = p_y contour and the hatched yielding region; their legend handles."""
+    from matplotlib.patches import Patch
+
+    handles = []
+    pm = np.ma.masked_invalid(p_kpa)
+    if np.nanmin(p_kpa) < py / 1e3 < np.nanmax(p_kpa):
+        ax.contour(V, B, pm, levels=[py / 1e3], colors="white", linewidths=2.0)
+        handles.append(_legend_line("white", f"yield: p = {py / 1e3:.0f} kPa"))
+    if np.nanmax(p_kpa) > py / 1e3:
+        ax.contourf(V, B, pm, levels=[py / 1e3, np.inf], colors="none", hatches=["//"])
+        handles.append(Patch(facecolor="none", edgecolor="k", hatch="//",
+                             label="snow yields: skids"))
+    return handles
+
+
+def diagram_figure(diag: CarvingDiagram) -> Figure:
+    """:func:`plot_carving_diagram` on a new Figure (no pyplot); call ``savefig`` on it."""
+    fig = _figure(figsize=(8.0, 5.2))
+    plot_carving_diagram(diag, fig.add_subplot())
     return fig
 
 
