@@ -112,3 +112,35 @@ def test_plots_draw_on_the_given_axes():
     fig3 = plotting.diagram_figure(diag)
     assert len(fig3.axes) == 2  # the diagram and its colour bar
     plt.close("all")
+
+
+def test_catalogue_steps_tie_the_ski_to_its_numbers():
+    import numpy as np
+
+    from skicarve.model import catalogue
+
+    lay = catalogue.layout(1.70, 0.066, 0.110, 0.100, 15.0)
+    D = (0.100 + 0.110 - 2 * 0.066) / 4  # Eq. 1
+    assert lay.contact_length == pytest.approx(np.sqrt(8 * D * 15.0))  # Eq. 2
+    assert lay.x_tip - lay.x_tail == pytest.approx(1.70)
+    x = catalogue.stations(lay, 121)
+    w = catalogue.half_width(x, lay, 0.110, 0.066, 0.100)
+    assert 2 * np.interp(lay.x_shovel_contact, x, w) == pytest.approx(0.110)
+    assert 2 * np.interp(lay.x_tail_contact, x, w) == pytest.approx(0.100)
+    assert 2 * np.interp(0.0, x, w) == pytest.approx(0.066)
+    c = catalogue.camber(x, lay, 0.004, 0.03, 0.012)
+    assert c[0] == pytest.approx(0.012) and c[-1] == pytest.approx(0.03)
+    assert np.interp(0.0, x, c) == pytest.approx(0.004)
+    EI = catalogue.flexural_stiffness(x, lay, 600.0, 0.06, 0.2, 1.5)
+    assert EI.max() == pytest.approx(600.0) and EI[0] == pytest.approx(36.0)
+    ski = sc.Ski.from_catalogue()  # the classmethod delegates to catalogue_ski
+    assert np.array_equal(ski.x, catalogue.catalogue_ski().x)
+
+
+def test_to_toml_is_deprecated_for_save_ski(tmp_path, ski_a):
+    import numpy as np
+
+    with pytest.warns(DeprecationWarning, match="save_ski"):
+        p = ski_a.to_toml(tmp_path / "a.toml")
+    back = sc.load_ski(p)
+    assert np.array_equal(back.EI, ski_a.EI) and back.name == ski_a.name

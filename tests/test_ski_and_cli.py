@@ -90,7 +90,7 @@ def test_cli_unknown_ski(capsys):
 
 def test_toml_roundtrip_and_csv(tmp_path):
     ski = sc.builtin_ski("example")
-    p = ski.to_toml(tmp_path / "ski.toml")
+    p = sc.save_ski(ski, tmp_path / "ski.toml")
     back = sc.load_ski(p)
     for name in ("x", "half_width", "camber", "EI", "GJ", "line_density", "thickness"):
         assert np.array_equal(getattr(ski, name), getattr(back, name))

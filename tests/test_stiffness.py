@@ -286,7 +286,7 @@ def test_cli_fit_ei_round_trip(tmp_path, capsys):
     x, d1, d2 = read_bending_csv(ROOT / "examples" / "bending_test.csv")
     assert x.size > 100
     ski_file = tmp_path / "ski.toml"
-    sc.builtin_ski("example").to_toml(ski_file)
+    sc.save_ski(sc.builtin_ski("example"), ski_file)
     png, out = tmp_path / "fit.png", tmp_path / "ei.csv"
     assert main(["fit-ei", str(ROOT / "examples" / "bending_test.csv"), "--a", "-0.70", "--b", "0.75",
                  "--p", "0", "--F1", "50", "--F2", "250", "--sigma-mm", "0.05", "--into", str(ski_file),

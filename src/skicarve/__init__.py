@@ -16,7 +16,7 @@ from .analyses.stiffness import Layup, layup_to_ski
 from .analyses.turn import Turn, TurnSweep, carved_turn, schuss, turn_sweep
 from .builtin import BUILTIN_SKIS, builtin_ski
 from .io.layup_files import load_layup
-from .io.ski_files import load_ski
+from .io.ski_files import load_ski, save_ski
 from .model import dynamics
 from .model.constants import DEFAULT_SNOW_STIFFNESS, GRAVITY
 from .model.groove import GrooveSnow
@@ -63,4 +63,5 @@ __all__ = [
     "builtin_ski",
     "equilibrium",
     "load_ski",
+    "save_ski",
 ]

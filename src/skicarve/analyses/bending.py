@@ -52,11 +52,11 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .._errors import InputError, check_finite_range
+from ..io.bending_files import CSV_COLUMNS
 from ..model.ski import _PLAUSIBLE, Ski
 
 logger = logging.getLogger(__name__)
 
-CSV_COLUMNS = ("x_m", "deflection_F1_m", "deflection_F2_m")
 #: Inflation γ of the effective degrees of freedom in both criteria (as mgcv's
 #: ``gamma``; Kim & Gu, J. R. Stat. Soc. B 66, 2004). The criteria aim at the
 #: deflection, but we need its second derivative, which wants more smoothing: with

@@ -1,5 +1,4 @@
-"""Reading three-point bending tests from CSV (the columns of
-:data:`skicarve.analyses.bending.CSV_COLUMNS`)."""
+"""Reading three-point bending tests from CSV (the columns of :data:`CSV_COLUMNS`)."""
 
 from __future__ import annotations
 
@@ -10,7 +9,9 @@ from pathlib import Path
 import numpy as np
 
 from .._errors import InputError, read_text, short
-from ..analyses.bending import CSV_COLUMNS
+
+#: Columns of a bending-test CSV file: x [m] and the deflections [m] under F1 and F2.
+CSV_COLUMNS = ("x_m", "deflection_F1_m", "deflection_F2_m")
 
 
 def read_bending_csv(path) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

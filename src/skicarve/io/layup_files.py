@@ -7,7 +7,7 @@ from pathlib import Path
 import numpy as np
 
 from .._errors import InputError, check_keys, check_string, number_array, short
-from ..analyses.stiffness import MATERIALS, Layer, Layup, Material
+from ..model.layup import MATERIALS, Layer, Layup, Material
 from ..model.ski import Ski
 from .ski_files import read_toml
 

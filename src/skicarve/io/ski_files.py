@@ -1,5 +1,5 @@
-"""Reading skis from files: TOML with ``[stations]`` or a CSV file of stations
-(the format is in the README; :meth:`skicarve.Ski.to_toml` writes it)."""
+"""Ski files: TOML with ``[stations]`` or a CSV file of stations (the format is in the
+README); :func:`load_ski` reads them, :func:`save_ski` writes the TOML."""
 
 from __future__ import annotations
 
@@ -111,3 +111,27 @@ def load_ski(path) -> Ski:
     mass = check_finite_range("mass", doc["mass"], 0.0, 1e9, "kg", lo_open=True)
     return Ski.from_mass(**kw, mass=mass, thickness=arrays.get("thickness"), name=name,
                          notes=notes)
+
+
+def save_ski(ski: Ski, path) -> Path:
+    """Write ``ski`` as TOML in the format read by :func:`load_ski`; returns the path.
+
+    Every float is written with ``repr``, so the file reads back to the same arrays.
+    """
+    path = Path(path)
+    lines = [f"name = {_toml_str(ski.name)}"]
+    if ski.notes:
+        lines.append(f"notes = {_toml_str(ski.notes)}")
+    lines.append("")
+    lines.append("[stations]")
+    for name in ("x",) + PROFILE_FIELDS:
+        arr = getattr(ski, name)
+        if arr is None:
+            continue
+        lines.append(f"{name} = [" + ", ".join(repr(float(v)) for v in arr) + "]")
+    path.write_text("\n".join(lines) + "\n", encoding="utf-8")
+    return path
+
+
+def _toml_str(s: str) -> str:
+    return '"' + s.replace("\\", "\\\\").replace('"', '\\"').replace("\n", "\\n") + '"'

@@ -185,118 +185,13 @@ class Ski:
                    thickness=d, name=name, notes=notes)
 
     @classmethod
-    def from_catalogue(
-        cls,
-        *,
-        length: float = 1.70,
-        tip_width: float = 0.110,
-        waist_width: float = 0.066,
-        tail_width: float = 0.100,
-        sidecut_radius: float = 15.0,
-        camber_height: float = 0.004,
-        tip_rise: float = 0.030,
-        tail_rise: float = 0.012,
-        EI_max: float = 600.0,
-        EI_end_ratio: float = 0.06,
-        EI_plate_half_length: float = 0.20,
-        EI_decay_exponent: float = 1.5,
-        GJ_ratio: float = 1.2,
-        mass: float = 2.5,
-        thickness_max: float = 0.022,
-        thickness_end: float = 0.007,
-        mount_offset: float = 0.0,
-        n_stations: int = 121,
-        name: str = "catalogue ski",
-    ) -> Ski:
-        """Build a ski from the numbers a ski catalogue gives.
+    def from_catalogue(cls, **params) -> Ski:
+        """Build a ski from the numbers a ski catalogue gives: lengths, widths, sidecut
+        radius, camber, stiffness and mass; see :func:`skicarve.model.catalogue.catalogue_ski`
+        for the parameters and the shape it gives them."""
+        from .catalogue import catalogue_ski
 
-        Parameters
-        ----------
-        length : float
-            Projected length l [m].
-        tip_width, waist_width, tail_width : float
-            Full widths S, W, T [m].
-        sidecut_radius : float
-            Sidecut radius R [m] (Eq. 2); with D from Eq. 1 it fixes the contact
-            length ``L = sqrt(8 D R)``, which must fit in ``length``.
-        camber_height : float
-            Height [m] of the camber arch at the waist above the contact points.
-        tip_rise, tail_rise : float
-            Rise [m] of the running surface at the tip and tail ends above the
-            contact points.
-        EI_max : float
-            Maximum flexural stiffness [N m²] (in the binding region).
-        EI_end_ratio : float
-            EI at the ski ends as a fraction of ``EI_max``.
-        EI_plate_half_length : float
-            Half-length [m] of the stiff plateau under the binding plate.
-        EI_decay_exponent : float
-            Shape of the decay from the plateau to the ends: the stiffness falls as
-            ``(1 - s)^p`` with s the normalised distance from the plateau; larger p
-            gives softer ends.
-        GJ_ratio : float
-            GJ / EI (the paper uses 1.2).
-        mass : float
-            Mass [kg] of one ski with plate and binding, spread ∝ ``2 w d``.
-        thickness_max, thickness_end : float
-            Thickness [m] at the binding and at the ends (a linear taper).
-        mount_offset : float
-            Position [m] of the waist relative to the mounting point (positive:
-            waist ahead of the boot centre).
-        n_stations : int
-            Number of stations.
-
-        Notes
-        -----
-        The planform is a circular arc between the waist and each widest point
-        (front and rear arcs of their own radius, so tip and tail widths are
-        honoured); beyond the widest points the width falls along a quarter
-        ellipse to 60 % (tip) and 85 % (tail) of the widest value.  The tail end
-        gets a third and the shovel two thirds of ``length - L``.
-        """
-        S, W, T = float(tip_width), float(waist_width), float(tail_width)
-        if not (W < S and W < T):
-            raise InputError("waist_width", f"must be below tip and tail widths, got W={W}, "
-                                            f"S={S}, T={T} m")
-        D = float(geometry.sidecut_depth(W, S, T))
-        if not np.isfinite(sidecut_radius) or sidecut_radius <= 0:
-            raise InputError("sidecut_radius", f"must be > 0 m, got {sidecut_radius}")
-        L = float(np.sqrt(8.0 * D * sidecut_radius))
-        if not (0.0 < L < length):
-            raise InputError("sidecut_radius", f"implies a contact length {L:.3f} m that does "
-                                               f"not fit the ski length {length} m")
-        ext = length - L
-        x_t_c, x_s_c = mount_offset - L / 2.0, mount_offset + L / 2.0
-        x_tail, x_tip = x_t_c - ext / 3.0, x_s_c + 2.0 * ext / 3.0
-        x = np.linspace(x_tail, x_tip, int(n_stations))
-        # make sure the widest points and 0 are stations
-        x = np.unique(np.concatenate([x, [x_t_c, x_s_c, mount_offset, 0.0]]))
-        u = x - mount_offset
-        w = np.empty_like(x)
-        half = L / 2.0
-        for _side, width, mask in (("front", S, u >= 0), ("rear", T, u < 0)):
-            dw = (width - W) / 2.0
-            rad = (half**2 + dw**2) / (2.0 * dw)
-            uu = np.minimum(np.abs(u[mask]), half)
-            w[mask] = W / 2.0 + rad - np.sqrt(rad**2 - uu**2)
-        tip = u > half
-        s = (u[tip] - half) / (x_tip - x_s_c)
-        w[tip] = S / 2.0 * (1.0 - 0.4 * (1.0 - np.sqrt(np.clip(1.0 - s**2, 0, 1))))
-        tail = u < -half
-        s = (-half - u[tail]) / (x_t_c - x_tail)
-        w[tail] = T / 2.0 * (1.0 - 0.15 * (1.0 - np.sqrt(np.clip(1.0 - s**2, 0, 1))))
-        c = camber_height * np.clip(1.0 - (u / half) ** 2, 0.0, None)
-        c[tip] = tip_rise * ((u[tip] - half) / (x_tip - x_s_c)) ** 2
-        c[tail] = tail_rise * ((-half - u[tail]) / (x_t_c - x_tail)) ** 2
-        dist = np.abs(x)
-        reach = np.where(x >= 0, x_tip, -x_tail) - EI_plate_half_length
-        sn = np.clip((dist - EI_plate_half_length) / reach, 0.0, 1.0)
-        shape = (1.0 - sn) ** EI_decay_exponent
-        EI = EI_max * (EI_end_ratio + (1.0 - EI_end_ratio) * shape)
-        d_reach = np.where(x >= 0, x_tip, -x_tail)
-        d = thickness_max - (thickness_max - thickness_end) * dist / d_reach
-        return cls.from_mass(x=x, half_width=w, camber=c, EI=EI, GJ=GJ_ratio * EI, mass=mass,
-                             thickness=d, name=name)
+        return catalogue_ski(**params, cls=cls)
 
     def replace(self, **changes) -> Ski:
         """A copy with some fields changed (validated again)."""
@@ -436,21 +331,15 @@ class Ski:
 
     # ------------------------------------------------------------------ files
     def to_toml(self, path) -> Path:
-        """Write the ski as TOML in the format read by :func:`load_ski`."""
-        path = Path(path)
-        lines = [f"name = {_toml_str(self.name)}"]
-        if self.notes:
-            lines.append(f"notes = {_toml_str(self.notes)}")
-        lines.append("")
-        lines.append("[stations]")
-        for name in ("x",) + PROFILE_FIELDS:
-            arr = getattr(self, name)
-            if arr is None:
-                continue
-            lines.append(f"{name} = [" + ", ".join(repr(float(v)) for v in arr) + "]")
-        path.write_text("\n".join(lines) + "\n", encoding="utf-8")
-        return path
+        """Write the ski as TOML (deprecated: use :func:`skicarve.save_ski`).
 
+        .. deprecated:: 0.2
+           The file formats live in :mod:`skicarve.io`, above the data model.
+        """
+        import warnings
 
-def _toml_str(s: str) -> str:
-    return '"' + s.replace("\\", "\\\\").replace('"', '\\"').replace("\n", "\\n") + '"'
+        from ..io.ski_files import save_ski
+
+        warnings.warn("Ski.to_toml is deprecated; use skicarve.save_ski(ski, path)",
+                      DeprecationWarning, stacklevel=2)
+        return save_ski(self, path)

@@ -1,0 +1,209 @@
+"""A ski from the numbers a ski catalogue gives (:func:`catalogue_ski`, also
+:meth:`skicarve.Ski.from_catalogue`).
+
+The planform is a circular arc between the waist and each widest point (front and
+rear arcs of their own radius, so tip and tail widths are honoured), Eq. 1 and 2 of
+[1]_ tie the side cut, the sidecut radius and the contact length together, and the
+stiffness, thickness and camber follow simple shapes along the ski. Each step is a
+function of its own: :func:`stations`, :func:`half_width`, :func:`camber`,
+:func:`flexural_stiffness`, :func:`thickness`.
+
+References
+----------
+.. [1] P. Kaps, M. Mössner, W. Nachbauer, R. Stenberg, "Pressure distribution
+   under a ski during carved turns", Science and Skiing II, 2001.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .._errors import InputError
+from . import geometry
+from .ski import Ski
+
+
+@dataclass(frozen=True)
+class Layout:
+    """Where the parts of a catalogue ski lie along x [m] (origin at the mounting point):
+    the tail end, the widest points at tail and shovel (the contact points), the tip end,
+    the waist (``mount_offset``) and the contact length L."""
+
+    x_tail: float
+    x_tail_contact: float
+    x_shovel_contact: float
+    x_tip: float
+    x_waist: float
+    contact_length: float
+
+
+def layout(length: float, waist_width: float, tip_width: float, tail_width: float,
+           sidecut_radius: float, mount_offset: float = 0.0) -> Layout:
+    """The contact length ``L = sqrt(8 D R)`` (Eq. 1 and 2) and the ends: the tail gets a
+    third and the shovel two thirds of ``length - L``."""
+    S, W, T = float(tip_width), float(waist_width), float(tail_width)
+    if not (W < S and W < T):
+        raise InputError("waist_width", f"must be below tip and tail widths, got W={W}, "
+                                        f"S={S}, T={T} m")
+    D = float(geometry.sidecut_depth(W, S, T))
+    if not np.isfinite(sidecut_radius) or sidecut_radius <= 0:
+        raise InputError("sidecut_radius", f"must be > 0 m, got {sidecut_radius}")
+    L = float(np.sqrt(8.0 * D * sidecut_radius))
+    if not (0.0 < L < length):
+        raise InputError("sidecut_radius", f"implies a contact length {L:.3f} m that does "
+                                           f"not fit the ski length {length} m")
+    ext = length - L
+    x_t_c, x_s_c = mount_offset - L / 2.0, mount_offset + L / 2.0
+    return Layout(x_t_c - ext / 3.0, x_t_c, x_s_c, x_s_c + 2.0 * ext / 3.0, mount_offset, L)
+
+
+def stations(lay: Layout, n_stations: int) -> np.ndarray:
+    """``n_stations`` evenly from tail to tip, plus the contact points, the waist and 0."""
+    x = np.linspace(lay.x_tail, lay.x_tip, int(n_stations))
+    return np.unique(np.concatenate([x, [lay.x_tail_contact, lay.x_shovel_contact,
+                                         lay.x_waist, 0.0]]))
+
+
+def half_width(x: np.ndarray, lay: Layout, tip_width: float, waist_width: float,
+               tail_width: float) -> np.ndarray:
+    """w [m]: circular arcs from the waist to the widest points, then a quarter ellipse
+    falling to 60 % (tip) and 85 % (tail) of the widest value at the ends."""
+    S, W, T = float(tip_width), float(waist_width), float(tail_width)
+    u = x - lay.x_waist
+    w = np.empty_like(x)
+    half = lay.contact_length / 2.0
+    for width, mask in ((S, u >= 0), (T, u < 0)):
+        dw = (width - W) / 2.0
+        rad = (half**2 + dw**2) / (2.0 * dw)
+        uu = np.minimum(np.abs(u[mask]), half)
+        w[mask] = W / 2.0 + rad - np.sqrt(rad**2 - uu**2)
+    tip = u > half
+    s = (u[tip] - half) / (lay.x_tip - lay.x_shovel_contact)
+    w[tip] = S / 2.0 * (1.0 - 0.4 * (1.0 - np.sqrt(np.clip(1.0 - s**2, 0, 1))))
+    tail = u < -half
+    s = (-half - u[tail]) / (lay.x_tail_contact - lay.x_tail)
+    w[tail] = T / 2.0 * (1.0 - 0.15 * (1.0 - np.sqrt(np.clip(1.0 - s**2, 0, 1))))
+    return w
+
+
+def camber(x: np.ndarray, lay: Layout, camber_height: float, tip_rise: float,
+           tail_rise: float) -> np.ndarray:
+    """c [m]: a parabolic arch of ``camber_height`` between the contact points, and
+    parabolic rises to ``tip_rise`` and ``tail_rise`` beyond them."""
+    u = x - lay.x_waist
+    half = lay.contact_length / 2.0
+    tip, tail = u > half, u < -half
+    c = camber_height * np.clip(1.0 - (u / half) ** 2, 0.0, None)
+    c[tip] = tip_rise * ((u[tip] - half) / (lay.x_tip - lay.x_shovel_contact)) ** 2
+    c[tail] = tail_rise * ((-half - u[tail]) / (lay.x_tail_contact - lay.x_tail)) ** 2
+    return c
+
+
+def flexural_stiffness(x: np.ndarray, lay: Layout, EI_max: float, EI_end_ratio: float,
+                       EI_plate_half_length: float, EI_decay_exponent: float) -> np.ndarray:
+    """EI [N m²]: ``EI_max`` on the plateau under the binding plate, falling as
+    ``(1 - s)^p`` to ``EI_end_ratio EI_max`` at the ends (s the normalised distance from
+    the plateau)."""
+    dist = np.abs(x)
+    reach = np.where(x >= 0, lay.x_tip, -lay.x_tail) - EI_plate_half_length
+    sn = np.clip((dist - EI_plate_half_length) / reach, 0.0, 1.0)
+    shape = (1.0 - sn) ** EI_decay_exponent
+    return EI_max * (EI_end_ratio + (1.0 - EI_end_ratio) * shape)
+
+
+def thickness(x: np.ndarray, lay: Layout, thickness_max: float, thickness_end: float
+              ) -> np.ndarray:
+    """d [m]: a linear taper from ``thickness_max`` at the binding to ``thickness_end``."""
+    d_reach = np.where(x >= 0, lay.x_tip, -lay.x_tail)
+    return thickness_max - (thickness_max - thickness_end) * np.abs(x) / d_reach
+
+
+def catalogue_ski(
+    *,
+    length: float = 1.70,
+    tip_width: float = 0.110,
+    waist_width: float = 0.066,
+    tail_width: float = 0.100,
+    sidecut_radius: float = 15.0,
+    camber_height: float = 0.004,
+    tip_rise: float = 0.030,
+    tail_rise: float = 0.012,
+    EI_max: float = 600.0,
+    EI_end_ratio: float = 0.06,
+    EI_plate_half_length: float = 0.20,
+    EI_decay_exponent: float = 1.5,
+    GJ_ratio: float = 1.2,
+    mass: float = 2.5,
+    thickness_max: float = 0.022,
+    thickness_end: float = 0.007,
+    mount_offset: float = 0.0,
+    n_stations: int = 121,
+    name: str = "catalogue ski",
+    cls: type[Ski] = Ski,
+) -> Ski:
+    """Build a ski from the numbers a ski catalogue gives.
+
+    Parameters
+    ----------
+    length : float
+        Projected length l [m].
+    tip_width, waist_width, tail_width : float
+        Full widths S, W, T [m].
+    sidecut_radius : float
+        Sidecut radius R [m] (Eq. 2); with D from Eq. 1 it fixes the contact
+        length ``L = sqrt(8 D R)``, which must fit in ``length``.
+    camber_height : float
+        Height [m] of the camber arch at the waist above the contact points.
+    tip_rise, tail_rise : float
+        Rise [m] of the running surface at the tip and tail ends above the
+        contact points.
+    EI_max : float
+        Maximum flexural stiffness [N m²] (in the binding region).
+    EI_end_ratio : float
+        EI at the ski ends as a fraction of ``EI_max``.
+    EI_plate_half_length : float
+        Half-length [m] of the stiff plateau under the binding plate.
+    EI_decay_exponent : float
+        Shape of the decay from the plateau to the ends: the stiffness falls as
+        ``(1 - s)^p`` with s the normalised distance from the plateau; larger p
+        gives softer ends.
+    GJ_ratio : float
+        GJ / EI (the paper uses 1.2).
+    mass : float
+        Mass [kg] of one ski with plate and binding, spread ∝ ``2 w d``.
+    thickness_max, thickness_end : float
+        Thickness [m] at the binding and at the ends (a linear taper).
+    mount_offset : float
+        Position [m] of the waist relative to the mounting point (positive:
+        waist ahead of the boot centre).
+    n_stations : int
+        Number of stations.
+    name : str
+        The ski's name.
+    cls : type
+        The class to build (``Ski`` or a subclass).
+
+    Notes
+    -----
+    The planform is a circular arc between the waist and each widest point
+    (front and rear arcs of their own radius, so tip and tail widths are
+    honoured); beyond the widest points the width falls along a quarter
+    ellipse to 60 % (tip) and 85 % (tail) of the widest value.  The tail end
+    gets a third and the shovel two thirds of ``length - L``.
+
+    Examples
+    --------
+    >>> ski = catalogue_ski(length=1.65, sidecut_radius=14.0)
+    >>> round(ski.length, 3)
+    1.65
+    """
+    lay = layout(length, waist_width, tip_width, tail_width, sidecut_radius, mount_offset)
+    x = stations(lay, n_stations)
+    EI = flexural_stiffness(x, lay, EI_max, EI_end_ratio, EI_plate_half_length,
+                            EI_decay_exponent)
+    return cls.from_mass(x=x, half_width=half_width(x, lay, tip_width, waist_width, tail_width),
+                         camber=camber(x, lay, camber_height, tip_rise, tail_rise), EI=EI,
+                         GJ=GJ_ratio * EI, mass=mass,
+                         thickness=thickness(x, lay, thickness_max, thickness_end), name=name)
