@@ -307,6 +307,56 @@ def fit_bending_stiffness(x, deflection_F1, deflection_F2, *, a: float, b: float
     >>> print(f"EI = {fit.EI[m].min():.0f} to {fit.EI[m].max():.0f} N m²")
     EI = 400 to 400 N m²
     """
+    a, b, p, F1, F2, sigma = _check_setup(a, b, p, F1, F2, sigma)
+    x, d1, d2 = _check_data(x, deflection_F1, deflection_F2, a, b, p)
+    inside = (x > a) & (x < b)
+    xs, dy = x[inside], (d2 - d1)[inside]
+    dF = F2 - F1
+    notes = []
+    g = unit_deflection(xs, a, b, p)
+    sign = 1.0 if float(np.dot(g, dy)) >= 0 else -1.0
+    if sign < 0:
+        notes.append("the deflection difference points against the load: flipped")
+        dy = -dy
+    n = xs.size
+    nk = n_knots if n_knots is not None else int(min(60, max(4, n // 2.5)))
+    if isinstance(nk, bool) or not isinstance(nk, (int, np.integer)) or not 2 <= nk <= 500:
+        raise InputError("n_knots", f"expected an integer in [2, 500], got {n_knots!r}")
+    sp = _PenalisedSpline.build(xs, a, b, p, nk)
+    sig_diff = None if sigma is None else sigma * np.sqrt(2.0)
+    if smoothing is not None:
+        best = float(np.log10(check_finite_range("smoothing", smoothing, 0.0, 1e10, lo_open=True)))
+    with _blas_threads_limited():
+        if smoothing is None:
+            best = _choose_smoothing(lambda q: sp.criterion(dy, q, sig_diff))
+        theta, res, trH, G = sp.solve(dy, best)
+    if sig_diff is None:
+        sig_est = float(np.sqrt(res @ res / max(n - trH, 1.0)))
+    else:
+        sig_est = float(sig_diff)
+    if float(unit_deflection(np.array([p]), a, b, p)[0] * theta[0]
+             + (_design(sp.t, sp.nb, np.array([p])) @ sp.Z @ theta[1:])[0]) <= 0:
+        raise InputError("CSV", "the fitted deflection does not bend under the load; check the "
+                                "columns, the supports and the load position")
+    xe = np.linspace(a, b, n_eval)
+    deflection, EI, EI_sigma = sp.ei_curve(xe, theta, sig_est**2 * (G @ G.T), dF)
+    _check_plausible_ei(float(np.interp(p, xe, EI)))
+    if np.any(EI[1:-1] <= 0):
+        notes.append("EI <= 0 somewhere between the supports: the noise is too large for the "
+                     "smoothing; give sigma or more points")
+    logger.info("bending fit: %d points, criterion %s, log10 λ = %.2f, dof %.1f, σ = %.3g m",
+                n, "cp" if sig_diff is not None else "gcv", best, trH, sig_est)
+    return BendingFit(x=xe, EI=EI, EI_sigma=EI_sigma, EI_at_load=float(np.interp(p, xe, EI)),
+                      deflection=deflection,
+                      x_data=xs, dy_data=dy, residuals=res, sigma=sig_est,
+                      sigma_given=sig_diff is not None, smoothing=float(10.0**best),
+                      criterion="cp" if sig_diff is not None else "gcv", dof=trH, a=a, b=b, p=p,
+                      dF=dF, sign=sign, notes=notes)
+
+
+def _check_setup(a, b, p, F1, F2, sigma) -> tuple[float, float, float, float, float, float | None]:
+    """The supports a < b [m], the load position a < p < b [m], the loads 0 ≤ F1 < F2 [N]
+    and σ [m] of a bending test, checked (InputError naming the field)."""
     a = check_finite_range("a", a, -5.0, 5.0, "m")
     b = check_finite_range("b", b, -5.0, 5.0, "m")
     if not b > a:
@@ -322,6 +372,13 @@ def fit_bending_stiffness(x, deflection_F1, deflection_F2, *, a: float, b: float
         raise InputError("F2", f"expected F1 < F2, got F1 = {F1:g} N, F2 = {F2:g} N")
     if sigma is not None:
         sigma = check_finite_range("sigma", sigma, 0.0, 0.01, "m", lo_open=True)
+    return a, b, p, F1, F2, sigma
+
+
+def _check_data(x, deflection_F1, deflection_F2, a: float, b: float, p: float
+                ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """x, δ(F1), δ(F2) as float arrays: equal lengths, finite, x increasing, and enough
+    points between the supports and on each side of the load."""
     x = np.asarray(x, float)
     d1 = np.asarray(deflection_F1, float)
     d2 = np.asarray(deflection_F2, float)
@@ -348,99 +405,101 @@ def fit_bending_stiffness(x, deflection_F1, deflection_F2, *, a: float, b: float
                                 f"least {MIN_POINTS}")
     if min(((x > a) & (x < p)).sum(), ((x > p) & (x < b)).sum()) < MIN_POINTS_SIDE:
         raise InputError("x_m", f"need at least {MIN_POINTS_SIDE} points on each side of the load")
-    xs, dy = x[inside], (d2 - d1)[inside]
-    dF = F2 - F1
-    notes = []
-    g = unit_deflection(xs, a, b, p)
-    sign = 1.0 if float(np.dot(g, dy)) >= 0 else -1.0
-    if sign < 0:
-        notes.append("the deflection difference points against the load: flipped")
-        dy = -dy
-    n = xs.size
-    nk = n_knots if n_knots is not None else int(min(60, max(4, n // 2.5)))
-    if isinstance(nk, bool) or not isinstance(nk, (int, np.integer)) or not 2 <= nk <= 500:
-        raise InputError("n_knots", f"expected an integer in [2, 500], got {n_knots!r}")
-    t, nb = _spline_basis(a, b, nk)
-    # h2 = h2'' = 0 at the supports, and h2''(p) = 0: then c = ΔF/EI(p) is exactly the
-    # curvature of δ at the load, so the kink of δ'' at p has its physical size
-    C = np.vstack([_design(t, nb, np.array([a, b]), 0), _design(t, nb, np.array([a, b, p]), 2)])
-    from scipy.linalg import null_space
-    from scipy.optimize import minimize_scalar
+    return x, d1, d2
 
-    Z = null_space(C)
-    X = np.column_stack([g, _design(t, nb, xs) @ Z])
-    P = np.zeros((X.shape[1], X.shape[1]))
-    P[1:, 1:] = Z.T @ _penalty(t, nb) @ Z
-    # P = Rᵀ R; the penalised fit is the least-squares solution of [X; √λ R] θ = [δ; 0],
-    # solved by QR for stability at any λ (the normal equations are not).
-    ev, V = np.linalg.eigh(P)
-    R = (np.sqrt(np.clip(ev, 0.0, None)) * V).T
-    scale = np.sum(X * X) / max(np.sum(R * R), 1e-300)
-    sig_diff = None if sigma is None else sigma * np.sqrt(2.0)
 
-    def solve(loglam):
-        Aug = np.vstack([X, np.sqrt(10.0**loglam * scale) * R])
+@dataclass(frozen=True, eq=False)
+class _PenalisedSpline:
+    """The model δ = θ₀ g + B Z θ' of the deflection difference: g the unit three-point
+    deflection, B the cubic B-splines of knots t, Z the null space of the constraints
+    (h2 = h2'' = 0 at the supports, h2''(p) = 0), with the roughness penalty ``Rᵀ R``."""
+
+    a: float
+    b: float
+    p: float
+    t: np.ndarray
+    nb: int
+    Z: np.ndarray
+    X: np.ndarray  # design matrix at the data points
+    R: np.ndarray  # penalty factor, P = Rᵀ R
+    scale: float  # λ is relative to |X|² / |R|²
+
+    @classmethod
+    def build(cls, xs: np.ndarray, a: float, b: float, p: float, nk: int) -> _PenalisedSpline:
+        from scipy.linalg import null_space
+
+        t, nb = _spline_basis(a, b, nk)
+        # h2 = h2'' = 0 at the supports, and h2''(p) = 0: then c = ΔF/EI(p) is exactly the
+        # curvature of δ at the load, so the kink of δ'' at p has its physical size
+        C = np.vstack([_design(t, nb, np.array([a, b]), 0), _design(t, nb, np.array([a, b, p]), 2)])
+        Z = null_space(C)
+        X = np.column_stack([unit_deflection(xs, a, b, p), _design(t, nb, xs) @ Z])
+        P = np.zeros((X.shape[1], X.shape[1]))
+        P[1:, 1:] = Z.T @ _penalty(t, nb) @ Z
+        # P = Rᵀ R; the penalised fit is the least-squares solution of [X; √λ R] θ = [δ; 0],
+        # solved by QR for stability at any λ (the normal equations are not).
+        ev, V = np.linalg.eigh(P)
+        R = (np.sqrt(np.clip(ev, 0.0, None)) * V).T
+        scale = np.sum(X * X) / max(np.sum(R * R), 1e-300)
+        return cls(a, b, p, t, nb, Z, X, R, scale)
+
+    def solve(self, dy: np.ndarray, loglam: float
+              ) -> tuple[np.ndarray, np.ndarray, float, np.ndarray]:
+        """θ, the residuals, the trace of the hat matrix and G (θ = G δ) at λ = 10^loglam."""
+        n = dy.size
+        Aug = np.vstack([self.X, np.sqrt(10.0**loglam * self.scale) * self.R])
         Q, Ra = np.linalg.qr(Aug)
         Q1 = Q[:n]
         theta = np.linalg.solve(Ra, Q1.T @ dy)
-        res = dy - X @ theta
+        res = dy - self.X @ theta
         trH = float(np.sum(Q1 * Q1))
-        Rinv = np.linalg.inv(Ra)
-        return theta, res, trH, (Rinv, Q1)
+        return theta, res, trH, np.linalg.inv(Ra) @ Q1.T
 
-    def crit(loglam):
-        _, res, trH, _ = solve(loglam)
+    def criterion(self, dy: np.ndarray, loglam: float, sig_diff: float | None) -> float:
+        """Mallows' Cp with the given σ of the difference, else GCV (both with γ)."""
+        n = dy.size
+        _, res, trH, _ = self.solve(dy, loglam)
         rss = float(res @ res)
         if sig_diff is not None:
             return rss + 2.0 * SMOOTHING_GAMMA * sig_diff**2 * trH
         return n * rss / max(n - SMOOTHING_GAMMA * trH, 1e-9) ** 2
 
-    if smoothing is not None:
-        best = np.log10(check_finite_range("smoothing", smoothing, 0.0, 1e10, lo_open=True))
-    with _blas_threads_limited():
-        if smoothing is None:
-            grid = np.arange(-10.0, 12.01, 0.5)
-            vals = [crit(q) for q in grid]
-            j = int(np.argmin(vals))
-            lo, hi = grid[max(j - 1, 0)], grid[min(j + 1, grid.size - 1)]
-            best = minimize_scalar(crit, bounds=(lo, hi), method="bounded",
-                                   options={"xatol": 1e-3}).x if hi > lo else grid[j]
-        theta, res, trH, Ainv = solve(best)
-    if sig_diff is None:
-        sig_est = float(np.sqrt(res @ res / max(n - trH, 1.0)))
-    else:
-        sig_est = float(sig_diff)
-    if float(unit_deflection(np.array([p]), a, b, p)[0] * theta[0]
-             + (_design(t, nb, np.array([p])) @ Z @ theta[1:])[0]) <= 0:
-        raise InputError("CSV", "the fitted deflection does not bend under the load; check the "
-                                "columns, the supports and the load position")
-    xe = np.linspace(a, b, n_eval)
-    De = np.column_stack([unit_deflection(xe, a, b, p), _design(t, nb, xe) @ Z])
-    D2 = np.column_stack([unit_deflection(xe, a, b, p, 2), _design(t, nb, xe, 2) @ Z])
-    d2 = D2 @ theta  # δ''
-    M = three_point_moment(xe, a, b, p, dF)
-    Rinv, Q1 = Ainv
-    G = Rinv @ Q1.T  # θ = G δ: Cov θ = σ² G Gᵀ
-    cov = sig_est**2 * (G @ G.T)
-    var_d2 = np.einsum("ij,jk,ik->i", D2, cov, D2)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        EI = np.where(np.abs(d2) > 0, -M / d2, np.nan)
-        EI_sigma = np.abs(EI) * np.sqrt(var_d2) / np.abs(d2)
+    def ei_curve(self, xe: np.ndarray, theta: np.ndarray, cov: np.ndarray, dF: float
+                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The fitted deflection, EI = -M/δ'' and its σ (from Cov θ) at ``xe``."""
+        a, b, p = self.a, self.b, self.p
+        De = np.column_stack([unit_deflection(xe, a, b, p), _design(self.t, self.nb, xe) @ self.Z])
+        D2 = np.column_stack([unit_deflection(xe, a, b, p, 2),
+                              _design(self.t, self.nb, xe, 2) @ self.Z])
+        d2 = D2 @ theta  # δ''
+        M = three_point_moment(xe, a, b, p, dF)
+        var_d2 = np.einsum("ij,jk,ik->i", D2, cov, D2)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            EI = np.where(np.abs(d2) > 0, -M / d2, np.nan)
+            EI_sigma = np.abs(EI) * np.sqrt(var_d2) / np.abs(d2)
+        return De @ theta, EI, EI_sigma
+
+
+def _check_plausible_ei(EI_p: float) -> None:
+    """InputError when the fitted EI at the load [N m²] is not a ski's (a unit mistake)."""
     lo, hi = EI_PLAUSIBLE
-    EI_p = float(np.interp(p, xe, EI))
     if not lo <= EI_p <= hi:
         hint = ("deflections in mm or the loads in kN? Give m and N" if EI_p < lo else
                 "deflections in km or the loads in mN? Give m and N")
         raise InputError("CSV", f"the fitted EI at the load, {EI_p:.3g} N m², is outside the plausible "
                                 f"{lo:g} to {hi:g} N m² of a ski: {hint}")
-    if np.any(EI[1:-1] <= 0):
-        notes.append("EI <= 0 somewhere between the supports: the noise is too large for the "
-                     "smoothing; give sigma or more points")
-    logger.info("bending fit: %d points, criterion %s, log10 λ = %.2f, dof %.1f, σ = %.3g m",
-                n, "cp" if sig_diff is not None else "gcv", best, trH, sig_est)
-    return BendingFit(x=xe, EI=EI, EI_sigma=EI_sigma, EI_at_load=float(np.interp(p, xe, EI)),
-                      deflection=De @ theta,
-                      x_data=xs, dy_data=dy, residuals=res, sigma=sig_est,
-                      sigma_given=sig_diff is not None, smoothing=float(10.0**best),
-                      criterion="cp" if sig_diff is not None else "gcv", dof=trH, a=a, b=b, p=p,
-                      dF=dF, sign=sign, notes=notes)
+
+
+def _choose_smoothing(crit) -> float:
+    """log10 λ minimising ``crit``: the best of a grid of half decades, refined by a
+    bounded scalar search between its neighbours."""
+    from scipy.optimize import minimize_scalar
+
+    grid = np.arange(-10.0, 12.01, 0.5)
+    vals = [crit(q) for q in grid]
+    j = int(np.argmin(vals))
+    lo, hi = grid[max(j - 1, 0)], grid[min(j + 1, grid.size - 1)]
+    if hi > lo:
+        return float(minimize_scalar(crit, bounds=(lo, hi), method="bounded",
+                                     options={"xatol": 1e-3}).x)
+    return float(grid[j])

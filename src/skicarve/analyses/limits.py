@@ -271,6 +271,12 @@ def carving_limit(ski: Ski, snow: SnowLaw, mass: float, slope_deg: float, traver
                             evaluations=ev.calls, message=msg, **common)
 
     speeds = np.linspace(0.05, 0.999, n_scan) * v_seq
+    return _scan(ev, speeds, py, pm, result, (R, alpha, beta, ang), v_seq)
+
+
+def _scan(ev, speeds, py, pm, result, case, v_seq) -> CarvingLimit:
+    """Scan the speeds upward for the first yielding turn (then Brent's method on the
+    crossing) or the end of carving (then bisection); ``case`` is (R, α, β, angulation)."""
     last_low = None  # highest infeasible speed below the first feasible one
     prev: tuple[float, Turn] | None = None
     v_min = None
@@ -281,7 +287,7 @@ def carving_limit(ski: Ski, snow: SnowLaw, mass: float, slope_deg: float, traver
                 last_low = float(v)
                 continue
             # carving ended between prev and v: locate the end by bisection
-            return _end_of_carving(ev, R, alpha, beta, ang, prev, float(v), py, pm, result, v_min)
+            return _end_of_carving(ev, *case, prev, float(v), py, pm, result, v_min)
         if prev is None:
             if last_low is not None:
                 t, v = _refine_start(ev, last_low, float(v), t)

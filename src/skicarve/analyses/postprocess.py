@@ -222,6 +222,40 @@ def _integral_weights(mesh: HermiteMesh) -> np.ndarray:
     return np.stack([mesh.wg, mesh.wg * (mesh.nodes[1:, None] - mesh.xg)])
 
 
+def _penetration(a: np.ndarray, t: np.ndarray, yy: np.ndarray) -> np.ndarray:
+    """e = -(a + t y) [m] on the grid (nx, ny) across the width (computed in place)."""
+    pen = np.multiply(t[:, None], yy)
+    pen += a[:, None]
+    np.negative(pen, out=pen)
+    return pen
+
+
+def _max_pressure(disc: Discretisation, snow: SnowLaw, edge: EdgeGeometry) -> tuple[float, float]:
+    """The largest pressure [Pa] of any section (grid x and post Gauss points) and its x [m]."""
+    nx = disc.x.size
+    psec = snow.max_pressure_section(edge.a_all, edge.t_all, disc.sec_all["half_width"])
+    j = int(np.argmax(psec))
+    x_at = float(disc.x[j]) if j < nx else float(disc.post.xg.ravel()[j - nx])
+    return float(psec[j]), x_at
+
+
+def _howe_penetration(disc: Discretisation, e_edge: np.ndarray) -> float:
+    """Howe's e [m]: the loaded edge's penetration at the waist minus its mean at the
+    shovel and tail contact points (MODEL.md §6)."""
+    e_w, e_s, e_t = np.interp(disc.waist_points, disc.x, e_edge)
+    return float(e_w - 0.5 * (e_s + e_t))
+
+
+def _final_status(status: int, message: str, finite: bool, depth: float) -> tuple[int, str]:
+    """The solver's status after the checks of the result: finite, and inside the model
+    (the ski no deeper than MAX_PENETRATION below the snow surface)."""
+    if status == CONVERGED and not finite:
+        return NON_FINITE, "non-finite result"
+    if status == CONVERGED and depth > MAX_PENETRATION:
+        return OUTSIDE_MODEL, outside_model_message(depth)
+    return status, message
+
+
 def postprocess(disc: Discretisation, snow: SnowLaw, u: np.ndarray, Mx: float, *,
                 Fz: float, My: float, status: int, message: str, iterations: int,
                 damping=(), method: str = "fem", n_width: int = 41,
@@ -269,27 +303,16 @@ def postprocess(disc: Discretisation, snow: SnowLaw, u: np.ndarray, Mx: float, *
     p_edge = snow.pressure(e_edge)
     contact_edge = e_edge > 0
     yy = disc.width_grid(n_width)
-    pen = np.multiply(t[:, None], yy)  # e = -(a + t y), in place
-    pen += a[:, None]
-    np.negative(pen, out=pen)
+    pen = _penetration(a, t, yy)
     pressure = snow.pressure(pen)
-    pen_max_all = edge.pen_max_all
-    psec = snow.max_pressure_section(a_all, t_all, w_all)
-    j = int(np.argmax(psec))
-    pmax = float(psec[j])
-    x_pmax = float(x[j]) if j < nx else float(post.xg.ravel()[j - nx])
+    pmax, x_pmax = _max_pressure(disc, snow, edge)
     turn_radius = edge.turn_radius
-    e_w, e_s, e_t = np.interp(disc.waist_points, x, e_edge)
-    howe_e = float(e_w - 0.5 * (e_s + e_t))
+    howe_e = _howe_penetration(disc, e_edge)
     fin = [contact_area, pmax, float(h[i0]), float(Qx[-1]), float(Nint[-1]), Mx]
-    if status == CONVERGED and not all(np.isfinite(fin)):
-        status, message = NON_FINITE, "non-finite result"
-    e_max = float(np.max(pen_max_all))
+    status, message = _final_status(status, message, all(np.isfinite(fin)), edge.depth)
+    e_max = float(np.max(edge.pen_max_all))
     ycheck = _yield_check(snow, x, e_max, a_all[nx:], t_all[nx:], w_all[nx:], post.wg.ravel(),
                           pen, e_edge, contact_area)
-    depth = edge.depth
-    if status == CONVERGED and depth > MAX_PENETRATION:
-        status, message = OUTSIDE_MODEL, outside_model_message(depth)
     return Equilibrium(
         status=int(status),
         message=message,
