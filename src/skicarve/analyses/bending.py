@@ -112,7 +112,7 @@ def unit_deflection(x, a: float, b: float, p: float, derivative: int = 0):
     return np.where(x <= p, left, right)
 
 
-@dataclass(eq=False)
+@dataclass(frozen=True, eq=False)
 class BendingFit:
     """Result of :func:`fit_bending_stiffness`. SI units.
 

@@ -330,7 +330,7 @@ def equilibrium(
     n_elements: int = 200,
     method: Method = "fem",
     boot_half_length: float = DEFAULT_BOOT_HALF_LENGTH,
-    warm_start: Equilibrium | None = None,
+    warm_start: Equilibrium | Solved | None = None,
     tol: float = 1e-7,
     max_iter: int = 60,
     n_width: int = 41,
@@ -524,7 +524,8 @@ def solve_equilibrium(ski: Ski, snow: SnowLaw | None = None, *, Fz: float, My: f
                       Mx: float | None = None, edging_angle_deg: float | None = None,
                       n_elements: int = 200, method: Method = "fem",
                       boot_half_length: float = DEFAULT_BOOT_HALF_LENGTH,
-                      warm_start=None, tol: float = 1e-7, max_iter: int = 60,
+                      warm_start: Equilibrium | Solved | _State | None = None,
+                      tol: float = 1e-7, max_iter: int = 60,
                       mx_iteration: MxIteration = "coupled", rtol: float = 1e-9) -> Solved:
     """:func:`equilibrium` without the post-processing: same arguments, returns
     :class:`Solved` (``.turn_radius``, ``.state``, ``.full()``). ``warm_start`` may be
@@ -553,6 +554,7 @@ def solve_equilibrium(ski: Ski, snow: SnowLaw | None = None, *, Fz: float, My: f
                    f"the snow can resist, (Fz + ski weight) x max half width = {limit:.4g} N m")
             logger.warning(msg)
             return solved(NewtonResult(u0, Mx, False, msg, 0, [], []), MX_TOO_LARGE)
+    ws: _State | None
     if isinstance(warm_start, _State):
         ws = warm_start
     else:

@@ -274,7 +274,9 @@ def carving_limit(ski: Ski, snow: SnowLaw, mass: float, slope_deg: float, traver
     return _scan(ev, speeds, py, pm, result, (R, alpha, beta, ang), v_seq)
 
 
-def _scan(ev, speeds, py, pm, result, case, v_seq) -> CarvingLimit:
+def _scan(ev: _Evaluator, speeds: np.ndarray, py: float, pm: Callable[[Turn], float],
+          result: Callable[..., CarvingLimit], case: tuple[float, float, float, float],
+          v_seq: float) -> CarvingLimit:
     """Scan the speeds upward for the first yielding turn (then Brent's method on the
     crossing) or the end of carving (then bisection); ``case`` is (R, α, β, angulation)."""
     last_low = None  # highest infeasible speed below the first feasible one
@@ -287,7 +289,8 @@ def _scan(ev, speeds, py, pm, result, case, v_seq) -> CarvingLimit:
                 last_low = float(v)
                 continue
             # carving ended between prev and v: locate the end by bisection
-            return _end_of_carving(ev, *case, prev, float(v), py, pm, result, v_min)
+            R, alpha, beta, ang = case
+            return _end_of_carving(ev, R, alpha, beta, ang, prev, float(v), py, pm, result, v_min)
         if prev is None:
             if last_low is not None:
                 t, v = _refine_start(ev, last_low, float(v), t)
@@ -367,7 +370,7 @@ def _end_of_carving(ev, R, alpha, beta, ang, prev, v_bad, py, pm, result, v_min,
                   f"carving ends at {v_ok:.3f} m/s ({LIMITS[by]}) before the snow yields")
 
 
-@dataclass(eq=False)
+@dataclass(frozen=True, eq=False)
 class CarvingDiagram:
     """Max pressure over speed × traverse angle (:func:`carving_diagram`).
 
@@ -466,9 +469,8 @@ def carving_diagram(ski: Ski, snow: SnowLaw, *, mass: float, slope_deg: float,
     betas = _grid("traverse_deg", np.arange(0.0, 181.0, 5.0) if traverse_deg is None else traverse_deg,
                   0.0, 180.0, "deg")
     v_lim = np.asarray(dynamics.carving_speed_limit(R, alpha, np.radians(betas)), float)
-    if speeds is None:
-        speeds = np.linspace(1.0, 1.05 * float(v_lim.max()), DIAGRAM_SPEEDS)
-    vs = _grid("speeds", speeds, 1e-3, 60.0, "m/s")
+    vs = _grid("speeds", np.linspace(1.0, 1.05 * float(v_lim.max()), DIAGRAM_SPEEDS)
+               if speeds is None else speeds, 1e-3, 60.0, "m/s")
     pmax = np.full((betas.size, vs.size), np.nan)
     status = np.zeros((betas.size, vs.size), int)
     t0 = time.perf_counter()

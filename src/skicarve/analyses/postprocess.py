@@ -26,6 +26,7 @@ from .result import (
     NON_FINITE,
     OUTSIDE_MODEL,
     Equilibrium,
+    Method,
     _State,
     outside_model_message,
 )
@@ -258,7 +259,7 @@ def _final_status(status: int, message: str, finite: bool, depth: float) -> tupl
 
 def postprocess(disc: Discretisation, snow: SnowLaw, u: np.ndarray, Mx: float, *,
                 Fz: float, My: float, status: int, message: str, iterations: int,
-                damping=(), method: str = "fem", n_width: int = 41,
+                damping=(), method: Method = "fem", n_width: int = 41,
                 split: bool = True) -> Equilibrium:
     """Fill an :class:`Equilibrium` from the solved nodal dofs (docs/model.md §6).
 

@@ -191,7 +191,7 @@ class Equilibrium:
     ski_name: str = ""
     damping: list = field(default_factory=list, repr=False)
     #: the solver state for warm starts (opaque)
-    state: object = field(default=None, repr=False)
+    state: _State | None = field(default=None, repr=False)
     yield_pressure: float | None = None
     yield_exceeded: bool = False
     yield_area: float = 0.0

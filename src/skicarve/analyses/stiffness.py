@@ -73,7 +73,7 @@ logger = logging.getLogger(__name__)
 TorsionMethod = Literal["prandtl", "series"]
 
 
-@dataclass(eq=False)
+@dataclass(frozen=True, eq=False)
 class StiffnessProfile:
     """Per-station results of :func:`layup_to_ski` (SI units).
 

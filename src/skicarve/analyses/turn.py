@@ -30,7 +30,7 @@ from ..model import dynamics, geometry
 from ..model.ski import Ski
 from ..model.snow import LinearSnow, SnowLaw
 from .equilibrium import Solved, equilibrium, extrapolated_state, solve_equilibrium
-from .result import OUTSIDE_MODEL, Equilibrium, outside_model_message, yield_summary
+from .result import OUTSIDE_MODEL, Equilibrium, _State, outside_model_message, yield_summary
 
 logger = logging.getLogger(__name__)
 
@@ -224,7 +224,7 @@ class _TurnModel:
         """r_model(r), from an equilibrium without its full post-processing (only the
         turn radius is needed; the final one is post-processed by carved_turn)."""
         L, T, phi = self.loads(r)
-        warm = self.last
+        warm: Equilibrium | Solved | _State | None = self.last
         if len(self.solved) >= 2:
             # extrapolate the state linearly in φ from the two latest solutions
             (p1, s1), (p2, s2) = self.solved[-2:]
@@ -597,7 +597,7 @@ def schuss(ski: Ski, snow: SnowLaw | None = None, mass: float = 80.0, slope_deg:
                 mass=mass, speed=0.0, slope_deg=slope_deg, traverse_deg=None)
 
 
-@dataclass(eq=False)
+@dataclass(frozen=True, eq=False)
 class TurnSweep:
     """A turn along its arc: one :class:`Turn` per traverse angle, until carving stops.
 
@@ -666,7 +666,7 @@ def turn_sweep(ski: Ski, snow: SnowLaw | None = None, *, mass: float, speed: flo
     if not angles:
         raise InputError("traverse_deg", "needs at least one angle")
     solved: list[tuple[float, Turn]] = []  # one list, so that an interrupt cannot split it
-    warm = None
+    warm: Turn | None = None
     stopped_at, reason = None, ""
     n_done = 0
 

@@ -154,7 +154,7 @@ class Layup:
             z_top = max(z_top, z_level + t)
         if not rects:
             raise InputError("layers", f"no material at x = {x:g} m")
+        y0, y1, z0, z1 = (np.array([r[k] for r in rects], float) for k in range(4))
         m = [r[4] for r in rects]
-        return Section([r[0] for r in rects], [r[1] for r in rects], [r[2] for r in rects],
-                       [r[3] for r in rects], [q.E for q in m], [q.G for q in m],
-                       [q.density for q in m])
+        return Section(y0, y1, z0, z1, np.array([q.E for q in m], float),
+                       np.array([q.G for q in m], float), np.array([q.density for q in m], float))

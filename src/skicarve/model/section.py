@@ -86,7 +86,11 @@ class Section:
     @classmethod
     def rectangle(cls, width: float, height: float, E: float, G: float, density: float = 0.0):
         """A homogeneous rectangle ``|y| ≤ width/2``, ``0 ≤ z ≤ height``."""
-        return cls([-width / 2], [width / 2], [0.0], [height], [E], [G], [density])
+        def one(v: float) -> np.ndarray:
+            return np.array([v], float)
+
+        return cls(one(-width / 2), one(width / 2), one(0.0), one(height), one(E), one(G),
+                   one(density))
 
     @property
     def area(self) -> np.ndarray:
