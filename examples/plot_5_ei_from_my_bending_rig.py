@@ -74,7 +74,7 @@ plt.show()
 # Into a ski file
 # ---------------
 # :meth:`~skicarve.BendingFit.merge_into` puts the measured EI into a ski where it is
-# reliable and keeps the ski's own values elsewhere; ``ski.to_toml()`` writes it out.
+# reliable and keeps the ski's own values elsewhere; ``sc.save_ski(ski, path)`` writes it out.
 # Here the ski file had only a guess, a uniform 300 N m². Does the measurement matter
 # for the turn? One carved turn in the fall line at 9 m/s on each:
 
