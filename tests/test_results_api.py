@@ -144,3 +144,16 @@ def test_to_toml_is_deprecated_for_save_ski(tmp_path, ski_a):
         p = ski_a.to_toml(tmp_path / "a.toml")
     back = sc.load_ski(p)
     assert np.array_equal(back.EI, ski_a.EI) and back.name == ski_a.name
+
+
+def test_sweep_and_diagram_reprs_are_short(ski_a):
+    import numpy as np
+
+    sweep = sc.turn_sweep(ski_a, mass=80, speed=9, slope_deg=20, traverse_deg=[60.0, 90.0])
+    assert repr(sweep) == "<TurnSweep 2 turns, 60° to 90°>"
+    p = np.full((2, 3), 1e5)
+    diag = limits.CarvingDiagram(np.array([2.0, 6.0, 10.0]), np.array([30.0, 90.0]), p,
+                                 np.zeros((2, 3), int), 2e5, np.array([11.0, 12.0]), 1.5,
+                                 ski_name="A", mass=80.0, slope_deg=20.0)
+    assert repr(diag) == ("<CarvingDiagram 'A', 80 kg, slope 20°: 2 traverse angles x 3 "
+                          "speeds, 6 carved cells, 1.5 s>")

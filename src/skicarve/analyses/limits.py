@@ -405,6 +405,12 @@ class CarvingDiagram:
     mass: float = 0.0
     slope_deg: float = 0.0
 
+    def __repr__(self) -> str:
+        carved = int((self.status == 0).sum())
+        return (f"<CarvingDiagram {self.ski_name!r}, {self.mass:g} kg, slope {self.slope_deg:g}°: "
+                f"{self.traverse_deg.size} traverse angles x {self.speed.size} speeds, {carved} "
+                f"carved cells, {self.seconds:.1f} s>")
+
     @property
     def per_cell_ms(self) -> float:
         """Wall time per cell [ms]."""

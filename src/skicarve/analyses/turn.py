@@ -618,6 +618,12 @@ class TurnSweep:
     stopped_at: float | None
     stop_reason: str
 
+    def __repr__(self) -> str:
+        stop = "" if self.stopped_at is None else f", stopped at {self.stopped_at:g}°"
+        span = (f"{self.traverse_deg[0]:g}° to {self.traverse_deg[-1]:g}°"
+                if self.traverse_deg.size else "no angle")
+        return f"<TurnSweep {len(self.turns)} turns, {span}{stop}>"
+
     def column(self, name: str) -> np.ndarray:
         return np.array([getattr(t, name) if getattr(t, name) is not None else np.nan
                          for t in self.turns], float)
