@@ -92,7 +92,7 @@ def edge_geometry(disc: Discretisation, u: np.ndarray) -> EdgeGeometry:
 
 def _edge_radius(x: np.ndarray, e_edge: np.ndarray, Y: np.ndarray) -> float | None:
     """Radius [m] of the least-squares circle through the contact of the projected loaded
-    edge (MODEL.md §6), or None when it touches too little or the fit has no circle."""
+    edge (docs/model.md §6), or None when it touches too little or the fit has no circle."""
     xs = _edge_fit_points(x, e_edge)
     if xs is None:
         return None
@@ -242,7 +242,7 @@ def _max_pressure(disc: Discretisation, snow: SnowLaw, edge: EdgeGeometry) -> tu
 
 def _howe_penetration(disc: Discretisation, e_edge: np.ndarray) -> float:
     """Howe's e [m]: the loaded edge's penetration at the waist minus its mean at the
-    shovel and tail contact points (MODEL.md §6)."""
+    shovel and tail contact points (docs/model.md §6)."""
     e_w, e_s, e_t = np.interp(disc.waist_points, disc.x, e_edge)
     return float(e_w - 0.5 * (e_s + e_t))
 
