@@ -209,7 +209,7 @@ def test_the_provenance_names_version_parameters_and_a_command_that_reproduces_t
 def test_the_provenance_command_names_a_toml_ski_by_its_path(tmp_path):
     from skicarve.paper.report import reproduce_command
 
-    path = sc.builtin_ski("B").to_toml(tmp_path / "my ski.toml")
+    path = sc.save_ski(sc.builtin_ski("B"), tmp_path / "my ski.toml")
     assert main(["paper", "--out", str(tmp_path / "p"), "--ski", str(path), "--no-yield-check"]) == 0
     html = unescape((tmp_path / "p" / "report.html").read_text())
     st = run_study([sc.load_ski(path)], None, yield_pressure=None)

@@ -79,7 +79,7 @@ def load_ski(path) -> Ski:
     >>> import skicarve as sc
     >>> import tempfile, pathlib
     >>> path = pathlib.Path(tempfile.mkdtemp()) / "my_ski.toml"
-    >>> _ = sc.builtin_ski("A").to_toml(path)
+    >>> _ = sc.save_ski(sc.builtin_ski("A"), path)
     >>> ski = sc.load_ski(path)
     >>> print(f"{ski.name}: R = {ski.sidecut_radius:.1f} m")
     ski A (reconstruction): R = 15.8 m
