@@ -114,7 +114,7 @@ def layup_from_dict(data: dict, *, name: str = "layup") -> Layup:
             if key not in mats and given not in mats:
                 raise InputError(f"{where}.material", f"unknown material {short(given, 30)}; "
                                  f"expected one of {', '.join(mats)} or a [materials.NAME] table")
-            mat = mats.get(key, mats.get(given))
+            mat = mats[key] if key in mats else mats[given]
         else:
             mat = _material(lname, ld, where, "given in the layup")
         if "thickness" not in ld:
