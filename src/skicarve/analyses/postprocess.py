@@ -32,7 +32,7 @@ from .result import (
 )
 
 
-@dataclass(frozen=True, eq=False)
+@dataclass(frozen=True, eq=False, slots=True)
 class EdgeGeometry:
     """The loaded edge of a solution (:func:`edge_geometry`), SI units.
 
