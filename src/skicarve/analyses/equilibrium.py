@@ -445,6 +445,10 @@ class Solved:
     #: integrates contact-aware too; without, its half elements are accurate enough)
     split: bool = True
 
+    def __post_init__(self) -> None:
+        if isinstance(self.status, bool):  # a converged flag passed where the status goes
+            raise TypeError("Solved.status: expected a status code (int), got a bool")
+
     @property
     def converged(self) -> bool:
         return self.status == CONVERGED
@@ -592,8 +596,8 @@ def _solve_groove(disc, snow, *, Fz, My, Mx, phi0, method, warm_start, tol, max_
     res, post = solve_groove(disc, snow, Fz=Fz, My=My, Mx=Mx, phi0=phi0, warm_u=warm_u,
                              warm_Mx=warm_Mx, tol=tol, max_iter=max_iter,
                              solve_linear=solve_linear)
-    return Solved(disc, post, res.u, res.Mx, Fz, My, res.converged, res.message,
-                  res.iterations, list(res.damping), method, given_Mx)
+    return Solved(disc, post, res.u, res.Mx, Fz, My, CONVERGED if res.converged else NOT_CONVERGED,
+                  res.message, res.iterations, list(res.damping), method, given_Mx)
 
 
 def extrapolated_state(a: Solved, b: Solved, s: float) -> _State:
