@@ -37,6 +37,7 @@ def register_layup(sub) -> None:
 def cmd_layup(args) -> int:
     from ..analyses.stiffness import layup_to_ski
     from ..io.layup_files import load_layup
+    from ..io.ski_files import save_ski
     from ..plotting import stiffness_figure
 
     src = check_input_file("LAYUP", args.layup)
@@ -49,7 +50,7 @@ def cmd_layup(args) -> int:
     lay = load_layup(src)
     ski, prof = layup_to_ski(lay, method=args.method)
     with atomic_path(out) as tmp:
-        ski.to_toml(tmp)
+        save_ski(ski, tmp)
     print(f"skicarve layup: {lay.name}: {len(lay.layers)} layers, {prof.x.size} stations, "
           f"GJ by {args.method}")
     print(f"{'x [m]':>7} {'d [mm]':>7} {'z0 [mm]':>7} {'EI [N m²]':>9} {'GJ [N m²]':>9} "
@@ -95,6 +96,7 @@ def register_fit_ei(sub) -> None:
 def cmd_fit_ei(args) -> int:
     from ..analyses.bending import fit_bending_stiffness
     from ..io.bending_files import read_bending_csv
+    from ..io.ski_files import save_ski
     from ..plotting import bending_figure
 
     check_range("--sigma-mm", args.sigma_mm, 0.0, 10.0, "mm", lo_open=True)
@@ -135,6 +137,6 @@ def cmd_fit_ei(args) -> int:
     if ski is not None:
         merged = fit.merge_into(ski)
         with atomic_path(into) as tmp:
-            merged.to_toml(tmp)
+            save_ski(merged, tmp)
         print(f"  EI merged into {into.resolve()}")
     return 0

@@ -80,7 +80,7 @@ def parse_angles(text: str, *, force: bool = True) -> list[float]:
 
 
 def _no_turn_json(exc: NoCarvedTurnError) -> str:
-    return json.dumps({"converged": False, "carved_turn": False, "reason": exc.reason,
+    return json.dumps({"converged": False, "carved_turn": False, "reason": exc.message,
                        "max_speed_m_s": json_value(exc.speed_limit),
                        "min_speed_m_s": json_value(exc.min_speed)})
 
