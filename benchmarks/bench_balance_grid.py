@@ -33,7 +33,7 @@ import skicarve as sc
 from skicarve.model import loads
 from skicarve.model.constants import GRAVITY
 from skicarve.model.snow import contact_bounds
-from skicarve.solvers.fem import HermiteMesh
+from skicarve.solvers.mesh import HermiteMesh
 
 SKIS = ("A", "B", "example")
 KS = tuple(np.logspace(6.0, 9.0, 10))

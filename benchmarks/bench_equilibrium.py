@@ -24,10 +24,10 @@ import numpy as np
 from scipy.integrate import solve_bvp
 
 import skicarve as sc
-from skicarve import _kernels
-from skicarve.analyses.equilibrium import initial_guess, solve_equilibrium
+from skicarve.analyses.equilibrium import initial_guess, ski_arrays, solve_equilibrium
 from skicarve.model.constants import GRAVITY
 from skicarve.model.loads import boot_hat
+from skicarve.solvers.backend import kernels
 from skicarve.solvers.discretisation import discretise
 from skicarve.solvers.fem import BeamProblem, _Factor
 
@@ -65,7 +65,7 @@ def bvp_solve(ski, snow, Fz, phi0, tol, n_nodes=400):
         return np.array([*(Ya[:6] - Ya[6:]), Yb[2], Yb[3], Yb[5], Yb[8], Yb[9], Yb[11],
                          Ya[4] - phi0])
     # start from the FE default start
-    disc = discretise(ski, 200, 0.15)
+    disc = discretise(ski_arrays(ski), 200, 0.15)
     u0, Mx0 = initial_guess(disc, snow, Fz=Fz, Mx=None, phi0=phi0)
     s = np.linspace(0, 1, n_nodes)
     mesh = disc.mesh
@@ -92,14 +92,14 @@ def main():
     snow = sc.LinearSnow(1e7)
     case = dict(Fz=1200.0, edging_angle_deg=50.0)
     print(f"skicarve equilibrium benchmark (medians; {where})")
-    have_kernels = _kernels.kernels() is not None
-    paths = (True, False) if have_kernels else (False,)
+    have_kernels = kernels("auto") is not None
+    paths = ("numba", "numpy") if have_kernels else ("numpy",)
     if not have_kernels:
         print("numba is not installed: only the numpy code is timed (pip install skicarve[fast])")
     print("\n1. one equilibrium, 200 elements, Fz=1200 N, 50°, k=1e7")
     t_fe = {}
-    for compiled in paths:
-        _kernels.ENABLED = compiled
+    for backend in paths:
+        case = dict(Fz=1200.0, edging_angle_deg=50.0, backend=backend)
         # warm up: discretisation, kernels, and the machine's caches (the first few hundred
         # calls run ~8 % slower); the cold start of a new ski is timed below
         median_time(lambda: sc.equilibrium(ski, snow, **case), 200)
@@ -108,23 +108,24 @@ def main():
         tp, _ = median_time(lambda: s.full(), 300)
         t_cold, _ = median_time(lambda: (sc.equilibrium.__globals__["discretise"].cache_clear(),
                                          sc.equilibrium(ski, snow, **case)), 10)
-        t_fe[compiled] = t
-        print(f"   {'compiled kernels' if compiled else 'numpy code':<17} {t * 1e3:6.3f} ms "
+        t_fe[backend] = t
+        print(f"   {'compiled kernels' if backend == 'numba' else 'numpy code':<17} {t * 1e3:6.3f} ms "
               f"(solve {ts * 1e3:.3f} ms with {r.iterations} Newton iterations, post-processing "
               f"{tp * 1e3:.3f} ms); {t_cold * 1e3:.2f} ms including the discretisation of a new ski")
     if have_kernels:
-        print(f"   numpy / compiled: {t_fe[False] / t_fe[True]:.2f}x")
-    _kernels.ENABLED = have_kernels
+        print(f"   numpy / compiled: {t_fe['numpy'] / t_fe['numba']:.2f}x")
+    case = dict(Fz=1200.0, edging_angle_deg=50.0)
     print("\n2. cost per Newton iteration (assemble + band LU + bordered solve)")
     print(f"   {'n_elements':>10} " + " ".join(
-        f"{('compiled' if c else 'numpy') + ' us/iter':>18} {'us/iter/element':>16}" for c in paths))
+        f"{('compiled' if c == 'numba' else 'numpy') + ' us/iter':>18} {'us/iter/element':>16}"
+        for c in paths))
     for n in (100, 200, 400, 1000, 2000, 5000, 10000):
-        disc = discretise(ski, n, 0.15)
+        disc = discretise(ski_arrays(ski), n, 0.15)
         u, M0 = initial_guess(disc, snow, Fz=1200.0, Mx=None, phi0=math.radians(50))
         row = f"   {n:>10} "
-        for compiled in paths:
+        for backend in paths:
             prob = BeamProblem(disc.sections, snow, Fz=1200.0, phi0=math.radians(50),
-                               compiled=compiled)
+                               backend=backend)
             def it():
                 R, ab = prob.assemble(u, M0)
                 fac = _Factor(prob, ab)
@@ -145,7 +146,7 @@ def main():
         print(f"   {'FE ' + str(n) + ' elements':<28} {t * 1e3:>10.2f} "
               f"{abs(rr.deflection_at_binding - ref.deflection_at_binding):>12.2e} "
               f"{abs(rr.Mx - ref.Mx):>12.2e} {rr.converged}")
-    t200 = t_fe[have_kernels]
+    t200 = t_fe[paths[0]]
     for tol in (1e-3, 1e-6):
         t, sol = median_time(lambda tol=tol: bvp_solve(ski, snow, 1200.0, math.radians(50), tol), 3)
         h0 = float(sol.sol(0.0)[0]) if sol.success else float("nan")

@@ -20,11 +20,7 @@ import time
 import numpy as np
 
 import skicarve as sc
-
-try:  # the kernels' switch (moved by the solvers refactoring)
-    from skicarve import _kernels
-except ImportError:  # pragma: no cover
-    from skicarve.solvers import _kernels
+from skicarve.solvers.backend import kernels
 
 
 def median_time(fn, repeat):
@@ -44,23 +40,15 @@ def main(repeat: int = 5) -> None:
     eq_kw = dict(Fz=1200.0, edging_angle_deg=45.0, n_elements=200)
     turn_kw = dict(mass=80.0, speed=12.0, slope_deg=20.0, traverse_deg=90.0)
     rows = []
-    for name, fn_lin, fn_gro in (
-            ("equilibrium", lambda: sc.equilibrium(ski, lin, **eq_kw),
-             lambda: sc.equilibrium(ski, gro, **eq_kw)),
-            ("turn", lambda: sc.carved_turn(ski, lin, **turn_kw),
-             lambda: sc.carved_turn(ski, gro, **turn_kw))):
-        have = _kernels.kernels() is not None
-        fn_lin()  # compile / warm caches
-        t_fast, r_lin = median_time(fn_lin, 3 * repeat)
-        old = _kernels.ENABLED
-        _kernels.ENABLED = False
-        try:
-            fn_lin()
-            t_np, _ = median_time(fn_lin, 3 * repeat)
-            fn_gro()
-            t_gro, r_gro = median_time(fn_gro, repeat)
-        finally:
-            _kernels.ENABLED = old
+    have = kernels("auto") is not None
+    for name, fn in (("equilibrium", lambda snow, b: sc.equilibrium(ski, snow, backend=b, **eq_kw)),
+                     ("turn", lambda snow, b: sc.carved_turn(ski, snow, backend=b, **turn_kw))):
+        fn(lin, "auto")  # compile / warm caches
+        t_fast, r_lin = median_time(lambda: fn(lin, "auto"), 3 * repeat)
+        fn(lin, "numpy")
+        t_np, _ = median_time(lambda: fn(lin, "numpy"), 3 * repeat)
+        fn(gro, "numpy")
+        t_gro, r_gro = median_time(lambda: fn(gro, "numpy"), repeat)
         rows.append((name, have, t_fast, t_np, t_gro, r_lin, r_gro))
     print("groove law against the linear law (ski A, k = 1e8 N/m³, k_u = 10 k), medians")
     print(f"{'case':12s} {'linear':>12s} {'linear':>12s} {'groove':>12s} "

@@ -13,14 +13,12 @@ def example_ski():
     return sc.builtin_ski("example")
 
 
-@pytest.fixture(params=["compiled", "numpy"])
-def both_paths(request, monkeypatch):
-    """Run a test with the compiled kernels (skicarve._kernels) and with the numpy code
-    they stand in for; modules opt in with ``pytestmark = pytest.mark.usefixtures(...)``."""
-    from skicarve import _kernels
+@pytest.fixture(params=["numba", "numpy"])
+def backend(request):
+    """The backend argument for a test that runs on the compiled kernels
+    (skicarve.solvers._kernels) and on the numpy code they stand in for."""
+    from skicarve.solvers.backend import kernels
 
-    if request.param == "numpy":
-        monkeypatch.setattr(_kernels, "ENABLED", False)
-    elif _kernels.kernels() is None:
-        pytest.skip("numba is not installed")
+    if request.param == "numba" and kernels("auto") is None:
+        pytest.skip("numba is not installed (or SKICARVE_NUMBA=0)")
     return request.param

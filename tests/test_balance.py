@@ -54,15 +54,15 @@ def test_the_subset_of_the_grid_is_converged_and_balanced_or_refused():
     assert n_conv >= 190  # the rule allows refusals, but the solver should not need them
 
 
-@pytest.mark.usefixtures("both_paths")
 @pytest.mark.parametrize("angle", [0.0, 30.0])
-def test_the_reproducer_balances_on_every_mesh(angle):
+def test_the_reproducer_balances_on_every_mesh(angle, backend):
     """``skicarve solve B --Fz 50 --k 1e9``: 2.4 % unbalanced at 200 elements before (and
     0.9 % at 100, 0.4 % at 400); the balance now holds on every mesh, and h(0) converges."""
     ski, snow = SKIS["B"], sc.LinearSnow(k=1e9)
     h0 = {}
     for n in (100, 200, 400, 800):
-        res = sc.equilibrium(ski, snow, Fz=50.0, edging_angle_deg=angle, n_elements=n)
+        res = sc.equilibrium(ski, snow, Fz=50.0, edging_angle_deg=angle, n_elements=n,
+                             backend=backend)
         assert _check(ski, snow, res, 50.0) is not None
         h0[n] = res.deflection_at_binding
     assert abs(h0[400] - h0[800]) < abs(h0[100] - h0[800])
@@ -95,8 +95,7 @@ def test_kink_free_cases_keep_the_plain_rule():
     assert np.isfinite(res.contact_area)
 
 
-@pytest.mark.usefixtures("both_paths")
-def test_an_unbalanced_result_is_refused_with_the_reason(monkeypatch):
+def test_an_unbalanced_result_is_refused_with_the_reason(monkeypatch, backend):
     """With the contact-aware rule turned off (an infinite budget: the plain Gauss rule
     everywhere, as before issue 12) the reproducer is no longer reported converged."""
     from skicarve.analyses import postprocess
@@ -104,6 +103,7 @@ def test_an_unbalanced_result_is_refused_with_the_reason(monkeypatch):
 
     monkeypatch.setattr(fem, "QUADRATURE_BUDGET", np.inf)
     monkeypatch.setattr(postprocess, "QUADRATURE_BUDGET", np.inf)
-    res = sc.equilibrium(SKIS["B"], sc.LinearSnow(k=1e9), Fz=50.0, edging_angle_deg=0.0)
+    res = sc.equilibrium(SKIS["B"], sc.LinearSnow(k=1e9), Fz=50.0, edging_angle_deg=0.0,
+                         backend=backend)
     assert not res.converged
     assert "global force balance" in res.message and "more elements" in res.message

@@ -14,7 +14,7 @@ import pytest
 from helpers import straight_beam
 
 import skicarve as sc
-from skicarve.analyses.equilibrium import solve_equilibrium
+from skicarve.analyses.equilibrium import ski_arrays, solve_equilibrium
 from skicarve.analyses.groove import GrooveNewton, solve_groove, suffix_argmax
 from skicarve.model.groove import (
     GrooveSnow,
@@ -131,12 +131,12 @@ def test_monotone_penetration_gives_the_linear_law_exactly():
     assert np.max(np.abs(gr.pressure - lin.pressure)) < 1e-5 * lin.max_pressure
     # ... because the equations are the same: at the linear solution the groove residual
     # is the linear one to round-off, and no point is on the unloading branch
-    disc = discretise(beam, 200, 0.15)
+    disc = discretise(ski_arrays(beam), 200, 0.15)
     nt = GrooveNewton(disc, snow, Fz=800.0, My=-120.0, Mx=None, phi0=np.radians(30), sigma=1.0)
     u = lin.state.u
     F, J, _ = nt.evaluate(u, lin.Mx)
     R_lin, _ = BeamProblem(disc.sections, sc.LinearSnow(1e7), Fz=800.0, My=-120.0,
-                           phi0=np.radians(30), compiled=False).assemble(u, lin.Mx)
+                           phi0=np.radians(30), backend="numpy").assemble(u, lin.Mx)
     assert np.max(np.abs(F[:-1] - R_lin)) < 1e-12
     g, _, t = nt.floor_of(u)
     a = (disc.sections.fields_at_gauss(u)[0] + disc.sections.camber).ravel()
@@ -148,7 +148,7 @@ def test_newton_and_outer_fixed_point_agree(ski_a):
     """Two solvers of the same discrete law: the semismooth Newton and the outer fixed
     point on the floor (slow: about 25 outer steps here)."""
     snow = GrooveSnow(1.2e7, 1.2e8)
-    disc = discretise(ski_a, 200, 0.15)
+    disc = discretise(ski_arrays(ski_a), 200, 0.15)
     kw = dict(Fz=1200.0, My=0.0, Mx=None, phi0=np.radians(60), warm_u=None, warm_Mx=None,
               tol=1e-9, max_iter=60)
     lin = solve_equilibrium(ski_a, sc.LinearSnow(1.2e7), Fz=1200, edging_angle_deg=60)

@@ -16,8 +16,7 @@ from helpers import straight_beam
 import skicarve as sc
 from skicarve.model.constants import GRAVITY
 
-# every test runs with the compiled kernels and with the numpy code
-pytestmark = pytest.mark.usefixtures("both_paths")
+# every test runs with the compiled kernels and with the numpy code: the `backend` fixture
 
 
 def _hat(x, b):
@@ -111,10 +110,10 @@ def winkler_torsion(x_eval, *, xT, xS, GJ, Kt, Mx, b):
 
 
 @pytest.mark.parametrize("x_mount", [0.8, 0.7])
-def test_bending_matches_winkler_closed_form(x_mount):
+def test_bending_matches_winkler_closed_form(x_mount, backend):
     beam = straight_beam(x_mount=x_mount)
     k, Fz, w = 1e6, 100.0, 0.035
-    res = sc.equilibrium(beam, sc.LinearSnow(k), Fz=Fz, Mx=0.0, n_elements=400)
+    res = sc.equilibrium(beam, sc.LinearSnow(k), backend=backend, Fz=Fz, Mx=0.0, n_elements=400)
     assert res.converged
     assert np.all(res.h < 0)  # full contact: the closed form applies
     ref = winkler_bending(res.x, xT=beam.x_tail, xS=beam.x_tip, EI=200.0, K=2 * w * k, Fz=Fz,
@@ -124,10 +123,10 @@ def test_bending_matches_winkler_closed_form(x_mount):
     assert abs(res.edging_angle_deg) < 1e-12
 
 
-def test_torsion_matches_winkler_closed_form():
+def test_torsion_matches_winkler_closed_form(backend):
     beam = straight_beam()
     k, w, Mx = 1e6, 0.035, 1e-3  # tiny Mx: tan φ = φ to 1e-9
-    res = sc.equilibrium(beam, sc.LinearSnow(k), Fz=100.0, Mx=Mx, n_elements=400)
+    res = sc.equilibrium(beam, sc.LinearSnow(k), backend=backend, Fz=100.0, Mx=Mx, n_elements=400)
     assert res.converged
     # full contact across the width everywhere
     assert np.all(res.contact_hi - res.contact_lo > 2 * w * (1 - 1e-12))

@@ -1,4 +1,4 @@
-"""The compiled kernels (skicarve._kernels) against the numpy reference code.
+"""The compiled kernels (skicarve.solvers._kernels) against the numpy reference code.
 
 The numpy assembly, snow law and circle fit are checked against quadrature, finite
 differences and closed forms elsewhere; here every kernel must reproduce them
@@ -14,28 +14,23 @@ from scipy.linalg.lapack import dgbtrf, dgbtrs
 from scipy.optimize import least_squares
 
 import skicarve as sc
-from skicarve import _kernels
-from skicarve.analyses.equilibrium import initial_guess
+from skicarve.analyses.equilibrium import initial_guess, ski_arrays
 from skicarve.model import geometry
 from skicarve.model.snow import LinearSnow, SnowLaw, YieldingSnow, linear_line_reaction
+from skicarve.solvers import _kernels, backend
+from skicarve.solvers.backend import fit_circle, kernels, line_reaction
 from skicarve.solvers.discretisation import discretise
 from skicarve.solvers.fem import KL, KU, BeamProblem, _Factor, snow_torque
 
 pytest.importorskip("numba")
-if not _kernels.ENABLED:
+if kernels("auto") is None:
     pytest.skip("the compiled kernels are turned off (SKICARVE_NUMBA=0)", allow_module_level=True)
 
 LAWS = [LinearSnow(1e7), YieldingSnow(1e7, 40e3), LinearSnow(1e9), YieldingSnow(4e7, 120e3)]
 
 
-@pytest.fixture
-def numpy_only(monkeypatch):
-    """Run the numpy reference code (as without numba)."""
-    monkeypatch.setattr(_kernels, "ENABLED", False)
-
-
 def _state(ski, snow, n=200, phi_deg=50.0, Fz=1200.0, noise=1e-3, seed=1):
-    disc = discretise(ski, n, 0.15)
+    disc = discretise(ski_arrays(ski), n, 0.15)
     u, Mx = initial_guess(disc, snow, Fz=Fz, Mx=None, phi0=math.radians(phi_deg))
     rng = np.random.default_rng(seed)
     scale = np.tile([1.0, 1.0, 10.0, 10.0], u.size // 4)  # φ, φ' noise in 0.01 rad
@@ -45,7 +40,7 @@ def _state(ski, snow, n=200, phi_deg=50.0, Fz=1200.0, noise=1e-3, seed=1):
 def test_kernels_build_where_numba_is_installed():
     """With numba present the kernels must build: a failed build would otherwise pass
     unnoticed, since the solver then quietly runs the numpy code."""
-    assert _kernels.kernels() is not None
+    assert kernels("numba") is not None
 
 
 @pytest.mark.parametrize("contact_aware", [False, True])
@@ -55,9 +50,10 @@ def test_assembly_kernel_matches_numpy(example_ski, snow, phi_deg, contact_aware
     """Both rules: the plain Gauss rule, and the contact-aware one (fem.split_rule), which
     must choose the same kinks and split the same elements on both paths."""
     disc, u, Mx = _state(example_ski, snow, phi_deg=phi_deg)
-    fast = BeamProblem(disc.sections, snow, Fz=1200.0, My=15.0, phi0=math.radians(phi_deg))
+    fast = BeamProblem(disc.sections, snow, Fz=1200.0, My=15.0, phi0=math.radians(phi_deg),
+                       backend="numba")
     ref = BeamProblem(disc.sections, snow, Fz=1200.0, My=15.0, phi0=math.radians(phi_deg),
-                      compiled=False)
+                      backend="numpy")
     assert fast._kern is not None and ref._kern is None
     fast.set_contact_aware(contact_aware)
     ref.set_contact_aware(contact_aware)
@@ -72,7 +68,23 @@ def test_assembly_kernel_matches_numpy(example_ski, snow, phi_deg, contact_aware
     assert np.max(np.abs(abf - abr)) <= 1e-13 * np.max(np.abs(abr))
 
 
-def test_compiled_true_without_a_kernel_says_so(example_ski):
+def test_backend_argument_is_checked_and_numba_without_kernels_says_so(example_ski, monkeypatch):
+    """An unknown backend is an InputError naming the argument; "numba" where the kernels
+    cannot load (numba missing, or a failed build) is one too, while "auto" then quietly
+    runs the numpy code."""
+    with pytest.raises(sc.InputError, match="backend.*one of auto, numba, numpy"):
+        sc.equilibrium(example_ski, Fz=800.0, edging_angle_deg=20.0, backend="cuda")
+    with pytest.raises(sc.InputError, match="backend"):
+        sc.carved_turn(example_ski, mass=80, speed=10, slope_deg=20, traverse_deg=30,
+                       backend="fast")
+    monkeypatch.setattr(_kernels, "load", lambda: None)  # as without numba
+    with pytest.raises(sc.InputError, match="'numba' needs numba"):
+        sc.equilibrium(example_ski, Fz=800.0, edging_angle_deg=20.0, backend="numba")
+    assert kernels("auto") is None
+    assert sc.equilibrium(example_ski, Fz=800.0, edging_angle_deg=20.0).converged
+
+
+def test_a_law_without_a_kernel_runs_the_numpy_assembly_on_the_numba_backend(example_ski):
     class Plain(SnowLaw):
         k = 1e7
         yield_pressure = None
@@ -83,36 +95,34 @@ def test_compiled_true_without_a_kernel_says_so(example_ski):
         def line_reaction(self, a, t, w):
             return linear_line_reaction(self.k, a, t, w)
 
-    disc = discretise(example_ski, 50, 0.15)
-    with pytest.raises(RuntimeError, match="compiled kernels requested"):
-        BeamProblem(disc.sections, Plain(), Fz=1000.0, phi0=0.5, compiled=True)
+    disc = discretise(ski_arrays(example_ski), 50, 0.15)
+    prob = BeamProblem(disc.sections, Plain(), Fz=1000.0, phi0=0.5, backend="numba")
+    assert prob._kern is None and prob._any_kern is not None
 
 
 @pytest.mark.parametrize("snow", LAWS, ids=repr)
-def test_line_reaction_kernel_matches_numpy(snow, monkeypatch):
+def test_line_reaction_kernel_matches_numpy(snow):
     rng = np.random.default_rng(3)
     a = rng.normal(0.0, 0.01, (300, 4))
     t = rng.normal(0.0, 1.0, (300, 4))
     t[0, :2] = 0.0, -0.0
     a[1, 0] = 0.0
     w = 0.03 + 0.01 * rng.random((300, 4))
-    fast = snow.line_reaction(a, t, w)
-    monkeypatch.setattr(_kernels, "ENABLED", False)
+    fast = line_reaction(snow, a, t, w, backend="numba")
     ref = snow.line_reaction(a, t, w)
     for name, x, y in zip(ref._fields, fast, ref, strict=True):
         assert x.shape == y.shape
         assert np.max(np.abs(x - y)) <= 1e-14 * max(np.max(np.abs(y)), 1e-300), name
     # scalars and broadcasting keep their numpy shapes
-    assert snow.line_reaction(-0.01, 0.3, 0.04).f.shape == ()
-    assert snow.line_reaction(a[:, :1], 0.2, w).f.shape == (300, 4)
+    assert line_reaction(snow, -0.01, 0.3, 0.04, backend="numba").f.shape == ()
+    assert line_reaction(snow, a[:, :1], 0.2, w, backend="numba").f.shape == (300, 4)
 
 
 @pytest.mark.parametrize("snow", LAWS[:2], ids=repr)
-def test_snow_torque_kernel_matches_numpy(example_ski, snow, monkeypatch):
+def test_snow_torque_kernel_matches_numpy(example_ski, snow):
     disc, u, _ = _state(example_ski, snow, phi_deg=40.0)
-    fast = snow_torque(disc.sections, snow, u)
-    monkeypatch.setattr(_kernels, "ENABLED", False)
-    ref = snow_torque(disc.sections, snow, u)
+    fast = snow_torque(disc.sections, snow, u, backend="numba")
+    ref = snow_torque(disc.sections, snow, u, backend="numpy")
     assert abs(fast - ref) <= 1e-12 * abs(ref)
 
 
@@ -166,7 +176,7 @@ def test_block_lu_refuses_a_matrix_that_needs_pivoting_and_lapack_takes_over():
     A, abT = _block_tridiagonal(rng, 10)
     n = A.shape[0]
     A[0, 0] = abT[0, KL + KU] = 0.0  # the first pivot of elimination without pivoting
-    kern = _kernels.kernels()
+    kern = kernels("numba")
     assert not kern.block_lu(abT, np.empty((n // 4, 3, 4, 4)), 1e8)
 
     class Dummy:  # the parts of a BeamProblem that _Factor reads (Mx given: no border)
@@ -190,7 +200,7 @@ def test_block_lu_matches_lapack_on_block_tridiagonal_matrices(seed):
     rng = np.random.default_rng(seed)
     A, abT = _block_tridiagonal(rng, 12, diag=20.0)
     n = A.shape[0]
-    kern = _kernels.kernels()
+    kern = kernels("numba")
     lu = np.empty((n // 4, 3, 4, 4))
     assert kern.block_lu(abT, lu, 1e8)
     b, c = rng.normal(size=n), rng.normal(size=n)
@@ -211,20 +221,19 @@ def test_block_lu_refuses_growth():
     A = np.eye(n)
     A[0, 0] = 1e-12
     A[0, 1] = A[1, 0] = 1.0
-    assert not _kernels.kernels().block_lu(_band(A), np.empty((n // 4, 3, 4, 4)), 1e8)
+    assert not kernels("numba").block_lu(_band(A), np.empty((n // 4, 3, 4, 4)), 1e8)
     A[0, 0] = 1.0  # and without the tiny pivot it factors
     A[0, 1] = A[1, 0] = 0.5
-    assert _kernels.kernels().block_lu(_band(A), np.empty((n // 4, 3, 4, 4)), 1e8)
+    assert kernels("numba").block_lu(_band(A), np.empty((n // 4, 3, 4, 4)), 1e8)
 
 
 @pytest.mark.parametrize("R", [7.8, 15.0, 40.0])
-def test_circle_fit_kernel_matches_numpy_and_least_squares(R, monkeypatch):
+def test_circle_fit_kernel_matches_numpy_and_least_squares(R):
     rng = np.random.default_rng(int(R))
     th = np.linspace(-0.08, 0.1, 201)
     x = R * np.sin(th) + 0.3
     y = R * (1 - np.cos(th)) - 0.1 + 1e-4 * rng.standard_normal(th.size)
-    fast = geometry.fit_circle(x, y)
-    monkeypatch.setattr(_kernels, "ENABLED", False)
+    fast = fit_circle(x, y, backend="numba")
     ref = geometry.fit_circle(x, y)
     geo = least_squares(lambda p: np.hypot(x - p[0], y - p[1]) - p[2], ref, xtol=1e-15,
                         ftol=1e-15, gtol=1e-15).x
@@ -234,20 +243,19 @@ def test_circle_fit_kernel_matches_numpy_and_least_squares(R, monkeypatch):
 
 def test_circle_fit_kernel_edge_cases():
     x = np.linspace(0, 1, 11)
-    assert geometry.fit_circle(x, 2 * x + 1)[2] == math.inf  # collinear
+    assert fit_circle(x, 2 * x + 1, backend="numba")[2] == math.inf  # collinear
     y = np.sqrt(4 - (x - 0.5) ** 2)
     y[3] = np.nan
-    assert all(math.isnan(v) for v in geometry.fit_circle(x, y))
+    assert all(math.isnan(v) for v in fit_circle(x, y, backend="numba"))
 
 
 @pytest.mark.parametrize("snow", LAWS[:2], ids=repr)
 @pytest.mark.parametrize("case", [dict(Fz=1200.0, edging_angle_deg=50.0),
                                   dict(Fz=600.0, edging_angle_deg=0.0),
                                   dict(Fz=1500.0, Mx=40.0)])
-def test_equilibrium_with_and_without_kernels_agree(example_ski, snow, case, monkeypatch):
-    fast = sc.equilibrium(example_ski, snow, **case)
-    monkeypatch.setattr(_kernels, "ENABLED", False)
-    ref = sc.equilibrium(example_ski, snow, **case)
+def test_equilibrium_with_and_without_kernels_agree(example_ski, snow, case):
+    fast = sc.equilibrium(example_ski, snow, backend="numba", **case)
+    ref = sc.equilibrium(example_ski, snow, backend="numpy", **case)
     assert fast.converged and ref.converged
     if not _split(example_ski, snow, case):
         assert fast.iterations == ref.iterations
@@ -298,7 +306,7 @@ def test_a_law_without_a_kernel_goes_through_the_numpy_code(example_ski):
             return linear_line_reaction(self.k, a, t, w)
 
     mine = MyLinear(1e7)
-    disc = discretise(example_ski, 200, 0.15)
+    disc = discretise(ski_arrays(example_ski), 200, 0.15)
     assert disc.problem(mine, Fz=1.0, My=0.0, Mx=None, phi0=0.1)._kern is None
     a = sc.equilibrium(example_ski, mine, Fz=1200.0, edging_angle_deg=45.0)
     b = sc.equilibrium(example_ski, LinearSnow(1e7), Fz=1200.0, edging_angle_deg=45.0)
@@ -316,15 +324,17 @@ def test_post_fields_match_hermite_evaluation(example_ski):
     assert np.allclose(psi, disc.mesh.evaluate(u, disc.x, 0, 1), rtol=0, atol=1e-13)
 
 
-def test_numpy_only_fixture_turns_the_kernels_off(numpy_only, example_ski):
-    disc = discretise(example_ski, 50, 0.15)
-    assert disc.problem(LinearSnow(1e7), Fz=1.0, My=0.0, Mx=None, phi0=0.1)._kern is None
+def test_numpy_backend_turns_the_kernels_off(example_ski):
+    disc = discretise(ski_arrays(example_ski), 50, 0.15)
+    snow = LinearSnow(1e7)
+    assert disc.problem(snow, Fz=1.0, My=0.0, Mx=None, phi0=0.1, backend="numpy")._kern is None
+    assert disc.problem(snow, Fz=1.0, My=0.0, Mx=None, phi0=0.1, backend="numba")._kern is not None
 
 
 def test_meshes_with_other_gauss_counts_use_the_numpy_code(example_ski):
     from skicarve.solvers.discretisation import Discretisation
 
-    disc = Discretisation(example_ski, 60, 0.15, n_gauss=3)
+    disc = Discretisation(ski_arrays(example_ski), 60, 0.15, n_gauss=3)
     snow = LinearSnow(1e7)
     assert disc.problem(snow, Fz=1.0, My=0.0, Mx=None, phi0=0.1)._kern is None
     u, Mx = initial_guess(disc, snow, Fz=1000.0, Mx=None, phi0=0.5)
@@ -346,36 +356,35 @@ def test_kernels_that_fail_to_build_leave_the_numpy_code(monkeypatch, caplog, ex
         raise ArithmeticError("simulated miscompilation")
 
     monkeypatch.setattr(_kernels, "_smoke_test", broken)
-    _kernels._compiled.cache_clear()
+    _kernels.load.cache_clear()
     try:
-        with caplog.at_level("WARNING", logger="skicarve._kernels"):
-            assert _kernels.kernels() is None
+        with caplog.at_level("WARNING", logger="skicarve.solvers._kernels"):
+            assert kernels("auto") is None
         assert "failed to build" in caplog.text
         r = sc.equilibrium(example_ski, LinearSnow(1e7), Fz=1000.0, edging_angle_deg=30.0)
         assert r.converged
+        with pytest.raises(sc.InputError, match="'numba' needs"):
+            kernels("numba")
     finally:
         monkeypatch.undo()
-        _kernels._compiled.cache_clear()
-    assert _kernels.kernels() is not None
+        _kernels.load.cache_clear()
+    assert kernels("numba") is not None
 
 
-def test_prefer_respects_the_environment_and_the_cli_restores_the_switch(monkeypatch, capsys):
+def test_preferred_respects_the_environment_and_the_cli_passes_it(monkeypatch, capsys):
+    """SKICARVE_NUMBA: "0" turns "auto" to the numpy code, "1" makes a caller's
+    preference for the numpy code (the CLI's, for short commands) "auto"."""
+    monkeypatch.delenv("SKICARVE_NUMBA", raising=False)
+    assert backend.preferred(False) == "numpy" and backend.preferred(True) == "auto"
+    monkeypatch.setenv("SKICARVE_NUMBA", "1")
+    assert backend.preferred(False) == "auto"
+    monkeypatch.setenv("SKICARVE_NUMBA", "0")
+    assert kernels("auto") is None and kernels("numba") is not None  # the argument wins
+    monkeypatch.delenv("SKICARVE_NUMBA")
     from skicarve import cli
 
-    monkeypatch.setattr(_kernels, "_ENV", "")
-    monkeypatch.setattr(_kernels, "ENABLED", True)
-    _kernels.prefer(False)
-    assert _kernels.ENABLED is False
-    monkeypatch.setattr(_kernels, "_ENV", "1")  # SKICARVE_NUMBA=1: always
-    _kernels.prefer(False)
-    assert _kernels.ENABLED is False  # unchanged from before (prefer does nothing)
-    monkeypatch.setattr(_kernels, "ENABLED", True)
-    _kernels.prefer(False)
-    assert _kernels.ENABLED is True
-    # a CLI command may prefer the numpy code, but only while it runs
-    monkeypatch.setattr(_kernels, "_ENV", "")
+    assert cli._prefer_kernels(1) == "numpy" and cli._prefer_kernels(1000) == "auto"
     assert cli.main(["solve", "example", "--Fz", "800", "--edging-angle", "20", "--json"]) == 0
-    assert _kernels.ENABLED is True
     assert '"converged": true' in capsys.readouterr().out
 
 
@@ -391,15 +400,16 @@ def test_result_arrays_shared_with_the_discretisation_are_read_only(example_ski)
 
 @pytest.mark.parametrize("snow", [LinearSnow(1e7), YieldingSnow(4e7, 120e3)], ids=repr)
 @pytest.mark.parametrize("sens", [False, True])
-def test_compiled_rk45_takes_the_steps_of_solve_ivp(snow, sens, monkeypatch):
+def test_compiled_rk45_takes_the_steps_of_solve_ivp(snow, sens):
     """The shooting integration, compiled, against scipy's solve_ivp(RK45) on the same
     right-hand side: the same steps, so the same states (to round-off), also at t_eval."""
     from skicarve.solvers.shooting import ShootingProblem
 
     ski = sc.builtin_ski("A")
-    fast = ShootingProblem(ski, snow, Fz=1200.0, My=20.0, boot_half_length=0.15, rtol=1e-8)
-    monkeypatch.setattr(_kernels, "ENABLED", False)
-    ref = ShootingProblem(ski, snow, Fz=1200.0, My=20.0, boot_half_length=0.15, rtol=1e-8)
+    fast = ShootingProblem(ski, snow, Fz=1200.0, My=20.0, boot_half_length=0.15, rtol=1e-8,
+                           backend="numba")
+    ref = ShootingProblem(ski, snow, Fz=1200.0, My=20.0, boot_half_length=0.15, rtol=1e-8,
+                          backend="numpy")
     assert fast._kern is not None and ref._kern is None
     y0 = np.array([-0.004, 0.001, 0.0, 0.0, 0.6, 0.0])
     te = np.linspace(0.0, ski.x_tip, 17)
@@ -415,12 +425,11 @@ def test_compiled_rk45_takes_the_steps_of_solve_ivp(snow, sens, monkeypatch):
 
 
 @pytest.mark.parametrize("method", ["shooting", "multiple-shooting"])
-def test_shooting_equilibria_with_and_without_kernels_agree(method, monkeypatch):
+def test_shooting_equilibria_with_and_without_kernels_agree(method):
     ski = sc.builtin_ski("A")
     case = dict(Fz=1200.0, edging_angle_deg=35.0, method=method)
-    fast = sc.equilibrium(ski, LinearSnow(1e7), **case)
-    monkeypatch.setattr(_kernels, "ENABLED", False)
-    ref = sc.equilibrium(ski, LinearSnow(1e7), **case)
+    fast = sc.equilibrium(ski, LinearSnow(1e7), backend="numba", **case)
+    ref = sc.equilibrium(ski, LinearSnow(1e7), backend="numpy", **case)
     assert fast.converged and ref.converged and fast.iterations == ref.iterations
     assert abs(fast.deflection_at_binding - ref.deflection_at_binding) < 1e-12
     assert abs(fast.Mx - ref.Mx) < 1e-9

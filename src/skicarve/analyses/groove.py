@@ -20,7 +20,7 @@ Along x the floor of a point is the maximum over the FE Gauss points strictly
 ahead of it; the post-processing (pressure field, edge pressure, yield check,
 global balance) evaluates the same floor at its own points
 (:class:`PostGrooveSnow`), so that the pressure it reports is the one the solver
-balanced. The numba kernels of :mod:`skicarve._kernels` cover only the built-in
+balanced. The numba kernels of :mod:`skicarve.solvers._kernels` cover only the built-in
 local laws; the groove law runs on the numpy path.
 """
 
@@ -224,7 +224,7 @@ def solve_groove(disc, snow: GrooveSnow, *, Fz, My, Mx, phi0, warm_u, warm_Mx, t
     ``warm_u, warm_Mx`` are given. Returns ``(NewtonResult, PostGrooveSnow)``.
     """
     sections = disc.sections
-    s = track_grid(float(np.max(disc.ski.half_width)), snow.n_tracks)
+    s = track_grid(float(np.max(disc.arrays.half_width)), snow.n_tracks)
     sigma = loaded_side(phi0, Mx)
     info = GrooveInfo()
     if warm_u is None:
@@ -349,7 +349,7 @@ class GrooveNewton:
         c = self.sec._c
         self.c = c
         self.shape = self.sec.mesh.xg.shape
-        self.s = track_grid(float(np.max(disc.ski.half_width)), snow.n_tracks)
+        self.s = track_grid(float(np.max(disc.arrays.half_width)), snow.n_tracks)
         self.sigma = sigma
         self.n = self.sec.mesh.n_dofs
         self.band = _Band(self.n, KL, KU)

@@ -32,6 +32,7 @@ from .._format import html_table, text_table
 from ..model import dynamics
 from ..model.ski import Ski
 from ..model.snow import SnowLaw
+from ..solvers.backend import Backend, check_backend
 from .turn import MAX_EDGING_DEG, Turn, carved_turn
 from .turn import _validate as _validate_turn
 
@@ -165,9 +166,10 @@ def _check_snow(snow) -> float:
 class _Evaluator:
     """Carved turns at given speeds, warm-started from the nearest solved one."""
 
-    def __init__(self, ski, snow, mass, slope_deg, traverse_deg, angulation_deg, n_elements):
+    def __init__(self, ski, snow, mass, slope_deg, traverse_deg, angulation_deg, n_elements,
+                 backend):
         self.kw = dict(mass=mass, slope_deg=slope_deg, traverse_deg=traverse_deg,
-                       angulation_deg=angulation_deg, n_elements=n_elements)
+                       angulation_deg=angulation_deg, n_elements=n_elements, backend=backend)
         self.ski, self.snow = ski, snow
         self.solved: dict[float, Turn] = {}
         self.calls = 0
@@ -206,8 +208,8 @@ def _seq_feasible(R, v, alpha, beta, ang) -> bool:
 
 
 def carving_limit(ski: Ski, snow: SnowLaw, mass: float, slope_deg: float, traverse_deg: float,
-                  *, angulation_deg: float = 0.0, n_scan: int = 12, n_elements: int = 200
-                  ) -> CarvingLimit:
+                  *, angulation_deg: float = 0.0, n_scan: int = 12, n_elements: int = 200,
+                  backend: Backend = "auto") -> CarvingLimit:
     """Highest speed at which the equilibrium carved turn keeps max p ≤ p_y.
 
     The speed is scanned upward from 5 % of the skiing-equation limit (``n_scan``
@@ -229,6 +231,10 @@ def carving_limit(ski: Ski, snow: SnowLaw, mass: float, slope_deg: float, traver
         Angulation [deg] added to the edging angle.
     n_scan : int
         Speeds in the coarse scan, 4 to 200.
+    n_elements : int
+        Finite elements of each equilibrium.
+    backend : {"auto", "numba", "numpy"}
+        The compiled kernels or the numpy code (:mod:`skicarve.solvers.backend`).
 
     Returns
     -------
@@ -257,7 +263,8 @@ def carving_limit(ski: Ski, snow: SnowLaw, mass: float, slope_deg: float, traver
     alpha, beta, ang = map(math.radians, (slope_deg, traverse_deg, angulation_deg))
     R = ski.sidecut_radius
     v_seq = float(dynamics.carving_speed_limit(R, alpha, beta))
-    ev = _Evaluator(ski, snow, mass, slope_deg, traverse_deg, angulation_deg, n_elements)
+    ev = _Evaluator(ski, snow, mass, slope_deg, traverse_deg, angulation_deg, n_elements,
+                    check_backend(backend))
     common = dict(yield_pressure=py, skiing_equation_limit=v_seq, mass=mass, slope_deg=slope_deg,
                   traverse_deg=traverse_deg)
 
@@ -434,7 +441,8 @@ def carving_diagram(ski: Ski, snow: SnowLaw, *, mass: float, slope_deg: float,
                     speeds: Sequence[float] | None = None,
                     traverse_deg: Sequence[float] | None = None, angulation_deg: float = 0.0,
                     n_elements: int = 200,
-                    progress: Callable[[int, int], None] | None = None) -> CarvingDiagram:
+                    progress: Callable[[int, int], None] | None = None,
+                    backend: Backend = "auto") -> CarvingDiagram:
     """The carving diagram: max pressure of the equilibrium turn over speed and traverse.
 
     Each traverse angle is swept from low to high speed, every turn warm-started
@@ -449,6 +457,8 @@ def carving_diagram(ski: Ski, snow: SnowLaw, *, mass: float, slope_deg: float,
         Traverse angles [deg], increasing, in [0, 180]. Default 0 to 180 by 5 (37).
     progress : callable(i, n), optional
         Called after each traverse angle.
+    backend : {"auto", "numba", "numpy"}
+        The compiled kernels or the numpy code (:mod:`skicarve.solvers.backend`).
 
     Examples
     --------
@@ -468,6 +478,7 @@ def carving_diagram(ski: Ski, snow: SnowLaw, *, mass: float, slope_deg: float,
     """
     import time
 
+    backend = check_backend(backend)
     mass, _, slope_deg, _, angulation_deg = _validate_turn(ski, snow, mass, 1.0, slope_deg, None,
                                                            angulation_deg)
     alpha = math.radians(slope_deg)
@@ -495,7 +506,7 @@ def carving_diagram(ski: Ski, snow: SnowLaw, *, mass: float, slope_deg: float,
                 try:
                     t = carved_turn(ski, snow, mass=mass, speed=float(v), slope_deg=slope_deg,
                                     traverse_deg=float(b), angulation_deg=angulation_deg,
-                                    warm_start=warm, n_elements=n_elements)
+                                    warm_start=warm, n_elements=n_elements, backend=backend)
                 except NoCarvedTurnError as exc:
                     status[i, j] = 1 if _is_seq_limit(exc) else 2
                     continue

@@ -15,11 +15,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..model import geometry, loads
+from ..model import loads
 from ..model.constants import GRAVITY
 from ..model.snow import SnowLaw
+from ..solvers.backend import Backend, fit_circle, line_reaction
 from ..solvers.discretisation import Discretisation
-from ..solvers.fem import QUADRATURE_BUDGET, HermiteMesh, split_rule
+from ..solvers.fem import QUADRATURE_BUDGET, split_rule
+from ..solvers.mesh import HermiteMesh
 from .result import (
     CONVERGED,
     MAX_PENETRATION,
@@ -65,7 +67,8 @@ class EdgeGeometry:
     pen_max_all: np.ndarray
 
 
-def edge_geometry(disc: Discretisation, u: np.ndarray) -> EdgeGeometry:
+def edge_geometry(disc: Discretisation, u: np.ndarray, *,
+                  backend: Backend = "auto") -> EdgeGeometry:
     """The loaded edge on the grid: penetration, projection Y, turn radius, and the
     depth below the snow surface (docs/model.md §6), without the rest of the post-processing,
     and the fields at all post points that :func:`postprocess` goes on with."""
@@ -81,7 +84,7 @@ def edge_geometry(disc: Discretisation, u: np.ndarray) -> EdgeGeometry:
     y_e = (-1.0 if phi_b >= 0 else 1.0) * w
     e_edge = -(a + t * y_e)
     Y = y_e * cos_all[:nx] - a * np.sin(phi)
-    radius = _edge_radius(x, e_edge, Y) if abs(phi_b) > 1e-12 else None
+    radius = _edge_radius(x, e_edge, Y, backend) if abs(phi_b) > 1e-12 else None
     pen_max_all = -a_all + np.abs(t_all) * w_all  # deepest penetration of each section
     depth = float(np.max(pen_max_all * cos_all))
     return EdgeGeometry(h=h, phi=phi, psi=psi, a=a, t=t, w=w, e_edge=e_edge, Y=Y, y_e=y_e,
@@ -90,13 +93,14 @@ def edge_geometry(disc: Discretisation, u: np.ndarray) -> EdgeGeometry:
                         pen_max_all=pen_max_all)
 
 
-def _edge_radius(x: np.ndarray, e_edge: np.ndarray, Y: np.ndarray) -> float | None:
+def _edge_radius(x: np.ndarray, e_edge: np.ndarray, Y: np.ndarray,
+                 backend: Backend = "auto") -> float | None:
     """Radius [m] of the least-squares circle through the contact of the projected loaded
     edge (docs/model.md §6), or None when it touches too little or the fit has no circle."""
     xs = _edge_fit_points(x, e_edge)
     if xs is None:
         return None
-    _, _, rr = geometry.fit_circle(xs, np.interp(xs, x, Y))
+    _, _, rr = fit_circle(xs, np.interp(xs, x, Y), backend=backend)
     return float(rr) if np.isfinite(rr) else None
 
 
@@ -178,7 +182,8 @@ def _cumulative(mesh: HermiteMesh, vals, dE=None):
     return F, Mm
 
 
-def _split_correction(disc: Discretisation, snow: SnowLaw, u, Fz, a_all, t_all, w_all, r):
+def _split_correction(disc: Discretisation, snow: SnowLaw, u, Fz, a_all, t_all, w_all, r,
+                      backend: Backend = "auto"):
     """Corrections ``(dE, d_area)`` of the post-processing integrals (snow line force,
     line torque; contact area) from the plain Gauss rule of the post mesh to its
     contact-aware rule (:func:`skicarve.solvers.fem.split_rule`, the solver's rule on the
@@ -187,15 +192,15 @@ def _split_correction(disc: Discretisation, snow: SnowLaw, u, Fz, a_all, t_all, 
     nx = disc.x.size
     shape = post.xg.shape
     ey = float(snow.kernel_parameters()[1])
-    ski = disc.ski
+    arrays = disc.arrays
     mesh = disc.mesh
 
     def fields_at(x, e):
-        return (mesh.evaluate(u, x, 0) + ski.interp("camber", x),
-                np.tan(mesh.evaluate(u, x, 1)), ski.interp("half_width", x))
+        return (mesh.evaluate(u, x, 0) + arrays.interp("camber", x),
+                np.tan(mesh.evaluate(u, x, 1)), arrays.interp("half_width", x))
 
     width_g = r.width[nx:].reshape(shape)
-    budget = QUADRATURE_BUDGET * (abs(Fz) + ski.mass * GRAVITY)
+    budget = QUADRATURE_BUDGET * (abs(Fz) + arrays.mass * GRAVITY)
     cut, eq, xq, wq = split_rule(post, disc.post_stations, a_all[nx:].reshape(shape),
                                  t_all[nx:].reshape(shape), w_all[nx:].reshape(shape),
                                  a_all[:nx], t_all[:nx], w_all[:nx], fields_at, snow.k, ey,
@@ -203,7 +208,7 @@ def _split_correction(disc: Discretisation, snow: SnowLaw, u, Fz, a_all, t_all, 
     if cut is None:
         return None
     aq, tq, wq_ = fields_at(xq, eq)
-    rq = snow.line_reaction(aq, tq, wq_)
+    rq = line_reaction(snow, aq, tq, wq_, backend=backend)
     ne = post.n_elements
     dE = np.zeros((2, 2, ne))
     lever = post.nodes[eq + 1] - xq
@@ -260,7 +265,8 @@ def _final_status(status: int, message: str, finite: bool, depth: float) -> tupl
 def postprocess(disc: Discretisation, snow: SnowLaw, u: np.ndarray, Mx: float, *,
                 Fz: float, My: float, status: int, message: str, iterations: int,
                 damping=(), method: Method = "fem", n_width: int = 41,
-                split: bool = True) -> Equilibrium:
+                split: bool = True, backend: Backend = "auto",
+                ski_name: str = "") -> Equilibrium:
     """Fill an :class:`Equilibrium` from the solved nodal dofs (docs/model.md §6).
 
     The integrals of the loads (Q, M, N, the residuals, the contact area) use the
@@ -271,13 +277,13 @@ def postprocess(disc: Discretisation, snow: SnowLaw, u: np.ndarray, Mx: float, *
     x = disc.x
     nx = x.size
     post = disc.post
-    edge = edge_geometry(disc, u)
+    edge = edge_geometry(disc, u, backend=backend)
     h, phi, psi, a, t, w = edge.h, edge.phi, edge.psi, edge.a, edge.t, edge.w
     phi_all, a_all, t_all = edge.phi_all, edge.a_all, edge.t_all
     sec = disc.sec_all
     w_all = sec["half_width"]
     # line force and torque at all points (grid x and post Gauss points) in one go
-    r = snow.line_reaction(a_all, t_all, w_all)
+    r = line_reaction(snow, a_all, t_all, w_all, backend=backend)
     s0, s1 = disc.shape_all
     fm = np.empty((2, a_all.size))
     f_all, m_all = fm
@@ -287,7 +293,7 @@ def postprocess(disc: Discretisation, snow: SnowLaw, u: np.ndarray, Mx: float, *
     np.multiply(Mx, s0, out=m_all)
     m_all += r.m
     # (the contact-aware rule knows the kinks of the built-in laws only)
-    corr = (_split_correction(disc, snow, u, Fz, a_all, t_all, w_all, r)
+    corr = (_split_correction(disc, snow, u, Fz, a_all, t_all, w_all, r, backend)
             if split and snow.kernel_parameters() is not None else None)
     (Qx, Nint), (Mxx, _) = _cumulative(post, fm[:, nx:].reshape((2,) + post.xg.shape),
                                        None if corr is None else corr[0])
@@ -337,7 +343,7 @@ def postprocess(disc: Discretisation, snow: SnowLaw, u: np.ndarray, Mx: float, *
         edge_penetration_x=e_edge, edge_pressure=p_edge, edge_Y=Y, edge_contact=contact_edge,
         y=yy, pressure=pressure,
         method=method, n_elements=disc.mesh.n_elements, k=float(snow.k),
-        ski_name=disc.ski.name, damping=list(damping),
+        ski_name=ski_name, damping=list(damping),
         state=_State(disc.mesh.nodes, np.asarray(u).copy(), float(Mx)),
         max_penetration=e_max,
         **({"elastic_max_pressure": pmax} | ycheck),

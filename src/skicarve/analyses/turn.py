@@ -27,8 +27,10 @@ import numpy as np
 from .._errors import InputError, Interrupted, NoCarvedTurnError, check_finite_range, check_int, short
 from .._format import html_table, text_table
 from ..model import dynamics, geometry
+from ..model.constants import GRAVITY
 from ..model.ski import Ski
 from ..model.snow import LinearSnow, SnowLaw
+from ..solvers.backend import Backend, check_backend
 from .equilibrium import Solved, equilibrium, extrapolated_state, solve_equilibrium
 from .result import OUTSIDE_MODEL, Equilibrium, _State, outside_model_message, yield_summary
 
@@ -217,7 +219,7 @@ class _TurnModel:
     def r_min(self):
         """Radius at which φ reaches MAX_EDGING_DEG."""
         t = math.tan(math.radians(MAX_EDGING_DEG) - self.ang)
-        denom = self.N * t + self.mass * 9.81 * math.sin(self.alpha) * math.cos(self.beta)
+        denom = self.N * t + self.mass * GRAVITY * math.sin(self.alpha) * math.cos(self.beta)
         return self.mass * self.speed**2 / denom
 
     def __call__(self, r) -> tuple[float | None, Solved]:
@@ -424,7 +426,8 @@ def _fixed_point(model: _TurnModel, r0: float, rtol: float, max_iter: int) -> _F
 def carved_turn(ski: Ski, snow: SnowLaw | None = None, *, mass: float, speed: float,
                 slope_deg: float, traverse_deg: float, angulation_deg: float = 0.0,
                 method: TurnMethod = "secant", rtol: float = 1e-6, max_iter: int = 40,
-                warm_start: Equilibrium | Turn | None = None, n_elements: int = 200) -> Turn:
+                warm_start: Equilibrium | Turn | None = None, n_elements: int = 200,
+                backend: Backend = "auto") -> Turn:
     """The equilibrium carved turn of docs/model.md §5.
 
     Parameters
@@ -451,6 +454,10 @@ def carved_turn(ski: Ski, snow: SnowLaw | None = None, *, mass: float, speed: fl
     warm_start : Equilibrium or Turn, optional
         Start the first equilibrium from this one; a Turn (e.g. the previous angle of
         a sweep) also lends its effective radius as the start of the radius search.
+    n_elements : int
+        Finite elements of each equilibrium.
+    backend : {"auto", "numba", "numpy"}
+        The compiled kernels or the numpy code (:mod:`skicarve.solvers.backend`).
 
     Returns
     -------
@@ -494,8 +501,8 @@ def carved_turn(ski: Ski, snow: SnowLaw | None = None, *, mass: float, speed: fl
     if isinstance(warm_start, Turn):
         start_R = warm_start.effective_radius
         warm_start = warm_start.equilibrium if warm_start.equilibrium.converged else None
-    model = _TurnModel(ski, snow, mass, speed, alpha, beta, ang, {"n_elements": n_elements},
-                       warm_start)
+    model = _TurnModel(ski, snow, mass, speed, alpha, beta, ang,
+                       {"n_elements": n_elements, "backend": check_backend(backend)}, warm_start)
     _check_edging(model, R, r_seq)
     found = _find_radius(model, method, R, r_seq, rtol, max_iter, start_R)
     eq = found.solved.full()
@@ -557,7 +564,7 @@ def _build_turn(model: _TurnModel, found: _Found, eq: Equilibrium, r_seq: float,
 
 
 def schuss(ski: Ski, snow: SnowLaw | None = None, mass: float = 80.0, slope_deg: float = 20.0,
-           *, n_elements: int = 200) -> Turn:
+           *, n_elements: int = 200, backend: Backend = "auto") -> Turn:
     """A straight run down the fall line: Fz = N = m g cos α, no edging.
 
     Parameters
@@ -572,6 +579,8 @@ def schuss(ski: Ski, snow: SnowLaw | None = None, mass: float = 80.0, slope_deg:
         Slope α [deg].
     n_elements : int
         Finite elements of the equilibrium.
+    backend : {"auto", "numba", "numpy"}
+        The compiled kernels or the numpy code (:mod:`skicarve.solvers.backend`).
 
     Returns
     -------
@@ -589,7 +598,8 @@ def schuss(ski: Ski, snow: SnowLaw | None = None, mass: float = 80.0, slope_deg:
         snow = LinearSnow()
     mass, _, slope_deg, _, _ = _validate(ski, snow, mass, 1.0, slope_deg, None, 0.0)
     N = float(dynamics.normal_force(mass, math.radians(slope_deg)))
-    eq = equilibrium(ski, snow, Fz=N, edging_angle_deg=0.0, n_elements=n_elements)
+    eq = equilibrium(ski, snow, Fz=N, edging_angle_deg=0.0, n_elements=n_elements,
+                     backend=backend)
     return Turn(radius=None, r_seq=None, r_hard=None, r_soft=None, normal_force=N,
                 lateral_force=0.0, total_force=N, edging_angle_deg=0.0, edging_moment=eq.Mx,
                 iterations=1, status=CONVERGED if eq.converged else FINAL_NOT_CONVERGED,
@@ -635,8 +645,8 @@ class TurnSweep:
 
 def turn_sweep(ski: Ski, snow: SnowLaw | None = None, *, mass: float, speed: float,
                slope_deg: float, traverse_deg: Sequence[float], angulation_deg: float = 0.0,
-               n_elements: int = 200, progress: Callable[[int, int], None] | None = None
-               ) -> TurnSweep:
+               n_elements: int = 200, progress: Callable[[int, int], None] | None = None,
+               backend: Backend = "auto") -> TurnSweep:
     """Carved turns across traverse angles, warm-started from angle to angle.
 
     Angles where no carved turn exists are skipped and the first of them is
@@ -684,7 +694,7 @@ def turn_sweep(ski: Ski, snow: SnowLaw | None = None, *, mass: float, speed: flo
             try:
                 t = carved_turn(ski, snow, mass=mass, speed=speed, slope_deg=slope_deg,
                                 traverse_deg=b, angulation_deg=angulation_deg, warm_start=warm,
-                                n_elements=n_elements)
+                                n_elements=n_elements, backend=backend)
             except NoCarvedTurnError as exc:
                 if solved:  # carving became impossible along the arc
                     stopped_at, reason = b, str(exc)

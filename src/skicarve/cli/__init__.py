@@ -24,7 +24,7 @@ import logging
 import os
 import sys
 
-from .. import __version__, _kernels
+from .. import __version__
 from .._errors import InputError, NoCarvedTurnError
 from . import _explore, _paper, _solve, _stiffness, _turns
 from ._common import (
@@ -108,7 +108,6 @@ def main(argv: list[str] | None = None) -> int:
     logging.basicConfig(level=logging.INFO if args.verbose else logging.ERROR,
                         format="%(levelname)s %(name)s: %(message)s")
     logging.captureWarnings(True)  # RuntimeWarnings etc. only with -v, never before an error
-    kernels_enabled = _kernels.ENABLED  # commands may prefer the numpy code (cmd_solve)
     try:
         return _run(args)
     except KeyboardInterrupt:
@@ -119,7 +118,6 @@ def main(argv: list[str] | None = None) -> int:
         return EXIT_OK
     finally:
         logging.captureWarnings(False)
-        _kernels.ENABLED = kernels_enabled
 
 
 __all__ = ["COMMANDS", "EXIT_INPUT", "EXIT_INTERRUPTED", "EXIT_NOT_CONVERGED", "EXIT_NO_TURN",

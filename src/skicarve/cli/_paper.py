@@ -71,7 +71,7 @@ def cmd_paper(args) -> int:
         if Path(s).suffix.lower() == ".toml":
             check_input_file("--ski", s)
     skis = [resolve_ski(s, "--ski") for s in names]
-    _prefer_kernels(7 * len(skis))  # schuss and 6 turns per ski (the figures take the time)
+    backend = _prefer_kernels(7 * len(skis))  # schuss and 6 turns per ski (the figures take the time)
     # the study writes into a hidden folder beside --out, moved in when it is complete:
     # an interrupted or failed run leaves --out as it was
     parent = out if out.is_dir() else out.parent
@@ -84,7 +84,7 @@ def cmd_paper(args) -> int:
 
     try:
         # compute, then write the files (their provenance names --out, not the hidden folder)
-        study = run_study(skis, None, k=args.k, yield_pressure=py, progress=prog)
+        study = run_study(skis, None, k=args.k, yield_pressure=py, progress=prog, backend=backend)
         write_files(study, tmp, tables(study), command=reproduce_command(study, out, names),
                     progress=prog)
     except KeyboardInterrupt:

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import json
 
-from .. import _kernels
 from ..analyses.equilibrium import equilibrium
+from ..solvers.backend import preferred
 from ._common import EXIT_NOT_CONVERGED, fmt, json_value, number, print_table, stderr_line
 from ._snow_ski import (
     SNOW_FLAGS,
@@ -42,14 +42,14 @@ def register(sub) -> None:
 def cmd_solve(args) -> int:
     # one FE equilibrium is done before the compiled kernels are loaded; the shooting
     # methods, 10x faster compiled, repay the load
-    _kernels.prefer(args.method != "fem")
+    backend = preferred(args.method != "fem")
     ski = resolve_ski(args.ski)
     snow = snow_from_args(args)
     edging = args.edging_angle
     if edging is None and args.Mx is None:
         edging = 0.0
     res = equilibrium(ski, snow, Fz=args.Fz, My=args.My, Mx=args.Mx, edging_angle_deg=edging,
-                      n_elements=args.n_elements, method=args.method)
+                      n_elements=args.n_elements, method=args.method, backend=backend)
     if args.json:
         print(json.dumps({k: json_value(v) for k, v in res.summary().items()}))
     else:

@@ -7,8 +7,8 @@ import math
 
 import numpy as np
 
-from .. import _kernels
 from .._errors import InputError, Interrupted, NoCarvedTurnError
+from ..solvers.backend import Backend, preferred
 from ._common import (
     EXIT_INTERRUPTED,
     EXIT_NO_TURN,
@@ -46,9 +46,10 @@ KERNEL_LOAD_S = 0.7
 TURN_SAVING_S = 0.007
 
 
-def _prefer_kernels(n_turns: int) -> None:
-    """Use the compiled kernels if a command's ``n_turns`` carved turns repay loading them."""
-    _kernels.prefer(n_turns * TURN_SAVING_S > KERNEL_LOAD_S)
+def _prefer_kernels(n_turns: int) -> Backend:
+    """The backend of a command: the compiled kernels if its ``n_turns`` carved turns repay
+    loading them (or ``SKICARVE_NUMBA=1`` asks for them), else the numpy code."""
+    return preferred(n_turns * TURN_SAVING_S > KERNEL_LOAD_S)
 
 
 def _add_skier_args(p, *, speed: bool, traverse: str, traverse_help: str) -> None:
@@ -123,11 +124,12 @@ def cmd_turn(args) -> int:
     csv_path = check_output("--csv", args.csv, inputs=[("SKI", args.ski)])
     ski = resolve_ski(args.ski)
     snow = snow_from_args(args)
-    _prefer_kernels(len(angles))
+    backend = _prefer_kernels(len(angles))
     if len(angles) == 1:
         try:
             t = carved_turn(ski, snow, mass=args.mass, speed=args.speed, slope_deg=args.slope,
-                            traverse_deg=angles[0], angulation_deg=args.angulation)
+                            traverse_deg=angles[0], angulation_deg=args.angulation,
+                            backend=backend)
         except NoCarvedTurnError as exc:
             if args.json:
                 print(_no_turn_json(exc))
@@ -162,7 +164,7 @@ def cmd_turn(args) -> int:
     try:
         sweep = turn_sweep(ski, snow, mass=args.mass, speed=args.speed, slope_deg=args.slope,
                            traverse_deg=angles, angulation_deg=args.angulation,
-                           progress=progress(args, "traverse angles"))
+                           progress=progress(args, "traverse angles"), backend=backend)
     except Interrupted as exc:
         part = exc.partial
         note = f"partial: interrupted after {exc.done} of {exc.total} traverse angles"
@@ -245,11 +247,12 @@ def cmd_limit(args) -> int:
         raise InputError("--snow", "the carving limit needs a yield pressure: give --snow PRESET or "
                                    "--yield-pressure KPA")
     rows = []
-    _prefer_kernels(11 * len(angles))  # a carving limit takes about 11 turns
+    backend = _prefer_kernels(11 * len(angles))  # a carving limit takes about 11 turns
     bar = progress(args, "traverse angles")
     try:
         for i, b in enumerate(angles):
-            lim = carving_limit(ski, snow, args.mass, args.slope, b, angulation_deg=args.angulation)
+            lim = carving_limit(ski, snow, args.mass, args.slope, b, angulation_deg=args.angulation,
+                                backend=backend)
             rows.append(lim.summary())
             if bar:
                 bar(i + 1, len(angles))
@@ -346,11 +349,11 @@ def cmd_diagram(args) -> int:
     distinct_outputs(("--out", out), ("--csv", csv_path))
     ski = resolve_ski(args.ski)
     snow = snow_from_args(args)
-    _prefer_kernels(len(angles) * n_v)
+    backend = _prefer_kernels(len(angles) * n_v)
     try:
         diag = carving_diagram(ski, snow, mass=args.mass, slope_deg=args.slope, speeds=speeds,
                                traverse_deg=angles, angulation_deg=args.angulation,
-                               progress=progress(args, "traverse angles"))
+                               progress=progress(args, "traverse angles"), backend=backend)
     except Interrupted as exc:
         part = exc.partial
         note = f"partial: interrupted after {exc.done} of {exc.total} traverse angles"

@@ -14,8 +14,6 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike
 
-from .. import _kernels
-
 
 def sidecut_depth(waist, shovel, tail):
     """Side cut D [m], Eq. 1 in [1]_: ``D = (T + S - 2 W) / 4``.
@@ -103,9 +101,6 @@ def fit_circle(x: ArrayLike, y: ArrayLike, *, iterations: int = 20) -> tuple[flo
     y = np.asarray(y, dtype=float)
     if x.size < 3:
         raise ValueError("fit_circle needs at least 3 points")
-    kern = _kernels.kernels()
-    if kern is not None and x.ndim == y.ndim == 1 and x.size == y.size:
-        return kern.fit_circle(np.ascontiguousarray(x), np.ascontiguousarray(y), iterations)
     if not (np.all(np.isfinite(x)) and np.all(np.isfinite(y))):
         return float("nan"), float("nan"), float("nan")
     # Centre the data for conditioning.

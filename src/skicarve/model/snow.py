@@ -25,7 +25,6 @@ from typing import Literal, NamedTuple
 
 import numpy as np
 
-from .. import _kernels
 from .._errors import InputError, check_finite_range
 from .constants import DEFAULT_SNOW_STIFFNESS
 
@@ -93,23 +92,6 @@ def linear_line_reaction_scalar(k: float, a: float, t: float, w: float) -> tuple
         I1 = -I1
     I2 = (yc * yc * yc + w * w * w) / 3.0
     return (k * (-a * I0 - t * I1), k * (-a * I1 - t * I2), -k * I0, -k * I1, -k * I1, -k * I2)
-
-
-def _compiled_line_reaction(k: float, ey: float, a, t, w) -> LineReaction | None:
-    """:func:`linear_line_reaction` (``ey = inf``) or the yielding law's resultants by the
-    compiled kernel (:mod:`skicarve._kernels`), or None without it."""
-    kern = _kernels.kernels()
-    if kern is None:
-        return None
-    arrs = (a, t, w)
-    if not all(type(v) is np.ndarray and v.dtype == np.float64 and v.ndim == 1
-               and v.flags.c_contiguous for v in arrs) or not a.shape == t.shape == w.shape:
-        arrs = np.broadcast_arrays(*(np.asarray(v, float) for v in arrs))
-    shape = arrs[0].shape
-    flat = [np.ascontiguousarray(v).reshape(-1) for v in arrs]
-    out = np.empty((7, flat[0].size))
-    kern.line_reaction(float(k), float(ey), *flat, out)
-    return LineReaction(*(row.reshape(shape) for row in out))
 
 
 def linear_line_reaction(k, a, t, w) -> LineReaction:
@@ -190,8 +172,8 @@ class SnowLaw(abc.ABC):
 
     def kernel_parameters(self) -> tuple[float, float] | None:
         """``(k, e_y)`` when the law is ``min(k e⁺, k e_y)`` (``e_y = inf``: linear), which
-        the compiled kernels of :mod:`skicarve._kernels` evaluate; None for any other law
-        (the solver then uses :meth:`line_reaction`)."""
+        the compiled kernels of :mod:`skicarve.solvers._kernels` evaluate; None for any other
+        law (the solvers then call :meth:`line_reaction`)."""
         return None
 
     def max_pressure_section(self, a, t, w):
@@ -260,10 +242,8 @@ class LinearSnow(SnowLaw):
         return self.k * np.maximum(np.asarray(penetration, float), 0.0)
 
     def line_reaction(self, a, t, w) -> LineReaction:
-        """Exact line resultants of docs/model.md §3; see :func:`linear_line_reaction` (computed
-        by the compiled kernel when numba is installed)."""
-        fast = _compiled_line_reaction(self.k, math.inf, a, t, w)
-        return fast if fast is not None else linear_line_reaction(self.k, a, t, w)
+        """Exact line resultants of docs/model.md §3; see :func:`linear_line_reaction`."""
+        return linear_line_reaction(self.k, a, t, w)
 
     def line_reaction_scalar(self, a, t, w):
         return linear_line_reaction_scalar(self.k, a, t, w)
@@ -328,12 +308,8 @@ class YieldingSnow(SnowLaw):
         return np.minimum(self.k * e, self.yield_pressure)
 
     def line_reaction(self, a, t, w) -> LineReaction:
-        """Linear resultants at ``a`` minus those at ``a + e_y`` (exact; computed by the
-        compiled kernel when numba is installed)."""
+        """Linear resultants at ``a`` minus those at ``a + e_y`` (exact)."""
         ey = self.yield_penetration
-        fast = _compiled_line_reaction(self.k, ey, a, t, w)
-        if fast is not None:
-            return fast
         el = linear_line_reaction(self.k, a, t, w)
         if not np.isfinite(ey):
             return el

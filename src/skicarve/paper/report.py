@@ -24,6 +24,7 @@ import numpy as np
 
 from ..model.ski import Ski
 from ..model.snow import LinearSnow
+from ..solvers.backend import Backend
 from . import tables as tb
 from .figures import study_figures
 from .skis import CHOICES, PAPER_K, choices_table, ei_decay_exponent
@@ -399,7 +400,8 @@ def _labelled(skis: Sequence[Ski] | dict) -> dict[str, Ski]:
 def run_study(skis: Sequence[Ski] | dict, out: Path | str | None = "skicarve-paper", *,
               k: float | None = None, yield_pressure: float | None = PAPER_YIELD_PRESSURE,
               progress: Callable[[str], None] | None = None, make_figures: bool = True,
-              ski_sources: Sequence[str] | None = None) -> StudyResult:
+              ski_sources: Sequence[str] | None = None,
+              backend: Backend = "auto") -> StudyResult:
     """Run the whole study; write tables (CSV, Markdown), figures (PNG) and report.html.
 
     Parameters
@@ -419,6 +421,8 @@ def run_study(skis: Sequence[Ski] | dict, out: Path | str | None = "skicarve-pap
     ski_sources : sequence of str, optional
         How the skis were named on the command line (built-in names or TOML paths), for the
         ``skicarve paper`` command the provenance shows; default the labels.
+    backend : {"auto", "numba", "numpy"}
+        The compiled kernels or the numpy code (:mod:`skicarve.solvers.backend`).
 
     Returns
     -------
@@ -434,7 +438,8 @@ def run_study(skis: Sequence[Ski] | dict, out: Path | str | None = "skicarve-pap
     ['pmax_10', 'pmax_9']
     """
     skis = _labelled(skis)
-    study = compute_study(skis, LinearSnow(PAPER_K if k is None else k, yield_pressure), progress=progress)
+    study = compute_study(skis, LinearSnow(PAPER_K if k is None else k, yield_pressure),
+                          progress=progress, backend=backend)
     tabs = tb.tables(study)
     study.text_report = text_report(study, tabs)
     if out is not None:

@@ -23,6 +23,7 @@ from .._errors import NoCarvedTurnError
 from ..analyses.turn import Turn, carved_turn, schuss
 from ..model.ski import Ski
 from ..model.snow import SnowLaw, YieldingSnow
+from ..solvers.backend import Backend, check_backend
 
 logger = logging.getLogger(__name__)
 
@@ -121,16 +122,17 @@ class StudyResult:
         return out
 
 
-def _solve_ski(label: str, ski: Ski, snow: SnowLaw) -> tuple[Turn, dict, list[Failure]]:
+def _solve_ski(label: str, ski: Ski, snow: SnowLaw, backend: Backend = "auto"
+               ) -> tuple[Turn, dict, list[Failure]]:
     """Schuss and every turn of one ski; turns at one speed warm-start each other."""
-    sch = schuss(ski, snow, MASS, SLOPE_DEG)
+    sch = schuss(ski, snow, MASS, SLOPE_DEG, backend=backend)
     turns, failures = {}, []
     for v in SPEEDS:
         warm = None
         for b in TRAVERSES:
             try:
                 t = carved_turn(ski, snow, mass=MASS, speed=v, slope_deg=SLOPE_DEG,
-                                traverse_deg=b, warm_start=warm)
+                                traverse_deg=b, warm_start=warm, backend=backend)
             except NoCarvedTurnError as exc:
                 failures.append(Failure(label, v, b, exc.message, exc.speed_limit))
                 continue
@@ -139,7 +141,8 @@ def _solve_ski(label: str, ski: Ski, snow: SnowLaw) -> tuple[Turn, dict, list[Fa
     return sch, turns, failures
 
 
-def _solve_yielding(skis: dict[str, Ski], snow: SnowLaw, turns: dict) -> tuple[dict, dict]:
+def _solve_yielding(skis: dict[str, Ski], snow: SnowLaw, turns: dict, backend: Backend = "auto"
+                    ) -> tuple[dict, dict]:
     """The turn of :data:`YIELD_CASE` on yielding snow for each ski (beyond the paper)."""
     yielding: dict[str, Turn | None] = {}
     reasons: dict[str, str] = {}
@@ -149,7 +152,8 @@ def _solve_yielding(skis: dict[str, Ski], snow: SnowLaw, turns: dict) -> tuple[d
         lin = turns.get((label, v, b))
         try:
             t = carved_turn(ski, ysnow, mass=MASS, speed=v, slope_deg=SLOPE_DEG, traverse_deg=b,
-                            warm_start=None if lin is None else lin.equilibrium)
+                            warm_start=None if lin is None else lin.equilibrium,
+                            backend=backend)
         except NoCarvedTurnError as exc:
             logger.warning("%s %g m/s %g° on yielding snow: %s", label, v, b, exc)
             yielding[label], reasons[label] = None, exc.message
@@ -161,7 +165,8 @@ def _solve_yielding(skis: dict[str, Ski], snow: SnowLaw, turns: dict) -> tuple[d
 
 
 def compute_study(skis: dict[str, Ski], snow: SnowLaw, *,
-                  progress: Callable[[str], None] | None = None) -> StudyResult:
+                  progress: Callable[[str], None] | None = None,
+                  backend: Backend = "auto") -> StudyResult:
     """Solve every case of the study (no files).
 
     Parameters
@@ -173,16 +178,19 @@ def compute_study(skis: dict[str, Ski], snow: SnowLaw, *,
         :data:`YIELD_CASE` on :class:`~skicarve.YieldingSnow` (Fig. 14).
     progress : callable, optional
         Called with one line of text after each ski.
+    backend : {"auto", "numba", "numpy"}
+        The compiled kernels or the numpy code (:mod:`skicarve.solvers.backend`).
 
     Returns
     -------
     StudyResult
         Turns that do not exist are listed in ``failures`` with their reason.
     """
+    backend = check_backend(backend)
     t0 = time.perf_counter()
     sch, turns, failures = {}, {}, []
     for label, ski in skis.items():
-        sch[label], t, f = _solve_ski(label, ski, snow)
+        sch[label], t, f = _solve_ski(label, ski, snow, backend)
         turns.update(t)
         failures += f
         if progress:
@@ -191,6 +199,6 @@ def compute_study(skis: dict[str, Ski], snow: SnowLaw, *,
     reasons: dict[str, str] = {}
     py = snow.yield_pressure
     if py is not None and np.isfinite(py):
-        yielding, reasons = _solve_yielding(skis, snow, turns)
+        yielding, reasons = _solve_yielding(skis, snow, turns, backend)
     return StudyResult(skis, snow, sch, turns, time.perf_counter() - t0, failures,
                        yielding=yielding, yielding_failures=reasons)

@@ -1,2 +1,3 @@
 """The solver layer: the discretisation of a ski on a mesh, the Galerkin FE solver and the
-shooting solvers (the compiled kernels they call are in :mod:`skicarve._kernels`)."""
+shooting solvers; :mod:`.backend` picks the compiled kernels (:mod:`._kernels`) or the
+numpy code per call."""

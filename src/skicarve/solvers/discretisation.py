@@ -1,21 +1,105 @@
 """The discretisation of a ski on a mesh: solver sections and the post-processing grid.
 
-:func:`discretise` builds (and caches) the :class:`Discretisation` that
-:mod:`skicarve.analyses.equilibrium` hands to :mod:`skicarve.solvers.fem` or
-:mod:`skicarve.solvers.shooting`, and that :mod:`skicarve.analyses.postprocess` reads.
+The solvers see a ski as :class:`SkiArrays`, its station arrays (built once from a
+:class:`~skicarve.Ski` by :func:`skicarve.analyses.equilibrium.ski_arrays`).
+:func:`discretise` builds (and caches, by the content of the arrays) the
+:class:`Discretisation` that :mod:`skicarve.analyses.equilibrium` hands to
+:mod:`skicarve.solvers.fem` or :mod:`skicarve.solvers.shooting`, and that
+:mod:`skicarve.analyses.postprocess` reads.
 """
 
 from __future__ import annotations
 
 import functools
+import hashlib
+from dataclasses import dataclass
 from functools import lru_cache
 
 import numpy as np
 
 from ..model import loads
 from ..model.constants import DEFAULT_BOOT_HALF_LENGTH
-from ..model.ski import Ski
-from .fem import BeamProblem, BeamSections, HermiteMesh, hermite_basis, station_table
+from .backend import Backend
+from .fem import BeamProblem, BeamSections, station_table
+from .mesh import HermiteMesh, hermite_basis
+
+#: The station arrays of :class:`SkiArrays`, in the order of its fields.
+STATION_ARRAYS = ("x", "half_width", "camber", "EI", "GJ", "line_density")
+
+
+@dataclass(frozen=True, eq=False)
+class SkiArrays:
+    """A ski as the solvers see it: the station arrays and the few derived positions the
+    default start needs, read-only.
+
+    Equal (and hashed) by content, :attr:`key`: two skis with the same arrays share one
+    cached :class:`Discretisation`, also when one is a pickled copy of the other (as a
+    worker process receives it).
+
+    Parameters
+    ----------
+    x : ndarray
+        Stations [m], increasing, binding at 0.
+    half_width, camber, EI, GJ, line_density : ndarray
+        w [m], c [m], EI [N m²], GJ [N m²] and ρ [kg/m] at the stations (linear between).
+    x_waist, x_tail_contact, x_shovel_contact : float
+        The waist and the widest points of tail and shovel [m].
+    mass : float
+        ∫ ρ dx [kg].
+    """
+
+    x: np.ndarray
+    half_width: np.ndarray
+    camber: np.ndarray
+    EI: np.ndarray
+    GJ: np.ndarray
+    line_density: np.ndarray
+    x_waist: float
+    x_tail_contact: float
+    x_shovel_contact: float
+    mass: float
+
+    def __post_init__(self):
+        for name in STATION_ARRAYS:
+            arr = np.array(getattr(self, name), dtype=float)  # an own copy, read-only
+            arr.flags.writeable = False
+            object.__setattr__(self, name, arr)
+        for name in ("x_waist", "x_tail_contact", "x_shovel_contact", "mass"):
+            object.__setattr__(self, name, float(getattr(self, name)))
+
+    @functools.cached_property
+    def key(self) -> str:
+        """SHA-1 of the arrays and positions: the identity of the content."""
+        h = hashlib.sha1()
+        for name in STATION_ARRAYS:
+            arr = getattr(self, name)
+            h.update(f"{name}{arr.shape}".encode())
+            h.update(arr.tobytes())
+        h.update(np.array([self.x_waist, self.x_tail_contact, self.x_shovel_contact,
+                           self.mass]).tobytes())
+        return h.hexdigest()
+
+    def __eq__(self, other):
+        return isinstance(other, SkiArrays) and other.key == self.key
+
+    def __hash__(self):
+        return hash(self.key)
+
+    def interp(self, name: str, x) -> np.ndarray:
+        """Station array ``name`` linearly interpolated at ``x`` [m]."""
+        return np.interp(x, self.x, getattr(self, name))
+
+    @property
+    def x_tail(self) -> float:
+        return float(self.x[0])
+
+    @property
+    def x_tip(self) -> float:
+        return float(self.x[-1])
+
+    @property
+    def length(self) -> float:
+        return self.x_tip - self.x_tail
 
 
 class Discretisation:
@@ -27,23 +111,24 @@ class Discretisation:
     Gauss quadratures of the FE solution.
     """
 
-    def __init__(self, ski: Ski, n_elements: int, boot_half_length: float, n_gauss: int = 4):
-        self.ski = ski
+    def __init__(self, arrays: SkiArrays, n_elements: int, boot_half_length: float,
+                 n_gauss: int = 4):
+        self.arrays = arrays
         b = boot_half_length
         self.boot_half_length = b
-        mesh = HermiteMesh.with_node_at_zero(ski.x_tail, ski.x_tip, n_elements, n_gauss)
+        mesh = HermiteMesh.with_node_at_zero(arrays.x_tail, arrays.x_tip, n_elements, n_gauss)
         self.mesh = mesh
         xg = mesh.xg
         self.sections = BeamSections(
             mesh=mesh,
-            half_width=ski.interp("half_width", xg),
-            camber=ski.interp("camber", xg),
-            EI=ski.interp("EI", xg),
-            GJ=ski.interp("GJ", xg),
-            line_density=ski.interp("line_density", xg),
+            half_width=arrays.interp("half_width", xg),
+            camber=arrays.interp("camber", xg),
+            EI=arrays.interp("EI", xg),
+            GJ=arrays.interp("GJ", xg),
+            line_density=arrays.interp("line_density", xg),
             force_shape=loads.boot_hat(xg, b),
             moment_shape=loads.boot_moment_shape(xg, b),
-            profile=(ski.x, ski.half_width, ski.camber),
+            profile=(arrays.x, arrays.half_width, arrays.camber),
         )
         nodes = mesh.nodes
         x = np.empty(2 * nodes.size - 1)
@@ -56,11 +141,11 @@ class Discretisation:
         xi_half = np.concatenate([0.5 * (xi_g[0] / (x[1] - x[0])), 0.5 + 0.5 * (xi_g[1] / (x[2] - x[1]))])
         self._Ng = [hermite_basis(xi_half[None, :], le[:, None])[d] for d in (0, 1)]
         self._Nmid = [hermite_basis(np.full(le.shape, 0.5), le)[d] for d in (0, 1)]
-        self.area = float(np.sum(self.post.wg * 2.0 * ski.interp("half_width", self.post.xg)))
+        self.area = float(np.sum(self.post.wg * 2.0 * arrays.interp("half_width", self.post.xg)))
         # The post-processing evaluates the grid x and the post Gauss points together:
         # "all points" are x followed by post.xg (raveled).
         x_all = np.concatenate([x, self.post.xg.ravel()])
-        self.sec_all = {k: ski.interp(k, x_all) for k in ("half_width", "camber", "line_density")}
+        self.sec_all = {k: arrays.interp(k, x_all) for k in ("half_width", "camber", "line_density")}
         self.shape_all = (loads.boot_hat(x_all, b), loads.boot_moment_shape(x_all, b))
         self.sec_x = {k: v[:x.size] for k, v in self.sec_all.items()}
         # results share these arrays (x, half_width, camber): read-only, so that editing a
@@ -68,8 +153,8 @@ class Discretisation:
         for arr in (x, *self.sec_all.values(), *self.sec_x.values()):
             arr.flags.writeable = False  # (views made before keep their own flag)
         self.i0 = 2 * mesh.zero_node
-        self.waist_points = np.array([ski.x_waist, ski.x_shovel_contact, ski.x_tail_contact])
-        self.post_stations = station_table(self.post, (ski.x, ski.half_width, ski.camber))
+        self.waist_points = np.array([arrays.x_waist, arrays.x_shovel_contact, arrays.x_tail_contact])
+        self.post_stations = station_table(self.post, (arrays.x, arrays.half_width, arrays.camber))
         self._width_grids: dict[int, np.ndarray] = {}
 
     @functools.cached_property
@@ -77,13 +162,13 @@ class Discretisation:
         """What :func:`initial_guess` needs of the ski: the contact length Lc [m], the mean
         half width w̄ [m] between the widest points, and w, c and their x-derivatives at
         the nodes with x clipped to the contact stretch (the start h is ``w |t| - e0 - c``)."""
-        ski = self.ski
+        arrays = self.arrays
         nodes = self.mesh.nodes
-        x_tc, x_sc = ski.x_tail_contact, ski.x_shovel_contact
-        Lc = max(x_sc - x_tc, 0.5 * ski.length)
-        w_mean = float(np.mean(ski.interp("half_width", np.linspace(x_tc, x_sc, 21))))
+        x_tc, x_sc = arrays.x_tail_contact, arrays.x_shovel_contact
+        Lc = max(x_sc - x_tc, 0.5 * arrays.length)
+        w_mean = float(np.mean(arrays.interp("half_width", np.linspace(x_tc, x_sc, 21))))
         xc = np.clip(nodes, x_tc, x_sc)
-        W, C = ski.interp("half_width", xc), ski.interp("camber", xc)
+        W, C = arrays.interp("half_width", xc), arrays.interp("camber", xc)
         return Lc, w_mean, W, C, np.gradient(W, nodes), np.gradient(C, nodes)
 
     def width_grid(self, n_width: int) -> np.ndarray:
@@ -96,8 +181,8 @@ class Discretisation:
             self._width_grids[n_width] = yy
         return yy
 
-    def problem(self, snow, *, Fz, My, Mx, phi0) -> BeamProblem:
-        return BeamProblem(self.sections, snow, Fz=Fz, My=My, Mx=Mx, phi0=phi0)
+    def problem(self, snow, *, Fz, My, Mx, phi0, backend: Backend = "auto") -> BeamProblem:
+        return BeamProblem(self.sections, snow, Fz=Fz, My=My, Mx=Mx, phi0=phi0, backend=backend)
 
     @functools.cached_property
     def _grid_operator(self):
@@ -145,7 +230,11 @@ class Discretisation:
 
 
 @lru_cache(maxsize=16)
-def discretise(ski: Ski, n_elements: int = 200,
+def discretise(arrays: SkiArrays, n_elements: int = 200,
                boot_half_length: float = DEFAULT_BOOT_HALF_LENGTH) -> Discretisation:
-    """The cached :class:`Discretisation` of an (immutable) ski."""
-    return Discretisation(ski, n_elements, boot_half_length)
+    """The :class:`Discretisation` of a ski's arrays, cached by their content, the mesh and
+    the boot length."""
+    if not isinstance(arrays, SkiArrays):
+        raise TypeError(f"discretise needs SkiArrays (skicarve.analyses.equilibrium.ski_arrays"
+                        f"(ski)), got {type(arrays).__name__}")
+    return Discretisation(arrays, n_elements, boot_half_length)

@@ -11,7 +11,7 @@ Both h and φ use cubic Hermite elements.  The nonlinear snow reaction is
 integrated with Gauss quadrature, and the system is solved by a damped Newton
 method (Deuflhard's natural-monotonicity test) with the analytic Jacobian and a
 banded LU factorisation: LAPACK ``dgbtrf``/``dgbtrs`` in the numpy code, or, with
-numba, the compiled block LU of :mod:`skicarve._kernels` (which also assembles;
+numba, the compiled block LU of :mod:`skicarve.solvers._kernels` (which also assembles;
 it hands over to ``dgbtrf`` when elimination without pivoting is not safe).
 
 Degrees of freedom are node-major: node ``i`` owns ``4i + [0, 1, 2, 3]`` =
@@ -40,63 +40,26 @@ import logging
 import math
 from dataclasses import dataclass, field
 from functools import cache, cached_property
+from types import SimpleNamespace
 
 import numpy as np
 from scipy.linalg.lapack import dgbtrf, dgbtrs
 
-from .. import _kernels
 from ..model.constants import GRAVITY
 from ..model.snow import SnowLaw
+from ._kernels import KL, KU, NG
+from .backend import Backend, kernels, line_reaction_with, snow_kernel
+from .mesh import HermiteMesh, _gauss, hermite_values
+from .newton import MX_SCALE, PHI_GUARD, damped_newton
 
 logger = logging.getLogger(__name__)
 
-KL = KU = 7  # band half-widths of the Jacobian
-
-#: Scales [m, -, rad, 1/m] of the dofs (h, h', φ, φ') and of Mx [N m] in the step norm.
+#: Scales [m, -, rad, 1/m] of the dofs (h, h', φ, φ') in the step norm (Mx: MX_SCALE).
 DOF_SCALES = np.array([1e-3, 1e-3, 1e-2, 1e-2])
-MX_SCALE = 1.0
 #: A scaled Newton step below which a failed monotonicity test is taken as the round-off
 #: floor (0.1 µm in h, 1e-6 rad in φ); the floor grows like n_elements⁴ (conditioning of
 #: the free-free beam), reaching about 5e-5 at 3200 elements on a 1.7 m ski.
 ROUNDOFF_STEP = 1e-4
-#: Newton trial points must keep |φ| below this [rad] (89°; tan φ is infinite at 90°).
-PHI_GUARD = 1.55
-
-
-def hermite_basis(xi, le):
-    """Cubic Hermite basis on an element of length ``le`` at ``xi`` ∈ [0, 1].
-
-    Returns ``(N, dN, d2N)`` of shape ``xi.shape + (4,)`` for the dofs
-    ``(v_i, v'_i, v_j, v'_j)``; derivatives are with respect to x [1/m, 1/m²].
-    """
-    xi, lz = np.broadcast_arrays(np.asarray(xi, float), np.asarray(le, float))
-    x1, x2, x3 = xi, xi * xi, xi * xi * xi
-    N = np.stack([1 - 3 * x2 + 2 * x3, lz * (x1 - 2 * x2 + x3), 3 * x2 - 2 * x3, lz * (x3 - x2)],
-                 axis=-1)
-    dN = np.stack([(-6 * x1 + 6 * x2) / lz, 1 - 4 * x1 + 3 * x2, (6 * x1 - 6 * x2) / lz,
-                   -2 * x1 + 3 * x2], axis=-1)
-    d2N = np.stack([(-6 + 12 * x1) / lz**2, (-4 + 6 * x1) / lz, (6 - 12 * x1) / lz**2,
-                    (-2 + 6 * x1) / lz], axis=-1)
-    return N, dN, d2N
-
-
-def hermite_values(xi, le):
-    """The cubic Hermite basis values ``N`` of :func:`hermite_basis` (1-D ``xi``, ``le``),
-    shape ``xi.shape + (4,)``, without the derivatives."""
-    x2 = xi * xi
-    x3 = x2 * xi
-    N = np.empty(xi.shape + (4,))
-    N[..., 0] = 1.0 - 3.0 * x2 + 2.0 * x3
-    N[..., 1] = le * (xi - 2.0 * x2 + x3)
-    N[..., 2] = 3.0 * x2 - 2.0 * x3
-    N[..., 3] = le * (x3 - x2)
-    return N
-
-
-@cache
-def _gauss(n: int):
-    gp, gw = np.polynomial.legendre.leggauss(n)
-    return 0.5 * (gp + 1.0), gw
 
 
 def kink_functions(a, t, w, ey: float = math.inf):
@@ -265,95 +228,6 @@ def split_rule(mesh, table: dict, ag, tg, wg, an, tn, wn, fields_at, k: float, e
 
 
 @dataclass(frozen=True, eq=False)
-class HermiteMesh:
-    """A 1-D mesh of cubic Hermite elements with Gauss quadrature.
-
-    Parameters
-    ----------
-    nodes : ndarray, shape (n_nodes,)
-        Strictly increasing node positions [m].
-    n_gauss : int
-        Gauss points per element.
-
-    Attributes (derived)
-    --------------------
-    le : (ne,) element lengths [m]
-    xg, wg : (ne, ng) Gauss points [m] and weights [m]
-    N, dN, d2N : (ne, ng, 4) basis values and x-derivatives at the Gauss points
-    """
-
-    nodes: np.ndarray
-    n_gauss: int = 4
-    le: np.ndarray = field(init=False, repr=False)
-    xg: np.ndarray = field(init=False, repr=False)
-    wg: np.ndarray = field(init=False, repr=False)
-    N: np.ndarray = field(init=False, repr=False)
-    dN: np.ndarray = field(init=False, repr=False)
-    d2N: np.ndarray = field(init=False, repr=False)
-
-    def __post_init__(self):
-        nodes = np.asarray(self.nodes, float)
-        if nodes.ndim != 1 or nodes.size < 2 or np.any(np.diff(nodes) <= 0):
-            raise ValueError("nodes must be a strictly increasing 1-D array of >= 2 points")
-        xi, gw = _gauss(self.n_gauss)
-        le = np.diff(nodes)
-        N, dN, d2N = hermite_basis(xi[None, :], le[:, None])
-        object.__setattr__(self, "nodes", nodes)
-        object.__setattr__(self, "le", le)
-        object.__setattr__(self, "xg", nodes[:-1, None] + le[:, None] * xi[None, :])
-        object.__setattr__(self, "wg", 0.5 * le[:, None] * gw[None, :])
-        object.__setattr__(self, "N", N)
-        object.__setattr__(self, "dN", dN)
-        object.__setattr__(self, "d2N", d2N)
-
-    @classmethod
-    def with_node_at_zero(cls, x_start: float, x_end: float, n_elements: int,
-                          n_gauss: int = 4) -> HermiteMesh:
-        """Near-uniform mesh of ``[x_start, x_end]`` (``x_start < 0 < x_end``) with a node at 0."""
-        span = x_end - x_start
-        n_left = int(np.clip(round(n_elements * (-x_start) / span), 1, n_elements - 1))
-        n_right = n_elements - n_left
-        nodes = np.concatenate([np.linspace(x_start, 0.0, n_left + 1),
-                                np.linspace(0.0, x_end, n_right + 1)[1:]])
-        return cls(nodes, n_gauss)
-
-    @property
-    def n_elements(self) -> int:
-        return self.le.size
-
-    @property
-    def n_dofs(self) -> int:
-        return 4 * self.nodes.size
-
-    @cached_property
-    def zero_node(self) -> int:
-        """Index of the node at x = 0 (raises if there is none)."""
-        i = int(np.argmin(np.abs(self.nodes)))
-        if abs(self.nodes[i]) > 1e-12:
-            raise ValueError("mesh has no node at x = 0")
-        return i
-
-    def refined(self) -> HermiteMesh:
-        """A new mesh with every element split in two."""
-        mid = 0.5 * (self.nodes[1:] + self.nodes[:-1])
-        return HermiteMesh(np.sort(np.concatenate([self.nodes, mid])), self.n_gauss)
-
-    def evaluate(self, u: np.ndarray, x, field_index: int, derivative: int = 0) -> np.ndarray:
-        """Evaluate a Hermite field of the dof vector ``u`` at points ``x`` [m].
-
-        ``field_index`` 0 is h, 1 is φ; ``derivative`` is 0, 1 or 2.
-        """
-        x = np.asarray(x, float)
-        e = np.clip(np.searchsorted(self.nodes, x, side="right") - 1, 0, self.n_elements - 1)
-        xi = (x - self.nodes[e]) / self.le[e]
-        basis = hermite_basis(xi, self.le[e])[derivative]
-        U = u.reshape(-1, 4)
-        vals = np.stack([U[e, 2 * field_index], U[e, 2 * field_index + 1],
-                         U[e + 1, 2 * field_index], U[e + 1, 2 * field_index + 1]], axis=-1)
-        return np.sum(basis * vals, axis=-1)
-
-
-@dataclass(frozen=True, eq=False)
 class BeamSections:
     """Section data at the Gauss points of ``mesh``, with everything that does not
     depend on the loads or the state precomputed (stiffness, products of basis
@@ -459,7 +333,7 @@ class BeamSections:
     @cached_property
     def _kernel_profile(self):
         """``(xg, nodal, prof, stations)`` of the compiled assembly (see
-        :func:`skicarve._kernels.assemble`)."""
+        :func:`skicarve.solvers._kernels.assembly.assemble`)."""
         c = self._c
         m = self.mesh
         if self.profile is None:
@@ -503,6 +377,8 @@ class BeamProblem:
         Fixed edging moment [N m], or ``None`` to solve for it from ``phi0``.
     phi0 : float or None
         Prescribed torsion angle φ(0) [rad] when ``Mx`` is None.
+    backend : {"auto", "numba", "numpy"}
+        The compiled kernels or the numpy code (:mod:`skicarve.solvers.backend`).
     """
 
     sections: BeamSections
@@ -511,7 +387,11 @@ class BeamProblem:
     My: float = 0.0
     Mx: float | None = None
     phi0: float | None = None
-    compiled: bool | None = None
+    backend: Backend = "auto"
+    skier_force: np.ndarray = field(init=False, repr=False)
+    _any_kern: SimpleNamespace | None = field(init=False, repr=False)
+    _kern: SimpleNamespace | None = field(init=False, repr=False)
+    _kern_params: tuple[float, float] = field(init=False, repr=False)  # (k, e_y) for _kern
 
     def __post_init__(self):
         if (self.Mx is None) == (self.phi0 is None):
@@ -519,13 +399,11 @@ class BeamProblem:
         s = self.sections
         object.__setattr__(self, "skier_force",
                            -self.Fz * s.force_shape - self.My * s.moment_shape)
-        kern, params = (None, None) if self.compiled is False else _kernels_for(s, self.snow)
-        if self.compiled and kern is None:
-            raise RuntimeError("compiled kernels requested, but numba is not available "
-                               "(or SKICARVE_NUMBA=0), or the snow law has no kernel, or the "
-                               f"mesh does not have {_kernels.NG} Gauss points per element")
-        object.__setattr__(self, "_kern", kern)
-        object.__setattr__(self, "_kern_params", params)
+        any_kern = kernels(self.backend)
+        kern, params = _kernels_for(s, self.snow, any_kern)
+        object.__setattr__(self, "_any_kern", any_kern)  # also for the line reaction alone
+        object.__setattr__(self, "_kern", kern)  # the compiled assembly, or None
+        object.__setattr__(self, "_kern_params", (0.0, math.inf) if params is None else params)
         # the contact-aware rule knows the kinks of the built-in laws (linear, yielding:
         # those with kernel parameters); any other law keeps the plain Gauss rule
         law = self.snow.kernel_parameters()
@@ -597,7 +475,7 @@ class BeamProblem:
         s = self.sections
         h, phi = self.fields_at_gauss(u)
         t = np.tan(phi)
-        snow = self.snow.line_reaction(h + s.camber, t, s.half_width)
+        snow = line_reaction_with(self.snow, h + s.camber, t, s.half_width, self._any_kern)
         f = self.skier_force - s._c["rho_g"] * np.cos(phi) + snow.f
         mom = Mx * s.force_shape + snow.m
         return f, mom, snow, phi, t
@@ -697,7 +575,7 @@ class BeamProblem:
         h, ph, N, d = self._fields_in(u, xq, eq)
         w, cam = s.section_at(xq)
         tq = np.tan(ph)
-        r = self.snow.line_reaction(h + cam, tq, w)
+        r = line_reaction_with(self.snow, h + cam, tq, w, self._any_kern)
         n = m.n_dofs
         # split rule on the cut elements minus their plain rule
         Nb = m.N[cut]  # [c, g, a]
@@ -726,25 +604,27 @@ class BeamProblem:
         return dR, dab, cut.size
 
 
-def _kernels_for(sections: BeamSections, snow: SnowLaw):
-    """``(kernels, (k, e_y))`` when the compiled kernels can do this mesh and law (numba
-    present and on, a built-in law, :data:`skicarve._kernels.NG` Gauss points), else
-    ``(None, params)``."""
-    params = snow.kernel_parameters()
-    if params is None or sections.mesh.n_gauss != _kernels.NG:
-        return None, params
-    return _kernels.kernels(), params
+def _kernels_for(sections: BeamSections, snow: SnowLaw, kern):
+    """``(kern, (k, e_y))`` when the compiled kernels ``kern`` (None: the numpy code) can
+    do this mesh and law (a built-in law, :data:`~skicarve.solvers._kernels.NG` Gauss
+    points), else ``(None, None)``."""
+    params = snow_kernel(snow, kern)
+    if params is None or sections.mesh.n_gauss != NG:
+        return None, None
+    return kern, params
 
 
-def snow_torque(sections: BeamSections, snow: SnowLaw, u: np.ndarray) -> float:
+def snow_torque(sections: BeamSections, snow: SnowLaw, u: np.ndarray, *,
+                backend: Backend = "auto") -> float:
     """∫ m3 dx [N m]: the snow's total torque about the ski axis for the dofs ``u``."""
     m = sections.mesh
-    kern, params = _kernels_for(sections, snow)
+    any_kern = kernels(backend)
+    kern, params = _kernels_for(sections, snow, any_kern)
     if kern is not None:
         return float(kern.snow_torque(u, *params, m.N, m.wg, sections.camber,
                                       sections.half_width))
     h, phi = sections.fields_at_gauss(u)
-    r = snow.line_reaction(h + sections.camber, np.tan(phi), sections.half_width)
+    r = line_reaction_with(snow, h + sections.camber, np.tan(phi), sections.half_width, any_kern)
     return float(np.sum(m.wg * r.m))
 
 
@@ -786,7 +666,7 @@ MAX_GROWTH = 1e8
 class _Factor:
     """A banded LU factorisation with the bordered (Mx, φ(0)) elimination.
 
-    With the compiled kernels (:mod:`skicarve._kernels`) the band is factored
+    With the compiled kernels (:mod:`skicarve.solvers._kernels`) the band is factored
     without pivoting when that is safe (bounded growth), else, and always without
     them, by LAPACK ``dgbtrf`` with partial pivoting.
     """
@@ -823,11 +703,14 @@ class _Factor:
         return X[:, 0], X[:, 1]
 
     def step(self, R, r_phi):
-        """Newton correction ``(du, dMx, norm, dphi)`` for the residual R (and the
-        constraint residual ``r_phi``), with its scaled max norm (:func:`_scaled_norm`) and
-        the largest change of φ [rad] at the nodes."""
+        """Newton correction ``(dx, norm, dphi)`` for the residual R (and the constraint
+        residual ``r_phi``): ``dx`` is ``du`` (n_dofs), followed by ``dMx`` when Mx is an
+        unknown; its scaled max norm (:func:`_scaled_norm`) and the largest change of φ
+        [rad] at the nodes."""
+        n = R.size
         if self.kern is not None:
-            du = np.empty_like(R)
+            dx = np.empty(n + 1 if self.free_mx else n)
+            du = dx[:n]
             need = self.free_mx and self.z2 is None
             if need:
                 self.z2 = np.empty_like(R)
@@ -835,21 +718,72 @@ class _Factor:
             dMx, nrm, dphi = self.kern.newton_step(self.lu, R, self.dR_dMx if need else R, z2,
                                                    need, self.i_phi0, r_phi, self.inv_scale,
                                                    MX_SCALE, du)
-            return du, dMx, nrm, dphi
+            if self.free_mx:
+                dx[n] = dMx
+            return dx, nrm, dphi
         if not self.free_mx:
             du = self.solve(-R)
-            return du, 0.0, _scaled_norm(self.inv_scale, du, 0.0, False), _max_dphi(du)
+            return du, _scaled_norm(self.inv_scale, du, 0.0, False), _max_dphi(du)
         if self.z2 is None:
             z1, self.z2 = self.solve(-R, self.dR_dMx)
         else:
             z1 = self.solve(-R)
         z2 = self.z2
         cz2 = z2[self.i_phi0]
+        dx = np.empty(n + 1)
         if cz2 == 0.0:
-            return z1 * np.nan, np.nan, math.inf, math.inf
+            dx[:] = np.nan
+            return dx, math.inf, math.inf
         dMx = (z1[self.i_phi0] + r_phi) / cz2
-        du = z1 - z2 * dMx
-        return du, dMx, _scaled_norm(self.inv_scale, du, dMx, True), _max_dphi(du)
+        du = dx[:n]
+        np.subtract(z1, z2 * dMx, out=du)
+        dx[n] = dMx
+        return dx, _scaled_norm(self.inv_scale, du, dMx, True), _max_dphi(du)
+
+
+class _FESystem:
+    """The FE problem as a :class:`~skicarve.solvers.newton.NewtonSystem`: the unknowns
+    ``x`` are the dofs ``u``, followed by Mx when it is solved for (from φ(0) = φ0)."""
+
+    growth = 4.0
+    simplified_test = True
+    roundoff_step = ROUNDOFF_STEP
+    bad_start = "non-finite residual or Jacobian"
+
+    def __init__(self, problem: BeamProblem):
+        self.problem = problem
+        self.n = problem.mesh.n_dofs
+        self.free_mx = problem.Mx is None
+        self.i_phi0 = 4 * problem.mesh.zero_node + 2 if self.free_mx else -1
+        self.phi0 = 0.0 if problem.phi0 is None else float(problem.phi0)
+        self.Mx = 0.0 if problem.Mx is None else float(problem.Mx)
+        self.inv_scale = problem.sections._c["inv_scale"]
+
+    def evaluate(self, x, trial):
+        """``(R, ab)``, or None when R is not finite, or on a trial, when |φ| reaches
+        :data:`~skicarve.solvers.newton.PHI_GUARD` (about 89°)."""
+        if self.free_mx:
+            R, ab, status = self.problem.assemble_checked(x[:self.n], x[self.n])
+        else:
+            R, ab, status = self.problem.assemble_checked(x, self.Mx)
+        if status < PHI_GUARD if trial else math.isfinite(status):
+            return R, ab
+        return None
+
+    def factorise(self, ev):
+        fac = _Factor(self.problem, ev[1])
+        if not fac.ok:
+            return None, ("singular Jacobian (the ski has lost contact with the snow, or the "
+                          "load cannot be balanced)")
+        return fac, None
+
+    def step(self, fac, ev, x):
+        return fac.step(ev[0], x[self.i_phi0] - self.phi0 if self.free_mx else 0.0)
+
+    def norm(self, v):
+        if self.free_mx:
+            return _scaled_norm(self.inv_scale, v[:self.n], v[self.n], True)
+        return _scaled_norm(self.inv_scale, v, 0.0, False)
 
 
 def solve_newton(problem: BeamProblem, u0: np.ndarray, Mx0: float, *, tol: float = 1e-7,
@@ -879,80 +813,24 @@ def solve_newton(problem: BeamProblem, u0: np.ndarray, Mx0: float, *, tol: float
     return more
 
 
+
 def _newton(problem: BeamProblem, u0: np.ndarray, Mx0: float, *, tol: float = 1e-7,
             max_iter: int = 60, lambda_min: float = 1e-4) -> NewtonResult:
-    """Damped Newton with Deuflhard's natural-monotonicity test.
-
-    A trial ``u + λ Δ`` is accepted when the simplified Newton step Δ̄ (old
-    Jacobian, new residual) satisfies ``‖Δ̄‖ ≤ (1 - λ/4) ‖Δ‖`` in the scaled norm
-    (max norm) of :data:`DOF_SCALES`; otherwise λ is reduced with Deuflhard's predictor.
-    Converged when ``‖Δ‖ ≤ tol``, or when a full step's simplified correction
-    ``‖Δ̄‖ ≤ tol`` (then ``u + Δ + Δ̄`` is returned, saving the last factorisation).
+    """The FE equilibrium by the damped Newton method of :mod:`skicarve.solvers.newton`
+    (Deuflhard's natural-monotonicity test), in the scaled max norm of
+    :data:`DOF_SCALES` (and MX_SCALE), with the updates of φ limited to 0.5 rad per step
+    and the simplified-correction convergence test.
 
     Never raises on non-convergence; the result says what happened.
     """
+    system = _FESystem(problem)
     u = np.array(u0, float)
-    free_mx = problem.Mx is None
-    Mx = float(Mx0) if free_mx else float(problem.Mx)
-    i_phi0 = 4 * problem.mesh.zero_node + 2 if free_mx else -1
-    damping: list[float] = []
-    norms: list[float] = []
-    inv_s = problem.sections._c["inv_scale"]
-    lam = 1.0
-    R, ab, status = problem.assemble_checked(u, Mx)
-    for it in range(1, max_iter + 1):
-        if not math.isfinite(status):
-            return NewtonResult(u, Mx, False, "non-finite residual or Jacobian", it - 1,
-                                damping, norms)
-        fac = _Factor(problem, ab)
-        if not fac.ok:
-            return NewtonResult(u, Mx, False, "singular Jacobian (the ski has lost contact with "
-                                "the snow, or the load cannot be balanced)", it - 1, damping, norms)
-        r_phi = u[i_phi0] - problem.phi0 if free_mx else 0.0
-        du, dMx, nrm, max_dphi = fac.step(R, r_phi)
-        norms.append(nrm)
-        if not np.isfinite(nrm):
-            return NewtonResult(u, Mx, False, "non-finite Newton step", it, damping, norms)
-        if nrm <= tol:
-            u = u + du
-            Mx = Mx + dMx
-            damping.append(1.0)
-            return NewtonResult(u, Mx, True, "converged", it, damping, norms, problem.split_used)
-        # limit the torsion update to keep |φ| < 90°
-        lam = min(1.0, lam, 0.5 / max_dphi) if max_dphi > 0 else min(1.0, lam)
-        while True:
-            ut = u + lam * du
-            Mt = Mx + lam * dMx
-            Rt, abt, status = problem.assemble_checked(ut, Mt)
-            if status < PHI_GUARD:  # R finite and |φ| below about 89°
-                rt_phi = ut[i_phi0] - problem.phi0 if free_mx else 0.0
-                dub, dMb, nb, _ = fac.step(Rt, rt_phi)
-                if np.isfinite(nb) and nb <= (1.0 - lam / 4.0) * nrm:
-                    if lam == 1.0 and nb <= tol:
-                        # Deuflhard's convergence test on the simplified Newton correction:
-                        # Δ̄ differs from the next Newton step by O(‖Δ‖ ‖Δ̄‖), so u + Δ + Δ̄
-                        # is converged without another Jacobian and factorisation
-                        damping.append(1.0)
-                        norms.append(nb)
-                        return NewtonResult(ut + dub, Mt + dMb, True, "converged", it, damping,
-                                            norms, problem.split_used)
-                    break
-                dev = _scaled_norm(inv_s, dub - (1.0 - lam) * du, dMb - (1.0 - lam) * dMx, free_mx)
-                mu = 0.5 * nrm * lam * lam / dev if dev > 0 else 0.5 * lam
-                lam_new = min(0.5 * lam, mu)
-                lam = max(lam_new, 0.1 * lam)
-            else:
-                lam *= 0.25
-            if lam < lambda_min or (nrm <= ROUNDOFF_STEP and lam < 0.5):
-                if nrm <= ROUNDOFF_STEP:
-                    # the monotonicity test is lost in round-off: the iterate is converged
-                    damping.append(1.0)
-                    return NewtonResult(u + du, Mx + dMx, True, "converged (round-off level)",
-                                        it, damping, norms, problem.split_used)
-                return NewtonResult(u, Mx, False, f"damped Newton stalled (damping factor below "
-                                    f"{lambda_min:g}); step norm {nrm:.3g}", it, damping, norms)
-        damping.append(lam)
-        u, Mx, R, ab = ut, Mt, Rt, abt  # (status of ut passed the trial check)
-        lam = min(1.0, 4.0 * lam)
-    return NewtonResult(u, Mx, False, f"no convergence in {max_iter} Newton iterations "
-                        f"(last step norm {norms[-1]:.3g})", max_iter, damping, norms)
+    x0 = np.append(u, float(Mx0)) if system.free_mx else u
+    out = damped_newton(system, x0, tol=tol, max_iter=max_iter, lambda_min=lambda_min)
+    if system.free_mx:
+        u, Mx = out.x[:system.n], float(out.x[system.n])
+    else:
+        u, Mx = out.x, system.Mx
+    # split: whether the last assembly split elements (unknown, so True, when not converged)
+    return NewtonResult(u, Mx, out.converged, out.message, out.iterations, out.damping,
+                        out.norms, problem.split_used if out.converged else True)

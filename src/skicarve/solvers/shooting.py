@@ -34,8 +34,8 @@ non-smoothness is the onset of contact, where the snow force is C¹ in the state
 step there, which is cheaper and as accurate as locating every contact change
 with events, of which there can be dozens along an edged ski.
 
-With numba (:mod:`skicarve._kernels`) and a built-in snow law, the same method
-runs compiled: :func:`skicarve._kernels.rk45_piece` has scipy's tableau, initial
+With the compiled backend (:mod:`skicarve.solvers.backend`) and a built-in snow law,
+the same method runs compiled: :func:`skicarve.solvers._kernels.rk45.rk45_piece` has scipy's tableau, initial
 step, error norm and step-size control and so takes the same steps as
 ``solve_ivp`` (states equal to round-off, tested), about 12x faster.
 
@@ -55,14 +55,15 @@ from types import SimpleNamespace
 
 import numpy as np
 
-from .. import _kernels
 from ..model.constants import GRAVITY
+from .backend import Backend, kernels, snow_kernel
+from .newton import MX_SCALE, PHI_GUARD, NewtonOutcome
+from .newton import damped_newton as _newton
 
 logger = logging.getLogger(__name__)
 
 #: Scales of y = (h, ψ, M, Q, φ, N) and of Mx for norms and tolerances.
 STATE_SCALE = np.array([1e-3, 1e-3, 1.0, 10.0, 1e-2, 1.0])
-MX_SCALE = 1.0
 #: The Newton tolerance of the shooting solvers on the scaled step (as the FE solver).
 TOL = 1e-7
 #: Simple shooting's domain: it gives up at once where the amplification
@@ -90,11 +91,16 @@ class ShootingResult:
 
 
 class ShootingProblem:
-    """The ODE of a loaded ski on snow, its Jacobian and piecewise-smooth integration."""
+    """The ODE of a loaded ski on snow, its Jacobian and piecewise-smooth integration.
 
-    def __init__(self, ski, snow, *, Fz, My, boot_half_length, rtol=1e-9, integrator="RK45",
-                 fixed_step: float | None = None):
-        self.ski, self.snow = ski, snow
+    ``arrays`` are the ski's station arrays (:class:`~skicarve.solvers.discretisation.SkiArrays`,
+    or anything with ``x, half_width, camber, EI, GJ, line_density``); the profiles are
+    linear between the stations.
+    """
+
+    def __init__(self, arrays, snow, *, Fz, My, boot_half_length, rtol=1e-9, integrator="RK45",
+                 fixed_step: float | None = None, backend: Backend = "auto"):
+        self.arrays, self.snow = arrays, snow
         self.integrator = integrator
         #: with a fixed step [m] the error control is off (for tests of the variational
         #: equations: the numerical solution is then a smooth function of y0)
@@ -102,25 +108,28 @@ class ShootingProblem:
         self.Fz, self.My, self.b = float(Fz), float(My), float(boot_half_length)
         self.rtol = rtol
         self.atol = STATE_SCALE * rtol
-        xs = ski.x
+        xs = np.asarray(arrays.x, float)
         self.xs = xs
         # per station interval: value and slope of every profile (linear interpolation)
         self._prof = {}
         for name in ("half_width", "camber", "EI", "GJ", "line_density"):
-            v = getattr(ski, name)
+            v = np.asarray(getattr(arrays, name), float)
             self._prof[name] = (v[:-1], np.diff(v) / np.diff(xs))
         b = self.b
         self.breaks = np.unique(np.concatenate([xs, [-b, 0.0, b]]))
         self.x_T, self.x_S = float(xs[0]), float(xs[-1])
         self.k = float(snow.k)
         # the compiled RK45 (same steps as solve_ivp's) for the built-in laws
-        params = snow.kernel_parameters() if integrator == "RK45" else None
-        self._kern = _kernels.kernels() if params is not None else None
+        kern = kernels(backend) if integrator == "RK45" else None
+        params = snow_kernel(snow, kern)
+        self._kern = kern if params is not None else None
         self._kern_ey = params[1] if params is not None else math.inf
 
     def decay_length(self) -> float:
         """Shortest λ = (4 EI/(k · 2w))^¼ [m] along the ski (full-width contact)."""
-        return float(np.min((4.0 * self.ski.EI / (self.k * 2.0 * self.ski.half_width)) ** 0.25))
+        a = self.arrays
+        return float(np.min((4.0 * np.asarray(a.EI) / (self.k * 2.0 * np.asarray(a.half_width)))
+                            ** 0.25))
 
     def amplification(self) -> float:
         """exp(ℓ/λ): how simple shooting amplifies errors over the longer half ℓ of the ski."""
@@ -164,7 +173,7 @@ class ShootingProblem:
         return dY
 
     def _rk45_compiled(self, a, bnd, Y, Mx, iv, te, opts):
-        """One smooth piece by the compiled RK45 (:func:`skicarve._kernels.rk45_piece`,
+        """One smooth piece by the compiled RK45 (:func:`skicarve.solvers._kernels.rk45.rk45_piece`,
         the steps of solve_ivp's RK45), returned like solve_ivp's result."""
         x0, v0, sl = iv
         par = np.array([Mx, self.Fz, self.My, self.b, self.k, self._kern_ey, GRAVITY], float)
@@ -243,53 +252,50 @@ class ShootingProblem:
 
 
 # ---------------------------------------------------------------------------- Newton
-def damped_newton(residual, u0, scale, *, tol=TOL, max_iter=40, lambda_min=1e-4):
-    """Damped Newton with Deuflhard's natural-monotonicity test (dense Jacobian).
+class _DenseSystem:
+    """A shooting problem as a :class:`~skicarve.solvers.newton.NewtonSystem`: ``residual(u)
+    -> (R, J)`` with a dense Jacobian, or ``(None, None)`` where the integration from
+    ``u`` blows up (such trials are damped like failed monotonicity tests)."""
 
-    ``residual(u) -> (R, J)`` or ``(None, None)`` when ``u`` cannot be evaluated (the
-    integration blew up); such trials are damped like failed monotonicity tests.
-    Accepts ``u + λΔ`` when the simplified step ``Δ̄ = −J(u)⁻¹ R(u + λΔ)`` satisfies
-    ``‖Δ̄‖ ≤ (1 − λ/4)‖Δ‖`` in the scaled max norm; λ follows Deuflhard's
-    prediction. Returns ``(u, converged, message, iterations, damping, norms)``.
-    """
-    u = np.array(u0, float)
-    R, J = residual(u)
-    if R is None:
-        return u, False, "the integration from the start value blew up", 0, [], []
-    damping, norms = [], []
-    lam = 1.0
-    for it in range(1, max_iter + 1):
+    growth = 2.0
+    simplified_test = False
+    roundoff_step = 0.0
+    bad_start = "the integration from the start value blew up"
+
+    def __init__(self, residual, scale):
+        self.residual = residual
+        self.scale = scale
+
+    def evaluate(self, u, trial):
+        R, J = self.residual(u)
+        return None if R is None else (R, J)
+
+    def factorise(self, ev):
+        R, J = ev
         if not np.all(np.isfinite(J)):
-            return u, False, "non-finite sensitivity matrix", it - 1, damping, norms
+            return None, "non-finite sensitivity matrix"
         try:
-            du = -np.linalg.solve(J, R)
+            first = -np.linalg.solve(J, R)
         except np.linalg.LinAlgError:
-            return u, False, "singular sensitivity matrix", it - 1, damping, norms
-        nrm = float(np.max(np.abs(du / scale)))
-        norms.append(nrm)
-        if nrm <= tol:
-            damping.append(1.0)
-            return u + du, True, "converged", it, damping, norms
-        lam = min(1.0, 2.0 * lam)
-        while True:
-            ut = u + lam * du
-            Rt, Jt = residual(ut)
-            if Rt is not None:
-                dub = -np.linalg.solve(J, Rt)
-                nb = float(np.max(np.abs(dub / scale)))
-                if nb <= (1.0 - lam / 4.0) * nrm:
-                    break
-                dev = float(np.max(np.abs((dub - (1.0 - lam) * du) / scale)))
-                mu = 0.5 * nrm * lam * lam / dev if dev > 0 else 0.5 * lam
-                lam = max(min(0.5 * lam, mu), 0.1 * lam)
-            else:
-                lam *= 0.25
-            if lam < lambda_min:
-                return u, False, (f"damped Newton stalled (damping factor below {lambda_min:g}); "
-                                  f"step norm {nrm:.3g}"), it, damping, norms
-        damping.append(lam)
-        u, R, J = ut, Rt, Jt
-    return u, False, f"no convergence in {max_iter} Newton iterations", max_iter, damping, norms
+            return None, "singular sensitivity matrix"
+        return (J, ev, first), None
+
+    def step(self, fac, ev, u):
+        J, ev0, first = fac
+        du = first if ev is ev0 else -np.linalg.solve(J, ev[0])
+        return du, self.norm(du), 0.0
+
+    def norm(self, v):
+        return float(np.max(np.abs(v / self.scale)))
+
+
+def damped_newton(residual, u0, scale, *, tol=TOL, max_iter=40, lambda_min=1e-4
+                  ) -> NewtonOutcome:
+    """:func:`skicarve.solvers.newton.damped_newton` on ``residual(u) -> (R, J)`` (dense
+    Jacobian; ``(None, None)`` where ``u`` cannot be evaluated), in the max norm scaled
+    by ``scale``; λ doubles after an accepted step."""
+    return _newton(_DenseSystem(residual, scale), u0, tol=tol, max_iter=max_iter,
+                   lambda_min=lambda_min)
 
 
 # ---------------------------------------------------------------------------- simple shooting
@@ -330,7 +336,7 @@ def solve_simple(prob: ShootingProblem, y0, Mx0, *, phi0=None, tol=TOL, max_iter
 
     def residual(u):
         y, Mx = unpack(u)
-        if abs(y[4]) > 1.55:
+        if abs(y[4]) > PHI_GUARD:
             return None, None
         yT, ST, okT, _ = prob.integrate(0.0, prob.x_T, y, Mx, sens=True)
         if not okT:
@@ -343,7 +349,8 @@ def solve_simple(prob: ShootingProblem, y0, Mx0, *, phi0=None, tol=TOL, max_iter
         return R, J
 
     u0 = np.array([*np.asarray(y0, float)[[0, 1, 2, 3, 5]], Mx0]) if free_mx else np.array(y0, float)
-    u, ok, msg, its, damping, norms = damped_newton(residual, u0, scale, tol=tol, max_iter=max_iter)
+    out = damped_newton(residual, u0, scale, tol=tol, max_iter=max_iter)
+    u, ok, msg = out.x, out.converged, out.message
     if ok:
         # the end conditions at the final y0: on hard snow a step of 1e-7 at x = 0 can
         # grow by exp(ℓ/λ) on the way to the ends
@@ -355,7 +362,7 @@ def solve_simple(prob: ShootingProblem, y0, Mx0, *, phi0=None, tol=TOL, max_iter
                    f"{'an overflow' if bad is None else f'{bad:.2g} (scaled)'}; exp(ℓ/λ) = "
                    f"{prob.amplification():.1e}: use method='multiple-shooting'")
     y, Mx = unpack(u)
-    return ShootingResult(ok, msg, its, y, Mx, damping, norms)
+    return ShootingResult(ok, msg, out.iterations, y, Mx, out.damping, out.norms)
 
 
 def solve_outer(prob: ShootingProblem, y0, Mx0, *, phi0, tol=TOL, max_iter=40,
@@ -433,7 +440,7 @@ def solve_multiple(prob: ShootingProblem, nodes, Y0, Mx0, *, phi0=None, tol=TOL,
     def residual(u):
         Ys = u[:6 * (K + 1)].reshape(K + 1, 6)
         Mx = u[-1] if free_mx else Mx0
-        if np.any(np.abs(Ys[:, 4]) > 1.55):
+        if np.any(np.abs(Ys[:, 4]) > PHI_GUARD):
             return None, None
         R = np.zeros(n_u)
         J = np.zeros((n_u, n_u))
@@ -459,17 +466,18 @@ def solve_multiple(prob: ShootingProblem, nodes, Y0, Mx0, *, phi0=None, tol=TOL,
         return R, J
 
     u0 = np.concatenate([np.asarray(Y0, float).ravel(), [Mx0] if free_mx else []])
-    u, ok, msg, its, damping, norms = damped_newton(residual, u0, scale, tol=tol, max_iter=max_iter)
+    out = damped_newton(residual, u0, scale, tol=tol, max_iter=max_iter)
+    u = out.x
     Ys = u[:6 * (K + 1)].reshape(K + 1, 6)
     Mx = float(u[-1]) if free_mx else float(Mx0)
-    return ShootingResult(ok, msg, its, Ys[j0].copy(), Mx, damping, norms, nodes_x=nodes,
-                          nodes_y=Ys)
+    return ShootingResult(out.converged, out.message, out.iterations, Ys[j0].copy(), Mx,
+                          out.damping, out.norms, nodes_x=nodes, nodes_y=Ys)
 
 
 def dense_states(prob: ShootingProblem, res: ShootingResult, x_eval) -> np.ndarray | None:
     """The solution y(x) [len(x_eval), 6] of a converged shooting result."""
     out = np.full((x_eval.size, 6), np.nan)
-    if res.nodes_x is None:
+    if res.nodes_x is None or res.nodes_y is None:
         spans = [(0.0, prob.x_T, res.y0), (0.0, prob.x_S, res.y0)]
     else:
         nx, ny = res.nodes_x, res.nodes_y

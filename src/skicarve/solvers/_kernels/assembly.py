@@ -1,82 +1,21 @@
-"""Compiled kernels (numba) for the FE solver and its post-processing: optional.
+"""Compiled FE assembly and block LU of :mod:`skicarve.solvers.fem`.
 
-The vectorised numpy code (:meth:`skicarve.fem.BeamProblem.assemble`,
-:func:`skicarve.snow.linear_line_reaction`, :func:`skicarve.geometry.fit_circle`,
-LAPACK's banded LU) is the reference; these kernels compute the same things in
-single passes without temporaries: the residual and banded Jacobian, a block LU and
-the bordered Newton correction, the line resultants of the built-in snow laws and
-the circle fit; and, for the shooting methods, scipy's RK45 with the shooting
-right-hand side. One equilibrium is about 3x faster, a Newton iteration 5x, a
-shooting solve 12x (``benchmarks/bench_equilibrium.py`` and ``bench_shooting.py``
-print both paths). They are used when
-
-- numba is installed (``pip install skicarve[fast]``),
-- the environment variable ``SKICARVE_NUMBA`` is not ``0`` (the command line also
-  turns them off for its single-solve commands, see :func:`prefer`),
-- the snow law is one the kernels know: :class:`~skicarve.snow.LinearSnow` or
-  :class:`~skicarve.snow.YieldingSnow` (it then provides ``kernel_parameters()``);
-  any other :class:`~skicarve.snow.SnowLaw` goes through the numpy code, and
-- the mesh has :data:`NG` Gauss points per element (the discretisation's default).
-
-numba compiles the kernels on their first use and caches the machine code next
-to this file (``cache=True``), so only the first run of a new installation pays
-the compilation (about 10 s); loading them costs about 0.5 s per process.
-
-The functions below are plain Python; :func:`kernels` returns their compiled
-versions, or ``None``. Their layout follows :mod:`skicarve.fem`: node-major dofs
-``(h, h', φ, φ')``, band storage with ``KL = KU = 7``.
+Their layout follows :mod:`skicarve.solvers.fem`: node-major dofs ``(h, h', φ, φ')``,
+band storage with ``KL = KU = 7`` (:data:`skicarve.solvers._kernels.KL`).
 """
 
-from __future__ import annotations
-
-import logging
 import math
-import os
-from functools import cache
 
 import numpy as np
 
-logger = logging.getLogger(__name__)
+from . import KL, KU, NG
+from ._jit import jit
+from .line import _law_section
 
-KL = KU = 7
 _U = np.uint64  # cast of an index known to be >= 0 (see block_lu)
-#: Gauss points per element the kernels are compiled for (the constant lets the compiler
-#: unroll the loops over them: 13 % faster); other meshes use the numpy code.
-NG = 4
 
 
-def _linear_section(k, a, t, w):
-    """Linear-law line resultants of one section, docs/model.md §3 (as
-    :func:`skicarve.snow.linear_line_reaction_scalar`): ``f, m, ∂f/∂a, ∂f/∂t (= ∂m/∂a),
-    ∂m/∂t`` and the contact width, for ``a = h + c`` [m], ``t = tan φ``, half width ``w``."""
-    ta = abs(t)
-    if ta > 1e-300:
-        yc = -a / ta
-    else:
-        yc = math.inf if a < 0.0 else -math.inf
-    yc = min(max(yc, -w), w)
-    i0 = yc + w
-    i1 = 0.5 * (yc * yc - w * w)
-    if t < 0.0:
-        i1 = -i1
-    i2 = (yc * yc * yc + w * w * w) * (1.0 / 3.0)
-    return k * (-a * i0 - t * i1), k * (-a * i1 - t * i2), -k * i0, -k * i1, -k * i2, i0
-
-
-def _law_section(k, ey, a, t, w):
-    """:func:`_linear_section` of the built-in laws: linear (``ey = inf``), or yielding,
-    the linear law minus the linear law lowered by ``ey`` (see snow.YieldingSnow)."""
-    f, m, dfa, dft, dmt, width = _linear_section(k, a, t, w)
-    if math.isfinite(ey):
-        pf, pm, pfa, pft, pmt, _ = _linear_section(k, a + ey, t, w)
-        f -= pf
-        m -= pm
-        dfa -= pfa
-        dft -= pft
-        dmt -= pmt
-    return f, m, dfa, dft, dmt, width
-
-
+@jit
 def _gauss_fields(u, N, e, g):
     """h [m] and φ [rad] at Gauss point ``g`` of element ``e`` (cubic Hermite basis N)."""
     b = 4 * e
@@ -97,6 +36,7 @@ KINK_ITERATIONS = 8
 KINK_XTOL = 1e-6
 
 
+@jit
 def _interp1(x, xs, v):
     """``np.interp(x, xs, v)`` for one point (xs increasing)."""
     n = xs.size
@@ -116,6 +56,7 @@ def _interp1(x, xs, v):
     return v[_U(lo)] + s * (v[_U(hi)] - v[_U(lo)])
 
 
+@jit
 def _point_fields(u, e, x0, x1, x):
     """h [m], φ [rad] and the four Hermite values at ``x`` in element ``e`` = [x0, x1]."""
     le = x1 - x0
@@ -132,8 +73,9 @@ def _point_fields(u, e, x0, x1, x):
     return h, phi, n0, n1, n2, n3
 
 
+@jit
 def _kink_value(u, e, x0, x1, x, j, ey, xs, ws, cs):
-    """Function ``j`` of :func:`skicarve.fem.kink_functions` at ``x`` in element e."""
+    """Function ``j`` of :func:`skicarve.solvers.fem.kink_functions` at ``x`` in element e."""
     h, phi, _, _, _, _ = _point_fields(u, e, x0, x1, x)
     a = h + _interp1(x, xs, cs)
     tw = abs(math.tan(phi)) * _interp1(x, xs, ws)
@@ -141,6 +83,7 @@ def _kink_value(u, e, x0, x1, x, j, ey, xs, ws, cs):
     return v - ey if j >= 2 else v
 
 
+@jit
 def _snow_piece(u, e, x0, x1, p0, p1, sign, k, ey, xs, ws, cs, re, jb):
     """Add ``sign`` times the NG-point Gauss rule on [p0, p1] of the snow terms of element
     e = [x0, x1] to its residual ``re`` (8) and Jacobian blocks ``jb`` (4, 4, 4)."""
@@ -172,10 +115,11 @@ def _snow_piece(u, e, x0, x1, p0, p1, sign, k, ey, xs, ws, cs, re, jb):
                 jb[3, ia, ib] += c3 * nn
 
 
+@jit
 def _select_kinks(u, nodes, ey, xg, nc, c_e, c_i, c_j, bound, C, tmax, stations, budget, xs,
                   ws, cs):
     """The kinks to split at, sorted along x, and their elements: the choice of
-    :func:`skicarve.fem.split_rule` (same bounds, same budget rule), from the ``nc``
+    :func:`skicarve.solvers.fem.split_rule` (same bounds, same budget rule), from the ``nc``
     contact candidates (element, sample, function, bound without the factor C_e) found
     by :func:`assemble` and the stations."""
     ns = NG + 2
@@ -251,6 +195,7 @@ def _select_kinks(u, nodes, ey, xg, nc, c_e, c_i, c_j, bound, C, tmax, stations,
     return kx[o], ke[o]
 
 
+@jit
 def _candidate(c_e, c_i, c_j, bound, nc, e, q, j, df, dx):
     """Record a kink candidate (element, sample, function, |Δf|/Δx); returns nc + 1."""
     c_e[nc] = e
@@ -260,6 +205,7 @@ def _candidate(c_e, c_i, c_j, bound, nc, e, q, j, df, dx):
     return nc + 1
 
 
+@jit
 def _add_element(R, abT, b, re, jb):
     """Add an element's residual ``re`` and Jacobian blocks ``jb`` [c, a, b] (block order
     hh, hφ, φh, φφ) to R and the band ``abT`` (the element's dofs ``b .. b + 7``)."""
@@ -275,6 +221,7 @@ def _add_element(R, abT, b, re, jb):
             abT[_U(cb + 2), _U(KL + KU + ra - cb)] += jb[3, ia, ib]
 
 
+@jit
 def _assemble_plain(u, nodes, i0, Mx, k, ey, N, wg, camber, half_width, skier_force,
                     force_shape, rho_g, Kh, Kp, R, abT):
     """:func:`assemble` with the plain Gauss rule (mode 0): the loop without the kink
@@ -353,6 +300,7 @@ def _assemble_plain(u, nodes, i0, Mx, k, ey, N, wg, camber, half_width, skier_fo
     return status
 
 
+@jit
 def assemble(u, nodes, i0, Mx, k, ey, N, wg, camber, half_width, skier_force, force_shape,
              rho_g, Kh, Kp, R, abT, xg, nodal, prof, stations, par, info):
     """Residual ``R`` and banded Jacobian of :meth:`BeamProblem.assemble`, in place: the
@@ -370,7 +318,7 @@ def assemble(u, nodes, i0, Mx, k, ey, N, wg, camber, half_width, skier_force, fo
     (``inf`` for the linear law);
     ``Kh``, ``Kp`` are the element stiffness matrices of bending and torsion.
 
-    The snow terms are integrated contact-aware as in :func:`skicarve.fem.split_rule`
+    The snow terms are integrated contact-aware as in :func:`skicarve.solvers.fem.split_rule`
     (same bounds, same choice of the kinks to split): ``xg`` the Gauss points, ``nodal``
     (2, n_nodes) camber and half width at the nodes, ``prof`` (3, n_stations) the ski's
     stations with w and c, ``stations`` (4, m) the station table of the mesh (element,
@@ -574,6 +522,7 @@ def assemble(u, nodes, i0, Mx, k, ey, N, wg, camber, half_width, skier_force, fo
     return status
 
 
+@jit
 def split_count(u, nodes, k, ey, N, camber, half_width, xg, nodal, prof, stations, par, info):
     """The number of elements the contact-aware rule would split at ``u`` (into
     ``info[0]``): :func:`assemble` in its counting mode, with fewer arguments (each costs
@@ -585,22 +534,7 @@ def split_count(u, nodes, k, ey, N, camber, half_width, xg, nodal, prof, station
     return info[0]
 
 
-def line_reaction(k, ey, a, t, w, out):
-    """The line resultants of :func:`skicarve.snow.linear_line_reaction` (``ey = inf``)
-    or of the yielding law (linear minus linear lowered by ``ey``) at the points
-    ``a, t, w`` (1-D, same length), into the rows ``f, m, ∂f/∂a, ∂f/∂t, ∂m/∂a, ∂m/∂t,
-    width`` of ``out`` (7, n)."""
-    for i in range(a.size):
-        sf, sm, dfa, dft, dmt, width = _law_section(k, ey, a[_U(i)], t[_U(i)], w[_U(i)])
-        out[_U(0), _U(i)] = sf
-        out[_U(1), _U(i)] = sm
-        out[_U(2), _U(i)] = dfa
-        out[_U(3), _U(i)] = dft
-        out[_U(4), _U(i)] = dft
-        out[_U(5), _U(i)] = dmt
-        out[_U(6), _U(i)] = width
-
-
+@jit
 def snow_torque(u, k, ey, N, wg, camber, half_width):
     """∫ m3 dx [N m] of the snow reaction (as fem.snow_torque; :data:`NG` Gauss points)."""
     ne = wg.shape[0]
@@ -615,6 +549,7 @@ def snow_torque(u, k, ey, N, wg, camber, half_width):
     return total
 
 
+@jit
 def block_lu(abT, lu, max_growth):
     """Block LU factorisation, without pivoting, of the band matrix ``abT`` (layout of
     :func:`assemble`) seen as block tridiagonal with the 4x4 blocks of the nodes.
@@ -695,6 +630,7 @@ def block_lu(abT, lu, max_growth):
     return True
 
 
+@jit
 def block_solve(lu, b, c, x, y):
     """Solve ``A x = b`` and ``A y = c`` with the factors of :func:`block_lu`.
 
@@ -740,6 +676,7 @@ def block_solve(lu, b, c, x, y):
             y[_U(r + a)] = sy
 
 
+@jit
 def newton_step(lu, R, dR_dMx, z2, need_z2, i_phi, r_phi, inv_scale, mx_scale, du):
     """The bordered Newton correction of :class:`skicarve.fem._Factor` in one call, with
     the factors of :func:`block_lu`.
@@ -778,411 +715,3 @@ def newton_step(lu, R, dR_dMx, z2, need_z2, i_phi, r_phi, inv_scale, mx_scale, d
     for i in range(2, n, 4):
         dphi = max(dphi, abs(du[_U(i)]))
     return dMx, norm, dphi
-
-
-def _solve3(a00, a01, a02, a11, a12, a22, b0, b1, b2):
-    """Solve the symmetric 3x3 system ``A s = b`` by Cramer's rule (NaNs if singular)."""
-    m00 = a11 * a22 - a12 * a12
-    m01 = a01 * a22 - a12 * a02
-    m02 = a01 * a12 - a11 * a02
-    det = a00 * m00 - a01 * m01 + a02 * m02
-    if det == 0.0:
-        return math.nan, math.nan, math.nan
-    s0 = (b0 * m00 - a01 * (b1 * a22 - a12 * b2) + a02 * (b1 * a12 - a11 * b2)) / det
-    s1 = (a00 * (b1 * a22 - a12 * b2) - b0 * m01 + a02 * (a01 * b2 - b1 * a02)) / det
-    s2 = (a00 * (a11 * b2 - b1 * a12) - a01 * (a01 * b2 - b1 * a02) + b0 * m02) / det
-    return s0, s1, s2
-
-
-def fit_circle(x, y, iterations):
-    """:func:`skicarve.geometry.fit_circle`: the algebraic (Kåsa) fit of the centred
-    points, here from its normal equations, then the same Gauss–Newton steps and
-    stopping rule. Returns ``(xc, yc, r)``: NaNs for non-finite input, ``r = inf``
-    for collinear points."""
-    n = x.size
-    x0 = 0.0
-    y0 = 0.0
-    for i in range(n):
-        if not (math.isfinite(x[i]) and math.isfinite(y[i])):
-            return math.nan, math.nan, math.nan
-        x0 += x[i]
-        y0 += y[i]
-    x0 /= n
-    y0 /= n
-    u = x - x0
-    v = y - y0
-    scale = max(u.max() - u.min(), v.max() - v.min(), 1e-300)
-    n = u.size
-    suu = suv = svv = su = sv = sbu = sbv = sb = 0.0
-    for i in range(n):
-        b = u[i] * u[i] + v[i] * v[i]
-        suu += u[i] * u[i]
-        suv += u[i] * v[i]
-        svv += v[i] * v[i]
-        su += u[i]
-        sv += v[i]
-        sbu += b * u[i]
-        sbv += b * v[i]
-        sb += b
-    k0, k1, k2 = _solve3(suu, suv, su, svv, sv, float(n), sbu, sbv, sb)
-    uc = 0.5 * k0
-    vc = 0.5 * k1
-    r2 = k2 + uc * uc + vc * vc
-    if not (math.isfinite(r2) and r2 > 0.0) or math.sqrt(r2) > 1e8 * scale:
-        return math.nan, math.nan, math.inf
-    r = math.sqrt(r2)
-    for _ in range(iterations):
-        saa = sab = sbb = sa = sb = ra = rb = rs = 0.0
-        for i in range(n):
-            du = u[i] - uc
-            dv = v[i] - vc
-            dist = math.hypot(du, dv)
-            ca = du / dist
-            cb = dv / dist
-            res = dist - r
-            saa += ca * ca
-            sab += ca * cb
-            sbb += cb * cb
-            sa += ca
-            sb += cb
-            ra += ca * res
-            rb += cb * res
-            rs += res
-        s0, s1, s2 = _solve3(saa, sab, sa, sbb, sb, float(n), ra, rb, rs)
-        if not (math.isfinite(s0) and math.isfinite(s1) and math.isfinite(s2)):
-            break
-        uc += s0
-        vc += s1
-        r += s2
-        if max(abs(s0), abs(s1), abs(s2)) < 1e-10 * max(r, 1.0):
-            break
-    return uc + x0, vc + y0, abs(r)
-
-
-# ---------------------------------------------------------------- shooting (RK45)
-# Dormand–Prince 5(4) (Dormand & Prince 1980) with the dense output of Shampine (1986),
-# the tableau and step control of scipy.integrate.RK45, so that the compiled
-# integration takes the same steps as solve_ivp(method="RK45").
-_RK_C = np.array([0.0, 1 / 5, 3 / 10, 4 / 5, 8 / 9, 1.0])
-_RK_A = np.array([
-    [0.0, 0.0, 0.0, 0.0, 0.0],
-    [1 / 5, 0.0, 0.0, 0.0, 0.0],
-    [3 / 40, 9 / 40, 0.0, 0.0, 0.0],
-    [44 / 45, -56 / 15, 32 / 9, 0.0, 0.0],
-    [19372 / 6561, -25360 / 2187, 64448 / 6561, -212 / 729, 0.0],
-    [9017 / 3168, -355 / 33, 46732 / 5247, 49 / 176, -5103 / 18656]])
-_RK_B = np.array([35 / 384, 0.0, 500 / 1113, 125 / 192, -2187 / 6784, 11 / 84])
-_RK_E = np.array([-71 / 57600, 0.0, 71 / 16695, -71 / 1920, 17253 / 339200, -22 / 525, 1 / 40])
-_RK_P = np.array([
-    [1.0, -8048581381 / 2820520608, 8663915743 / 2820520608, -12715105075 / 11282082432],
-    [0.0, 0.0, 0.0, 0.0],
-    [0.0, 131558114200 / 32700410799, -68118460800 / 10900136933,
-     87487479700 / 32700410799],
-    [0.0, -1754552775 / 470086768, 14199869525 / 1410260304, -10690763975 / 1880347072],
-    [0.0, 127303824393 / 49829197408, -318862633887 / 49829197408,
-     701980252875 / 199316789632],
-    [0.0, -282668133 / 205662961, 2019193451 / 616988883, -1453857185 / 822651844],
-    [0.0, 40617522 / 29380423, -110615467 / 29380423, 69997945 / 29380423]])
-_SAFETY, _MIN_FACTOR, _MAX_FACTOR = 0.9, 0.2, 10.0
-_MAX_STEPS = 1_000_000
-
-
-def shoot_rhs(x, Y, dY, par, prof):
-    """The first-order system of docs/model.md §4 (as ShootingProblem.rhs), into ``dY``.
-
-    ``Y`` holds (h, ψ, M, Q, φ, N) and, when it has 48 entries, the 6x7 sensitivity
-    matrix S (row-major) of the variational equations ``S' = A S`` (+ ∂f/∂Mx).
-    ``par = (Mx, Fz, My, b, k, e_y, g)``; ``prof = (x0, w, c, EI, GJ, ρ, and their
-    five slopes)`` on the station interval (linear profiles).
-    """
-    Mx, Fz, My, b, k, ey, grav = par[0], par[1], par[2], par[3], par[4], par[5], par[6]
-    dx = x - prof[0]
-    w = prof[1] + prof[6] * dx
-    c = prof[2] + prof[7] * dx
-    EI = prof[3] + prof[8] * dx
-    GJ = prof[4] + prof[9] * dx
-    rho = prof[5] + prof[10] * dx
-    h, psi, M, Q, phi, N = Y[0], Y[1], Y[2], Y[3], Y[4], Y[5]
-    ax = abs(x)
-    s = (1.0 - ax / b) / b if ax < b else 0.0
-    g = 6.0 * x * s / (b * b)
-    t = math.tan(phi)
-    f_s, m_s, dfa, dft, dmt, _ = _law_section(k, ey, h + c, t, w)
-    dY[0] = psi
-    dY[1] = M / EI
-    dY[2] = Q
-    dY[3] = -Fz * s - My * g - rho * grav * math.cos(phi) + f_s
-    dY[4] = N / GJ
-    dY[5] = -(Mx * s + m_s)
-    if Y.size > 6:
-        sec2 = 1.0 + t * t
-        a34 = dft * sec2 + rho * grav * math.sin(phi)
-        a54 = -dmt * sec2
-        for j in range(7):
-            s0 = Y[6 + j]
-            s4 = Y[6 + 28 + j]
-            dY[6 + j] = Y[6 + 7 + j]
-            dY[6 + 7 + j] = Y[6 + 14 + j] / EI
-            dY[6 + 14 + j] = Y[6 + 21 + j]
-            dY[6 + 21 + j] = dfa * s0 + a34 * s4
-            dY[6 + 28 + j] = Y[6 + 35 + j] / GJ
-            dY[6 + 35 + j] = -dft * s0 + a54 * s4  # ∂(-m)/∂a = -∂m/∂a = -∂f/∂t
-        dY[6 + 35 + 6] -= s  # ∂(-m)/∂Mx
-
-
-def _rms(v, scale):
-    acc = 0.0
-    for i in range(v.size):
-        q = v[i] / scale[i]
-        acc += q * q
-    return math.sqrt(acc / v.size)
-
-
-def rk45_piece(t0, t1, y0, rtol, atol, first_step, max_step, t_eval, y_eval, par, prof):
-    """Integrate :func:`shoot_rhs` from ``t0`` to ``t1`` as solve_ivp(method="RK45")
-    does (same tableau, initial step, error norm and step-size control), writing the
-    dense-output states at ``t_eval`` (ordered in the direction of integration) into
-    ``y_eval``. ``first_step = 0`` lets the initial step be chosen. Returns
-    ``(status, y1)``: status 0 on success, -1 if the step size underflowed, -2 if the
-    state is not finite, -3 after too many steps."""
-    n = y0.size
-    direction = 1.0 if t1 >= t0 else -1.0
-    y = y0.copy()
-    f = np.empty(n)
-    shoot_rhs(t0, y, f, par, prof)
-    K = np.empty((7, n))
-    ynew = np.empty(n)
-    ytmp = np.empty(n)
-    scale = np.empty(n)
-    err = np.empty(n)
-    length = abs(t1 - t0)
-    if length == 0.0:
-        return 0, y
-    if first_step > 0.0:
-        h_abs = min(first_step, length)
-    else:  # scipy.integrate._ivp.common.select_initial_step, order 4
-        for i in range(n):
-            scale[i] = atol[i] + abs(y[i]) * rtol
-        d0 = _rms(y, scale)
-        d1 = _rms(f, scale)
-        h0 = 1e-6 if (d0 < 1e-5 or d1 < 1e-5) else 0.01 * d0 / d1
-        h0 = min(h0, length)
-        for i in range(n):
-            ytmp[i] = y[i] + h0 * direction * f[i]
-        shoot_rhs(t0 + h0 * direction, ytmp, err, par, prof)
-        for i in range(n):
-            err[i] -= f[i]
-        d2 = _rms(err, scale) / h0
-        if d1 <= 1e-15 and d2 <= 1e-15:
-            h1 = max(1e-6, h0 * 1e-3)
-        else:
-            h1 = (0.01 / max(d1, d2)) ** (1.0 / 5.0)
-        h_abs = min(100.0 * h0, h1, length, max_step)
-    t = t0
-    i_eval = 0
-    n_eval = t_eval.size
-    for _ in range(_MAX_STEPS):
-        if direction * (t - t1) >= 0.0:
-            return 0, y
-        min_step = 10.0 * abs(np.nextafter(t, direction * math.inf) - t)
-        if h_abs > max_step:
-            h_abs = max_step
-        elif h_abs < min_step:
-            h_abs = min_step
-        rejected = False
-        while True:
-            if h_abs < min_step:
-                return -1, y
-            t_new = t + h_abs * direction
-            if direction * (t_new - t1) > 0.0:
-                t_new = t1
-            h = t_new - t
-            h_abs = abs(h)
-            for i in range(n):  # the stages
-                K[0, i] = f[i]
-            for st in range(1, 6):
-                for i in range(n):
-                    acc = 0.0
-                    for q in range(st):
-                        acc += K[q, i] * _RK_A[st, q]
-                    ytmp[i] = y[i] + acc * h
-                shoot_rhs(t + _RK_C[st] * h, ytmp, K[st], par, prof)
-            for i in range(n):
-                acc = 0.0
-                for q in range(6):
-                    acc += K[q, i] * _RK_B[q]
-                ynew[i] = y[i] + h * acc
-            shoot_rhs(t_new, ynew, K[6], par, prof)
-            for i in range(n):
-                acc = 0.0
-                for q in range(7):
-                    acc += K[q, i] * _RK_E[q]
-                err[i] = acc * h
-                scale[i] = atol[i] + max(abs(y[i]), abs(ynew[i])) * rtol
-            error_norm = _rms(err, scale)
-            if error_norm < 1.0:
-                factor = _MAX_FACTOR if error_norm == 0.0 else min(
-                    _MAX_FACTOR, _SAFETY * error_norm ** (-1.0 / 5.0))
-                if rejected:
-                    factor = min(1.0, factor)
-                h_abs *= factor
-                break
-            factor = _SAFETY * error_norm ** (-1.0 / 5.0)
-            h_abs *= max(_MIN_FACTOR, factor) if math.isfinite(factor) else _MIN_FACTOR
-            rejected = True
-        # dense output at the requested points in (t, t_new]
-        while i_eval < n_eval and direction * (t_eval[i_eval] - t_new) <= 0.0:
-            xq = (t_eval[i_eval] - t) / h
-            for i in range(n):
-                acc = 0.0
-                p = 1.0
-                for col in range(4):
-                    p *= xq
-                    qc = 0.0
-                    for q in range(7):
-                        qc += K[q, i] * _RK_P[q, col]
-                    acc += qc * p
-                y_eval[i_eval, i] = y[i] + h * acc
-            i_eval += 1
-        for i in range(n):
-            if not math.isfinite(ynew[i]):
-                return -2, ynew
-            y[i] = ynew[i]
-            f[i] = K[6, i]
-        t = t_new
-    return -3, y
-
-
-#: Whether to use the compiled kernels: from the environment variable ``SKICARVE_NUMBA``
-#: ("0": never, "1": always when numba is installed; unset: the default, on when numba is
-#: installed, except where :func:`prefer` turns them off). Tests set it to False to run
-#: the numpy reference.
-_ENV = os.environ.get("SKICARVE_NUMBA", "").strip()
-ENABLED = _ENV != "0"
-
-
-def prefer(enabled: bool) -> None:
-    """Turn the kernels on or off for this process unless ``SKICARVE_NUMBA`` says which.
-
-    Loading the compiled kernels costs about half a second per process (importing numba,
-    reading the cache), so the command line turns them off for the commands that solve
-    only a few equilibria, where the numpy code is done sooner.
-    """
-    global ENABLED
-    if _ENV not in ("0", "1"):
-        ENABLED = bool(enabled)
-
-
-def kernels():
-    """The compiled kernels as a namespace, or None (no numba, or disabled)."""
-    return _compiled() if ENABLED else None
-
-
-@cache
-def _compiled():
-    try:
-        import numba
-    except ImportError:
-        logger.info("numba is not installed: the numpy assembly is used")
-        return None
-    import time
-    from types import SimpleNamespace
-
-    logger.info("loading the compiled kernels (numba %s); the first run after installing "
-                "compiles them, ~10 s", numba.__version__)
-    t0 = time.perf_counter()
-    jit = numba.njit(cache=True, fastmath=False, nogil=True)
-    # the helpers are called from other kernels, which numba compiles against these globals
-    global _linear_section, _law_section, _gauss_fields, _solve3, block_solve, shoot_rhs, _rms
-    global _interp1, _point_fields, _kink_value, _snow_piece, _select_kinks, _add_element
-    global _candidate, _assemble_plain, assemble
-
-    def plain(f):  # the Python function, also when a previous call compiled it already
-        return getattr(f, "py_func", f)
-
-    _linear_section = jit(plain(_linear_section))
-    _law_section = jit(plain(_law_section))
-    _gauss_fields = jit(plain(_gauss_fields))
-    _solve3 = jit(plain(_solve3))
-    block_solve = jit(plain(block_solve))
-    shoot_rhs = jit(plain(shoot_rhs))
-    _rms = jit(plain(_rms))
-    _interp1 = jit(plain(_interp1))
-    _point_fields = jit(plain(_point_fields))
-    _kink_value = jit(plain(_kink_value))
-    _snow_piece = jit(plain(_snow_piece))
-    _select_kinks = jit(plain(_select_kinks))
-    _add_element = jit(plain(_add_element))
-    _candidate = jit(plain(_candidate))
-    _assemble_plain = jit(plain(_assemble_plain))
-    assemble = jit(plain(assemble))
-    ns = SimpleNamespace(assemble=assemble, split_count=jit(split_count), snow_torque=jit(snow_torque),
-                         line_reaction=jit(line_reaction), block_lu=jit(block_lu),
-                         block_solve=block_solve, newton_step=jit(newton_step),
-                         fit_circle=jit(fit_circle), shoot_rhs=shoot_rhs,
-                         rk45_piece=jit(rk45_piece))
-    try:
-        _smoke_test(ns)
-    except Exception as exc:  # a numba that cannot compile them: the numpy code still works
-        logger.warning("the compiled kernels failed to build (%s: %s); using the numpy code",
-                       type(exc).__name__, exc)
-        return None
-    logger.info("compiled kernels ready in %.2f s", time.perf_counter() - t0)
-    return ns
-
-
-def _smoke_test(ns) -> None:
-    """Compile (or load from the cache) every kernel with the argument types the solver
-    uses, on a two-element problem, and check a few values."""
-    ne, nodes = 2, np.array([-0.5, 0.0, 0.5])
-    n = 4 * nodes.size
-    rng = np.random.default_rng(0)
-    u = 1e-3 * rng.standard_normal(n)
-    N = np.ascontiguousarray(rng.random((ne, NG, 4)))
-    sec = [np.full((ne, NG), v) for v in (0.1, 0.0, 0.03, -100.0, 1.0, 10.0)]
-    wg, camber, half_width, skier_force, force_shape, rho_g = sec
-    K = np.broadcast_to(np.eye(4) * 1e3, (ne, 4, 4)).copy()
-    R, abT = np.empty(n), np.empty((n, 2 * KL + KU + 1))
-    xg = nodes[:-1, None] + 0.5 * _GX[None, :]
-    xs = np.array([-0.5, -0.25, 0.25, 0.5])
-    ws, cs = np.full(4, 0.03), np.array([0.0, 0.001, -0.001, 0.0])
-    info = np.zeros(1, np.int64)
-    nodal = np.vstack([np.zeros(3), np.full(3, 0.03)])
-    prof = np.vstack([xs, ws, cs])
-    stations = np.array([[0.0, 1.0], [-0.25, 0.25], [0.008, 0.008], [0.0, 0.0]])
-    for mode in (0.0, 1.0):  # plain rule, contact-aware
-        ns.assemble(u, nodes, 1, 1.0, 1e7, math.inf, N, wg, camber, half_width, skier_force,
-                    force_shape, rho_g, K, K, R, abT, xg, nodal, prof, stations,
-                    np.array([0.01, 0.0, mode]), info)
-    ns.split_count(u, nodes, 1e7, math.inf, N, camber, half_width, xg, nodal, prof, stations,
-                   np.array([0.01, 0.0, 0.0]), info)
-    ns.snow_torque(u, 1e7, 1e-3, N, wg, camber, half_width)
-    out = np.empty((7, 3))
-    ns.line_reaction(1e7, math.inf, np.array([-0.01, 0.0, 0.01]), np.zeros(3), np.full(3, 0.03),
-                     out)
-    if abs(out[0, 0] - 1e7 * 0.01 * 0.06) > 1e-6:  # flat section, 1 cm deep: k e 2w
-        raise ArithmeticError("line_reaction gives a wrong flat-section force")
-    lu = np.empty((n // 4, 3, 4, 4))
-    eye = np.zeros((n, 2 * KL + KU + 1))
-    eye[:, KL + KU] = 2.0
-    if not ns.block_lu(eye, lu, 1e8):
-        raise ArithmeticError("block_lu refused the identity")
-    du, z2 = np.empty(n), np.empty(n)
-    ns.newton_step(lu, u, u, z2, True, 2, 0.0, np.ones(n), 1.0, du)
-    if not np.allclose(z2, 0.5 * u):
-        raise ArithmeticError("block_solve does not invert 2 I")
-    th = np.linspace(0.0, 1.0, 7)
-    xc, yc, r = ns.fit_circle(2.0 * np.cos(th), 2.0 * np.sin(th), 20)
-    if abs(r - 2.0) > 1e-9:
-        raise ArithmeticError("fit_circle misses a circle of radius 2")
-    # a ski 1 m above the snow (camber 1 m: no contact), M = 1 N m, Q = 0: h" = M/EI
-    prof = np.array([0.0, 0.03, 1.0, 100.0, 50.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0])
-    par = np.array([0.0, 0.0, 0.0, 0.15, 1e7, math.inf, 9.81])
-    for y0 in (np.array([0.0, 0.0, 1.0, 0.0, 0.0, 0.0]), np.zeros(48)):
-        y0[2] = 1.0
-        te = np.array([0.0, 0.5])
-        y_eval = np.empty((2, y0.size))
-        status, y1 = ns.rk45_piece(0.0, 1.0, y0, 1e-9, np.full(y0.size, 1e-12), 0.0, math.inf,
-                                   te, y_eval, par, prof)
-        if status != 0 or abs(y1[0] - 0.5 / 100.0) > 1e-12 or abs(y_eval[1, 0] - 0.125 / 100.0) > 1e-12:
-            raise ArithmeticError("rk45_piece misses h = M x²/(2 EI)")

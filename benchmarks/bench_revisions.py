@@ -1,0 +1,121 @@
+"""Two source trees of skicarve timed against each other, alternately, in one run.
+
+For a refactoring that must not slow anything down (issue 13): each round runs the same
+timing script once with the old tree and once with the new one on ``PYTHONPATH`` (in
+fresh processes, alternating, so that a change of the machine's load hits both), and
+prints per case the medians over rounds, the ratio new/old and the Newton iteration
+counts, which must be identical. Prints only; no pass/fail.
+
+Run: ``python benchmarks/bench_revisions.py --old /path/to/old/src --new src [--rounds 5]
+[--quick]``
+(e.g. ``--old`` a ``git worktree`` or ``git archive`` of main). The timing script works
+with trees from before and after the ``backend=`` argument (it flips the old module
+switch ``skicarve._kernels.ENABLED`` where there is no argument).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+
+TIMING = r'''
+import json, math, os, sys, time
+import numpy as np
+import skicarve as sc
+
+if hasattr(os, "sched_setaffinity"):
+    os.sched_setaffinity(0, {min(os.sched_getaffinity(0))})
+try:
+    from skicarve.solvers.backend import kernels
+    NEW = True
+    HAVE = kernels("auto") is not None
+except ImportError:
+    from skicarve import _kernels
+    NEW = False
+    HAVE = _kernels.kernels() is not None
+
+def run(fn, backend, **kw):
+    if NEW:
+        return fn(backend=backend, **kw)
+    _kernels.ENABLED = backend == "numba"
+    try:
+        return fn(**kw)
+    finally:
+        _kernels.ENABLED = HAVE
+
+def median(fn, n):
+    ts = []
+    for _ in range(n):
+        t = time.perf_counter(); out = fn(); ts.append(time.perf_counter() - t)
+    return float(np.median(ts)), out
+
+ex, A = sc.builtin_ski("example"), sc.builtin_ski("A")
+snow = sc.LinearSnow(1e7)
+QUICK = sys.argv[1] == "quick"
+out = {}
+for backend in (("numba", "numpy") if HAVE else ("numpy",)):
+    case = dict(Fz=1200.0, edging_angle_deg=50.0)
+    f = lambda: run(sc.equilibrium, backend, ski=ex, snow=snow, **case)
+    median(f, 100)
+    t, r = median(f, 300)
+    out[f"equilibrium FE 200 ({backend})"] = (t, r.iterations)
+    f = lambda: run(sc.equilibrium, backend, ski=ex, snow=snow, Fz=1500.0, Mx=40.0)
+    t, r = median(f, 300)
+    out[f"equilibrium FE 200, Mx given ({backend})"] = (t, r.iterations)
+    if QUICK:
+        continue
+    f = lambda: run(sc.equilibrium, backend, ski=ex, snow=snow, n_elements=2000, **case)
+    t, r = median(f, 15)
+    out[f"equilibrium FE 2000 ({backend})"] = (t, r.iterations)
+    f = lambda: run(sc.carved_turn, backend, ski=A, snow=snow, mass=80.0, speed=12.0,
+                    slope_deg=20.0, traverse_deg=45.0)
+    t, r = median(f, 15)
+    out[f"carved turn A 12 m/s 45 deg ({backend})"] = (t, r.iterations)
+    f = lambda: run(sc.equilibrium, backend, ski=A, snow=snow, Fz=1200.0, edging_angle_deg=35.0,
+                    method="multiple-shooting")
+    t, r = median(f, 5 if backend == "numba" else 2)
+    out[f"equilibrium multiple shooting ({backend})"] = (t, r.iterations)
+print(json.dumps(out))
+'''
+
+
+def one(src: str, quick: bool) -> dict:
+    env = dict(os.environ, PYTHONPATH=str(Path(src).resolve()))
+    res = subprocess.run([sys.executable, "-c", TIMING, "quick" if quick else "all"], env=env,
+                         capture_output=True, text=True, check=True)
+    return json.loads(res.stdout.strip().splitlines()[-1])
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--old", required=True, help="src folder of the old tree")
+    ap.add_argument("--new", required=True, help="src folder of the new tree")
+    ap.add_argument("--rounds", type=int, default=5)
+    ap.add_argument("--quick", action="store_true", help="only the FE equilibria at 200 elements")
+    args = ap.parse_args()
+    runs: dict[str, list[dict]] = {"old": [], "new": []}
+    for i in range(args.rounds):
+        for which in (("old", "new") if i % 2 == 0 else ("new", "old")):
+            runs[which].append(one(getattr(args, which), args.quick))
+        print(f"round {i + 1}/{args.rounds} done", file=sys.stderr, flush=True)
+    print(f"old: {args.old}\nnew: {args.new}\n{args.rounds} rounds, alternating; medians over "
+          "rounds of the per-round medians")
+    print(f"{'case':<46} {'old [ms]':>9} {'new [ms]':>9} {'new/old':>8}  iterations old/new")
+    for case in runs["old"][0]:
+        t_old = float(np.median([r[case][0] for r in runs["old"]]))
+        t_new = float(np.median([r[case][0] for r in runs["new"]]))
+        per_round = [n[case][0] / o[case][0] for o, n in zip(runs["old"], runs["new"], strict=True)]
+        its = {r[case][1] for r in runs["old"]}, {r[case][1] for r in runs["new"]}
+        print(f"{case:<46} {t_old * 1e3:>9.3f} {t_new * 1e3:>9.3f} {t_new / t_old:>8.3f}  "
+              f"{'/'.join(map(str, sorted(its[0])))} / {'/'.join(map(str, sorted(its[1])))}"
+              f"  (per-round ratios {min(per_round):.2f}-{max(per_round):.2f})")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,286 @@
+"""How an equilibrium is solved: the default start, and the fallback sequence (warm start,
+default start, load continuation) around the FE and the shooting solvers.
+
+:mod:`skicarve.analyses.equilibrium` validates the input and calls :func:`solve_fem` or
+:func:`solve_shooting`; both return the FE nodal dofs as a
+:class:`~skicarve.solvers.fem.NewtonResult`.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+
+import numpy as np
+
+from .._errors import InputError
+from ..model.constants import GRAVITY
+from ..model.snow import SnowLaw
+from ..solvers.backend import Backend
+from ..solvers.discretisation import Discretisation
+from ..solvers.fem import NewtonResult, snow_torque, solve_newton
+from ..solvers.mesh import HermiteMesh
+from ..solvers.shooting import (
+    ShootingProblem,
+    ShootingResult,
+    dense_states,
+    shooting_nodes,
+    solve_multiple,
+    solve_outer,
+    solve_simple,
+)
+from .postprocess import postprocess
+from .result import NOT_CONVERGED, _State
+
+logger = logging.getLogger(__name__)
+
+
+def _uniform_edge_penetration(q, t, w, k):
+    """Edge penetration e0 [m] of a section of half width w carrying the line force q
+    [N/m] at uniform tilt t = tan φ ≥ 0 (closed form of the linear law)."""
+    if t * 2.0 * w > 0:
+        e_tri = math.sqrt(2.0 * t * q / k)
+        if e_tri <= 2.0 * w * t:
+            return e_tri
+    return q / (2.0 * w * k) + t * w
+
+
+def initial_guess(disc: Discretisation, snow: SnowLaw, *, Fz: float, Mx: float | None,
+                  phi0: float | None, backend: Backend = "auto") -> tuple[np.ndarray, float]:
+    """Default start: the ski conforms to its sidecut at uniform tilt.
+
+    Between the widest points the loaded edge penetrates uniformly by ``e0``, with
+    ``e0`` balancing the skier's force and the ski's weight (closed form of the
+    linear law); beyond them h is held constant, so tip and tail rise.  Given Mx
+    instead of φ(0), the tilt comes from the lever arm Mx/Fz of the snow force.
+    The start value of an unknown Mx balances the snow torque of the start.
+    """
+    Lc, w_mean, W, C, dW, dC = disc.start_profile
+    k = snow.k
+    weight = disc.arrays.mass * GRAVITY
+    t_max = math.tan(math.radians(85.0))
+    if phi0 is None:
+        if Mx is None:
+            raise ValueError("give Mx or phi0")
+        q = (Fz + weight) / Lc
+        lever = abs(Mx) / max(Fz + weight, 1e-9)
+        cw = 3.0 * (w_mean - lever)
+        t_tri = 2.0 * q / (k * cw * cw) if cw > 1e-4 else t_max
+        t_full = abs(Mx) / (k * (2.0 / 3.0) * w_mean**3 * Lc)
+        e_full = q / (2.0 * w_mean * k)
+        t = t_full if t_full * w_mean < e_full else min(t_tri, t_max)
+        t = math.copysign(t, Mx) if Mx != 0 else 0.0
+        phi_start = math.atan(t)
+    else:
+        phi_start = phi0
+        t = math.tan(phi0)
+    q = (Fz + weight * math.cos(phi_start)) / Lc
+    e0 = _uniform_edge_penetration(q, abs(t), w_mean, k)
+    u = np.zeros((W.size, 4))
+    u[:, 0] = W * abs(t) - e0 - C
+    u[:, 1] = dW * abs(t) - dC
+    u[:, 2] = phi_start
+    u = u.ravel()
+    if Mx is not None:
+        return u, Mx
+    return u, -snow_torque(disc.sections, snow, u, backend=backend)
+
+
+def _transfer(state: _State, mesh: HermiteMesh) -> np.ndarray:
+    """Interpolate a warm-start state onto ``mesh``."""
+    if state.nodes.size == mesh.nodes.size and np.allclose(state.nodes, mesh.nodes):
+        return state.u.copy()
+    old = HermiteMesh(state.nodes)
+    u = np.zeros((mesh.nodes.size, 4))
+    for fi in (0, 1):
+        u[:, 2 * fi] = old.evaluate(state.u, mesh.nodes, fi, 0)
+        u[:, 2 * fi + 1] = old.evaluate(state.u, mesh.nodes, fi, 1)
+    return u.ravel()
+
+
+def _fallbacks(what: str, starts, solve_from, solve_at, ds_max: float):
+    """The fallback sequence of every solver: Newton from each of ``starts`` in turn (the
+    warm start, then the default start), and when none converges, load continuation
+    (:func:`_load_ramp` over ``solve_at``, in steps of at most ``ds_max``).
+
+    ``starts`` are ``(label, make)`` with ``make() -> (u0, Mx0)``; ``solve_from(u0, Mx0)``
+    returns a result with ``converged``, ``iterations`` and ``message``. Returns
+    ``(result, ramped, iterations)``: the converged start's result (``ramped`` None), or
+    the last start's result with the ramp's (None if it failed too); ``iterations``
+    counts all of them.
+    """
+    total, res = 0, None
+    for label, make in starts:
+        res = solve_from(*make())
+        total += res.iterations
+        if res.converged:
+            return res, None, total
+        logger.info("%s from %s failed: %s", what, label, res.message)
+    logger.info("%s: falling back to load continuation", what)
+    ramped, n = _load_ramp(solve_at, ds_max=ds_max)
+    return res, ramped, total + n
+
+
+def _starts(disc, snow, warm_start, *, Fz, Mx, phi0, backend):
+    """The starts of :func:`_fallbacks`: the warm start (if any), the default start."""
+    starts = []
+    if warm_start is not None:
+        starts.append(("warm start", lambda: (_transfer(warm_start, disc.mesh),
+                                               warm_start.Mx if Mx is None else Mx)))
+    starts.append(("default start", lambda: initial_guess(disc, snow, Fz=Fz, Mx=Mx, phi0=phi0,
+                                                          backend=backend)))
+    return starts
+
+
+def solve_fem(disc, snow, *, Fz, My, Mx, phi0, warm_start, tol, max_iter, backend):
+    problem = disc.problem(snow, Fz=Fz, My=My, Mx=Mx, phi0=phi0, backend=backend)
+    res, ramped, total = _fallbacks(
+        "Newton", _starts(disc, snow, warm_start, Fz=Fz, Mx=Mx, phi0=phi0, backend=backend),
+        lambda u0, Mx0: solve_newton(problem, u0, Mx0, tol=tol, max_iter=max_iter),
+        _fe_ramp_step(disc, snow, Fz=Fz, My=My, Mx=Mx, phi0=phi0, tol=tol, max_iter=max_iter,
+                      backend=backend), ds_max=0.5)
+    if ramped is not None:
+        res = ramped
+        res.message = "converged (after load continuation)"
+    elif not res.converged:
+        res.message += "; load continuation failed too"
+    res.iterations = total
+    return res
+
+
+def _load_ramp(solve_at, s_start: float = 0.1, ds_max: float = 0.5):
+    """Load continuation: solve at load fractions s = s_start ... 1, each from the last
+    solution, doubling the step after a success (up to ``ds_max``) and halving it after
+    a failure (down to 1e-3).
+
+    ``solve_at(s, previous)`` returns ``(result, iterations)``, with ``result`` None when
+    that fraction did not converge; ``previous`` is the last converged result (None at
+    first). Returns ``(result at s = 1 or None, total iterations)``.
+    """
+    s, ds, last, its = 0.0, s_start, None, 0
+    while s < 1.0:
+        st = min(1.0, s + ds)
+        res, n = solve_at(st, last)
+        its += n
+        if res is not None:
+            s, last = st, res
+            ds = min(2.0 * ds, ds_max)
+        else:
+            ds *= 0.5
+            if ds < 1e-3:
+                return None, its
+    return last, its
+
+
+def _fe_ramp_step(disc, snow, *, Fz, My, Mx, phi0, tol, max_iter, backend):
+    """``solve_at`` of :func:`_load_ramp` for FE: Fz, My and Mx (or φ0) scaled by the load
+    fraction, each Newton from the last fraction's solution."""
+    def solve_at(st, last):
+        kw = dict(Fz=st * Fz, Mx=None if Mx is None else st * Mx,
+                  phi0=None if phi0 is None else st * phi0)
+        prob = disc.problem(snow, My=st * My, backend=backend, **kw)
+        u0, M0 = (initial_guess(disc, snow, backend=backend, **kw) if last is None
+                  else (last.u, last.Mx))
+        res = solve_newton(prob, u0, M0 if Mx is None else kw["Mx"], tol=tol, max_iter=max_iter)
+        return (res if res.converged else None), res.iterations
+
+    return solve_at
+
+
+def _continuation(disc, snow, *, Fz, My, Mx, phi0, tol, max_iter, backend="auto"):
+    """FE load continuation alone: Fz, My and Mx (or φ0) ramped up by :func:`_load_ramp`."""
+    res, its = _load_ramp(_fe_ramp_step(disc, snow, Fz=Fz, My=My, Mx=Mx, phi0=phi0, tol=tol,
+                                        max_iter=max_iter, backend=backend))
+    if res is None:
+        return None
+    res.iterations = its
+    res.message = "converged (after load continuation)"
+    return res
+
+
+def _shoot(prob, method, start, Mx0, phi0, Mx_given, tol, max_iter, mx_iteration) -> ShootingResult:
+    """One shooting solve from the state arrays of ``start`` (an Equilibrium)."""
+    i0 = int(np.argmin(np.abs(start.x)))
+    fields = (start.h, start.psi, start.M, start.Q, start.phi, start.N)
+    y0 = np.array([f[i0] for f in fields])
+    if phi0 is not None:
+        y0[4] = phi0
+    if method == "shooting":
+        if phi0 is not None and mx_iteration == "outer":
+            return solve_outer(prob, y0, Mx0, phi0=phi0, tol=tol, max_iter=max_iter)
+        return solve_simple(prob, y0, Mx0 if Mx_given is None else Mx_given, phi0=phi0, tol=tol,
+                            max_iter=max_iter)
+    nodes = shooting_nodes(prob)
+    Y0 = np.column_stack([np.interp(nodes, start.x, f) for f in fields])
+    if phi0 is not None:
+        Y0[:, 4] = np.where(np.abs(nodes) < 1e-12, phi0, Y0[:, 4])
+    return solve_multiple(prob, nodes, Y0, Mx0 if Mx_given is None else Mx_given, phi0=phi0,
+                          tol=tol, max_iter=max_iter)
+
+
+def solve_shooting(disc, snow, *, Fz, My, Mx, phi0, method, warm_start, tol, max_iter,
+                    mx_iteration, rtol, backend) -> NewtonResult:
+    """Shooting solve (docs/model.md §4, the paper's method) returned as FE nodal dofs."""
+    arrays = disc.arrays
+    prob = ShootingProblem(arrays, snow, Fz=Fz, My=My, boot_half_length=disc.boot_half_length,
+                           rtol=rtol, backend=backend)
+    if mx_iteration == "outer" and method == "multiple-shooting":
+        raise InputError("mx_iteration", "'outer' is the paper's iteration for simple shooting "
+                                         "(method='shooting')")
+
+    def start_from(u, M0, frac=1.0):
+        """The shooting start (states M, Q, N included) of the dofs u under the loads
+        scaled by ``frac``."""
+        return postprocess(disc, snow, u, M0, Fz=frac * Fz, My=frac * My, status=NOT_CONVERGED,
+                           message="start", iterations=0, n_width=3, backend=backend)
+
+    def solve_at(st, last):
+        """One load fraction of the continuation: the loads (and the edging) scaled by
+        ``st``, from the last fraction's solution and its M, Q, N under these loads."""
+        sub = ShootingProblem(arrays, snow, Fz=st * Fz, My=st * My,
+                              boot_half_length=disc.boot_half_length, rtol=rtol,
+                              backend=backend)
+        if last is None:
+            u, M0 = initial_guess(disc, snow, Fz=st * Fz, Mx=None if Mx is None else st * Mx,
+                                  phi0=None if phi0 is None else st * phi0, backend=backend)
+        else:
+            u, M0, _ = last
+        r = _shoot(sub, method, start_from(u, M0, st), M0, None if phi0 is None else st * phi0,
+                   None if Mx is None else st * Mx, tol, max_iter, mx_iteration)
+        ys = dense_states(sub, r, disc.mesh.nodes) if r.converged else None
+        if ys is None:
+            return None, r.iterations
+        return (_dofs_from_states(disc, ys), r.Mx, r), r.iterations
+
+    # the load ramp in steps of at most a quarter of the load: a shooting start far from
+    # the solution blows up where the FE Newton would still be damped back
+    res, ramped, total = _fallbacks(
+        method, _starts(disc, snow, warm_start, Fz=Fz, Mx=Mx, phi0=phi0, backend=backend),
+        lambda u, M0: _shoot(prob, method, start_from(u, M0), M0, phi0, Mx, tol, max_iter,
+                             mx_iteration),
+        solve_at, ds_max=0.25)
+    if ramped is not None:
+        res = ramped[2]
+        res.message = "converged (after load continuation)"
+    if not res.converged:
+        u, M0 = initial_guess(disc, snow, Fz=Fz, Mx=Mx, phi0=phi0, backend=backend)
+        return NewtonResult(u, M0, False, f"{method}: {res.message}", total, res.damping, res.norms)
+    ys = dense_states(prob, res, disc.mesh.nodes)
+    if ys is None:
+        u, M0 = initial_guess(disc, snow, Fz=Fz, Mx=Mx, phi0=phi0, backend=backend)
+        return NewtonResult(u, M0, False, f"{method}: the final integration failed", total,
+                            res.damping, res.norms)
+    msg = res.message
+    if res.outer_iterations:
+        msg += f" ({res.outer_iterations} outer Mx iterations)"
+    return NewtonResult(_dofs_from_states(disc, ys), res.Mx, True, msg, total, res.damping,
+                        res.norms)
+
+
+def _dofs_from_states(disc, ys) -> np.ndarray:
+    """FE nodal dofs (h, h', φ, φ') from states (h, ψ, M, Q, φ, N) at the mesh nodes."""
+    nodes = disc.mesh.nodes
+    u = np.empty((nodes.size, 4))
+    u[:, 0], u[:, 1], u[:, 2] = ys[:, 0], ys[:, 1], ys[:, 4]
+    u[:, 3] = ys[:, 5] / disc.arrays.interp("GJ", nodes)
+    return u.ravel()

@@ -1,0 +1,134 @@
+"""Compiled kernels (numba) of the solvers and the post-processing: optional.
+
+The vectorised numpy code (:meth:`skicarve.solvers.fem.BeamProblem.assemble`,
+:func:`skicarve.model.snow.linear_line_reaction`, :func:`skicarve.model.geometry.fit_circle`,
+LAPACK's banded LU, ``solve_ivp``) is the reference; these kernels compute the same
+things in single passes without temporaries, by topic:
+
+- :mod:`.assembly`: the FE residual and banded Jacobian (plain or contact-aware Gauss
+  rule, and the count of the elements the contact-aware rule splits), a block LU and the
+  bordered Newton correction, the snow torque;
+- :mod:`.line`: the line resultants of the built-in snow laws;
+- :mod:`.circle`: the least-squares circle fit;
+- :mod:`.rk45`: scipy's RK45 with the shooting right-hand side.
+
+One equilibrium is about 3x faster, a Newton iteration 5x, a shooting solve 12x
+(``benchmarks/bench_equilibrium.py`` and ``bench_shooting.py`` print both paths).
+Which code runs is the ``backend`` argument of the entry points
+(:mod:`skicarve.solvers.backend`); this package only builds the kernels: :func:`load`
+imports numba and the kernel modules on first use (about 0.5 s per process; the first
+run of a new installation also compiles them, about 10 s, then caches the machine code
+next to the sources).
+
+The kernels see plain arrays only, in the layout of :mod:`skicarve.solvers.fem`:
+node-major dofs ``(h, h', φ, φ')``, band storage with :data:`KL` = :data:`KU` = 7,
+:data:`NG` Gauss points per element.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import time
+from functools import cache
+from types import SimpleNamespace
+
+import numpy as np
+
+from ...model.constants import GRAVITY
+
+logger = logging.getLogger(__name__)
+
+#: Band half-widths of the FE Jacobian (node-major dofs: an element couples 8 dofs).
+KL = KU = 7
+#: Gauss points per element the kernels are compiled for (the constant lets the compiler
+#: unroll the loops over them: 13 % faster); other meshes use the numpy code.
+NG = 4
+
+
+@cache
+def load() -> SimpleNamespace | None:
+    """The compiled kernels as a namespace, or None when numba is not installed or the
+    kernels fail to build (both logged; the numpy code then runs)."""
+    try:
+        import numba
+
+        from . import assembly, circle, line, rk45
+    except ImportError:
+        logger.info("numba is not installed: the numpy code is used")
+        return None
+    logger.info("loading the compiled kernels (numba %s); the first run after installing "
+                "compiles them, ~10 s", numba.__version__)
+    t0 = time.perf_counter()
+    ns = SimpleNamespace(assemble=assembly.assemble, split_count=assembly.split_count,
+                         snow_torque=assembly.snow_torque,
+                         line_reaction=line.line_reaction, block_lu=assembly.block_lu,
+                         block_solve=assembly.block_solve, newton_step=assembly.newton_step,
+                         fit_circle=circle.fit_circle, shoot_rhs=rk45.shoot_rhs,
+                         rk45_piece=rk45.rk45_piece)
+    try:
+        _smoke_test(ns)
+    except Exception as exc:  # a numba that cannot compile them: the numpy code still works
+        logger.warning("the compiled kernels failed to build (%s: %s); using the numpy code",
+                       type(exc).__name__, exc)
+        return None
+    logger.info("compiled kernels ready in %.2f s", time.perf_counter() - t0)
+    return ns
+
+
+def _smoke_test(ns) -> None:
+    """Compile (or load from the cache) every kernel with the argument types the solver
+    uses, on a two-element problem, and check a few values."""
+    ne, nodes = 2, np.array([-0.5, 0.0, 0.5])
+    n = 4 * nodes.size
+    rng = np.random.default_rng(0)
+    u = 1e-3 * rng.standard_normal(n)
+    N = np.ascontiguousarray(rng.random((ne, NG, 4)))
+    sec = [np.full((ne, NG), v) for v in (0.1, 0.0, 0.03, -100.0, 1.0, 10.0)]
+    wg, camber, half_width, skier_force, force_shape, rho_g = sec
+    K = np.broadcast_to(np.eye(4) * 1e3, (ne, 4, 4)).copy()
+    R, abT = np.empty(n), np.empty((n, 2 * KL + KU + 1))
+    gx = 0.5 * (np.polynomial.legendre.leggauss(NG)[0] + 1.0)  # Gauss points on [0, 1]
+    xg = nodes[:-1, None] + 0.5 * gx[None, :]
+    xs = np.array([-0.5, -0.25, 0.25, 0.5])
+    ws, cs = np.full(4, 0.03), np.array([0.0, 0.001, -0.001, 0.0])
+    info = np.zeros(1, np.int64)
+    nodal = np.vstack([np.zeros(3), np.full(3, 0.03)])
+    prof = np.vstack([xs, ws, cs])
+    stations = np.array([[0.0, 1.0], [-0.25, 0.25], [0.008, 0.008], [0.0, 0.0]])
+    for mode in (0.0, 1.0):  # plain rule, contact-aware
+        ns.assemble(u, nodes, 1, 1.0, 1e7, math.inf, N, wg, camber, half_width, skier_force,
+                    force_shape, rho_g, K, K, R, abT, xg, nodal, prof, stations,
+                    np.array([0.01, 0.0, mode]), info)
+    ns.split_count(u, nodes, 1e7, math.inf, N, camber, half_width, xg, nodal, prof, stations,
+                   np.array([0.01, 0.0, 0.0]), info)
+    ns.snow_torque(u, 1e7, 1e-3, N, wg, camber, half_width)
+    out = np.empty((7, 3))
+    ns.line_reaction(1e7, math.inf, np.array([-0.01, 0.0, 0.01]), np.zeros(3), np.full(3, 0.03),
+                     out)
+    if abs(out[0, 0] - 1e7 * 0.01 * 0.06) > 1e-6:  # flat section, 1 cm deep: k e 2w
+        raise ArithmeticError("line_reaction gives a wrong flat-section force")
+    lu = np.empty((n // 4, 3, 4, 4))
+    eye = np.zeros((n, 2 * KL + KU + 1))
+    eye[:, KL + KU] = 2.0
+    if not ns.block_lu(eye, lu, 1e8):
+        raise ArithmeticError("block_lu refused the identity")
+    du, z2 = np.empty(n), np.empty(n)
+    ns.newton_step(lu, u, u, z2, True, 2, 0.0, np.ones(n), 1.0, du)
+    if not np.allclose(z2, 0.5 * u):
+        raise ArithmeticError("block_solve does not invert 2 I")
+    th = np.linspace(0.0, 1.0, 7)
+    xc, yc, r = ns.fit_circle(2.0 * np.cos(th), 2.0 * np.sin(th), 20)
+    if abs(r - 2.0) > 1e-9:
+        raise ArithmeticError("fit_circle misses a circle of radius 2")
+    # a ski 1 m above the snow (camber 1 m: no contact), M = 1 N m, Q = 0: h" = M/EI
+    prof = np.array([0.0, 0.03, 1.0, 100.0, 50.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0])
+    par = np.array([0.0, 0.0, 0.0, 0.15, 1e7, math.inf, GRAVITY])
+    for y0 in (np.array([0.0, 0.0, 1.0, 0.0, 0.0, 0.0]), np.zeros(48)):
+        y0[2] = 1.0
+        te = np.array([0.0, 0.5])
+        y_eval = np.empty((2, y0.size))
+        status, y1 = ns.rk45_piece(0.0, 1.0, y0, 1e-9, np.full(y0.size, 1e-12), 0.0, math.inf,
+                                   te, y_eval, par, prof)
+        if status != 0 or abs(y1[0] - 0.5 / 100.0) > 1e-12 or abs(y_eval[1, 0] - 0.125 / 100.0) > 1e-12:
+            raise ArithmeticError("rk45_piece misses h = M x²/(2 EI)")

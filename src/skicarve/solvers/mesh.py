@@ -1,0 +1,133 @@
+"""The 1-D mesh of the FE solver: cubic Hermite elements with Gauss quadrature."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from functools import cache, cached_property
+
+import numpy as np
+
+
+def hermite_basis(xi, le):
+    """Cubic Hermite basis on an element of length ``le`` at ``xi`` ∈ [0, 1].
+
+    Returns ``(N, dN, d2N)`` of shape ``xi.shape + (4,)`` for the dofs
+    ``(v_i, v'_i, v_j, v'_j)``; derivatives are with respect to x [1/m, 1/m²].
+    """
+    xi, lz = np.broadcast_arrays(np.asarray(xi, float), np.asarray(le, float))
+    x1, x2, x3 = xi, xi * xi, xi * xi * xi
+    N = np.stack([1 - 3 * x2 + 2 * x3, lz * (x1 - 2 * x2 + x3), 3 * x2 - 2 * x3, lz * (x3 - x2)],
+                 axis=-1)
+    dN = np.stack([(-6 * x1 + 6 * x2) / lz, 1 - 4 * x1 + 3 * x2, (6 * x1 - 6 * x2) / lz,
+                   -2 * x1 + 3 * x2], axis=-1)
+    d2N = np.stack([(-6 + 12 * x1) / lz**2, (-4 + 6 * x1) / lz, (6 - 12 * x1) / lz**2,
+                    (-2 + 6 * x1) / lz], axis=-1)
+    return N, dN, d2N
+
+
+def hermite_values(xi, le):
+    """The cubic Hermite basis values ``N`` of :func:`hermite_basis` (1-D ``xi``, ``le``),
+    shape ``xi.shape + (4,)``, without the derivatives."""
+    x2 = xi * xi
+    x3 = x2 * xi
+    N = np.empty(xi.shape + (4,))
+    N[..., 0] = 1.0 - 3.0 * x2 + 2.0 * x3
+    N[..., 1] = le * (xi - 2.0 * x2 + x3)
+    N[..., 2] = 3.0 * x2 - 2.0 * x3
+    N[..., 3] = le * (x3 - x2)
+    return N
+
+
+@cache
+def _gauss(n: int):
+    gp, gw = np.polynomial.legendre.leggauss(n)
+    return 0.5 * (gp + 1.0), gw
+
+
+@dataclass(frozen=True, eq=False)
+class HermiteMesh:
+    """A 1-D mesh of cubic Hermite elements with Gauss quadrature.
+
+    Parameters
+    ----------
+    nodes : ndarray, shape (n_nodes,)
+        Strictly increasing node positions [m].
+    n_gauss : int
+        Gauss points per element.
+
+    Attributes (derived)
+    --------------------
+    le : (ne,) element lengths [m]
+    xg, wg : (ne, ng) Gauss points [m] and weights [m]
+    N, dN, d2N : (ne, ng, 4) basis values and x-derivatives at the Gauss points
+    """
+
+    nodes: np.ndarray
+    n_gauss: int = 4
+    le: np.ndarray = field(init=False, repr=False)
+    xg: np.ndarray = field(init=False, repr=False)
+    wg: np.ndarray = field(init=False, repr=False)
+    N: np.ndarray = field(init=False, repr=False)
+    dN: np.ndarray = field(init=False, repr=False)
+    d2N: np.ndarray = field(init=False, repr=False)
+
+    def __post_init__(self):
+        nodes = np.asarray(self.nodes, float)
+        if nodes.ndim != 1 or nodes.size < 2 or np.any(np.diff(nodes) <= 0):
+            raise ValueError("nodes must be a strictly increasing 1-D array of >= 2 points")
+        xi, gw = _gauss(self.n_gauss)
+        le = np.diff(nodes)
+        N, dN, d2N = hermite_basis(xi[None, :], le[:, None])
+        object.__setattr__(self, "nodes", nodes)
+        object.__setattr__(self, "le", le)
+        object.__setattr__(self, "xg", nodes[:-1, None] + le[:, None] * xi[None, :])
+        object.__setattr__(self, "wg", 0.5 * le[:, None] * gw[None, :])
+        object.__setattr__(self, "N", N)
+        object.__setattr__(self, "dN", dN)
+        object.__setattr__(self, "d2N", d2N)
+
+    @classmethod
+    def with_node_at_zero(cls, x_start: float, x_end: float, n_elements: int,
+                          n_gauss: int = 4) -> HermiteMesh:
+        """Near-uniform mesh of ``[x_start, x_end]`` (``x_start < 0 < x_end``) with a node at 0."""
+        span = x_end - x_start
+        n_left = int(np.clip(round(n_elements * (-x_start) / span), 1, n_elements - 1))
+        n_right = n_elements - n_left
+        nodes = np.concatenate([np.linspace(x_start, 0.0, n_left + 1),
+                                np.linspace(0.0, x_end, n_right + 1)[1:]])
+        return cls(nodes, n_gauss)
+
+    @property
+    def n_elements(self) -> int:
+        return self.le.size
+
+    @property
+    def n_dofs(self) -> int:
+        return 4 * self.nodes.size
+
+    @cached_property
+    def zero_node(self) -> int:
+        """Index of the node at x = 0 (raises if there is none)."""
+        i = int(np.argmin(np.abs(self.nodes)))
+        if abs(self.nodes[i]) > 1e-12:
+            raise ValueError("mesh has no node at x = 0")
+        return i
+
+    def refined(self) -> HermiteMesh:
+        """A new mesh with every element split in two."""
+        mid = 0.5 * (self.nodes[1:] + self.nodes[:-1])
+        return HermiteMesh(np.sort(np.concatenate([self.nodes, mid])), self.n_gauss)
+
+    def evaluate(self, u: np.ndarray, x, field_index: int, derivative: int = 0) -> np.ndarray:
+        """Evaluate a Hermite field of the dof vector ``u`` at points ``x`` [m].
+
+        ``field_index`` 0 is h, 1 is φ; ``derivative`` is 0, 1 or 2.
+        """
+        x = np.asarray(x, float)
+        e = np.clip(np.searchsorted(self.nodes, x, side="right") - 1, 0, self.n_elements - 1)
+        xi = (x - self.nodes[e]) / self.le[e]
+        basis = hermite_basis(xi, self.le[e])[derivative]
+        U = u.reshape(-1, 4)
+        vals = np.stack([U[e, 2 * field_index], U[e, 2 * field_index + 1],
+                         U[e + 1, 2 * field_index], U[e + 1, 2 * field_index + 1]], axis=-1)
+        return np.sum(basis * vals, axis=-1)
