@@ -81,8 +81,7 @@ def pressure_balance(ski, snow, res, nx: int = 20001, ny: int = 81):
     load = res.Fz + ski.mass * GRAVITY
     force = np.trapezoid(f_snow - dead - b, x) / load
     moment = np.trapezoid(x * (f_snow - dead - b), x) / (load * ski.length)
-    torque = (np.trapezoid(m_snow + res.Mx * loads.boot_hat(x), x)
-              / (load * float(np.max(ski.half_width))))
+    torque = np.trapezoid(m_snow + res.Mx * loads.boot_hat(x), x) / (load * float(np.max(ski.half_width)))
     return float(force), float(moment), float(torque)
 
 
@@ -97,10 +96,18 @@ def run(cases, n_elements=200, check=True):
         res = sc.equilibrium(ski, snow, Fz=Fz, edging_angle_deg=ang, n_elements=n_elements)
         dt = time.perf_counter() - t0
         load = Fz + ski.mass * GRAVITY
-        row = dict(ski=name, k=k, Fz=Fz, angle=ang, converged=res.converged,
-                   message=res.message, time=dt, residual=abs(res.force_residual) / load,
-                   weight=ski.mass * GRAVITY,
-                   n_elements=res.n_elements)
+        row = dict(
+            ski=name,
+            k=k,
+            Fz=Fz,
+            angle=ang,
+            converged=res.converged,
+            message=res.message,
+            time=dt,
+            residual=abs(res.force_residual) / load,
+            weight=ski.mass * GRAVITY,
+            n_elements=res.n_elements,
+        )
         if check and res.converged:
             row["force"], row["moment"], row["torque"] = pressure_balance(ski, snow, res)
         rows.append(row)
@@ -112,33 +119,44 @@ def report(rows, label=""):
     bal = [r for r in conv if r["residual"] <= TOL]
     bad = [r for r in conv if r["residual"] > TOL]
     refused = [r for r in rows if not r["converged"]]
-    print(f"{label}{len(rows)} cases: converged {len(conv)}, balanced (residual <= {TOL:g} of "
-          f"Fz + m g) {len(bal)}, converged but NOT balanced {len(bad)}, refused "
-          f"(converged=False) {len(refused)}, of which without a message "
-          f"{sum(not r['message'] for r in refused)}")
+    print(
+        f"{label}{len(rows)} cases: converged {len(conv)}, balanced (residual <= {TOL:g} of "
+        f"Fz + m g) {len(bal)}, converged but NOT balanced {len(bad)}, refused "
+        f"(converged=False) {len(refused)}, of which without a message "
+        f"{sum(not r['message'] for r in refused)}"
+    )
     if conv:
         per_fz = sum(r["residual"] * (r["Fz"] + r["weight"]) / r["Fz"] > TOL for r in conv)
         print(f"  converged with |force_residual| / Fz > {TOL:g} (the issue's count): {per_fz}")
         worst = max(conv, key=lambda r: r["residual"])
-        print(f"  worst force_residual / (Fz + m g) of the converged: {worst['residual']:.2e} "
-              f"(ski {worst['ski']}, k {worst['k']:.3g}, Fz {worst['Fz']:.4g} N, "
-              f"{worst['angle']:.3g}°)")
+        print(
+            f"  worst force_residual / (Fz + m g) of the converged: {worst['residual']:.2e} "
+            f"(ski {worst['ski']}, k {worst['k']:.3g}, Fz {worst['Fz']:.4g} N, "
+            f"{worst['angle']:.3g}°)"
+        )
     checked = [r for r in conv if "force" in r]
     if checked:
         for key in ("force", "moment", "torque"):
             v = np.array([abs(r[key]) for r in checked])
-            print(f"  independent {key} balance from the pressure field: worst {v.max():.2e}, "
-                  f"{int(np.sum(v > TOL))} cases above {TOL:g}")
+            print(
+                f"  independent {key} balance from the pressure field: worst {v.max():.2e}, "
+                f"{int(np.sum(v > TOL))} cases above {TOL:g}"
+            )
     if bad:
         ks = sorted({r["k"] for r in bad})
-        print(f"  not balanced: k from {ks[0]:.3g}, Fz up to {max(r['Fz'] for r in bad):.4g} N, "
-              f"angles {sorted({round(float(r['angle']), 1) for r in bad})}")
+        print(
+            f"  not balanced: k from {ks[0]:.3g}, Fz up to {max(r['Fz'] for r in bad):.4g} N, "
+            f"angles {sorted({round(float(r['angle']), 1) for r in bad})}"
+        )
     for r in refused[:5]:
-        print(f"  refused: ski {r['ski']}, k {r['k']:.3g}, Fz {r['Fz']:.4g}, {r['angle']:.3g}°: "
-              f"{r['message']}")
+        print(
+            f"  refused: ski {r['ski']}, k {r['k']:.3g}, Fz {r['Fz']:.4g}, {r['angle']:.3g}°: {r['message']}"
+        )
     t = np.array([r["time"] for r in rows])
-    print(f"  time per equilibrium: median {np.median(t) * 1e3:.2f} ms, 90 % "
-          f"{np.quantile(t, 0.9) * 1e3:.2f} ms, max {t.max() * 1e3:.1f} ms; total {t.sum():.1f} s")
+    print(
+        f"  time per equilibrium: median {np.median(t) * 1e3:.2f} ms, 90 % "
+        f"{np.quantile(t, 0.9) * 1e3:.2f} ms, max {t.max() * 1e3:.1f} ms; total {t.sum():.1f} s"
+    )
     n_el = sorted({r["n_elements"] for r in rows})
     if len(n_el) > 1:
         print(f"  element counts used: {n_el}")
@@ -165,20 +183,24 @@ def main():
     ap.add_argument("--every", type=int, default=1, help="only every N-th case")
     ap.add_argument("--no-check", action="store_true", help="skip the independent check")
     ap.add_argument("--n-elements", type=int, default=200)
-    ap.add_argument("--time-only", action="store_true",
-                    help="only time the benchmark case of bench_equilibrium.py (run it "
-                         "alternately on two checkouts for the ratio)")
+    ap.add_argument(
+        "--time-only",
+        action="store_true",
+        help="only time the benchmark case of bench_equilibrium.py (run it "
+        "alternately on two checkouts for the ratio)",
+    )
     args = ap.parse_args()
     if args.time_only:
-        print(f"{sc.__file__}: one equilibrium (example, 1e7, 1200 N, 50°) median "
-              f"{time_benchmark_case() * 1e3:.3f} ms")
+        print(
+            f"{sc.__file__}: one equilibrium (example, 1e7, 1200 N, 50°) median "
+            f"{time_benchmark_case() * 1e3:.3f} ms"
+        )
         return
-    cases = grid()[::args.every]
+    cases = grid()[:: args.every]
     sc.equilibrium(sc.builtin_ski("A"), sc.LinearSnow(), Fz=1000, edging_angle_deg=30)  # warm-up
     t0 = time.perf_counter()
     rows = run(cases, args.n_elements, check=not args.no_check)
-    print(f"balance grid, {args.n_elements} elements ({time.perf_counter() - t0:.0f} s with the "
-          f"checks)")
+    print(f"balance grid, {args.n_elements} elements ({time.perf_counter() - t0:.0f} s with the checks)")
     report(rows)
 
 

@@ -46,8 +46,11 @@ def main(repeat: int = 7) -> None:
     try:
         import threadpoolctl
 
-        info = [(i["internal_api"], i["num_threads"]) for i in threadpoolctl.threadpool_info()
-                if i["user_api"] == "blas"]
+        info = [
+            (i["internal_api"], i["num_threads"])
+            for i in threadpoolctl.threadpool_info()
+            if i["user_api"] == "blas"
+        ]
     except ImportError:
         info = "threadpoolctl not installed: both rows run with the BLAS default"
     print(f"cores: {os.cpu_count()}, BLAS: {info}")

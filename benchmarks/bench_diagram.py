@@ -35,9 +35,11 @@ def main() -> None:
     n = diag.max_pressure.size
     med = statistics.median(times)
     carved = int((diag.status == 0).sum())
-    print(f"carving diagram, ski A, snow {args.snow!r}: {diag.traverse_deg.size} x {diag.speed.size} "
-          f"= {n} cells ({carved} carved, {(diag.status == 1).sum()} no carved turn, "
-          f"{(diag.status == 2).sum()} no equilibrium)")
+    print(
+        f"carving diagram, ski A, snow {args.snow!r}: {diag.traverse_deg.size} x {diag.speed.size} "
+        f"= {n} cells ({carved} carved, {(diag.status == 1).sum()} no carved turn, "
+        f"{(diag.status == 2).sum()} no equilibrium)"
+    )
     print(f"  wall time (median of {len(times)}): {med:.2f} s   target 30 s   -> {med / 30:.2f} of target")
     print(f"  per cell: {1e3 * med / n:.2f} ms; per carved cell: {1e3 * med / max(carved, 1):.2f} ms")
     # baseline: cold single turns on a sample of the carved cells
@@ -52,13 +54,17 @@ def main() -> None:
         cold.append(time.perf_counter() - t0)
     cold_ms = 1e3 * statistics.median(cold)
     warm_ms = 1e3 * med / max(carved, 1)
-    print(f"  baseline, cold carved_turn on {len(cold)} sampled cells: median {cold_ms:.2f} ms "
-          f"-> warm-started diagram is {cold_ms / warm_ms:.2f}x faster per carved cell")
+    print(
+        f"  baseline, cold carved_turn on {len(cold)} sampled cells: median {cold_ms:.2f} ms "
+        f"-> warm-started diagram is {cold_ms / warm_ms:.2f}x faster per carved cell"
+    )
     t0 = time.perf_counter()
     lims = [carving_limit(ski, snow, 80, 20, b) for b in (0.0, 45.0, 90.0, 135.0, 180.0)]
     dt = time.perf_counter() - t0
-    print(f"  carving_limit at 5 traverse angles: {dt:.2f} s ({1e3 * dt / 5:.0f} ms each, "
-          f"{np.mean([lim.evaluations for lim in lims]):.0f} turns each)")
+    print(
+        f"  carving_limit at 5 traverse angles: {dt:.2f} s ({1e3 * dt / 5:.0f} ms each, "
+        f"{np.mean([lim.evaluations for lim in lims]):.0f} turns each)"
+    )
 
 
 if __name__ == "__main__":

@@ -49,6 +49,7 @@ def bvp_solve(ski, snow, Fz, phi0, tol, n_nodes=400):
     onto s ∈ [0, 1] (12 states) with continuity at s = 0.
     """
     xT, xS = ski.x_tail, ski.x_tip
+
     def side(s, Y, Mx, L, sign):
         x = sign * s * L
         h, psi, M, Q, phi, N = Y
@@ -59,11 +60,13 @@ def bvp_solve(ski, snow, Fz, phi0, tol, n_nodes=400):
         m = Mx * boot_hat(x) + r.m
         d = np.vstack([psi, M / EI, Q, f, N / GJ, -m])
         return sign * L * d
+
     def fun(s, Y, p):
         return np.vstack([side(s, Y[:6], p[0], xS, 1.0), side(s, Y[6:], p[0], -xT, -1.0)])
+
     def bc(Ya, Yb, p):
-        return np.array([*(Ya[:6] - Ya[6:]), Yb[2], Yb[3], Yb[5], Yb[8], Yb[9], Yb[11],
-                         Ya[4] - phi0])
+        return np.array([*(Ya[:6] - Ya[6:]), Yb[2], Yb[3], Yb[5], Yb[8], Yb[9], Yb[11], Ya[4] - phi0])
+
     # start from the FE default start
     disc = discretise(ski_arrays(ski), 200, 0.15)
     u0, Mx0 = initial_guess(disc, snow, Fz=Fz, Mx=None, phi0=phi0)
@@ -106,53 +109,73 @@ def main():
         t, r = median_time(lambda: sc.equilibrium(ski, snow, **case), 500)
         ts, s = median_time(lambda: solve_equilibrium(ski, snow, **case), 300)
         tp, _ = median_time(lambda: s.full(), 300)
-        t_cold, _ = median_time(lambda: (sc.equilibrium.__globals__["discretise"].cache_clear(),
-                                         sc.equilibrium(ski, snow, **case)), 10)
+        t_cold, _ = median_time(
+            lambda: (
+                sc.equilibrium.__globals__["discretise"].cache_clear(),
+                sc.equilibrium(ski, snow, **case),
+            ),
+            10,
+        )
         t_fe[backend] = t
-        print(f"   {'compiled kernels' if backend == 'numba' else 'numpy code':<17} {t * 1e3:6.3f} ms "
-              f"(solve {ts * 1e3:.3f} ms with {r.iterations} Newton iterations, post-processing "
-              f"{tp * 1e3:.3f} ms); {t_cold * 1e3:.2f} ms including the discretisation of a new ski")
+        print(
+            f"   {'compiled kernels' if backend == 'numba' else 'numpy code':<17} {t * 1e3:6.3f} ms "
+            f"(solve {ts * 1e3:.3f} ms with {r.iterations} Newton iterations, post-processing "
+            f"{tp * 1e3:.3f} ms); {t_cold * 1e3:.2f} ms including the discretisation of a new ski"
+        )
     if have_kernels:
         print(f"   numpy / compiled: {t_fe['numpy'] / t_fe['numba']:.2f}x")
     case = dict(Fz=1200.0, edging_angle_deg=50.0)
     print("\n2. cost per Newton iteration (assemble + band LU + bordered solve)")
-    print(f"   {'n_elements':>10} " + " ".join(
-        f"{('compiled' if c == 'numba' else 'numpy') + ' us/iter':>18} {'us/iter/element':>16}"
-        for c in paths))
+    print(
+        f"   {'n_elements':>10} "
+        + " ".join(
+            f"{('compiled' if c == 'numba' else 'numpy') + ' us/iter':>18} {'us/iter/element':>16}"
+            for c in paths
+        )
+    )
     for n in (100, 200, 400, 1000, 2000, 5000, 10000):
         disc = discretise(ski_arrays(ski), n, 0.15)
         u, M0 = initial_guess(disc, snow, Fz=1200.0, Mx=None, phi0=math.radians(50))
         row = f"   {n:>10} "
         for backend in paths:
-            prob = BeamProblem(disc.sections, snow, Fz=1200.0, phi0=math.radians(50),
-                               backend=backend)
+            prob = BeamProblem(disc.sections, snow, Fz=1200.0, phi0=math.radians(50), backend=backend)
+
             def it():
                 R, ab = prob.assemble(u, M0)
                 fac = _Factor(prob, ab)
                 return fac.step(R, 0.0)
+
             t, _ = median_time(it, 15)
             row += f"{t * 1e6:>18.0f} {t * 1e6 / n:>16.2f} "
         print(row)
     print("\n3. against scipy.integrate.solve_bvp; reference: multiple shooting at rtol 1e-11")
     ref = sc.equilibrium(ski, snow, n_elements=1600, method="multiple-shooting", rtol=1e-11, **case)
-    print(f"   reference converged: {ref.converged}; h(0) = {ref.deflection_at_binding:.10f} m, "
-          f"Mx = {ref.Mx:.7f} N m (FE with 3200 elements: ", end="")
+    print(
+        f"   reference converged: {ref.converged}; h(0) = {ref.deflection_at_binding:.10f} m, "
+        f"Mx = {ref.Mx:.7f} N m (FE with 3200 elements: ",
+        end="",
+    )
     fe3200 = sc.equilibrium(ski, snow, n_elements=3200, **case)
-    print(f"{fe3200.message}; |dh(0)| = "
-          f"{abs(fe3200.deflection_at_binding - ref.deflection_at_binding):.1e} m)")
+    print(
+        f"{fe3200.message}; |dh(0)| = {abs(fe3200.deflection_at_binding - ref.deflection_at_binding):.1e} m)"
+    )
     print(f"   {'method':<28} {'time [ms]':>10} {'|dh(0)| [m]':>12} {'|dMx| [N m]':>12} ok")
     for n in (100, 200, 400, 800, 1600):
         t, rr = median_time(lambda n=n: sc.equilibrium(ski, snow, n_elements=n, **case), 10)
-        print(f"   {'FE ' + str(n) + ' elements':<28} {t * 1e3:>10.2f} "
-              f"{abs(rr.deflection_at_binding - ref.deflection_at_binding):>12.2e} "
-              f"{abs(rr.Mx - ref.Mx):>12.2e} {rr.converged}")
+        print(
+            f"   {'FE ' + str(n) + ' elements':<28} {t * 1e3:>10.2f} "
+            f"{abs(rr.deflection_at_binding - ref.deflection_at_binding):>12.2e} "
+            f"{abs(rr.Mx - ref.Mx):>12.2e} {rr.converged}"
+        )
     t200 = t_fe[paths[0]]
     for tol in (1e-3, 1e-6):
         t, sol = median_time(lambda tol=tol: bvp_solve(ski, snow, 1200.0, math.radians(50), tol), 3)
         h0 = float(sol.sol(0.0)[0]) if sol.success else float("nan")
-        print(f"   {'solve_bvp tol=' + format(tol, 'g'):<28} {t * 1e3:>10.2f} "
-              f"{abs(h0 - ref.deflection_at_binding):>12.2e} {abs(sol.p[0] - ref.Mx):>12.2e} "
-              f"{sol.success} ({sol.x.size} nodes; {t / t200:.0f}x the FE-200 time)")
+        print(
+            f"   {'solve_bvp tol=' + format(tol, 'g'):<28} {t * 1e3:>10.2f} "
+            f"{abs(h0 - ref.deflection_at_binding):>12.2e} {abs(sol.p[0] - ref.Mx):>12.2e} "
+            f"{sol.success} ({sol.x.size} nodes; {t / t200:.0f}x the FE-200 time)"
+        )
 
 
 if __name__ == "__main__":

@@ -39,8 +39,16 @@ import time
 
 import skicarve as sc
 
-ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
-        "--disable-background-networking", "--disable-component-update", "--disable-sync"]
+ARGS = [
+    "--headless",
+    "--no-sandbox",
+    "--disable-gpu",
+    "--disable-quic",
+    "--no-first-run",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+]
 
 INSTALL = """() => {
   function deep(root) {
@@ -108,9 +116,11 @@ def summary(name: str, dom: list[float], paint: list[float], comp: list[float], 
     def q90(v):
         return sorted(v)[int(0.9 * (len(v) - 1))]
 
-    print(f"{name:<34} DOM {statistics.median(dom):6.1f} ms (p90 {q90(dom):6.1f})   painted "
-          f"{statistics.median(paint):6.1f} ms (p90 {q90(paint):6.1f}, max {max(paint):6.1f})   "
-          f"server: compute {statistics.median(comp):5.1f} ms, draw+send {statistics.median(draw):5.1f} ms")
+    print(
+        f"{name:<34} DOM {statistics.median(dom):6.1f} ms (p90 {q90(dom):6.1f})   painted "
+        f"{statistics.median(paint):6.1f} ms (p90 {q90(paint):6.1f}, max {max(paint):6.1f})   "
+        f"server: compute {statistics.median(comp):5.1f} ms, draw+send {statistics.median(draw):5.1f} ms"
+    )
 
 
 def main() -> None:
@@ -177,16 +187,20 @@ def main() -> None:
         proc.wait(10)
 
     print(f"skicarve explorer, warm server, ski A, medium snow, 80 kg, 20°, 9 m/s, β 90° ({args.n} steps)")
-    print(f"page load to first numbers: {load:.1f} s; load average {os.getloadavg()[0]:.1f} on "
-          f"{os.cpu_count()} CPUs (the round trip is scheduling-bound on a loaded machine)")
+    print(
+        f"page load to first numbers: {load:.1f} s; load average {os.getloadavg()[0]:.1f} on "
+        f"{os.cpu_count()} CPUs (the round trip is scheduling-bound on a loaded machine)"
+    )
     print(f"baseline sc.carved_turn in this process: median {statistics.median(lib):.1f} ms")
     summary("traverse step (single turn)", *r_trav)
     summary("speed step (sweep restarts later)", *r_speed)
     summary(f"traverse step, diagram running ({len(r_diag[0])})", *r_diag)
     med = statistics.median(r_trav[1])
     worst = max(statistics.median(r_trav[1]), statistics.median(r_speed[1]))
-    print(f"round trip / library call: {med / statistics.median(lib):.1f}x; target 150 ms (idle server): "
-          f"{'met' if worst <= 150 else 'NOT met'}")
+    print(
+        f"round trip / library call: {med / statistics.median(lib):.1f}x; target 150 ms (idle server): "
+        f"{'met' if worst <= 150 else 'NOT met'}"
+    )
 
 
 if __name__ == "__main__":

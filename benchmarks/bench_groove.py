@@ -41,8 +41,10 @@ def main(repeat: int = 5) -> None:
     turn_kw = dict(mass=80.0, speed=12.0, slope_deg=20.0, traverse_deg=90.0)
     rows = []
     have = kernels("auto") is not None
-    for name, fn in (("equilibrium", lambda snow, b: sc.equilibrium(ski, snow, backend=b, **eq_kw)),
-                     ("turn", lambda snow, b: sc.carved_turn(ski, snow, backend=b, **turn_kw))):
+    for name, fn in (
+        ("equilibrium", lambda snow, b: sc.equilibrium(ski, snow, backend=b, **eq_kw)),
+        ("turn", lambda snow, b: sc.carved_turn(ski, snow, backend=b, **turn_kw)),
+    ):
         fn(lin, "auto")  # compile / warm caches
         t_fast, r_lin = median_time(lambda: fn(lin, "auto"), 3 * repeat)
         fn(lin, "numpy")
@@ -51,17 +53,19 @@ def main(repeat: int = 5) -> None:
         t_gro, r_gro = median_time(lambda: fn(gro, "numpy"), repeat)
         rows.append((name, have, t_fast, t_np, t_gro, r_lin, r_gro))
     print("groove law against the linear law (ski A, k = 1e8 N/m³, k_u = 10 k), medians")
-    print(f"{'case':12s} {'linear':>12s} {'linear':>12s} {'groove':>12s} "
-          f"{'ratio':>10s} {'ratio':>10s}")
-    print(f"{'':12s} {'(kernels)':>12s} {'(numpy)':>12s} {'(numpy)':>12s} "
-          f"{'/kernels':>10s} {'/numpy':>10s}")
+    print(f"{'case':12s} {'linear':>12s} {'linear':>12s} {'groove':>12s} {'ratio':>10s} {'ratio':>10s}")
+    print(f"{'':12s} {'(kernels)':>12s} {'(numpy)':>12s} {'(numpy)':>12s} {'/kernels':>10s} {'/numpy':>10s}")
     for name, have, t_fast, t_np, t_gro, r_lin, r_gro in rows:
         fast = f"{t_fast * 1e3:9.1f} ms" if have else "   (no numba)"
         ratio_fast = f"{t_gro / t_fast:10.1f}" if have else f"{'-':>10s}"
-        print(f"{name:12s} {fast:>12s} {t_np * 1e3:9.1f} ms {t_gro * 1e3:9.1f} ms "
-              f"{ratio_fast} {t_gro / t_np:10.1f}")
-        rad = (r_lin.turn_radius if name == "equilibrium" else r_lin.radius,
-               r_gro.turn_radius if name == "equilibrium" else r_gro.radius)
+        print(
+            f"{name:12s} {fast:>12s} {t_np * 1e3:9.1f} ms {t_gro * 1e3:9.1f} ms "
+            f"{ratio_fast} {t_gro / t_np:10.1f}"
+        )
+        rad = (
+            r_lin.turn_radius if name == "equilibrium" else r_lin.radius,
+            r_gro.turn_radius if name == "equilibrium" else r_gro.radius,
+        )
         print(f"{'':12s} radius: linear {rad[0]:.3f} m, groove {rad[1]:.3f} m")
 
 

@@ -24,7 +24,7 @@ from pathlib import Path
 
 import numpy as np
 
-TIMING = r'''
+TIMING = r"""
 import json, math, os, sys, time
 import numpy as np
 import skicarve as sc
@@ -82,13 +82,18 @@ for backend in (("numba", "numpy") if HAVE else ("numpy",)):
     t, r = median(f, 5 if backend == "numba" else 2)
     out[f"equilibrium multiple shooting ({backend})"] = (t, r.iterations)
 print(json.dumps(out))
-'''
+"""
 
 
 def one(src: str, quick: bool) -> dict:
     env = dict(os.environ, PYTHONPATH=str(Path(src).resolve()))
-    res = subprocess.run([sys.executable, "-c", TIMING, "quick" if quick else "all"], env=env,
-                         capture_output=True, text=True, check=True)
+    res = subprocess.run(
+        [sys.executable, "-c", TIMING, "quick" if quick else "all"],
+        env=env,
+        capture_output=True,
+        text=True,
+        check=True,
+    )
     return json.loads(res.stdout.strip().splitlines()[-1])
 
 
@@ -101,20 +106,24 @@ def main() -> None:
     args = ap.parse_args()
     runs: dict[str, list[dict]] = {"old": [], "new": []}
     for i in range(args.rounds):
-        for which in (("old", "new") if i % 2 == 0 else ("new", "old")):
+        for which in ("old", "new") if i % 2 == 0 else ("new", "old"):
             runs[which].append(one(getattr(args, which), args.quick))
         print(f"round {i + 1}/{args.rounds} done", file=sys.stderr, flush=True)
-    print(f"old: {args.old}\nnew: {args.new}\n{args.rounds} rounds, alternating; medians over "
-          "rounds of the per-round medians")
+    print(
+        f"old: {args.old}\nnew: {args.new}\n{args.rounds} rounds, alternating; medians over "
+        "rounds of the per-round medians"
+    )
     print(f"{'case':<46} {'old [ms]':>9} {'new [ms]':>9} {'new/old':>8}  iterations old/new")
     for case in runs["old"][0]:
         t_old = float(np.median([r[case][0] for r in runs["old"]]))
         t_new = float(np.median([r[case][0] for r in runs["new"]]))
         per_round = [n[case][0] / o[case][0] for o, n in zip(runs["old"], runs["new"], strict=True)]
         its = {r[case][1] for r in runs["old"]}, {r[case][1] for r in runs["new"]}
-        print(f"{case:<46} {t_old * 1e3:>9.3f} {t_new * 1e3:>9.3f} {t_new / t_old:>8.3f}  "
-              f"{'/'.join(map(str, sorted(its[0])))} / {'/'.join(map(str, sorted(its[1])))}"
-              f"  (per-round ratios {min(per_round):.2f}-{max(per_round):.2f})")
+        print(
+            f"{case:<46} {t_old * 1e3:>9.3f} {t_new * 1e3:>9.3f} {t_new / t_old:>8.3f}  "
+            f"{'/'.join(map(str, sorted(its[0])))} / {'/'.join(map(str, sorted(its[1])))}"
+            f"  (per-round ratios {min(per_round):.2f}-{max(per_round):.2f})"
+        )
 
 
 if __name__ == "__main__":

@@ -61,10 +61,14 @@ def main():
         snow = LinearSnow(k)
         case = dict(Fz=1200.0, edging_angle_deg=35.0)
         ref = sc.equilibrium(ski, snow, n_elements=1600, **case)
-        print(f"\nk = {k:.0e} N/m³ (reference FE-1600: h(0) = {ref.deflection_at_binding:.9f} m, "
-              f"Mx = {ref.Mx:.6f} N m)")
-        print(f"  {'solver':<30} {'time [ms]':>10} {'x FE-200':>9} {'|dh(0)| [m]':>12} "
-              f"{'|dMx| [N m]':>12}  converged")
+        print(
+            f"\nk = {k:.0e} N/m³ (reference FE-1600: h(0) = {ref.deflection_at_binding:.9f} m, "
+            f"Mx = {ref.Mx:.6f} N m)"
+        )
+        print(
+            f"  {'solver':<30} {'time [ms]':>10} {'x FE-200':>9} {'|dh(0)| [m]':>12} "
+            f"{'|dMx| [N m]':>12}  converged"
+        )
         t_fe = None
         for name, kw in SOLVERS.items():
             rep = rep_fast if kw["method"] == "fem" else rep_slow
@@ -74,26 +78,33 @@ def main():
             ok = r.converged
             dh = abs(r.deflection_at_binding - ref.deflection_at_binding) if ok else float("nan")
             dm = abs(r.Mx - ref.Mx) if ok else float("nan")
-            print(f"  {name:<30} {t * 1e3:>10.1f} {t / t_fe:>9.0f} {dh:>12.2e} {dm:>12.2e}  "
-                  f"{'yes' if ok else 'NO: ' + r.message[:60]}")
+            print(
+                f"  {name:<30} {t * 1e3:>10.1f} {t / t_fe:>9.0f} {dh:>12.2e} {dm:>12.2e}  "
+                f"{'yes' if ok else 'NO: ' + r.message[:60]}"
+            )
         for tol in (1e-3, 1e-6):
-            t, sol = timed(lambda tol=tol, snow=snow: bvp_solve(ski, snow, 1200.0, math.radians(35),
-                                                                 tol), 1)
+            t, sol = timed(lambda tol=tol, snow=snow: bvp_solve(ski, snow, 1200.0, math.radians(35), tol), 1)
             ok = bool(sol.success)
             dh = abs(float(sol.sol(0.0)[0]) - ref.deflection_at_binding) if ok else float("nan")
             dm = abs(float(sol.p[0]) - ref.Mx) if ok else float("nan")
-            print(f"  {'solve_bvp tol ' + format(tol, 'g'):<30} {t * 1e3:>10.1f} {t / t_fe:>9.0f} "
-                  f"{dh:>12.2e} {dm:>12.2e}  {'yes' if ok else 'NO: ' + sol.message[:50]}")
+            print(
+                f"  {'solve_bvp tol ' + format(tol, 'g'):<30} {t * 1e3:>10.1f} {t / t_fe:>9.0f} "
+                f"{dh:>12.2e} {dm:>12.2e}  {'yes' if ok else 'NO: ' + sol.message[:50]}"
+            )
 
     ks = [1e6, 1e7, 1e8, 1e9]
     Fzs = [300.0, 3000.0] if args.quick else [300.0, 1200.0, 3000.0]
     phis = [0.0, 35.0, 70.0]
     grid = list(itertools.product(ks, Fzs, phis))
-    print(f"\nconverged share on the {len(grid)}-case grid (k {ks[0]:g}-{ks[-1]:g}, Fz {Fzs[0]:g}-"
-          f"{Fzs[-1]:g} N, edging 0-70°), and where it failed")
-    for name, kw in [("FE 200 elements", SOLVERS["FE 200 elements"]),
-                     ("shooting", dict(method="shooting", max_iter=40)),
-                     ("multiple shooting", dict(method="multiple-shooting"))]:
+    print(
+        f"\nconverged share on the {len(grid)}-case grid (k {ks[0]:g}-{ks[-1]:g}, Fz {Fzs[0]:g}-"
+        f"{Fzs[-1]:g} N, edging 0-70°), and where it failed"
+    )
+    for name, kw in [
+        ("FE 200 elements", SOLVERS["FE 200 elements"]),
+        ("shooting", dict(method="shooting", max_iter=40)),
+        ("multiple shooting", dict(method="multiple-shooting")),
+    ]:
         ok, fails, t0 = 0, [], time.perf_counter()
         for k, Fz, phi in grid:
             r = sc.equilibrium(ski, LinearSnow(k), Fz=Fz, edging_angle_deg=phi, **kw)
@@ -101,8 +112,10 @@ def main():
             if not r.converged:
                 fails.append(f"{k:.0e}/{Fz:g}/{phi:g}")
         dt = time.perf_counter() - t0
-        print(f"  {name:<20} {ok}/{len(grid)} ({100 * ok / len(grid):.0f} %) in {dt:.1f} s"
-              + (f"; failed: {', '.join(fails)}" if fails else ""))
+        print(
+            f"  {name:<20} {ok}/{len(grid)} ({100 * ok / len(grid):.0f} %) in {dt:.1f} s"
+            + (f"; failed: {', '.join(fails)}" if fails else "")
+        )
     sub = [c for c in grid if c[1] == Fzs[-1] or c[1] == Fzs[0]][::2]
     ok, fails, t0 = 0, [], time.perf_counter()
     for k, Fz, phi in sub:
@@ -110,8 +123,10 @@ def main():
         ok += bool(sol.success)
         if not sol.success:
             fails.append(f"{k:.0e}/{Fz:g}/{phi:g}")
-    print(f"  {'solve_bvp tol 1e-3':<20} {ok}/{len(sub)} ({100 * ok / len(sub):.0f} %) in "
-          f"{time.perf_counter() - t0:.1f} s" + (f"; failed: {', '.join(fails)}" if fails else ""))
+    print(
+        f"  {'solve_bvp tol 1e-3':<20} {ok}/{len(sub)} ({100 * ok / len(sub):.0f} %) in "
+        f"{time.perf_counter() - t0:.1f} s" + (f"; failed: {', '.join(fails)}" if fails else "")
+    )
 
 
 if __name__ == "__main__":

@@ -34,12 +34,19 @@ def main():
     print(f"  {'case':<18} {'secant [ms]':>11} {'outer it':>8} {'fixed-point [ms]':>16} {'outer it':>8}")
     for v, b in ((9, 45), (9, 90), (9, 135), (10, 135)):
         ts, a = med(lambda v=v, b=b: sc.carved_turn(ski, mass=80, speed=v, slope_deg=20, traverse_deg=b), 7)
-        tf, f = med(lambda v=v, b=b: sc.carved_turn(ski, mass=80, speed=v, slope_deg=20, traverse_deg=b,
-                                                    method="fixed-point"), 3)
-        print(f"  {f'{v} m/s, {b}°':<18} {ts * 1e3:>11.1f} {a.iterations:>8} {tf * 1e3:>16.1f} "
-              f"{f.iterations:>8}")
-    t, sw = med(lambda: sc.turn_sweep(ski, mass=80, speed=9, slope_deg=20,
-                                      traverse_deg=np.linspace(0, 180, 37)), 3)
+        tf, f = med(
+            lambda v=v, b=b: sc.carved_turn(
+                ski, mass=80, speed=v, slope_deg=20, traverse_deg=b, method="fixed-point"
+            ),
+            3,
+        )
+        print(
+            f"  {f'{v} m/s, {b}°':<18} {ts * 1e3:>11.1f} {a.iterations:>8} {tf * 1e3:>16.1f} "
+            f"{f.iterations:>8}"
+        )
+    t, sw = med(
+        lambda: sc.turn_sweep(ski, mass=80, speed=9, slope_deg=20, traverse_deg=np.linspace(0, 180, 37)), 3
+    )
     print(f"  37-angle sweep 0..180° at 9 m/s: {t:.2f} s ({len(sw.turns)} turns)")
     skis = [sc.builtin_ski("A"), sc.builtin_ski("B")]
     t, st = med(lambda: run_study(skis, None), 3)

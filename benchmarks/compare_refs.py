@@ -28,8 +28,9 @@ TIMING = re.compile(r"(\d+(?:\.\d+)?)\s*(ms|s)\b")
 
 def export(ref: str, dest: Path) -> Path:
     """The tree of ``ref`` (src and benchmarks) unpacked into ``dest``."""
-    data = subprocess.run(["git", "-C", str(ROOT), "archive", ref, "src", "benchmarks"],
-                          check=True, capture_output=True).stdout
+    data = subprocess.run(
+        ["git", "-C", str(ROOT), "archive", ref, "src", "benchmarks"], check=True, capture_output=True
+    ).stdout
     subprocess.run(["tar", "-x", "-C", str(dest)], input=data, check=True)
     return dest
 
@@ -37,8 +38,14 @@ def export(ref: str, dest: Path) -> Path:
 def run(tree: Path, bench: str) -> list[tuple[str, list[float]]]:
     """(line label, its timings in s) of one run of ``bench`` on ``tree``."""
     env = dict(os.environ, PYTHONPATH=str(tree / "src"))
-    out = subprocess.run([sys.executable, str(tree / "benchmarks" / bench)], cwd=tree, env=env,
-                         check=True, capture_output=True, text=True).stdout
+    out = subprocess.run(
+        [sys.executable, str(tree / "benchmarks" / bench)],
+        cwd=tree,
+        env=env,
+        check=True,
+        capture_output=True,
+        text=True,
+    ).stdout
     rows = []
     for line in out.splitlines():
         found = TIMING.findall(line)
@@ -57,15 +64,19 @@ def main() -> None:
     args = ap.parse_args()
     benches = args.bench or ["bench_turn_paper.py", "bench_diagram.py"]
     with tempfile.TemporaryDirectory() as d_old, tempfile.TemporaryDirectory() as d_new:
-        trees = {"old": export(args.old, Path(d_old)),
-                 "new": ROOT if args.new is None else export(args.new, Path(d_new))}
+        trees = {
+            "old": export(args.old, Path(d_old)),
+            "new": ROOT if args.new is None else export(args.new, Path(d_new)),
+        }
         for bench in benches:
             runs: dict[str, list] = {"old": [], "new": []}
             for _ in range(args.rounds):
                 for side in ("old", "new"):
                     runs[side].append(run(trees[side], bench))
-            print(f"{bench}: {args.old} (old) vs {args.new or 'working tree'} (new), "
-                  f"medians of {args.rounds} alternating rounds")
+            print(
+                f"{bench}: {args.old} (old) vs {args.new or 'working tree'} (new), "
+                f"medians of {args.rounds} alternating rounds"
+            )
             print(f"  {'line':<60} {'old':>9} {'new':>9} {'new/old':>8}")
             for i, (label, secs) in enumerate(runs["old"][0]):
                 for j in range(len(secs)):

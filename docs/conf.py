@@ -36,9 +36,16 @@ extensions = [
 ]
 
 source_suffix = {".rst": "restructuredtext", ".md": "markdown"}
-exclude_patterns = ["_build", "Thumbs.db", ".DS_Store", "auto_examples/*.ipynb",
-                    "auto_examples/*.py", "auto_examples/*.zip", "auto_examples/*.json",
-                    "auto_examples/*.md5"]
+exclude_patterns = [
+    "_build",
+    "Thumbs.db",
+    ".DS_Store",
+    "auto_examples/*.ipynb",
+    "auto_examples/*.py",
+    "auto_examples/*.zip",
+    "auto_examples/*.json",
+    "auto_examples/*.md5",
+]
 myst_enable_extensions = ["dollarmath", "amsmath", "colon_fence"]
 myst_heading_anchors = 3
 
@@ -81,8 +88,7 @@ os.environ.setdefault("MPLBACKEND", "Agg")
 def _check_api_page() -> None:
     """Fail the build when a public name of skicarve is missing from api.rst."""
     text = (Path(__file__).parent / "api.rst").read_text(encoding="utf-8")
-    missing = [n for n in skicarve.__all__
-               if f"\n   {n}\n" not in text and f"``{n}``" not in text]
+    missing = [n for n in skicarve.__all__ if f"\n   {n}\n" not in text and f"``{n}``" not in text]
     if missing:
         raise RuntimeError(f"docs/api.rst does not list these names of skicarve.__all__: {missing}")
 

@@ -23,8 +23,10 @@ results = [sc.equilibrium(ski, snow, Fz=1200, edging_angle_deg=a) for a in angle
 assert all(r.converged for r in results)
 
 for a, r in zip(angles, results):
-    print(f"{a:3d} deg: contact {100 * r.contact_ratio:5.1f} %, max pressure "
-          f"{r.max_pressure / 1e3:6.1f} kPa at x = {r.max_pressure_x:+.2f} m, Mx = {r.Mx:6.1f} N m")
+    print(
+        f"{a:3d} deg: contact {100 * r.contact_ratio:5.1f} %, max pressure "
+        f"{r.max_pressure / 1e3:6.1f} kPa at x = {r.max_pressure_x:+.2f} m, Mx = {r.Mx:6.1f} N m"
+    )
 
 # %%
 # The pressure along the loaded edge

@@ -19,15 +19,18 @@ import skicarve as sc
 snow = sc.LinearSnow(k=1.2e7)  # soft piste snow [N/m³]
 traverse = np.arange(30, 151, 10)  # traverse angle [deg]
 skis = {name: sc.builtin_ski(name) for name in ("A", "B")}
-sweeps = {name: sc.turn_sweep(ski, snow, mass=80, speed=10, slope_deg=20,
-                              traverse_deg=traverse)
-          for name, ski in skis.items()}
+sweeps = {
+    name: sc.turn_sweep(ski, snow, mass=80, speed=10, slope_deg=20, traverse_deg=traverse)
+    for name, ski in skis.items()
+}
 
 for name, sw in sweeps.items():
     r = [t.radius for t in sw.turns]
-    print(f"ski {name} (R = {skis[name].sidecut_radius:.1f} m): radius {min(r):.1f} to "
-          f"{max(r):.1f} m over {len(r)} angles" + (f", stopped: {sw.stop_reason}"
-                                                   if sw.stopped_at is not None else ""))
+    print(
+        f"ski {name} (R = {skis[name].sidecut_radius:.1f} m): radius {min(r):.1f} to "
+        f"{max(r):.1f} m over {len(r)} angles"
+        + (f", stopped: {sw.stop_reason}" if sw.stopped_at is not None else "")
+    )
 
 # %%
 # The radius through the turn
@@ -40,10 +43,14 @@ for name, sw in sweeps.items():
 fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(10, 4), layout="constrained")
 for (name, sw), color in zip(sweeps.items(), ("C0", "C1")):
     b = [t.traverse_deg for t in sw.turns]
-    ax1.plot(b, [t.radius for t in sw.turns], "o-", color=color,
-             label=f"ski {name}, R = {skis[name].sidecut_radius:.1f} m")
-    ax1.plot(b, [t.r_hard for t in sw.turns], "--", color=color, lw=1,
-             label=f"ski {name}, Howe R cos φ")
+    ax1.plot(
+        b,
+        [t.radius for t in sw.turns],
+        "o-",
+        color=color,
+        label=f"ski {name}, R = {skis[name].sidecut_radius:.1f} m",
+    )
+    ax1.plot(b, [t.r_hard for t in sw.turns], "--", color=color, lw=1, label=f"ski {name}, Howe R cos φ")
     ax2.plot(b, [t.edging_angle_deg for t in sw.turns], "o-", color=color, label=f"ski {name}")
 ax1.set_xlabel("traverse angle β [deg]")
 ax1.set_ylabel("turn radius [m]")
@@ -71,8 +78,9 @@ print("r_A / r_B:", ", ".join(f"{b:.0f}°: {q:.2f}" for b, q in zip(common, rati
 
 fig, ax = plt.subplots(figsize=(6, 3.5), layout="constrained")
 ax.plot(common, ratio, "o-", color="C2", label="carved radius, A / B")
-ax.axhline(skis["A"].sidecut_radius / skis["B"].sidecut_radius, color="0.5", ls=":",
-           label="sidecut radius, A / B")
+ax.axhline(
+    skis["A"].sidecut_radius / skis["B"].sidecut_radius, color="0.5", ls=":", label="sidecut radius, A / B"
+)
 ax.set_xlabel("traverse angle β [deg]")
 ax.set_ylabel("ratio of the radii")
 ax.set_title("Ski A carves tighter through the whole turn")

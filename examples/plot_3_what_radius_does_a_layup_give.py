@@ -24,13 +24,14 @@ layup = sc.load_layup(here / "layup_allmountain.toml")
 ski, stiffness = sc.layup_to_ski(layup)
 
 # the same ski without its titanal sheet
-no_ti = replace(layup, name="without titanal",
-                layers=[la for la in layup.layers if la.name != "titanal"])
+no_ti = replace(layup, name="without titanal", layers=[la for la in layup.layers if la.name != "titanal"])
 ski_no_ti, stiffness_no_ti = sc.layup_to_ski(no_ti)
 
 print(f"sidecut radius {ski.sidecut_radius:.1f} m, mass {ski.mass:.2f} kg")
-print(f"EI max {stiffness.EI.max():.0f} N m², mean {ski.mean_EI:.0f} N m²; "
-      f"without titanal: max {stiffness_no_ti.EI.max():.0f}, mean {ski_no_ti.mean_EI:.0f} N m²")
+print(
+    f"EI max {stiffness.EI.max():.0f} N m², mean {ski.mean_EI:.0f} N m²; "
+    f"without titanal: max {stiffness_no_ti.EI.max():.0f}, mean {ski_no_ti.mean_EI:.0f} N m²"
+)
 
 # %%
 # The stiffness along the ski

@@ -26,8 +26,10 @@ for name in presets:
     lim = sc.carving_limit(ski, snow, mass=80, slope_deg=20, traverse_deg=90)
     limits[name] = lim
     speed = "none" if lim.speed is None else f"{lim.speed:.1f} m/s"
-    print(f"{name:10s} k = {snow.k:7.1e} N/m³, p_y = {snow.yield_pressure / 1e3:3.0f} kPa: "
-          f"carves up to {speed} (limited by {lim.limited_by})")
+    print(
+        f"{name:10s} k = {snow.k:7.1e} N/m³, p_y = {snow.yield_pressure / 1e3:3.0f} kPa: "
+        f"carves up to {speed} (limited by {lim.limited_by})"
+    )
 
 # %%
 # The limit speed on each snow
@@ -46,10 +48,21 @@ bars = ax.bar(presets, v, color=["C0" if limits[n].speed else "0.8" for n in pre
 for b, n in zip(bars, presets):
     lim = limits[n]
     text = "yields at\nevery speed" if lim.speed is None else f"{lim.speed:.1f} m/s"
-    ax.annotate(text, (b.get_x() + b.get_width() / 2, b.get_height()), ha="center",
-                va="bottom", fontsize=8, xytext=(0, 2), textcoords="offset points")
-ax.axhline(limits["hard"].skiing_equation_limit, color="C3", ls=":",
-           label="skiing-equation limit (no carved turn above)")
+    ax.annotate(
+        text,
+        (b.get_x() + b.get_width() / 2, b.get_height()),
+        ha="center",
+        va="bottom",
+        fontsize=8,
+        xytext=(0, 2),
+        textcoords="offset points",
+    )
+ax.axhline(
+    limits["hard"].skiing_equation_limit,
+    color="C3",
+    ls=":",
+    label="skiing-equation limit (no carved turn above)",
+)
 ax.set_ylabel("highest carving speed [m/s]")
 ax.set_title("Ski A, 80 kg, 20° slope, fall line: carving before the snow yields")
 ax.set_ylim(0, 1.2 * limits["hard"].skiing_equation_limit)
@@ -74,8 +87,15 @@ for speed, color in ((v_lim, "C0"), (v_lim + 2.0, "C3")):
     ax.plot(eq.x, eq.edge_pressure / 1e3, color=color, label=f"{speed:.1f} m/s")
     p, py = eq.edge_pressure / 1e3, snow.yield_pressure / 1e3
     if np.any(p > py):
-        ax.fill_between(eq.x, py, p, where=p > py, color=color, alpha=0.3,
-                        label=f"{speed:.1f} m/s: above p_y, the ski skids")
+        ax.fill_between(
+            eq.x,
+            py,
+            p,
+            where=p > py,
+            color=color,
+            alpha=0.3,
+            label=f"{speed:.1f} m/s: above p_y, the ski skids",
+        )
 ax.axhline(snow.yield_pressure / 1e3, color="k", ls="--", lw=1, label="p_y of hard snow")
 ax.set_xlabel("x [m] (tail < 0 < tip)")
 ax.set_ylabel("elastic pressure at the loaded edge [kPa]")

@@ -28,9 +28,11 @@ rig = dict(a=-0.70, b=0.75, p=0.0, F1=50.0, F2=250.0)
 
 fit = sc.fit_bending_stiffness(x, d1, d2, sigma=0.05e-3, **rig)  # noise known: Mallows' Cp
 fit_gcv = sc.fit_bending_stiffness(x, d1, d2, **rig)  # noise unknown: cross-validation
-print(f"EI at the load: {fit.EI_at_load:.0f} N m²; noise of the difference "
-      f"{fit.sigma * 1e3:.3f} mm (from the given σ, times √2), {fit_gcv.sigma * 1e3:.3f} mm "
-      f"(estimated by GCV)")
+print(
+    f"EI at the load: {fit.EI_at_load:.0f} N m²; noise of the difference "
+    f"{fit.sigma * 1e3:.3f} mm (from the given σ, times √2), {fit_gcv.sigma * 1e3:.3f} mm "
+    f"(estimated by GCV)"
+)
 
 truth = sc.builtin_ski("example")
 m = fit.reliable(0.8)  # the middle 80 % of the span, where M is not near zero
@@ -57,8 +59,14 @@ ax1.legend(fontsize=8)
 
 lo, hi = fit.x[m][0], fit.x[m][-1]
 ax2.axvspan(lo, hi, color="0.93", label="reliable (middle 80 %)")
-ax2.fill_between(fit.x, fit.EI - 2 * fit.EI_sigma, fit.EI + 2 * fit.EI_sigma, color="C3",
-                 alpha=0.25, label="±2σ from the noise")
+ax2.fill_between(
+    fit.x,
+    fit.EI - 2 * fit.EI_sigma,
+    fit.EI + 2 * fit.EI_sigma,
+    color="C3",
+    alpha=0.25,
+    label="±2σ from the noise",
+)
 ax2.plot(fit.x, fit.EI, color="C3", label="fit, σ given (Cp)")
 ax2.plot(fit_gcv.x, fit_gcv.EI, color="C2", ls="--", label="fit, σ unknown (GCV)")
 xs = np.linspace(rig["a"], rig["b"], 300)
@@ -82,5 +90,7 @@ guess = truth.replace(EI=np.full_like(truth.EI, 300.0))
 measured = fit.merge_into(guess)
 for name, s in (("guessed EI", guess), ("measured EI", measured)):
     t = sc.carved_turn(s, sc.LinearSnow(4e7), mass=80, speed=9, slope_deg=20, traverse_deg=90)
-    print(f"{name:12s}: mean EI {s.mean_EI:4.0f} N m², radius {t.radius:.2f} m, "
-          f"max pressure {t.max_pressure / 1e3:.0f} kPa")
+    print(
+        f"{name:12s}: mean EI {s.mean_EI:4.0f} N m², radius {t.radius:.2f} m, "
+        f"max pressure {t.max_pressure / 1e3:.0f} kPa"
+    )

@@ -24,8 +24,12 @@ skis = {name: sc.builtin_ski(name) for name in ("A", "B")}
 speeds, angles = (9.0, 10.0), (45.0, 90.0, 135.0)
 
 schusses = {n: sc.schuss(ski, snow, mass=80, slope_deg=20) for n, ski in skis.items()}
-turns = {(n, v, b): sc.carved_turn(ski, snow, mass=80, speed=v, slope_deg=20, traverse_deg=b)
-         for n, ski in skis.items() for v in speeds for b in angles}
+turns = {
+    (n, v, b): sc.carved_turn(ski, snow, mass=80, speed=v, slope_deg=20, traverse_deg=b)
+    for n, ski in skis.items()
+    for v in speeds
+    for b in angles
+}
 assert all(t.converged for t in turns.values())
 
 # %%
@@ -37,9 +41,11 @@ assert all(t.converged for t in turns.values())
 
 print(" ski  v[m/s]  β[°]   L[N]  T[N]  Mx[Nm]  φ[°]   r[m]  r_seq  r_hard r_soft  contact")
 for (n, v, b), t in turns.items():
-    print(f"  {n}   {v:4.0f}  {b:5.0f} {t.lateral_force:6.0f} {t.total_force:5.0f} "
-          f"{t.edging_moment:6.1f} {t.edging_angle_deg:5.1f} {t.radius:6.2f} {t.r_seq:6.2f} "
-          f"{t.r_hard:6.2f} {t.r_soft:6.2f}  {100 * t.contact_ratio:5.1f} %")
+    print(
+        f"  {n}   {v:4.0f}  {b:5.0f} {t.lateral_force:6.0f} {t.total_force:5.0f} "
+        f"{t.edging_moment:6.1f} {t.edging_angle_deg:5.1f} {t.radius:6.2f} {t.r_seq:6.2f} "
+        f"{t.r_hard:6.2f} {t.r_soft:6.2f}  {100 * t.contact_ratio:5.1f} %"
+    )
 
 # %%
 # Against the numbers that survive
@@ -51,15 +57,16 @@ for (n, v, b), t in turns.items():
 contact_schuss = np.mean([s.contact_ratio for s in schusses.values()])
 contact_turns = np.mean([t.contact_ratio for t in turns.values()])
 p_end = {v: max(turns[(n, v, 135.0)].max_pressure for n in skis) for v in speeds}
-ratio = np.mean([turns[(n, v, 45.0)].radius / turns[(n, v, 135.0)].radius
-                 for n in skis for v in speeds])
+ratio = np.mean([turns[(n, v, 45.0)].radius / turns[(n, v, 135.0)].radius for n in skis for v in speeds])
 below = all(t.radius < t.r_seq for t in turns.values())
-rows = [("contact in schuss", "≈ 63 %", f"{100 * contact_schuss:.0f} %"),
-        ("contact in turns (mean)", "≈ 15 %", f"{100 * contact_turns:.0f} %"),
-        ("max pressure, end of turn, 9 m/s", "≈ 180 kPa", f"{p_end[9.0] / 1e3:.0f} kPa"),
-        ("max pressure, end of turn, 10 m/s", "≈ 320 kPa", f"{p_end[10.0] / 1e3:.0f} kPa"),
-        ("r(45°) / r(135°) (mean)", "≈ 2", f"{ratio:.2f}"),
-        ("r < r_seq in every turn", "yes", "yes" if below else "no")]
+rows = [
+    ("contact in schuss", "≈ 63 %", f"{100 * contact_schuss:.0f} %"),
+    ("contact in turns (mean)", "≈ 15 %", f"{100 * contact_turns:.0f} %"),
+    ("max pressure, end of turn, 9 m/s", "≈ 180 kPa", f"{p_end[9.0] / 1e3:.0f} kPa"),
+    ("max pressure, end of turn, 10 m/s", "≈ 320 kPa", f"{p_end[10.0] / 1e3:.0f} kPa"),
+    ("r(45°) / r(135°) (mean)", "≈ 2", f"{ratio:.2f}"),
+    ("r < r_seq in every turn", "yes", "yes" if below else "no"),
+]
 for what, paper, ours in rows:
     print(f"{what:36s} paper {paper:>10s}   skicarve {ours:>8s}")
 
@@ -93,10 +100,15 @@ plt.show()
 fig, axes = plt.subplots(1, 2, figsize=(10, 4), sharey=True, layout="constrained")
 for ax, v in zip(axes, speeds):
     for n, color in zip(skis, ("C0", "C1")):
-        ax.plot(angles, [turns[(n, v, b)].radius for b in angles], "o-", color=color,
-                label=f"ski {n}: r")
-        ax.plot(angles, [turns[(n, v, b)].r_seq for b in angles], "s--", color=color,
-                lw=1, label=f"ski {n}: r_seq")
+        ax.plot(angles, [turns[(n, v, b)].radius for b in angles], "o-", color=color, label=f"ski {n}: r")
+        ax.plot(
+            angles,
+            [turns[(n, v, b)].r_seq for b in angles],
+            "s--",
+            color=color,
+            lw=1,
+            label=f"ski {n}: r_seq",
+        )
     ax.set_title(f"{v:.0f} m/s")
     ax.set_xlabel("traverse angle β [deg]")
     ax.set_xticks(angles)

@@ -41,8 +41,10 @@ def main():
         rows += [f"{xi:.3f},{a:.7f},{b:.7f}" for xi, a, b in zip(x, d1, d2, strict=True)]
     out = Path(__file__).resolve().parents[1] / "examples" / "bending_test.csv"
     out.write_text("\n".join(rows) + "\n", encoding="utf-8")
-    print(f"wrote {out} ({x.size} points; supports a = {A}, b = {B}, load at p = {P}, "
-          f"F1 = {F1:g} N, F2 = {F2:g} N, noise {NOISE * 1e3:g} mm)")
+    print(
+        f"wrote {out} ({x.size} points; supports a = {A}, b = {B}, load at p = {P}, "
+        f"F1 = {F1:g} N, F2 = {F2:g} N, noise {NOISE * 1e3:g} mm)"
+    )
 
 
 if __name__ == "__main__":

@@ -21,18 +21,21 @@ def ski():
     return sc.builtin_ski("A")
 
 
-@pytest.mark.parametrize("kw,field", [
-    (dict(max_iter=0), "max_iter"),
-    (dict(max_iter=2.5), "max_iter"),
-    (dict(max_iter=True), "max_iter"),
-    (dict(n_width=-3), "n_width"),
-    (dict(n_width="41"), "n_width"),
-    (dict(tol=0.0), "tol"),
-    (dict(Fz=True), "Fz"),
-    (dict(Fz="1000"), "Fz"),
-    (dict(Fz=[1000.0]), "Fz"),
-    (dict(edging_angle_deg=float("nan")), "edging_angle_deg"),
-])
+@pytest.mark.parametrize(
+    "kw,field",
+    [
+        (dict(max_iter=0), "max_iter"),
+        (dict(max_iter=2.5), "max_iter"),
+        (dict(max_iter=True), "max_iter"),
+        (dict(n_width=-3), "n_width"),
+        (dict(n_width="41"), "n_width"),
+        (dict(tol=0.0), "tol"),
+        (dict(Fz=True), "Fz"),
+        (dict(Fz="1000"), "Fz"),
+        (dict(Fz=[1000.0]), "Fz"),
+        (dict(edging_angle_deg=float("nan")), "edging_angle_deg"),
+    ],
+)
 def test_equilibrium_arguments(ski, kw, field):
     args = dict(Fz=1000.0, edging_angle_deg=30.0)
     args.update(kw)
@@ -41,24 +44,31 @@ def test_equilibrium_arguments(ski, kw, field):
     assert exc.value.field == field
 
 
-@pytest.mark.parametrize("call,field", [
-    (lambda s: sc.turn_sweep(s, mass=80, speed=9, slope_deg=20, traverse_deg=90), "traverse_deg"),
-    (lambda s: sc.turn_sweep(s, mass=80, speed=9, slope_deg=20, traverse_deg="0:90:10"),
-     "traverse_deg"),
-    (lambda s: sc.turn_sweep(s, mass=80, speed=9, slope_deg=20, traverse_deg=[0, 200]),
-     "traverse_deg"),
-    (lambda s: sc.carved_turn(s, mass=80, speed=9, slope_deg=20, traverse_deg=90, max_iter=0),
-     "max_iter"),
-    (lambda s: sc.carved_turn(s, mass=True, speed=9, slope_deg=20, traverse_deg=90), "mass"),
-    (lambda s: sc.builtin_ski([]), "ski"),
-    (lambda s: sc.builtin_ski(None), "ski"),
-    (lambda s: s.replace(name={"a": 1}), "name"),
-    (lambda s: s.replace(EI=list(s.EI[:-1]) + [True]), "EI"),
-    (lambda s: s.replace(EI=[str(v) for v in s.EI]), "EI"),
-    (lambda s: s.replace(EI=5.0), "EI"),
-    (lambda s: sc.Ski.from_mass(x=s.x, half_width=s.half_width, camber=s.camber, EI=s.EI, GJ=s.GJ,
-                                mass=True), "mass"),
-])
+@pytest.mark.parametrize(
+    "call,field",
+    [
+        (lambda s: sc.turn_sweep(s, mass=80, speed=9, slope_deg=20, traverse_deg=90), "traverse_deg"),
+        (lambda s: sc.turn_sweep(s, mass=80, speed=9, slope_deg=20, traverse_deg="0:90:10"), "traverse_deg"),
+        (lambda s: sc.turn_sweep(s, mass=80, speed=9, slope_deg=20, traverse_deg=[0, 200]), "traverse_deg"),
+        (
+            lambda s: sc.carved_turn(s, mass=80, speed=9, slope_deg=20, traverse_deg=90, max_iter=0),
+            "max_iter",
+        ),
+        (lambda s: sc.carved_turn(s, mass=True, speed=9, slope_deg=20, traverse_deg=90), "mass"),
+        (lambda s: sc.builtin_ski([]), "ski"),
+        (lambda s: sc.builtin_ski(None), "ski"),
+        (lambda s: s.replace(name={"a": 1}), "name"),
+        (lambda s: s.replace(EI=list(s.EI[:-1]) + [True]), "EI"),
+        (lambda s: s.replace(EI=[str(v) for v in s.EI]), "EI"),
+        (lambda s: s.replace(EI=5.0), "EI"),
+        (
+            lambda s: sc.Ski.from_mass(
+                x=s.x, half_width=s.half_width, camber=s.camber, EI=s.EI, GJ=s.GJ, mass=True
+            ),
+            "mass",
+        ),
+    ],
+)
 def test_api_arguments(ski, call, field):
     with pytest.raises(InputError) as exc:
         call(ski)

@@ -21,7 +21,8 @@ import skicarve as sc
 from skicarve.model.constants import GRAVITY
 
 _spec = importlib.util.spec_from_file_location(
-    "bench_balance_grid", Path(__file__).parents[1] / "benchmarks" / "bench_balance_grid.py")
+    "bench_balance_grid", Path(__file__).parents[1] / "benchmarks" / "bench_balance_grid.py"
+)
 grid = importlib.util.module_from_spec(_spec)
 _spec.loader.exec_module(grid)
 
@@ -61,8 +62,7 @@ def test_the_reproducer_balances_on_every_mesh(angle, backend):
     ski, snow = SKIS["B"], sc.LinearSnow(k=1e9)
     h0 = {}
     for n in (100, 200, 400, 800):
-        res = sc.equilibrium(ski, snow, Fz=50.0, edging_angle_deg=angle, n_elements=n,
-                             backend=backend)
+        res = sc.equilibrium(ski, snow, Fz=50.0, edging_angle_deg=angle, n_elements=n, backend=backend)
         assert _check(ski, snow, res, 50.0) is not None
         h0[n] = res.deflection_at_binding
     assert abs(h0[400] - h0[800]) < abs(h0[100] - h0[800])
@@ -103,7 +103,6 @@ def test_an_unbalanced_result_is_refused_with_the_reason(monkeypatch, backend):
 
     monkeypatch.setattr(fem, "QUADRATURE_BUDGET", np.inf)
     monkeypatch.setattr(postprocess, "QUADRATURE_BUDGET", np.inf)
-    res = sc.equilibrium(SKIS["B"], sc.LinearSnow(k=1e9), Fz=50.0, edging_angle_deg=0.0,
-                         backend=backend)
+    res = sc.equilibrium(SKIS["B"], sc.LinearSnow(k=1e9), Fz=50.0, edging_angle_deg=0.0, backend=backend)
     assert not res.converged
     assert "global force balance" in res.message and "more elements" in res.message

@@ -32,8 +32,14 @@ ENV = {**os.environ, "SKICARVE_NUMBA": "0", "PYTHONWARNINGS": ""}
 
 
 def run(*args, cwd=None, timeout=300):
-    p = subprocess.run([sys.executable, "-m", "skicarve", *map(str, args)], capture_output=True,
-                       text=True, cwd=cwd, env=ENV, timeout=timeout)
+    p = subprocess.run(
+        [sys.executable, "-m", "skicarve", *map(str, args)],
+        capture_output=True,
+        text=True,
+        cwd=cwd,
+        env=ENV,
+        timeout=timeout,
+    )
     assert "Traceback" not in p.stderr, p.stderr
     return p.returncode, p.stdout, p.stderr
 
@@ -129,8 +135,11 @@ BAD_INPUT = [
     (["layup", "{work}/binary.bin"], "LAYUP", "TOML"),
     # row 8: deflections in mm
     (["fit-ei", "{work}/bt_mm.csv", *FIT], "deflection_F1_m", "millimetres"),
-    (["fit-ei", "{work}/bt.csv", "--a", "-0.7", "--b", "0.75", "--p", "0", "--F1", "0.05", "--F2",
-      "0.25"], "CSV", "kN"),  # loads in kN: EI 1000 times too small
+    (
+        ["fit-ei", "{work}/bt.csv", "--a", "-0.7", "--b", "0.75", "--p", "0", "--F1", "0.05", "--F2", "0.25"],
+        "CSV",
+        "kN",
+    ),  # loads in kN: EI 1000 times too small
     # row 14: negative numbers in e-notation
     (["solve", "A", "--Fz", "1000", "--k", "-1e7"], "--k", "[1e5, 1e10] N/m³"),
     (["solve", "A", "--Fz", "-1e3"], "--Fz", "[0, 1e5] N"),
@@ -144,8 +153,11 @@ BAD_INPUT = [
     (["turn", "A", "--mass", "0", "--speed", "9", "--slope", "20"], "--mass", "(0, 300] kg"),
     ([*TURN, "--yield-pressure", "-5"], "--yield-pressure", "kPa"),
     (["fit-ei", "{work}/bt.csv", *FIT, "--sigma-mm", "50"], "--sigma-mm", "(0, 10] mm"),
-    (["fit-ei", "{work}/bt.csv", "--a", "0.2", "--b", "0.75", "--p", "0", "--F1", "50", "--F2",
-      "250"], "--p", "between the supports"),
+    (
+        ["fit-ei", "{work}/bt.csv", "--a", "0.2", "--b", "0.75", "--p", "0", "--F1", "50", "--F2", "250"],
+        "--p",
+        "between the supports",
+    ),
     (["paper", "--k", "1e3"], "--k", "[1e5, 1e10] N/m³"),
     (["solve", "A", "--Fz", "1000", "--snow", "slush"], "--snow", "soft"),
     # row 16: a folder, /dev/null or '' as the ski
@@ -218,15 +230,27 @@ def test_unit_hint_for_EI_in_N_mm2(work):
 def test_too_slow_to_carve_is_told_the_lowest_speed():
     """Row 13: the skier is too slow, so the message gives the lower limit, which is the
     closed form v_min = sqrt(g R sin α cos β) of the skiing equation (L = 0 at r = R)."""
-    rc, out, err = run("turn", "B", "--mass", "61.445", "--speed", "4.559", "--slope", "21.352",
-                       "--traverse", "47.557")
+    rc, out, err = run(
+        "turn", "B", "--mass", "61.445", "--speed", "4.559", "--slope", "21.352", "--traverse", "47.557"
+    )
     line = one_line(err)
     R = sc.builtin_ski("B").sidecut_radius
     vmin = math.sqrt(GRAVITY * R * math.sin(math.radians(21.352)) * math.cos(math.radians(47.557)))
     assert rc == 4 and "too slow" in line and f"at least {vmin:.3f} m/s" in line, line
     assert "carving limit" not in line
-    rc, out, err = run("turn", "B", "--mass", "61.445", "--speed", "4.559", "--slope", "21.352",
-                       "--traverse", "47.557", "--json")
+    rc, out, err = run(
+        "turn",
+        "B",
+        "--mass",
+        "61.445",
+        "--speed",
+        "4.559",
+        "--slope",
+        "21.352",
+        "--traverse",
+        "47.557",
+        "--json",
+    )
     d = json.loads(out)  # row 18: a JSON object with the reason, not nothing
     assert rc == 4 and d["carved_turn"] is False and "too slow" in d["reason"]
     assert d["min_speed_m_s"] == pytest.approx(vmin, rel=1e-12)
@@ -234,8 +258,20 @@ def test_too_slow_to_carve_is_told_the_lowest_speed():
 
 def test_sweep_stopped_part_way_is_partial(work):
     """Row 10: exit 5, the reason on stderr (not stdout), the CSV says it is partial."""
-    rc, out, err = run("turn", "A", "--mass", "80", "--speed", "12", "--slope", "20", "--traverse",
-                       "0:180:15", "--csv", work / "part.csv")
+    rc, out, err = run(
+        "turn",
+        "A",
+        "--mass",
+        "80",
+        "--speed",
+        "12",
+        "--slope",
+        "20",
+        "--traverse",
+        "0:180:15",
+        "--csv",
+        work / "part.csv",
+    )
     line = one_line(err)
     assert rc == 5 and "7 of 13" in line and "stopped at 105°" in line
     assert "stopped" not in out
@@ -252,8 +288,18 @@ def test_no_negative_zero_and_no_progress_bar_in_logs(work):
     rc, out, _ = run("solve", "A", "--Fz", "1000", "--json")
     zeros = [v for v in json.loads(out).values() if isinstance(v, float) and v == 0.0]
     assert zeros and all(math.copysign(1.0, v) > 0 for v in zeros)
-    rc, out, err = run("diagram", *HARD, "--speeds", "2:6:3", "--traverse", "0:180:90",
-                       "--out", work / "d.png", "--csv", work / "d.csv")
+    rc, out, err = run(
+        "diagram",
+        *HARD,
+        "--speeds",
+        "2:6:3",
+        "--traverse",
+        "0:180:90",
+        "--out",
+        work / "d.png",
+        "--csv",
+        work / "d.csv",
+    )
     assert rc == 0 and "\r" not in err and err == ""
     assert "-0" not in (work / "d.csv").read_text()
 
@@ -267,8 +313,9 @@ def test_fit_ei_prints_the_given_sigma(work):
 def test_outputs_are_written_whole_and_nothing_else(work):
     d = work / "clean"
     d.mkdir()
-    rc, _, err = run("layup", work / "x.toml", "--out", d / "s.toml", "--plot", d / "s.png",
-                     "--csv", d / "s.csv")
+    rc, _, err = run(
+        "layup", work / "x.toml", "--out", d / "s.toml", "--plot", d / "s.png", "--csv", d / "s.csv"
+    )
     assert rc == 0, err
     assert sorted(os.listdir(d)) == ["s.csv", "s.png", "s.toml"]  # no temporary files left
     assert sc.load_ski(d / "s.toml").mass > 0
@@ -279,8 +326,14 @@ def test_outputs_are_written_whole_and_nothing_else(work):
 def _interrupt_after(args, lines: int, cwd):
     """Start the CLI, wait for ``lines`` progress lines (so that it is inside its loop),
     send SIGINT, return (rc, stdout, stderr)."""
-    p = subprocess.Popen([sys.executable, "-m", "skicarve", *map(str, args)], cwd=cwd, env=ENV,
-                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    p = subprocess.Popen(
+        [sys.executable, "-m", "skicarve", *map(str, args)],
+        cwd=cwd,
+        env=ENV,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
     seen = []
     try:
         while len(seen) < lines:
@@ -298,8 +351,9 @@ def _interrupt_after(args, lines: int, cwd):
 
 
 def test_ctrl_c_in_a_diagram_keeps_the_finished_rows(work):
-    rc, out, err = _interrupt_after(["diagram", *HARD, "--progress", "--out", work / "i.png", "--csv",
-                                     work / "i.csv"], 2, work)
+    rc, out, err = _interrupt_after(
+        ["diagram", *HARD, "--progress", "--out", work / "i.png", "--csv", work / "i.csv"], 2, work
+    )
     line = one_line(err)
     assert rc == 130 and "interrupted after" in line and "of 37 traverse angles" in line
     assert "partial results in" in line
@@ -314,15 +368,17 @@ def test_ctrl_c_in_a_diagram_keeps_the_finished_rows(work):
 
 
 def test_ctrl_c_in_a_sweep_and_a_limit(work):
-    rc, out, err = _interrupt_after([*TURN, "--traverse", "0:180:0.25", "--progress", "--csv",
-                                     work / "t.csv"], 3, work)
+    rc, out, err = _interrupt_after(
+        [*TURN, "--traverse", "0:180:0.25", "--progress", "--csv", work / "t.csv"], 3, work
+    )
     line = one_line(err)
     assert rc == 130 and "of 721 traverse angles" in line
     rows = (work / "t.csv").read_text().splitlines()
     assert rows[-1].startswith("# partial") and len(rows) >= 1 + 3 + 1
     assert "β [deg]" in out  # the finished rows are also printed
-    rc, out, err = _interrupt_after(["limit", *HARD, "--traverse", "0:180:5", "--progress",
-                                     "--csv", work / "l.csv"], 1, work)
+    rc, out, err = _interrupt_after(
+        ["limit", *HARD, "--traverse", "0:180:5", "--progress", "--csv", work / "l.csv"], 1, work
+    )
     line = one_line(err)
     assert rc == 130 and "partial results in" in line
     rows = (work / "l.csv").read_text().splitlines()
@@ -331,8 +387,14 @@ def test_ctrl_c_in_a_sweep_and_a_limit(work):
 
 def test_ctrl_c_in_the_paper_study_leaves_the_folder_as_it_was(work):
     out_dir = work / "paper-out"
-    p = subprocess.Popen([sys.executable, "-m", "skicarve", "paper", "--out", str(out_dir)], cwd=work,
-                         env=ENV, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    p = subprocess.Popen(
+        [sys.executable, "-m", "skicarve", "paper", "--out", str(out_dir)],
+        cwd=work,
+        env=ENV,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
     try:
         first = p.stderr.readline()  # the first progress line of the study
         assert first.strip(), first
@@ -350,8 +412,12 @@ def test_ctrl_c_in_the_paper_study_leaves_the_folder_as_it_was(work):
 
 def test_closed_stdout_ends_quietly():
     """Row 6: `skicarve turn ... | head`: exit 0, nothing on stderr."""
-    p = subprocess.Popen([sys.executable, "-m", "skicarve", *TURN, "--traverse", "0:180:0.5", "--json"],
-                         env=ENV, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    p = subprocess.Popen(
+        [sys.executable, "-m", "skicarve", *TURN, "--traverse", "0:180:0.5", "--json"],
+        env=ENV,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+    )
     try:
         assert p.stdout.read(100)  # much more than a pipe buffer follows (361 turns of JSON, ~0.2 MB)
         p.stdout.close()

@@ -42,6 +42,7 @@ def test_linear_snow_derivatives_match_finite_differences(a, t, backend):
     w = 0.04
     r = line_reaction(snow, a, t, w, backend=backend)
     d = 1e-8
+
     def lr(a, t):
         return line_reaction(snow, a, t, w, backend=backend)
 
@@ -75,8 +76,7 @@ def test_fe_jacobian_matches_finite_differences(example_ski, backend):
     for j in range(u.size):
         e = np.zeros_like(u)
         e[j] = 1e-7 * (1e-2 if j % 4 in (1, 3) else 1.0)
-        Jfd[:, j] = (prob.assemble(u + e, Mx, False)[0] - prob.assemble(u - e, Mx, False)[0]) / (
-            2 * e[j])
+        Jfd[:, j] = (prob.assemble(u + e, Mx, False)[0] - prob.assemble(u - e, Mx, False)[0]) / (2 * e[j])
     assert np.max(np.abs(J - Jfd)) < 1e-5 * np.max(np.abs(J))
     # and the Mx column
     dR = (prob.assemble(u, Mx + 1e-3, False)[0] - prob.assemble(u, Mx - 1e-3, False)[0]) / 2e-3
@@ -111,8 +111,12 @@ def test_global_balance(example_ski, k, angle, backend):
     the contact-aware rule leaves, within QUADRATURE_BUDGET (1e-4) of the load whatever
     the mesh (issue 12), so it need not shrink under refinement any more."""
     load = 1200 + example_ski.mass * sc.GRAVITY
-    res = {n: sc.equilibrium(example_ski, LinearSnow(k), backend=backend, Fz=1200, edging_angle_deg=angle,
-                             n_elements=n) for n in (200, 800)}
+    res = {
+        n: sc.equilibrium(
+            example_ski, LinearSnow(k), backend=backend, Fz=1200, edging_angle_deg=angle, n_elements=n
+        )
+        for n in (200, 800)
+    }
     for r in res.values():
         assert r.converged
         assert abs(r.force_residual) < 1e-4 * load
@@ -125,7 +129,7 @@ def test_symmetry_in_schuss(backend):
     x = np.linspace(-0.85, 0.85, 41)
     w = 0.033 + 0.02 * (x / 0.75) ** 2
     c = 0.004 * np.clip(1 - (x / 0.75) ** 2, 0, None)
-    EI = 100 + 500 * np.exp(-(x / 0.4) ** 2)
+    EI = 100 + 500 * np.exp(-((x / 0.4) ** 2))
     ski = sc.Ski(x=x, half_width=w, camber=c, EI=EI, GJ=1.2 * EI, line_density=1.5 + 0 * x)
     r = sc.equilibrium(ski, backend=backend, Fz=900, edging_angle_deg=0.0)
     assert r.converged
@@ -146,16 +150,20 @@ def test_continuity_to_zero_edging(example_ski, backend):
 
 
 def test_more_load_more_penetration(example_ski, backend):
-    pens = [sc.equilibrium(example_ski, backend=backend, Fz=F, edging_angle_deg=45).edge_penetration_x.max()
-            for F in (300, 800, 1500, 3000)]
+    pens = [
+        sc.equilibrium(example_ski, backend=backend, Fz=F, edging_angle_deg=45).edge_penetration_x.max()
+        for F in (300, 800, 1500, 3000)
+    ]
     assert np.all(np.diff(pens) > 0)
 
 
 def test_harder_snow_less_penetration_and_radius_nearer_howe(example_ski, backend):
     phi = 45.0
     r_hard = howe_radius_hard(example_ski.sidecut_radius, np.radians(phi))
-    out = [sc.equilibrium(example_ski, LinearSnow(k), backend=backend, Fz=1200, edging_angle_deg=phi)
-           for k in (1e6, 1e7, 1e8, 1e9)]
+    out = [
+        sc.equilibrium(example_ski, LinearSnow(k), backend=backend, Fz=1200, edging_angle_deg=phi)
+        for k in (1e6, 1e7, 1e8, 1e9)
+    ]
     pen = [r.edge_penetration_x.max() for r in out]
     gap = [abs(r.turn_radius - r_hard) for r in out]
     assert np.all(np.diff(pen) < 0)
@@ -163,8 +171,10 @@ def test_harder_snow_less_penetration_and_radius_nearer_howe(example_ski, backen
 
 
 def test_more_edging_less_contact(example_ski, backend):
-    ratios = [sc.equilibrium(example_ski, backend=backend, Fz=1200, edging_angle_deg=a).contact_ratio
-              for a in (0, 10, 30, 50, 70)]
+    ratios = [
+        sc.equilibrium(example_ski, backend=backend, Fz=1200, edging_angle_deg=a).contact_ratio
+        for a in (0, 10, 30, 50, 70)
+    ]
     assert np.all(np.diff(ratios) < 0)
 
 
@@ -216,6 +226,7 @@ def test_constant_edging_reproduces_howe_soft(backend):
     assert r.converged
     assert np.ptp(r.phi[r.edge_contact]) < 2e-3
     from skicarve.model.geometry import howe_radius_soft
+
     phi = np.radians(30)
     r_soft = howe_radius_soft(ski.sidecut_radius, phi, r.edge_penetration, ski.side_cut)
     assert abs(r.turn_radius - r_soft) / r_soft < 0.05
@@ -228,10 +239,12 @@ def test_load_continuation_reaches_the_direct_solution(example_ski, backend):
 
     snow = LinearSnow(1e8)
     disc = discretise(ski_arrays(example_ski), 200, 0.15)
-    cont = _continuation(disc, snow, Fz=1500.0, My=10.0, Mx=None, phi0=np.radians(55),
-                         tol=1e-9, max_iter=60, backend=backend)
-    direct = sc.equilibrium(example_ski, snow, backend=backend, Fz=1500.0, My=10.0,
-                            edging_angle_deg=55, tol=1e-9)
+    cont = _continuation(
+        disc, snow, Fz=1500.0, My=10.0, Mx=None, phi0=np.radians(55), tol=1e-9, max_iter=60, backend=backend
+    )
+    direct = sc.equilibrium(
+        example_ski, snow, backend=backend, Fz=1500.0, My=10.0, edging_angle_deg=55, tol=1e-9
+    )
     assert cont is not None and cont.converged and direct.converged
     assert "load continuation" in cont.message
     assert abs(cont.Mx - direct.Mx) < 1e-6

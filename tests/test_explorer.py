@@ -13,8 +13,9 @@ from skicarve import cli
 
 def test_explore_without_the_extra_is_one_line_exit_2(monkeypatch, capsys):
     real = importlib.util.find_spec
-    monkeypatch.setattr(importlib.util, "find_spec",
-                        lambda name, *a: None if name == "panel" else real(name, *a))
+    monkeypatch.setattr(
+        importlib.util, "find_spec", lambda name, *a: None if name == "panel" else real(name, *a)
+    )
     assert cli.main(["explore", "--no-browser"]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "pip install 'skicarve[explorer]'" in err and "panel" in err
@@ -38,8 +39,10 @@ def test_core_does_not_import_panel():
     import subprocess
     import sys
 
-    code = ("import sys, skicarve, skicarve.cli, skicarve.explorer; "
-            "print(any(m.split('.')[0] in ('panel', 'bokeh') for m in sys.modules))")
+    code = (
+        "import sys, skicarve, skicarve.cli, skicarve.explorer; "
+        "print(any(m.split('.')[0] in ('panel', 'bokeh') for m in sys.modules))"
+    )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "False"
 
@@ -80,15 +83,17 @@ def test_read_ski_file_ski_layup_and_errors(tmp_path):
 
 def test_explorer_numbers_are_the_librarys():
     ex = _app.Explorer(ski="B", snow="medium", mass=75, slope=25, speed=10, traverse=120)
-    t = sc.carved_turn(sc.builtin_ski("B"), sc.snow_preset("medium"), mass=75, speed=10, slope_deg=25,
-                       traverse_deg=120)
+    t = sc.carved_turn(
+        sc.builtin_ski("B"), sc.snow_preset("medium"), mass=75, speed=10, slope_deg=25, traverse_deg=120
+    )
     html = ex.numbers.object
     assert f"{t.radius:.2f} m" in html and f"{t.edging_angle_deg:.1f} °" in html
     assert f"{t.max_pressure / 1e3:.1f} kPa" in html and t.verdict() in html
     ex.speed.value = 40.0  # too fast to carve
     with pytest.raises(sc.NoCarvedTurnError) as exc:
-        sc.carved_turn(sc.builtin_ski("B"), sc.snow_preset("medium"), mass=75, speed=40, slope_deg=25,
-                       traverse_deg=120)
+        sc.carved_turn(
+            sc.builtin_ski("B"), sc.snow_preset("medium"), mass=75, speed=40, slope_deg=25, traverse_deg=120
+        )
     assert str(exc.value) in ex.message.object
 
 
@@ -98,6 +103,7 @@ def test_app_builds_its_bokeh_model_as_jupyter_display_does():
     ex = app(ski="example", snow="hard", speed=8.0, traverse=60.0)
     root = pn.panel(ex).get_root()  # what the notebook's display does first
     assert type(root).__name__ == "Row" and len(root.children) == 2
-    t = sc.carved_turn(sc.builtin_ski("example"), sc.snow_preset("hard"), mass=80, speed=8.0, slope_deg=20,
-                       traverse_deg=60.0)
+    t = sc.carved_turn(
+        sc.builtin_ski("example"), sc.snow_preset("hard"), mass=80, speed=8.0, slope_deg=20, traverse_deg=60.0
+    )
     assert f"{t.radius:.2f} m" in ex.numbers.object

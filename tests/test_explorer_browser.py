@@ -32,8 +32,16 @@ pytestmark = pytest.mark.browser
 
 REQUIRE = os.environ.get("SKICARVE_REQUIRE_BROWSER") == "1"
 #: Chromium flags that work in containers and keep it from calling home.
-CHROMIUM_ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
-                 "--disable-background-networking", "--disable-component-update", "--disable-sync"]
+CHROMIUM_ARGS = [
+    "--headless",
+    "--no-sandbox",
+    "--disable-gpu",
+    "--disable-quic",
+    "--no-first-run",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+]
 #: The page's default inputs (skicarve.explorer.app defaults).
 DEFAULTS = dict(ski="A", snow="medium", mass=80.0, slope=20.0, speed=9.0, traverse=90.0)
 
@@ -45,8 +53,12 @@ def _unavailable(reason: str):
 
 
 def chromium_path() -> str | None:
-    for cand in (os.environ.get("SKICARVE_CHROMIUM"), "/usr/bin/chromium", shutil.which("chromium"),
-                 shutil.which("chromium-browser")):
+    for cand in (
+        os.environ.get("SKICARVE_CHROMIUM"),
+        "/usr/bin/chromium",
+        shutil.which("chromium"),
+        shutil.which("chromium-browser"),
+    ):
         if cand and os.path.exists(cand):
             return cand
     return None
@@ -109,8 +121,7 @@ class Page:
 
     def __init__(self, browser, url):
         self.url = url
-        self.ctx = browser.new_context(viewport={"width": 1400, "height": 1300},
-                                       user_agent="skicarve-test")
+        self.ctx = browser.new_context(viewport={"width": 1400, "height": 1300}, user_agent="skicarve-test")
         self.requests: list[str] = []
         self.foreign: list[str] = []
         host = urlsplit(url).netloc
@@ -184,8 +195,16 @@ def test_sliders_and_snow_match_carved_turn(page, tmp_path):
     pg = page
     ski = sc.builtin_ski(DEFAULTS["ski"])
     kw = dict(mass=DEFAULTS["mass"], slope_deg=DEFAULTS["slope"])
-    assert_shows_turn(pg, sc.carved_turn(ski, sc.snow_preset(DEFAULTS["snow"]), speed=DEFAULTS["speed"],
-                                         traverse_deg=DEFAULTS["traverse"], **kw))
+    assert_shows_turn(
+        pg,
+        sc.carved_turn(
+            ski,
+            sc.snow_preset(DEFAULTS["snow"]),
+            speed=DEFAULTS["speed"],
+            traverse_deg=DEFAULTS["traverse"],
+            **kw,
+        ),
+    )
     speed_h, trav_h = pg.slider_handle("speed"), pg.slider_handle("traverse")
     assert speed_h.count() == 1 and trav_h.count() == 1
     speed_h.focus()
@@ -219,8 +238,9 @@ def test_too_fast_shows_the_librarys_message(page):
     box.fill("30")
     box.press("Enter")
     with pytest.raises(sc.NoCarvedTurnError) as exc:
-        sc.carved_turn(sc.builtin_ski("A"), sc.snow_preset("medium"), mass=80, speed=30, slope_deg=20,
-                       traverse_deg=90)
+        sc.carved_turn(
+            sc.builtin_ski("A"), sc.snow_preset("medium"), mass=80, speed=30, slope_deg=20, traverse_deg=90
+        )
     pg.page.wait_for_selector("[data-q=message]", timeout=10_000)
     assert pg.value("message") == str(exc.value)
     assert "Traceback" not in pg.page.content()
@@ -229,10 +249,12 @@ def test_too_fast_shows_the_librarys_message(page):
 def test_malformed_ski_file_shows_the_one_line_error(page, tmp_path):
     pg = page
     bad = tmp_path / "ski_in_mm.toml"
-    bad.write_text('name = "bad"\n[stations]\nx = [-0.8, -0.4, 0, 0.4, 0.8]\n'
-                   "half_width = [50, 40, 33, 40, 50]\ncamber = [0.01, 0.005, 0.005, 0.005, 0.01]\n"
-                   "EI = [100, 300, 400, 300, 100]\nGJ = [50, 80, 90, 80, 50]\n"
-                   "line_density = [1, 1, 1, 1, 1]\n")
+    bad.write_text(
+        'name = "bad"\n[stations]\nx = [-0.8, -0.4, 0, 0.4, 0.8]\n'
+        "half_width = [50, 40, 33, 40, 50]\ncamber = [0.01, 0.005, 0.005, 0.005, 0.01]\n"
+        "EI = [100, 300, 400, 300, 100]\nGJ = [50, 80, 90, 80, 50]\n"
+        "line_density = [1, 1, 1, 1, 1]\n"
+    )
     with pytest.raises(sc.InputError) as exc:
         sc.load_ski(bad)
     pg.page.locator("input[type=file]").set_input_files(str(bad))

@@ -29,8 +29,9 @@ else:  # pragma: no cover
     import tomli as tomllib
 
 EXAMPLES = Path(__file__).parent.parent / "examples"
-SETTINGS = dict(deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture,
-                                                      HealthCheck.too_slow])
+SETTINGS = dict(
+    deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow]
+)
 
 
 # ---------------------------------------------------------------- a TOML writer
@@ -60,9 +61,11 @@ def _value(v) -> str:
 
 def dumps(doc: dict) -> str:
     """TOML for a dict: top-level scalars, then tables (arrays of tables for lists of dicts)."""
-    lines = [f"{_key(k)} = {_value(v)}" for k, v in doc.items()
-             if not isinstance(v, dict) and not (isinstance(v, list) and v and
-                                                 all(isinstance(x, dict) for x in v))]
+    lines = [
+        f"{_key(k)} = {_value(v)}"
+        for k, v in doc.items()
+        if not isinstance(v, dict) and not (isinstance(v, list) and v and all(isinstance(x, dict) for x in v))
+    ]
     for k, v in doc.items():
         if isinstance(v, dict):
             lines += ["", f"[{_key(k)}]", *(f"{_key(a)} = {_value(b)}" for a, b in v.items())]
@@ -74,14 +77,20 @@ def dumps(doc: dict) -> str:
 
 # ------------------------------------------------------------------- strategies
 scalars = st.one_of(
-    st.booleans(), st.integers(-10**6, 10**6),
+    st.booleans(),
+    st.integers(-(10**6), 10**6),
     st.floats(allow_nan=True, allow_infinity=True),
-    st.floats(-1e3, 1e3), st.text(max_size=12),
+    st.floats(-1e3, 1e3),
+    st.text(max_size=12),
     st.sampled_from(["1.0", "nan", "", "ĳ✓", "\u202e", "0x10"]),
 )
-values = st.recursive(scalars, lambda inner: st.one_of(
-    st.lists(inner, max_size=6), st.dictionaries(st.text(max_size=6), inner, max_size=3)),
-    max_leaves=12)
+values = st.recursive(
+    scalars,
+    lambda inner: st.one_of(
+        st.lists(inner, max_size=6), st.dictionaries(st.text(max_size=6), inner, max_size=3)
+    ),
+    max_leaves=12,
+)
 
 
 def _paths(doc, prefix=()):
@@ -119,12 +128,17 @@ def mutated(draw, base: dict):
         elif op == "delete" and isinstance(parent, dict):
             del parent[key]
         elif op == "rename" and isinstance(parent, dict) and isinstance(key, str):
-            parent[draw(st.sampled_from([key.upper(), key + " ", key[:-1] or "_", key.title()]))] = \
+            parent[draw(st.sampled_from([key.upper(), key + " ", key[:-1] or "_", key.title()]))] = (
                 parent.pop(key)
+            )
         elif op == "add" and isinstance(parent, dict):
             parent[draw(st.text(min_size=1, max_size=8))] = draw(values)
-        elif op == "scale" and isinstance(target, list) and target and \
-                all(isinstance(x, float) for x in target):
+        elif (
+            op == "scale"
+            and isinstance(target, list)
+            and target
+            and all(isinstance(x, float) for x in target)
+        ):
             f = draw(st.sampled_from([0.5, 0.9, 1.1, 2.0, 1e3, 1e-3, -1.0]))
             parent[key] = [x * f for x in target]
         elif op == "cut" and isinstance(target, list) and target:
@@ -155,8 +169,9 @@ def _solves_or_says_why(ski):
 
 def _load(loader, tmp_path, text: str | bytes, name="f.toml"):
     p = tmp_path / name
-    (p.write_bytes if isinstance(text, bytes) else p.write_text)(text, **(
-        {} if isinstance(text, bytes) else {"encoding": "utf-8"}))
+    (p.write_bytes if isinstance(text, bytes) else p.write_text)(
+        text, **({} if isinstance(text, bytes) else {"encoding": "utf-8"})
+    )
     try:
         return loader(p)
     except sc.InputError as exc:
@@ -190,9 +205,12 @@ def test_ski_loader_mutations(tmp_path, ski_doc, data):
 
 
 @settings(max_examples=25, **SETTINGS)
-@given(factors=st.dictionaries(st.sampled_from(["half_width", "camber", "EI", "GJ", "line_density"]),
-                               st.floats(0.3, 3.0), min_size=1),
-       name=st.text(max_size=30))
+@given(
+    factors=st.dictionaries(
+        st.sampled_from(["half_width", "camber", "EI", "GJ", "line_density"]), st.floats(0.3, 3.0), min_size=1
+    ),
+    name=st.text(max_size=30),
+)
 def test_plausible_ski_files_load_and_solve_or_say_why(tmp_path, ski_doc, factors, name):
     """Scaled profiles and any unicode name: these mostly load, and every one that loads
     must solve or report why."""
@@ -208,8 +226,11 @@ def test_plausible_ski_files_load_and_solve_or_say_why(tmp_path, ski_doc, factor
 
 
 @settings(max_examples=30, **SETTINGS)
-@given(doc=st.dictionaries(st.sampled_from(["name", "mass", "stations", "notes", "x", "Stations"]),
-                           values, max_size=5))
+@given(
+    doc=st.dictionaries(
+        st.sampled_from(["name", "mass", "stations", "notes", "x", "Stations"]), values, max_size=5
+    )
+)
 def test_ski_loader_random_documents(tmp_path, doc):
     ski = _load(sc.load_ski, tmp_path, dumps(doc))
     if ski is not None:

@@ -32,9 +32,13 @@ from skicarve.solvers.fem import BeamProblem
 def sections():
     rng = np.random.default_rng(3)
     n = 60
-    return dict(w=rng.uniform(0.03, 0.06, n), t=rng.uniform(-1.0, 2.0, n),
-                a=rng.uniform(-0.05, 0.05, n), s=track_grid(0.06, 21),
-                G=rng.uniform(-0.05, 0.05, (n, 21)))
+    return dict(
+        w=rng.uniform(0.03, 0.06, n),
+        t=rng.uniform(-1.0, 2.0, n),
+        a=rng.uniform(-0.05, 0.05, n),
+        s=track_grid(0.06, 21),
+        G=rng.uniform(-0.05, 0.05, (n, 21)),
+    )
 
 
 def test_ku_equal_k_is_the_linear_law(sections):
@@ -75,10 +79,12 @@ def test_line_reaction_derivatives_by_finite_differences(sections):
         def at(a=d["a"], t=d["t"], G=d["G"], sigma=sigma):
             return floor_line_reaction(k, ku, a, t, d["w"], sigma, d["s"], G).reaction
 
-        pairs = [((at(a=d["a"] + h).f - at(a=d["a"] - h).f) / (2 * h), R.df_da),
-                 ((at(a=d["a"] + h).m - at(a=d["a"] - h).m) / (2 * h), R.dm_da),
-                 ((at(t=d["t"] + h).f - at(t=d["t"] - h).f) / (2 * h), R.df_dt),
-                 ((at(t=d["t"] + h).m - at(t=d["t"] - h).m) / (2 * h), R.dm_dt)]
+        pairs = [
+            ((at(a=d["a"] + h).f - at(a=d["a"] - h).f) / (2 * h), R.df_da),
+            ((at(a=d["a"] + h).m - at(a=d["a"] - h).m) / (2 * h), R.dm_da),
+            ((at(t=d["t"] + h).f - at(t=d["t"] - h).f) / (2 * h), R.df_dt),
+            ((at(t=d["t"] + h).m - at(t=d["t"] - h).m) / (2 * h), R.dm_dt),
+        ]
         for j in (0, 5, 13, 20):
             Gp, Gm = d["G"].copy(), d["G"].copy()
             Gp[:, j] += h
@@ -135,8 +141,9 @@ def test_monotone_penetration_gives_the_linear_law_exactly():
     nt = GrooveNewton(disc, snow, Fz=800.0, My=-120.0, Mx=None, phi0=np.radians(30), sigma=1.0)
     u = lin.state.u
     F, J, _ = nt.evaluate(u, lin.Mx)
-    R_lin, _ = BeamProblem(disc.sections, sc.LinearSnow(1e7), Fz=800.0, My=-120.0,
-                           phi0=np.radians(30), backend="numpy").assemble(u, lin.Mx)
+    R_lin, _ = BeamProblem(
+        disc.sections, sc.LinearSnow(1e7), Fz=800.0, My=-120.0, phi0=np.radians(30), backend="numpy"
+    ).assemble(u, lin.Mx)
     assert np.max(np.abs(F[:-1] - R_lin)) < 1e-12
     g, _, t = nt.floor_of(u)
     a = (disc.sections.fields_at_gauss(u)[0] + disc.sections.camber).ravel()
@@ -149,8 +156,9 @@ def test_newton_and_outer_fixed_point_agree(ski_a):
     point on the floor (slow: about 25 outer steps here)."""
     snow = GrooveSnow(1.2e7, 1.2e8)
     disc = discretise(ski_arrays(ski_a), 200, 0.15)
-    kw = dict(Fz=1200.0, My=0.0, Mx=None, phi0=np.radians(60), warm_u=None, warm_Mx=None,
-              tol=1e-9, max_iter=60)
+    kw = dict(
+        Fz=1200.0, My=0.0, Mx=None, phi0=np.radians(60), warm_u=None, warm_Mx=None, tol=1e-9, max_iter=60
+    )
     lin = solve_equilibrium(ski_a, sc.LinearSnow(1.2e7), Fz=1200, edging_angle_deg=60)
     from skicarve.solvers.fem import NewtonResult
 
@@ -182,8 +190,7 @@ def test_full_jacobian_by_finite_differences(ski_a):
     z[:-1] += 1e-5 * rng.standard_normal(sol.u.size) * np.tile([1, 1, 0.1, 0.1], sol.u.size // 4)
     F, J, _ = nt.evaluate(z[:-1], z[-1])
     for _ in range(3):
-        v = rng.standard_normal(z.size) * np.append(np.tile([1e-3, 1e-3, 1e-2, 1e-2],
-                                                            sol.u.size // 4), 1.0)
+        v = rng.standard_normal(z.size) * np.append(np.tile([1e-3, 1e-3, 1e-2, 1e-2], sol.u.size // 4), 1.0)
         h = 1e-6
         Fp = nt.evaluate(*(lambda q: (q[:-1], q[-1]))(z + h * v), jacobian=False)[0]
         Fm = nt.evaluate(*(lambda q: (q[:-1], q[-1]))(z - h * v), jacobian=False)[0]
@@ -195,9 +202,10 @@ def test_full_jacobian_by_finite_differences(ski_a):
 def ku_series(ski_a):
     # 400 elements: at k_u = 1000 k the 200-element quadrature misses the global balance
     # by 0.6 % and the result says so (test_large_ku_imbalance_is_reported)
-    return {r: sc.equilibrium(ski_a, GrooveSnow(1e8, r * 1e8), Fz=1200, edging_angle_deg=45,
-                              n_elements=400)
-            for r in (10.0, 30.0, 100.0, 300.0)}
+    return {
+        r: sc.equilibrium(ski_a, GrooveSnow(1e8, r * 1e8), Fz=1200, edging_angle_deg=45, n_elements=400)
+        for r in (10.0, 30.0, 100.0, 300.0)
+    }
 
 
 def test_no_spring_back_limit_converges(ku_series):
@@ -258,8 +266,7 @@ def test_mesh_convergence_and_balance(ski_a):
 
 
 def test_carved_turn_on_the_groove_law(ski_a):
-    lin = sc.carved_turn(ski_a, sc.LinearSnow(1e8), mass=80, speed=12, slope_deg=20,
-                         traverse_deg=90)
+    lin = sc.carved_turn(ski_a, sc.LinearSnow(1e8), mass=80, speed=12, slope_deg=20, traverse_deg=90)
     gr = sc.carved_turn(ski_a, GrooveSnow(1e8), mass=80, speed=12, slope_deg=20, traverse_deg=90)
     assert lin.converged and gr.converged
     assert gr.radius > lin.radius
@@ -278,9 +285,27 @@ def test_groove_needs_fem(ski_a):
 
 @pytest.mark.parametrize("value", ["-1", "nan", "1e6"])
 def test_cli_bad_unloading_stiffness(value):
-    p = subprocess.run([sys.executable, "-m", "skicarve", "solve", "A", "--Fz", "1000",
-                        "--edging-angle", "30", "--law", "groove", "--k", "1e8",
-                        "--unloading-stiffness", value], capture_output=True, text=True)
+    p = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "skicarve",
+            "solve",
+            "A",
+            "--Fz",
+            "1000",
+            "--edging-angle",
+            "30",
+            "--law",
+            "groove",
+            "--k",
+            "1e8",
+            "--unloading-stiffness",
+            value,
+        ],
+        capture_output=True,
+        text=True,
+    )
     assert p.returncode == 2
     lines = p.stderr.strip().splitlines()
     assert len(lines) == 1 and "--unloading-stiffness" in lines[0]
@@ -288,8 +313,24 @@ def test_cli_bad_unloading_stiffness(value):
 
 
 def test_cli_groove_solve():
-    p = subprocess.run([sys.executable, "-m", "skicarve", "solve", "A", "--Fz", "1000",
-                        "--edging-angle", "45", "--law", "groove", "--snow", "hard"],
-                       capture_output=True, text=True)
+    p = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "skicarve",
+            "solve",
+            "A",
+            "--Fz",
+            "1000",
+            "--edging-angle",
+            "45",
+            "--law",
+            "groove",
+            "--snow",
+            "hard",
+        ],
+        capture_output=True,
+        text=True,
+    )
     assert p.returncode == 0, p.stderr
     assert "GrooveSnow" in p.stdout

@@ -57,15 +57,15 @@ def winkler_bending(x_eval, *, xT, xS, EI, K, Fz, rho, b):
     for r in range(nreg - 1):
         xj = edges[r + 1]
         for d in range(4):
-            A[i, 4 * r:4 * r + 4] = row(r, xj, d)
-            A[i, 4 * r + 4:4 * r + 8] = -row(r + 1, xj, d)
+            A[i, 4 * r : 4 * r + 4] = row(r, xj, d)
+            A[i, 4 * r + 4 : 4 * r + 8] = -row(r + 1, xj, d)
             rhs[i] = part(r + 1, xj, d) - part(r, xj, d)
             i += 1
     coef = np.linalg.solve(A, rhs)
     out = np.empty_like(x_eval)
     for j, x in enumerate(x_eval):
         r = min(np.searchsorted(edges, x, side="right") - 1, 3)
-        out[j] = (coef[4 * r:4 * r + 4] @ row(r, x, 0)).real + part(r, x, 0)
+        out[j] = (coef[4 * r : 4 * r + 4] @ row(r, x, 0)).real + part(r, x, 0)
     return out
 
 
@@ -97,15 +97,15 @@ def winkler_torsion(x_eval, *, xT, xS, GJ, Kt, Mx, b):
     for r in range(3):
         xj = edges[r + 1]
         for d in range(2):
-            A[i, 2 * r:2 * r + 2] = row(r, xj, d)
-            A[i, 2 * r + 2:2 * r + 4] = -row(r + 1, xj, d)
+            A[i, 2 * r : 2 * r + 2] = row(r, xj, d)
+            A[i, 2 * r + 2 : 2 * r + 4] = -row(r + 1, xj, d)
             rhs[i] = part(r + 1, xj, d) - part(r, xj, d)
             i += 1
     coef = np.linalg.solve(A, rhs)
     out = np.empty_like(x_eval)
     for j, x in enumerate(x_eval):
         r = min(np.searchsorted(edges, x, side="right") - 1, 3)
-        out[j] = coef[2 * r:2 * r + 2] @ row(r, x, 0) + part(r, x, 0)
+        out[j] = coef[2 * r : 2 * r + 2] @ row(r, x, 0) + part(r, x, 0)
     return out
 
 
@@ -116,8 +116,9 @@ def test_bending_matches_winkler_closed_form(x_mount, backend):
     res = sc.equilibrium(beam, sc.LinearSnow(k), backend=backend, Fz=Fz, Mx=0.0, n_elements=400)
     assert res.converged
     assert np.all(res.h < 0)  # full contact: the closed form applies
-    ref = winkler_bending(res.x, xT=beam.x_tail, xS=beam.x_tip, EI=200.0, K=2 * w * k, Fz=Fz,
-                          rho=20.0, b=0.15)
+    ref = winkler_bending(
+        res.x, xT=beam.x_tail, xS=beam.x_tip, EI=200.0, K=2 * w * k, Fz=Fz, rho=20.0, b=0.15
+    )
     scale = np.max(np.abs(ref))
     assert np.max(np.abs(res.h - ref)) < 1e-5 * scale
     assert abs(res.edging_angle_deg) < 1e-12
@@ -130,6 +131,5 @@ def test_torsion_matches_winkler_closed_form(backend):
     assert res.converged
     # full contact across the width everywhere
     assert np.all(res.contact_hi - res.contact_lo > 2 * w * (1 - 1e-12))
-    ref = winkler_torsion(res.x, xT=beam.x_tail, xS=beam.x_tip, GJ=240.0, Kt=2 * w**3 * k / 3,
-                          Mx=Mx, b=0.15)
+    ref = winkler_torsion(res.x, xT=beam.x_tail, xS=beam.x_tip, GJ=240.0, Kt=2 * w**3 * k / 3, Mx=Mx, b=0.15)
     assert np.max(np.abs(res.phi - ref)) < 1e-5 * np.max(np.abs(ref))

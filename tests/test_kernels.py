@@ -50,10 +50,8 @@ def test_assembly_kernel_matches_numpy(example_ski, snow, phi_deg, contact_aware
     """Both rules: the plain Gauss rule, and the contact-aware one (fem.split_rule), which
     must choose the same kinks and split the same elements on both paths."""
     disc, u, Mx = _state(example_ski, snow, phi_deg=phi_deg)
-    fast = BeamProblem(disc.sections, snow, Fz=1200.0, My=15.0, phi0=math.radians(phi_deg),
-                       backend="numba")
-    ref = BeamProblem(disc.sections, snow, Fz=1200.0, My=15.0, phi0=math.radians(phi_deg),
-                      backend="numpy")
+    fast = BeamProblem(disc.sections, snow, Fz=1200.0, My=15.0, phi0=math.radians(phi_deg), backend="numba")
+    ref = BeamProblem(disc.sections, snow, Fz=1200.0, My=15.0, phi0=math.radians(phi_deg), backend="numpy")
     assert fast._kern is not None and ref._kern is None
     fast.set_contact_aware(contact_aware)
     ref.set_contact_aware(contact_aware)
@@ -75,8 +73,7 @@ def test_backend_argument_is_checked_and_numba_without_kernels_says_so(example_s
     with pytest.raises(sc.InputError, match="backend.*one of auto, numba, numpy"):
         sc.equilibrium(example_ski, Fz=800.0, edging_angle_deg=20.0, backend="cuda")
     with pytest.raises(sc.InputError, match="backend"):
-        sc.carved_turn(example_ski, mass=80, speed=10, slope_deg=20, traverse_deg=30,
-                       backend="fast")
+        sc.carved_turn(example_ski, mass=80, speed=10, slope_deg=20, traverse_deg=30, backend="fast")
     monkeypatch.setattr(_kernels, "load", lambda: None)  # as without numba
     with pytest.raises(sc.InputError, match="'numba' needs numba"):
         sc.equilibrium(example_ski, Fz=800.0, edging_angle_deg=20.0, backend="numba")
@@ -155,7 +152,7 @@ def _block_tridiagonal(rng, n_nodes, diag=0.0):
     A = np.zeros((n, n))
     for i in range(n_nodes):
         for j in range(max(0, i - 1), min(n_nodes, i + 2)):
-            A[4 * i:4 * i + 4, 4 * j:4 * j + 4] = rng.normal(size=(4, 4))
+            A[4 * i : 4 * i + 4, 4 * j : 4 * j + 4] = rng.normal(size=(4, 4))
     A += diag * np.eye(n)
     return A, _band(A)
 
@@ -235,8 +232,9 @@ def test_circle_fit_kernel_matches_numpy_and_least_squares(R):
     y = R * (1 - np.cos(th)) - 0.1 + 1e-4 * rng.standard_normal(th.size)
     fast = fit_circle(x, y, backend="numba")
     ref = geometry.fit_circle(x, y)
-    geo = least_squares(lambda p: np.hypot(x - p[0], y - p[1]) - p[2], ref, xtol=1e-15,
-                        ftol=1e-15, gtol=1e-15).x
+    geo = least_squares(
+        lambda p: np.hypot(x - p[0], y - p[1]) - p[2], ref, xtol=1e-15, ftol=1e-15, gtol=1e-15
+    ).x
     assert np.allclose(fast, ref, rtol=0, atol=1e-9)
     assert np.allclose(fast, geo, rtol=0, atol=1e-7)
 
@@ -250,9 +248,10 @@ def test_circle_fit_kernel_edge_cases():
 
 
 @pytest.mark.parametrize("snow", LAWS[:2], ids=repr)
-@pytest.mark.parametrize("case", [dict(Fz=1200.0, edging_angle_deg=50.0),
-                                  dict(Fz=600.0, edging_angle_deg=0.0),
-                                  dict(Fz=1500.0, Mx=40.0)])
+@pytest.mark.parametrize(
+    "case",
+    [dict(Fz=1200.0, edging_angle_deg=50.0), dict(Fz=600.0, edging_angle_deg=0.0), dict(Fz=1500.0, Mx=40.0)],
+)
 def test_equilibrium_with_and_without_kernels_agree(example_ski, snow, case):
     fast = sc.equilibrium(example_ski, snow, backend="numba", **case)
     ref = sc.equilibrium(example_ski, snow, backend="numpy", **case)
@@ -406,10 +405,8 @@ def test_compiled_rk45_takes_the_steps_of_solve_ivp(snow, sens):
     from skicarve.solvers.shooting import ShootingProblem
 
     ski = sc.builtin_ski("A")
-    fast = ShootingProblem(ski, snow, Fz=1200.0, My=20.0, boot_half_length=0.15, rtol=1e-8,
-                           backend="numba")
-    ref = ShootingProblem(ski, snow, Fz=1200.0, My=20.0, boot_half_length=0.15, rtol=1e-8,
-                          backend="numpy")
+    fast = ShootingProblem(ski, snow, Fz=1200.0, My=20.0, boot_half_length=0.15, rtol=1e-8, backend="numba")
+    ref = ShootingProblem(ski, snow, Fz=1200.0, My=20.0, boot_half_length=0.15, rtol=1e-8, backend="numpy")
     assert fast._kern is not None and ref._kern is None
     y0 = np.array([-0.004, 0.001, 0.0, 0.0, 0.6, 0.0])
     te = np.linspace(0.0, ski.x_tip, 17)

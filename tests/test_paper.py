@@ -25,8 +25,13 @@ from skicarve.paper import MASS, SLOPE_DEG, SPEEDS, TARGETS, TRAVERSES, run_stud
 
 #: Regression values of the reconstruction (calibrated k = 1.2e7 N/m³, camber 7 mm, plate 0.15 m),
 #: recorded from a run on 2026-12-13 (not computed by the test).
-PINNED = {"schuss_contact": 0.68015, "turn_contact": 0.13202, "pmax_9": 246.88, "pmax_10": 387.74,
-          "r45_over_r135": 2.1448}
+PINNED = {
+    "schuss_contact": 0.68015,
+    "turn_contact": 0.13202,
+    "pmax_9": 246.88,
+    "pmax_10": 387.74,
+    "r45_over_r135": 2.1448,
+}
 
 
 @pytest.fixture(scope="module")
@@ -39,8 +44,7 @@ def test_outputs_exist_and_figures_are_not_blank(study):
     from matplotlib.image import imread
 
     st, out = study
-    for name in ("tab1_ski_properties", "tab2_turns", "tab3_radii", "tab4_contact", "tab5_yield",
-                 "targets"):
+    for name in ("tab1_ski_properties", "tab2_turns", "tab3_radii", "tab4_contact", "tab5_yield", "targets"):
         assert (out / f"{name}.csv").stat().st_size > 50
         assert (out / f"{name}.md").read_text().count("|") > 10
     pngs = sorted(out.glob("fig*.png"))
@@ -158,21 +162,42 @@ def test_every_number_in_the_summary_comes_from_the_study(study):
     st, out = study
     py = st.snow.yield_pressure
     turns = list(st.turns.values())
-    pmax = {v: max(t.max_pressure for (s, vv, b), t in st.turns.items() if vv == v and b == 135.0) / 1e3
-            for v in SPEEDS}
+    pmax = {
+        v: max(t.max_pressure for (s, vv, b), t in st.turns.items() if vv == v and b == 135.0) / 1e3
+        for v in SPEEDS
+    }
     paper = {k: v for k, (_, v, _) in TARGETS.items()}
     ratios = [st.turns[(s, v, 45.0)].radius / st.turns[(s, v, 135.0)].radius for s in st.skis for v in SPEEDS]
     margins = [t.equilibrium.elastic_max_pressure / py for t in turns]
     shares = [100 * t.equilibrium.elastic_max_pressure / py for t in st.schuss.values()]
-    computed = [100 * np.mean([t.contact_ratio for t in st.schuss.values()]),
-                100 * np.mean([t.contact_ratio for t in turns]),
-                100 * min(t.contact_ratio for t in turns), 100 * max(t.contact_ratio for t in turns),
-                *pmax.values(),
-                *[100 * (pmax[v] - paper[f"pmax_{v:g}"]) / paper[f"pmax_{v:g}"] for v in SPEEDS],
-                float(np.mean(ratios)), min(margins), max(margins), min(shares), max(shares)]
-    inputs = [MASS, SLOPE_DEG, *SPEEDS, *TRAVERSES, py / 1e3, len(turns), len(turns) + len(st.schuss),
-              sum(t.converged for t in [*turns, *st.schuss.values()]), 100 * paper["schuss_contact"],
-              100 * paper["turn_contact"], paper["pmax_9"], paper["pmax_10"], paper["r45_over_r135"]]
+    computed = [
+        100 * np.mean([t.contact_ratio for t in st.schuss.values()]),
+        100 * np.mean([t.contact_ratio for t in turns]),
+        100 * min(t.contact_ratio for t in turns),
+        100 * max(t.contact_ratio for t in turns),
+        *pmax.values(),
+        *[100 * (pmax[v] - paper[f"pmax_{v:g}"]) / paper[f"pmax_{v:g}"] for v in SPEEDS],
+        float(np.mean(ratios)),
+        min(margins),
+        max(margins),
+        min(shares),
+        max(shares),
+    ]
+    inputs = [
+        MASS,
+        SLOPE_DEG,
+        *SPEEDS,
+        *TRAVERSES,
+        py / 1e3,
+        len(turns),
+        len(turns) + len(st.schuss),
+        sum(t.converged for t in [*turns, *st.schuss.values()]),
+        100 * paper["schuss_contact"],
+        100 * paper["turn_contact"],
+        paper["pmax_9"],
+        paper["pmax_10"],
+        paper["r45_over_r135"],
+    ]
     html = (out / "report.html").read_text()
     text = unescape(re.search(r"<p class='summary' id='summary'>(.*?)</p>", html, re.S).group(1))
     assert text == summary(st)
@@ -194,8 +219,12 @@ def test_the_provenance_names_version_parameters_and_a_command_that_reproduces_t
 
     st = run_study([sc.builtin_ski("B")], tmp_path / "p", k=1e7, yield_pressure=None, make_figures=False)
     html = unescape((tmp_path / "p" / "report.html").read_text())
-    prov = dict(re.findall(r"<tr><td[^>]*>([^<]*)</td><td[^>]*>([^<]*)</td></tr>",
-                           html.split("<h2>Provenance</h2>")[1].split("</table>")[0]))
+    prov = dict(
+        re.findall(
+            r"<tr><td[^>]*>([^<]*)</td><td[^>]*>([^<]*)</td></tr>",
+            html.split("<h2>Provenance</h2>")[1].split("</table>")[0],
+        )
+    )
     assert prov["skicarve"] == sc.__version__
     assert f"{st.n_elements} elements" in prov["solver"]
     assert st.n_elements == st.turns[("B", 9.0, 90.0)].equilibrium.n_elements > 0
@@ -270,22 +299,40 @@ def test_the_failures_of_the_study_are_data_with_their_reason(monkeypatch):
 
 @pytest.mark.browser
 def test_the_report_displays_all_its_images_in_chromium(study, tmp_path):
-    exe = next((shutil.which(n) for n in ("chromium", "chromium-browser", "google-chrome")
-                if shutil.which(n)), None)
+    exe = next(
+        (shutil.which(n) for n in ("chromium", "chromium-browser", "google-chrome") if shutil.which(n)), None
+    )
     if exe is None:
         if os.environ.get("SKICARVE_REQUIRE_BROWSER") == "1":  # CI: the browser group must run
             pytest.fail("SKICARVE_REQUIRE_BROWSER=1 but no chromium found")
         pytest.skip("no chromium found")
     html = (study[1] / "report.html").read_text()
-    probe = ("<script>window.addEventListener('load',()=>{const i=[...document.images];"
-             "document.body.setAttribute('data-shown',i.filter(x=>x.complete&&x.naturalWidth>0).length"
-             "+'/'+i.length);});</script></body>")
+    probe = (
+        "<script>window.addEventListener('load',()=>{const i=[...document.images];"
+        "document.body.setAttribute('data-shown',i.filter(x=>x.complete&&x.naturalWidth>0).length"
+        "+'/'+i.length);});</script></body>"
+    )
     page = tmp_path / "probe.html"
     page.write_text(html.replace("</body>", probe), encoding="utf-8")
-    res = subprocess.run([exe, "--headless", "--no-sandbox", "--disable-gpu", "--no-first-run",
-                          "--disable-background-networking", "--disable-component-update", "--disable-sync",
-                          f"--user-data-dir={tmp_path / 'profile'}", "--virtual-time-budget=10000",
-                          "--dump-dom", page.as_uri()], capture_output=True, text=True, timeout=120)
+    res = subprocess.run(
+        [
+            exe,
+            "--headless",
+            "--no-sandbox",
+            "--disable-gpu",
+            "--no-first-run",
+            "--disable-background-networking",
+            "--disable-component-update",
+            "--disable-sync",
+            f"--user-data-dir={tmp_path / 'profile'}",
+            "--virtual-time-budget=10000",
+            "--dump-dom",
+            page.as_uri(),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     shown = re.search(r'data-shown="(\d+)/(\d+)"', res.stdout)
     assert shown, res.stderr[-2000:]
     assert shown.group(1) == shown.group(2) == "9"
@@ -301,8 +348,9 @@ def test_the_summary_of_a_study_with_failed_turns_says_so_and_prints_no_nan():
     others, and never print 'nan' for the radius ratio it cannot form."""
     from skicarve.paper import compute_study
 
-    st = compute_study({"A": sc.builtin_ski("A"), "B": sc.builtin_ski("B")},
-                       sc.LinearSnow(1e5, yield_pressure=40e3))
+    st = compute_study(
+        {"A": sc.builtin_ski("A"), "B": sc.builtin_ski("B")}, sc.LinearSnow(1e5, yield_pressure=40e3)
+    )
     assert st.failures, "the case is meant to have turns without a carved turn"
     text = summary(st)
     assert "nan" not in text.lower()

@@ -51,10 +51,13 @@ def test_outside_the_model_has_its_status():
     assert eq.message.startswith("outside the model")
 
 
-@pytest.mark.parametrize("speed, traverse, reason", [
-    (14.0, 90.0, "no-real-root"),             # too fast for the skiing equation
-    (1.0, 10.0, "negative-lateral-force"),    # too slow for this traverse angle
-])
+@pytest.mark.parametrize(
+    "speed, traverse, reason",
+    [
+        (14.0, 90.0, "no-real-root"),  # too fast for the skiing equation
+        (1.0, 10.0, "negative-lateral-force"),  # too slow for this traverse angle
+    ],
+)
 def test_no_carved_turn_reason(ski_a, speed, traverse, reason):
     with pytest.raises(sc.NoCarvedTurnError) as exc:
         sc.carved_turn(ski_a, mass=80, speed=speed, slope_deg=20, traverse_deg=traverse)
@@ -101,8 +104,19 @@ def test_plots_draw_on_the_given_axes():
     speeds, betas = np.array([2.0, 6.0, 10.0]), np.array([30.0, 90.0])
     p = np.array([[np.nan, 150e3, 250e3], [120e3, 180e3, np.nan]])
     status = np.where(np.isnan(p), 1, 0)
-    diag = limits.CarvingDiagram(speeds, betas, p, status, 200e3, np.array([11.0, 12.0]), 1.0,
-                                 ski_name="A", snow_label="test", mass=80.0, slope_deg=20.0)
+    diag = limits.CarvingDiagram(
+        speeds,
+        betas,
+        p,
+        status,
+        200e3,
+        np.array([11.0, 12.0]),
+        1.0,
+        ski_name="A",
+        snow_label="test",
+        mass=80.0,
+        slope_deg=20.0,
+    )
     fig, ax = plt.subplots()
     assert plotting.plot_carving_diagram(diag, ax=ax) is ax
     assert ax.get_xlabel() == "speed v [m/s]" and len(ax.collections) >= 2
@@ -152,8 +166,18 @@ def test_sweep_and_diagram_reprs_are_short(ski_a):
     sweep = sc.turn_sweep(ski_a, mass=80, speed=9, slope_deg=20, traverse_deg=[60.0, 90.0])
     assert repr(sweep) == "<TurnSweep 2 turns, 60° to 90°>"
     p = np.full((2, 3), 1e5)
-    diag = limits.CarvingDiagram(np.array([2.0, 6.0, 10.0]), np.array([30.0, 90.0]), p,
-                                 np.zeros((2, 3), int), 2e5, np.array([11.0, 12.0]), 1.5,
-                                 ski_name="A", mass=80.0, slope_deg=20.0)
-    assert repr(diag) == ("<CarvingDiagram 'A', 80 kg, slope 20°: 2 traverse angles x 3 "
-                          "speeds, 6 carved cells, 1.5 s>")
+    diag = limits.CarvingDiagram(
+        np.array([2.0, 6.0, 10.0]),
+        np.array([30.0, 90.0]),
+        p,
+        np.zeros((2, 3), int),
+        2e5,
+        np.array([11.0, 12.0]),
+        1.5,
+        ski_name="A",
+        mass=80.0,
+        slope_deg=20.0,
+    )
+    assert repr(diag) == (
+        "<CarvingDiagram 'A', 80 kg, slope 20°: 2 traverse angles x 3 speeds, 6 carved cells, 1.5 s>"
+    )

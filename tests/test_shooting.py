@@ -29,13 +29,18 @@ def _compare(res, ref, rel=REL, coarse=None):
     within the reference's own mesh uncertainty, twice its last change.
     """
     assert res.converged, res.message
-    pairs = [("h(0)", res.deflection_at_binding, ref.deflection_at_binding),
-             ("max pressure", res.max_pressure, ref.max_pressure)]
+    pairs = [
+        ("h(0)", res.deflection_at_binding, ref.deflection_at_binding),
+        ("max pressure", res.max_pressure, ref.max_pressure),
+    ]
     tol_c = rel * ref.contact_ratio
     if coarse is not None:
         tol_c = max(tol_c, 2 * abs(ref.contact_ratio - coarse.contact_ratio))
-    assert abs(res.contact_ratio - ref.contact_ratio) <= tol_c, ("contact", res.contact_ratio,
-                                                                 ref.contact_ratio)
+    assert abs(res.contact_ratio - ref.contact_ratio) <= tol_c, (
+        "contact",
+        res.contact_ratio,
+        ref.contact_ratio,
+    )
     # Mx relative to the skier's torque scale (Mx = 0 exactly in schuss)
     assert abs(res.Mx - ref.Mx) <= rel * max(abs(ref.Mx), ref.Fz * 0.01), ("Mx", res.Mx, ref.Mx)
     if ref.turn_radius is not None:
@@ -53,8 +58,9 @@ def paper_cases():
         s = sc.schuss(ski, LinearSnow(1.2e7), MASS, SLOPE_DEG)
         cases.append((ski, s.total_force, 0.0))
         for v, b in itertools.product(SPEEDS, TRAVERSES):
-            t = sc.carved_turn(ski, LinearSnow(1.2e7), mass=MASS, speed=v, slope_deg=SLOPE_DEG,
-                               traverse_deg=b)
+            t = sc.carved_turn(
+                ski, LinearSnow(1.2e7), mass=MASS, speed=v, slope_deg=SLOPE_DEG, traverse_deg=b
+            )
             cases.append((ski, t.total_force, t.edging_angle_deg))
     return cases
 
@@ -63,8 +69,9 @@ def paper_cases():
 def test_paper_load_cases_agree_with_fe(paper_cases, method):
     for ski, Fz, phi in paper_cases:
         ref = sc.equilibrium(ski, LinearSnow(1.2e7), Fz=Fz, edging_angle_deg=phi, n_elements=800)
-        res = sc.equilibrium(ski, LinearSnow(1.2e7), Fz=Fz, edging_angle_deg=phi, n_elements=800,
-                             method=method)
+        res = sc.equilibrium(
+            ski, LinearSnow(1.2e7), Fz=Fz, edging_angle_deg=phi, n_elements=800, method=method
+        )
         _compare(res, ref)
 
 
@@ -77,11 +84,13 @@ def test_grid_agrees_with_fe_or_says_why_not(ski_a, k, Fz, phi):
     ref = sc.equilibrium(ski_a, snow, Fz=Fz, edging_angle_deg=phi, n_elements=1600)
     assert ref.converged
     coarse = sc.equilibrium(ski_a, snow, Fz=Fz, edging_angle_deg=phi, n_elements=800)
-    multi = sc.equilibrium(ski_a, snow, Fz=Fz, edging_angle_deg=phi, n_elements=1600,
-                           method="multiple-shooting")
+    multi = sc.equilibrium(
+        ski_a, snow, Fz=Fz, edging_angle_deg=phi, n_elements=1600, method="multiple-shooting"
+    )
     _compare(multi, ref, coarse=coarse)  # multiple shooting works on the whole grid, to 1e9
-    simple = sc.equilibrium(ski_a, snow, Fz=Fz, edging_angle_deg=phi, n_elements=1600,
-                            method="shooting", max_iter=40)
+    simple = sc.equilibrium(
+        ski_a, snow, Fz=Fz, edging_angle_deg=phi, n_elements=1600, method="shooting", max_iter=40
+    )
     if simple.converged:
         _compare(simple, ref, coarse=coarse)
     else:
@@ -107,17 +116,16 @@ def test_mx_given_and_forward_lean(ski_a):
 def test_the_papers_outer_mx_iteration_agrees(ski_a):
     snow = LinearSnow(1.2e7)
     coupled = sc.equilibrium(ski_a, snow, Fz=1300, edging_angle_deg=50, method="shooting")
-    outer = sc.equilibrium(ski_a, snow, Fz=1300, edging_angle_deg=50, method="shooting",
-                           mx_iteration="outer")
+    outer = sc.equilibrium(ski_a, snow, Fz=1300, edging_angle_deg=50, method="shooting", mx_iteration="outer")
     assert outer.converged and "outer Mx iterations" in outer.message
     assert outer.Mx == pytest.approx(coupled.Mx, rel=1e-8)
     assert outer.iterations > coupled.iterations  # the price of the nested iteration
     with pytest.raises(sc.InputError, match="mx_iteration"):
-        sc.equilibrium(ski_a, snow, Fz=1300, edging_angle_deg=50, method="multiple-shooting",
-                       mx_iteration="outer")
+        sc.equilibrium(
+            ski_a, snow, Fz=1300, edging_angle_deg=50, method="multiple-shooting", mx_iteration="outer"
+        )
     with pytest.raises(sc.InputError, match="mx_iteration"):
-        sc.equilibrium(ski_a, snow, Fz=1300, edging_angle_deg=50, method="shooting",
-                       mx_iteration="inner")
+        sc.equilibrium(ski_a, snow, Fz=1300, edging_angle_deg=50, method="shooting", mx_iteration="inner")
 
 
 @pytest.mark.parametrize("phi", [0.0, 0.6])
@@ -125,8 +133,7 @@ def test_sensitivity_matrix_matches_finite_differences(ski_a, phi):
     # fixed steps (no error control): the variational equations then give the exact
     # derivative of the numerical map y0 -> y(x1), which central differences approximate
     # to O(step²); with error control the step sequence itself jumps with y0.
-    prob = ShootingProblem(ski_a, LinearSnow(1e7), Fz=1200.0, My=20.0, boot_half_length=0.15,
-                           fixed_step=2e-3)
+    prob = ShootingProblem(ski_a, LinearSnow(1e7), Fz=1200.0, My=20.0, boot_half_length=0.15, fixed_step=2e-3)
     y0 = np.array([-0.004, 0.002, 60.0, 5.0, phi, 1.0])
     Mx = 30.0
     for x1 in (prob.x_T, prob.x_S):
@@ -157,17 +164,22 @@ def test_bad_method_and_tolerance(ski_a):
 def test_shooting_turn_matches_fe_turn(ski_a):
     """The whole carved-turn iteration on the shooting solver (through n_elements'
     post-processing grid) lands on the FE turn."""
-    fe = sc.carved_turn(ski_a, LinearSnow(1.2e7), mass=80, speed=9, slope_deg=20, traverse_deg=90,
-                        n_elements=800)
-    eq = sc.equilibrium(ski_a, LinearSnow(1.2e7), Fz=fe.total_force,
-                        edging_angle_deg=fe.edging_angle_deg, method="multiple-shooting",
-                        n_elements=800)
+    fe = sc.carved_turn(
+        ski_a, LinearSnow(1.2e7), mass=80, speed=9, slope_deg=20, traverse_deg=90, n_elements=800
+    )
+    eq = sc.equilibrium(
+        ski_a,
+        LinearSnow(1.2e7),
+        Fz=fe.total_force,
+        edging_angle_deg=fe.edging_angle_deg,
+        method="multiple-shooting",
+        n_elements=800,
+    )
     assert eq.turn_radius == pytest.approx(fe.radius, rel=REL)
     assert math.isclose(eq.edging_angle_deg, fe.edging_angle_deg, rel_tol=1e-9)
 
 
-@pytest.mark.parametrize("method,Fz,phi", [("shooting", 1200.0, 35.0),
-                                           ("multiple-shooting", 5000.0, 80.0)])
+@pytest.mark.parametrize("method,Fz,phi", [("shooting", 1200.0, 35.0), ("multiple-shooting", 5000.0, 80.0)])
 def test_load_continuation_rescues_hard_snow(ski_a, method, Fz, phi):
     """On k = 1e8 a direct simple-shooting start loses accuracy; the load continuation
     (each step started from the last solution, with its M, Q, N under that step's loads)

@@ -13,8 +13,14 @@ from skicarve.cli import main
 
 def _kw(n=9):
     x = np.linspace(-0.8, 0.9, n)
-    return dict(x=x, half_width=0.035 + 0.02 * (x / 0.8) ** 2, camber=0 * x, EI=300 + 0 * x,
-                GJ=360 + 0 * x, line_density=1.5 + 0 * x)
+    return dict(
+        x=x,
+        half_width=0.035 + 0.02 * (x / 0.8) ** 2,
+        camber=0 * x,
+        EI=300 + 0 * x,
+        GJ=360 + 0 * x,
+        line_density=1.5 + 0 * x,
+    )
 
 
 BAD = [
@@ -70,13 +76,16 @@ def test_ski_validation_cli(tmp_path, capsys, field, change, text):
     assert err.count("\n") == 1 and field in err
 
 
-@pytest.mark.parametrize("args,field", [
-    (["--Fz", "-5"], "--Fz: "),
-    (["--Fz", "800", "--k", "1e3"], "--k: "),
-    (["--Fz", "800", "--edging-angle", "95"], "--edging-angle: "),
-    (["--Fz", "abc"], "--Fz: "),
-    (["--Fz", "800", "--n-elements", "3"], "--n-elements: "),
-])
+@pytest.mark.parametrize(
+    "args,field",
+    [
+        (["--Fz", "-5"], "--Fz: "),
+        (["--Fz", "800", "--k", "1e3"], "--k: "),
+        (["--Fz", "800", "--edging-angle", "95"], "--edging-angle: "),
+        (["--Fz", "abc"], "--Fz: "),
+        (["--Fz", "800", "--n-elements", "3"], "--n-elements: "),
+    ],
+)
 def test_cli_bad_numbers(capsys, args, field):
     rc = main(["solve", "example", *args])
     err = capsys.readouterr().err
@@ -97,8 +106,9 @@ def test_toml_roundtrip_and_csv(tmp_path):
     # CSV stations, total mass instead of line density
     cols = ("x", "half_width", "camber", "EI", "GJ", "thickness")
     rows = np.column_stack([getattr(ski, c) for c in cols])
-    (tmp_path / "st.csv").write_text(",".join(cols) + "\n" + "\n".join(
-        ",".join(repr(float(v)) for v in r) for r in rows) + "\n")
+    (tmp_path / "st.csv").write_text(
+        ",".join(cols) + "\n" + "\n".join(",".join(repr(float(v)) for v in r) for r in rows) + "\n"
+    )
     (tmp_path / "c.toml").write_text('name = "csv"\nmass = 2.5\nstations = "st.csv"\n')
     c = sc.load_ski(tmp_path / "c.toml")
     assert abs(c.mass - 2.5) < 1e-12
@@ -121,8 +131,9 @@ def test_missing_field_in_file(tmp_path):
 
 
 def test_catalogue_ski_properties():
-    ski = sc.Ski.from_catalogue(length=1.65, tip_width=0.112, waist_width=0.064,
-                                tail_width=0.098, sidecut_radius=14.0, mass=2.2)
+    ski = sc.Ski.from_catalogue(
+        length=1.65, tip_width=0.112, waist_width=0.064, tail_width=0.098, sidecut_radius=14.0, mass=2.2
+    )
     assert abs(ski.sidecut_radius - 14.0) < 1e-6
     assert abs(ski.side_cut - (0.098 + 0.112 - 2 * 0.064) / 4) < 1e-9
     assert abs(ski.length - 1.65) < 1e-9
@@ -133,10 +144,21 @@ def test_catalogue_ski_properties():
 def test_cli_solve_json_keys(capsys):
     assert main(["solve", "example", "--Fz", "1200", "--edging-angle", "50", "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
-    assert set(out) == {"converged", "iterations", "Fz_N", "Mx_Nm", "My_Nm", "edging_angle_deg",
-                        "contact_ratio", "max_pressure_kPa", "turn_radius_m",
-                        "edge_penetration_m", "deflection_at_binding_m", "force_residual_N",
-                        "torque_residual_Nm"}
+    assert set(out) == {
+        "converged",
+        "iterations",
+        "Fz_N",
+        "Mx_Nm",
+        "My_Nm",
+        "edging_angle_deg",
+        "contact_ratio",
+        "max_pressure_kPa",
+        "turn_radius_m",
+        "edge_penetration_m",
+        "deflection_at_binding_m",
+        "force_residual_N",
+        "torque_residual_Nm",
+    }
     assert out["converged"] is True and out["turn_radius_m"] > 0
 
 
@@ -151,6 +173,9 @@ def test_cli_not_converged_exit_3(capsys):
 
 
 def test_cli_entry_point_runs():
-    out = subprocess.run([sys.executable, "-m", "skicarve", "solve", "example", "--Fz", "800",
-                          "--edging-angle", "30"], capture_output=True, text=True)
+    out = subprocess.run(
+        [sys.executable, "-m", "skicarve", "solve", "example", "--Fz", "800", "--edging-angle", "30"],
+        capture_output=True,
+        text=True,
+    )
     assert out.returncode == 0 and "turn radius" in out.stdout

@@ -36,9 +36,18 @@ def test_a_pickled_copy_of_a_ski_hits_the_discretisation_cache(example_ski):
 
 def test_ski_arrays_are_read_only_copies(example_ski):
     x = example_ski.x.copy()
-    arr = SkiArrays(x=x, half_width=example_ski.half_width, camber=example_ski.camber,
-                    EI=example_ski.EI, GJ=example_ski.GJ, line_density=example_ski.line_density,
-                    x_waist=0.0, x_tail_contact=-0.6, x_shovel_contact=0.6, mass=1.5)
+    arr = SkiArrays(
+        x=x,
+        half_width=example_ski.half_width,
+        camber=example_ski.camber,
+        EI=example_ski.EI,
+        GJ=example_ski.GJ,
+        line_density=example_ski.line_density,
+        x_waist=0.0,
+        x_tail_contact=-0.6,
+        x_shovel_contact=0.6,
+        mass=1.5,
+    )
     x[0] -= 1.0  # the caller's array is not the solver's
     assert arr.x[0] == example_ski.x[0]
     with pytest.raises(ValueError, match="read-only"):
@@ -135,7 +144,6 @@ def test_fe_and_shooting_run_the_same_newton(monkeypatch):
     ski = sc.builtin_ski("A")
     for method in ("fem", "shooting", "multiple-shooting"):
         before = calls["n"]
-        r = sc.equilibrium(ski, sc.LinearSnow(1e7), Fz=1000.0, edging_angle_deg=30.0,
-                           method=method)
+        r = sc.equilibrium(ski, sc.LinearSnow(1e7), Fz=1000.0, edging_angle_deg=30.0, method=method)
         assert r.converged and calls["n"] > before, method
     assert math.isfinite(r.Mx)

@@ -47,8 +47,15 @@ def test_homogeneous_rectangle_gives_the_exact_torsion_constant(ratio):
 
 # ------------------------------------------------------------------ bending of a sandwich
 def _sandwich(B=0.07, tf=0.001, tc=0.010, Ef=70e9, Ec=10e9, Gf=26e9, Gc=0.7e9):
-    return Section([-B / 2] * 3, [B / 2] * 3, [0, tf, tf + tc], [tf, tf + tc, 2 * tf + tc],
-                   [Ef, Ec, Ef], [Gf, Gc, Gf], [2800, 600, 2800])
+    return Section(
+        [-B / 2] * 3,
+        [B / 2] * 3,
+        [0, tf, tf + tc],
+        [tf, tf + tc, 2 * tf + tc],
+        [Ef, Ec, Ef],
+        [Gf, Gc, Gf],
+        [2800, 600, 2800],
+    )
 
 
 def test_symmetric_sandwich_gives_the_closed_form_EI():
@@ -61,8 +68,7 @@ def test_symmetric_sandwich_gives_the_closed_form_EI():
 
 
 def test_asymmetric_stack_neutral_axis_by_hand():
-    s = Section([-0.03] * 2, [0.03] * 2, [0, 0.002], [0.002, 0.012], [200e9, 10e9], [80e9, 1e9],
-                [7850, 600])
+    s = Section([-0.03] * 2, [0.03] * 2, [0, 0.002], [0.002, 0.012], [200e9, 10e9], [80e9, 1e9], [7850, 600])
     z0 = (200e9 * 0.002 * 0.001 + 10e9 * 0.010 * 0.007) / (200e9 * 0.002 + 10e9 * 0.010)
     assert s.neutral_axis == pytest.approx(z0, rel=1e-14)
 
@@ -115,34 +121,46 @@ def test_example_layup_makes_a_ski_the_solver_accepts():
     # line density by hand at the binding: Σ ρ b t
     w = lay.half_width[i0]
     t_core = np.interp(lay.x[i0], *lay.layers[4].thickness)
-    by_hand = (MATERIALS["ptex"].density * (2 * w - 2 * 0.0022) * 0.0013
-               + MATERIALS["steel"].density * 2 * 0.0022 * 0.0013
-               + 2 * MATERIALS["glass-epoxy"].density * 2 * w * 0.0009
-               + MATERIALS["titanal"].density * 2 * w * 0.0004
-               + MATERIALS["ash"].density * 2 * w * t_core
-               + MATERIALS["abs"].density * 2 * w * 0.0010)
+    by_hand = (
+        MATERIALS["ptex"].density * (2 * w - 2 * 0.0022) * 0.0013
+        + MATERIALS["steel"].density * 2 * 0.0022 * 0.0013
+        + 2 * MATERIALS["glass-epoxy"].density * 2 * w * 0.0009
+        + MATERIALS["titanal"].density * 2 * w * 0.0004
+        + MATERIALS["ash"].density * 2 * w * t_core
+        + MATERIALS["abs"].density * 2 * w * 0.0010
+    )
     assert prof.line_density[i0] == pytest.approx(by_hand, rel=1e-12)
     res = sc.equilibrium(ski, Fz=1000, edging_angle_deg=40)
     assert res.converged, res.message
 
 
 def _minimal(**layer):
-    base = {"planform": {"x": [-0.8, -0.4, 0, 0.4, 0.9], "half_width": [0.05, 0.04, 0.035, 0.04, 0.05]},
-            "layers": [{"name": "core", "material": "ash", "thickness": 0.01} | layer]}
+    base = {
+        "planform": {"x": [-0.8, -0.4, 0, 0.4, 0.9], "half_width": [0.05, 0.04, 0.035, 0.04, 0.05]},
+        "layers": [{"name": "core", "material": "ash", "thickness": 0.01} | layer],
+    }
     return base
 
 
-@pytest.mark.parametrize("data,field", [
-    (_minimal(material="unobtainium"), "layers[0].material"),
-    (_minimal(width={"strip": -1}), "layers[0].width"),
-    (_minimal(width="half"), "layers[0].width"),
-    (_minimal(thickness=0.5), "layers[0].thickness"),
-    (_minimal(thickness={"x": [0, -1], "value": [0.01, 0.01]}), "layers[0].thickness"),
-    (_minimal(level="previous"), "layers[0].level"),
-    ({"layers": []}, "planform"),
-    ({"planform": {"x": [-0.8, -0.4, 0, 0.4, 0.9], "half_width": [50, 40, 35, 40, 50]},
-      "layers": [{"material": "ash", "thickness": 0.01}]}, "half_width"),
-])
+@pytest.mark.parametrize(
+    "data,field",
+    [
+        (_minimal(material="unobtainium"), "layers[0].material"),
+        (_minimal(width={"strip": -1}), "layers[0].width"),
+        (_minimal(width="half"), "layers[0].width"),
+        (_minimal(thickness=0.5), "layers[0].thickness"),
+        (_minimal(thickness={"x": [0, -1], "value": [0.01, 0.01]}), "layers[0].thickness"),
+        (_minimal(level="previous"), "layers[0].level"),
+        ({"layers": []}, "planform"),
+        (
+            {
+                "planform": {"x": [-0.8, -0.4, 0, 0.4, 0.9], "half_width": [50, 40, 35, 40, 50]},
+                "layers": [{"material": "ash", "thickness": 0.01}],
+            },
+            "half_width",
+        ),
+    ],
+)
 def test_bad_layups_name_the_field(data, field):
     with pytest.raises(sc.InputError) as ei:
         layup_from_dict(data)
@@ -157,7 +175,7 @@ def test_cli_layup(tmp_path, capsys):
     assert ski.EI.max() > 100 and png.stat().st_size > 10_000
     assert len(csvp.read_text().splitlines()) == ski.x.size + 1
     bad = tmp_path / "bad.toml"
-    bad.write_text('[planform]\nx = [0, 1]\n')
+    bad.write_text("[planform]\nx = [0, 1]\n")
     assert main(["layup", str(bad)]) == 2
     assert capsys.readouterr().err.startswith("skicarve: error: planform")
 
@@ -167,7 +185,7 @@ A, B, P, F1, F2 = -0.70, 0.75, 0.0, 50.0, 250.0
 
 
 def ei_true(x):
-    return 120 + 480 * np.exp(-(x / 0.35) ** 2) + 60 * x
+    return 120 + 480 * np.exp(-((x / 0.35) ** 2)) + 60 * x
 
 
 def exact_deflection(F, x, EI=ei_true):
@@ -196,8 +214,7 @@ def test_synthetic_round_trip(noise, tol, given):
     worst = 0.0
     for seed in range(10):
         d1, d2 = _measure(noise, seed)
-        fit = fit_bending_stiffness(XS, d1, d2, a=A, b=B, p=P, F1=F1, F2=F2,
-                                    sigma=noise if given else None)
+        fit = fit_bending_stiffness(XS, d1, d2, a=A, b=B, p=P, F1=F1, F2=F2, sigma=noise if given else None)
         m = fit.reliable(0.8)
         worst = max(worst, float(np.max(np.abs(fit.EI[m] / ei_true(fit.x[m]) - 1))))
         if not given:  # σ of the difference estimated within 30 %
@@ -239,14 +256,17 @@ def _write(path, rows, header="x_m,deflection_F1_m,deflection_F2_m"):
     return path
 
 
-@pytest.mark.parametrize("kwargs,field", [
-    (dict(p=0.8), "p"),
-    (dict(p=-0.7), "p"),
-    (dict(F2=50.0), "F2"),
-    (dict(F1=300.0), "F2"),
-    (dict(a=0.8, b=0.75), "b"),
-    (dict(sigma=-1e-3), "sigma"),
-])
+@pytest.mark.parametrize(
+    "kwargs,field",
+    [
+        (dict(p=0.8), "p"),
+        (dict(p=-0.7), "p"),
+        (dict(F2=50.0), "F2"),
+        (dict(F1=300.0), "F2"),
+        (dict(a=0.8, b=0.75), "b"),
+        (dict(sigma=-1e-3), "sigma"),
+    ],
+)
 def test_bad_bending_parameters(kwargs, field):
     d1, d2 = _measure(0.02e-3, 0)
     args = dict(a=A, b=B, p=P, F1=F1, F2=F2) | kwargs
@@ -259,14 +279,20 @@ def test_bad_measurement_files(tmp_path, capsys):
     d1, d2 = _measure(0.02e-3, 0)
     good = [(x, a, b) for x, a, b in zip(XS, d1, d2, strict=True)]
     cases = {
-        "missing columns": (_write(tmp_path / "m.csv", [r[:2] for r in good], "x_m,deflection_F1_m"),
-                            "CSV: missing column(s) deflection_F2_m"),
-        "unsorted x": (_write(tmp_path / "u.csv", [good[1], good[0], *good[2:]]),
-                       "x_m: must be strictly increasing"),
+        "missing columns": (
+            _write(tmp_path / "m.csv", [r[:2] for r in good], "x_m,deflection_F1_m"),
+            "CSV: missing column(s) deflection_F2_m",
+        ),
+        "unsorted x": (
+            _write(tmp_path / "u.csv", [good[1], good[0], *good[2:]]),
+            "x_m: must be strictly increasing",
+        ),
         "too few points": (_write(tmp_path / "f.csv", good[::20]), "x_m: too few points"),
-        "not a number": (_write(tmp_path / "n.csv", good).write_text(
-            "x_m,deflection_F1_m,deflection_F2_m\n0,abc,1\n") and tmp_path / "n.csv",
-                         "deflection_F1_m: non-numeric"),
+        "not a number": (
+            _write(tmp_path / "n.csv", good).write_text("x_m,deflection_F1_m,deflection_F2_m\n0,abc,1\n")
+            and tmp_path / "n.csv",
+            "deflection_F1_m: non-numeric",
+        ),
     }
     for name, (path, msg) in cases.items():
         argv = ["fit-ei", str(path), "--a", str(A), "--b", str(B), "--p", "0", "--F1", "50", "--F2", "250"]
@@ -274,10 +300,25 @@ def test_bad_measurement_files(tmp_path, capsys):
         err = capsys.readouterr().err.strip()
         assert err.startswith(f"skicarve: error: {msg}") and "\n" not in err, (name, err)
     p = _write(tmp_path / "ok.csv", good)
-    for extra, msg in ((["--p", "0.9"], "p: the load must lie between"),
-                       (["--F2", "50"], "F2: the two loads must differ")):
-        argv = ["fit-ei", str(p), "--a", str(A), "--b", str(B), "--p", "0", "--F1", "50", "--F2", "250",
-                *extra]
+    for extra, msg in (
+        (["--p", "0.9"], "p: the load must lie between"),
+        (["--F2", "50"], "F2: the two loads must differ"),
+    ):
+        argv = [
+            "fit-ei",
+            str(p),
+            "--a",
+            str(A),
+            "--b",
+            str(B),
+            "--p",
+            "0",
+            "--F1",
+            "50",
+            "--F2",
+            "250",
+            *extra,
+        ]
         assert main(argv) == 2
         assert msg in capsys.readouterr().err
 
@@ -288,9 +329,33 @@ def test_cli_fit_ei_round_trip(tmp_path, capsys):
     ski_file = tmp_path / "ski.toml"
     sc.save_ski(sc.builtin_ski("example"), ski_file)
     png, out = tmp_path / "fit.png", tmp_path / "ei.csv"
-    assert main(["fit-ei", str(ROOT / "examples" / "bending_test.csv"), "--a", "-0.70", "--b", "0.75",
-                 "--p", "0", "--F1", "50", "--F2", "250", "--sigma-mm", "0.05", "--into", str(ski_file),
-                 "--plot", str(png), "--out", str(out)]) == 0
+    assert (
+        main(
+            [
+                "fit-ei",
+                str(ROOT / "examples" / "bending_test.csv"),
+                "--a",
+                "-0.70",
+                "--b",
+                "0.75",
+                "--p",
+                "0",
+                "--F1",
+                "50",
+                "--F2",
+                "250",
+                "--sigma-mm",
+                "0.05",
+                "--into",
+                str(ski_file),
+                "--plot",
+                str(png),
+                "--out",
+                str(out),
+            ]
+        )
+        == 0
+    )
     assert "EI merged" in capsys.readouterr().out
     merged, orig = sc.load_ski(ski_file), sc.builtin_ski("example")
     # the example data were made from the example ski's own EI (scripts/make_bending_example.py)

@@ -22,8 +22,12 @@ def test_skiing_equation_root(R, v, a, b):
     except sc.NoCarvedTurnError:
         return
     A = math.cos(a) ** 2 + math.sin(a) ** 2 * math.cos(b) ** 2
-    resid = r * r * A - 2 * r * v * v / GRAVITY * math.sin(a) * math.cos(b) + v**4 / GRAVITY**2 \
+    resid = (
+        r * r * A
+        - 2 * r * v * v / GRAVITY * math.sin(a) * math.cos(b)
+        + v**4 / GRAVITY**2
         - R * R * math.cos(a) ** 2
+    )
     assert abs(resid) < 1e-9 * R * R
     N = dynamics.normal_force(80.0, a)
     L = dynamics.lateral_force(80.0, v, r, a, b)
@@ -57,8 +61,9 @@ def test_turn_is_self_consistent(ski_a):
     assert t.converged
     N = dynamics.normal_force(80, math.radians(20))
     L = dynamics.lateral_force(80, 9, t.radius, math.radians(20), math.radians(90))
-    eq = sc.equilibrium(ski_a, sc.LinearSnow(), Fz=float(np.hypot(N, L)),
-                        edging_angle_deg=math.degrees(math.atan2(L, N)))
+    eq = sc.equilibrium(
+        ski_a, sc.LinearSnow(), Fz=float(np.hypot(N, L)), edging_angle_deg=math.degrees(math.atan2(L, N))
+    )
     assert abs(eq.turn_radius - t.radius) < 1e-5 * t.radius
 
 
@@ -74,8 +79,7 @@ def test_secant_agrees_with_fixed_point_and_needs_fewer_solves(ski_a):
 def test_paper_qualitative_findings(name):
     ski = sc.builtin_ski(name)
     for v in (9, 10):
-        turns = [sc.carved_turn(ski, mass=80, speed=v, slope_deg=20, traverse_deg=b)
-                 for b in (45, 90, 135)]
+        turns = [sc.carved_turn(ski, mass=80, speed=v, slope_deg=20, traverse_deg=b) for b in (45, 90, 135)]
         r = [t.radius for t in turns]
         assert r[0] > r[1] > r[2]
         assert all(t.radius < t.r_seq for t in turns)
@@ -93,10 +97,16 @@ def test_angulation_edges_more_and_tightens(ski_a):
     assert b.edging_angle_deg > a.edging_angle_deg and b.radius < a.radius
 
 
-@pytest.mark.parametrize("kw,field", [
-    (dict(angulation_deg=-3), "angulation_deg"), (dict(mass=-1), "mass"),
-    (dict(speed=0), "speed"), (dict(traverse_deg=200), "traverse_deg"), (dict(slope_deg=75), "slope_deg"),
-])
+@pytest.mark.parametrize(
+    "kw,field",
+    [
+        (dict(angulation_deg=-3), "angulation_deg"),
+        (dict(mass=-1), "mass"),
+        (dict(speed=0), "speed"),
+        (dict(traverse_deg=200), "traverse_deg"),
+        (dict(slope_deg=75), "slope_deg"),
+    ],
+)
 def test_bad_turn_input(ski_a, kw, field):
     args = dict(mass=80, speed=9, slope_deg=20, traverse_deg=90)
     args.update(kw)
@@ -113,32 +123,62 @@ def test_impossible_turn_api_and_cli(ski_a, capsys):
 
 
 def test_cli_turn_json_and_bad_input(capsys):
-    assert main(["turn", "A", "--mass", "80", "--speed", "9", "--slope", "20", "--traverse", "90",
-                 "--json"]) == 0
+    assert (
+        main(["turn", "A", "--mass", "80", "--speed", "9", "--slope", "20", "--traverse", "90", "--json"])
+        == 0
+    )
     out = json.loads(capsys.readouterr().out)
-    assert set(out) == {"converged", "iterations", "normal_force_N", "lateral_force_N",
-                        "total_force_N", "edging_moment_Nm", "edging_angle_deg", "turn_radius_m",
-                        "r_seq_m", "r_hard_m", "r_soft_m", "contact_ratio", "max_pressure_kPa"}
-    assert main(["turn", "A", "--mass", "80", "--speed", "9", "--slope", "20", "--angulation",
-                 "-2"]) == 2
+    assert set(out) == {
+        "converged",
+        "iterations",
+        "normal_force_N",
+        "lateral_force_N",
+        "total_force_N",
+        "edging_moment_Nm",
+        "edging_angle_deg",
+        "turn_radius_m",
+        "r_seq_m",
+        "r_hard_m",
+        "r_soft_m",
+        "contact_ratio",
+        "max_pressure_kPa",
+    }
+    assert main(["turn", "A", "--mass", "80", "--speed", "9", "--slope", "20", "--angulation", "-2"]) == 2
     assert "angulation" in capsys.readouterr().err
-    assert main(["turn", "A", "--mass", "80", "--speed", "9", "--slope", "20", "--traverse",
-                 "10:5:1"]) == 2
+    assert main(["turn", "A", "--mass", "80", "--speed", "9", "--slope", "20", "--traverse", "10:5:1"]) == 2
 
 
 def test_sweep_stops_cleanly(tmp_path, capsys):
     csvp = tmp_path / "s.csv"
     # the sweep stops part-way: exit 5 (partial), the reason on stderr, the CSV says so
-    assert main(["turn", "A", "--mass", "80", "--speed", "12.1", "--slope", "20", "--traverse",
-                 "0:180:30", "--csv", str(csvp)]) == 5
+    assert (
+        main(
+            [
+                "turn",
+                "A",
+                "--mass",
+                "80",
+                "--speed",
+                "12.1",
+                "--slope",
+                "20",
+                "--traverse",
+                "0:180:30",
+                "--csv",
+                str(csvp),
+            ]
+        )
+        == 5
+    )
     cap = capsys.readouterr()
     assert "β [deg]" in cap.out and "stopped" not in cap.out
     assert cap.err.count("\n") == 1 and "partial result" in cap.err and "90°" in cap.err
     lines = csvp.read_text().splitlines()
     assert lines[0].startswith("traverse_deg,") and lines[-1].startswith("# partial")
     assert len(lines) == 1 + 3 + 1  # 0, 30, 60 degrees
-    sw = sc.turn_sweep(sc.builtin_ski("A"), mass=80, speed=12.1, slope_deg=20,
-                       traverse_deg=np.arange(0, 181, 30))
+    sw = sc.turn_sweep(
+        sc.builtin_ski("A"), mass=80, speed=12.1, slope_deg=20, traverse_deg=np.arange(0, 181, 30)
+    )
     assert sw.stopped_at is not None and "90°" in sw.stop_reason
     assert len(sw.turns) >= 1
 

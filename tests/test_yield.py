@@ -24,8 +24,7 @@ def ski_a():
 
 # ------------------------------------------------------------------ the yielding law
 @settings(max_examples=80, deadline=None)
-@given(a=st.floats(-0.03, 0.01), phi=st.floats(-1.4, 1.4), w=st.floats(0.02, 0.06),
-       py=st.floats(5e3, 5e5))
+@given(a=st.floats(-0.03, 0.01), phi=st.floats(-1.4, 1.4), w=st.floats(0.02, 0.06), py=st.floats(5e3, 5e5))
 def test_yielding_resultants_match_quadrature(a, phi, w, py):
     snow = YieldingSnow(1e7, py)
     t = math.tan(phi)
@@ -44,8 +43,7 @@ def test_yielding_resultants_match_quadrature(a, phi, w, py):
     assert r.f <= 2 * w * py * (1 + 1e-12)  # the cap holds for the line force too
 
 
-@pytest.mark.parametrize("a,t", [(-0.01, 0.3), (-0.004, 0.1), (-0.02, -0.2), (-0.006, 0.05),
-                                 (0.001, 0.4)])
+@pytest.mark.parametrize("a,t", [(-0.01, 0.3), (-0.004, 0.1), (-0.02, -0.2), (-0.006, 0.05), (0.001, 0.4)])
 def test_yielding_derivatives_match_finite_differences(a, t):
     snow = YieldingSnow(1e7, 6e4)  # e_y = 6 mm
     w = 0.04
@@ -53,10 +51,12 @@ def test_yielding_derivatives_match_finite_differences(a, t):
     d = 1e-8
     pa, ma = snow.line_reaction(a + d, t, w), snow.line_reaction(a - d, t, w)
     pt, mt = snow.line_reaction(a, t + d, w), snow.line_reaction(a, t - d, w)
-    for name, exact, fd in [("df_da", r.df_da, (pa.f - ma.f) / (2 * d)),
-                            ("df_dt", r.df_dt, (pt.f - mt.f) / (2 * d)),
-                            ("dm_da", r.dm_da, (pa.m - ma.m) / (2 * d)),
-                            ("dm_dt", r.dm_dt, (pt.m - mt.m) / (2 * d))]:
+    for name, exact, fd in [
+        ("df_da", r.df_da, (pa.f - ma.f) / (2 * d)),
+        ("df_dt", r.df_dt, (pt.f - mt.f) / (2 * d)),
+        ("dm_da", r.dm_da, (pa.m - ma.m) / (2 * d)),
+        ("dm_dt", r.dm_dt, (pt.m - mt.m) / (2 * d)),
+    ]:
         assert exact == pytest.approx(fd, rel=1e-5, abs=1e-3), name
 
 
@@ -66,8 +66,7 @@ def test_yielding_law_is_the_linear_law_without_yield(ski_a):
         yl = sc.equilibrium(ski_a, YieldingSnow(1.2e7, py), Fz=1300, edging_angle_deg=50)
         assert yl.converged
         for f in ("h", "phi"):
-            assert np.max(np.abs(getattr(yl, f) - getattr(lin, f))) <= 1e-8 * np.max(
-                np.abs(getattr(lin, f)))
+            assert np.max(np.abs(getattr(yl, f) - getattr(lin, f))) <= 1e-8 * np.max(np.abs(getattr(lin, f)))
         assert yl.max_pressure == pytest.approx(lin.max_pressure, rel=1e-8)
         assert yl.Mx == pytest.approx(lin.Mx, rel=1e-8)
 
@@ -145,28 +144,34 @@ def test_presets_have_sources_and_ordered_yield_pressures():
     assert isinstance(y, YieldingSnow) and y.yield_pressure == 1e5
 
 
-@pytest.mark.parametrize("call,field", [
-    (lambda: snow_preset("slush"), "snow"),
-    (lambda: snow_preset("soft", law="plastic"), "law"),
-    (lambda: LinearSnow(1e7, -5.0), "yield_pressure"),
-    (lambda: YieldingSnow(1e7, -5.0), "yield_pressure"),
-    (lambda: YieldingSnow(1e7), "yield_pressure"),
-    (lambda: YieldingSnow(1e7, float("nan")), "yield_pressure"),
-])
+@pytest.mark.parametrize(
+    "call,field",
+    [
+        (lambda: snow_preset("slush"), "snow"),
+        (lambda: snow_preset("soft", law="plastic"), "law"),
+        (lambda: LinearSnow(1e7, -5.0), "yield_pressure"),
+        (lambda: YieldingSnow(1e7, -5.0), "yield_pressure"),
+        (lambda: YieldingSnow(1e7), "yield_pressure"),
+        (lambda: YieldingSnow(1e7, float("nan")), "yield_pressure"),
+    ],
+)
 def test_bad_snow_input_names_the_field(call, field):
     with pytest.raises(sc.InputError) as ei:
         call()
     assert ei.value.field == field and "\n" not in str(ei.value)
 
 
-@pytest.mark.parametrize("argv", [
-    ["solve", "A", "--Fz", "1000", "--snow", "slush"],
-    ["solve", "A", "--Fz", "1000", "--yield-pressure", "-5"],
-    ["turn", "A", "--mass", "80", "--speed", "9", "--slope", "20", "--law", "yielding"],
-    ["limit", "A", "--mass", "80", "--slope", "20"],
-    ["diagram", "A", "--mass", "80", "--slope", "20", "--snow", "soft", "--speeds", "5:1:3"],
-    ["diagram", "A", "--mass", "80", "--slope", "20", "--snow", "soft", "--out", "x.txt"],
-])
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["solve", "A", "--Fz", "1000", "--snow", "slush"],
+        ["solve", "A", "--Fz", "1000", "--yield-pressure", "-5"],
+        ["turn", "A", "--mass", "80", "--speed", "9", "--slope", "20", "--law", "yielding"],
+        ["limit", "A", "--mass", "80", "--slope", "20"],
+        ["diagram", "A", "--mass", "80", "--slope", "20", "--snow", "soft", "--speeds", "5:1:3"],
+        ["diagram", "A", "--mass", "80", "--slope", "20", "--snow", "soft", "--out", "x.txt"],
+    ],
+)
 def test_cli_bad_snow_input_exits_2(argv, capsys):
     assert main(argv) == 2
     err = capsys.readouterr().err.strip()
@@ -177,15 +182,15 @@ def test_cli_solve_prints_the_verdict(capsys):
     assert main(["solve", "A", "--Fz", "1300", "--edging-angle", "50", "--snow", "soft"]) == 0
     out = capsys.readouterr().out
     assert "verdict" in out and "skids at the edge between x =" in out
-    assert main(["solve", "A", "--Fz", "700", "--edging-angle", "0", "--snow", "world-cup",
-                 "--json"]) == 0
+    assert main(["solve", "A", "--Fz", "700", "--edging-angle", "0", "--snow", "world-cup", "--json"]) == 0
     d = json.loads(capsys.readouterr().out)
     assert d["yield_pressure_kPa"] == 500 and d["verdict"].startswith("carves")
 
 
 # ------------------------------------------------------------------ carving limits
-@pytest.mark.parametrize("preset,beta", [("soft", 90.0), ("hard", 45.0), ("medium", 135.0),
-                                         ("very-hard", 0.0)])
+@pytest.mark.parametrize(
+    "preset,beta", [("soft", 90.0), ("hard", 45.0), ("medium", 135.0), ("very-hard", 0.0)]
+)
 def test_carving_limit_reaches_the_yield_pressure(ski_a, preset, beta):
     snow = snow_preset(preset)
     lim = carving_limit(ski_a, snow, 80, 20, beta)
@@ -195,8 +200,7 @@ def test_carving_limit_reaches_the_yield_pressure(ski_a, preset, beta):
         t = sc.carved_turn(ski_a, snow, mass=80, speed=lim.speed, slope_deg=20, traverse_deg=beta)
         assert t.equilibrium.elastic_max_pressure == pytest.approx(snow.yield_pressure, rel=5e-3)
         # a little faster, the snow yields
-        t2 = sc.carved_turn(ski_a, snow, mass=80, speed=lim.speed * 1.02, slope_deg=20,
-                            traverse_deg=beta)
+        t2 = sc.carved_turn(ski_a, snow, mass=80, speed=lim.speed * 1.02, slope_deg=20, traverse_deg=beta)
         assert t2.equilibrium.yield_exceeded
     else:
         assert lim.limited_by == "yield-at-every-speed" and lim.speed is None
@@ -258,25 +262,85 @@ def test_diagram_cells_are_the_carved_turns(ski_a, tmp_path):
 
 def test_cli_limit_and_diagram(tmp_path, capsys):
     csvp = tmp_path / "lim.csv"
-    assert main(["limit", "A", "--snow", "hard", "--mass", "80", "--slope", "20", "--traverse",
-                 "45:135:45", "--csv", str(csvp)]) == 0
+    assert (
+        main(
+            [
+                "limit",
+                "A",
+                "--snow",
+                "hard",
+                "--mass",
+                "80",
+                "--slope",
+                "20",
+                "--traverse",
+                "45:135:45",
+                "--csv",
+                str(csvp),
+            ]
+        )
+        == 0
+    )
     out = capsys.readouterr().out
     assert "limited by" in out and len(csvp.read_text().splitlines()) == 4
     png = tmp_path / "diag.png"
-    assert main(["diagram", "A", "--snow", "soft", "--mass", "80", "--slope", "20", "--speeds",
-                 "2:12:4", "--traverse", "0:180:60", "--out", str(png), "--quiet"]) == 0
+    assert (
+        main(
+            [
+                "diagram",
+                "A",
+                "--snow",
+                "soft",
+                "--mass",
+                "80",
+                "--slope",
+                "20",
+                "--speeds",
+                "2:12:4",
+                "--traverse",
+                "0:180:60",
+                "--out",
+                str(png),
+                "--quiet",
+            ]
+        )
+        == 0
+    )
     assert png.stat().st_size > 10_000
     assert "ms per cell" in capsys.readouterr().out
 
 
 def test_cli_limit_json_and_diagram_csv(tmp_path, capsys):
-    assert main(["limit", "A", "--snow", "soft", "--mass", "80", "--slope", "20", "--traverse", "90",
-                 "--json"]) == 0
+    assert (
+        main(["limit", "A", "--snow", "soft", "--mass", "80", "--slope", "20", "--traverse", "90", "--json"])
+        == 0
+    )
     rows = json.loads(capsys.readouterr().out)
     assert rows[0]["limited_by"] == "yield" and rows[0]["limit_speed_m_s"] > 0
     csvp = tmp_path / "d.csv"
-    assert main(["diagram", "A", "--snow", "soft", "--mass", "80", "--slope", "20", "--speeds",
-                 "2:10:3", "--traverse", "0:90:90", "--out", str(tmp_path / "d.png"), "--csv",
-                 str(csvp), "--quiet"]) == 0
+    assert (
+        main(
+            [
+                "diagram",
+                "A",
+                "--snow",
+                "soft",
+                "--mass",
+                "80",
+                "--slope",
+                "20",
+                "--speeds",
+                "2:10:3",
+                "--traverse",
+                "0:90:90",
+                "--out",
+                str(tmp_path / "d.png"),
+                "--csv",
+                str(csvp),
+                "--quiet",
+            ]
+        )
+        == 0
+    )
     lines = csvp.read_text().splitlines()
     assert lines[0] == "traverse_deg,speed_m_s,max_pressure_kPa,status" and len(lines) == 1 + 2 * 3

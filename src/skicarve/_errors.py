@@ -37,17 +37,19 @@ def clip(text: str, limit: int = MAX_MESSAGE) -> str:
     """``text`` on one line, cut to ``limit`` characters with "…"."""
     text = " ".join(str(text).split())
     return text if len(text) <= limit else text[: limit - 1] + "…"
+
+
 #: Why no carved turn exists (:attr:`NoCarvedTurnError.reason`).
-NoTurnReason = Literal["no-real-root", "zero-radius", "negative-lateral-force", "edging-angle",
-                       "no-equilibrium"]
+NoTurnReason = Literal[
+    "no-real-root", "zero-radius", "negative-lateral-force", "edging-angle", "no-equilibrium"
+]
 
 #: The reasons of :data:`NoTurnReason` in words.
 NO_TURN_REASONS: dict[str, str] = {
-    "no-real-root": "the skiing equation has no real root (too fast: the edging angle would "
-                    "reach 90°)",
+    "no-real-root": "the skiing equation has no real root (too fast: the edging angle would reach 90°)",
     "zero-radius": "the skiing equation's radius reaches 0 (too fast)",
     "negative-lateral-force": "gravity exceeds the centripetal force needed (too slow for this "
-                              "traverse angle)",
+    "traverse angle)",
     "edging-angle": "the edging angle needed passes the largest one the turn search tries",
     "no-equilibrium": "no equilibrium of the ski on the snow carves the radius it is loaded for",
 }
@@ -70,7 +72,6 @@ class InputError(ValueError):
     ...     sc.LinearSnow(k=-1.0)
     ... except sc.InputError as exc:
     ...     print(exc.field, "|", exc)
-    ...
     k | k: expected [1e5, 1e10] N/m³, got -1
     """
 
@@ -104,12 +105,17 @@ class NoCarvedTurnError(ValueError):
     ...     sc.carved_turn(sc.builtin_ski("A"), mass=80, speed=15, slope_deg=20, traverse_deg=90)
     ... except sc.NoCarvedTurnError as exc:
     ...     print(f"no carved turn; the limit is {exc.speed_limit:.1f} m/s")
-    ...
     no carved turn; the limit is 12.1 m/s
     """
 
-    def __init__(self, message: str, speed_limit: float | None = None, *,
-                 reason: NoTurnReason, min_speed: float | None = None):
+    def __init__(
+        self,
+        message: str,
+        speed_limit: float | None = None,
+        *,
+        reason: NoTurnReason,
+        min_speed: float | None = None,
+    ):
         if reason not in get_args(NoTurnReason):
             raise ValueError(f"reason: expected one of {get_args(NoTurnReason)}, got {reason!r}")
         self.reason: NoTurnReason = reason
@@ -193,16 +199,17 @@ def _bad_element(values) -> object | None:
     return None
 
 
-def number_array(field: str, values, n: int | None = None, *, what: str = "a list of numbers"
-                 ) -> np.ndarray:
+def number_array(field: str, values, n: int | None = None, *, what: str = "a list of numbers") -> np.ndarray:
     """A finite 1-D float array from ``values``; booleans and strings are not numbers.
 
     Raises InputError naming ``field`` for anything else: a scalar, nested lists,
     booleans, strings, NaN or inf, or a length other than ``n``.
     """
-    if (isinstance(values, (str, bytes, bool, np.bool_, dict))
-            or (isinstance(values, np.ndarray) and values.ndim == 0)
-            or not hasattr(values, "__iter__")):
+    if (
+        isinstance(values, (str, bytes, bool, np.bool_, dict))
+        or (isinstance(values, np.ndarray) and values.ndim == 0)
+        or not hasattr(values, "__iter__")
+    ):
         raise InputError(field, f"expected {what}, got {short(values)}")
     if isinstance(values, np.ndarray):
         if values.dtype.kind not in "iuf":

@@ -34,7 +34,9 @@ def text_table(rows: Mapping[str, object], title: str = "") -> str:
 def html_table(rows: Mapping[str, object], title: str = "") -> str:
     """``rows`` as an HTML table (the ``_repr_html_`` of a result in a notebook)."""
     cap = f"<caption>{html.escape(title)}</caption>" if title else ""
-    body = "".join(f"<tr><th style='text-align:left'>{html.escape(k)}</th>"
-                   f"<td style='text-align:right'>{html.escape(format_value(v))}</td></tr>"
-                   for k, v in rows.items())
+    body = "".join(
+        f"<tr><th style='text-align:left'>{html.escape(k)}</th>"
+        f"<td style='text-align:right'>{html.escape(format_value(v))}</td></tr>"
+        for k, v in rows.items()
+    )
     return f"<table>{cap}{body}</table>"

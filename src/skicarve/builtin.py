@@ -34,8 +34,11 @@ def builtin_ski(name: str = "example") -> Ski:
     ['A', 'B', 'example']
     """
     if not isinstance(name, str):
-        raise InputError("ski", f"expected the name of a built-in ski ({', '.join(BUILTIN_SKIS)}), "
-                                f"got {type(name).__name__} {short(name, 30)}")
+        raise InputError(
+            "ski",
+            f"expected the name of a built-in ski ({', '.join(BUILTIN_SKIS)}), "
+            f"got {type(name).__name__} {short(name, 30)}",
+        )
     return _builtin_ski(name)
 
 
@@ -43,8 +46,11 @@ def builtin_ski(name: str = "example") -> Ski:
 def _builtin_ski(name: str) -> Ski:
     key = name
     if key not in BUILTIN_SKIS:
-        raise InputError("ski", f"unknown built-in ski {name!r}; expected one of "
-                                f"{', '.join(BUILTIN_SKIS)} or a path to a .toml file")
+        raise InputError(
+            "ski",
+            f"unknown built-in ski {name!r}; expected one of "
+            f"{', '.join(BUILTIN_SKIS)} or a path to a .toml file",
+        )
     if key == "example":
         return Ski.from_catalogue(name="example")
     from .paper.skis import catalogue_parameters

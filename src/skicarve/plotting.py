@@ -10,9 +10,9 @@ library never switches the matplotlib backend: the command line chooses it.
 
 Examples
 --------
->>> import matplotlib.pyplot as plt                                  # doctest: +SKIP
->>> fig, ax = plt.subplots()                                         # doctest: +SKIP
->>> plot_carving_diagram(diag, ax=ax)                                # doctest: +SKIP
+>>> import matplotlib.pyplot as plt  # doctest: +SKIP
+>>> fig, ax = plt.subplots()  # doctest: +SKIP
+>>> plot_carving_diagram(diag, ax=ax)  # doctest: +SKIP
 """
 
 from __future__ import annotations
@@ -121,8 +121,9 @@ def plot_bending_fit(fit: BendingFit, axes=None, title: str = "") -> np.ndarray:
     ax[1].axhline(0, color="0.6", lw=0.8)
     ax[1].set(ylabel="residual [mm]")
     m = fit.reliable()
-    ax[2].fill_between(fit.x[m], fit.EI_lo[m], fit.EI_hi[m], color="tab:blue", alpha=0.25,
-                       label="±2σ (noise)")
+    ax[2].fill_between(
+        fit.x[m], fit.EI_lo[m], fit.EI_hi[m], color="tab:blue", alpha=0.25, label="±2σ (noise)"
+    )
     ax[2].plot(fit.x[m], fit.EI[m], "tab:blue", label="EI = M / δ''")
     ax[2].plot([fit.p], [fit.EI_at_load], "rv", label=f"EI at the load: {fit.EI_at_load:.0f} N m²")
     ax[2].set(ylabel="EI [N m²]", xlabel="x [m]")
@@ -165,17 +166,33 @@ def plot_carving_diagram(diag: CarvingDiagram, ax=None, *, colorbar: bool = True
     p = diag.max_pressure / 1e3
     finite = np.isfinite(p)
     py = diag.yield_pressure
-    mesh = ax.pcolormesh(V, B, np.ma.masked_invalid(p), shading="nearest", cmap="viridis",
-                         vmin=0.0, vmax=_pressure_scale(p, py))
+    mesh = ax.pcolormesh(
+        V,
+        B,
+        np.ma.masked_invalid(p),
+        shading="nearest",
+        cmap="viridis",
+        vmin=0.0,
+        vmax=_pressure_scale(p, py),
+    )
     if colorbar:
         ax.figure.colorbar(mesh, ax=ax, label="max pressure [kPa]", extend="max")
     handles = []
-    for code, colour, label in ((1, "#d9d9d9", "no carved turn (skiing equation)"),
-                                (2, "#e07b7b", "no equilibrium")):
+    for code, colour, label in (
+        (1, "#d9d9d9", "no carved turn (skiing equation)"),
+        (2, "#e07b7b", "no equilibrium"),
+    ):
         mask = diag.status == code
         if mask.any():
-            ax.pcolormesh(V, B, np.ma.masked_where(~mask, np.ones_like(p)), shading="nearest",
-                          cmap=ListedColormap([colour]), vmin=0, vmax=1)
+            ax.pcolormesh(
+                V,
+                B,
+                np.ma.masked_where(~mask, np.ones_like(p)),
+                shading="nearest",
+                cmap=ListedColormap([colour]),
+                vmin=0,
+                vmax=1,
+            )
             handles.append(Patch(color=colour, label=label))
     if py is not None and math.isfinite(py) and finite.sum() >= 4:
         handles += _yield_contour(ax, V, B, p, py)
@@ -184,8 +201,10 @@ def plot_carving_diagram(diag: CarvingDiagram, ax=None, *, colorbar: bool = True
     ax.set_xlim(diag.speed[0], diag.speed[-1])
     ax.set_xlabel("speed v [m/s]")
     ax.set_ylabel("traverse angle β [deg]  (90 = fall line)")
-    ax.set_title(f"Carving diagram: {diag.ski_name}, {diag.mass:g} kg, slope {diag.slope_deg:g}°\n"
-                 f"{diag.snow_label}", fontsize=10)
+    ax.set_title(
+        f"Carving diagram: {diag.ski_name}, {diag.mass:g} kg, slope {diag.slope_deg:g}°\n{diag.snow_label}",
+        fontsize=10,
+    )
     ax.legend(handles=handles, loc="upper left", fontsize=8, framealpha=0.85)
     return ax
 
@@ -209,8 +228,7 @@ def _yield_contour(ax, V, B, p_kpa, py) -> list:
         handles.append(_legend_line("white", f"yield: p = {py / 1e3:.0f} kPa"))
     if np.nanmax(p_kpa) > py / 1e3:
         ax.contourf(V, B, pm, levels=[py / 1e3, np.inf], colors="none", hatches=["//"])
-        handles.append(Patch(facecolor="none", edgecolor="k", hatch="//",
-                             label="snow yields: skids"))
+        handles.append(Patch(facecolor="none", edgecolor="k", hatch="//", label="snow yields: skids"))
     return handles
 
 

@@ -150,8 +150,7 @@ class BendingFit:
     >>> import numpy as np
     >>> import skicarve as sc
     >>> x, d1, d2 = np.loadtxt("examples/bending_test.csv", delimiter=",", skiprows=1, unpack=True)
-    >>> fit = sc.fit_bending_stiffness(x, d1, d2, a=-0.70, b=0.75, p=0.0, F1=50, F2=250,
-    ...                                sigma=0.05e-3)
+    >>> fit = sc.fit_bending_stiffness(x, d1, d2, a=-0.70, b=0.75, p=0.0, F1=50, F2=250, sigma=0.05e-3)
     >>> print(f"EI at the load {fit.EI_at_load:.0f} N m², criterion {fit.criterion}")
     EI at the load 615 N m², criterion cp
     >>> m = fit.reliable(0.8)  # the middle 80 % of the span
@@ -202,20 +201,29 @@ class BendingFit:
         lo, hi = self.x[m].min(), self.x[m].max()
         inside = (ski.x >= lo) & (ski.x <= hi)
         if not inside.any():
-            raise InputError("--into", f"no station of the ski lies in the fitted range "
-                                       f"[{lo:.3f}, {hi:.3f}] m")
+            raise InputError(
+                "--into", f"no station of the ski lies in the fitted range [{lo:.3f}, {hi:.3f}] m"
+            )
         EI = ski.EI.copy()
         EI[inside] = np.interp(ski.x[inside], self.x, self.EI)
-        note = (f"EI at {inside.sum()} stations in [{lo:.3f}, {hi:.3f}] m from a three-point "
-                f"bending test (a = {self.a:g}, b = {self.b:g}, p = {self.p:g} m, ΔF = {self.dF:g} N)")
+        note = (
+            f"EI at {inside.sum()} stations in [{lo:.3f}, {hi:.3f}] m from a three-point "
+            f"bending test (a = {self.a:g}, b = {self.b:g}, p = {self.p:g} m, ΔF = {self.dF:g} N)"
+        )
         return ski.replace(EI=EI, notes=(ski.notes + "; " if ski.notes else "") + note)
 
     def summary(self) -> dict:
         m = self.reliable()
-        return {"EI_at_load_Nm2": self.EI_at_load, "EI_min_Nm2": float(self.EI[m].min()),
-                "EI_max_Nm2": float(self.EI[m].max()), "sigma_mm": self.sigma * 1e3,
-                "sigma_given": self.sigma_given, "criterion": self.criterion, "dof": self.dof,
-                "rms_residual_mm": float(np.sqrt(np.mean(self.residuals**2))) * 1e3}
+        return {
+            "EI_at_load_Nm2": self.EI_at_load,
+            "EI_min_Nm2": float(self.EI[m].min()),
+            "EI_max_Nm2": float(self.EI[m].max()),
+            "sigma_mm": self.sigma * 1e3,
+            "sigma_given": self.sigma_given,
+            "criterion": self.criterion,
+            "dof": self.dof,
+            "rms_residual_mm": float(np.sqrt(np.mean(self.residuals**2))) * 1e3,
+        }
 
 
 #: Degree of the h2 spline and the derivative its roughness penalty acts on. To
@@ -254,10 +262,21 @@ def _penalty(t, nb, nu=PENALTY_ORDER):
     return D.T @ (ws[:, None] * D)
 
 
-def fit_bending_stiffness(x, deflection_F1, deflection_F2, *, a: float, b: float, p: float,
-                          F1: float, F2: float, sigma: float | None = None,
-                          n_knots: int | None = None, smoothing: float | None = None,
-                          n_eval: int = 201) -> BendingFit:
+def fit_bending_stiffness(
+    x,
+    deflection_F1,
+    deflection_F2,
+    *,
+    a: float,
+    b: float,
+    p: float,
+    F1: float,
+    F2: float,
+    sigma: float | None = None,
+    n_knots: int | None = None,
+    smoothing: float | None = None,
+    n_eval: int = 201,
+) -> BendingFit:
     """EI(x) from two deflection curves of a three-point bending test.
 
     Parameters
@@ -301,7 +320,6 @@ def fit_bending_stiffness(x, deflection_F1, deflection_F2, *, a: float, b: float
     ...     d1 = np.concatenate([[0], np.cumsum((M[1:] + M[:-1]) / 2 * np.diff(xs))]) / EI
     ...     d0 = np.concatenate([[0], np.cumsum((d1[1:] + d1[:-1]) / 2 * np.diff(xs))])
     ...     return np.interp(x, xs, d0 - d0[-1] * (xs - a) / (b - a))
-    ...
     >>> fit = sc.fit_bending_stiffness(x, sag(F1), sag(F2), a=a, b=b, p=p, F1=F1, F2=F2, sigma=1e-6)
     >>> m = fit.reliable(0.8)
     >>> print(f"EI = {fit.EI[m].min():.0f} to {fit.EI[m].max():.0f} N m²")
@@ -334,24 +352,55 @@ def fit_bending_stiffness(x, deflection_F1, deflection_F2, *, a: float, b: float
         sig_est = float(np.sqrt(res @ res / max(n - trH, 1.0)))
     else:
         sig_est = float(sig_diff)
-    if float(unit_deflection(np.array([p]), a, b, p)[0] * theta[0]
-             + (_design(sp.t, sp.nb, np.array([p])) @ sp.Z @ theta[1:])[0]) <= 0:
-        raise InputError("CSV", "the fitted deflection does not bend under the load; check the "
-                                "columns, the supports and the load position")
+    if (
+        float(
+            unit_deflection(np.array([p]), a, b, p)[0] * theta[0]
+            + (_design(sp.t, sp.nb, np.array([p])) @ sp.Z @ theta[1:])[0]
+        )
+        <= 0
+    ):
+        raise InputError(
+            "CSV",
+            "the fitted deflection does not bend under the load; check the "
+            "columns, the supports and the load position",
+        )
     xe = np.linspace(a, b, n_eval)
     deflection, EI, EI_sigma = sp.ei_curve(xe, theta, sig_est**2 * (G @ G.T), dF)
     _check_plausible_ei(float(np.interp(p, xe, EI)))
     if np.any(EI[1:-1] <= 0):
-        notes.append("EI <= 0 somewhere between the supports: the noise is too large for the "
-                     "smoothing; give sigma or more points")
-    logger.info("bending fit: %d points, criterion %s, log10 λ = %.2f, dof %.1f, σ = %.3g m",
-                n, "cp" if sig_diff is not None else "gcv", best, trH, sig_est)
-    return BendingFit(x=xe, EI=EI, EI_sigma=EI_sigma, EI_at_load=float(np.interp(p, xe, EI)),
-                      deflection=deflection,
-                      x_data=xs, dy_data=dy, residuals=res, sigma=sig_est,
-                      sigma_given=sig_diff is not None, smoothing=float(10.0**best),
-                      criterion="cp" if sig_diff is not None else "gcv", dof=trH, a=a, b=b, p=p,
-                      dF=dF, sign=sign, notes=notes)
+        notes.append(
+            "EI <= 0 somewhere between the supports: the noise is too large for the "
+            "smoothing; give sigma or more points"
+        )
+    logger.info(
+        "bending fit: %d points, criterion %s, log10 λ = %.2f, dof %.1f, σ = %.3g m",
+        n,
+        "cp" if sig_diff is not None else "gcv",
+        best,
+        trH,
+        sig_est,
+    )
+    return BendingFit(
+        x=xe,
+        EI=EI,
+        EI_sigma=EI_sigma,
+        EI_at_load=float(np.interp(p, xe, EI)),
+        deflection=deflection,
+        x_data=xs,
+        dy_data=dy,
+        residuals=res,
+        sigma=sig_est,
+        sigma_given=sig_diff is not None,
+        smoothing=float(10.0**best),
+        criterion="cp" if sig_diff is not None else "gcv",
+        dof=trH,
+        a=a,
+        b=b,
+        p=p,
+        dF=dF,
+        sign=sign,
+        notes=notes,
+    )
 
 
 def _check_setup(a, b, p, F1, F2, sigma) -> tuple[float, float, float, float, float, float | None]:
@@ -375,8 +424,9 @@ def _check_setup(a, b, p, F1, F2, sigma) -> tuple[float, float, float, float, fl
     return a, b, p, F1, F2, sigma
 
 
-def _check_data(x, deflection_F1, deflection_F2, a: float, b: float, p: float
-                ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def _check_data(
+    x, deflection_F1, deflection_F2, a: float, b: float, p: float
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """x, δ(F1), δ(F2) as float arrays: equal lengths, finite, x increasing, and enough
     points between the supports and on each side of the load."""
     x = np.asarray(x, float)
@@ -392,17 +442,22 @@ def _check_data(x, deflection_F1, deflection_F2, a: float, b: float, p: float
         raise InputError("x_m", f"must be strictly increasing (row {i + 2}: {x[i + 1]:g} after {x[i]:g})")
     # the unit mistakes the ski loader also names: positions or deflections in mm
     if np.max(np.abs(x)) > MAX_POSITION:
-        raise InputError("x_m", f"max |x| = {np.max(np.abs(x)):g} m is not a ski's: x looks like "
-                                "millimetres; give it in m")
+        raise InputError(
+            "x_m", f"max |x| = {np.max(np.abs(x)):g} m is not a ski's: x looks like millimetres; give it in m"
+        )
     for name, arr in zip(CSV_COLUMNS[1:], (d1, d2), strict=True):
         if np.max(np.abs(arr)) > MAX_DEFLECTION:
-            raise InputError(name, f"max |δ| = {np.max(np.abs(arr)):g} m exceeds the plausible "
-                                   f"{MAX_DEFLECTION:g} m of a bending test: the deflections look "
-                                   "like millimetres; give them in m")
+            raise InputError(
+                name,
+                f"max |δ| = {np.max(np.abs(arr)):g} m exceeds the plausible "
+                f"{MAX_DEFLECTION:g} m of a bending test: the deflections look "
+                "like millimetres; give them in m",
+            )
     inside = (x > a) & (x < b)
     if inside.sum() < MIN_POINTS:
-        raise InputError("x_m", f"too few points between the supports: {inside.sum()}, need at "
-                                f"least {MIN_POINTS}")
+        raise InputError(
+            "x_m", f"too few points between the supports: {inside.sum()}, need at least {MIN_POINTS}"
+        )
     if min(((x > a) & (x < p)).sum(), ((x > p) & (x < b)).sum()) < MIN_POINTS_SIDE:
         raise InputError("x_m", f"need at least {MIN_POINTS_SIDE} points on each side of the load")
     return x, d1, d2
@@ -443,8 +498,7 @@ class _PenalisedSpline:
         scale = np.sum(X * X) / max(np.sum(R * R), 1e-300)
         return cls(a, b, p, t, nb, Z, X, R, scale)
 
-    def solve(self, dy: np.ndarray, loglam: float
-              ) -> tuple[np.ndarray, np.ndarray, float, np.ndarray]:
+    def solve(self, dy: np.ndarray, loglam: float) -> tuple[np.ndarray, np.ndarray, float, np.ndarray]:
         """θ, the residuals, the trace of the hat matrix and G (θ = G δ) at λ = 10^loglam."""
         n = dy.size
         Aug = np.vstack([self.X, np.sqrt(10.0**loglam * self.scale) * self.R])
@@ -464,13 +518,13 @@ class _PenalisedSpline:
             return rss + 2.0 * SMOOTHING_GAMMA * sig_diff**2 * trH
         return n * rss / max(n - SMOOTHING_GAMMA * trH, 1e-9) ** 2
 
-    def ei_curve(self, xe: np.ndarray, theta: np.ndarray, cov: np.ndarray, dF: float
-                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def ei_curve(
+        self, xe: np.ndarray, theta: np.ndarray, cov: np.ndarray, dF: float
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """The fitted deflection, EI = -M/δ'' and its σ (from Cov θ) at ``xe``."""
         a, b, p = self.a, self.b, self.p
         De = np.column_stack([unit_deflection(xe, a, b, p), _design(self.t, self.nb, xe) @ self.Z])
-        D2 = np.column_stack([unit_deflection(xe, a, b, p, 2),
-                              _design(self.t, self.nb, xe, 2) @ self.Z])
+        D2 = np.column_stack([unit_deflection(xe, a, b, p, 2), _design(self.t, self.nb, xe, 2) @ self.Z])
         d2 = D2 @ theta  # δ''
         M = three_point_moment(xe, a, b, p, dF)
         var_d2 = np.einsum("ij,jk,ik->i", D2, cov, D2)
@@ -484,10 +538,16 @@ def _check_plausible_ei(EI_p: float) -> None:
     """InputError when the fitted EI at the load [N m²] is not a ski's (a unit mistake)."""
     lo, hi = EI_PLAUSIBLE
     if not lo <= EI_p <= hi:
-        hint = ("deflections in mm or the loads in kN? Give m and N" if EI_p < lo else
-                "deflections in km or the loads in mN? Give m and N")
-        raise InputError("CSV", f"the fitted EI at the load, {EI_p:.3g} N m², is outside the plausible "
-                                f"{lo:g} to {hi:g} N m² of a ski: {hint}")
+        hint = (
+            "deflections in mm or the loads in kN? Give m and N"
+            if EI_p < lo
+            else "deflections in km or the loads in mN? Give m and N"
+        )
+        raise InputError(
+            "CSV",
+            f"the fitted EI at the load, {EI_p:.3g} N m², is outside the plausible "
+            f"{lo:g} to {hi:g} N m² of a ski: {hint}",
+        )
 
 
 def _choose_smoothing(crit) -> float:
@@ -500,6 +560,5 @@ def _choose_smoothing(crit) -> float:
     j = int(np.argmin(vals))
     lo, hi = grid[max(j - 1, 0)], grid[min(j + 1, grid.size - 1)]
     if hi > lo:
-        return float(minimize_scalar(crit, bounds=(lo, hi), method="bounded",
-                                     options={"xatol": 1e-3}).x)
+        return float(minimize_scalar(crit, bounds=(lo, hi), method="bounded", options={"xatol": 1e-3}).x)
     return float(grid[j])

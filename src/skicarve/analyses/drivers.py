@@ -45,8 +45,15 @@ def _uniform_edge_penetration(q, t, w, k):
     return q / (2.0 * w * k) + t * w
 
 
-def initial_guess(disc: Discretisation, snow: SnowLaw, *, Fz: float, Mx: float | None,
-                  phi0: float | None, backend: Backend = "auto") -> tuple[np.ndarray, float]:
+def initial_guess(
+    disc: Discretisation,
+    snow: SnowLaw,
+    *,
+    Fz: float,
+    Mx: float | None,
+    phi0: float | None,
+    backend: Backend = "auto",
+) -> tuple[np.ndarray, float]:
     """Default start: the ski conforms to its sidecut at uniform tilt.
 
     Between the widest points the loaded edge penetrates uniformly by ``e0``, with
@@ -125,20 +132,26 @@ def _starts(disc, snow, warm_start, *, Fz, Mx, phi0, backend):
     """The starts of :func:`_fallbacks`: the warm start (if any), the default start."""
     starts = []
     if warm_start is not None:
-        starts.append(("warm start", lambda: (_transfer(warm_start, disc.mesh),
-                                               warm_start.Mx if Mx is None else Mx)))
-    starts.append(("default start", lambda: initial_guess(disc, snow, Fz=Fz, Mx=Mx, phi0=phi0,
-                                                          backend=backend)))
+        starts.append(
+            ("warm start", lambda: (_transfer(warm_start, disc.mesh), warm_start.Mx if Mx is None else Mx))
+        )
+    starts.append(
+        ("default start", lambda: initial_guess(disc, snow, Fz=Fz, Mx=Mx, phi0=phi0, backend=backend))
+    )
     return starts
 
 
 def solve_fem(disc, snow, *, Fz, My, Mx, phi0, warm_start, tol, max_iter, backend):
     problem = disc.problem(snow, Fz=Fz, My=My, Mx=Mx, phi0=phi0, backend=backend)
     res, ramped, total = _fallbacks(
-        "Newton", _starts(disc, snow, warm_start, Fz=Fz, Mx=Mx, phi0=phi0, backend=backend),
+        "Newton",
+        _starts(disc, snow, warm_start, Fz=Fz, Mx=Mx, phi0=phi0, backend=backend),
         lambda u0, Mx0: solve_newton(problem, u0, Mx0, tol=tol, max_iter=max_iter),
-        _fe_ramp_step(disc, snow, Fz=Fz, My=My, Mx=Mx, phi0=phi0, tol=tol, max_iter=max_iter,
-                      backend=backend), ds_max=0.5)
+        _fe_ramp_step(
+            disc, snow, Fz=Fz, My=My, Mx=Mx, phi0=phi0, tol=tol, max_iter=max_iter, backend=backend
+        ),
+        ds_max=0.5,
+    )
     if ramped is not None:
         res = ramped
         res.message = "converged (after load continuation)"
@@ -175,12 +188,11 @@ def _load_ramp(solve_at, s_start: float = 0.1, ds_max: float = 0.5):
 def _fe_ramp_step(disc, snow, *, Fz, My, Mx, phi0, tol, max_iter, backend):
     """``solve_at`` of :func:`_load_ramp` for FE: Fz, My and Mx (or φ0) scaled by the load
     fraction, each Newton from the last fraction's solution."""
+
     def solve_at(st, last):
-        kw = dict(Fz=st * Fz, Mx=None if Mx is None else st * Mx,
-                  phi0=None if phi0 is None else st * phi0)
+        kw = dict(Fz=st * Fz, Mx=None if Mx is None else st * Mx, phi0=None if phi0 is None else st * phi0)
         prob = disc.problem(snow, My=st * My, backend=backend, **kw)
-        u0, M0 = (initial_guess(disc, snow, backend=backend, **kw) if last is None
-                  else (last.u, last.Mx))
+        u0, M0 = initial_guess(disc, snow, backend=backend, **kw) if last is None else (last.u, last.Mx)
         res = solve_newton(prob, u0, M0 if Mx is None else kw["Mx"], tol=tol, max_iter=max_iter)
         return (res if res.converged else None), res.iterations
 
@@ -189,8 +201,9 @@ def _fe_ramp_step(disc, snow, *, Fz, My, Mx, phi0, tol, max_iter, backend):
 
 def _continuation(disc, snow, *, Fz, My, Mx, phi0, tol, max_iter, backend="auto"):
     """FE load continuation alone: Fz, My and Mx (or φ0) ramped up by :func:`_load_ramp`."""
-    res, its = _load_ramp(_fe_ramp_step(disc, snow, Fz=Fz, My=My, Mx=Mx, phi0=phi0, tol=tol,
-                                        max_iter=max_iter, backend=backend))
+    res, its = _load_ramp(
+        _fe_ramp_step(disc, snow, Fz=Fz, My=My, Mx=Mx, phi0=phi0, tol=tol, max_iter=max_iter, backend=backend)
+    )
     if res is None:
         return None
     res.iterations = its
@@ -208,45 +221,82 @@ def _shoot(prob, method, start, Mx0, phi0, Mx_given, tol, max_iter, mx_iteration
     if method == "shooting":
         if phi0 is not None and mx_iteration == "outer":
             return solve_outer(prob, y0, Mx0, phi0=phi0, tol=tol, max_iter=max_iter)
-        return solve_simple(prob, y0, Mx0 if Mx_given is None else Mx_given, phi0=phi0, tol=tol,
-                            max_iter=max_iter)
+        return solve_simple(
+            prob, y0, Mx0 if Mx_given is None else Mx_given, phi0=phi0, tol=tol, max_iter=max_iter
+        )
     nodes = shooting_nodes(prob)
     Y0 = np.column_stack([np.interp(nodes, start.x, f) for f in fields])
     if phi0 is not None:
         Y0[:, 4] = np.where(np.abs(nodes) < 1e-12, phi0, Y0[:, 4])
-    return solve_multiple(prob, nodes, Y0, Mx0 if Mx_given is None else Mx_given, phi0=phi0,
-                          tol=tol, max_iter=max_iter)
+    return solve_multiple(
+        prob, nodes, Y0, Mx0 if Mx_given is None else Mx_given, phi0=phi0, tol=tol, max_iter=max_iter
+    )
 
 
-def solve_shooting(disc, snow, *, Fz, My, Mx, phi0, method, warm_start, tol, max_iter,
-                    mx_iteration, rtol, backend) -> NewtonResult:
+def solve_shooting(
+    disc, snow, *, Fz, My, Mx, phi0, method, warm_start, tol, max_iter, mx_iteration, rtol, backend
+) -> NewtonResult:
     """Shooting solve (docs/model.md §4, the paper's method) returned as FE nodal dofs."""
     arrays = disc.arrays
-    prob = ShootingProblem(arrays, snow, Fz=Fz, My=My, boot_half_length=disc.boot_half_length,
-                           rtol=rtol, backend=backend)
+    prob = ShootingProblem(
+        arrays, snow, Fz=Fz, My=My, boot_half_length=disc.boot_half_length, rtol=rtol, backend=backend
+    )
     if mx_iteration == "outer" and method == "multiple-shooting":
-        raise InputError("mx_iteration", "'outer' is the paper's iteration for simple shooting "
-                                         "(method='shooting')")
+        raise InputError(
+            "mx_iteration", "'outer' is the paper's iteration for simple shooting (method='shooting')"
+        )
 
     def start_from(u, M0, frac=1.0):
         """The shooting start (states M, Q, N included) of the dofs u under the loads
         scaled by ``frac``."""
-        return postprocess(disc, snow, u, M0, Fz=frac * Fz, My=frac * My, status=NOT_CONVERGED,
-                           message="start", iterations=0, n_width=3, backend=backend)
+        return postprocess(
+            disc,
+            snow,
+            u,
+            M0,
+            Fz=frac * Fz,
+            My=frac * My,
+            status=NOT_CONVERGED,
+            message="start",
+            iterations=0,
+            n_width=3,
+            backend=backend,
+        )
 
     def solve_at(st, last):
         """One load fraction of the continuation: the loads (and the edging) scaled by
         ``st``, from the last fraction's solution and its M, Q, N under these loads."""
-        sub = ShootingProblem(arrays, snow, Fz=st * Fz, My=st * My,
-                              boot_half_length=disc.boot_half_length, rtol=rtol,
-                              backend=backend)
+        sub = ShootingProblem(
+            arrays,
+            snow,
+            Fz=st * Fz,
+            My=st * My,
+            boot_half_length=disc.boot_half_length,
+            rtol=rtol,
+            backend=backend,
+        )
         if last is None:
-            u, M0 = initial_guess(disc, snow, Fz=st * Fz, Mx=None if Mx is None else st * Mx,
-                                  phi0=None if phi0 is None else st * phi0, backend=backend)
+            u, M0 = initial_guess(
+                disc,
+                snow,
+                Fz=st * Fz,
+                Mx=None if Mx is None else st * Mx,
+                phi0=None if phi0 is None else st * phi0,
+                backend=backend,
+            )
         else:
             u, M0, _ = last
-        r = _shoot(sub, method, start_from(u, M0, st), M0, None if phi0 is None else st * phi0,
-                   None if Mx is None else st * Mx, tol, max_iter, mx_iteration)
+        r = _shoot(
+            sub,
+            method,
+            start_from(u, M0, st),
+            M0,
+            None if phi0 is None else st * phi0,
+            None if Mx is None else st * Mx,
+            tol,
+            max_iter,
+            mx_iteration,
+        )
         ys = dense_states(sub, r, disc.mesh.nodes) if r.converged else None
         if ys is None:
             return None, r.iterations
@@ -255,10 +305,12 @@ def solve_shooting(disc, snow, *, Fz, My, Mx, phi0, method, warm_start, tol, max
     # the load ramp in steps of at most a quarter of the load: a shooting start far from
     # the solution blows up where the FE Newton would still be damped back
     res, ramped, total = _fallbacks(
-        method, _starts(disc, snow, warm_start, Fz=Fz, Mx=Mx, phi0=phi0, backend=backend),
-        lambda u, M0: _shoot(prob, method, start_from(u, M0), M0, phi0, Mx, tol, max_iter,
-                             mx_iteration),
-        solve_at, ds_max=0.25)
+        method,
+        _starts(disc, snow, warm_start, Fz=Fz, Mx=Mx, phi0=phi0, backend=backend),
+        lambda u, M0: _shoot(prob, method, start_from(u, M0), M0, phi0, Mx, tol, max_iter, mx_iteration),
+        solve_at,
+        ds_max=0.25,
+    )
     if ramped is not None:
         res = ramped[2]
         res.message = "converged (after load continuation)"
@@ -268,13 +320,13 @@ def solve_shooting(disc, snow, *, Fz, My, Mx, phi0, method, warm_start, tol, max
     ys = dense_states(prob, res, disc.mesh.nodes)
     if ys is None:
         u, M0 = initial_guess(disc, snow, Fz=Fz, Mx=Mx, phi0=phi0, backend=backend)
-        return NewtonResult(u, M0, False, f"{method}: the final integration failed", total,
-                            res.damping, res.norms)
+        return NewtonResult(
+            u, M0, False, f"{method}: the final integration failed", total, res.damping, res.norms
+        )
     msg = res.message
     if res.outer_iterations:
         msg += f" ({res.outer_iterations} outer Mx iterations)"
-    return NewtonResult(_dofs_from_states(disc, ys), res.Mx, True, msg, total, res.damping,
-                        res.norms)
+    return NewtonResult(_dofs_from_states(disc, ys), res.Mx, True, msg, total, res.damping, res.norms)
 
 
 def _dofs_from_states(disc, ys) -> np.ndarray:

@@ -52,12 +52,12 @@ METHODS: tuple[Method, ...] = get_args(Method)
 MxIteration = Literal["coupled", "outer"]
 MX_ITERATIONS: tuple[MxIteration, ...] = get_args(MxIteration)
 
+
 def _validate(ski, snow, Fz, My, Mx, edging_angle_deg, n_elements, method, boot_half_length):
     if not isinstance(ski, Ski):
         raise InputError("ski", f"expected a skicarve.Ski, got {type(ski).__name__}")
     if not isinstance(snow, SnowLaw):
-        raise InputError("snow", f"expected a snow law such as LinearSnow, got "
-                                 f"{type(snow).__name__}")
+        raise InputError("snow", f"expected a snow law such as LinearSnow, got {type(snow).__name__}")
     Fz = check_finite_range("Fz", Fz, 0.0, 1e5, "N")
     My = check_finite_range("My", My, -1e4, 1e4, "N m")
     if (Mx is None) == (edging_angle_deg is None):
@@ -65,8 +65,7 @@ def _validate(ski, snow, Fz, My, Mx, edging_angle_deg, n_elements, method, boot_
     if Mx is not None:
         Mx = check_finite_range("Mx", Mx, -1e4, 1e4, "N m")
     if edging_angle_deg is not None:
-        edging_angle_deg = check_finite_range("edging_angle_deg", edging_angle_deg, -89.0, 89.0,
-                                              "deg")
+        edging_angle_deg = check_finite_range("edging_angle_deg", edging_angle_deg, -89.0, 89.0, "deg")
     if isinstance(n_elements, bool) or not isinstance(n_elements, (int, np.integer)):
         raise InputError("n_elements", f"expected an integer in [10, 100000], got {n_elements!r}")
     if not 10 <= n_elements <= 100000:
@@ -84,10 +83,18 @@ def ski_arrays(ski: Ski) -> SkiArrays:
     """The ski as the solvers see it (:class:`~skicarve.solvers.discretisation.SkiArrays`),
     built once per ski object; equal skis give equal arrays, so a copy of a ski (a pickled
     one in a worker process) finds the cached discretisation of the original."""
-    return SkiArrays(x=ski.x, half_width=ski.half_width, camber=ski.camber, EI=ski.EI,
-                     GJ=ski.GJ, line_density=ski.line_density, x_waist=ski.x_waist,
-                     x_tail_contact=ski.x_tail_contact, x_shovel_contact=ski.x_shovel_contact,
-                     mass=ski.mass)
+    return SkiArrays(
+        x=ski.x,
+        half_width=ski.half_width,
+        camber=ski.camber,
+        EI=ski.EI,
+        GJ=ski.GJ,
+        line_density=ski.line_density,
+        x_waist=ski.x_waist,
+        x_tail_contact=ski.x_tail_contact,
+        x_shovel_contact=ski.x_shovel_contact,
+        mass=ski.mass,
+    )
 
 
 def equilibrium(
@@ -188,11 +195,23 @@ def equilibrium(
     True
     """
     n_width = check_int("n_width", n_width, 3, 10_001)
-    return solve_equilibrium(ski, snow, Fz=Fz, My=My, Mx=Mx, edging_angle_deg=edging_angle_deg,
-                             n_elements=n_elements, method=method,
-                             boot_half_length=boot_half_length, warm_start=warm_start, tol=tol,
-                             max_iter=max_iter, mx_iteration=mx_iteration,
-                             rtol=rtol, backend=backend).full(n_width)
+    return solve_equilibrium(
+        ski,
+        snow,
+        Fz=Fz,
+        My=My,
+        Mx=Mx,
+        edging_angle_deg=edging_angle_deg,
+        n_elements=n_elements,
+        method=method,
+        boot_half_length=boot_half_length,
+        warm_start=warm_start,
+        tol=tol,
+        max_iter=max_iter,
+        mx_iteration=mx_iteration,
+        rtol=rtol,
+        backend=backend,
+    ).full(n_width)
 
 
 @dataclass(frozen=True, eq=False)
@@ -257,11 +276,23 @@ class Solved:
     def full(self, n_width: int = 41) -> Equilibrium:
         """Post-process into an :class:`Equilibrium` (with the a-posteriori checks)."""
         n_width = check_int("n_width", n_width, 3, 10_001)
-        out = postprocess(self.disc, self.snow, self.u, self.Mx, Fz=self.Fz, My=self.My,
-                          status=self.status, message=self.message,
-                          iterations=self.iterations, damping=self.damping, method=self.method,
-                          n_width=n_width, split=self.split, backend=self.backend,
-                          ski_name=self.ski_name)
+        out = postprocess(
+            self.disc,
+            self.snow,
+            self.u,
+            self.Mx,
+            Fz=self.Fz,
+            My=self.My,
+            status=self.status,
+            message=self.message,
+            iterations=self.iterations,
+            damping=self.damping,
+            method=self.method,
+            n_width=n_width,
+            split=self.split,
+            backend=self.backend,
+            ski_name=self.ski_name,
+        )
         status, message = self._checked(out)
         if status != out.status or message != out.message:
             out = dataclasses.replace(out, status=status, message=message)
@@ -288,12 +319,21 @@ class Solved:
                 why = "lost accuracy (refine the mesh, or a smaller unloading stiffness)"
             else:
                 why = "the mesh does not resolve the contact; try more elements"
-            message = (f"{what}: the solution fails the global force balance by "
-                       f"{out.force_residual:.3g} N ({off:.1%} of the load): {why}")
-        if (status != CONVERGED and self.given_Mx and self.method == "fem" and self.iterations > 0
-                and off <= BALANCE_TOL):
-            message += (f" (Mx = {self.Mx:g} N m may be more than the snow can resist "
-                        f"under Fz = {self.Fz:g} N: the ski turns onto its edge)")
+            message = (
+                f"{what}: the solution fails the global force balance by "
+                f"{out.force_residual:.3g} N ({off:.1%} of the load): {why}"
+            )
+        if (
+            status != CONVERGED
+            and self.given_Mx
+            and self.method == "fem"
+            and self.iterations > 0
+            and off <= BALANCE_TOL
+        ):
+            message += (
+                f" (Mx = {self.Mx:g} N m may be more than the snow can resist "
+                f"under Fz = {self.Fz:g} N: the ski turns onto its edge)"
+            )
         return status, message
 
 
@@ -303,21 +343,32 @@ class Solved:
 BALANCE_TOL = 1e-3
 
 
-def solve_equilibrium(ski: Ski, snow: SnowLaw | None = None, *, Fz: float, My: float = 0.0,
-                      Mx: float | None = None, edging_angle_deg: float | None = None,
-                      n_elements: int = 200, method: Method = "fem",
-                      boot_half_length: float = DEFAULT_BOOT_HALF_LENGTH,
-                      warm_start: Equilibrium | Solved | _State | None = None,
-                      tol: float = 1e-7, max_iter: int = 60,
-                      mx_iteration: MxIteration = "coupled", rtol: float = 1e-9,
-                      backend: Backend = "auto") -> Solved:
+def solve_equilibrium(
+    ski: Ski,
+    snow: SnowLaw | None = None,
+    *,
+    Fz: float,
+    My: float = 0.0,
+    Mx: float | None = None,
+    edging_angle_deg: float | None = None,
+    n_elements: int = 200,
+    method: Method = "fem",
+    boot_half_length: float = DEFAULT_BOOT_HALF_LENGTH,
+    warm_start: Equilibrium | Solved | _State | None = None,
+    tol: float = 1e-7,
+    max_iter: int = 60,
+    mx_iteration: MxIteration = "coupled",
+    rtol: float = 1e-9,
+    backend: Backend = "auto",
+) -> Solved:
     """:func:`equilibrium` without the post-processing: same arguments, returns
     :class:`Solved` (``.turn_radius``, ``.state``, ``.full()``). ``warm_start`` may be
     an :class:`Equilibrium` or a :class:`Solved`."""
     if snow is None:
         snow = LinearSnow()
     Fz, My, Mx, edging_angle_deg, n_elements, b = _validate(
-        ski, snow, Fz, My, Mx, edging_angle_deg, n_elements, method, boot_half_length)
+        ski, snow, Fz, My, Mx, edging_angle_deg, n_elements, method, boot_half_length
+    )
     max_iter = check_int("max_iter", max_iter, 1, 10_000)
     tol = check_finite_range("tol", tol, 0.0, 1e-2, "", lo_open=True)
     backend = check_backend(backend)
@@ -327,65 +378,151 @@ def solve_equilibrium(ski: Ski, snow: SnowLaw | None = None, *, Fz: float, My: f
     def solved(res, status=None):
         if status is None:
             status = CONVERGED if res.converged else NOT_CONVERGED
-        return Solved(disc, snow, res.u, res.Mx, Fz, My, status, res.message,
-                      res.iterations, list(res.damping), method, Mx is not None,
-                      res.split or method != "fem", backend, ski.name)
+        return Solved(
+            disc,
+            snow,
+            res.u,
+            res.Mx,
+            Fz,
+            My,
+            status,
+            res.message,
+            res.iterations,
+            list(res.damping),
+            method,
+            Mx is not None,
+            res.split or method != "fem",
+            backend,
+            ski.name,
+        )
 
     if Mx is not None:
         limit = (Fz + ski.mass * GRAVITY) * float(ski.half_width.max())
         if abs(Mx) >= limit:
             u0, _ = initial_guess(disc, snow, Fz=Fz, Mx=Mx, phi0=None, backend=backend)
-            msg = (f"no equilibrium: |Mx| = {abs(Mx):.4g} N m exceeds the largest edging moment "
-                   f"the snow can resist, (Fz + ski weight) x max half width = {limit:.4g} N m")
+            msg = (
+                f"no equilibrium: |Mx| = {abs(Mx):.4g} N m exceeds the largest edging moment "
+                f"the snow can resist, (Fz + ski weight) x max half width = {limit:.4g} N m"
+            )
             logger.warning(msg)
             return solved(NewtonResult(u0, Mx, False, msg, 0, [], []), MX_TOO_LARGE)
     ws: _State | None
     if isinstance(warm_start, _State):
         ws = warm_start
     else:
-        ws = (cast(_State, warm_start.state) if isinstance(warm_start, (Equilibrium, Solved))
-              else None)
+        ws = cast(_State, warm_start.state) if isinstance(warm_start, (Equilibrium, Solved)) else None
     if isinstance(snow, GrooveSnow):
-        return _solve_groove(disc, snow, Fz=Fz, My=My, Mx=Mx, phi0=phi0, method=method,
-                             warm_start=ws, tol=tol, max_iter=max_iter, given_Mx=Mx is not None,
-                             backend=backend, ski_name=ski.name)
+        return _solve_groove(
+            disc,
+            snow,
+            Fz=Fz,
+            My=My,
+            Mx=Mx,
+            phi0=phi0,
+            method=method,
+            warm_start=ws,
+            tol=tol,
+            max_iter=max_iter,
+            given_Mx=Mx is not None,
+            backend=backend,
+            ski_name=ski.name,
+        )
     if method != "fem":
         if mx_iteration not in MX_ITERATIONS:
-            raise InputError("mx_iteration", f"expected one of {', '.join(MX_ITERATIONS)}, got "
-                                             f"{mx_iteration!r}")
+            raise InputError(
+                "mx_iteration", f"expected one of {', '.join(MX_ITERATIONS)}, got {mx_iteration!r}"
+            )
         rtol = check_finite_range("rtol", rtol, 1e-13, 1e-3, "")
-        res = solve_shooting(disc, snow, Fz=Fz, My=My, Mx=Mx, phi0=phi0, method=method,
-                              warm_start=ws, tol=tol, max_iter=max_iter,
-                              mx_iteration=mx_iteration, rtol=rtol, backend=backend)
+        res = solve_shooting(
+            disc,
+            snow,
+            Fz=Fz,
+            My=My,
+            Mx=Mx,
+            phi0=phi0,
+            method=method,
+            warm_start=ws,
+            tol=tol,
+            max_iter=max_iter,
+            mx_iteration=mx_iteration,
+            rtol=rtol,
+            backend=backend,
+        )
     else:
-        res = solve_fem(disc, snow, Fz=Fz, My=My, Mx=Mx, phi0=phi0, warm_start=ws, tol=tol,
-                         max_iter=max_iter, backend=backend)
+        res = solve_fem(
+            disc,
+            snow,
+            Fz=Fz,
+            My=My,
+            Mx=Mx,
+            phi0=phi0,
+            warm_start=ws,
+            tol=tol,
+            max_iter=max_iter,
+            backend=backend,
+        )
     return solved(res)
 
 
-def _solve_groove(disc, snow, *, Fz, My, Mx, phi0, method, warm_start, tol, max_iter,
-                  given_Mx, backend, ski_name) -> Solved:
+def _solve_groove(
+    disc, snow, *, Fz, My, Mx, phi0, method, warm_start, tol, max_iter, given_Mx, backend, ski_name
+) -> Solved:
     """The groove law (:mod:`skicarve.analyses.groove`), FE only."""
     if method != "fem":
-        raise InputError("method", "the groove law is solved by finite elements only "
-                                   "(method='fem')")
+        raise InputError("method", "the groove law is solved by finite elements only (method='fem')")
     warm_u = None if warm_start is None else _transfer(warm_start, disc.mesh)
     warm_Mx = None if warm_start is None else (warm_start.Mx if Mx is None else Mx)
 
     def solve_linear():
-        return solve_fem(disc, LinearSnow(snow.k), Fz=Fz, My=My, Mx=Mx, phi0=phi0,
-                         warm_start=None, tol=tol, max_iter=max_iter, backend=backend)
+        return solve_fem(
+            disc,
+            LinearSnow(snow.k),
+            Fz=Fz,
+            My=My,
+            Mx=Mx,
+            phi0=phi0,
+            warm_start=None,
+            tol=tol,
+            max_iter=max_iter,
+            backend=backend,
+        )
 
-    res, post = solve_groove(disc, snow, Fz=Fz, My=My, Mx=Mx, phi0=phi0, warm_u=warm_u,
-                             warm_Mx=warm_Mx, tol=tol, max_iter=max_iter,
-                             solve_linear=solve_linear)
-    return Solved(disc, post, res.u, res.Mx, Fz, My, CONVERGED if res.converged else NOT_CONVERGED,
-                  res.message, res.iterations, list(res.damping), method, given_Mx,
-                  backend=backend, ski_name=ski_name)
+    res, post = solve_groove(
+        disc,
+        snow,
+        Fz=Fz,
+        My=My,
+        Mx=Mx,
+        phi0=phi0,
+        warm_u=warm_u,
+        warm_Mx=warm_Mx,
+        tol=tol,
+        max_iter=max_iter,
+        solve_linear=solve_linear,
+    )
+    return Solved(
+        disc,
+        post,
+        res.u,
+        res.Mx,
+        Fz,
+        My,
+        CONVERGED if res.converged else NOT_CONVERGED,
+        res.message,
+        res.iterations,
+        list(res.damping),
+        method,
+        given_Mx,
+        backend=backend,
+        ski_name=ski_name,
+    )
 
 
 def extrapolated_state(a: Solved, b: Solved, s: float) -> _State:
     """The start ``a + s (b − a)`` between two solutions on the same mesh (a warm start
     for the next equilibrium of a continuation, e.g. the turn-radius iteration)."""
-    return _State(b.disc.mesh.nodes, np.asarray(a.u) + s * (np.asarray(b.u) - np.asarray(a.u)),
-                  float(a.Mx + s * (b.Mx - a.Mx)))
+    return _State(
+        b.disc.mesh.nodes,
+        np.asarray(a.u) + s * (np.asarray(b.u) - np.asarray(a.u)),
+        float(a.Mx + s * (b.Mx - a.Mx)),
+    )

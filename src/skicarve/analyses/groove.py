@@ -114,12 +114,20 @@ class GaussFloorSnow(SnowLaw):
     def line_reaction(self, a, t, w) -> LineReaction:
         a = np.asarray(a, float)
         if a.shape != self.shape:
-            raise ValueError(f"GaussFloorSnow: expected arrays of shape {self.shape}, got "
-                             f"{a.shape}")
+            raise ValueError(f"GaussFloorSnow: expected arrays of shape {self.shape}, got {a.shape}")
         t = np.broadcast_to(np.asarray(t, float), a.shape)
         w = np.broadcast_to(np.asarray(w, float), a.shape)
-        fr = floor_line_reaction(self.k, self.ku, a.ravel(), t.ravel(), w.ravel(), self.sigma,
-                                 self.s, self.floor, floor_derivative=self.floor_derivative)
+        fr = floor_line_reaction(
+            self.k,
+            self.ku,
+            a.ravel(),
+            t.ravel(),
+            w.ravel(),
+            self.sigma,
+            self.s,
+            self.floor,
+            floor_derivative=self.floor_derivative,
+        )
         self.last = fr
         return LineReaction(*(np.reshape(v, self.shape) for v in fr.reaction))
 
@@ -151,9 +159,10 @@ class PostGrooveSnow(SnowLaw):
 
     def _reaction(self, a, t, w, level=None) -> FloorReaction:
         a = np.asarray(a, float)
-        floor = self.floor_all if a.size == self.n_all else self.floor_all[self.nx:]
-        return floor_line_reaction(self.k, self.ku, a, np.asarray(t, float),
-                                   np.asarray(w, float), self.sigma, self.s, floor, level)
+        floor = self.floor_all if a.size == self.n_all else self.floor_all[self.nx :]
+        return floor_line_reaction(
+            self.k, self.ku, a, np.asarray(t, float), np.asarray(w, float), self.sigma, self.s, floor, level
+        )
 
     def line_reaction(self, a, t, w) -> LineReaction:
         if np.shape(a) not in ((self.n_all,), (self.n_all - self.nx,)):
@@ -173,12 +182,12 @@ class PostGrooveSnow(SnowLaw):
     def _floor_for(self, e):
         """The floor under the penetrations e (edge on the grid, or the width field)."""
         if e.shape == (self.nx,):
-            return self.floor_all[:self.nx, 0]
+            return self.floor_all[: self.nx, 0]
         if e.ndim == 2 and e.shape[0] == self.nx:
             n = e.shape[1]
             y = self.w_grid[:, None] * np.linspace(-1.0, 1.0, n)[None, :]
             s_pts = self.sigma * y + self.w_grid[:, None]
-            G = self.floor_all[:self.nx]
+            G = self.floor_all[: self.nx]
             j = np.clip(np.searchsorted(self.s, s_pts, side="right") - 1, 0, self.s.size - 2)
             lam = (s_pts - self.s[j]) / (self.s[j + 1] - self.s[j])
             rows = np.arange(self.nx)[:, None]
@@ -214,9 +223,23 @@ def loaded_side(phi0, Mx) -> float:
     return -1.0 if v is not None and v < 0.0 else 1.0
 
 
-def solve_groove(disc, snow: GrooveSnow, *, Fz, My, Mx, phi0, warm_u, warm_Mx, tol, max_iter,
-                 solve_linear, scheme: str = "newton", floor_tol: float = FLOOR_TOL,
-                 max_outer: int = MAX_OUTER):
+def solve_groove(
+    disc,
+    snow: GrooveSnow,
+    *,
+    Fz,
+    My,
+    Mx,
+    phi0,
+    warm_u,
+    warm_Mx,
+    tol,
+    max_iter,
+    solve_linear,
+    scheme: str = "newton",
+    floor_tol: float = FLOOR_TOL,
+    max_outer: int = MAX_OUTER,
+):
     """The equilibrium on the groove law (module docstring).
 
     ``solve_linear()`` gives the FE solution of the linear law with the same k (a
@@ -277,8 +300,10 @@ def solve_groove(disc, snow: GrooveSnow, *, Fz, My, Mx, phi0, warm_u, warm_Mx, t
             break
     else:
         res.converged = False
-        res.message = (f"groove law: the floor did not settle in {max_outer} outer iterations "
-                       f"(last change {info.floor_changes[-1]:.3g} m)")
+        res.message = (
+            f"groove law: the floor did not settle in {max_outer} outer iterations "
+            f"(last change {info.floor_changes[-1]:.3g} m)"
+        )
     res.iterations = total
     return res, _post(snow, disc, res.u, sigma, s, info)
 
@@ -370,8 +395,7 @@ class GrooveNewton:
         from scipy.sparse import csc_matrix
 
         g, kk, t = self.floor_of(u)
-        law = GaussFloorSnow(self.snow, self.s, self.sigma, g, self.shape,
-                             floor_derivative=jacobian)
+        law = GaussFloorSnow(self.snow, self.s, self.sigma, g, self.shape, floor_derivative=jacobian)
         prob = self.disc.problem(law, **self.kw)
         if self.dR_dMx is None:
             self.dR_dMx = prob.dR_dMx
@@ -397,8 +421,7 @@ class GrooveNewton:
             cols += [np.full(n, n), [self.i_phi0]]
             vals += [self.dR_dMx, [1.0]]
             n += 1
-        J = csc_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
-                       shape=(n, n))
+        J = csc_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))), shape=(n, n))
         return F, J, status
 
     def _coupling(self, i, j, k, t, A, B):
@@ -432,7 +455,7 @@ class GrooveNewton:
         return np.concatenate(R_), np.concatenate(C_), np.concatenate(V_)
 
     def norm(self, dz):
-        v = float(np.max(np.abs(dz[:self.n] * self.inv_scale)))
+        v = float(np.max(np.abs(dz[: self.n] * self.inv_scale)))
         if self.free:
             from ..solvers.fem import MX_SCALE
 
@@ -448,27 +471,25 @@ class GrooveNewton:
         z = np.append(np.asarray(u0, float), Mx0) if self.free else np.array(u0, float)
 
         def split(zz):
-            return (zz[:self.n], zz[self.n]) if self.free else (zz, self.Mx_given)
+            return (zz[: self.n], zz[self.n]) if self.free else (zz, self.Mx_given)
 
         damping, norms = [], []
         F, J, status = self.evaluate(*split(z))
         lam = 1.0
         for it in range(1, max_iter + 1):
             if not math.isfinite(status):
-                return NewtonResult(*split(z), False, "non-finite residual", it - 1, damping,
-                                    norms)
+                return NewtonResult(*split(z), False, "non-finite residual", it - 1, damping, norms)
             try:
                 lu = splu(J)
             except RuntimeError:
-                return NewtonResult(*split(z), False, "singular Jacobian", it - 1, damping,
-                                    norms)
+                return NewtonResult(*split(z), False, "singular Jacobian", it - 1, damping, norms)
             dz = -lu.solve(F)
             nrm = self.norm(dz)
             norms.append(nrm)
             if nrm <= tol:
                 damping.append(1.0)
                 return NewtonResult(*split(z + dz), True, "converged", it, damping, norms)
-            dphi = float(np.max(np.abs(dz[2:self.n:4])))
+            dphi = float(np.max(np.abs(dz[2 : self.n : 4])))
             lam = min(1.0, lam, 0.5 / dphi) if dphi > 0 else min(1.0, lam)
             while True:
                 zt = z + lam * dz
@@ -480,8 +501,7 @@ class GrooveNewton:
                         if lam == 1.0 and nb <= tol:
                             damping.append(1.0)
                             norms.append(nb)
-                            return NewtonResult(*split(zt + dzb), True, "converged", it,
-                                                damping, norms)
+                            return NewtonResult(*split(zt + dzb), True, "converged", it, damping, norms)
                         break
                     dev = self.norm(dzb - (1.0 - lam) * dz)
                     mu = 0.5 * nrm * lam * lam / dev if dev > 0 else 0.5 * lam
@@ -491,13 +511,25 @@ class GrooveNewton:
                 if lam < lambda_min or (nrm <= ROUNDOFF_STEP and lam < 0.5):
                     if nrm <= ROUNDOFF_STEP:
                         damping.append(1.0)
-                        return NewtonResult(*split(z + dz), True, "converged (round-off level)",
-                                            it, damping, norms)
-                    return NewtonResult(*split(z), False, f"damped Newton stalled (damping "
-                                        f"below {lambda_min:g}); step norm {nrm:.3g}", it,
-                                        damping, norms)
+                        return NewtonResult(
+                            *split(z + dz), True, "converged (round-off level)", it, damping, norms
+                        )
+                    return NewtonResult(
+                        *split(z),
+                        False,
+                        f"damped Newton stalled (damping below {lambda_min:g}); step norm {nrm:.3g}",
+                        it,
+                        damping,
+                        norms,
+                    )
             damping.append(lam)
             z, F, J = zt, Ft, Jt
             lam = min(1.0, 4.0 * lam)
-        return NewtonResult(*split(z), False, f"no convergence in {max_iter} Newton iterations "
-                            f"(last step norm {norms[-1]:.3g})", max_iter, damping, norms)
+        return NewtonResult(
+            *split(z),
+            False,
+            f"no convergence in {max_iter} Newton iterations (last step norm {norms[-1]:.3g})",
+            max_iter,
+            damping,
+            norms,
+        )

@@ -39,15 +39,14 @@ from .turn import _validate as _validate_turn
 logger = logging.getLogger(__name__)
 
 #: What stops carving (:attr:`CarvingLimit.limited_by`).
-LimitedBy = Literal["yield", "skiing-equation", "equilibrium", "yield-at-every-speed",
-                    "no-carved-turn"]
+LimitedBy = Literal["yield", "skiing-equation", "equilibrium", "yield-at-every-speed", "no-carved-turn"]
 
 #: What stops carving, as reported in :attr:`CarvingLimit.limited_by`; in this order,
 #: the keys are the codes 0, 1, ... of :attr:`CarvingLimit.status`.
 LIMITS: dict[LimitedBy, str] = {
     "yield": "the snow yields (max pressure reaches p_y)",
     "skiing-equation": "the skiing equation (the edging angle needed passes "
-                       f"{MAX_EDGING_DEG:g}° or the equation has no root)",
+    f"{MAX_EDGING_DEG:g}° or the equation has no root)",
     "equilibrium": "no equilibrium of the ski on the snow",
     "yield-at-every-speed": "the snow yields at every speed at which a carved turn exists",
     "no-carved-turn": "no carved turn at any speed",
@@ -95,8 +94,9 @@ class CarvingLimit:
     Examples
     --------
     >>> import skicarve as sc
-    >>> lim = sc.carving_limit(sc.builtin_ski("A"), sc.snow_preset("medium"), mass=80,
-    ...                        slope_deg=20, traverse_deg=45)
+    >>> lim = sc.carving_limit(
+    ...     sc.builtin_ski("A"), sc.snow_preset("medium"), mass=80, slope_deg=20, traverse_deg=45
+    ... )
     >>> print(f"{lim.speed:.2f} m/s; the skiing equation allows up to {lim.skiing_equation_limit:.1f} m/s")
     7.52 m/s; the skiing equation allows up to 12.3 m/s
     >>> round(lim.max_pressure / lim.yield_pressure, 2)
@@ -125,9 +125,11 @@ class CarvingLimit:
 
     def __repr__(self) -> str:
         v = "no limit speed" if self.speed is None else f"{self.speed:.3f} m/s"
-        return (f"<CarvingLimit {self.mass:g} kg, slope {self.slope_deg:g}°, traverse "
-                f"{self.traverse_deg:g}°: {v}, limited by {self.limited_by} "
-                f"(p_y = {self.yield_pressure / 1e3:.0f} kPa, {self.evaluations} turns)>")
+        return (
+            f"<CarvingLimit {self.mass:g} kg, slope {self.slope_deg:g}°, traverse "
+            f"{self.traverse_deg:g}°: {v}, limited by {self.limited_by} "
+            f"(p_y = {self.yield_pressure / 1e3:.0f} kPa, {self.evaluations} turns)>"
+        )
 
     def table(self) -> str:
         """:meth:`summary` as a two-column text table (name, value)."""
@@ -158,18 +160,26 @@ def _check_snow(snow) -> float:
         raise InputError("snow", f"expected a snow law, got {type(snow).__name__}")
     py = snow.yield_pressure
     if py is None or not math.isfinite(py):
-        raise InputError("snow", "needs a finite yield_pressure (Pa): use a preset, e.g. "
-                                 "snow_preset('hard'), or LinearSnow(k, yield_pressure=...)")
+        raise InputError(
+            "snow",
+            "needs a finite yield_pressure (Pa): use a preset, e.g. "
+            "snow_preset('hard'), or LinearSnow(k, yield_pressure=...)",
+        )
     return float(py)
 
 
 class _Evaluator:
     """Carved turns at given speeds, warm-started from the nearest solved one."""
 
-    def __init__(self, ski, snow, mass, slope_deg, traverse_deg, angulation_deg, n_elements,
-                 backend):
-        self.kw = dict(mass=mass, slope_deg=slope_deg, traverse_deg=traverse_deg,
-                       angulation_deg=angulation_deg, n_elements=n_elements, backend=backend)
+    def __init__(self, ski, snow, mass, slope_deg, traverse_deg, angulation_deg, n_elements, backend):
+        self.kw = dict(
+            mass=mass,
+            slope_deg=slope_deg,
+            traverse_deg=traverse_deg,
+            angulation_deg=angulation_deg,
+            n_elements=n_elements,
+            backend=backend,
+        )
         self.ski, self.snow = ski, snow
         self.solved: dict[float, Turn] = {}
         self.calls = 0
@@ -207,9 +217,18 @@ def _seq_feasible(R, v, alpha, beta, ang) -> bool:
     return math.degrees(float(dynamics.edging_angle(N, L)) + ang) <= MAX_EDGING_DEG
 
 
-def carving_limit(ski: Ski, snow: SnowLaw, mass: float, slope_deg: float, traverse_deg: float,
-                  *, angulation_deg: float = 0.0, n_scan: int = 12, n_elements: int = 200,
-                  backend: Backend = "auto") -> CarvingLimit:
+def carving_limit(
+    ski: Ski,
+    snow: SnowLaw,
+    mass: float,
+    slope_deg: float,
+    traverse_deg: float,
+    *,
+    angulation_deg: float = 0.0,
+    n_scan: int = 12,
+    n_elements: int = 200,
+    backend: Backend = "auto",
+) -> CarvingLimit:
     """Highest speed at which the equilibrium carved turn keeps max p ≤ p_y.
 
     The speed is scanned upward from 5 % of the skiing-equation limit (``n_scan``
@@ -250,40 +269,61 @@ def carving_limit(ski: Ski, snow: SnowLaw, mass: float, slope_deg: float, traver
     Examples
     --------
     >>> import skicarve as sc
-    >>> lim = sc.carving_limit(sc.builtin_ski("A"), sc.snow_preset("hard"), mass=80, slope_deg=20,
-    ...                        traverse_deg=90)
+    >>> lim = sc.carving_limit(
+    ...     sc.builtin_ski("A"), sc.snow_preset("hard"), mass=80, slope_deg=20, traverse_deg=90
+    ... )
     >>> print(f"carves up to {lim.speed:.1f} m/s, limited by {lim.limited_by}")
     carves up to 3.9 m/s, limited by yield
     """
     py = _check_snow(snow)
     mass, _, slope_deg, traverse_deg, angulation_deg = _validate_turn(
-        ski, snow, mass, 1.0, slope_deg, traverse_deg, angulation_deg)
+        ski, snow, mass, 1.0, slope_deg, traverse_deg, angulation_deg
+    )
     if isinstance(n_scan, bool) or not isinstance(n_scan, (int, np.integer)) or not 4 <= n_scan <= 200:
         raise InputError("n_scan", f"expected an integer in [4, 200], got {n_scan!r}")
     alpha, beta, ang = map(math.radians, (slope_deg, traverse_deg, angulation_deg))
     R = ski.sidecut_radius
     v_seq = float(dynamics.carving_speed_limit(R, alpha, beta))
-    ev = _Evaluator(ski, snow, mass, slope_deg, traverse_deg, angulation_deg, n_elements,
-                    check_backend(backend))
-    common = dict(yield_pressure=py, skiing_equation_limit=v_seq, mass=mass, slope_deg=slope_deg,
-                  traverse_deg=traverse_deg)
+    ev = _Evaluator(
+        ski, snow, mass, slope_deg, traverse_deg, angulation_deg, n_elements, check_backend(backend)
+    )
+    common = dict(
+        yield_pressure=py,
+        skiing_equation_limit=v_seq,
+        mass=mass,
+        slope_deg=slope_deg,
+        traverse_deg=traverse_deg,
+    )
 
     def pm(t: Turn) -> float:
         return t.equilibrium.elastic_max_pressure
 
     def result(speed, by, turn, v_min, v_max, msg):
-        return CarvingLimit(speed=speed, limited_by=by,
-                            max_pressure=None if turn is None else pm(turn), turn=turn,
-                            carving_speed_max=v_max, carving_speed_min=v_min,
-                            evaluations=ev.calls, message=msg, **common)
+        return CarvingLimit(
+            speed=speed,
+            limited_by=by,
+            max_pressure=None if turn is None else pm(turn),
+            turn=turn,
+            carving_speed_max=v_max,
+            carving_speed_min=v_min,
+            evaluations=ev.calls,
+            message=msg,
+            **common,
+        )
 
     speeds = np.linspace(0.05, 0.999, n_scan) * v_seq
     return _scan(ev, speeds, py, pm, result, (R, alpha, beta, ang), v_seq)
 
 
-def _scan(ev: _Evaluator, speeds: np.ndarray, py: float, pm: Callable[[Turn], float],
-          result: Callable[..., CarvingLimit], case: tuple[float, float, float, float],
-          v_seq: float) -> CarvingLimit:
+def _scan(
+    ev: _Evaluator,
+    speeds: np.ndarray,
+    py: float,
+    pm: Callable[[Turn], float],
+    result: Callable[..., CarvingLimit],
+    case: tuple[float, float, float, float],
+    v_seq: float,
+) -> CarvingLimit:
     """Scan the speeds upward for the first yielding turn (then Brent's method on the
     crossing) or the end of carving (then bisection); ``case`` is (R, α, β, angulation)."""
     last_low = None  # highest infeasible speed below the first feasible one
@@ -303,20 +343,37 @@ def _scan(ev: _Evaluator, speeds: np.ndarray, py: float, pm: Callable[[Turn], fl
                 t, v = _refine_start(ev, last_low, float(v), t)
             v_min = float(v)
             if pm(t) > py:
-                return result(None, "yield-at-every-speed", t, v_min, None,
-                              f"max pressure {pm(t) / 1e3:.0f} kPa exceeds p_y = {py / 1e3:.0f} kPa "
-                              f"already at the lowest carving speed {v_min:.2f} m/s")
+                return result(
+                    None,
+                    "yield-at-every-speed",
+                    t,
+                    v_min,
+                    None,
+                    f"max pressure {pm(t) / 1e3:.0f} kPa exceeds p_y = {py / 1e3:.0f} kPa "
+                    f"already at the lowest carving speed {v_min:.2f} m/s",
+                )
             prev = (float(v), t)
             continue
         if pm(t) > py:
             return _solve_crossing(ev, prev, (float(v), t), py, pm, result, v_min)
         prev = (float(v), t)
     if prev is None:
-        return result(None, "no-carved-turn", None, None, None,
-                      "no carved turn at any speed up to the skiing-equation limit")
-    return result(prev[0], "skiing-equation", prev[1], v_min, prev[0],
-                  f"carving ends at the skiing-equation limit ({v_seq:.2f} m/s) before the snow "
-                  "yields")
+        return result(
+            None,
+            "no-carved-turn",
+            None,
+            None,
+            None,
+            "no carved turn at any speed up to the skiing-equation limit",
+        )
+    return result(
+        prev[0],
+        "skiing-equation",
+        prev[1],
+        v_min,
+        prev[0],
+        f"carving ends at the skiing-equation limit ({v_seq:.2f} m/s) before the snow yields",
+    )
 
 
 def _refine_start(ev, v_lo, v_hi, t_hi, n=6):
@@ -373,8 +430,9 @@ def _end_of_carving(ev, R, alpha, beta, ang, prev, v_bad, py, pm, result, v_min,
         else:
             v_ok, t_ok = vm, tm
     by = "equilibrium" if _seq_feasible(R, v_bad, alpha, beta, ang) else "skiing-equation"
-    return result(v_ok, by, t_ok, v_min, v_ok,
-                  f"carving ends at {v_ok:.3f} m/s ({LIMITS[by]}) before the snow yields")
+    return result(
+        v_ok, by, t_ok, v_min, v_ok, f"carving ends at {v_ok:.3f} m/s ({LIMITS[by]}) before the snow yields"
+    )
 
 
 @dataclass(frozen=True, eq=False)
@@ -414,9 +472,11 @@ class CarvingDiagram:
 
     def __repr__(self) -> str:
         carved = int((self.status == 0).sum())
-        return (f"<CarvingDiagram {self.ski_name!r}, {self.mass:g} kg, slope {self.slope_deg:g}°: "
-                f"{self.traverse_deg.size} traverse angles x {self.speed.size} speeds, {carved} "
-                f"carved cells, {self.seconds:.1f} s>")
+        return (
+            f"<CarvingDiagram {self.ski_name!r}, {self.mass:g} kg, slope {self.slope_deg:g}°: "
+            f"{self.traverse_deg.size} traverse angles x {self.speed.size} speeds, {carved} "
+            f"carved cells, {self.seconds:.1f} s>"
+        )
 
     @property
     def per_cell_ms(self) -> float:
@@ -437,12 +497,19 @@ def _grid(name, values, lo, hi, unit):
 DIAGRAM_SPEEDS = 40
 
 
-def carving_diagram(ski: Ski, snow: SnowLaw, *, mass: float, slope_deg: float,
-                    speeds: Sequence[float] | None = None,
-                    traverse_deg: Sequence[float] | None = None, angulation_deg: float = 0.0,
-                    n_elements: int = 200,
-                    progress: Callable[[int, int], None] | None = None,
-                    backend: Backend = "auto") -> CarvingDiagram:
+def carving_diagram(
+    ski: Ski,
+    snow: SnowLaw,
+    *,
+    mass: float,
+    slope_deg: float,
+    speeds: Sequence[float] | None = None,
+    traverse_deg: Sequence[float] | None = None,
+    angulation_deg: float = 0.0,
+    n_elements: int = 200,
+    progress: Callable[[int, int], None] | None = None,
+    backend: Backend = "auto",
+) -> CarvingDiagram:
     """The carving diagram: max pressure of the equilibrium turn over speed and traverse.
 
     Each traverse angle is swept from low to high speed, every turn warm-started
@@ -463,8 +530,14 @@ def carving_diagram(ski: Ski, snow: SnowLaw, *, mass: float, slope_deg: float,
     Examples
     --------
     >>> import skicarve as sc
-    >>> d = sc.carving_diagram(sc.builtin_ski("A"), sc.snow_preset("hard"), mass=80, slope_deg=20,
-    ...                        speeds=[3, 6, 9], traverse_deg=[45, 90, 135])
+    >>> d = sc.carving_diagram(
+    ...     sc.builtin_ski("A"),
+    ...     sc.snow_preset("hard"),
+    ...     mass=80,
+    ...     slope_deg=20,
+    ...     speeds=[3, 6, 9],
+    ...     traverse_deg=[45, 90, 135],
+    ... )
     >>> d.max_pressure.shape
     (3, 3)
     >>> (d.max_pressure / 1e3).round(-1)
@@ -479,24 +552,45 @@ def carving_diagram(ski: Ski, snow: SnowLaw, *, mass: float, slope_deg: float,
     import time
 
     backend = check_backend(backend)
-    mass, _, slope_deg, _, angulation_deg = _validate_turn(ski, snow, mass, 1.0, slope_deg, None,
-                                                           angulation_deg)
+    mass, _, slope_deg, _, angulation_deg = _validate_turn(
+        ski, snow, mass, 1.0, slope_deg, None, angulation_deg
+    )
     alpha = math.radians(slope_deg)
     R = ski.sidecut_radius
-    betas = _grid("traverse_deg", np.arange(0.0, 181.0, 5.0) if traverse_deg is None else traverse_deg,
-                  0.0, 180.0, "deg")
+    betas = _grid(
+        "traverse_deg",
+        np.arange(0.0, 181.0, 5.0) if traverse_deg is None else traverse_deg,
+        0.0,
+        180.0,
+        "deg",
+    )
     v_lim = np.asarray(dynamics.carving_speed_limit(R, alpha, np.radians(betas)), float)
-    vs = _grid("speeds", np.linspace(1.0, 1.05 * float(v_lim.max()), DIAGRAM_SPEEDS)
-               if speeds is None else speeds, 1e-3, 60.0, "m/s")
+    vs = _grid(
+        "speeds",
+        np.linspace(1.0, 1.05 * float(v_lim.max()), DIAGRAM_SPEEDS) if speeds is None else speeds,
+        1e-3,
+        60.0,
+        "m/s",
+    )
     pmax = np.full((betas.size, vs.size), np.nan)
     status = np.zeros((betas.size, vs.size), int)
     t0 = time.perf_counter()
 
     def result(n_rows):
         secs = time.perf_counter() - t0
-        return CarvingDiagram(vs, betas[:n_rows], pmax[:n_rows], status[:n_rows], snow.yield_pressure,
-                              v_lim[:n_rows], secs, ski_name=ski.name, snow_label=_snow_label(snow),
-                              mass=mass, slope_deg=slope_deg)
+        return CarvingDiagram(
+            vs,
+            betas[:n_rows],
+            pmax[:n_rows],
+            status[:n_rows],
+            snow.yield_pressure,
+            v_lim[:n_rows],
+            secs,
+            ski_name=ski.name,
+            snow_label=_snow_label(snow),
+            mass=mass,
+            slope_deg=slope_deg,
+        )
 
     n_done = 0
     try:
@@ -504,9 +598,18 @@ def carving_diagram(ski: Ski, snow: SnowLaw, *, mass: float, slope_deg: float,
             warm = None
             for j, v in enumerate(vs):
                 try:
-                    t = carved_turn(ski, snow, mass=mass, speed=float(v), slope_deg=slope_deg,
-                                    traverse_deg=float(b), angulation_deg=angulation_deg,
-                                    warm_start=warm, n_elements=n_elements, backend=backend)
+                    t = carved_turn(
+                        ski,
+                        snow,
+                        mass=mass,
+                        speed=float(v),
+                        slope_deg=slope_deg,
+                        traverse_deg=float(b),
+                        angulation_deg=angulation_deg,
+                        warm_start=warm,
+                        n_elements=n_elements,
+                        backend=backend,
+                    )
                 except NoCarvedTurnError as exc:
                     status[i, j] = 1 if _is_seq_limit(exc) else 2
                     continue

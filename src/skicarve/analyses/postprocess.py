@@ -67,8 +67,7 @@ class EdgeGeometry:
     pen_max_all: np.ndarray
 
 
-def edge_geometry(disc: Discretisation, u: np.ndarray, *,
-                  backend: Backend = "auto") -> EdgeGeometry:
+def edge_geometry(disc: Discretisation, u: np.ndarray, *, backend: Backend = "auto") -> EdgeGeometry:
     """The loaded edge on the grid: penetration, projection Y, turn radius, and the
     depth below the snow surface (docs/model.md §6), without the rest of the post-processing,
     and the fields at all post points that :func:`postprocess` goes on with."""
@@ -87,14 +86,29 @@ def edge_geometry(disc: Discretisation, u: np.ndarray, *,
     radius = _edge_radius(x, e_edge, Y, backend) if abs(phi_b) > 1e-12 else None
     pen_max_all = -a_all + np.abs(t_all) * w_all  # deepest penetration of each section
     depth = float(np.max(pen_max_all * cos_all))
-    return EdgeGeometry(h=h, phi=phi, psi=psi, a=a, t=t, w=w, e_edge=e_edge, Y=Y, y_e=y_e,
-                        phi_b=phi_b, turn_radius=radius, depth=depth, h_all=h_all,
-                        phi_all=phi_all, a_all=a_all, t_all=t_all, cos_all=cos_all,
-                        pen_max_all=pen_max_all)
+    return EdgeGeometry(
+        h=h,
+        phi=phi,
+        psi=psi,
+        a=a,
+        t=t,
+        w=w,
+        e_edge=e_edge,
+        Y=Y,
+        y_e=y_e,
+        phi_b=phi_b,
+        turn_radius=radius,
+        depth=depth,
+        h_all=h_all,
+        phi_all=phi_all,
+        a_all=a_all,
+        t_all=t_all,
+        cos_all=cos_all,
+        pen_max_all=pen_max_all,
+    )
 
 
-def _edge_radius(x: np.ndarray, e_edge: np.ndarray, Y: np.ndarray,
-                 backend: Backend = "auto") -> float | None:
+def _edge_radius(x: np.ndarray, e_edge: np.ndarray, Y: np.ndarray, backend: Backend = "auto") -> float | None:
     """Radius [m] of the least-squares circle through the contact of the projected loaded
     edge (docs/model.md §6), or None when it touches too little or the fit has no circle."""
     xs = _edge_fit_points(x, e_edge)
@@ -182,8 +196,9 @@ def _cumulative(mesh: HermiteMesh, vals, dE=None):
     return F, Mm
 
 
-def _split_correction(disc: Discretisation, snow: SnowLaw, u, Fz, a_all, t_all, w_all, r,
-                      backend: Backend = "auto"):
+def _split_correction(
+    disc: Discretisation, snow: SnowLaw, u, Fz, a_all, t_all, w_all, r, backend: Backend = "auto"
+):
     """Corrections ``(dE, d_area)`` of the post-processing integrals (snow line force,
     line torque; contact area) from the plain Gauss rule of the post mesh to its
     contact-aware rule (:func:`skicarve.solvers.fem.split_rule`, the solver's rule on the
@@ -196,15 +211,28 @@ def _split_correction(disc: Discretisation, snow: SnowLaw, u, Fz, a_all, t_all, 
     mesh = disc.mesh
 
     def fields_at(x, e):
-        return (mesh.evaluate(u, x, 0) + arrays.interp("camber", x),
-                np.tan(mesh.evaluate(u, x, 1)), arrays.interp("half_width", x))
+        return (
+            mesh.evaluate(u, x, 0) + arrays.interp("camber", x),
+            np.tan(mesh.evaluate(u, x, 1)),
+            arrays.interp("half_width", x),
+        )
 
     width_g = r.width[nx:].reshape(shape)
     budget = QUADRATURE_BUDGET * (abs(Fz) + arrays.mass * GRAVITY)
-    cut, eq, xq, wq = split_rule(post, disc.post_stations, a_all[nx:].reshape(shape),
-                                 t_all[nx:].reshape(shape), w_all[nx:].reshape(shape),
-                                 a_all[:nx], t_all[:nx], w_all[:nx], fields_at, snow.k, ey,
-                                 budget)
+    cut, eq, xq, wq = split_rule(
+        post,
+        disc.post_stations,
+        a_all[nx:].reshape(shape),
+        t_all[nx:].reshape(shape),
+        w_all[nx:].reshape(shape),
+        a_all[:nx],
+        t_all[:nx],
+        w_all[:nx],
+        fields_at,
+        snow.k,
+        ey,
+        budget,
+    )
     if cut is None:
         return None
     aq, tq, wq_ = fields_at(xq, eq)
@@ -262,11 +290,24 @@ def _final_status(status: int, message: str, finite: bool, depth: float) -> tupl
     return status, message
 
 
-def postprocess(disc: Discretisation, snow: SnowLaw, u: np.ndarray, Mx: float, *,
-                Fz: float, My: float, status: int, message: str, iterations: int,
-                damping=(), method: Method = "fem", n_width: int = 41,
-                split: bool = True, backend: Backend = "auto",
-                ski_name: str = "") -> Equilibrium:
+def postprocess(
+    disc: Discretisation,
+    snow: SnowLaw,
+    u: np.ndarray,
+    Mx: float,
+    *,
+    Fz: float,
+    My: float,
+    status: int,
+    message: str,
+    iterations: int,
+    damping=(),
+    method: Method = "fem",
+    n_width: int = 41,
+    split: bool = True,
+    backend: Backend = "auto",
+    ski_name: str = "",
+) -> Equilibrium:
     """Fill an :class:`Equilibrium` from the solved nodal dofs (docs/model.md §6).
 
     The integrals of the loads (Q, M, N, the residuals, the contact area) use the
@@ -293,10 +334,14 @@ def postprocess(disc: Discretisation, snow: SnowLaw, u: np.ndarray, Mx: float, *
     np.multiply(Mx, s0, out=m_all)
     m_all += r.m
     # (the contact-aware rule knows the kinks of the built-in laws only)
-    corr = (_split_correction(disc, snow, u, Fz, a_all, t_all, w_all, r, backend)
-            if split and snow.kernel_parameters() is not None else None)
-    (Qx, Nint), (Mxx, _) = _cumulative(post, fm[:, nx:].reshape((2,) + post.xg.shape),
-                                       None if corr is None else corr[0])
+    corr = (
+        _split_correction(disc, snow, u, Fz, a_all, t_all, w_all, r, backend)
+        if split and snow.kernel_parameters() is not None
+        else None
+    )
+    (Qx, Nint), (Mxx, _) = _cumulative(
+        post, fm[:, nx:].reshape((2,) + post.xg.shape), None if corr is None else corr[0]
+    )
     contact_area = float(np.sum(post.wg.ravel() * r.width[nx:]))
     if corr is not None:
         contact_area += corr[1]
@@ -318,8 +363,9 @@ def postprocess(disc: Discretisation, snow: SnowLaw, u: np.ndarray, Mx: float, *
     fin = [contact_area, pmax, float(h[i0]), float(Qx[-1]), float(Nint[-1]), Mx]
     status, message = _final_status(status, message, all(np.isfinite(fin)), edge.depth)
     e_max = float(np.max(edge.pen_max_all))
-    ycheck = _yield_check(snow, x, e_max, a_all[nx:], t_all[nx:], w_all[nx:], post.wg.ravel(),
-                          pen, e_edge, contact_area)
+    ycheck = _yield_check(
+        snow, x, e_max, a_all[nx:], t_all[nx:], w_all[nx:], post.wg.ravel(), pen, e_edge, contact_area
+    )
     return Equilibrium(
         status=int(status),
         message=message,
@@ -338,12 +384,30 @@ def postprocess(disc: Discretisation, snow: SnowLaw, u: np.ndarray, Mx: float, *
         force_residual=float(Qx[-1]),
         torque_residual=float(Nint[-1]),
         moment_residual=float(Mxx[-1]),
-        x=x, h=h, psi=psi, phi=phi, M=Mxx, Q=Qx, N=-Nint, f=f_all[:nx], m=m_all[:nx],
-        half_width=w, camber=disc.sec_x["camber"], contact_lo=y_lo, contact_hi=y_hi,
-        edge_penetration_x=e_edge, edge_pressure=p_edge, edge_Y=Y, edge_contact=contact_edge,
-        y=yy, pressure=pressure,
-        method=method, n_elements=disc.mesh.n_elements, k=float(snow.k),
-        ski_name=ski_name, damping=list(damping),
+        x=x,
+        h=h,
+        psi=psi,
+        phi=phi,
+        M=Mxx,
+        Q=Qx,
+        N=-Nint,
+        f=f_all[:nx],
+        m=m_all[:nx],
+        half_width=w,
+        camber=disc.sec_x["camber"],
+        contact_lo=y_lo,
+        contact_hi=y_hi,
+        edge_penetration_x=e_edge,
+        edge_pressure=p_edge,
+        edge_Y=Y,
+        edge_contact=contact_edge,
+        y=yy,
+        pressure=pressure,
+        method=method,
+        n_elements=disc.mesh.n_elements,
+        k=float(snow.k),
+        ski_name=ski_name,
+        damping=list(damping),
         state=_State(disc.mesh.nodes, np.asarray(u).copy(), float(Mx)),
         max_penetration=e_max,
         **({"elastic_max_pressure": pmax} | ycheck),

@@ -34,7 +34,7 @@ EQUILIBRIUM_STATUS: dict[int, str] = {
     3: f"outside the model: the ski sinks more than {MAX_PENETRATION:g} m into the snow",
     4: "non-finite result",
     5: "the solution fails the global force balance (lost accuracy of a shooting solution or "
-       "of the groove law, or an FE mesh that does not resolve the contact)",
+    "of the groove law, or an FE mesh that does not resolve the contact)",
 }
 CONVERGED, NOT_CONVERGED, MX_TOO_LARGE, OUTSIDE_MODEL, NON_FINITE, UNBALANCED = range(6)
 
@@ -226,10 +226,12 @@ class Equilibrium:
     def __repr__(self) -> str:
         state = "converged" if self.converged else f"status {self.status}: {self.message}"
         r = "no turn radius" if self.turn_radius is None else f"r = {self.turn_radius:.3f} m"
-        return (f"<Equilibrium {self.ski_name!r} ({self.method}, {self.n_elements} elements): "
-                f"{state}; Fz = {self.Fz:.0f} N, edging {self.edging_angle_deg:.2f}°, {r}, "
-                f"max pressure {self.max_pressure / 1e3:.1f} kPa, contact "
-                f"{self.contact_ratio:.0%}>")
+        return (
+            f"<Equilibrium {self.ski_name!r} ({self.method}, {self.n_elements} elements): "
+            f"{state}; Fz = {self.Fz:.0f} N, edging {self.edging_angle_deg:.2f}°, {r}, "
+            f"max pressure {self.max_pressure / 1e3:.1f} kPa, contact "
+            f"{self.contact_ratio:.0%}>"
+        )
 
     def table(self) -> str:
         """:meth:`summary` as a two-column text table (name, value)."""
@@ -275,8 +277,10 @@ def outside_model_message(depth: float) -> str:
         if float(txt) > limit or not math.isfinite(depth):
             break
         txt = f"{depth * 1e3:.{digits}f}"
-    return (f"outside the model: the loaded edge sinks {txt} mm deep into the snow, more than the "
-            f"{limit:g} mm the model allows; the snow cannot carry this load")
+    return (
+        f"outside the model: the loaded edge sinks {txt} mm deep into the snow, more than the "
+        f"{limit:g} mm the model allows; the snow cannot carry this load"
+    )
 
 
 def yield_summary(res: Equilibrium) -> dict:
@@ -297,7 +301,7 @@ def yield_summary(res: Equilibrium) -> dict:
 
 
 def yield_verdict(res: Equilibrium) -> str:
-    """"carves" or "skids at the edge between x = a and b m" (docs/model.md §2)."""
+    """ "carves" or "skids at the edge between x = a and b m" (docs/model.md §2)."""
     if res.yield_pressure is None:
         return "no yield pressure given: cannot tell carving from skidding"
     if not res.yield_exceeded:
@@ -305,5 +309,7 @@ def yield_verdict(res: Equilibrium) -> str:
     where = res.yield_x
     if where is None:
         where = (res.max_pressure_x, res.max_pressure_x)
-    return (f"skids at the edge between x = {where[0]:+.2f} and {where[1]:+.2f} m "
-            f"(pressure up to {res.yield_margin:.2f} x the yield pressure)")
+    return (
+        f"skids at the edge between x = {where[0]:+.2f} and {where[1]:+.2f} m "
+        f"(pressure up to {res.yield_margin:.2f} x the yield pressure)"
+    )

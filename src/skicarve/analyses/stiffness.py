@@ -63,8 +63,7 @@ from ..model.layup import MATERIALS, Layer, Layup, Material
 from ..model.section import richardson_h2, torsion_prandtl, torsion_series, torsion_warping
 from ..model.ski import Ski
 
-__all__ = ["MATERIALS", "Layer", "Layup", "Material", "StiffnessProfile", "layup_to_ski",
-           "stiffness_profile"]
+__all__ = ["MATERIALS", "Layer", "Layup", "Material", "StiffnessProfile", "layup_to_ski", "stiffness_profile"]
 
 logger = logging.getLogger(__name__)
 
@@ -95,8 +94,9 @@ class StiffnessProfile:
     extra: dict = field(default_factory=dict)
 
 
-def stiffness_profile(layup: Layup, x=None, *, n_y: int = 80, n_z: int = 20,
-                      method: TorsionMethod = "prandtl") -> StiffnessProfile:
+def stiffness_profile(
+    layup: Layup, x=None, *, n_y: int = 80, n_z: int = 20, method: TorsionMethod = "prandtl"
+) -> StiffnessProfile:
     """Neutral axis, EI, GJ and line density at the stations ``x`` (default: the layup's).
 
     ``method`` chooses the GJ reported: ``"prandtl"`` (default, Q1 elements with
@@ -123,12 +123,23 @@ def stiffness_profile(layup: Layup, x=None, *, n_y: int = 80, n_z: int = 20,
         out["GJ"][i] = richardson_h2(coarse, fine) if method == "prandtl" else out["series"][i]
     bracket = (out["hi"] - out["lo"]) / out["lo"]
     logger.info("GJ bracket (warping - Prandtl)/Prandtl: max %.2e", bracket.max())
-    return StiffnessProfile(xs, out["thickness"], out["z0"], out["EI"], out["GJ"], out["lo"],
-                            out["hi"], out["series"], out["rho"], method)
+    return StiffnessProfile(
+        xs,
+        out["thickness"],
+        out["z0"],
+        out["EI"],
+        out["GJ"],
+        out["lo"],
+        out["hi"],
+        out["series"],
+        out["rho"],
+        method,
+    )
 
 
-def layup_to_ski(layup: Layup, *, method: TorsionMethod = "prandtl", n_y: int = 80, n_z: int = 20
-                 ) -> tuple[Ski, StiffnessProfile]:
+def layup_to_ski(
+    layup: Layup, *, method: TorsionMethod = "prandtl", n_y: int = 80, n_z: int = 20
+) -> tuple[Ski, StiffnessProfile]:
     """The :class:`~skicarve.Ski` made by a layup, and its stiffness profile.
 
     Per station: the neutral axis ``z0 = ∫E z / ∫E``, ``EI = ∫E (z − z0)²`` (exact
@@ -162,9 +173,19 @@ def layup_to_ski(layup: Layup, *, method: TorsionMethod = "prandtl", n_y: int = 
     True
     """
     prof = stiffness_profile(layup, n_y=n_y, n_z=n_z, method=method)
-    notes = (f"EI, GJ ({method}) and line density computed by skicarve from the layup "
-             f"{layup.name!r}: " + ", ".join(f"{la.name} ({la.material.name})" for la in layup.layers))
-    ski = Ski(x=layup.x, half_width=layup.half_width, camber=layup.camber, EI=prof.EI, GJ=prof.GJ,
-              line_density=prof.line_density, thickness=prof.thickness, name=layup.name,
-              notes=notes)
+    notes = (
+        f"EI, GJ ({method}) and line density computed by skicarve from the layup "
+        f"{layup.name!r}: " + ", ".join(f"{la.name} ({la.material.name})" for la in layup.layers)
+    )
+    ski = Ski(
+        x=layup.x,
+        half_width=layup.half_width,
+        camber=layup.camber,
+        EI=prof.EI,
+        GJ=prof.GJ,
+        line_density=prof.line_density,
+        thickness=prof.thickness,
+        name=layup.name,
+        notes=notes,
+    )
     return ski, prof

@@ -140,13 +140,14 @@ class Turn:
 
     def __repr__(self) -> str:
         state = "converged" if self.converged else f"status {self.status}: {self.message}"
-        where = ("schuss" if self.traverse_deg is None
-                 else f"traverse {self.traverse_deg:g}°")
+        where = "schuss" if self.traverse_deg is None else f"traverse {self.traverse_deg:g}°"
         r = "no radius" if self.radius is None else f"r = {self.radius:.3f} m"
-        return (f"<Turn {self.equilibrium.ski_name!r}, {self.mass:g} kg at {self.speed:g} m/s, "
-                f"slope {self.slope_deg:g}°, {where}: {state}; {r}, edging "
-                f"{self.edging_angle_deg:.2f}°, T = {self.total_force:.0f} N, max pressure "
-                f"{self.max_pressure / 1e3:.1f} kPa>")
+        return (
+            f"<Turn {self.equilibrium.ski_name!r}, {self.mass:g} kg at {self.speed:g} m/s, "
+            f"slope {self.slope_deg:g}°, {where}: {state}; {r}, edging "
+            f"{self.edging_angle_deg:.2f}°, T = {self.total_force:.0f} N, max pressure "
+            f"{self.max_pressure / 1e3:.1f} kPa>"
+        )
 
     def table(self) -> str:
         """:meth:`summary` as a two-column text table (name, value)."""
@@ -179,7 +180,7 @@ class Turn:
         }
 
     def verdict(self) -> str:
-        """"carves", or where the ski skids (see :meth:`Equilibrium.verdict`)."""
+        """ "carves", or where the ski skids (see :meth:`Equilibrium.verdict`)."""
         return self.equilibrium.verdict()
 
 
@@ -232,8 +233,9 @@ class _TurnModel:
             (p1, s1), (p2, s2) = self.solved[-2:]
             if p2 != p1 and s1.disc is s2.disc:
                 warm = extrapolated_state(s1, s2, (phi - p1) / (p2 - p1))
-        eq = solve_equilibrium(self.ski, self.snow, Fz=T, edging_angle_deg=math.degrees(phi),
-                               warm_start=warm, **self.eq_kw)
+        eq = solve_equilibrium(
+            self.ski, self.snow, Fz=T, edging_angle_deg=math.degrees(phi), warm_start=warm, **self.eq_kw
+        )
         self.calls += 1
         if eq.converged and not eq.inside_model:
             eq = replace(eq, status=OUTSIDE_MODEL, message=outside_model_message(eq.depth))
@@ -268,12 +270,13 @@ class _Bracket:
 
 
 def _tighter_than_loaded(r: float, why: str) -> str:
-    return (f"no equilibrium turn: the ski carves tighter than the assumed radius down to "
-            f"r = {r:.4g} m, and below it the equilibrium fails ({why})")
+    return (
+        f"no equilibrium turn: the ski carves tighter than the assumed radius down to "
+        f"r = {r:.4g} m, and below it the equilibrium fails ({why})"
+    )
 
 
-def _after_failure(br: _Bracket, x: float, x_prev: float, eq: Solved, last_eq: Solved
-                   ) -> float | _Found:
+def _after_failure(br: _Bracket, x: float, x_prev: float, eq: Solved, last_eq: Solved) -> float | _Found:
     """The next r after a failed equilibrium at x (too much edging), or the end."""
     if br.failed is None or x > br.failed[0]:
         br.failed = (x, eq.message)
@@ -282,8 +285,7 @@ def _after_failure(br: _Bracket, x: float, x_prev: float, eq: Solved, last_eq: S
     return 0.5 * (x + (br.b if br.b is not None else x_prev))
 
 
-def _safeguard(br: _Bracket, x: float, x_new: float, rm: float, last_eq: Solved
-               ) -> float | _Found:
+def _safeguard(br: _Bracket, x: float, x_new: float, rm: float, last_eq: Solved) -> float | _Found:
     """Keep the secant step x → x_new inside what is known of the root, or end the search
     when the root would lie below where the equilibrium exists."""
     if br.a is not None and br.b is not None:
@@ -305,9 +307,13 @@ def _safeguard(br: _Bracket, x: float, x_new: float, rm: float, last_eq: Solved
         return 0.5 * (x + floor)
     if br.failed is not None and br.failed[0] > br.r_lo:
         return _Found(None, last_eq, _NO_TURN, _tighter_than_loaded(x, br.failed[1]))
-    return _Found(None, last_eq, _NO_TURN,
-                  "no equilibrium turn: even at the largest edging angle "
-                  f"({MAX_EDGING_DEG:g}°) the ski carves tighter than the radius it was loaded for")
+    return _Found(
+        None,
+        last_eq,
+        _NO_TURN,
+        "no equilibrium turn: even at the largest edging angle "
+        f"({MAX_EDGING_DEG:g}°) the ski carves tighter than the radius it was loaded for",
+    )
 
 
 def _secant_root(model: _TurnModel, r0: float, rtol: float, max_iter: int) -> _Found:
@@ -315,8 +321,7 @@ def _secant_root(model: _TurnModel, r0: float, rtol: float, max_iter: int) -> _F
     br = _Bracket(model.r_min())
     rm, eq = model(r0)
     if rm is None:
-        return _Found(None, eq, EQUILIBRIUM_FAILED,
-                      f"equilibrium failed at the start radius: {eq.message}")
+        return _Found(None, eq, EQUILIBRIUM_FAILED, f"equilibrium failed at the start radius: {eq.message}")
     g0 = rm - r0
     if abs(g0) <= rtol * r0:
         return _Found(r0, eq, CONVERGED, "converged")
@@ -347,8 +352,9 @@ def _secant_root(model: _TurnModel, r0: float, rtol: float, max_iter: int) -> _F
     return _Found(None, last_eq, RADIUS_NOT_CONVERGED, msg)
 
 
-def _effective_radius_root(model: _TurnModel, R: float, rtol: float, max_iter: int,
-                           start: float | None = None):
+def _effective_radius_root(
+    model: _TurnModel, R: float, rtol: float, max_iter: int, start: float | None = None
+):
     """Secant on the effective sidecut radius R' of the loaded ski on this snow.
 
     For a trial R' the skiing equation gives r = S(R') (Eq. 12 with R'), the
@@ -419,15 +425,25 @@ def _fixed_point(model: _TurnModel, r0: float, rtol: float, max_iter: int) -> _F
             return _Found(rm, eq, CONVERGED, "converged")
         r = rm
     assert eq is not None  # max_iter >= 1
-    return _Found(None, eq, RADIUS_NOT_CONVERGED,
-                  f"fixed point did not converge in {max_iter} iterations")
+    return _Found(None, eq, RADIUS_NOT_CONVERGED, f"fixed point did not converge in {max_iter} iterations")
 
 
-def carved_turn(ski: Ski, snow: SnowLaw | None = None, *, mass: float, speed: float,
-                slope_deg: float, traverse_deg: float, angulation_deg: float = 0.0,
-                method: TurnMethod = "secant", rtol: float = 1e-6, max_iter: int = 40,
-                warm_start: Equilibrium | Turn | None = None, n_elements: int = 200,
-                backend: Backend = "auto") -> Turn:
+def carved_turn(
+    ski: Ski,
+    snow: SnowLaw | None = None,
+    *,
+    mass: float,
+    speed: float,
+    slope_deg: float,
+    traverse_deg: float,
+    angulation_deg: float = 0.0,
+    method: TurnMethod = "secant",
+    rtol: float = 1e-6,
+    max_iter: int = 40,
+    warm_start: Equilibrium | Turn | None = None,
+    n_elements: int = 200,
+    backend: Backend = "auto",
+) -> Turn:
     """The equilibrium carved turn of docs/model.md §5.
 
     Parameters
@@ -475,8 +491,9 @@ def carved_turn(ski: Ski, snow: SnowLaw | None = None, *, mass: float, speed: fl
     Examples
     --------
     >>> import skicarve as sc
-    >>> turn = sc.carved_turn(sc.builtin_ski("A"), sc.LinearSnow(1.2e7), mass=80, speed=9,
-    ...                       slope_deg=20, traverse_deg=90)
+    >>> turn = sc.carved_turn(
+    ...     sc.builtin_ski("A"), sc.LinearSnow(1.2e7), mass=80, speed=9, slope_deg=20, traverse_deg=90
+    ... )
     >>> turn.converged
     True
     >>> print(f"r = {turn.radius:.2f} m at {turn.edging_angle_deg:.1f} deg, T = {turn.total_force:.0f} N")
@@ -487,7 +504,8 @@ def carved_turn(ski: Ski, snow: SnowLaw | None = None, *, mass: float, speed: fl
     if snow is None:
         snow = LinearSnow()
     mass, speed, slope_deg, traverse_deg, angulation_deg = _validate(
-        ski, snow, mass, speed, slope_deg, traverse_deg, angulation_deg)
+        ski, snow, mass, speed, slope_deg, traverse_deg, angulation_deg
+    )
     if traverse_deg is None:
         raise InputError("traverse_deg", "is required (use schuss() for a straight run)")
     if method not in ("secant", "fixed-point"):
@@ -501,8 +519,17 @@ def carved_turn(ski: Ski, snow: SnowLaw | None = None, *, mass: float, speed: fl
     if isinstance(warm_start, Turn):
         start_R = warm_start.effective_radius
         warm_start = warm_start.equilibrium if warm_start.equilibrium.converged else None
-    model = _TurnModel(ski, snow, mass, speed, alpha, beta, ang,
-                       {"n_elements": n_elements, "backend": check_backend(backend)}, warm_start)
+    model = _TurnModel(
+        ski,
+        snow,
+        mass,
+        speed,
+        alpha,
+        beta,
+        ang,
+        {"n_elements": n_elements, "backend": check_backend(backend)},
+        warm_start,
+    )
     _check_edging(model, R, r_seq)
     found = _find_radius(model, method, R, r_seq, rtol, max_iter, start_R)
     eq = found.solved.full()
@@ -520,11 +547,19 @@ def _check_edging(model: _TurnModel, R: float, r_seq: float) -> None:
             f"the edging angle would be {math.degrees(phi0):.1f}°, more than the "
             f"{MAX_EDGING_DEG:g}° a carved turn may have",
             speed_limit=float(dynamics.carving_speed_limit(R, model.alpha, model.beta)),
-            reason="edging-angle")
+            reason="edging-angle",
+        )
 
 
-def _find_radius(model: _TurnModel, method: TurnMethod, R: float, r_seq: float, rtol: float,
-                 max_iter: int, start_R: float | None) -> _Found:
+def _find_radius(
+    model: _TurnModel,
+    method: TurnMethod,
+    R: float,
+    r_seq: float,
+    rtol: float,
+    max_iter: int,
+    start_R: float | None,
+) -> _Found:
     """The radius search of ``method``: for "secant", the secant on the effective radius,
     falling back to the safeguarded secant in r."""
     if method == "fixed-point":
@@ -536,8 +571,9 @@ def _find_radius(model: _TurnModel, method: TurnMethod, R: float, r_seq: float, 
     return found
 
 
-def _build_turn(model: _TurnModel, found: _Found, eq: Equilibrium, r_seq: float,
-                angles_deg: tuple[float, float, float]) -> Turn:
+def _build_turn(
+    model: _TurnModel, found: _Found, eq: Equilibrium, r_seq: float, angles_deg: tuple[float, float, float]
+) -> Turn:
     """The :class:`Turn` of a finished radius search, with ``eq`` its final equilibrium
     and ``angles_deg`` the case's (slope, traverse, angulation) [deg]."""
     ski = model.ski
@@ -553,18 +589,39 @@ def _build_turn(model: _TurnModel, found: _Found, eq: Equilibrium, r_seq: float,
     r_soft = float(geometry.howe_radius_soft(R, phi, eq.edge_penetration, ski.side_cut))
     if status != CONVERGED:
         logger.warning("carved turn did not converge: %s", found.message)
-    return Turn(radius=r_final, r_seq=r_seq, r_hard=r_hard, r_soft=r_soft, normal_force=model.N,
-                lateral_force=L, total_force=T, edging_angle_deg=math.degrees(phi),
-                edging_moment=eq.Mx, iterations=model.calls, status=status,
-                message=found.message, equilibrium=eq, mass=model.mass, speed=model.speed,
-                slope_deg=angles_deg[0], traverse_deg=angles_deg[1],
-                angulation_deg=angles_deg[2], history=list(model.history),
-                effective_radius=(r_final / math.cos(float(dynamics.edging_angle(model.N, L)))
-                                  if r_final else None))
+    return Turn(
+        radius=r_final,
+        r_seq=r_seq,
+        r_hard=r_hard,
+        r_soft=r_soft,
+        normal_force=model.N,
+        lateral_force=L,
+        total_force=T,
+        edging_angle_deg=math.degrees(phi),
+        edging_moment=eq.Mx,
+        iterations=model.calls,
+        status=status,
+        message=found.message,
+        equilibrium=eq,
+        mass=model.mass,
+        speed=model.speed,
+        slope_deg=angles_deg[0],
+        traverse_deg=angles_deg[1],
+        angulation_deg=angles_deg[2],
+        history=list(model.history),
+        effective_radius=(r_final / math.cos(float(dynamics.edging_angle(model.N, L))) if r_final else None),
+    )
 
 
-def schuss(ski: Ski, snow: SnowLaw | None = None, mass: float = 80.0, slope_deg: float = 20.0,
-           *, n_elements: int = 200, backend: Backend = "auto") -> Turn:
+def schuss(
+    ski: Ski,
+    snow: SnowLaw | None = None,
+    mass: float = 80.0,
+    slope_deg: float = 20.0,
+    *,
+    n_elements: int = 200,
+    backend: Backend = "auto",
+) -> Turn:
     """A straight run down the fall line: Fz = N = m g cos α, no edging.
 
     Parameters
@@ -598,13 +655,26 @@ def schuss(ski: Ski, snow: SnowLaw | None = None, mass: float = 80.0, slope_deg:
         snow = LinearSnow()
     mass, _, slope_deg, _, _ = _validate(ski, snow, mass, 1.0, slope_deg, None, 0.0)
     N = float(dynamics.normal_force(mass, math.radians(slope_deg)))
-    eq = equilibrium(ski, snow, Fz=N, edging_angle_deg=0.0, n_elements=n_elements,
-                     backend=backend)
-    return Turn(radius=None, r_seq=None, r_hard=None, r_soft=None, normal_force=N,
-                lateral_force=0.0, total_force=N, edging_angle_deg=0.0, edging_moment=eq.Mx,
-                iterations=1, status=CONVERGED if eq.converged else FINAL_NOT_CONVERGED,
-                message=eq.message, equilibrium=eq,
-                mass=mass, speed=0.0, slope_deg=slope_deg, traverse_deg=None)
+    eq = equilibrium(ski, snow, Fz=N, edging_angle_deg=0.0, n_elements=n_elements, backend=backend)
+    return Turn(
+        radius=None,
+        r_seq=None,
+        r_hard=None,
+        r_soft=None,
+        normal_force=N,
+        lateral_force=0.0,
+        total_force=N,
+        edging_angle_deg=0.0,
+        edging_moment=eq.Mx,
+        iterations=1,
+        status=CONVERGED if eq.converged else FINAL_NOT_CONVERGED,
+        message=eq.message,
+        equilibrium=eq,
+        mass=mass,
+        speed=0.0,
+        slope_deg=slope_deg,
+        traverse_deg=None,
+    )
 
 
 @dataclass(frozen=True, eq=False)
@@ -617,8 +687,9 @@ class TurnSweep:
     Examples
     --------
     >>> import skicarve as sc
-    >>> sweep = sc.turn_sweep(sc.builtin_ski("A"), mass=80, speed=12, slope_deg=20,
-    ...                       traverse_deg=[30, 90, 150])
+    >>> sweep = sc.turn_sweep(
+    ...     sc.builtin_ski("A"), mass=80, speed=12, slope_deg=20, traverse_deg=[30, 90, 150]
+    ... )
     >>> sweep.traverse_deg, sweep.stopped_at
     (array([30., 90.]), 150.0)
     """
@@ -630,23 +701,37 @@ class TurnSweep:
 
     def __repr__(self) -> str:
         stop = "" if self.stopped_at is None else f", stopped at {self.stopped_at:g}°"
-        span = (f"{self.traverse_deg[0]:g}° to {self.traverse_deg[-1]:g}°"
-                if self.traverse_deg.size else "no angle")
+        span = (
+            f"{self.traverse_deg[0]:g}° to {self.traverse_deg[-1]:g}°"
+            if self.traverse_deg.size
+            else "no angle"
+        )
         return f"<TurnSweep {len(self.turns)} turns, {span}{stop}>"
 
     def column(self, name: str) -> np.ndarray:
-        return np.array([getattr(t, name) if getattr(t, name) is not None else np.nan
-                         for t in self.turns], float)
+        return np.array(
+            [getattr(t, name) if getattr(t, name) is not None else np.nan for t in self.turns], float
+        )
 
     def rows(self) -> list[dict]:
-        return [{"traverse_deg": b, **t.summary()} for b, t in zip(self.traverse_deg, self.turns,
-                                                                      strict=True)]
+        return [
+            {"traverse_deg": b, **t.summary()} for b, t in zip(self.traverse_deg, self.turns, strict=True)
+        ]
 
 
-def turn_sweep(ski: Ski, snow: SnowLaw | None = None, *, mass: float, speed: float,
-               slope_deg: float, traverse_deg: Sequence[float], angulation_deg: float = 0.0,
-               n_elements: int = 200, progress: Callable[[int, int], None] | None = None,
-               backend: Backend = "auto") -> TurnSweep:
+def turn_sweep(
+    ski: Ski,
+    snow: SnowLaw | None = None,
+    *,
+    mass: float,
+    speed: float,
+    slope_deg: float,
+    traverse_deg: Sequence[float],
+    angulation_deg: float = 0.0,
+    n_elements: int = 200,
+    progress: Callable[[int, int], None] | None = None,
+    backend: Backend = "auto",
+) -> TurnSweep:
     """Carved turns across traverse angles, warm-started from angle to angle.
 
     Angles where no carved turn exists are skipped and the first of them is
@@ -670,14 +755,16 @@ def turn_sweep(ski: Ski, snow: SnowLaw | None = None, *, mass: float, speed: flo
     Examples
     --------
     >>> import skicarve as sc
-    >>> sweep = sc.turn_sweep(sc.builtin_ski("A"), mass=80, speed=9, slope_deg=20,
-    ...                       traverse_deg=[45, 90, 135])
+    >>> sweep = sc.turn_sweep(sc.builtin_ski("A"), mass=80, speed=9, slope_deg=20, traverse_deg=[45, 90, 135])
     >>> [round(t.radius, 1) for t in sweep.turns]
     [12.9, 9.1, 6.5]
     """
     if isinstance(traverse_deg, (str, bytes)) or not hasattr(traverse_deg, "__iter__"):
-        raise InputError("traverse_deg", f"expected a sequence of angles in deg, got "
-                                         f"{short(traverse_deg)} (use carved_turn for one angle)")
+        raise InputError(
+            "traverse_deg",
+            f"expected a sequence of angles in deg, got "
+            f"{short(traverse_deg)} (use carved_turn for one angle)",
+        )
     angles = [check_finite_range("traverse_deg", b, 0.0, 180.0, "deg") for b in traverse_deg]
     if not angles:
         raise InputError("traverse_deg", "needs at least one angle")
@@ -692,9 +779,18 @@ def turn_sweep(ski: Ski, snow: SnowLaw | None = None, *, mass: float, speed: flo
     try:
         for i, b in enumerate(angles):
             try:
-                t = carved_turn(ski, snow, mass=mass, speed=speed, slope_deg=slope_deg,
-                                traverse_deg=b, angulation_deg=angulation_deg, warm_start=warm,
-                                n_elements=n_elements, backend=backend)
+                t = carved_turn(
+                    ski,
+                    snow,
+                    mass=mass,
+                    speed=speed,
+                    slope_deg=slope_deg,
+                    traverse_deg=b,
+                    angulation_deg=angulation_deg,
+                    warm_start=warm,
+                    n_elements=n_elements,
+                    backend=backend,
+                )
             except NoCarvedTurnError as exc:
                 if solved:  # carving became impossible along the arc
                     stopped_at, reason = b, str(exc)

@@ -45,17 +45,26 @@ from ._snow_ski import add_snow_args, describe_snow, resolve_ski, snow_from_args
 from ._turns import KERNEL_LOAD_S, TURN_SAVING_S, _prefer_kernels, parse_angles, parse_speeds
 
 #: The subcommands, in the order of ``skicarve --help``: each a ``register(subparsers)``.
-COMMANDS = [_solve.register, _turns.register_turn, _paper.register, _turns.register_limit,
-            _turns.register_diagram, _stiffness.register_layup, _stiffness.register_fit_ei,
-            _explore.register]
+COMMANDS = [
+    _solve.register,
+    _turns.register_turn,
+    _paper.register,
+    _turns.register_limit,
+    _turns.register_diagram,
+    _stiffness.register_layup,
+    _stiffness.register_fit_ei,
+    _explore.register,
+]
 
 
 def build_parser() -> argparse.ArgumentParser:
     """The ``skicarve`` argument parser with every subcommand."""
-    p = Parser(prog="skicarve", description="Ski-snow interaction in carved turns "
-               "(Kaps, Mössner, Nachbauer & Stenberg 2001).",
-               epilog="exit codes: 0 ok, 2 bad input, 3 not converged, 4 no carved turn, "
-                      "5 partial result (a sweep stopped early), 130 interrupted")
+    p = Parser(
+        prog="skicarve",
+        description="Ski-snow interaction in carved turns (Kaps, Mössner, Nachbauer & Stenberg 2001).",
+        epilog="exit codes: 0 ok, 2 bad input, 3 not converged, 4 no carved turn, "
+        "5 partial result (a sweep stopped early), 130 interrupted",
+    )
     p.add_argument("--version", action="version", version=f"skicarve {__version__}")
     p.add_argument("-v", "--verbose", action="store_true", help="log solver progress")
     sub = p.add_subparsers(dest="command", parser_class=Parser)
@@ -105,8 +114,9 @@ def main(argv: list[str] | None = None) -> int:
     if args.command is None:
         parser.print_help()
         return EXIT_INPUT
-    logging.basicConfig(level=logging.INFO if args.verbose else logging.ERROR,
-                        format="%(levelname)s %(name)s: %(message)s")
+    logging.basicConfig(
+        level=logging.INFO if args.verbose else logging.ERROR, format="%(levelname)s %(name)s: %(message)s"
+    )
     logging.captureWarnings(True)  # RuntimeWarnings etc. only with -v, never before an error
     try:
         return _run(args)
@@ -120,7 +130,25 @@ def main(argv: list[str] | None = None) -> int:
         logging.captureWarnings(False)
 
 
-__all__ = ["COMMANDS", "EXIT_INPUT", "EXIT_INTERRUPTED", "EXIT_NOT_CONVERGED", "EXIT_NO_TURN",
-           "EXIT_OK", "EXIT_PARTIAL", "KERNEL_LOAD_S", "MAX_CELLS", "TURN_SAVING_S", "add_snow_args",
-           "build_parser", "describe_snow", "main", "parse_angles", "parse_speeds", "print_table",
-           "resolve_ski", "snow_from_args", "_prefer_kernels"]
+__all__ = [
+    "COMMANDS",
+    "EXIT_INPUT",
+    "EXIT_INTERRUPTED",
+    "EXIT_NOT_CONVERGED",
+    "EXIT_NO_TURN",
+    "EXIT_OK",
+    "EXIT_PARTIAL",
+    "KERNEL_LOAD_S",
+    "MAX_CELLS",
+    "TURN_SAVING_S",
+    "add_snow_args",
+    "build_parser",
+    "describe_snow",
+    "main",
+    "parse_angles",
+    "parse_speeds",
+    "print_table",
+    "resolve_ski",
+    "snow_from_args",
+    "_prefer_kernels",
+]

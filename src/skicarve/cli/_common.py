@@ -50,8 +50,7 @@ def fix_negative_numbers(argv: Sequence[str], value_options: set[str]) -> list[s
     out: list[str] = []
     for tok in argv:
         prev = out[-1] if out else ""
-        if (_NUMBER.match(tok) and prev.startswith("-") and "=" not in prev
-                and prev in value_options):
+        if _NUMBER.match(tok) and prev.startswith("-") and "=" not in prev and prev in value_options:
             out[-1] = f"{prev}={tok}"
         else:
             out.append(tok)
@@ -80,8 +79,16 @@ def number(text: str) -> float:
         raise argparse.ArgumentTypeError(f"expected a number, got {short(text, 40)}") from None
 
 
-def check_range(flag: str, v: float | None, lo: float, hi: float, unit: str = "", *,
-                lo_open: bool = False, hi_open: bool = False) -> float | None:
+def check_range(
+    flag: str,
+    v: float | None,
+    lo: float,
+    hi: float,
+    unit: str = "",
+    *,
+    lo_open: bool = False,
+    hi_open: bool = False,
+) -> float | None:
     """``v`` if finite and in the interval (None passes), else InputError naming ``flag``."""
     if v is None:
         return None
@@ -140,9 +147,12 @@ def parse_span(flag: str, text: str, lo: float, hi: float, unit: str) -> Span:
     n = round(nf)
     if abs(nf - n) > 1e-9 * max(1.0, nf):
         last = a + math.floor(nf) * step
-        raise InputError(flag, f"STEP {fmt_num(step)} does not reach STOP {fmt_num(b)} from "
-                               f"{fmt_num(a)} (the last value would be {fmt_num(last, '.6g')}); "
-                               "give a STEP that divides STOP - START")
+        raise InputError(
+            flag,
+            f"STEP {fmt_num(step)} does not reach STOP {fmt_num(b)} from "
+            f"{fmt_num(a)} (the last value would be {fmt_num(last, '.6g')}); "
+            "give a STEP that divides STOP - START",
+        )
     return Span(a, (b - a) / n if n else 0.0, n + 1)
 
 
@@ -150,11 +160,14 @@ def check_cells(flag: str, n: int, force: bool, what: str) -> None:
     """Refuse a sweep of more than MAX_CELLS cells (unless ``force``), or of more than
     MAX_CELLS_FORCED in any case, before it starts."""
     if n > MAX_CELLS_FORCED:
-        raise InputError(flag, f"{n:,} {what} exceed the most skicarve runs ({MAX_CELLS_FORCED:,}, "
-                               "even with --force)")
+        raise InputError(
+            flag, f"{n:,} {what} exceed the most skicarve runs ({MAX_CELLS_FORCED:,}, even with --force)"
+        )
     if n > MAX_CELLS and not force:
-        raise InputError(flag, f"{n:,} {what} exceed the maximum {MAX_CELLS:,}; use a larger step, "
-                               "or --force to run it anyway")
+        raise InputError(
+            flag,
+            f"{n:,} {what} exceed the maximum {MAX_CELLS:,}; use a larger step, or --force to run it anyway",
+        )
 
 
 # ------------------------------------------------------------------ output paths
@@ -165,9 +178,14 @@ def _same_file(a: Path, b: Path) -> bool:
         return os.path.realpath(a) == os.path.realpath(b)
 
 
-def check_output(flag: str, path: str | os.PathLike | None, *,
-                 inputs: Sequence[tuple[str, str | os.PathLike | None]] = (),
-                 suffixes: Sequence[str] | None = None, folder: bool = False) -> Path | None:
+def check_output(
+    flag: str,
+    path: str | os.PathLike | None,
+    *,
+    inputs: Sequence[tuple[str, str | os.PathLike | None]] = (),
+    suffixes: Sequence[str] | None = None,
+    folder: bool = False,
+) -> Path | None:
     """Check that ``path`` can be written, before anything is computed.
 
     A file must not be a folder, nor one of the ``inputs`` (``(flag, path)`` pairs); its
@@ -203,12 +221,14 @@ def check_output(flag: str, path: str | os.PathLike | None, *,
             os.close(fd)
             os.unlink(tmp)
         except OSError as exc:
-            raise InputError(flag, f"cannot write in {short(str(probe_dir), 80)}: "
-                                   f"{exc.strerror or exc}") from None
+            raise InputError(
+                flag, f"cannot write in {short(str(probe_dir), 80)}: {exc.strerror or exc}"
+            ) from None
     for in_flag, in_path in inputs:
         if in_path is not None and _same_file(p, Path(in_path)):
-            raise InputError(flag, f"{short(text, 80)} is also the input {in_flag}; "
-                                   "choose another output name")
+            raise InputError(
+                flag, f"{short(text, 80)} is also the input {in_flag}; choose another output name"
+            )
     return p
 
 
@@ -242,13 +262,11 @@ def atomic_path(path: Path) -> Iterator[Path]:
         yield path
         return
     target = Path(os.path.realpath(path))
-    fd, tmp = tempfile.mkstemp(dir=target.parent, prefix=f".{target.name}.",
-                               suffix=f".part{target.suffix}")
+    fd, tmp = tempfile.mkstemp(dir=target.parent, prefix=f".{target.name}.", suffix=f".part{target.suffix}")
     os.close(fd)
     try:
         yield Path(tmp)
-        mode = (stat.S_IMODE(target.stat().st_mode) if target.exists()
-                else 0o666 & ~_umask())
+        mode = stat.S_IMODE(target.stat().st_mode) if target.exists() else 0o666 & ~_umask()
         os.chmod(tmp, mode)
         os.replace(tmp, target)
     except BaseException:
@@ -257,8 +275,9 @@ def atomic_path(path: Path) -> Iterator[Path]:
         raise
 
 
-def write_csv(path: Path, header: Sequence[str], rows: Sequence[Sequence], *,
-              comment: str | None = None) -> None:
+def write_csv(
+    path: Path, header: Sequence[str], rows: Sequence[Sequence], *, comment: str | None = None
+) -> None:
     """Write a CSV atomically; ``comment`` is a trailing ``# ...`` line (e.g. partial)."""
     with atomic_path(path) as tmp, open(tmp, "w", newline="", encoding="utf-8") as fh:
         wr = csv.writer(fh)
@@ -268,8 +287,13 @@ def write_csv(path: Path, header: Sequence[str], rows: Sequence[Sequence], *,
             fh.write(f"# {clip(comment, 500)}\n")
 
 
-def write_dict_rows(path: Path, rows: list[dict], *, comment: str | None = None,
-                    empty_header: Sequence[str] = ("traverse_deg",)) -> None:
+def write_dict_rows(
+    path: Path,
+    rows: list[dict],
+    *,
+    comment: str | None = None,
+    empty_header: Sequence[str] = ("traverse_deg",),
+) -> None:
     """One CSV row per dict (header from the first), values formatted by :func:`cell`."""
     header = list(rows[0]) if rows else list(empty_header)
     write_csv(path, header, [[cell(r.get(k)) for k in header] for r in rows], comment=comment)
@@ -331,29 +355,42 @@ def progress(args, unit: str) -> Callable[[int, int], None] | None:
     if getattr(args, "quiet", False) or getattr(args, "json", False):
         return None
     if sys.stderr.isatty():
+
         def bar(i, n):
             w = 30
             done = int(w * i / n)
-            print(f"\r  [{'#' * done}{'.' * (w - done)}] {i}/{n}", end="" if i < n else "\n",
-                  file=sys.stderr, flush=True)
+            print(
+                f"\r  [{'#' * done}{'.' * (w - done)}] {i}/{n}",
+                end="" if i < n else "\n",
+                file=sys.stderr,
+                flush=True,
+            )
+
         return bar
     if getattr(args, "progress", False):
+
         def lines(i, n):
             print(f"  progress: {i}/{n} {unit}", file=sys.stderr, flush=True)
+
         return lines
     return None
 
 
 def add_progress_args(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--progress", action="store_true",
-                   help="progress lines on stderr even when it is not a terminal (a bar on a "
-                        "terminal is the default)")
+    p.add_argument(
+        "--progress",
+        action="store_true",
+        help="progress lines on stderr even when it is not a terminal (a bar on a terminal is the default)",
+    )
     p.add_argument("--quiet", action="store_true", help="no progress bar")
 
 
 def add_force_arg(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--force", action="store_true",
-                   help=f"run a sweep of more than {MAX_CELLS:,} cells (at most {MAX_CELLS_FORCED:,})")
+    p.add_argument(
+        "--force",
+        action="store_true",
+        help=f"run a sweep of more than {MAX_CELLS:,} cells (at most {MAX_CELLS_FORCED:,})",
+    )
 
 
 @contextlib.contextmanager

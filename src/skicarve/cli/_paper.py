@@ -27,16 +27,31 @@ FLAGS = {"k": "--k", "yield_pressure": "--yield-pressure", "ski": "--ski"}
 
 def register(sub) -> None:
     pp = sub.add_parser("paper", help="reproduce the paper's study of ski A and ski B")
-    pp.add_argument("--out", default="skicarve-paper",
-                    help="output folder (default %(default)s; its parent folder must exist)")
-    pp.add_argument("--k", type=number, default=None,
-                    help=f"snow stiffness [N/m³], {K_RANGE[0]:g} to {K_RANGE[1]:g} (default: the "
-                         "calibrated value)")
-    pp.add_argument("--ski", action="append", default=None,
-                    help="ski to study (repeatable; built-in name or TOML; default A and B)")
-    pp.add_argument("--yield-pressure", type=number, default=40.0, metavar="KPA",
-                    help="yield pressure for the carve-or-skid check [kPa], > 0 (default %(default)g, "
-                         "the paper's soft snow)")
+    pp.add_argument(
+        "--out",
+        default="skicarve-paper",
+        help="output folder (default %(default)s; its parent folder must exist)",
+    )
+    pp.add_argument(
+        "--k",
+        type=number,
+        default=None,
+        help=f"snow stiffness [N/m³], {K_RANGE[0]:g} to {K_RANGE[1]:g} (default: the calibrated value)",
+    )
+    pp.add_argument(
+        "--ski",
+        action="append",
+        default=None,
+        help="ski to study (repeatable; built-in name or TOML; default A and B)",
+    )
+    pp.add_argument(
+        "--yield-pressure",
+        type=number,
+        default=40.0,
+        metavar="KPA",
+        help="yield pressure for the carve-or-skid check [kPa], > 0 (default %(default)g, "
+        "the paper's soft snow)",
+    )
     pp.add_argument("--no-yield-check", action="store_true", help="skip the yield check and Fig. 14")
     pp.set_defaults(func=cmd_paper, flags=FLAGS)
 
@@ -64,8 +79,9 @@ def cmd_paper(args) -> int:
     if not args.no_yield_check:
         check_range("--yield-pressure", args.yield_pressure, 0.0, 1e6, "kPa", lo_open=True)
         py = args.yield_pressure * 1e3
-    out = check_output("--out", args.out, folder=True,
-                       inputs=[("--ski", s) for s in (args.ski or []) if Path(s).exists()])
+    out = check_output(
+        "--out", args.out, folder=True, inputs=[("--ski", s) for s in (args.ski or []) if Path(s).exists()]
+    )
     names = args.ski or ["A", "B"]
     for s in names:
         if Path(s).suffix.lower() == ".toml":
@@ -85,12 +101,13 @@ def cmd_paper(args) -> int:
     try:
         # compute, then write the files (their provenance names --out, not the hidden folder)
         study = run_study(skis, None, k=args.k, yield_pressure=py, progress=prog, backend=backend)
-        write_files(study, tmp, tables(study), command=reproduce_command(study, out, names),
-                    progress=prog)
+        write_files(study, tmp, tables(study), command=reproduce_command(study, out, names), progress=prog)
     except KeyboardInterrupt:
         shutil.rmtree(tmp, ignore_errors=True)
-        stderr_line(f"skicarve: interrupted after {steps[0]} steps of the paper study; nothing "
-                    f"written to {out} (it is as it was)")
+        stderr_line(
+            f"skicarve: interrupted after {steps[0]} steps of the paper study; nothing "
+            f"written to {out} (it is as it was)"
+        )
         return EXIT_INTERRUPTED
     except BaseException:
         with contextlib.suppress(OSError):

@@ -41,8 +41,9 @@ def resolve_ski(spec: str, flag: str = "SKI") -> Ski:
         return builtin_ski(spec)
     p = Path(spec)
     if spec.strip() and p.suffix.lower() != ".toml" and not p.exists():
-        raise InputError(flag, f"{short(spec, 60)} is neither a built-in ski ({', '.join(BUILTIN_SKIS)}) "
-                               "nor a .toml file")
+        raise InputError(
+            flag, f"{short(spec, 60)} is neither a built-in ski ({', '.join(BUILTIN_SKIS)}) nor a .toml file"
+        )
     return load_ski(check_input_file(flag, spec))
 
 
@@ -53,19 +54,40 @@ def add_ski_arg(p: argparse.ArgumentParser) -> None:
 def add_snow_args(p: argparse.ArgumentParser, *, default_k: str = f"{DEFAULT_SNOW_STIFFNESS:g}") -> None:
     """--snow PRESET, --k, --yield-pressure, --law."""
     g = p.add_argument_group("snow")
-    g.add_argument("--snow", default=None, metavar="PRESET",
-                   help=f"named snow with k and yield pressure: {', '.join(SNOW_PRESETS)}")
-    g.add_argument("--k", type=number, default=None,
-                   help=f"snow stiffness [N/m³], {K_RANGE[0]:g} to {K_RANGE[1]:g} (default: the "
-                        f"preset's, else {default_k})")
-    g.add_argument("--yield-pressure", type=number, default=None,
-                   metavar="KPA", help="yield pressure of the snow [kPa], > 0 (default: the preset's; "
-                                       "none without a preset)")
-    g.add_argument("--unloading-stiffness", type=number, default=None, metavar="N/M3",
-                   help="groove law: unloading stiffness k_u [N/m³], at least k (default 10 k)")
-    g.add_argument("--law", choices=("linear", "yielding", "groove"), default="linear",
-                   help="snow law: linear (with the yield check), yielding, p = min(k e, p_y), "
-                        "or groove, the snow remembers the stations ahead (default linear)")
+    g.add_argument(
+        "--snow",
+        default=None,
+        metavar="PRESET",
+        help=f"named snow with k and yield pressure: {', '.join(SNOW_PRESETS)}",
+    )
+    g.add_argument(
+        "--k",
+        type=number,
+        default=None,
+        help=f"snow stiffness [N/m³], {K_RANGE[0]:g} to {K_RANGE[1]:g} (default: the "
+        f"preset's, else {default_k})",
+    )
+    g.add_argument(
+        "--yield-pressure",
+        type=number,
+        default=None,
+        metavar="KPA",
+        help="yield pressure of the snow [kPa], > 0 (default: the preset's; none without a preset)",
+    )
+    g.add_argument(
+        "--unloading-stiffness",
+        type=number,
+        default=None,
+        metavar="N/M3",
+        help="groove law: unloading stiffness k_u [N/m³], at least k (default 10 k)",
+    )
+    g.add_argument(
+        "--law",
+        choices=("linear", "yielding", "groove"),
+        default="linear",
+        help="snow law: linear (with the yield check), yielding, p = min(k e, p_y), "
+        "or groove, the snow remembers the stations ahead (default linear)",
+    )
 
 
 def snow_from_args(args, default_k: float = DEFAULT_SNOW_STIFFNESS) -> SnowLaw:
@@ -112,5 +134,11 @@ def verdict_rows(res) -> list[tuple[str, str]]:
 
 
 #: Library argument names and the flags that set them (for messages).
-SNOW_FLAGS = {"k": "--k", "yield_pressure": "--yield-pressure", "snow": "--snow", "law": "--law",
-              "unloading_stiffness": "--unloading-stiffness", "ski": "SKI"}
+SNOW_FLAGS = {
+    "k": "--k",
+    "yield_pressure": "--yield-pressure",
+    "snow": "--snow",
+    "law": "--law",
+    "unloading_stiffness": "--unloading-stiffness",
+    "ski": "SKI",
+}

@@ -17,8 +17,15 @@ from ._snow_ski import (
     verdict_rows,
 )
 
-FLAGS = {**SNOW_FLAGS, "Fz": "--Fz", "Mx": "--Mx", "My": "--My", "edging_angle_deg": "--edging-angle",
-         "n_elements": "--n-elements", "method": "--method"}
+FLAGS = {
+    **SNOW_FLAGS,
+    "Fz": "--Fz",
+    "Mx": "--Mx",
+    "My": "--My",
+    "edging_angle_deg": "--edging-angle",
+    "n_elements": "--n-elements",
+    "method": "--method",
+}
 
 
 def register(sub) -> None:
@@ -27,14 +34,21 @@ def register(sub) -> None:
     add_snow_args(s)
     s.add_argument("--Fz", type=number, required=True, help="normal force [N], 0 to 1e5")
     g = s.add_mutually_exclusive_group()
-    g.add_argument("--edging-angle", type=number, default=None,
-                   help="edging angle at the binding [deg], -89 to 89 (default 0: schuss)")
+    g.add_argument(
+        "--edging-angle",
+        type=number,
+        default=None,
+        help="edging angle at the binding [deg], -89 to 89 (default 0: schuss)",
+    )
     g.add_argument("--Mx", type=number, default=None, help="edging moment [N m], -1e4 to 1e4")
     s.add_argument("--My", type=number, default=0.0, help="forward-lean torque [N m], -1e4 to 1e4")
     s.add_argument("--n-elements", type=int, default=200, help="finite elements, 10 to 100000 (default 200)")
-    s.add_argument("--method", choices=("fem", "shooting", "multiple-shooting"), default="fem",
-                   help="solver: finite elements (default), the paper's simple shooting, or "
-                        "multiple shooting")
+    s.add_argument(
+        "--method",
+        choices=("fem", "shooting", "multiple-shooting"),
+        default="fem",
+        help="solver: finite elements (default), the paper's simple shooting, or multiple shooting",
+    )
     s.add_argument("--json", action="store_true", help="print one JSON object")
     s.set_defaults(func=cmd_solve, flags=FLAGS)
 
@@ -48,32 +62,45 @@ def cmd_solve(args) -> int:
     edging = args.edging_angle
     if edging is None and args.Mx is None:
         edging = 0.0
-    res = equilibrium(ski, snow, Fz=args.Fz, My=args.My, Mx=args.Mx, edging_angle_deg=edging,
-                      n_elements=args.n_elements, method=args.method, backend=backend)
+    res = equilibrium(
+        ski,
+        snow,
+        Fz=args.Fz,
+        My=args.My,
+        Mx=args.Mx,
+        edging_angle_deg=edging,
+        n_elements=args.n_elements,
+        method=args.method,
+        backend=backend,
+    )
     if args.json:
         print(json.dumps({k: json_value(v) for k, v in res.summary().items()}))
     else:
         print(f"skicarve solve: {ski.name} on {describe_snow(snow)}")
         if not res.converged:
-            print_table([("converged", f"NO ({res.message})"),
-                         ("Newton iterations", fmt(res.iterations))])
+            print_table([("converged", f"NO ({res.message})"), ("Newton iterations", fmt(res.iterations))])
         else:
-            print_table([
-                ("converged", fmt(res.converged)),
-                ("solver", f"{res.method}, {res.iterations} Newton iterations"),
-                ("normal force Fz", fmt(res.Fz, "N")),
-                ("edging moment Mx", fmt(res.Mx, "N m")),
-                ("forward-lean torque My", fmt(res.My, "N m")),
-                ("edging angle φ(0)", fmt(res.edging_angle_deg, "deg")),
-                ("contact A_c/A", fmt(res.contact_ratio * 100, "%", 3)),
-                ("max pressure", fmt(res.max_pressure / 1e3, "kPa") + f" at x = {res.max_pressure_x:+.3f} m"),
-                ("turn radius", fmt(res.turn_radius, "m")),
-                ("edge penetration e", fmt(res.edge_penetration * 1e3, "mm")),
-                ("deflection h(0)", fmt(res.deflection_at_binding * 1e3, "mm")),
-                ("force residual ∫f", fmt(res.force_residual, "N", 2)),
-                ("torque residual ∫m", fmt(res.torque_residual, "N m", 2)),
-                *verdict_rows(res),
-            ])
+            print_table(
+                [
+                    ("converged", fmt(res.converged)),
+                    ("solver", f"{res.method}, {res.iterations} Newton iterations"),
+                    ("normal force Fz", fmt(res.Fz, "N")),
+                    ("edging moment Mx", fmt(res.Mx, "N m")),
+                    ("forward-lean torque My", fmt(res.My, "N m")),
+                    ("edging angle φ(0)", fmt(res.edging_angle_deg, "deg")),
+                    ("contact A_c/A", fmt(res.contact_ratio * 100, "%", 3)),
+                    (
+                        "max pressure",
+                        fmt(res.max_pressure / 1e3, "kPa") + f" at x = {res.max_pressure_x:+.3f} m",
+                    ),
+                    ("turn radius", fmt(res.turn_radius, "m")),
+                    ("edge penetration e", fmt(res.edge_penetration * 1e3, "mm")),
+                    ("deflection h(0)", fmt(res.deflection_at_binding * 1e3, "mm")),
+                    ("force residual ∫f", fmt(res.force_residual, "N", 2)),
+                    ("torque residual ∫m", fmt(res.torque_residual, "N m", 2)),
+                    *verdict_rows(res),
+                ]
+            )
     if not res.converged:
         stderr_line(f"skicarve: solver did not converge: {res.message}")
         return EXIT_NOT_CONVERGED

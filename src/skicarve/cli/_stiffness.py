@@ -29,8 +29,12 @@ def register_layup(sub) -> None:
     ly.add_argument("--out", default=None, help="ski TOML to write (default: LAYUP name + _ski.toml)")
     ly.add_argument("--plot", default=None, help="figure of EI, GJ and z0 along x (.png/.pdf/.svg)")
     ly.add_argument("--csv", default=None, help="write the per-station table as CSV")
-    ly.add_argument("--method", choices=("prandtl", "series"), default="prandtl",
-                    help="GJ from the Prandtl stress function (default) or the paper's rectangle series")
+    ly.add_argument(
+        "--method",
+        choices=("prandtl", "series"),
+        default="prandtl",
+        help="GJ from the Prandtl stress function (default) or the paper's rectangle series",
+    )
     ly.set_defaults(func=cmd_layup, flags={"method": "--method"})
 
 
@@ -51,23 +55,56 @@ def cmd_layup(args) -> int:
     ski, prof = layup_to_ski(lay, method=args.method)
     with atomic_path(out) as tmp:
         save_ski(ski, tmp)
-    print(f"skicarve layup: {lay.name}: {len(lay.layers)} layers, {prof.x.size} stations, "
-          f"GJ by {args.method}")
-    print(f"{'x [m]':>7} {'d [mm]':>7} {'z0 [mm]':>7} {'EI [N m²]':>9} {'GJ [N m²]':>9} "
-          f"{'GJ bounds':>17} {'series':>8} {'ρA [kg/m]':>9}")
+    print(
+        f"skicarve layup: {lay.name}: {len(lay.layers)} layers, {prof.x.size} stations, GJ by {args.method}"
+    )
+    print(
+        f"{'x [m]':>7} {'d [mm]':>7} {'z0 [mm]':>7} {'EI [N m²]':>9} {'GJ [N m²]':>9} "
+        f"{'GJ bounds':>17} {'series':>8} {'ρA [kg/m]':>9}"
+    )
     for i in range(prof.x.size):
-        print(f"{prof.x[i]:>7.3f} {prof.thickness[i] * 1e3:>7.2f} {prof.z0[i] * 1e3:>7.2f} "
-              f"{prof.EI[i]:>9.1f} {prof.GJ[i]:>9.1f} {prof.GJ_lower[i]:>8.1f}–{prof.GJ_upper[i]:<8.1f} "
-              f"{prof.GJ_series[i]:>8.1f} {prof.line_density[i]:>9.3f}")
-    print(f"  mass {ski.mass:.3f} kg, sidecut radius {ski.sidecut_radius:.2f} m, mean EI "
-          f"{ski.mean_EI:.0f} N m²; ski file written to {out.resolve()}")
+        print(
+            f"{prof.x[i]:>7.3f} {prof.thickness[i] * 1e3:>7.2f} {prof.z0[i] * 1e3:>7.2f} "
+            f"{prof.EI[i]:>9.1f} {prof.GJ[i]:>9.1f} {prof.GJ_lower[i]:>8.1f}–{prof.GJ_upper[i]:<8.1f} "
+            f"{prof.GJ_series[i]:>8.1f} {prof.line_density[i]:>9.3f}"
+        )
+    print(
+        f"  mass {ski.mass:.3f} kg, sidecut radius {ski.sidecut_radius:.2f} m, mean EI "
+        f"{ski.mean_EI:.0f} N m²; ski file written to {out.resolve()}"
+    )
     if csv_path:
-        rows = [[f"{v:.6g}" for v in (prof.x[i], prof.thickness[i], prof.z0[i], prof.EI[i],
-                                      prof.GJ[i], prof.GJ_lower[i], prof.GJ_upper[i],
-                                      prof.GJ_series[i], prof.line_density[i])]
-                for i in range(prof.x.size)]
-        write_csv(csv_path, ["x_m", "thickness_m", "z0_m", "EI_Nm2", "GJ_Nm2", "GJ_lower_Nm2",
-                             "GJ_upper_Nm2", "GJ_series_Nm2", "line_density_kg_m"], rows)
+        rows = [
+            [
+                f"{v:.6g}"
+                for v in (
+                    prof.x[i],
+                    prof.thickness[i],
+                    prof.z0[i],
+                    prof.EI[i],
+                    prof.GJ[i],
+                    prof.GJ_lower[i],
+                    prof.GJ_upper[i],
+                    prof.GJ_series[i],
+                    prof.line_density[i],
+                )
+            ]
+            for i in range(prof.x.size)
+        ]
+        write_csv(
+            csv_path,
+            [
+                "x_m",
+                "thickness_m",
+                "z0_m",
+                "EI_Nm2",
+                "GJ_Nm2",
+                "GJ_lower_Nm2",
+                "GJ_upper_Nm2",
+                "GJ_series_Nm2",
+                "line_density_kg_m",
+            ],
+            rows,
+        )
     if plot:
         save_figure(stiffness_figure(prof, title=f"{lay.name}: stiffness from the layup"), plot)
         print(f"  figure written to {plot.resolve()}")
@@ -83,14 +120,24 @@ def register_fit_ei(sub) -> None:
     fe.add_argument("--p", type=number, required=True, help="load position [m], between a and b")
     fe.add_argument("--F1", type=number, required=True, help="smaller load [N], 0 to 1e5")
     fe.add_argument("--F2", type=number, required=True, help="larger load [N], F1 to 1e5")
-    fe.add_argument("--sigma-mm", type=number, default=None,
-                    help="noise of one deflection reading [mm], (0, 10] (default: estimated, GCV)")
-    fe.add_argument("--into", default=None, metavar="SKI.toml",
-                    help="merge the fitted EI into this ski file (rewritten in place)")
+    fe.add_argument(
+        "--sigma-mm",
+        type=number,
+        default=None,
+        help="noise of one deflection reading [mm], (0, 10] (default: estimated, GCV)",
+    )
+    fe.add_argument(
+        "--into",
+        default=None,
+        metavar="SKI.toml",
+        help="merge the fitted EI into this ski file (rewritten in place)",
+    )
     fe.add_argument("--out", default=None, help="write x, EI, EI_sigma as CSV")
     fe.add_argument("--plot", default=None, help="figure of data, fit and EI (.png/.pdf/.svg)")
-    fe.set_defaults(func=cmd_fit_ei, flags={"a": "--a", "b": "--b", "p": "--p", "F1": "--F1",
-                                            "F2": "--F2", "sigma": "--sigma-mm"})
+    fe.set_defaults(
+        func=cmd_fit_ei,
+        flags={"a": "--a", "b": "--b", "p": "--p", "F1": "--F1", "F2": "--F2", "sigma": "--sigma-mm"},
+    )
 
 
 def cmd_fit_ei(args) -> int:
@@ -111,26 +158,31 @@ def cmd_fit_ei(args) -> int:
     x, d1, d2 = read_bending_csv(data)
     sigma = None if args.sigma_mm is None else args.sigma_mm * 1e-3
     ski = load_ski(into) if into is not None else None
-    fit = fit_bending_stiffness(x, d1, d2, a=args.a, b=args.b, p=args.p, F1=args.F1, F2=args.F2,
-                                sigma=sigma)
+    fit = fit_bending_stiffness(x, d1, d2, a=args.a, b=args.b, p=args.p, F1=args.F1, F2=args.F2, sigma=sigma)
     m = fit.reliable()
-    print(f"skicarve fit-ei: {data.name}: {fit.x_data.size} points between the supports, "
-          f"ΔF = {fit.dF:g} N")
+    print(f"skicarve fit-ei: {data.name}: {fit.x_data.size} points between the supports, ΔF = {fit.dF:g} N")
     reading = fit.sigma / math.sqrt(2.0)  # fit.sigma is that of the difference of two readings
-    print(f"  smoothing by {fit.criterion.upper()}: {fit.dof:.1f} effective parameters, noise σ = "
-          f"{reading * 1e3:.3f} mm per reading ({'given' if fit.sigma_given else 'estimated'}; "
-          f"{fit.sigma * 1e3:.3f} mm for the difference), rms residual "
-          f"{np.sqrt(np.mean(fit.residuals**2)) * 1e3:.3f} mm")
+    print(
+        f"  smoothing by {fit.criterion.upper()}: {fit.dof:.1f} effective parameters, noise σ = "
+        f"{reading * 1e3:.3f} mm per reading ({'given' if fit.sigma_given else 'estimated'}; "
+        f"{fit.sigma * 1e3:.3f} mm for the difference), rms residual "
+        f"{np.sqrt(np.mean(fit.residuals**2)) * 1e3:.3f} mm"
+    )
     for note in fit.notes:
         print(f"  note: {note}")
     print(f"{'x [m]':>8} {'EI [N m²]':>10} {'± 2σ':>8}")
-    for i in np.flatnonzero(m)[::max(1, m.sum() // 15)]:
+    for i in np.flatnonzero(m)[:: max(1, m.sum() // 15)]:
         print(f"{fit.x[i]:>8.3f} {fit.EI[i]:>10.1f} {2 * fit.EI_sigma[i]:>8.1f}")
     print(f"  EI at the load: {fit.EI_at_load:.1f} N m²; reliable range: the middle 80 % of [a, b]")
     if out:
-        write_csv(out, ["x_m", "EI_Nm2", "EI_sigma_Nm2", "in_reliable_range"],
-                  [[f"{fit.x[i]:.6g}", f"{fit.EI[i]:.6g}", f"{fit.EI_sigma[i]:.6g}", int(m[i])]
-                   for i in range(fit.x.size)])
+        write_csv(
+            out,
+            ["x_m", "EI_Nm2", "EI_sigma_Nm2", "in_reliable_range"],
+            [
+                [f"{fit.x[i]:.6g}", f"{fit.EI[i]:.6g}", f"{fit.EI_sigma[i]:.6g}", int(m[i])]
+                for i in range(fit.x.size)
+            ],
+        )
     if plot:
         save_figure(bending_figure(fit, title=f"{data.name}: three-point bending"), plot)
         print(f"  figure written to {plot.resolve()}")

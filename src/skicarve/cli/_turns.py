@@ -36,8 +36,15 @@ from ._common import (
 )
 from ._snow_ski import SNOW_FLAGS, add_snow_args, describe_snow, resolve_ski, snow_from_args, verdict_rows
 
-FLAGS = {**SNOW_FLAGS, "mass": "--mass", "speed": "--speed", "slope_deg": "--slope",
-         "traverse_deg": "--traverse", "angulation_deg": "--angulation", "speeds": "--speeds"}
+FLAGS = {
+    **SNOW_FLAGS,
+    "mass": "--mass",
+    "speed": "--speed",
+    "slope_deg": "--slope",
+    "traverse_deg": "--traverse",
+    "angulation_deg": "--angulation",
+    "speeds": "--speeds",
+}
 
 #: Loading the compiled kernels costs ~0.7 s per process; they save ~7 ms per carved turn
 #: (benchmarks/bench_turn_paper.py with and without them), so commands use them only for
@@ -60,8 +67,7 @@ def _add_skier_args(p, *, speed: bool, traverse: str, traverse_help: str) -> Non
         p.add_argument("--speed", type=number, required=True, help="speed [m/s], (0, 60]")
     p.add_argument("--slope", type=number, required=True, help="slope [deg], 0 to 60")
     p.add_argument("--traverse", default=traverse, help=traverse_help)
-    p.add_argument("--angulation", type=number, default=0.0,
-                   help="angulation [deg], 0 to 60 (default 0)")
+    p.add_argument("--angulation", type=number, default=0.0, help="angulation [deg], 0 to 60 (default 0)")
 
 
 def _check_skier(args) -> None:
@@ -81,17 +87,26 @@ def parse_angles(text: str, *, force: bool = True) -> list[float]:
 
 
 def _no_turn_json(exc: NoCarvedTurnError) -> str:
-    return json.dumps({"converged": False, "carved_turn": False, "reason": exc.message,
-                       "max_speed_m_s": json_value(exc.speed_limit),
-                       "min_speed_m_s": json_value(exc.min_speed)})
+    return json.dumps(
+        {
+            "converged": False,
+            "carved_turn": False,
+            "reason": exc.message,
+            "max_speed_m_s": json_value(exc.speed_limit),
+            "min_speed_m_s": json_value(exc.min_speed),
+        }
+    )
 
 
 # ------------------------------------------------------------------------- turn
 def register_turn(sub) -> None:
     t = sub.add_parser("turn", help="equilibrium carved turn (or a sweep over traverse angles)")
-    _add_skier_args(t, speed=True, traverse="90",
-                    traverse_help="traverse angle [deg], 0 to 180, or START:STOP:STEP for a sweep "
-                                  "(default 90)")
+    _add_skier_args(
+        t,
+        speed=True,
+        traverse="90",
+        traverse_help="traverse angle [deg], 0 to 180, or START:STOP:STEP for a sweep (default 90)",
+    )
     add_snow_args(t)
     t.add_argument("--csv", default=None, help="write the sweep table to this CSV file")
     t.add_argument("--json", action="store_true", help="print JSON")
@@ -101,19 +116,24 @@ def register_turn(sub) -> None:
 
 
 def _turn_table(sweep, yc: bool) -> None:
-    print(f"{'β [deg]':>8} {'r [m]':>8} {'φ [deg]':>8} {'Mx [N m]':>9} {'A_c/A':>7} "
-          f"{'p_max [kPa]':>11} ok" + ("  verdict" if yc else ""))
+    print(
+        f"{'β [deg]':>8} {'r [m]':>8} {'φ [deg]':>8} {'Mx [N m]':>9} {'A_c/A':>7} "
+        f"{'p_max [kPa]':>11} ok" + ("  verdict" if yc else "")
+    )
     for b, t in zip(sweep.traverse_deg, sweep.turns, strict=True):
-        print(f"{fmt_num(b, '>8.1f')} {fmt(t.radius, '', 4):>8} {fmt_num(t.edging_angle_deg, '>8.1f')} "
-              f"{fmt_num(t.edging_moment, '>9.1f')} {t.contact_ratio:>7.3f} "
-              f"{fmt_num(t.max_pressure / 1e3, '>11.0f')} "
-              f"{'yes' if t.converged else 'NO ':<3}" + (f"  {t.verdict()}" if yc else ""))
+        print(
+            f"{fmt_num(b, '>8.1f')} {fmt(t.radius, '', 4):>8} {fmt_num(t.edging_angle_deg, '>8.1f')} "
+            f"{fmt_num(t.edging_moment, '>9.1f')} {t.contact_ratio:>7.3f} "
+            f"{fmt_num(t.max_pressure / 1e3, '>11.0f')} "
+            f"{'yes' if t.converged else 'NO ':<3}" + (f"  {t.verdict()}" if yc else "")
+        )
 
 
 def _sweep_json(sweep, **extra) -> str:
     rows = [{k: json_value(v) for k, v in r.items()} for r in sweep.rows()]
-    return json.dumps({"turns": rows, "stopped_at_deg": sweep.stopped_at,
-                       "stop_reason": sweep.stop_reason, **extra})
+    return json.dumps(
+        {"turns": rows, "stopped_at_deg": sweep.stopped_at, "stop_reason": sweep.stop_reason, **extra}
+    )
 
 
 def cmd_turn(args) -> int:
@@ -127,9 +147,16 @@ def cmd_turn(args) -> int:
     backend = _prefer_kernels(len(angles))
     if len(angles) == 1:
         try:
-            t = carved_turn(ski, snow, mass=args.mass, speed=args.speed, slope_deg=args.slope,
-                            traverse_deg=angles[0], angulation_deg=args.angulation,
-                            backend=backend)
+            t = carved_turn(
+                ski,
+                snow,
+                mass=args.mass,
+                speed=args.speed,
+                slope_deg=args.slope,
+                traverse_deg=angles[0],
+                angulation_deg=args.angulation,
+                backend=backend,
+            )
         except NoCarvedTurnError as exc:
             if args.json:
                 print(_no_turn_json(exc))
@@ -139,38 +166,49 @@ def cmd_turn(args) -> int:
         if args.json:
             print(json.dumps({k: json_value(v) for k, v in t.summary().items()}))
         else:
-            print(f"skicarve turn: {ski.name}, {args.mass:g} kg at {args.speed:g} m/s, slope "
-                  f"{args.slope:g}°, traverse {angles[0]:g}°, {describe_snow(snow)}")
-            print_table([
-                ("converged", fmt(t.converged) + ("" if t.converged else f" ({t.message})")),
-                ("outer iterations", fmt(t.iterations)),
-                ("normal force N", fmt(t.normal_force, "N")),
-                ("lateral force L", fmt(t.lateral_force, "N")),
-                ("total force T = Fz", fmt(t.total_force, "N")),
-                ("edging angle φ", fmt(t.edging_angle_deg, "deg")),
-                ("edging moment Mx", fmt(t.edging_moment, "N m")),
-                ("turn radius r", fmt(t.radius, "m")),
-                ("skiing equation r_seq", fmt(t.r_seq, "m")),
-                ("Howe r_hard / r_soft", f"{fmt(t.r_hard, 'm')} / {fmt(t.r_soft, 'm')}"),
-                ("contact A_c/A", fmt(t.contact_ratio * 100, "%", 3)),
-                ("max pressure", fmt(t.max_pressure / 1e3, "kPa")),
-                *verdict_rows(t.equilibrium),
-            ])
+            print(
+                f"skicarve turn: {ski.name}, {args.mass:g} kg at {args.speed:g} m/s, slope "
+                f"{args.slope:g}°, traverse {angles[0]:g}°, {describe_snow(snow)}"
+            )
+            print_table(
+                [
+                    ("converged", fmt(t.converged) + ("" if t.converged else f" ({t.message})")),
+                    ("outer iterations", fmt(t.iterations)),
+                    ("normal force N", fmt(t.normal_force, "N")),
+                    ("lateral force L", fmt(t.lateral_force, "N")),
+                    ("total force T = Fz", fmt(t.total_force, "N")),
+                    ("edging angle φ", fmt(t.edging_angle_deg, "deg")),
+                    ("edging moment Mx", fmt(t.edging_moment, "N m")),
+                    ("turn radius r", fmt(t.radius, "m")),
+                    ("skiing equation r_seq", fmt(t.r_seq, "m")),
+                    ("Howe r_hard / r_soft", f"{fmt(t.r_hard, 'm')} / {fmt(t.r_soft, 'm')}"),
+                    ("contact A_c/A", fmt(t.contact_ratio * 100, "%", 3)),
+                    ("max pressure", fmt(t.max_pressure / 1e3, "kPa")),
+                    *verdict_rows(t.equilibrium),
+                ]
+            )
         if not t.converged:
             stderr_line(f"skicarve: turn did not converge: {t.message}")
             return EXIT_NOT_CONVERGED
         return 0
     yc = snow.yield_pressure is not None
     try:
-        sweep = turn_sweep(ski, snow, mass=args.mass, speed=args.speed, slope_deg=args.slope,
-                           traverse_deg=angles, angulation_deg=args.angulation,
-                           progress=progress(args, "traverse angles"), backend=backend)
+        sweep = turn_sweep(
+            ski,
+            snow,
+            mass=args.mass,
+            speed=args.speed,
+            slope_deg=args.slope,
+            traverse_deg=angles,
+            angulation_deg=args.angulation,
+            progress=progress(args, "traverse angles"),
+            backend=backend,
+        )
     except Interrupted as exc:
         part = exc.partial
         note = f"partial: interrupted after {exc.done} of {exc.total} traverse angles"
         with sigint_ignored():  # a second Ctrl-C must not cut the files
-            where = _keep_partial(csv_path, lambda: write_dict_rows(csv_path, part.rows(),
-                                                                    comment=note))
+            where = _keep_partial(csv_path, lambda: write_dict_rows(csv_path, part.rows(), comment=note))
         if args.json:
             print(_sweep_json(part, interrupted=True))
         elif part.turns:
@@ -180,8 +218,10 @@ def cmd_turn(args) -> int:
     partial = sweep.stopped_at is not None and bool(sweep.turns)
     note = None
     if partial:
-        note = (f"partial: carved turns at {len(sweep.turns)} of {len(angles)} traverse angles; "
-                f"stopped at {sweep.stopped_at:g}°: {sweep.stop_reason}")
+        note = (
+            f"partial: carved turns at {len(sweep.turns)} of {len(angles)} traverse angles; "
+            f"stopped at {sweep.stopped_at:g}°: {sweep.stop_reason}"
+        )
     if csv_path:
         write_dict_rows(csv_path, sweep.rows(), comment=note)
     if args.json:
@@ -193,12 +233,16 @@ def cmd_turn(args) -> int:
         return EXIT_NO_TURN
     bad = [(b, t) for b, t in zip(sweep.traverse_deg, sweep.turns, strict=True) if not t.converged]
     if bad:
-        stderr_line(f"skicarve: {len(bad)} of {len(sweep.turns)} turns did not converge (first at "
-                    f"{bad[0][0]:g}°: {bad[0][1].message})")
+        stderr_line(
+            f"skicarve: {len(bad)} of {len(sweep.turns)} turns did not converge (first at "
+            f"{bad[0][0]:g}°: {bad[0][1].message})"
+        )
         return EXIT_NOT_CONVERGED
     if partial:
-        stderr_line(f"skicarve: partial result: carved turns at {len(sweep.turns)} of {len(angles)} "
-                    f"traverse angles; stopped at {sweep.stopped_at:g}°: {sweep.stop_reason}")
+        stderr_line(
+            f"skicarve: partial result: carved turns at {len(sweep.turns)} of {len(angles)} "
+            f"traverse angles; stopped at {sweep.stopped_at:g}°: {sweep.stop_reason}"
+        )
         return EXIT_PARTIAL
     return 0
 
@@ -215,9 +259,12 @@ def _keep_partial(path, write, *extra) -> str:
 # ------------------------------------------------------------------------ limit
 def register_limit(sub) -> None:
     lim = sub.add_parser("limit", help="highest carving speed before the snow yields, per traverse angle")
-    _add_skier_args(lim, speed=False, traverse="0:180:15",
-                    traverse_help="traverse angle [deg], 0 to 180, or START:STOP:STEP "
-                                  "(default %(default)s)")
+    _add_skier_args(
+        lim,
+        speed=False,
+        traverse="0:180:15",
+        traverse_help="traverse angle [deg], 0 to 180, or START:STOP:STEP (default %(default)s)",
+    )
     add_snow_args(lim)
     lim.add_argument("--csv", default=None, help="write the table to this CSV file")
     lim.add_argument("--json", action="store_true", help="print JSON")
@@ -227,12 +274,16 @@ def register_limit(sub) -> None:
 
 
 def _limit_table(rows) -> None:
-    print(f"{'β [deg]':>8} {'v_limit [m/s]':>13} {'limited by':<21} {'p_max [kPa]':>11} {'r [m]':>7} "
-          f"{'φ [deg]':>7} {'v_seq [m/s]':>11}")
+    print(
+        f"{'β [deg]':>8} {'v_limit [m/s]':>13} {'limited by':<21} {'p_max [kPa]':>11} {'r [m]':>7} "
+        f"{'φ [deg]':>7} {'v_seq [m/s]':>11}"
+    )
     for r in rows:
-        print(f"{r['traverse_deg']:>8.1f} {fmt(r['limit_speed_m_s'], '', 4):>13} {r['limited_by']:<21} "
-              f"{fmt(r['max_pressure_kPa'], '', 4):>11} {fmt(r['turn_radius_m'], '', 4):>7} "
-              f"{fmt(r['edging_angle_deg'], '', 3):>7} {r['skiing_equation_limit_m_s']:>11.3f}")
+        print(
+            f"{r['traverse_deg']:>8.1f} {fmt(r['limit_speed_m_s'], '', 4):>13} {r['limited_by']:<21} "
+            f"{fmt(r['max_pressure_kPa'], '', 4):>11} {fmt(r['turn_radius_m'], '', 4):>7} "
+            f"{fmt(r['edging_angle_deg'], '', 3):>7} {r['skiing_equation_limit_m_s']:>11.3f}"
+        )
 
 
 def cmd_limit(args) -> int:
@@ -244,15 +295,17 @@ def cmd_limit(args) -> int:
     ski = resolve_ski(args.ski)
     snow = snow_from_args(args)
     if snow.yield_pressure is None:
-        raise InputError("--snow", "the carving limit needs a yield pressure: give --snow PRESET or "
-                                   "--yield-pressure KPA")
+        raise InputError(
+            "--snow", "the carving limit needs a yield pressure: give --snow PRESET or --yield-pressure KPA"
+        )
     rows = []
     backend = _prefer_kernels(11 * len(angles))  # a carving limit takes about 11 turns
     bar = progress(args, "traverse angles")
     try:
         for i, b in enumerate(angles):
-            lim = carving_limit(ski, snow, args.mass, args.slope, b, angulation_deg=args.angulation,
-                                backend=backend)
+            lim = carving_limit(
+                ski, snow, args.mass, args.slope, b, angulation_deg=args.angulation, backend=backend
+            )
             rows.append(lim.summary())
             if bar:
                 bar(i + 1, len(angles))
@@ -279,12 +332,19 @@ def cmd_limit(args) -> int:
 # ---------------------------------------------------------------------- diagram
 def register_diagram(sub) -> None:
     dg = sub.add_parser("diagram", help="carving diagram: max pressure over speed and traverse angle")
-    _add_skier_args(dg, speed=False, traverse="0:180:5",
-                    traverse_help="traverse angles START:STOP:STEP [deg], within 0 to 180 "
-                                  "(default %(default)s)")
-    dg.add_argument("--speeds", default=None, metavar="START:STOP:N",
-                    help="N speeds from START to STOP [m/s], 0 < START < STOP <= 60, N 2 to 1000 "
-                         "(default 40 from 1 m/s to 5%% past the skiing-equation limit)")
+    _add_skier_args(
+        dg,
+        speed=False,
+        traverse="0:180:5",
+        traverse_help="traverse angles START:STOP:STEP [deg], within 0 to 180 (default %(default)s)",
+    )
+    dg.add_argument(
+        "--speeds",
+        default=None,
+        metavar="START:STOP:N",
+        help="N speeds from START to STOP [m/s], 0 < START < STOP <= 60, N 2 to 1000 "
+        "(default 40 from 1 m/s to 5%% past the skiing-equation limit)",
+    )
     add_snow_args(dg)
     dg.add_argument("--out", default="diagram.png", help="figure file, .png/.pdf/.svg (default %(default)s)")
     dg.add_argument("--csv", default=None, help="also write the grid as CSV (one row per cell)")
@@ -301,11 +361,13 @@ def parse_speeds(text: str) -> list[float]:
             raise ValueError
         a, b, n = float(parts[0]), float(parts[1]), int(parts[2])
     except ValueError:
-        raise InputError("--speeds", f"expected START:STOP:N in m/s (N an integer), got "
-                                     f"{text[:40]!r}") from None
+        raise InputError(
+            "--speeds", f"expected START:STOP:N in m/s (N an integer), got {text[:40]!r}"
+        ) from None
     if not (math.isfinite(a) and math.isfinite(b) and 0 < a < b <= 60 and 2 <= n <= 1000):
-        raise InputError("--speeds", f"expected 0 < START < STOP <= 60 m/s and N in [2, 1000], got "
-                                     f"{text[:40]!r}")
+        raise InputError(
+            "--speeds", f"expected 0 < START < STOP <= 60 m/s and N in [2, 1000], got {text[:40]!r}"
+        )
     return [a + (b - a) * i / (n - 1) for i in range(n)]
 
 
@@ -317,8 +379,14 @@ def _diagram_csv(path, diag, comment=None) -> None:
     for i, b in enumerate(diag.traverse_deg):
         for j, v in enumerate(diag.speed):
             p = diag.max_pressure[i, j]
-            rows.append([fmt_num(b), f"{v:.4g}", "" if not math.isfinite(p) else f"{p / 1e3:.2f}",
-                         _STATUS[int(diag.status[i, j])]])
+            rows.append(
+                [
+                    fmt_num(b),
+                    f"{v:.4g}",
+                    "" if not math.isfinite(p) else f"{p / 1e3:.2f}",
+                    _STATUS[int(diag.status[i, j])],
+                ]
+            )
     write_csv(path, ["traverse_deg", "speed_m_s", "max_pressure_kPa", "status"], rows, comment=comment)
 
 
@@ -351,9 +419,17 @@ def cmd_diagram(args) -> int:
     snow = snow_from_args(args)
     backend = _prefer_kernels(len(angles) * n_v)
     try:
-        diag = carving_diagram(ski, snow, mass=args.mass, slope_deg=args.slope, speeds=speeds,
-                               traverse_deg=angles, angulation_deg=args.angulation,
-                               progress=progress(args, "traverse angles"), backend=backend)
+        diag = carving_diagram(
+            ski,
+            snow,
+            mass=args.mass,
+            slope_deg=args.slope,
+            speeds=speeds,
+            traverse_deg=angles,
+            angulation_deg=args.angulation,
+            progress=progress(args, "traverse angles"),
+            backend=backend,
+        )
     except Interrupted as exc:
         part = exc.partial
         note = f"partial: interrupted after {exc.done} of {exc.total} traverse angles"
@@ -368,8 +444,11 @@ def cmd_diagram(args) -> int:
                 if exc.done >= 2:  # a figure needs two rows
                     _diagram_figure(part, out, note=f"partial, {exc.done} of {exc.total} angles")
                     written.append(out)
-            where = ("partial results in " + " and ".join(map(str, written)) if written else
-                     "one row finished, too few for a figure (give --csv to keep such rows)")
+            where = (
+                "partial results in " + " and ".join(map(str, written))
+                if written
+                else "one row finished, too few for a figure (give --csv to keep such rows)"
+            )
         stderr_line(f"skicarve: interrupted after {exc.done} of {exc.total} traverse angles; {where}")
         return EXIT_INTERRUPTED
     _diagram_figure(diag, out)
@@ -377,14 +456,20 @@ def cmd_diagram(args) -> int:
         _diagram_csv(csv_path, diag)
     n = diag.status.size
     print(f"skicarve diagram: {ski.name}, {args.mass:g} kg, slope {args.slope:g}°, {describe_snow(snow)}")
-    print(f"  {diag.traverse_deg.size} traverse angles x {diag.speed.size} speeds in {diag.seconds:.1f} s "
-          f"({diag.per_cell_ms:.1f} ms per cell)")
-    print(f"  carved: {(diag.status == 0).sum()}/{n} cells; no carved turn: {(diag.status == 1).sum()}; "
-          f"no equilibrium: {(diag.status == 2).sum()}")
+    print(
+        f"  {diag.traverse_deg.size} traverse angles x {diag.speed.size} speeds in {diag.seconds:.1f} s "
+        f"({diag.per_cell_ms:.1f} ms per cell)"
+    )
+    print(
+        f"  carved: {(diag.status == 0).sum()}/{n} cells; no carved turn: {(diag.status == 1).sum()}; "
+        f"no equilibrium: {(diag.status == 2).sum()}"
+    )
     if snow.yield_pressure is not None:
         ok = np.isfinite(diag.max_pressure)
-        print(f"  snow yields in {(diag.max_pressure[ok] > snow.yield_pressure).sum()} of the "
-              f"{ok.sum()} carved cells")
+        print(
+            f"  snow yields in {(diag.max_pressure[ok] > snow.yield_pressure).sum()} of the "
+            f"{ok.sum()} carved cells"
+        )
     print(f"  written to {out.resolve()}" + (f" and {csv_path.resolve()}" if csv_path else ""))
     return 0
 

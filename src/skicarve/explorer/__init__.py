@@ -4,8 +4,10 @@
 in a notebook, :func:`app` returns the same object, which displays inline::
 
     import panel as pn
-    pn.extension(inline=True)      # JS and CSS from the installed wheels (offline)
+
+    pn.extension(inline=True)  # JS and CSS from the installed wheels (offline)
     from skicarve.explorer import app
+
     app()
 
 It needs the optional extra ``pip install 'skicarve[explorer]'`` (Panel, on Bokeh).
@@ -74,8 +76,9 @@ def _check_port(port: int) -> int:
         try:
             s.bind((LOOPBACK, port))
         except OSError:
-            raise sc.InputError("--port", f"{port} is in use on {LOOPBACK}; choose another with --port"
-                                ) from None
+            raise sc.InputError(
+                "--port", f"{port} is in use on {LOOPBACK}; choose another with --port"
+            ) from None
     return port
 
 

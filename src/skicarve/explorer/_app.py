@@ -75,8 +75,9 @@ class _Job:
         self.done = False
         self.seconds = 0.0
         self._t0 = time.perf_counter()
-        self.thread = threading.Thread(target=self._run, args=(fn,), daemon=True,
-                                       name=f"skicarve-explorer-{name}")
+        self.thread = threading.Thread(
+            target=self._run, args=(fn,), daemon=True, name=f"skicarve-explorer-{name}"
+        )
         self.thread.start()
 
     def report(self, i: int, n: int) -> None:
@@ -129,10 +130,16 @@ class Inputs:
 def compute(inp: Inputs):
     """The displayed result: ``sc.carved_turn`` (turn tab) or ``sc.equilibrium`` (static tab)."""
     if inp.static:
-        return sc.equilibrium(inp.ski, inp.snow, Fz=inp.Fz, Mx=inp.Mx,
-                              edging_angle_deg=inp.edging_angle)
-    return sc.carved_turn(inp.ski, inp.snow, mass=inp.mass, speed=inp.speed, slope_deg=inp.slope,
-                          traverse_deg=inp.traverse, angulation_deg=inp.angulation)
+        return sc.equilibrium(inp.ski, inp.snow, Fz=inp.Fz, Mx=inp.Mx, edging_angle_deg=inp.edging_angle)
+    return sc.carved_turn(
+        inp.ski,
+        inp.snow,
+        mass=inp.mass,
+        speed=inp.speed,
+        slope_deg=inp.slope,
+        traverse_deg=inp.traverse,
+        angulation_deg=inp.angulation,
+    )
 
 
 def describe(inp: Inputs) -> str:
@@ -143,7 +150,7 @@ def describe(inp: Inputs) -> str:
     if snow.yield_pressure is not None:
         txt += f", p_y = {snow.yield_pressure / 1e3:.0f} kPa"
     if inp.static:
-        load = (f"φ₀ = {inp.edging_angle:.1f}°" if inp.edging_angle is not None else f"Mx = {inp.Mx:.0f} N m")
+        load = f"φ₀ = {inp.edging_angle:.1f}°" if inp.edging_angle is not None else f"Mx = {inp.Mx:.0f} N m"
         return txt + f" · static: Fz = {inp.Fz:.0f} N, {load}"
     txt += f" · {inp.mass:.0f} kg · slope {inp.slope:.1f}° · {inp.speed:.1f} m/s · β {inp.traverse:.0f}°"
     return txt + (f" · angulation {inp.angulation:.1f}°" if inp.angulation else "")
@@ -182,8 +189,12 @@ def pressure_image(eq, nx: int = 301, ny: int = 161):
     """
     p = eq.pressure
     xu, yu, ix, fx, flat, fj, outside = _image_grid(
-        np.ascontiguousarray(eq.x, float).tobytes(), np.ascontiguousarray(eq.half_width, float).tobytes(),
-        p.shape[1], nx, ny)
+        np.ascontiguousarray(eq.x, float).tobytes(),
+        np.ascontiguousarray(eq.half_width, float).tobytes(),
+        p.shape[1],
+        nx,
+        ny,
+    )
     pu = (p[ix] * (1 - fx) + p[ix + 1] * fx).ravel()  # p on the regular x, per eta column
     img = pu[flat] * (1 - fj) + pu[flat + 1] * fj
     img[outside | (img <= 0.0)] = np.nan  # outside the ski, or no contact
@@ -201,8 +212,14 @@ def _kasa_circle(x, y):
 
 
 def _fig(title, x_label, y_label, height=230, **kw):
-    f = figure(title=title, height=height, sizing_mode="stretch_width",
-               tools="pan,wheel_zoom,box_zoom,reset,save", toolbar_location="right", **kw)
+    f = figure(
+        title=title,
+        height=height,
+        sizing_mode="stretch_width",
+        tools="pan,wheel_zoom,box_zoom,reset,save",
+        toolbar_location="right",
+        **kw,
+    )
     f.xaxis.axis_label, f.yaxis.axis_label = x_label, y_label
     f.toolbar.logo = None
     return f
@@ -220,8 +237,17 @@ class Explorer(pn.viewable.Viewer):
         Skier mass [kg], slope [deg], speed [m/s], traverse angle [deg], angulation [deg].
     """
 
-    def __init__(self, ski: str = "A", snow: str = "medium", mass: float = 80.0, slope: float = 20.0,
-                 speed: float = 9.0, traverse: float = 90.0, angulation: float = 0.0, **params):
+    def __init__(
+        self,
+        ski: str = "A",
+        snow: str = "medium",
+        mass: float = 80.0,
+        slope: float = 20.0,
+        speed: float = 9.0,
+        traverse: float = 90.0,
+        angulation: float = 0.0,
+        **params,
+    ):
         super().__init__(**params)
         self._skis: dict[str, sc.Ski] = {}
         self._jobs: dict[str, _Job] = {}
@@ -240,22 +266,35 @@ class Explorer(pn.viewable.Viewer):
     # ---------------------------------------------------------------- widgets
     def _build_widgets(self, ski, snow, mass, slope, speed, traverse, angulation):
         W = pn.widgets
-        self.ski_select = W.Select(label="Ski", options=list(sc.BUILTIN_SKIS), value=ski, width=280,
-                                   css_classes=["sc-ski"])
+        self.ski_select = W.Select(
+            label="Ski", options=list(sc.BUILTIN_SKIS), value=ski, width=280, css_classes=["sc-ski"]
+        )
         self.upload = W.FileInput(accept=".toml", multiple=False, width=280)
         self.upload_status = pn.pane.HTML("", width=280, css_classes=["sc-upload-status"])
-        self.snow_select = W.Select(label="Snow", options=[*sc.SNOW_PRESETS, CUSTOM], value=snow, width=280,
-                                    css_classes=["sc-snow"])
-        self.law = W.RadioButtonGroup(label="Snow law", options=["linear", "yielding"], value="linear",
-                                      width=280)
+        self.snow_select = W.Select(
+            label="Snow", options=[*sc.SNOW_PRESETS, CUSTOM], value=snow, width=280, css_classes=["sc-snow"]
+        )
+        self.law = W.RadioButtonGroup(
+            label="Snow law", options=["linear", "yielding"], value="linear", width=280
+        )
         self.k_input = W.TextInput(label="Snow stiffness k [N/m³]", value="", width=135)
-        self.py_input = W.FloatInput(label="Yield pressure p_y [kPa]", value=None, start=0.0, end=1e6,
-                                     step=10.0, width=135)
+        self.py_input = W.FloatInput(
+            label="Yield pressure p_y [kPa]", value=None, start=0.0, end=1e6, step=10.0, width=135
+        )
 
         def slider(key, name, lo, hi, step, value, fmt="0.0"):
-            return W.EditableFloatSlider(label=name, start=lo, end=hi, step=step, value=float(value),
-                                         fixed_start=lo, fixed_end=hi, format=fmt, width=280,
-                                         css_classes=[f"sc-{key}"])
+            return W.EditableFloatSlider(
+                label=name,
+                start=lo,
+                end=hi,
+                step=step,
+                value=float(value),
+                fixed_start=lo,
+                fixed_end=hi,
+                format=fmt,
+                width=280,
+                css_classes=[f"sc-{key}"],
+            )
 
         self.mass = slider("mass", "Skier mass [kg]", 20.0, 200.0, 1.0, mass, "0")
         self.slope = slider("slope", "Slope α [°]", 0.0, 60.0, 0.5, slope)
@@ -263,17 +302,31 @@ class Explorer(pn.viewable.Viewer):
         self.traverse = slider("traverse", "Traverse angle β [°]", 0.0, 180.0, 1.0, traverse, "0")
         self.angulation = slider("angulation", "Angulation [°]", 0.0, 40.0, 0.5, angulation)
         self.Fz = slider("Fz", "Normal force Fz [N]", 0.0, 5000.0, 10.0, 1200.0, "0")
-        self.static_by = W.RadioButtonGroup(label="Edging given by", options=["edging angle", "Mx"],
-                                            value="edging angle", width=280)
+        self.static_by = W.RadioButtonGroup(
+            label="Edging given by", options=["edging angle", "Mx"], value="edging angle", width=280
+        )
         self.edging = slider("edging", "Edging angle φ₀ [°]", -85.0, 85.0, 0.5, 50.0)
         self.Mx = slider("Mx", "Edging moment Mx [N m]", -400.0, 400.0, 1.0, 100.0, "0")
-        self.turn_box = pn.Column(self.mass, self.slope, self.speed, self.traverse, self.angulation,
-                                  name="Carved turn")
+        self.turn_box = pn.Column(
+            self.mass, self.slope, self.speed, self.traverse, self.angulation, name="Carved turn"
+        )
         self.static_box = pn.Column(self.Fz, self.static_by, self.edging, self.Mx, name="Static load")
         self.mode = pn.Tabs(self.turn_box, self.static_box, width=300)
-        for w in (self.ski_select, self.law, self.k_input, self.py_input, self.mass, self.slope,
-                  self.speed, self.traverse, self.angulation, self.Fz, self.static_by, self.edging,
-                  self.Mx):
+        for w in (
+            self.ski_select,
+            self.law,
+            self.k_input,
+            self.py_input,
+            self.mass,
+            self.slope,
+            self.speed,
+            self.traverse,
+            self.angulation,
+            self.Fz,
+            self.static_by,
+            self.edging,
+            self.Mx,
+        ):
             w.param.watch(self._changed, "value")
         self.snow_select.param.watch(self._snow_changed, "value")
         self.mode.param.watch(self._changed, "active")
@@ -310,8 +363,12 @@ class Explorer(pn.viewable.Viewer):
 
         # pressure heat map over x and the width
         self.p_mapper = LinearColorMapper(palette=Turbo256, low=0, high=1, nan_color=(0, 0, 0, 0))
-        f = _fig("Pressure under the ski (grey: no contact)", "x along the ski [m] (tail < 0 < shovel)",
-                 "across the width [mm]", height=250)
+        f = _fig(
+            "Pressure under the ski (grey: no contact)",
+            "x along the ski [m] (tail < 0 < shovel)",
+            "across the width [mm]",
+            height=250,
+        )
         self.p_src = ColumnDataSource(dict(image=[np.zeros((2, 2))], x=[0.0], y=[0.0], dw=[1.0], dh=[1.0]))
         self.outline_src = ColumnDataSource(dict(x=[], top=[], bottom=[]))
         f.varea("x", "bottom", "top", source=self.outline_src, fill_color="#e8e8e8")
@@ -334,8 +391,15 @@ class Explorer(pn.viewable.Viewer):
         fe = _fig("Loaded edge projected on the snow", "x [m]", "lateral position Y [mm]", height=230)
         fe.line("x", "Y", source=self.edge_src, color="#999", line_width=1, legend_label="edge")
         fe.scatter("x", "Y", source=self.edge_c_src, size=3, color="#1f77b4", legend_label="edge in contact")
-        fe.line("x", "Y", source=self.circle_src, color="#d62728", line_dash="dashed", line_width=2,
-                legend_label="fitted circle")
+        fe.line(
+            "x",
+            "Y",
+            source=self.circle_src,
+            color="#d62728",
+            line_dash="dashed",
+            line_width=2,
+            legend_label="fitted circle",
+        )
         fe.legend.location = "top_left"
         fe.legend.label_text_font_size = "8pt"
         self.fig_edge = fe
@@ -345,68 +409,116 @@ class Explorer(pn.viewable.Viewer):
         fr = _fig("Turn radius along the turn", "traverse angle β [°]", "r [m]", height=210)
         fr.line("beta", "r", source=self.sw_src, line_width=2)
         fr.scatter("beta", "r", source=self.sw_src, size=4)
-        fpm = _fig("Max pressure along the turn", "traverse angle β [°]", "max p [kPa]", height=210,
-                   x_range=fr.x_range)
+        fpm = _fig(
+            "Max pressure along the turn",
+            "traverse angle β [°]",
+            "max p [kPa]",
+            height=210,
+            x_range=fr.x_range,
+        )
         fpm.line("beta", "p", source=self.sw_src, line_width=2, color="#d62728")
         fpm.scatter("beta", "p", source=self.sw_src, size=4, color="#d62728")
-        self.sw_py = Span(location=0, dimension="width", line_dash="dotted", line_color="black",
-                          visible=False)
+        self.sw_py = Span(
+            location=0, dimension="width", line_dash="dotted", line_color="black", visible=False
+        )
         fpm.add_layout(self.sw_py)
-        self.beta_spans = [Span(location=90, dimension="height", line_color="green", line_width=2)
-                           for _ in range(2)]
+        self.beta_spans = [
+            Span(location=90, dimension="height", line_color="green", line_width=2) for _ in range(2)
+        ]
         fr.add_layout(self.beta_spans[0])
         fpm.add_layout(self.beta_spans[1])
         self.fig_sw_r, self.fig_sw_p = fr, fpm
-        self.sweep_progress = pn.indicators.Progress(value=0, max=len(SWEEP_ANGLES), width=200,
-                                                     bar_color="primary", visible=False)
+        self.sweep_progress = pn.indicators.Progress(
+            value=0, max=len(SWEEP_ANGLES), width=200, bar_color="primary", visible=False
+        )
         self.sweep_status = pn.pane.HTML("", css_classes=["sc-sweep-status"])
 
         # the carving diagram
         self.d_mapper = LinearColorMapper(palette=Turbo256, low=0, high=1, nan_color="#dddddd")
-        fd = _fig("Carving diagram: max pressure (grey: no carved turn)", "speed v [m/s]",
-                  "traverse angle β [°]", height=300)
-        self.d_src = ColumnDataSource(dict(image=[np.full((2, 2), np.nan)], x=[0.0], y=[0.0], dw=[1.0],
-                                           dh=[1.0]))
+        fd = _fig(
+            "Carving diagram: max pressure (grey: no carved turn)",
+            "speed v [m/s]",
+            "traverse angle β [°]",
+            height=300,
+        )
+        self.d_src = ColumnDataSource(
+            dict(image=[np.full((2, 2), np.nan)], x=[0.0], y=[0.0], dw=[1.0], dh=[1.0])
+        )
         fd.image(image="image", x="x", y="y", dw="dw", dh="dh", color_mapper=self.d_mapper, source=self.d_src)
         self.d_seq_src = ColumnDataSource(dict(v=[], beta=[]))
-        fd.line("v", "beta", source=self.d_seq_src, color="black", line_dash="dashed", line_width=2,
-                legend_label="skiing-equation limit")
+        fd.line(
+            "v",
+            "beta",
+            source=self.d_seq_src,
+            color="black",
+            line_dash="dashed",
+            line_width=2,
+            legend_label="skiing-equation limit",
+        )
         self.d_contour = None
         self.d_now = ColumnDataSource(dict(v=[self.speed.value], beta=[self.traverse.value]))
-        fd.scatter("v", "beta", source=self.d_now, size=12, marker="x", line_width=3, color="white",
-                   legend_label="current")
+        fd.scatter(
+            "v",
+            "beta",
+            source=self.d_now,
+            size=12,
+            marker="x",
+            line_width=3,
+            color="white",
+            legend_label="current",
+        )
         fd.add_layout(ColorBar(color_mapper=self.d_mapper, title="max k e [kPa]", width=12), "right")
         fd.legend.location = "bottom_right"
         fd.legend.background_fill_alpha = 0.7
         fd.legend.label_text_font_size = "8pt"
         self.fig_diagram = fd
-        self.diagram_progress = pn.indicators.Progress(value=0, max=37, width=200, bar_color="primary",
-                                                       visible=False)
+        self.diagram_progress = pn.indicators.Progress(
+            value=0, max=37, width=200, bar_color="primary", visible=False
+        )
         self.diagram_status = pn.pane.HTML("", css_classes=["sc-diagram-status"])
 
     def _build_layout(self):
         side = pn.Column(
-            pn.pane.HTML("<h2 style='margin:4px 0'>skicarve explorer</h2>"
-                         "<div style='color:#555;font-size:90%'>Kaps, Mössner, Nachbauer &amp; Stenberg "
-                         "(2001): the pressure under a ski in a carved turn</div>", width=290),
+            pn.pane.HTML(
+                "<h2 style='margin:4px 0'>skicarve explorer</h2>"
+                "<div style='color:#555;font-size:90%'>Kaps, Mössner, Nachbauer &amp; Stenberg "
+                "(2001): the pressure under a ski in a carved turn</div>",
+                width=290,
+            ),
             self.ski_select,
-            pn.pane.HTML("<div style='font-size:85%;color:#555'>or upload a ski or layup file (.toml)</div>",
-                         width=280),
-            self.upload, self.upload_status,
-            self.snow_select, self.law, pn.Row(self.k_input, self.py_input),
-            self.mode, width=310)
+            pn.pane.HTML(
+                "<div style='font-size:85%;color:#555'>or upload a ski or layup file (.toml)</div>", width=280
+            ),
+            self.upload,
+            self.upload_status,
+            self.snow_select,
+            self.law,
+            pn.Row(self.k_input, self.py_input),
+            self.mode,
+            width=310,
+        )
         main = pn.Column(
             self.message,
             pn.Row(self.numbers, pn.Column(self.timing)),
             self.fig_pressure,
             pn.Row(self.fig_h, self.fig_phi, sizing_mode="stretch_width"),
             self.fig_edge,
-            pn.Row(pn.Column(pn.Row(self.sweep_progress, self.sweep_status), self.fig_sw_r, self.fig_sw_p,
-                             sizing_mode="stretch_width"),
-                   pn.Column(pn.Row(self.diagram_progress, self.diagram_status), self.fig_diagram,
-                             sizing_mode="stretch_width"),
-                   sizing_mode="stretch_width"),
-            sizing_mode="stretch_width")
+            pn.Row(
+                pn.Column(
+                    pn.Row(self.sweep_progress, self.sweep_status),
+                    self.fig_sw_r,
+                    self.fig_sw_p,
+                    sizing_mode="stretch_width",
+                ),
+                pn.Column(
+                    pn.Row(self.diagram_progress, self.diagram_status),
+                    self.fig_diagram,
+                    sizing_mode="stretch_width",
+                ),
+                sizing_mode="stretch_width",
+            ),
+            sizing_mode="stretch_width",
+        )
         return pn.Row(side, main, sizing_mode="stretch_width", stylesheets=[_CSS])
 
     def __panel__(self):
@@ -426,8 +538,9 @@ class Explorer(pn.viewable.Viewer):
         try:
             k = float(text)
         except ValueError:
-            raise sc.InputError("k", f"expected the snow stiffness in N/m³ (e.g. 1.5e8), got {text!r}"
-                                ) from None
+            raise sc.InputError(
+                "k", f"expected the snow stiffness in N/m³ (e.g. 1.5e8), got {text!r}"
+            ) from None
         py = self.py_input.value
         if py is not None and py <= 0:
             raise sc.InputError("yield pressure", f"expected (0, 1e6] kPa, got {py:g}")
@@ -442,16 +555,25 @@ class Explorer(pn.viewable.Viewer):
         """The current inputs (raises :class:`skicarve.InputError` for a bad one)."""
         static = self.mode.active == 1
         by_angle = self.static_by.value == "edging angle"
-        return Inputs(ski=self._ski(), snow=self._snow(), mass=self.mass.value, slope=self.slope.value,
-                      speed=self.speed.value, traverse=self.traverse.value,
-                      angulation=self.angulation.value, static=static, Fz=self.Fz.value,
-                      edging_angle=self.edging.value if by_angle else None,
-                      Mx=None if by_angle else self.Mx.value)
+        return Inputs(
+            ski=self._ski(),
+            snow=self._snow(),
+            mass=self.mass.value,
+            slope=self.slope.value,
+            speed=self.speed.value,
+            traverse=self.traverse.value,
+            angulation=self.angulation.value,
+            static=static,
+            Fz=self.Fz.value,
+            edging_angle=self.edging.value if by_angle else None,
+            Mx=None if by_angle else self.Mx.value,
+        )
 
     # ----------------------------------------------------------------- update
     def _show_message(self, text: str, kind: str = "error"):
-        self.message.object = (f"<div class='sc-{kind}' data-q='message'>{html.escape(text)}</div>"
-                               if text else "")
+        self.message.object = (
+            f"<div class='sc-{kind}' data-q='message'>{html.escape(text)}</div>" if text else ""
+        )
 
     def update(self):
         """Recompute the single turn (or static case) now; schedule the background jobs."""
@@ -460,9 +582,11 @@ class Explorer(pn.viewable.Viewer):
             inp, t1 = self._update()
         t2 = time.perf_counter()
         if t1 is not None:
-            self.timing.object = (f"<div style='color:#777;font-size:85%' data-q='timing'>computed in "
-                                  f"{1e3 * (t1 - t0):.1f} ms, drawn and sent in {1e3 * (t2 - t1):.1f} ms"
-                                  "</div>")
+            self.timing.object = (
+                f"<div style='color:#777;font-size:85%' data-q='timing'>computed in "
+                f"{1e3 * (t1 - t0):.1f} ms, drawn and sent in {1e3 * (t2 - t1):.1f} ms"
+                "</div>"
+            )
         if inp is not None:
             if not inp.static:
                 self._schedule("sweep", inp.sweep_key(), inp, SWEEP_DELAY)
@@ -498,37 +622,50 @@ class Explorer(pn.viewable.Viewer):
         eq = res if static else res.equilibrium
         rows = []
         if static:
-            rows += [("turn radius r", "radius", _fmt(eq.turn_radius, ".2f", "m")),
-                     ("edging angle φ₀", "edging", _fmt(eq.edging_angle_deg, ".1f", "°")),
-                     ("edging moment Mx", "Mx", _fmt(eq.Mx, ".1f", "N m"))]
+            rows += [
+                ("turn radius r", "radius", _fmt(eq.turn_radius, ".2f", "m")),
+                ("edging angle φ₀", "edging", _fmt(eq.edging_angle_deg, ".1f", "°")),
+                ("edging moment Mx", "Mx", _fmt(eq.Mx, ".1f", "N m")),
+            ]
         else:
-            rows += [("turn radius r", "radius", _fmt(res.radius, ".2f", "m")),
-                     ("skiing-equation radius", "r_seq", _fmt(res.r_seq, ".2f", "m")),
-                     ("edging angle φ", "edging", _fmt(res.edging_angle_deg, ".1f", "°")),
-                     ("normal / lateral force", "forces",
-                      f"{res.normal_force:.0f} N / {res.lateral_force:.0f} N"),
-                     ("edging moment Mx", "Mx", _fmt(res.edging_moment, ".1f", "N m"))]
-        rows += [("max pressure", "pmax", _fmt(eq.max_pressure / 1e3, ".1f", "kPa")),
-                 ("contact ratio", "contact", _fmt(100 * eq.contact_ratio, ".1f", "%"))]
+            rows += [
+                ("turn radius r", "radius", _fmt(res.radius, ".2f", "m")),
+                ("skiing-equation radius", "r_seq", _fmt(res.r_seq, ".2f", "m")),
+                ("edging angle φ", "edging", _fmt(res.edging_angle_deg, ".1f", "°")),
+                ("normal / lateral force", "forces", f"{res.normal_force:.0f} N / {res.lateral_force:.0f} N"),
+                ("edging moment Mx", "Mx", _fmt(res.edging_moment, ".1f", "N m")),
+            ]
+        rows += [
+            ("max pressure", "pmax", _fmt(eq.max_pressure / 1e3, ".1f", "kPa")),
+            ("contact ratio", "contact", _fmt(100 * eq.contact_ratio, ".1f", "%")),
+        ]
         if eq.yield_pressure is not None:
             rows.append(("yield margin max k e / p_y", "margin", _fmt(eq.yield_margin, ".2f")))
-        body = "".join(f"<tr><td>{html.escape(label)}</td><td class='sc-value' data-q='{q}'>{html.escape(v)}"
-                       "</td></tr>" for label, q, v in rows)
+        body = "".join(
+            f"<tr><td>{html.escape(label)}</td><td class='sc-value' data-q='{q}'>{html.escape(v)}</td></tr>"
+            for label, q, v in rows
+        )
         if eq.yield_pressure is not None:
             verdict = eq.verdict()
             cls = "sc-verdict-carves" if verdict == "carves" else "sc-verdict-skids"
-            body += (f"<tr><td>verdict</td><td class='{cls}' data-q='verdict'>{html.escape(verdict)}"
-                     "</td></tr>")
-        self.numbers.object = (f"<div class='sc-case' data-q='case'>{html.escape(describe(inp))}</div>"
-                               f"<table class='sc-table'>{body}</table>")
+            body += f"<tr><td>verdict</td><td class='{cls}' data-q='verdict'>{html.escape(verdict)}</td></tr>"
+        self.numbers.object = (
+            f"<div class='sc-case' data-q='case'>{html.escape(describe(inp))}</div>"
+            f"<table class='sc-table'>{body}</table>"
+        )
 
     @without_property_validation  # the arrays are ours and well formed: ~2x faster
     def _draw_equilibrium(self, eq):
         xu, yu, img = pressure_image(eq)
         dy = yu[1] - yu[0]
         dx = xu[1] - xu[0]
-        self.p_src.data = dict(image=[img.astype(np.float32)], x=[xu[0] - dx / 2], y=[1e3 * (yu[0] - dy / 2)],
-                               dw=[xu[-1] - xu[0] + dx], dh=[1e3 * (yu[-1] - yu[0] + dy)])
+        self.p_src.data = dict(
+            image=[img.astype(np.float32)],
+            x=[xu[0] - dx / 2],
+            y=[1e3 * (yu[0] - dy / 2)],
+            dw=[xu[-1] - xu[0] + dx],
+            dh=[1e3 * (yu[-1] - yu[0] + dy)],
+        )
         self.p_mapper.high = max(eq.max_pressure / 1e3, 1e-3)  # the library's max, not the image's
         self.outline_src.data = dict(x=eq.x, top=1e3 * eq.half_width, bottom=-1e3 * eq.half_width)
         self.h_src.data = dict(x=eq.x, h=1e3 * eq.h, phi=np.degrees(eq.phi))
@@ -544,8 +681,9 @@ class Explorer(pn.viewable.Viewer):
             side = 1.0 if yc < eq.edge_Y[c].mean() else -1.0
             under = np.clip(r**2 - (xx - xc) ** 2, 0, None)
             circ = dict(x=xx, Y=1e3 * (yc + side * np.sqrt(under)))
-            self.fig_edge.title.text = (f"Loaded edge projected on the snow; fitted circle r = "
-                                        f"{eq.turn_radius:.2f} m")
+            self.fig_edge.title.text = (
+                f"Loaded edge projected on the snow; fitted circle r = {eq.turn_radius:.2f} m"
+            )
         else:
             self.fig_edge.title.text = "Loaded edge projected on the snow (no circle: no edged contact)"
         self.circle_src.data = circ
@@ -580,14 +718,30 @@ class Explorer(pn.viewable.Viewer):
         if old is not None and not old.done:
             old.cancel.set()
         if name == "sweep":
+
             def fn(progress):
-                return sc.turn_sweep(inp.ski, inp.snow, mass=inp.mass, speed=inp.speed, slope_deg=inp.slope,
-                                     traverse_deg=SWEEP_ANGLES, angulation_deg=inp.angulation,
-                                     progress=progress)
+                return sc.turn_sweep(
+                    inp.ski,
+                    inp.snow,
+                    mass=inp.mass,
+                    speed=inp.speed,
+                    slope_deg=inp.slope,
+                    traverse_deg=SWEEP_ANGLES,
+                    angulation_deg=inp.angulation,
+                    progress=progress,
+                )
         else:
+
             def fn(progress):
-                return sc.carving_diagram(inp.ski, inp.snow, mass=inp.mass, slope_deg=inp.slope,
-                                          angulation_deg=inp.angulation, progress=progress)
+                return sc.carving_diagram(
+                    inp.ski,
+                    inp.snow,
+                    mass=inp.mass,
+                    slope_deg=inp.slope,
+                    angulation_deg=inp.angulation,
+                    progress=progress,
+                )
+
         self._jobs[name] = _Job(name, key, fn, inp)
 
     def _poll(self):
@@ -635,8 +789,11 @@ class Explorer(pn.viewable.Viewer):
 
     def _draw_sweep(self, job: _Job):
         sw = job.result
-        self.sw_src.data = dict(beta=sw.traverse_deg, r=sw.column("radius"),
-                                p=np.array([t.max_pressure for t in sw.turns], float) / 1e3)
+        self.sw_src.data = dict(
+            beta=sw.traverse_deg,
+            r=sw.column("radius"),
+            p=np.array([t.max_pressure for t in sw.turns], float) / 1e3,
+        )
         py = job.inputs.snow.yield_pressure
         self.sw_py.visible = py is not None
         if py is not None:
@@ -645,15 +802,17 @@ class Explorer(pn.viewable.Viewer):
         if sw.stop_reason:
             msg += f"; {sw.stop_reason}"
         self.sweep_status.object = self._done_html["sweep"] = (
-            f"<span style='color:#555' data-q='sweep-done'>{html.escape(msg)}</span>")
+            f"<span style='color:#555' data-q='sweep-done'>{html.escape(msg)}</span>"
+        )
 
     def _draw_diagram(self, job: _Job):
         d = job.result
         v, b = d.speed, d.traverse_deg
         dv, db = v[1] - v[0], b[1] - b[0]
         z = d.max_pressure / 1e3
-        self.d_src.data = dict(image=[z], x=[v[0] - dv / 2], y=[b[0] - db / 2], dw=[v[-1] - v[0] + dv],
-                               dh=[b[-1] - b[0] + db])
+        self.d_src.data = dict(
+            image=[z], x=[v[0] - dv / 2], y=[b[0] - db / 2], dw=[v[-1] - v[0] + dv], dh=[b[-1] - b[0] + db]
+        )
         ok = np.isfinite(z)
         self.d_mapper.low = float(z[ok].min()) if ok.any() else 0.0
         self.d_mapper.high = float(z[ok].max()) if ok.any() else 1.0
@@ -664,8 +823,9 @@ class Explorer(pn.viewable.Viewer):
         if py is not None and ok.any() and z[ok].min() < py / 1e3 < z[ok].max():
             data = contour_data(v, b, np.where(ok, z, np.nan), levels=[py / 1e3])
         if self.d_contour is None and data is not None:
-            self.d_contour = self.fig_diagram.contour(v, b, np.where(ok, z, np.nan), levels=[py / 1e3],
-                                                      line_color="white", line_width=2)
+            self.d_contour = self.fig_diagram.contour(
+                v, b, np.where(ok, z, np.nan), levels=[py / 1e3], line_color="white", line_width=2
+            )
         elif self.d_contour is not None:
             if data is not None:
                 self.d_contour.set_data(data)
@@ -674,7 +834,9 @@ class Explorer(pn.viewable.Viewer):
         self.diagram_status.object = self._done_html["diagram"] = (
             f"<span style='color:#555' data-q='diagram-done'>diagram: {d.traverse_deg.size} × {d.speed.size} "
             f"cells in {job.seconds:.1f} s, carved {(d.status == 0).sum()}/{n}"
-            + (f"; white line: p_y = {py / 1e3:.0f} kPa" if data is not None else "") + "</span>")
+            + (f"; white line: p_y = {py / 1e3:.0f} kPa" if data is not None else "")
+            + "</span>"
+        )
 
     # ----------------------------------------------------------------- upload
     def _uploaded(self, event):
@@ -697,8 +859,10 @@ class Explorer(pn.viewable.Viewer):
         label = UPLOAD_PREFIX + ski.name
         self._skis[label] = ski
         opts = [o for o in self.ski_select.options if o != label] + [label]
-        self.upload_status.object = (f"<span style='color:#060' data-q='upload-ok'>{html.escape(ski.name)}: "
-                                     f"{ski.length:.2f} m, sidecut radius {ski.sidecut_radius:.1f} m</span>")
+        self.upload_status.object = (
+            f"<span style='color:#060' data-q='upload-ok'>{html.escape(ski.name)}: "
+            f"{ski.length:.2f} m, sidecut radius {ski.sidecut_radius:.1f} m</span>"
+        )
         self._busy = True
         try:
             self.ski_select.options = opts
@@ -743,9 +907,16 @@ def serve_app(port: int, *, open_browser: bool, ready=None) -> None:
     Explorer()  # warm up: the first turn loads the compiled kernels
     logger.info("explorer warmed up in %.1f s", time.perf_counter() - t0)
     origins = [f"127.0.0.1:{port}", f"localhost:{port}"]
-    server = pn.serve({"/": lambda: Explorer().__panel__()}, port=port, address="127.0.0.1",
-                      websocket_origin=origins, show=False, start=False, title="skicarve explorer",
-                      verbose=False)
+    server = pn.serve(
+        {"/": lambda: Explorer().__panel__()},
+        port=port,
+        address="127.0.0.1",
+        websocket_origin=origins,
+        show=False,
+        start=False,
+        title="skicarve explorer",
+        verbose=False,
+    )
     server.start()
     url = f"http://127.0.0.1:{port}/"
     if ready is not None:

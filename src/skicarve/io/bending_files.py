@@ -26,8 +26,9 @@ def read_bending_csv(path) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         raise InputError("CSV", f"{p.name} has no data rows")
     missing = [c for c in CSV_COLUMNS if c not in rows[0]]
     if missing:
-        raise InputError("CSV", f"missing column(s) {', '.join(missing)}; expected the header "
-                                f"{','.join(CSV_COLUMNS)}")
+        raise InputError(
+            "CSV", f"missing column(s) {', '.join(missing)}; expected the header {','.join(CSV_COLUMNS)}"
+        )
     out = []
     for c in CSV_COLUMNS:
         try:

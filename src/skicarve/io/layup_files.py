@@ -26,11 +26,14 @@ def _width_spec(value, where: str) -> tuple:
     if value is None or value == "full":
         return ("full", 0.0)
     if isinstance(value, dict) and len(value) == 1:
-        (kind, s), = value.items()
+        ((kind, s),) = value.items()
         if kind in ("strip", "edges", "inner") and _is_number(s) and 0 < s < 0.2:
             return (kind, float(s))
-    raise InputError(f"{where}.width", "expected \"full\", {strip = s}, {edges = s} or {inner = s} "
-                                       f"with s in (0, 0.2) m, got {short(value, 40)}")
+    raise InputError(
+        f"{where}.width",
+        'expected "full", {strip = s}, {edges = s} or {inner = s} '
+        f"with s in (0, 0.2) m, got {short(value, 40)}",
+    )
 
 
 def _thickness_spec(value, where: str):
@@ -43,13 +46,16 @@ def _thickness_spec(value, where: str):
         xs = number_array(f"{where}.thickness.x", value["x"])
         vs = number_array(f"{where}.thickness.value", value["value"])
         if xs.shape != vs.shape or xs.size < 2 or np.any(np.diff(xs) <= 0):
-            raise InputError(f"{where}.thickness", "needs x (strictly increasing, >= 2 points) "
-                                                   "and value lists of equal length")
+            raise InputError(
+                f"{where}.thickness",
+                "needs x (strictly increasing, >= 2 points) and value lists of equal length",
+            )
         if np.any(vs < 0) or np.any(vs > 0.05):
             raise InputError(f"{where}.thickness", "values must lie in [0, 0.05] m")
         return (xs, vs)
-    raise InputError(f"{where}.thickness", f"expected a number [m] or {{x = [...], value = [...]}}, "
-                                           f"got {short(value, 40)}")
+    raise InputError(
+        f"{where}.thickness", f"expected a number [m] or {{x = [...], value = [...]}}, got {short(value, 40)}"
+    )
 
 
 def _material(name: str, table: dict, where: str, source: str) -> Material:
@@ -62,8 +68,9 @@ def _material(name: str, table: dict, where: str, source: str) -> Material:
     E = table["E"]
     if 0 < E < 1e6:  # the unit mistakes: E in GPa or in MPa (N/mm²)
         unit = "GPa" if E < 1e2 else "MPa (N/mm²)"
-        raise InputError(f"{where}.E", f"expected [1e6, 1e12] Pa, got {E:g}: E looks like {unit}; "
-                                       "give it in Pa")
+        raise InputError(
+            f"{where}.E", f"expected [1e6, 1e12] Pa, got {E:g}: E looks like {unit}; give it in Pa"
+        )
     return Material(name, table["E"], table["G"], table["density"], source)
 
 
@@ -112,8 +119,11 @@ def layup_from_dict(data: dict, *, name: str = "layup") -> Layup:
             given = check_string(f"{where}.material", ld["material"])
             key = given.lower().replace("_", "-").replace(" ", "-")
             if key not in mats and given not in mats:
-                raise InputError(f"{where}.material", f"unknown material {short(given, 30)}; "
-                                 f"expected one of {', '.join(mats)} or a [materials.NAME] table")
+                raise InputError(
+                    f"{where}.material",
+                    f"unknown material {short(given, 30)}; "
+                    f"expected one of {', '.join(mats)} or a [materials.NAME] table",
+                )
             mat = mats[key] if key in mats else mats[given]
         else:
             mat = _material(lname, ld, where, "given in the layup")
@@ -121,16 +131,29 @@ def layup_from_dict(data: dict, *, name: str = "layup") -> Layup:
             raise InputError(f"{where}.thickness", "missing")
         level = ld.get("level", "stack")
         if level not in ("stack", "previous") or (level == "previous" and i == 0):
-            raise InputError(f"{where}.level", "expected \"stack\" or \"previous\" (not on the "
-                                               "first layer)")
-        layers.append(Layer(lname, mat, _thickness_spec(ld["thickness"], where),
-                            _width_spec(ld.get("width"), where), level))
+            raise InputError(f"{where}.level", 'expected "stack" or "previous" (not on the first layer)')
+        layers.append(
+            Layer(
+                lname,
+                mat,
+                _thickness_spec(ld["thickness"], where),
+                _width_spec(ld.get("width"), where),
+                level,
+            )
+        )
     lay_name = check_string("name", data["name"]) if "name" in data else name
     notes = check_string("notes", data["notes"]) if "notes" in data else ""
     lay = Layup(lay_name, x, w, c, tuple(layers), notes)
     # validate the planform through the Ski checks (units, ordering) early
-    Ski(x=x, half_width=w, camber=c, EI=np.full_like(x, 100.0), GJ=np.full_like(x, 100.0),
-        line_density=np.ones_like(x), name=lay.name)
+    Ski(
+        x=x,
+        half_width=w,
+        camber=c,
+        EI=np.full_like(x, 100.0),
+        GJ=np.full_like(x, 100.0),
+        line_density=np.ones_like(x),
+        name=lay.name,
+    )
     return lay
 
 

@@ -45,8 +45,10 @@ def _read_csv_stations(path: Path) -> dict[str, list[float]]:
                 try:
                     cols[key.strip()].append(float(val))
                 except (TypeError, ValueError):
-                    raise InputError(f"stations.{short(key.strip(), 30)}",
-                                     f"{shown}:{lineno}: not a number: {short(val, 30)}") from None
+                    raise InputError(
+                        f"stations.{short(key.strip(), 30)}",
+                        f"{shown}:{lineno}: not a number: {short(val, 30)}",
+                    ) from None
     except csv.Error as exc:
         raise InputError("stations", f"{shown} is not a valid CSV file: {exc}") from None
     return cols
@@ -91,8 +93,12 @@ def load_ski(path) -> Ski:
     if isinstance(st, str):
         st = _read_csv_stations(path.parent / st)
     if not isinstance(st, dict):
-        raise InputError("stations", "missing: give a [stations] table or a CSV file name"
-                         if st is None else f"expected a table or a CSV file name, got {short(st, 40)}")
+        raise InputError(
+            "stations",
+            "missing: give a [stations] table or a CSV file name"
+            if st is None
+            else f"expected a table or a CSV file name, got {short(st, 40)}",
+        )
     check_keys("stations", st, ("x",) + PROFILE_FIELDS)
     for name in _REQUIRED:
         if name not in st:
@@ -104,13 +110,17 @@ def load_ski(path) -> Ski:
     if "line_density" in arrays:
         if "mass" in doc:
             raise InputError("mass", "give either mass or stations.line_density, not both")
-        return Ski(**kw, line_density=arrays["line_density"], thickness=arrays.get("thickness"),
-                   name=name, notes=notes)
+        return Ski(
+            **kw,
+            line_density=arrays["line_density"],
+            thickness=arrays.get("thickness"),
+            name=name,
+            notes=notes,
+        )
     if "mass" not in doc:
         raise InputError("line_density", "is required in [stations] (or give a top-level mass)")
     mass = check_finite_range("mass", doc["mass"], 0.0, 1e9, "kg", lo_open=True)
-    return Ski.from_mass(**kw, mass=mass, thickness=arrays.get("thickness"), name=name,
-                         notes=notes)
+    return Ski.from_mass(**kw, mass=mass, thickness=arrays.get("thickness"), name=name, notes=notes)
 
 
 def save_ski(ski: Ski, path) -> Path:

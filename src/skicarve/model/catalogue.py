@@ -39,21 +39,28 @@ class Layout:
     contact_length: float
 
 
-def layout(length: float, waist_width: float, tip_width: float, tail_width: float,
-           sidecut_radius: float, mount_offset: float = 0.0) -> Layout:
+def layout(
+    length: float,
+    waist_width: float,
+    tip_width: float,
+    tail_width: float,
+    sidecut_radius: float,
+    mount_offset: float = 0.0,
+) -> Layout:
     """The contact length ``L = sqrt(8 D R)`` (Eq. 1 and 2) and the ends: the tail gets a
     third and the shovel two thirds of ``length - L``."""
     S, W, T = float(tip_width), float(waist_width), float(tail_width)
     if not (W < S and W < T):
-        raise InputError("waist_width", f"must be below tip and tail widths, got W={W}, "
-                                        f"S={S}, T={T} m")
+        raise InputError("waist_width", f"must be below tip and tail widths, got W={W}, S={S}, T={T} m")
     D = float(geometry.sidecut_depth(W, S, T))
     if not np.isfinite(sidecut_radius) or sidecut_radius <= 0:
         raise InputError("sidecut_radius", f"must be > 0 m, got {sidecut_radius}")
     L = float(np.sqrt(8.0 * D * sidecut_radius))
     if not (0.0 < L < length):
-        raise InputError("sidecut_radius", f"implies a contact length {L:.3f} m that does "
-                                           f"not fit the ski length {length} m")
+        raise InputError(
+            "sidecut_radius",
+            f"implies a contact length {L:.3f} m that does not fit the ski length {length} m",
+        )
     ext = length - L
     x_t_c, x_s_c = mount_offset - L / 2.0, mount_offset + L / 2.0
     return Layout(x_t_c - ext / 3.0, x_t_c, x_s_c, x_s_c + 2.0 * ext / 3.0, mount_offset, L)
@@ -62,12 +69,12 @@ def layout(length: float, waist_width: float, tip_width: float, tail_width: floa
 def stations(lay: Layout, n_stations: int) -> np.ndarray:
     """``n_stations`` evenly from tail to tip, plus the contact points, the waist and 0."""
     x = np.linspace(lay.x_tail, lay.x_tip, int(n_stations))
-    return np.unique(np.concatenate([x, [lay.x_tail_contact, lay.x_shovel_contact,
-                                         lay.x_waist, 0.0]]))
+    return np.unique(np.concatenate([x, [lay.x_tail_contact, lay.x_shovel_contact, lay.x_waist, 0.0]]))
 
 
-def half_width(x: np.ndarray, lay: Layout, tip_width: float, waist_width: float,
-               tail_width: float) -> np.ndarray:
+def half_width(
+    x: np.ndarray, lay: Layout, tip_width: float, waist_width: float, tail_width: float
+) -> np.ndarray:
     """w [m]: circular arcs from the waist to the widest points, then a quarter ellipse
     falling to 60 % (tip) and 85 % (tail) of the widest value at the ends."""
     S, W, T = float(tip_width), float(waist_width), float(tail_width)
@@ -88,8 +95,7 @@ def half_width(x: np.ndarray, lay: Layout, tip_width: float, waist_width: float,
     return w
 
 
-def camber(x: np.ndarray, lay: Layout, camber_height: float, tip_rise: float,
-           tail_rise: float) -> np.ndarray:
+def camber(x: np.ndarray, lay: Layout, camber_height: float, tip_rise: float, tail_rise: float) -> np.ndarray:
     """c [m]: a parabolic arch of ``camber_height`` between the contact points, and
     parabolic rises to ``tip_rise`` and ``tail_rise`` beyond them."""
     u = x - lay.x_waist
@@ -101,8 +107,14 @@ def camber(x: np.ndarray, lay: Layout, camber_height: float, tip_rise: float,
     return c
 
 
-def flexural_stiffness(x: np.ndarray, lay: Layout, EI_max: float, EI_end_ratio: float,
-                       EI_plate_half_length: float, EI_decay_exponent: float) -> np.ndarray:
+def flexural_stiffness(
+    x: np.ndarray,
+    lay: Layout,
+    EI_max: float,
+    EI_end_ratio: float,
+    EI_plate_half_length: float,
+    EI_decay_exponent: float,
+) -> np.ndarray:
     """EI [N m²]: ``EI_max`` on the plateau under the binding plate, falling as
     ``(1 - s)^p`` to ``EI_end_ratio EI_max`` at the ends (s the normalised distance from
     the plateau)."""
@@ -113,8 +125,7 @@ def flexural_stiffness(x: np.ndarray, lay: Layout, EI_max: float, EI_end_ratio: 
     return EI_max * (EI_end_ratio + (1.0 - EI_end_ratio) * shape)
 
 
-def thickness(x: np.ndarray, lay: Layout, thickness_max: float, thickness_end: float
-              ) -> np.ndarray:
+def thickness(x: np.ndarray, lay: Layout, thickness_max: float, thickness_end: float) -> np.ndarray:
     """d [m]: a linear taper from ``thickness_max`` at the binding to ``thickness_end``."""
     d_reach = np.where(x >= 0, lay.x_tip, -lay.x_tail)
     return thickness_max - (thickness_max - thickness_end) * np.abs(x) / d_reach
@@ -201,9 +212,14 @@ def catalogue_ski(
     """
     lay = layout(length, waist_width, tip_width, tail_width, sidecut_radius, mount_offset)
     x = stations(lay, n_stations)
-    EI = flexural_stiffness(x, lay, EI_max, EI_end_ratio, EI_plate_half_length,
-                            EI_decay_exponent)
-    return cls.from_mass(x=x, half_width=half_width(x, lay, tip_width, waist_width, tail_width),
-                         camber=camber(x, lay, camber_height, tip_rise, tail_rise), EI=EI,
-                         GJ=GJ_ratio * EI, mass=mass,
-                         thickness=thickness(x, lay, thickness_max, thickness_end), name=name)
+    EI = flexural_stiffness(x, lay, EI_max, EI_end_ratio, EI_plate_half_length, EI_decay_exponent)
+    return cls.from_mass(
+        x=x,
+        half_width=half_width(x, lay, tip_width, waist_width, tail_width),
+        camber=camber(x, lay, camber_height, tip_rise, tail_rise),
+        EI=EI,
+        GJ=GJ_ratio * EI,
+        mass=mass,
+        thickness=thickness(x, lay, thickness_max, thickness_end),
+        name=name,
+    )

@@ -113,18 +113,27 @@ def skiing_equation_radius(ski_radius: float, speed: float, slope: float, traver
     disc = B * B / 4.0 - A * C
     vlim = float(carving_speed_limit(ski_radius, slope, traverse))
     if disc < 0:
-        raise NoCarvedTurnError(f"the skiing equation has no real root at {speed:g} m/s: the edging "
-                                "angle would have to reach 90°", speed_limit=vlim,
-                                reason="no-real-root")
+        raise NoCarvedTurnError(
+            f"the skiing equation has no real root at {speed:g} m/s: the edging "
+            "angle would have to reach 90°",
+            speed_limit=vlim,
+            reason="no-real-root",
+        )
     r = float((-B / 2.0 + np.sqrt(disc)) / A)
     if r <= 0:
-        raise NoCarvedTurnError(f"at {speed:g} m/s the skiing equation's radius reaches 0: the "
-                                "edging angle would have to reach 90°", speed_limit=vlim,
-                                reason="zero-radius")
+        raise NoCarvedTurnError(
+            f"at {speed:g} m/s the skiing equation's radius reaches 0: the "
+            "edging angle would have to reach 90°",
+            speed_limit=vlim,
+            reason="zero-radius",
+        )
     if lateral_force(1.0, speed, r, slope, traverse) < 0:
-        raise NoCarvedTurnError(f"too slow: at {speed:g} m/s and this traverse angle gravity "
-                                "exceeds the centripetal force needed (negative lateral force): "
-                                "the skier would edge the other way", speed_limit=vlim,
-                                min_speed=float(carving_speed_min(ski_radius, slope, traverse)),
-                                reason="negative-lateral-force")
+        raise NoCarvedTurnError(
+            f"too slow: at {speed:g} m/s and this traverse angle gravity "
+            "exceeds the centripetal force needed (negative lateral force): "
+            "the skier would edge the other way",
+            speed_limit=vlim,
+            min_speed=float(carving_speed_min(ski_radius, slope, traverse)),
+            reason="negative-lateral-force",
+        )
     return r

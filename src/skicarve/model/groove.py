@@ -157,18 +157,23 @@ class GrooveSnow(SnowLaw):
         try:
             ku = float(ku)
         except (TypeError, ValueError):
-            raise InputError("unloading_stiffness",
-                             f"expected a number in [k, {MAX_UNLOADING_RATIO:g} k] N/m³, "
-                             f"got {self.unloading_stiffness!r}") from None
+            raise InputError(
+                "unloading_stiffness",
+                f"expected a number in [k, {MAX_UNLOADING_RATIO:g} k] N/m³, got {self.unloading_stiffness!r}",
+            ) from None
         if not math.isfinite(ku) or not k <= ku <= MAX_UNLOADING_RATIO * k:
-            raise InputError("unloading_stiffness",
-                             f"expected a finite value in [k, {MAX_UNLOADING_RATIO:g} k] = "
-                             f"[{k:g}, {MAX_UNLOADING_RATIO * k:g}] N/m³, got {ku:g}")
+            raise InputError(
+                "unloading_stiffness",
+                f"expected a finite value in [k, {MAX_UNLOADING_RATIO:g} k] = "
+                f"[{k:g}, {MAX_UNLOADING_RATIO * k:g}] N/m³, got {ku:g}",
+            )
         object.__setattr__(self, "unloading_stiffness", ku)
         if self.yield_pressure is not None:
-            object.__setattr__(self, "yield_pressure",
-                               check_finite_range("yield_pressure", self.yield_pressure, 0.0,
-                                                  1e9, "Pa", lo_open=True))
+            object.__setattr__(
+                self,
+                "yield_pressure",
+                check_finite_range("yield_pressure", self.yield_pressure, 0.0, 1e9, "Pa", lo_open=True),
+            )
         n = self.n_tracks
         if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or not 9 <= n <= 401:
             raise InputError("n_tracks", f"expected an integer in [9, 401], got {n!r}")
@@ -244,9 +249,18 @@ class FloorReaction:
     dm_dg: np.ndarray | None = None  #: ∂m3/∂g_j at the track nodes (n, m) [N/m]
 
 
-def floor_line_reaction(k: float, ku: float, a, t, w, sigma: float, s: np.ndarray,
-                        floor: np.ndarray, level: float | None = None,
-                        floor_derivative: bool = False) -> FloorReaction:
+def floor_line_reaction(
+    k: float,
+    ku: float,
+    a,
+    t,
+    w,
+    sigma: float,
+    s: np.ndarray,
+    floor: np.ndarray,
+    level: float | None = None,
+    floor_derivative: bool = False,
+) -> FloorReaction:
     """Exact line resultants of the groove law under a given floor (module docstring).
 
     Parameters
@@ -286,11 +300,16 @@ def floor_line_reaction(k: float, ku: float, a, t, w, sigma: float, s: np.ndarra
     sec, jj = np.nonzero(act)
     zeros = np.zeros(n)
     if sec.size == 0:
-        z = LineReaction(zeros, zeros.copy(), zeros.copy(), zeros.copy(), zeros.copy(),
-                         zeros.copy(), zeros.copy())
-        return FloorReaction(z, zeros.copy(), None if level is None else zeros.copy(),
-                             np.zeros_like(floor) if floor_derivative else None,
-                             np.zeros_like(floor) if floor_derivative else None)
+        z = LineReaction(
+            zeros, zeros.copy(), zeros.copy(), zeros.copy(), zeros.copy(), zeros.copy(), zeros.copy()
+        )
+        return FloorReaction(
+            z,
+            zeros.copy(),
+            None if level is None else zeros.copy(),
+            np.zeros_like(floor) if floor_derivative else None,
+            np.zeros_like(floor) if floor_derivative else None,
+        )
     S0, S1 = S[sec, jj], S[sec, jj + 1]
     G0, G1 = Gc[sec, jj], Gc[sec, jj + 1]
     Ek, Tk, wk = E[sec], T[sec], w[sec]

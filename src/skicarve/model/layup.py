@@ -36,31 +36,52 @@ class Material:
         for f, lo, hi in (("E", 1e6, 1e12), ("G", 1e5, 1e12), ("density", 0.0, 2.5e4)):
             v = getattr(self, f)
             if isinstance(v, bool) or not isinstance(v, (int, float)) or not (lo <= v <= hi):
-                raise InputError(f"materials.{self.name}.{f}",
-                                 f"expected a number in [{lo:g}, {hi:g}] (SI units), got {short(v, 30)}")
+                raise InputError(
+                    f"materials.{self.name}.{f}",
+                    f"expected a number in [{lo:g}, {hi:g}] (SI units), got {short(v, 30)}",
+                )
 
 
-_WOOD = ("USDA Forest Products Laboratory, Wood Handbook (FPL-GTR-190, 2010), Tables 5-3a "
-         "(E along the grain, 12 % moisture) and 4-3a (specific gravity); G ≈ E/14, a typical "
-         "G_LR/E_L of hardwoods (Table 5-1)")
+_WOOD = (
+    "USDA Forest Products Laboratory, Wood Handbook (FPL-GTR-190, 2010), Tables 5-3a "
+    "(E along the grain, 12 % moisture) and 4-3a (specific gravity); G ≈ E/14, a typical "
+    "G_LR/E_L of hardwoods (Table 5-1)"
+)
 #: Representative materials of ski construction. Override them with your
 #: supplier's data: laminates vary with fibre content and orientation.
-MATERIALS: dict[str, Material] = {m.name: m for m in (
-    Material("ptex", 0.7e9, 0.25e9, 940.0,
-             "UHMW polyethylene (sintered P-tex base): typical data-sheet values, E 0.5–0.9 GPa"),
-    Material("steel", 210e9, 80e9, 7850.0, "carbon/spring steel, standard handbook values"),
-    Material("glass-epoxy", 25e9, 5e9, 1900.0,
-             "E-glass/epoxy triaxial laminate, about 50 % fibre by volume: typical values "
-             "(unidirectional E ≈ 40 GPa, ±45° layers raise G)"),
-    Material("carbon", 60e9, 5e9, 1550.0,
-             "carbon/epoxy laminate, mostly 0° fibres: typical values"),
-    Material("titanal", 71e9, 26.7e9, 2810.0,
-             "AlZnMgCu1.5 (EN AW-7075-like) alloy sold as Titanal: handbook values for 7075"),
-    Material("ash", 12.0e9, 0.86e9, 670.0, f"white ash; {_WOOD}"),
-    Material("poplar", 10.9e9, 0.78e9, 460.0, f"yellow-poplar; {_WOOD}"),
-    Material("beech", 11.9e9, 0.85e9, 720.0, f"American beech; {_WOOD}"),
-    Material("abs", 2.3e9, 0.85e9, 1050.0, "ABS top sheet / sidewall: typical data-sheet values"),
-)}
+MATERIALS: dict[str, Material] = {
+    m.name: m
+    for m in (
+        Material(
+            "ptex",
+            0.7e9,
+            0.25e9,
+            940.0,
+            "UHMW polyethylene (sintered P-tex base): typical data-sheet values, E 0.5–0.9 GPa",
+        ),
+        Material("steel", 210e9, 80e9, 7850.0, "carbon/spring steel, standard handbook values"),
+        Material(
+            "glass-epoxy",
+            25e9,
+            5e9,
+            1900.0,
+            "E-glass/epoxy triaxial laminate, about 50 % fibre by volume: typical values "
+            "(unidirectional E ≈ 40 GPa, ±45° layers raise G)",
+        ),
+        Material("carbon", 60e9, 5e9, 1550.0, "carbon/epoxy laminate, mostly 0° fibres: typical values"),
+        Material(
+            "titanal",
+            71e9,
+            26.7e9,
+            2810.0,
+            "AlZnMgCu1.5 (EN AW-7075-like) alloy sold as Titanal: handbook values for 7075",
+        ),
+        Material("ash", 12.0e9, 0.86e9, 670.0, f"white ash; {_WOOD}"),
+        Material("poplar", 10.9e9, 0.78e9, 460.0, f"yellow-poplar; {_WOOD}"),
+        Material("beech", 11.9e9, 0.85e9, 720.0, f"American beech; {_WOOD}"),
+        Material("abs", 2.3e9, 0.85e9, 1050.0, "ABS top sheet / sidewall: typical data-sheet values"),
+    )
+}
 
 
 @dataclass(frozen=True)
@@ -156,5 +177,12 @@ class Layup:
             raise InputError("layers", f"no material at x = {x:g} m")
         y0, y1, z0, z1 = (np.array([r[k] for r in rects], float) for k in range(4))
         m = [r[4] for r in rects]
-        return Section(y0, y1, z0, z1, np.array([q.E for q in m], float),
-                       np.array([q.G for q in m], float), np.array([q.density for q in m], float))
+        return Section(
+            y0,
+            y1,
+            z0,
+            z1,
+            np.array([q.E for q in m], float),
+            np.array([q.G for q in m], float),
+            np.array([q.density for q in m], float),
+        )

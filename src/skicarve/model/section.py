@@ -69,8 +69,10 @@ class Section:
     density: np.ndarray
 
     def __post_init__(self):
-        arrs = [np.atleast_1d(np.asarray(getattr(self, f), float)) for f in
-                ("y0", "y1", "z0", "z1", "E", "G", "density")]
+        arrs = [
+            np.atleast_1d(np.asarray(getattr(self, f), float))
+            for f in ("y0", "y1", "z0", "z1", "E", "G", "density")
+        ]
         n = arrs[0].size
         if n == 0 or any(a.size != n for a in arrs):
             raise InputError("section", "needs at least one rectangle, all fields of equal length")
@@ -86,11 +88,11 @@ class Section:
     @classmethod
     def rectangle(cls, width: float, height: float, E: float, G: float, density: float = 0.0):
         """A homogeneous rectangle ``|y| ≤ width/2``, ``0 ≤ z ≤ height``."""
+
         def one(v: float) -> np.ndarray:
             return np.array([v], float)
 
-        return cls(one(-width / 2), one(width / 2), one(0.0), one(height), one(E), one(G),
-                   one(density))
+        return cls(one(-width / 2), one(width / 2), one(0.0), one(height), one(E), one(G), one(density))
 
     @property
     def area(self) -> np.ndarray:
@@ -279,8 +281,7 @@ def _prandtl_once(section, n_y, n_z):
     return float(2.0 * phi @ f / 2.0), conn.shape[0]  # 2 ∫Φ dA = Φ · f (f = 2 ∫N)
 
 
-def torsion_prandtl(section: Section, n_y: int = 160, n_z: int = 40, *,
-                    richardson: bool = True) -> float:
+def torsion_prandtl(section: Section, n_y: int = 160, n_z: int = 40, *, richardson: bool = True) -> float:
     """GJ [N m²] of a composite section from the Prandtl stress function (Q1 elements).
 
     Solves ``∇·(G⁻¹∇Φ) = −2``, ``Φ = 0`` on the outer boundary, ``GJ = 2∫Φ dA`` on a

@@ -33,13 +33,25 @@ _REQUIRED = ("x", "half_width", "camber", "EI", "GJ")
 _PLAUSIBLE = {
     # field: (lo, hi, hint_if_too_small, hint_if_too_large)
     "length": (0.5, 3.5, "is x in m?", "x looks like millimetres; give x in m"),
-    "half_width": (0.005, 0.2, "half_width looks too small; give it in m",
-                   "half_width looks like millimetres (or a full width); give the half width in m"),
+    "half_width": (
+        0.005,
+        0.2,
+        "half_width looks too small; give it in m",
+        "half_width looks like millimetres (or a full width); give the half width in m",
+    ),
     "camber": (-0.2, 0.2, "", "camber looks like millimetres; give it in m"),
-    "EI": (1.0, 1.0e5, "EI looks too small; give it in N m²",
-           "EI looks like N mm² (1e6 too large); give it in N m²"),
-    "GJ": (1.0, 1.0e5, "GJ looks too small; give it in N m²",
-           "GJ looks like N mm² (1e6 too large); give it in N m²"),
+    "EI": (
+        1.0,
+        1.0e5,
+        "EI looks too small; give it in N m²",
+        "EI looks like N mm² (1e6 too large); give it in N m²",
+    ),
+    "GJ": (
+        1.0,
+        1.0e5,
+        "GJ looks too small; give it in N m²",
+        "GJ looks like N mm² (1e6 too large); give it in N m²",
+    ),
     "line_density": (0.0, 50.0, "", "line_density looks like g/m; give it in kg/m"),
     "thickness": (0.0, 0.1, "", "thickness looks like millimetres; give it in m"),
     "mass": (0.0, 20.0, "", "mass looks like grams; give it in kg"),
@@ -51,8 +63,7 @@ def _as_profile(name: str, values, n: int | None) -> np.ndarray:
     return number_array(name, values, n)
 
 
-def _check_plausible(name: str, arr: np.ndarray, *, positive: bool, field_name: str | None = None
-                     ) -> None:
+def _check_plausible(name: str, arr: np.ndarray, *, positive: bool, field_name: str | None = None) -> None:
     lo, hi, hint_lo, hint_hi = _PLAUSIBLE[name]
     if field_name is not None:
         name = field_name
@@ -138,12 +149,12 @@ class Ski:
             raise InputError("x", f"need at least 5 stations, got {x.size}")
         if np.any(np.diff(x) <= 0):
             i = int(np.argmax(np.diff(x) <= 0))
-            raise InputError("x", f"must be strictly increasing (station {i + 1}: {x[i + 1]:g} "
-                                  f"after {x[i]:g})")
+            raise InputError(
+                "x", f"must be strictly increasing (station {i + 1}: {x[i + 1]:g} after {x[i]:g})"
+            )
         if not (x[0] < 0.0 < x[-1]):
             raise InputError("x", f"must span 0 (the mounting point): got [{x[0]:g}, {x[-1]:g}] m")
-        _check_plausible("length", np.array([x[-1] - x[0]]), positive=True,
-                         field_name="x (ski length)")
+        _check_plausible("length", np.array([x[-1] - x[0]]), positive=True, field_name="x (ski length)")
         n = x.size
         vals = {"x": x}
         for name in PROFILE_FIELDS:
@@ -163,8 +174,9 @@ class Ski:
 
     # ------------------------------------------------------------------ builders
     @classmethod
-    def from_mass(cls, *, x, half_width, camber, EI, GJ, mass: float, thickness=None,
-                  name: str = "ski", notes: str = "") -> Ski:
+    def from_mass(
+        cls, *, x, half_width, camber, EI, GJ, mass: float, thickness=None, name: str = "ski", notes: str = ""
+    ) -> Ski:
         """Build a ski from a total mass [kg], spread by :func:`mass_to_line_density`."""
         if isinstance(mass, (bool, np.bool_, str, bytes)):
             raise InputError("mass", f"expected a number in kg, got {short(mass)}")
@@ -181,8 +193,17 @@ class Ski:
         if np.any(w <= 0) or (d is not None and np.any(d <= 0)):
             raise InputError("half_width" if np.any(w <= 0) else "thickness", "must be > 0")
         rho = mass_to_line_density(xa, w, m, d)
-        return cls(x=xa, half_width=w, camber=camber, EI=EI, GJ=GJ, line_density=rho,
-                   thickness=d, name=name, notes=notes)
+        return cls(
+            x=xa,
+            half_width=w,
+            camber=camber,
+            EI=EI,
+            GJ=GJ,
+            line_density=rho,
+            thickness=d,
+            name=name,
+            notes=notes,
+        )
 
     @classmethod
     def from_catalogue(cls, **params) -> Ski:
@@ -300,10 +321,12 @@ class Ski:
         return float(np.trapezoid(self.EI, self.x) / self.length)
 
     def __repr__(self) -> str:
-        return (f"<Ski {self.name!r}: {self.length:.3f} m, {self.x.size} stations, sidecut "
-                f"radius {self.sidecut_radius:.2f} m, widths {1e3 * self.shovel_width:.0f}/"
-                f"{1e3 * self.waist_width:.0f}/{1e3 * self.tail_width:.0f} mm, "
-                f"{self.mass:.2f} kg, EI max {float(self.EI.max()):.0f} N m²>")
+        return (
+            f"<Ski {self.name!r}: {self.length:.3f} m, {self.x.size} stations, sidecut "
+            f"radius {self.sidecut_radius:.2f} m, widths {1e3 * self.shovel_width:.0f}/"
+            f"{1e3 * self.waist_width:.0f}/{1e3 * self.tail_width:.0f} mm, "
+            f"{self.mass:.2f} kg, EI max {float(self.EI.max()):.0f} N m²>"
+        )
 
     def table(self) -> str:
         """:meth:`summary` as a two-column text table (name, value)."""
@@ -340,6 +363,7 @@ class Ski:
 
         from ..io.ski_files import save_ski
 
-        warnings.warn("Ski.to_toml is deprecated; use skicarve.save_ski(ski, path)",
-                      DeprecationWarning, stacklevel=2)
+        warnings.warn(
+            "Ski.to_toml is deprecated; use skicarve.save_ski(ski, path)", DeprecationWarning, stacklevel=2
+        )
         return save_ski(self, path)

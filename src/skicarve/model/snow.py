@@ -234,8 +234,7 @@ class LinearSnow(SnowLaw):
             object.__setattr__(
                 self,
                 "yield_pressure",
-                check_finite_range("yield_pressure", self.yield_pressure, 0.0, 1e9, "Pa",
-                                   lo_open=True),
+                check_finite_range("yield_pressure", self.yield_pressure, 0.0, 1e9, "Pa", lo_open=True),
             )
 
     def pressure(self, penetration):
@@ -314,8 +313,15 @@ class YieldingSnow(SnowLaw):
         if not np.isfinite(ey):
             return el
         pl = linear_line_reaction(self.k, np.asarray(a, float) + ey, t, w)
-        return LineReaction(el.f - pl.f, el.m - pl.m, el.df_da - pl.df_da, el.df_dt - pl.df_dt,
-                            el.dm_da - pl.dm_da, el.dm_dt - pl.dm_dt, el.width)
+        return LineReaction(
+            el.f - pl.f,
+            el.m - pl.m,
+            el.df_da - pl.df_da,
+            el.df_dt - pl.df_dt,
+            el.dm_da - pl.dm_da,
+            el.dm_dt - pl.dm_dt,
+            el.width,
+        )
 
     def line_reaction_scalar(self, a, t, w):
         el = linear_line_reaction_scalar(self.k, a, t, w)
@@ -340,40 +346,70 @@ class SnowPreset(NamedTuple):
     yield_source: str
 
 
-_MOESSNER_2013 = ("Mössner et al., 'Measurement of mechanical properties of snow for simulation of "
-                  "skiing', J. Glaciology 59 (2013): snow hardness on groomed slopes 0.04 to 90 N/mm³ "
-                  "(4e7 to 9e10 N/m³)")
+_MOESSNER_2013 = (
+    "Mössner et al., 'Measurement of mechanical properties of snow for simulation of "
+    "skiing', J. Glaciology 59 (2013): snow hardness on groomed slopes 0.04 to 90 N/mm³ "
+    "(4e7 to 9e10 N/m³)"
+)
 _KAPS_2001 = "Kaps et al. 2001, citing Mössner & Nachbauer's shear tests"
 
 #: Named snows. k is a skicarve choice inside the measured range wherever no
 #: source gives the value for that snow; each entry says which.
-SNOW_PRESETS: dict[str, SnowPreset] = {p.name: p for p in (
-    SnowPreset("soft", 1.2e7, 40e3, "soft groomed snow, the paper's study",
-               "skicarve calibration of the paper study (the paper's k is lost; it calls its "
-               "snow 'rather soft'); see skicarve.paper.skis.PAPER_K",
-               f"{_KAPS_2001}: yielding starts at 40 kPa in soft snow"),
-    SnowPreset("medium", 4e7, 120e3, "well-groomed piste",
-               f"lower end of the hardness measured by {_MOESSNER_2013}",
-               "skicarve choice: geometric middle of the paper's 40 and 340 kPa"),
-    SnowPreset("hard", 1.5e8, 220e3, "hard, cold piste",
-               f"skicarve choice inside the range of {_MOESSNER_2013}",
-               "skicarve choice between the paper's 40 and 340 kPa"),
-    SnowPreset("very-hard", 5e8, 340e3, "very hard snow",
-               f"skicarve choice inside the range of {_MOESSNER_2013}",
-               f"{_KAPS_2001}: up to 340 kPa for very hard snow"),
-    SnowPreset("world-cup", 1e9, 500e3, "injected race slope",
-               f"skicarve choice inside the range of {_MOESSNER_2013}",
-               "skicarve choice: the paper says prepared world-cup slopes 'might even be higher' "
-               "than 340 kPa"),
-)}
+SNOW_PRESETS: dict[str, SnowPreset] = {
+    p.name: p
+    for p in (
+        SnowPreset(
+            "soft",
+            1.2e7,
+            40e3,
+            "soft groomed snow, the paper's study",
+            "skicarve calibration of the paper study (the paper's k is lost; it calls its "
+            "snow 'rather soft'); see skicarve.paper.skis.PAPER_K",
+            f"{_KAPS_2001}: yielding starts at 40 kPa in soft snow",
+        ),
+        SnowPreset(
+            "medium",
+            4e7,
+            120e3,
+            "well-groomed piste",
+            f"lower end of the hardness measured by {_MOESSNER_2013}",
+            "skicarve choice: geometric middle of the paper's 40 and 340 kPa",
+        ),
+        SnowPreset(
+            "hard",
+            1.5e8,
+            220e3,
+            "hard, cold piste",
+            f"skicarve choice inside the range of {_MOESSNER_2013}",
+            "skicarve choice between the paper's 40 and 340 kPa",
+        ),
+        SnowPreset(
+            "very-hard",
+            5e8,
+            340e3,
+            "very hard snow",
+            f"skicarve choice inside the range of {_MOESSNER_2013}",
+            f"{_KAPS_2001}: up to 340 kPa for very hard snow",
+        ),
+        SnowPreset(
+            "world-cup",
+            1e9,
+            500e3,
+            "injected race slope",
+            f"skicarve choice inside the range of {_MOESSNER_2013}",
+            "skicarve choice: the paper says prepared world-cup slopes 'might even be higher' than 340 kPa",
+        ),
+    )
+}
 
 
 def _preset_key(name: str) -> str:
     return str(name).strip().lower().replace("_", "-").replace(" ", "-")
 
 
-def snow_preset(name: str, *, law: SnowLawName = "linear", k: float | None = None,
-                yield_pressure: float | None = None) -> SnowLaw:
+def snow_preset(
+    name: str, *, law: SnowLawName = "linear", k: float | None = None, yield_pressure: float | None = None
+) -> SnowLaw:
     """A snow law from a named preset (see :data:`SNOW_PRESETS`).
 
     Parameters
@@ -397,15 +433,18 @@ def snow_preset(name: str, *, law: SnowLawName = "linear", k: float | None = Non
     """
     key = _preset_key(name)
     if key not in SNOW_PRESETS:
-        raise InputError("snow", f"unknown preset {name!r}; expected one of "
-                                 f"{', '.join(SNOW_PRESETS)}")
+        raise InputError("snow", f"unknown preset {name!r}; expected one of {', '.join(SNOW_PRESETS)}")
     p = SNOW_PRESETS[key]
-    return make_snow(law, k=p.k if k is None else k,
-                     yield_pressure=p.yield_pressure if yield_pressure is None else yield_pressure)
+    return make_snow(
+        law,
+        k=p.k if k is None else k,
+        yield_pressure=p.yield_pressure if yield_pressure is None else yield_pressure,
+    )
 
 
-def make_snow(law: SnowLawName = "linear", *, k: float = DEFAULT_SNOW_STIFFNESS,
-              yield_pressure: float | None = None) -> SnowLaw:
+def make_snow(
+    law: SnowLawName = "linear", *, k: float = DEFAULT_SNOW_STIFFNESS, yield_pressure: float | None = None
+) -> SnowLaw:
     """:class:`LinearSnow` or :class:`YieldingSnow` by name."""
     if law == "linear":
         return LinearSnow(k, yield_pressure)

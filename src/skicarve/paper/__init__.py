@@ -18,20 +18,37 @@ from . import figures
 from .figures import study_figures
 from .report import headline, run_study, summary
 from .study import (
-           MASS,
-           PAPER_YIELD_PRESSURE,
-           SLOPE_DEG,
-           SPEEDS,
-           TARGETS,
-           TRAVERSES,
-           YIELD_CASE,
-           YIELD_LAW_PRESSURE,
-           Failure,
-           StudyResult,
-           compute_study,
+    MASS,
+    PAPER_YIELD_PRESSURE,
+    SLOPE_DEG,
+    SPEEDS,
+    TARGETS,
+    TRAVERSES,
+    YIELD_CASE,
+    YIELD_LAW_PRESSURE,
+    Failure,
+    StudyResult,
+    compute_study,
 )
 from .tables import TABLE_TITLES, tables
 
-__all__ = ["MASS", "PAPER_YIELD_PRESSURE", "SLOPE_DEG", "SPEEDS", "TARGETS", "TRAVERSES", "YIELD_CASE",
-           "YIELD_LAW_PRESSURE", "Failure", "StudyResult", "TABLE_TITLES", "compute_study", "figures",
-           "study_figures", "headline", "run_study", "summary", "tables"]
+__all__ = [
+    "MASS",
+    "PAPER_YIELD_PRESSURE",
+    "SLOPE_DEG",
+    "SPEEDS",
+    "TARGETS",
+    "TRAVERSES",
+    "YIELD_CASE",
+    "YIELD_LAW_PRESSURE",
+    "Failure",
+    "StudyResult",
+    "TABLE_TITLES",
+    "compute_study",
+    "figures",
+    "study_figures",
+    "headline",
+    "run_study",
+    "summary",
+    "tables",
+]

@@ -78,17 +78,39 @@ def plot_contact(turn, ax=None, *, label: str = "", color: str = "tab:blue", edg
     w = e.half_width * 1e3
     ax.fill_between(e.x, -w, w, color="0.93", lw=0)
     ax.plot(e.x, w, "k", e.x, -w, "k", lw=0.8)
-    ax.fill_between(e.x, e.contact_lo * 1e3, e.contact_hi * 1e3, where=e.contact_hi > e.contact_lo,
-                    color=color, alpha=0.85, lw=0, label="contact")
+    ax.fill_between(
+        e.x,
+        e.contact_lo * 1e3,
+        e.contact_hi * 1e3,
+        where=e.contact_hi > e.contact_lo,
+        color=color,
+        alpha=0.85,
+        lw=0,
+        label="contact",
+    )
     if edged:
         ye = loaded_edge_y(e) * 1e3
-        ax.plot(e.x, np.where(e.edge_contact, ye, np.nan), color="k", lw=3.0, solid_capstyle="butt",
-                label="loaded edge in contact")
+        ax.plot(
+            e.x,
+            np.where(e.edge_contact, ye, np.nan),
+            color="k",
+            lw=3.0,
+            solid_capstyle="butt",
+            label="loaded edge in contact",
+        )
     ax.axvline(0.0, color="0.5", lw=0.5, ls=":")
     # on the unloaded half when edged, so that the label never hides the contact
     box = None if edged else {"facecolor": "white", "edgecolor": "none", "alpha": 0.8, "pad": 1.5}
-    ax.text(0.5, 0.66 if edged else 0.5, f"{label}   A_c/A = {100 * e.contact_ratio:.1f} %",
-            transform=ax.transAxes, ha="center", va="center", fontsize=9, bbox=box)
+    ax.text(
+        0.5,
+        0.66 if edged else 0.5,
+        f"{label}   A_c/A = {100 * e.contact_ratio:.1f} %",
+        transform=ax.transAxes,
+        ha="center",
+        va="center",
+        fontsize=9,
+        bbox=box,
+    )
     ax.set(ylim=(-1.15 * w.max(), 1.15 * w.max()), ylabel="y [mm]")
     return ax
 
@@ -111,8 +133,7 @@ def plot_edge(cases, value, ax=None, *, ylabel: str, labels=None, thick_in_conta
     return ax
 
 
-def plot_pressure_map(eq, ax=None, *, levels, loaded_half: bool = False,
-                      yield_pressure: float | None = None):
+def plot_pressure_map(eq, ax=None, *, levels, loaded_half: bool = False, yield_pressure: float | None = None):
     """Filled pressure contours [kPa] on the running surface (x [m], y [mm]); with
     ``yield_pressure`` [Pa] the region above it is hatched and outlined in red."""
     ax = _ax(ax)
@@ -172,20 +193,29 @@ FIG8_WIDTH_SCALE = 3.0
 def fig08_contact(study: StudyResult) -> Figure:
     """One thin panel per case (rows) and ski (columns), widths at FIG8_WIDTH_SCALE x the lengths."""
     rows = [("schuss", None)] + [(b, v) for v in SPEEDS for b in TRAVERSES]
-    fig, ax = _grid(study, len(rows), "Fig. 8: contact area (filled) on the running surface; thick "
-                    f"black: the loaded edge in contact; widths drawn {FIG8_WIDTH_SCALE:g}× the lengths",
-                    h=1.15, w=5.6)
+    fig, ax = _grid(
+        study,
+        len(rows),
+        "Fig. 8: contact area (filled) on the running surface; thick "
+        f"black: the loaded edge in contact; widths drawn {FIG8_WIDTH_SCALE:g}× the lengths",
+        h=1.15,
+        w=5.6,
+    )
     for j, k in enumerate(study.skis):
         for i, (c, v) in enumerate(rows):
             t = study.schuss[k] if c == "schuss" else study.turns.get((k, v, c))
             a = ax[i, j]
             if t is None:
-                a.text(0.5, 0.5, f"{v:g} m/s, {case_label(c)}: no carved turn", ha="center",
-                       transform=a.transAxes)
+                a.text(
+                    0.5,
+                    0.5,
+                    f"{v:g} m/s, {case_label(c)}: no carved turn",
+                    ha="center",
+                    transform=a.transAxes,
+                )
                 continue
             name = f"ski {k}, schuss" if c == "schuss" else f"ski {k}, {v:g} m/s, {case_label(c)}"
-            plot_contact(t, a, label=name, color="0.45" if c == "schuss" else COLORS[c],
-                         edged=c != "schuss")
+            plot_contact(t, a, label=name, color="0.45" if c == "schuss" else COLORS[c], edged=c != "schuss")
             a.set_aspect(FIG8_WIDTH_SCALE * 1e-3, adjustable="box")  # y [mm] against x [m]
         ax[-1, j].set_xlabel("x [m] (tail < 0 < tip)")
     return fig
@@ -202,15 +232,22 @@ def _edge_figure(study, title, ylabel, value, **kw):
 
 def fig09_edge_projection(study: StudyResult) -> Figure:
     fig, _ = _edge_figure(
-        study, "Fig. 9: loaded edge projected onto the snow surface (thick: in contact)",
-        "Y − Y(0) [mm]", lambda e: (e.edge_Y - np.interp(0.0, e.x, e.edge_Y)) * 1e3,
-        labels=lambda c, t: case_label(c) + (f", r = {t.radius:.1f} m" if t.radius else ""))
+        study,
+        "Fig. 9: loaded edge projected onto the snow surface (thick: in contact)",
+        "Y − Y(0) [mm]",
+        lambda e: (e.edge_Y - np.interp(0.0, e.x, e.edge_Y)) * 1e3,
+        labels=lambda c, t: case_label(c) + (f", r = {t.radius:.1f} m" if t.radius else ""),
+    )
     return fig
 
 
 def fig10_edge_penetration(study: StudyResult) -> Figure:
-    fig, ax = _edge_figure(study, "Fig. 10: penetration of the loaded edge (thick: in contact)",
-                           "edge penetration [mm]", lambda e: e.edge_penetration_x * 1e3)
+    fig, ax = _edge_figure(
+        study,
+        "Fig. 10: penetration of the loaded edge (thick: in contact)",
+        "edge penetration [mm]",
+        lambda e: e.edge_penetration_x * 1e3,
+    )
     for a in ax.flat:  # the contact, not the tip and tail rising out of the snow
         a.axhline(0, color="0.6", lw=0.5)
         top = max(np.nanmax(line.get_ydata()) for line in a.get_lines())
@@ -235,8 +272,12 @@ def fig12_pressure_turns(study: StudyResult) -> Figure:
     pmax = max((t.max_pressure for (_, vv, _), t in study.turns.items() if vv == v), default=1.0) / 1e3
     levels = np.linspace(0, pmax, 15)
     note = "" if py is None else f"; hatched: above the yield pressure {py / 1e3:.0f} kPa"
-    fig, ax = _grid(study, len(TRAVERSES), f"Fig. 12: pressure in carved turns at {v:g} m/s, "
-                    f"loaded half [kPa]{note}", h=2.6)
+    fig, ax = _grid(
+        study,
+        len(TRAVERSES),
+        f"Fig. 12: pressure in carved turns at {v:g} m/s, loaded half [kPa]{note}",
+        h=2.6,
+    )
     for i, b in enumerate(TRAVERSES):
         for j, k in enumerate(study.skis):
             t = study.turns.get((k, v, b))
@@ -256,8 +297,9 @@ def fig13_edge_pressure(study: StudyResult) -> Figure:
     title = "Fig. 13: pressure along the loaded edge"
     if py is not None:
         title += f" (dashed red: yield pressure {py / 1e3:.0f} kPa)"
-    fig, ax = _edge_figure(study, title, "edge pressure [kPa]", lambda e: e.edge_pressure / 1e3,
-                           thick_in_contact=False)
+    fig, ax = _edge_figure(
+        study, title, "edge pressure [kPa]", lambda e: e.edge_pressure / 1e3, thick_in_contact=False
+    )
     if py is not None:
         for a in ax.flat:
             a.axhline(py / 1e3, color="red", ls="--", lw=1.0)
@@ -268,16 +310,29 @@ def fig14_yielding_law(study: StudyResult) -> Figure:
     """Linear against yielding snow at YIELD_CASE: edge pressure and contact width."""
     v, b = YIELD_CASE
     py = YIELD_LAW_PRESSURE
-    fig, ax = _grid(study, 2, f"Fig. 14 (beyond the paper): linear against yielding snow, "
-                              f"{v:g} m/s, β = {b:g}°, p_y = {py / 1e3:.0f} kPa")
+    fig, ax = _grid(
+        study,
+        2,
+        f"Fig. 14 (beyond the paper): linear against yielding snow, "
+        f"{v:g} m/s, β = {b:g}°, p_y = {py / 1e3:.0f} kPa",
+    )
     for j, k in enumerate(study.skis):
-        pairs = [(n, t, c) for n, t, c in (("linear", study.turns.get((k, v, b)), "k"),
-                                           ("yielding", study.yielding.get(k), "tab:red"))
-                 if t is not None]
+        pairs = [
+            (n, t, c)
+            for n, t, c in (
+                ("linear", study.turns.get((k, v, b)), "k"),
+                ("yielding", study.yielding.get(k), "tab:red"),
+            )
+            if t is not None
+        ]
         a = ax[0, j]
         for n, t, c in pairs:
-            a.plot(t.equilibrium.x, t.equilibrium.edge_pressure / 1e3, color=c,
-                   label=f"{n}: r = {t.radius:.2f} m, A_c/A = {100 * t.contact_ratio:.1f} %")
+            a.plot(
+                t.equilibrium.x,
+                t.equilibrium.edge_pressure / 1e3,
+                color=c,
+                label=f"{n}: r = {t.radius:.2f} m, A_c/A = {100 * t.contact_ratio:.1f} %",
+            )
         a.axhline(py / 1e3, color="red", ls="--", lw=0.8)
         a.set(title=f"ski {k}", ylabel="edge pressure [kPa]")
         a.legend(fontsize=7)
@@ -288,14 +343,21 @@ def fig14_yielding_law(study: StudyResult) -> Figure:
 
 
 #: the figures in the paper's order (Fig. 14 only with a yield pressure)
-FIGURES = {"fig06_geometry": fig06_geometry, "fig07_stiffness": fig07_stiffness,
-           "fig08_contact": fig08_contact, "fig09_edge_projection": fig09_edge_projection,
-           "fig10_edge_penetration": fig10_edge_penetration,
-           "fig11_pressure_schuss": fig11_pressure_schuss, "fig12_pressure_turns": fig12_pressure_turns,
-           "fig13_edge_pressure": fig13_edge_pressure, "fig14_yielding_law": fig14_yielding_law}
+FIGURES = {
+    "fig06_geometry": fig06_geometry,
+    "fig07_stiffness": fig07_stiffness,
+    "fig08_contact": fig08_contact,
+    "fig09_edge_projection": fig09_edge_projection,
+    "fig10_edge_penetration": fig10_edge_penetration,
+    "fig11_pressure_schuss": fig11_pressure_schuss,
+    "fig12_pressure_turns": fig12_pressure_turns,
+    "fig13_edge_pressure": fig13_edge_pressure,
+    "fig14_yielding_law": fig14_yielding_law,
+}
 
 
 def study_figures(study: StudyResult) -> dict[str, Figure]:
     """Figures 6–13 (and 14 when the study has the yielding-law turns), by file stem."""
-    return {name: make(study) for name, make in FIGURES.items()
-            if name != "fig14_yielding_law" or study.yielding}
+    return {
+        name: make(study) for name, make in FIGURES.items() if name != "fig14_yielding_law" or study.yielding
+    }

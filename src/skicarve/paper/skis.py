@@ -98,9 +98,13 @@ def choices_table() -> list[tuple[str, str, str, str]]:
     for ski, d in CHOICES.items():
         for k, (v, why) in d.items():
             rows.append((ski, k, f"{v:g}", why))
-        rows.append((ski, "EI_decay_exponent", f"{ei_decay_exponent(ski):.4g}",
-                     f"solved so that mean EI = {MEAN_EI[ski]:g} N m² (surviving)"))
+        rows.append(
+            (
+                ski,
+                "EI_decay_exponent",
+                f"{ei_decay_exponent(ski):.4g}",
+                f"solved so that mean EI = {MEAN_EI[ski]:g} N m² (surviving)",
+            )
+        )
     rows.append(("both", "k", f"{PAPER_K:g} N/m³", "calibrated; paper: 'rather soft snow'"))
     return rows
-
-

@@ -89,8 +89,11 @@ class StudyResult:
 
     @property
     def all_converged(self) -> bool:
-        return not self.failures and all(t.converged for t in self.turns.values()) and all(
-            t.converged for t in self.schuss.values())
+        return (
+            not self.failures
+            and all(t.converged for t in self.turns.values())
+            and all(t.converged for t in self.schuss.values())
+        )
 
     @property
     def n_elements(self) -> int:
@@ -122,8 +125,9 @@ class StudyResult:
         return out
 
 
-def _solve_ski(label: str, ski: Ski, snow: SnowLaw, backend: Backend = "auto"
-               ) -> tuple[Turn, dict, list[Failure]]:
+def _solve_ski(
+    label: str, ski: Ski, snow: SnowLaw, backend: Backend = "auto"
+) -> tuple[Turn, dict, list[Failure]]:
     """Schuss and every turn of one ski; turns at one speed warm-start each other."""
     sch = schuss(ski, snow, MASS, SLOPE_DEG, backend=backend)
     turns, failures = {}, []
@@ -131,8 +135,16 @@ def _solve_ski(label: str, ski: Ski, snow: SnowLaw, backend: Backend = "auto"
         warm = None
         for b in TRAVERSES:
             try:
-                t = carved_turn(ski, snow, mass=MASS, speed=v, slope_deg=SLOPE_DEG,
-                                traverse_deg=b, warm_start=warm, backend=backend)
+                t = carved_turn(
+                    ski,
+                    snow,
+                    mass=MASS,
+                    speed=v,
+                    slope_deg=SLOPE_DEG,
+                    traverse_deg=b,
+                    warm_start=warm,
+                    backend=backend,
+                )
             except NoCarvedTurnError as exc:
                 failures.append(Failure(label, v, b, exc.message, exc.speed_limit))
                 continue
@@ -141,8 +153,9 @@ def _solve_ski(label: str, ski: Ski, snow: SnowLaw, backend: Backend = "auto"
     return sch, turns, failures
 
 
-def _solve_yielding(skis: dict[str, Ski], snow: SnowLaw, turns: dict, backend: Backend = "auto"
-                    ) -> tuple[dict, dict]:
+def _solve_yielding(
+    skis: dict[str, Ski], snow: SnowLaw, turns: dict, backend: Backend = "auto"
+) -> tuple[dict, dict]:
     """The turn of :data:`YIELD_CASE` on yielding snow for each ski (beyond the paper)."""
     yielding: dict[str, Turn | None] = {}
     reasons: dict[str, str] = {}
@@ -151,9 +164,16 @@ def _solve_yielding(skis: dict[str, Ski], snow: SnowLaw, turns: dict, backend: B
     for label, ski in skis.items():
         lin = turns.get((label, v, b))
         try:
-            t = carved_turn(ski, ysnow, mass=MASS, speed=v, slope_deg=SLOPE_DEG, traverse_deg=b,
-                            warm_start=None if lin is None else lin.equilibrium,
-                            backend=backend)
+            t = carved_turn(
+                ski,
+                ysnow,
+                mass=MASS,
+                speed=v,
+                slope_deg=SLOPE_DEG,
+                traverse_deg=b,
+                warm_start=None if lin is None else lin.equilibrium,
+                backend=backend,
+            )
         except NoCarvedTurnError as exc:
             logger.warning("%s %g m/s %g° on yielding snow: %s", label, v, b, exc)
             yielding[label], reasons[label] = None, exc.message
@@ -164,9 +184,13 @@ def _solve_yielding(skis: dict[str, Ski], snow: SnowLaw, turns: dict, backend: B
     return yielding, reasons
 
 
-def compute_study(skis: dict[str, Ski], snow: SnowLaw, *,
-                  progress: Callable[[str], None] | None = None,
-                  backend: Backend = "auto") -> StudyResult:
+def compute_study(
+    skis: dict[str, Ski],
+    snow: SnowLaw,
+    *,
+    progress: Callable[[str], None] | None = None,
+    backend: Backend = "auto",
+) -> StudyResult:
     """Solve every case of the study (no files).
 
     Parameters
@@ -200,5 +224,13 @@ def compute_study(skis: dict[str, Ski], snow: SnowLaw, *,
     py = snow.yield_pressure
     if py is not None and np.isfinite(py):
         yielding, reasons = _solve_yielding(skis, snow, turns, backend)
-    return StudyResult(skis, snow, sch, turns, time.perf_counter() - t0, failures,
-                       yielding=yielding, yielding_failures=reasons)
+    return StudyResult(
+        skis,
+        snow,
+        sch,
+        turns,
+        time.perf_counter() - t0,
+        failures,
+        yielding=yielding,
+        yielding_failures=reasons,
+    )

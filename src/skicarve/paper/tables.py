@@ -18,10 +18,10 @@ TABLE_TITLES = {
     "tab1_ski_properties": "Tab. 1: properties of the skis (reconstructions)",
     "tab2_turns": "Tab. 2: turns: lateral force, load, edging moment, radius and edging angle",
     "tab3_radii": "Tab. 3: turn radii of Howe (r_hard, r_soft), the skiing equation (r_seq) "
-                  "and the model (r)",
+    "and the model (r)",
     "tab4_contact": "Tab. 4: contact area A_c as a share of the running-surface area A",
     "tab5_yield": "Tab. 5 (beyond the paper): does the snow hold? Elastic pressure against the "
-                  "yield pressure",
+    "yield pressure",
 }
 
 
@@ -33,35 +33,52 @@ def fmt(v: float | None, nd: int, *, sign: bool = False) -> str:
 
 
 #: Tab. 1 rows: (label with unit, Ski.summary() key, scale to the unit, decimals)
-_TAB1 = [("projected length l [m]", "length_m", 1, 3), ("contact length L [m]", "contact_length_m", 1, 3),
-         ("shovel width S [mm]", "shovel_width_m", 1e3, 1), ("waist width W [mm]", "waist_width_m", 1e3, 1),
-         ("tail width T [mm]", "tail_width_m", 1e3, 1), ("side cut D [mm]", "side_cut_m", 1e3, 1),
-         ("ski radius R = L²/8D [m]", "sidecut_radius_m", 1, 2),
-         ("exact 3-point radius [m]", "sidecut_radius_exact_m", 1, 2),
-         ("mass of one ski [kg]", "mass_kg", 1, 2), ("EI max [N m²]", "EI_max_Nm2", 1, 0),
-         ("EI mean [N m²]", "EI_mean_Nm2", 1, 0)]
+_TAB1 = [
+    ("projected length l [m]", "length_m", 1, 3),
+    ("contact length L [m]", "contact_length_m", 1, 3),
+    ("shovel width S [mm]", "shovel_width_m", 1e3, 1),
+    ("waist width W [mm]", "waist_width_m", 1e3, 1),
+    ("tail width T [mm]", "tail_width_m", 1e3, 1),
+    ("side cut D [mm]", "side_cut_m", 1e3, 1),
+    ("ski radius R = L²/8D [m]", "sidecut_radius_m", 1, 2),
+    ("exact 3-point radius [m]", "sidecut_radius_exact_m", 1, 2),
+    ("mass of one ski [kg]", "mass_kg", 1, 2),
+    ("EI max [N m²]", "EI_max_Nm2", 1, 0),
+    ("EI mean [N m²]", "EI_mean_Nm2", 1, 0),
+]
 
 
 def tab1_ski_properties(study: StudyResult) -> Table:
     keys = list(study.skis)
     summaries = {k: study.skis[k].summary() for k in keys}
-    rows = [[name, *[fmt(summaries[k][key] * scale, nd) for k in keys]]
-            for name, key, scale, nd in _TAB1]
+    rows = [[name, *[fmt(summaries[k][key] * scale, nd) for k in keys]] for name, key, scale, nd in _TAB1]
     return ["property", *keys], rows
 
 
 def tab2_turns(study: StudyResult) -> Table:
     hdr = ["ski", "v [m/s]", "β [deg]", "L [N]", "Fz = T [N]", "Mx [N m]", "r [m]", "φ [deg]"]
-    rows = [[s, f"{v:g}", f"{b:g}", fmt(t.lateral_force, 0), fmt(t.total_force, 0),
-             fmt(t.edging_moment, 1), fmt(t.radius, 2), fmt(t.edging_angle_deg, 1)]
-            for (s, v, b), t in study.turns.items()]
+    rows = [
+        [
+            s,
+            f"{v:g}",
+            f"{b:g}",
+            fmt(t.lateral_force, 0),
+            fmt(t.total_force, 0),
+            fmt(t.edging_moment, 1),
+            fmt(t.radius, 2),
+            fmt(t.edging_angle_deg, 1),
+        ]
+        for (s, v, b), t in study.turns.items()
+    ]
     return hdr, rows
 
 
 def tab3_radii(study: StudyResult) -> Table:
     hdr = ["ski", "v [m/s]", "β [deg]", "r_seq [m]", "r_hard [m]", "r_soft [m]", "r [m]"]
-    rows = [[s, f"{v:g}", f"{b:g}", fmt(t.r_seq, 2), fmt(t.r_hard, 2), fmt(t.r_soft, 2), fmt(t.radius, 2)]
-            for (s, v, b), t in study.turns.items()]
+    rows = [
+        [s, f"{v:g}", f"{b:g}", fmt(t.r_seq, 2), fmt(t.r_hard, 2), fmt(t.r_soft, 2), fmt(t.radius, 2)]
+        for (s, v, b), t in study.turns.items()
+    ]
     return hdr, rows
 
 
@@ -71,8 +88,14 @@ def tab4_contact(study: StudyResult) -> Table:
     for s in study.skis:
         for v in SPEEDS:
             turns = [study.turns.get((s, v, b)) for b in TRAVERSES]
-            rows.append([s, f"{v:g}", fmt(100 * study.schuss[s].contact_ratio, 1),
-                         *["" if t is None else fmt(100 * t.contact_ratio, 1) for t in turns]])
+            rows.append(
+                [
+                    s,
+                    f"{v:g}",
+                    fmt(100 * study.schuss[s].contact_ratio, 1),
+                    *["" if t is None else fmt(100 * t.contact_ratio, 1) for t in turns],
+                ]
+            )
     return hdr, rows
 
 
@@ -84,17 +107,35 @@ def _verdict(e) -> str:
 
 
 def tab5_yield(study: StudyResult) -> Table:
-    hdr = ["ski", "case", "snow law", "max p [kPa]", "p_y [kPa]", "max p / p_y [-]",
-           "yielded area [cm²]", "verdict"]
+    hdr = [
+        "ski",
+        "case",
+        "snow law",
+        "max p [kPa]",
+        "p_y [kPa]",
+        "max p / p_y [-]",
+        "yielded area [cm²]",
+        "verdict",
+    ]
     py = study.snow.yield_pressure
     if py is None:
         raise ValueError("Tab. 5 needs a snow with a yield pressure")
     law = f"linear, p_y {py / 1e3:.0f} kPa"
     cases = [(s, "schuss", study.schuss[s]) for s in study.skis]
     cases += [(s, f"{v:g} m/s, β = {b:g}°", t) for (s, v, b), t in study.turns.items()]
-    rows = [[s, case, law, fmt(t.equilibrium.elastic_max_pressure / 1e3, 0), fmt(py / 1e3, 0),
-             fmt(t.equilibrium.yield_margin, 2), fmt(t.equilibrium.yield_area * 1e4, 1),
-             _verdict(t.equilibrium)] for s, case, t in cases]
+    rows = [
+        [
+            s,
+            case,
+            law,
+            fmt(t.equilibrium.elastic_max_pressure / 1e3, 0),
+            fmt(py / 1e3, 0),
+            fmt(t.equilibrium.yield_margin, 2),
+            fmt(t.equilibrium.yield_area * 1e4, 1),
+            _verdict(t.equilibrium),
+        ]
+        for s, case, t in cases
+    ]
     v, b = YIELD_CASE
     ylaw = f"yielding, p_y {YIELD_LAW_PRESSURE / 1e3:.0f} kPa"
     for s, t in study.yielding.items():
@@ -104,15 +145,29 @@ def tab5_yield(study: StudyResult) -> Table:
             rows.append([s, case, ylaw, "", "", "", "", f"no carved turn: {why}".rstrip(": ")])
             continue
         e = t.equilibrium
-        rows.append([s, case, ylaw, fmt(e.max_pressure / 1e3, 0), fmt(e.yield_pressure / 1e3, 0),
-                     fmt(e.yield_margin, 2), fmt(e.yield_area * 1e4, 1),
-                     f"carved turn, r = {t.radius:.2f} m, A_c/A = {100 * e.contact_ratio:.1f} %"])
+        rows.append(
+            [
+                s,
+                case,
+                ylaw,
+                fmt(e.max_pressure / 1e3, 0),
+                fmt(e.yield_pressure / 1e3, 0),
+                fmt(e.yield_margin, 2),
+                fmt(e.yield_area * 1e4, 1),
+                f"carved turn, r = {t.radius:.2f} m, A_c/A = {100 * e.contact_ratio:.1f} %",
+            ]
+        )
     return hdr, rows
 
 
 #: targets rows: shown in these units (scale from TARGETS' unit) with these decimals
-_TARGET_FORMAT = {"schuss_contact": ("%", 100, 0), "turn_contact": ("%", 100, 0),
-                  "pmax_9": ("kPa", 1, 0), "pmax_10": ("kPa", 1, 0), "r45_over_r135": ("-", 1, 2)}
+_TARGET_FORMAT = {
+    "schuss_contact": ("%", 100, 0),
+    "turn_contact": ("%", 100, 0),
+    "pmax_9": ("kPa", 1, 0),
+    "pmax_10": ("kPa", 1, 0),
+    "r45_over_r135": ("-", 1, 2),
+}
 
 
 def targets(study: StudyResult) -> Table:
@@ -121,16 +176,26 @@ def targets(study: StudyResult) -> Table:
     for key, (desc, paper, _) in TARGETS.items():
         unit, scale, nd = _TARGET_FORMAT[key]
         ours = m[key]
-        rows.append([f"{desc} [{unit}]", f"{paper * scale:g}", fmt(ours * scale, nd),
-                     fmt((ours - paper) * scale, nd, sign=True),
-                     fmt(100 * (ours - paper) / paper, 0, sign=True)])
+        rows.append(
+            [
+                f"{desc} [{unit}]",
+                f"{paper * scale:g}",
+                fmt(ours * scale, nd),
+                fmt((ours - paper) * scale, nd, sign=True),
+                fmt(100 * (ours - paper) / paper, 0, sign=True),
+            ]
+        )
     return ["surviving figure [unit]", "paper (≈)", "skicarve", "difference", "relative [%]"], rows
 
 
 def tables(study: StudyResult) -> dict[str, Table]:
     """Tab. 1–4, Tab. 5 (when the snow has a yield pressure) and the targets table."""
-    out = {"tab1_ski_properties": tab1_ski_properties(study), "tab2_turns": tab2_turns(study),
-           "tab3_radii": tab3_radii(study), "tab4_contact": tab4_contact(study)}
+    out = {
+        "tab1_ski_properties": tab1_ski_properties(study),
+        "tab2_turns": tab2_turns(study),
+        "tab3_radii": tab3_radii(study),
+        "tab4_contact": tab4_contact(study),
+    }
     if study.snow.yield_pressure is not None:
         out["tab5_yield"] = tab5_yield(study)
     out["targets"] = targets(study)

@@ -67,8 +67,11 @@ def kernels(backend: Backend = "auto") -> SimpleNamespace | None:
         return None
     ns = _kernels.load()
     if ns is None and backend == "numba":
-        raise InputError("backend", "'numba' needs numba installed (pip install skicarve[fast]) "
-                                    "and kernels that build (see the log); use 'auto' or 'numpy'")
+        raise InputError(
+            "backend",
+            "'numba' needs numba installed (pip install skicarve[fast]) "
+            "and kernels that build (see the log); use 'auto' or 'numpy'",
+        )
     return ns
 
 
@@ -91,8 +94,13 @@ def line_reaction_with(snow: SnowLaw, a, t, w, kern: SimpleNamespace | None) -> 
     if params is None or kern is None:
         return snow.line_reaction(a, t, w)
     arrs = [a, t, w]
-    if not all(type(v) is np.ndarray and v.dtype == np.float64 and v.ndim == 1
-               and v.flags.c_contiguous for v in arrs) or not a.shape == t.shape == w.shape:
+    if (
+        not all(
+            type(v) is np.ndarray and v.dtype == np.float64 and v.ndim == 1 and v.flags.c_contiguous
+            for v in arrs
+        )
+        or not a.shape == t.shape == w.shape
+    ):
         arrs = list(np.broadcast_arrays(*(np.asarray(v, float) for v in arrs)))
     shape = arrs[0].shape
     flat = [np.ascontiguousarray(v).reshape(-1) for v in arrs]
@@ -107,8 +115,9 @@ def line_reaction(snow: SnowLaw, a, t, w, *, backend: Backend = "auto") -> LineR
     return line_reaction_with(snow, a, t, w, kernels(backend))
 
 
-def fit_circle_with(x, y, kern: SimpleNamespace | None, *, iterations: int = 20
-                    ) -> tuple[float, float, float]:
+def fit_circle_with(
+    x, y, kern: SimpleNamespace | None, *, iterations: int = 20
+) -> tuple[float, float, float]:
     """:func:`skicarve.model.geometry.fit_circle`, by the compiled kernel when ``kern``
     is given."""
     if kern is not None:
@@ -119,8 +128,7 @@ def fit_circle_with(x, y, kern: SimpleNamespace | None, *, iterations: int = 20
     return geometry.fit_circle(x, y, iterations=iterations)
 
 
-def fit_circle(x, y, *, iterations: int = 20, backend: Backend = "auto"
-               ) -> tuple[float, float, float]:
+def fit_circle(x, y, *, iterations: int = 20, backend: Backend = "auto") -> tuple[float, float, float]:
     """The least-squares circle ``(xc, yc, r)`` [m] of :func:`skicarve.model.geometry.fit_circle`
     on ``backend``."""
     return fit_circle_with(x, y, kernels(backend), iterations=iterations)

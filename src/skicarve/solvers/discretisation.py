@@ -75,8 +75,7 @@ class SkiArrays:
             arr = getattr(self, name)
             h.update(f"{name}{arr.shape}".encode())
             h.update(arr.tobytes())
-        h.update(np.array([self.x_waist, self.x_tail_contact, self.x_shovel_contact,
-                           self.mass]).tobytes())
+        h.update(np.array([self.x_waist, self.x_tail_contact, self.x_shovel_contact, self.mass]).tobytes())
         return h.hexdigest()
 
     def __eq__(self, other):
@@ -111,8 +110,7 @@ class Discretisation:
     Gauss quadratures of the FE solution.
     """
 
-    def __init__(self, arrays: SkiArrays, n_elements: int, boot_half_length: float,
-                 n_gauss: int = 4):
+    def __init__(self, arrays: SkiArrays, n_elements: int, boot_half_length: float, n_gauss: int = 4):
         self.arrays = arrays
         b = boot_half_length
         self.boot_half_length = b
@@ -147,7 +145,7 @@ class Discretisation:
         x_all = np.concatenate([x, self.post.xg.ravel()])
         self.sec_all = {k: arrays.interp(k, x_all) for k in ("half_width", "camber", "line_density")}
         self.shape_all = (loads.boot_hat(x_all, b), loads.boot_moment_shape(x_all, b))
-        self.sec_x = {k: v[:x.size] for k, v in self.sec_all.items()}
+        self.sec_x = {k: v[: x.size] for k, v in self.sec_all.items()}
         # results share these arrays (x, half_width, camber): read-only, so that editing a
         # result cannot change the cached discretisation
         for arr in (x, *self.sec_all.values(), *self.sec_x.values()):
@@ -218,23 +216,28 @@ class Discretisation:
         block(0, 0, 0, nx)
         block(nall, 1, 0, nall + nx)
         block(2 * nall, 0, 1, None)
-        return csr_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
-                          shape=(2 * nall + nx, self.mesh.n_dofs))
+        return csr_matrix(
+            (np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
+            shape=(2 * nall + nx, self.mesh.n_dofs),
+        )
 
     def fields(self, u):
         """``h, φ`` at all post points (the grid x, then the post Gauss points raveled) and
         ``h'`` on the grid x, for the dof vector ``u`` [m, rad, -]."""
         v = self._grid_operator @ u
         nall = self.x.size + self.post.xg.size
-        return v[:nall], v[nall:2 * nall], v[2 * nall:]
+        return v[:nall], v[nall : 2 * nall], v[2 * nall :]
 
 
 @lru_cache(maxsize=16)
-def discretise(arrays: SkiArrays, n_elements: int = 200,
-               boot_half_length: float = DEFAULT_BOOT_HALF_LENGTH) -> Discretisation:
+def discretise(
+    arrays: SkiArrays, n_elements: int = 200, boot_half_length: float = DEFAULT_BOOT_HALF_LENGTH
+) -> Discretisation:
     """The :class:`Discretisation` of a ski's arrays, cached by their content, the mesh and
     the boot length."""
     if not isinstance(arrays, SkiArrays):
-        raise TypeError(f"discretise needs SkiArrays (skicarve.analyses.equilibrium.ski_arrays"
-                        f"(ski)), got {type(arrays).__name__}")
+        raise TypeError(
+            f"discretise needs SkiArrays (skicarve.analyses.equilibrium.ski_arrays"
+            f"(ski)), got {type(arrays).__name__}"
+        )
     return Discretisation(arrays, n_elements, boot_half_length)

@@ -67,8 +67,7 @@ def kink_functions(a, t, w, ey: float = math.inf):
     + (nf,)``: the penetrations ``-a ± |t| w`` of the two edges (contact begins at the
     deeper one and spans the width from the shallower one), and with a yield penetration
     ``ey`` [m] the same minus ``ey`` (where the yielding law's cap begins)."""
-    a, t, w = np.broadcast_arrays(np.asarray(a, float), np.asarray(t, float),
-                                  np.asarray(w, float))
+    a, t, w = np.broadcast_arrays(np.asarray(a, float), np.asarray(t, float), np.asarray(w, float))
     tw = np.abs(t) * w
     F = [tw - a, -tw - a]
     if math.isfinite(ey):
@@ -116,8 +115,7 @@ def station_table(mesh, profile) -> dict:
     return {"st_e": e[inside], "st_x": xi[inside], "st_jc": jc[inside], "st_jw": jw[inside]}
 
 
-def split_rule(mesh, table: dict, ag, tg, wg, an, tn, wn, fields_at, k: float, ey: float,
-               budget: float):
+def split_rule(mesh, table: dict, ag, tg, wg, an, tn, wn, fields_at, k: float, ey: float, budget: float):
     """The contact-aware Gauss rule of ``mesh``: the elements that contain a kink of the
     snow reaction whose error would matter are split there.
 
@@ -166,8 +164,9 @@ def split_rule(mesh, table: dict, ag, tg, wg, an, tn, wn, fields_at, k: float, e
     W = np.concatenate([wn[:-1, None], wg, wn[1:, None]], axis=1)
     F = kink_functions(A, T, W, ey)
     with np.errstate(over="ignore"):
-        I0 = np.max(np.minimum(2.0 * W, np.maximum(F[..., 0], 0.0) / np.maximum(T, 1e-300)),
-                    axis=1)  # the element's largest contact width (ne,)
+        I0 = np.max(
+            np.minimum(2.0 * W, np.maximum(F[..., 0], 0.0) / np.maximum(T, 1e-300)), axis=1
+        )  # the element's largest contact width (ne,)
     C = _gauss_kink_constant(mesh.n_gauss) * k * I0 * le * le
     pos = F > 0.0
     e, i, j = np.nonzero(pos[:, 1:] != pos[:, :-1])
@@ -184,7 +183,7 @@ def split_rule(mesh, table: dict, ag, tg, wg, an, tn, wn, fields_at, k: float, e
     keep = np.cumsum(bounds[order]) <= budget
     flag = np.ones(bounds.size, bool)
     flag[order[keep]] = False
-    fc_, fs_ = flag[:e.size], flag[e.size:]
+    fc_, fs_ = flag[: e.size], flag[e.size :]
     e, j, xa, xb, fa, fb = e[fc_], j[fc_], xa[fc_], xb[fc_], fa[fc_], fb[fc_]
     if e.size:
         sign = np.where(j % 2 == 0, 1.0, -1.0)
@@ -264,8 +263,7 @@ class BeamSections:
 
     def __post_init__(self):
         shape = self.mesh.xg.shape
-        for name in ("half_width", "camber", "EI", "GJ", "line_density", "force_shape",
-                     "moment_shape"):
+        for name in ("half_width", "camber", "EI", "GJ", "line_density", "force_shape", "moment_shape"):
             arr = np.asarray(getattr(self, name), float)
             if arr.shape != shape:
                 raise ValueError(f"{name} has shape {arr.shape}, expected {shape}")
@@ -299,8 +297,7 @@ class BeamSections:
 
         c["K_csr"] = csr_matrix((Kblocks.ravel(), (ii, jj)), shape=(n, n))
         # w_g N_a N_b, flattened over (a, b): [e, g, 16]
-        c["NNw"] = (wg[:, :, None, None] * m.N[:, :, :, None] * m.N[:, :, None, :]).reshape(
-            ne, ng, 16)
+        c["NNw"] = (wg[:, :, None, None] * m.N[:, :, :, None] * m.N[:, :, None, :]).reshape(ne, ng, 16)
         # -∫ s u on the φ dofs: the derivative of R with respect to Mx
         bv = -np.einsum("eg,ega->ea", wg * self.force_shape, m.N)
         be = np.stack([np.zeros_like(bv), bv], axis=1)
@@ -337,10 +334,18 @@ class BeamSections:
         c = self._c
         m = self.mesh
         if self.profile is None:
-            return (m.xg, np.zeros((2, m.nodes.size)), np.array([[0.0, 1.0]] + [[0.0, 0.0]] * 2),
-                    np.zeros((4, 0)))
-        return (m.xg, np.vstack([c["c_nodes"], c["w_nodes"]]), np.vstack(self.profile),
-                np.vstack([c["st_e"].astype(float), c["st_x"], c["st_jc"], c["st_jw"]]))
+            return (
+                m.xg,
+                np.zeros((2, m.nodes.size)),
+                np.array([[0.0, 1.0]] + [[0.0, 0.0]] * 2),
+                np.zeros((4, 0)),
+            )
+        return (
+            m.xg,
+            np.vstack([c["c_nodes"], c["w_nodes"]]),
+            np.vstack(self.profile),
+            np.vstack([c["st_e"].astype(float), c["st_x"], c["st_jc"], c["st_jw"]]),
+        )
 
     def section_at(self, x):
         """Half width w and camber c [m] at the points ``x`` [m] (needs ``profile``)."""
@@ -397,8 +402,7 @@ class BeamProblem:
         if (self.Mx is None) == (self.phi0 is None):
             raise ValueError("give exactly one of Mx and phi0")
         s = self.sections
-        object.__setattr__(self, "skier_force",
-                           -self.Fz * s.force_shape - self.My * s.moment_shape)
+        object.__setattr__(self, "skier_force", -self.Fz * s.force_shape - self.My * s.moment_shape)
         any_kern = kernels(self.backend)
         kern, params = _kernels_for(s, self.snow, any_kern)
         object.__setattr__(self, "_any_kern", any_kern)  # also for the line reaction alone
@@ -408,13 +412,15 @@ class BeamProblem:
         # those with kernel parameters); any other law keeps the plain Gauss rule
         law = self.snow.kernel_parameters()
         object.__setattr__(self, "_ey", math.inf if law is None else float(law[1]))
-        budget = (QUADRATURE_BUDGET * (abs(self.Fz) + s._weight)
-                  if s.profile is not None and law is not None else math.inf)
+        budget = (
+            QUADRATURE_BUDGET * (abs(self.Fz) + s._weight)
+            if s.profile is not None and law is not None
+            else math.inf
+        )
         object.__setattr__(self, "_budget", budget)
         object.__setattr__(self, "_info", np.zeros(1, np.int64))  # elements split, last assembly
         # (kink constant, budget, rule): the rule is 0 plain, 1 contact-aware (set_rule)
-        object.__setattr__(self, "_par", np.array([_gauss_kink_constant(s.mesh.n_gauss), budget,
-                                                   0.0]))
+        object.__setattr__(self, "_par", np.array([_gauss_kink_constant(s.mesh.n_gauss), budget, 0.0]))
         if kern is not None:
             object.__setattr__(self, "_kargs", (*s._kernel_profile, self._par, self._info))
 
@@ -449,8 +455,9 @@ class BeamProblem:
             k, ey = self._kern_params
             mode = self._par[2]
             try:
-                return int(self._kern.split_count(u, m.nodes, k, ey, m.N, s.camber, s.half_width,
-                                                  *self._kargs))
+                return int(
+                    self._kern.split_count(u, m.nodes, k, ey, m.N, s.camber, s.half_width, *self._kargs)
+                )
             finally:
                 self._par[2] = mode
         h, phi = self.fields_at_gauss(u)
@@ -510,9 +517,26 @@ class BeamProblem:
             R = np.empty(n)
             abT = np.empty((n, 2 * KL + KU + 1))
             k, ey = self._kern_params
-            status = self._kern.assemble(u, m.nodes, c["i0"], float(Mx), k, ey, m.N, m.wg,
-                                         s.camber, s.half_width, self.skier_force, s.force_shape,
-                                         c["rho_g"], c["Kh"], c["Kp"], R, abT, *self._kargs)
+            status = self._kern.assemble(
+                u,
+                m.nodes,
+                c["i0"],
+                float(Mx),
+                k,
+                ey,
+                m.N,
+                m.wg,
+                s.camber,
+                s.half_width,
+                self.skier_force,
+                s.force_shape,
+                c["rho_g"],
+                c["Kh"],
+                c["Kp"],
+                R,
+                abT,
+                *self._kargs,
+            )
             return R, (abT.T if jacobian else None), status
         f, mom, snow, phi, t = self.loads_at_gauss(u, Mx)
         # K annihilates rigid motions (h linear, φ constant) exactly; subtracting the rigid
@@ -548,9 +572,20 @@ class BeamProblem:
             w, cam = s.section_at(x)
             return hq + cam, np.tan(ph), w
 
-        return split_rule(self.mesh, c, h + s.camber, t, s.half_width, u[0::4] + c["c_nodes"],
-                          np.tan(u[2::4]), c["w_nodes"], fields_at, self.snow.k, self._ey,
-                          self._budget)
+        return split_rule(
+            self.mesh,
+            c,
+            h + s.camber,
+            t,
+            s.half_width,
+            u[0::4] + c["c_nodes"],
+            np.tan(u[2::4]),
+            c["w_nodes"],
+            fields_at,
+            self.snow.k,
+            self._ey,
+            self._budget,
+        )
 
     def _fields_in(self, u, x, e):
         """h [m], φ [rad] at the points ``x`` of the elements ``e``."""
@@ -581,11 +616,15 @@ class BeamProblem:
         Nb = m.N[cut]  # [c, g, a]
         wb = m.wg[cut]
         db = c["dofs"][cut]  # [c, F, a]
-        vals = np.concatenate([((wq * r.f)[:, None] * N).ravel(), ((wq * r.m)[:, None] * N).ravel(),
-                               -np.einsum("cg,cga->ca", wb * snow.f[cut], Nb).ravel(),
-                               -np.einsum("cg,cga->ca", wb * snow.m[cut], Nb).ravel()])
-        idx = np.concatenate([d[:, 0].ravel(), d[:, 1].ravel(), db[:, 0].ravel(),
-                              db[:, 1].ravel()])
+        vals = np.concatenate(
+            [
+                ((wq * r.f)[:, None] * N).ravel(),
+                ((wq * r.m)[:, None] * N).ravel(),
+                -np.einsum("cg,cga->ca", wb * snow.f[cut], Nb).ravel(),
+                -np.einsum("cg,cga->ca", wb * snow.m[cut], Nb).ravel(),
+            ]
+        )
+        idx = np.concatenate([d[:, 0].ravel(), d[:, 1].ravel(), db[:, 0].ravel(), db[:, 1].ravel()])
         dR = np.bincount(idx, vals, minlength=n)
         if not jacobian:
             return dR, None, cut.size
@@ -595,12 +634,16 @@ class BeamProblem:
         bs = Cq[:, :, None] * NN[:, None, :]  # [p, c, 16]
         tb = t[cut]
         sb = 1.0 + tb * tb
-        Cb = -np.stack([snow.df_da[cut], snow.df_dt[cut] * sb, snow.dm_da[cut],
-                        snow.dm_dt[cut] * sb], axis=1)  # [c, comp, g]
+        Cb = -np.stack(
+            [snow.df_da[cut], snow.df_dt[cut] * sb, snow.dm_da[cut], snow.dm_dt[cut] * sb], axis=1
+        )  # [c, comp, g]
         bb = np.matmul(Cb, c["NNw"][cut])  # [c, comp, 16]
         band = c["band_idx"].reshape(m.n_elements, 4, 16)
-        dab = np.bincount(np.concatenate([band[eq].ravel(), band[cut].ravel()]),
-                          np.concatenate([bs.ravel(), -bb.ravel()]), minlength=c["band_size"])
+        dab = np.bincount(
+            np.concatenate([band[eq].ravel(), band[cut].ravel()]),
+            np.concatenate([bs.ravel(), -bb.ravel()]),
+            minlength=c["band_size"],
+        )
         return dR, dab, cut.size
 
 
@@ -614,15 +657,13 @@ def _kernels_for(sections: BeamSections, snow: SnowLaw, kern):
     return kern, params
 
 
-def snow_torque(sections: BeamSections, snow: SnowLaw, u: np.ndarray, *,
-                backend: Backend = "auto") -> float:
+def snow_torque(sections: BeamSections, snow: SnowLaw, u: np.ndarray, *, backend: Backend = "auto") -> float:
     """∫ m3 dx [N m]: the snow's total torque about the ski axis for the dofs ``u``."""
     m = sections.mesh
     any_kern = kernels(backend)
     kern, params = _kernels_for(sections, snow, any_kern)
     if kern is not None:
-        return float(kern.snow_torque(u, *params, m.N, m.wg, sections.camber,
-                                      sections.half_width))
+        return float(kern.snow_torque(u, *params, m.N, m.wg, sections.camber, sections.half_width))
     h, phi = sections.fields_at_gauss(u)
     r = line_reaction_with(snow, h + sections.camber, np.tan(phi), sections.half_width, any_kern)
     return float(np.sum(m.wg * r.m))
@@ -715,9 +756,18 @@ class _Factor:
             if need:
                 self.z2 = np.empty_like(R)
             z2 = self.z2 if self.free_mx else du
-            dMx, nrm, dphi = self.kern.newton_step(self.lu, R, self.dR_dMx if need else R, z2,
-                                                   need, self.i_phi0, r_phi, self.inv_scale,
-                                                   MX_SCALE, du)
+            dMx, nrm, dphi = self.kern.newton_step(
+                self.lu,
+                R,
+                self.dR_dMx if need else R,
+                z2,
+                need,
+                self.i_phi0,
+                r_phi,
+                self.inv_scale,
+                MX_SCALE,
+                du,
+            )
             if self.free_mx:
                 dx[n] = dMx
             return dx, nrm, dphi
@@ -763,7 +813,7 @@ class _FESystem:
         """``(R, ab)``, or None when R is not finite, or on a trial, when |φ| reaches
         :data:`~skicarve.solvers.newton.PHI_GUARD` (about 89°)."""
         if self.free_mx:
-            R, ab, status = self.problem.assemble_checked(x[:self.n], x[self.n])
+            R, ab, status = self.problem.assemble_checked(x[: self.n], x[self.n])
         else:
             R, ab, status = self.problem.assemble_checked(x, self.Mx)
         if status < PHI_GUARD if trial else math.isfinite(status):
@@ -773,8 +823,9 @@ class _FESystem:
     def factorise(self, ev):
         fac = _Factor(self.problem, ev[1])
         if not fac.ok:
-            return None, ("singular Jacobian (the ski has lost contact with the snow, or the "
-                          "load cannot be balanced)")
+            return None, (
+                "singular Jacobian (the ski has lost contact with the snow, or the load cannot be balanced)"
+            )
         return fac, None
 
     def step(self, fac, ev, x):
@@ -782,12 +833,19 @@ class _FESystem:
 
     def norm(self, v):
         if self.free_mx:
-            return _scaled_norm(self.inv_scale, v[:self.n], v[self.n], True)
+            return _scaled_norm(self.inv_scale, v[: self.n], v[self.n], True)
         return _scaled_norm(self.inv_scale, v, 0.0, False)
 
 
-def solve_newton(problem: BeamProblem, u0: np.ndarray, Mx0: float, *, tol: float = 1e-7,
-                 max_iter: int = 60, lambda_min: float = 1e-4) -> NewtonResult:
+def solve_newton(
+    problem: BeamProblem,
+    u0: np.ndarray,
+    Mx0: float,
+    *,
+    tol: float = 1e-7,
+    max_iter: int = 60,
+    lambda_min: float = 1e-4,
+) -> NewtonResult:
     """Damped Newton (:func:`_newton`) with the plain Gauss rule, then, if the kinks of the
     snow reaction at the solution need it (:meth:`BeamProblem.split_count`), on with the
     contact-aware rule (:func:`split_rule`) from there: most equilibria need no split,
@@ -802,8 +860,7 @@ def solve_newton(problem: BeamProblem, u0: np.ndarray, Mx0: float, *, tol: float
         return res
     problem.set_contact_aware(True)
     try:
-        more = _newton(problem, res.u, res.Mx, tol=tol, max_iter=max_iter,
-                       lambda_min=lambda_min)
+        more = _newton(problem, res.u, res.Mx, tol=tol, max_iter=max_iter, lambda_min=lambda_min)
     finally:
         problem.set_contact_aware(False)
     more.iterations += res.iterations
@@ -813,9 +870,15 @@ def solve_newton(problem: BeamProblem, u0: np.ndarray, Mx0: float, *, tol: float
     return more
 
 
-
-def _newton(problem: BeamProblem, u0: np.ndarray, Mx0: float, *, tol: float = 1e-7,
-            max_iter: int = 60, lambda_min: float = 1e-4) -> NewtonResult:
+def _newton(
+    problem: BeamProblem,
+    u0: np.ndarray,
+    Mx0: float,
+    *,
+    tol: float = 1e-7,
+    max_iter: int = 60,
+    lambda_min: float = 1e-4,
+) -> NewtonResult:
     """The FE equilibrium by the damped Newton method of :mod:`skicarve.solvers.newton`
     (Deuflhard's natural-monotonicity test), in the scaled max norm of
     :data:`DOF_SCALES` (and MX_SCALE), with the updates of φ limited to 0.5 rad per step
@@ -828,9 +891,17 @@ def _newton(problem: BeamProblem, u0: np.ndarray, Mx0: float, *, tol: float = 1e
     x0 = np.append(u, float(Mx0)) if system.free_mx else u
     out = damped_newton(system, x0, tol=tol, max_iter=max_iter, lambda_min=lambda_min)
     if system.free_mx:
-        u, Mx = out.x[:system.n], float(out.x[system.n])
+        u, Mx = out.x[: system.n], float(out.x[system.n])
     else:
         u, Mx = out.x, system.Mx
     # split: whether the last assembly split elements (unknown, so True, when not converged)
-    return NewtonResult(u, Mx, out.converged, out.message, out.iterations, out.damping,
-                        out.norms, problem.split_used if out.converged else True)
+    return NewtonResult(
+        u,
+        Mx,
+        out.converged,
+        out.message,
+        out.iterations,
+        out.damping,
+        out.norms,
+        problem.split_used if out.converged else True,
+    )

@@ -16,12 +16,13 @@ def hermite_basis(xi, le):
     """
     xi, lz = np.broadcast_arrays(np.asarray(xi, float), np.asarray(le, float))
     x1, x2, x3 = xi, xi * xi, xi * xi * xi
-    N = np.stack([1 - 3 * x2 + 2 * x3, lz * (x1 - 2 * x2 + x3), 3 * x2 - 2 * x3, lz * (x3 - x2)],
-                 axis=-1)
-    dN = np.stack([(-6 * x1 + 6 * x2) / lz, 1 - 4 * x1 + 3 * x2, (6 * x1 - 6 * x2) / lz,
-                   -2 * x1 + 3 * x2], axis=-1)
-    d2N = np.stack([(-6 + 12 * x1) / lz**2, (-4 + 6 * x1) / lz, (6 - 12 * x1) / lz**2,
-                    (-2 + 6 * x1) / lz], axis=-1)
+    N = np.stack([1 - 3 * x2 + 2 * x3, lz * (x1 - 2 * x2 + x3), 3 * x2 - 2 * x3, lz * (x3 - x2)], axis=-1)
+    dN = np.stack(
+        [(-6 * x1 + 6 * x2) / lz, 1 - 4 * x1 + 3 * x2, (6 * x1 - 6 * x2) / lz, -2 * x1 + 3 * x2], axis=-1
+    )
+    d2N = np.stack(
+        [(-6 + 12 * x1) / lz**2, (-4 + 6 * x1) / lz, (6 - 12 * x1) / lz**2, (-2 + 6 * x1) / lz], axis=-1
+    )
     return N, dN, d2N
 
 
@@ -87,14 +88,16 @@ class HermiteMesh:
         object.__setattr__(self, "d2N", d2N)
 
     @classmethod
-    def with_node_at_zero(cls, x_start: float, x_end: float, n_elements: int,
-                          n_gauss: int = 4) -> HermiteMesh:
+    def with_node_at_zero(
+        cls, x_start: float, x_end: float, n_elements: int, n_gauss: int = 4
+    ) -> HermiteMesh:
         """Near-uniform mesh of ``[x_start, x_end]`` (``x_start < 0 < x_end``) with a node at 0."""
         span = x_end - x_start
         n_left = int(np.clip(round(n_elements * (-x_start) / span), 1, n_elements - 1))
         n_right = n_elements - n_left
-        nodes = np.concatenate([np.linspace(x_start, 0.0, n_left + 1),
-                                np.linspace(0.0, x_end, n_right + 1)[1:]])
+        nodes = np.concatenate(
+            [np.linspace(x_start, 0.0, n_left + 1), np.linspace(0.0, x_end, n_right + 1)[1:]]
+        )
         return cls(nodes, n_gauss)
 
     @property
@@ -128,6 +131,13 @@ class HermiteMesh:
         xi = (x - self.nodes[e]) / self.le[e]
         basis = hermite_basis(xi, self.le[e])[derivative]
         U = u.reshape(-1, 4)
-        vals = np.stack([U[e, 2 * field_index], U[e, 2 * field_index + 1],
-                         U[e + 1, 2 * field_index], U[e + 1, 2 * field_index + 1]], axis=-1)
+        vals = np.stack(
+            [
+                U[e, 2 * field_index],
+                U[e, 2 * field_index + 1],
+                U[e + 1, 2 * field_index],
+                U[e + 1, 2 * field_index + 1],
+            ],
+            axis=-1,
+        )
         return np.sum(basis * vals, axis=-1)

@@ -85,8 +85,9 @@ class NewtonOutcome:
     norms: list[float] = field(default_factory=list)
 
 
-def damped_newton(system: NewtonSystem, x0: np.ndarray, *, tol: float, max_iter: int,
-                  lambda_min: float = 1e-4) -> NewtonOutcome:
+def damped_newton(
+    system: NewtonSystem, x0: np.ndarray, *, tol: float, max_iter: int, lambda_min: float = 1e-4
+) -> NewtonOutcome:
     """Solve ``F(x) = 0`` from ``x0`` by damped Newton (see the module docstring).
 
     Never raises on non-convergence; the outcome says what happened.
@@ -132,11 +133,22 @@ def damped_newton(system: NewtonSystem, x0: np.ndarray, *, tol: float, max_iter:
             if lam < lambda_min or (floor and lam < 0.5):
                 if floor:  # the monotonicity test is lost in round-off: converged
                     damping.append(1.0)
-                    return NewtonOutcome(x + dx, True, "converged (round-off level)", it,
-                                         damping, norms)
-                return NewtonOutcome(x, False, f"damped Newton stalled (damping factor below "
-                                     f"{lambda_min:g}); step norm {nrm:.3g}", it, damping, norms)
+                    return NewtonOutcome(x + dx, True, "converged (round-off level)", it, damping, norms)
+                return NewtonOutcome(
+                    x,
+                    False,
+                    f"damped Newton stalled (damping factor below {lambda_min:g}); step norm {nrm:.3g}",
+                    it,
+                    damping,
+                    norms,
+                )
         damping.append(lam)
         x, ev = xt, evt
-    return NewtonOutcome(x, False, f"no convergence in {max_iter} Newton iterations "
-                         f"(last step norm {norms[-1]:.3g})", max_iter, damping, norms)
+    return NewtonOutcome(
+        x,
+        False,
+        f"no convergence in {max_iter} Newton iterations (last step norm {norms[-1]:.3g})",
+        max_iter,
+        damping,
+        norms,
+    )

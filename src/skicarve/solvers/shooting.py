@@ -98,8 +98,19 @@ class ShootingProblem:
     linear between the stations.
     """
 
-    def __init__(self, arrays, snow, *, Fz, My, boot_half_length, rtol=1e-9, integrator="RK45",
-                 fixed_step: float | None = None, backend: Backend = "auto"):
+    def __init__(
+        self,
+        arrays,
+        snow,
+        *,
+        Fz,
+        My,
+        boot_half_length,
+        rtol=1e-9,
+        integrator="RK45",
+        fixed_step: float | None = None,
+        backend: Backend = "auto",
+    ):
         self.arrays, self.snow = arrays, snow
         self.integrator = integrator
         #: with a fixed step [m] the error control is off (for tests of the variational
@@ -128,8 +139,7 @@ class ShootingProblem:
     def decay_length(self) -> float:
         """Shortest λ = (4 EI/(k · 2w))^¼ [m] along the ski (full-width contact)."""
         a = self.arrays
-        return float(np.min((4.0 * np.asarray(a.EI) / (self.k * 2.0 * np.asarray(a.half_width)))
-                            ** 0.25))
+        return float(np.min((4.0 * np.asarray(a.EI) / (self.k * 2.0 * np.asarray(a.half_width))) ** 0.25))
 
     def amplification(self) -> float:
         """exp(ℓ/λ): how simple shooting amplifies errors over the longer half ℓ of the ski."""
@@ -139,14 +149,22 @@ class ShootingProblem:
     def _interval(self, x_mid: float) -> tuple:
         """Value and slope of (w, c, EI, GJ, ρ) on the station interval around x_mid."""
         i = min(max(int(np.searchsorted(self.xs, x_mid, side="right")) - 1, 0), self.xs.size - 2)
-        return (float(self.xs[i]), tuple(float(v[i]) for v, _ in self._prof.values()),
-                tuple(float(sl[i]) for _, sl in self._prof.values()))
+        return (
+            float(self.xs[i]),
+            tuple(float(v[i]) for v, _ in self._prof.values()),
+            tuple(float(sl[i]) for _, sl in self._prof.values()),
+        )
 
     def rhs(self, x, Y, Mx, sens: bool, iv: tuple, A: np.ndarray):
         x0, v0, sl = iv
         dx = x - x0
-        w, c, EI, GJ, rho = (v0[0] + sl[0] * dx, v0[1] + sl[1] * dx, v0[2] + sl[2] * dx,
-                             v0[3] + sl[3] * dx, v0[4] + sl[4] * dx)
+        w, c, EI, GJ, rho = (
+            v0[0] + sl[0] * dx,
+            v0[1] + sl[1] * dx,
+            v0[2] + sl[2] * dx,
+            v0[3] + sl[3] * dx,
+            v0[4] + sl[4] * dx,
+        )
         h, psi, M, Q, phi, N = Y[0], Y[1], Y[2], Y[3], Y[4], Y[5]
         b = self.b
         ax = abs(x)
@@ -181,18 +199,27 @@ class ShootingProblem:
         te = np.empty(0) if te is None else np.asarray(te, float)
         y_eval = np.empty((te.size, Y.size))
         atol = np.broadcast_to(np.asarray(opts["atol"], float), Y.shape).copy()
-        status, y1 = self._kern.rk45_piece(float(a), float(bnd), Y, float(opts["rtol"]), atol,
-                                           float(opts.get("first_step", 0.0)),
-                                           float(opts.get("max_step", math.inf)), te, y_eval,
-                                           par, prof)
+        status, y1 = self._kern.rk45_piece(
+            float(a),
+            float(bnd),
+            Y,
+            float(opts["rtol"]),
+            atol,
+            float(opts.get("first_step", 0.0)),
+            float(opts.get("max_step", math.inf)),
+            te,
+            y_eval,
+            par,
+            prof,
+        )
         if te.size:
             t_out, y_out = te, y_eval.T
         else:
             t_out, y_out = np.array([a, bnd]), np.column_stack([Y, y1])
-        messages = {0: "ok", -1: "step size too small", -2: "state not finite",
-                    -3: "too many steps"}
-        return SimpleNamespace(status=0 if status == 0 else -1, t=t_out, y=y_out,
-                               message=messages.get(status, str(status)))
+        messages = {0: "ok", -1: "step size too small", -2: "state not finite", -3: "too many steps"}
+        return SimpleNamespace(
+            status=0 if status == 0 else -1, t=t_out, y=y_out, message=messages.get(status, str(status))
+        )
 
     def integrate(self, x0, x1, y0, Mx, *, sens=False, S0=None, t_eval=None):
         """State (and sensitivity 6×7 w.r.t. (y0, Mx)) from x0 to x1, broken at the kinks.
@@ -229,8 +256,15 @@ class ShootingProblem:
                 A = np.zeros((6, 6))
                 A[0, 1] = A[2, 3] = 1.0
                 with np.errstate(over="ignore", invalid="ignore"):
-                    sol = solve_ivp(self.rhs, (a, bnd), Y, method=self.integrator,
-                                    args=(Mx, sens, iv, A), t_eval=te, **opts)
+                    sol = solve_ivp(
+                        self.rhs,
+                        (a, bnd),
+                        Y,
+                        method=self.integrator,
+                        args=(Mx, sens, iv, A),
+                        t_eval=te,
+                        **opts,
+                    )
             if sol.status != 0 or not np.all(np.isfinite(sol.y[:, -1])):
                 logger.debug("integration %g -> %g failed: %s", a, bnd, sol.message)
                 return None, None, False, None
@@ -289,13 +323,11 @@ class _DenseSystem:
         return float(np.max(np.abs(v / self.scale)))
 
 
-def damped_newton(residual, u0, scale, *, tol=TOL, max_iter=40, lambda_min=1e-4
-                  ) -> NewtonOutcome:
+def damped_newton(residual, u0, scale, *, tol=TOL, max_iter=40, lambda_min=1e-4) -> NewtonOutcome:
     """:func:`skicarve.solvers.newton.damped_newton` on ``residual(u) -> (R, J)`` (dense
     Jacobian; ``(None, None)`` where ``u`` cannot be evaluated), in the max norm scaled
     by ``scale``; λ doubles after an accepted step."""
-    return _newton(_DenseSystem(residual, scale), u0, tol=tol, max_iter=max_iter,
-                   lambda_min=lambda_min)
+    return _newton(_DenseSystem(residual, scale), u0, tol=tol, max_iter=max_iter, lambda_min=lambda_min)
 
 
 # ---------------------------------------------------------------------------- simple shooting
@@ -310,16 +342,22 @@ _END_ROWS = [2, 3, 5]  # M, Q, N
 END_SCALE = np.array([1.0, 10.0, 1.0, 1.0, 10.0, 1.0])
 
 
-def solve_simple(prob: ShootingProblem, y0, Mx0, *, phi0=None, tol=TOL, max_iter=40
-                 ) -> ShootingResult:
+def solve_simple(prob: ShootingProblem, y0, Mx0, *, phi0=None, tol=TOL, max_iter=40) -> ShootingResult:
     """Simple shooting from x = 0 to both ends; Mx unknown when ``phi0`` is given."""
     free_mx = phi0 is not None
     amp = prob.amplification()
     if amp > AMPLIFICATION_MAX:
-        return ShootingResult(False, (f"outside the domain of simple shooting: exp(ℓ/λ) = {amp:.1e} "
-                                      f"(λ = {prob.decay_length() * 1e3:.0f} mm on k = {prob.k:.3g} "
-                                      "N/m³); use method='multiple-shooting'"), 0,
-                              np.asarray(y0, float), float(Mx0))
+        return ShootingResult(
+            False,
+            (
+                f"outside the domain of simple shooting: exp(ℓ/λ) = {amp:.1e} "
+                f"(λ = {prob.decay_length() * 1e3:.0f} mm on k = {prob.k:.3g} "
+                "N/m³); use method='multiple-shooting'"
+            ),
+            0,
+            np.asarray(y0, float),
+            float(Mx0),
+        )
     cols = _unknown_map(free_mx)
     scale = np.concatenate([STATE_SCALE, [MX_SCALE]])[cols]
 
@@ -358,15 +396,18 @@ def solve_simple(prob: ShootingProblem, y0, Mx0, *, phi0=None, tol=TOL, max_iter
         bad = None if R is None else float(np.max(np.abs(R) / END_SCALE))
         if bad is None or bad > 1e-3:
             ok = False
-            msg = (f"lost accuracy: the Newton step converged but the end conditions are off by "
-                   f"{'an overflow' if bad is None else f'{bad:.2g} (scaled)'}; exp(ℓ/λ) = "
-                   f"{prob.amplification():.1e}: use method='multiple-shooting'")
+            msg = (
+                f"lost accuracy: the Newton step converged but the end conditions are off by "
+                f"{'an overflow' if bad is None else f'{bad:.2g} (scaled)'}; exp(ℓ/λ) = "
+                f"{prob.amplification():.1e}: use method='multiple-shooting'"
+            )
     y, Mx = unpack(u)
     return ShootingResult(ok, msg, out.iterations, y, Mx, out.damping, out.norms)
 
 
-def solve_outer(prob: ShootingProblem, y0, Mx0, *, phi0, tol=TOL, max_iter=40,
-                max_outer=40) -> ShootingResult:
+def solve_outer(
+    prob: ShootingProblem, y0, Mx0, *, phi0, tol=TOL, max_iter=40, max_outer=40
+) -> ShootingResult:
     """The paper's outer adjustment of Mx (docs/model.md §5, step 3): a safeguarded secant on
     ``φ(0)(Mx) − φ0``, each inner problem solved by simple shooting with Mx given and
     warm-started from the previous one. Steps in Mx are limited to 30 % (at least
@@ -389,14 +430,14 @@ def solve_outer(prob: ShootingProblem, y0, Mx0, *, phi0, tol=TOL, max_iter=40,
             good = (Mx, r.y0[4] - phi0, r)
             break
     if good is None:
-        return ShootingResult(False, f"inner shooting failed: {r.message}", its, r.y0, cands[-1],
-                              outer_iterations=len(cands))
+        return ShootingResult(
+            False, f"inner shooting failed: {r.message}", its, r.y0, cands[-1], outer_iterations=len(cands)
+        )
     prev = None
     for k in range(1, max_outer + 1):
         Mx, g, r = good
         if abs(g) <= 1e-11:
-            return ShootingResult(True, "converged", its, r.y0, Mx, r.damping, r.norms,
-                                  outer_iterations=k)
+            return ShootingResult(True, "converged", its, r.y0, Mx, r.damping, r.norms, outer_iterations=k)
         if prev is None or prev[1] == g:
             slope = 1.0 / 40.0  # dφ/dMx of a typical ski [rad per N m], for the first step
         else:
@@ -410,11 +451,23 @@ def solve_outer(prob: ShootingProblem, y0, Mx0, *, phi0, tol=TOL, max_iter=40,
                 break
             step *= 0.5
         else:
-            return ShootingResult(False, f"inner shooting failed near Mx = {Mx + step:.4g} N m: "
-                                  f"{rn.message}", its, r.y0, Mx, outer_iterations=k)
+            return ShootingResult(
+                False,
+                f"inner shooting failed near Mx = {Mx + step:.4g} N m: {rn.message}",
+                its,
+                r.y0,
+                Mx,
+                outer_iterations=k,
+            )
         prev, good = (Mx, g), (Mx + step, rn.y0[4] - phi0, rn)
-    return ShootingResult(False, f"outer Mx iteration did not converge in {max_outer} steps", its,
-                          good[2].y0, good[0], outer_iterations=max_outer)
+    return ShootingResult(
+        False,
+        f"outer Mx iteration did not converge in {max_outer} steps",
+        its,
+        good[2].y0,
+        good[0],
+        outer_iterations=max_outer,
+    )
 
 
 # ---------------------------------------------------------------------------- multiple shooting
@@ -428,8 +481,9 @@ def shooting_nodes(prob: ShootingProblem, max_segment: float | None = None) -> n
     return np.concatenate([left, right[1:]])
 
 
-def solve_multiple(prob: ShootingProblem, nodes, Y0, Mx0, *, phi0=None, tol=TOL, max_iter=40
-                   ) -> ShootingResult:
+def solve_multiple(
+    prob: ShootingProblem, nodes, Y0, Mx0, *, phi0=None, tol=TOL, max_iter=40
+) -> ShootingResult:
     """Multiple shooting on ``nodes`` with start states ``Y0`` [K+1, 6]."""
     free_mx = phi0 is not None
     K = nodes.size - 1
@@ -438,7 +492,7 @@ def solve_multiple(prob: ShootingProblem, nodes, Y0, Mx0, *, phi0=None, tol=TOL,
     scale = np.concatenate([np.tile(STATE_SCALE, K + 1), [MX_SCALE] if free_mx else []])
 
     def residual(u):
-        Ys = u[:6 * (K + 1)].reshape(K + 1, 6)
+        Ys = u[: 6 * (K + 1)].reshape(K + 1, 6)
         Mx = u[-1] if free_mx else Mx0
         if np.any(np.abs(Ys[:, 4]) > PHI_GUARD):
             return None, None
@@ -451,14 +505,14 @@ def solve_multiple(prob: ShootingProblem, nodes, Y0, Mx0, *, phi0=None, tol=TOL,
             y1, S, ok, _ = prob.integrate(nodes[j], nodes[j + 1], Ys[j], Mx, sens=True)
             if not ok:
                 return None, None
-            R[row:row + 6] = y1 - Ys[j + 1]
-            J[row:row + 6, 6 * j:6 * j + 6] = S[:, :6]
-            J[row:row + 6, 6 * (j + 1):6 * (j + 1) + 6] = -np.eye(6)
+            R[row : row + 6] = y1 - Ys[j + 1]
+            J[row : row + 6, 6 * j : 6 * j + 6] = S[:, :6]
+            J[row : row + 6, 6 * (j + 1) : 6 * (j + 1) + 6] = -np.eye(6)
             if free_mx:
-                J[row:row + 6, -1] = S[:, 6]
+                J[row : row + 6, -1] = S[:, 6]
             row += 6
-        R[row:row + 3] = Ys[K, _END_ROWS]
-        J[row:row + 3, 6 * K + np.array([2, 3, 5])] = np.eye(3)
+        R[row : row + 3] = Ys[K, _END_ROWS]
+        J[row : row + 3, 6 * K + np.array([2, 3, 5])] = np.eye(3)
         row += 3
         if free_mx:
             R[row] = Ys[j0, 4] - phi0
@@ -468,10 +522,19 @@ def solve_multiple(prob: ShootingProblem, nodes, Y0, Mx0, *, phi0=None, tol=TOL,
     u0 = np.concatenate([np.asarray(Y0, float).ravel(), [Mx0] if free_mx else []])
     out = damped_newton(residual, u0, scale, tol=tol, max_iter=max_iter)
     u = out.x
-    Ys = u[:6 * (K + 1)].reshape(K + 1, 6)
+    Ys = u[: 6 * (K + 1)].reshape(K + 1, 6)
     Mx = float(u[-1]) if free_mx else float(Mx0)
-    return ShootingResult(out.converged, out.message, out.iterations, Ys[j0].copy(), Mx,
-                          out.damping, out.norms, nodes_x=nodes, nodes_y=Ys)
+    return ShootingResult(
+        out.converged,
+        out.message,
+        out.iterations,
+        Ys[j0].copy(),
+        Mx,
+        out.damping,
+        out.norms,
+        nodes_x=nodes,
+        nodes_y=Ys,
+    )
 
 
 def dense_states(prob: ShootingProblem, res: ShootingResult, x_eval) -> np.ndarray | None:

@@ -57,20 +57,29 @@ def load() -> SimpleNamespace | None:
     except ImportError:
         logger.info("numba is not installed: the numpy code is used")
         return None
-    logger.info("loading the compiled kernels (numba %s); the first run after installing "
-                "compiles them, ~10 s", numba.__version__)
+    logger.info(
+        "loading the compiled kernels (numba %s); the first run after installing compiles them, ~10 s",
+        numba.__version__,
+    )
     t0 = time.perf_counter()
-    ns = SimpleNamespace(assemble=assembly.assemble, split_count=assembly.split_count,
-                         snow_torque=assembly.snow_torque,
-                         line_reaction=line.line_reaction, block_lu=assembly.block_lu,
-                         block_solve=assembly.block_solve, newton_step=assembly.newton_step,
-                         fit_circle=circle.fit_circle, shoot_rhs=rk45.shoot_rhs,
-                         rk45_piece=rk45.rk45_piece)
+    ns = SimpleNamespace(
+        assemble=assembly.assemble,
+        split_count=assembly.split_count,
+        snow_torque=assembly.snow_torque,
+        line_reaction=line.line_reaction,
+        block_lu=assembly.block_lu,
+        block_solve=assembly.block_solve,
+        newton_step=assembly.newton_step,
+        fit_circle=circle.fit_circle,
+        shoot_rhs=rk45.shoot_rhs,
+        rk45_piece=rk45.rk45_piece,
+    )
     try:
         _smoke_test(ns)
     except Exception as exc:  # a numba that cannot compile them: the numpy code still works
-        logger.warning("the compiled kernels failed to build (%s: %s); using the numpy code",
-                       type(exc).__name__, exc)
+        logger.warning(
+            "the compiled kernels failed to build (%s: %s); using the numpy code", type(exc).__name__, exc
+        )
         return None
     logger.info("compiled kernels ready in %.2f s", time.perf_counter() - t0)
     return ns
@@ -97,15 +106,49 @@ def _smoke_test(ns) -> None:
     prof = np.vstack([xs, ws, cs])
     stations = np.array([[0.0, 1.0], [-0.25, 0.25], [0.008, 0.008], [0.0, 0.0]])
     for mode in (0.0, 1.0):  # plain rule, contact-aware
-        ns.assemble(u, nodes, 1, 1.0, 1e7, math.inf, N, wg, camber, half_width, skier_force,
-                    force_shape, rho_g, K, K, R, abT, xg, nodal, prof, stations,
-                    np.array([0.01, 0.0, mode]), info)
-    ns.split_count(u, nodes, 1e7, math.inf, N, camber, half_width, xg, nodal, prof, stations,
-                   np.array([0.01, 0.0, 0.0]), info)
+        ns.assemble(
+            u,
+            nodes,
+            1,
+            1.0,
+            1e7,
+            math.inf,
+            N,
+            wg,
+            camber,
+            half_width,
+            skier_force,
+            force_shape,
+            rho_g,
+            K,
+            K,
+            R,
+            abT,
+            xg,
+            nodal,
+            prof,
+            stations,
+            np.array([0.01, 0.0, mode]),
+            info,
+        )
+    ns.split_count(
+        u,
+        nodes,
+        1e7,
+        math.inf,
+        N,
+        camber,
+        half_width,
+        xg,
+        nodal,
+        prof,
+        stations,
+        np.array([0.01, 0.0, 0.0]),
+        info,
+    )
     ns.snow_torque(u, 1e7, 1e-3, N, wg, camber, half_width)
     out = np.empty((7, 3))
-    ns.line_reaction(1e7, math.inf, np.array([-0.01, 0.0, 0.01]), np.zeros(3), np.full(3, 0.03),
-                     out)
+    ns.line_reaction(1e7, math.inf, np.array([-0.01, 0.0, 0.01]), np.zeros(3), np.full(3, 0.03), out)
     if abs(out[0, 0] - 1e7 * 0.01 * 0.06) > 1e-6:  # flat section, 1 cm deep: k e 2w
         raise ArithmeticError("line_reaction gives a wrong flat-section force")
     lu = np.empty((n // 4, 3, 4, 4))
@@ -128,7 +171,8 @@ def _smoke_test(ns) -> None:
         y0[2] = 1.0
         te = np.array([0.0, 0.5])
         y_eval = np.empty((2, y0.size))
-        status, y1 = ns.rk45_piece(0.0, 1.0, y0, 1e-9, np.full(y0.size, 1e-12), 0.0, math.inf,
-                                   te, y_eval, par, prof)
+        status, y1 = ns.rk45_piece(
+            0.0, 1.0, y0, 1e-9, np.full(y0.size, 1e-12), 0.0, math.inf, te, y_eval, par, prof
+        )
         if status != 0 or abs(y1[0] - 0.5 / 100.0) > 1e-12 or abs(y_eval[1, 0] - 0.125 / 100.0) > 1e-12:
             raise ArithmeticError("rk45_piece misses h = M x²/(2 EI)")

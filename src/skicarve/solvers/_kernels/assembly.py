@@ -95,8 +95,7 @@ def _snow_piece(u, e, x0, x1, p0, p1, sign, k, ey, xs, ws, cs, re, jb):
         wq = sign * L * _GW[g]
         h, phi, n0, n1, n2, n3 = _point_fields(u, e, x0, x1, x)
         t = math.tan(phi)
-        sf, sm, dfa, dft, dmt, _ = _law_section(k, ey, h + _interp1(x, xs, cs), t,
-                                                _interp1(x, xs, ws))
+        sf, sm, dfa, dft, dmt, _ = _law_section(k, ey, h + _interp1(x, xs, cs), t, _interp1(x, xs, ws))
         sec2 = 1.0 + t * t
         nv = (n0, n1, n2, n3)
         c0 = -dfa * wq
@@ -116,8 +115,7 @@ def _snow_piece(u, e, x0, x1, p0, p1, sign, k, ey, xs, ws, cs, re, jb):
 
 
 @jit
-def _select_kinks(u, nodes, ey, xg, nc, c_e, c_i, c_j, bound, C, tmax, stations, budget, xs,
-                  ws, cs):
+def _select_kinks(u, nodes, ey, xg, nc, c_e, c_i, c_j, bound, C, tmax, stations, budget, xs, ws, cs):
     """The kinks to split at, sorted along x, and their elements: the choice of
     :func:`skicarve.solvers.fem.split_rule` (same bounds, same budget rule), from the ``nc``
     contact candidates (element, sample, function, bound without the factor C_e) found
@@ -222,8 +220,9 @@ def _add_element(R, abT, b, re, jb):
 
 
 @jit
-def _assemble_plain(u, nodes, i0, Mx, k, ey, N, wg, camber, half_width, skier_force,
-                    force_shape, rho_g, Kh, Kp, R, abT):
+def _assemble_plain(
+    u, nodes, i0, Mx, k, ey, N, wg, camber, half_width, skier_force, force_shape, rho_g, Kh, Kp, R, abT
+):
     """:func:`assemble` with the plain Gauss rule (mode 0): the loop without the kink
     tracking, which costs ~10 % of it."""
     ne = wg.shape[0]
@@ -301,8 +300,31 @@ def _assemble_plain(u, nodes, i0, Mx, k, ey, N, wg, camber, half_width, skier_fo
 
 
 @jit
-def assemble(u, nodes, i0, Mx, k, ey, N, wg, camber, half_width, skier_force, force_shape,
-             rho_g, Kh, Kp, R, abT, xg, nodal, prof, stations, par, info):
+def assemble(
+    u,
+    nodes,
+    i0,
+    Mx,
+    k,
+    ey,
+    N,
+    wg,
+    camber,
+    half_width,
+    skier_force,
+    force_shape,
+    rho_g,
+    Kh,
+    Kp,
+    R,
+    abT,
+    xg,
+    nodal,
+    prof,
+    stations,
+    par,
+    info,
+):
     """Residual ``R`` and banded Jacobian of :meth:`BeamProblem.assemble`, in place: the
     Galerkin weak form of docs/model.md §4 (Eq. 8 of Kaps et al. 2001), see :mod:`skicarve.fem`.
 
@@ -340,8 +362,25 @@ def assemble(u, nodes, i0, Mx, k, ey, N, wg, camber, half_width, skier_force, fo
     full = mode <= 1
     if not track:
         info[0] = 0
-        return _assemble_plain(u, nodes, i0, Mx, k, ey, N, wg, camber, half_width, skier_force,
-                               force_shape, rho_g, Kh, Kp, R, abT)
+        return _assemble_plain(
+            u,
+            nodes,
+            i0,
+            Mx,
+            k,
+            ey,
+            N,
+            wg,
+            camber,
+            half_width,
+            skier_force,
+            force_shape,
+            rho_g,
+            Kh,
+            Kp,
+            R,
+            abT,
+        )
     ne = wg.shape[0]
     ng = NG
     ur = np.empty_like(u)
@@ -402,8 +441,7 @@ def assemble(u, nodes, i0, Mx, k, ey, N, wg, camber, half_width, skier_force, fo
                     sf, sm, dfa, dft, dmt, _ = _law_section(k, ey, a, t, w)
                     sec2 = 1.0 + t * t
                     wq = wg[_U(e), _U(q)]
-                    fw[_U(q)] = wq * (skier_force[_U(e), _U(q)] - rho_g[_U(e), _U(q)] * cphi
-                                      + sf)
+                    fw[_U(q)] = wq * (skier_force[_U(e), _U(q)] - rho_g[_U(e), _U(q)] * cphi + sf)
                     mw[_U(q)] = wq * (Mx * force_shape[_U(e), _U(q)] + sm)
                     cg[_U(0), _U(q)] = -dfa * wq
                     cg[_U(1), _U(q)] = -(dft * sec2 + rho_g[_U(e), _U(q)] * sphi) * wq
@@ -489,8 +527,9 @@ def assemble(u, nodes, i0, Mx, k, ey, N, wg, camber, half_width, skier_force, fo
         kx = np.empty(0)
         ke = np.empty(0, np.int64)
     else:
-        kx, ke = _select_kinks(u, nodes, ey, xg, nc, c_e, c_i, c_j, bound, C, tmax, stations,
-                               budget, xs, ws, cs)
+        kx, ke = _select_kinks(
+            u, nodes, ey, xg, nc, c_e, c_i, c_j, bound, C, tmax, stations, budget, xs, ws, cs
+        )
         nk = kx.size
     if not full:
         for i in range(nk):
@@ -528,9 +567,31 @@ def split_count(u, nodes, k, ey, N, camber, half_width, xg, nodal, prof, station
     ``info[0]``): :func:`assemble` in its counting mode, with fewer arguments (each costs
     dispatch time)."""
     par[2] = 2.0
-    assemble(u, nodes, 0, 0.0, k, ey, N, camber, camber, half_width, camber, camber, camber,
-             N, N, np.empty(0), np.empty((0, 2 * KL + KU + 1)), xg, nodal, prof, stations, par,
-             info)
+    assemble(
+        u,
+        nodes,
+        0,
+        0.0,
+        k,
+        ey,
+        N,
+        camber,
+        camber,
+        half_width,
+        camber,
+        camber,
+        camber,
+        N,
+        N,
+        np.empty(0),
+        np.empty((0, 2 * KL + KU + 1)),
+        xg,
+        nodal,
+        prof,
+        stations,
+        par,
+        info,
+    )
     return info[0]
 
 
@@ -543,8 +604,7 @@ def snow_torque(u, k, ey, N, wg, camber, half_width):
     for e in range(ne):
         for g in range(ng):
             h, phi = _gauss_fields(u, N, e, g)
-            sm = _law_section(k, ey, h + camber[_U(e), _U(g)], math.tan(phi),
-                              half_width[_U(e), _U(g)])[1]
+            sm = _law_section(k, ey, h + camber[_U(e), _U(g)], math.tan(phi), half_width[_U(e), _U(g)])[1]
             total += wg[_U(e), _U(g)] * sm
     return total
 

@@ -44,7 +44,6 @@ def _law_section(k, ey, a, t, w):
     return f, m, dfa, dft, dmt, width
 
 
-
 @jit
 def line_reaction(k, ey, a, t, w, out):
     """The line resultants of :func:`skicarve.snow.linear_line_reaction` (``ey = inf``)
@@ -60,5 +59,3 @@ def line_reaction(k, ey, a, t, w, out):
         out[_U(4), _U(i)] = dft
         out[_U(5), _U(i)] = dmt
         out[_U(6), _U(i)] = width
-
-
