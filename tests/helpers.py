@@ -17,3 +17,17 @@ def straight_beam(*, length=1.6, half_width=0.035, EI=200.0, GJ=240.0, rho=20.0,
         line_density=rho * one,
         name="beam",
     )
+
+
+#: Chromium flags for headless runs as root in a container that keep it from calling home
+#: (the browser tests of the explorer and of the paper report).
+CHROMIUM_ARGS = [
+    "--headless",
+    "--no-sandbox",
+    "--disable-gpu",
+    "--disable-quic",
+    "--no-first-run",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+]

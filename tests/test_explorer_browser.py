@@ -25,23 +25,13 @@ import time
 from urllib.parse import urlsplit
 
 import pytest
+from helpers import CHROMIUM_ARGS
 
 import skicarve as sc
 
 pytestmark = pytest.mark.browser
 
 REQUIRE = os.environ.get("SKICARVE_REQUIRE_BROWSER") == "1"
-#: Chromium flags that work in containers and keep it from calling home.
-CHROMIUM_ARGS = [
-    "--headless",
-    "--no-sandbox",
-    "--disable-gpu",
-    "--disable-quic",
-    "--no-first-run",
-    "--disable-background-networking",
-    "--disable-component-update",
-    "--disable-sync",
-]
 #: The page's default inputs (skicarve.explorer.app defaults).
 DEFAULTS = dict(ski="A", snow="medium", mass=80.0, slope=20.0, speed=9.0, traverse=90.0)
 
