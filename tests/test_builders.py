@@ -405,6 +405,22 @@ def test_design_problem_api_errors():
         DesignProblem({"EI_max": (500.0, 900.0)}, [Target("carving_speed", min=8.0)], sc.LinearSnow(1e8))
 
 
+def test_design_old_import_paths_after_the_split():
+    """analyses/design.py was split by topic (issue 13); every public name of before is still
+    importable from skicarve.analyses.design and is the object of its new module."""
+    from skicarve.analyses import design as d
+    from skicarve.analyses import design_pareto, design_problem, design_result
+
+    for name, mod in [
+        ("PARAMETERS", design_problem), ("QUANTITIES", design_problem), ("TURN_QUANTITIES", design_problem),
+        ("DesignTarget", design_problem), ("Target", design_problem), ("DesignProblem", design_problem),
+        ("DesignResult", design_result), ("TargetOutcome", design_result),
+        ("ParetoFront", design_pareto), ("pareto_front", design_pareto),
+    ]:  # fmt: skip
+        assert getattr(d, name) is getattr(mod, name), name
+    assert d.Target is d.DesignTarget and sc.design is d.design and sc.pareto_front is d.pareto_front
+
+
 # ------------------------------------------- item 4: what a new ski shares with the skis before
 def test_csr_pattern_matches_scipy_coo():
     from scipy.sparse import coo_matrix

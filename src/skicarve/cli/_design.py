@@ -188,7 +188,7 @@ def _target(flag, cls, q, **kw):
 
 
 def parse_base(items: list[str]) -> dict:
-    from ..analyses.design import _CATALOGUE_ARGS
+    from ..analyses.design_problem import _CATALOGUE_ARGS
 
     out: dict = {}
     for item in items:
