@@ -37,24 +37,49 @@ balanced.
 from __future__ import annotations
 
 import logging
-import math
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.linalg.lapack import dgbtrf, dgbtrs
 
-from ..model.groove import (
-    NO_FLOOR,
-    FloorReaction,
-    GrooveSnow,
-    floor_line_reaction,
-    groove_pressure,
-    section_penetrations,
-    track_grid,
-)
-from ..model.snow import LinearSnow, LineReaction, SnowLaw
+from ..model.groove import GrooveSnow, section_penetrations, track_grid
 from ..solvers.backend import Backend
 from ..solvers.fem import NewtonResult, solve_newton
+from .groove_laws import GaussFloorSnow, PostGrooveSnow, _FloorTable, _sides, floor_table
+from .groove_newton import (
+    D_NEAR,
+    WKL,
+    WKU,
+    GrooveNewton,
+    _Evaluation,
+    _Woodbury,
+    band_to_wide,
+    coupling_numpy,
+    suffix_argmax,
+)
+
+__all__ = [
+    "D_NEAR",
+    "FLOOR_TOL",
+    "MAX_OUTER",
+    "SCHEMES",
+    "WKL",
+    "WKU",
+    "GaussFloorSnow",
+    "GrooveInfo",
+    "GrooveNewton",
+    "PostGrooveSnow",
+    "band_to_wide",
+    "coupling_numpy",
+    "floor_table",
+    "loaded_side",
+    "solve_groove",
+    "suffix_argmax",
+    # the old import paths of the pieces that moved to groove_laws / groove_newton
+    "_Evaluation",
+    "_FloorTable",
+    "_Woodbury",
+    "_sides",
+]
 
 logger = logging.getLogger(__name__)
 
@@ -72,166 +97,6 @@ class GrooveInfo:
     newton_iterations: list[int] = field(default_factory=list)
     floor_changes: list[float] = field(default_factory=list)  #: max |Δ g⁺| per step [m]
     converged: bool = False
-
-
-class _FloorTable:
-    """The floor of a solved state as a function of x: the maximum over the FE Gauss
-    points strictly ahead (``rev[i]`` = max over Gauss points ``>= i``)."""
-
-    def __init__(self, xg: np.ndarray, e_tracks: np.ndarray):
-        self.xg = xg
-        rev = np.maximum.accumulate(e_tracks[::-1], axis=0)[::-1]
-        self.rev = np.vstack([rev, np.full((1, rev.shape[1]), NO_FLOOR)])
-
-    def at(self, x) -> np.ndarray:
-        """Floor [m] at the points x on every track, shape (len(x), n_tracks)."""
-        i = np.searchsorted(self.xg, np.asarray(x, float), side="right")
-        return self.rev[i]
-
-
-def _sides(sections, u, i0):
-    """a, t, w at the Gauss points (flattened, sorted by x) and the loaded-edge side."""
-    h, phi = sections.fields_at_gauss(u)
-    a = (h + sections.camber).ravel()
-    t = np.tan(phi).ravel()
-    sigma = 1.0 if u[4 * i0 + 2] >= 0.0 else -1.0
-    return a, t, sections.half_width.ravel(), sigma
-
-
-def floor_table(sections, snow: GrooveSnow, s: np.ndarray, u, i0) -> tuple[_FloorTable, float]:
-    """The :class:`_FloorTable` of the dofs ``u`` and the side of the loaded edge."""
-    a, t, w, sigma = _sides(sections, u, i0)
-    return _FloorTable(sections.mesh.xg.ravel(), section_penetrations(a, t, w, sigma, s)), sigma
-
-
-class GaussFloorSnow(SnowLaw):
-    """The groove law with a frozen floor at the FE Gauss points (a local law).
-
-    What the FE Newton solves in one outer step; ``line_reaction`` expects arrays of
-    the mesh's Gauss-point shape.
-    """
-
-    yield_pressure = None
-
-    def __init__(self, snow: GrooveSnow, s, sigma, floor, shape, floor_derivative=False):
-        self.k = snow.k
-        self.ku = snow.ku
-        self.s, self.sigma, self.floor, self.shape = s, sigma, floor, shape
-        self.floor_derivative = floor_derivative
-        self.last: FloorReaction | None = None
-
-    def pressure(self, penetration):  # pragma: no cover - not used by the FE assembly
-        raise NotImplementedError("GaussFloorSnow is an FE assembly law")
-
-    def line_reaction(self, a, t, w) -> LineReaction:
-        a = np.asarray(a, float)
-        if a.shape != self.shape:
-            raise ValueError(f"GaussFloorSnow: expected arrays of shape {self.shape}, got {a.shape}")
-        t = np.broadcast_to(np.asarray(t, float), a.shape)
-        w = np.broadcast_to(np.asarray(w, float), a.shape)
-        fr = floor_line_reaction(
-            self.k,
-            self.ku,
-            a.ravel(),
-            t.ravel(),
-            w.ravel(),
-            self.sigma,
-            self.s,
-            self.floor,
-            floor_derivative=self.floor_derivative,
-        )
-        self.last = fr
-        return LineReaction(*(np.reshape(v, self.shape) for v in fr.reaction))
-
-
-class PostGrooveSnow(SnowLaw):
-    """The converged groove law at the post-processing points of a discretisation.
-
-    :func:`skicarve.analyses.postprocess.postprocess` evaluates the law on four sets
-    of points, which this law tells apart by the shape of its arguments: all post
-    points (grid x then post Gauss points) for the line reaction and the largest
-    pressure, the post Gauss points for the yielded width, the grid x for the loaded
-    edge's pressure, and the (grid x, width) field. Any other shape is fresh snow.
-    """
-
-    def __init__(
-        self, snow: GrooveSnow, disc, table: _FloorTable, sigma: float, s, info, backend: Backend = "auto"
-    ):
-        from ..solvers.backend import groove_kernels, kernels
-
-        self.gk = groove_kernels(kernels(backend))
-        self.law = snow
-        self.k = snow.k
-        self.ku = snow.ku
-        self.yield_pressure = snow.yield_pressure
-        self.shear_strength = snow.shear_strength
-        self.info = info
-        self.s, self.sigma = s, sigma
-        x = np.asarray(disc.x)
-        self.nx = x.size
-        x_all = np.concatenate([x, disc.post.xg.ravel()])
-        self.n_all = x_all.size
-        self.floor_all = table.at(x_all)
-        self.w_grid = np.asarray(disc.sec_x["half_width"])
-        self._cache: dict = {}
-
-    def _reaction(self, a, t, w, level=None) -> FloorReaction:
-        a = np.asarray(a, float)
-        floor = self.floor_all if a.size == self.n_all else self.floor_all[self.nx :]
-        if self.gk is not None:
-            return self._reaction_compiled(a, t, w, floor, level)
-        return floor_line_reaction(
-            self.k, self.ku, a, np.asarray(t, float), np.asarray(w, float), self.sigma, self.s, floor, level
-        )
-
-    def _reaction_compiled(self, a, t, w, floor, level) -> FloorReaction:
-        a, t, w = (np.ascontiguousarray(np.broadcast_to(np.asarray(v, float), a.shape)) for v in (a, t, w))
-        out = np.empty((9, a.size))
-        lev = -1.0 if level is None else float(level)
-        self.gk.groove_line_reaction(self.k, self.ku, a, t, w, self.sigma, self.s, floor, lev, out)
-        return FloorReaction(LineReaction(*out[:7]), out[7], None if level is None else out[8])
-
-    def line_reaction(self, a, t, w) -> LineReaction:
-        if np.shape(a) not in ((self.n_all,), (self.n_all - self.nx,)):
-            return LinearSnow(self.k).line_reaction(a, t, w)
-        return self._reaction(a, t, w).reaction
-
-    def max_pressure_section(self, a, t, w):
-        if np.shape(a) not in ((self.n_all,), (self.n_all - self.nx,)):
-            return super().max_pressure_section(a, t, w)
-        return self._reaction(a, t, w).p_max
-
-    def yield_width(self, a, t, w):
-        if self.yield_pressure is None:
-            return super().yield_width(a, t, w)
-        return self._reaction(a, t, w, self.yield_pressure).width_above
-
-    def _floor_for(self, e):
-        """The floor under the penetrations e (edge on the grid, or the width field)."""
-        if e.shape == (self.nx,):
-            return self.floor_all[: self.nx, 0]
-        if e.ndim == 2 and e.shape[0] == self.nx:
-            n = e.shape[1]
-            y = self.w_grid[:, None] * np.linspace(-1.0, 1.0, n)[None, :]
-            s_pts = self.sigma * y + self.w_grid[:, None]
-            G = self.floor_all[: self.nx]
-            j = np.clip(np.searchsorted(self.s, s_pts, side="right") - 1, 0, self.s.size - 2)
-            lam = (s_pts - self.s[j]) / (self.s[j + 1] - self.s[j])
-            rows = np.arange(self.nx)[:, None]
-            return G[rows, j] + lam * (G[rows, j + 1] - G[rows, j])
-        return None
-
-    def pressure(self, penetration):
-        e = np.asarray(penetration, float)
-        g = self._floor_for(e)
-        if g is None:
-            return self.k * np.maximum(e, 0.0)
-        return groove_pressure(self.k, self.ku, e, g)
-
-    def elastic_pressure(self, penetration):
-        # the pressure the snow carries; the deepest point of a ski (a scalar here) is on
-        # the loading branch, where it is k e
-        return self.pressure(penetration)
 
 
 def _floor_change(g_new, g_old) -> float:
@@ -349,361 +214,3 @@ def _post(snow, disc, u, sigma, s, info, backend: Backend = "auto"):
     a, t, w, _ = _sides(sections, u, sections._c["i0"])
     table = _FloorTable(sections.mesh.xg.ravel(), section_penetrations(a, t, w, sigma, s))
     return PostGrooveSnow(snow, disc, table, sigma, s, info, backend)
-
-
-# ------------------------------------------------------------ semismooth Newton
-def suffix_argmax(e_tracks: np.ndarray):
-    """Floor and its argmax: ``g[i, j] = max_{k > i} e[k, j]`` and the k attaining it
-    (the nearest one on ties; -1 where no section is ahead)."""
-    n, m = e_tracks.shape
-    r = e_tracks[::-1]
-    M = np.maximum.accumulate(r, axis=0)
-    idx = np.where(r >= M, np.arange(n)[:, None], 0)
-    idx = np.maximum.accumulate(idx, axis=0)
-    suf_val, suf_idx = M[::-1], (n - 1 - idx)[::-1]
-    g = np.full_like(e_tracks, NO_FLOOR)
-    kk = np.full(e_tracks.shape, -1, dtype=np.int64)
-    g[:-1], kk[:-1] = suf_val[1:], suf_idx[1:]
-    return g, kk
-
-
-#: Local dofs (h, h' of both nodes) of an element's Hermite functions; φ: + 2.
-_H_OFF = np.array([0, 1, 4, 5])
-#: The wide band of the Newton matrix (as :mod:`skicarve.solvers._kernels.groove`): the
-#: local Jacobian and the couplings of a point to the points at most D_NEAR elements ahead.
-D_NEAR = 3
-WKL, WKU = 7, 4 * D_NEAR + 7
-
-
-def band_to_wide(ab) -> np.ndarray:
-    """The FE band in LAPACK storage ``ab[KL + KU + i - j, j] = J[i, j]`` as the wide band
-    ``W[i, WKL + j - i] = J[i, j]`` (n, WKL + WKU + 1)."""
-    from ..solvers.fem import KL, KU
-
-    n = ab.shape[1]
-    W = np.zeros((n, WKL + WKU + 1))
-    d, j = np.meshgrid(np.arange(ab.shape[0]), np.arange(n), indexing="ij")
-    i = j + d - (KL + KU)
-    ok = (i >= 0) & (i < n) & (j - i >= -WKL) & (j - i <= WKU)
-    W[i[ok], WKL + j[ok] - i[ok]] = ab[d[ok], j[ok]]
-    return W
-
-
-def coupling_numpy(kk, A, B, t, w, s, sigma, mesh, W):
-    """The non-local part of the Jacobian (numpy; as the compiled
-    :func:`skicarve.solvers._kernels.groove.groove_coupling`): the couplings to points at
-    most :data:`D_NEAR` elements ahead are added to the wide band ``W``; the others are
-    returned as ``U Vᵀ``, ``(U, v_idx, v_val)``: column ``2c`` of U multiplies the row
-    ``N_h(q_c)`` of the c-th distinct far point ``q_c``, column ``2c + 1`` the row
-    ``N_φ(q_c)``; V by the dofs and values of those rows' nonzeros (2K, 4).
-
-    The floor on track j under Gauss point i is the penetration of the point
-    ``q = kk[i, j]`` ahead that attains the maximum, ``e_q(s_j) = -a_q + σ t_q (w_q -
-    s_j)``, so ``∂g_ij/∂u = -N_h(q) + λ N_φ(q)`` with ``λ = σ (w_q - s_j)(1 + t_q²)``;
-    R has ``-∫ f N_h - ∫ m N_φ``, whence ``∂R/∂u += w_i N(i) (A_ij, B_ij) ⊗ (N_h(q) -
-    λ N_φ(q))``. Only pairs with a nonzero floor derivative (points on the unloading
-    branch) contribute, and tracks beyond the section at q (a constant floor) do not.
-    """
-    ng = mesh.n_gauss
-    i, j = np.nonzero((kk >= 0) & ((A != 0.0) | (B != 0.0)))
-    q = kk[i, j]
-    keep = s[j] <= 2.0 * w[q] * (1 + 1e-12)
-    i, j, q = i[keep], j[keep], q[keep]
-    av, bv = A[i, j], B[i, j]
-    lev = sigma * (w[q] - s[j]) * (1.0 + t[q] ** 2)
-    el, gi = np.divmod(i, ng)
-    eq, gq = np.divmod(q, ng)
-    val = mesh.wg[el, gi][:, None] * mesh.N[el, gi]  # (P, 4): test functions at i
-    rows = 4 * el[:, None] + _H_OFF[None, :]
-    near = eq - el <= D_NEAR
-    # near pairs into the band: rows (P, 4, 1) x columns (P, 1, 4)
-    nq = mesh.N[eq, gq][near][:, None, :]
-    r_, v_ = rows[near][:, :, None], val[near][:, :, None]
-    c_ = 4 * eq[near][:, None, None] + _H_OFF[None, None, :]
-    for dr, dc, coef in ((0, 0, av), (2, 0, bv), (0, 2, -av * lev), (2, 2, -bv * lev)):
-        rr = np.broadcast_to(r_ + dr, (r_.shape[0], 4, 4))
-        cc = np.broadcast_to(c_ + dc, rr.shape)
-        np.add.at(W, (rr, WKL + cc - rr), v_ * coef[near][:, None, None] * nq)
-    far = ~near
-    pts, c = np.unique(q[far], return_inverse=True)
-    U = np.zeros((W.shape[0], 2 * pts.size))
-    el_q, gi_q = np.divmod(pts, ng)
-    idx = 4 * el_q[:, None] + _H_OFF[None, :]
-    v_idx = np.stack([idx, idx + 2], 1).reshape(-1, 4)
-    v_val = np.repeat(mesh.N[el_q, gi_q], 2, axis=0)
-    rows, val, cols = rows[far], val[far], 2 * c[:, None]
-    for r_add, coef in ((0, av[far]), (2, bv[far])):
-        np.add.at(U, (rows + r_add, np.broadcast_to(cols, rows.shape)), val * coef[:, None])
-        lv = (coef * lev[far])[:, None]
-        np.add.at(U, (rows + r_add, np.broadcast_to(cols + 1, rows.shape)), -val * lv)
-    return U, v_idx, v_val
-
-
-def _wide_to_lapack(W):
-    """The wide band as LAPACK ``dgbtrf`` storage (2 WKL + WKU + 1, n)."""
-    n = W.shape[0]
-    ab = np.zeros((2 * WKL + WKU + 1, n))
-    i, o = np.meshgrid(np.arange(n), np.arange(W.shape[1]), indexing="ij")
-    j = i + o - WKL
-    ok = (j >= 0) & (j < n)
-    ab[WKL + WKU + i[ok] - j[ok], j[ok]] = W[i[ok], o[ok]]
-    return ab
-
-
-@dataclass
-class _Evaluation:
-    """Residual and Jacobian pieces of the groove law at one point (see :class:`GrooveNewton`)."""
-
-    F: np.ndarray  #: residual, with the edging row φ(0) - φ0 when Mx is solved for
-    W: np.ndarray  #: the wide band (n, WKL + WKU + 1), W[i, WKL + j - i] = J[i, j] ...
-    U: np.ndarray  #: ... plus U Vᵀ (n, r) ...
-    v_idx: np.ndarray  #: ... with V by the dofs (r, 4) ...
-    v_val: np.ndarray  #: ... and the values of its columns' nonzeros
-
-
-class _Woodbury:
-    """``J = B + U Vᵀ`` (wide band plus low rank) factorised: the band by the compiled LU
-    without pivoting (or LAPACK ``dgbtrf`` when that is refused, or without numba), and
-    the Woodbury identity ``J⁻¹ b = y - Z (I + Vᵀ Z)⁻¹ Vᵀ y`` with ``y = B⁻¹ b``, ``Z =
-    B⁻¹ U``; ``extra`` (∂R/∂Mx) is solved once, for the bordered elimination of Mx."""
-
-    def __init__(self, ev: _Evaluation, gk, extra=None):
-        from ..solvers.fem import MAX_GROWTH
-
-        self.gk = None
-        self.ok = True
-        self.v_idx, self.v_val = ev.v_idx, ev.v_val
-        if gk is not None:
-            Wf = ev.W.copy()
-            if gk.wide_lu(Wf, MAX_GROWTH):
-                self.gk, self.lu = gk, Wf
-        if self.gk is None:
-            self.lu, self.piv, info = dgbtrf(_wide_to_lapack(ev.W), WKL, WKU, overwrite_ab=1)
-            self.ok = info == 0
-        r = ev.U.shape[1]
-        self.Z, self.Sinv, self.extra = np.zeros((ev.W.shape[0], 0)), np.zeros((0, 0)), None
-        if not self.ok:
-            return
-        X = self._band(ev.U if extra is None else np.column_stack([ev.U, extra]))
-        if r:
-            self.Z = X[:, :r]
-            with np.errstate(all="ignore"):
-                try:
-                    self.Sinv = np.linalg.inv(np.eye(r) + self._vt(self.Z))
-                except np.linalg.LinAlgError:
-                    self.ok = False
-            self.ok = self.ok and bool(np.all(np.isfinite(self.Sinv)))
-        if extra is not None:
-            self.extra = self._correct(X[:, r])
-        self.ok = self.ok and bool(np.all(np.isfinite(X)))
-
-    def _band(self, b):
-        """B⁻¹ b for b (n, r)."""
-        if self.gk is not None:
-            X = np.empty_like(b)
-            self.gk.wide_solve_many(self.lu, np.ascontiguousarray(b), X)
-            return X
-        return dgbtrs(self.lu, WKL, WKU, b, self.piv)[0]
-
-    def _vt(self, X):
-        """Vᵀ X for X (n,) or (n, r)."""
-        return np.einsum("ca,ca...->c...", self.v_val, X[self.v_idx])
-
-    def _correct(self, y):
-        return y - self.Z @ (self.Sinv @ self._vt(y)) if self.Z.shape[1] else y
-
-    def solve(self, b):
-        """J⁻¹ b."""
-        return self._correct(self._band(b[:, None])[:, 0])
-
-    def step(self, R, r_phi, i_phi0, inv_scale, free):
-        """``(dx, ‖dx‖, max |Δφ|)`` of the Newton correction (with the bordered elimination
-        of Mx of :class:`skicarve.solvers.fem._Factor` when ``free``)."""
-        from ..solvers.newton import MX_SCALE
-
-        n = R.size
-        dx = np.empty(n + 1 if free else n)
-        if self.gk is not None:
-            z2 = self.extra if free else R
-            nrm, dphi = self.gk.groove_step(
-                self.lu, self.Z, self.Sinv, self.v_idx, self.v_val, R, z2, i_phi0, r_phi, inv_scale,
-                MX_SCALE, free, dx,
-            )  # fmt: skip
-            return dx, nrm, dphi
-        z1 = self.solve(-R)
-        if free:
-            cz = self.extra[i_phi0]
-            if cz == 0.0:
-                return np.full(n + 1, np.nan), math.inf, math.inf
-            dx[n] = dMx = (z1[i_phi0] + r_phi) / cz
-            dx[:n] = z1 - self.extra * dMx
-        else:
-            dx[:] = z1
-        nrm = float(np.max(np.abs(dx[:n] * inv_scale)))
-        if free:
-            nrm = max(nrm, abs(dx[n]) / MX_SCALE)
-        if not math.isfinite(nrm):
-            return dx, math.inf, math.inf
-        return dx, nrm, float(np.max(np.abs(dx[2:n:4])))
-
-
-class GrooveNewton:
-    """The groove law's FE problem as a :class:`~skicarve.solvers.newton.NewtonSystem`
-    for :func:`~skicarve.solvers.newton.damped_newton` (semismooth Newton: floor
-    recomputed at every iterate, Jacobian with the argmax dependence of the floor).
-
-    The residual is the FE residual of :mod:`skicarve.solvers.fem` (plain Gauss rule)
-    with the floor of the iterate itself; the Jacobian is the banded local Jacobian
-    (floor frozen) ``B`` plus the non-local ``∂R/∂g · ∂g/∂u = U Vᵀ``
-    (:func:`coupling_numpy`): the floor of a point moves with the point ahead that
-    attains it. Those few points (the deepest of every track, where the afterbody's
-    floor comes from) make ``U Vᵀ`` of low rank, so ``J`` is factorised as the band plus
-    the Woodbury identity (:class:`_Woodbury`); with φ(0) given, the edging moment is
-    eliminated as in :class:`skicarve.solvers.fem._Factor`. With the compiled kernels
-    (``backend``) the floor, the residual, the band and U come from
-    :mod:`skicarve.solvers._kernels.groove`, else from the numpy code; both agree to
-    round-off.
-    """
-
-    growth = 4.0
-    simplified_test = True
-    bad_start = "non-finite residual or Jacobian"
-
-    def __init__(self, disc, snow: GrooveSnow, *, Fz, My, Mx, phi0, sigma, backend="auto"):
-        from ..solvers.backend import groove_kernels, kernels
-        from ..solvers.fem import NG, ROUNDOFF_STEP
-
-        self.roundoff_step = ROUNDOFF_STEP
-        self.disc, self.snow = disc, snow
-        self.kw = dict(Fz=Fz, My=My, Mx=Mx, phi0=phi0)
-        self.Mx_given, self.phi0 = Mx, phi0
-        self.sec = disc.sections
-        self.mesh = self.sec.mesh
-        self.s = track_grid(float(np.max(disc.arrays.half_width)), snow.n_tracks)
-        self.sigma = sigma
-        self.n = self.mesh.n_dofs
-        self.i_phi0 = 4 * self.mesh.zero_node + 2
-        self.w = self.sec.half_width.ravel()
-        self.inv_scale = self.sec._c["inv_scale"]
-        self.free = Mx is None
-        self.dR_dMx = self.sec._c["dR_dMx"]
-        self.kern = kernels(backend)
-        self.gk = groove_kernels(self.kern) if self.mesh.n_gauss == NG else None
-        self._skier_force = -Fz * self.sec.force_shape - My * self.sec.moment_shape
-        self._work: tuple | None = None
-
-    # ---- floor, residual and Jacobian
-    def floor_of(self, u):
-        """Floor (n_points, n_tracks), its argmax and tan φ at the Gauss points."""
-        a, t, w, _ = _sides(self.sec, u, self.sec._c["i0"])
-        e = section_penetrations(a, t, w, self.sigma, self.s)
-        return (*suffix_argmax(e), t)
-
-    def _split(self, x):
-        return (x[: self.n], float(x[self.n])) if self.free else (x, float(self.Mx_given))
-
-    def assemble(self, u, Mx, jacobian=True):
-        """``(F, ev, status)`` at ``(u, Mx)``: the residual (with the edging row when Mx is
-        solved for) and, with ``jacobian``, the :class:`_Evaluation` (else None)."""
-        if self.gk is not None:
-            R, parts, status = self._assemble_compiled(u, Mx, jacobian)
-        else:
-            R, parts, status = self._assemble_numpy(u, Mx, jacobian)
-        F = np.append(R, u[self.i_phi0] - self.phi0) if self.free else R
-        return F, None if parts is None else _Evaluation(F, *parts), status
-
-    def _assemble_numpy(self, u, Mx, jacobian):
-        g, kk, t = self.floor_of(u)
-        law = GaussFloorSnow(self.snow, self.s, self.sigma, g, self.mesh.xg.shape, floor_derivative=jacobian)
-        prob = self.disc.problem(law, **self.kw, backend="numpy")
-        R, ab, status = prob.assemble_checked(u, Mx, jacobian)
-        if not jacobian or not math.isfinite(status):
-            return R, None, status
-        fr = law.last
-        W = band_to_wide(ab)
-        U, v_idx, v_val = coupling_numpy(kk, fr.df_dg, fr.dm_dg, t, self.w, self.s, self.sigma, self.mesh, W)
-        return R, (W, U, v_idx, v_val), status
-
-    def _assemble_compiled(self, u, Mx, jacobian):
-        gk, sec, m = self.gk, self.sec, self.mesh
-        c = sec._c
-        if self._work is None:  # work space of the kernels, reused by every evaluation
-            npt, nt = self.w.size, self.s.size
-            self._work = (
-                np.empty(npt), np.empty(npt), np.empty((npt, nt)), np.empty((npt, nt)),
-                np.empty((npt, nt), np.int64), np.empty(npt * nt, np.int64), np.empty(npt * nt, np.int64),
-                np.empty((npt * nt, 2)),
-            )  # fmt: skip
-        at, tt, e, G, KK, far_i, far_j, far_v = self._work
-        gk.groove_floor(u, m.N, sec.camber, sec.half_width, self.sigma, self.s, at, tt, e, G, KK)
-        R = np.empty(self.n)
-        W = np.empty((self.n, WKL + WKU + 1) if jacobian else (1, 1))
-        status, nfar = gk.groove_assemble(
-            u, m.nodes, c["i0"], float(Mx), self.snow.k, self.snow.ku, self.sigma, self.s,
-            m.N, m.wg, sec.camber, sec.half_width, self._skier_force, sec.force_shape, c["rho_g"],
-            c["Kh"], c["Kp"], R, W, G, KK, tt, jacobian, far_i, far_j, far_v,
-        )  # fmt: skip
-        if not jacobian or not math.isfinite(status):
-            return R, None, status
-        U, v_idx, v_val = gk.far_coupling(
-            far_i, far_j, far_v, nfar, KK, tt, self.w, self.s, self.sigma, m.N, m.wg, self.n
-        )
-        return R, (W, U, v_idx, v_val), status
-
-    def jacobian(self, u, Mx):
-        """The full Jacobian ``∂F/∂(u, Mx)`` as a dense matrix (for tests and checks)."""
-        _, ev, _ = self.assemble(u, Mx)
-        n = self.n
-        i, o = np.nonzero(ev.W)
-        J = np.zeros((n, n))
-        J[i, i + o - WKL] = ev.W[i, o]
-        r = ev.U.shape[1]
-        V = np.zeros((n, r))
-        np.add.at(V, (ev.v_idx, np.arange(r)[:, None]), ev.v_val)
-        J += ev.U @ V.T
-        if not self.free:
-            return J
-        out = np.zeros((n + 1, n + 1))
-        out[:n, :n] = J
-        out[:n, n] = self.dR_dMx
-        out[n, self.i_phi0] = 1.0
-        return out
-
-    # ---- the NewtonSystem protocol
-    def evaluate(self, x, trial):
-        """An :class:`_Evaluation`, or None when F is not finite or, on a trial, when |φ|
-        reaches :data:`~skicarve.solvers.newton.PHI_GUARD`."""
-        from ..solvers.newton import PHI_GUARD
-
-        _, ev, status = self.assemble(*self._split(x))
-        return ev if (status < PHI_GUARD if trial else math.isfinite(status)) else None
-
-    def factorise(self, ev: _Evaluation):
-        fac = _Woodbury(ev, self.gk, self.dR_dMx if self.free else None)
-        if not fac.ok:
-            return None, (
-                "singular Jacobian (the ski has lost contact with the snow, or the load cannot be balanced)"
-            )
-        return fac, None
-
-    def step(self, fac: _Woodbury, ev: _Evaluation, x):
-        n = self.n
-        r_phi = float(ev.F[n]) if self.free else 0.0
-        return fac.step(ev.F[:n], r_phi, self.i_phi0, self.inv_scale, self.free)
-
-    def norm(self, v):
-        from ..solvers.newton import MX_SCALE
-
-        r = float(np.max(np.abs(v[: self.n] * self.inv_scale)))
-        if self.free:
-            r = max(r, abs(v[self.n]) / MX_SCALE)
-        return r if math.isfinite(r) else math.inf
-
-    def solve(self, u0, Mx0, *, tol, max_iter=60, lambda_min=1e-4) -> NewtonResult:
-        """Damped Newton (:func:`~skicarve.solvers.newton.damped_newton`) from ``(u0, Mx0)``."""
-        from ..solvers.newton import damped_newton
-
-        x0 = np.append(np.asarray(u0, float), float(Mx0)) if self.free else np.array(u0, float)
-        out = damped_newton(self, x0, tol=tol, max_iter=max_iter, lambda_min=lambda_min)
-        u, Mx = self._split(out.x)
-        return NewtonResult(u, Mx, out.converged, out.message, out.iterations, out.damping, out.norms, False)

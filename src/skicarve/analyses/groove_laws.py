@@ -1,0 +1,184 @@
+"""The groove law as the FE assembly and the post-processing see it (issue 15).
+
+:class:`GaussFloorSnow` is the local law with a frozen floor at the FE Gauss points
+(one outer step of the fixed point, and the numpy path of the semismooth Newton);
+:class:`PostGrooveSnow` is the converged law at the post-processing points, so that the
+pressure field, edge pressure, yield check and global balance are those the solver
+balanced. The floor of a point is the maximum over the FE Gauss points strictly ahead
+of it (:class:`_FloorTable`). The solvers are in :mod:`skicarve.analyses.groove`.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..model.groove import (
+    NO_FLOOR,
+    FloorReaction,
+    GrooveSnow,
+    floor_line_reaction,
+    groove_pressure,
+    section_penetrations,
+)
+from ..model.snow import LinearSnow, LineReaction, SnowLaw
+from ..solvers.backend import Backend
+
+
+class _FloorTable:
+    """The floor of a solved state as a function of x: the maximum over the FE Gauss
+    points strictly ahead (``rev[i]`` = max over Gauss points ``>= i``)."""
+
+    def __init__(self, xg: np.ndarray, e_tracks: np.ndarray):
+        self.xg = xg
+        rev = np.maximum.accumulate(e_tracks[::-1], axis=0)[::-1]
+        self.rev = np.vstack([rev, np.full((1, rev.shape[1]), NO_FLOOR)])
+
+    def at(self, x) -> np.ndarray:
+        """Floor [m] at the points x on every track, shape (len(x), n_tracks)."""
+        i = np.searchsorted(self.xg, np.asarray(x, float), side="right")
+        return self.rev[i]
+
+
+def _sides(sections, u, i0):
+    """a, t, w at the Gauss points (flattened, sorted by x) and the loaded-edge side."""
+    h, phi = sections.fields_at_gauss(u)
+    a = (h + sections.camber).ravel()
+    t = np.tan(phi).ravel()
+    sigma = 1.0 if u[4 * i0 + 2] >= 0.0 else -1.0
+    return a, t, sections.half_width.ravel(), sigma
+
+
+def floor_table(sections, snow: GrooveSnow, s: np.ndarray, u, i0) -> tuple[_FloorTable, float]:
+    """The :class:`_FloorTable` of the dofs ``u`` and the side of the loaded edge."""
+    a, t, w, sigma = _sides(sections, u, i0)
+    return _FloorTable(sections.mesh.xg.ravel(), section_penetrations(a, t, w, sigma, s)), sigma
+
+
+class GaussFloorSnow(SnowLaw):
+    """The groove law with a frozen floor at the FE Gauss points (a local law).
+
+    What the FE Newton solves in one outer step; ``line_reaction`` expects arrays of
+    the mesh's Gauss-point shape.
+    """
+
+    yield_pressure = None
+
+    def __init__(self, snow: GrooveSnow, s, sigma, floor, shape, floor_derivative=False):
+        self.k = snow.k
+        self.ku = snow.ku
+        self.s, self.sigma, self.floor, self.shape = s, sigma, floor, shape
+        self.floor_derivative = floor_derivative
+        self.last: FloorReaction | None = None
+
+    def pressure(self, penetration):  # pragma: no cover - not used by the FE assembly
+        raise NotImplementedError("GaussFloorSnow is an FE assembly law")
+
+    def line_reaction(self, a, t, w) -> LineReaction:
+        a = np.asarray(a, float)
+        if a.shape != self.shape:
+            raise ValueError(f"GaussFloorSnow: expected arrays of shape {self.shape}, got {a.shape}")
+        t = np.broadcast_to(np.asarray(t, float), a.shape)
+        w = np.broadcast_to(np.asarray(w, float), a.shape)
+        fr = floor_line_reaction(
+            self.k,
+            self.ku,
+            a.ravel(),
+            t.ravel(),
+            w.ravel(),
+            self.sigma,
+            self.s,
+            self.floor,
+            floor_derivative=self.floor_derivative,
+        )
+        self.last = fr
+        return LineReaction(*(np.reshape(v, self.shape) for v in fr.reaction))
+
+
+class PostGrooveSnow(SnowLaw):
+    """The converged groove law at the post-processing points of a discretisation.
+
+    :func:`skicarve.analyses.postprocess.postprocess` evaluates the law on four sets
+    of points, which this law tells apart by the shape of its arguments: all post
+    points (grid x then post Gauss points) for the line reaction and the largest
+    pressure, the post Gauss points for the yielded width, the grid x for the loaded
+    edge's pressure, and the (grid x, width) field. Any other shape is fresh snow.
+    """
+
+    def __init__(
+        self, snow: GrooveSnow, disc, table: _FloorTable, sigma: float, s, info, backend: Backend = "auto"
+    ):
+        from ..solvers.backend import groove_kernels, kernels
+
+        self.gk = groove_kernels(kernels(backend))
+        self.law = snow
+        self.k = snow.k
+        self.ku = snow.ku
+        self.yield_pressure = snow.yield_pressure
+        self.shear_strength = snow.shear_strength
+        self.info = info
+        self.s, self.sigma = s, sigma
+        x = np.asarray(disc.x)
+        self.nx = x.size
+        x_all = np.concatenate([x, disc.post.xg.ravel()])
+        self.n_all = x_all.size
+        self.floor_all = table.at(x_all)
+        self.w_grid = np.asarray(disc.sec_x["half_width"])
+        self._cache: dict = {}
+
+    def _reaction(self, a, t, w, level=None) -> FloorReaction:
+        a = np.asarray(a, float)
+        floor = self.floor_all if a.size == self.n_all else self.floor_all[self.nx :]
+        if self.gk is not None:
+            return self._reaction_compiled(a, t, w, floor, level)
+        return floor_line_reaction(
+            self.k, self.ku, a, np.asarray(t, float), np.asarray(w, float), self.sigma, self.s, floor, level
+        )
+
+    def _reaction_compiled(self, a, t, w, floor, level) -> FloorReaction:
+        a, t, w = (np.ascontiguousarray(np.broadcast_to(np.asarray(v, float), a.shape)) for v in (a, t, w))
+        out = np.empty((9, a.size))
+        lev = -1.0 if level is None else float(level)
+        self.gk.groove_line_reaction(self.k, self.ku, a, t, w, self.sigma, self.s, floor, lev, out)
+        return FloorReaction(LineReaction(*out[:7]), out[7], None if level is None else out[8])
+
+    def line_reaction(self, a, t, w) -> LineReaction:
+        if np.shape(a) not in ((self.n_all,), (self.n_all - self.nx,)):
+            return LinearSnow(self.k).line_reaction(a, t, w)
+        return self._reaction(a, t, w).reaction
+
+    def max_pressure_section(self, a, t, w):
+        if np.shape(a) not in ((self.n_all,), (self.n_all - self.nx,)):
+            return super().max_pressure_section(a, t, w)
+        return self._reaction(a, t, w).p_max
+
+    def yield_width(self, a, t, w):
+        if self.yield_pressure is None:
+            return super().yield_width(a, t, w)
+        return self._reaction(a, t, w, self.yield_pressure).width_above
+
+    def _floor_for(self, e):
+        """The floor under the penetrations e (edge on the grid, or the width field)."""
+        if e.shape == (self.nx,):
+            return self.floor_all[: self.nx, 0]
+        if e.ndim == 2 and e.shape[0] == self.nx:
+            n = e.shape[1]
+            y = self.w_grid[:, None] * np.linspace(-1.0, 1.0, n)[None, :]
+            s_pts = self.sigma * y + self.w_grid[:, None]
+            G = self.floor_all[: self.nx]
+            j = np.clip(np.searchsorted(self.s, s_pts, side="right") - 1, 0, self.s.size - 2)
+            lam = (s_pts - self.s[j]) / (self.s[j + 1] - self.s[j])
+            rows = np.arange(self.nx)[:, None]
+            return G[rows, j] + lam * (G[rows, j + 1] - G[rows, j])
+        return None
+
+    def pressure(self, penetration):
+        e = np.asarray(penetration, float)
+        g = self._floor_for(e)
+        if g is None:
+            return self.k * np.maximum(e, 0.0)
+        return groove_pressure(self.k, self.ku, e, g)
+
+    def elastic_pressure(self, penetration):
+        # the pressure the snow carries; the deepest point of a ski (a scalar here) is on
+        # the loading branch, where it is k e
+        return self.pressure(penetration)

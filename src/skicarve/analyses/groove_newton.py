@@ -1,0 +1,379 @@
+"""The semismooth Newton method of the groove law (issue 15, :func:`skicarve.analyses.groove.solve_groove`).
+
+The floor of a point is recomputed at every iterate (:func:`suffix_argmax`) and the
+Jacobian carries its argmax dependence: the banded local Jacobian (floor frozen) plus
+the couplings of each point to the point ahead that attains its floor, the near ones
+in a wider band and the far ones (the deepest points of the tracks) as a low-rank term
+that the Woodbury identity handles (:class:`_Woodbury`). :class:`GrooveNewton` is the
+problem for the project's damped Newton; with numba its pieces are the compiled kernels
+of :mod:`skicarve.solvers._kernels.groove`, without them the same in numpy.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.linalg.lapack import dgbtrf, dgbtrs
+
+from ..model.groove import NO_FLOOR, GrooveSnow, section_penetrations, track_grid
+from ..solvers.fem import NewtonResult
+from .groove_laws import GaussFloorSnow, _sides
+
+
+def suffix_argmax(e_tracks: np.ndarray):
+    """Floor and its argmax: ``g[i, j] = max_{k > i} e[k, j]`` and the k attaining it
+    (the nearest one on ties; -1 where no section is ahead)."""
+    n, m = e_tracks.shape
+    r = e_tracks[::-1]
+    M = np.maximum.accumulate(r, axis=0)
+    idx = np.where(r >= M, np.arange(n)[:, None], 0)
+    idx = np.maximum.accumulate(idx, axis=0)
+    suf_val, suf_idx = M[::-1], (n - 1 - idx)[::-1]
+    g = np.full_like(e_tracks, NO_FLOOR)
+    kk = np.full(e_tracks.shape, -1, dtype=np.int64)
+    g[:-1], kk[:-1] = suf_val[1:], suf_idx[1:]
+    return g, kk
+
+
+#: Local dofs (h, h' of both nodes) of an element's Hermite functions; φ: + 2.
+_H_OFF = np.array([0, 1, 4, 5])
+#: The wide band of the Newton matrix (as :mod:`skicarve.solvers._kernels.groove`): the
+#: local Jacobian and the couplings of a point to the points at most D_NEAR elements ahead.
+D_NEAR = 3
+WKL, WKU = 7, 4 * D_NEAR + 7
+
+
+def band_to_wide(ab) -> np.ndarray:
+    """The FE band in LAPACK storage ``ab[KL + KU + i - j, j] = J[i, j]`` as the wide band
+    ``W[i, WKL + j - i] = J[i, j]`` (n, WKL + WKU + 1)."""
+    from ..solvers.fem import KL, KU
+
+    n = ab.shape[1]
+    W = np.zeros((n, WKL + WKU + 1))
+    d, j = np.meshgrid(np.arange(ab.shape[0]), np.arange(n), indexing="ij")
+    i = j + d - (KL + KU)
+    ok = (i >= 0) & (i < n) & (j - i >= -WKL) & (j - i <= WKU)
+    W[i[ok], WKL + j[ok] - i[ok]] = ab[d[ok], j[ok]]
+    return W
+
+
+def coupling_numpy(kk, A, B, t, w, s, sigma, mesh, W):
+    """The non-local part of the Jacobian (numpy; as the compiled
+    :func:`skicarve.solvers._kernels.groove.groove_coupling`): the couplings to points at
+    most :data:`D_NEAR` elements ahead are added to the wide band ``W``; the others are
+    returned as ``U Vᵀ``, ``(U, v_idx, v_val)``: column ``2c`` of U multiplies the row
+    ``N_h(q_c)`` of the c-th distinct far point ``q_c``, column ``2c + 1`` the row
+    ``N_φ(q_c)``; V by the dofs and values of those rows' nonzeros (2K, 4).
+
+    The floor on track j under Gauss point i is the penetration of the point
+    ``q = kk[i, j]`` ahead that attains the maximum, ``e_q(s_j) = -a_q + σ t_q (w_q -
+    s_j)``, so ``∂g_ij/∂u = -N_h(q) + λ N_φ(q)`` with ``λ = σ (w_q - s_j)(1 + t_q²)``;
+    R has ``-∫ f N_h - ∫ m N_φ``, whence ``∂R/∂u += w_i N(i) (A_ij, B_ij) ⊗ (N_h(q) -
+    λ N_φ(q))``. Only pairs with a nonzero floor derivative (points on the unloading
+    branch) contribute, and tracks beyond the section at q (a constant floor) do not.
+    """
+    ng = mesh.n_gauss
+    i, j = np.nonzero((kk >= 0) & ((A != 0.0) | (B != 0.0)))
+    q = kk[i, j]
+    keep = s[j] <= 2.0 * w[q] * (1 + 1e-12)
+    i, j, q = i[keep], j[keep], q[keep]
+    av, bv = A[i, j], B[i, j]
+    lev = sigma * (w[q] - s[j]) * (1.0 + t[q] ** 2)
+    el, gi = np.divmod(i, ng)
+    eq, gq = np.divmod(q, ng)
+    val = mesh.wg[el, gi][:, None] * mesh.N[el, gi]  # (P, 4): test functions at i
+    rows = 4 * el[:, None] + _H_OFF[None, :]
+    near = eq - el <= D_NEAR
+    # near pairs into the band: rows (P, 4, 1) x columns (P, 1, 4)
+    nq = mesh.N[eq, gq][near][:, None, :]
+    r_, v_ = rows[near][:, :, None], val[near][:, :, None]
+    c_ = 4 * eq[near][:, None, None] + _H_OFF[None, None, :]
+    for dr, dc, coef in ((0, 0, av), (2, 0, bv), (0, 2, -av * lev), (2, 2, -bv * lev)):
+        rr = np.broadcast_to(r_ + dr, (r_.shape[0], 4, 4))
+        cc = np.broadcast_to(c_ + dc, rr.shape)
+        np.add.at(W, (rr, WKL + cc - rr), v_ * coef[near][:, None, None] * nq)
+    far = ~near
+    pts, c = np.unique(q[far], return_inverse=True)
+    U = np.zeros((W.shape[0], 2 * pts.size))
+    el_q, gi_q = np.divmod(pts, ng)
+    idx = 4 * el_q[:, None] + _H_OFF[None, :]
+    v_idx = np.stack([idx, idx + 2], 1).reshape(-1, 4)
+    v_val = np.repeat(mesh.N[el_q, gi_q], 2, axis=0)
+    rows, val, cols = rows[far], val[far], 2 * c[:, None]
+    for r_add, coef in ((0, av[far]), (2, bv[far])):
+        np.add.at(U, (rows + r_add, np.broadcast_to(cols, rows.shape)), val * coef[:, None])
+        lv = (coef * lev[far])[:, None]
+        np.add.at(U, (rows + r_add, np.broadcast_to(cols + 1, rows.shape)), -val * lv)
+    return U, v_idx, v_val
+
+
+def _wide_to_lapack(W):
+    """The wide band as LAPACK ``dgbtrf`` storage (2 WKL + WKU + 1, n)."""
+    n = W.shape[0]
+    ab = np.zeros((2 * WKL + WKU + 1, n))
+    i, o = np.meshgrid(np.arange(n), np.arange(W.shape[1]), indexing="ij")
+    j = i + o - WKL
+    ok = (j >= 0) & (j < n)
+    ab[WKL + WKU + i[ok] - j[ok], j[ok]] = W[i[ok], o[ok]]
+    return ab
+
+
+@dataclass
+class _Evaluation:
+    """Residual and Jacobian pieces of the groove law at one point (see :class:`GrooveNewton`)."""
+
+    F: np.ndarray  #: residual, with the edging row φ(0) - φ0 when Mx is solved for
+    W: np.ndarray  #: the wide band (n, WKL + WKU + 1), W[i, WKL + j - i] = J[i, j] ...
+    U: np.ndarray  #: ... plus U Vᵀ (n, r) ...
+    v_idx: np.ndarray  #: ... with V by the dofs (r, 4) ...
+    v_val: np.ndarray  #: ... and the values of its columns' nonzeros
+
+
+class _Woodbury:
+    """``J = B + U Vᵀ`` (wide band plus low rank) factorised: the band by the compiled LU
+    without pivoting (or LAPACK ``dgbtrf`` when that is refused, or without numba), and
+    the Woodbury identity ``J⁻¹ b = y - Z (I + Vᵀ Z)⁻¹ Vᵀ y`` with ``y = B⁻¹ b``, ``Z =
+    B⁻¹ U``; ``extra`` (∂R/∂Mx) is solved once, for the bordered elimination of Mx."""
+
+    def __init__(self, ev: _Evaluation, gk, extra=None):
+        from ..solvers.fem import MAX_GROWTH
+
+        self.gk = None
+        self.ok = True
+        self.v_idx, self.v_val = ev.v_idx, ev.v_val
+        if gk is not None:
+            Wf = ev.W.copy()
+            if gk.wide_lu(Wf, MAX_GROWTH):
+                self.gk, self.lu = gk, Wf
+        if self.gk is None:
+            self.lu, self.piv, info = dgbtrf(_wide_to_lapack(ev.W), WKL, WKU, overwrite_ab=1)
+            self.ok = info == 0
+        r = ev.U.shape[1]
+        self.Z, self.Sinv, self.extra = np.zeros((ev.W.shape[0], 0)), np.zeros((0, 0)), None
+        if not self.ok:
+            return
+        X = self._band(ev.U if extra is None else np.column_stack([ev.U, extra]))
+        if r:
+            self.Z = X[:, :r]
+            with np.errstate(all="ignore"):
+                try:
+                    self.Sinv = np.linalg.inv(np.eye(r) + self._vt(self.Z))
+                except np.linalg.LinAlgError:
+                    self.ok = False
+            self.ok = self.ok and bool(np.all(np.isfinite(self.Sinv)))
+        if extra is not None:
+            self.extra = self._correct(X[:, r])
+        self.ok = self.ok and bool(np.all(np.isfinite(X)))
+
+    def _band(self, b):
+        """B⁻¹ b for b (n, r)."""
+        if self.gk is not None:
+            X = np.empty_like(b)
+            self.gk.wide_solve_many(self.lu, np.ascontiguousarray(b), X)
+            return X
+        return dgbtrs(self.lu, WKL, WKU, b, self.piv)[0]
+
+    def _vt(self, X):
+        """Vᵀ X for X (n,) or (n, r)."""
+        return np.einsum("ca,ca...->c...", self.v_val, X[self.v_idx])
+
+    def _correct(self, y):
+        return y - self.Z @ (self.Sinv @ self._vt(y)) if self.Z.shape[1] else y
+
+    def solve(self, b):
+        """J⁻¹ b."""
+        return self._correct(self._band(b[:, None])[:, 0])
+
+    def step(self, R, r_phi, i_phi0, inv_scale, free):
+        """``(dx, ‖dx‖, max |Δφ|)`` of the Newton correction (with the bordered elimination
+        of Mx of :class:`skicarve.solvers.fem._Factor` when ``free``)."""
+        from ..solvers.newton import MX_SCALE
+
+        n = R.size
+        dx = np.empty(n + 1 if free else n)
+        if self.gk is not None:
+            z2 = self.extra if free else R
+            nrm, dphi = self.gk.groove_step(
+                self.lu, self.Z, self.Sinv, self.v_idx, self.v_val, R, z2, i_phi0, r_phi, inv_scale,
+                MX_SCALE, free, dx,
+            )  # fmt: skip
+            return dx, nrm, dphi
+        z1 = self.solve(-R)
+        if free:
+            cz = self.extra[i_phi0]
+            if cz == 0.0:
+                return np.full(n + 1, np.nan), math.inf, math.inf
+            dx[n] = dMx = (z1[i_phi0] + r_phi) / cz
+            dx[:n] = z1 - self.extra * dMx
+        else:
+            dx[:] = z1
+        nrm = float(np.max(np.abs(dx[:n] * inv_scale)))
+        if free:
+            nrm = max(nrm, abs(dx[n]) / MX_SCALE)
+        if not math.isfinite(nrm):
+            return dx, math.inf, math.inf
+        return dx, nrm, float(np.max(np.abs(dx[2:n:4])))
+
+
+class GrooveNewton:
+    """The groove law's FE problem as a :class:`~skicarve.solvers.newton.NewtonSystem`
+    for :func:`~skicarve.solvers.newton.damped_newton` (semismooth Newton: floor
+    recomputed at every iterate, Jacobian with the argmax dependence of the floor).
+
+    The residual is the FE residual of :mod:`skicarve.solvers.fem` (plain Gauss rule)
+    with the floor of the iterate itself; the Jacobian is the banded local Jacobian
+    (floor frozen) ``B`` plus the non-local ``∂R/∂g · ∂g/∂u = U Vᵀ``
+    (:func:`coupling_numpy`): the floor of a point moves with the point ahead that
+    attains it. Those few points (the deepest of every track, where the afterbody's
+    floor comes from) make ``U Vᵀ`` of low rank, so ``J`` is factorised as the band plus
+    the Woodbury identity (:class:`_Woodbury`); with φ(0) given, the edging moment is
+    eliminated as in :class:`skicarve.solvers.fem._Factor`. With the compiled kernels
+    (``backend``) the floor, the residual, the band and U come from
+    :mod:`skicarve.solvers._kernels.groove`, else from the numpy code; both agree to
+    round-off.
+    """
+
+    growth = 4.0
+    simplified_test = True
+    bad_start = "non-finite residual or Jacobian"
+
+    def __init__(self, disc, snow: GrooveSnow, *, Fz, My, Mx, phi0, sigma, backend="auto"):
+        from ..solvers.backend import groove_kernels, kernels
+        from ..solvers.fem import NG, ROUNDOFF_STEP
+
+        self.roundoff_step = ROUNDOFF_STEP
+        self.disc, self.snow = disc, snow
+        self.kw = dict(Fz=Fz, My=My, Mx=Mx, phi0=phi0)
+        self.Mx_given, self.phi0 = Mx, phi0
+        self.sec = disc.sections
+        self.mesh = self.sec.mesh
+        self.s = track_grid(float(np.max(disc.arrays.half_width)), snow.n_tracks)
+        self.sigma = sigma
+        self.n = self.mesh.n_dofs
+        self.i_phi0 = 4 * self.mesh.zero_node + 2
+        self.w = self.sec.half_width.ravel()
+        self.inv_scale = self.sec._c["inv_scale"]
+        self.free = Mx is None
+        self.dR_dMx = self.sec._c["dR_dMx"]
+        self.kern = kernels(backend)
+        self.gk = groove_kernels(self.kern) if self.mesh.n_gauss == NG else None
+        self._skier_force = -Fz * self.sec.force_shape - My * self.sec.moment_shape
+        self._work: tuple | None = None
+
+    # ---- floor, residual and Jacobian
+    def floor_of(self, u):
+        """Floor (n_points, n_tracks), its argmax and tan φ at the Gauss points."""
+        a, t, w, _ = _sides(self.sec, u, self.sec._c["i0"])
+        e = section_penetrations(a, t, w, self.sigma, self.s)
+        return (*suffix_argmax(e), t)
+
+    def _split(self, x):
+        return (x[: self.n], float(x[self.n])) if self.free else (x, float(self.Mx_given))
+
+    def assemble(self, u, Mx, jacobian=True):
+        """``(F, ev, status)`` at ``(u, Mx)``: the residual (with the edging row when Mx is
+        solved for) and, with ``jacobian``, the :class:`_Evaluation` (else None)."""
+        if self.gk is not None:
+            R, parts, status = self._assemble_compiled(u, Mx, jacobian)
+        else:
+            R, parts, status = self._assemble_numpy(u, Mx, jacobian)
+        F = np.append(R, u[self.i_phi0] - self.phi0) if self.free else R
+        return F, None if parts is None else _Evaluation(F, *parts), status
+
+    def _assemble_numpy(self, u, Mx, jacobian):
+        g, kk, t = self.floor_of(u)
+        law = GaussFloorSnow(self.snow, self.s, self.sigma, g, self.mesh.xg.shape, floor_derivative=jacobian)
+        prob = self.disc.problem(law, **self.kw, backend="numpy")
+        R, ab, status = prob.assemble_checked(u, Mx, jacobian)
+        if not jacobian or not math.isfinite(status):
+            return R, None, status
+        fr = law.last
+        W = band_to_wide(ab)
+        U, v_idx, v_val = coupling_numpy(kk, fr.df_dg, fr.dm_dg, t, self.w, self.s, self.sigma, self.mesh, W)
+        return R, (W, U, v_idx, v_val), status
+
+    def _assemble_compiled(self, u, Mx, jacobian):
+        gk, sec, m = self.gk, self.sec, self.mesh
+        c = sec._c
+        if self._work is None:  # work space of the kernels, reused by every evaluation
+            npt, nt = self.w.size, self.s.size
+            self._work = (
+                np.empty(npt), np.empty(npt), np.empty((npt, nt)), np.empty((npt, nt)),
+                np.empty((npt, nt), np.int64), np.empty(npt * nt, np.int64), np.empty(npt * nt, np.int64),
+                np.empty((npt * nt, 2)),
+            )  # fmt: skip
+        at, tt, e, G, KK, far_i, far_j, far_v = self._work
+        gk.groove_floor(u, m.N, sec.camber, sec.half_width, self.sigma, self.s, at, tt, e, G, KK)
+        R = np.empty(self.n)
+        W = np.empty((self.n, WKL + WKU + 1) if jacobian else (1, 1))
+        status, nfar = gk.groove_assemble(
+            u, m.nodes, c["i0"], float(Mx), self.snow.k, self.snow.ku, self.sigma, self.s,
+            m.N, m.wg, sec.camber, sec.half_width, self._skier_force, sec.force_shape, c["rho_g"],
+            c["Kh"], c["Kp"], R, W, G, KK, tt, jacobian, far_i, far_j, far_v,
+        )  # fmt: skip
+        if not jacobian or not math.isfinite(status):
+            return R, None, status
+        U, v_idx, v_val = gk.far_coupling(
+            far_i, far_j, far_v, nfar, KK, tt, self.w, self.s, self.sigma, m.N, m.wg, self.n
+        )
+        return R, (W, U, v_idx, v_val), status
+
+    def jacobian(self, u, Mx):
+        """The full Jacobian ``∂F/∂(u, Mx)`` as a dense matrix (for tests and checks)."""
+        _, ev, _ = self.assemble(u, Mx)
+        n = self.n
+        i, o = np.nonzero(ev.W)
+        J = np.zeros((n, n))
+        J[i, i + o - WKL] = ev.W[i, o]
+        r = ev.U.shape[1]
+        V = np.zeros((n, r))
+        np.add.at(V, (ev.v_idx, np.arange(r)[:, None]), ev.v_val)
+        J += ev.U @ V.T
+        if not self.free:
+            return J
+        out = np.zeros((n + 1, n + 1))
+        out[:n, :n] = J
+        out[:n, n] = self.dR_dMx
+        out[n, self.i_phi0] = 1.0
+        return out
+
+    # ---- the NewtonSystem protocol
+    def evaluate(self, x, trial):
+        """An :class:`_Evaluation`, or None when F is not finite or, on a trial, when |φ|
+        reaches :data:`~skicarve.solvers.newton.PHI_GUARD`."""
+        from ..solvers.newton import PHI_GUARD
+
+        _, ev, status = self.assemble(*self._split(x))
+        return ev if (status < PHI_GUARD if trial else math.isfinite(status)) else None
+
+    def factorise(self, ev: _Evaluation):
+        fac = _Woodbury(ev, self.gk, self.dR_dMx if self.free else None)
+        if not fac.ok:
+            return None, (
+                "singular Jacobian (the ski has lost contact with the snow, or the load cannot be balanced)"
+            )
+        return fac, None
+
+    def step(self, fac: _Woodbury, ev: _Evaluation, x):
+        n = self.n
+        r_phi = float(ev.F[n]) if self.free else 0.0
+        return fac.step(ev.F[:n], r_phi, self.i_phi0, self.inv_scale, self.free)
+
+    def norm(self, v):
+        from ..solvers.newton import MX_SCALE
+
+        r = float(np.max(np.abs(v[: self.n] * self.inv_scale)))
+        if self.free:
+            r = max(r, abs(v[self.n]) / MX_SCALE)
+        return r if math.isfinite(r) else math.inf
+
+    def solve(self, u0, Mx0, *, tol, max_iter=60, lambda_min=1e-4) -> NewtonResult:
+        """Damped Newton (:func:`~skicarve.solvers.newton.damped_newton`) from ``(u0, Mx0)``."""
+        from ..solvers.newton import damped_newton
+
+        x0 = np.append(np.asarray(u0, float), float(Mx0)) if self.free else np.array(u0, float)
+        out = damped_newton(self, x0, tol=tol, max_iter=max_iter, lambda_min=lambda_min)
+        u, Mx = self._split(out.x)
+        return NewtonResult(u, Mx, out.converged, out.message, out.iterations, out.damping, out.norms, False)

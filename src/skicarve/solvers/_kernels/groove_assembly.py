@@ -1,0 +1,227 @@
+"""Compiled groove law, the FE assembly (issue 15): the residual and the Jacobian of the
+full law under the floor of :func:`skicarve.solvers._kernels.groove_section.groove_floor`,
+with the couplings of each point to the point ahead that attains its floor.
+
+The element loop follows :func:`skicarve.solvers._kernels.assembly.assemble` (its plain
+Gauss rule), with the groove section in place of the local law.
+"""
+
+import math
+
+import numpy as np
+
+from . import NG
+from ._jit import jit
+from .groove_linalg import D_NEAR, WKL
+from .groove_section import groove_section
+
+_U = np.uint64  # cast of an index known to be >= 0 (see linalg.block_lu)
+
+
+@jit
+def _couple(i, el, gi, lo, hi, Arow, Brow, KK, tt, w, s, sigma, N, wg, W, far_i, far_j, far_v, nfar):
+    """The non-local Jacobian entries of point i (element el, Gauss point gi), whose floor
+    derivatives on the tracks ``lo .. hi`` are ``Arow = ∂f3/∂g``, ``Brow = ∂m3/∂g``: the
+    couplings to points at most :data:`D_NEAR` elements ahead go into the wide band W,
+    the others are recorded in ``far_*`` (for :func:`far_coupling`); returns the new
+    number of records.
+
+    The floor on track j is the penetration of the point ``q = KK[i, j]`` ahead, so it
+    moves with ``∂e_q(s_j)/∂u = -N_h(q) + λ N_φ(q)``, ``λ = σ (w_q - s_j)(1 + tan² φ_q)``,
+    and ``R = K u - ∫ f N_h - ∫ m N_φ`` gets ``w_i N(i) (A, B) ⊗ (N_h(q) - λ N_φ(q))``.
+    Tracks beyond the section at q (a constant floor) do not contribute."""
+    for j in range(lo, hi + 1):
+        av = Arow[0, _U(j)]
+        bv = Brow[0, _U(j)]
+        q = KK[_U(i), _U(j)]
+        if (av == 0.0 and bv == 0.0) or q < 0 or s[_U(j)] > 2.0 * w[_U(q)] * (1 + 1e-12):
+            continue
+        eq = q // NG
+        if eq - el > D_NEAR:
+            far_i[_U(nfar)] = i
+            far_j[_U(nfar)] = j
+            far_v[_U(nfar), 0] = av
+            far_v[_U(nfar), 1] = bv
+            nfar += 1
+            continue
+        gq = q % NG
+        tq = tt[_U(q)]
+        lev = sigma * (w[_U(q)] - s[_U(j)]) * (1.0 + tq * tq)
+        for ia in range(4):
+            r = 4 * el + ia + (ia & 2)
+            val = wg[_U(el), _U(gi)] * N[_U(el), _U(gi), _U(ia)]
+            for ib in range(4):
+                cb = 4 * eq + ib + (ib & 2)
+                nq = val * N[_U(eq), _U(gq), _U(ib)]
+                W[_U(r), _U(WKL + cb - r)] += av * nq
+                W[_U(r + 2), _U(WKL + cb - r - 2)] += bv * nq
+                W[_U(r), _U(WKL + cb + 2 - r)] -= av * lev * nq
+                W[_U(r + 2), _U(WKL + cb - r)] -= bv * lev * nq
+    return nfar
+
+
+@jit
+def _element_add(e, fw, mw, cg, N, Kh, Kp, ur, R, W, jac):
+    """Add element e's residual ``K ur - ∫ (f, m) N`` (``fw, mw`` the weighted line force
+    and torque at its Gauss points) and, with ``jac``, its Jacobian blocks ``K + ∫ cg N N``
+    (block order hh, hφ, φh, φφ) to R and the wide band W, as the plain rule of
+    :func:`skicarve.solvers._kernels.assembly.assemble`."""
+    b = 4 * e
+    for ia in range(4):
+        ra = b + ia + (ia & 2)
+        sh = 0.0
+        sp = 0.0
+        for ib in range(4):
+            cb = b + ib + (ib & 2)
+            sh += Kh[_U(e), _U(ia), _U(ib)] * ur[_U(cb)]
+            sp += Kp[_U(e), _U(ia), _U(ib)] * ur[_U(cb + 2)]
+        for g in range(NG):
+            sh -= fw[_U(g)] * N[_U(e), _U(g), _U(ia)]
+            sp -= mw[_U(g)] * N[_U(e), _U(g), _U(ia)]
+        R[_U(ra)] += sh
+        R[_U(ra + 2)] += sp
+    if not jac:
+        return
+    for ia in range(4):
+        ra = b + ia + (ia & 2)
+        for ib in range(4):
+            cb = b + ib + (ib & 2)
+            j0 = Kh[_U(e), _U(ia), _U(ib)]
+            j1 = 0.0
+            j2 = 0.0
+            j3 = Kp[_U(e), _U(ia), _U(ib)]
+            for g in range(NG):
+                nn = N[_U(e), _U(g), _U(ia)] * N[_U(e), _U(g), _U(ib)]
+                j0 += cg[0, _U(g)] * nn
+                j1 += cg[1, _U(g)] * nn
+                j2 += cg[2, _U(g)] * nn
+                j3 += cg[3, _U(g)] * nn
+            W[_U(ra), _U(WKL + cb - ra)] += j0
+            W[_U(ra), _U(WKL + cb + 2 - ra)] += j1
+            W[_U(ra + 2), _U(WKL + cb - ra - 2)] += j2
+            W[_U(ra + 2), _U(WKL + cb - ra)] += j3
+
+
+@jit
+def groove_assemble(
+    u, nodes, i0, Mx, k, ku, sigma, s, N, wg, camber, half_width, skier_force, force_shape, rho_g, Kh, Kp,
+    R, W, G, KK, tt, jac, far_i, far_j, far_v,
+):  # fmt: skip
+    """Residual ``R`` and, with ``jac``, the Jacobian of the FE problem on the groove law
+    under the floor ``G`` of :func:`groove_floor` (argmax ``KK``, tan φ ``tt`` at the
+    Gauss points), in place, as :class:`skicarve.analyses.groove.GrooveNewton` computes
+    them with the numpy code (the plain Gauss rule): the local part and the couplings to
+    points at most :data:`D_NEAR` elements ahead into the wide band ``W`` (layout of
+    :func:`band_to_wide`), the farther couplings recorded in ``far_*``.
+
+    Returns ``(max |φ| over the nodes, or inf when R is not finite; number of far
+    records)``."""
+    ne = wg.shape[0]
+    ng = NG
+    m = s.size
+    w = half_width.ravel()
+    R[:] = 0.0
+    if jac:
+        W[:, :] = 0.0
+    ur = np.empty_like(u)
+    h0, s0, p0 = u[4 * i0], u[4 * i0 + 1], u[4 * i0 + 2]
+    for i in range(nodes.size):
+        ur[_U(4 * i)] = u[_U(4 * i)] - (h0 + s0 * nodes[_U(i)])
+        ur[_U(4 * i + 1)] = u[_U(4 * i + 1)] - s0
+        ur[_U(4 * i + 2)] = u[_U(4 * i + 2)] - p0
+        ur[_U(4 * i + 3)] = u[_U(4 * i + 3)]
+    fw = np.empty(ng)
+    mw = np.empty(ng)
+    cg = np.empty((4, ng))
+    out = np.empty(10)
+    Arow = np.zeros((1, m))
+    Brow = np.zeros((1, m))
+    nfar = 0
+    for e in range(ne):
+        b = 4 * e
+        for g in range(ng):
+            h = 0.0
+            phi = 0.0
+            for ia in range(4):
+                d = b + ia + (ia & 2)
+                h += N[_U(e), _U(g), _U(ia)] * u[_U(d)]
+                phi += N[_U(e), _U(g), _U(ia)] * u[_U(d + 2)]
+            cphi = math.cos(phi)
+            sphi = math.sin(phi)
+            t = sphi / cphi
+            pt = e * ng + g
+            a = h + camber[_U(e), _U(g)]
+            Grow = G[_U(pt) : _U(pt + 1)]
+            groove_section(
+                k, ku, a, t, half_width[_U(e), _U(g)], sigma, s, Grow, 0, 0.0, jac, Arow, Brow, out
+            )
+            if jac and out[9] >= out[8]:
+                nfar = _couple(
+                    pt, e, g, int(out[8]), int(out[9]), Arow, Brow, KK, tt, w, s, sigma, N, wg, W,
+                    far_i, far_j, far_v, nfar,
+                )  # fmt: skip
+            sec2 = 1.0 + t * t
+            wq = wg[_U(e), _U(g)]
+            fw[_U(g)] = wq * (skier_force[_U(e), _U(g)] - rho_g[_U(e), _U(g)] * cphi + out[0])
+            mw[_U(g)] = wq * (Mx * force_shape[_U(e), _U(g)] + out[1])
+            cg[0, _U(g)] = -out[2] * wq
+            cg[1, _U(g)] = -(out[3] * sec2 + rho_g[_U(e), _U(g)] * sphi) * wq
+            cg[2, _U(g)] = -out[3] * wq
+            cg[3, _U(g)] = -out[4] * sec2 * wq
+        _element_add(e, fw, mw, cg, N, Kh, Kp, ur, R, W, jac)
+    status = 0.0
+    for i in range(nodes.size):
+        status = max(status, abs(u[_U(4 * i + 2)]))
+    for i in range(R.size):
+        if not math.isfinite(R[_U(i)]):
+            return math.inf, nfar
+    return status, nfar
+
+
+@jit
+def far_coupling(far_i, far_j, far_v, nfar, KK, tt, w, s, sigma, N, wg, n_dofs):
+    """The far couplings recorded by :func:`groove_assemble` as ``U Vᵀ``: returns ``(U,
+    v_idx, v_val)``; column ``2c`` of U multiplies the row ``N_h(q_c)`` of the c-th
+    distinct far point ``q_c``, column ``2c + 1`` its row ``N_φ(q_c)``; V by the dofs and
+    values of those rows' nonzeros (2K, 4)."""
+    slot = np.full(KK.shape[0], -1, np.int64)
+    pts = np.empty(nfar, np.int64)
+    K = 0
+    for p in range(nfar):
+        q = KK[_U(far_i[_U(p)]), _U(far_j[_U(p)])]
+        if slot[_U(q)] < 0:
+            slot[_U(q)] = K
+            pts[_U(K)] = q
+            K += 1
+    U = np.zeros((n_dofs, 2 * K))
+    for p in range(nfar):
+        i = far_i[_U(p)]
+        j = far_j[_U(p)]
+        q = KK[_U(i), _U(j)]
+        c = slot[_U(q)]
+        el = i // NG
+        gi = i % NG
+        tq = tt[_U(q)]
+        lev = sigma * (w[_U(q)] - s[_U(j)]) * (1.0 + tq * tq)
+        av = far_v[_U(p), 0]
+        bv = far_v[_U(p), 1]
+        for ia in range(4):
+            r = 4 * el + ia + (ia & 2)
+            val = wg[_U(el), _U(gi)] * N[_U(el), _U(gi), _U(ia)]
+            U[_U(r), _U(2 * c)] += val * av
+            U[_U(r + 2), _U(2 * c)] += val * bv
+            U[_U(r), _U(2 * c + 1)] -= val * av * lev
+            U[_U(r + 2), _U(2 * c + 1)] -= val * bv * lev
+    v_idx = np.empty((2 * K, 4), np.int64)
+    v_val = np.empty((2 * K, 4))
+    for c in range(K):
+        q = pts[_U(c)]
+        el = q // NG
+        gi = q % NG
+        for ia in range(4):
+            d = 4 * el + ia + (ia & 2)
+            v_idx[_U(2 * c), _U(ia)] = d
+            v_idx[_U(2 * c + 1), _U(ia)] = d + 2
+            v_val[_U(2 * c), _U(ia)] = N[_U(el), _U(gi), _U(ia)]
+            v_val[_U(2 * c + 1), _U(ia)] = N[_U(el), _U(gi), _U(ia)]
+    return U, v_idx, v_val

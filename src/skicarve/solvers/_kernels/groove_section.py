@@ -1,0 +1,301 @@
+"""Compiled groove law, the section (issue 15): the floor of every Gauss point on every
+track (a suffix maximum along x) and the line resultants under it.
+
+They compute what the numpy reference computes (:func:`skicarve.model.groove.section_penetrations`,
+:func:`~skicarve.model.groove.floor_line_reaction`, :func:`skicarve.analyses.groove_newton.suffix_argmax`)
+in single passes; the width integral under the floor is exact on every linear piece
+(Simpson's rule), so both codes agree to round-off (``tests/test_groove_kernels.py``).
+Layout as in :mod:`skicarve.solvers.fem` (see :mod:`skicarve.solvers._kernels.groove`).
+"""
+
+import math
+
+import numpy as np
+
+from . import NG
+from ._jit import jit
+from .line import _linear_section
+
+_U = np.uint64  # cast of an index known to be >= 0 (see linalg.block_lu)
+#: Floor of a track that no point ahead reaches (as :data:`skicarve.model.groove.NO_FLOOR`).
+NO_FLOOR = -1.0
+
+
+@jit
+def suffix_floor(e, g, kk, m):
+    """``g[i, j] = max_{q > i} e[q, j]`` and the nearest ``q`` attaining it (``kk``) on the
+    first m tracks, as :func:`skicarve.analyses.groove.suffix_argmax`; :data:`NO_FLOOR` and
+    -1 for the last row."""
+    n = e.shape[0]
+    best = np.full(m, -math.inf)
+    arg = np.full(m, -1, np.int64)
+    for j in range(m):
+        g[_U(n - 1), _U(j)] = NO_FLOOR
+        kk[_U(n - 1), _U(j)] = -1
+    for i in range(n - 2, -1, -1):
+        for j in range(m):
+            v = e[_U(i + 1), _U(j)]
+            take = v >= best[_U(j)]
+            best[_U(j)] = v if take else best[_U(j)]
+            arg[_U(j)] = i + 1 if take else arg[_U(j)]
+            g[_U(i), _U(j)] = best[_U(j)]
+            kk[_U(i), _U(j)] = arg[_U(j)]
+
+
+@jit
+def _above(lo, hi, q0, q1, lev):
+    """The part ``[r0, r1]`` of ``[q0, q1]`` where the linear function with the values lo,
+    hi at its ends exceeds lev (``r0 = r1`` when nowhere)."""
+    a0 = lo - lev
+    a1 = hi - lev
+    p0 = a0 > 0.0
+    p1 = a1 > 0.0
+    if p0 and p1:
+        return q0, q1
+    if not (p0 or p1):
+        return q0, q0
+    zc = q0 + (q1 - q0) * a0 / (a0 - a1)
+    if p0:
+        return q0, max(zc, q0)
+    return zc, max(q1, zc)
+
+
+@jit
+def _track_range(E, T, s):
+    """The track intervals ``j0 .. j1 - 1`` on which ``e = E - T s`` can be positive
+    (``s < E/T`` for T > 0, ``s > E/T`` for T < 0); ``j1 = 0``: none."""
+    m = s.size
+    j0 = 0
+    j1 = m - 1
+    if T > 0.0:
+        if E <= 0.0:
+            j1 = 0
+        else:
+            sc = E / T
+            while j1 > 0 and s[_U(j1 - 1)] >= sc:
+                j1 -= 1
+    elif T < 0.0:
+        sc = E / T
+        while j0 < m - 1 and s[_U(j0 + 1)] <= sc:
+            j0 += 1
+    elif E <= 0.0:
+        j1 = 0
+    return j0, j1
+
+
+@jit
+def _loading(E, T, w2, s, G, i, j0, j1, Sa, Ga):
+    """Whether ``e >= g`` at every node of the intervals ``j0 .. j1 - 1`` that
+    :func:`groove_section` visits (then everywhere on them: both are linear in between)."""
+    if Ga > E - T * Sa:
+        return False
+    for j in range(j0, j1):
+        if Sa >= w2:
+            break
+        sl = s[_U(j)]
+        sr = s[_U(j + 1)]
+        Sb = min(sr, w2)
+        lam = min(max((Sb - sl) / (sr - sl), 0.0), 1.0)
+        Gb = G[_U(i), _U(j)] + lam * (G[_U(i), _U(j + 1)] - G[_U(i), _U(j)])
+        if Gb > E - T * Sb:
+            return False
+        Sa = Sb
+    return True
+
+
+@jit
+def _piece(k, ku, E, T, w, sigma, Sa, Ga, dG, P0, P1, level, acc):
+    """Add the integrals of one linear piece ``[P0, P1]`` of the pressure (floor ``Ga +
+    dG (q - Sa)``, penetration ``E - T q``) to ``acc``: the branch is the one at its
+    middle, the part where ``p > 0`` is integrated by Simpson's rule (exact: p is linear).
+    Returns ``(cg, h6, q0, qm, q1)`` for :func:`_piece_floor_derivative`."""
+    qm = 0.5 * (P0 + P1)
+    unload = (Ga + dG * (qm - Sa)) - (E - T * qm) > 0.0
+    c = ku if unload else k
+    cg = ku - k if unload else 0.0
+    L0 = c * (E - T * P0) - cg * (Ga + dG * (P0 - Sa))
+    L1 = c * (E - T * P1) - cg * (Ga + dG * (P1 - Sa))
+    acc[6] = max(acc[6], max(max(L0, L1), 0.0))
+    q0, q1 = _above(L0, L1, P0, P1, 0.0)
+    qm = 0.5 * (q0 + q1)
+    Lq0 = c * (E - T * q0) - cg * (Ga + dG * (q0 - Sa))
+    Lqm = c * (E - T * qm) - cg * (Ga + dG * (qm - Sa))
+    Lq1 = c * (E - T * q1) - cg * (Ga + dG * (q1 - Sa))
+    y0 = sigma * (q0 - w)
+    ym = sigma * (qm - w)
+    y1 = sigma * (q1 - w)
+    h6 = (q1 - q0) / 6.0
+    acc[0] += h6 * (Lq0 + 4.0 * Lqm + Lq1)
+    acc[1] += h6 * (Lq0 * y0 + 4.0 * Lqm * ym + Lq1 * y1)
+    acc[2] += c * (q1 - q0)
+    acc[3] += c * h6 * (y0 + 4.0 * ym + y1)
+    acc[4] += c * h6 * (y0 * y0 + 4.0 * ym * ym + y1 * y1)
+    acc[5] += q1 - q0
+    if level > 0.0:
+        r0, r1 = _above(L0, L1, P0, P1, level)
+        acc[7] += r1 - r0
+    return cg, h6, q0, qm, q1
+
+
+@jit
+def _piece_floor_derivative(cg, h6, q0, qm, q1, w, sigma, sl, sr, i, j, A, B):
+    """Add the derivatives of f3, m3 on a piece with respect to the floor at the track
+    nodes j, j + 1 (``∂p/∂g = -cg`` times the nodes' hat functions on ``[sl, sr]``)."""
+    dsv = sr - sl
+    y0 = sigma * (q0 - w)
+    ym = sigma * (qm - w)
+    y1 = sigma * (q1 - w)
+    g6 = -cg * h6
+    hl0 = (sr - q0) / dsv
+    hlm = (sr - qm) / dsv
+    hl1 = (sr - q1) / dsv
+    hr0 = (q0 - sl) / dsv
+    hrm = (qm - sl) / dsv
+    hr1 = (q1 - sl) / dsv
+    A[_U(i), _U(j)] += g6 * (hl0 + 4.0 * hlm + hl1)
+    A[_U(i), _U(j + 1)] += g6 * (hr0 + 4.0 * hrm + hr1)
+    B[_U(i), _U(j)] += g6 * (hl0 * y0 + 4.0 * hlm * ym + hl1 * y1)
+    B[_U(i), _U(j + 1)] += g6 * (hr0 * y0 + 4.0 * hrm * ym + hr1 * y1)
+
+
+@jit
+def groove_section(k, ku, a, t, w, sigma, s, G, i, level, deriv, A, B, out):
+    """Line resultants of the groove law at section i (``a = h + c``, ``t = tan φ``, half
+    width ``w``) under the floor ``G[i]`` on the tracks ``s`` (linear in between), as
+    :func:`skicarve.model.groove.floor_line_reaction`, into ``out``: ``f, m, ∂f/∂a,
+    ∂f/∂t (= ∂m/∂a), ∂m/∂t``, contact width, largest pressure, width where ``p > level``.
+    With ``deriv`` the derivatives of f and m with respect to the floor at the track
+    nodes go to the rows ``A[i]``, ``B[i]``."""
+    T = sigma * t
+    E = T * w - a
+    w2 = 2.0 * w
+    acc = np.zeros(8)  # f, m, J0 = ∫ c, J1 = ∫ c y, J2 = ∫ c y², width, p_max, width above
+    j0, j1 = _track_range(E, T, s)
+    out[8] = j0
+    out[9] = j0 - 1
+    Sa = min(s[_U(j0)], w2)
+    Ga = G[_U(i), _U(j0)]
+    if j0 > 0:  # the floor at a clipped start (as the numpy code: the value at 2w)
+        lam0 = min(max((Sa - s[_U(j0 - 1)]) / (s[_U(j0)] - s[_U(j0 - 1)]), 0.0), 1.0)
+        Ga = G[_U(i), _U(j0 - 1)] + lam0 * (G[_U(i), _U(j0)] - G[_U(i), _U(j0 - 1)])
+    if _loading(E, T, w2, s, G, i, j0, j1, Sa, Ga):
+        # e >= g on the whole contact: the compaction (linear) law, in closed form
+        lf, lm, lfa, lft, lmt, lw = _linear_section(k, a, t, w)
+        out[0] = lf
+        out[1] = lm
+        out[2] = lfa
+        out[3] = lft
+        out[4] = lmt
+        out[5] = lw
+        out[6] = max(max(k * E, k * (E - T * w2)), 0.0)
+        if level > 0.0:
+            r0, r1 = _above(k * E, k * (E - T * w2), 0.0, w2, level)
+            out[7] = r1 - r0
+        else:
+            out[7] = 0.0
+        return
+    if deriv:
+        for j in range(j0, j1 + 1):
+            A[_U(i), _U(j)] = 0.0
+            B[_U(i), _U(j)] = 0.0
+        out[9] = j1
+    for j in range(j0, j1):
+        if Sa >= w2:
+            break
+        sl = s[_U(j)]
+        sr = s[_U(j + 1)]
+        dsv = sr - sl
+        Sb = min(sr, w2)
+        lam = min(max((Sb - sl) / dsv, 0.0), 1.0)
+        g0 = G[_U(i), _U(j)]
+        Gb = g0 + lam * (G[_U(i), _U(j + 1)] - g0)
+        ea = E - T * Sa
+        eb = E - T * Sb
+        if max(ea, eb) > 0.0 and Sb > Sa:
+            d0 = Ga - ea
+            d1 = Gb - eb
+            sm = Sb
+            if (d0 > 0.0) != (d1 > 0.0):
+                sm = Sa + (Sb - Sa) * d0 / (d0 - d1)
+            sm = min(max(sm, Sa), Sb)
+            dG = (Gb - Ga) / (Sb - Sa)
+            for piece in range(2):
+                P0 = Sa if piece == 0 else sm
+                P1 = sm if piece == 0 else Sb
+                if P1 > P0:
+                    cg, h6, q0, qm, q1 = _piece(k, ku, E, T, w, sigma, Sa, Ga, dG, P0, P1, level, acc)
+                    if deriv and cg != 0.0:
+                        _piece_floor_derivative(cg, h6, q0, qm, q1, w, sigma, sl, sr, i, j, A, B)
+        Sa = Sb
+        Ga = Gb
+    out[0] = acc[0]
+    out[1] = acc[1]
+    out[2] = -acc[2]
+    out[3] = -acc[3]
+    out[4] = -acc[4]
+    out[5] = acc[5]
+    out[6] = acc[6]
+    out[7] = acc[7]
+
+
+@jit
+def groove_line_reaction(k, ku, a, t, w, sigma, s, G, level, out):
+    """:func:`groove_section` at every point (1-D ``a, t, w``; floors ``G`` (n, m)) into
+    the rows ``f, m, ∂f/∂a, ∂f/∂t, ∂m/∂a, ∂m/∂t, width, p_max, width above level`` of
+    ``out`` (9, n) (``level <= 0``: no level)."""
+    r = np.empty(10)
+    dummy = np.empty((1, 1))
+    for i in range(a.size):
+        groove_section(k, ku, a[_U(i)], t[_U(i)], w[_U(i)], sigma, s, G, i, level, False, dummy, dummy, r)
+        out[0, _U(i)] = r[0]
+        out[1, _U(i)] = r[1]
+        out[2, _U(i)] = r[2]
+        out[3, _U(i)] = r[3]
+        out[4, _U(i)] = r[3]
+        out[5, _U(i)] = r[4]
+        out[6, _U(i)] = r[5]
+        out[7, _U(i)] = r[6]
+        out[8, _U(i)] = r[7]
+
+
+@jit
+def groove_floor(u, N, camber, half_width, sigma, s, at, tt, e, G, KK):
+    """The fields at the Gauss points (``at = h + c``, ``tt = tan φ``, flattened) and the
+    floor ``G`` with its argmax ``KK`` of the dofs ``u``; ``e`` is work space (n_points, m).
+
+    Only the tracks up to the last one any section can touch are computed (the others
+    cannot change a reaction); returns their number, the rest of G is :data:`NO_FLOOR`."""
+    ne = camber.shape[0]
+    n = ne * NG
+    m = s.size
+    m_eff = 1
+    for el in range(ne):
+        for q in range(NG):
+            h = 0.0
+            phi = 0.0
+            for ia in range(4):
+                d = 4 * el + ia + (ia & 2)
+                h += N[_U(el), _U(q), _U(ia)] * u[_U(d)]
+                phi += N[_U(el), _U(q), _U(ia)] * u[_U(d + 2)]
+            i = el * NG + q
+            a = h + camber[_U(el), _U(q)]
+            t = math.tan(phi)
+            at[_U(i)] = a
+            tt[_U(i)] = t
+            T = sigma * t
+            j0, j1 = _track_range(T * half_width[_U(el), _U(q)] - a, T, s)
+            if j1 > j0:
+                m_eff = max(m_eff, j1 + 1)
+    w = half_width.ravel()
+    for i in range(n):
+        T = sigma * tt[_U(i)]
+        E = T * w[_U(i)] - at[_U(i)]
+        lim = 2.0 * w[_U(i)] * (1 + 1e-12)
+        for j in range(m_eff):
+            e[_U(i), _U(j)] = E - T * s[_U(j)] if s[_U(j)] <= lim else NO_FLOOR
+    suffix_floor(e, G, KK, m_eff)
+    for i in range(n):
+        for j in range(m_eff, m):
+            G[_U(i), _U(j)] = NO_FLOOR
+            KK[_U(i), _U(j)] = -1
+    return m_eff
