@@ -21,13 +21,11 @@ from __future__ import annotations
 
 import dataclasses
 import hashlib
-import inspect
-import itertools
 import json
 import math
 import os
 import sys
-from collections.abc import Mapping, Sequence
+from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -35,69 +33,40 @@ from typing import Any
 from .._errors import InputError, check_keys, check_string, short
 from ..analyses.equilibrium import ski_arrays
 from ..analyses.sweep import COMPUTES, Compute
-from ..builtin import BUILTIN_SKIS, builtin_ski
-from ..io.ski_files import load_ski
-from ..model.catalogue import catalogue_ski
 from ..model.ski import Ski
-from ..model.snow import SNOW_PRESETS, SnowLaw, make_snow, snow_preset
+from ..model.snow import SnowLaw
 from ..solvers.backend import Backend
+
+# the axes and the reading of their values moved to _axes; their names stay importable here
+from ._axes import (  # noqa: F401
+    _NUM,
+    AXES,
+    CATALOGUE_PARAMS,
+    INNER,
+    MAX_CELLS,
+    MAX_CELLS_FORCED,
+    RANGE_FORM,
+    SNOW_KEYS,
+    Axis,
+    _catalogue_skis,
+    _check_range,
+    _field,
+    _is_number,
+    _numbers,
+    _resolve_ski,
+    _snow,
+    _span,
+    _strings,
+    parse_axis,
+)
 
 if sys.version_info >= (3, 11):
     import tomllib
 else:  # pragma: no cover
     import tomli as tomllib
 
-#: Largest study run without ``force`` (``--force``); at 2-20 ms per turn, 3-30 min on one core.
-MAX_CELLS = 100_000
-#: Largest study even with ``force``.
-MAX_CELLS_FORCED = 100_000_000
-
-#: The numeric axes of each computation: name → (lo, hi, lo_open, units, long name, default).
-#: The ranges are those of the library functions (carved_turn, equilibrium, carving_limit).
-_NUM = {
-    "mass": (0.0, 300.0, True, "kg", "skier mass", None),
-    "slope_deg": (0.0, 60.0, False, "degree", "slope inclination", None),
-    "angulation_deg": (0.0, 60.0, False, "degree", "angulation", 0.0),
-    "speed": (0.0, 60.0, True, "m s-1", "speed", None),
-    "traverse_deg": (0.0, 180.0, False, "degree", "traverse angle (0 across the slope, 90 fall line)", None),
-    "Fz": (0.0, 1e5, False, "N", "vertical force on the ski", None),
-    "edging_angle_deg": (-89.0, 89.0, False, "degree", "edging angle", None),
-    "My": (-1e4, 1e4, False, "N m", "pitching moment", 0.0),
-}
-#: The axes of each computation (besides ``ski`` and ``snow``), and the inner (warm-start)
-#: axes in order of preference: each task computes lines along the first of these that is a
-#: dimension.
-AXES: dict[str, tuple[str, ...]] = {
-    "turn": ("mass", "slope_deg", "angulation_deg", "speed", "traverse_deg"),
-    "equilibrium": ("Fz", "edging_angle_deg", "My"),
-    "limit": ("mass", "slope_deg", "angulation_deg", "traverse_deg"),
-}
-INNER: dict[str, tuple[str, ...]] = {
-    "turn": ("traverse_deg", "speed", "mass", "slope_deg", "angulation_deg"),
-    "equilibrium": ("edging_angle_deg", "Fz", "My"),
-    "limit": ("traverse_deg", "mass", "slope_deg", "angulation_deg"),
-}
-#: Catalogue parameters a study may sweep or set (the keywords of catalogue_ski).
-CATALOGUE_PARAMS: tuple[str, ...] = tuple(
-    p for p in inspect.signature(catalogue_ski).parameters if p not in ("name", "cls")
-)
 TOP_KEYS = ("compute", "title", "description", "axes", "catalogue", "options")
 OPTION_KEYS = ("n_elements", "backend", "lines_per_task")
-SNOW_KEYS = ("preset", "k", "yield_pressure", "law")
-RANGE_FORM = "a number, a non-empty list of numbers, or a table {start, stop, num} or {start, stop, step}"
-
-
-@dataclass(frozen=True)
-class Axis:
-    """One axis of a study: its name, its values (numbers, or labels for ``ski`` and
-    ``snow``), whether it was a scalar (a scalar coordinate, not a dimension), its units
-    and meaning."""
-
-    name: str
-    values: tuple
-    scalar: bool
-    units: str = ""
-    long_name: str = ""
 
 
 @dataclass(frozen=True, eq=False)
@@ -189,148 +158,6 @@ def auto_lines_per_task(n_lines: int, n_inner: int) -> int:
     return max(1, min(want, n_lines // AUTO_MIN_TASKS))
 
 
-def _field(name: str) -> str:
-    return f"axes.{name}" if name.isidentifier() else f'axes."{name}"'
-
-
-def _is_number(v) -> bool:
-    return isinstance(v, (int, float)) and not isinstance(v, bool)
-
-
-def _numbers(field: str, spec, *, integer: bool = False) -> tuple[list[float], bool]:
-    """The values of a numeric axis and whether it is a scalar."""
-    if _is_number(spec):
-        return [spec], True
-    if isinstance(spec, list):
-        if not spec:
-            raise InputError(field, f"is empty; expected {RANGE_FORM}")
-        for i, v in enumerate(spec):
-            if not _is_number(v):
-                raise InputError(f"{field}[{i}]", f"expected a number, got {short(v, 30)}")
-        return list(spec), False
-    if isinstance(spec, Mapping):
-        return _span(field, spec), False
-    raise InputError(field, f"expected {RANGE_FORM}, got {short(spec, 40)}")
-
-
-def _span(field: str, spec: Mapping) -> list[float]:
-    """{start, stop, num} (num ≥ 1 values, both ends included) or {start, stop, step}
-    (a step that divides stop - start)."""
-    check_keys(field, dict(spec), ("start", "stop", "num", "step"), required=("start", "stop"))
-    if ("num" in spec) == ("step" in spec):
-        raise InputError(field, "give exactly one of num and step (with start and stop)")
-    a, b = spec["start"], spec["stop"]
-    for k in ("start", "stop"):
-        if not _is_number(spec[k]) or not math.isfinite(spec[k]):
-            raise InputError(f"{field}.{k}", f"expected a finite number, got {short(spec[k], 30)}")
-    if b < a:
-        raise InputError(f"{field}.stop", f"must be >= start ({a:g}), got {b:g}")
-    if "num" in spec:
-        n = spec["num"]
-        if not isinstance(n, int) or isinstance(n, bool) or n < 1:
-            raise InputError(f"{field}.num", f"expected an integer >= 1, got {short(n, 30)}")
-        if n > MAX_CELLS_FORCED:
-            raise InputError(f"{field}.num", f"expected at most {MAX_CELLS_FORCED:,}, got {n:,}")
-        if n == 1:
-            if a != b:
-                raise InputError(f"{field}.num", "1 value needs start == stop")
-            return [float(a)]
-        return [a + (b - a) * i / (n - 1) for i in range(n)]
-    step = spec["step"]
-    if not _is_number(step) or not math.isfinite(step) or step <= 0:
-        raise InputError(f"{field}.step", f"expected a number > 0, got {short(step, 30)}")
-    nf = (b - a) / step
-    if nf + 1 > MAX_CELLS_FORCED:
-        raise InputError(f"{field}.step", f"gives {nf + 1:,.0f} values, more than {MAX_CELLS_FORCED:,}")
-    n = round(nf)
-    if abs(nf - n) > 1e-9 * max(1.0, nf):
-        raise InputError(f"{field}.step", f"{step:g} does not divide stop - start = {b - a:g}")
-    return [a + (b - a) * i / n for i in range(n + 1)] if n else [float(a)]
-
-
-def _check_range(field: str, values: Sequence[float], name: str) -> tuple[float, ...]:
-    lo, hi, lo_open, units, _, _ = _NUM[name]
-    out = []
-    for i, v in enumerate(values):
-        v = float(v)
-        bad = (not math.isfinite(v)) or (v <= lo if lo_open else v < lo) or v > hi
-        if bad:
-            rng = f"{'(' if lo_open else '['}{lo:g}, {hi:g}] {units}"
-            where = field if len(values) == 1 else f"{field}[{i}]"
-            raise InputError(where, f"expected values in {rng}, got {v:g}")
-        out.append(v)
-    return tuple(out)
-
-
-def _strings(field: str, spec) -> tuple[list, bool]:
-    if isinstance(spec, (str, Mapping)):
-        return [spec], True
-    if isinstance(spec, list):
-        if not spec:
-            raise InputError(field, "is empty; expected a name or a non-empty list of names")
-        return list(spec), False
-    raise InputError(field, f"expected a name or a list of names, got {short(spec, 40)}")
-
-
-def _resolve_ski(field: str, spec, base: Path | None) -> Ski:
-    name = check_string(field, spec)
-    if name in BUILTIN_SKIS:
-        return builtin_ski(name)
-    p = Path(name)
-    if p.suffix.lower() != ".toml":
-        raise InputError(
-            field,
-            f"{short(name, 60)} is neither a built-in ski ({', '.join(BUILTIN_SKIS)}) nor a .toml ski file",
-        )
-    if not p.is_absolute() and base is not None:
-        p = base / p
-    if not p.is_file():
-        raise InputError(field, f"no such ski file: {short(str(p), 80)}")
-    try:
-        return load_ski(p)
-    except InputError as exc:
-        raise InputError(field, f"{short(name, 40)}: {exc.field}: {exc.detail}") from None
-
-
-def _snow(field: str, spec) -> tuple[SnowLaw, str]:
-    """A snow law and its label from a preset name or a table."""
-    if isinstance(spec, str):
-        if spec.strip().lower().replace(" ", "-").replace("_", "-") not in SNOW_PRESETS:
-            raise InputError(
-                field,
-                f"unknown snow {short(spec, 30)}; expected one of {', '.join(SNOW_PRESETS)} "
-                "or a table {preset, k, yield_pressure, law}",
-            )
-        return snow_preset(spec), spec
-    if not isinstance(spec, Mapping):
-        raise InputError(field, f"expected a preset name or a table, got {short(spec, 40)}")
-    tab = dict(spec)
-    check_keys(field, tab, SNOW_KEYS)
-    law = tab.get("law", "linear")
-    for k in ("k", "yield_pressure"):
-        if k in tab and not _is_number(tab[k]):
-            raise InputError(f"{field}.{k}", f"expected a number, got {short(tab[k], 30)}")
-    try:
-        if "preset" in tab:
-            snow = snow_preset(
-                check_string(f"{field}.preset", tab["preset"]),
-                law=law,
-                k=tab.get("k"),
-                yield_pressure=tab.get("yield_pressure"),
-            )
-        else:
-            if "k" not in tab:
-                raise InputError(f"{field}.k", "is required without a preset (N/m3)")
-            snow = make_snow(law, k=float(tab["k"]), yield_pressure=tab.get("yield_pressure"))
-    except InputError as exc:
-        raise InputError(f"{field}.{exc.field}", exc.detail) from None
-    parts = [tab["preset"]] if "preset" in tab else []
-    parts += [f"{k}={tab[k]:g}" for k in ("k", "yield_pressure") if k in tab]
-    if law != "linear":
-        parts.append(str(law))
-    return snow, ", ".join(parts)
-
-
 def _canonical(v):
     if isinstance(v, float):
         return repr(v)
@@ -380,6 +207,46 @@ def load_study(study, *, base: str | os.PathLike | None = None) -> Study:
     """
     if isinstance(study, Study):
         return study
+    doc, base_path = read_document(study, base)
+    check_keys("", doc, TOP_KEYS, required=("axes",))
+    compute = check_compute(doc.get("compute", "turn"))
+    title = check_string("title", doc.get("title", ""))
+    axes_doc, cat_axes = axes_table(doc["axes"], compute)
+    catalogue = catalogue_table(doc.get("catalogue", {}))
+    n_elements, backend, lines_per_task = study_options(doc.get("options", {}))
+    axes, skis, snows = parse_axes(axes_doc, base_path)
+    if cat_axes:
+        skis = _catalogue_skis([a for a in axes if a.name.startswith("ski.")], catalogue)
+    inner = inner_axis(compute, axes)
+    if not isinstance(lines_per_task, int):  # "auto"
+        lines_per_task = auto_lines(axes, inner)
+    canon = {
+        "compute": compute,
+        "axes": [[a.name, list(a.values), a.scalar] for a in axes],
+        "catalogue": catalogue,
+        "options": {"n_elements": n_elements, "backend": backend, "lines_per_task": lines_per_task},
+        "snows": [repr(s) for s in snows],
+    }
+    text = json.dumps(_canonical(canon), sort_keys=True, ensure_ascii=True)
+    return Study(
+        compute=compute,
+        axes=tuple(axes),
+        skis=tuple(skis),
+        snows=tuple(snows),
+        inner=inner,
+        n_elements=n_elements,
+        backend=backend,
+        lines_per_task=lines_per_task,
+        title=title,
+        text=text,
+        catalogue=catalogue,
+    )
+
+
+# ------------------------------------------------------- the steps of load_study, in order
+def read_document(study, base: str | os.PathLike | None) -> tuple[dict, Path | None]:
+    """The study as a dict, and the folder relative ski files are read from: the file's
+    folder for a path (unless ``base`` is given), ``base`` or None for a dict."""
     if isinstance(study, (str, os.PathLike)):
         from ..io.ski_files import read_toml
 
@@ -390,15 +257,23 @@ def load_study(study, *, base: str | os.PathLike | None = None) -> Study:
         doc = dict(study)
     else:
         raise InputError("study", f"expected a TOML file or a dict, got {type(study).__name__}")
-    base_path = Path(base) if base is not None else None
-    check_keys("", doc, TOP_KEYS, required=("axes",))
-    compute = doc.get("compute", "turn")
+    return doc, Path(base) if base is not None else None
+
+
+def check_compute(compute) -> Compute:
+    """``compute``, one of :data:`~skicarve.analyses.sweep.COMPUTES`."""
     if compute not in COMPUTES:
         raise InputError(
             "compute", f"expected one of {', '.join(map(repr, COMPUTES))}, got {short(compute, 30)}"
         )
-    title = check_string("title", doc.get("title", ""))
-    axes_doc = doc["axes"]
+    return compute
+
+
+def axes_table(axes_doc, compute: Compute) -> tuple[dict[str, Any], list[str]]:
+    """The ``[axes]`` table with its names checked against ``compute`` (the dotted keys
+    ``ski.EI_max`` unfolded into ``"ski.EI_max"``), and the names of its catalogue
+    (``ski.*``) axes. Raises an InputError for a name that is not an axis of ``compute``,
+    for ``ski`` beside ``ski.*`` axes, and for a required axis that is missing."""
     if not isinstance(axes_doc, Mapping):
         raise InputError("axes", "expected a table of axes ([axes])")
     axes_doc = dict(axes_doc)
@@ -428,12 +303,23 @@ def load_study(study, *, base: str | os.PathLike | None = None) -> Study:
     for k in required:
         if k not in axes_doc:
             raise InputError(_field(k), f"is required for compute = {compute!r}")
-    catalogue = dict(doc.get("catalogue", {}))
+    return axes_doc, cat_axes
+
+
+def catalogue_table(table) -> dict[str, Any]:
+    """The ``[catalogue]`` table: catalogue parameters (:data:`CATALOGUE_PARAMS`), numbers."""
+    catalogue = dict(table)
     check_keys("catalogue", catalogue, CATALOGUE_PARAMS)
     for k, v in catalogue.items():
         if not _is_number(v):
             raise InputError(f"catalogue.{k}", f"expected a number, got {short(v, 30)}")
-    options = dict(doc.get("options", {}))
+    return catalogue
+
+
+def study_options(table) -> tuple[int, Backend, int | str]:
+    """``n_elements`` (default 200), ``backend`` (``"auto"``) and ``lines_per_task``
+    (``"auto"``) of the ``[options]`` table, checked."""
+    options = dict(table)
     check_keys("options", options, OPTION_KEYS)
     n_elements = options.get("n_elements", 200)
     if not isinstance(n_elements, int) or isinstance(n_elements, bool) or not 10 <= n_elements <= 100_000:
@@ -450,85 +336,36 @@ def load_study(study, *, base: str | os.PathLike | None = None) -> Study:
         raise InputError(
             "options.lines_per_task", f"expected an integer >= 1 or 'auto', got {short(lines_per_task)}"
         )
+    return n_elements, backend, lines_per_task
 
+
+def parse_axes(axes_doc: Mapping[str, Any], base: Path | None) -> tuple[list[Axis], list[Ski], list[SnowLaw]]:
+    """The axes of a checked ``[axes]`` table (:func:`axes_table`), in its order, with the
+    skis of the ``ski`` axis and the snows of the ``snow`` axis (:func:`parse_axis`)."""
     axes: list[Axis] = []
     skis: list[Ski] = []
     snows: list[SnowLaw] = []
     for name, spec in axes_doc.items():
-        field = _field(name)
-        if name == "ski":
-            vals, scalar = _strings(field, spec)
-            for i, v in enumerate(vals):
-                skis.append(_resolve_ski(field if scalar else f"{field}[{i}]", v, base_path))
-            axes.append(Axis("ski", tuple(vals), scalar, "", "ski (built-in name or file)"))
-        elif name == "snow":
-            vals, scalar = _strings(field, spec)
-            labels = []
-            for i, v in enumerate(vals):
-                snow, label = _snow(field if scalar else f"{field}[{i}]", v)
-                snows.append(snow)
-                labels.append(label)
-            if len(set(labels)) != len(labels):
-                raise InputError(field, "has the same snow twice")
-            axes.append(Axis("snow", tuple(labels), scalar, "", "snow"))
-        elif name.startswith("ski."):
-            param = name[4:]
-            vals, scalar = _numbers(field, spec)
-            if param == "n_stations" and not all(float(v).is_integer() for v in vals):
-                raise InputError(field, "expected integers")
-            axes.append(Axis(name, tuple(float(v) for v in vals), scalar, "", f"catalogue ski: {param}"))
-        else:
-            vals, scalar = _numbers(field, spec)
-            _, _, _, units, long_name, _ = _NUM[name]
-            axes.append(Axis(name, _check_range(field, vals, name), scalar, units, long_name))
-        if not axes[-1].scalar and len(set(axes[-1].values)) != len(axes[-1].values):
-            raise InputError(field, "has a value twice")
-    if cat_axes:
-        skis = _catalogue_skis([a for a in axes if a.name.startswith("ski.")], catalogue)
+        axis, axis_skis, axis_snows = parse_axis(name, spec, base)
+        axes.append(axis)
+        skis += axis_skis
+        snows += axis_snows
+    return axes, skis, snows
+
+
+def inner_axis(compute: Compute, axes: list[Axis]) -> str | None:
+    """The axis each task computes along: the first of :data:`INNER` ``[compute]`` that is
+    a dimension (not a scalar), or None when every axis is a scalar."""
     dims = [a.name for a in axes if not a.scalar]
-    inner = next((n for n in INNER[compute] if n in dims), None)
-    if lines_per_task == "auto":
-        n_inner = len(next(a for a in axes if a.name == inner).values) if inner else 1
-        n_lines = math.prod(len(a.values) for a in axes if not a.scalar) // n_inner
-        lines_per_task = auto_lines_per_task(n_lines, n_inner)
-    canon = {
-        "compute": compute,
-        "axes": [[a.name, list(a.values), a.scalar] for a in axes],
-        "catalogue": catalogue,
-        "options": {"n_elements": n_elements, "backend": backend, "lines_per_task": lines_per_task},
-        "snows": [repr(s) for s in snows],
-    }
-    text = json.dumps(_canonical(canon), sort_keys=True, ensure_ascii=True)
-    return Study(
-        compute=compute,
-        axes=tuple(axes),
-        skis=tuple(skis),
-        snows=tuple(snows),
-        inner=inner,
-        n_elements=n_elements,
-        backend=backend,
-        lines_per_task=lines_per_task,
-        title=title,
-        text=text,
-        catalogue=catalogue,
-    )
+    return next((n for n in INNER[compute] if n in dims), None)
 
 
-def _catalogue_skis(cat_axes: list[Axis], base: dict[str, Any]) -> list[Ski]:
-    """The catalogue skis of the product of the ``ski.*`` axes (C order)."""
-    skis = []
-    for combo in itertools.product(*(a.values for a in cat_axes)):
-        kw = dict(base)
-        for a, v in zip(cat_axes, combo, strict=True):
-            kw[a.name[4:]] = int(v) if a.name == "ski.n_stations" else v
-        label = ", ".join(f"{a.name[4:]}={v:g}" for a, v in zip(cat_axes, combo, strict=True))
-        try:
-            skis.append(catalogue_ski(name=f"catalogue ski ({label})", **kw))
-        except InputError as exc:
-            which = f"ski.{exc.field}"
-            where = _field(which) if any(a.name == which for a in cat_axes) else f"catalogue.{exc.field}"
-            raise InputError(where, f"{exc.detail} (at {label})") from None
-    return skis
+def auto_lines(axes: list[Axis], inner: str | None) -> int:
+    """``lines_per_task = "auto"`` for these axes (:func:`auto_lines_per_task` of the
+    number of lines and the cells per line)."""
+    n_inner = len(next(a for a in axes if a.name == inner).values) if inner else 1
+    n_lines = math.prod(len(a.values) for a in axes if not a.scalar) // n_inner
+    return auto_lines_per_task(n_lines, n_inner)
 
 
 def loads_study(text: str, *, base: str | os.PathLike | None = None) -> Study:
