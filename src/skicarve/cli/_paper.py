@@ -19,8 +19,8 @@ from ._common import (
     sigint_ignored,
     stderr_line,
 )
+from ._skier import _prefer_kernels
 from ._snow_ski import check_input_file, resolve_ski
-from ._turns import _prefer_kernels
 
 FLAGS = {"k": "--k", "yield_pressure": "--yield-pressure", "ski": "--ski"}
 

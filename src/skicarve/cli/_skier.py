@@ -1,0 +1,76 @@
+"""The skier's flags shared by ``skicarve turn``, ``limit`` and ``diagram`` (SKI, --mass,
+--speed, --slope, --traverse, --angulation), their checks, the choice of backend by the
+number of turns a command computes, and the small cells and partial-output phrase the
+three share."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from pathlib import Path
+
+from ..solvers.backend import Backend, preferred
+from ._common import check_cells, check_range, fmt_num, number, parse_span
+from ._snow_ski import SNOW_FLAGS
+
+FLAGS = {
+    **SNOW_FLAGS,
+    "mass": "--mass",
+    "speed": "--speed",
+    "slope_deg": "--slope",
+    "traverse_deg": "--traverse",
+    "angulation_deg": "--angulation",
+    "speeds": "--speeds",
+}
+
+#: Loading the compiled kernels costs ~0.7 s per process; they save ~7 ms per carved turn
+#: (benchmarks/bench_turn_paper.py with and without them), so commands use them only for
+#: more than KERNEL_LOAD_S / TURN_SAVING_S turns (unless SKICARVE_NUMBA says otherwise).
+KERNEL_LOAD_S = 0.7
+TURN_SAVING_S = 0.007
+
+
+def _prefer_kernels(n_turns: int) -> Backend:
+    """The backend of a command: the compiled kernels if its ``n_turns`` carved turns repay
+    loading them (or ``SKICARVE_NUMBA=1`` asks for them), else the numpy code."""
+    return preferred(n_turns * TURN_SAVING_S > KERNEL_LOAD_S)
+
+
+def _add_skier_args(p, *, speed: bool, traverse: str, traverse_help: str) -> None:
+    """SKI, --mass, [--speed], --slope, --traverse, --angulation (turn, limit, diagram)."""
+    p.add_argument("ski", metavar="SKI", help="ski TOML file or built-in name")
+    p.add_argument("--mass", type=number, required=True, help="skier mass [kg], (0, 300]")
+    if speed:
+        p.add_argument("--speed", type=number, required=True, help="speed [m/s], (0, 60]")
+    p.add_argument("--slope", type=number, required=True, help="slope [deg], 0 to 60")
+    p.add_argument("--traverse", default=traverse, help=traverse_help)
+    p.add_argument("--angulation", type=number, default=0.0, help="angulation [deg], 0 to 60 (default 0)")
+
+
+def _check_skier(args) -> None:
+    """The ranges of carved_turn, checked before the ski is loaded (same units)."""
+    check_range("--mass", args.mass, 0.0, 300.0, "kg", lo_open=True)
+    if getattr(args, "speed", None) is not None:
+        check_range("--speed", args.speed, 0.0, 60.0, "m/s", lo_open=True)
+    check_range("--slope", args.slope, 0.0, 60.0, "deg")
+    check_range("--angulation", args.angulation, 0.0, 60.0, "deg")
+
+
+def parse_angles(text: str, *, force: bool = True) -> list[float]:
+    """``90`` or ``start:stop:step`` (inclusive) in degrees, within [0, 180]."""
+    span = parse_span("--traverse", text, 0.0, 180.0, "deg")
+    check_cells("--traverse", span.n, force, "traverse angles")
+    return span.values()
+
+
+def _ratio(v: float | None, width: int = 6) -> str:
+    """A margin as a fixed-width cell; "-" without its criterion."""
+    return f"{'-':>{width}}" if v is None else fmt_num(v, f">{width}.2f")
+
+
+def _keep_partial(path: Path | None, write: Callable[[Path], object]) -> str:
+    """Write the partial results with ``write(path)`` if an output was asked for; the
+    phrase that says where."""
+    if path is None:
+        return "no output file was asked for (the finished rows are on stdout)"
+    write(path)
+    return f"partial results in {path}"
