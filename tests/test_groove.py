@@ -274,6 +274,26 @@ def test_mesh_convergence_and_balance(ski_a):
     assert abs(rr[400] - rr[200]) < 5e-3 * rr[400]
 
 
+def test_mesh_convergence_observed_order_and_its_plateau(ski_a):
+    """Refining 100 -> 200 -> 400 elements, the changes of h(0), Mx and r shrink with
+    an observed order between 1 and 2.2 (measured, k_u = 10 k: h(0) 1.41, Mx 1.53, r
+    1.56); beyond that they stop shrinking: 400 -> 800 -> 1600 -> 3200 -> 6400 move r by
+    3.7e-3, 3.3e-3, 5e-5, 1.0e-3 m (up to 3.3e-4 of r) and Mx by up to 3.6e-5 of Mx,
+    against 1.3e-6 m and 6e-8 on the linear law (docs/model.md, "mesh convergence"). The
+    plateau is what this test pins: the FE groove solution is good to about 5e-4 of r."""
+    snow = GrooveSnow(1e8, 1e9)
+    kw = dict(Fz=1200, edging_angle_deg=45)
+    sols = {n: sc.equilibrium(ski_a, snow, n_elements=n, **kw) for n in (100, 200, 400, 800)}
+    assert all(e.converged for e in sols.values())
+    for q in ("deflection_at_binding", "Mx", "turn_radius"):
+        v = [getattr(sols[n], q) for n in (100, 200, 400)]
+        order = np.log2(abs(v[1] - v[0]) / abs(v[2] - v[1]))
+        assert 1.0 < order < 2.2, (q, order)
+    r4, r8 = sols[400].turn_radius, sols[800].turn_radius
+    assert abs(r8 - r4) < 5e-4 * r8
+    assert abs(sols[800].Mx - sols[400].Mx) < 1e-4 * abs(sols[800].Mx)
+
+
 def test_carved_turn_on_the_groove_law(ski_a):
     lin = sc.carved_turn(ski_a, sc.LinearSnow(1e8), mass=80, speed=12, slope_deg=20, traverse_deg=90)
     gr = sc.carved_turn(ski_a, GrooveSnow(1e8), mass=80, speed=12, slope_deg=20, traverse_deg=90)
