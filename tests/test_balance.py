@@ -98,11 +98,11 @@ def test_kink_free_cases_keep_the_plain_rule():
 def test_an_unbalanced_result_is_refused_with_the_reason(monkeypatch, backend):
     """With the contact-aware rule turned off (an infinite budget: the plain Gauss rule
     everywhere, as before issue 12) the reproducer is no longer reported converged."""
-    from skicarve.analyses import postprocess
+    from skicarve.analyses import fields
     from skicarve.solvers import fem
 
     monkeypatch.setattr(fem, "QUADRATURE_BUDGET", np.inf)
-    monkeypatch.setattr(postprocess, "QUADRATURE_BUDGET", np.inf)
+    monkeypatch.setattr(fields, "QUADRATURE_BUDGET", np.inf)
     res = sc.equilibrium(SKIS["B"], sc.LinearSnow(k=1e9), Fz=50.0, edging_angle_deg=0.0, backend=backend)
     assert not res.converged
     assert "global force balance" in res.message and "more elements" in res.message

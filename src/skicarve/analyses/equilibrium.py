@@ -30,18 +30,20 @@ from ..solvers.backend import Backend, check_backend
 from ..solvers.discretisation import Discretisation, SkiArrays, discretise
 from ..solvers.fem import NewtonResult
 from .drivers import _transfer, initial_guess, solve_fem, solve_shooting
-from .groove import PostGrooveSnow, solve_groove
-from .postprocess import EdgeGeometry, edge_geometry, postprocess
+from .groove import solve_groove
 from .result import (
     CONVERGED,
-    MAX_PENETRATION,
     MX_TOO_LARGE,
     NOT_CONVERGED,
-    UNBALANCED,
     Equilibrium,
     Method,
     _State,
 )
+
+# (re-exported: they lived here before issue 13 split them out)
+from .solved import BALANCE_TOL as BALANCE_TOL
+from .solved import Solved as Solved
+from .solved import extrapolated_state as extrapolated_state
 
 logger = logging.getLogger(__name__)
 
@@ -213,136 +215,6 @@ def equilibrium(
     ).full(n_width)
 
 
-@dataclass(frozen=True, eq=False)
-class Solved:
-    """A solved equilibrium before post-processing (:func:`solve_equilibrium`).
-
-    The carved-turn iteration needs only the turn radius of each trial; computing
-    the full :class:`Equilibrium` (pressure field, Q, M, N, yield check) for the
-    final one only saves most of its time. ``full()`` gives the Equilibrium.
-    ``status`` is that of :data:`~skicarve.analyses.result.EQUILIBRIUM_STATUS`.
-    """
-
-    disc: Discretisation
-    snow: SnowLaw
-    u: np.ndarray
-    Mx: float
-    Fz: float
-    My: float
-    status: int
-    message: str
-    iterations: int
-    damping: list
-    method: Method
-    given_Mx: bool
-    #: whether the solver's rule split elements at contact kinks (then the post-processing
-    #: integrates contact-aware too; without, its half elements are accurate enough)
-    split: bool = True
-    backend: Backend = "auto"
-    ski_name: str = ""
-
-    def __post_init__(self) -> None:
-        if isinstance(self.status, bool):  # a converged flag passed where the status goes
-            raise TypeError("Solved.status: expected a status code (int), got a bool")
-
-    @property
-    def converged(self) -> bool:
-        return self.status == CONVERGED
-
-    @property
-    def state(self) -> _State:
-        return _State(self.disc.mesh.nodes, np.asarray(self.u).copy(), float(self.Mx))
-
-    @functools.cached_property
-    def _edge(self) -> EdgeGeometry:
-        return edge_geometry(self.disc, self.u, backend=self.backend)
-
-    @property
-    def turn_radius(self) -> float | None:
-        """Radius [m] of the least-squares circle of the loaded edge (as Equilibrium's)."""
-        return self._edge.turn_radius
-
-    @property
-    def depth(self) -> float:
-        """Deepest point of the loaded edge below the snow surface [m] (on the x grid)."""
-        return self._edge.depth
-
-    @property
-    def inside_model(self) -> bool:
-        """False when the loaded edge sinks deeper than MAX_PENETRATION (on the x grid)."""
-        return self.depth <= MAX_PENETRATION
-
-    def full(self, n_width: int = 41) -> Equilibrium:
-        """The :class:`Equilibrium` (with the a-posteriori checks), its fields computed on
-        first access (:func:`~skicarve.analyses.postprocess.postprocess`); a solver that
-        did not converge is warned about at once, a failed check when it is first read."""
-        n_width = check_int("n_width", n_width, 3, 10_001)
-        out = postprocess(
-            self.disc,
-            self.snow,
-            self.u,
-            self.Mx,
-            Fz=self.Fz,
-            My=self.My,
-            status=self.status,
-            message=self.message,
-            iterations=self.iterations,
-            damping=self.damping,
-            method=self.method,
-            n_width=n_width,
-            split=self.split,
-            backend=self.backend,
-            ski_name=self.ski_name,
-            check=self._checked,
-            edge=self.__dict__.get("_edge"),
-        )
-        if self.status != CONVERGED:
-            out.status  # noqa: B018 (the warning now)
-        return out
-
-    def _checked(self, out: Equilibrium) -> tuple[int, str]:
-        """The status and message after the a-posteriori checks: the global balance (of
-        every method), and the hint on a too large given Mx."""
-        status, message = out.status, out.message
-        load = self.Fz + self.disc.arrays.mass * GRAVITY
-        off = abs(out.force_residual) / load
-        if status == CONVERGED and off > BALANCE_TOL:
-            # converged means balanced (issue 12): the a posteriori check of every method
-            # (the shooting solutions on the FE grid; the FE quadrature, contact-aware, which
-            # the groove law's near-discontinuous unloading branch can still defeat)
-            groove = isinstance(self.snow, PostGrooveSnow)
-            status = UNBALANCED
-            what = "groove law" if groove else self.method
-            if self.method != "fem":
-                why = "lost accuracy"
-            elif groove:
-                why = "lost accuracy (refine the mesh, or a smaller unloading stiffness)"
-            else:
-                why = "the mesh does not resolve the contact; try more elements"
-            message = (
-                f"{what}: the solution fails the global force balance by "
-                f"{out.force_residual:.3g} N ({off:.1%} of the load): {why}"
-            )
-        if (
-            status != CONVERGED
-            and self.given_Mx
-            and self.method == "fem"
-            and self.iterations > 0
-            and off <= BALANCE_TOL
-        ):
-            message += (
-                f" (Mx = {self.Mx:g} N m may be more than the snow can resist "
-                f"under Fz = {self.Fz:g} N: the ski turns onto its edge)"
-            )
-        return status, message
-
-
-#: Largest global force residual, relative to Fz + the ski's weight, of a result reported
-#: as converged (issue 12: "converged means balanced"); the contact-aware quadrature
-#: keeps FE results within a tenth of it (``solvers.fem.QUADRATURE_BUDGET``).
-BALANCE_TOL = 1e-3
-
-
 def solve_equilibrium(
     ski: Ski,
     snow: SnowLaw | None = None,
@@ -374,43 +246,12 @@ def solve_equilibrium(
     backend = check_backend(backend)
     phi0 = None if edging_angle_deg is None else math.radians(edging_angle_deg)
     disc = discretise(ski_arrays(ski), n_elements, b)
-
-    def solved(res, status=None):
-        if status is None:
-            status = CONVERGED if res.converged else NOT_CONVERGED
-        return Solved(
-            disc,
-            snow,
-            res.u,
-            res.Mx,
-            Fz,
-            My,
-            status,
-            res.message,
-            res.iterations,
-            list(res.damping),
-            method,
-            Mx is not None,
-            res.split or method != "fem",
-            backend,
-            ski.name,
-        )
-
+    case = _Case(disc, snow, Fz, My, Mx, phi0, method, tol, max_iter, backend, ski)
     if Mx is not None:
-        limit = (Fz + ski.mass * GRAVITY) * float(ski.half_width.max())
-        if abs(Mx) >= limit:
-            u0, _ = initial_guess(disc, snow, Fz=Fz, Mx=Mx, phi0=None, backend=backend)
-            msg = (
-                f"no equilibrium: |Mx| = {abs(Mx):.4g} N m exceeds the largest edging moment "
-                f"the snow can resist, (Fz + ski weight) x max half width = {limit:.4g} N m"
-            )
-            logger.warning(msg)
-            return solved(NewtonResult(u0, Mx, False, msg, 0, [], []), MX_TOO_LARGE)
-    ws: _State | None
-    if isinstance(warm_start, _State):
-        ws = warm_start
-    else:
-        ws = cast(_State, warm_start.state) if isinstance(warm_start, (Equilibrium, Solved)) else None
+        refused = _refuse_too_large_mx(case)
+        if refused is not None:
+            return refused
+    ws = _warm_state(warm_start)
     if isinstance(snow, GrooveSnow):
         return _solve_groove(
             disc,
@@ -428,40 +269,108 @@ def solve_equilibrium(
             ski_name=ski.name,
         )
     if method != "fem":
-        if mx_iteration not in MX_ITERATIONS:
-            raise InputError(
-                "mx_iteration", f"expected one of {', '.join(MX_ITERATIONS)}, got {mx_iteration!r}"
-            )
-        rtol = check_finite_range("rtol", rtol, 1e-13, 1e-3, "")
-        res = solve_shooting(
-            disc,
-            snow,
-            Fz=Fz,
-            My=My,
-            Mx=Mx,
-            phi0=phi0,
-            method=method,
-            warm_start=ws,
-            tol=tol,
-            max_iter=max_iter,
-            mx_iteration=mx_iteration,
-            rtol=rtol,
-            backend=backend,
-        )
-    else:
-        res = solve_fem(
-            disc,
-            snow,
-            Fz=Fz,
-            My=My,
-            Mx=Mx,
-            phi0=phi0,
-            warm_start=ws,
-            tol=tol,
-            max_iter=max_iter,
-            backend=backend,
-        )
-    return solved(res)
+        return _solved(case, _solve_by_shooting(case, ws, mx_iteration, rtol))
+    res = solve_fem(
+        disc,
+        snow,
+        Fz=Fz,
+        My=My,
+        Mx=Mx,
+        phi0=phi0,
+        warm_start=ws,
+        tol=tol,
+        max_iter=max_iter,
+        backend=backend,
+    )
+    return _solved(case, res)
+
+
+@dataclass(frozen=True, slots=True)
+class _Case:
+    """The checked inputs of one :func:`solve_equilibrium` call (its named steps share them)."""
+
+    disc: Discretisation
+    snow: SnowLaw
+    Fz: float
+    My: float
+    Mx: float | None
+    phi0: float | None
+    method: Method
+    tol: float
+    max_iter: int
+    backend: Backend
+    ski: Ski
+
+
+def _solved(case: _Case, res: NewtonResult, status: int | None = None) -> Solved:
+    """The :class:`Solved` of a solver's result (status from ``res.converged`` unless given)."""
+    if status is None:
+        status = CONVERGED if res.converged else NOT_CONVERGED
+    return Solved(
+        case.disc,
+        case.snow,
+        res.u,
+        res.Mx,
+        case.Fz,
+        case.My,
+        status,
+        res.message,
+        res.iterations,
+        list(res.damping),
+        case.method,
+        case.Mx is not None,
+        res.split or case.method != "fem",
+        case.backend,
+        case.ski.name,
+    )
+
+
+def _refuse_too_large_mx(case: _Case) -> Solved | None:
+    """The refusal (:data:`MX_TOO_LARGE`, at the default start) of a given Mx beyond what
+    the snow can resist, (Fz + ski weight) x max half width; None if Mx is below that."""
+    ski, Mx = case.ski, cast(float, case.Mx)
+    limit = (case.Fz + ski.mass * GRAVITY) * float(ski.half_width.max())
+    if abs(Mx) < limit:
+        return None
+    u0, _ = initial_guess(case.disc, case.snow, Fz=case.Fz, Mx=Mx, phi0=None, backend=case.backend)
+    msg = (
+        f"no equilibrium: |Mx| = {abs(Mx):.4g} N m exceeds the largest edging moment "
+        f"the snow can resist, (Fz + ski weight) x max half width = {limit:.4g} N m"
+    )
+    logger.warning(msg)
+    return _solved(case, NewtonResult(u0, Mx, False, msg, 0, [], []), MX_TOO_LARGE)
+
+
+def _warm_state(warm_start: Equilibrium | Solved | _State | None) -> _State | None:
+    """The state to start from: that of a previous result, or the given state."""
+    if isinstance(warm_start, _State):
+        return warm_start
+    if isinstance(warm_start, (Equilibrium, Solved)):
+        return cast(_State, warm_start.state)
+    return None
+
+
+def _solve_by_shooting(case: _Case, ws: _State | None, mx_iteration, rtol) -> NewtonResult:
+    """The shooting methods (:func:`~skicarve.analyses.drivers.solve_shooting`), their
+    own options checked."""
+    if mx_iteration not in MX_ITERATIONS:
+        raise InputError("mx_iteration", f"expected one of {', '.join(MX_ITERATIONS)}, got {mx_iteration!r}")
+    rtol = check_finite_range("rtol", rtol, 1e-13, 1e-3, "")
+    return solve_shooting(
+        case.disc,
+        case.snow,
+        Fz=case.Fz,
+        My=case.My,
+        Mx=case.Mx,
+        phi0=case.phi0,
+        method=case.method,
+        warm_start=ws,
+        tol=case.tol,
+        max_iter=case.max_iter,
+        mx_iteration=mx_iteration,
+        rtol=rtol,
+        backend=case.backend,
+    )
 
 
 def _solve_groove(
@@ -516,14 +425,4 @@ def _solve_groove(
         given_Mx,
         backend=backend,
         ski_name=ski_name,
-    )
-
-
-def extrapolated_state(a: Solved, b: Solved, s: float) -> _State:
-    """The start ``a + s (b − a)`` between two solutions on the same mesh (a warm start
-    for the next equilibrium of a continuation, e.g. the turn-radius iteration)."""
-    return _State(
-        b.disc.mesh.nodes,
-        np.asarray(a.u) + s * (np.asarray(b.u) - np.asarray(a.u)),
-        float(a.Mx + s * (b.Mx - a.Mx)),
     )

@@ -73,6 +73,48 @@ def _step(lu, R, x, n, free_mx, need, z2, dR_dMx, i_phi0, phi0, inv_scale, mx_sc
     return nrm, dphi
 
 
+#: Outcomes of :func:`_line_search`.
+_ACCEPTED, _SIMPLIFIED, _FLOOR, _LOST = range(4)
+
+
+@jit
+def _line_search(x, dx, lam, nrm, n, free_mx, Mx, sec, lu, Rt, abTt, xt, dxb, z2, aux, par):
+    """Deuflhard's damping of the step ``dx`` from ``x`` (norm ``nrm``), starting at ``lam``:
+    the trial point goes to ``xt`` (its residual and Jacobian to ``Rt``, ``abTt``), the
+    simplified correction to ``dxb``. ``aux = (dR_dMx, i_phi0, phi0, inv_scale)``. Returns
+    ``(outcome, lam, nb)``: :data:`_ACCEPTED` (the trial point passes the monotonicity test),
+    :data:`_SIMPLIFIED` (a full step whose simplified correction ``nb`` is below the
+    tolerance: converged at ``xt + dxb``), :data:`_FLOOR` (the test is lost in round-off:
+    converged at ``x + dx``) or :data:`_LOST` (λ below its minimum: stalled)."""
+    dR_dMx, i_phi0, phi0, inv_scale = aux
+    tol = par[0]
+    lambda_min = par[2]
+    roundoff = par[4]
+    phi_guard = par[5]
+    mx_scale = par[6]
+    nx = x.size
+    while True:
+        for i in range(nx):
+            xt[_U(i)] = x[_U(i)] + lam * dx[_U(i)]
+        st = _evaluate(xt, n, free_mx, Mx, *sec, Rt, abTt)
+        if st < phi_guard:
+            nb, _ = _step(lu, Rt, xt, n, free_mx, False, z2, dR_dMx, i_phi0, phi0, inv_scale, mx_scale, dxb)
+            if nb <= (1.0 - lam / 4.0) * nrm:
+                if lam == 1.0 and nb <= tol:
+                    return _SIMPLIFIED, lam, nb
+                return _ACCEPTED, lam, nb
+            for i in range(nx):  # the deviation Δ̄ - (1 - λ) Δ, in dxb
+                dxb[_U(i)] = dxb[_U(i)] - (1.0 - lam) * dx[_U(i)]
+            dev = _scaled_norm(dxb, n, inv_scale, free_mx, mx_scale)
+            mu = 0.5 * nrm * lam * lam / dev if dev > 0 else 0.5 * lam
+            lam = max(min(0.5 * lam, mu), 0.1 * lam)
+        else:
+            lam *= 0.25
+        floor = nrm <= roundoff
+        if lam < lambda_min or (floor and lam < 0.5):
+            return (_FLOOR if floor else _LOST), lam, nrm
+
+
 @jit
 def newton_plain(
     x,
@@ -109,12 +151,8 @@ def newton_plain(
     """
     tol = par[0]
     max_iter = int(par[1])
-    lambda_min = par[2]
     growth = par[3]
-    roundoff = par[4]
-    phi_guard = par[5]
     mx_scale = par[6]
-    max_growth = par[7]
     n = nodes.size * 4
     nx = x.size
     wd = 2 * KL + KU + 1
@@ -130,12 +168,13 @@ def newton_plain(
     nd = 0
     nn = 0
     sec = (nodes, i0, k, ey, N, wg, camber, half_width, skier_force, force_shape, rho_g, Kh, Kp)
+    aux = (dR_dMx, i_phi0, phi0, inv_scale)
     st = _evaluate(x, n, free_mx, Mx, *sec, R, abT)
     if not math.isfinite(st):
         return BAD_START, 0, nd, nn
     lam = 1.0
     for it in range(1, max_iter + 1):
-        if not block_lu(abT, lu, max_growth):
+        if not block_lu(abT, lu, par[7]):
             return FALLBACK, it - 1, nd, nn
         nrm, dphi = _step(lu, R, x, n, free_mx, free_mx, z2, dR_dMx, i_phi0, phi0, inv_scale, mx_scale, dx)
         norms[nn] = nrm
@@ -144,49 +183,26 @@ def newton_plain(
             return NON_FINITE_STEP, it, nd, nn
         if nrm <= tol:
             damping[nd] = 1.0
-            nd += 1
             for i in range(nx):
                 x[_U(i)] += dx[_U(i)]
-            return CONVERGED, it, nd, nn
+            return CONVERGED, it, nd + 1, nn
         lam = min(1.0, growth * lam)
         if dphi > 0:
             lam = min(lam, 0.5 / dphi)
-        while True:
-            for i in range(nx):
-                xt[_U(i)] = x[_U(i)] + lam * dx[_U(i)]
-            st = _evaluate(xt, n, free_mx, Mx, *sec, Rt, abTt)
-            if st < phi_guard:
-                nb, _ = _step(
-                    lu, Rt, xt, n, free_mx, False, z2, dR_dMx, i_phi0, phi0, inv_scale, mx_scale, dxb
-                )
-                if nb <= (1.0 - lam / 4.0) * nrm:
-                    if lam == 1.0 and nb <= tol:
-                        damping[nd] = 1.0
-                        nd += 1
-                        norms[nn] = nb
-                        nn += 1
-                        for i in range(nx):
-                            x[_U(i)] = xt[_U(i)] + dxb[_U(i)]
-                        return CONVERGED, it, nd, nn
-                    break
-                for i in range(nx):  # the deviation Δ̄ - (1 - λ) Δ, in dxb
-                    dxb[_U(i)] = dxb[_U(i)] - (1.0 - lam) * dx[_U(i)]
-                dev = _scaled_norm(dxb, n, inv_scale, free_mx, mx_scale)
-                mu = 0.5 * nrm * lam * lam / dev if dev > 0 else 0.5 * lam
-                lam = max(min(0.5 * lam, mu), 0.1 * lam)
-            else:
-                lam *= 0.25
-            floor = nrm <= roundoff
-            if lam < lambda_min or (floor and lam < 0.5):
-                if floor:  # the monotonicity test is lost in round-off: converged
-                    damping[nd] = 1.0
-                    nd += 1
-                    for i in range(nx):
-                        x[_U(i)] += dx[_U(i)]
-                    return ROUNDOFF, it, nd, nn
-                return STALLED, it, nd, nn
-        damping[nd] = lam
+        out, lam, nb = _line_search(x, dx, lam, nrm, n, free_mx, Mx, sec, lu, Rt, abTt, xt, dxb, z2, aux, par)
+        if out == _LOST:
+            return STALLED, it, nd, nn
+        damping[nd] = lam if out == _ACCEPTED else 1.0
         nd += 1
+        if out == _FLOOR:  # the monotonicity test is lost in round-off: converged
+            for i in range(nx):
+                x[_U(i)] += dx[_U(i)]
+            return ROUNDOFF, it, nd, nn
+        if out == _SIMPLIFIED:
+            norms[nn] = nb
+            for i in range(nx):
+                x[_U(i)] = xt[_U(i)] + dxb[_U(i)]
+            return CONVERGED, it, nd, nn + 1
         for i in range(nx):
             x[_U(i)] = xt[_U(i)]
         R, Rt = Rt, R

@@ -1,0 +1,169 @@
+"""A solved equilibrium before its post-processing (:class:`Solved`), the a-posteriori
+checks of its status (the global balance), and the extrapolated warm start of a
+continuation (:func:`extrapolated_state`).
+
+Split out of :mod:`skicarve.analyses.equilibrium` (issue 13), which re-exports the names.
+"""
+
+from __future__ import annotations
+
+import functools
+from dataclasses import dataclass
+
+import numpy as np
+
+from .._errors import check_int
+from ..model.constants import GRAVITY
+from ..model.snow import SnowLaw
+from ..solvers.backend import Backend
+from ..solvers.discretisation import Discretisation
+from .groove import PostGrooveSnow
+from .postprocess import EdgeGeometry, edge_geometry, postprocess
+from .result import (
+    CONVERGED,
+    MAX_PENETRATION,
+    UNBALANCED,
+    Equilibrium,
+    Method,
+    _State,
+)
+
+
+@dataclass(frozen=True, eq=False)
+class Solved:
+    """A solved equilibrium before post-processing (:func:`solve_equilibrium`).
+
+    The carved-turn iteration needs only the turn radius of each trial; computing
+    the full :class:`Equilibrium` (pressure field, Q, M, N, yield check) for the
+    final one only saves most of its time. ``full()`` gives the Equilibrium.
+    ``status`` is that of :data:`~skicarve.analyses.result.EQUILIBRIUM_STATUS`.
+    """
+
+    disc: Discretisation
+    snow: SnowLaw
+    u: np.ndarray
+    Mx: float
+    Fz: float
+    My: float
+    status: int
+    message: str
+    iterations: int
+    damping: list
+    method: Method
+    given_Mx: bool
+    #: whether the solver's rule split elements at contact kinks (then the post-processing
+    #: integrates contact-aware too; without, its half elements are accurate enough)
+    split: bool = True
+    backend: Backend = "auto"
+    ski_name: str = ""
+
+    def __post_init__(self) -> None:
+        if isinstance(self.status, bool):  # a converged flag passed where the status goes
+            raise TypeError("Solved.status: expected a status code (int), got a bool")
+
+    @property
+    def converged(self) -> bool:
+        return self.status == CONVERGED
+
+    @property
+    def state(self) -> _State:
+        return _State(self.disc.mesh.nodes, np.asarray(self.u).copy(), float(self.Mx))
+
+    @functools.cached_property
+    def _edge(self) -> EdgeGeometry:
+        return edge_geometry(self.disc, self.u, backend=self.backend)
+
+    @property
+    def turn_radius(self) -> float | None:
+        """Radius [m] of the least-squares circle of the loaded edge (as Equilibrium's)."""
+        return self._edge.turn_radius
+
+    @property
+    def depth(self) -> float:
+        """Deepest point of the loaded edge below the snow surface [m] (on the x grid)."""
+        return self._edge.depth
+
+    @property
+    def inside_model(self) -> bool:
+        """False when the loaded edge sinks deeper than MAX_PENETRATION (on the x grid)."""
+        return self.depth <= MAX_PENETRATION
+
+    def full(self, n_width: int = 41) -> Equilibrium:
+        """The :class:`Equilibrium` (with the a-posteriori checks), its fields computed on
+        first access (:func:`~skicarve.analyses.postprocess.postprocess`); a solver that
+        did not converge is warned about at once, a failed check when it is first read."""
+        n_width = check_int("n_width", n_width, 3, 10_001)
+        out = postprocess(
+            self.disc,
+            self.snow,
+            self.u,
+            self.Mx,
+            Fz=self.Fz,
+            My=self.My,
+            status=self.status,
+            message=self.message,
+            iterations=self.iterations,
+            damping=self.damping,
+            method=self.method,
+            n_width=n_width,
+            split=self.split,
+            backend=self.backend,
+            ski_name=self.ski_name,
+            check=self._checked,
+            edge=self.__dict__.get("_edge"),
+        )
+        if self.status != CONVERGED:
+            out.status  # noqa: B018 (the warning now)
+        return out
+
+    def _checked(self, out: Equilibrium) -> tuple[int, str]:
+        """The status and message after the a-posteriori checks: the global balance (of
+        every method), and the hint on a too large given Mx."""
+        status, message = out.status, out.message
+        load = self.Fz + self.disc.arrays.mass * GRAVITY
+        off = abs(out.force_residual) / load
+        if status == CONVERGED and off > BALANCE_TOL:
+            # converged means balanced (issue 12): the a posteriori check of every method
+            # (the shooting solutions on the FE grid; the FE quadrature, contact-aware, which
+            # the groove law's near-discontinuous unloading branch can still defeat)
+            groove = isinstance(self.snow, PostGrooveSnow)
+            status = UNBALANCED
+            what = "groove law" if groove else self.method
+            if self.method != "fem":
+                why = "lost accuracy"
+            elif groove:
+                why = "lost accuracy (refine the mesh, or a smaller unloading stiffness)"
+            else:
+                why = "the mesh does not resolve the contact; try more elements"
+            message = (
+                f"{what}: the solution fails the global force balance by "
+                f"{out.force_residual:.3g} N ({off:.1%} of the load): {why}"
+            )
+        if (
+            status != CONVERGED
+            and self.given_Mx
+            and self.method == "fem"
+            and self.iterations > 0
+            and off <= BALANCE_TOL
+        ):
+            message += (
+                f" (Mx = {self.Mx:g} N m may be more than the snow can resist "
+                f"under Fz = {self.Fz:g} N: the ski turns onto its edge)"
+            )
+        return status, message
+
+
+#: Largest global force residual, relative to Fz + the ski's weight, of a result reported
+#: as converged (issue 12: "converged means balanced"); the contact-aware quadrature
+#: keeps FE results within a tenth of it (``solvers.fem.QUADRATURE_BUDGET``).
+BALANCE_TOL = 1e-3
+
+
+def extrapolated_state(a: Solved, b: Solved, s: float) -> _State:
+    """The start ``a + s (b − a)`` between two solutions on the same mesh (a warm start
+    for the next equilibrium of a continuation, e.g. the turn-radius iteration)."""
+    return _State(
+        b.disc.mesh.nodes,
+        np.asarray(a.u) + s * (np.asarray(b.u) - np.asarray(a.u)),
+        float(a.Mx + s * (b.Mx - a.Mx)),
+    )
