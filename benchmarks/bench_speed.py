@@ -14,7 +14,8 @@ Cases (the targets of issue 20):
   every field; with the compiled kernels and with the numpy code;
 - one carved turn, ski A, 80 kg, 20° slope, 9 m/s, 90°; a 37-angle sweep along a turn;
 - the carving diagram 40 × 37 (ski A, ``hard``; not with ``--quick``);
-- ``skicarve solve example --Fz 1200 --edging-angle 50``, the whole process;
+- ``skicarve solve example --Fz 1200 --edging-angle 50``, the whole process, by the wall
+  clock and by its CPU time (user + system);
 - the first use of the kernels: numba's compilation into an empty cache, and their
   load from the cache (``NUMBA_CACHE_DIR`` a fresh folder per tree).
 
@@ -27,6 +28,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import resource
 import subprocess
 import sys
 import tempfile
@@ -110,14 +112,21 @@ def timing(src: str, quick: bool, clock: str) -> dict:
     return json.loads(res.stdout.strip().splitlines()[-1])
 
 
-def process(src: str, n: int = 5) -> float:
-    """Median wall time [s] of the whole ``skicarve solve`` process (kernels cached)."""
-    ts = []
+def _children_cpu() -> float:
+    r = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return r.ru_utime + r.ru_stime
+
+
+def process(src: str, n: int = 5) -> tuple[float, float]:
+    """Median wall time and median CPU time (user + system, of the child) [s] of the
+    whole ``skicarve solve`` process (kernels cached)."""
+    ts, cs = [], []
     for _ in range(n):
-        t = time.perf_counter()
+        t, c = time.perf_counter(), _children_cpu()
         subprocess.run([sys.executable, *CLI], env=_env(src), capture_output=True, check=True)
         ts.append(time.perf_counter() - t)
-    return float(np.median(ts))
+        cs.append(_children_cpu() - c)
+    return float(np.median(ts)), float(np.median(cs))
 
 
 def first_use(src: str) -> tuple[float, float]:
@@ -144,8 +153,8 @@ def main() -> None:
         choices=("wall", "cpu"),
         default="wall",
         help="time in-process cases by the wall clock (default) or by the process's CPU time "
-        "(less sensitive to other jobs on a loaded machine; the process and compile times "
-        "stay wall times)",
+        "(less sensitive to other jobs on a loaded machine; the compile times stay wall "
+        "times; the whole process is timed both ways)",
     )
     args = ap.parse_args()
     runs: dict[str, list[dict]] = {"old": [], "new": []}
@@ -154,7 +163,9 @@ def main() -> None:
         for which in ("old", "new") if i % 2 == 0 else ("new", "old"):
             src = getattr(args, which)
             r = timing(src, args.quick, args.clock)
-            r["skicarve solve, whole process"] = (process(src), 0)
+            wall, cpu = process(src)
+            r["skicarve solve, whole process (wall)"] = (wall, 0)
+            r["skicarve solve, whole process (CPU)"] = (cpu, 0)
             if not args.quick and i == 0:
                 cold, warm = first_use(src)
                 r["kernels: first use, compile"] = (cold, 0)

@@ -14,31 +14,21 @@ Exit codes (the same for every command):
 A closed stdout (``skicarve ... | head``) ends the command quietly with 0.
 
 Every command is a module with a ``register(subparsers)`` function; to add one,
-write it and list it in :data:`COMMANDS`.
+write it and list it in :data:`REGISTRY` (``COMMANDS`` gives the register functions).
 """
 
 from __future__ import annotations
 
 import argparse
+import importlib
 import logging
 import os
 import sys
+from collections.abc import Callable
+from typing import Any
 
 from .. import __version__
 from .._errors import InputError, NoCarvedTurnError
-from . import (
-    _compare,
-    _design,
-    _explore,
-    _paper,
-    _simulate,
-    _ski,
-    _solve,
-    _stiffness,
-    _sweep,
-    _turns,
-    _validate,
-)
 from ._common import (
     EXIT_INPUT,
     EXIT_INTERRUPTED,
@@ -46,37 +36,78 @@ from ._common import (
     EXIT_NOT_CONVERGED,
     EXIT_OK,
     EXIT_PARTIAL,
-    MAX_CELLS,
     Parser,
     fix_negative_numbers,
-    print_table,
     stderr_line,
     value_options,
 )
-from ._snow_ski import add_snow_args, describe_snow, resolve_ski, snow_from_args
-from ._turns import KERNEL_LOAD_S, TURN_SAVING_S, _prefer_kernels, parse_angles, parse_speeds
 
-#: The subcommands, in the order of ``skicarve --help``: each a ``register(subparsers)``.
-COMMANDS = [
-    _solve.register,
-    _turns.register_turn,
-    _paper.register,
-    _turns.register_limit,
-    _turns.register_diagram,
-    _sweep.register,
-    _stiffness.register_layup,
-    _stiffness.register_fit_ei,
-    _simulate.register,
-    _validate.register,
-    _ski.register,
-    _compare.register,
-    _design.register,
-    _explore.register,
+#: The subcommands, in the order of ``skicarve --help``: the command's name, its module
+#: and the module's ``register(subparsers)`` function. A command's module is imported only
+#: when the command runs (or for ``skicarve --help``), so that a command does not pay for
+#: importing every other command's dependencies (issue 20).
+REGISTRY: list[tuple[str, str, str]] = [
+    ("solve", "_solve", "register"),
+    ("turn", "_turns", "register_turn"),
+    ("paper", "_paper", "register"),
+    ("limit", "_turns", "register_limit"),
+    ("diagram", "_turns", "register_diagram"),
+    ("sweep", "_sweep", "register"),
+    ("layup", "_stiffness", "register_layup"),
+    ("fit-ei", "_stiffness", "register_fit_ei"),
+    ("simulate", "_simulate", "register"),
+    ("validate", "_validate", "register"),
+    ("ski", "_ski", "register"),
+    ("compare", "_compare", "register"),
+    ("design", "_design", "register"),
+    ("explore", "_explore", "register"),
 ]
 
+#: Names this package re-exports from its modules (imported on first access).
+_LAZY = {
+    "MAX_CELLS": "_common",
+    "print_table": "_common",
+    "add_snow_args": "_snow_ski",
+    "describe_snow": "_snow_ski",
+    "resolve_ski": "_snow_ski",
+    "snow_from_args": "_snow_ski",
+    "KERNEL_LOAD_S": "_turns",
+    "TURN_SAVING_S": "_turns",
+    "_prefer_kernels": "_turns",
+    "parse_angles": "_turns",
+    "parse_speeds": "_turns",
+}
 
-def build_parser() -> argparse.ArgumentParser:
-    """The ``skicarve`` argument parser with every subcommand."""
+
+def _register_function(module: str, name: str) -> Callable:
+    return getattr(importlib.import_module(f"{__name__}.{module}"), name)
+
+
+def __getattr__(name: str) -> Any:
+    # COMMANDS (every command's register function) imports every command module
+    if name == "COMMANDS":
+        return [_register_function(m, f) for _, m, f in REGISTRY]
+    mod = _LAZY.get(name)
+    if mod is None:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    value = getattr(importlib.import_module(f"{__name__}.{mod}"), name)
+    globals()[name] = value
+    return value
+
+
+def _command_of(argv: list[str]) -> str | None:
+    """The subcommand named in ``argv`` (the first word that is not an option: the
+    top-level options take no values), or None."""
+    for a in argv:
+        if not a.startswith("-"):
+            return a
+    return None
+
+
+def build_parser(command: str | None = None) -> argparse.ArgumentParser:
+    """The ``skicarve`` argument parser with every subcommand, or with only ``command``
+    when that is one of them (what :func:`main` parses a command line with: it imports
+    only that command's module)."""
     p = Parser(
         prog="skicarve",
         description="Ski-snow interaction in carved turns (Kaps, Mössner, Nachbauer & Stenberg 2001).",
@@ -86,8 +117,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--version", action="version", version=f"skicarve {__version__}")
     p.add_argument("-v", "--verbose", action="store_true", help="log solver progress")
     sub = p.add_subparsers(dest="command", parser_class=Parser)
-    for register in COMMANDS:
-        register(sub)
+    known = {name for name, _, _ in REGISTRY}
+    for name, module, fn in REGISTRY:
+        if command not in known or name == command:
+            _register_function(module, fn)(sub)
     return p
 
 
@@ -123,8 +156,8 @@ def _run(args) -> int:
 
 def main(argv: list[str] | None = None) -> int:
     """Run the command line; returns the exit code."""
-    parser = build_parser()
     argv = list(sys.argv[1:] if argv is None else argv)
+    parser = build_parser(_command_of(argv))
     try:
         args = parser.parse_args(fix_negative_numbers(argv, value_options(parser)))
     except SystemExit as exc:  # argparse: --help, --version or a usage error
@@ -150,6 +183,7 @@ def main(argv: list[str] | None = None) -> int:
 
 __all__ = [
     "COMMANDS",
+    "REGISTRY",
     "EXIT_INPUT",
     "EXIT_INTERRUPTED",
     "EXIT_NOT_CONVERGED",
