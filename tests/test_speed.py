@@ -131,3 +131,47 @@ def test_kernels_compile_without_a_writable_cache(tmp_path):
     )
     assert out.stdout.split() == ["3.0", "2.0"]
     assert out.stderr.count("numba cannot cache the compiled kernels") == 1
+
+
+@pytest.mark.skipif(kernels("auto") is None, reason="numba is not installed")
+def test_trial_edge_kernel_matches_the_edge_geometry():
+    """The one-pass kernel a turn's trials read (turn radius, depth) against the numpy edge
+    geometry of the same solutions: equal to round-off (its tan φ is sin φ / cos φ), and
+    None where that has no circle. The cases include an edge touching in several
+    stretches, no edging, a negative angle and a ski deeper than the model allows."""
+    from skicarve.analyses.edge import _stretches, edge_geometry, trial_edge
+
+    kern = kernels("numba")
+    several = none = 0
+    for name in ("A", "B", "example"):
+        ski = sc.builtin_ski(name)
+        for k in (1e5, 1e7, 1e9):
+            for Fz, deg in ((300.0, 20.0), (1200.0, 0.0), (1500.0, 45.0), (3000.0, -30.0), (800.0, 70.0)):
+                s = solve_equilibrium(ski, sc.LinearSnow(k), Fz=Fz, edging_angle_deg=deg, backend="numba")
+                ref = edge_geometry(s.disc, s.u, backend="numba")
+                radius, depth = trial_edge(s.disc, s.u, kern)
+                assert depth == pytest.approx(ref.depth, rel=1e-12, abs=1e-15)
+                if ref.turn_radius is None:
+                    none += 1
+                    assert radius is None
+                else:
+                    assert radius == pytest.approx(ref.turn_radius, rel=1e-11)
+                several += len(_stretches(s.disc.x, ref.e_edge)) > 1
+                # what Solved reads: the kernel, unless the edge geometry is there already
+                assert s.turn_radius == radius and s.depth == depth
+    assert several > 0 and none > 0
+
+
+def test_a_turn_is_the_same_on_both_backends():
+    """The turn-radius search on the trial kernel and checks-once solver (compiled) and on
+    the numpy path: the same radius to the search tolerance, the same iterations."""
+    A = sc.builtin_ski("A")
+    kw = dict(mass=80, speed=9, slope_deg=20, traverse_deg=90)
+    a = sc.carved_turn(A, **kw, backend="numpy")
+    assert a.converged and a.iterations == 4
+    if kernels("auto") is not None:
+        b = sc.carved_turn(A, **kw, backend="numba")
+        assert b.converged and b.iterations == a.iterations
+        assert b.radius == pytest.approx(a.radius, rel=1e-9)
+    with pytest.raises(sc.InputError, match="mass"):
+        sc.carved_turn(A, mass=-1, speed=9, slope_deg=20, traverse_deg=90)

@@ -95,7 +95,9 @@ def initial_guess(
 
 def _transfer(state: _State, mesh: HermiteMesh) -> np.ndarray:
     """Interpolate a warm-start state onto ``mesh``."""
-    if state.nodes.size == mesh.nodes.size and np.allclose(state.nodes, mesh.nodes):
+    if state.nodes is mesh.nodes or (
+        state.nodes.size == mesh.nodes.size and np.allclose(state.nodes, mesh.nodes)
+    ):
         return state.u.copy()
     old = HermiteMesh(state.nodes)
     u = np.zeros((mesh.nodes.size, 4))

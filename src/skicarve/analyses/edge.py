@@ -10,6 +10,7 @@ References
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -90,6 +91,29 @@ def edge_geometry(disc: Discretisation, u: np.ndarray, *, backend: Backend = "au
         cos_all=cos_all,
         pen_max_all=pen_max_all,
     )
+
+
+def trial_edge(disc: Discretisation, u: np.ndarray, kern) -> tuple[float | None, float]:
+    """``(turn_radius, depth)`` of :func:`edge_geometry` by the compiled kernel ``kern``
+    (:mod:`skicarve.solvers._kernels.edge`), in one pass without the other fields: what a
+    trial of the turn-radius search reads (the same operations, but ``tan φ`` as
+    ``sin φ / cos φ``: equal to round-off)."""
+    op = disc._grid_operator
+    sec = disc.sec_all
+    _, radius, depth = kern.trial_edge(
+        op.data,
+        op.indices,
+        op.indptr,
+        np.ascontiguousarray(u, dtype=float),
+        disc.x,
+        disc.x.size + disc.post.xg.size,
+        sec["camber"],
+        sec["half_width"],
+        disc.i0,
+        _FIT_UNIT,
+        20,
+    )
+    return (None if math.isnan(radius) else float(radius)), float(depth)
 
 
 def _edge_radius(x: np.ndarray, e_edge: np.ndarray, Y: np.ndarray, backend: Backend = "auto") -> float | None:

@@ -285,6 +285,49 @@ def solve_equilibrium(
     return _solved(case, res)
 
 
+def trial_solver(ski: Ski, snow: SnowLaw, *, n_elements: int = 200, backend: Backend = "auto"):
+    """``solve(Fz, edging_angle_deg, warm_start) -> Solved``: :func:`solve_equilibrium` for
+    a sequence of load cases of one ski on one snow (a turn's radius search), with the
+    ski, the snow, the mesh and the backend checked and discretised once; each call
+    checks only its load and angle. Other snow laws than those the FE path solves
+    directly (the groove law) go through :func:`solve_equilibrium` every time."""
+    _validate(ski, snow, 0.0, 0.0, None, 0.0, n_elements, "fem", DEFAULT_BOOT_HALF_LENGTH)
+    backend = check_backend(backend)
+    n_elements = int(n_elements)
+    disc = discretise(ski_arrays(ski), n_elements, DEFAULT_BOOT_HALF_LENGTH)
+
+    def solve(Fz: float, edging_angle_deg: float, warm_start=None) -> Solved:
+        if isinstance(snow, GrooveSnow):
+            return solve_equilibrium(
+                ski,
+                snow,
+                Fz=Fz,
+                edging_angle_deg=edging_angle_deg,
+                n_elements=n_elements,
+                warm_start=warm_start,
+                backend=backend,
+            )
+        Fz = check_finite_range("Fz", Fz, 0.0, 1e5, "N")
+        deg = check_finite_range("edging_angle_deg", edging_angle_deg, -89.0, 89.0, "deg")
+        phi0 = math.radians(deg)
+        case = _Case(disc, snow, Fz, 0.0, None, phi0, "fem", 1e-7, 60, backend, ski)
+        res = solve_fem(
+            disc,
+            snow,
+            Fz=Fz,
+            My=0.0,
+            Mx=None,
+            phi0=phi0,
+            warm_start=_warm_state(warm_start),
+            tol=1e-7,
+            max_iter=60,
+            backend=backend,
+        )
+        return _solved(case, res)
+
+    return solve
+
+
 @dataclass(frozen=True, slots=True)
 class _Case:
     """The checked inputs of one :func:`solve_equilibrium` call (its named steps share them)."""

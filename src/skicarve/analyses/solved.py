@@ -15,8 +15,9 @@ import numpy as np
 from .._errors import check_int
 from ..model.constants import GRAVITY
 from ..model.snow import SnowLaw
-from ..solvers.backend import Backend
+from ..solvers.backend import Backend, kernels
 from ..solvers.discretisation import Discretisation
+from .edge import trial_edge
 from .groove import PostGrooveSnow
 from .postprocess import EdgeGeometry, edge_geometry, postprocess
 from .result import (
@@ -73,15 +74,25 @@ class Solved:
     def _edge(self) -> EdgeGeometry:
         return edge_geometry(self.disc, self.u, backend=self.backend)
 
+    @functools.cached_property
+    def _trial(self) -> tuple[float | None, float]:
+        """``(turn_radius, depth)``: by the compiled kernel in one pass where it runs (a
+        turn's trials read only these), else from the edge geometry."""
+        kern = kernels(self.backend)
+        if kern is None or "_edge" in self.__dict__:
+            return self._edge.turn_radius, self._edge.depth
+        return trial_edge(self.disc, self.u, kern)
+
     @property
     def turn_radius(self) -> float | None:
-        """Radius [m] of the least-squares circle of the loaded edge (as Equilibrium's)."""
-        return self._edge.turn_radius
+        """Radius [m] of the least-squares circle of the loaded edge (as Equilibrium's, to
+        round-off)."""
+        return self._trial[0]
 
     @property
     def depth(self) -> float:
-        """Deepest point of the loaded edge below the snow surface [m] (on the x grid)."""
-        return self._edge.depth
+        """Deepest point of the ski below the snow surface [m] (at all post points)."""
+        return self._trial[1]
 
     @property
     def inside_model(self) -> bool:

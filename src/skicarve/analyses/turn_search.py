@@ -25,7 +25,7 @@ import numpy as np
 from .._errors import NoCarvedTurnError
 from ..model import dynamics
 from ..model.constants import GRAVITY
-from .equilibrium import Solved, extrapolated_state, solve_equilibrium
+from .equilibrium import Solved, extrapolated_state, trial_solver
 from .result import OUTSIDE_MODEL, Equilibrium, _State, outside_model_message
 from .turn_result import CONVERGED, EQUILIBRIUM_FAILED, RADIUS_NOT_CONVERGED
 
@@ -61,6 +61,7 @@ class _TurnModel:
         self.mass, self.speed, self.alpha, self.beta, self.ang = mass, speed, alpha, beta, ang
         self.N = float(dynamics.normal_force(mass, alpha))
         self.eq_kw = eq_kw
+        self._solve = trial_solver(ski, snow, **eq_kw)  # (checked and discretised once)
         self.last: Equilibrium | Solved | None = warm
         self.solved: list[tuple[float, Solved]] = []
         self.calls = 0
@@ -88,9 +89,7 @@ class _TurnModel:
             (p1, s1), (p2, s2) = self.solved[-2:]
             if p2 != p1 and s1.disc is s2.disc:
                 warm = extrapolated_state(s1, s2, (phi - p1) / (p2 - p1))
-        eq = solve_equilibrium(
-            self.ski, self.snow, Fz=T, edging_angle_deg=math.degrees(phi), warm_start=warm, **self.eq_kw
-        )
+        eq = self._solve(T, math.degrees(phi), warm)
         self.calls += 1
         if eq.converged and not eq.inside_model:
             eq = replace(eq, status=OUTSIDE_MODEL, message=outside_model_message(eq.depth))

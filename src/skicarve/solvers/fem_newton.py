@@ -316,13 +316,17 @@ def _compiled_newton(problem: BeamProblem, system: _FESystem, x0, tol, max_iter,
         return None
     problem._info[0] = 0  # type: ignore[attr-defined]  # (no element split)
     d, nrm = damping[:nd].tolist(), norms[:nn].tolist()
+    return NewtonOutcome(x, code <= 1, _message(code, system, nrm, lambda_min, max_iter), it, d, nrm)
+
+
+def _message(code: int, system: _FESystem, nrm: list, lambda_min: float, max_iter: int) -> str:
+    """The message of an outcome code of the compiled loop (only that one is worded)."""
+    if code <= 1:
+        return ("converged", "converged (round-off level)")[code]
     last = nrm[-1] if nrm else math.nan
-    messages = {
-        0: "converged",
-        1: "converged (round-off level)",
+    return {
         2: system.bad_start,
         3: "non-finite Newton step",
         4: f"damped Newton stalled (damping factor below {lambda_min:g}); step norm {last:.3g}",
         5: f"no convergence in {max_iter} Newton iterations (last step norm {last:.3g})",
-    }
-    return NewtonOutcome(x, code <= 1, messages[code], it, d, nrm)
+    }[code]

@@ -12,6 +12,7 @@ things in single passes without temporaries, by topic:
 - :mod:`.fe_newton`: the FE solver's damped Newton loop (plain Gauss rule);
 - :mod:`.line`: the line resultants of the built-in snow laws;
 - :mod:`.circle`: the least-squares circle fit;
+- :mod:`.edge`: the turn radius and depth of a solution in one pass (a turn's trials);
 - :mod:`.rk45`: scipy's RK45 with the shooting right-hand side.
 
 One equilibrium is about 3x faster, a Newton iteration 5x, a shooting solve 12x
@@ -55,7 +56,7 @@ def load() -> SimpleNamespace | None:
     try:
         import numba
 
-        from . import assembly, circle, fe_newton, linalg, line, rk45
+        from . import assembly, circle, edge, fe_newton, linalg, line, rk45
     except ImportError:
         logger.info("numba is not installed: the numpy code is used")
         return None
@@ -76,6 +77,7 @@ def load() -> SimpleNamespace | None:
         newton_plain=fe_newton.newton_plain,
         NEWTON_FALLBACK=fe_newton.FALLBACK,
         fit_circle=circle.fit_circle,
+        trial_edge=edge.trial_edge,
         shoot_rhs=rk45.shoot_rhs,
         rk45_piece=rk45.rk45_piece,
     )
@@ -156,6 +158,7 @@ def _smoke_test(ns) -> None:
     xc, yc, r = ns.fit_circle(2.0 * np.cos(th), 2.0 * np.sin(th), 20)
     if abs(r - 2.0) > 1e-9:
         raise ArithmeticError("fit_circle misses a circle of radius 2")
+    _smoke_trial_edge(ns)
     # a ski 1 m above the snow (camber 1 m: no contact), M = 1 N m, Q = 0: h" = M/EI
     prof = np.array([0.0, 0.03, 1.0, 100.0, 50.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0])
     par = np.array([0.0, 0.0, 0.0, 0.15, 1e7, math.inf, GRAVITY])
@@ -168,3 +171,18 @@ def _smoke_test(ns) -> None:
         )
         if status != 0 or abs(y1[0] - 0.5 / 100.0) > 1e-12 or abs(y_eval[1, 0] - 0.125 / 100.0) > 1e-12:
             raise ArithmeticError("rk45_piece misses h = M x²/(2 EI)")
+
+
+def _smoke_trial_edge(ns) -> None:
+    """trial_edge on a flat ski 1 cm deep along a circle of radius 10 m: the edge's contact
+    is the whole ski (h = -0.01 m, φ = 0.1 rad, no camber: an identity grid operator)."""
+    x = np.linspace(-0.5, 0.5, 11)
+    nall = x.size
+    n = 2 * nall
+    data, indices, indptr = np.ones(n), np.arange(n, dtype=np.int32), np.arange(n + 1, dtype=np.int32)
+    u = np.concatenate([10.0 - np.sqrt(100.0 - x**2) - 0.01, np.full(nall, 0.1)])
+    phi_b, r, depth = ns.trial_edge(
+        data, indices, indptr, u, x, nall, np.zeros(nall), np.full(nall, 0.03), 5, np.linspace(0, 1, 21), 20
+    )
+    if not (phi_b == 0.1 and math.isfinite(r) and depth > 0.0):
+        raise ArithmeticError("trial_edge gives no radius or depth on an edged ski in contact")
