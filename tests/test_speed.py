@@ -175,3 +175,16 @@ def test_a_turn_is_the_same_on_both_backends():
         assert b.radius == pytest.approx(a.radius, rel=1e-9)
     with pytest.raises(sc.InputError, match="mass"):
         sc.carved_turn(A, mass=-1, speed=9, slope_deg=20, traverse_deg=90)
+
+
+def test_warm_up_solves_one_case_of_each_kind_on_the_kernels():
+    """warm_up compiles (or loads) the kernels by real solves, the groove law's too; it
+    reports the CPU time of each step, and nothing where the kernels are unavailable."""
+    from skicarve.analyses.warm_up import warm_up
+
+    times = warm_up(sc.builtin_ski("example"))
+    if kernels("auto") is None:
+        assert times == {}
+    else:
+        assert sorted(times) == ["fe", "groove", "load", "shooting"]
+        assert all(t >= 0.0 for t in times.values())
