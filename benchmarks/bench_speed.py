@@ -129,8 +129,22 @@ def process(src: str, n: int = 5) -> tuple[float, float]:
     return float(np.median(ts)), float(np.median(cs))
 
 
-def first_use(src: str) -> tuple[float, float]:
-    """Compile time of the kernels into an empty numba cache, then their load from it [s]."""
+#: Every kernel, the groove law's too, by one real solve of each kind on the compiled
+#: backend (what analyses/warm_up.warm_up does; written out so that an old tree runs it too).
+WARM_ALL = (
+    "import skicarve as sc\n"
+    "A, kw = sc.builtin_ski('A'), dict(Fz=1000.0, edging_angle_deg=40.0, backend='numba')\n"
+    "sc.carved_turn(A, mass=80, speed=9, slope_deg=20, traverse_deg=90, backend='numba')\n"
+    "sc.equilibrium(A, sc.LinearSnow(1e7), method='multiple-shooting', **kw)\n"
+    "sc.equilibrium(A, sc.GrooveSnow(1e8), **kw)\n"
+)
+
+
+def first_use(src: str) -> tuple[float, float, float, float]:
+    """Into an empty numba cache: the wall time of building the kernels of ``load()``
+    (compiling them), then of loading them from the cache [s]; and the CPU time of a
+    process that compiles every kernel including the groove law's (:data:`WARM_ALL`), then
+    of one that loads them all from the cache [s]."""
     with tempfile.TemporaryDirectory() as cache:
         env = _env(src, NUMBA_CACHE_DIR=cache)
         cold = subprocess.run(
@@ -139,7 +153,14 @@ def first_use(src: str) -> tuple[float, float]:
         warm = subprocess.run(
             [sys.executable, "-c", LOAD], env=env, capture_output=True, text=True, check=True
         )
-    return float(cold.stdout.split()[-1]), float(warm.stdout.split()[-1])
+    cpu = []
+    with tempfile.TemporaryDirectory() as cache:
+        env = _env(src, NUMBA_CACHE_DIR=cache)
+        for _ in range(2):
+            c = _children_cpu()
+            subprocess.run([sys.executable, "-c", WARM_ALL], env=env, capture_output=True, check=True)
+            cpu.append(_children_cpu() - c)
+    return float(cold.stdout.split()[-1]), float(warm.stdout.split()[-1]), cpu[0], cpu[1]
 
 
 def main() -> None:
@@ -167,9 +188,11 @@ def main() -> None:
             r["skicarve solve, whole process (wall)"] = (wall, 0)
             r["skicarve solve, whole process (CPU)"] = (cpu, 0)
             if not args.quick and i == 0:
-                cold, warm = first_use(src)
+                cold, warm, cold_all, warm_all = first_use(src)
                 r["kernels: first use, compile"] = (cold, 0)
                 r["kernels: load from the cache"] = (warm, 0)
+                r["all kernels + groove: compile, CPU"] = (cold_all, 0)
+                r["all kernels + groove: from cache, CPU"] = (warm_all, 0)
             runs[which].append(r)
         if loads:
             loads.append(os.getloadavg()[0])
