@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import math
 
 import numpy as np
 import pytest
@@ -61,6 +62,16 @@ def test_round_trip_with_measured_stiffness(tmp_path, capsys):
             assert ski.interp(name, x) == pytest.approx(v, rel=1e-12)
         # monotone between the points: no overshoot above the largest point
         assert getattr(ski, name).max() == pytest.approx(max(v for _, v in pts))
+
+
+def test_new_says_how_many_stations_and_why(tmp_path, capsys):
+    """--stations 121 gives 121 evenly spaced stations plus the contact points, waist and
+    mounting point where they fall between them: the message counts both, and the file has them."""
+    out = tmp_path / "s.toml"
+    rc, text, err = _run(capsys, "ski", "new", str(out), "--stations", "121")
+    assert rc == 0, err
+    n = sc.load_ski(out).x.size
+    assert n > 121 and f"{n} stations (121 evenly spaced, plus {n - 121} where" in text.splitlines()[0]
 
 
 def test_pchip_stays_between_the_points():
@@ -380,6 +391,14 @@ def test_pareto_front_trades_radius_for_pressure():
         (["--free", "sidecut_radius=12:24", "--target", "turn_radius=12@10", "--set", "colour=1"], "--set"),
         (["--free", "sidecut_radius=12:24", "--target", "turn_radius=12@10", "--starts", "0"], "--starts"),
         (["--free", "sidecut_radius=12:24", "--target", "turn_radius=12@10", "--plot", "x.png"], "--plot"),
+        (
+            ["--free", "sidecut_radius=12:24", "--target", "turn_radius=12@10", "--scheduler", "fast"],
+            "--scheduler",
+        ),
+        (
+            ["--free", "sidecut_radius=12:24", "--range", "shear_margin=:1@10", "--shear-strength", "-3"],
+            "--shear-strength",
+        ),
     ],
 )
 def test_design_bad_input(tmp_path, capsys, monkeypatch, args, flag):
@@ -419,6 +438,115 @@ def test_design_old_import_paths_after_the_split():
     ]:  # fmt: skip
         assert getattr(d, name) is getattr(mod, name), name
     assert d.Target is d.DesignTarget and sc.design is d.design and sc.pareto_front is d.pareto_front
+
+
+@pytest.fixture(scope="module")
+def client():
+    """A LocalCluster of two single-threaded worker processes, with the generous timeouts of
+    tests/test_sweep.py (a loaded 2-core machine)."""
+    distributed = pytest.importorskip("distributed")
+    import dask
+
+    slow = {
+        "distributed.comm.timeouts.connect": "180s",
+        "distributed.comm.timeouts.tcp": "180s",
+        "distributed.deploy.lost-worker-timeout": "180s",
+    }
+    with (
+        dask.config.set(slow),
+        distributed.LocalCluster(
+            n_workers=2, threads_per_worker=1, processes=True, dashboard_address=":0", death_timeout=120
+        ) as cluster,
+        distributed.Client(cluster, timeout="120s") as c,
+    ):
+        c.wait_for_workers(2, timeout=120)
+        yield c
+
+
+@pytest.mark.cluster
+def test_design_and_front_on_a_cluster_equal_serial(client):
+    """The starts of a design and the interior points of a Pareto front run as tasks: on
+    two worker processes they give the serial numbers, bit for bit."""
+    from skicarve.analyses.design import DesignProblem, Target, design, pareto_front
+
+    prob = DesignProblem(
+        bounds={"sidecut_radius": (12.0, 24.0), "EI_max": (400.0, 1400.0)},
+        targets=[Target("turn_radius", value=12.0, speed=10.0)],
+        snow=sc.snow_preset("hard"),
+    )
+    runs = [design(prob, starts=3, maxiter=15, scheduler=sch) for sch in ("serial", client)]
+    a, b = runs
+    assert a.parameters == b.parameters and a.objective == b.objective
+    assert [o.achieved for o in a.outcomes] == [o.achieved for o in b.outcomes]
+    assert a.sensitivities == b.sensitivities and (a.evaluations, a.turns) == (b.evaluations, b.turns)
+    one = DesignProblem({"sidecut_radius": (12.0, 24.0)}, [Target("mass", max=5.0)], sc.snow_preset("hard"))
+    fronts = [
+        pareto_front(
+            one,
+            Target("turn_radius", min=0, speed=8),
+            Target("pressure_ratio", min=0, speed=8),
+            n=4,
+            maxiter=15,
+            scheduler=sch,
+        )  # fmt: skip
+        for sch in ("serial", client)
+    ]
+    for name in ("first", "second", "eps", "feasible"):
+        np.testing.assert_array_equal(getattr(fronts[0], name), getattr(fronts[1], name))
+    assert fronts[0].parameters == fronts[1].parameters
+
+
+def test_design_scheduler_bad_input():
+    from skicarve.analyses.design import DesignProblem, Target, design
+
+    prob = DesignProblem({"EI_max": (500.0, 900.0)}, [Target("mass", max=5.0)], sc.snow_preset("hard"))
+    for bad in ("parallel", "tcp://", 3):
+        with pytest.raises(sc.InputError, match="scheduler"):
+            design(prob, starts=2, scheduler=bad)
+
+
+# ------------------------------------------- the issue's example: carving by the shear criterion
+def test_linear_law_cannot_hold_a_12_m_turn_at_10_m_s_on_hard_snow():
+    """Under the linear law a section of triangular contact sinks e = sqrt(2 tan φ f / k), so
+    the groove wall's area A = ∫ e cos φ dx = ∫ sqrt(f sin 2φ / k) dx is at most
+    sqrt(T l / k) for a normal force T spread over a length l (Cauchy-Schwarz; sin 2φ <= 1).
+    The turns computed obey that bound, and for a 12 m turn at 10 m/s (80 kg, 20°, fall
+    line) on the hard preset it leaves the wall short of the lateral force whatever the ski."""
+    snow = sc.snow_preset("hard")
+    m, v, r, slope = 80.0, 10.0, 12.0, math.radians(20.0)
+    N, L = m * 9.81 * math.cos(slope), m * v * v / r  # fall line: no pull of the slope across
+    for R, ei in ((14.0, 1400.0), (16.0, 800.0), (18.0, 400.0)):
+        ski = sc.Ski.from_catalogue(sidecut_radius=R, EI_max=ei)
+        t = sc.carved_turn(ski, snow, mass=m, speed=v, slope_deg=20, traverse_deg=90, n_elements=100)
+        T = math.hypot(m * 9.81 * math.cos(slope), m * v * v / t.radius) + ski.mass * 9.81
+        area_max = math.sqrt(T * ski.length / snow.k)
+        assert t.shear_capacity <= snow.shear_strength * area_max
+    T12 = math.hypot(N, L) + 2.5 * 9.81  # a heavy ski's weight added: the bound only grows
+    C_max = snow.shear_strength * math.sqrt(T12 * 1.70 / snow.k)
+    assert L / C_max > 1.2  # the lateral force exceeds any 1.70 m ski's wall by 20 % or more
+
+
+def test_design_for_the_issue_example_by_the_shear_criterion(tmp_path, capsys):
+    """docs/builders.md's example: a 12 m turn at 10 m/s on hard snow for an 80 kg skier
+    whose groove wall holds (the shear criterion), on the yielding law."""
+    out = tmp_path / "d.toml"
+    rc, text, err = _run(
+        capsys, "design", str(out), "--free", "sidecut_radius=12:24", "--free", "EI_max=400:1400",
+        "--target", "turn_radius=12@10", "--range", "shear_margin=:1@10", "--skier-mass", "80",
+        "--snow", "hard", "--law", "yielding", "--starts", "1", "--json",
+    )  # fmt: skip
+    assert rc == 0, err
+    d = json.loads(text)
+    assert d["feasible"]
+    ski = sc.load_ski(out)
+    t = sc.carved_turn(
+        ski, sc.snow_preset("hard", law="yielding"), mass=80, speed=10, slope_deg=20, traverse_deg=90,
+        n_elements=100,
+    )  # fmt: skip
+    assert t.radius == pytest.approx(12.0, rel=1e-3)
+    # the groove wall holds (the shear criterion); the snow yields along the loaded edge, as
+    # the yielding law computes it, so the pressure criterion's verdict is "skids (pressure)"
+    assert t.shear_margin <= 1.0 and t.skid_status == 1
 
 
 # ------------------------------------------- item 4: what a new ski shares with the skis before
@@ -471,3 +599,23 @@ def test_shared_mesh_parts_give_the_fresh_result():
         disc.sections._c["dR_dMx"][0] = 1.0
     with pytest.raises(ValueError):
         disc.x[0] = 1.0
+
+
+def test_lazy_post_parts_are_the_eager_numbers():
+    """What only the post-processing reads is built on first use; sec_x (interpolated on the
+    grid x alone) is the first part of sec_all, number for number, and the numpy path's parts
+    of the sections (built on first access) are those of the same formulas."""
+    from skicarve.analyses.equilibrium import ski_arrays
+    from skicarve.solvers import discretisation
+
+    disc = discretisation.discretise(ski_arrays(sc.Ski.from_catalogue(sidecut_radius=15.4321)), 200)
+    assert "sec_all" not in disc.__dict__ and "K_csr" not in dict.keys(disc.sections._c)
+    n = disc.x.size
+    for k, v in disc.sec_x.items():
+        np.testing.assert_array_equal(v, disc.sec_all[k][:n])
+    c = disc.sections._c
+    dense = c["K_csr"].toarray()
+    np.testing.assert_allclose(dense, dense.T, rtol=0, atol=1e-13 * abs(dense).max())  # K is symmetric
+    m = disc.mesh
+    h = np.random.default_rng(0).normal(size=m.n_dofs)
+    np.testing.assert_allclose(c["G_h"] @ h, m.evaluate(h, m.xg.ravel(), 0), rtol=1e-12, atol=1e-12)

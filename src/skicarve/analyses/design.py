@@ -14,6 +14,9 @@ turn_radius    radius r of the equilibrium carved turn      m
 pressure_ratio max k e / p_y in that turn (1: the snow       -
                begins to yield)
 contact_ratio  contact area / running surface in that turn  -
+shear_margin   L / C in that turn: the lateral force over   -
+               the groove wall's shear capacity (1: the
+               wall shears off, the ski skids)
 carving_speed  the carving limit (highest speed still       m/s (``min`` only)
                carving) at the traverse angle
 mass           the ski's mass                               kg
@@ -72,6 +75,7 @@ from .design_problem import (
     Target,
 )
 from .design_result import DesignResult, TargetOutcome
+from .design_tasks import check_scheduler, run_tasks
 
 __all__ = [
     "PARAMETERS", "QUANTITIES", "TURN_QUANTITIES", "DesignProblem", "DesignResult", "DesignTarget",
@@ -82,7 +86,7 @@ logger = logging.getLogger(__name__)
 
 
 def design(problem: DesignProblem, *, starts: int = 4, seed: int = 0, maxiter: int = 60,
-           sensitivities: bool = True) -> DesignResult:  # fmt: skip
+           sensitivities: bool = True, scheduler="serial") -> DesignResult:  # fmt: skip
     """Find the catalogue ski that best meets the targets within the bounds.
 
     Parameters
@@ -96,6 +100,11 @@ def design(problem: DesignProblem, *, starts: int = 4, seed: int = 0, maxiter: i
         SLSQP iterations per start.
     sensitivities : bool
         Compute the finite-difference sensitivities at the design.
+    scheduler : {"serial", "local"}, str or distributed.Client
+        Where the starts run (they are independent): ``"serial"`` in this process (the
+        default); ``"local"``, a Dask LocalCluster of one worker process per core; the
+        address of a Dask scheduler; or a Client (the ``sweep`` extra). Each start has its
+        own evaluator, so the result is the same, bit for bit, on every scheduler.
 
     Returns
     -------
@@ -116,14 +125,11 @@ def design(problem: DesignProblem, *, starts: int = 4, seed: int = 0, maxiter: i
     >>> print(f"R = {res.parameters['sidecut_radius']:.2f} m carves {res.outcomes[0].achieved:.3f} m")
     R = 16.61 m carves 11.000 m
     """
-    from scipy.optimize import minimize
     from scipy.stats import qmc
 
     if isinstance(starts, bool) or not isinstance(starts, int) or not 1 <= starts <= 100:
         raise InputError("starts", f"expected an integer in [1, 100], got {starts!r}")
-    ev = _Evaluator(problem)
-    f = _objective(ev, problem)
-    cons = _constraints(ev, problem)
+    scheduler = check_scheduler(scheduler)
     n = len(problem.bounds)
     u0s = [problem.to_unit(problem.start())]
     if starts > 1:
@@ -131,21 +137,17 @@ def design(problem: DesignProblem, *, starts: int = 4, seed: int = 0, maxiter: i
             2 ** math.ceil(math.log2(starts - 1)) if starts > 2 else 1
         )
         u0s += list(sob[: starts - 1])
-    runs = []
-    for u0 in u0s:
-        res = minimize(
-            f, np.clip(u0, 0.0, 1.0), method="SLSQP", bounds=[(0.0, 1.0)] * n,
-            constraints=[{"type": "ineq", "fun": g} for *_, g in cons],
-            options={"maxiter": maxiter, "ftol": 1e-12, "eps": 1e-5},
-        )  # fmt: skip
-        u = np.clip(res.x, 0.0, 1.0)
-        runs.append((_max_violation(cons, u), float(f(u)), u, res))
-        logger.info(
-            "start %s: violation %.3g, objective %.3g (%s)", u0, runs[-1][0], runs[-1][1], res.message
-        )
+    runs = run_tasks(_start_run, [(problem, u0, maxiter) for u0 in u0s], scheduler)
+    for u0, r in zip(u0s, runs, strict=True):
+        logger.info("start %s: violation %.3g, objective %.3g (%s)", u0, r[0], r[1], r[3])
+    # the best run's design is evaluated afresh here (the outcomes, the binding constraint,
+    # the sensitivities): the same numbers whichever process ran the starts
+    ev = _Evaluator(problem)
+    cons = _constraints(ev, problem)
     feasible_runs = [r for r in runs if r[0] <= 1e-3]
     best = min(feasible_runs or runs, key=lambda r: (r[1], r[0]) if feasible_runs else (r[0], r[1]))
-    viol, obj, u, res = best
+    u = best[2]
+    viol, obj = _max_violation(cons, u), float(_objective(ev, problem)(u))
     feasible = viol <= 1e-3
     outcomes = _outcomes(ev, problem, u)
     binding = None
@@ -173,11 +175,29 @@ def design(problem: DesignProblem, *, starts: int = 4, seed: int = 0, maxiter: i
         sens,
         lims,
         len(u0s),
-        len(ev.cache),
-        ev.turns,
+        len(ev.cache) + sum(r[4] for r in runs),
+        ev.turns + sum(r[5] for r in runs),
         message,
         problem,
     )
+
+
+def _start_run(problem: DesignProblem, u0: np.ndarray, maxiter: int) -> tuple:
+    """One start of :func:`design` (a task): SLSQP from ``u0`` with its own evaluator.
+    Returns ``(violation, objective, u, message, designs evaluated, turns computed)``."""
+    from scipy.optimize import minimize
+
+    ev = _Evaluator(problem)
+    f = _objective(ev, problem)
+    cons = _constraints(ev, problem)
+    n = len(problem.bounds)
+    res = minimize(
+        f, np.clip(u0, 0.0, 1.0), method="SLSQP", bounds=[(0.0, 1.0)] * n,
+        constraints=[{"type": "ineq", "fun": g} for *_, g in cons],
+        options={"maxiter": maxiter, "ftol": 1e-12, "eps": 1e-5},
+    )  # fmt: skip
+    u = np.clip(res.x, 0.0, 1.0)
+    return _max_violation(cons, u), float(f(u)), u, str(res.message), len(ev.cache), ev.turns
 
 
 def _limits(problem: DesignProblem, ski: Ski) -> dict:

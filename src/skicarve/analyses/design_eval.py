@@ -17,7 +17,7 @@ from .design_result import TargetOutcome
 
 #: A turn quantity's value when no carved turn exists at the design (keeps the optimiser
 #: away: a large radius, a pressure ratio far above 1, no contact).
-_NO_TURN = {"turn_radius": 1e3, "pressure_ratio": 10.0, "contact_ratio": 0.0}
+_NO_TURN = {"turn_radius": 1e3, "pressure_ratio": 10.0, "contact_ratio": 0.0, "shear_margin": 10.0}
 
 
 class _Evaluator:
@@ -84,6 +84,8 @@ class _Evaluator:
             return float(turn.radius)
         if qq == "contact_ratio":
             return float(turn.contact_ratio)
+        if qq == "shear_margin":
+            return float(turn.shear_margin)
         return float(turn.equilibrium.elastic_max_pressure / self.p.snow.yield_pressure)
 
 

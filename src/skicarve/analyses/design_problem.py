@@ -32,11 +32,12 @@ QUANTITIES = {
     "turn_radius": "m",
     "pressure_ratio": "",
     "contact_ratio": "",
+    "shear_margin": "",
     "carving_speed": "m/s",
     "mass": "kg",
     "swing_weight": "kg m²",
 }
-TURN_QUANTITIES = ("turn_radius", "pressure_ratio", "contact_ratio", "carving_speed")
+TURN_QUANTITIES = ("turn_radius", "pressure_ratio", "contact_ratio", "shear_margin", "carving_speed")
 
 
 @dataclass(frozen=True)
@@ -139,7 +140,8 @@ class DesignProblem:
         Free parameters (keys of :data:`PARAMETERS`) and their bounds (SI).
     targets : sequence of Target
     snow : SnowLaw
-        With a yield pressure for ``pressure_ratio`` and ``carving_speed``.
+        With a yield pressure for ``pressure_ratio`` and ``carving_speed``, a shear
+        strength for ``shear_margin``.
     mass, slope_deg : float
         Skier mass [kg] and slope [deg].
     base : mapping, optional
@@ -184,6 +186,10 @@ class DesignProblem:
             if t.quantity in ("pressure_ratio", "carving_speed") and self.snow.yield_pressure is None:
                 raise InputError(
                     t.quantity, "needs a snow with a yield pressure (a preset, or --yield-pressure)"
+                )
+            if t.quantity == "shear_margin" and self.snow.shear_strength is None:
+                raise InputError(
+                    t.quantity, "needs a snow with a shear strength (a preset, or --shear-strength)"
                 )
         for key in self.base:
             args = {a for a, *_ in PARAMETERS.values()}

@@ -8,11 +8,17 @@ import json
 import math
 
 from .._errors import InputError, short
-from ..model.snow import K_RANGE, SNOW_PRESETS, LinearSnow, snow_preset
+from ..model.snow import K_RANGE, SNOW_PRESETS, snow_preset
 from ._common import EXIT_NO_TURN, check_output, check_range, json_value, number
 from ._ski import FIGURES, write_ski
 
-FLAGS = {"mass": "--skier-mass", "slope_deg": "--slope", "starts": "--starts", "parameter": "--free"}
+FLAGS = {
+    "mass": "--skier-mass",
+    "slope_deg": "--slope",
+    "starts": "--starts",
+    "parameter": "--free",
+    "scheduler": "--scheduler",
+}
 
 
 def register(sub) -> None:
@@ -65,6 +71,14 @@ def register(sub) -> None:
         "--yield-pressure", type=number, default=None, metavar="KPA", help="yield pressure [kPa] (replaces)"
     )
     p.add_argument(
+        "--shear-strength", type=number, default=None, metavar="KPA",
+        help="shear strength S_f [kPa] of the groove wall (replaces the preset's)",
+    )  # fmt: skip
+    p.add_argument(
+        "--law", choices=("linear", "yielding"), default="linear",
+        help="snow law: linear (the paper's, default) or yielding (the pressure capped at p_y)",
+    )  # fmt: skip
+    p.add_argument(
         "--starts", type=int, default=4, help="optimisations from different starts, 1 to 100 (default 4)"
     )
     p.add_argument(
@@ -76,6 +90,11 @@ def register(sub) -> None:
     )
     p.add_argument("--pareto-points", type=int, default=7, help="points on the front, 2 to 50 (default 7)")
     p.add_argument("--plot", default=None, help="figure of the Pareto front (.png/.pdf/.svg; needs --pareto)")
+    p.add_argument(
+        "--scheduler", default="serial", metavar="serial|local|ADDRESS",
+        help="where the starts and the Pareto points run: serial (default), local (a Dask cluster, one "
+        "worker per core) or a Dask scheduler address; the same result on each (the sweep extra)",
+    )  # fmt: skip
     p.add_argument("--json", action="store_true", help="print the result as one JSON object")
     p.set_defaults(func=cmd_design, flags=FLAGS)
 
@@ -204,9 +223,10 @@ def _snow(args):
         raise InputError("--snow", f"expected one of {', '.join(SNOW_PRESETS)}, got {short(args.snow, 30)}")
     check_range("--k", args.k, *K_RANGE, "N/m³")
     check_range("--yield-pressure", args.yield_pressure, 0.0, 1e6, "kPa", lo_open=True)
+    check_range("--shear-strength", args.shear_strength, 0.0, 1e6, "kPa", lo_open=True)
     py = None if args.yield_pressure is None else args.yield_pressure * 1e3
-    s = snow_preset(args.snow, k=args.k, yield_pressure=py)
-    return LinearSnow(s.k, s.yield_pressure)
+    sf = None if args.shear_strength is None else args.shear_strength * 1e3
+    return snow_preset(args.snow, k=args.k, yield_pressure=py, shear_strength=sf, law=args.law)
 
 
 def _pareto_spec(text: str):
@@ -219,8 +239,27 @@ def _pareto_spec(text: str):
     return [_target("--pareto", Target, q, min=0.0, speed=speed, traverse_deg=beta) for q in names]
 
 
+def _run(args, problem, spec, plot, scheduler):
+    from ..analyses.design import design, pareto_front
+
+    res = design(problem, starts=args.starts, scheduler=scheduler)
+    front = None
+    if spec is not None:
+        front = pareto_front(problem, spec[0], spec[1], args.pareto_points, scheduler=scheduler)
+        if plot is not None:
+            import matplotlib
+
+            matplotlib.use("Agg")
+            from ..plotting import pareto_figure
+            from ._common import save_figure
+
+            save_figure(pareto_figure(front), plot)
+    return res, front
+
+
 def cmd_design(args) -> int:
-    from ..analyses.design import DesignProblem, design, pareto_front
+    from ..analyses.design import DesignProblem
+    from ..analyses.design_tasks import open_scheduler
 
     out = check_output("OUT", args.out, suffixes=(".toml", ".csv"))
     plot = check_output("--plot", args.plot, suffixes=FIGURES)
@@ -240,19 +279,9 @@ def cmd_design(args) -> int:
     problem = DesignProblem(bounds, targets, _snow(args), args.skier_mass, args.slope, base)
     # a base ski that cannot be built (bad --set) is an input error before the optimisation
     problem.ski(problem.start())
-    res = design(problem, starts=args.starts)
+    with open_scheduler(args.scheduler) as scheduler:
+        res, front = _run(args, problem, spec, plot, scheduler)
     write_ski(res.ski.replace(name=out.stem, notes="skicarve design: " + res.message[:200]), out)
-    front = None
-    if spec is not None:
-        front = pareto_front(problem, spec[0], spec[1], args.pareto_points)
-        if plot is not None:
-            import matplotlib
-
-            matplotlib.use("Agg")
-            from ..plotting import pareto_figure
-            from ._common import save_figure
-
-            save_figure(pareto_figure(front), plot)
     if args.json:
         print(json.dumps(_json(res, front)))
     else:

@@ -117,7 +117,11 @@ def _register_new(ss) -> None:
     f.add_argument(
         "--gj", default=None, metavar="X:GJ,...", help="GJ [N m²] at positions x [m] (replaces --gj-ratio)"
     )
-    p.add_argument("--stations", type=int, default=121, help="stations, 5 to 5000 (default 121)")
+    p.add_argument(
+        "--stations", type=int, default=121,
+        help="evenly spaced stations from tail to tip, 5 to 5000 (default 121); the contact points, the "
+        "waist, the mounting point and any --ei/--gj points are added where they fall between",
+    )  # fmt: skip
     p.add_argument("--plot", default=None, help="figure of planform, camber, EI and GJ (.png/.pdf/.svg)")
     p.add_argument("--json", action="store_true", help="print the derived numbers as one JSON object")
     p.set_defaults(func=cmd_new, flags=FLAGS)
@@ -237,7 +241,15 @@ def cmd_new(args) -> int:
     name = args.name if args.name is not None else out.stem
     ski = catalogue_ski(**params, name=name, notes=_notes(args))
     write_ski(ski, out)
-    _report(ski, args, f"skicarve ski new: {ski.name}, written to {out.resolve()}")
+    extra = ski.x.size - args.stations
+    added = (
+        f" ({args.stations} evenly spaced, plus {extra} where the contact points, the waist"
+        f"{', the mounting point and the --ei/--gj points' if args.ei or args.gj else ' and the mounting point'}"
+        " fall between them)"
+        if extra
+        else ""
+    )
+    _report(ski, args, f"skicarve ski new: {ski.name}, {ski.x.size} stations{added}, written to {out.resolve()}")
     if plot:
         _plot(ski, plot, args)
     return 0
