@@ -1,7 +1,9 @@
 """A new ski's first equilibrium (issue 19 item 4): what a design loop pays per ski.
 
 Prints medians and ratios; no pass/fail. Run: ``python benchmarks/bench_new_ski.py``
-(``--old REF``, default ``main``: the baseline, a ``git archive`` of that ref; ``--rounds``).
+(``--old REF``, default ``main``: the baseline, a ``git archive`` of that ref; ``--rounds``;
+``--clock cpu`` times the process's CPU time, the figure that means something on a shared
+machine).
 
 The timings run in worker processes, alternately on the baseline's ``src`` and on this
 tree's, so that the load of a shared machine falls on both alike; the table gives the
@@ -36,12 +38,17 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 
 
+#: The clock of the timings: wall (perf_counter) or this process's CPU time (process_time),
+#: which on a shared machine does not count the time other work took the core (``--clock``).
+CLOCK = time.perf_counter
+
+
 def _median_ms(fn, n):
     ts = []
     for i in range(n):
-        t = time.perf_counter()
+        t = CLOCK()
         fn(i)
-        ts.append(time.perf_counter() - t)
+        ts.append(CLOCK() - t)
     return 1e3 * statistics.median(ts)
 
 
@@ -82,11 +89,11 @@ def worker(opensees: bool) -> dict:
     out["equilibrium, ski already seen, numba, phi 45"] = _median_ms(
         lambda i: sc.equilibrium(seen, snow, Fz=1200, edging_angle_deg=45, backend="numba"), n
     )
-    t = time.perf_counter()
+    t = CLOCK()
     for i in range(2000):
         ski = sc.Ski.from_catalogue(sidecut_radius=14.0 + 4.0 * i / 2000, EI_max=500.0 + 0.2 * i)
         sc.equilibrium(ski, snow, Fz=1200, edging_angle_deg=45)
-    out["2000 design evaluations (catalogue ski + first equilibrium)"] = 1e3 * (time.perf_counter() - t)
+    out["2000 design evaluations (catalogue ski + first equilibrium)"] = 1e3 * (CLOCK() - t)
     hard = sc.snow_preset("hard")
     out["design evaluation: carved turn of a new ski (100 el.)"] = _median_ms(
         lambda i: sc.carved_turn(
@@ -192,9 +199,15 @@ def main() -> None:
     ap.add_argument("--old", default="main", help="git ref of the baseline (default main)")
     ap.add_argument("--new", default=None, help="git ref of the new code (default: the working tree)")
     ap.add_argument("--rounds", type=int, default=3)
+    ap.add_argument(
+        "--clock", choices=("wall", "cpu"), default="wall",
+        help="wall clock (default) or the process's CPU time (a shared machine)",
+    )  # fmt: skip
     ap.add_argument("--worker", action="store_true", help=argparse.SUPPRESS)
     ap.add_argument("--opensees", action="store_true", help=argparse.SUPPRESS)
     args = ap.parse_args()
+    global CLOCK
+    CLOCK = time.process_time if args.clock == "cpu" else time.perf_counter
     if args.worker:
         print(json.dumps(worker(args.opensees)))
         return
@@ -217,13 +230,16 @@ def main() -> None:
         for r in range(args.rounds):
             for which in ("old", "new"):
                 env = dict(os.environ, PYTHONPATH=str(trees[which]))
-                cmd = [sys.executable, __file__, "--worker"] + (
+                cmd = [sys.executable, __file__, "--worker", "--clock", args.clock] + (
                     ["--opensees"] if which == "new" and r == 0 else []
                 )
                 res = subprocess.run(cmd, env=env, check=True, capture_output=True, text=True)
                 runs[which].append(json.loads(res.stdout.strip().splitlines()[-1]))
     new_name = args.new or "the working tree"
-    print(f"new ski's first equilibrium: median of {args.rounds} rounds, old = {args.old}, new = {new_name}")
+    print(
+        f"new ski's first equilibrium: median of {args.rounds} rounds, old = {args.old}, new = {new_name}, "
+        f"{args.clock} clock"
+    )
     print(f"{'':62} {'old':>10} {'new':>10} {'new/old':>8}")
     for key in runs["new"][0]:
         if key == "openseespy":

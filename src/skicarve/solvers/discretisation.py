@@ -106,10 +106,16 @@ class _Grid:
     elements, the boot length): the FE mesh, the post-processing grid and its mesh, the
     coarse-element basis at the post points, the boot's load shapes and the sparse map of
     the dofs to the fields at all post points. Built once (:func:`_grid`) and shared by
-    every ski of that length, so that a design loop over new skis does not rebuild it."""
+    every ski of that length, so that a design loop over new skis does not rebuild it.
+
+    The solve needs only the FE mesh and the boot's load shapes at its Gauss points; the
+    rest is for the post-processing and is built on first use (a design over the sidecut
+    radius makes a new mesh per ski, and most of its equilibria are never post-processed
+    beyond a few scalars)."""
 
     def __init__(self, x_tail: float, x_tip: float, n_elements: int, boot_half_length: float, n_gauss: int):
-        b = boot_half_length
+        self.boot_half_length = b = boot_half_length
+        self.n_gauss = n_gauss
         mesh = HermiteMesh.with_node_at_zero(x_tail, x_tip, n_elements, n_gauss)
         self.mesh = mesh
         xg = mesh.xg
@@ -119,20 +125,50 @@ class _Grid:
         x = np.empty(2 * nodes.size - 1)
         x[0::2], x[1::2] = nodes, 0.5 * (nodes[1:] + nodes[:-1])
         self.x = x
-        self.post = HermiteMesh(x, n_gauss)
-        # coarse-element basis at the post points: midpoints and half-element Gauss points
-        xi_g = self.post.xg[:2] - x[:2, None]  # offsets inside the first two half elements
-        le = mesh.le
-        xi_half = np.concatenate([0.5 * (xi_g[0] / (x[1] - x[0])), 0.5 + 0.5 * (xi_g[1] / (x[2] - x[1]))])
-        self.Ng = list(hermite_basis(xi_half[None, :], le[:, None])[:2])
-        self.Nmid = list(hermite_basis(np.full(le.shape, 0.5), le)[:2])
-        # The post-processing evaluates the grid x and the post Gauss points together:
-        # "all points" are x followed by post.xg (raveled).
-        self.x_all = np.concatenate([x, self.post.xg.ravel()])
-        self.shape_all = (loads.boot_hat(self.x_all, b), loads.boot_moment_shape(self.x_all, b))
-        for arr in (x, self.x_all, self.force_shape, self.moment_shape, *self.shape_all):
+        for arr in (x, self.force_shape, self.moment_shape):
             arr.flags.writeable = False
         self.i0 = 2 * mesh.zero_node
+
+    @functools.cached_property
+    def post(self) -> HermiteMesh:
+        """The mesh of the post-processing grid :attr:`x` (half elements, own Gauss points)."""
+        return HermiteMesh(self.x, self.n_gauss)
+
+    @functools.cached_property
+    def _basis(self) -> tuple[list, list]:
+        """The coarse-element basis (values, x-derivatives) at the half-element Gauss points
+        (``Ng``) and at the element midpoints (``Nmid``)."""
+        x, le = self.x, self.mesh.le
+        xi_g = self.post.xg[:2] - x[:2, None]  # offsets inside the first two half elements
+        xi_half = np.concatenate([0.5 * (xi_g[0] / (x[1] - x[0])), 0.5 + 0.5 * (xi_g[1] / (x[2] - x[1]))])
+        return (
+            list(hermite_basis(xi_half[None, :], le[:, None])[:2]),
+            list(hermite_basis(np.full(le.shape, 0.5), le)[:2]),
+        )
+
+    @property
+    def Ng(self) -> list:
+        return self._basis[0]
+
+    @property
+    def Nmid(self) -> list:
+        return self._basis[1]
+
+    @functools.cached_property
+    def x_all(self) -> np.ndarray:
+        """The post-processing's "all points": the grid x, then the post Gauss points (raveled)."""
+        xa = np.concatenate([self.x, self.post.xg.ravel()])
+        xa.flags.writeable = False
+        return xa
+
+    @functools.cached_property
+    def shape_all(self) -> tuple[np.ndarray, np.ndarray]:
+        """The boot's force and moment shapes at :attr:`x_all`."""
+        b = self.boot_half_length
+        shapes = (loads.boot_hat(self.x_all, b), loads.boot_moment_shape(self.x_all, b))
+        for arr in shapes:
+            arr.flags.writeable = False
+        return shapes
 
     @functools.cached_property
     def grid_operator(self):
@@ -212,21 +248,59 @@ class Discretisation:
             moment_shape=grid.moment_shape,
             profile=(arrays.x, arrays.half_width, arrays.camber),
         )
-        x = self.x = grid.x
-        self.post = grid.post
-        self._Ng, self._Nmid = grid.Ng, grid.Nmid
-        self.area = float(np.sum(self.post.wg * 2.0 * arrays.interp("half_width", self.post.xg)))
-        self.sec_all = {k: arrays.interp(k, grid.x_all) for k in ("half_width", "camber", "line_density")}
-        self.shape_all = grid.shape_all
-        self.sec_x = {k: v[: x.size] for k, v in self.sec_all.items()}
-        # results share these arrays (x, half_width, camber): read-only, so that editing a
-        # result cannot change the cached discretisation
-        for arr in (*self.sec_all.values(), *self.sec_x.values()):
-            arr.flags.writeable = False  # (views made before keep their own flag)
+        self.x = grid.x
         self.i0 = grid.i0
         self.waist_points = np.array([arrays.x_waist, arrays.x_shovel_contact, arrays.x_tail_contact])
-        self.post_stations = station_table(self.post, (arrays.x, arrays.half_width, arrays.camber))
         self._width_grids: dict[int, np.ndarray] = {}
+
+    # What only the post-processing reads is built on first use (the solve needs the
+    # sections and the start profile): the post mesh, the coarse basis at its points, the
+    # sections there, the running-surface area and the post mesh's station table.
+    @property
+    def post(self) -> HermiteMesh:
+        return self._grid.post
+
+    @property
+    def _Ng(self) -> list:
+        return self._grid.Ng
+
+    @property
+    def _Nmid(self) -> list:
+        return self._grid.Nmid
+
+    @property
+    def shape_all(self) -> tuple[np.ndarray, np.ndarray]:
+        return self._grid.shape_all
+
+    @functools.cached_property
+    def sec_all(self) -> dict[str, np.ndarray]:
+        """w, c [m] and ρ [kg/m] at all post points (the grid x, then the post Gauss points);
+        read-only: results share these arrays, so that editing a result cannot change the
+        cached discretisation."""
+        out = {k: self.arrays.interp(k, self._grid.x_all) for k in ("half_width", "camber", "line_density")}
+        for arr in out.values():
+            arr.flags.writeable = False  # (views made before keep their own flag)
+        return out
+
+    @functools.cached_property
+    def sec_x(self) -> dict[str, np.ndarray]:
+        """:attr:`sec_all` on the grid x alone (the same numbers: np.interp is pointwise), read-only;
+        interpolated on its own, so that reading it does not build the post mesh."""
+        out = {k: self.arrays.interp(k, self.x) for k in ("half_width", "camber", "line_density")}
+        for arr in out.values():
+            arr.flags.writeable = False
+        return out
+
+    @functools.cached_property
+    def area(self) -> float:
+        """Running-surface area [m²], by the post mesh's Gauss rule."""
+        return float(np.sum(self.post.wg * 2.0 * self.arrays.interp("half_width", self.post.xg)))
+
+    @functools.cached_property
+    def post_stations(self) -> dict:
+        """:func:`station_table` of the post mesh."""
+        a = self.arrays
+        return station_table(self.post, (a.x, a.half_width, a.camber))
 
     @functools.cached_property
     def start_profile(self):

@@ -133,10 +133,11 @@ def _topology(ne: int, ng: int) -> dict:
 
 def _mesh_template(mesh: HermiteMesh, force_shape: np.ndarray) -> dict:
     """The parts of :class:`BeamSections` that depend on the mesh and the skier's force
-    shape alone (band and residual indices, the Gauss-point operators, the products of
-    basis functions, the CSR pattern of K), cached on the mesh; the index arrays and
-    sparsity patterns are shared by every mesh of the same size (:func:`_topology`). A new
-    ski of a length already seen only computes its sections.
+    shape alone (band and residual indices, ∂R/∂Mx, the CSR pattern of K), cached on the
+    mesh; the index arrays and sparsity patterns are shared by every mesh of the same size
+    (:func:`_topology`). A new ski of a length already seen only computes its sections.
+    The Gauss-point operators and the products of basis functions, which only the numpy
+    assembly reads, are built on first use (:func:`_mesh_part`).
 
     The returned dict is shared: its arrays must not be modified."""
     cache = mesh._derived.setdefault("beam_sections", {})
@@ -145,28 +146,66 @@ def _mesh_template(mesh: HermiteMesh, force_shape: np.ndarray) -> dict:
     if hit is not None:
         return hit
     m = mesh
-    ne, ng = m.xg.shape
     n = m.n_dofs
     wg = m.wg
-    topo = _topology(ne, ng)
+    topo = _topology(*m.xg.shape)
     c = {k: v for k, v in topo.items() if not k.startswith("_")}
     c["_K_pattern"] = topo["_K_pattern"]
-    # w_g N_a N_b, flattened over (a, b): [e, g, 16]
-    c["NNw"] = (wg[:, :, None, None] * m.N[:, :, :, None] * m.N[:, :, None, :]).reshape(ne, ng, 16)
     # -∫ s u on the φ dofs: the derivative of R with respect to Mx
     bv = -np.einsum("eg,ega->ea", wg * force_shape, m.N)
     be = np.stack([np.zeros_like(bv), bv], axis=1)
     c["dR_dMx"] = np.bincount(c["res_idx"], be.ravel(), minlength=n)
-    Nw = m.N * wg[:, :, None]
-    for name in ("G_h", "G_phi"):
-        c[name] = topo["_" + name].matrix(m.N)
-        c[name + "_Tw"] = topo["_" + name + "_Tw"].matrix(Nw)
     c["i0"] = int(np.argmin(np.abs(m.nodes)))
     for v in c.values():
         if isinstance(v, np.ndarray):
             v.flags.writeable = False
     cache[key] = c
     return c
+
+
+def _mesh_part(mesh: HermiteMesh, name: str):
+    """One part of :class:`BeamSections` that depends on the mesh alone and only the numpy
+    path reads, built on first use and cached on the mesh: ``NNw`` (w_g N_a N_b over
+    (a, b), [e, g, 16]) or a Gauss-point operator ``G_h``, ``G_phi`` (u -> the field at
+    the Gauss points) and ``G_h_Tw``, ``G_phi_Tw`` (their weighted transposes ∫ (.) N_a)."""
+    cache = mesh._derived.setdefault("beam_sections_parts", {})
+    hit = cache.get(name)
+    if hit is not None:
+        return hit
+    m = mesh
+    ne, ng = m.xg.shape
+    if name == "NNw":
+        v = (m.wg[:, :, None, None] * m.N[:, :, :, None] * m.N[:, :, None, :]).reshape(ne, ng, 16)
+        v.flags.writeable = False
+    else:
+        pattern = _topology(ne, ng)["_" + name]
+        v = pattern.matrix(m.N * m.wg[:, :, None] if name.endswith("_Tw") else m.N)
+    cache[name] = v
+    return v
+
+
+class _Parts(dict):
+    """The precomputed parts of a :class:`BeamSections` (``_c``). Those only the numpy
+    assembly reads (the stiffness as CSR and in band storage, the Gauss-point operators,
+    the products of basis functions) are built on first access: the compiled Newton loop
+    never asks for them, so a new ski's first solve does not pay for them."""
+
+    def __init__(self, sections: BeamSections):
+        super().__init__()
+        self._sections = sections
+
+    def __missing__(self, key):
+        if key in ("K_csr", "K_band"):
+            Kh, Kp = self["Kh"], self["Kp"]
+            Z = np.zeros_like(Kh)
+            Kblocks = np.stack([Kh, Z, Z, Kp], axis=1).ravel()  # [e, c, a, b]
+            self["K_band"] = np.bincount(self["band_idx"], Kblocks, minlength=self["band_size"])
+            self["K_csr"] = self["_K_pattern"].matrix(Kblocks)
+            return self[key]
+        if key in ("NNw", "G_h", "G_phi", "G_h_Tw", "G_phi_Tw"):
+            value = self[key] = _mesh_part(self._sections.mesh, key)
+            return value
+        raise KeyError(key)
 
 
 @dataclass(frozen=True, eq=False)
@@ -212,18 +251,13 @@ class BeamSections:
                 raise ValueError(f"{name} has shape {arr.shape}, expected {shape}")
             object.__setattr__(self, name, arr)
         m = self.mesh
-        ne, ng = shape
-        c = self._c
+        c = _Parts(self)  # K_csr, K_band, NNw and the Gauss-point operators: on first use
+        object.__setattr__(self, "_c", c)
         # what depends on the mesh (and the boot's force shape) alone: built once per mesh
         c.update(_mesh_template(m, self.force_shape))
         wg = m.wg
-        Kh = np.einsum("eg,ega,egb->eab", wg * self.EI, m.d2N, m.d2N)
-        Kp = np.einsum("eg,ega,egb->eab", wg * self.GJ, m.dN, m.dN)
-        Z = np.zeros_like(Kh)
-        Kblocks = np.stack([Kh, Z, Z, Kp], axis=1).ravel()  # [e, c, a, b]
-        c["Kh"], c["Kp"] = Kh, Kp
-        c["K_band"] = np.bincount(c["band_idx"], Kblocks, minlength=c["band_size"])
-        c["K_csr"] = c["_K_pattern"].matrix(Kblocks)
+        c["Kh"] = np.einsum("eg,ega,egb->eab", wg * self.EI, m.d2N, m.d2N)
+        c["Kp"] = np.einsum("eg,ega,egb->eab", wg * self.GJ, m.dN, m.dN)
         c["rho_g"] = self.line_density * GRAVITY
         if self.profile is not None:
             xs, ws, cs = (np.ascontiguousarray(v, dtype=float) for v in self.profile)

@@ -20,16 +20,27 @@ def hermite_basis(xi, le):
     (ne, 1), that is a few operations on ne x ng x 4 numbers.
     """
     xi = np.asarray(xi, float)
-    lz = np.asarray(le, float)[..., None]
+    le = np.asarray(le, float)
     x1, x2 = xi, xi * xi
     x3 = x2 * xi
-    one = np.ones_like(lz)
-    N = np.stack([1 - 3 * x2 + 2 * x3, x1 - 2 * x2 + x3, 3 * x2 - 2 * x3, x3 - x2], axis=-1)
-    N = N * np.concatenate([one, lz, one, lz], axis=-1)
-    dN = np.stack([-6 * x1 + 6 * x2, 1 - 4 * x1 + 3 * x2, 6 * x1 - 6 * x2, -2 * x1 + 3 * x2], axis=-1)
-    dN = dN / np.concatenate([lz, one, lz, one], axis=-1)
-    d2N = np.stack([-6 + 12 * x1, -4 + 6 * x1, 6 - 12 * x1, -2 + 6 * x1], axis=-1)
-    d2N = d2N / np.concatenate([lz * lz, lz, lz * lz, lz], axis=-1)
+    le2 = le * le
+    shape = np.broadcast_shapes(xi.shape, le.shape) + (4,)
+    # filled column by column (no stack and concatenate of temporaries): the same products
+    # and quotients as scaling the stacked polynomials by [1, le, 1, le], [le, 1, le, 1] and
+    # [le², le, le², le], so the same numbers
+    N, dN, d2N = np.empty(shape), np.empty(shape), np.empty(shape)
+    N[..., 0] = 1 - 3 * x2 + 2 * x3
+    N[..., 1] = (x1 - 2 * x2 + x3) * le
+    N[..., 2] = 3 * x2 - 2 * x3
+    N[..., 3] = (x3 - x2) * le
+    dN[..., 0] = (-6 * x1 + 6 * x2) / le
+    dN[..., 1] = 1 - 4 * x1 + 3 * x2
+    dN[..., 2] = (6 * x1 - 6 * x2) / le
+    dN[..., 3] = -2 * x1 + 3 * x2
+    d2N[..., 0] = (-6 + 12 * x1) / le2
+    d2N[..., 1] = (-4 + 6 * x1) / le
+    d2N[..., 2] = (6 - 12 * x1) / le2
+    d2N[..., 3] = (-2 + 6 * x1) / le
     return N, dN, d2N
 
 
