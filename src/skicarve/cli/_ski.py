@@ -242,14 +242,17 @@ def cmd_new(args) -> int:
     ski = catalogue_ski(**params, name=name, notes=_notes(args))
     write_ski(ski, out)
     extra = ski.x.size - args.stations
+    more = " and the mounting point"
+    if args.ei or args.gj:
+        more = ", the mounting point and the --ei/--gj points"
     added = (
-        f" ({args.stations} evenly spaced, plus {extra} where the contact points, the waist"
-        f"{', the mounting point and the --ei/--gj points' if args.ei or args.gj else ' and the mounting point'}"
+        f" ({args.stations} evenly spaced, plus {extra} where the contact points, the waist{more}"
         " fall between them)"
         if extra
         else ""
     )
-    _report(ski, args, f"skicarve ski new: {ski.name}, {ski.x.size} stations{added}, written to {out.resolve()}")
+    title = f"skicarve ski new: {ski.name}, {ski.x.size} stations{added}, written to {out.resolve()}"
+    _report(ski, args, title)
     if plot:
         _plot(ski, plot, args)
     return 0

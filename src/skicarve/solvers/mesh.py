@@ -114,7 +114,7 @@ class HermiteMesh:
     N: np.ndarray = field(init=False, repr=False)
     dN: np.ndarray = field(init=False, repr=False)
     d2N: np.ndarray = field(init=False, repr=False)
-    #: what the solvers derive from the mesh alone (see :func:`skicarve.solvers.fem._mesh_template`)
+    #: what the solvers derive from the mesh alone (see :func:`skicarve.solvers.fem_parts._mesh_template`)
     _derived: dict = field(default_factory=dict, init=False, repr=False, compare=False)
 
     def __post_init__(self):
