@@ -418,3 +418,126 @@ def test_cli_animate_needs_out(capsys):
         ["simulate", "A", "--slope", "15", "--speed", "10", "--turns", "1", "--animate"], capsys
     )
     assert rc == 2 and err.startswith("skicarve: error: --animate:")
+
+
+@pytest.fixture(scope="module")
+def hard_balance_run(ski_a):
+    """Four balanced turns on the hard preset (yielding law, its shear capacity) on 20°
+    from 8 m/s: the run the issue's defect report was about (it never carved)."""
+    return sc.simulate(
+        ski_a,
+        sc.snow_preset("hard", law="yielding"),
+        sc.Skier(mass=80),
+        slope_deg=20,
+        start_speed=8.0,
+        control=sc.BalanceEdging(),
+        n_turns=4,
+    )
+
+
+def test_preset_run_carves_then_skids(hard_balance_run):
+    """On a preset the skier carves: the first turn wholly, the later, faster ones partly
+    (the Innsbruck group's pattern), with the energy balance closed. Before the fix the
+    pressure criterion held no lateral force at all on any preset (0 % carved)."""
+    run = hard_balance_run
+    assert run.status == COMPLETED, run.message
+    shares = [t.carved_share for t in run.turns]
+    assert shares[0] > 0.95
+    assert all(0.1 < s < shares[0] - 0.3 for s in shares[1:]), shares
+    assert max(t.speed_out for t in run.turns) > 1.25 * run.turns[0].speed_in
+    assert abs(run.energy_residual) < 1e-6 * run.potential_energy_lost
+
+
+def test_preset_run_holds_within_shear_capacity(ski_a, hard_balance_run):
+    """Carving, |L| stays within the holding force; skidding, |L| is the holding force; and
+    the holding force is the edge's shear capacity of an exact equilibrium at that load
+    and edging (the table's interpolation error, ~1e-3, aside)."""
+    run = hard_balance_run
+    L, H = np.abs(run.lateral_force), run.hold_force
+    assert np.all(L[run.carving] <= H[run.carving] * (1 + 1e-9) + 1e-6)
+    skid = ~run.carving
+    assert skid.any()
+    np.testing.assert_allclose(L[skid], H[skid], rtol=1e-12)
+    snow = sc.snow_preset("hard", law="yielding")
+    i = int(np.flatnonzero(skid & (np.abs(run.edging_deg) > 20))[0])
+    eq = sc.equilibrium(
+        ski_a, snow, Fz=float(run.total_force[i]), edging_angle_deg=abs(float(run.edging_deg[i]))
+    )
+    assert eq.shear_capacity == pytest.approx(float(H[i]), rel=5e-3)
+
+
+def test_balance_past_the_fold_holds_its_edging(hard_balance_run):
+    """Where the balanced carve ceases to exist (the carved arc tightens faster with the
+    load than the lean can follow: a fold), the balance control holds the edging it
+    reached until the edge change, instead of ending the run."""
+    run = hard_balance_run
+    folds = 0
+    for k in np.unique(run.turn):
+        turn = run.turn == k
+        held = turn & ~run.balanced & (np.abs(run.edging_deg) > 5)
+        if not held.any():
+            continue
+        folds += 1
+        phi = np.abs(run.edging_deg[held])
+        assert np.ptp(phi) < 1e-9
+        before = turn & run.balanced & (run.t < run.t[held][0])
+        assert phi[0] >= np.max(np.abs(run.edging_deg[before])) - 1e-9  # φ rises fast near a fold
+    assert folds >= 2
+
+
+def test_yield_check_auto(ski_a):
+    """yield_check='auto': the pressure criterion only where there is no lateral capacity
+    (identical runs to False with a shear strength, to True without one)."""
+    kw = dict(slope_deg=15, start_speed=9.0, control=sc.SineEdging(amplitude_deg=35, period_s=4), n_turns=1)
+    with_tau = sc.snow_preset("hard", law="yielding")
+    a = sc.simulate(ski_a, with_tau, **kw)
+    b = sc.simulate(ski_a, with_tau, yield_check=False, **kw)
+    np.testing.assert_array_equal(a.speed, b.speed)
+    no_tau = sc.LinearSnow(1.5e8, yield_pressure=400e3)
+    c = sc.simulate(ski_a, no_tau, **kw)
+    d = sc.simulate(ski_a, no_tau, yield_check=True, **kw)
+    np.testing.assert_array_equal(c.speed, d.speed)
+    with pytest.raises(sc.InputError, match="yield_check"):
+        sc.simulate(ski_a, with_tau, yield_check="yes", **kw)
+
+
+def test_pressure_criterion_forbids_carving_on_presets(ski_a):
+    """Why the pressure criterion is not the default: with the linear law on a preset the
+    elastic peak pressure passes the yield pressure under the weight alone at 10° of
+    edging (checked on an equilibrium), so that criterion holds no lateral force and the
+    skier (almost) never carves."""
+    snow = sc.snow_preset("hard")
+    N = 80 * G * math.cos(math.radians(20))
+    assert sc.equilibrium(ski_a, snow, Fz=N, edging_angle_deg=10).elastic_max_pressure > snow.yield_pressure
+    run = sc.simulate(
+        ski_a, snow, slope_deg=20, start_speed=8.0, control=sc.SineEdging(amplitude_deg=45, period_s=4),
+        n_turns=2, yield_check=True,
+    )  # fmt: skip
+    assert run.carved_share < 0.05
+
+
+def test_cli_simulate_defaults_to_the_yielding_law(capsys):
+    rc, stdout, err = _cli(
+        ["simulate", "A", "--snow", "hard", "--slope", "15", "--speed", "9", "--turns", "1"], capsys
+    )
+    assert rc == 0, err
+    assert "YieldingSnow" in stdout.splitlines()[0]
+    rc, stdout, err = _cli(["simulate", "A", "--slope", "15", "--speed", "9", "--turns", "1"], capsys)
+    assert rc == 0, err
+    assert "YieldingSnow" not in stdout.splitlines()[0]
+    rc, _, err = _cli(
+        [
+            "simulate",
+            "A",
+            "--slope",
+            "15",
+            "--speed",
+            "9",
+            "--turns",
+            "1",
+            "--yield-check",
+            "--no-yield-check",
+        ],
+        capsys,
+    )
+    assert rc == 2 and err.startswith("skicarve: error: --yield-check:"), err

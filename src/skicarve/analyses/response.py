@@ -127,7 +127,10 @@ class _Response:
         the table's top (about 14.9 N, past N / cos 85°) where the snow holds that too."""
 
         def holds(T):
-            p, c = pressure_capacity(T)
+            try:
+                p, c = pressure_capacity(T)
+            except OutsideModel:  # no equilibrium carries this load: the limit is below it
+                return False
             L = math.sqrt(max(T * T - self.N * self.N, 0.0))
             return (self.p_yield is None or p <= self.p_yield) and L <= c
 

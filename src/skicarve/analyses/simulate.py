@@ -30,7 +30,7 @@ import logging
 import math
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any, Literal
 
 import numpy as np
@@ -77,14 +77,25 @@ class _Stop(Exception):
         self.message = message
 
 
+class _NoCarve(_Stop):
+    """No carving state exists here (the carve's lateral-force equation has no root in
+    the model's range): the edge cannot hold the arc, so the ski skids (a fold)."""
+
+    def __init__(self, message: str):
+        super().__init__(NO_BALANCE, message)
+
+
 @dataclass
 class _Mode:
-    """The discrete state: turn sign s, skidding or not, the skid's sign σ, turn number."""
+    """The discrete state: turn sign s, skidding or not, the skid's sign σ, turn number,
+    and the edging [rad] the balance control holds (``edge_hold``, < 0: none) while it
+    skids or after its balanced carve ceased to exist (a fold)."""
 
     s: int = 1
     skid: bool = False
     sigma: int = 1
     turn: int = 0
+    edge_hold: float = -1.0
 
 
 @dataclass(frozen=True)
@@ -115,9 +126,18 @@ class _Sim:
         #: the balance control's angulation [rad] (0 for a prescribed rhythm)
         self.angulation = math.radians(getattr(control, "angulation_deg", 0.0))
         self._L_guess = 0.0
-        self._cache: tuple[Any, _Algebra] | None = None
+        #: the algebraic states evaluated since the mode last changed, by state rounded to
+        #: about 1e-12: the integrator's event root-finding re-evaluates an end of a step
+        #: through the dense output (equal to rounding), and must see the same values
+        self._cache: dict[tuple, _Algebra] = {}
         #: time of the latest right-hand side evaluation (where a model failure happened)
         self.last_t = 0.0
+        #: |φ| [rad] of the latest state evaluated (the edging a fold or a skid holds)
+        self.last_phi = 0.0
+        #: the largest lateral force [N] the response table spans
+        self.L_max = math.sqrt(max(response.T_max**2 - self.N**2, 0.0))
+        #: whether the right-hand side met a state with no carve (since the segment began)
+        self.no_carve = False
 
     # -- the edging and the forces -------------------------------------------------------
     def cos_beta(self, chi: float) -> float:
@@ -127,21 +147,45 @@ class _Sim:
         return chi if self.mode.s > 0 else math.pi - chi
 
     def _carve_lateral(self, v: float, cb: float, phi: float) -> tuple[float, float, float]:
-        """(L, T, κ) of carving at edging φ: Newton on L = m v² κ(T(L), φ) − m g sin α cos β."""
+        """(L, T, κ) of carving at edging φ: the root of F(L) = L − m v² κ(T(L), φ) + m g
+        sin α cos β on its rising branch (Newton from the previous root; where that fails,
+        :func:`_lower_root`); :class:`_NoCarve` where F has no root (a fold)."""
         mv2, G = self.m * v * v, self.G * cb
-        L = self._L_guess
-        for _ in range(30):
-            T = math.hypot(self.N, L)
-            kappa, dk = self.resp.curvature(T, phi)
-            f = L - mv2 * kappa + G
-            fp = 1.0 - mv2 * dk * L / T
-            dL = f / fp if fp > 0.1 else f
-            L -= dL
-            if abs(dL) <= 1e-13 * (self.N + abs(L)):
-                break
-        # (L, T, κ) of the last evaluation: consistent to the 1e-13 of the last step
+        L = self._newton_carve(mv2, G, phi)
+        if L is None:
+
+            def f(L):
+                return L - mv2 * self.resp.curvature(math.hypot(self.N, L), phi)[0] + G
+
+            L = _lower_root(f, -abs(G) - 1.0, self.L_max, self.N)
+            if L is None:
+                raise _NoCarve(f"no carved arc at {v:.2f} m/s and edging {math.degrees(phi):.1f}°")
+        T = math.hypot(self.N, L)
+        kappa = self.resp.curvature(T, phi)[0]
         self._L_guess = L
         return mv2 * kappa - G, T, kappa
+
+    def _newton_carve(self, mv2: float, G: float, phi: float) -> float | None:
+        """Newton's method on F(L) from the previous root; None unless it converges to a
+        root where F rises (the lower, stable one)."""
+        L = self._L_guess
+        try:
+            for _ in range(30):
+                T = math.hypot(self.N, L)
+                kappa, dk = self.resp.curvature(T, phi)
+                f = L - mv2 * kappa + G
+                fp = 1.0 - mv2 * dk * L / T
+                if fp <= 0.1:
+                    return None
+                dL = f / fp
+                L -= dL
+                if abs(L) > self.L_max:
+                    return None
+                if abs(dL) <= 1e-13 * (self.N + abs(L)):
+                    return L
+        except OutsideModel:
+            return None
+        return None
 
     def _balance_carve(self, v: float, cb: float) -> tuple[float, float, float, float, bool]:
         """(φ, L, T, κ, balanced) of a balanced carve, tan(φ − ang) = L/N."""
@@ -156,33 +200,55 @@ class _Sim:
 
         L_top = self.N * math.tan(MAX_EDGING - ang)
         L_start = self.N * math.tan(max(math.radians(1.0) - ang, -ang))
-        lo = max(L_start, min(0.9 * self._L_guess, L_top))
+        L = self._secant(f, self._L_guess, L_start, L_top)
+        if L is not None:
+            self._L_guess = L
+            phi = phi_of(L)
+            T = math.hypot(self.N, L)
+            kappa = self.resp.curvature(T, phi)[0]
+            return phi, mv2 * kappa - G, T, kappa, True
         try:
-            f_lo = f(lo)
-            if f_lo > 0 and lo > L_start:
-                lo, f_lo = L_start, f(L_start)
-            if f_lo > 0:  # gravity alone turns the skier faster than the ski carves: flat ski
-                L = -G
-                self._L_guess = L_start
-                return 0.0, L, math.hypot(self.N, L), 0.0, False
-            hi = lo
-            while True:
-                hi = min(1.3 * hi + 0.05 * self.N, L_top)
-                if f(hi) > 0:
-                    break
-                if hi >= L_top:
-                    raise _Stop(NO_BALANCE, self._no_balance_message(v))
-                lo = hi
+            flat = f(L_start) > 0
         except OutsideModel as exc:
-            raise _Stop(NO_BALANCE, f"{self._no_balance_message(v)} ({exc})") from None
-        from scipy.optimize import brentq  # deferred: the CLI's start-up does not need it
-
-        L = brentq(f, lo, hi, xtol=1e-12 * self.N, rtol=1e-14)
+            raise _NoCarve(f"{self._no_balance_message(v)} ({exc})") from None
+        if flat:  # gravity alone turns the skier faster than the ski carves: flat ski
+            L = -G
+            self._L_guess = L_start
+            return 0.0, L, math.hypot(self.N, L), 0.0, False
+        L = _lower_root(f, L_start, min(L_top, self.L_max), self.N)
+        if L is None:
+            raise _NoCarve(self._no_balance_message(v))
         self._L_guess = L
         phi = phi_of(L)
         T = math.hypot(self.N, L)
         kappa = self.resp.curvature(T, phi)[0]
         return phi, mv2 * kappa - G, T, kappa, True
+
+    def _secant(self, f, L0: float, lo: float, hi: float) -> float | None:
+        """The root of f near the previous one L0 by the secant method, or None (then the
+        bracketing search decides): only a root where f rises (the lower, stable branch
+        of the balance) inside (lo, hi), to 1e-12 N relative to N."""
+        if not lo < L0 < hi:
+            return None
+        tol = 1e-12 * self.N
+        x0, x1 = L0, L0 + 1e-6 * self.N
+        try:
+            f0, f1 = f(x0), f(x1)
+            for _ in range(12):
+                if f1 == f0:
+                    return None
+                slope = (f1 - f0) / (x1 - x0)
+                if slope <= 0.0:
+                    return None
+                x2 = x1 - f1 / slope
+                if not lo < x2 < hi:
+                    return None
+                if abs(x2 - x1) <= tol:
+                    return x2
+                x0, f0, x1, f1 = x1, f1, x2, f(x2)
+        except OutsideModel:
+            return None
+        return None
 
     def _no_balance_message(self, v: float) -> str:
         return (
@@ -206,9 +272,20 @@ class _Sim:
         return brentq(g, 0.0, MAX_EDGING, xtol=1e-13)
 
     def algebra(self, t: float, y) -> _Algebra:
-        key = (t, y[2], y[3], y[4], self.mode.s, self.mode.skid, self.mode.sigma)
-        if self._cache is not None and self._cache[0] == key:
-            return self._cache[1]
+        m = self.mode
+        key = (
+            round(t, 12),
+            round(y[2], 11),
+            round(y[3], 12),
+            round(y[4], 12),
+            m.s,
+            m.skid,
+            m.sigma,
+            m.edge_hold,
+        )
+        hit = self._cache.get(key)
+        if hit is not None:
+            return hit
         v, chi = max(y[2], 0.5 * STOP_SPEED), y[3]
         cb = self.cos_beta(chi)
         balanced = True
@@ -216,7 +293,8 @@ class _Sim:
             if isinstance(self.control, SineEdging):
                 phi = abs(self.control.edging(t))
             else:
-                phi = self._balance_skid(self.mode.sigma)
+                phi = min(self._balance_skid(self.mode.sigma), self.mode.edge_hold)
+                balanced = False
             hold = self.resp.hold(phi)
             L = self.mode.sigma * hold
             T = math.hypot(self.N, L)
@@ -225,11 +303,17 @@ class _Sim:
             if isinstance(self.control, SineEdging):
                 phi = abs(self.control.edging(t))
                 L, T, kappa = self._carve_lateral(v, cb, phi)
+            elif self.mode.edge_hold >= 0.0:  # past a fold: the edging reached is held
+                phi, balanced = self.mode.edge_hold, False
+                L, T, kappa = self._carve_lateral(v, cb, phi)
             else:
                 phi, L, T, kappa, balanced = self._balance_carve(v, cb)
             hold = self.resp.hold(phi)
         out = _Algebra(phi, kappa, L, T, hold, cb, balanced)
-        self._cache = (key, out)
+        if len(self._cache) > 512:
+            self._cache.clear()
+        self._cache[key] = out
+        self.last_phi = phi
         return out
 
     # -- the ODE ---------------------------------------------------------------------------
@@ -237,8 +321,18 @@ class _Sim:
         self.last_t = t
         # a trial state of the integrator may pass below the stop speed (the stop event
         # ends the run before an accepted one does): keep 1/v finite there
+        if not math.isfinite(y[2] + y[3] + y[4]):  # a stage after a rejected one (below)
+            return [math.nan] * 8
         v, chi, delta = max(y[2], 0.5 * STOP_SPEED), y[3], y[4]
-        a = self.algebra(t, y)
+        try:
+            a = self.algebra(t, y)
+        except _NoCarve:
+            if self.mode.skid:
+                raise
+            # no carve at this trial state: the integrator rejects the step and shrinks it,
+            # so the segment ends (status -1) at the last state that carves (a fold)
+            self.no_carve = True
+            return [math.nan] * 8
         r = point_mass_rates(self.skier, self.alpha, v, chi, a.cos_beta, delta, a.kappa, a.L, a.T)
         ddelta = r.ddelta if self.mode.skid else 0.0
         return [
@@ -268,7 +362,10 @@ class _Sim:
         else:
 
             def slip(t, y):
-                a = self.algebra(t, y)
+                try:
+                    a = self.algebra(t, y)
+                except _NoCarve:  # no carve here (past a fold): the snow cannot hold it
+                    return -1.0
                 return a.hold - abs(a.L) + self.margin(a.hold)
 
             slip.terminal, slip.direction = True, -1  # type: ignore[attr-defined]
@@ -296,11 +393,67 @@ class _Sim:
             return
         y[4] = 0.0
         mode.skid = False
-        self._cache = None
-        a = self.algebra(t, y)
+        held, mode.edge_hold = mode.edge_hold, -1.0
+        self._cache = {}
+        try:
+            a = self.algebra(t, y)
+        except _NoCarve:
+            if isinstance(self.control, SineEdging):
+                self.start_skid(t, y, 1)
+                return
+            # no balanced carve: the edging reached is held (the one held before, or now)
+            mode.edge_hold = held if held >= 0.0 else self.last_phi
+            self._cache = {}
+            try:
+                a = self.algebra(t, y)
+            except _NoCarve:
+                self.start_skid(t, y, 1)
+                return
         if abs(a.L) > a.hold + 0.5 * self.margin(a.hold):
-            mode.skid, mode.sigma = True, (1 if a.L > 0 else -1)
-        self._cache = None
+            self.start_skid(t, y, 1 if a.L > 0 else -1)
+        self._cache = {}
+
+    def fold(self, t: float, y) -> None:
+        """At a fold (no carving state beyond t): a prescribed edging skids; the balance
+        control holds the edging it has reached and carves or skids with it."""
+        if isinstance(self.control, SineEdging) or self.mode.edge_hold >= 0.0:
+            self.start_skid(t, y, 1)
+            return
+        self._cache = {}
+        try:
+            self.mode.edge_hold = self.algebra(t, y).phi
+        except _NoCarve:
+            self.mode.edge_hold = self.last_phi
+        self._cache = {}
+        try:
+            a = self.algebra(t, y)
+        except _NoCarve:
+            self.start_skid(t, y, 1)
+            return
+        if abs(a.L) > a.hold + 0.5 * self.margin(a.hold):
+            self.start_skid(t, y, 1 if a.L > 0 else -1)
+        self._cache = {}
+
+    def slip(self, t: float, y) -> None:
+        """The carve's lateral force reached what the snow holds: skid on the side of L
+        (or, where no carve exists any more, as at a fold)."""
+        try:
+            a = self.algebra(t, y)
+        except _NoCarve:
+            self.fold(t, y)
+            return
+        self.start_skid(t, y, 1 if a.L > 0 else -1)
+
+    def start_skid(self, t: float, y, sigma: int) -> None:
+        """Switch to skidding on the side σ; the balance control holds its edging."""
+        mode = self.mode
+        if not isinstance(self.control, SineEdging) and mode.edge_hold < 0.0:
+            mode.edge_hold = self.last_phi
+        mode.skid, mode.sigma = True, sigma
+        self._cache = {}
+        logger.debug(
+            "t = %.3f s: the ski skids (σ = %+d, edging held %.1f°)", t, sigma, math.degrees(mode.edge_hold)
+        )
 
 
 def _validate(ski, snow, skier, slope_deg, start_speed, start_heading_deg, control, n_turns, duration):
@@ -341,7 +494,7 @@ def simulate(
     duration: float | None = None,
     max_turn_duration: float = 30.0,
     capacity: Capacity | Literal["auto", "none"] = "auto",
-    yield_check: bool = True,
+    yield_check: bool | Literal["auto"] = "auto",
     response: Response = "table",
     rtol: float = 1e-6,
     sample_rate: float = 50.0,
@@ -379,9 +532,14 @@ def simulate(
         equilibrium. "auto" (default): the edge's shear capacity
         (``Equilibrium.shear_capacity``) when the snow has a shear strength, else none;
         "none": no lateral limit.
-    yield_check : bool
-        Whether the pressure criterion (elastic max pressure ≤ the snow's yield
-        pressure) limits the lateral force too (default True; it needs a yield pressure).
+    yield_check : bool or "auto"
+        Whether the paper's pressure criterion (elastic max pressure ≤ the snow's yield
+        pressure) limits the lateral force too. "auto" (default): only when there is no
+        lateral capacity (the snow has no shear strength, or ``capacity="none"``). With
+        the linear law and k inside the measured range the elastic peak pressure passes
+        the yield pressure under the skier's weight alone, so this criterion would forbid
+        every carve (docs/simulate.md, *Which criterion*); the samples report the
+        pressure margin either way.
     response : {"table", "direct"}
         How the ski's equilibria are evaluated (:mod:`skicarve.analyses.response`).
     rtol : float
@@ -427,6 +585,10 @@ def simulate(
     if response not in ("table", "direct"):
         raise InputError("response", f"expected 'table' or 'direct', got {response!r}")
     cap = _capacity(capacity, snow)
+    if yield_check == "auto":
+        yield_check = cap is None
+    elif not isinstance(yield_check, bool):
+        raise InputError("yield_check", f"expected True, False or 'auto', got {yield_check!r}")
     rtol = check_finite_range("rtol", rtol, 1e-13, 1e-3, "", lo_open=True)
     sample_rate = check_finite_range("sample_rate", sample_rate, 0.0, 10_000.0, "Hz", lo_open=True)
     max_turn_duration = check_finite_range(
@@ -442,7 +604,7 @@ def simulate(
         cap,
         n_elements,
         check_backend(backend),
-        yield_check=bool(yield_check),
+        yield_check=yield_check,
     )
     sim = _Sim(resp, skier, alpha, control)
     segments, status, message = _integrate(
@@ -536,12 +698,22 @@ def _integrate(sim: _Sim, v0, chi0, n_turns, duration, max_turn_duration, rtol):
                     ),
                 )
         try:
+            sim.no_carve = False
             sol = _segment(sim, t, t_next, y, rtol, atol)
+            if sol.status == -1 and sim.no_carve:
+                # the steps shrank onto the state beyond which no carve exists (a fold)
+                if sol.t[-1] > t:
+                    segments.append(_Segment(t, float(sol.t[-1]), sol.sol, replace(sim.mode)))
+                    t, y = float(sol.t[-1]), sol.y[:, -1].copy()
+                logger.info("t = %.3f s: no carving state beyond here (a fold)", t)
+                switches += 1
+                sim.fold(t, y)
+                continue
         except (OutsideModel, _Stop) as exc:
             # the model failed at some state of this segment: keep what came before it
             status, why = (OUTSIDE, str(exc)) if isinstance(exc, OutsideModel) else (exc.status, exc.message)
             t_fail = sim.last_t
-            mode = _Mode(sim.mode.s, sim.mode.skid, sim.mode.sigma, sim.mode.turn)
+            mode = replace(sim.mode)
             try:
                 part = _segment(sim, t, max(t, t_fail - 0.02), y, rtol, atol, max_step=0.005)
                 if part.status >= 0 and part.t[-1] > t:
@@ -552,7 +724,7 @@ def _integrate(sim: _Sim, v0, chi0, n_turns, duration, max_turn_duration, rtol):
             return segments, status, f"at t = {t:.2f} s: {why}"
         if sol.status == -1:
             return segments, INTEGRATOR, f"at t = {t:.3f} s: {sol.message}"
-        mode = _Mode(sim.mode.s, sim.mode.skid, sim.mode.sigma, sim.mode.turn)
+        mode = replace(sim.mode)
         segments.append(_Segment(t, float(sol.t[-1]), sol.sol, mode))
         t, y = float(sol.t[-1]), sol.y[:, -1].copy()
         fired = [i for i, te in enumerate(sol.t_events) if len(te)]
@@ -572,8 +744,7 @@ def _integrate(sim: _Sim, v0, chi0, n_turns, duration, max_turn_duration, rtol):
                 if ev == 1 and sim.mode.skid:
                     y[4] = 0.0
                 elif ev == 1:
-                    sim.mode.skid, sim.mode.sigma = True, (1 if sim.algebra(t, y).L > 0 else -1)
-                    sim._cache = None
+                    sim.slip(t, y)
                     continue
                 sim.settle_mode(t, y)
             elif sine and t < t_end - 1e-9:
@@ -585,6 +756,31 @@ def _integrate(sim: _Sim, v0, chi0, n_turns, duration, max_turn_duration, rtol):
             return segments, OUTSIDE, f"at t ≈ {t:.2f} s: {exc}"
         except _Stop as stop:
             return segments, stop.status, f"at t ≈ {t:.2f} s: {stop.message}"
+
+
+def _lower_root(f: Callable[[float], float], lo: float, hi: float, scale: float) -> float | None:
+    """The lowest root of f in (lo, hi) given f(lo) < 0, or None where f stays negative.
+
+    Deterministic (it does not depend on a previous root), so that every evaluation of
+    one state agrees on whether a carve exists there: f's largest value on [lo, hi] by
+    bounded Brent minimisation of −f (f = L − m v² κ + … is concave on the carving
+    branches met here), then Brent's root between lo and the maximum. ``scale`` [N]
+    sets the tolerances (1e-9 and 1e-12 of it). A load outside the ski model counts as
+    f = −1000 scale (no carve there)."""
+    from scipy.optimize import brentq, minimize_scalar  # deferred: not needed at start-up
+
+    def safe(L: float) -> float:
+        try:
+            return f(L)
+        except OutsideModel:
+            return -1e3 * scale
+
+    best = minimize_scalar(
+        lambda L: -safe(L), bounds=(lo, hi), method="bounded", options={"xatol": 1e-9 * scale}
+    )
+    if -best.fun <= 0.0:
+        return None
+    return float(brentq(safe, lo, best.x, xtol=1e-12 * scale, rtol=1e-14))
 
 
 def _segment(sim: _Sim, t0: float, t1: float, y, rtol: float, atol, max_step: float = 0.25):
@@ -612,9 +808,18 @@ def _edge_change(sim: _Sim, y) -> None:
     """Flip the turn: the sign, the skid angle (measured into the turn) and the skid side."""
     sim.mode.s = -sim.mode.s
     sim.mode.turn += 1
-    y[4] = -y[4]
-    sim.mode.sigma = -sim.mode.sigma
-    sim._cache = None
+    if isinstance(sim.control, BalanceEdging):
+        # the balancing skier pivots the flat, unweighted skis onto the velocity and
+        # engages the new edges ([choice]): a skid does not go on into the next turn
+        y[4] = 0.0
+        sim.mode.skid = False
+        sim.mode.edge_hold = -1.0
+    else:
+        # a prescribed rhythm: the ski's heading does not jump, so a skid goes on into
+        # the next turn with its angle measured the other way
+        y[4] = -y[4]
+        sim.mode.sigma = -sim.mode.sigma
+    sim._cache = {}
     sim._L_guess = 0.0
 
 
@@ -631,7 +836,7 @@ def _sample(sim: _Sim, segments: list[_Segment], status: int, message: str, rate
         for tt in np.linspace(seg.t0, seg.t1, n):
             yy = seg.sol(tt)
             sim.mode = seg.mode
-            sim._cache = None
+            sim._cache = {}
             try:
                 a = sim.algebra(float(tt), yy)
             except (OutsideModel, _Stop):

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import argparse
 import base64
 import html
 import io
@@ -97,12 +98,16 @@ def register(sub) -> None:
         "--friction", type=number, default=0.05, help="friction coefficient μ, 0 to 1 (default 0.05)"
     )
     g.add_argument("--air-density", type=number, default=1.29, help="air density [kg/m³] (default 1.29)")
-    add_snow_args(p)
+    # the yielding law by default: the groove wall whose shear capacity holds the ski is as
+    # deep as the snow really yields (the linear law's wall is too shallow on the presets)
+    add_snow_args(p, default_law=None)
     p.add_argument(
-        "--no-yield-check",
+        "--yield-check",
         action="store_true",
-        help="the pressure criterion does not limit the lateral force (only the shear capacity, if any)",
+        help="the paper's pressure criterion (elastic max pressure <= p_y) limits the lateral force "
+        "too (default: only without a shear capacity; on the presets it forbids every carve)",
     )
+    p.add_argument("--no-yield-check", action="store_true", help=argparse.SUPPRESS)  # the old default
     p.add_argument(
         "--response",
         choices=("table", "direct"),
@@ -146,6 +151,8 @@ def cmd_simulate(args) -> int:
     )
     control = _control(args)
     ski = resolve_ski(args.ski)
+    if args.law is None:
+        args.law = "yielding" if (args.snow is not None or args.yield_pressure is not None) else "linear"
     snow = snow_from_args(args)
     n_turns = args.turns if args.turns is not None else 0
     run = simulate(
@@ -160,7 +167,7 @@ def cmd_simulate(args) -> int:
         duration=args.duration,
         max_turn_duration=args.max_turn_duration,
         response=args.response,
-        yield_check=not args.no_yield_check,
+        yield_check=_yield_check(args),
         sample_rate=args.rate,
         backend=preferred(n_turns >= 8 or args.response == "direct"),
     )
@@ -184,6 +191,13 @@ def cmd_simulate(args) -> int:
     if run.status == 1:
         stderr_line(f"skicarve: {run.message}")
     return 0
+
+
+def _yield_check(args) -> bool | str:
+    """simulate's yield_check from --yield-check (--no-yield-check: accepted, the default)."""
+    if args.yield_check and args.no_yield_check:
+        raise InputError("--yield-check", "give --yield-check or --no-yield-check, not both")
+    return True if args.yield_check else ("auto" if not args.no_yield_check else False)
 
 
 def _json_safe(v):
@@ -242,7 +256,7 @@ def _print(run, args, snow_text: str) -> None:
         print()
         print(
             f"{'turn':>4} {'t [s]':>7} {'dur [s]':>7} {'v in':>6} {'v out':>6} {'r_min [m]':>9} "
-            f"{'carved':>7} {'φ_max':>6} {'p_max kPa':>9} {'E_fric':>7} {'E_drag':>7} {'E_skid':>7}"
+            f"{'carved':>7} {'φ_max':>6} {'p_el kPa':>9} {'E_fric':>7} {'E_drag':>7} {'E_skid':>7}"
         )
         for t in run.turns:
             print(

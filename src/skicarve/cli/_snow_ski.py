@@ -54,7 +54,12 @@ def add_ski_arg(p: argparse.ArgumentParser) -> None:
     p.add_argument("ski", metavar="SKI", help=f"ski TOML file or built-in name ({', '.join(BUILTIN_SKIS)})")
 
 
-def add_snow_args(p: argparse.ArgumentParser, *, default_k: str = f"{DEFAULT_SNOW_STIFFNESS:g}") -> None:
+def add_snow_args(
+    p: argparse.ArgumentParser,
+    *,
+    default_k: str = f"{DEFAULT_SNOW_STIFFNESS:g}",
+    default_law: str | None = "linear",
+) -> None:
     """--snow PRESET, --k, --yield-pressure, --shear-strength, --unloading-stiffness, --law."""
     g = p.add_argument_group("snow")
     g.add_argument(
@@ -96,9 +101,11 @@ def add_snow_args(p: argparse.ArgumentParser, *, default_k: str = f"{DEFAULT_SNO
     g.add_argument(
         "--law",
         choices=("linear", "yielding", "groove"),
-        default="linear",
+        default=default_law,
         help="snow law: linear (with the yield check), yielding, p = min(k e, p_y), "
-        "or groove, the snow remembers the stations ahead (default linear)",
+        "or groove, the snow remembers the stations ahead (default "
+        + (default_law or "yielding with --snow or --yield-pressure, else linear")
+        + ")",
     )
 
 
