@@ -8,6 +8,7 @@ import html
 import io
 import json
 from pathlib import Path
+from typing import Literal
 
 from .._errors import InputError
 from .._format import format_value
@@ -193,7 +194,7 @@ def cmd_simulate(args) -> int:
     return 0
 
 
-def _yield_check(args) -> bool | str:
+def _yield_check(args) -> bool | Literal["auto"]:
     """simulate's yield_check from --yield-check (--no-yield-check: accepted, the default)."""
     if args.yield_check and args.no_yield_check:
         raise InputError("--yield-check", "give --yield-check or --no-yield-check, not both")
