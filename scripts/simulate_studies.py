@@ -11,10 +11,10 @@ Prints tables; the numbers quoted in docs/simulate.md come from it. Run:
   only below 8–20°, set mostly by μ, because the g-force of the settled turns becomes
   excessive; the slope where the settled run passes a load factor of 3 or 4 is our
   reading of "excessive" (**[choice]**).
-* **innsbruck**: four and a half turns on one slope, balance control, the snow's shear
-  capacity (the preset's shear strength) and yield pressure: carved share and speed per
-  turn (Mössner et al. 2008: the first turn rather carved, strong skidding in the last as
-  the speed grew).
+* **innsbruck**: five turns on one slope, balance control, three presets with the
+  yielding law and the edge's shear capacity (the preset's shear strength): carved share
+  and speed per turn (Mössner et al. 2008: the first turn rather carved, strong skidding
+  in the last as the speed grew).
 * **slalom**: Reid et al. (2020): 19° slope, edge angles 65.7° (10 m course) and 71.0°
   (13 m course), measured minimum radii 3.96 and 4.94 m. A sine rhythm of that amplitude
   whose half period is the time between gates at 12 m/s; the smallest path radius, the
@@ -39,7 +39,7 @@ def _carving_run(ski, snow, mu, slope, n_turns=16):
         sc.Skier(mass=80, drag_area=0.5, friction=mu),
         slope_deg=slope,
         start_speed=8.0,
-        control=sc.BalanceEdging(switch_traverse_deg=150),
+        control=sc.BalanceEdging(switch_traverse_deg=150, max_edging_deg=85),
         n_turns=n_turns,
         capacity="none",
         yield_check=False,
@@ -113,33 +113,41 @@ def study_critical(slopes=tuple(range(4, 31, 2)), limits=(3.0, 4.0)):
         print(f"  ski {name}  μ = {mu:4.2f}: {txt}")
 
 
-def study_innsbruck(preset="hard", slope=22.0):
+def study_innsbruck(presets=("medium", "hard", "very-hard"), slope=22.0):
     ski = sc.builtin_ski("A")
-    snow = sc.snow_preset(preset)
-    run = sc.simulate(
-        ski,
-        snow,
-        sc.Skier(mass=80),
-        slope_deg=slope,
-        start_speed=8.0,
-        control=sc.BalanceEdging(switch_traverse_deg=150),
-        n_turns=5,
-    )
-    print(f"\nInnsbruck scenario: ski A, snow {preset} ({snow}), {slope}°, from 8 m/s; {run.message}")
-    for t in run.turns:
-        print(
-            f"  turn {t.index}: {t.speed_in:5.2f} -> {t.speed_out:5.2f} m/s, "
-            f"carved {100 * t.carved_share:5.1f} %, skid energy {t.energy_skid:7.0f} J, "
-            f"r_min {t.min_path_radius:5.2f} m"
+    for preset in presets:
+        snow = sc.snow_preset(preset, law="yielding")
+        run = sc.simulate(
+            ski,
+            snow,
+            sc.Skier(mass=80),
+            slope_deg=slope,
+            start_speed=8.0,
+            control=sc.BalanceEdging(switch_traverse_deg=150),
+            n_turns=5,
         )
-    return run
+        print(
+            f"\nInnsbruck scenario: ski A, snow {preset} (yielding law, its shear capacity), {slope}°, "
+            f"from 8 m/s; {run.message}; "
+            f"energy residual {run.energy_residual / run.potential_energy_lost:.1e}"
+        )
+        for t in run.turns:
+            print(
+                f"  turn {t.index}: {t.speed_in:5.2f} -> {t.speed_out:5.2f} m/s, "
+                f"carved {100 * t.carved_share:5.1f} %, skid energy {t.energy_skid:7.0f} J, "
+                f"r_min {t.min_path_radius:5.2f} m, edging up to {t.max_edging_deg:4.1f}°"
+            )
 
 
 def study_slalom():
     ski = sc.builtin_ski("A")
     print("\nslalom (Reid et al. 2020): 19°, 12 m/s, sine edging, half period = gate spacing / 12 m/s")
     for phi, gate, measured in ((65.7, 10.0, 3.96), (71.0, 13.0, 4.94)):
-        for snow_name, snow in (("k = 1.5e8", sc.LinearSnow(1.5e8)), ("k = 1e9", sc.LinearSnow(1e9))):
+        for snow_name, snow in (
+            ("k = 1.5e8", sc.LinearSnow(1.5e8)),
+            ("k = 1e9", sc.LinearSnow(1e9)),
+            ("hard, yielding", sc.YieldingSnow(3e8, yield_pressure=220e3)),
+        ):
             run = sc.simulate(
                 ski,
                 snow,

@@ -248,6 +248,10 @@ def test_bad_controls():
         sc.BalanceEdging(switch_traverse_deg=180)
     with pytest.raises(sc.InputError):
         sc.BalanceEdging(switch_traverse_deg=80)
+    with pytest.raises(sc.InputError, match="max_edging_deg"):
+        sc.BalanceEdging(max_edging_deg=90)
+    with pytest.raises(sc.InputError, match="max_edging_deg.*angulation"):
+        sc.BalanceEdging(angulation_deg=30, max_edging_deg=20)
 
 
 def test_never_switching_control(ski_a):
@@ -436,13 +440,13 @@ def hard_balance_run(ski_a):
 
 
 def test_preset_run_carves_then_skids(hard_balance_run):
-    """On a preset the skier carves: the first turn wholly, the later, faster ones partly
+    """On a preset the skier carves: the first turn mostly, the later, faster ones partly
     (the Innsbruck group's pattern), with the energy balance closed. Before the fix the
     pressure criterion held no lateral force at all on any preset (0 % carved)."""
     run = hard_balance_run
     assert run.status == COMPLETED, run.message
     shares = [t.carved_share for t in run.turns]
-    assert shares[0] > 0.95
+    assert shares[0] > 0.85
     assert all(0.1 < s < shares[0] - 0.3 for s in shares[1:]), shares
     assert max(t.speed_out for t in run.turns) > 1.25 * run.turns[0].speed_in
     assert abs(run.energy_residual) < 1e-6 * run.potential_energy_lost

@@ -78,6 +78,10 @@ class BalanceEdging:
     switch_traverse_deg : float
         The turn's traverse angle β [deg] at which the skier changes edges, in
         (90, 180): 150 ends each turn 60° past the fall line; the next starts at 30°.
+    max_edging_deg : float
+        The most the skier edges [deg], in (0, 85]. Default 75 (**[choice]**: above
+        the 66–71° measured in slalom by Reid et al. 2020, below the model's 85°). Where
+        the balance needs more, the skier holds this edging, as past a fold.
 
     Examples
     --------
@@ -88,6 +92,7 @@ class BalanceEdging:
 
     angulation_deg: float = 0.0
     switch_traverse_deg: float = 150.0
+    max_edging_deg: float = 75.0
 
     def __post_init__(self) -> None:
         a = check_finite_range("angulation_deg", self.angulation_deg, 0.0, 60.0, "deg")
@@ -98,8 +103,14 @@ class BalanceEdging:
             from .._errors import InputError
 
             raise InputError("switch_traverse_deg", f"expected (90, 180) deg, got {b:g}")
+        m = check_finite_range("max_edging_deg", self.max_edging_deg, 0.0, 85.0, "deg", lo_open=True)
+        if m <= a:
+            from .._errors import InputError
+
+            raise InputError("max_edging_deg", f"expected more than the angulation ({a:g} deg), got {m:g}")
         object.__setattr__(self, "angulation_deg", a)
         object.__setattr__(self, "switch_traverse_deg", b)
+        object.__setattr__(self, "max_edging_deg", m)
 
     @property
     def start_traverse_deg(self) -> float:

@@ -17,11 +17,18 @@ The hybrid system has two modes:
 * **skidding**: ``L = ±L_hold(φ)``, the largest lateral force the snow holds
   (:func:`skicarve.model.skier.skid_lateral_force`), and the skid angle δ evolves.
 
-The snow holds while ``|L| ≤ L_hold``: ``L_hold`` is the largest lateral force for which
-the elastic maximum pressure stays within the snow's yield pressure (the paper's
-criterion, as in :func:`skicarve.carving_limit`) and, when a ``capacity`` is given, the
-lateral force stays within the snow's lateral capacity at that equilibrium (e.g. the
-edge's shear capacity).
+The snow holds while ``|L| ≤ L_hold``: ``L_hold`` is the largest lateral force within
+the snow's lateral capacity at that equilibrium (by default the edge's shear capacity)
+and, where there is no capacity (or with ``yield_check=True``), for which the elastic
+maximum pressure stays within the snow's yield pressure (the paper's criterion, as in
+:func:`skicarve.carving_limit`).
+
+Under :class:`~skicarve.BalanceEdging` the balanced carve can cease to exist (a fold:
+the carved arc tightens faster with the load than the lean follows); the skier then
+holds the edging reached until the edge change. The fold is located where the
+integrator's steps shrink onto the first state without a carve (the right-hand side
+returns NaN there, so the step is rejected); whether a carve exists at a state is
+decided without reference to earlier roots (:func:`_lower_root`).
 """
 
 from __future__ import annotations
@@ -123,6 +130,8 @@ class _Sim:
         self.N = skier.mass * GRAVITY * math.cos(alpha)
         self.G = skier.mass * GRAVITY * math.sin(alpha)  # m g sin α
         self.mode = _Mode()
+        #: the most the balance control edges [rad] (the model's top for a rhythm)
+        self.max_edging = math.radians(getattr(control, "max_edging_deg", math.degrees(MAX_EDGING)))
         #: the balance control's angulation [rad] (0 for a prescribed rhythm)
         self.angulation = math.radians(getattr(control, "angulation_deg", 0.0))
         self._L_guess = 0.0
@@ -193,12 +202,12 @@ class _Sim:
         mv2, G = self.m * v * v, self.G * cb
 
         def phi_of(L):
-            return min(max(math.atan2(L, self.N) + ang, 0.0), MAX_EDGING)
+            return min(max(math.atan2(L, self.N) + ang, 0.0), self.max_edging)
 
         def f(L):
             return L - mv2 * self.resp.curvature(math.hypot(self.N, L), phi_of(L))[0] + G
 
-        L_top = self.N * math.tan(MAX_EDGING - ang)
+        L_top = self.N * math.tan(self.max_edging - ang)
         L_start = self.N * math.tan(max(math.radians(1.0) - ang, -ang))
         L = self._secant(f, self._L_guess, L_start, L_top)
         if L is not None:
@@ -253,7 +262,7 @@ class _Sim:
     def _no_balance_message(self, v: float) -> str:
         return (
             f"no balanced carved turn at {v:.2f} m/s: the edging would pass "
-            f"{math.degrees(MAX_EDGING):g}° (carving is impossible at this speed)"
+            f"{math.degrees(self.max_edging):g}° (carving is impossible at this speed)"
         )
 
     def _balance_skid(self, sigma: int) -> float:
@@ -265,11 +274,11 @@ class _Sim:
 
         if g(0.0) >= 0.0:
             return 0.0
-        if g(MAX_EDGING) <= 0.0:
-            return MAX_EDGING
+        if g(self.max_edging) <= 0.0:
+            return self.max_edging
         from scipy.optimize import brentq
 
-        return brentq(g, 0.0, MAX_EDGING, xtol=1e-13)
+        return brentq(g, 0.0, self.max_edging, xtol=1e-13)
 
     def algebra(self, t: float, y) -> _Algebra:
         m = self.mode
@@ -507,8 +516,10 @@ def simulate(
     ----------
     ski : Ski
     snow : SnowLaw, optional
-        Default ``LinearSnow()``. Its ``yield_pressure`` (if any) is the pressure
-        criterion of carving.
+        Default ``LinearSnow()`` (no yield pressure, no shear strength: pure carving).
+        With a preset use its yielding law, ``snow_preset(name, law="yielding")``: the
+        linear law's groove wall is too shallow to hold a balanced turn where its
+        pressure passes the yield pressure (docs/simulate.md).
     skier : Skier, optional
         Mass, drag area, friction (default ``Skier()``: 80 kg, 0.5 m², μ = 0.05).
     slope_deg : float
@@ -561,7 +572,7 @@ def simulate(
     >>> import skicarve as sc
     >>> run = sc.simulate(
     ...     sc.builtin_ski("A"),
-    ...     sc.snow_preset("hard"),
+    ...     sc.snow_preset("hard", law="yielding"),
     ...     sc.Skier(mass=80),
     ...     slope_deg=15,
     ...     start_speed=10,

@@ -43,6 +43,7 @@ FLAGS = {
     "period_s": "--period",
     "angulation_deg": "--angulation",
     "switch_traverse_deg": "--switch",
+    "max_edging_deg": "--max-edging",
     "max_turn_duration": "--max-turn-duration",
 }
 
@@ -81,6 +82,12 @@ def register(sub) -> None:
     )
     p.add_argument("--period", type=number, default=4.0, help="sine: period P [s] of two turns (default 4)")
     p.add_argument("--angulation", type=number, default=0.0, help="balance: angulation [deg], 0 to 60")
+    p.add_argument(
+        "--max-edging",
+        type=number,
+        default=75.0,
+        help="balance: the most the skier edges [deg], (0, 85] (default 75)",
+    )
     p.add_argument(
         "--switch",
         type=number,
@@ -132,7 +139,9 @@ def _control(args):
 
     if args.control == "sine":
         return SineEdging(amplitude_deg=args.edging, period_s=args.period)
-    return BalanceEdging(angulation_deg=args.angulation, switch_traverse_deg=args.switch)
+    return BalanceEdging(
+        angulation_deg=args.angulation, switch_traverse_deg=args.switch, max_edging_deg=args.max_edging
+    )
 
 
 def cmd_simulate(args) -> int:
