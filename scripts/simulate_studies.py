@@ -187,7 +187,7 @@ def study_slalom():
         ratio = np.min(run.path_radius[sk] / run.carved_radius[sk])
         print(
             f"  65.7° with a capacity of 1500 N: carved {100 * run.carved_share:.0f} %, skidding path radius "
-            f"at least {ratio:.2f} × the ski's arc where |φ| > 10° (skidding widens the path in this model)"
+            f"at least {ratio:.2f} × the ski's arc where |φ| > 10°"
         )
 
 
