@@ -12,7 +12,11 @@ of 4 s, so one turn is 2 s of skiing, 15° slope, 10 m/s start):
 3. table against direct equilibria (one per query, warm-started): one turn each, the
    "which wins" of the issue;
 4. ``skicarve simulate A ... --turns 10 --out DIR`` as a command (a new process,
-   including the import, the kernels' loading and the figures); the target is 10 s.
+   including the import, the kernels' loading and the figures); the target is 10 s;
+5. a run that carves and skids: the ``hard`` preset with the yielding law and its shear
+   capacity, BalanceEdging (edging up to 75°), 20° slope, 8 m/s start, four turns of
+   about 1.3–1.7 s each, with folds of the balanced carve in every turn: the time per
+   turn (the skids and folds cost more right-hand sides than pure carving).
 """
 
 from __future__ import annotations
@@ -52,6 +56,19 @@ def run(n_turns, backend, response="table"):
     )
 
 
+def preset_run(backend):
+    return sc.simulate(
+        sc.builtin_ski("A"),
+        sc.snow_preset("hard", law="yielding"),
+        sc.Skier(mass=80),
+        slope_deg=20,
+        start_speed=8,
+        control=sc.BalanceEdging(),
+        n_turns=4,
+        backend=backend,
+    )
+
+
 def main(repeat: int = 3, quick: bool = False) -> None:
     backends = (["numba"] if kernels("auto") is not None else []) + ["numpy"]
     print("skicarve.simulate, ski A, SineEdging 40° / 4 s (one turn = 2 s of skiing), medians")
@@ -76,6 +93,12 @@ def main(repeat: int = 3, quick: bool = False) -> None:
         f"  direct equilibria ({b}): one turn {td:6.3f} s ({rd.n_equilibria} equilibria) against the table "
         f"{tt:6.3f} s: direct / table = {td / tt:.1f}; end speeds differ by {dv:.1e} (relative)"
     )
+    for b in backends:
+        tp, rp = median_time(lambda b=b: preset_run(b), max(1, repeat // 2))
+        print(
+            f"  {b:6s}: hard preset, balance, 4 turns: {tp:6.3f} s, {tp / len(rp.turns):6.3f} s per turn "
+            f"({rp.n_equilibria} equilibria), carved {100 * rp.carved_share:.0f} %, status {rp.status}"
+        )
     if quick:
         return
     with tempfile.TemporaryDirectory() as tmp:
