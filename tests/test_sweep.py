@@ -479,3 +479,30 @@ def test_cli_local_equals_library_serial(tmp_path):
     assert "12 cells" in out and "saved to r.nc" in out
     want = sc.sweep(load_study(tmp_path / "s.toml"))
     assert bitwise_equal(open_results(tmp_path / "r.nc"), want)
+
+
+def test_cli_summary_words_the_statuses_as_the_turn_command(tmp_path, capsys):
+    """The summary counts the cells per status in words ("no carved turn (skiing
+    equation)", as ``skicarve turn`` says "no carved turn"), not the CF flag names."""
+    from skicarve.cli import main
+
+    body = STUDY_TOML.replace("speed = [7, 11]", "speed = [7, 16]")  # 16 m/s: past the skiing equation
+    (tmp_path / "s.toml").write_text(body)
+    rc = main(["sweep", str(tmp_path / "s.toml"), "--out", str(tmp_path / "r.nc"), "--scheduler", "serial"])
+    out = capsys.readouterr().out
+    assert rc == 0
+    status = open_results(tmp_path / "r.nc")["status"].values
+    n_no_turn = int((status == 4).sum())
+    assert n_no_turn > 0 and int((status == 0).sum()) > 0
+    assert f"{n_no_turn} no carved turn (skiing equation)" in out, out
+    assert f"{int((status == 0).sum())} converged" in out
+    assert "_" not in out.split(": ", 1)[1].split(";")[0], out  # no flag_meanings token
+
+
+@pytest.mark.parametrize("compute", ["turn", "equilibrium", "limit"])
+def test_every_status_code_has_words(compute):
+    from skicarve.analyses.sweep import cell_status, cell_status_text
+
+    words = cell_status_text(compute)
+    assert set(words) == set(cell_status(compute))
+    assert all(w and "_" not in w for w in words.values())

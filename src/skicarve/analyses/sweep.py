@@ -71,6 +71,58 @@ def cell_status(compute: Compute) -> dict[int, str]:
     return CELL_STATUS[compute]
 
 
+#: The ``status`` codes of a cell in words, as the commands print them (``skicarve turn``
+#: says "no carved turn" with its reason, ``skicarve limit`` "limited by ..."); the CF
+#: ``flag_meanings`` of :func:`cell_status` stay single tokens.
+CELL_STATUS_TEXT: dict[str, dict[int, str]] = {
+    "turn": {
+        0: "converged",
+        1: "turn radius not converged",
+        2: "an equilibrium of the radius search failed",
+        3: "final equilibrium not converged",
+        4: "no carved turn (skiing equation)",
+        5: "no carved turn (no equilibrium)",
+    },
+    "equilibrium": {
+        0: "converged",
+        1: "not converged",
+        2: "no equilibrium (Mx too large)",
+        3: "outside the model (sinks too deep)",
+        4: "non-finite result",
+        5: "unbalanced (fails the force balance)",
+    },
+}
+
+
+_LIMIT_TEXT = {
+    "yield": "limited by yield",
+    "skiing-equation": "limited by the skiing equation",
+    "equilibrium": "limited by the equilibrium",
+    "yield-at-every-speed": "the snow gives way at every speed",
+    "no-carved-turn": "no carved turn at any speed",
+    "shear": "limited by shear",
+}
+
+
+def cell_status_text(compute: Compute) -> dict[int, str]:
+    """The ``status`` codes of a cell of ``compute`` in words (:data:`CELL_STATUS_TEXT`;
+    for ``"limit"``, "limited by" and the key of :data:`skicarve.analyses.limits.LIMITS`,
+    as ``skicarve limit`` prints it).
+
+    Examples
+    --------
+    >>> cell_status_text("turn")[4]
+    'no carved turn (skiing equation)'
+    >>> cell_status_text("limit")[0]
+    'limited by yield'
+    """
+    if compute == "limit":
+        from .limits import LIMITS
+
+        return {i: _LIMIT_TEXT[key] for i, key in enumerate(LIMITS)}
+    return CELL_STATUS_TEXT[compute]
+
+
 #: ``verdict`` of a cell: the carve-or-skid check by both criteria (the short names of
 #: :data:`skicarve.analyses.skid.SKID_NAMES`), or "unknown" (no p_y nor S_f, no result).
 VERDICTS = (*SKID_NAMES.values(), "unknown")

@@ -168,16 +168,19 @@ def cmd_sweep(args) -> int:
         if bar is not None:
             bar.close()
     if not args.quiet:
-        counts = _status_counts(ds)
+        counts = _status_counts(ds, study.compute)
         loaded = f" ({info.cells_loaded:,} from an earlier run)" if info.cells_loaded else ""
         print(f"{n:,} cells{loaded} in {info.seconds:.1f} s on {scheduler}: {counts}; saved to {out}")
     return EXIT_OK
 
 
-def _status_counts(ds) -> str:
+def _status_counts(ds, compute) -> str:
+    """The cells per status, in the words the other commands use ("528 converged, 96 no
+    carved turn (skiing equation)")."""
     import numpy as np
 
-    st = ds["status"]
-    names = dict(zip(st.attrs["flag_values"].tolist(), st.attrs["flag_meanings"].split(), strict=True))
-    vals, cnt = np.unique(st.values, return_counts=True)
-    return ", ".join(f"{c:,} {names.get(int(v), v)}" for v, c in zip(vals, cnt, strict=True))
+    from ..analyses.sweep import cell_status_text
+
+    names = cell_status_text(compute)
+    vals, cnt = np.unique(ds["status"].values, return_counts=True)
+    return ", ".join(f"{c:,} {names.get(int(v), f'status {v}')}" for v, c in zip(vals, cnt, strict=True))
