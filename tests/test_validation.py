@@ -5,17 +5,20 @@ The source values below are typed from the project's notes on the measured data
 taken from the code: the test fails if a row misquotes its source.
 """
 
+import dataclasses
 import json
 import math
 import os
+import re
 import subprocess
 import sys
+import time
 
 import numpy as np
 import pytest
 
 import skicarve as sc
-from skicarve.validation import comparisons, torsion_sensitivity
+from skicarve.validation import comparisons, compile_clock, torsion_sensitivity
 from skicarve.validation import sources as src
 
 #: From VALIDATION.md (Scott et al. 2007; Reid et al. 2020; Mössner et al. 2013).
@@ -195,3 +198,62 @@ def test_cli_writes_csv_and_figure(validation, tmp_path, monkeypatch, capsys):
     assert len(lines) == 1 + len(validation.rows) and lines[0].startswith("table,name,quantity")
     png = tmp_path / "figs" / "torsion_sensitivity.png"
     assert png.stat().st_size > 10_000
+
+
+def test_compile_clock_counts_a_real_compilation(monkeypatch):
+    numba = pytest.importorskip("numba")
+    monkeypatch.delenv("SKICARVE_NUMBA", raising=False)
+
+    def f(x):
+        return 2.0 * x + 1.0
+
+    jf = numba.njit(cache=False)(f)
+    t0 = time.perf_counter()
+    with compile_clock() as first:
+        assert jf(1.0) == 3.0
+    wall = time.perf_counter() - t0
+    assert len(first) == 1 and 0.0 < first[0] <= wall
+    with compile_clock() as again:  # compiled already: nothing to count
+        assert jf(2.0) == 5.0
+    assert again == [0.0]
+    monkeypatch.setenv("SKICARVE_NUMBA", "0")
+    with compile_clock() as off:
+        pass
+    assert off == []
+
+
+def test_validation_times_include_the_compilation(validation):
+    assert validation.seconds > 0
+    c = validation.compile_seconds
+    assert c is None or 0.0 <= c <= validation.seconds
+
+
+def test_cli_reports_the_commands_wall_time(validation, monkeypatch, capsys):
+    """The summary's time is the command's wall clock, not the library's timer alone: a
+    first run's 30 s of compiling once showed as "69 comparisons in 1.0 s"."""
+    import skicarve.validation
+    from skicarve.cli import main
+
+    def slow(quick=False):
+        time.sleep(0.3)  # time the library's own clock does not see
+        return dataclasses.replace(validation, seconds=0.01, compile_seconds=0.2)
+
+    monkeypatch.setattr(skicarve.validation, "validate", slow)
+    t0 = time.perf_counter()
+    assert main(["validate", "--quick", "--table", "torsion"]) == 0
+    wall = time.perf_counter() - t0
+    out = capsys.readouterr().out
+    m = re.search(r"(\d+) comparisons in ([0-9.]+) s, ([0-9.]+) s of it compiling the kernels", out)
+    assert m, out
+    assert int(m[1]) == len(validation.rows)
+    assert 0.3 <= float(m[2]) <= wall + 0.05 and float(m[3]) == 0.2
+    assert main(["validate", "--quick", "--json"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert doc["seconds"] >= 0.3 and doc["compile_seconds"] == 0.2
+    monkeypatch.setattr(
+        skicarve.validation,
+        "validate",
+        lambda quick=False: dataclasses.replace(validation, compile_seconds=None),
+    )
+    assert main(["validate", "--quick", "--table", "torsion"]) == 0
+    assert "compiling" not in capsys.readouterr().out  # the kernels not in use: nothing to tell

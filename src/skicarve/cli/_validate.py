@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import json
 import math
+import time
 from pathlib import Path
 
 from ._common import EXIT_OK, check_output, distinct_outputs, json_value, save_figure, write_dict_rows
@@ -113,7 +114,16 @@ def _torsion(rows) -> list[str]:
     return lines
 
 
+def _took(seconds: float, compile_seconds: float | None) -> str:
+    """The command's wall time, and how much of it numba spent compiling the kernels."""
+    text = f"in {seconds:.1f} s"
+    if compile_seconds is not None and compile_seconds >= 0.05:
+        text += f", {compile_seconds:.1f} s of it compiling the kernels (the first run after installing)"
+    return text
+
+
 def cmd_validate(args) -> int:
+    t0 = time.perf_counter()  # the command's wall time: imports and compilation included
     from ..validation import TABLES, validate
 
     csv_path = check_output("--csv", args.csv, suffixes=(".csv",))
@@ -135,8 +145,9 @@ def cmd_validate(args) -> int:
         figure = Path(out) / TORSION_FIGURE
         save_figure(torsion_figure(res.torsion), figure)
     if args.json:
-        doc = {
-            "seconds": res.seconds,
+        doc: dict[str, object] = {
+            "seconds": time.perf_counter() - t0,
+            "compile_seconds": res.compile_seconds,
             "quick": bool(args.quick),
             "rows": [{k: json_value(v) for k, v in r.record().items()} for r in rows],
         }
@@ -151,7 +162,8 @@ def cmd_validate(args) -> int:
             print(line)
         print()
     extra = " (--quick: without the groove-law paper study)" if args.quick else ""
-    print(f"{len(res.rows)} comparisons in {res.seconds:.1f} s{extra}; docs/validation.md explains them")
+    took = _took(time.perf_counter() - t0, res.compile_seconds)
+    print(f"{len(res.rows)} comparisons {took}{extra}; docs/validation.md explains them")
     if csv_path is not None:
         print(f"rows written to {csv_path}")
     if figure is not None:

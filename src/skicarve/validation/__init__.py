@@ -13,9 +13,13 @@ off.
 
 from __future__ import annotations
 
+import contextlib
+import importlib.util
 import logging
 import math
+import os
 import time
+from collections.abc import Iterator
 
 from ..builtin import builtin_ski
 from . import comparisons, sources
@@ -52,6 +56,36 @@ def _torsion_rows(ts: TorsionSensitivity) -> list[Comparison]:
     return rows
 
 
+@contextlib.contextmanager
+def compile_clock() -> Iterator[list[float]]:
+    """Measure the seconds numba spends compiling inside the block (the first run after
+    installing compiles the kernels; later runs load them from numba's cache, which is
+    not counted).
+
+    Yields a list that holds, after the block, one float: the wall time [s] between the
+    start and end of numba's outermost ``numba:compile`` events (nested compilations
+    counted once), 0.0 when nothing compiled. It stays empty when the compiled kernels
+    are not in use (numba not installed, or ``SKICARVE_NUMBA=0``): then nothing compiles.
+
+    Examples
+    --------
+    >>> with compile_clock() as compiled:
+    ...     pass
+    >>> compiled in ([], [0.0])
+    True
+    """
+    out: list[float] = []
+    if os.environ.get("SKICARVE_NUMBA", "").strip() == "0" or importlib.util.find_spec("numba") is None:
+        yield out
+        return
+    from numba.core import event
+
+    timer = event.TimingListener()
+    with event.install_listener("numba:compile", timer):
+        yield out
+    out.append(timer.duration if timer.done else 0.0)
+
+
 def validate(*, quick: bool = False) -> Validation:
     """Rerun every comparison of skicarve with measurements, closed forms and the paper.
 
@@ -77,6 +111,12 @@ def validate(*, quick: bool = False) -> Validation:
     11.17 m, skicarve 11.20 m
     """
     t0 = time.perf_counter()
+    with compile_clock() as compiled:
+        rows, ts = _compute(quick)
+    return Validation(tuple(rows), ts, time.perf_counter() - t0, compiled[0] if compiled else None)
+
+
+def _compute(quick: bool) -> tuple[list[Comparison], TorsionSensitivity]:
     ski_a = builtin_ski("A")
     rows: list[Comparison] = []
     steps = [
@@ -99,7 +139,7 @@ def validate(*, quick: bool = False) -> Validation:
     logger.info("torsion sensitivity: %.2f s", time.perf_counter() - t1)
     order = list(TABLES)
     rows.sort(key=lambda r: order.index(r.table))
-    return Validation(tuple(rows), ts, time.perf_counter() - t0)
+    return rows, ts
 
 
 __all__ = [
@@ -108,6 +148,7 @@ __all__ = [
     "TorsionSensitivity",
     "Validation",
     "comparisons",
+    "compile_clock",
     "sources",
     "torsion_sensitivity",
     "validate",

@@ -93,12 +93,17 @@ class Validation:
     torsion : TorsionSensitivity or None
         The radius against GJ/EI behind the ``torsion`` rows (for the figure).
     seconds : float
-        Wall time of the computation [s].
+        Wall time of the computation [s], the kernels' compilation included.
+    compile_seconds : float or None
+        Of ``seconds``, the time numba spent compiling the kernels (the first run after
+        installing; 0.0 when they came from numba's cache), None when the compiled
+        kernels were not in use (:func:`skicarve.validation.compile_clock`).
     """
 
     rows: tuple[Comparison, ...]
     torsion: TorsionSensitivity | None = field(default=None, repr=False)
     seconds: float = 0.0
+    compile_seconds: float | None = None
 
     def table(self, name: str) -> tuple[Comparison, ...]:
         """The rows of one table (a key of :data:`TABLES`)."""
