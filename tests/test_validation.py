@@ -257,3 +257,67 @@ def test_cli_reports_the_commands_wall_time(validation, monkeypatch, capsys):
     )
     assert main(["validate", "--quick", "--table", "torsion"]) == 0
     assert "compiling" not in capsys.readouterr().out  # the kernels not in use: nothing to tell
+
+
+def _with_groove_column(validation):
+    """The quick validation with one more study column in the paper table, as the full run
+    has (the groove law on the softest preset): the widest table the command prints."""
+    extra = [
+        dataclasses.replace(r, name=r.name.replace("_linear_soft", "_groove_soft"))
+        for r in validation.rows
+        if r.table == "paper" and r.name.endswith("_linear_soft")
+    ]
+    return dataclasses.replace(validation, rows=validation.rows + tuple(extra))
+
+
+@pytest.mark.parametrize("columns, limit", [(None, 120), ("80", 80), ("200", 120), ("30", 60)])
+def test_cli_tables_fit_the_terminal(validation, monkeypatch, capsys, columns, limit):
+    """No line wider than the terminal (at most 120 characters, at least 60) by default:
+    the quantity column once padded every line to 100 characters, up to 365 in all."""
+    import skicarve.validation
+    from skicarve.cli import main
+
+    full = _with_groove_column(validation)
+    monkeypatch.setattr(skicarve.validation, "validate", lambda quick=False: full)
+    if columns is None:
+        monkeypatch.delenv("COLUMNS", raising=False)
+    else:
+        monkeypatch.setenv("COLUMNS", columns)
+    assert main(["validate"]) == 0
+    out = capsys.readouterr().out
+    assert max(map(len, out.splitlines())) <= limit
+    flat = " ".join(out.split())
+    for r in full.rows:  # every note is all there, wrapped
+        if r.table == "measurements":
+            assert " ".join(f"{r.name}: {r.assumptions}".split()) in flat, r.name
+    assert "groove" in flat and "world-cup" in flat  # every study column printed
+
+
+def test_cli_wide_keeps_every_text_on_one_line(validation, monkeypatch, capsys):
+    import skicarve.validation
+    from skicarve.cli import main
+
+    monkeypatch.setattr(skicarve.validation, "validate", lambda quick=False: validation)
+    monkeypatch.setenv("COLUMNS", "80")
+    assert main(["validate", "--wide", "--table", "measurements"]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    for i, r in enumerate(validation.table("measurements"), 1):
+        assert any(f"[{i}] {r.quantity}" in ln for ln in lines), r.quantity
+    assert max(map(len, lines)) > 120
+
+
+def test_grid_wraps_cells_and_keeps_their_text():
+    from skicarve.cli._validate import _grid
+
+    words = "the quick brown fox jumps over the lazy dog " * 4
+    rows = [[words.strip(), "12.5 kPa", "direct"], ["short", "1", "partial"]]
+    lines = _grid(["quantity", "value", "comparable"], rows, 60, wrap=(0,))
+    assert max(map(len, lines)) <= 60
+    w0 = len(lines[1].split("  ")[1])  # the first column's dashes
+    first = " ".join(
+        ln[2 : 2 + w0].strip() for ln in lines[2:] if ln[2 + w0 + 2 :].strip() in ("12.5 kPa  direct", "")
+    )
+    assert " ".join(first.split()).startswith(" ".join(words.split()))
+    assert _grid(["quantity", "value", "comparable"], rows) == _grid(
+        ["quantity", "value", "comparable"], rows, 10_000, wrap=(0,)
+    )
