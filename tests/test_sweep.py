@@ -8,6 +8,7 @@ generous timeout. They skip only where the ``sweep`` extra is not installed (CI 
 import math
 import os
 import pickle
+import re
 import signal
 import subprocess
 import sys
@@ -389,7 +390,32 @@ ENV = {
 }
 
 
-def run(*args, cwd, timeout=600):
+#: The start of a record of Dask's own logging (``distributed.admin.log-format``, in the
+#: scheduler and in every worker process): ``2026-12-20 13:55:01,123 - distributed.worker
+#: - ERROR - ...``, a traceback on the lines below when logged with one.
+DASK_RECORD = re.compile(
+    r"^\d{4}-\d\d-\d\d \d\d:\d\d:\d\d,\d{3} - ((?:distributed|tornado)[\w.]*) - (\w+) - ", re.M
+)
+
+
+def dask_records(stderr: str) -> list[tuple[str, str, str]]:
+    """``stderr`` cut into Dask's log records, ``(logger, level, text)`` each (a traceback
+    is part of its record); text before the first record is returned as ``("", "", text)``."""
+    starts = [m.start() for m in DASK_RECORD.finditer(stderr)]
+    out = []
+    if stderr[: starts[0] if starts else len(stderr)].strip():
+        out.append(("", "", stderr[: starts[0] if starts else len(stderr)]))
+    for a, b in zip(starts, [*starts[1:], len(stderr)][: len(starts)], strict=True):
+        m = DASK_RECORD.match(stderr, a)
+        assert m is not None
+        out.append((m[1], m[2], stderr[a:b]))
+    return out
+
+
+def run(*args, cwd, timeout=600, dask_errors=False):
+    """The command's exit code, stdout and stderr; no traceback on stderr, except, with
+    ``dask_errors``, inside the records Dask itself logs at ERROR (see
+    :func:`test_cli_local_equals_library_serial`)."""
     p = subprocess.run(
         [sys.executable, "-m", "skicarve", *map(str, args)],
         capture_output=True,
@@ -398,7 +424,11 @@ def run(*args, cwd, timeout=600):
         env=ENV,
         timeout=timeout,
     )
-    assert "Traceback" not in p.stderr, p.stderr
+    if dask_errors:
+        not_dask = [t for name, level, t in dask_records(p.stderr) if level not in ("ERROR", "CRITICAL")]
+        assert not any("Traceback" in t for t in not_dask), p.stderr
+    else:
+        assert "Traceback" not in p.stderr, p.stderr
     return p.returncode, p.stdout, p.stderr
 
 
@@ -472,10 +502,27 @@ def test_cli_local_equals_library_serial(tmp_path):
     pytest.importorskip("distributed")
     (tmp_path / "s.toml").write_text(STUDY_TOML)
     rc, out, err = run(
-        "sweep", "s.toml", "--out", "r.nc", "--scheduler", "local", "--workers", "2", cwd=tmp_path
+        "sweep",
+        "s.toml",
+        "--out",
+        "r.nc",
+        "--scheduler",
+        "local",
+        "--workers",
+        "2",
+        cwd=tmp_path,
+        dask_errors=True,
     )
     assert rc == 0, err
-    assert err == ""  # quiet: no Dask log lines, no bar when stderr is not a terminal
+    # Quiet: nothing of skicarve's own on stderr (no bar, no progress lines when it is not a
+    # terminal, no message) and none of Dask's INFO and WARNING lines. What Dask logs at
+    # ERROR is its own and is let through on purpose: on a loaded machine a worker's
+    # heartbeat to the scheduler can fail ("Failed to communicate with scheduler during
+    # heartbeat.", logged with its traceback by distributed.worker) while every task result
+    # arrives intact, which the bitwise comparison below checks. This test once failed on
+    # exactly that record (under a load average of 15) by asserting an empty stderr.
+    records = dask_records(err)
+    assert all(name and level in ("ERROR", "CRITICAL") for name, level, _ in records), err
     assert "12 cells" in out and "saved to r.nc" in out
     want = sc.sweep(load_study(tmp_path / "s.toml"))
     assert bitwise_equal(open_results(tmp_path / "r.nc"), want)
@@ -506,3 +553,19 @@ def test_every_status_code_has_words(compute):
     words = cell_status_text(compute)
     assert set(words) == set(cell_status(compute))
     assert all(w and "_" not in w for w in words.values())
+
+
+def test_dask_records_are_told_from_other_output():
+    """The filter of test_cli_local_equals_library_serial, on the record that failed it."""
+    heartbeat = (
+        "2026-12-15 22:41:07,512 - distributed.worker - ERROR - Failed to communicate with "
+        'scheduler during heartbeat.\nTraceback (most recent call last):\n  File "...", line 1\n'
+        "distributed.comm.core.CommClosedError: in <TCP (closed)>: Stream is closed\n"
+    )
+    recs = dask_records(heartbeat)
+    assert [(n, lv) for n, lv, _ in recs] == [("distributed.worker", "ERROR")]
+    assert "CommClosedError" in recs[0][2]
+    info = "2026-12-15 22:41:07,512 - distributed.scheduler - INFO - Receive client connection\n"
+    assert [lv for _, lv, _ in dask_records(info + heartbeat)] == ["INFO", "ERROR"]
+    assert dask_records("  progress: 4/12 cells\n" + heartbeat)[0][:2] == ("", "")
+    assert dask_records("") == []
