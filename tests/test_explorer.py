@@ -107,3 +107,54 @@ def test_app_builds_its_bokeh_model_as_jupyter_display_does():
         sc.builtin_ski("example"), sc.snow_preset("hard"), mass=80, speed=8.0, slope_deg=20, traverse_deg=60.0
     )
     assert f"{t.radius:.2f} m" in ex.numbers.object
+
+
+def test_custom_snow_takes_a_shear_strength():
+    """The custom snow has the shear strength the presets carry: the verdict's shear
+    margin is the library's for it, and an empty field leaves the criterion out."""
+    from skicarve.explorer._views import CUSTOM
+
+    ex = _app.Explorer(ski="A", snow="hard", mass=80, slope=20, speed=9, traverse=90)
+    assert ex.ss_input.disabled and ex.ss_input.value == sc.snow_preset("hard").shear_strength / 1e3
+    ex.snow_select.value = CUSTOM
+    assert not ex.ss_input.disabled
+    ex.k_input.value = "1e8"
+    ex.py_input.value = 120.0
+    ex.ss_input.value = 150.0
+    snow = ex.inputs().snow
+    assert (snow.k, snow.yield_pressure, snow.shear_strength) == (1e8, 120e3, 150e3)
+    t = sc.carved_turn(
+        sc.builtin_ski("A"), sc.LinearSnow(1e8, 120e3, 150e3), mass=80, speed=9, slope_deg=20, traverse_deg=90
+    )
+    html = ex.numbers.object
+    assert t.shear_margin is not None and t.verdict() in html and "S_f = 150 kPa" in html
+    assert f"{t.shear_margin:.2f}" in html
+    ex.ss_input.value = None  # no shear strength: the pressure criterion alone
+    assert ex.inputs().snow.shear_strength is None
+    t = sc.carved_turn(
+        sc.builtin_ski("A"), sc.LinearSnow(1e8, 120e3), mass=80, speed=9, slope_deg=20, traverse_deg=90
+    )
+    assert t.shear_margin is None and t.verdict() in ex.numbers.object and "S_f" not in ex.numbers.object
+
+
+@pytest.mark.parametrize(
+    "field, value", [("ss_input", -5.0), ("ss_input", 2e4), ("ss_input", 0.0), ("py_input", 2e6)]
+)
+def test_custom_snow_range_checks(field, value):
+    from skicarve.explorer._views import CUSTOM
+
+    ex = _app.Explorer(ski="A", snow="medium")
+    ex.snow_select.value = CUSTOM
+    getattr(ex, field).value = value
+    name = "shear strength" if field == "ss_input" else "yield pressure"
+    span = "(0, 10000] kPa" if field == "ss_input" else "(0, 1e+06] kPa"
+    assert f"{name}: expected {span}, got {value:g}" in ex.message.object
+    with pytest.raises(sc.InputError):
+        ex.inputs()
+
+
+def test_explorer_ranges_are_the_librarys():
+    from skicarve.explorer._compute import SHEAR_KPA
+    from skicarve.model.shear import SHEAR_STRENGTH_RANGE
+
+    assert tuple(1e3 * v for v in SHEAR_KPA) == SHEAR_STRENGTH_RANGE

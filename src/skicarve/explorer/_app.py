@@ -28,7 +28,9 @@ import skicarve as sc
 
 # the parts, also under their old names here
 from ._compute import (
+    SHEAR_KPA,
     SWEEP_ANGLES,
+    YIELD_KPA,
     Inputs,
     _Job,
     compute,
@@ -45,6 +47,16 @@ SWEEP_DELAY, DIAGRAM_DELAY = 0.25, 0.6
 #: Period [ms] of the callback that polls the background jobs.
 POLL_MS = 100
 UPLOAD_PREFIX = "uploaded: "
+
+
+def _kpa(field: str, value: float | None, span: tuple[float, float]) -> float | None:
+    """An optional input in kPa, checked to lie in ``(lo, hi]``, in Pa (None when empty)."""
+    if value is None:
+        return None
+    lo, hi = span
+    if not (lo < value <= hi):  # NaN fails too
+        raise sc.InputError(field, f"expected ({lo:g}, {hi:g}] kPa, got {value:g}")
+    return value * 1e3
 
 
 class Explorer(_Views, pn.viewable.Viewer):
@@ -90,12 +102,14 @@ class Explorer(_Views, pn.viewable.Viewer):
     def _apply_preset(self):
         name = self.snow_select.value
         custom = name == CUSTOM
-        self.k_input.disabled = self.py_input.disabled = not custom
+        self.k_input.disabled = self.py_input.disabled = self.ss_input.disabled = not custom
         if not custom:
             p = sc.SNOW_PRESETS[name]
             self._busy = True
             try:
-                self.k_input.value, self.py_input.value = f"{p.k:g}", p.yield_pressure / 1e3
+                self.k_input.value = f"{p.k:g}"
+                self.py_input.value = None if p.yield_pressure is None else p.yield_pressure / 1e3
+                self.ss_input.value = None if p.shear_strength is None else p.shear_strength / 1e3
             finally:
                 self._busy = False
         self.Mx.visible = self.static_by.value == "Mx"
@@ -130,13 +144,9 @@ class Explorer(_Views, pn.viewable.Viewer):
             raise sc.InputError(
                 "k", f"expected the snow stiffness in N/m³ (e.g. 1.5e8), got {text!r}"
             ) from None
-        py = self.py_input.value
-        if py is not None and py <= 0:
-            raise sc.InputError("yield pressure", f"expected (0, 1e6] kPa, got {py:g}")
-        py = None if py is None else py * 1e3
-        # a preset's shear strength (the lateral criterion); a custom snow has none
-        name = self.snow_select.value
-        tau = None if name == CUSTOM else sc.SNOW_PRESETS[name].shear_strength
+        py = _kpa("yield pressure", self.py_input.value, YIELD_KPA)
+        # the lateral criterion's number: a preset's, or the custom snow's (empty: none)
+        tau = _kpa("shear strength", self.ss_input.value, SHEAR_KPA)
         if self.law.value == "yielding":
             if py is None:
                 raise sc.InputError("yield pressure", "the yielding law needs a yield pressure in kPa")

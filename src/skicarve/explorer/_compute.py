@@ -30,6 +30,11 @@ logger = logging.getLogger(__name__)
 
 #: Traverse angles [deg] of the whole-turn sweep (0 to 180 by 5).
 SWEEP_ANGLES = tuple(float(b) for b in range(0, 181, 5))
+#: The custom snow's yield pressure and shear strength [kPa]: open below, closed above
+#: (as ``--yield-pressure`` and ``--shear-strength``; the library's (0, 1e9] and
+#: (0, 1e7] Pa).
+YIELD_KPA = (0.0, 1e6)
+SHEAR_KPA = (0.0, 1e4)
 
 
 class _Cancelled(Exception):
@@ -131,6 +136,8 @@ def describe(inp: Inputs) -> str:
     txt = f"{inp.ski.name} · snow{law} k = {snow.k:.3g} N/m³"
     if snow.yield_pressure is not None:
         txt += f", p_y = {snow.yield_pressure / 1e3:.0f} kPa"
+    if snow.shear_strength is not None:
+        txt += f", S_f = {snow.shear_strength / 1e3:.0f} kPa"
     if inp.static:
         load = f"φ₀ = {inp.edging_angle:.1f}°" if inp.edging_angle is not None else f"Mx = {inp.Mx:.0f} N m"
         return txt + f" · static: Fz = {inp.Fz:.0f} N, {load}"

@@ -19,9 +19,19 @@ from bokeh.plotting.contour import contour_data
 
 import skicarve as sc
 
-from ._compute import SWEEP_ANGLES, Inputs, _fmt, _Job, _kasa_circle, describe, pressure_image
+from ._compute import (
+    SHEAR_KPA,
+    SWEEP_ANGLES,
+    YIELD_KPA,
+    Inputs,
+    _fmt,
+    _Job,
+    _kasa_circle,
+    describe,
+    pressure_image,
+)
 
-CUSTOM = "custom (k and p_y below)"
+CUSTOM = "custom (k, p_y and S_f below)"
 
 _CSS = """
 .sc-table td { padding: 1px 8px; } .sc-table td:first-child { color: #555; }
@@ -70,7 +80,17 @@ class _Views:
         )
         self.k_input = W.TextInput(label="Snow stiffness k [N/m³]", value="", width=135)
         self.py_input = W.FloatInput(
-            label="Yield pressure p_y [kPa]", value=None, start=0.0, end=1e6, step=10.0, width=135
+            label="Yield pressure p_y [kPa]", value=None, start=0.0, end=YIELD_KPA[1], step=10.0, width=135
+        )
+        # the lateral criterion's number (the verdict's shear margin); empty: not checked
+        self.ss_input = W.FloatInput(
+            label="Shear strength S_f [kPa]",
+            value=None,
+            start=0.0,
+            end=SHEAR_KPA[1],
+            step=10.0,
+            width=135,
+            css_classes=["sc-shear-strength"],
         )
 
         def slider(key, name, lo, hi, step, value, fmt="0.0"):
@@ -108,6 +128,7 @@ class _Views:
             self.law,
             self.k_input,
             self.py_input,
+            self.ss_input,
             self.mass,
             self.slope,
             self.speed,
@@ -140,6 +161,7 @@ class _Views:
             self.snow_select,
             self.law,
             pn.Row(self.k_input, self.py_input),
+            self.ss_input,
             self.mode,
             width=310,
         )
