@@ -528,16 +528,31 @@ def test_cli_local_equals_library_serial(tmp_path):
     assert bitwise_equal(open_results(tmp_path / "r.nc"), want)
 
 
-def test_cli_summary_words_the_statuses_as_the_turn_command(tmp_path, capsys):
+def test_cli_summary_words_the_statuses_as_the_turn_command(tmp_path, capsys, monkeypatch):
     """The summary counts the cells per status in words ("no carved turn (skiing
-    equation)", as ``skicarve turn`` says "no carved turn"), not the CF flag names."""
+    equation)", as ``skicarve turn`` says "no carved turn"), not the CF flag names, and
+    gives the command's wall time."""
+    import time
+
+    import skicarve.cli._sweep as cli_sweep
     from skicarve.cli import main
 
     body = STUDY_TOML.replace("speed = [7, 11]", "speed = [7, 16]")  # 16 m/s: past the skiing equation
     (tmp_path / "s.toml").write_text(body)
+    real_load = cli_sweep.load_study
+
+    def slow_load(path):  # time outside the sweep itself, which the summary must count too
+        time.sleep(0.3)
+        return real_load(path)
+
+    monkeypatch.setattr(cli_sweep, "load_study", slow_load)
+    t0 = time.perf_counter()
     rc = main(["sweep", str(tmp_path / "s.toml"), "--out", str(tmp_path / "r.nc"), "--scheduler", "serial"])
+    wall = time.perf_counter() - t0
     out = capsys.readouterr().out
     assert rc == 0
+    took = float(re.search(r"cells in ([0-9.]+) s on serial", out)[1])
+    assert 0.3 <= took <= wall + 0.05, out
     status = open_results(tmp_path / "r.nc")["status"].values
     n_no_turn = int((status == 4).sum())
     assert n_no_turn > 0 and int((status == 0).sum()) > 0

@@ -120,6 +120,7 @@ def _quiet_dask() -> None:
 
 
 def cmd_sweep(args) -> int:
+    t0 = time.perf_counter()  # the summary's time: the command's, imports and worker start-up included
     path = check_input_file("STUDY", args.study)
     study = load_study(path)
     out = args.out
@@ -170,7 +171,8 @@ def cmd_sweep(args) -> int:
     if not args.quiet:
         counts = _status_counts(ds, study.compute)
         loaded = f" ({info.cells_loaded:,} from an earlier run)" if info.cells_loaded else ""
-        print(f"{n:,} cells{loaded} in {info.seconds:.1f} s on {scheduler}: {counts}; saved to {out}")
+        took = time.perf_counter() - t0
+        print(f"{n:,} cells{loaded} in {took:.1f} s on {scheduler}: {counts}; saved to {out}")
     return EXIT_OK
 
 
