@@ -92,6 +92,15 @@ def load() -> SimpleNamespace | None:
     return ns
 
 
+def _ro(a: np.ndarray) -> np.ndarray:
+    """A read-only copy of ``a``: numba compiles a kernel once per argument type, and the
+    solver passes its cached arrays read-only, so the smoke test must too (else the
+    first solve compiles those kernels a second time)."""
+    a = np.array(a)
+    a.flags.writeable = False
+    return a
+
+
 def _smoke_test(ns) -> None:
     """Compile (or load from the cache) every kernel with the argument types the solver
     uses, on a two-element problem, and check a few values."""
@@ -136,7 +145,7 @@ def _smoke_test(ns) -> None:
     )
     ns.snow_torque(u, 1e7, 1e-3, N, wg, camber, half_width)
     out = np.empty((7, 3))
-    ns.line_reaction(1e7, math.inf, np.array([-0.01, 0.0, 0.01]), np.zeros(3), np.full(3, 0.03), out)
+    ns.line_reaction(1e7, math.inf, np.array([-0.01, 0.0, 0.01]), np.zeros(3), _ro(np.full(3, 0.03)), out)
     if abs(out[0, 0] - 1e7 * 0.01 * 0.06) > 1e-6:  # flat section, 1 cm deep: k e 2w
         raise ArithmeticError("line_reaction gives a wrong flat-section force")
     lu = np.empty((n // 4, 3, 4, 4))
@@ -150,9 +159,10 @@ def _smoke_test(ns) -> None:
         raise ArithmeticError("block_solve does not invert 2 I")
     x = np.append(u, 0.0)
     par = np.array([1e-7, 3.0, 1e-4, 4.0, 1e-4, 1.55, 1.0, 1e8])
+    fs = _ro(force_shape)
     ns.newton_plain(
-        x, True, 0.0, 6, 0.0, nodes, 1, 1e7, math.inf, N, wg, camber, half_width, skier_force, force_shape,
-        rho_g, K, K, u, np.ones(n), par, np.empty(8), np.empty(8),
+        x, True, 0.0, 6, 0.0, nodes, 1, 1e7, math.inf, N, wg, camber, half_width, skier_force, fs,
+        rho_g, K, K, _ro(u), _ro(np.ones(n)), par, np.empty(8), np.empty(8),
     )  # fmt: skip
     th = np.linspace(0.0, 1.0, 7)
     xc, yc, r = ns.fit_circle(2.0 * np.cos(th), 2.0 * np.sin(th), 20)
@@ -182,7 +192,17 @@ def _smoke_trial_edge(ns) -> None:
     data, indices, indptr = np.ones(n), np.arange(n, dtype=np.int32), np.arange(n + 1, dtype=np.int32)
     u = np.concatenate([10.0 - np.sqrt(100.0 - x**2) - 0.01, np.full(nall, 0.1)])
     phi_b, r, depth = ns.trial_edge(
-        data, indices, indptr, u, x, nall, np.zeros(nall), np.full(nall, 0.03), 5, np.linspace(0, 1, 21), 20
+        data,
+        _ro(indices),
+        _ro(indptr),
+        u,
+        _ro(x),
+        nall,
+        _ro(np.zeros(nall)),
+        _ro(np.full(nall, 0.03)),
+        5,
+        np.linspace(0, 1, 21),
+        20,
     )
     if not (phi_b == 0.1 and math.isfinite(r) and depth > 0.0):
         raise ArithmeticError("trial_edge gives no radius or depth on an edged ski in contact")
