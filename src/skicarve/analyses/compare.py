@@ -22,6 +22,7 @@ from .._errors import InputError, NoCarvedTurnError, check_finite_range, short
 from .._format import format_value
 from ..model.constants import GRAVITY
 from ..model.ski import Ski
+from ..model.skier import SKIER_MASS_RANGE, SLOPE_RANGE_DEG
 from ..model.snow import SnowLaw
 from .equilibrium import equilibrium
 from .limits import CarvingLimit, carving_limit
@@ -248,9 +249,9 @@ def comparison(
     if not skis or not all(isinstance(s, Ski) for s in skis):
         raise InputError("skis", "expected a sequence of Ski (at least one)")
     snow_items = _labels(snows)
-    mass = check_finite_range("mass", mass, 1.0, 500.0, "kg")
+    mass = check_finite_range("mass", mass, *SKIER_MASS_RANGE, "kg", lo_open=True)
     speed = check_finite_range("speed", speed, 0.0, 100.0, "m/s", lo_open=True)
-    slope_deg = check_finite_range("slope_deg", slope_deg, 0.0, 80.0, "deg")
+    slope_deg = check_finite_range("slope_deg", slope_deg, *SLOPE_RANGE_DEG, "deg")
     edging_angle_deg = check_finite_range("edging_angle_deg", edging_angle_deg, 0.0, 89.0, "deg")
     Fz = 1.5 * mass * GRAVITY if Fz is None else check_finite_range("Fz", Fz, 0.0, 1e5, "N", lo_open=True)
     given = np.arange(0.0, 181.0, 15.0) if traverse_deg is None else traverse_deg

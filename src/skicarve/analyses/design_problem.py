@@ -15,6 +15,7 @@ import numpy as np
 from .._errors import InputError, check_finite_range, short
 from ..model.catalogue import catalogue_ski
 from ..model.ski import Ski
+from ..model.skier import SKIER_MASS_RANGE, SLOPE_RANGE_DEG
 from ..model.snow import SnowLaw
 
 #: Design variables: name -> (catalogue_ski argument, default lower, upper bound, unit).
@@ -198,9 +199,10 @@ class DesignProblem:
             if key in args or key in _CATALOGUE_ARGS:
                 continue
             raise InputError("base", f"unknown catalogue number {short(key)}")
-        object.__setattr__(self, "mass", check_finite_range("mass", self.mass, 1.0, 500.0, "kg"))
+        mass = check_finite_range("mass", self.mass, *SKIER_MASS_RANGE, "kg", lo_open=True)
+        object.__setattr__(self, "mass", mass)
         object.__setattr__(
-            self, "slope_deg", check_finite_range("slope_deg", self.slope_deg, 0.0, 80.0, "deg")
+            self, "slope_deg", check_finite_range("slope_deg", self.slope_deg, *SLOPE_RANGE_DEG, "deg")
         )
 
     @property

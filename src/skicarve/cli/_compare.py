@@ -52,11 +52,11 @@ FIGURE_CAPTIONS = {
 def register(sub) -> None:
     p = sub.add_parser("compare", help="skis side by side: HTML report, figures and table")
     p.add_argument("skis", metavar="SKI", nargs="+", help="ski files (.toml, .csv) or built-in names")
-    p.add_argument("--mass", type=number, default=80.0, help="skier mass [kg], 1 to 500 (default 80)")
+    p.add_argument("--mass", type=number, default=80.0, help="skier mass [kg], (0, 300] (default 80)")
     p.add_argument(
         "--speed", type=number, default=10.0, help="speed of the turns [m/s], (0, 100] (default 10)"
     )
-    p.add_argument("--slope", type=number, default=20.0, help="slope [deg], 0 to 80 (default 20)")
+    p.add_argument("--slope", type=number, default=20.0, help="slope [deg], 0 to 60 (default 20)")
     p.add_argument(
         "--traverse",
         default="0:180:15",

@@ -8,6 +8,7 @@ import json
 import math
 
 from .._errors import InputError, short
+from ..model.skier import SKIER_MASS_RANGE, SLOPE_RANGE_DEG
 from ..model.snow import K_RANGE, SNOW_PRESETS, snow_preset
 from ._common import EXIT_NO_TURN, check_output, check_range, json_value, number
 from ._ski import FIGURES, write_ski
@@ -63,8 +64,8 @@ def register(sub) -> None:
         help="another catalogue number of the base ski (SI, e.g. length=1.75, tip_width=0.12) or a free "
         "parameter's start",
     )
-    p.add_argument("--skier-mass", type=number, default=80.0, help="skier mass [kg], 1 to 500 (default 80)")
-    p.add_argument("--slope", type=number, default=20.0, help="slope [deg], 0 to 80 (default 20)")
+    p.add_argument("--skier-mass", type=number, default=80.0, help="skier mass [kg], (0, 300] (default 80)")
+    p.add_argument("--slope", type=number, default=20.0, help="slope [deg], 0 to 60 (default 20)")
     p.add_argument("--snow", default="hard", help=f"snow preset: {', '.join(SNOW_PRESETS)} (default hard)")
     p.add_argument("--k", type=number, default=None, help="snow stiffness [N/m³] (replaces the preset's)")
     p.add_argument(
@@ -270,8 +271,8 @@ def cmd_design(args) -> int:
         raise InputError("--starts", f"expected 1 to 100, got {args.starts}")
     if not 2 <= args.pareto_points <= 50:
         raise InputError("--pareto-points", f"expected 2 to 50, got {args.pareto_points}")
-    check_range("--skier-mass", args.skier_mass, 1.0, 500.0, "kg")
-    check_range("--slope", args.slope, 0.0, 80.0, "deg")
+    check_range("--skier-mass", args.skier_mass, *SKIER_MASS_RANGE, "kg", lo_open=True)
+    check_range("--slope", args.slope, *SLOPE_RANGE_DEG, "deg")
     bounds = parse_free(args.free)
     targets = parse_targets(args)
     base = parse_base(args.set)

@@ -67,6 +67,11 @@ from typing import NamedTuple
 from .._errors import InputError, check_finite_range
 from .constants import GRAVITY
 
+#: The skier masses [kg] every skicarve function accepts, (0, 300] (the paper's skier: 80).
+SKIER_MASS_RANGE = (0.0, 300.0)
+#: The slopes [deg] every skicarve function accepts, [0, 60] (a steep black run is ~35°).
+SLOPE_RANGE_DEG = (0.0, 60.0)
+
 #: Density of air [kg/m³] at 0 °C and 1013 hPa (a ski area at 1500 m has about 1.05).
 AIR_DENSITY = 1.29
 
@@ -104,7 +109,7 @@ class Skier:
 
     def __post_init__(self) -> None:
         set_ = object.__setattr__
-        set_(self, "mass", check_finite_range("mass", self.mass, 0.0, 300.0, "kg", lo_open=True))
+        set_(self, "mass", check_finite_range("mass", self.mass, *SKIER_MASS_RANGE, "kg", lo_open=True))
         set_(self, "drag_area", check_finite_range("drag_area", self.drag_area, 0.0, 2.0, "m²"))
         set_(self, "friction", check_finite_range("friction", self.friction, 0.0, 1.0, ""))
         set_(
