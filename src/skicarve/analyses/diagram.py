@@ -183,47 +183,21 @@ def carving_diagram(
     mass, _, slope_deg, _, angulation_deg = _validate_turn(
         ski, snow, mass, 1.0, slope_deg, None, angulation_deg
     )
-    alpha = math.radians(slope_deg)
-    R = ski.sidecut_radius
-    betas = _grid(
-        "traverse_deg",
-        np.arange(0.0, 181.0, 5.0) if traverse_deg is None else traverse_deg,
-        0.0,
-        180.0,
-        "deg",
-    )
-    v_lim = np.asarray(dynamics.carving_speed_limit(R, alpha, np.radians(betas)), float)
-    vs = _grid(
-        "speeds",
-        np.linspace(1.0, 1.05 * float(v_lim.max()), DIAGRAM_SPEEDS) if speeds is None else speeds,
-        1e-3,
-        60.0,
-        "m/s",
-    )
-    pmax = np.full((betas.size, vs.size), np.nan)
-    status = np.zeros((betas.size, vs.size), int)
-    has_tau = snow.shear_strength is not None
-    smarg = np.full((betas.size, vs.size), np.nan)
-    skid = np.full((betas.size, vs.size), -1, int)
+    betas, v_lim, vs = _diagram_grids(ski, math.radians(slope_deg), speeds, traverse_deg)
+    cells = _Cells(betas.size, vs.size, snow.shear_strength is not None)
     t0 = time.perf_counter()
 
     def result(n_rows):
-        secs = time.perf_counter() - t0
-        return CarvingDiagram(
+        return cells.diagram(
             vs,
             betas[:n_rows],
-            pmax[:n_rows],
-            status[:n_rows],
-            snow.yield_pressure,
             v_lim[:n_rows],
-            secs,
+            n_rows,
+            time.perf_counter() - t0,
             ski_name=ski.name,
-            snow_label=_snow_label(snow),
+            snow=snow,
             mass=mass,
             slope_deg=slope_deg,
-            shear_margin=smarg[:n_rows] if has_tau else None,
-            skid_status=skid[:n_rows],
-            shear_strength=snow.shear_strength,
         )
 
     n_done = 0
@@ -233,17 +207,7 @@ def carving_diagram(
             line = turn_line(
                 ski, snow, along="speed", values=vs, fixed=fixed, n_elements=n_elements, backend=backend
             )
-            for j, (_, t) in enumerate(line):
-                if isinstance(t, NoCarvedTurnError):
-                    status[i, j] = 1 if _is_seq_limit(t) else 2
-                elif not t.converged:
-                    status[i, j] = 2
-                else:
-                    pmax[i, j] = t.equilibrium.elastic_max_pressure
-                    if has_tau:
-                        sm = t.shear_margin
-                        smarg[i, j] = np.inf if sm is None else sm
-                    skid[i, j] = t.skid_status
+            cells.fill(i, line)
             n_done = i + 1
             if progress:
                 progress(n_done, betas.size)
@@ -252,6 +216,71 @@ def carving_diagram(
     diag = result(betas.size)
     logger.info("carving diagram %d x %d in %.1f s", betas.size, vs.size, diag.seconds)
     return diag
+
+
+def _diagram_grids(ski: Ski, alpha: float, speeds, traverse_deg):
+    """The diagram's traverse angles [deg] (default 0 to 180 by 5), the carving speed
+    limit at each [m/s] and the speeds [m/s] (default 1 to 1.05 x the largest limit)."""
+    betas = _grid(
+        "traverse_deg",
+        np.arange(0.0, 181.0, 5.0) if traverse_deg is None else traverse_deg,
+        0.0,
+        180.0,
+        "deg",
+    )
+    v_lim = np.asarray(dynamics.carving_speed_limit(ski.sidecut_radius, alpha, np.radians(betas)), float)
+    vs = _grid(
+        "speeds",
+        np.linspace(1.0, 1.05 * float(v_lim.max()), DIAGRAM_SPEEDS) if speeds is None else speeds,
+        1e-3,
+        60.0,
+        "m/s",
+    )
+    return betas, v_lim, vs
+
+
+class _Cells:
+    """The diagram's cell arrays (traverse angle x speed), filled one line at a time."""
+
+    def __init__(self, nb: int, ns: int, has_tau: bool) -> None:
+        self.pmax = np.full((nb, ns), np.nan)
+        self.status = np.zeros((nb, ns), int)
+        self.has_tau = has_tau
+        self.smarg = np.full((nb, ns), np.nan)
+        self.skid = np.full((nb, ns), -1, int)
+
+    def fill(self, i: int, line) -> None:
+        """Row i from the turns (or NoCarvedTurnError) of one line along the speeds."""
+        for j, (_, t) in enumerate(line):
+            if isinstance(t, NoCarvedTurnError):
+                self.status[i, j] = 1 if _is_seq_limit(t) else 2
+            elif not t.converged:
+                self.status[i, j] = 2
+            else:
+                self.pmax[i, j] = t.equilibrium.elastic_max_pressure
+                if self.has_tau:
+                    sm = t.shear_margin
+                    self.smarg[i, j] = np.inf if sm is None else sm
+                self.skid[i, j] = t.skid_status
+
+    def diagram(self, vs, betas, v_lim, n_rows: int, seconds: float, *, ski_name, snow, mass, slope_deg):
+        """The :class:`CarvingDiagram` of the first ``n_rows`` rows."""
+        return CarvingDiagram(
+            vs,
+            betas,
+            self.pmax[:n_rows],
+            self.status[:n_rows],
+            snow.yield_pressure,
+            v_lim,
+            seconds,
+            ski_name=ski_name,
+            snow_label=_snow_label(snow),
+            mass=mass,
+            slope_deg=slope_deg,
+            shear_margin=self.smarg[:n_rows] if self.has_tau else None,
+            skid_status=self.skid[:n_rows],
+            shear_strength=snow.shear_strength,
+        )
 
 
 def _is_seq_limit(exc: NoCarvedTurnError) -> bool:
