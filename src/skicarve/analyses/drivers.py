@@ -239,96 +239,121 @@ def solve_shooting(
     disc, snow, *, Fz, My, Mx, phi0, method, warm_start, tol, max_iter, mx_iteration, rtol, backend
 ) -> NewtonResult:
     """Shooting solve (docs/model.md §4, the paper's method) returned as FE nodal dofs."""
-    arrays = disc.arrays
-    prob = ShootingProblem(
-        arrays, snow, Fz=Fz, My=My, boot_half_length=disc.boot_half_length, rtol=rtol, backend=backend
-    )
     if mx_iteration == "outer" and method == "multiple-shooting":
         raise InputError(
             "mx_iteration", "'outer' is the paper's iteration for simple shooting (method='shooting')"
         )
+    run = _ShootingRun(disc, snow, Fz, My, Mx, phi0, method, tol, max_iter, mx_iteration, rtol, backend)
+    # the load ramp in steps of at most a quarter of the load: a shooting start far from
+    # the solution blows up where the FE Newton would still be damped back
+    res, ramped, total = _fallbacks(
+        method,
+        _starts(disc, snow, warm_start, Fz=Fz, Mx=Mx, phi0=phi0, backend=backend),
+        run.full_load,
+        run.solve_at,
+        ds_max=0.25,
+    )
+    if ramped is not None:
+        res = ramped[2]
+        res.message = "converged (after load continuation)"
+    return run.outcome(res, total)
 
-    def start_from(u, M0, frac=1.0):
+
+class _ShootingRun:
+    """One shooting solve's loads and options, and its steps: a start from FE dofs, a
+    solve at the full load, one fraction of the load continuation, the outcome."""
+
+    def __init__(self, disc, snow, Fz, My, Mx, phi0, method, tol, max_iter, mx_iteration, rtol, backend):
+        self.disc, self.snow, self.Fz, self.My, self.Mx, self.phi0 = disc, snow, Fz, My, Mx, phi0
+        self.method, self.tol, self.max_iter, self.mx_iteration = method, tol, max_iter, mx_iteration
+        self.rtol, self.backend = rtol, backend
+        self.prob = self.problem(1.0)
+
+    def problem(self, frac: float) -> ShootingProblem:
+        """The shooting problem under the loads scaled by ``frac``."""
+        disc = self.disc
+        return ShootingProblem(
+            disc.arrays,
+            self.snow,
+            Fz=frac * self.Fz,
+            My=frac * self.My,
+            boot_half_length=disc.boot_half_length,
+            rtol=self.rtol,
+            backend=self.backend,
+        )
+
+    def start_from(self, u, M0, frac=1.0):
         """The shooting start (states M, Q, N included) of the dofs u under the loads
         scaled by ``frac``."""
         return postprocess(
-            disc,
-            snow,
+            self.disc,
+            self.snow,
             u,
             M0,
-            Fz=frac * Fz,
-            My=frac * My,
+            Fz=frac * self.Fz,
+            My=frac * self.My,
             status=NOT_CONVERGED,
             message="start",
             iterations=0,
             n_width=3,
-            backend=backend,
+            backend=self.backend,
         )
 
-    def solve_at(st, last):
+    def shoot(self, prob, start, M0, phi0, Mx):
+        return _shoot(prob, self.method, start, M0, phi0, Mx, self.tol, self.max_iter, self.mx_iteration)
+
+    def full_load(self, u, M0):
+        """The solve at the full load from the dofs u and the moment M0."""
+        return self.shoot(self.prob, self.start_from(u, M0), M0, self.phi0, self.Mx)
+
+    def solve_at(self, st, last):
         """One load fraction of the continuation: the loads (and the edging) scaled by
         ``st``, from the last fraction's solution and its M, Q, N under these loads."""
-        sub = ShootingProblem(
-            arrays,
-            snow,
-            Fz=st * Fz,
-            My=st * My,
-            boot_half_length=disc.boot_half_length,
-            rtol=rtol,
-            backend=backend,
-        )
+        disc, Mx, phi0 = self.disc, self.Mx, self.phi0
+        sub = self.problem(st)
         if last is None:
             u, M0 = initial_guess(
                 disc,
-                snow,
-                Fz=st * Fz,
+                self.snow,
+                Fz=st * self.Fz,
                 Mx=None if Mx is None else st * Mx,
                 phi0=None if phi0 is None else st * phi0,
-                backend=backend,
+                backend=self.backend,
             )
         else:
             u, M0, _ = last
-        r = _shoot(
+        r = self.shoot(
             sub,
-            method,
-            start_from(u, M0, st),
+            self.start_from(u, M0, st),
             M0,
             None if phi0 is None else st * phi0,
             None if Mx is None else st * Mx,
-            tol,
-            max_iter,
-            mx_iteration,
         )
         ys = dense_states(sub, r, disc.mesh.nodes) if r.converged else None
         if ys is None:
             return None, r.iterations
         return (_dofs_from_states(disc, ys), r.Mx, r), r.iterations
 
-    # the load ramp in steps of at most a quarter of the load: a shooting start far from
-    # the solution blows up where the FE Newton would still be damped back
-    res, ramped, total = _fallbacks(
-        method,
-        _starts(disc, snow, warm_start, Fz=Fz, Mx=Mx, phi0=phi0, backend=backend),
-        lambda u, M0: _shoot(prob, method, start_from(u, M0), M0, phi0, Mx, tol, max_iter, mx_iteration),
-        solve_at,
-        ds_max=0.25,
-    )
-    if ramped is not None:
-        res = ramped[2]
-        res.message = "converged (after load continuation)"
-    if not res.converged:
-        u, M0 = initial_guess(disc, snow, Fz=Fz, Mx=Mx, phi0=phi0, backend=backend)
-        return NewtonResult(u, M0, False, f"{method}: {res.message}", total, res.damping, res.norms)
-    ys = dense_states(prob, res, disc.mesh.nodes)
-    if ys is None:
-        u, M0 = initial_guess(disc, snow, Fz=Fz, Mx=Mx, phi0=phi0, backend=backend)
-        return NewtonResult(
-            u, M0, False, f"{method}: the final integration failed", total, res.damping, res.norms
-        )
-    msg = res.message
-    if res.outer_iterations:
-        msg += f" ({res.outer_iterations} outer Mx iterations)"
-    return NewtonResult(_dofs_from_states(disc, ys), res.Mx, True, msg, total, res.damping, res.norms)
+    def outcome(self, res, total: int) -> NewtonResult:
+        """The NewtonResult of the final shooting result (the initial guess when it failed)."""
+        disc, method = self.disc, self.method
+        if not res.converged:
+            u, M0 = initial_guess(
+                disc, self.snow, Fz=self.Fz, Mx=self.Mx, phi0=self.phi0, backend=self.backend
+            )
+            return NewtonResult(u, M0, False, f"{method}: {res.message}", total, res.damping, res.norms)
+        ys = dense_states(self.prob, res, disc.mesh.nodes)
+        if ys is None:
+            u, M0 = initial_guess(
+                disc, self.snow, Fz=self.Fz, Mx=self.Mx, phi0=self.phi0, backend=self.backend
+            )
+            return NewtonResult(
+                u, M0, False, f"{method}: the final integration failed", total, res.damping, res.norms
+            )
+        msg = res.message
+        if res.outer_iterations:
+            msg += f" ({res.outer_iterations} outer Mx iterations)"
+        return NewtonResult(_dofs_from_states(disc, ys), res.Mx, True, msg, total, res.damping, res.norms)
 
 
 def _dofs_from_states(disc, ys) -> np.ndarray:
