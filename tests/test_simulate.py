@@ -545,3 +545,23 @@ def test_cli_simulate_defaults_to_the_yielding_law(capsys):
         capsys,
     )
     assert rc == 2 and err.startswith("skicarve: error: --yield-check:"), err
+
+
+def test_a_skid_ends_when_the_ski_turns_sideways(ski_a):
+    """With the linear law on a preset the balanced skier's skid angle grows without
+    bound; past 90° the ski would slide backwards and L v sin δ would feed energy back
+    (a user trial saw the skid energy fall to −10 kJ). The run ends there with status 7,
+    every skid power ≥ 0 up to then (a quadrature of the reported forces, independent of
+    the ODE's own energy states)."""
+    from skicarve.analyses.simulate import SIDEWAYS
+
+    run = sc.simulate(
+        ski_a, sc.snow_preset("hard"), sc.Skier(mass=80), slope_deg=20, start_speed=8.0,
+        control=sc.BalanceEdging(), n_turns=4,
+    )  # fmt: skip
+    assert run.status == SIDEWAYS, run.message
+    assert np.max(np.abs(run.skid_deg)) <= 90.0 + 1e-6
+    p_skid = run.lateral_force * run.speed * np.sin(np.radians(run.skid_deg))
+    assert np.all(p_skid >= -1e-6 * np.max(np.abs(p_skid)))
+    assert np.all(np.diff(run.energy_skid) >= -1e-9)
+    assert abs(run.energy_residual) < 1e-6 * run.potential_energy_lost

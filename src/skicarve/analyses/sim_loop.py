@@ -19,6 +19,7 @@ from .sim_model import (
     INTEGRATOR,
     NO_EDGE_CHANGE,
     OUTSIDE,
+    SIDEWAYS,
     STOPPED,
     _Algebra,
     _Mode,
@@ -128,10 +129,15 @@ class _Loop:
             elif t >= self.t_end - 1e-12:
                 return COMPLETED, "completed"
             return None
-        ev = fired[0]
-        if ev == 0:
+        ev = sim.event_names[fired[0]]
+        if ev == "stop":
             return STOPPED, f"the skier stops after {t:.1f} s"
-        if ev == 2:  # balance: edge change at the switch angle
+        if ev == "sideways":
+            return (
+                SIDEWAYS,
+                f"at t = {t:.2f} s the ski turned sideways (skid angle 90°): the skid law ends there",
+            )
+        if ev == "switch":  # balance: edge change at the switch angle
             _edge_change(sim, y)
             self.t_turn = t
             if self.n_turns is not None and sim.mode.turn >= self.n_turns:
@@ -139,10 +145,10 @@ class _Loop:
         self.switches += 1
         if self.switches > 50 * (1 + t) + 100:
             return CHATTER, f"at t ≈ {t:.2f} s: {self.switches} carve/skid switches"
-        if ev == 1 and not sim.mode.skid:
+        if ev == "slip":
             sim.slip(t, y)
             return None
-        if ev == 1:
+        if ev == "grip":
             y[4] = 0.0
         sim.settle_mode(t, y)
         return None

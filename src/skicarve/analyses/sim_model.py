@@ -35,8 +35,9 @@ RUN_STATUS: dict[int, str] = {
     4: "the control did not change edges within the time allowed",
     5: "the integrator failed",
     6: "the carve/skid switching did not settle (chattering)",
+    7: "the ski turned sideways (skid angle 90°): beyond it the skid law does not hold",
 }
-COMPLETED, STOPPED, OUTSIDE, NO_BALANCE, NO_EDGE_CHANGE, INTEGRATOR, CHATTER = range(7)
+COMPLETED, STOPPED, OUTSIDE, NO_BALANCE, NO_EDGE_CHANGE, INTEGRATOR, CHATTER, SIDEWAYS = range(8)
 
 
 class _Stop(Exception):
@@ -105,6 +106,7 @@ class _Sim:
         self._cache: dict[tuple, _Algebra] = {}
         #: time of the latest right-hand side evaluation (where a model failure happened)
         self.last_t = 0.0
+        self.event_names: list[str] = []
         #: |φ| [rad] of the latest state evaluated (the edging a fold or a skid holds)
         self.last_phi = 0.0
         #: the largest lateral force [N] the response table spans
@@ -331,7 +333,12 @@ class _Sim:
                 return y[4]
 
             grip.terminal, grip.direction = True, -self.mode.sigma  # type: ignore[attr-defined]
-            evs.append(grip)
+
+            def sideways(t, y):  # past 90° the ski slides backwards: L v sin δ would feed energy
+                return 0.5 * math.pi - abs(y[4])
+
+            sideways.terminal, sideways.direction = True, -1  # type: ignore[attr-defined]
+            evs += [grip, sideways]
         else:
 
             def slip(t, y):
@@ -351,6 +358,8 @@ class _Sim:
 
             switch.terminal, switch.direction = True, 1  # type: ignore[attr-defined]
             evs.append(switch)
+        #: the names of the current segment's events, by index (what the loop reads)
+        self.event_names = [e.__name__ for e in evs]
         return evs
 
     def margin(self, hold: float) -> float:

@@ -58,6 +58,7 @@ from .sim_model import (  # noqa: F401 (re-exported: the old import paths)
     NO_EDGE_CHANGE,
     OUTSIDE,
     RUN_STATUS,
+    SIDEWAYS,
     STOP_SPEED,
     STOPPED,
     _Algebra,
