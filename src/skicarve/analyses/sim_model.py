@@ -385,12 +385,22 @@ class _Sim:
                 return
             # no balanced carve: the edging reached is held (the one held before, or now)
             mode.edge_hold = held if held >= 0.0 else self.last_phi
-            self._cache = {}
-            try:
-                a = self.algebra(t, y)
-            except _NoCarve:
-                self.start_skid(t, y, 1)
-                return
+            self._carve_or_skid(t, y)
+            return
+        self._skid_if_beyond_hold(t, y, a)
+
+    def _carve_or_skid(self, t: float, y) -> None:
+        """Carve at the mode's edging if a carve exists and the snow holds it, else skid."""
+        self._cache = {}
+        try:
+            a = self.algebra(t, y)
+        except _NoCarve:
+            self.start_skid(t, y, 1)
+            return
+        self._skid_if_beyond_hold(t, y, a)
+
+    def _skid_if_beyond_hold(self, t: float, y, a: _Algebra) -> None:
+        """Skid on the side of L where the carve's |L| passes the holding force."""
         if abs(a.L) > a.hold + 0.5 * self.margin(a.hold):
             self.start_skid(t, y, 1 if a.L > 0 else -1)
         self._cache = {}
@@ -406,15 +416,7 @@ class _Sim:
             self.mode.edge_hold = self.algebra(t, y).phi
         except _NoCarve:
             self.mode.edge_hold = self.last_phi
-        self._cache = {}
-        try:
-            a = self.algebra(t, y)
-        except _NoCarve:
-            self.start_skid(t, y, 1)
-            return
-        if abs(a.L) > a.hold + 0.5 * self.margin(a.hold):
-            self.start_skid(t, y, 1 if a.L > 0 else -1)
-        self._cache = {}
+        self._carve_or_skid(t, y)
 
     def slip(self, t: float, y) -> None:
         """The carve's lateral force reached what the snow holds: skid on the side of L
