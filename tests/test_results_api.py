@@ -79,6 +79,19 @@ def test_carving_limit_status_follows_limited_by():
     assert list(limits.CARVING_LIMIT_STATUS.values()) == list(limits.LIMITS.values())
 
 
+def test_limits_old_import_paths_after_the_split():
+    """limits.py split by topic (issue 13): the result and the search live in
+    limits_result and limits_search; every old name is the same object from limits."""
+    from skicarve.analyses import limits_result, limits_search
+
+    for name in ("CarvingLimit", "LIMITS", "CARVING_LIMIT_STATUS", "LimitedBy"):
+        assert getattr(limits, name) is getattr(limits_result, name)
+    for name in ("PRESSURE_RTOL", "_Evaluator", "_scan", "_solve_crossing", "_end_of_carving"):
+        assert getattr(limits, name) is getattr(limits_search, name)
+    assert sc.CarvingLimit is limits.CarvingLimit and sc.carving_limit is limits.carving_limit
+    assert limits.carving_diagram is sc.carving_diagram
+
+
 def test_short_reprs_and_tables(ski_a, turn_a):
     for obj in (ski_a, turn_a, turn_a.equilibrium):
         text = repr(obj)
