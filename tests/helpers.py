@@ -1,4 +1,7 @@
+from contextlib import contextmanager
+
 import numpy as np
+import pytest
 
 import skicarve as sc
 
@@ -31,3 +34,35 @@ CHROMIUM_ARGS = [
     "--disable-component-update",
     "--disable-sync",
 ]
+
+
+#: Dask's timeouts for a 2-core machine shared with other work: starting a worker process
+#: (numpy, scipy, numba, skicarve) can take tens of seconds there.
+SLOW_MACHINE = {
+    "distributed.comm.timeouts.connect": "180s",
+    "distributed.comm.timeouts.tcp": "180s",
+    "distributed.deploy.lost-worker-timeout": "180s",
+}
+
+
+@contextmanager
+def local_cluster_client(n_workers=2):
+    """A Dask client on a LocalCluster of ``n_workers`` single-threaded worker processes,
+    with the generous timeouts of :data:`SLOW_MACHINE` (the ``cluster`` tests' fixtures);
+    skips the test where the ``sweep`` extra (distributed) is not installed."""
+    distributed = pytest.importorskip("distributed")
+    import dask
+
+    with (
+        dask.config.set(SLOW_MACHINE),
+        distributed.LocalCluster(
+            n_workers=n_workers,
+            threads_per_worker=1,
+            processes=True,
+            dashboard_address=":0",
+            death_timeout=120,
+        ) as cluster,
+        distributed.Client(cluster, timeout="120s") as c,
+    ):
+        c.wait_for_workers(n_workers, timeout=120)
+        yield c

@@ -7,6 +7,7 @@ import math
 
 import numpy as np
 import pytest
+from helpers import local_cluster_client
 
 import skicarve as sc
 from skicarve.cli import main
@@ -442,24 +443,8 @@ def test_design_old_import_paths_after_the_split():
 
 @pytest.fixture(scope="module")
 def client():
-    """A LocalCluster of two single-threaded worker processes, with the generous timeouts of
-    tests/test_sweep.py (a loaded 2-core machine)."""
-    distributed = pytest.importorskip("distributed")
-    import dask
-
-    slow = {
-        "distributed.comm.timeouts.connect": "180s",
-        "distributed.comm.timeouts.tcp": "180s",
-        "distributed.deploy.lost-worker-timeout": "180s",
-    }
-    with (
-        dask.config.set(slow),
-        distributed.LocalCluster(
-            n_workers=2, threads_per_worker=1, processes=True, dashboard_address=":0", death_timeout=120
-        ) as cluster,
-        distributed.Client(cluster, timeout="120s") as c,
-    ):
-        c.wait_for_workers(2, timeout=120)
+    """A LocalCluster of two single-threaded worker processes (tests/helpers.py)."""
+    with local_cluster_client() as c:
         yield c
 
 

@@ -16,6 +16,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from helpers import local_cluster_client
 
 import skicarve as sc
 from skicarve._errors import InputError
@@ -313,29 +314,88 @@ def test_a_changed_study_does_not_reuse_parts(tmp_path):
 
 
 # --------------------------------------------------------------------- clusters
-#: Dask's timeouts for a 2-core machine shared with other work: starting a worker process
-#: (numpy, scipy, numba, skicarve) can take tens of seconds there.
-SLOW_MACHINE = {
-    "distributed.comm.timeouts.connect": "180s",
-    "distributed.comm.timeouts.tcp": "180s",
-    "distributed.deploy.lost-worker-timeout": "180s",
-}
-
-
 @pytest.fixture(scope="module")
 def client():
-    distributed = pytest.importorskip("distributed")
-    import dask
-
-    with (
-        dask.config.set(SLOW_MACHINE),
-        distributed.LocalCluster(
-            n_workers=2, threads_per_worker=1, processes=True, dashboard_address=":0", death_timeout=120
-        ) as cluster,
-        distributed.Client(cluster, timeout="120s") as c,
-    ):
-        c.wait_for_workers(2, timeout=120)
+    with local_cluster_client() as c:
         yield c
+
+
+class _Worker:
+    def __init__(self, status):
+        import enum
+
+        self.status = enum.Enum("Status", [status])[status]
+
+
+@pytest.mark.parametrize(
+    "status, msg, kept",
+    [
+        ("closing", "Failed to communicate with scheduler during heartbeat.", False),
+        ("closing_gracefully", "Failed to communicate with scheduler during heartbeat.", False),
+        ("closed", "Failed to communicate with scheduler during heartbeat.", False),
+        ("running", "Failed to communicate with scheduler during heartbeat.", True),  # not shutdown
+        ("paused", "Failed to communicate with scheduler during heartbeat.", True),
+        ("closing", "Unexpected exception during heartbeat. Closing worker.", True),  # another error
+        ("closing", "Compute Failed", True),
+    ],
+)
+def test_worker_filter_drops_only_the_heartbeat_of_a_closing_worker(status, msg, kept):
+    import logging
+
+    from skicarve.studies._worker_setup import ShutdownHeartbeatFilter
+
+    worker = _Worker(status)
+    record = logging.LogRecord("distributed.worker", logging.ERROR, __file__, 1, msg, None, None)
+    assert ShutdownHeartbeatFilter(worker).filter(record) is kept
+
+
+HEARTBEAT_AT_SHUTDOWN = """
+import asyncio, sys, time
+import dask
+from distributed import Client, LocalCluster
+from skicarve.studies._schedulers import WORKER_CONFIG
+
+if __name__ == "__main__":
+    cfg = dict(WORKER_CONFIG) if sys.argv[1] == "skicarve" else {}
+    cfg["distributed.logging.distributed"] = "error"  # the workers log only errors, as in the CLI
+    with dask.config.set(cfg), LocalCluster(
+        n_workers=2, threads_per_worker=1, processes=True, dashboard_address=":0"
+    ) as cluster:
+        orig = cluster.scheduler.handlers["heartbeat_worker"]
+
+        async def slow(*args, **kw):  # a loaded scheduler: every heartbeat answered after 3 s
+            await asyncio.sleep(3.0)
+            return orig(*args, **kw)
+
+        cluster.scheduler.handlers["heartbeat_worker"] = slow
+        with Client(cluster) as c:
+            assert c.submit(sum, [1, 2]).result() == 3
+            time.sleep(2.0)  # the workers' heartbeats are in flight when the cluster closes
+    print("closed")
+"""
+
+
+@pytest.mark.cluster
+def test_closing_workers_heartbeat_error_stays_off_the_terminal(tmp_path):
+    """Why Dask's ERROR tracebacks reached the terminal after a successful local run: a
+    worker closed while its heartbeat was in flight (a slow scheduler, as under load), the
+    heartbeat failed on the closed connection and distributed.worker logged it at ERROR,
+    with a traceback, on the worker's stderr. Reproduced here by a scheduler that answers
+    heartbeats after 3 s: without skicarve's worker configuration the record appears, with
+    it (the preload skicarve.studies._worker_setup) it does not, and nothing else is lost."""
+    pytest.importorskip("distributed")
+    script = tmp_path / "heartbeat.py"
+    script.write_text(HEARTBEAT_AT_SHUTDOWN)
+    err = {}
+    for config in ("dask", "skicarve"):
+        p = subprocess.run(
+            [sys.executable, str(script), config], capture_output=True, text=True, env=ENV, timeout=600
+        )
+        assert p.returncode == 0 and p.stdout.strip() == "closed", p.stderr
+        err[config] = p.stderr
+    heartbeat = "Failed to communicate with scheduler during heartbeat."
+    assert heartbeat in err["dask"] and "CommClosedError" in err["dask"]  # the cause, reproduced
+    assert heartbeat not in err["skicarve"] and "Traceback" not in err["skicarve"], err["skicarve"]
 
 
 @pytest.mark.cluster
@@ -497,6 +557,39 @@ def test_cli_out_must_be_nc_or_zarr(tmp_path):
     assert rc == 2 and "--out: expected a .nc or .zarr file" in err
 
 
+HINT = "pip install 'skicarve[sweep]'"
+
+
+@pytest.mark.parametrize(
+    "missing, extra, words",
+    [
+        ("xarray", [], f"sweep: needs the sweep extra (xarray is not installed): {HINT}"),
+        (
+            "distributed",
+            ["--scheduler", "local"],
+            f"--scheduler: needs the sweep extra (distributed is not installed): {HINT}",
+        ),
+        ("zarr", ["--out", "r.zarr"], "--out: needs zarr, which is not installed: pip install zarr"),
+    ],
+)
+def test_cli_without_the_extra_says_what_to_install(tmp_path, capsys, monkeypatch, missing, extra, words):
+    """Without the sweep extra the command blamed STUDY (user trial); now the error names
+    what is missing and how to install it. The missing module is simulated: a None in
+    sys.modules makes its import raise ModuleNotFoundError."""
+    from skicarve.cli import main
+
+    (tmp_path / "s.toml").write_text(STUDY_TOML)
+    monkeypatch.setitem(sys.modules, missing, None)
+    monkeypatch.chdir(tmp_path)
+    rc = main(["sweep", "s.toml", "--out", "r.nc", "--scheduler", "serial", *extra])
+    err = capsys.readouterr().err
+    assert rc == 2
+    assert err == f"skicarve: error: {words}\n"
+    assert not list(tmp_path.glob("r.*"))
+    # the study itself is fine: a dry run needs none of the extra
+    assert main(["sweep", "s.toml", "--out", "r.nc", "--dry-run"]) == 0
+
+
 @pytest.mark.cluster
 def test_cli_local_equals_library_serial(tmp_path):
     pytest.importorskip("distributed")
@@ -516,11 +609,13 @@ def test_cli_local_equals_library_serial(tmp_path):
     assert rc == 0, err
     # Quiet: nothing of skicarve's own on stderr (no bar, no progress lines when it is not a
     # terminal, no message) and none of Dask's INFO and WARNING lines. What Dask logs at
-    # ERROR is its own and is let through on purpose: on a loaded machine a worker's
-    # heartbeat to the scheduler can fail ("Failed to communicate with scheduler during
-    # heartbeat.", logged with its traceback by distributed.worker) while every task result
-    # arrives intact, which the bitwise comparison below checks. This test once failed on
-    # exactly that record (under a load average of 15) by asserting an empty stderr.
+    # ERROR is its own and is let through on purpose. This test once failed (under a load
+    # average of 15) on "Failed to communicate with scheduler during heartbeat." with its
+    # traceback: a worker closing while its heartbeat was in flight. That record is now
+    # dropped in the workers while they close
+    # (test_closing_workers_heartbeat_error_stays_off_the_terminal); a heartbeat that fails
+    # while a worker runs is still logged, every task result arriving intact all the same,
+    # which the bitwise comparison below checks.
     records = dask_records(err)
     assert all(name and level in ("ERROR", "CRITICAL") for name, level, _ in records), err
     assert "12 cells" in out and "saved to r.nc" in out

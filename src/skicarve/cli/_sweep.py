@@ -18,7 +18,9 @@ from ._snow_ski import check_input_file
 #: than it saves.
 AUTO_LOCAL_CELLS = 400
 
-FLAGS = {"study": "STUDY", "scheduler": "--scheduler", "out": "--out", "sweep": "STUDY"}
+# "sweep" (the library's name for the run itself: a missing xarray) is not mapped to STUDY:
+# that error is about the installation, not the study file
+FLAGS = {"study": "STUDY", "scheduler": "--scheduler", "out": "--out"}
 
 
 def register(sub) -> None:

@@ -136,7 +136,7 @@ def sweep(
     if out_path is not None and out_path.suffix.lower() not in (".nc", ".zarr"):
         raise InputError("out", f"expected a .nc or .zarr path, got {short(str(out), 60)}")
     if out_path is not None and out_path.suffix.lower() == ".zarr":
-        _need("zarr", "out")
+        _need("zarr", "out", "pip install zarr")  # not part of the sweep extra
     info = RunInfo() if info is None else info
     info.scheduler = scheduler if isinstance(scheduler, str) else "client"
     tasks = plan(study)

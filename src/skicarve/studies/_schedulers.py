@@ -29,21 +29,30 @@ EXTRA_HINT = "pip install 'skicarve[sweep]'"
 #: allocations ~20 % dearer in CPU time (measured: 39 carved turns in one worker, 0.17 s
 #: with it, 0.14 s without, 0.13-0.15 s in the main process).
 WORKER_ENVIRON = {"OMP_NUM_THREADS": 1, "MKL_NUM_THREADS": 1, "OPENBLAS_NUM_THREADS": 1}
-#: The Dask configuration of the LocalCluster: :data:`WORKER_ENVIRON`, and no statistical
+#: The Dask configuration of the LocalCluster: :data:`WORKER_ENVIRON`, no statistical
 #: profiler in the workers (it samples the task thread 100 times a second; measured on a
 #: loaded 2-core machine, the worker's CPU time beyond its tasks fell from 33 % to 12 % of
-#: the tasks' without it).
+#: the tasks' without it), and the preload that keeps a closing worker's failed heartbeat
+#: (benign, at shutdown) off the user's terminal (:mod:`skicarve.studies._worker_setup`).
 WORKER_CONFIG = {
     "distributed.nanny.pre-spawn-environ": WORKER_ENVIRON,
     "distributed.worker.profile.enabled": False,
+    "distributed.worker.preload": ["skicarve.studies._worker_setup"],
 }
 
 
-def _need(module: str, what: str):
+def _need(module: str, what: str, install: str | None = None):
+    """``module``, imported; else an InputError naming ``what`` that says what to install:
+    the sweep extra (``install`` None: xarray, distributed) or ``install``."""
     try:
         return importlib.import_module(module)
     except ImportError:
-        raise InputError(what, f"needs {module.split('.')[0]} ({EXTRA_HINT})") from None
+        name = module.split(".")[0]
+        if install is None:
+            why = f"needs the sweep extra ({name} is not installed): {EXTRA_HINT}"
+        else:
+            why = f"needs {name}, which is not installed: {install}"
+        raise InputError(what, why) from None
 
 
 def check_scheduler(scheduler) -> Any:
