@@ -365,6 +365,49 @@ def test_cli_simulate_bad_input(extra, flag, capsys):
     assert err.count("\n") == 1 and err.startswith(f"skicarve: error: {flag}:"), err
 
 
+@pytest.mark.parametrize(
+    "extra, flag, control",
+    [
+        (["--control", "balance", "--edging", "30"], "--edging", "sine"),
+        (["--control", "balance", "--period", "3"], "--period", "sine"),
+        (["--angulation", "10"], "--angulation", "balance"),  # sine is the default control
+        (["--control", "sine", "--max-edging", "60"], "--max-edging", "balance"),
+        (["--switch", "120"], "--switch", "balance"),
+        (["--max-turn-duration", "10"], "--max-turn-duration", "balance"),
+    ],
+)
+def test_cli_simulate_flag_of_the_other_control(extra, flag, control, capsys):
+    """A flag of the other control was silently ignored (user trial): now a one-line
+    error naming it and the control it belongs to, exit 2, before any computation."""
+    argv = ["simulate", "A", "--slope", "20", "--speed", "10", "--turns", "2", *extra]
+    rc, stdout, err = _cli(argv, capsys)
+    assert rc == 2 and stdout == ""
+    assert err.count("\n") == 1 and err.startswith(
+        f"skicarve: error: {flag}: applies to --control {control} only"
+    )
+
+
+def test_cli_simulate_control_defaults_and_given_values():
+    """The control's flags still default to the documented values and pass given ones on."""
+    from skicarve.cli import build_parser
+    from skicarve.cli._simulate import _control
+
+    def control(*extra):
+        args = build_parser("simulate").parse_args(
+            ["simulate", "A", "--slope", "20", "--speed", "10", "--turns", "2", *extra]
+        )
+        return _control(args)
+
+    assert control() == sc.SineEdging(amplitude_deg=45.0, period_s=4.0)
+    assert control("--edging", "30", "--period", "3") == sc.SineEdging(amplitude_deg=30.0, period_s=3.0)
+    assert control("--control", "balance") == sc.BalanceEdging(
+        angulation_deg=0.0, switch_traverse_deg=150.0, max_edging_deg=75.0
+    )
+    assert control("--control", "balance", "--angulation", "5", "--switch", "120") == sc.BalanceEdging(
+        angulation_deg=5.0, switch_traverse_deg=120.0, max_edging_deg=75.0
+    )
+
+
 def test_innsbruck_scenario_qualitatively(ski_a):
     """Consecutive balanced turns on a steep slope from a low speed, with a snow that
     holds 1800 N laterally: the speed grows, the first turn is mostly carved, and every

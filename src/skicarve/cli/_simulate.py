@@ -77,27 +77,31 @@ def register(sub) -> None:
         help="sine: edging φ = A sin(2π t/P); balance: tan(φ − angulation) = L/N, "
         "edge change at the --switch traverse angle (default sine)",
     )
+    # the flags of one control default to None, so that one given with the other control is
+    # an error (_control_values) rather than silently ignored
     p.add_argument(
-        "--edging", type=number, default=45.0, help="sine: amplitude A [deg], 0 to 85 (default 45)"
+        "--edging", type=number, default=None, help="sine: amplitude A [deg], 0 to 85 (default 45)"
     )
-    p.add_argument("--period", type=number, default=4.0, help="sine: period P [s] of two turns (default 4)")
-    p.add_argument("--angulation", type=number, default=0.0, help="balance: angulation [deg], 0 to 60")
+    p.add_argument("--period", type=number, default=None, help="sine: period P [s] of two turns (default 4)")
+    p.add_argument(
+        "--angulation", type=number, default=None, help="balance: angulation [deg], 0 to 60 (default 0)"
+    )
     p.add_argument(
         "--max-edging",
         type=number,
-        default=75.0,
+        default=None,
         help="balance: the most the skier edges [deg], (0, 85] (default 75)",
     )
     p.add_argument(
         "--switch",
         type=number,
-        default=150.0,
+        default=None,
         help="balance: traverse angle of the edge change [deg] (default 150)",
     )
     p.add_argument(
         "--max-turn-duration",
         type=number,
-        default=30.0,
+        default=None,
         help="balance: end the run when a turn lasts longer than this [s] (default 30)",
     )
     g = p.add_argument_group("skier")
@@ -134,13 +138,45 @@ def register(sub) -> None:
     p.set_defaults(func=cmd_simulate, flags=FLAGS)
 
 
+#: The flags of each --control (argparse dest: flag, default); one given with the other
+#: control is an error, not silently ignored.
+CONTROL_FLAGS: dict[str, dict[str, tuple[str, float]]] = {
+    "sine": {"edging": ("--edging", 45.0), "period": ("--period", 4.0)},
+    "balance": {
+        "angulation": ("--angulation", 0.0),
+        "max_edging": ("--max-edging", 75.0),
+        "switch": ("--switch", 150.0),
+        "max_turn_duration": ("--max-turn-duration", 30.0),
+    },
+}
+
+
+def _control_values(args) -> dict[str, float]:
+    """The values of the chosen control's flags (their defaults where not given); an
+    InputError naming a flag of the other control given with this one."""
+    other = "balance" if args.control == "sine" else "sine"
+    for dest, (flag, _) in CONTROL_FLAGS[other].items():
+        if getattr(args, dest) is not None:
+            takes = ", ".join(f for f, _ in CONTROL_FLAGS[args.control].values())
+            raise InputError(
+                flag,
+                f"applies to --control {other} only; --control {args.control} "
+                f"{'(the default) ' if args.control == 'sine' else ''}takes {takes}",
+            )
+    return {
+        dest: default if getattr(args, dest) is None else getattr(args, dest)
+        for dest, (_, default) in CONTROL_FLAGS[args.control].items()
+    }
+
+
 def _control(args):
     from ..analyses.controls import BalanceEdging, SineEdging
 
+    v = _control_values(args)
     if args.control == "sine":
-        return SineEdging(amplitude_deg=args.edging, period_s=args.period)
+        return SineEdging(amplitude_deg=v["edging"], period_s=v["period"])
     return BalanceEdging(
-        angulation_deg=args.angulation, switch_traverse_deg=args.switch, max_edging_deg=args.max_edging
+        angulation_deg=v["angulation"], switch_traverse_deg=v["switch"], max_edging_deg=v["max_edging"]
     )
 
 
@@ -160,6 +196,7 @@ def cmd_simulate(args) -> int:
         mass=args.mass, drag_area=args.drag_area, friction=args.friction, air_density=args.air_density
     )
     control = _control(args)
+    max_turn_duration = _control_values(args).get("max_turn_duration", 30.0)  # balance only
     ski = resolve_ski(args.ski)
     if args.law is None:
         args.law = "yielding" if (args.snow is not None or args.yield_pressure is not None) else "linear"
@@ -175,7 +212,7 @@ def cmd_simulate(args) -> int:
         control=control,
         n_turns=args.turns,
         duration=args.duration,
-        max_turn_duration=args.max_turn_duration,
+        max_turn_duration=max_turn_duration,
         response=args.response,
         yield_check=_yield_check(args),
         sample_rate=args.rate,
