@@ -63,7 +63,7 @@ def work(tmp_path_factory):
         w = csv.writer(fh)
         w.writerow(rows[0])
         w.writerows([[r[0], float(r[1]) * 1000, float(r[2]) * 1000] for r in rows[1:]])
-    sc.builtin_ski("example").to_toml(d / "ski.toml")
+    sc.save_ski(sc.builtin_ski("example"), d / "ski.toml")
     return d
 
 

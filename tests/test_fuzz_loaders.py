@@ -190,7 +190,7 @@ def _ski_text():
 
     with tempfile.TemporaryDirectory() as d:
         p = Path(d) / "s.toml"
-        sc.builtin_ski("example").replace(name="fuzz").to_toml(p)
+        sc.save_ski(sc.builtin_ski("example").replace(name="fuzz"), p)
         return p.read_text()
 
 
