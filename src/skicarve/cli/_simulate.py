@@ -70,40 +70,7 @@ def register(sub) -> None:
     n = p.add_mutually_exclusive_group(required=True)
     n.add_argument("--turns", type=int, default=None, help="number of turns (edge changes), 1 to 1000")
     n.add_argument("--duration", type=number, default=None, help="simulated time [s]")
-    p.add_argument(
-        "--control",
-        choices=("sine", "balance"),
-        default="sine",
-        help="sine: edging φ = A sin(2π t/P); balance: tan(φ − angulation) = L/N, "
-        "edge change at the --switch traverse angle (default sine)",
-    )
-    # the flags of one control default to None, so that one given with the other control is
-    # an error (_control_values) rather than silently ignored
-    p.add_argument(
-        "--edging", type=number, default=None, help="sine: amplitude A [deg], 0 to 85 (default 45)"
-    )
-    p.add_argument("--period", type=number, default=None, help="sine: period P [s] of two turns (default 4)")
-    p.add_argument(
-        "--angulation", type=number, default=None, help="balance: angulation [deg], 0 to 60 (default 0)"
-    )
-    p.add_argument(
-        "--max-edging",
-        type=number,
-        default=None,
-        help="balance: the most the skier edges [deg], (0, 85] (default 75)",
-    )
-    p.add_argument(
-        "--switch",
-        type=number,
-        default=None,
-        help="balance: traverse angle of the edge change [deg] (default 150)",
-    )
-    p.add_argument(
-        "--max-turn-duration",
-        type=number,
-        default=None,
-        help="balance: end the run when a turn lasts longer than this [s] (default 30)",
-    )
+    _add_control_args(p)
     g = p.add_argument_group("skier")
     g.add_argument("--drag-area", type=number, default=0.5, help="drag area c_d A [m²], 0 to 2 (default 0.5)")
     g.add_argument(
@@ -138,26 +105,50 @@ def register(sub) -> None:
     p.set_defaults(func=cmd_simulate, flags=FLAGS)
 
 
-#: The flags of each --control (argparse dest: flag, default); one given with the other
-#: control is an error, not silently ignored.
-CONTROL_FLAGS: dict[str, dict[str, tuple[str, float]]] = {
-    "sine": {"edging": ("--edging", 45.0), "period": ("--period", 4.0)},
+#: The flags of each --control: argparse dest -> (flag, default, help). One given with
+#: the other control is an error (:func:`_control_values`), not silently ignored; so they
+#: default to None on the parser and take these defaults there.
+CONTROL_FLAGS: dict[str, dict[str, tuple[str, float, str]]] = {
+    "sine": {
+        "edging": ("--edging", 45.0, "amplitude A [deg], 0 to 85"),
+        "period": ("--period", 4.0, "period P [s] of two turns"),
+    },
     "balance": {
-        "angulation": ("--angulation", 0.0),
-        "max_edging": ("--max-edging", 75.0),
-        "switch": ("--switch", 150.0),
-        "max_turn_duration": ("--max-turn-duration", 30.0),
+        "angulation": ("--angulation", 0.0, "angulation [deg], 0 to 60"),
+        "max_edging": ("--max-edging", 75.0, "the most the skier edges [deg], (0, 85]"),
+        "switch": ("--switch", 150.0, "traverse angle of the edge change [deg]"),
+        "max_turn_duration": (
+            "--max-turn-duration",
+            30.0,
+            "end the run when a turn lasts longer than this [s]",
+        ),
     },
 }
+
+
+def _add_control_args(p) -> None:
+    """--control and the flags of each control (:data:`CONTROL_FLAGS`)."""
+    p.add_argument(
+        "--control",
+        choices=("sine", "balance"),
+        default="sine",
+        help="sine: edging φ = A sin(2π t/P); balance: tan(φ − angulation) = L/N, "
+        "edge change at the --switch traverse angle (default sine)",
+    )
+    for control, flags in CONTROL_FLAGS.items():
+        for dest, (flag, default, text) in flags.items():
+            p.add_argument(
+                flag, dest=dest, type=number, default=None, help=f"{control}: {text} (default {default:g})"
+            )
 
 
 def _control_values(args) -> dict[str, float]:
     """The values of the chosen control's flags (their defaults where not given); an
     InputError naming a flag of the other control given with this one."""
     other = "balance" if args.control == "sine" else "sine"
-    for dest, (flag, _) in CONTROL_FLAGS[other].items():
+    for dest, (flag, _, _) in CONTROL_FLAGS[other].items():
         if getattr(args, dest) is not None:
-            takes = ", ".join(f for f, _ in CONTROL_FLAGS[args.control].values())
+            takes = ", ".join(f for f, _, _ in CONTROL_FLAGS[args.control].values())
             raise InputError(
                 flag,
                 f"applies to --control {other} only; --control {args.control} "
@@ -165,7 +156,7 @@ def _control_values(args) -> dict[str, float]:
             )
     return {
         dest: default if getattr(args, dest) is None else getattr(args, dest)
-        for dest, (_, default) in CONTROL_FLAGS[args.control].items()
+        for dest, (_, default, _) in CONTROL_FLAGS[args.control].items()
     }
 
 
@@ -196,7 +187,10 @@ def cmd_simulate(args) -> int:
         mass=args.mass, drag_area=args.drag_area, friction=args.friction, air_density=args.air_density
     )
     control = _control(args)
-    max_turn_duration = _control_values(args).get("max_turn_duration", 30.0)  # balance only
+    # a balance flag; the sine control's turns end with its period
+    max_turn_duration = _control_values(args).get(
+        "max_turn_duration", CONTROL_FLAGS["balance"]["max_turn_duration"][1]
+    )
     ski = resolve_ski(args.ski)
     if args.law is None:
         args.law = "yielding" if (args.snow is not None or args.yield_pressure is not None) else "linear"
