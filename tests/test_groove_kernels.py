@@ -142,3 +142,81 @@ def test_equilibrium_compiled_equals_numpy():
     assert abs(a.turn_radius - b.turn_radius) < 1e-8 * a.turn_radius
     assert np.max(np.abs(a.pressure - b.pressure)) < 1e-8 * a.max_pressure
     assert abs(a.max_pressure - b.max_pressure) < 1e-8 * a.max_pressure
+
+
+def test_woodbury_factor_kernel_matches_numpy(groove_state):
+    """The fused compiled set-up (LU, Z = B⁻¹U, (I + VᵀZ)⁻¹, J⁻¹ ∂R/∂Mx) against the
+    LAPACK/numpy set-up of the same evaluation. J is a free-free beam's stiffness (cond
+    ~ 1e11; LU without and with pivoting): backward errors, then the solutions to 1e-6."""
+    disc, snow, kw, u, Mx = groove_state
+    nt = GrooveNewton(disc, snow, backend="numba", **kw)
+    _, ev, _ = nt.assemble(u, Mx)
+    J = nt.jacobian(u, Mx)[: nt.n, : nt.n]
+    a = _Woodbury(ev, None, nt.dR_dMx)  # LAPACK + numpy
+    b = _Woodbury(ev, nt.gk, nt.dR_dMx)  # the compiled kernel
+    assert a.ok and b.ok and a.gk is None and b.gk is not None
+    assert ev.U.shape[1] >= 2
+    rhs = np.random.default_rng(4).standard_normal(nt.n)
+    for x, r in ((b.extra, nt.dR_dMx), (b.solve(rhs), rhs)):
+        back = np.max(np.abs(J @ x - r)) / (np.max(np.abs(J)) * np.max(np.abs(x)) + np.max(np.abs(r)))
+        assert back < 1e-13
+    assert np.max(np.abs(a.extra - b.extra)) < 1e-6 * np.max(np.abs(a.extra))
+    xa, xb = a.solve(rhs), b.solve(rhs)
+    assert np.max(np.abs(xa - xb)) < 1e-6 * np.max(np.abs(xa))
+    assert np.max(np.abs(a.Sinv - b.Sinv)) < 1e-6 * np.max(np.abs(a.Sinv))
+
+
+def test_small_inverse():
+    rng = np.random.default_rng(5)
+    S = np.eye(6) + 0.3 * rng.standard_normal((6, 6))
+    S[[0, 3]] = S[[3, 0]]  # a row exchange for the pivoting
+    out = np.empty_like(S)
+    assert gk.small_inverse(S, out)
+    assert np.max(np.abs(out @ S - np.eye(6))) < 1e-12
+    S[2] = 0.0  # singular
+    assert not gk.small_inverse(S, np.empty_like(S))
+
+
+def test_track_range_bisection_is_the_walk():
+    """_track_range finds the track intervals where e = E - T s can be positive by
+    bisection; the definition is the walk over the tracks (written out here)."""
+    from skicarve.solvers._kernels.groove_section import _track_range
+
+    def walk(E, T, s):
+        m, j0, j1 = s.size, 0, s.size - 1
+        if T > 0:
+            if E <= 0:
+                return 0, 0
+            while j1 > 0 and s[j1 - 1] >= E / T:
+                j1 -= 1
+        elif T < 0:
+            while j0 < m - 1 and s[j0 + 1] <= E / T:
+                j0 += 1
+        elif E <= 0:
+            j1 = 0
+        return j0, j1
+
+    s = track_grid(0.06, 41)
+    rng = np.random.default_rng(6)
+    for _ in range(5000):
+        T = rng.choice([rng.uniform(-3, 3), 0.0])
+        E = T * rng.choice(s) if rng.random() < 0.2 else rng.uniform(-0.1, 0.2)  # ties on tracks
+        assert _track_range(E, T, s) == walk(E, T, s), (E, T)
+
+
+def test_post_processing_cache_follows_its_arguments():
+    """PostGrooveSnow caches the line reaction of a field (the post-processing asks for the
+    reaction and the largest pressure of the same points); other arguments of the same
+    shape are computed afresh."""
+    ski = sc.builtin_ski("A")
+    sol = solve_equilibrium(ski, sc.GrooveSnow(1e8, yield_pressure=2e5), Fz=1200, edging_angle_deg=45)
+    law = sol.snow
+    x = np.concatenate([sol.disc.x, sol.disc.post.xg.ravel()])
+    a = -0.004 + 0.0 * x
+    t = np.full(x.size, 1.0)
+    w = np.interp(x, sol.disc.x, np.asarray(sol.disc.sec_x["half_width"]))
+    f1 = law.line_reaction(a, t, w).f.copy()
+    assert law.max_pressure_section(a, t, w) is law._cache[a.shape][1].p_max
+    f2 = law.line_reaction(a - 0.001, t, w).f
+    fresh = law._evaluate(a - 0.001, t, w, None).reaction.f
+    assert np.array_equal(f2, fresh) and not np.allclose(f1, f2)

@@ -125,8 +125,20 @@ class PostGrooveSnow(SnowLaw):
         self.w_grid = np.asarray(disc.sec_x["half_width"])
         self._cache: dict = {}
 
-    def _reaction(self, a, t, w, level=None) -> FloorReaction:
+    def _reaction(self, a, t, w) -> FloorReaction:
+        """The line reaction at the points of a's shape, with the yielded width when the
+        snow has a yield pressure; cached, since the post-processing asks for the line
+        reaction and the largest pressure (and the yielded width) of the same fields."""
         a = np.asarray(a, float)
+        t, w = np.broadcast_to(np.asarray(t, float), a.shape), np.broadcast_to(np.asarray(w, float), a.shape)
+        hit = self._cache.get(a.shape)
+        if hit is not None and all(np.array_equal(x, y) for x, y in zip(hit[0], (a, t, w), strict=True)):
+            return hit[1]
+        out = self._evaluate(a, t, w, self.yield_pressure)
+        self._cache[a.shape] = ((a.copy(), t.copy(), w.copy()), out)
+        return out
+
+    def _evaluate(self, a, t, w, level) -> FloorReaction:
         floor = self.floor_all if a.size == self.n_all else self.floor_all[self.nx :]
         if self.gk is not None:
             return self._reaction_compiled(a, t, w, floor, level)
@@ -154,7 +166,7 @@ class PostGrooveSnow(SnowLaw):
     def yield_width(self, a, t, w):
         if self.yield_pressure is None:
             return super().yield_width(a, t, w)
-        return self._reaction(a, t, w, self.yield_pressure).width_above
+        return self._reaction(a, t, w).width_above
 
     def _floor_for(self, e):
         """The floor under the penetrations e (edge on the grid, or the width field)."""
@@ -162,13 +174,18 @@ class PostGrooveSnow(SnowLaw):
             return self.floor_all[: self.nx, 0]
         if e.ndim == 2 and e.shape[0] == self.nx:
             n = e.shape[1]
+            hit = self._cache.get(("field", n))
+            if hit is not None:
+                return hit
             y = self.w_grid[:, None] * np.linspace(-1.0, 1.0, n)[None, :]
             s_pts = self.sigma * y + self.w_grid[:, None]
             G = self.floor_all[: self.nx]
             j = np.clip(np.searchsorted(self.s, s_pts, side="right") - 1, 0, self.s.size - 2)
             lam = (s_pts - self.s[j]) / (self.s[j + 1] - self.s[j])
             rows = np.arange(self.nx)[:, None]
-            return G[rows, j] + lam * (G[rows, j + 1] - G[rows, j])
+            out = G[rows, j] + lam * (G[rows, j + 1] - G[rows, j])
+            self._cache["field", n] = out
+            return out
         return None
 
     def pressure(self, penetration):

@@ -143,15 +143,12 @@ class _Woodbury:
         self.gk = None
         self.ok = True
         self.v_idx, self.v_val = ev.v_idx, ev.v_val
-        if gk is not None:
-            Wf = ev.W.copy()
-            if gk.wide_lu(Wf, MAX_GROWTH):
-                self.gk, self.lu = gk, Wf
-        if self.gk is None:
-            self.lu, self.piv, info = dgbtrf(_wide_to_lapack(ev.W), WKL, WKU, overwrite_ab=1)
-            self.ok = info == 0
         r = ev.U.shape[1]
         self.Z, self.Sinv, self.extra = np.zeros((ev.W.shape[0], 0)), np.zeros((0, 0)), None
+        if gk is not None and self._compiled(ev, gk, extra, MAX_GROWTH):
+            return
+        self.lu, self.piv, info = dgbtrf(_wide_to_lapack(ev.W), WKL, WKU, overwrite_ab=1)
+        self.ok = info == 0
         if not self.ok:
             return
         X = self._band(ev.U if extra is None else np.column_stack([ev.U, extra]))
@@ -166,6 +163,21 @@ class _Woodbury:
         if extra is not None:
             self.extra = self._correct(X[:, r])
         self.ok = self.ok and bool(np.all(np.isfinite(X)))
+
+    def _compiled(self, ev: _Evaluation, gk, extra, max_growth) -> bool:
+        """The set-up by the compiled kernel (:func:`~skicarve.solvers._kernels.groove.woodbury_factor`);
+        False when its LU without pivoting is refused (LAPACK then takes over)."""
+        n, r = ev.W.shape[0], ev.U.shape[1]
+        Wf, Z, Sinv, xe = ev.W.copy(), np.empty((n, r)), np.empty((r, r)), np.empty(n)
+        has = extra is not None
+        rhs = np.ascontiguousarray(extra, float) if has else xe
+        code = gk.woodbury_factor(Wf, ev.U, rhs, has, ev.v_idx, ev.v_val, max_growth, Z, Sinv, xe)
+        if code == 1:
+            return False
+        self.gk, self.lu, self.Z, self.Sinv = gk, Wf, Z, Sinv
+        self.extra = xe if has else None
+        self.ok = code == 0
+        return True
 
     def _band(self, b):
         """B⁻¹ b for b (n, r)."""

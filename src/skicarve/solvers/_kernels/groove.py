@@ -18,7 +18,17 @@ the Gauss points of the mesh flattened element by element (sorted by x).
 """
 
 from .groove_assembly import far_coupling, groove_assemble
-from .groove_linalg import D_NEAR, WKL, WKU, groove_step, wide_lu, wide_solve_many, woodbury_apply
+from .groove_linalg import (
+    D_NEAR,
+    WKL,
+    WKU,
+    groove_step,
+    small_inverse,
+    wide_lu,
+    wide_solve_many,
+    woodbury_apply,
+    woodbury_factor,
+)
 from .groove_section import NO_FLOOR, groove_floor, groove_line_reaction, groove_section, suffix_floor
 
 __all__ = [
@@ -32,8 +42,10 @@ __all__ = [
     "groove_line_reaction",
     "groove_section",
     "groove_step",
+    "small_inverse",
     "suffix_floor",
     "wide_lu",
     "wide_solve_many",
     "woodbury_apply",
+    "woodbury_factor",
 ]

@@ -133,7 +133,7 @@ def groove_assemble(
     fw = np.empty(ng)
     mw = np.empty(ng)
     cg = np.empty((4, ng))
-    out = np.empty(10)
+    out = np.empty(18)
     Arow = np.zeros((1, m))
     Brow = np.zeros((1, m))
     nfar = 0

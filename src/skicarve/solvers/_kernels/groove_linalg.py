@@ -135,3 +135,102 @@ def groove_step(W, Z, Sinv, v_idx, v_val, R, z2, i_phi0, r_phi, inv_scale, mx_sc
     if not math.isfinite(nrm):
         return math.inf, math.inf
     return nrm, dphi
+
+
+@jit
+def small_inverse(S, out):
+    """``out = S⁻¹`` for a small dense S (Gauss-Jordan with partial pivoting); returns
+    False when S is singular or the inverse is not finite."""
+    r = S.shape[0]
+    A = S.copy()
+    for i in range(r):
+        for j in range(r):
+            out[_U(i), _U(j)] = 1.0 if i == j else 0.0
+    for c in range(r):
+        p = c
+        best = abs(A[_U(c), _U(c)])
+        for i in range(c + 1, r):
+            if abs(A[_U(i), _U(c)]) > best:
+                best = abs(A[_U(i), _U(c)])
+                p = i
+        if not (best > 0.0 and math.isfinite(best)):
+            return False
+        if p != c:
+            for j in range(r):
+                A[_U(c), _U(j)], A[_U(p), _U(j)] = A[_U(p), _U(j)], A[_U(c), _U(j)]
+                out[_U(c), _U(j)], out[_U(p), _U(j)] = out[_U(p), _U(j)], out[_U(c), _U(j)]
+        ip = 1.0 / A[_U(c), _U(c)]
+        for j in range(r):
+            A[_U(c), _U(j)] *= ip
+            out[_U(c), _U(j)] *= ip
+        for i in range(r):
+            if i != c:
+                f = A[_U(i), _U(c)]
+                if f != 0.0:
+                    for j in range(r):
+                        A[_U(i), _U(j)] -= f * A[_U(c), _U(j)]
+                        out[_U(i), _U(j)] -= f * out[_U(c), _U(j)]
+    for i in range(r):
+        for j in range(r):
+            if not math.isfinite(out[_U(i), _U(j)]):
+                return False
+    return True
+
+
+@jit
+def woodbury_factor(W, U, extra, has_extra, v_idx, v_val, max_growth, Z, Sinv, xe):
+    """The whole set-up of :class:`skicarve.analyses.groove_newton._Woodbury` in one pass:
+    the LU of the wide band W in place (:func:`wide_lu`), ``Z = B⁻¹ U``, ``S⁻¹ = (I +
+    Vᵀ Z)⁻¹`` and, with ``has_extra``, ``xe = J⁻¹ extra`` (Woodbury-corrected).
+
+    Returns 0 on success, 1 when the LU without pivoting is refused (the caller then
+    factors with LAPACK, as before), 2 when S is singular or a result is not finite."""
+    if not wide_lu(W, max_growth):
+        return 1
+    n = W.shape[0]
+    r = U.shape[1]
+    X = np.empty((n, r + 1))
+    for i in range(n):
+        for c in range(r):
+            X[_U(i), _U(c)] = U[_U(i), _U(c)]
+        X[_U(i), _U(r)] = extra[_U(i)] if has_extra else 0.0
+    B = X.copy()
+    wide_solve_many(W, B, X)
+    for i in range(n):
+        for c in range(r + 1):
+            if not math.isfinite(X[_U(i), _U(c)]):
+                return 2
+        for c in range(r):
+            Z[_U(i), _U(c)] = X[_U(i), _U(c)]
+    if r:
+        S = np.zeros((r, r))
+        for p in range(r):
+            for c in range(r):
+                acc = 1.0 if p == c else 0.0
+                for a in range(4):
+                    acc += v_val[_U(p), _U(a)] * X[_U(v_idx[_U(p), _U(a)]), _U(c)]
+                S[_U(p), _U(c)] = acc
+        if not small_inverse(S, Sinv):
+            return 2
+    if has_extra:
+        y = np.empty(n)
+        for i in range(n):
+            y[_U(i)] = X[_U(i), _U(r)]
+        cv = np.zeros(r)
+        for p in range(r):
+            acc = 0.0
+            for a in range(4):
+                acc += v_val[_U(p), _U(a)] * y[_U(v_idx[_U(p), _U(a)])]
+            cv[_U(p)] = acc
+        d = np.zeros(r)
+        for p in range(r):
+            acc = 0.0
+            for q in range(r):
+                acc += Sinv[_U(p), _U(q)] * cv[_U(q)]
+            d[_U(p)] = acc
+        for i in range(n):
+            acc = y[_U(i)]
+            for p in range(r):
+                acc -= Z[_U(i), _U(p)] * d[_U(p)]
+            xe[_U(i)] = acc
+    return 0

@@ -70,14 +70,10 @@ def _track_range(E, T, s):
     if T > 0.0:
         if E <= 0.0:
             j1 = 0
-        else:
-            sc = E / T
-            while j1 > 0 and s[_U(j1 - 1)] >= sc:
-                j1 -= 1
-    elif T < 0.0:
-        sc = E / T
-        while j0 < m - 1 and s[_U(j0 + 1)] <= sc:
-            j0 += 1
+        else:  # the number of tracks below E/T (at most m - 1), by bisection
+            j1 = min(m - 1, int(np.searchsorted(s, E / T, side="left")))
+    elif T < 0.0:  # the last track at or below E/T (at least 0)
+        j0 = min(m - 1, max(0, int(np.searchsorted(s, E / T, side="right")) - 1))
     elif E <= 0.0:
         j1 = 0
     return j0, j1
@@ -165,11 +161,16 @@ def groove_section(k, ku, a, t, w, sigma, s, G, i, level, deriv, A, B, out):
     :func:`skicarve.model.groove.floor_line_reaction`, into ``out``: ``f, m, ∂f/∂a,
     ∂f/∂t (= ∂m/∂a), ∂m/∂t``, contact width, largest pressure, width where ``p > level``.
     With ``deriv`` the derivatives of f and m with respect to the floor at the track
-    nodes go to the rows ``A[i]``, ``B[i]``."""
+    nodes go to the rows ``A[i]``, ``B[i]``. ``out`` has 18 entries: 0-7 the results, 8-9
+    the track range of the floor derivatives, 10-17 work space."""
     T = sigma * t
     E = T * w - a
     w2 = 2.0 * w
-    acc = np.zeros(8)  # f, m, J0 = ∫ c, J1 = ∫ c y, J2 = ∫ c y², width, p_max, width above
+    # f, m, J0 = ∫ c, J1 = ∫ c y, J2 = ∫ c y², width, p_max, width above: work space in
+    # out[10:18] (an allocation per section cost more than the closed-form section)
+    acc = out[10:18]
+    for q in range(8):
+        acc[q] = 0.0
     j0, j1 = _track_range(E, T, s)
     out[8] = j0
     out[9] = j0 - 1
@@ -243,7 +244,7 @@ def groove_line_reaction(k, ku, a, t, w, sigma, s, G, level, out):
     """:func:`groove_section` at every point (1-D ``a, t, w``; floors ``G`` (n, m)) into
     the rows ``f, m, ∂f/∂a, ∂f/∂t, ∂m/∂a, ∂m/∂t, width, p_max, width above level`` of
     ``out`` (9, n) (``level <= 0``: no level)."""
-    r = np.empty(10)
+    r = np.empty(18)
     dummy = np.empty((1, 1))
     for i in range(a.size):
         groove_section(k, ku, a[_U(i)], t[_U(i)], w[_U(i)], sigma, s, G, i, level, False, dummy, dummy, r)
