@@ -312,7 +312,12 @@ def test_groove_needs_fem(ski_a):
         sc.equilibrium(ski_a, GrooveSnow(1e8), Fz=1000, edging_angle_deg=30, method="shooting")
 
 
-@pytest.mark.parametrize("value", ["-1", "nan", "1e6"])
+def test_infinite_unloading_stiffness_is_refused_with_the_reason():
+    with pytest.raises(sc.InputError, match=r"^unloading_stiffness: k_u = inf .* is not available"):
+        GrooveSnow(1e8, float("inf"))
+
+
+@pytest.mark.parametrize("value", ["-1", "nan", "1e6", "inf"])
 def test_cli_bad_unloading_stiffness(value):
     p = subprocess.run(
         [

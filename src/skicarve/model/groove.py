@@ -138,7 +138,8 @@ class GrooveSnow(SnowLaw):
         Stiffness of the compaction (loading) branch [N/m³], within 1e5 to 1e10.
     unloading_stiffness : float, optional
         k_u [N/m³], at least k and at most 1e6 k; default 10 k. ``k_u = k`` is the
-        linear law; large k_u approaches snow that does not spring back.
+        linear law; large k_u approaches snow that does not spring back. The limit
+        itself (``inf``) is refused with an explanation: it is not available.
     yield_pressure : float, optional
         p_y [Pa] for the carve-or-skid check, as for :class:`LinearSnow`.
     n_tracks : int
@@ -175,6 +176,12 @@ class GrooveSnow(SnowLaw):
                 "unloading_stiffness",
                 f"expected a number in [k, {MAX_UNLOADING_RATIO:g} k] N/m³, got {self.unloading_stiffness!r}",
             ) from None
+        if ku == math.inf:
+            raise InputError(
+                "unloading_stiffness",
+                f"k_u = inf (no spring-back) is not available; give a value in [k, "
+                f"{MAX_UNLOADING_RATIO:g} k] (docs/model.md, groove law)",
+            )
         if not math.isfinite(ku) or not k <= ku <= MAX_UNLOADING_RATIO * k:
             raise InputError(
                 "unloading_stiffness",
