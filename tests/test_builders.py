@@ -557,12 +557,12 @@ def test_shared_mesh_parts_give_the_fresh_result():
 
     def caches_cleared():
         for f in (
-            discretisation._grid,
             discretisation._grid_pattern,
             discretisation.discretise,
             fem._topology,
         ):
             f.cache_clear()
+        discretisation._GRIDS.clear()
         ski_arrays.cache_clear()
 
     snow = sc.LinearSnow(1e7)

@@ -23,6 +23,7 @@ import numpy as np
 from .._errors import InputError, check_string, number_array, short
 from .._format import html_table, text_table
 from . import geometry
+from .stations import Stations
 
 logger = logging.getLogger(__name__)
 
@@ -91,7 +92,7 @@ def mass_to_line_density(x, half_width, mass: float, thickness=None) -> np.ndarr
 
 
 @dataclass(frozen=True, eq=False)
-class Ski:
+class Ski(Stations):
     """A ski tabulated at stations along its axis (SI units).
 
     Parameters
@@ -218,27 +219,8 @@ class Ski:
         """A copy with some fields changed (validated again)."""
         return dataclasses.replace(self, **changes)
 
-    # ---------------------------------------------------------- interpolation
-    def interp(self, name: str, x) -> np.ndarray:
-        """Profile ``name`` linearly interpolated at ``x`` [m]."""
-        return np.interp(x, self.x, getattr(self, name))
-
     # ------------------------------------------------------- derived geometry
-    @property
-    def x_tail(self) -> float:
-        """Tail end [m]."""
-        return float(self.x[0])
-
-    @property
-    def x_tip(self) -> float:
-        """Shovel tip end [m]."""
-        return float(self.x[-1])
-
-    @property
-    def length(self) -> float:
-        """Projected length l [m]."""
-        return self.x_tip - self.x_tail
-
+    # (interp, x_tail, x_tip and length: the Stations mixin)
     @functools.cached_property
     def _i_waist(self) -> int:
         # narrowest station between the widest points of the tail and shovel halves

@@ -12,25 +12,28 @@ from __future__ import annotations
 
 import functools
 import hashlib
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from functools import lru_cache
 
 import numpy as np
 
 from ..model import loads
 from ..model.constants import DEFAULT_BOOT_HALF_LENGTH
+from ..model.stations import Stations
+from . import _kernels
 from .backend import Backend
 from .fem import BeamProblem, BeamSections, station_table
-from .mesh import CsrPattern, HermiteMesh, hermite_basis
+from .mesh import CsrPattern, HermiteMesh, _gauss, hermite_basis
 
 #: The station arrays of :class:`SkiArrays`, in the order of its fields.
 STATION_ARRAYS = ("x", "half_width", "camber", "EI", "GJ", "line_density")
 
 
 @dataclass(frozen=True, eq=False)
-class SkiArrays:
+class SkiArrays(Stations):
     """A ski as the solvers see it: the station arrays and the few derived positions the
-    default start needs, read-only.
+    default start needs, read-only; ``interp``, ``x_tail``, ``x_tip`` and ``length`` as
+    a :class:`~skicarve.Ski`'s (the :class:`~skicarve.model.stations.Stations` mixin).
 
     Equal (and hashed) by content, :attr:`key`: two skis with the same arrays share one
     cached :class:`Discretisation`, also when one is a pickled copy of the other (as a
@@ -58,23 +61,40 @@ class SkiArrays:
     x_tail_contact: float
     x_shovel_contact: float
     mass: float
+    #: the station arrays as the rows of one read-only table (:data:`STATION_ARRAYS`)
+    _table: np.ndarray = field(init=False, repr=False)
 
     def __post_init__(self):
-        for name in STATION_ARRAYS:
-            arr = np.array(getattr(self, name), dtype=float)  # an own copy, read-only
-            arr.flags.writeable = False
-            object.__setattr__(self, name, arr)
+        # one read-only copy of the station arrays, the rows of one table (the compiled
+        # discretisation reads w ... ρ as one block)
+        try:
+            table = np.array([getattr(self, name) for name in STATION_ARRAYS], dtype=float)
+        except ValueError:
+            table = None
+        if table is None or table.ndim != 2:
+            raise ValueError(f"SkiArrays: {', '.join(STATION_ARRAYS)} must be 1-D arrays of one length")
+        table.flags.writeable = False
+        object.__setattr__(self, "_table", table)
+        for name, row in zip(STATION_ARRAYS, table, strict=True):
+            object.__setattr__(self, name, row)
         for name in ("x_waist", "x_tail_contact", "x_shovel_contact", "mass"):
             object.__setattr__(self, name, float(getattr(self, name)))
+
+    def __reduce__(self):
+        # a pickled copy (a worker process's) is built again: read-only, one table
+        fields = (*STATION_ARRAYS, "x_waist", "x_tail_contact", "x_shovel_contact", "mass")
+        return (type(self), tuple(getattr(self, name) for name in fields))
+
+    @property
+    def stations(self) -> np.ndarray:
+        """w, c, EI, GJ and ρ as one (5, n) read-only array (what the compiled discretisation reads)."""
+        return self._table[1:]
 
     @functools.cached_property
     def key(self) -> str:
         """SHA-1 of the arrays and positions: the identity of the content."""
-        h = hashlib.sha1()
-        for name in STATION_ARRAYS:
-            arr = getattr(self, name)
-            h.update(f"{name}{arr.shape}".encode())
-            h.update(arr.tobytes())
+        h = hashlib.sha1(str(self._table.shape).encode())
+        h.update(self._table.tobytes())
         h.update(np.array([self.x_waist, self.x_tail_contact, self.x_shovel_contact, self.mass]).tobytes())
         return h.hexdigest()
 
@@ -83,22 +103,6 @@ class SkiArrays:
 
     def __hash__(self):
         return hash(self.key)
-
-    def interp(self, name: str, x) -> np.ndarray:
-        """Station array ``name`` linearly interpolated at ``x`` [m]."""
-        return np.interp(x, self.x, getattr(self, name))
-
-    @property
-    def x_tail(self) -> float:
-        return float(self.x[0])
-
-    @property
-    def x_tip(self) -> float:
-        return float(self.x[-1])
-
-    @property
-    def length(self) -> float:
-        return self.x_tip - self.x_tail
 
 
 class _Grid:
@@ -113,14 +117,12 @@ class _Grid:
     radius makes a new mesh per ski, and most of its equilibria are never post-processed
     beyond a few scalars)."""
 
-    def __init__(self, x_tail: float, x_tip: float, n_elements: int, boot_half_length: float, n_gauss: int):
-        self.boot_half_length = b = boot_half_length
-        self.n_gauss = n_gauss
-        mesh = HermiteMesh.with_node_at_zero(x_tail, x_tip, n_elements, n_gauss)
+    def __init__(self, mesh: HermiteMesh, boot_half_length: float, force_shape, moment_shape):
+        self.boot_half_length = boot_half_length
+        self.n_gauss = mesh.n_gauss
         self.mesh = mesh
-        xg = mesh.xg
-        self.force_shape = loads.boot_hat(xg, b)
-        self.moment_shape = loads.boot_moment_shape(xg, b)
+        self.force_shape = force_shape
+        self.moment_shape = moment_shape
         nodes = mesh.nodes
         x = np.empty(2 * nodes.size - 1)
         x[0::2], x[1::2] = nodes, 0.5 * (nodes[1:] + nodes[:-1])
@@ -214,9 +216,71 @@ def _grid_pattern(ne: int, q: int) -> CsrPattern:
     return CsrPattern(np.concatenate(rows), np.concatenate(cols), (2 * nall + nx, 4 * (ne + 1)))
 
 
-@lru_cache(maxsize=32)
+#: The grids of the last skis' meshes, by (x_tail, x_tip, elements, boot, Gauss points).
+_GRIDS: dict[tuple, _Grid] = {}
+_GRIDS_MAX = 32
+
+
+def _cache_grid(key: tuple, grid: _Grid) -> _Grid:
+    if len(_GRIDS) >= _GRIDS_MAX:
+        del _GRIDS[next(iter(_GRIDS))]  # the oldest
+    _GRIDS[key] = grid
+    return grid
+
+
 def _grid(x_tail: float, x_tip: float, n_elements: int, boot_half_length: float, n_gauss: int) -> _Grid:
-    return _Grid(x_tail, x_tip, n_elements, boot_half_length, n_gauss)
+    """The :class:`_Grid` of a mesh, from the cache or built with numpy."""
+    key = (x_tail, x_tip, n_elements, boot_half_length, n_gauss)
+    hit = _GRIDS.get(key)
+    if hit is not None:
+        return hit
+    mesh = HermiteMesh.with_node_at_zero(x_tail, x_tip, n_elements, n_gauss)
+    b = boot_half_length
+    return _cache_grid(key, _Grid(mesh, b, loads.boot_hat(mesh.xg, b), loads.boot_moment_shape(mesh.xg, b)))
+
+
+def _compiled():
+    """The compiled discretisation (:mod:`._kernels.discretise`) when the compiled kernels
+    are loaded already (a process that solves with them), else None: discretising alone
+    does not import numba."""
+    if _kernels.load.cache_info().currsize == 0 or _kernels.load() is None:
+        return None
+    from ._kernels import discretise as kd
+
+    return kd
+
+
+def _build_compiled(kd, arrays: SkiArrays, n_elements: int, b: float, n_gauss: int):
+    """The grid (cached, or built here), the sections at its Gauss points and the parts of
+    :class:`BeamSections` the compiled solve reads, by the compiled kernels (the same
+    operations as the numpy code, bit-identical: ``tests/test_builders.py``)."""
+    key = (arrays.x_tail, arrays.x_tip, n_elements, b, n_gauss)
+    n_left, n_right = HermiteMesh.split_at_zero(arrays.x_tail, arrays.x_tip, n_elements)
+    nodes = kd.nodes_with_zero(arrays.x_tail, arrays.x_tip, n_left, n_right)
+    xi, gw = _gauss(n_gauss)
+    le, xg, wg, N, dN, d2N, force, moment, sec, Kh, Kp = kd.build(nodes, xi, gw, b, arrays.x, arrays.stations)
+    grid = _GRIDS.get(key)
+    if grid is None:
+        mesh = HermiteMesh._from_parts(nodes, n_gauss, le, xg, wg, N, dN, d2N, zero_node=n_left)
+        grid = _cache_grid(key, _Grid(mesh, b, force, moment))
+    else:
+        xg, wg, N, force = grid.mesh.xg, grid.mesh.wg, grid.mesh.N, grid.force_shape
+    xs, ws, cs = arrays.x, arrays.half_width, arrays.camber
+    rho_g, dR_dMx, nodal, prof, st_e, table = kd.section_parts(nodes, wg, N, force, sec[4], xs, ws, cs)
+    parts = {
+        "Kh": Kh,
+        "Kp": Kp,
+        "rho_g": rho_g,
+        "dR_dMx": dR_dMx,
+        "w_nodes": nodal[1],
+        "c_nodes": nodal[0],
+        "st_e": st_e,
+        "st_x": table[1],
+        "st_jc": table[2],
+        "st_jw": table[3],
+        "kernel_profile": (xg, nodal, prof, table),
+    }
+    return grid, sec, parts
 
 
 class Discretisation:
@@ -232,21 +296,27 @@ class Discretisation:
     def __init__(self, arrays: SkiArrays, n_elements: int, boot_half_length: float, n_gauss: int = 4):
         self.arrays = arrays
         self.boot_half_length = boot_half_length
-        grid = _grid(arrays.x_tail, arrays.x_tip, int(n_elements), float(boot_half_length), int(n_gauss))
+        n_elements, b, n_gauss = int(n_elements), float(boot_half_length), int(n_gauss)
+        kd = _compiled()
+        if kd is not None:
+            grid, sec, parts = _build_compiled(kd, arrays, n_elements, b, n_gauss)
+        else:
+            grid = _grid(arrays.x_tail, arrays.x_tip, n_elements, b, n_gauss)
+            sec = [np.interp(grid.mesh.xg, arrays.x, getattr(arrays, k)) for k in STATION_ARRAYS[1:]]
+            parts = None
         self._grid = grid
         mesh = self.mesh = grid.mesh
-        xg = mesh.xg
-        xs = arrays.x
         self.sections = BeamSections(
             mesh=mesh,
-            half_width=np.interp(xg, xs, arrays.half_width),
-            camber=np.interp(xg, xs, arrays.camber),
-            EI=np.interp(xg, xs, arrays.EI),
-            GJ=np.interp(xg, xs, arrays.GJ),
-            line_density=np.interp(xg, xs, arrays.line_density),
+            half_width=sec[0],
+            camber=sec[1],
+            EI=sec[2],
+            GJ=sec[3],
+            line_density=sec[4],
             force_shape=grid.force_shape,
             moment_shape=grid.moment_shape,
             profile=(arrays.x, arrays.half_width, arrays.camber),
+            parts=parts,
         )
         self.x = grid.x
         self.i0 = grid.i0
@@ -311,6 +381,9 @@ class Discretisation:
         nodes = self.mesh.nodes
         x_tc, x_sc = arrays.x_tail_contact, arrays.x_shovel_contact
         Lc = max(x_sc - x_tc, 0.5 * arrays.length)
+        kd = _compiled()
+        if kd is not None:  # the same operations compiled (bit-identical)
+            return (Lc, *kd.start_profile(nodes, arrays.x, arrays.half_width, arrays.camber, x_tc, x_sc, 21))
         w_mean = float(np.mean(arrays.interp("half_width", np.linspace(x_tc, x_sc, 21))))
         xc = np.clip(nodes, x_tc, x_sc)
         W, C = arrays.interp("half_width", xc), arrays.interp("camber", xc)

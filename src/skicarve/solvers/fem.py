@@ -120,6 +120,12 @@ class BeamSections:
         linearly interpolated in between (what ``half_width`` and ``camber`` sample).
         With it the snow reaction is integrated contact-aware (:func:`split_rule`);
         without it by the plain Gauss rule of the mesh.
+    parts : dict, optional
+        Parts the caller computed with the sections by the same operations (the compiled
+        discretisation of a new ski, :mod:`skicarve.solvers._kernels.discretise`): the
+        element stiffness ``Kh``, ``Kp`` (ne, 4, 4), ``rho_g``, ``dR_dMx``, and with
+        ``profile`` the station table ``st_*``, ``w_nodes``, ``c_nodes`` and the
+        compiled assembly's ``kernel_profile``. By default all are computed here.
     """
 
     mesh: HermiteMesh
@@ -131,6 +137,7 @@ class BeamSections:
     force_shape: np.ndarray
     moment_shape: np.ndarray
     profile: tuple | None = None
+    parts: dict | None = field(default=None, repr=False)
     _c: dict = field(default_factory=dict, init=False, repr=False)
 
     def __post_init__(self):
@@ -143,6 +150,14 @@ class BeamSections:
         m = self.mesh
         c = _Parts(self)  # K_csr, K_band, NNw and the Gauss-point operators: on first use
         object.__setattr__(self, "_c", c)
+        pre = self.parts
+        object.__setattr__(self, "parts", None)  # (kept in _c alone)
+        if pre is not None:
+            c.update(_mesh_template(m, self.force_shape, pre["dR_dMx"]))
+            c.update((k, v) for k, v in pre.items() if k != "kernel_profile")
+            if "kernel_profile" in pre:
+                self.__dict__["_kernel_profile"] = pre["kernel_profile"]
+            return
         # what depends on the mesh (and the boot's force shape) alone: built once per mesh
         c.update(_mesh_template(m, self.force_shape))
         wg = m.wg

@@ -55,13 +55,16 @@ def _topology(ne: int, ng: int) -> dict:
     return t
 
 
-def _mesh_template(mesh: HermiteMesh, force_shape: np.ndarray) -> dict:
+def _mesh_template(mesh: HermiteMesh, force_shape: np.ndarray, dR_dMx: np.ndarray | None = None) -> dict:
     """The parts of :class:`BeamSections` that depend on the mesh and the skier's force
     shape alone (band and residual indices, ∂R/∂Mx, the CSR pattern of K), cached on the
     mesh; the index arrays and sparsity patterns are shared by every mesh of the same size
     (:func:`_topology`). A new ski of a length already seen only computes its sections.
     The Gauss-point operators and the products of basis functions, which only the numpy
     assembly reads, are built on first use (:func:`_mesh_part`).
+
+    ``dR_dMx``, if given, is that part computed by the caller by the same operations (the
+    compiled discretisation of a new ski).
 
     The returned dict is shared: its arrays must not be modified."""
     cache = mesh._derived.setdefault("beam_sections", {})
@@ -76,9 +79,11 @@ def _mesh_template(mesh: HermiteMesh, force_shape: np.ndarray) -> dict:
     c = {k: v for k, v in topo.items() if not k.startswith("_")}
     c["_K_pattern"] = topo["_K_pattern"]
     # -∫ s u on the φ dofs: the derivative of R with respect to Mx
-    bv = -np.einsum("eg,ega->ea", wg * force_shape, m.N)
-    be = np.stack([np.zeros_like(bv), bv], axis=1)
-    c["dR_dMx"] = np.bincount(c["res_idx"], be.ravel(), minlength=n)
+    if dR_dMx is None:
+        bv = -np.einsum("eg,ega->ea", wg * force_shape, m.N)
+        be = np.stack([np.zeros_like(bv), bv], axis=1)
+        dR_dMx = np.bincount(c["res_idx"], be.ravel(), minlength=n)
+    c["dR_dMx"] = dR_dMx
     c["i0"] = int(np.argmin(np.abs(m.nodes)))
     for v in c.values():
         if isinstance(v, np.ndarray):

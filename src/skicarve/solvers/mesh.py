@@ -137,13 +137,36 @@ class HermiteMesh:
         cls, x_start: float, x_end: float, n_elements: int, n_gauss: int = 4
     ) -> HermiteMesh:
         """Near-uniform mesh of ``[x_start, x_end]`` (``x_start < 0 < x_end``) with a node at 0."""
-        span = x_end - x_start
-        n_left = int(np.clip(round(n_elements * (-x_start) / span), 1, n_elements - 1))
-        n_right = n_elements - n_left
+        n_left, n_right = cls.split_at_zero(x_start, x_end, n_elements)
         nodes = np.concatenate(
             [np.linspace(x_start, 0.0, n_left + 1), np.linspace(0.0, x_end, n_right + 1)[1:]]
         )
         return cls(nodes, n_gauss)
+
+    @staticmethod
+    def split_at_zero(x_start: float, x_end: float, n_elements: int) -> tuple[int, int]:
+        """The elements left and right of 0 in :meth:`with_node_at_zero`."""
+        span = x_end - x_start
+        n_left = min(max(round(n_elements * (-x_start) / span), 1), n_elements - 1)
+        return n_left, n_elements - n_left
+
+    @classmethod
+    def _from_parts(cls, nodes, n_gauss, le, xg, wg, N, dN, d2N, zero_node: int | None = None) -> HermiteMesh:
+        """The mesh of ``nodes`` with its derived arrays (and the index of its node at 0)
+        computed elsewhere, by the same operations as :meth:`__post_init__` (the compiled
+        discretisation of a new ski, :mod:`skicarve.solvers._kernels.discretise`); not
+        checked again."""
+        mesh = object.__new__(cls)
+        for name, v in zip(
+            ("nodes", "n_gauss", "le", "xg", "wg", "N", "dN", "d2N"),
+            (nodes, n_gauss, le, xg, wg, N, dN, d2N),
+            strict=True,
+        ):
+            object.__setattr__(mesh, name, v)
+        object.__setattr__(mesh, "_derived", {})
+        if zero_node is not None:
+            mesh.__dict__["zero_node"] = zero_node  # (the cached property's value)
+        return mesh
 
     @property
     def n_elements(self) -> int:
