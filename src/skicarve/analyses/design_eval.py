@@ -11,7 +11,7 @@ from collections.abc import Callable
 import numpy as np
 
 from .._errors import InputError, NoCarvedTurnError
-from ..model.catalogue import describe
+from ..model.catalogue import MIN_CONTACT_SHARE, describe
 from .design_problem import DesignProblem, Target
 from .design_result import TargetOutcome
 
@@ -114,6 +114,9 @@ def _constraints(ev: _Evaluator, problem: DesignProblem):
         funcs.append((t, side, bound, g))
     if {"sidecut_radius", "waist_width"} & set(problem.bounds):
         funcs.append((_FITS, "max", _FIT_SHARE, lambda u: _FIT_SHARE - problem.contact_share(u)))
+        funcs.append(
+            (_FITS_MIN, "min", MIN_CONTACT_SHARE, lambda u: problem.contact_share(u) - MIN_CONTACT_SHARE)
+        )
     return funcs
 
 
@@ -121,6 +124,8 @@ def _constraints(ev: _Evaluator, problem: DesignProblem):
 #: length: the shovel and tail need the rest (catalogue_ski refuses L >= length).
 _FIT_SHARE = 0.97
 _FITS = Target("mass", min=0.0)  # a stand-in label for the geometric constraint (see _label)
+# and for the shortest contact length catalogue_ski builds (MIN_CONTACT_SHARE of the length)
+_FITS_MIN = Target("mass", min=0.0)
 
 
 def _objective(ev: _Evaluator, problem: DesignProblem) -> Callable[[np.ndarray], float]:
@@ -164,6 +169,8 @@ def _outcomes(ev: _Evaluator, problem: DesignProblem, u: np.ndarray) -> list[Tar
 def _label(c) -> str:
     if c[0] is _FITS:
         return f"the contact length sqrt(8 D R) at most {_FIT_SHARE:g} of the ski length"
+    if c[0] is _FITS_MIN:
+        return f"the contact length sqrt(8 D R) at least {MIN_CONTACT_SHARE:g} of the ski length"
     return c[0].label
 
 

@@ -325,7 +325,7 @@ def show_rows(ski: Ski) -> list[tuple[str, str]]:
         ("swing weight (about it)", fmt(d["swing_weight_kgm2"], "kg m²")),
         ("EI mean / max", f"{d['EI_mean_Nm2']:.4g} / {d['EI_max_Nm2']:.4g} N m²"),
         ("GJ mean / max", f"{d['GJ_mean_Nm2']:.4g} / {d['GJ_max_Nm2']:.4g} N m²"),
-        ("stations", f"{int(d['stations'])}"),
+        ("stations", f"{d['stations']}"),
     ]
 
 

@@ -26,7 +26,11 @@ FIGURES = (".png", ".pdf", ".svg")
 def register_layup(sub) -> None:
     ly = sub.add_parser("layup", help="EI, GJ and mass from a ski's construction; writes a ski file")
     ly.add_argument("layup", metavar="LAYUP", help="layup TOML file (see skicarve.stiffness)")
-    ly.add_argument("--out", default=None, help="ski TOML to write (default: LAYUP name + _ski.toml)")
+    ly.add_argument(
+        "--out",
+        default=None,
+        help="ski TOML to write (default: the LAYUP file's name + _ski.toml, in the current folder)",
+    )
     ly.add_argument("--plot", default=None, help="figure of EI, GJ and z0 along x (.png/.pdf/.svg)")
     ly.add_argument("--csv", default=None, help="write the per-station table as CSV")
     ly.add_argument(
@@ -46,7 +50,8 @@ def cmd_layup(args) -> int:
 
     src = check_input_file("LAYUP", args.layup)
     inputs = [("LAYUP", src)]
-    out = Path(args.out) if args.out is not None else src.with_name(src.stem + "_ski.toml")
+    # outputs go where the user runs the command (as every command's), not next to the input
+    out = Path(args.out) if args.out is not None else Path(src.stem + "_ski.toml")
     out = check_output("--out", out, inputs=inputs, suffixes=(".toml",))
     plot = check_output("--plot", args.plot, inputs=inputs, suffixes=FIGURES)
     csv_path = check_output("--csv", args.csv, inputs=inputs)

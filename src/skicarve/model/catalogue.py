@@ -36,6 +36,25 @@ FLEX_SHAPES: dict[str, dict[str, float]] = {
 }
 
 
+#: The shortest contact length L (between the widest points) of a catalogue ski as a share
+#: of its length: tip and tail together at most as long as the stretch between them. Real
+#: skis have 0.85-0.9 (the paper's skis A and B 0.88, the default ski 0.90), short
+#: skiboards about 0.65; below a half the ski would be mostly overhang.
+MIN_CONTACT_SHARE = 0.5
+
+
+def sidecut_radius_range(length: float, side_cut: float) -> tuple[float, float]:
+    """The sidecut radii R [m] a catalogue ski of ``length`` [m] and side cut D [m] can
+    have: ``L = sqrt(8 D R)`` (Eq. 1, 2) from :data:`MIN_CONTACT_SHARE` of the length
+    (included) up to the length (excluded).
+
+    >>> lo, hi = sidecut_radius_range(1.76, 0.0195)  # the default widths 110/66/100 mm
+    >>> print(f"{lo:.2f} to {hi:.2f} m")
+    4.96 to 19.86 m
+    """
+    return (MIN_CONTACT_SHARE * length) ** 2 / (8.0 * side_cut), length**2 / (8.0 * side_cut)
+
+
 @dataclass(frozen=True)
 class Layout:
     """Where the parts of a catalogue ski lie along x [m] (origin at the mounting point):
@@ -59,19 +78,26 @@ def layout(
     mount_offset: float = 0.0,
 ) -> Layout:
     """The contact length ``L = sqrt(8 D R)`` (Eq. 1 and 2) and the ends: the tail gets a
-    third and the shovel two thirds of ``length - L``."""
+    third and the shovel two thirds of ``length - L``.
+
+    ``L`` must be shorter than the ski (room for tip and tail) and at least
+    :data:`MIN_CONTACT_SHARE` of its length, so the sidecut radius must lie in
+    :func:`sidecut_radius_range`."""
     S, W, T = float(tip_width), float(waist_width), float(tail_width)
     if not (W < S and W < T):
         raise InputError("waist_width", f"must be below tip and tail widths, got W={W}, S={S}, T={T} m")
     D = float(geometry.sidecut_depth(W, S, T))
     if not np.isfinite(sidecut_radius) or sidecut_radius <= 0:
         raise InputError("sidecut_radius", f"must be > 0 m, got {sidecut_radius}")
-    L = float(np.sqrt(8.0 * D * sidecut_radius))
-    if not (0.0 < L < length):
+    lo, hi = sidecut_radius_range(length, D)
+    if not lo <= sidecut_radius < hi:
         raise InputError(
             "sidecut_radius",
-            f"implies a contact length {L:.3f} m that does not fit the ski length {length} m",
+            f"expected {lo:.3g} to {hi:.3g} m for a {length:g} m ski with a side cut D of {1e3 * D:.3g} mm "
+            f"(the contact length sqrt(8 D R) from {MIN_CONTACT_SHARE:g} of the length up to the length), "
+            f"got {sidecut_radius:g}",
         )
+    L = float(np.sqrt(8.0 * D * sidecut_radius))
     ext = length - L
     x_t_c, x_s_c = mount_offset - L / 2.0, mount_offset + L / 2.0
     return Layout(x_t_c - ext / 3.0, x_t_c, x_s_c, x_s_c + 2.0 * ext / 3.0, mount_offset, L)
@@ -303,7 +329,7 @@ def catalogue_ski(
     )
 
 
-def describe(ski: Ski) -> dict[str, float]:
+def describe(ski: Ski) -> dict[str, float | int]:
     """The catalogue numbers of any ski, read back from its stations (SI units).
 
     Lengths, widths, side cut and sidecut radius are :meth:`Ski.summary`'s; the camber
@@ -311,7 +337,7 @@ def describe(ski: Ski) -> dict[str, float]:
     the chord through them, and the tip and tail rises are the heights of the ends above
     the contact points; ``balance_point_m`` is the centre of mass (from the mounting
     point) and ``swing_weight_kgm2`` the moment of inertia ∫ ρ (x - x_cm)² dx about it,
-    for a yaw rotation of the ski alone.
+    for a yaw rotation of the ski alone; ``stations`` is the number of stations (an int).
 
     Examples
     --------
@@ -338,6 +364,6 @@ def describe(ski: Ski) -> dict[str, float]:
         GJ_EI_ratio_mean=float(np.trapezoid(ski.GJ / ski.EI, x) / ski.length),
         balance_point_m=x_cm,
         swing_weight_kgm2=float(np.trapezoid(rho * (x - x_cm) ** 2, x)),
-        stations=float(x.size),
+        stations=int(x.size),
     )
     return out

@@ -154,7 +154,7 @@ class BeamSections:
         object.__setattr__(self, "parts", None)  # (kept in _c alone)
         if pre is not None:
             c.update(_mesh_template(m, self.force_shape, pre["dR_dMx"]))
-            c.update((k, v) for k, v in pre.items() if k != "kernel_profile")
+            c.update((k, v) for k, v in pre.items() if k not in ("dR_dMx", "kernel_profile"))
             if "kernel_profile" in pre:
                 self.__dict__["_kernel_profile"] = pre["kernel_profile"]
             return
