@@ -52,6 +52,8 @@ def _parts(d):
         out[k] = s._c[k]
     out.update({f"kernel_profile {i}": v for i, v in enumerate(s._kernel_profile)})
     out.update({f"start_profile {i}": v for i, v in enumerate(d.start_profile)})
+    out.update({f"sec_x {k}": v for k, v in d.sec_x.items()})
+    assert all(not v.flags.writeable for v in d.sec_x.values())
     return out
 
 

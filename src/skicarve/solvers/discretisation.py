@@ -117,15 +117,16 @@ class _Grid:
     radius makes a new mesh per ski, and most of its equilibria are never post-processed
     beyond a few scalars)."""
 
-    def __init__(self, mesh: HermiteMesh, boot_half_length: float, force_shape, moment_shape):
+    def __init__(self, mesh: HermiteMesh, boot_half_length: float, force_shape, moment_shape, x=None):
         self.boot_half_length = boot_half_length
         self.n_gauss = mesh.n_gauss
         self.mesh = mesh
         self.force_shape = force_shape
         self.moment_shape = moment_shape
         nodes = mesh.nodes
-        x = np.empty(2 * nodes.size - 1)
-        x[0::2], x[1::2] = nodes, 0.5 * (nodes[1:] + nodes[:-1])
+        if x is None:  # (else computed by the same operations: the compiled discretisation)
+            x = np.empty(2 * nodes.size - 1)
+            x[0::2], x[1::2] = nodes, 0.5 * (nodes[1:] + nodes[:-1])
         self.x = x
         for arr in (x, self.force_shape, self.moment_shape):
             arr.flags.writeable = False
@@ -260,13 +261,16 @@ def _build_compiled(kd, arrays: SkiArrays, n_elements: int, b: float, n_gauss: i
     xi, gw = _gauss(n_gauss)
     le, xg, wg, N, dN, d2N, force, moment, sec, Kh, Kp = kd.build(nodes, xi, gw, b, arrays.x, arrays.stations)
     grid = _GRIDS.get(key)
-    if grid is None:
-        mesh = HermiteMesh._from_parts(nodes, n_gauss, le, xg, wg, N, dN, d2N, zero_node=n_left)
-        grid = _cache_grid(key, _Grid(mesh, b, force, moment))
-    else:
+    if grid is not None:
         xg, wg, N, force = grid.mesh.xg, grid.mesh.wg, grid.mesh.N, grid.force_shape
     xs, ws, cs = arrays.x, arrays.half_width, arrays.camber
-    rho_g, dR_dMx, nodal, prof, st_e, table = kd.section_parts(nodes, wg, N, force, sec[4], xs, ws, cs)
+    rho_g, dR_dMx, nodal, prof, st_e, table, gx, sec_x = kd.section_parts(
+        nodes, wg, N, force, sec[4], xs, ws, cs, arrays.line_density
+    )
+    if grid is None:
+        mesh = HermiteMesh._from_parts(nodes, n_gauss, le, xg, wg, N, dN, d2N, zero_node=n_left)
+        grid = _cache_grid(key, _Grid(mesh, b, force, moment, gx))
+    sec_x.flags.writeable = False
     parts = {
         "Kh": Kh,
         "Kp": Kp,
@@ -280,7 +284,7 @@ def _build_compiled(kd, arrays: SkiArrays, n_elements: int, b: float, n_gauss: i
         "st_jw": table[3],
         "kernel_profile": (xg, nodal, prof, table),
     }
-    return grid, sec, parts
+    return grid, sec, parts, dict(zip(("half_width", "camber", "line_density"), sec_x, strict=True))
 
 
 class Discretisation:
@@ -299,7 +303,8 @@ class Discretisation:
         n_elements, b, n_gauss = int(n_elements), float(boot_half_length), int(n_gauss)
         kd = _compiled()
         if kd is not None:
-            grid, sec, parts = _build_compiled(kd, arrays, n_elements, b, n_gauss)
+            grid, sec, parts, sec_x = _build_compiled(kd, arrays, n_elements, b, n_gauss)
+            self.__dict__["sec_x"] = sec_x  # (the cached property's value, the same numbers)
         else:
             grid = _grid(arrays.x_tail, arrays.x_tip, n_elements, b, n_gauss)
             sec = [np.interp(grid.mesh.xg, arrays.x, getattr(arrays, k)) for k in STATION_ARRAYS[1:]]

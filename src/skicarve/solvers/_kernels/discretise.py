@@ -173,13 +173,15 @@ def build(nodes, xi, gw, b, xs, stations):
 
 
 @jit
-def section_parts(nodes, wg, N, force, rho, xs, ws, cs):
+def section_parts(nodes, wg, N, force, rho, xs, ws, cs, rhos):
     """What :class:`skicarve.solvers.fem.BeamSections` derives from the sections and the
     ski profile for the compiled solver (as its numpy code does): ``rho_g`` = ρ g [N/m],
     ``dR_dMx`` (the residual's derivative with respect to Mx: ``-Σ_g w_g s N_a`` on the φ
     dofs, assembled element by element), ``nodal`` = (c, w) at the nodes [m], ``prof`` =
     (x, w, c) of the stations and the station table (:func:`station_table`: the stations
-    strictly inside an element, ``st_e`` and the rows x, |Δc'|, |Δw'| of ``table``)."""
+    strictly inside an element, ``st_e`` and the rows x, |Δc'|, |Δw'| of ``table``); and
+    for the post-processing the grid x (the nodes and the element midpoints) and w, c [m]
+    and ρ [kg/m] there (``rhos`` the stations' ρ)."""
     ne, ng = wg.shape
     rho_g = np.empty((ne, ng))
     dR = np.zeros(4 * (ne + 1))
@@ -198,7 +200,16 @@ def section_parts(nodes, wg, N, force, rho, xs, ws, cs):
     prof = np.empty((3, ns))
     prof[0], prof[1], prof[2] = xs, ws, cs
     st_e, table = station_table(nodes, xs, ws, cs)
-    return rho_g, dR, nodal, prof, st_e, table
+    gx = np.empty(2 * ne + 1)
+    for i in range(ne + 1):
+        gx[2 * i] = nodes[i]
+    for i in range(ne):
+        gx[2 * i + 1] = 0.5 * (nodes[i + 1] + nodes[i])
+    sec_x = np.empty((3, gx.size))
+    sec_x[0] = _interp_sorted(gx, xs, ws)
+    sec_x[1] = _interp_sorted(gx, xs, cs)
+    sec_x[2] = _interp_sorted(gx, xs, rhos)
+    return rho_g, dR, nodal, prof, st_e, table, gx, sec_x
 
 
 @jit
