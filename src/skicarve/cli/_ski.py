@@ -80,7 +80,13 @@ def _register_new(ss) -> None:
         metavar="TIP/WAIST/TAIL",
         help="full widths [mm], each 20 to 250, waist the narrowest (default 110/66/100)",
     )
-    g.add_argument("--radius", type=number, default=15.0, help="sidecut radius R [m], 1 to 1000 (default 15)")
+    g.add_argument(
+        "--radius",
+        type=number,
+        default=15.0,
+        help="sidecut radius R [m] (default 15): its contact length sqrt(8 D R) from half "
+        "the length up to the length (for 176 cm, 110/66/100 mm: 4.96 to 19.9 m)",
+    )
     g.add_argument(
         "--camber", type=number, default=4.0, help="camber height under the foot [mm], -50 to 50 (default 4)"
     )
