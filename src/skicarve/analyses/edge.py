@@ -100,12 +100,16 @@ def trial_edge(disc: Discretisation, u: np.ndarray, kern) -> tuple[float | None,
     ``sin φ / cos φ``: equal to round-off)."""
     op = disc._grid_operator
     sec = disc.sec_all
+    xp = disc.post.xg.ravel()
+    if not xp.flags.writeable:  # (the kernel is compiled for the writable mesh array)
+        xp = xp.copy()
     _, radius, depth = kern.trial_edge(
         op.data,
         op.indices,
         op.indptr,
         np.ascontiguousarray(u, dtype=float),
         disc.x,
+        xp,
         disc.x.size + disc.post.xg.size,
         sec["camber"],
         sec["half_width"],

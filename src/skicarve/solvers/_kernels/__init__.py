@@ -197,6 +197,7 @@ def _smoke_trial_edge(ns) -> None:
         _ro(indptr),
         u,
         _ro(x),
+        np.empty(0),  # (no post Gauss points; writable, as the solver's)
         nall,
         _ro(np.zeros(nall)),
         _ro(np.full(nall, 0.03)),

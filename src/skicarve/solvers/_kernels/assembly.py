@@ -72,12 +72,21 @@ def _gauss_loads(h, phi, Mx, k, ey, wq, camber, w, skier_force, rho_g, force_sha
 
 
 @jit
-def _add_plain_element(R, abT, e, Kh, Kp, ur, N, fw, mw, cg, re):
-    """Add element ``e``'s stiffness and plain-rule load terms (``fw``, ``mw``, ``cg`` of
-    :func:`_gauss_loads`) to the residual R and the band ``abT``."""
+def add_element_terms(R, B, e, Kh, Kp, ur, N, fw, mw, cg, jac, band_t, off):
+    """Add element ``e``'s residual ``K ur - ∫ (f, m) N`` and, with ``jac``, its Jacobian
+    ``K + ∫ cg N N`` (blocks hh, hφ, φh, φφ) to R and the band ``B``: ``fw``, ``mw``,
+    ``cg`` are the weighted line force, line torque and ``-w_g ∂(f, m)/∂(h, φ)`` at its
+    Gauss points (:func:`_gauss_loads`). ``J[i, j]`` goes to ``B[j, off + i - j]`` when
+    ``band_t`` (``abT`` of :func:`assemble`, ``off = KL + KU``), else to
+    ``B[i, off + j - i]`` (the groove law's wide band, :mod:`.groove_assembly`).
+
+    One helper for both assemblies, the band layout a flag: the branch is taken outside
+    the products, so it costs nothing measurable (a copy through element arrays cost
+    ~15 %).
+    """
     b = 4 * e
     for ia in range(4):
-        ra = ia + (ia & 2)
+        ra = b + ia + (ia & 2)
         sh = 0.0
         sp = 0.0
         for ib in range(4):
@@ -87,10 +96,17 @@ def _add_plain_element(R, abT, e, Kh, Kp, ur, N, fw, mw, cg, re):
         for g in range(NG):
             sh -= fw[_U(g)] * N[_U(e), _U(g), _U(ia)]
             sp -= mw[_U(g)] * N[_U(e), _U(g), _U(ia)]
-        re[_U(ra)] = sh
-        re[_U(ra + 2)] = sp
-    for r in range(8):
-        R[_U(b + r)] += re[_U(r)]
+        R[_U(ra)] += sh
+        R[_U(ra + 2)] += sp
+    if jac:
+        add_element_jacobian(B, e, Kh, Kp, N, cg, band_t, off)
+
+
+@jit
+def add_element_jacobian(B, e, Kh, Kp, N, cg, band_t, off):
+    """Add element ``e``'s Jacobian ``K + ∫ cg N N`` to the band ``B`` (the layouts of
+    :func:`add_element_terms`)."""
+    b = 4 * e
     for ia in range(4):
         ra = b + ia + (ia & 2)
         for ib in range(4):
@@ -101,14 +117,20 @@ def _add_plain_element(R, abT, e, Kh, Kp, ur, N, fw, mw, cg, re):
             j3 = Kp[_U(e), _U(ia), _U(ib)]
             for g in range(NG):
                 nn = N[_U(e), _U(g), _U(ia)] * N[_U(e), _U(g), _U(ib)]
-                j0 += cg[_U(0), _U(g)] * nn
-                j1 += cg[_U(1), _U(g)] * nn
-                j2 += cg[_U(2), _U(g)] * nn
-                j3 += cg[_U(3), _U(g)] * nn
-            abT[_U(cb), _U(KL + KU + ra - cb)] += j0
-            abT[_U(cb + 2), _U(KL + KU + ra - cb - 2)] += j1
-            abT[_U(cb), _U(KL + KU + ra - cb + 2)] += j2
-            abT[_U(cb + 2), _U(KL + KU + ra - cb)] += j3
+                j0 += cg[0, _U(g)] * nn
+                j1 += cg[1, _U(g)] * nn
+                j2 += cg[2, _U(g)] * nn
+                j3 += cg[3, _U(g)] * nn
+            if band_t:
+                B[_U(cb), _U(off + ra - cb)] += j0
+                B[_U(cb + 2), _U(off + ra - cb - 2)] += j1
+                B[_U(cb), _U(off + ra - cb + 2)] += j2
+                B[_U(cb + 2), _U(off + ra - cb)] += j3
+            else:
+                B[_U(ra), _U(off + cb - ra)] += j0
+                B[_U(ra), _U(off + cb + 2 - ra)] += j1
+                B[_U(ra + 2), _U(off + cb - ra - 2)] += j2
+                B[_U(ra + 2), _U(off + cb - ra)] += j3
 
 
 @jit
@@ -136,7 +158,6 @@ def assemble_plain(
     fw = np.empty(NG)  # w_g f at the Gauss points of an element
     mw = np.empty(NG)
     cg = np.empty((4, NG))  # -w_g ∂(f, m)/∂(h, φ) in the block order hh, hφ, φh, φφ
-    re = np.empty(8)  # element residual, local dofs [h_i h'_i φ_i φ'_i h_j h'_j φ_j φ'_j]
     for e in range(wg.shape[0]):
         for g in range(NG):
             h, phi = _gauss_fields(u, N, e, g)
@@ -145,8 +166,45 @@ def assemble_plain(
             _, _, fw[_U(g)], mw[_U(g)], cg[0, _U(g)], cg[1, _U(g)], cg[2, _U(g)], cg[3, _U(g)] = _gauss_loads(
                 h, phi, Mx, k, ey, *sec
             )
-        _add_plain_element(R, abT, e, Kh, Kp, ur, N, fw, mw, cg, re)
+        add_element_terms(R, abT, e, Kh, Kp, ur, N, fw, mw, cg, True, True, KL + KU)
     return _status(u, R, nodes)
+
+
+@jit
+def residual_plain(
+    u, nodes, i0, Mx, k, ey, N, wg, camber, half_width, skier_force, force_shape, rho_g, Kh, Kp, R, cgs
+):
+    """The residual of :func:`assemble_plain` (the same operations) without the Jacobian:
+    its Gauss-point factors ``-w_g ∂(f, m)/∂(h, φ)`` go to ``cgs`` (n_elements, 4, NG)
+    for :func:`jacobian_plain`, which builds the same Jacobian from them when it is
+    needed (a trial point of the line search needs only R; the last one of a solve
+    never needs its Jacobian)."""
+    R[:] = 0.0
+    ur = np.empty_like(u)
+    _relative_dofs(u, nodes, i0, ur)
+    fw = np.empty(NG)
+    mw = np.empty(NG)
+    no_band = np.empty((0, 0))
+    for e in range(wg.shape[0]):
+        cg = cgs[_U(e)]
+        for g in range(NG):
+            h, phi = _gauss_fields(u, N, e, g)
+            ix = (_U(e), _U(g))
+            sec = (wg[ix], camber[ix], half_width[ix], skier_force[ix], rho_g[ix], force_shape[ix])
+            _, _, fw[_U(g)], mw[_U(g)], cg[0, _U(g)], cg[1, _U(g)], cg[2, _U(g)], cg[3, _U(g)] = _gauss_loads(
+                h, phi, Mx, k, ey, *sec
+            )
+        add_element_terms(R, no_band, e, Kh, Kp, ur, N, fw, mw, cg, False, True, KL + KU)
+    return _status(u, R, nodes)
+
+
+@jit
+def jacobian_plain(Kh, Kp, N, cgs, abT):
+    """The Jacobian of :func:`assemble_plain` into ``abT`` from the factors ``cgs`` that
+    :func:`residual_plain` stored (bit for bit the same)."""
+    abT[:, :] = 0.0
+    for e in range(cgs.shape[0]):
+        add_element_jacobian(abT, e, Kh, Kp, N, cgs[_U(e)], True, KL + KU)
 
 
 @jit
@@ -230,6 +288,73 @@ def _split_elements(u, nodes, k, ey, xs, ws, cs, kx, ke, R, abT, re, jb, info):
 
 
 @jit
+def _sample_elements(u, nodes, N, Mx, k, ey, sec, xg, nodal, c_kink, full, kinks, Kh, Kp, ur, R, abT):
+    """The element loop of :func:`assemble`: the kink functions ±|t| w - a (- ey) of the
+    contact-aware rule (fem.split_rule) at the samples node, Gauss points, node of every
+    element, their sign changes recorded as candidates in ``kinks = (c_e, c_i, c_j,
+    bound, C, tmax)`` with the elements' factors C k I0 le² of the kink bounds (``C``,
+    from the Gauss rule's kink constant ``c_kink``) and largest |tan φ| (``tmax``); when
+    ``full``, the plain rule's element terms go to R and ``abT``. ``sec = (wg, camber,
+    half_width, skier_force, force_shape, rho_g)`` at the Gauss points, ``nodal`` camber and
+    half width at the nodes. Returns the number of candidates."""
+    wg, camber, half_width, skier_force, force_shape, rho_g = sec
+    c_e, c_i, c_j, bound, C, tmax = kinks
+    c_nodes = nodal[0]
+    w_nodes = nodal[1]
+    nc = 0
+    fw = np.empty(NG)  # w_g f at the Gauss points of an element
+    mw = np.empty(NG)
+    cg = np.empty((4, NG))  # -w_g ∂(f, m)/∂(h, φ) in the block order hh, hφ, φh, φφ
+    # the first node's kink functions
+    tn = abs(math.tan(u[2]))
+    xprev = nodes[0]
+    f0p, f1p, i0n, _ = _kink_sample(tn, u[0] + c_nodes[0], w_nodes[0], ey, 0.0, 0.0)
+    for e in range(wg.shape[0]):
+        b = 4 * e
+        i0e = i0n
+        tm = tn
+        for q in range(NG + 1):
+            if q == NG:  # the element's second node
+                ta = abs(math.tan(u[_U(b + 6)]))
+                a = u[_U(b + 4)] + c_nodes[_U(e + 1)]
+                w = w_nodes[_U(e + 1)]
+                xcur = nodes[_U(e + 1)]
+                tn = ta
+            else:
+                h, phi = _gauss_fields(u, N, e, q)
+                ix = (_U(e), _U(q))
+                w = half_width[ix]
+                if full:
+                    sec = (wg[ix], camber[ix], w, skier_force[ix], rho_g[ix], force_shape[ix])
+                    a, t, fw[_U(q)], mw[_U(q)], cg[0, _U(q)], cg[1, _U(q)], cg[2, _U(q)], cg[3, _U(q)] = (
+                        _gauss_loads(h, phi, Mx, k, ey, *sec)
+                    )
+                else:
+                    t = math.tan(phi)
+                    a = h + camber[ix]
+                ta = abs(t)
+                xcur = xg[_U(e), _U(q)]
+            g0, g1, i0q, changed = _kink_sample(ta, a, w, ey, f0p, f1p)
+            if changed:
+                nc = _record_kinks(c_e, c_i, c_j, bound, nc, e, q, changed, g0 - f0p, g1 - f1p, xcur - xprev)
+            f0p = g0
+            f1p = g1
+            if i0q > i0e:
+                i0e = i0q
+            if ta > tm:
+                tm = ta
+            xprev = xcur
+            if q == NG:
+                i0n = i0q
+        le = nodes[_U(e + 1)] - nodes[_U(e)]
+        C[e] = c_kink * k * i0e * le * le
+        tmax[e] = tm
+        if full:
+            add_element_terms(R, abT, e, Kh, Kp, ur, N, fw, mw, cg, True, True, KL + KU)
+    return nc
+
+
+@jit
 def assemble(
     u,
     nodes,
@@ -285,71 +410,19 @@ def assemble(
     if par[2] == 0.0:  # (the solver calls assemble_plain itself: fewer arguments)
         return math.nan
     full = par[2] == 1.0
-    c_nodes = nodal[0]
-    w_nodes = nodal[1]
     ne = wg.shape[0]
     ur = np.empty_like(u)
     if full:  # (R and abT are not touched when only counting: they may be empty)
         R[:] = 0.0
         abT[:, :] = 0.0
         _relative_dofs(u, nodes, i0, ur)
-    # kink candidates of the contact-aware rule (fem.split_rule): the kink functions
-    # ±|t| w - a (- ey) at the samples node, Gauss points, node of every element
+    # kink candidates of the contact-aware rule (fem.split_rule), and the plain rule's terms
     c_e, c_i, c_j, bound = _kink_work(ne, ey, stations.shape[1])
     C = np.empty(ne)  # the elements' factors C k I0 le² of the kink bounds
     tmax = np.empty(ne)  # and their largest |tan φ|
-    nc = 0
-    fw = np.empty(NG)  # w_g f at the Gauss points of an element
-    mw = np.empty(NG)
-    cg = np.empty((4, NG))  # -w_g ∂(f, m)/∂(h, φ) in the block order hh, hφ, φh, φφ
-    re = np.empty(8)  # element residual, local dofs [h_i h'_i φ_i φ'_i h_j h'_j φ_j φ'_j]
-    jb = np.empty((4, 4, 4))  # Jacobian blocks of an element [c, a, b]
-    # the first node's kink functions
-    tn = abs(math.tan(u[2]))
-    xprev = nodes[0]
-    f0p, f1p, i0n, _ = _kink_sample(tn, u[0] + c_nodes[0], w_nodes[0], ey, 0.0, 0.0)
-    for e in range(ne):
-        b = 4 * e
-        i0e = i0n
-        tm = tn
-        for q in range(NG + 1):
-            if q == NG:  # the element's second node
-                ta = abs(math.tan(u[_U(b + 6)]))
-                a = u[_U(b + 4)] + c_nodes[_U(e + 1)]
-                w = w_nodes[_U(e + 1)]
-                xcur = nodes[_U(e + 1)]
-                tn = ta
-            else:
-                h, phi = _gauss_fields(u, N, e, q)
-                ix = (_U(e), _U(q))
-                w = half_width[ix]
-                if full:
-                    sec = (wg[ix], camber[ix], w, skier_force[ix], rho_g[ix], force_shape[ix])
-                    a, t, fw[_U(q)], mw[_U(q)], cg[0, _U(q)], cg[1, _U(q)], cg[2, _U(q)], cg[3, _U(q)] = (
-                        _gauss_loads(h, phi, Mx, k, ey, *sec)
-                    )
-                else:
-                    t = math.tan(phi)
-                    a = h + camber[ix]
-                ta = abs(t)
-                xcur = xg[_U(e), _U(q)]
-            g0, g1, i0q, changed = _kink_sample(ta, a, w, ey, f0p, f1p)
-            if changed:
-                nc = _record_kinks(c_e, c_i, c_j, bound, nc, e, q, changed, g0 - f0p, g1 - f1p, xcur - xprev)
-            f0p = g0
-            f1p = g1
-            if i0q > i0e:
-                i0e = i0q
-            if ta > tm:
-                tm = ta
-            xprev = xcur
-            if q == NG:
-                i0n = i0q
-        le = nodes[_U(e + 1)] - nodes[_U(e)]
-        C[e] = par[0] * k * i0e * le * le
-        tmax[e] = tm
-        if full:
-            _add_plain_element(R, abT, e, Kh, Kp, ur, N, fw, mw, cg, re)
+    sec = (wg, camber, half_width, skier_force, force_shape, rho_g)
+    kinks = (c_e, c_i, c_j, bound, C, tmax)
+    nc = _sample_elements(u, nodes, N, Mx, k, ey, sec, xg, nodal, par[0], full, kinks, Kh, Kp, ur, R, abT)
     # the contact-aware rule: in the elements split, the split rule's snow terms minus
     # the plain rule's
     xs = prof[0]
@@ -359,6 +432,8 @@ def assemble(
     if not full:
         info[0] = _count_elements(ke)
         return 0.0
+    re = np.empty(8)  # element residual, local dofs [h_i h'_i φ_i φ'_i h_j h'_j φ_j φ'_j]
+    jb = np.empty((4, 4, 4))  # Jacobian blocks of an element [c, a, b]
     _split_elements(u, nodes, k, ey, xs, ws, cs, kx, ke, R, abT, re, jb, info)
     return _status(u, R, nodes)
 

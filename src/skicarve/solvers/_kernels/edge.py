@@ -74,12 +74,56 @@ def _fit_points(x, v, unit):
 
 
 @jit
-def trial_edge(data, indices, indptr, u, x, nall, camber_all, w_all, i0, unit, iterations):
+def _section_depth(data, indices, indptr, u, nall, camber_all, w_all, p):
+    """``(depth, φ, cos φ, sin φ, a)`` of post point ``p``: its deepest point below the
+    snow surface [m], ``(-a + |tan φ| w) cos φ``, as the numpy edge geometry computes it."""
+    h = _row(data, indices, indptr, u, p)
+    phi = _row(data, indices, indptr, u, nall + p)
+    a = h + camber_all[_U(p)]
+    c = math.cos(phi)
+    sn = math.sin(phi)
+    t = sn / c  # (not math.tan: one call fewer, within an ulp of it)
+    return (-a + abs(t) * w_all[_U(p)]) * c, phi, c, sn, a
+
+
+@jit
+def _post_depth(data, indices, indptr, u, x, xp, nall, camber_all, w_all, phis, cs, sns, depth):
+    """The deepest point [m] of ``depth`` (that of the grid points) and the post Gauss
+    points at ``xp`` (sorted; NaN if any is NaN). Each point's depth
+    ``d(φ) = -a cos φ + w |sin φ|`` is Lipschitz in φ with a constant ``≤ |a| + w``, so
+    ``d ≤ d(φ_j) + |φ - φ_j| (|a| + w)`` with ``φ_j`` (cos, sin: ``cs``, ``sns``) at the
+    grid point ``x_j`` just before it; only the points where that bound passes the
+    deepest so far are computed exactly (with sin and cos, the cost of the pass): the
+    same maximum, without the trigonometry at most points."""
+    nx = x.size
+    j = 0
+    for q in range(nall - nx):
+        p = nx + q
+        xq = xp[_U(q)]
+        while j + 1 < nx and x[_U(j + 1)] <= xq:
+            j += 1
+        phi = _row(data, indices, indptr, u, nall + p)
+        a = _row(data, indices, indptr, u, p) + camber_all[_U(p)]
+        w = w_all[_U(p)]
+        lip = abs(a) + w
+        bound = -a * cs[_U(j)] + w * abs(sns[_U(j)]) + abs(phi - phis[_U(j)]) * lip + 1e-9 * lip
+        if bound <= depth:  # (False for a NaN: computed, and the NaN found)
+            continue
+        d = _section_depth(data, indices, indptr, u, nall, camber_all, w_all, p)[0]
+        if d != d:
+            return math.nan
+        if d > depth:
+            depth = d
+    return depth
+
+
+@jit
+def trial_edge(data, indices, indptr, u, x, xp, nall, camber_all, w_all, i0, unit, iterations):
     """``(phi_b, radius, depth)`` of the dofs ``u``: φ at the binding [rad], the turn radius
     [m] (NaN without edging, contact or circle) and the deepest point below the snow
     surface [m]. ``(data, indices, indptr)``: the CSR grid operator of the
-    discretisation (rows: h at the ``nall`` post points, then φ there; the grid x first);
-    ``unit``: the fit points on [0, 1]."""
+    discretisation (rows: h at the ``nall`` post points, then φ there; the grid x first,
+    then the post Gauss points at ``xp``); ``unit``: the fit points on [0, 1]."""
     nx = x.size
     depth = -math.inf
     finite = True
@@ -87,25 +131,24 @@ def trial_edge(data, indices, indptr, u, x, nall, camber_all, w_all, i0, unit, i
     side = -1.0 if phi_b >= 0 else 1.0
     e_edge = np.empty(nx)
     Y = np.empty(nx)
-    for p in range(nall):
-        h = _row(data, indices, indptr, u, p)
-        phi = _row(data, indices, indptr, u, nall + p)
-        a = h + camber_all[_U(p)]
-        c = math.cos(phi)
-        sn = math.sin(phi)
-        t = sn / c  # (not math.tan: one call fewer, within an ulp of it)
-        w = w_all[_U(p)]
-        pen = -a + abs(t) * w
-        d = pen * c
+    phis = np.empty(nx)
+    cs = np.empty(nx)
+    sns = np.empty(nx)
+    for p in range(nx):
+        d, phi, c, sn, a = _section_depth(data, indices, indptr, u, nall, camber_all, w_all, p)
         if d != d:
             finite = False  # (np.max propagates a NaN)
         elif d > depth:
             depth = d
-        if p < nx:
-            y_e = side * w
-            e_edge[_U(p)] = -(a + t * y_e)
-            Y[_U(p)] = y_e * c - a * sn
-    if not finite:
+        y_e = side * w_all[_U(p)]
+        e_edge[_U(p)] = -(a + (sn / c) * y_e)
+        Y[_U(p)] = y_e * c - a * sn
+        phis[_U(p)] = phi
+        cs[_U(p)] = c
+        sns[_U(p)] = sn
+    if finite:
+        depth = _post_depth(data, indices, indptr, u, x, xp, nall, camber_all, w_all, phis, cs, sns, depth)
+    else:
         depth = math.nan
     if not abs(phi_b) > 1e-12:
         return phi_b, math.nan, depth

@@ -14,9 +14,9 @@ import math
 
 import numpy as np
 
-from . import KL, KU
+from . import KL, KU, NG
 from ._jit import jit
-from .assembly import assemble_plain
+from .assembly import assemble_plain, jacobian_plain, residual_plain
 from .linalg import block_lu, newton_step
 
 _U = np.uint64  # cast of an index known to be >= 0 (see linalg.block_lu)
@@ -51,6 +51,16 @@ def _evaluate(x, n, free_mx, Mx, nodes, i0, k, ey, N, wg, camber, half_width, sf
 
 
 @jit
+def _residual(x, n, free_mx, Mx, nodes, i0, k, ey, N, wg, camber, half_width, sf, fs, rho_g, Kh, Kp, R, cgs):
+    """The residual at ``x`` (:func:`_evaluate` without the Jacobian, whose Gauss-point
+    factors go to ``cgs`` for :func:`~skicarve.solvers._kernels.assembly.jacobian_plain`)."""
+    Mx_x = x[_U(n)] if free_mx else Mx
+    return residual_plain(
+        x[:n], nodes, i0, Mx_x, k, ey, N, wg, camber, half_width, sf, fs, rho_g, Kh, Kp, R, cgs
+    )
+
+
+@jit
 def _step(lu, R, x, n, free_mx, need, z2, dR_dMx, i_phi0, phi0, inv_scale, mx_scale, dx):
     """The Newton correction into ``dx`` with the factors ``lu`` (``z2`` = J⁻¹ ∂R/∂Mx,
     computed when ``need``): ``(norm, max |Δφ|)`` as ``_Factor.step``."""
@@ -78,10 +88,11 @@ _ACCEPTED, _SIMPLIFIED, _FLOOR, _LOST = range(4)
 
 
 @jit
-def _line_search(x, dx, lam, nrm, n, free_mx, Mx, sec, lu, Rt, abTt, xt, dxb, z2, aux, par):
+def _line_search(x, dx, lam, nrm, n, free_mx, Mx, sec, lu, Rt, cgs, xt, dxb, z2, aux, par):
     """Deuflhard's damping of the step ``dx`` from ``x`` (norm ``nrm``), starting at ``lam``:
-    the trial point goes to ``xt`` (its residual and Jacobian to ``Rt``, ``abTt``), the
-    simplified correction to ``dxb``. ``aux = (dR_dMx, i_phi0, phi0, inv_scale)``. Returns
+    the trial point goes to ``xt`` (its residual to ``Rt``, the factors of its Jacobian to
+    ``cgs``: the caller builds it only for an accepted point), the simplified correction
+    to ``dxb``. ``aux = (dR_dMx, i_phi0, phi0, inv_scale)``. Returns
     ``(outcome, lam, nb)``: :data:`_ACCEPTED` (the trial point passes the monotonicity test),
     :data:`_SIMPLIFIED` (a full step whose simplified correction ``nb`` is below the
     tolerance: converged at ``xt + dxb``), :data:`_FLOOR` (the test is lost in round-off:
@@ -96,7 +107,7 @@ def _line_search(x, dx, lam, nrm, n, free_mx, Mx, sec, lu, Rt, abTt, xt, dxb, z2
     while True:
         for i in range(nx):
             xt[_U(i)] = x[_U(i)] + lam * dx[_U(i)]
-        st = _evaluate(xt, n, free_mx, Mx, *sec, Rt, abTt)
+        st = _residual(xt, n, free_mx, Mx, *sec, Rt, cgs)
         if st < phi_guard:
             nb, _ = _step(lu, Rt, xt, n, free_mx, False, z2, dR_dMx, i_phi0, phi0, inv_scale, mx_scale, dxb)
             if nb <= (1.0 - lam / 4.0) * nrm:
@@ -113,6 +124,15 @@ def _line_search(x, dx, lam, nrm, n, free_mx, Mx, sec, lu, Rt, abTt, xt, dxb, z2
         floor = nrm <= roundoff
         if lam < lambda_min or (floor and lam < 0.5):
             return (_FLOOR if floor else _LOST), lam, nrm
+
+
+@jit
+def _work(n, ne):
+    """The work arrays of :func:`newton_plain` for ``n`` dofs and ``ne`` elements: the
+    residual and band of the iterate, the residual and the Jacobian's Gauss-point factors
+    of the trial point, the block LU and J⁻¹ ∂R/∂Mx."""
+    lu = np.empty((n // 4, 3, 4, 4))
+    return np.empty(n), np.empty((n, 2 * KL + KU + 1)), np.empty(n), np.empty((ne, 4, NG)), lu, np.empty(n)
 
 
 @jit
@@ -155,16 +175,8 @@ def newton_plain(
     mx_scale = par[6]
     n = nodes.size * 4
     nx = x.size
-    wd = 2 * KL + KU + 1
-    R = np.empty(n)
-    abT = np.empty((n, wd))
-    Rt = np.empty(n)
-    abTt = np.empty((n, wd))
-    lu = np.empty((n // 4, 3, 4, 4))
-    z2 = np.empty(n)
-    dx = np.empty(nx)
-    dxb = np.empty(nx)
-    xt = np.empty(nx)
+    R, abT, Rt, cgs, lu, z2 = _work(n, wg.shape[0])
+    dx, dxb, xt = np.empty(nx), np.empty(nx), np.empty(nx)
     nd = 0
     nn = 0
     sec = (nodes, i0, k, ey, N, wg, camber, half_width, skier_force, force_shape, rho_g, Kh, Kp)
@@ -189,7 +201,7 @@ def newton_plain(
         lam = min(1.0, growth * lam)
         if dphi > 0:
             lam = min(lam, 0.5 / dphi)
-        out, lam, nb = _line_search(x, dx, lam, nrm, n, free_mx, Mx, sec, lu, Rt, abTt, xt, dxb, z2, aux, par)
+        out, lam, nb = _line_search(x, dx, lam, nrm, n, free_mx, Mx, sec, lu, Rt, cgs, xt, dxb, z2, aux, par)
         if out == _LOST:
             return STALLED, it, nd, nn
         damping[nd] = lam if out == _ACCEPTED else 1.0
@@ -206,5 +218,5 @@ def newton_plain(
         for i in range(nx):
             x[_U(i)] = xt[_U(i)]
         R, Rt = Rt, R
-        abT, abTt = abTt, abT
+        jacobian_plain(Kh, Kp, N, cgs, abT)  # (the LU of the last one is done)
     return MAX_ITER, max_iter, nd, nn

@@ -12,6 +12,7 @@ import numpy as np
 
 from . import NG
 from ._jit import jit
+from .assembly import add_element_terms
 from .groove_linalg import D_NEAR, WKL
 from .groove_section import groove_section
 
@@ -58,48 +59,6 @@ def _couple(i, el, gi, lo, hi, Arow, Brow, KK, tt, w, s, sigma, N, wg, W, far_i,
                 W[_U(r), _U(WKL + cb + 2 - r)] -= av * lev * nq
                 W[_U(r + 2), _U(WKL + cb - r)] -= bv * lev * nq
     return nfar
-
-
-@jit
-def _element_add(e, fw, mw, cg, N, Kh, Kp, ur, R, W, jac):
-    """Add element e's residual ``K ur - ∫ (f, m) N`` (``fw, mw`` the weighted line force
-    and torque at its Gauss points) and, with ``jac``, its Jacobian blocks ``K + ∫ cg N N``
-    (block order hh, hφ, φh, φφ) to R and the wide band W, as the plain rule of
-    :func:`skicarve.solvers._kernels.assembly.assemble`."""
-    b = 4 * e
-    for ia in range(4):
-        ra = b + ia + (ia & 2)
-        sh = 0.0
-        sp = 0.0
-        for ib in range(4):
-            cb = b + ib + (ib & 2)
-            sh += Kh[_U(e), _U(ia), _U(ib)] * ur[_U(cb)]
-            sp += Kp[_U(e), _U(ia), _U(ib)] * ur[_U(cb + 2)]
-        for g in range(NG):
-            sh -= fw[_U(g)] * N[_U(e), _U(g), _U(ia)]
-            sp -= mw[_U(g)] * N[_U(e), _U(g), _U(ia)]
-        R[_U(ra)] += sh
-        R[_U(ra + 2)] += sp
-    if not jac:
-        return
-    for ia in range(4):
-        ra = b + ia + (ia & 2)
-        for ib in range(4):
-            cb = b + ib + (ib & 2)
-            j0 = Kh[_U(e), _U(ia), _U(ib)]
-            j1 = 0.0
-            j2 = 0.0
-            j3 = Kp[_U(e), _U(ia), _U(ib)]
-            for g in range(NG):
-                nn = N[_U(e), _U(g), _U(ia)] * N[_U(e), _U(g), _U(ib)]
-                j0 += cg[0, _U(g)] * nn
-                j1 += cg[1, _U(g)] * nn
-                j2 += cg[2, _U(g)] * nn
-                j3 += cg[3, _U(g)] * nn
-            W[_U(ra), _U(WKL + cb - ra)] += j0
-            W[_U(ra), _U(WKL + cb + 2 - ra)] += j1
-            W[_U(ra + 2), _U(WKL + cb - ra - 2)] += j2
-            W[_U(ra + 2), _U(WKL + cb - ra)] += j3
 
 
 @jit
@@ -168,7 +127,7 @@ def groove_assemble(
             cg[1, _U(g)] = -(out[3] * sec2 + rho_g[_U(e), _U(g)] * sphi) * wq
             cg[2, _U(g)] = -out[3] * wq
             cg[3, _U(g)] = -out[4] * sec2 * wq
-        _element_add(e, fw, mw, cg, N, Kh, Kp, ur, R, W, jac)
+        add_element_terms(R, W, e, Kh, Kp, ur, N, fw, mw, cg, jac, False, WKL)
     status = 0.0
     for i in range(nodes.size):
         status = max(status, abs(u[_U(4 * i + 2)]))
