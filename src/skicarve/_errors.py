@@ -7,6 +7,7 @@ turns it into exit code 2.
 
 from __future__ import annotations
 
+import math
 from typing import Literal, get_args
 
 import numpy as np
@@ -168,14 +169,12 @@ def check_finite_range(
         v = float(value)
     except (TypeError, ValueError):
         raise InputError(field, f"expected a number, got {short(value)}") from None
-    lb = "(" if lo_open else "["
-    rng = f"{lb}{bound(lo)}, {bound(hi)}] {unit}".rstrip()
+    if (lo < v if lo_open else lo <= v) and v <= hi and math.isfinite(v):
+        return v
+    rng = f"{'(' if lo_open else '['}{bound(lo)}, {bound(hi)}] {unit}".rstrip()  # (only for the message)
     if v != v or v in (float("inf"), float("-inf")):
         raise InputError(field, f"must be finite, in {rng}; got {v}")
-    bad = (v <= lo) if lo_open else (v < lo)
-    if bad or v > hi:
-        raise InputError(field, f"expected {rng}, got {v:g}")
-    return v
+    raise InputError(field, f"expected {rng}, got {v:g}")
 
 
 def check_int(field: str, value, lo: int, hi: int | None = None) -> int:

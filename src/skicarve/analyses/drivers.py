@@ -81,16 +81,24 @@ def initial_guess(
     else:
         phi_start = phi0
         t = math.tan(phi0)
-    q = (Fz + weight * math.cos(phi_start)) / Lc
-    e0 = _uniform_edge_penetration(q, abs(t), w_mean, k)
-    u = np.zeros((W.size, 4))
-    u[:, 0] = W * abs(t) - e0 - C
-    u[:, 1] = dW * abs(t) - dC
-    u[:, 2] = phi_start
-    u = u.ravel()
+    u = conforming_dofs(disc, snow, Fz, phi_start, t)
     if Mx is not None:
         return u, Mx
     return u, -snow_torque(disc.sections, snow, u, backend=backend)
+
+
+def conforming_dofs(disc: Discretisation, snow: SnowLaw, Fz: float, phi: float, t: float) -> np.ndarray:
+    """The dofs of :func:`initial_guess`'s start at the tilt φ [rad] (``t`` its tangent):
+    the ski conforming to its sidecut, the loaded edge penetrating uniformly between the
+    widest points by the depth that balances Fz [N] and the ski's weight."""
+    Lc, w_mean, W, C, dW, dC = disc.start_profile
+    q = (Fz + disc.arrays.mass * GRAVITY * math.cos(phi)) / Lc
+    e0 = _uniform_edge_penetration(q, abs(t), w_mean, snow.k)
+    u = np.zeros((W.size, 4))
+    u[:, 0] = W * abs(t) - e0 - C
+    u[:, 1] = dW * abs(t) - dC
+    u[:, 2] = phi
+    return u.ravel()
 
 
 def _transfer(state: _State, mesh: HermiteMesh) -> np.ndarray:

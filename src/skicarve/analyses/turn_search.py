@@ -25,7 +25,7 @@ import numpy as np
 from .._errors import NoCarvedTurnError
 from ..model import dynamics
 from ..model.constants import GRAVITY
-from .equilibrium import Solved, extrapolated_state, trial_solver
+from .equilibrium import Solved, extrapolated_state, shifted_start, trial_solver
 from .result import OUTSIDE_MODEL, Equilibrium, _State, outside_model_message
 from .turn_result import CONVERGED, EQUILIBRIUM_FAILED, RADIUS_NOT_CONVERGED
 
@@ -60,18 +60,25 @@ class _TurnModel:
         self.ski, self.snow = ski, snow
         self.mass, self.speed, self.alpha, self.beta, self.ang = mass, speed, alpha, beta, ang
         self.N = float(dynamics.normal_force(mass, alpha))
+        # L = m v²/r - m g sin α cos β (dynamics.lateral_force, in its order of operations)
+        self._mv2 = float(np.asarray(mass) * np.asarray(speed) ** 2)
+        self._g_lat = float(np.asarray(mass) * GRAVITY * np.sin(alpha) * np.cos(beta))
         self.eq_kw = eq_kw
         self._solve = trial_solver(ski, snow, **eq_kw)  # (checked and discretised once)
+        # the mesh of the trials, for shifted starts (the linear and yielding laws: those the
+        # default start is made for)
+        self._disc = getattr(self._solve, "disc", None) if snow.kernel_parameters() is not None else None
         self.last: Equilibrium | Solved | None = warm
         self.solved: list[tuple[float, Solved]] = []
         self.calls = 0
         self.history: list[tuple[float, float | None]] = []
 
     def loads(self, r):
-        L = float(dynamics.lateral_force(self.mass, self.speed, r, self.alpha, self.beta))
-        T = float(dynamics.total_force(self.N, L))
-        phi = float(dynamics.edging_angle(self.N, L)) + self.ang
-        return L, T, phi
+        """``(L, T, φ)`` at the radius r: :func:`~skicarve.model.dynamics.lateral_force`,
+        ``total_force`` and ``edging_angle`` (plus the angulation), the same operations on
+        floats (the two terms of L computed once per turn)."""
+        L = self._mv2 / r - self._g_lat
+        return L, float(np.hypot(self.N, L)), float(np.arctan2(L, self.N)) + self.ang
 
     def r_min(self):
         """Radius at which φ reaches MAX_EDGING_DEG."""
@@ -83,12 +90,16 @@ class _TurnModel:
         """r_model(r), from an equilibrium without its full post-processing (only the
         turn radius is needed; the final one is post-processed by carved_turn)."""
         L, T, phi = self.loads(r)
-        warm: Equilibrium | Solved | _State | None = self.last
+        last = self.last
+        warm: Equilibrium | Solved | _State | None = last
         if len(self.solved) >= 2:
             # extrapolate the state linearly in φ from the two latest solutions
             (p1, s1), (p2, s2) = self.solved[-2:]
             if p2 != p1 and s1.disc is s2.disc:
                 warm = extrapolated_state(s1, s2, (phi - p1) / (p2 - p1))
+        elif last is not None and self._disc is not None and _on_mesh(last, self._disc):
+            # one solution at another load: shifted by the change of the default start
+            warm = shifted_start(self._disc, self.snow, last, T, phi)
         eq = self._solve(T, math.degrees(phi), warm)
         self.calls += 1
         if eq.converged and not eq.inside_model:
@@ -99,6 +110,12 @@ class _TurnModel:
         rm = eq.turn_radius if eq.converged else None
         self.history.append((r, rm))
         return rm, eq
+
+
+def _on_mesh(sol: Equilibrium | Solved, disc) -> bool:
+    """Whether the solution ``sol`` lives on the mesh of ``disc`` (the same nodes)."""
+    state = sol.state
+    return state is not None and state.nodes is disc.mesh.nodes
 
 
 @dataclass

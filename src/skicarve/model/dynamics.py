@@ -111,12 +111,11 @@ def skiing_equation_radius(ski_radius: float, speed: float, slope: float, traver
     """
     A, B, C = _quadratic(ski_radius, speed, slope, traverse)
     disc = B * B / 4.0 - A * C
-    vlim = float(carving_speed_limit(ski_radius, slope, traverse))
     if disc < 0:
         raise NoCarvedTurnError(
             f"the skiing equation has no real root at {speed:g} m/s: the edging "
             "angle would have to reach 90°",
-            speed_limit=vlim,
+            speed_limit=float(carving_speed_limit(ski_radius, slope, traverse)),
             reason="no-real-root",
         )
     r = float((-B / 2.0 + np.sqrt(disc)) / A)
@@ -124,7 +123,7 @@ def skiing_equation_radius(ski_radius: float, speed: float, slope: float, traver
         raise NoCarvedTurnError(
             f"at {speed:g} m/s the skiing equation's radius reaches 0: the "
             "edging angle would have to reach 90°",
-            speed_limit=vlim,
+            speed_limit=float(carving_speed_limit(ski_radius, slope, traverse)),
             reason="zero-radius",
         )
     if lateral_force(1.0, speed, r, slope, traverse) < 0:
@@ -132,7 +131,7 @@ def skiing_equation_radius(ski_radius: float, speed: float, slope: float, traver
             f"too slow: at {speed:g} m/s and this traverse angle gravity "
             "exceeds the centripetal force needed (negative lateral force): "
             "the skier would edge the other way",
-            speed_limit=vlim,
+            speed_limit=float(carving_speed_limit(ski_radius, slope, traverse)),
             min_speed=float(carving_speed_min(ski_radius, slope, traverse)),
             reason="negative-lateral-force",
         )
