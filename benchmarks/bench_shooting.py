@@ -11,6 +11,13 @@ Run: ``python benchmarks/bench_shooting.py [--quick]``. No pass/fail; it prints:
 
 Tolerances: FE "default" is 200 elements and "tight" 800; shooting rtol 1e-7 and
 1e-10 (Newton tol 1e-7 on the scaled step for both); solve_bvp tol 1e-3 and 1e-6.
+
+``--against OLD_SRC [--rounds N]`` times instead the compiled shooting of this tree
+against an old source tree (e.g. ``git archive main src | tar -x -C /tmp/old``) in the
+same run: fresh processes alternating old/new, each timing simple shooting (k = 1e7) and
+multiple shooting (k = 1e7, 1e8, 1e9; ski A, 1200 N, 35°) by the process's CPU time
+(the only figures that mean something on a loaded machine), medians over rounds, the
+ratio new/old and the Mx of both (which must agree).
 """
 
 from __future__ import annotations
@@ -50,10 +57,77 @@ SOLVERS = {
 }
 
 
+AGAINST = r"""
+import json, sys, time
+import skicarve as sc
+ski = sc.builtin_ski("A")
+out = {}
+for method, k in (("shooting", 1e7), ("multiple-shooting", 1e7), ("multiple-shooting", 1e8),
+                  ("multiple-shooting", 1e9)):
+    f = lambda: sc.equilibrium(ski, sc.LinearSnow(k), Fz=1200.0, edging_angle_deg=35.0, method=method)
+    f()
+    ts = []
+    for _ in range(5):
+        t = time.process_time(); r = f(); ts.append(time.process_time() - t)
+    out[f"{method} k={k:.0e}"] = (sorted(ts)[2], r.Mx)
+# the kernel alone: one integration of ski A from tail to tip with the sensitivities
+from skicarve.analyses.equilibrium import ski_arrays
+from skicarve.solvers.discretisation import discretise
+from skicarve.solvers.shooting_problem import ShootingProblem
+e = sc.equilibrium(ski, sc.LinearSnow(1e8), Fz=1200.0, edging_angle_deg=35.0)
+disc = discretise(ski_arrays(ski), 200, 0.15)
+prob = ShootingProblem(disc.arrays, sc.LinearSnow(1e8), Fz=1200.0, My=0.0, boot_half_length=0.15)
+y0 = [e.h[0], e.psi[0], 0.0, 0.0, e.phi[0], 0.0]
+g = lambda: [prob.integrate(prob.x_T, prob.x_S, y0, e.Mx, sens=True) for _ in range(20)]
+g()
+ts = []
+for _ in range(7):
+    t = time.process_time(); y1 = g()[-1][0]; ts.append((time.process_time() - t) / 20)
+out["kernel: tail to tip, k=1e+08"] = (sorted(ts)[3], float(y1[0]))
+print(json.dumps(out))
+"""
+
+
+def against(old: str, rounds: int) -> None:
+    """Same-run CPU-time A/B of the compiled shooting: this tree against ``old``."""
+    import json
+    import os
+    import subprocess
+
+    new = str(Path(__file__).resolve().parents[1] / "src")
+    res: dict[str, dict[str, list]] = {"old": {}, "new": {}}
+    for i in range(rounds):
+        for tag, src in (("old", old), ("new", new)) if i % 2 == 0 else (("new", new), ("old", old)):
+            env = dict(os.environ, PYTHONPATH=src)
+            out = subprocess.run(
+                [sys.executable, "-c", AGAINST], env=env, capture_output=True, text=True, check=True
+            )
+            for case, (t, mx) in json.loads(out.stdout.splitlines()[-1]).items():
+                res[tag].setdefault(case, []).append((t, mx))
+        print(f"round {i + 1}/{rounds} done", flush=True)
+    load = os.getloadavg()[0]
+    print(f"compiled shooting, CPU time per solve (median per process, medians over {rounds} rounds)")
+    print(f"load average {load:.1f}; the kernel line: one integration (median of 7 x 20), its h at the tip")
+    print(f"  {'case':<28} {'old [ms]':>9} {'new [ms]':>9} {'new/old':>8}  Mx old / new [N m] (or h [m])")
+    for case, runs in res["new"].items():
+        t_old = float(np.median([t for t, _ in res["old"][case]]))
+        t_new = float(np.median([t for t, _ in runs]))
+        per = [b[0] / a[0] for a, b in zip(res["old"][case], runs, strict=True)]
+        print(
+            f"  {case:<28} {t_old * 1e3:>9.2f} {t_new * 1e3:>9.2f} {t_new / t_old:>8.3f}  "
+            f"{res['old'][case][-1][1]:.10f} / {runs[-1][1]:.10f}  (per round {min(per):.2f}-{max(per):.2f})"
+        )
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--quick", action="store_true", help="fewer repeats, smaller grid")
+    ap.add_argument("--against", metavar="OLD_SRC", help="time the compiled shooting against an old src tree")
+    ap.add_argument("--rounds", type=int, default=6, help="rounds of --against")
     args = ap.parse_args()
+    if args.against:
+        against(args.against, args.rounds)
+        return
     rep_fast, rep_slow = (3, 1) if args.quick else (9, 3)
     ski = sc.builtin_ski("A")
     print("skicarve solver comparison (ski A, Fz = 1200 N, edging 35°; medians)")

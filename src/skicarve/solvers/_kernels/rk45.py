@@ -94,6 +94,122 @@ def _rms(v, scale):
 
 
 @jit
+def initial_h0(y, f, rtol, atol, length, direction, scale, ytmp):
+    """First half of scipy's ``select_initial_step`` (order 4): the trial step h0 and the
+    Euler state ``ytmp`` at it (the caller evaluates its right-hand side there and passes
+    the difference of the slopes to :func:`initial_h1`), the weights in ``scale``."""
+    for i in range(y.size):
+        scale[i] = atol[i] + abs(y[i]) * rtol
+    d0 = _rms(y, scale)
+    d1 = _rms(f, scale)
+    h0 = 1e-6 if (d0 < 1e-5 or d1 < 1e-5) else 0.01 * d0 / d1
+    h0 = min(h0, length)
+    for i in range(y.size):
+        ytmp[i] = y[i] + h0 * direction * f[i]
+    return h0, d1
+
+
+@jit
+def initial_h1(h0, d1, df, scale, length, max_step):
+    """Second half of scipy's ``select_initial_step``: the first step from the change
+    ``df`` of the slope over h0 (:func:`initial_h0`)."""
+    d2 = _rms(df, scale) / h0
+    if d1 <= 1e-15 and d2 <= 1e-15:
+        h1 = max(1e-6, h0 * 1e-3)
+    else:
+        h1 = (0.01 / max(d1, d2)) ** (1.0 / 5.0)
+    return min(100.0 * h0, h1, length, max_step)
+
+
+@jit
+def stage_state(st, y, K, h, ytmp):
+    """The state ``y + h Σ a[st, q] K[q]`` of stage st (1-5) of Dormand–Prince, into ``ytmp``."""
+    for i in range(y.size):
+        acc = 0.0
+        for q in range(st):
+            acc += K[q, i] * _RK_A[st, q]
+        ytmp[i] = y[i] + acc * h
+
+
+@jit
+def step_state(y, K, h, ynew):
+    """The fifth-order state ``ynew`` of a step of size h from the stages K[:6] (the
+    caller then evaluates the slope K[6] there, for :func:`error_norm`)."""
+    for i in range(y.size):
+        acc = 0.0
+        for q in range(6):
+            acc += K[q, i] * _RK_B[q]
+        ynew[i] = y[i] + h * acc
+
+
+@jit
+def error_norm(y, K, h, rtol, atol, ynew, err, scale):
+    """scipy's RMS norm of the embedded error estimate of the step (stages K[:7])."""
+    for i in range(y.size):
+        acc = 0.0
+        for q in range(7):
+            acc += K[q, i] * _RK_E[q]
+        err[i] = acc * h
+        scale[i] = atol[i] + max(abs(y[i]), abs(ynew[i])) * rtol
+    return _rms(err, scale)
+
+
+@jit
+def step_factor(error_norm, rejected):
+    """``(accept, factor)``: scipy's step-size control after an error norm."""
+    if error_norm < 1.0:
+        if error_norm == 0.0:
+            factor = _MAX_FACTOR
+        else:
+            factor = min(_MAX_FACTOR, _SAFETY * error_norm ** (-1.0 / 5.0))
+        return True, min(1.0, factor) if rejected else factor
+    factor = _SAFETY * error_norm ** (-1.0 / 5.0)
+    return False, max(_MIN_FACTOR, factor) if math.isfinite(factor) else _MIN_FACTOR
+
+
+@jit
+def dense_state(xq, y, K, h, out, n):
+    """Shampine's dense output at the fraction xq of a step (stages K) of the first n
+    components, into ``out``."""
+    for i in range(n):
+        acc = 0.0
+        p = 1.0
+        for col in range(4):
+            p *= xq
+            qc = 0.0
+            for q in range(7):
+                qc += K[q, i] * _RK_P[q, col]
+            acc += qc * p
+        out[i] = y[i] + h * acc
+
+
+@jit
+def _rk45_step(t, h_abs, direction, t1, y, K, ynew, ytmp, err, scale, rtol, atol, par, prof):
+    """One accepted Dormand–Prince step of :func:`shoot_rhs` from t (``K[0]`` the slope
+    there), retried with smaller steps as scipy's RK45 does. Returns ``(t_new, h, h_abs
+    of the next step)``; ``h = 0`` when the step size underflowed."""
+    min_step = 10.0 * abs(np.nextafter(t, direction * math.inf) - t)
+    h_abs = max(h_abs, min_step)
+    rejected = False
+    while h_abs >= min_step:
+        t_new = t + h_abs * direction
+        if direction * (t_new - t1) > 0.0:
+            t_new = t1
+        h = t_new - t
+        for st in range(1, 6):
+            stage_state(st, y, K, h, ytmp)
+            shoot_rhs(t + _RK_C[st] * h, ytmp, K[st], par, prof)
+        step_state(y, K, h, ynew)
+        shoot_rhs(t_new, ynew, K[6], par, prof)
+        accept, factor = step_factor(error_norm(y, K, h, rtol, atol, ynew, err, scale), rejected)
+        h_abs = abs(h) * factor
+        if accept:
+            return t_new, h, h_abs
+        rejected = True
+    return t, 0.0, h_abs
+
+
+@jit
 def rk45_piece(t0, t1, y0, rtol, atol, first_step, max_step, t_eval, y_eval, par, prof):
     """Integrate :func:`shoot_rhs` from ``t0`` to ``t1`` as solve_ivp(method="RK45")
     does (same tableau, initial step, error norm and step-size control), writing the
@@ -104,110 +220,38 @@ def rk45_piece(t0, t1, y0, rtol, atol, first_step, max_step, t_eval, y_eval, par
     n = y0.size
     direction = 1.0 if t1 >= t0 else -1.0
     y = y0.copy()
-    f = np.empty(n)
-    shoot_rhs(t0, y, f, par, prof)
     K = np.empty((7, n))
-    ynew = np.empty(n)
-    ytmp = np.empty(n)
-    scale = np.empty(n)
-    err = np.empty(n)
+    ynew, ytmp, scale, err = np.empty(n), np.empty(n), np.empty(n), np.empty(n)
+    shoot_rhs(t0, y, K[0], par, prof)
     length = abs(t1 - t0)
     if length == 0.0:
         return 0, y
     if first_step > 0.0:
         h_abs = min(first_step, length)
-    else:  # scipy.integrate._ivp.common.select_initial_step, order 4
-        for i in range(n):
-            scale[i] = atol[i] + abs(y[i]) * rtol
-        d0 = _rms(y, scale)
-        d1 = _rms(f, scale)
-        h0 = 1e-6 if (d0 < 1e-5 or d1 < 1e-5) else 0.01 * d0 / d1
-        h0 = min(h0, length)
-        for i in range(n):
-            ytmp[i] = y[i] + h0 * direction * f[i]
+    else:
+        h0, d1 = initial_h0(y, K[0], rtol, atol, length, direction, scale, ytmp)
         shoot_rhs(t0 + h0 * direction, ytmp, err, par, prof)
-        for i in range(n):
-            err[i] -= f[i]
-        d2 = _rms(err, scale) / h0
-        if d1 <= 1e-15 and d2 <= 1e-15:
-            h1 = max(1e-6, h0 * 1e-3)
-        else:
-            h1 = (0.01 / max(d1, d2)) ** (1.0 / 5.0)
-        h_abs = min(100.0 * h0, h1, length, max_step)
+        err -= K[0]
+        h_abs = initial_h1(h0, d1, err, scale, length, max_step)
     t = t0
     i_eval = 0
-    n_eval = t_eval.size
     for _ in range(_MAX_STEPS):
         if direction * (t - t1) >= 0.0:
             return 0, y
-        min_step = 10.0 * abs(np.nextafter(t, direction * math.inf) - t)
-        if h_abs > max_step:
-            h_abs = max_step
-        elif h_abs < min_step:
-            h_abs = min_step
-        rejected = False
-        while True:
-            if h_abs < min_step:
-                return -1, y
-            t_new = t + h_abs * direction
-            if direction * (t_new - t1) > 0.0:
-                t_new = t1
-            h = t_new - t
-            h_abs = abs(h)
-            for i in range(n):  # the stages
-                K[0, i] = f[i]
-            for st in range(1, 6):
-                for i in range(n):
-                    acc = 0.0
-                    for q in range(st):
-                        acc += K[q, i] * _RK_A[st, q]
-                    ytmp[i] = y[i] + acc * h
-                shoot_rhs(t + _RK_C[st] * h, ytmp, K[st], par, prof)
-            for i in range(n):
-                acc = 0.0
-                for q in range(6):
-                    acc += K[q, i] * _RK_B[q]
-                ynew[i] = y[i] + h * acc
-            shoot_rhs(t_new, ynew, K[6], par, prof)
-            for i in range(n):
-                acc = 0.0
-                for q in range(7):
-                    acc += K[q, i] * _RK_E[q]
-                err[i] = acc * h
-                scale[i] = atol[i] + max(abs(y[i]), abs(ynew[i])) * rtol
-            error_norm = _rms(err, scale)
-            if error_norm < 1.0:
-                factor = (
-                    _MAX_FACTOR
-                    if error_norm == 0.0
-                    else min(_MAX_FACTOR, _SAFETY * error_norm ** (-1.0 / 5.0))
-                )
-                if rejected:
-                    factor = min(1.0, factor)
-                h_abs *= factor
-                break
-            factor = _SAFETY * error_norm ** (-1.0 / 5.0)
-            h_abs *= max(_MIN_FACTOR, factor) if math.isfinite(factor) else _MIN_FACTOR
-            rejected = True
+        t_new, h, h_abs = _rk45_step(
+            t, min(h_abs, max_step), direction, t1, y, K, ynew, ytmp, err, scale, rtol, atol, par, prof
+        )
+        if h == 0.0:
+            return -1, y
         # dense output at the requested points in (t, t_new]
-        while i_eval < n_eval and direction * (t_eval[i_eval] - t_new) <= 0.0:
-            xq = (t_eval[i_eval] - t) / h
-            for i in range(n):
-                acc = 0.0
-                p = 1.0
-                for col in range(4):
-                    p *= xq
-                    qc = 0.0
-                    for q in range(7):
-                        qc += K[q, i] * _RK_P[q, col]
-                    acc += qc * p
-                y_eval[i_eval, i] = y[i] + h * acc
+        while i_eval < t_eval.size and direction * (t_eval[i_eval] - t_new) <= 0.0:
+            dense_state((t_eval[i_eval] - t) / h, y, K, h, y_eval[i_eval], n)
             i_eval += 1
         for i in range(n):
             if not math.isfinite(ynew[i]):
                 return -2, ynew
             y[i] = ynew[i]
-            f[i] = K[6, i]
+            K[0, i] = K[6, i]
         t = t_new
     return -3, y
 
