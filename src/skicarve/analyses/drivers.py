@@ -13,7 +13,7 @@ import math
 
 import numpy as np
 
-from .._errors import InputError
+from .._errors import InputError, check_finite_range
 from ..model.constants import GRAVITY
 from ..model.snow import SnowLaw
 from ..solvers.backend import Backend
@@ -371,3 +371,96 @@ def _dofs_from_states(disc, ys) -> np.ndarray:
     u[:, 0], u[:, 1], u[:, 2] = ys[:, 0], ys[:, 1], ys[:, 4]
     u[:, 3] = ys[:, 5] / disc.arrays.interp("GJ", nodes)
     return u.ravel()
+
+
+#: Points of the uniform grid on which the groove law's floor of a shooting solution is
+#: tabulated for the post-processing (with the post's own points; 0.1 mm apart on a
+#: 1.7 m ski: the floor's error, quadratic in the spacing, is then below 1e-10 m).
+FLOOR_TABLE_POINTS = 16001
+
+
+def solve_groove_shooting(
+    disc, snow, *, Fz, My, Mx, phi0, warm_u, warm_Mx, tol, max_iter, solve_linear, method, shooting, backend
+):
+    """The groove law by multiple shooting from the shovel
+    (:mod:`skicarve.solvers.shooting_groove`), returned as FE nodal dofs with the
+    post-processing law of the FE groove solve (its floor evaluated on the dofs).
+
+    Arguments as :func:`skicarve.analyses.groove.solve_groove`'s, plus ``method`` and
+    ``shooting = (mx_iteration, rtol)``. The start is ``warm_u, warm_Mx`` when given, else
+    ``solve_linear()``, the FE solution of the linear law with the same k. Returns
+    ``(NewtonResult, PostGrooveSnow)``.
+    """
+    from ..model.groove import section_penetrations, track_grid
+    from ..solvers.backend import kernels
+    from ..solvers.shooting_groove import GrooveShootingProblem, groove_dense_states, solve_groove_multiple
+    from .groove import GrooveInfo, PostGrooveSnow, _FloorTable, _post, loaded_side
+
+    if method == "shooting":
+        raise InputError(
+            "method",
+            "the groove law is solved by 'fem' or 'multiple-shooting' (simple shooting from the "
+            "binding cannot carry the groove's history, which starts at the shovel)",
+        )
+    mx_iteration, rtol = shooting
+    rtol = check_finite_range("rtol", rtol, 1e-13, 1e-3, "")
+    if mx_iteration != "coupled":
+        raise InputError(
+            "mx_iteration", "the groove law by multiple shooting solves Mx as a Newton unknown ('coupled')"
+        )
+    if kernels(backend) is None:
+        raise InputError(
+            "backend",
+            "the groove law by multiple shooting needs the compiled kernels (numba: pip install "
+            "skicarve[fast]); use method='fem' with backend='numpy'",
+        )
+    sigma = loaded_side(phi0, Mx)
+    tracks = track_grid(float(np.max(disc.arrays.half_width)), snow.n_tracks)
+    info = GrooveInfo()
+    its = 0
+    if warm_u is None:
+        lin = solve_linear()
+        if not lin.converged:
+            return lin, _post(snow, disc, lin.u, sigma, tracks, info, backend)
+        u, M0, its = lin.u, lin.Mx, lin.iterations
+    else:
+        u, M0 = np.asarray(warm_u, float), float(warm_Mx)
+    prob = GrooveShootingProblem(
+        disc.arrays, snow, Fz=Fz, My=My, boot_half_length=disc.boot_half_length, sigma=sigma, rtol=rtol
+    )
+    start = postprocess(
+        disc, snow, u, M0, Fz=Fz, My=My, status=NOT_CONVERGED, message="start", iterations=0, n_width=3,
+        backend=backend,
+    )  # fmt: skip
+    nodes = prob.nodes()
+    Y0 = np.column_stack(
+        [np.interp(nodes, start.x, f) for f in (start.h, start.psi, start.M, start.Q, start.phi, start.N)]
+    )
+    if phi0 is not None:
+        Y0[int(np.argmin(np.abs(nodes))), 4] = phi0
+    res = solve_groove_multiple(
+        prob, nodes, Y0, M0 if Mx is None else Mx, phi0=phi0, tol=tol, max_iter=max_iter
+    )
+    info.outer_iterations, info.newton_iterations = 1, [its, res.iterations]
+    its += res.iterations
+    info.floor_changes, info.converged = list(res.norms), res.converged
+    nodes_x = disc.mesh.nodes
+    # the floor of the post-processing from the shooting's own states on a fine grid (the
+    # FE's floor, a maximum over its Gauss points, misses the balance by up to 1e-3 of the
+    # load on this solution: docs/model.md, shooting)
+    x_tab = np.unique(np.concatenate([np.linspace(prob.x_T, prob.x_S, FLOOR_TABLE_POINTS), disc.x, nodes_x]))
+    x_tab = np.unique(np.concatenate([x_tab, disc.post.xg.ravel()]))
+    ys = groove_dense_states(prob, res, x_tab) if res.converged else None
+    if ys is None:
+        why = res.message if not res.converged else "the final integration failed"
+        out = NewtonResult(
+            u, M0, False, f"multiple-shooting (groove law): {why}", its, res.damping, res.norms
+        )
+        return out, _post(snow, disc, out.u, sigma, tracks, info, backend)
+    msg = f"{res.message} (groove law by multiple shooting from the shovel)"
+    at_nodes = ys[np.searchsorted(x_tab, nodes_x)]
+    out = NewtonResult(_dofs_from_states(disc, at_nodes), res.Mx, True, msg, its, res.damping, res.norms)
+    a = ys[:, 0] + np.interp(x_tab, disc.arrays.x, disc.arrays.camber)
+    w = np.interp(x_tab, disc.arrays.x, disc.arrays.half_width)
+    table = _FloorTable(x_tab, section_penetrations(a, np.tan(ys[:, 4]), w, sigma, tracks))
+    return out, PostGrooveSnow(snow, disc, table, sigma, tracks, info, backend)

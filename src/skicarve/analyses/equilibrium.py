@@ -29,7 +29,14 @@ from ..model.snow import LinearSnow, SnowLaw
 from ..solvers.backend import Backend, check_backend
 from ..solvers.discretisation import Discretisation, SkiArrays, discretise
 from ..solvers.fem import NewtonResult
-from .drivers import _transfer, conforming_dofs, initial_guess, solve_fem, solve_shooting
+from .drivers import (
+    _transfer,
+    conforming_dofs,
+    initial_guess,
+    solve_fem,
+    solve_groove_shooting,
+    solve_shooting,
+)
 from .groove import solve_groove
 from .result import (
     CONVERGED,
@@ -267,6 +274,7 @@ def solve_equilibrium(
             given_Mx=Mx is not None,
             backend=backend,
             ski_name=ski.name,
+            shooting=(mx_iteration, rtol),
         )
     if method != "fem":
         return _solved(case, _solve_by_shooting(case, ws, mx_iteration, rtol))
@@ -435,11 +443,14 @@ def _solve_by_shooting(case: _Case, ws: _State | None, mx_iteration, rtol) -> Ne
 
 
 def _solve_groove(
-    disc, snow, *, Fz, My, Mx, phi0, method, warm_start, tol, max_iter, given_Mx, backend, ski_name
+    disc, snow, *, Fz, My, Mx, phi0, method, warm_start, tol, max_iter, given_Mx, backend, ski_name, shooting
 ) -> Solved:
-    """The groove law (:mod:`skicarve.analyses.groove`), FE only."""
+    """The groove law: FE (:mod:`skicarve.analyses.groove`), or multiple shooting
+    (:func:`~skicarve.analyses.drivers.solve_groove_shooting`; ``shooting``: its
+    ``(mx_iteration, rtol)``)."""
+    solve = solve_groove
     if method != "fem":
-        raise InputError("method", "the groove law is solved by finite elements only (method='fem')")
+        solve = functools.partial(solve_groove_shooting, method=method, shooting=shooting)
     warm_u = None if warm_start is None else _transfer(warm_start, disc.mesh)
     warm_Mx = None if warm_start is None else (warm_start.Mx if Mx is None else Mx)
 
@@ -457,7 +468,7 @@ def _solve_groove(
             backend=backend,
         )
 
-    res, post = solve_groove(
+    res, post = solve(
         disc,
         snow,
         Fz=Fz,

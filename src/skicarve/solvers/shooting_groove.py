@@ -1,0 +1,220 @@
+"""The groove law by multiple shooting, integrated from the shovel (issue 15).
+
+The groove law's floor (:mod:`skicarve.model.groove`) is the running maximum of the
+penetration from the shovel, ``g(x, s) = max_{x' > x} e(x', s)`` on every track ``s``.
+Integrated from the tip toward the tail, that history is causal: at every x the floor
+is the deepest penetration met so far. So the shooting here integrates every segment
+from its shovel-side node toward the tail and carries the floor of every track as a
+hybrid state of the ODE (*loading*: ``g = e``; *frozen*: ``g`` constant), with the
+switches located by the integrator (:mod:`skicarve.solvers._kernels.rk45_groove`). No
+outer iteration on the floor is needed.
+
+Multiple shooting: the unknowns are the states at the segment nodes (and Mx), as for the
+local laws (:func:`skicarve.solvers.shooting.solve_multiple`); the segments are
+integrated one after the other from the tip, and the floor leaving one segment enters
+the next. The Newton matrix is the exact derivative of that map where it is
+differentiable: the variational equations carry the sensitivities of the state and of
+the floors to the segment's start state, to Mx and to the floors entering the segment,
+and the chain rule through the floors couples each segment to every node on its shovel
+side (a dense block triangle, solved densely: about 100 unknowns). The map is only
+piecewise smooth (a floor switches from one track point to another), so the Newton
+method is a semismooth one; it is the project's damped Newton (Deuflhard's test).
+
+Segments are at most two decay lengths of the *unloading* stiffness ``k_u`` long (the
+afterbody resting on the floor is as stiff as ``k_u``), at most 0.2 m.
+
+Needs the compiled kernels (numba); without them a one-line error says so.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+
+import numpy as np
+
+from ..model.constants import GRAVITY
+from ..model.groove import NO_FLOOR, GrooveSnow, track_grid
+from .newton import MX_SCALE, PHI_GUARD
+from .shooting import TOL, damped_newton
+from .shooting_problem import STATE_SCALE, ShootingResult
+
+logger = logging.getLogger(__name__)
+
+_END_ROWS = [2, 3, 5]  # M, Q, N
+
+
+def _kernel():
+    """The compiled groove RK45 (imports numba)."""
+    from ._kernels import rk45_groove
+
+    return rk45_groove.groove_segment
+
+
+class GrooveShootingProblem:
+    """The ODE of a loaded ski on the groove law, integrated segment by segment from the
+    shovel (module docstring). ``arrays`` as for
+    :class:`~skicarve.solvers.shooting_problem.ShootingProblem`; ``sigma`` is the side of
+    the loaded edge (:func:`skicarve.analyses.groove.loaded_side`)."""
+
+    def __init__(self, arrays, snow: GrooveSnow, *, Fz, My, boot_half_length, sigma, rtol=1e-9):
+        self.arrays, self.snow = arrays, snow
+        self.Fz, self.My, self.b = float(Fz), float(My), float(boot_half_length)
+        self.sigma, self.rtol = float(sigma), float(rtol)
+        xs = np.asarray(arrays.x, float)
+        self.xs = xs
+        self.x_T, self.x_S = float(xs[0]), float(xs[-1])
+        w = np.asarray(arrays.half_width, float)
+        self.s = track_grid(float(np.max(w)), snow.n_tracks)
+        vals = [
+            np.asarray(getattr(arrays, n), float)
+            for n in ("half_width", "camber", "EI", "GJ", "line_density")
+        ]
+        dx = np.diff(xs)
+        self.prof = np.ascontiguousarray(
+            np.column_stack([xs[:-1], *(v[:-1] for v in vals), *(np.diff(v) / dx for v in vals)])
+        )
+        self.breaks = np.unique(np.concatenate([xs, [-self.b, 0.0, self.b], self._edge_crossings(xs, w)]))
+        self.nc = 7 + self.s.size
+        self._run = _kernel()
+
+    def _edge_crossings(self, xs, w):
+        """The x where a track crosses the section's edge ``s = 2 w(x)``."""
+        w2a, w2b = 2.0 * w[:-1, None], 2.0 * w[1:, None]
+        s = self.s[None, :]
+        cross = (w2a - s) * (w2b - s) < 0.0
+        with np.errstate(divide="ignore", invalid="ignore"):
+            lam = (s - w2a) / (w2b - w2a)
+        xc = xs[:-1, None] + lam * np.diff(xs)[:, None]
+        return xc[cross]
+
+    def decay_length(self) -> float:
+        """Shortest λ = (4 EI/(k_u · 2w))^¼ [m] along the ski, on the unloading stiffness."""
+        a = self.arrays
+        return float(
+            np.min((4.0 * np.asarray(a.EI) / (self.snow.ku * 2.0 * np.asarray(a.half_width))) ** 0.25)
+        )
+
+    def nodes(self, max_segment: float | None = None) -> np.ndarray:
+        """Segment nodes from x_T to x_S, 0 included, at most ``max_segment`` apart
+        (default: two decay lengths on k_u, at most 0.2 m)."""
+        if max_segment is None:
+            max_segment = min(0.2, 2.0 * self.decay_length())
+        left = np.linspace(self.x_T, 0.0, max(1, int(math.ceil(-self.x_T / max_segment))) + 1)
+        right = np.linspace(0.0, self.x_S, max(1, int(math.ceil(self.x_S / max_segment))) + 1)
+        return np.concatenate([left, right[1:]])
+
+    def integrate(self, x0, x1, y0, Mx, G_in, *, sens=True, t_eval=None):
+        """From x0 (shovel side) to x1 < x0 with the floors ``G_in`` entering at x0.
+
+        Returns ``(y1, S, G_out, dG_out, ok, ys)``: the end state, its sensitivity (6 x nc:
+        start state, Mx, floors in), the floors leaving and their sensitivity (m x nc), and
+        the states (first 6) at ``t_eval`` (ordered from x0 to x1).
+        """
+        nc = self.nc
+        Y = np.array(y0, float)
+        if sens:
+            S = np.zeros((6, nc))
+            S[:, :6] = np.eye(6)
+            Y = np.concatenate([Y, S.ravel()])
+        atol = np.concatenate([STATE_SCALE * self.rtol, np.full(Y.size - 6, self.rtol)])
+        te = np.empty(0) if t_eval is None else np.ascontiguousarray(t_eval, float)
+        y_eval = np.empty((te.size, 6))
+        m = self.s.size
+        G_out, dG_out = np.empty(m), np.empty((m, nc if sens else 1))
+        par = np.array([Mx, self.Fz, self.My, self.b, self.snow.k, self.snow.ku, self.sigma, GRAVITY])
+        y1 = np.empty_like(Y)
+        status = self._run(
+            float(x0), float(x1), Y, self.rtol, atol, par, self.xs, self.prof, self.breaks, self.s,
+            np.ascontiguousarray(G_in, float), G_out, dG_out, te, y_eval, y1,
+        )  # fmt: skip
+        if status != 0 or not np.all(np.isfinite(y1)) or np.max(np.abs(y1[:6] / STATE_SCALE)) > 1e12:
+            logger.debug("groove integration %g -> %g failed: status %d", x0, x1, status)
+            return None, None, None, None, False, None
+        S1 = y1[6:].reshape(6, nc) if sens else None
+        return y1[:6], S1, G_out, dG_out, True, y_eval
+
+
+def solve_groove_multiple(
+    prob: GrooveShootingProblem, nodes, Y0, Mx0, *, phi0=None, tol=TOL, max_iter=40
+) -> ShootingResult:
+    """Multiple shooting of the groove law on ``nodes`` (x_T .. x_S) from the node states
+    ``Y0`` [K+1, 6]; Mx unknown when ``phi0`` is given."""
+    free_mx = phi0 is not None
+    K = nodes.size - 1
+    j0 = int(np.argmin(np.abs(nodes)))
+    n_u = 6 * (K + 1) + (1 if free_mx else 0)
+    m, nc = prob.s.size, prob.nc
+    scale = np.concatenate([np.tile(STATE_SCALE, K + 1), [MX_SCALE] if free_mx else []])
+
+    def residual(u):
+        Ys = u[: 6 * (K + 1)].reshape(K + 1, 6)
+        Mx = u[-1] if free_mx else Mx0
+        if np.any(np.abs(Ys[:, 4]) > PHI_GUARD):
+            return None, None
+        R = np.zeros(n_u)
+        J = np.zeros((n_u, n_u))
+        R[0:3] = Ys[0, _END_ROWS]
+        J[0:3, [2, 3, 5]] = np.eye(3)
+        G = np.full(m, NO_FLOOR)
+        dG = np.zeros((m, n_u))  # the floors' derivatives with respect to u
+        for j in range(K - 1, -1, -1):  # from the shovel
+            y1, S, G_out, dG_loc, ok, _ = prob.integrate(nodes[j + 1], nodes[j], Ys[j + 1], Mx, G)
+            if not ok:
+                return None, None
+            P = np.zeros((nc, n_u))  # the segment's columns in terms of u
+            P[:6, 6 * (j + 1) : 6 * (j + 1) + 6] = np.eye(6)
+            if free_mx:
+                P[6, -1] = 1.0
+            P[7:] = dG
+            row = 3 + 6 * j
+            R[row : row + 6] = y1 - Ys[j]
+            J[row : row + 6] = S @ P
+            J[row : row + 6, 6 * j : 6 * j + 6] -= np.eye(6)
+            G, dG = G_out, dG_loc @ P
+        row = 3 + 6 * K
+        R[row : row + 3] = Ys[K, _END_ROWS]
+        J[row : row + 3, 6 * K + np.array([2, 3, 5])] = np.eye(3)
+        if free_mx:
+            R[row + 3] = Ys[j0, 4] - phi0
+            J[row + 3, 6 * j0 + 4] = 1.0
+        return R, J
+
+    u0 = np.concatenate([np.asarray(Y0, float).ravel(), [Mx0] if free_mx else []])
+    out = damped_newton(residual, u0, scale, tol=tol, max_iter=max_iter)
+    u = out.x
+    Ys = u[: 6 * (K + 1)].reshape(K + 1, 6)
+    Mx = float(u[-1]) if free_mx else float(Mx0)
+    return ShootingResult(
+        out.converged,
+        out.message,
+        out.iterations,
+        Ys[j0].copy(),
+        Mx,
+        out.damping,
+        out.norms,
+        nodes_x=nodes,
+        nodes_y=Ys,
+    )
+
+
+def groove_dense_states(prob: GrooveShootingProblem, res: ShootingResult, x_eval) -> np.ndarray | None:
+    """The states y(x) [len(x_eval), 6] of a converged result at the sorted points
+    ``x_eval``, integrated from the shovel as in the solve (with the sensitivities: the
+    same steps)."""
+    nx, ny = res.nodes_x, res.nodes_y
+    if nx is None or ny is None:
+        return None
+    out = np.full((x_eval.size, 6), np.nan)
+    G = np.full(prob.s.size, NO_FLOOR)
+    for j in range(nx.size - 2, -1, -1):
+        lo, hi = nx[j], nx[j + 1]
+        sel = np.nonzero((x_eval >= lo) & (x_eval <= hi))[0][::-1]
+        _, _, G, _, ok, ys = prob.integrate(hi, lo, ny[j + 1], res.Mx, G, t_eval=x_eval[sel])
+        if not ok:
+            return None
+        out[sel] = ys
+    return None if np.any(np.isnan(out)) else out
+
+
+__all__ = ["GrooveShootingProblem", "groove_dense_states", "solve_groove_multiple"]
