@@ -131,6 +131,25 @@ def test_bad_input(ski_a, kw, field):
         sc.equilibrium(ski_a, SNOW, Fz=1000, edging_angle_deg=30, **kw)
 
 
+def test_says_so_when_it_does_not_converge(ski_a):
+    e = sc.equilibrium(ski_a, SNOW, method="multiple-shooting", max_iter=8, **CASE)
+    assert not e.converged
+    assert e.message.startswith("multiple-shooting (groove law): no convergence in 8 Newton iterations")
+
+
+def test_hard_snow_balances_and_agrees_with_fe(ski_a):
+    """k = 1e9, k_u = 1e10, 60°: the post-processing (floor from the shooting's states on
+    a fine grid and the stations) finds the solution balanced, and FE-1600 agrees to
+    1e-5 of Mx (measured 3e-6)."""
+    snow = GrooveSnow(1e9, 1e10)
+    kw = dict(Fz=1200.0, edging_angle_deg=60.0)
+    ms = sc.equilibrium(ski_a, snow, method="multiple-shooting", **kw)
+    assert ms.converged, ms.message
+    assert abs(ms.force_residual) < 1e-4 * kw["Fz"]  # measured 0.034 N
+    fe = sc.equilibrium(ski_a, snow, n_elements=1600, **kw)
+    assert abs(fe.Mx - ms.Mx) < 1e-5 * ms.Mx
+
+
 def test_edging_moment_given(ski_a, shot):
     """With Mx given (the shooting's own Mx) the shooting returns the same edging angle."""
     ms = shot[1e-9]

@@ -445,11 +445,12 @@ def solve_groove_shooting(
     its += res.iterations
     info.floor_changes, info.converged = list(res.norms), res.converged
     nodes_x = disc.mesh.nodes
-    # the floor of the post-processing from the shooting's own states on a fine grid (the
-    # FE's floor, a maximum over its Gauss points, misses the balance by up to 1e-3 of the
-    # load on this solution: docs/model.md, shooting)
-    x_tab = np.unique(np.concatenate([np.linspace(prob.x_T, prob.x_S, FLOOR_TABLE_POINTS), disc.x, nodes_x]))
-    x_tab = np.unique(np.concatenate([x_tab, disc.post.xg.ravel()]))
+    # the floor of the post-processing from the shooting's own states on a fine grid and
+    # the kinks of the data (the FE's floor, a maximum over its Gauss points, misses the
+    # balance by up to 1e-3 of the load on this solution: docs/model.md §4)
+    grid = np.linspace(prob.x_T, prob.x_S, FLOOR_TABLE_POINTS)
+    # with the breaks (stations: a track's maximum can sit at a kink of the data)
+    x_tab = np.unique(np.concatenate([grid, prob.breaks, disc.x, nodes_x, disc.post.xg.ravel()]))
     ys = groove_dense_states(prob, res, x_tab) if res.converged else None
     if ys is None:
         why = res.message if not res.converged else "the final integration failed"
