@@ -62,7 +62,7 @@ def groove_rhs(x, Y, dY, par, pr, s, mode, Gf, dGf, G, A, B, out):
     """The shooting system of docs/model.md §4 on the groove law, into ``dY``: the state
     (6) and the sensitivities S (6 x nc, row-major; columns: start state, Mx, floor in).
     Floors: ``e`` on loading tracks, ``Gf`` (sensitivities ``dGf``) on frozen ones.
-    ``par = (Mx, Fz, My, b, k, k_u, σ, g)``; G (1, m), A, B (1, m) and out (10) are work
+    ``par = (Mx, Fz, My, b, k, k_u, σ, g)``; G (1, m), A, B (1, m) and out (18) are work
     space."""
     Mx, Fz, My, b, k, ku, sigma, grav = par[0], par[1], par[2], par[3], par[4], par[5], par[6], par[7]
     w, c, EI, GJ, rho = _profile(x, pr)
@@ -293,7 +293,7 @@ def groove_segment(t0, t1, y0, rtol, atol, par, xs, prof, breaks, s, Gin, Gout, 
     present = np.zeros(m, np.bool_)
     K = np.empty((7, n))
     ynew, ytmp, scale, err = np.empty(n), np.empty(n), np.empty(n), np.empty(n)
-    wk = (np.empty((1, m)), np.zeros((1, m)), np.zeros((1, m)), np.empty(10))
+    wk = (np.empty((1, m)), np.zeros((1, m)), np.zeros((1, m)), np.empty(18))  # out: 18 for groove_section
     G, A, B, out = wk
     t = t0
     nb = _next_break(t, direction, breaks, t1)
