@@ -156,3 +156,23 @@ def test_edging_moment_given(ski_a, shot):
     e = sc.equilibrium(ski_a, SNOW, Fz=CASE["Fz"], Mx=ms.Mx, method="multiple-shooting", rtol=1e-9)
     assert e.converged, e.message
     assert abs(math.degrees(float(np.interp(0.0, e.x, e.phi))) - 45.0) < 1e-6
+
+
+def test_same_solution_on_fewer_segments(ski_a, shot):
+    """The floors chained from segment to segment: 6 segments (at most 0.3 m) give the
+    solution of the default 29 (at most two decay lengths of k_u), to 1e-9 of Mx
+    (measured 3e-12)."""
+    from skicarve.solvers.shooting_groove import GrooveShootingProblem, solve_groove_multiple
+
+    ms = shot[1e-9]
+    disc = solve_equilibrium(ski_a, sc.LinearSnow(1e8), n_elements=100, **CASE).disc
+    prob = GrooveShootingProblem(
+        disc.arrays, SNOW, Fz=CASE["Fz"], My=0.0, boot_half_length=disc.boot_half_length, sigma=1.0, rtol=1e-9
+    )
+    nodes = prob.nodes(0.3)
+    assert nodes.size == 7
+    Y0 = np.column_stack([np.interp(nodes, ms.x, f) for f in (ms.h, ms.psi, ms.M, ms.Q, ms.phi, ms.N)])
+    Y0[:, [0, 1, 4]] *= 0.98  # not the answer
+    r = solve_groove_multiple(prob, nodes, Y0, 0.9 * ms.Mx, phi0=math.radians(CASE["edging_angle_deg"]))
+    assert r.converged, r.message
+    assert abs(r.Mx - ms.Mx) < 1e-9 * ms.Mx
