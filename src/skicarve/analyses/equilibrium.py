@@ -26,7 +26,7 @@ from ..model.constants import DEFAULT_BOOT_HALF_LENGTH, GRAVITY
 from ..model.groove import GrooveSnow
 from ..model.ski import Ski
 from ..model.snow import LinearSnow, SnowLaw
-from ..solvers.backend import Backend, check_backend
+from ..solvers.backend import Backend, check_backend, kernels
 from ..solvers.discretisation import Discretisation, SkiArrays, discretise
 from ..solvers.fem import NewtonResult
 from .drivers import (
@@ -301,6 +301,8 @@ def trial_solver(ski: Ski, snow: SnowLaw, *, n_elements: int = 200, backend: Bac
     directly (the groove law) go through :func:`solve_equilibrium` every time."""
     _validate(ski, snow, 0.0, 0.0, None, 0.0, n_elements, "fem", DEFAULT_BOOT_HALF_LENGTH)
     backend = check_backend(backend)
+    if backend == "auto":  # resolved once (each "auto" reads the environment: ~10 times a trial)
+        backend = "numpy" if kernels("auto") is None else "numba"
     n_elements = int(n_elements)
     disc = discretise(ski_arrays(ski), n_elements, DEFAULT_BOOT_HALF_LENGTH)
 

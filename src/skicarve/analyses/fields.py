@@ -15,7 +15,6 @@ import functools
 
 import numpy as np
 
-from ..model import loads
 from ..model.constants import GRAVITY
 from ..model.snow import SnowLaw
 from ..solvers.backend import Backend, line_reaction
@@ -26,9 +25,10 @@ from .edge import EdgeGeometry, _stretches
 from .result import CONVERGED, MAX_PENETRATION, NON_FINITE, OUTSIDE_MODEL, outside_model_message
 
 
-def _yield_check(snow: SnowLaw, x, e_max, ag, tg, wg_half, post_w, pen, e_edge, contact_area):
-    """The yield-check fields of :class:`Equilibrium` (docs/model.md §2, issue: carve or skid);
-    ``e_max`` is the deepest penetration of the whole ski [m]."""
+def _yield_check(snow: SnowLaw, x, e_max, ag, tg, wg_half, post_w, e_edge, contact_area):
+    """The yield-check scalars of :class:`Equilibrium` (docs/model.md §2, issue: carve or
+    skid); ``e_max`` is the deepest penetration of the whole ski [m]. (The field
+    ``yielded`` over the width grid is :func:`_yielded`.)"""
     py = snow.yield_pressure
     if py is None:
         return {}
@@ -43,8 +43,14 @@ def _yield_check(snow: SnowLaw, x, e_max, ag, tg, wg_half, post_w, pen, e_edge, 
         yield_margin=emax / py,
         yield_stretches=_stretches(x, pe(e_edge) - py),
         elastic_max_pressure=emax,
-        yielded=pe(pen) > py,
     )
+
+
+def _yielded(snow: SnowLaw, pen):
+    """Where the elastic pressure of the penetrations ``pen`` [m] passes the yield pressure
+    (None without a yield pressure)."""
+    py = snow.yield_pressure
+    return None if py is None else snow.elastic_pressure(pen) > py
 
 
 def _cumulative(mesh: HermiteMesh, vals, dE=None):
@@ -52,15 +58,20 @@ def _cumulative(mesh: HermiteMesh, vals, dE=None):
     Gauss sums; ``vals`` has shape ``(k,) + mesh.xg.shape`` (k fields at once), and so
     have the two results but for the last axis, the nodes. ``dE`` (2, k, ne): corrections
     of the element integrals (the contact-aware rule, :func:`_split_correction`)."""
-    # E[j, k, e]: element integrals of v_k with the weights j (w_g, w_g (x_{e+1} - x_g))
-    E = np.einsum("jeg,keg->jke", _integral_weights(mesh), vals)
+    # E[j, k, e]: element integrals of v_k with the weights j (w_g, w_g (x_{e+1} - x_g)),
+    # summed over the Gauss points one at a time (np.einsum took ~4x as long here)
+    W = _integral_weights(mesh)
+    E = W[:, None, :, 0] * vals[None, ..., 0]
+    for g in range(1, W.shape[-1]):
+        E += W[:, None, :, g] * vals[None, ..., g]
     if dE is not None:
         E += dE
     F = np.zeros(E.shape[1:-1] + (mesh.nodes.size,))
-    np.cumsum(E[0], axis=-1, out=F[..., 1:])
+    # (into contiguous arrays: a cumsum into a strided slice is several times slower)
+    F[..., 1:] = np.cumsum(E[0], axis=-1)
     # M(x_{i+1}) = M(x_i) + F(x_i) le + ∫_e (x_{i+1} - x) v
     Mm = np.zeros_like(F)
-    np.cumsum(F[..., :-1] * mesh.le + E[1], axis=-1, out=Mm[..., 1:])
+    Mm[..., 1:] = np.cumsum(F[..., :-1] * mesh.le + E[1], axis=-1)
     return F, Mm
 
 
@@ -176,7 +187,8 @@ def _load_integrals(disc: Discretisation, snow: SnowLaw, u, Mx, Fz, My, edge: Ed
     s0, s1 = disc.shape_all
     fm = np.empty((2, a_all.size))
     f_all, m_all = fm
-    np.add(loads.dead_load(sec["line_density"], edge.phi_all), r.f, out=f_all)
+    # the dead load f2 = -ρ g cos φ (loads.dead_load) with the edge geometry's cos φ
+    np.add(-np.asarray(sec["line_density"]) * GRAVITY * edge.cos_all, r.f, out=f_all)
     f_all -= Fz * s0
     f_all -= My * s1
     np.multiply(Mx, s0, out=m_all)

@@ -1,7 +1,7 @@
 """Post-processing of a solved equilibrium (docs/model.md §6) into an :class:`Equilibrium`
 whose fields are computed on first access, by group: the loaded edge and its circle
 (:mod:`~skicarve.analyses.edge`), the loads, Q, M, N and the global balance
-(:mod:`~skicarve.analyses.fields`), the pressure field and the yield check, the status.
+(:mod:`~skicarve.analyses.fields`), the yield check, the pressure field, the status.
 
 References
 ----------
@@ -32,6 +32,7 @@ from .fields import (
     _max_pressure,
     _penetration,
     _yield_check,
+    _yielded,
 )
 from .result import CONVERGED, Equilibrium, Method, _State
 
@@ -72,9 +73,10 @@ def postprocess(
     The fields come in groups, each computed, all at once, when one of them is first
     read (:class:`_LazyEquilibrium`): the solver's scalars and ``x`` at once; the edge
     geometry (h, φ, the loaded edge, the turn radius); the loads (Q, M, N, f, m, the
-    contact); the largest pressure; the pressure field and the yield check; the status,
-    which needs the edge, the loads (the balance) and the largest pressure. A turn or
-    sweep that reads only some fields pays for only their groups.
+    contact); the largest pressure; the yield check's scalars; the pressure field across
+    the width (and where it yielded); the status, which needs the edge, the loads (the
+    balance) and the largest pressure. A turn, sweep or diagram that reads only some
+    fields pays for only their groups.
     """
     lazy = _Lazy(disc, snow, np.asarray(u), float(Mx), float(Fz), float(My), int(status), message)
     lazy.options = (n_width, split, backend, check)
@@ -179,13 +181,12 @@ def _pmax_fields(lz: _Lazy) -> dict:
     return dict(max_pressure=pmax, max_pressure_x=x_pmax, max_penetration=float(np.max(edge.pen_max_all)))
 
 
-def _pressure_fields(lz: _Lazy, eq) -> dict:
+def _yield_fields(lz: _Lazy, eq) -> dict:
+    """The yield check's scalars (and the elastic largest pressure), without the pressure
+    field across the width (a diagram reads only these)."""
     disc, snow = lz.disc, lz.snow
     nx = disc.x.size
     edge = lz.edge()
-    yy = disc.width_grid(lz.options[0])
-    pen = _penetration(edge.a, edge.t, yy)
-    post = disc.post
     ycheck = _yield_check(
         snow,
         disc.x,
@@ -193,8 +194,7 @@ def _pressure_fields(lz: _Lazy, eq) -> dict:
         edge.a_all[nx:],
         edge.t_all[nx:],
         disc.sec_all["half_width"][nx:],
-        post.wg.ravel(),
-        pen,
+        disc.post.wg.ravel(),
         edge.e_edge,
         eq.contact_area,
     )
@@ -206,11 +206,18 @@ def _pressure_fields(lz: _Lazy, eq) -> dict:
         yield_margin=None,
         yield_stretches=[],
         elastic_max_pressure=eq.max_pressure,
-        yielded=None,
     )
-    return dict(
-        y=yy, pressure=snow.pressure(pen), edge_pressure=snow.pressure(edge.e_edge), **(defaults | ycheck)
-    )
+    return defaults | ycheck
+
+
+def _pressure_fields(lz: _Lazy, eq) -> dict:
+    """The pressure field across the width and where it yielded."""
+    snow = lz.snow
+    edge = lz.edge()
+    yy = lz.disc.width_grid(lz.options[0])
+    pen = _penetration(edge.a, edge.t, yy)
+    edge_pressure = snow.pressure(edge.e_edge)
+    return dict(y=yy, pressure=snow.pressure(pen), edge_pressure=edge_pressure, yielded=_yielded(snow, pen))
 
 
 def _status_fields(lz: _Lazy, eq) -> dict:
@@ -244,10 +251,11 @@ _GROUP_FIELDS = {
         "contact_lo contact_hi"
     ),
     "pmax": "max_pressure max_pressure_x max_penetration",
-    "pressure": (
-        "y pressure edge_pressure yield_pressure yield_exceeded yield_area yield_share yield_margin "
-        "yield_stretches elastic_max_pressure yielded"
+    "yield": (
+        "yield_pressure yield_exceeded yield_area yield_share yield_margin yield_stretches "
+        "elastic_max_pressure"
     ),
+    "pressure": "y pressure edge_pressure yielded",
     "status": "status message",
 }
 _GROUP_OF = {f: g for g, names in _GROUP_FIELDS.items() for f in names.split()}
@@ -301,7 +309,7 @@ for _name in _GROUP_OF:
     setattr(_LazyEquilibrium, _name, _LazyField(_name))
 
 
-_DEPENDENT = {"pressure": _pressure_fields, "status": _status_fields}
+_DEPENDENT = {"yield": _yield_fields, "pressure": _pressure_fields, "status": _status_fields}
 
 
 def _rebuild(values: dict) -> Equilibrium:
