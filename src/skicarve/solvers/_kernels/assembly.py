@@ -71,7 +71,7 @@ def _gauss_loads(h, phi, Mx, k, ey, wq, camber, w, skier_force, rho_g, force_sha
     )
 
 
-@jit
+@jit(inline="always")
 def add_element_terms(R, B, e, Kh, Kp, ur, N, fw, mw, cg, jac, band_t, off):
     """Add element ``e``'s residual ``K ur - ∫ (f, m) N`` and, with ``jac``, its Jacobian
     ``K + ∫ cg N N`` (blocks hh, hφ, φh, φφ) to R and the band ``B``: ``fw``, ``mw``,
@@ -80,9 +80,8 @@ def add_element_terms(R, B, e, Kh, Kp, ur, N, fw, mw, cg, jac, band_t, off):
     ``band_t`` (``abT`` of :func:`assemble`, ``off = KL + KU``), else to
     ``B[i, off + j - i]`` (the groove law's wide band, :mod:`.groove_assembly`).
 
-    One helper for both assemblies, the band layout a flag: the branch is taken outside
-    the products, so it costs nothing measurable (a copy through element arrays cost
-    ~15 %).
+    One helper for both assemblies, the band layout a flag, inlined into its callers
+    (numba IR), where the flags are constants (a copy through element arrays cost ~15 %).
     """
     b = 4 * e
     for ia in range(4):
@@ -102,7 +101,7 @@ def add_element_terms(R, B, e, Kh, Kp, ur, N, fw, mw, cg, jac, band_t, off):
         add_element_jacobian(B, e, Kh, Kp, N, cg, band_t, off)
 
 
-@jit
+@jit(inline="always")
 def add_element_jacobian(B, e, Kh, Kp, N, cg, band_t, off):
     """Add element ``e``'s Jacobian ``K + ∫ cg N N`` to the band ``B`` (the layouts of
     :func:`add_element_terms`)."""
