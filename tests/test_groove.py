@@ -15,7 +15,15 @@ from helpers import straight_beam
 
 import skicarve as sc
 from skicarve.analyses.equilibrium import ski_arrays, solve_equilibrium
-from skicarve.analyses.groove import GrooveNewton, solve_groove, suffix_argmax
+from skicarve.analyses.groove import (
+    WKL,
+    WKU,
+    GaussFloorSnow,
+    GrooveNewton,
+    coupling_numpy,
+    solve_groove,
+    suffix_argmax,
+)
 from skicarve.model.groove import (
     GrooveSnow,
     floor_line_reaction,
@@ -152,6 +160,7 @@ def test_monotone_penetration_gives_the_linear_law_exactly():
         ).assemble(u, lin.Mx)
         assert np.max(np.abs(F[:-1] - R_lin)) < 1e-12
     g, _, t = nt.floor_of(u)
+    t = t[nt.pts.gauss]  # tan φ at the floor points -> at the Gauss points
     a = (disc.sections.fields_at_gauss(u)[0] + disc.sections.camber).ravel()
     e = section_penetrations(a, t, disc.sections.half_width.ravel(), 1.0, nt.s)
     assert np.max(g - e) < 0
@@ -187,24 +196,74 @@ def test_newton_and_outer_fixed_point_agree(ski_a):
     assert big[1] <= 10 * big[0] ** 2 and big[2] <= 10 * big[1] ** 2
 
 
-def test_full_jacobian_by_finite_differences(ski_a, backend):
-    """J v against central differences of the full (non-local) residual."""
-    snow = GrooveSnow(1.2e7, 1.2e8)
-    sol = solve_equilibrium(ski_a, snow, Fz=1200, edging_angle_deg=45, n_elements=80)
-    assert sol.converged
-    disc = sol.disc
-    nt = GrooveNewton(disc, snow, Fz=1200.0, My=0.0, Mx=None, phi0=np.radians(45), sigma=1.0, backend=backend)
-    rng = np.random.default_rng(0)
-    z = np.append(sol.u, sol.Mx)
-    z[:-1] += 1e-5 * rng.standard_normal(sol.u.size) * np.tile([1, 1, 0.1, 0.1], sol.u.size // 4)
+def _fd_check(nt, z, rng):
+    """|J v - central differences| / |differences| of the full residual, for 3 random v."""
     J = nt.jacobian(z[:-1], z[-1])
+    n4 = (z.size - 1) // 4
+    out = []
     for _ in range(3):
-        v = rng.standard_normal(z.size) * np.append(np.tile([1e-3, 1e-3, 1e-2, 1e-2], sol.u.size // 4), 1.0)
+        v = rng.standard_normal(z.size) * np.append(np.tile([1e-3, 1e-3, 1e-2, 1e-2], n4), 1.0)
         h = 1e-6
         Fp = nt.assemble(z[:-1] + h * v[:-1], z[-1] + h * v[-1], jacobian=False)[0]
         Fm = nt.assemble(z[:-1] - h * v[:-1], z[-1] - h * v[-1], jacobian=False)[0]
         num = (Fp - Fm) / (2 * h)
-        assert np.linalg.norm(J @ v - num) < 1e-4 * np.linalg.norm(num)
+        out.append((np.linalg.norm(J @ v - num), np.linalg.norm(num), v))
+    return out
+
+
+def _perturbed_groove_state(ski, snow, backend):
+    sol = solve_equilibrium(ski, snow, Fz=1200, edging_angle_deg=45, n_elements=80)
+    assert sol.converged
+    nt = GrooveNewton(
+        sol.disc, snow, Fz=1200.0, My=0.0, Mx=None, phi0=np.radians(45), sigma=1.0, backend=backend
+    )
+    rng = np.random.default_rng(0)
+    z = np.append(sol.u, sol.Mx)
+    z[:-1] += 1e-5 * rng.standard_normal(sol.u.size) * np.tile([1, 1, 0.1, 0.1], sol.u.size // 4)
+    return nt, z, rng
+
+
+def test_full_jacobian_by_finite_differences(ski_a, backend):
+    """J v against central differences of the full (non-local) residual."""
+    nt, z, rng = _perturbed_groove_state(ski_a, GrooveSnow(1.2e7, 1.2e8), backend)
+    for err, ref, _ in _fd_check(nt, z, rng):
+        assert err < 1e-4 * ref
+
+
+def _station_coupling(nt, u, Mx):
+    """The part of the Jacobian that couples points to a floor attained at a geometry
+    station (not a Gauss point), dense, and the number of such pairs."""
+    g, kk, t = nt.floor_of(u)
+    law = GaussFloorSnow(nt.snow, nt.s, nt.sigma, g, nt.mesh.xg.shape, floor_derivative=True)
+    nt.disc.problem(law, **nt.kw, backend="numpy").assemble_checked(u, Mx, True)
+    station = np.ones(nt.pts.x.size, bool)
+    station[nt.pts.gauss] = False
+    mask = (kk >= 0) & station[np.maximum(kk, 0)]
+    A, B = law.last.df_dg * mask, law.last.dm_dg * mask
+    n = nt.n
+    W = np.zeros((n, WKL + WKU + 1))
+    U, v_idx, v_val = coupling_numpy(kk, A, B, t, nt.w, nt.s, nt.sigma, nt.mesh, W, nt.pts)
+    i, o = np.nonzero(W)
+    J = np.zeros((n, n + 1))
+    J[i, i + o - WKL] = W[i, o]
+    V = np.zeros((n, U.shape[1]))
+    np.add.at(V, (v_idx, np.arange(U.shape[1])[:, None]), v_val)
+    J[:, :n] += U @ V.T
+    return J, int(np.count_nonzero((A != 0) | (B != 0)))
+
+
+def test_jacobian_with_the_floor_at_a_geometry_station(ski_a, backend):
+    """At k = 1e8 the shovel's floor comes from the station at the shovel contact point
+    (a corner of the geometry, x = 0.754 m), not from a Gauss point: those couplings use
+    the station's own Hermite row. J v against central differences (measured error
+    1.4-2.2e-9 of |J v|), and the station couplings' share of J v (measured 0.7-2e-5 of
+    |J v|) is far above that error: without them the check would fail."""
+    nt, z, rng = _perturbed_groove_state(ski_a, GrooveSnow(1e8, 1e9), backend)
+    J_st, pairs = _station_coupling(nt, z[:-1], z[-1])
+    assert pairs > 50  # measured: 121 (Gauss point, track) pairs, all to x = 0.754 m
+    for err, ref, v in _fd_check(nt, z, rng):
+        assert err < 1e-7 * ref
+        assert np.linalg.norm(J_st @ v) > 1e-6 * ref > 10 * err
 
 
 @pytest.fixture(scope="module")
@@ -274,24 +333,25 @@ def test_mesh_convergence_and_balance(ski_a):
     assert abs(rr[400] - rr[200]) < 5e-3 * rr[400]
 
 
-def test_mesh_convergence_observed_order_and_its_plateau(ski_a):
-    """Refining 100 -> 200 -> 400 elements, the changes of h(0), Mx and r shrink with
-    an observed order between 1 and 2.2 (measured, k_u = 10 k: h(0) 1.41, Mx 1.53, r
-    1.56); beyond that they stop shrinking: 400 -> 800 -> 1600 -> 3200 -> 6400 move r by
-    3.7e-3, 3.3e-3, 5e-5, 1.0e-3 m (up to 3.3e-4 of r) and Mx by up to 3.6e-5 of Mx,
-    against 1.3e-6 m and 6e-8 on the linear law (docs/model.md, "mesh convergence"). The
-    plateau is what this test pins: the FE groove solution is good to about 5e-4 of r."""
+def test_mesh_convergence_beyond_200_elements(ski_a):
+    """With the geometry stations among the floor points (the corner of the geometry at
+    the shovel contact station is where the floor comes from), the groove solution
+    converges with the mesh: measured (k_u = 10 k) r = 11.1155664, 11.1155808,
+    11.1155473, 11.1155543, 11.1155537, 11.1155527 m on 200 ... 6400 elements (steps of
+    at most 3.0e-6 of r from 400 on; 3.3e-4 of r without the stations, the old
+    plateau), Mx steps 400 -> 800 -> 1600 of 1.8e-7 and 1.4e-7 of Mx, h(0) of 1.2e-6
+    and 1.1e-7 of h(0) (docs/model.md, "mesh convergence")."""
     snow = GrooveSnow(1e8, 1e9)
     kw = dict(Fz=1200, edging_angle_deg=45)
-    sols = {n: sc.equilibrium(ski_a, snow, n_elements=n, **kw) for n in (100, 200, 400, 800)}
+    sols = {n: sc.equilibrium(ski_a, snow, n_elements=n, **kw) for n in (400, 800, 1600)}
     assert all(e.converged for e in sols.values())
-    for q in ("deflection_at_binding", "Mx", "turn_radius"):
-        v = [getattr(sols[n], q) for n in (100, 200, 400)]
-        order = np.log2(abs(v[1] - v[0]) / abs(v[2] - v[1]))
-        assert 1.0 < order < 2.2, (q, order)
-    r4, r8 = sols[400].turn_radius, sols[800].turn_radius
-    assert abs(r8 - r4) < 5e-4 * r8
-    assert abs(sols[800].Mx - sols[400].Mx) < 1e-4 * abs(sols[800].Mx)
+    for q, rel in (("turn_radius", 1e-5), ("Mx", 1e-6), ("deflection_at_binding", 1e-5)):
+        v = [getattr(sols[n], q) for n in (400, 800, 1600)]
+        assert abs(v[1] - v[0]) < rel * abs(v[2]), q
+        assert abs(v[2] - v[1]) < rel * abs(v[2]), q
+    # the refinement shrinks the step (measured 3.35e-5 m, then 7.0e-6 m)
+    r = [sols[n].turn_radius for n in (400, 800, 1600)]
+    assert abs(r[2] - r[1]) < 0.5 * abs(r[1] - r[0])
 
 
 def test_carved_turn_on_the_groove_law(ski_a):

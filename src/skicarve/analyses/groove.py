@@ -27,8 +27,9 @@ diagonal); the rest couple the afterbody to the few deepest points of the tracks
 factorisation are the compiled kernels of :mod:`skicarve.solvers._kernels.groove`;
 without, the same in numpy (LAPACK's ``dgbtrf``); the two agree to round-off.
 
-Along x the floor of a point is the maximum over the FE Gauss points strictly
-ahead of it; the post-processing (pressure field, edge pressure, yield check,
+Along x the floor of a point is the maximum over the floor points strictly ahead of
+it, the FE Gauss points and the ski's geometry stations (the corners of the
+interpolated geometry, :class:`FloorPoints`); the post-processing (pressure field, edge pressure, yield check,
 global balance) evaluates the same floor at its own points
 (:class:`PostGrooveSnow`), so that the pressure it reports is the one the solver
 balanced.
@@ -44,7 +45,15 @@ import numpy as np
 from ..model.groove import GrooveSnow, section_penetrations, track_grid
 from ..solvers.backend import Backend
 from ..solvers.fem import NewtonResult, solve_newton
-from .groove_laws import GaussFloorSnow, PostGrooveSnow, _FloorTable, _sides, floor_table
+from .groove_laws import (
+    FloorPoints,
+    GaussFloorSnow,
+    PostGrooveSnow,
+    _FloorTable,
+    _sides,
+    floor_points,
+    floor_table,
+)
 from .groove_newton import (
     D_NEAR,
     WKL,
@@ -60,6 +69,7 @@ from .groove_newton import (
 __all__ = [
     "D_NEAR",
     "FLOOR_TOL",
+    "FloorPoints",
     "MAX_OUTER",
     "SCHEMES",
     "WKL",
@@ -70,6 +80,7 @@ __all__ = [
     "PostGrooveSnow",
     "band_to_wide",
     "coupling_numpy",
+    "floor_points",
     "floor_table",
     "loaded_side",
     "solve_groove",
@@ -141,42 +152,48 @@ def solve_groove(
     """
     s = track_grid(float(np.max(disc.arrays.half_width)), snow.n_tracks)
     sigma = loaded_side(phi0, Mx)
-    info = GrooveInfo()
-    if warm_u is None:
-        res = solve_linear()
-        info.newton_iterations.append(res.iterations)
-        if not res.converged:
-            return res, _post(snow, disc, res.u, sigma, s, info, backend)
-        u, M = res.u, res.Mx
-    else:
-        u, M = np.array(warm_u, float), float(warm_Mx)
-    total = sum(info.newton_iterations)
+    pts = floor_points(disc)
     loads = dict(Fz=Fz, My=My, Mx=Mx, phi0=phi0)
-    if scheme == "newton":
-        nt = GrooveNewton(disc, snow, **loads, sigma=sigma, backend=backend)
-        res = nt.solve(u, M, tol=tol, max_iter=max_iter)
-        info.newton_iterations.append(res.iterations)
-        info.floor_changes = list(res.step_norms)
-        info.outer_iterations = 1
-        info.converged = res.converged
-        if not res.converged:
-            res.message = f"groove law (semismooth Newton): {res.message}"
+    opts = (scheme, tol, max_iter, floor_tol, max_outer, backend)
+    info = GrooveInfo()
+    if warm_u is not None:
+        u, M, total = np.array(warm_u, float), float(warm_Mx), 0
     else:
-        res = _fixed_point(disc, snow, loads, s, sigma, u, M, tol, max_iter, floor_tol, max_outer, info)
+        lin = solve_linear()
+        info.newton_iterations.append(lin.iterations)
+        if not lin.converged:
+            return lin, _post(snow, disc, pts, lin.u, sigma, s, info, backend)
+        u, M, total = lin.u, lin.Mx, lin.iterations
+    res = _solve_from(disc, snow, pts, loads, s, sigma, u, M, info, opts)
     res.iterations += total
-    return res, _post(snow, disc, res.u, sigma, s, info, backend)
+    return res, _post(snow, disc, pts, res.u, sigma, s, info, backend)
 
 
-def _fixed_point(disc, snow, loads, s, sigma, u, M, tol, max_iter, floor_tol, max_outer, info):
+def _solve_from(disc, snow, pts, loads, s, sigma, u, M, info, opts) -> NewtonResult:
+    """The groove law's solve from ``(u, M)`` by the scheme of ``opts``, recorded in ``info``."""
+    scheme, tol, max_iter, floor_tol, max_outer, backend = opts
+    if scheme != "newton":
+        args = (loads, s, sigma, u, M, tol, max_iter, floor_tol, max_outer, info)
+        return _fixed_point(disc, snow, pts, *args)
+    nt = GrooveNewton(disc, snow, **loads, sigma=sigma, backend=backend, points=pts)
+    res = nt.solve(u, M, tol=tol, max_iter=max_iter)
+    info.newton_iterations.append(res.iterations)
+    info.floor_changes = list(res.step_norms)
+    info.outer_iterations = 1
+    info.converged = res.converged
+    if not res.converged:
+        res.message = f"groove law (semismooth Newton): {res.message}"
+    return res
+
+
+def _fixed_point(disc, snow, pts, loads, s, sigma, u, M, tol, max_iter, floor_tol, max_outer, info):
     """The outer fixed point on the floor (``scheme="fixed-point"``, numpy): the FE
     equilibrium of the local law ``p(e; g^n)`` with the floor of the last iterate."""
-    sections = disc.sections
-    shape = sections.mesh.xg.shape
-    i0 = sections._c["i0"]
+    shape = disc.sections.mesh.xg.shape
 
     def floor(uu):
-        a, t, w, _ = _sides(sections, uu, i0)
-        return suffix_argmax(section_penetrations(a, t, w, sigma, s))[0]
+        a, t = pts.fields(uu)
+        return suffix_argmax(section_penetrations(a, t, pts.half_width, sigma, s))[0][pts.gauss]
 
     g = floor(u)
     res = NewtonResult(u, M, False, "groove: no outer iteration", 0, [], [])
@@ -209,8 +226,5 @@ def _fixed_point(disc, snow, loads, s, sigma, u, M, tol, max_iter, floor_tol, ma
     return res
 
 
-def _post(snow, disc, u, sigma, s, info, backend: Backend = "auto"):
-    sections = disc.sections
-    a, t, w, _ = _sides(sections, u, sections._c["i0"])
-    table = _FloorTable(sections.mesh.xg.ravel(), section_penetrations(a, t, w, sigma, s))
-    return PostGrooveSnow(snow, disc, table, sigma, s, info, backend)
+def _post(snow, disc, pts, u, sigma, s, info, backend: Backend = "auto"):
+    return PostGrooveSnow(snow, disc, floor_table(pts, s, u, sigma), sigma, s, info, backend)

@@ -4,11 +4,15 @@
 (one outer step of the fixed point, and the numpy path of the semismooth Newton);
 :class:`PostGrooveSnow` is the converged law at the post-processing points, so that the
 pressure field, edge pressure, yield check and global balance are those the solver
-balanced. The floor of a point is the maximum over the FE Gauss points strictly ahead
-of it (:class:`_FloorTable`). The solvers are in :mod:`skicarve.analyses.groove`.
+balanced. The floor of a point is the maximum over the floor points strictly ahead of
+it (:class:`FloorPoints`: the FE Gauss points and the ski's geometry stations, the
+corners of the interpolated geometry; :class:`_FloorTable`). The solvers are in
+:mod:`skicarve.analyses.groove`.
 """
 
 from __future__ import annotations
+
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -23,10 +27,71 @@ from ..model.groove import (
 from ..model.snow import LinearSnow, LineReaction, SnowLaw
 from ..solvers.backend import Backend
 
+#: Local dofs (h, h' of both nodes) of an element's Hermite functions; φ: + 2.
+_H_OFF = np.array([0, 1, 4, 5])
+
+
+@dataclass(frozen=True)
+class FloorPoints:
+    """The points over which the floor's maximum along x runs, sorted by x: the FE Gauss
+    points and the stations of the ski's geometry strictly inside the mesh.
+
+    Width and camber are linear between the stations, so every station is a corner of
+    the penetration ``e(x, s)`` along x (the deflection is C¹), and a maximum of ``e``
+    over a stretch of the ski is either at a smooth point or at a station. The Gauss
+    points alone miss a corner maximum by an error of first order in the distance of the
+    nearest Gauss point, which does not shrink monotonically with the mesh (on ski A the
+    shovel contact station, where the camber has its minimum: the FE groove solution's
+    mesh plateau, docs/model.md). Every station is included (which ones can be a corner
+    maximum depends on the edging and the track); one that is no maximum costs a row.
+    """
+
+    x: np.ndarray  #: (P,) positions [m], sorted
+    el: np.ndarray  #: (P,) element of each point (int64)
+    N: np.ndarray  #: (P, 4) Hermite values of the element's dofs at the point
+    camber: np.ndarray  #: (P,) camber [m]
+    half_width: np.ndarray  #: (P,) half width [m]
+    gauss: np.ndarray  #: (n_gauss_points,) the row of each Gauss point (flattened) (int64)
+    dofs: np.ndarray  #: (P, 4) the h dofs of each point's element (φ: + 2)
+
+    def fields(self, u):
+        """``(a, tan φ)`` at the points: ``a = h + c`` [m]."""
+        ud = u[self.dofs]
+        a = np.einsum("pa,pa->p", self.N, ud) + self.camber
+        return a, np.tan(np.einsum("pa,pa->p", self.N, u[self.dofs + 2]))
+
+
+def floor_points(disc) -> FloorPoints:
+    """The :class:`FloorPoints` of a discretisation (Gauss points and interior stations)."""
+    from ..solvers.mesh import hermite_basis
+
+    sec, arrays = disc.sections, disc.arrays
+    mesh = sec.mesh
+    ne, ng = mesh.xg.shape
+    nodes = mesh.nodes
+    xs = np.asarray(arrays.x, float)
+    xs = xs[(xs > nodes[0]) & (xs < nodes[-1])]
+    xs = xs[~np.isin(xs, mesh.xg)]
+    el_s = np.clip(np.searchsorted(nodes, xs, side="right") - 1, 0, ne - 1)
+    N_s = hermite_basis((xs - nodes[el_s]) / mesh.le[el_s], mesh.le[el_s])[0].reshape(-1, 4)
+    x = np.concatenate([mesh.xg.ravel(), xs])
+    el = np.concatenate([np.repeat(np.arange(ne), ng), el_s]).astype(np.int64)
+    N = np.concatenate([mesh.N.reshape(-1, 4), N_s])
+    c = np.concatenate([sec.camber.ravel(), np.interp(xs, arrays.x, arrays.camber)])
+    w = np.concatenate([sec.half_width.ravel(), np.interp(xs, arrays.x, arrays.half_width)])
+    order = np.argsort(x, kind="stable")
+    rank = np.empty_like(order)
+    rank[order] = np.arange(order.size)
+    el = el[order]
+    return FloorPoints(
+        x[order], el, np.ascontiguousarray(N[order]), c[order], w[order],
+        rank[: ne * ng].astype(np.int64), 4 * el[:, None] + _H_OFF[None, :],
+    )  # fmt: skip
+
 
 class _FloorTable:
-    """The floor of a solved state as a function of x: the maximum over the FE Gauss
-    points strictly ahead (``rev[i]`` = max over Gauss points ``>= i``)."""
+    """The floor of a solved state as a function of x: the maximum over the floor points
+    strictly ahead (:class:`FloorPoints`; ``rev[i]`` = max over the points ``>= i``)."""
 
     def __init__(self, xg: np.ndarray, e_tracks: np.ndarray):
         self.xg = xg
@@ -48,10 +113,10 @@ def _sides(sections, u, i0):
     return a, t, sections.half_width.ravel(), sigma
 
 
-def floor_table(sections, snow: GrooveSnow, s: np.ndarray, u, i0) -> tuple[_FloorTable, float]:
-    """The :class:`_FloorTable` of the dofs ``u`` and the side of the loaded edge."""
-    a, t, w, sigma = _sides(sections, u, i0)
-    return _FloorTable(sections.mesh.xg.ravel(), section_penetrations(a, t, w, sigma, s)), sigma
+def floor_table(pts: FloorPoints, s: np.ndarray, u, sigma) -> _FloorTable:
+    """The :class:`_FloorTable` of the dofs ``u`` over the floor points ``pts``."""
+    a, t = pts.fields(u)
+    return _FloorTable(pts.x, section_penetrations(a, t, pts.half_width, sigma, s))
 
 
 class GaussFloorSnow(SnowLaw):

@@ -19,7 +19,7 @@ from scipy.linalg.lapack import dgbtrf, dgbtrs
 
 from ..model.groove import NO_FLOOR, GrooveSnow, section_penetrations, track_grid
 from ..solvers.fem import NewtonResult
-from .groove_laws import GaussFloorSnow, _sides
+from .groove_laws import FloorPoints, GaussFloorSnow, floor_points
 
 
 def suffix_argmax(e_tracks: np.ndarray):
@@ -59,7 +59,7 @@ def band_to_wide(ab) -> np.ndarray:
     return W
 
 
-def coupling_numpy(kk, A, B, t, w, s, sigma, mesh, W):
+def coupling_numpy(kk, A, B, t, w, s, sigma, mesh, W, pts: FloorPoints):
     """The non-local part of the Jacobian (numpy; as the compiled
     :func:`skicarve.solvers._kernels.groove.groove_coupling`): the couplings to points at
     most :data:`D_NEAR` elements ahead are added to the wide band ``W``; the others are
@@ -67,8 +67,9 @@ def coupling_numpy(kk, A, B, t, w, s, sigma, mesh, W):
     ``N_h(q_c)`` of the c-th distinct far point ``q_c``, column ``2c + 1`` the row
     ``N_φ(q_c)``; V by the dofs and values of those rows' nonzeros (2K, 4).
 
-    The floor on track j under Gauss point i is the penetration of the point
-    ``q = kk[i, j]`` ahead that attains the maximum, ``e_q(s_j) = -a_q + σ t_q (w_q -
+    The floor on track j under Gauss point i is the penetration of the floor point
+    ``q = kk[i, j]`` ahead (a row of ``pts``; ``t``, ``w`` at those points) that attains
+    the maximum, ``e_q(s_j) = -a_q + σ t_q (w_q -
     s_j)``, so ``∂g_ij/∂u = -N_h(q) + λ N_φ(q)`` with ``λ = σ (w_q - s_j)(1 + t_q²)``;
     R has ``-∫ f N_h - ∫ m N_φ``, whence ``∂R/∂u += w_i N(i) (A_ij, B_ij) ⊗ (N_h(q) -
     λ N_φ(q))``. Only pairs with a nonzero floor derivative (points on the unloading
@@ -82,12 +83,12 @@ def coupling_numpy(kk, A, B, t, w, s, sigma, mesh, W):
     av, bv = A[i, j], B[i, j]
     lev = sigma * (w[q] - s[j]) * (1.0 + t[q] ** 2)
     el, gi = np.divmod(i, ng)
-    eq, gq = np.divmod(q, ng)
+    eq = pts.el[q]
     val = mesh.wg[el, gi][:, None] * mesh.N[el, gi]  # (P, 4): test functions at i
     rows = 4 * el[:, None] + _H_OFF[None, :]
     near = eq - el <= D_NEAR
     # near pairs into the band: rows (P, 4, 1) x columns (P, 1, 4)
-    nq = mesh.N[eq, gq][near][:, None, :]
+    nq = pts.N[q][near][:, None, :]
     r_, v_ = rows[near][:, :, None], val[near][:, :, None]
     c_ = 4 * eq[near][:, None, None] + _H_OFF[None, None, :]
     for dr, dc, coef in ((0, 0, av), (2, 0, bv), (0, 2, -av * lev), (2, 2, -bv * lev)):
@@ -95,12 +96,11 @@ def coupling_numpy(kk, A, B, t, w, s, sigma, mesh, W):
         cc = np.broadcast_to(c_ + dc, rr.shape)
         np.add.at(W, (rr, WKL + cc - rr), v_ * coef[near][:, None, None] * nq)
     far = ~near
-    pts, c = np.unique(q[far], return_inverse=True)
-    U = np.zeros((W.shape[0], 2 * pts.size))
-    el_q, gi_q = np.divmod(pts, ng)
-    idx = 4 * el_q[:, None] + _H_OFF[None, :]
+    uq, c = np.unique(q[far], return_inverse=True)
+    U = np.zeros((W.shape[0], 2 * uq.size))
+    idx = pts.dofs[uq]
     v_idx = np.stack([idx, idx + 2], 1).reshape(-1, 4)
-    v_val = np.repeat(mesh.N[el_q, gi_q], 2, axis=0)
+    v_val = np.repeat(pts.N[uq], 2, axis=0)
     rows, val, cols = rows[far], val[far], 2 * c[:, None]
     for r_add, coef in ((0, av[far]), (2, bv[far])):
         np.add.at(U, (rows + r_add, np.broadcast_to(cols, rows.shape)), val * coef[:, None])
@@ -251,7 +251,7 @@ class GrooveNewton:
     simplified_test = True
     bad_start = "non-finite residual or Jacobian"
 
-    def __init__(self, disc, snow: GrooveSnow, *, Fz, My, Mx, phi0, sigma, backend="auto"):
+    def __init__(self, disc, snow: GrooveSnow, *, Fz, My, Mx, phi0, sigma, backend="auto", points=None):
         from ..solvers.backend import groove_kernels, kernels
         from ..solvers.fem import NG, ROUNDOFF_STEP
 
@@ -265,7 +265,9 @@ class GrooveNewton:
         self.sigma = sigma
         self.n = self.mesh.n_dofs
         self.i_phi0 = 4 * self.mesh.zero_node + 2
-        self.w = self.sec.half_width.ravel()
+        #: the points of the floor's maximum (Gauss points and geometry stations)
+        self.pts = floor_points(disc) if points is None else points
+        self.w = self.pts.half_width
         self.inv_scale = self.sec._c["inv_scale"]
         self.free = Mx is None
         self.dR_dMx = self.sec._c["dR_dMx"]
@@ -276,10 +278,11 @@ class GrooveNewton:
 
     # ---- floor, residual and Jacobian
     def floor_of(self, u):
-        """Floor (n_points, n_tracks), its argmax and tan φ at the Gauss points."""
-        a, t, w, _ = _sides(self.sec, u, self.sec._c["i0"])
-        e = section_penetrations(a, t, w, self.sigma, self.s)
-        return (*suffix_argmax(e), t)
+        """Floor at the Gauss points (n_gauss_points, n_tracks), its argmax (rows of
+        :attr:`pts`) and tan φ at the floor points :attr:`pts`."""
+        a, t = self.pts.fields(u)
+        g, kk = suffix_argmax(section_penetrations(a, t, self.w, self.sigma, self.s))
+        return g[self.pts.gauss], kk[self.pts.gauss], t
 
     def _split(self, x):
         return (x[: self.n], float(x[self.n])) if self.free else (x, float(self.Mx_given))
@@ -303,33 +306,37 @@ class GrooveNewton:
             return R, None, status
         fr = law.last
         W = band_to_wide(ab)
-        U, v_idx, v_val = coupling_numpy(kk, fr.df_dg, fr.dm_dg, t, self.w, self.s, self.sigma, self.mesh, W)
+        U, v_idx, v_val = coupling_numpy(
+            kk, fr.df_dg, fr.dm_dg, t, self.w, self.s, self.sigma, self.mesh, W, self.pts
+        )
         return R, (W, U, v_idx, v_val), status
 
     def _assemble_compiled(self, u, Mx, jacobian):
-        gk, sec, m = self.gk, self.sec, self.mesh
+        gk, sec, m, pts = self.gk, self.sec, self.mesh, self.pts
         c = sec._c
         if self._work is None:  # work space of the kernels, reused by every evaluation
-            npt, nt = self.w.size, self.s.size
+            npt, nt, ngp = self.w.size, self.s.size, pts.gauss.size
             self._work = (
                 np.empty(npt), np.empty(npt), np.empty((npt, nt)), np.empty((npt, nt)),
-                np.empty((npt, nt), np.int64), np.empty(npt * nt, np.int64), np.empty(npt * nt, np.int64),
-                np.empty((npt * nt, 2)),
+                np.empty((npt, nt), np.int64), np.empty(ngp * nt, np.int64), np.empty(ngp * nt, np.int64),
+                np.empty((ngp * nt, 2)),
             )  # fmt: skip
         at, tt, e, G, KK, far_i, far_j, far_v = self._work
-        gk.groove_floor(u, m.N, sec.camber, sec.half_width, self.sigma, self.s, at, tt, e, G, KK)
+        gk.groove_floor(u, pts.el, pts.N, pts.camber, self.w, self.sigma, self.s, at, tt, e, G, KK)
         R = np.empty(self.n)
         W = np.empty((self.n, WKL + WKU + 1) if jacobian else (1, 1))
         status, nfar = gk.groove_assemble(
             u, m.nodes, c["i0"], float(Mx), self.snow.k, self.snow.ku, self.sigma, self.s,
             m.N, m.wg, sec.camber, sec.half_width, self._skier_force, sec.force_shape, c["rho_g"],
-            c["Kh"], c["Kp"], R, W, G, KK, tt, jacobian, far_i, far_j, far_v,
+            c["Kh"], c["Kp"], R, W, G, KK, tt, pts.gauss, pts.el, pts.N, self.w, jacobian, far_i, far_j,
+            far_v,
         )  # fmt: skip
         if not jacobian or not math.isfinite(status):
             return R, None, status
         U, v_idx, v_val = gk.far_coupling(
-            far_i, far_j, far_v, nfar, KK, tt, self.w, self.s, self.sigma, m.N, m.wg, self.n
-        )
+            far_i, far_j, far_v, nfar, KK, tt, pts.gauss, pts.el, pts.N, self.w, self.s, self.sigma, m.N,
+            m.wg, self.n,
+        )  # fmt: skip
         return R, (W, U, v_idx, v_val), status
 
     def jacobian(self, u, Mx):

@@ -80,9 +80,12 @@ terms (``p`` is continuous): ``∂p/∂e = k`` on loading, ``k_u`` on unloading.
 The only width error is the interpolation of the floor between tracks, which
 ``tests/test_groove.py`` measures by refining the grid.
 
-Along ``x`` the floor at a Gauss point is the maximum over the Gauss points
-ahead of it (:func:`running_floor`), an O(h²) approximation of the maximum over
-the continuum that the mesh-convergence test measures.
+Along ``x`` the FE solver takes the floor at a Gauss point as the maximum over the
+floor points ahead of it, the Gauss points and the geometry's stations (where the
+piecewise linear width and camber put corners into the penetration;
+:class:`skicarve.analyses.groove_laws.FloorPoints`), an approximation of the maximum
+over the continuum that the mesh-convergence test measures (:func:`running_floor` is
+the maximum over the points it is given).
 
 References
 ----------

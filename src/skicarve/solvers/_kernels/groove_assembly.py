@@ -20,7 +20,9 @@ _U = np.uint64  # cast of an index known to be >= 0 (see linalg.block_lu)
 
 
 @jit
-def _couple(i, el, gi, lo, hi, Arow, Brow, KK, tt, w, s, sigma, N, wg, W, far_i, far_j, far_v, nfar):
+def _couple(
+    i, ip, el, gi, lo, hi, Arow, Brow, KK, tt, pel, pN, w, s, sigma, N, wg, W, far_i, far_j, far_v, nfar
+):
     """The non-local Jacobian entries of point i (element el, Gauss point gi), whose floor
     derivatives on the tracks ``lo .. hi`` are ``Arow = ∂f3/∂g``, ``Brow = ∂m3/∂g``: the
     couplings to points at most :data:`D_NEAR` elements ahead go into the wide band W,
@@ -30,14 +32,16 @@ def _couple(i, el, gi, lo, hi, Arow, Brow, KK, tt, w, s, sigma, N, wg, W, far_i,
     The floor on track j is the penetration of the point ``q = KK[i, j]`` ahead, so it
     moves with ``∂e_q(s_j)/∂u = -N_h(q) + λ N_φ(q)``, ``λ = σ (w_q - s_j)(1 + tan² φ_q)``,
     and ``R = K u - ∫ f N_h - ∫ m N_φ`` gets ``w_i N(i) (A, B) ⊗ (N_h(q) - λ N_φ(q))``.
-    Tracks beyond the section at q (a constant floor) do not contribute."""
+    Tracks beyond the section at q (a constant floor) do not contribute. ``ip`` is the row
+    of point i among the floor points, q a floor point (element ``pel[q]``, Hermite
+    values ``pN[q]``, tan φ ``tt[q]``, half width ``w[q]``)."""
     for j in range(lo, hi + 1):
         av = Arow[0, _U(j)]
         bv = Brow[0, _U(j)]
-        q = KK[_U(i), _U(j)]
+        q = KK[_U(ip), _U(j)]
         if (av == 0.0 and bv == 0.0) or q < 0 or s[_U(j)] > 2.0 * w[_U(q)] * (1 + 1e-12):
             continue
-        eq = q // NG
+        eq = pel[_U(q)]
         if eq - el > D_NEAR:
             far_i[_U(nfar)] = i
             far_j[_U(nfar)] = j
@@ -45,7 +49,6 @@ def _couple(i, el, gi, lo, hi, Arow, Brow, KK, tt, w, s, sigma, N, wg, W, far_i,
             far_v[_U(nfar), 1] = bv
             nfar += 1
             continue
-        gq = q % NG
         tq = tt[_U(q)]
         lev = sigma * (w[_U(q)] - s[_U(j)]) * (1.0 + tq * tq)
         for ia in range(4):
@@ -53,7 +56,7 @@ def _couple(i, el, gi, lo, hi, Arow, Brow, KK, tt, w, s, sigma, N, wg, W, far_i,
             val = wg[_U(el), _U(gi)] * N[_U(el), _U(gi), _U(ia)]
             for ib in range(4):
                 cb = 4 * eq + ib + (ib & 2)
-                nq = val * N[_U(eq), _U(gq), _U(ib)]
+                nq = val * pN[_U(q), _U(ib)]
                 W[_U(r), _U(WKL + cb - r)] += av * nq
                 W[_U(r + 2), _U(WKL + cb - r - 2)] += bv * nq
                 W[_U(r), _U(WKL + cb + 2 - r)] -= av * lev * nq
@@ -64,12 +67,14 @@ def _couple(i, el, gi, lo, hi, Arow, Brow, KK, tt, w, s, sigma, N, wg, W, far_i,
 @jit
 def groove_assemble(
     u, nodes, i0, Mx, k, ku, sigma, s, N, wg, camber, half_width, skier_force, force_shape, rho_g, Kh, Kp,
-    R, W, G, KK, tt, jac, far_i, far_j, far_v,
+    R, W, G, KK, tt, gpos, pel, pN, pw, jac, far_i, far_j, far_v,
 ):  # fmt: skip
     """Residual ``R`` and, with ``jac``, the Jacobian of the FE problem on the groove law
     under the floor ``G`` of :func:`groove_floor` (argmax ``KK``, tan φ ``tt`` at the
-    Gauss points), in place, as :class:`skicarve.analyses.groove.GrooveNewton` computes
-    them with the numpy code (the plain Gauss rule): the local part and the couplings to
+    floor points; ``gpos`` the row of each Gauss point among them, ``pel, pN, pw`` their
+    elements, Hermite values and half widths), in place, as
+    :class:`skicarve.analyses.groove.GrooveNewton` computes them with the numpy code (the
+    plain Gauss rule): the local part and the couplings to
     points at most :data:`D_NEAR` elements ahead into the wide band ``W`` (layout of
     :func:`band_to_wide`), the farther couplings recorded in ``far_*``.
 
@@ -78,7 +83,6 @@ def groove_assemble(
     ne = wg.shape[0]
     ng = NG
     m = s.size
-    w = half_width.ravel()
     R[:] = 0.0
     if jac:
         W[:, :] = 0.0
@@ -110,14 +114,15 @@ def groove_assemble(
             t = sphi / cphi
             pt = e * ng + g
             a = h + camber[_U(e), _U(g)]
-            Grow = G[_U(pt) : _U(pt + 1)]
+            ip = gpos[_U(pt)]
+            Grow = G[_U(ip) : _U(ip + 1)]
             groove_section(
                 k, ku, a, t, half_width[_U(e), _U(g)], sigma, s, Grow, 0, 0.0, jac, Arow, Brow, out
             )
             if jac and out[9] >= out[8]:
                 nfar = _couple(
-                    pt, e, g, int(out[8]), int(out[9]), Arow, Brow, KK, tt, w, s, sigma, N, wg, W,
-                    far_i, far_j, far_v, nfar,
+                    pt, ip, e, g, int(out[8]), int(out[9]), Arow, Brow, KK, tt, pel, pN, pw, s, sigma,
+                    N, wg, W, far_i, far_j, far_v, nfar,
                 )  # fmt: skip
             sec2 = 1.0 + t * t
             wq = wg[_U(e), _U(g)]
@@ -138,16 +143,17 @@ def groove_assemble(
 
 
 @jit
-def far_coupling(far_i, far_j, far_v, nfar, KK, tt, w, s, sigma, N, wg, n_dofs):
+def far_coupling(far_i, far_j, far_v, nfar, KK, tt, gpos, pel, pN, w, s, sigma, N, wg, n_dofs):
     """The far couplings recorded by :func:`groove_assemble` as ``U Vᵀ``: returns ``(U,
     v_idx, v_val)``; column ``2c`` of U multiplies the row ``N_h(q_c)`` of the c-th
     distinct far point ``q_c``, column ``2c + 1`` its row ``N_φ(q_c)``; V by the dofs and
-    values of those rows' nonzeros (2K, 4)."""
+    values of those rows' nonzeros (2K, 4). KK, tt, pel, pN, w are by floor point, gpos
+    the floor-point row of each Gauss point (as :func:`groove_assemble`)."""
     slot = np.full(KK.shape[0], -1, np.int64)
     pts = np.empty(nfar, np.int64)
     K = 0
     for p in range(nfar):
-        q = KK[_U(far_i[_U(p)]), _U(far_j[_U(p)])]
+        q = KK[_U(gpos[_U(far_i[_U(p)])]), _U(far_j[_U(p)])]
         if slot[_U(q)] < 0:
             slot[_U(q)] = K
             pts[_U(K)] = q
@@ -156,7 +162,7 @@ def far_coupling(far_i, far_j, far_v, nfar, KK, tt, w, s, sigma, N, wg, n_dofs):
     for p in range(nfar):
         i = far_i[_U(p)]
         j = far_j[_U(p)]
-        q = KK[_U(i), _U(j)]
+        q = KK[_U(gpos[_U(i)]), _U(j)]
         c = slot[_U(q)]
         el = i // NG
         gi = i % NG
@@ -175,12 +181,11 @@ def far_coupling(far_i, far_j, far_v, nfar, KK, tt, w, s, sigma, N, wg, n_dofs):
     v_val = np.empty((2 * K, 4))
     for c in range(K):
         q = pts[_U(c)]
-        el = q // NG
-        gi = q % NG
+        el = pel[_U(q)]
         for ia in range(4):
             d = 4 * el + ia + (ia & 2)
             v_idx[_U(2 * c), _U(ia)] = d
             v_idx[_U(2 * c + 1), _U(ia)] = d + 2
-            v_val[_U(2 * c), _U(ia)] = N[_U(el), _U(gi), _U(ia)]
-            v_val[_U(2 * c + 1), _U(ia)] = N[_U(el), _U(gi), _U(ia)]
+            v_val[_U(2 * c), _U(ia)] = pN[_U(q), _U(ia)]
+            v_val[_U(2 * c + 1), _U(ia)] = pN[_U(q), _U(ia)]
     return U, v_idx, v_val

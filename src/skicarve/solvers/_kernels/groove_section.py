@@ -12,7 +12,6 @@ import math
 
 import numpy as np
 
-from . import NG
 from ._jit import jit
 from .line import _linear_section
 
@@ -260,34 +259,34 @@ def groove_line_reaction(k, ku, a, t, w, sigma, s, G, level, out):
 
 
 @jit
-def groove_floor(u, N, camber, half_width, sigma, s, at, tt, e, G, KK):
-    """The fields at the Gauss points (``at = h + c``, ``tt = tan φ``, flattened) and the
-    floor ``G`` with its argmax ``KK`` of the dofs ``u``; ``e`` is work space (n_points, m).
+def groove_floor(u, pel, pN, camber, half_width, sigma, s, at, tt, e, G, KK):
+    """The fields at the floor points (``at = h + c``, ``tt = tan φ``; the points of
+    :class:`skicarve.analyses.groove_laws.FloorPoints`: element ``pel``, Hermite values
+    ``pN``, camber and half width, sorted by x) and the floor ``G`` with its argmax
+    ``KK`` over them, of the dofs ``u``; ``e`` is work space (n_points, m).
 
     Only the tracks up to the last one any section can touch are computed (the others
     cannot change a reaction); returns their number, the rest of G is :data:`NO_FLOOR`."""
-    ne = camber.shape[0]
-    n = ne * NG
+    n = pel.size
     m = s.size
     m_eff = 1
-    for el in range(ne):
-        for q in range(NG):
-            h = 0.0
-            phi = 0.0
-            for ia in range(4):
-                d = 4 * el + ia + (ia & 2)
-                h += N[_U(el), _U(q), _U(ia)] * u[_U(d)]
-                phi += N[_U(el), _U(q), _U(ia)] * u[_U(d + 2)]
-            i = el * NG + q
-            a = h + camber[_U(el), _U(q)]
-            t = math.tan(phi)
-            at[_U(i)] = a
-            tt[_U(i)] = t
-            T = sigma * t
-            j0, j1 = _track_range(T * half_width[_U(el), _U(q)] - a, T, s)
-            if j1 > j0:
-                m_eff = max(m_eff, j1 + 1)
-    w = half_width.ravel()
+    for i in range(n):
+        el = pel[_U(i)]
+        h = 0.0
+        phi = 0.0
+        for ia in range(4):
+            d = 4 * el + ia + (ia & 2)
+            h += pN[_U(i), _U(ia)] * u[_U(d)]
+            phi += pN[_U(i), _U(ia)] * u[_U(d + 2)]
+        a = h + camber[_U(i)]
+        t = math.tan(phi)
+        at[_U(i)] = a
+        tt[_U(i)] = t
+        T = sigma * t
+        j0, j1 = _track_range(T * half_width[_U(i)] - a, T, s)
+        if j1 > j0:
+            m_eff = max(m_eff, j1 + 1)
+    w = half_width
     for i in range(n):
         T = sigma * tt[_U(i)]
         E = T * w[_U(i)] - at[_U(i)]
