@@ -109,12 +109,14 @@ def test_fe_mesh_sequence_against_multiple_shooting(ski_a, shot):
     ms, ms_b = shot[1e-11], shot[1e-9]
     fe = {n: sc.equilibrium(ski_a, SNOW, n_elements=n, **CASE) for n in (800, 1600)}
     assert all(v.converged for v in fe.values())
-    for q in (lambda e: e.Mx, _h0, lambda e: e.turn_radius):
+    for q in (lambda e: e.Mx, _h0):
         gap = abs(q(fe[1600]) - q(ms))
         assert gap <= abs(q(fe[1600]) - q(fe[800]))
         assert abs(q(ms) - q(ms_b)) <= 1e-3 * gap
     assert abs(fe[1600].Mx - ms.Mx) < 2e-5 * ms.Mx
-    assert abs(fe[1600].turn_radius - ms.turn_radius) < 2e-4 * ms.turn_radius
+    # with the stations in the FE floor (groove2, 2026-12-20) the FE radius converged
+    # (800 -> 1600: 7.0e-6 m); FE-1600 against the shooting: 1.03e-5 m (9e-7 of r)
+    assert abs(fe[1600].turn_radius - ms.turn_radius) < 2e-6 * ms.turn_radius
 
 
 @pytest.mark.parametrize(

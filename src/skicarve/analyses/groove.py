@@ -162,11 +162,11 @@ def solve_groove(
         lin = solve_linear()
         info.newton_iterations.append(lin.iterations)
         if not lin.converged:
-            return lin, _post(snow, disc, pts, lin.u, sigma, s, info, backend)
+            return lin, _post(snow, disc, lin.u, sigma, s, info, backend, pts)
         u, M, total = lin.u, lin.Mx, lin.iterations
     res = _solve_from(disc, snow, pts, loads, s, sigma, u, M, info, opts)
     res.iterations += total
-    return res, _post(snow, disc, pts, res.u, sigma, s, info, backend)
+    return res, _post(snow, disc, res.u, sigma, s, info, backend, pts)
 
 
 def _solve_from(disc, snow, pts, loads, s, sigma, u, M, info, opts) -> NewtonResult:
@@ -226,5 +226,6 @@ def _fixed_point(disc, snow, pts, loads, s, sigma, u, M, tol, max_iter, floor_to
     return res
 
 
-def _post(snow, disc, pts, u, sigma, s, info, backend: Backend = "auto"):
+def _post(snow, disc, u, sigma, s, info, backend: Backend = "auto", pts: FloorPoints | None = None):
+    pts = floor_points(disc) if pts is None else pts
     return PostGrooveSnow(snow, disc, floor_table(pts, s, u, sigma), sigma, s, info, backend)
