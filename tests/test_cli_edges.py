@@ -323,6 +323,15 @@ def test_outputs_are_written_whole_and_nothing_else(work):
 
 
 # ------------------------------------------------------------ Ctrl-C and pipes
+def _sigint_default() -> None:
+    """In the child before exec: SIGINT back to its default action. A job started in the
+    background by a non-interactive shell (``cmd &``, nohup, some CI runners) inherits
+    SIGINT as ignored, and Python then never raises KeyboardInterrupt; the CLI is right
+    to keep that (a background job should not die of the terminal's Ctrl-C), but these
+    tests are about what a Ctrl-C does in the foreground."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def _interrupt_after(args, lines: int, cwd):
     """Start the CLI, wait for ``lines`` progress lines (so that it is inside its loop),
     send SIGINT, return (rc, stdout, stderr)."""
@@ -333,6 +342,7 @@ def _interrupt_after(args, lines: int, cwd):
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
+        preexec_fn=_sigint_default,
     )
     seen = []
     try:
@@ -394,6 +404,7 @@ def test_ctrl_c_in_the_paper_study_leaves_the_folder_as_it_was(work):
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
+        preexec_fn=_sigint_default,
     )
     try:
         first = p.stderr.readline()  # the first progress line of the study
