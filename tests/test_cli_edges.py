@@ -75,6 +75,8 @@ def _ski_variant(work: Path, name: str, old: str, new: str) -> Path:
     return p
 
 
+SIM_MIN = ["--slope", "20", "--speed", "8", "--turns", "1"]
+
 # every case: (arguments, exit code, text the one stderr line must contain)
 BAD_OUTPUT = [
     ([*TURN, "--traverse", "0:180:30", "--csv", "/proc/x.csv"], "--csv"),
@@ -97,6 +99,11 @@ BAD_OUTPUT = [
     (["fit-ei", "{work}/bt.csv", *FIT, "--out", "{work}/bt.csv"], "--out"),  # row 9
     (["fit-ei", "{work}/bt.csv", *FIT, "--plot", "{work}/nonexistent/f.png"], "--plot"),
     (["fit-ei", "{work}/bt.csv", *FIT, "--into", "{work}/bt.csv"], "--into"),
+    # user trial: `turn ... --csv my_ski.toml` overwrote a ski file with a CSV table
+    ([*TURN, "--traverse", "0:180:30", "--csv", "{work}/ski.toml"], "--csv"),
+    (["limit", *HARD, "--csv", "{work}/l.txt"], "--csv"),
+    (["simulate", "example", *SIM_MIN, "--csv", "{work}/s.json"], "--csv"),
+    (["layup", "{work}/x.toml", "--out", "{work}/y.toml", "--csv", "{work}/y.toml.bak"], "--csv"),
 ]
 
 

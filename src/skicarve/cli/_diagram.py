@@ -113,7 +113,7 @@ def cmd_diagram(args) -> int:
     speeds, angles, n_v = _diagram_grid(args)
     inputs = [("SKI", args.ski)]
     out = check_output("--out", args.out, inputs=inputs, suffixes=(".png", ".pdf", ".svg"))
-    csv_path = check_output("--csv", args.csv, inputs=inputs)
+    csv_path = check_output("--csv", args.csv, inputs=inputs, suffixes=(".csv",))
     distinct_outputs(("--out", out), ("--csv", csv_path))
     ski = resolve_ski(args.ski)
     snow = snow_from_args(args)

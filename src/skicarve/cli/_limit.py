@@ -72,7 +72,7 @@ def cmd_limit(args) -> int:
 
     _check_skier(args)
     angles = parse_angles(args.traverse, force=args.force)
-    csv_path = check_output("--csv", args.csv, inputs=[("SKI", args.ski)])
+    csv_path = check_output("--csv", args.csv, inputs=[("SKI", args.ski)], suffixes=(".csv",))
     ski = resolve_ski(args.ski)
     snow = snow_from_args(args)
     crit = args.criterion

@@ -49,7 +49,7 @@ def register(sub) -> None:
         type=number,
         default=40.0,
         metavar="KPA",
-        help="yield pressure for the carve-or-skid check [kPa], > 0 (default %(default)g, "
+        help="yield pressure for the carve-or-skid check [kPa], in (0, 1e6] (default %(default)g, "
         "the paper's soft snow)",
     )
     pp.add_argument("--no-yield-check", action="store_true", help="skip the yield check and Fig. 14")

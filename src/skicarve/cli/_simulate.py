@@ -178,7 +178,7 @@ def cmd_simulate(args) -> int:
     if args.turns is not None and not 1 <= args.turns <= 1000:
         raise InputError("--turns", f"expected 1 to 1000, got {args.turns}")
     check_range("--rate", args.rate, 0.0, 10_000.0, "Hz", lo_open=True)
-    csv_path = check_output("--csv", args.csv, inputs=[("SKI", args.ski)])
+    csv_path = check_output("--csv", args.csv, inputs=[("SKI", args.ski)], suffixes=(".csv",))
     out = check_output("--out", args.out, inputs=[("SKI", args.ski)], folder=True)
     distinct_outputs(("--csv", csv_path), ("--out", out))
     if args.animate and out is None:

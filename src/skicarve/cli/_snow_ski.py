@@ -80,7 +80,7 @@ def add_snow_args(
         type=number,
         default=None,
         metavar="KPA",
-        help="yield pressure of the snow [kPa], > 0 (default: the preset's; none without a preset)",
+        help="yield pressure of the snow [kPa], in (0, 1e6] (default: the preset's; none without a preset)",
     )
     g.add_argument(
         "--shear-strength",

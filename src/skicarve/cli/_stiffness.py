@@ -54,7 +54,7 @@ def cmd_layup(args) -> int:
     out = Path(args.out) if args.out is not None else Path(src.stem + "_ski.toml")
     out = check_output("--out", out, inputs=inputs, suffixes=(".toml",))
     plot = check_output("--plot", args.plot, inputs=inputs, suffixes=FIGURES)
-    csv_path = check_output("--csv", args.csv, inputs=inputs)
+    csv_path = check_output("--csv", args.csv, inputs=inputs, suffixes=(".csv",))
     distinct_outputs(("--out", out), ("--plot", plot), ("--csv", csv_path))
     lay = load_layup(src)
     ski, prof = layup_to_ski(lay, method=args.method)

@@ -78,15 +78,15 @@ def register_turn(sub) -> None:
 
 def _turn_table(sweep, yc: bool) -> None:
     print(
-        f"{'β [deg]':>8} {'r [m]':>8} {'φ [deg]':>8} {'Mx [N m]':>9} {'A_c/A':>7} "
-        f"{'p_max [kPa]':>11} {'L/C':>6} ok" + ("  verdict" if yc else "")
+        f"{'β [deg]':>8} {'r [m]':>8} {'φ [deg]':>8} {'Mx [N m]':>9} {'A_c/A [%]':>9} "
+        f"{'p_max [kPa]':>11} {'L/C':>6} converged" + ("  verdict" if yc else "")
     )
     for b, t in zip(sweep.traverse_deg, sweep.turns, strict=True):
         print(
             f"{fmt_num(b, '>8.1f')} {fmt(t.radius, '', 4):>8} {fmt_num(t.edging_angle_deg, '>8.1f')} "
-            f"{fmt_num(t.edging_moment, '>9.1f')} {t.contact_ratio:>7.3f} "
+            f"{fmt_num(t.edging_moment, '>9.1f')} {fmt_num(t.contact_ratio * 100, '>9.1f')} "
             f"{fmt_num(t.max_pressure / 1e3, '>11.0f')} {_ratio(t.shear_margin)} "
-            f"{'yes' if t.converged else 'NO ':<3}" + (f"  {t.verdict()}" if yc else "")
+            f"{'yes' if t.converged else 'NO':<9}" + (f"  {t.verdict()}" if yc else "")
         )
 
 
@@ -100,7 +100,7 @@ def _sweep_json(sweep, **extra) -> str:
 def cmd_turn(args) -> int:
     _check_skier(args)
     angles = parse_angles(args.traverse, force=args.force)
-    csv_path = check_output("--csv", args.csv, inputs=[("SKI", args.ski)])
+    csv_path = check_output("--csv", args.csv, inputs=[("SKI", args.ski)], suffixes=(".csv",))
     ski = resolve_ski(args.ski)
     snow = snow_from_args(args)
     backend = _prefer_kernels(len(angles))
