@@ -232,7 +232,7 @@ def number_array(field: str, values, n: int | None = None, *, what: str = "a lis
     if n is not None and arr.size != n:
         raise InputError(field, f"has {arr.size} values but x has {n}; all arrays need one per station")
     if not np.all(np.isfinite(arr)):
-        raise InputError(field, "contains NaN or inf")
+        raise InputError(field, "expected finite numbers, found NaN or inf")
     return arr
 
 

@@ -47,7 +47,15 @@ def resolve_ski(spec: str, flag: str = "SKI") -> Ski:
         raise InputError(
             flag, f"{short(spec, 60)} is neither a built-in ski ({', '.join(BUILTIN_SKIS)}) nor a .toml file"
         )
-    return load_ski(check_input_file(flag, spec))
+    path = check_input_file(flag, spec)
+    try:
+        return load_ski(path)
+    except InputError as exc:
+        if spec in str(exc) or str(path) in str(exc):
+            raise
+        # a field of the file (``name``, ``EI``, ...): say which file it is in
+        name = spec if len(spec) <= 60 else short(spec, 60)
+        raise InputError(f"{name}: {exc.field}", exc.detail) from None
 
 
 def add_ski_arg(p: argparse.ArgumentParser) -> None:
