@@ -179,3 +179,12 @@ def test_cli_entry_point_runs():
         text=True,
     )
     assert out.returncode == 0 and "turn radius" in out.stdout
+
+
+def test_ski_show_says_on_which_side_the_balance_point_lies():
+    """User trial: '29.39 mm from the mounting point' did not say ahead or behind."""
+    from skicarve.cli._ski import _balance_point
+
+    assert _balance_point(0.01) == "10 mm ahead of the mounting point (tipwards)"
+    assert _balance_point(-0.02) == "20 mm behind the mounting point (tailwards)"
+    assert _balance_point(0.0) == "at the mounting point"

@@ -310,6 +310,14 @@ def cmd_show(args) -> int:
     return 0
 
 
+def _balance_point(x: float) -> str:
+    """The balance point's place from the mounting point, with its side (x > 0: tipwards)."""
+    if abs(x) < 5e-5:
+        return "at the mounting point"
+    side = "ahead of the mounting point (tipwards)" if x > 0 else "behind the mounting point (tailwards)"
+    return f"{fmt(abs(x) * 1e3, 'mm')} {side}"
+
+
 def show_rows(ski: Ski) -> list[tuple[str, str]]:
     """The derived numbers of :func:`describe` in catalogue units."""
     d = describe(ski)
@@ -327,7 +335,7 @@ def show_rows(ski: Ski) -> list[tuple[str, str]]:
         ("tip / tail rise", f"{d['tip_rise_m'] * 1e3:.4g} / {d['tail_rise_m'] * 1e3:.4g} mm"),
         ("running surface A", fmt(d["running_surface_area_m2"] * 1e4, "cm²")),
         ("mass", fmt(d["mass_kg"], "kg")),
-        ("balance point", fmt(d["balance_point_m"] * 1e3, "mm from the mounting point")),
+        ("balance point", _balance_point(d["balance_point_m"])),
         ("swing weight (about it)", fmt(d["swing_weight_kgm2"], "kg m²")),
         ("EI mean / max", f"{d['EI_mean_Nm2']:.4g} / {d['EI_max_Nm2']:.4g} N m²"),
         ("GJ mean / max", f"{d['GJ_mean_Nm2']:.4g} / {d['GJ_max_Nm2']:.4g} N m²"),
