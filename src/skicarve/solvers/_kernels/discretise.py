@@ -67,21 +67,13 @@ def _interp_guard(x, j, xp, fp, f, r):
 
 
 @jit
-def build(nodes, xi, gw, b, xs, stations):
-    """Everything a new ski's first FE solve needs that depends on its mesh and data.
+def _gauss_sections(nodes, xi, xs, stations):
+    """Element lengths, Gauss points and ``np.interp`` of each station array there.
 
-    Parameters
-    ----------
-    nodes : (n + 1,) node positions [m]; ``xi``, ``gw``: Gauss points on [0, 1] and weights.
-    b : boot half-length [m].
-    xs : (ns,) stations [m]; ``stations``: (5, ns) w, c [m], EI, GJ [N m²], ρ [kg/m] there.
-
-    Returns
-    -------
-    le, xg, wg, N, dN, d2N, force_shape, moment_shape, sections (5, ne, ng), Kh, Kp
-        As :class:`HermiteMesh`, :func:`boot_hat` / :func:`boot_moment_shape` at ``xg``,
-        ``np.interp`` of each station array at ``xg``, and ``Σ_g w_g EI N''_a N''_b``,
-        ``Σ_g w_g GJ N'_a N'_b`` per element.
+    numpy's way: the interval j of each point (onwards: the points increase), then per
+    field its slope there times the offset from the interval's start plus the start
+    value; outside the stations and at the last one the end value (offset 0 from there),
+    at a station its value (offset 0). A NaN (an infinite slope) is left for the caller.
     """
     ne = nodes.size - 1
     ng = xi.size
@@ -94,20 +86,7 @@ def build(nodes, xi, gw, b, xs, stations):
         slopes[f, ns - 1] = 0.0
     le = np.empty(ne)
     xg = np.empty((ne, ng))
-    wg = np.empty((ne, ng))
-    N = np.empty((ne, ng, 4))
-    dN = np.empty((ne, ng, 4))
-    d2N = np.empty((ne, ng, 4))
-    force = np.empty((ne, ng))
-    moment = np.empty((ne, ng))
     sec = np.empty((nf, ne, ng))
-    Kh = np.zeros((ne, 4, 4))
-    Kp = np.zeros((ne, 4, 4))
-    bb = b**2
-    # np.interp at the Gauss points, numpy's way: the interval j of each point (onwards:
-    # the points increase), then per field its slope there times the offset from the
-    # interval's start plus the start value; outside the stations and at the last one the
-    # end value (offset 0 from there), at a station its value (offset 0)
     npt = ne * ng
     jp = np.empty(npt, np.int64)
     dp = np.empty(npt)
@@ -132,6 +111,39 @@ def build(nodes, xi, gw, b, xs, stations):
         for p in range(npt):
             jj = jp[p]
             sec[f, p // ng, p % ng] = slopes[f, jj] * dp[p] + stations[f, jj]
+    return le, xg, sec
+
+
+@jit
+def build(nodes, xi, gw, b, xs, stations):
+    """Everything a new ski's first FE solve needs that depends on its mesh and data.
+
+    Parameters
+    ----------
+    nodes : (n + 1,) node positions [m]; ``xi``, ``gw``: Gauss points on [0, 1] and weights.
+    b : boot half-length [m].
+    xs : (ns,) stations [m]; ``stations``: (5, ns) w, c [m], EI, GJ [N m²], ρ [kg/m] there.
+
+    Returns
+    -------
+    le, xg, wg, N, dN, d2N, force_shape, moment_shape, sections (5, ne, ng), Kh, Kp
+        As :class:`HermiteMesh`, :func:`boot_hat` / :func:`boot_moment_shape` at ``xg``,
+        ``np.interp`` of each station array at ``xg``, and ``Σ_g w_g EI N''_a N''_b``,
+        ``Σ_g w_g GJ N'_a N'_b`` per element.
+    """
+    ne = nodes.size - 1
+    ng = xi.size
+    nf = stations.shape[0]
+    le, xg, sec = _gauss_sections(nodes, xi, xs, stations)
+    wg = np.empty((ne, ng))
+    N = np.empty((ne, ng, 4))
+    dN = np.empty((ne, ng, 4))
+    d2N = np.empty((ne, ng, 4))
+    force = np.empty((ne, ng))
+    moment = np.empty((ne, ng))
+    Kh = np.zeros((ne, 4, 4))
+    Kp = np.zeros((ne, 4, 4))
+    bb = b**2
     for e in range(ne):
         L = le[e]
         L2 = L * L
