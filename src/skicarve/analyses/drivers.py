@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import logging
 import math
+from typing import TYPE_CHECKING, cast
 
 import numpy as np
 
@@ -31,6 +32,10 @@ from ..solvers.shooting import (
 )
 from .postprocess import postprocess
 from .result import NOT_CONVERGED, _State
+
+if TYPE_CHECKING:
+    from .result import Equilibrium
+    from .solved import Solved
 
 logger = logging.getLogger(__name__)
 
@@ -465,3 +470,20 @@ def solve_groove_shooting(
     w = np.interp(x_tab, disc.arrays.x, disc.arrays.half_width)
     table = _FloorTable(x_tab, section_penetrations(a, np.tan(ys[:, 4]), w, sigma, tracks))
     return out, PostGrooveSnow(snow, disc, table, sigma, tracks, info, backend)
+
+
+def shifted_start(
+    disc: Discretisation, snow: SnowLaw, warm: Solved | Equilibrium, Fz: float, phi0: float
+) -> _State:
+    """A start for the load (Fz [N], φ(0) = ``phi0`` [rad]) from the solution ``warm`` at
+    another load on the same mesh: ``warm``'s dofs plus the change of the default start's
+    (:func:`~skicarve.analyses.drivers.conforming_dofs`, the ski conforming to its sidecut at
+    uniform tilt) from ``warm``'s load to the new one, and ``warm``'s Mx (the first Newton
+    step sets Mx from φ(0) anyway). A turn's second trial needs 3 Newton iterations from
+    it, against 5 from ``warm`` itself (ski A, 9 m/s, 90°)."""
+    state = cast(_State, warm.state)
+    phi_w = float(state.u[4 * disc.mesh.zero_node + 2])
+    shift = conforming_dofs(disc, snow, Fz, phi0, math.tan(phi0))
+    shift -= conforming_dofs(disc, snow, warm.Fz, phi_w, math.tan(phi_w))
+    shift += state.u
+    return _State(state.nodes, shift, state.Mx)

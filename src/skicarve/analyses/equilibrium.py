@@ -31,7 +31,6 @@ from ..solvers.discretisation import Discretisation, SkiArrays, discretise
 from ..solvers.fem import NewtonResult
 from .drivers import (
     _transfer,
-    conforming_dofs,
     initial_guess,
     solve_fem,
     solve_groove_shooting,
@@ -337,23 +336,6 @@ def trial_solver(ski: Ski, snow: SnowLaw, *, n_elements: int = 200, backend: Bac
 
     solve.disc = disc  # type: ignore[attr-defined]  # (for the starts of the caller's continuation)
     return solve
-
-
-def shifted_start(
-    disc: Discretisation, snow: SnowLaw, warm: Solved | Equilibrium, Fz: float, phi0: float
-) -> _State:
-    """A start for the load (Fz [N], φ(0) = ``phi0`` [rad]) from the solution ``warm`` at
-    another load on the same mesh: ``warm``'s dofs plus the change of the default start's
-    (:func:`~skicarve.analyses.drivers.conforming_dofs`, the ski conforming to its sidecut at
-    uniform tilt) from ``warm``'s load to the new one, and ``warm``'s Mx (the first Newton
-    step sets Mx from φ(0) anyway). A turn's second trial needs 3 Newton iterations from
-    it, against 5 from ``warm`` itself (ski A, 9 m/s, 90°)."""
-    state = cast(_State, warm.state)
-    phi_w = float(state.u[4 * disc.mesh.zero_node + 2])
-    shift = conforming_dofs(disc, snow, Fz, phi0, math.tan(phi0))
-    shift -= conforming_dofs(disc, snow, warm.Fz, phi_w, math.tan(phi_w))
-    shift += state.u
-    return _State(state.nodes, shift, state.Mx)
 
 
 @dataclass(frozen=True, slots=True)

@@ -25,7 +25,8 @@ import numpy as np
 from .._errors import NoCarvedTurnError
 from ..model import dynamics
 from ..model.constants import GRAVITY
-from .equilibrium import Solved, extrapolated_state, shifted_start, trial_solver
+from .drivers import shifted_start
+from .equilibrium import Solved, extrapolated_state, trial_solver
 from .result import OUTSIDE_MODEL, Equilibrium, _State, outside_model_message
 from .turn_result import CONVERGED, EQUILIBRIUM_FAILED, RADIUS_NOT_CONVERGED
 
