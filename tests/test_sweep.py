@@ -342,7 +342,7 @@ class _Worker:
 def test_worker_filter_drops_only_the_heartbeat_of_a_closing_worker(status, msg, kept):
     import logging
 
-    from skicarve.studies._worker_setup import ShutdownHeartbeatFilter
+    from skicarve.analyses._worker_setup import ShutdownHeartbeatFilter
 
     worker = _Worker(status)
     record = logging.LogRecord("distributed.worker", logging.ERROR, __file__, 1, msg, None, None)
@@ -353,10 +353,11 @@ HEARTBEAT_AT_SHUTDOWN = """
 import asyncio, sys, time
 import dask
 from distributed import Client, LocalCluster
+from skicarve.analyses.design_tasks import WORKER_CONFIG as DESIGN_CONFIG
 from skicarve.studies._schedulers import WORKER_CONFIG
 
 if __name__ == "__main__":
-    cfg = dict(WORKER_CONFIG) if sys.argv[1] == "skicarve" else {}
+    cfg = {"skicarve": dict(WORKER_CONFIG), "design": dict(DESIGN_CONFIG)}.get(sys.argv[1], {})
     cfg["distributed.logging.distributed"] = "error"  # the workers log only errors, as in the CLI
     with dask.config.set(cfg), LocalCluster(
         n_workers=2, threads_per_worker=1, processes=True, dashboard_address=":0"
@@ -382,12 +383,13 @@ def test_closing_workers_heartbeat_error_stays_off_the_terminal(tmp_path):
     heartbeat failed on the closed connection and distributed.worker logged it at ERROR,
     with a traceback, on the worker's stderr. Reproduced here by a scheduler that answers
     heartbeats after 3 s: without skicarve's worker configuration the record appears, with
-    it (the preload skicarve.studies._worker_setup) it does not, and nothing else is lost."""
+    it (the preload skicarve.analyses._worker_setup) it does not, and nothing else is lost;
+    the design's LocalCluster (analyses.design_tasks) has the same preload (it had none)."""
     pytest.importorskip("distributed")
     script = tmp_path / "heartbeat.py"
     script.write_text(HEARTBEAT_AT_SHUTDOWN)
     err = {}
-    for config in ("dask", "skicarve"):
+    for config in ("dask", "skicarve", "design"):
         p = subprocess.run(
             [sys.executable, str(script), config], capture_output=True, text=True, env=ENV, timeout=600
         )
@@ -395,7 +397,8 @@ def test_closing_workers_heartbeat_error_stays_off_the_terminal(tmp_path):
         err[config] = p.stderr
     heartbeat = "Failed to communicate with scheduler during heartbeat."
     assert heartbeat in err["dask"] and "CommClosedError" in err["dask"]  # the cause, reproduced
-    assert heartbeat not in err["skicarve"] and "Traceback" not in err["skicarve"], err["skicarve"]
+    for config in ("skicarve", "design"):
+        assert heartbeat not in err[config] and "Traceback" not in err[config], err[config]
 
 
 @pytest.mark.cluster

@@ -34,6 +34,8 @@ WORKER_ENVIRON = {"OMP_NUM_THREADS": 1, "MKL_NUM_THREADS": 1, "OPENBLAS_NUM_THRE
 WORKER_CONFIG = {
     "distributed.nanny.pre-spawn-environ": WORKER_ENVIRON,
     "distributed.worker.profile.enabled": False,
+    # keeps a closing worker's failed heartbeat (benign, at shutdown) off the terminal
+    "distributed.worker.preload": ["skicarve.analyses._worker_setup"],
 }
 
 

@@ -26,14 +26,11 @@ from ._plan import Task
 #: How often a task is retried after it raised (a worker that dies is replaced and its
 #: task rerun by Dask anyway, up to distributed.scheduler.allowed-failures times).
 RETRIES = 2
-#: The Dask configuration of the study's LocalCluster: the shared one
+#: The Dask configuration of the study's LocalCluster: the one the design's shares
 #: (:data:`skicarve.analyses.scheduler.WORKER_CONFIG`: one BLAS/OpenMP thread per worker,
-#: no statistical profiler) and the preload that keeps a closing worker's failed heartbeat
-#: (benign, at shutdown) off the user's terminal (:mod:`skicarve.studies._worker_setup`).
-WORKER_CONFIG = {
-    **_SHARED_CONFIG,
-    "distributed.worker.preload": ["skicarve.studies._worker_setup"],
-}
+#: no statistical profiler, and the preload that keeps a closing worker's failed heartbeat,
+#: benign, at shutdown, off the user's terminal: :mod:`skicarve.analyses._worker_setup`).
+WORKER_CONFIG = dict(_SHARED_CONFIG)
 
 
 def _need(module: str, what: str, install: str | None = None):
