@@ -308,6 +308,17 @@ def solve_multiple(
             J[row, 6 * j0 + 4] = 1.0
         return R, J
 
+    return solve_nodes(residual, Y0, Mx0, free_mx, scale, nodes, j0, tol=tol, max_iter=max_iter)
+
+
+def solve_nodes(
+    residual, Y0, Mx0, free_mx: bool, scale, nodes, j0: int, *, tol=TOL, max_iter=40
+) -> ShootingResult:
+    """Multiple shooting's Newton on the node states ``Y0`` ((K + 1, 6)) and, if
+    ``free_mx``, Mx (start ``Mx0``), and its :class:`ShootingResult` (the state at node
+    ``j0``, the binding's; every node's states). Shared by the linear-law and the groove
+    law's multiple shooting."""
+    K = len(nodes) - 1
     u0 = np.concatenate([np.asarray(Y0, float).ravel(), [Mx0] if free_mx else []])
     out = damped_newton(residual, u0, scale, tol=tol, max_iter=max_iter)
     u = out.x

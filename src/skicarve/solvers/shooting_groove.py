@@ -36,7 +36,7 @@ import numpy as np
 from ..model.constants import GRAVITY
 from ..model.groove import NO_FLOOR, GrooveSnow, track_grid
 from .newton import MX_SCALE, PHI_GUARD
-from .shooting import TOL, damped_newton
+from .shooting import TOL, solve_nodes
 from .shooting_problem import STATE_SCALE, ShootingResult
 
 logger = logging.getLogger(__name__)
@@ -180,22 +180,7 @@ def solve_groove_multiple(
             J[row + 3, 6 * j0 + 4] = 1.0
         return R, J
 
-    u0 = np.concatenate([np.asarray(Y0, float).ravel(), [Mx0] if free_mx else []])
-    out = damped_newton(residual, u0, scale, tol=tol, max_iter=max_iter)
-    u = out.x
-    Ys = u[: 6 * (K + 1)].reshape(K + 1, 6)
-    Mx = float(u[-1]) if free_mx else float(Mx0)
-    return ShootingResult(
-        out.converged,
-        out.message,
-        out.iterations,
-        Ys[j0].copy(),
-        Mx,
-        out.damping,
-        out.norms,
-        nodes_x=nodes,
-        nodes_y=Ys,
-    )
+    return solve_nodes(residual, Y0, Mx0, free_mx, scale, nodes, j0, tol=tol, max_iter=max_iter)
 
 
 def groove_dense_states(prob: GrooveShootingProblem, res: ShootingResult, x_eval) -> np.ndarray | None:
