@@ -121,3 +121,19 @@ def test_messages():
     assert clip("a\nb") == "a b"
     with pytest.raises(InputError, match="found bool"):
         number_array("EI", [1.0, np.True_])
+
+
+def test_range_bound_text_of_infinite_and_ordinary_bounds():
+    from skicarve._errors import bound
+
+    # Written out by hand: the forms the error messages promise.
+    assert [bound(v) for v in (1e5, 1e10, 2.5e-4, 0.3, 0.0, -1e6)] == [
+        "1e5",
+        "1e10",
+        "2.5e-4",
+        "0.3",
+        "0",
+        "-1e6",
+    ]
+    assert bound(float("inf")) == "inf"
+    assert bound(-float("inf")) == "-inf"

@@ -26,7 +26,17 @@ def short(value, limit: int = 60) -> str:
 
 
 def bound(v: float) -> str:
-    """A range bound for messages: ``1e5`` rather than ``100000``, ``1e10`` rather than ``1e+10``."""
+    """A range bound for messages: ``1e5`` rather than ``100000``, ``1e10`` rather than ``1e+10``.
+
+    Infinite bounds read ``inf`` and ``-inf``; NaN reads ``nan``.
+
+    Examples
+    --------
+    >>> bound(100000.0), bound(2.5e-4), bound(0.3), bound(float("inf"))
+    ('1e5', '2.5e-4', '0.3', 'inf')
+    """
+    if not math.isfinite(v):
+        return f"{v:g}"
     if v != 0 and (abs(v) >= 1e5 or abs(v) < 1e-3):
         m, e = f"{v:.6g}".split("e") if "e" in f"{v:.6g}" else (f"{v:.6e}".split("e"))
         m = m.rstrip("0").rstrip(".") if "." in m else m
