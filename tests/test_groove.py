@@ -292,6 +292,43 @@ def test_large_ku_imbalance_is_reported(ski_a):
     assert not e.converged and "global force balance" in e.message
 
 
+def test_ku_path():
+    from skicarve.analyses.groove import ku_path
+
+    assert ku_path(30.0) == [10.0, 30.0]
+    p = ku_path(1e4)
+    assert p[-1] == 1e4 and len(p) == 7
+    assert np.allclose(np.diff(np.log10(p[:-1])), 0.5)
+
+
+def test_large_ku_is_solved_along_a_path_in_ku(ski_a):
+    """At k_u = 1e4 k the semismooth Newton from the linear start stalls (measured:
+    damping below 1e-4 after 6 iterations, 400 elements); solve_groove then walks k_u
+    up from 10 k by factors of √10, each solve from the last solution. Checked against
+    the same path walked by hand through warm starts, and against the trend of the
+    radius with k_u (it grows toward the no-spring-back limit and settles)."""
+    from skicarve.analyses.equilibrium import solve_equilibrium
+    from skicarve.analyses.groove import ku_path
+
+    kw = dict(Fz=1200, edging_angle_deg=45, n_elements=400)
+    s4 = solve_equilibrium(ski_a, GrooveSnow(1e8, 1e12), **kw)
+    assert s4.converged and "continuation in k_u over 7 values" in s4.message
+    ws, radii = None, []
+    for r in ku_path(1e4):
+        ws = solve_equilibrium(ski_a, GrooveSnow(1e8, r * 1e8), warm_start=ws, **kw)
+        assert ws.converged
+        radii.append(ws.turn_radius)
+    assert abs(ws.turn_radius - s4.turn_radius) < 1e-9 * s4.turn_radius
+    steps = np.diff(radii)
+    assert np.all(steps > 0)  # measured: 0.185, 0.090, 0.031, 0.012, 0.0021, 0.0006 m
+    assert steps[-1] < 1e-4 * radii[-1] and steps[-1] < 0.01 * steps[0]
+    # the full result reports what its own quadrature of the stiff law finds: the
+    # post-processing misses the global balance by 0.4 % here (a limit of the
+    # Gauss-point floor at large k_u, docs/model.md)
+    full = s4.full()
+    assert not full.converged and "global force balance" in full.message
+
+
 def test_afterbody_keeps_the_depth_of_the_most_loaded_part(ski_a, ku_series):
     """VALIDATION.md: with compaction that stays, the afterbody keeps nearly the depth
     of the most loaded part (the Innsbruck sledge experiments)."""

@@ -37,6 +37,7 @@ balanced.
 
 from __future__ import annotations
 
+import dataclasses
 import logging
 from dataclasses import dataclass, field
 
@@ -69,6 +70,7 @@ from .groove_newton import (
 __all__ = [
     "D_NEAR",
     "FLOOR_TOL",
+    "KU_PATH_FROM",
     "FloorPoints",
     "MAX_OUTER",
     "SCHEMES",
@@ -82,6 +84,7 @@ __all__ = [
     "coupling_numpy",
     "floor_points",
     "floor_table",
+    "ku_path",
     "loaded_side",
     "solve_groove",
     "suffix_argmax",
@@ -98,6 +101,9 @@ logger = logging.getLogger(__name__)
 FLOOR_TOL = 1e-9
 #: Most outer iterations.
 MAX_OUTER = 60
+#: k_u / k above which a failed semismooth Newton is retried along a path in k_u
+#: (:func:`ku_path`), and where that path starts.
+KU_PATH_FROM = 10.0
 
 
 @dataclass
@@ -178,11 +184,46 @@ def _solve_from(disc, snow, pts, loads, s, sigma, u, M, info, opts) -> NewtonRes
     nt = GrooveNewton(disc, snow, **loads, sigma=sigma, backend=backend, points=pts)
     res = nt.solve(u, M, tol=tol, max_iter=max_iter)
     info.newton_iterations.append(res.iterations)
+    if not res.converged and snow.unloading_ratio > KU_PATH_FROM:
+        res = _ku_path(disc, snow, pts, loads, sigma, u, M, info, (tol, max_iter, backend), res)
     info.floor_changes = list(res.step_norms)
     info.outer_iterations = 1
     info.converged = res.converged
     if not res.converged:
         res.message = f"groove law (semismooth Newton): {res.message}"
+    return res
+
+
+def ku_path(ratio: float) -> list[float]:
+    """The unloading ratios k_u/k of the continuation to ``ratio``: from
+    :data:`KU_PATH_FROM` by factors of √10, ending at ``ratio`` itself."""
+    out, n = [], 0
+    while KU_PATH_FROM * 10.0 ** (n / 2) < ratio * (1 - 1e-12):
+        out.append(KU_PATH_FROM * 10.0 ** (n / 2))
+        n += 1
+    return out + [ratio]
+
+
+def _ku_path(disc, snow, pts, loads, sigma, u, M, info, opts, failed) -> NewtonResult:
+    """The continuation in k_u when the semismooth Newton from the start fails at a
+    large k_u: the solutions at the ratios of :func:`ku_path`, each from the last one
+    (measured on ski A, 1200 N, 45°: from the linear start the Newton stalls at k_u >=
+    1e4 k; the path converges up to 1e6 k in 3-9 iterations a ratio)."""
+    tol, max_iter, backend = opts
+    res, total = failed, failed.iterations
+    for r in ku_path(snow.unloading_ratio):
+        law = dataclasses.replace(snow, unloading_stiffness=r * snow.k)
+        nt = GrooveNewton(disc, law, **loads, sigma=sigma, backend=backend, points=pts)
+        res = nt.solve(u, M, tol=tol, max_iter=max_iter)
+        info.newton_iterations.append(res.iterations)
+        total += res.iterations
+        if not res.converged:
+            res.message = f"continuation in k_u, at k_u = {r:.3g} k: {res.message}"
+            break
+        u, M = res.u, res.Mx
+    else:
+        res.message = f"converged (continuation in k_u over {len(ku_path(snow.unloading_ratio))} values)"
+    res.iterations = total
     return res
 
 
