@@ -398,7 +398,7 @@ def test_carved_turn_on_the_groove_law(ski_a):
     assert gr.radius > lin.radius
 
 
-@pytest.mark.parametrize("ku", [-1.0, float("nan"), float("inf"), 5e7, "x"])
+@pytest.mark.parametrize("ku", [-1.0, float("nan"), float("-inf"), 5e7, 1e15, "x"])
 def test_bad_unloading_stiffness(ku):
     with pytest.raises(sc.InputError, match="^unloading_stiffness: "):
         GrooveSnow(1e8, ku)
@@ -409,12 +409,7 @@ def test_groove_needs_fem(ski_a):
         sc.equilibrium(ski_a, GrooveSnow(1e8), Fz=1000, edging_angle_deg=30, method="shooting")
 
 
-def test_infinite_unloading_stiffness_is_refused_with_the_reason():
-    with pytest.raises(sc.InputError, match=r"^unloading_stiffness: k_u = inf .* is not available"):
-        GrooveSnow(1e8, float("inf"))
-
-
-@pytest.mark.parametrize("value", ["-1", "nan", "1e6", "inf"])
+@pytest.mark.parametrize("value", ["-1", "nan", "1e6", "-inf"])
 def test_cli_bad_unloading_stiffness(value):
     p = subprocess.run(
         [

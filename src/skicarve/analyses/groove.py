@@ -39,6 +39,7 @@ from __future__ import annotations
 
 import dataclasses
 import logging
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -59,6 +60,7 @@ from .groove_newton import (
     D_NEAR,
     WKL,
     WKU,
+    GrooveLimitNewton,
     GrooveNewton,
     _Evaluation,
     _Woodbury,
@@ -71,6 +73,7 @@ __all__ = [
     "D_NEAR",
     "FLOOR_TOL",
     "KU_PATH_FROM",
+    "LIMIT_JACOBIAN_RATIO",
     "FloorPoints",
     "MAX_OUTER",
     "SCHEMES",
@@ -78,6 +81,7 @@ __all__ = [
     "WKU",
     "GaussFloorSnow",
     "GrooveInfo",
+    "GrooveLimitNewton",
     "GrooveNewton",
     "PostGrooveSnow",
     "band_to_wide",
@@ -104,6 +108,9 @@ MAX_OUTER = 60
 #: k_u / k above which a failed semismooth Newton is retried along a path in k_u
 #: (:func:`ku_path`), and where that path starts.
 KU_PATH_FROM = 10.0
+#: k_u / k of the law whose Jacobian the Newton method on the no-spring-back limit uses
+#: (:class:`GrooveLimitNewton`), and of the solution it starts from when it fails.
+LIMIT_JACOBIAN_RATIO = 1e6
 
 
 @dataclass
@@ -181,16 +188,53 @@ def _solve_from(disc, snow, pts, loads, s, sigma, u, M, info, opts) -> NewtonRes
     if scheme != "newton":
         args = (loads, s, sigma, u, M, tol, max_iter, floor_tol, max_outer, info)
         return _fixed_point(disc, snow, pts, *args)
-    nt = GrooveNewton(disc, snow, **loads, sigma=sigma, backend=backend, points=pts)
-    res = nt.solve(u, M, tol=tol, max_iter=max_iter)
-    info.newton_iterations.append(res.iterations)
-    if not res.converged and snow.unloading_ratio > KU_PATH_FROM:
-        res = _ku_path(disc, snow, pts, loads, sigma, u, M, info, (tol, max_iter, backend), res)
+    if math.isinf(snow.ku):
+        res = _solve_limit(disc, snow, pts, loads, sigma, u, M, info, (tol, max_iter, backend))
+    else:
+        res = _solve_finite(disc, snow, pts, loads, sigma, u, M, info, (tol, max_iter, backend))
     info.floor_changes = list(res.step_norms)
     info.outer_iterations = 1
     info.converged = res.converged
     if not res.converged:
         res.message = f"groove law (semismooth Newton): {res.message}"
+    return res
+
+
+def _solve_finite(disc, snow, pts, loads, sigma, u, M, info, opts) -> NewtonResult:
+    """Finite k_u: the semismooth Newton from ``(u, M)``, then the path in k_u if it fails."""
+    tol, max_iter, backend = opts
+    nt = GrooveNewton(disc, snow, **loads, sigma=sigma, backend=backend, points=pts)
+    res = nt.solve(u, M, tol=tol, max_iter=max_iter)
+    info.newton_iterations.append(res.iterations)
+    if not res.converged and snow.unloading_ratio > KU_PATH_FROM:
+        res = _ku_path(disc, snow, pts, loads, sigma, u, M, info, opts, res)
+    return res
+
+
+def _solve_limit(disc, snow, pts, loads, sigma, u, M, info, opts) -> NewtonResult:
+    """k_u = inf: Newton on the limit law (:class:`GrooveLimitNewton`) from ``(u, M)``;
+    if that fails, from the solution at k_u = :data:`LIMIT_JACOBIAN_RATIO` k (reached
+    along the path in k_u)."""
+    tol, max_iter, backend = opts
+    stiff = dataclasses.replace(snow, unloading_stiffness=LIMIT_JACOBIAN_RATIO * snow.k)
+    nt = GrooveLimitNewton(disc, snow, stiff, **loads, sigma=sigma, backend=backend, points=pts)
+    res = nt.solve(u, M, tol=tol, max_iter=max_iter)
+    info.newton_iterations.append(res.iterations)
+    if res.converged:
+        return res
+    total = res.iterations
+    res = _solve_finite(disc, stiff, pts, loads, sigma, u, M, info, opts)
+    total += res.iterations
+    if res.converged:
+        lim = nt.solve(res.u, res.Mx, tol=tol, max_iter=max_iter)
+        info.newton_iterations.append(lim.iterations)
+        lim.message = (
+            lim.message
+            if not lim.converged
+            else f"converged (no spring-back, from k_u = {LIMIT_JACOBIAN_RATIO:g} k)"
+        )
+        res, total = lim, total + lim.iterations
+    res.iterations = total
     return res
 
 
@@ -269,4 +313,4 @@ def _fixed_point(disc, snow, pts, loads, s, sigma, u, M, tol, max_iter, floor_to
 
 def _post(snow, disc, u, sigma, s, info, backend: Backend = "auto", pts: FloorPoints | None = None):
     pts = floor_points(disc) if pts is None else pts
-    return PostGrooveSnow(snow, disc, floor_table(pts, s, u, sigma), sigma, s, info, backend)
+    return PostGrooveSnow(snow, disc, floor_table(pts, s, u, sigma), sigma, s, info, backend, (pts, u))

@@ -12,6 +12,7 @@ corners of the interpolated geometry; :class:`_FloorTable`). The solvers are in
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -159,6 +160,38 @@ class GaussFloorSnow(SnowLaw):
         return LineReaction(*(np.reshape(v, self.shape) for v in fr.reaction))
 
 
+def gauss_point_reactions(snow: GrooveSnow, disc, pts: FloorPoints, s, u, sigma, level=None) -> FloorReaction:
+    """The section reactions of the solved state at the solver's own Gauss points
+    (flattened, element by element), under the floor the solver used there."""
+    sec = disc.sections
+    h, phi = sec.fields_at_gauss(u)
+    a, t = pts.fields(u)
+    e = section_penetrations(a, t, pts.half_width, sigma, s)
+    rev = np.vstack([np.maximum.accumulate(e[::-1], axis=0)[::-1], np.full((1, s.size), NO_FLOOR)])
+    g = rev[pts.gauss + 1]  # the maximum over the floor points strictly ahead
+    a_g, t_g = (h + sec.camber).ravel(), np.tan(phi).ravel()
+    return floor_line_reaction(snow.k, snow.ku, a_g, t_g, sec.half_width.ravel(), sigma, s, g, level)
+
+
+def interpolate_gauss(mesh, values: np.ndarray, x) -> np.ndarray:
+    """Values at the Gauss points of a mesh (flattened, (ne * ng,)) at the points x: in
+    each element the polynomial through its Gauss points (exact for degree ng - 1, so
+    that a Gauss rule of as many points on a part of the element integrates it to the
+    same moments as the solver's rule)."""
+    ne, ng = mesh.xg.shape
+    nodes, le = mesh.nodes, mesh.le
+    x = np.asarray(x, float)
+    el = np.clip(np.searchsorted(nodes, x, side="right") - 1, 0, ne - 1)
+    xi = (x - nodes[el]) / le[el]
+    xg = (mesh.xg[0] - nodes[0]) / le[0]
+    L = np.ones((x.size, ng))
+    for i in range(ng):
+        for j in range(ng):
+            if i != j:
+                L[:, i] *= (xi - xg[j]) / (xg[i] - xg[j])
+    return np.einsum("pg,pg->p", L, values.reshape(ne, ng)[el])
+
+
 class PostGrooveSnow(SnowLaw):
     """The converged groove law at the post-processing points of a discretisation.
 
@@ -170,7 +203,15 @@ class PostGrooveSnow(SnowLaw):
     """
 
     def __init__(
-        self, snow: GrooveSnow, disc, table: _FloorTable, sigma: float, s, info, backend: Backend = "auto"
+        self,
+        snow: GrooveSnow,
+        disc,
+        table: _FloorTable,
+        sigma: float,
+        s,
+        info,
+        backend: Backend = "auto",
+        gauss: tuple | None = None,
     ):
         from ..solvers.backend import groove_kernels, kernels
 
@@ -189,6 +230,24 @@ class PostGrooveSnow(SnowLaw):
         self.floor_all = table.at(x_all)
         self.w_grid = np.asarray(disc.sec_x["half_width"])
         self._cache: dict = {}
+        self._limit = None
+        if gauss is not None and math.isinf(snow.ku):
+            self._limit = self._limit_reactions(disc, x_all, *gauss)
+
+    def _limit_reactions(self, disc, x_all, pts, u) -> LineReaction:
+        """k_u = inf: the reactions at the post points interpolated from the solver's
+        Gauss points. The limit law's section resultant is continuous in the dofs but
+        ill-conditioned where a section's line nearly coincides with the floor's (the
+        afterbody that rides the floor: its crossing with the floor, which splits the
+        width into a loaded and a free part, moves across the width with micrometres
+        of penetration), so evaluated afresh between the solver's points it disagrees
+        with what the solver balanced (2 % of the load on ski A at 45 deg, 400
+        elements); interpolated, the post-processing's integrals are the solver's. The
+        largest pressure and the yielded width of a section are the law's at the point
+        (bounded by k times the penetration; no integral of them is balanced)."""
+        fr = gauss_point_reactions(self.law, disc, pts, self.s, u, self.sigma)
+        mesh = disc.sections.mesh
+        return LineReaction(*(interpolate_gauss(mesh, np.asarray(v, float), x_all) for v in fr.reaction))
 
     def _reaction(self, a, t, w) -> FloorReaction:
         """The line reaction at the points of a's shape, with the yielded width when the
@@ -204,6 +263,13 @@ class PostGrooveSnow(SnowLaw):
         return out
 
     def _evaluate(self, a, t, w, level) -> FloorReaction:
+        fr = self._evaluate_law(a, t, w, level)
+        if self._limit is None:
+            return fr
+        rows = self._limit if a.size == self.n_all else LineReaction(*(v[self.nx :] for v in self._limit))
+        return FloorReaction(rows, fr.p_max, fr.width_above)
+
+    def _evaluate_law(self, a, t, w, level) -> FloorReaction:
         floor = self.floor_all if a.size == self.n_all else self.floor_all[self.nx :]
         if self.gk is not None:
             return self._reaction_compiled(a, t, w, floor, level)

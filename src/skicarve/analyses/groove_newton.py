@@ -396,3 +396,33 @@ class GrooveNewton:
         out = damped_newton(self, x0, tol=tol, max_iter=max_iter, lambda_min=lambda_min)
         u, Mx = self._split(out.x)
         return NewtonResult(u, Mx, out.converged, out.message, out.iterations, out.damping, out.norms, False)
+
+
+class GrooveLimitNewton(GrooveNewton):
+    """The no-spring-back limit (``k_u = inf``) as a :class:`GrooveNewton` problem.
+
+    The residual is the limit law's, ``p = k e`` where the penetration reaches the floor
+    (``e >= g``) and 0 below it, integrated exactly across the width as the finite law is
+    (the crossing of each section's line with the floor splits its pieces). Its section
+    resultants are continuous in the dofs, but the pressure jumps by ``k g`` at the
+    crossing, so their derivatives have a boundary term the smooth law's have not; the
+    Jacobian used is that of the finite law at the stiff ``jacobian_snow`` (k_u = 1e6 k),
+    whose unloading window of width ``g k/k_u`` carries that jump's stiffness. So this
+    is an inexact Newton method: it converges to the limit law's solution (the residual
+    is exact), linearly, at the rate of the Jacobian's mismatch (Dembo, Eisenstat &
+    Steihaug 1982, SIAM J. Numer. Anal. 19, 400-408).
+    """
+
+    def __init__(self, disc, snow: GrooveSnow, jacobian_snow: GrooveSnow, **kw):
+        super().__init__(disc, snow, **kw)
+        self._stiff = GrooveNewton(disc, jacobian_snow, **kw)
+
+    def assemble(self, u, Mx, jacobian=True):
+        F, _, status = super().assemble(u, Mx, jacobian=False)
+        if not jacobian or not math.isfinite(status):
+            return F, None, status
+        _, ev, status_j = self._stiff.assemble(u, Mx, True)
+        if ev is None:
+            return F, None, status_j
+        ev.F = F
+        return F, ev, status

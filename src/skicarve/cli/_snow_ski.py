@@ -104,7 +104,7 @@ def add_snow_args(
         type=number,
         default=None,
         metavar="N/M3",
-        help="groove law: unloading stiffness k_u [N/m³], at least k (default 10 k)",
+        help="groove law: unloading stiffness k_u [N/m³], at least k, or inf (no spring-back; default 10 k)",
     )
     g.add_argument(
         "--law",

@@ -28,8 +28,9 @@ negative: that track has not touched yet). The pressure is
 that is ``p = k e`` on loading beyond the floor (``e ≥ g``: the compaction law,
 the paper's Eq. 6), and on unloading ``p = k g - k_u (g - e)`` down to zero, with
 the unloading stiffness ``k_u ≥ k``. Two limits check it: ``k_u = k`` is the
-linear law exactly (unloading along the loading line: elastic snow), and ``k_u →
-∞`` is snow that does not spring back at all. Wherever ``e`` at a point is at
+linear law exactly (unloading along the loading line: elastic snow), and ``k_u =
+∞`` is snow that does not spring back at all: ``p = k e`` where ``e ≥ g``, 0 below
+(:class:`skicarve.analyses.groove_newton.GrooveLimitNewton`). Wherever ``e`` at a point is at
 least the penetration of every station ahead on its track (in particular
 everywhere if ``e`` grows monotonically from the shovel toward the tail), ``g ≤
 e`` and the law *is* the linear law, exactly.
@@ -140,9 +141,9 @@ class GrooveSnow(SnowLaw):
     k : float
         Stiffness of the compaction (loading) branch [N/m³], within 1e5 to 1e10.
     unloading_stiffness : float, optional
-        k_u [N/m³], at least k and at most 1e6 k; default 10 k. ``k_u = k`` is the
-        linear law; large k_u approaches snow that does not spring back. The limit
-        itself (``inf``) is refused with an explanation: it is not available.
+        k_u [N/m³], at least k and at most 1e6 k, or ``inf``; default 10 k. ``k_u = k``
+        is the linear law; ``inf`` is snow that does not spring back (the limit law ``p
+        = k e`` where ``e >= g``, 0 below the floor; FE only, not multiple shooting).
     yield_pressure : float, optional
         p_y [Pa] for the carve-or-skid check, as for :class:`LinearSnow`.
     n_tracks : int
@@ -177,21 +178,19 @@ class GrooveSnow(SnowLaw):
         except (TypeError, ValueError):
             raise InputError(
                 "unloading_stiffness",
-                f"expected a number in [k, {MAX_UNLOADING_RATIO:g} k] N/m³, got {self.unloading_stiffness!r}",
+                f"expected a number in [k, {MAX_UNLOADING_RATIO:g} k] N/m³ or inf, "
+                f"got {self.unloading_stiffness!r}",
             ) from None
-        if ku == math.inf:
+        if ku == math.inf:  # no spring-back: the limit law (analyses.groove.solve_groove)
+            object.__setattr__(self, "unloading_stiffness", ku)
+        elif not math.isfinite(ku) or not k <= ku <= MAX_UNLOADING_RATIO * k:
             raise InputError(
                 "unloading_stiffness",
-                f"k_u = inf (no spring-back) is not available; give a value in [k, "
-                f"{MAX_UNLOADING_RATIO:g} k] (docs/model.md, groove law)",
+                f"expected a value in [k, {MAX_UNLOADING_RATIO:g} k] = "
+                f"[{k:g}, {MAX_UNLOADING_RATIO * k:g}] N/m³ or inf, got {ku:g}",
             )
-        if not math.isfinite(ku) or not k <= ku <= MAX_UNLOADING_RATIO * k:
-            raise InputError(
-                "unloading_stiffness",
-                f"expected a finite value in [k, {MAX_UNLOADING_RATIO:g} k] = "
-                f"[{k:g}, {MAX_UNLOADING_RATIO * k:g}] N/m³, got {ku:g}",
-            )
-        object.__setattr__(self, "unloading_stiffness", ku)
+        else:
+            object.__setattr__(self, "unloading_stiffness", ku)
         if self.yield_pressure is not None:
             object.__setattr__(
                 self,
@@ -229,8 +228,11 @@ class GrooveSnow(SnowLaw):
 
 
 def groove_pressure(k: float, ku: float, e, g):
-    """``max(0, k e - (k_u - k)(g - e)⁺)`` [Pa] for penetrations e and floors g [m]."""
+    """``max(0, k e - (k_u - k)(g - e)⁺)`` [Pa] for penetrations e and floors g [m]
+    (``k_u = inf``: ``k e⁺`` where ``e >= g``, 0 below the floor)."""
     e = np.asarray(e, float)
+    if math.isinf(ku):
+        return np.where(e >= np.asarray(g, float), k * np.maximum(e, 0.0), 0.0)
     return np.maximum(0.0, k * e - (ku - k) * np.maximum(np.asarray(g, float) - e, 0.0))
 
 
@@ -431,8 +433,11 @@ def _pieces(k, ku, a, t, w, sigma, s, floor) -> _Pieces | None:
     Ex, Tx, Sa, Ga = E[sec][:, None], T[sec][:, None], S0[:, None], G0[:, None]
     qm = 0.5 * (P0 + P1)
     unload = (Ga + dG * (qm - Sa)) - (Ex - Tx * qm) > 0.0  # branch of each piece
-    c = np.where(unload, ku, k)
-    cg = np.where(unload, ku - k, 0.0)
+    if math.isinf(ku):  # no spring-back: nothing pushes below the floor
+        c, cg = np.where(unload, 0.0, k), np.zeros(unload.shape)
+    else:
+        c = np.where(unload, ku, k)
+        cg = np.where(unload, ku - k, 0.0)
     pc = _Pieces(sec, jj, P0, P1, c, cg, P0, P1, Ex, Tx, Sa, Ga, dG)
     pc.L0, pc.L1 = pc.L_at(P0), pc.L_at(P1)
     return pc

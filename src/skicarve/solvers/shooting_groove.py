@@ -33,6 +33,7 @@ import math
 
 import numpy as np
 
+from .._errors import InputError
 from ..model.constants import GRAVITY
 from ..model.groove import NO_FLOOR, GrooveSnow, track_grid
 from .newton import MX_SCALE, PHI_GUARD
@@ -58,6 +59,12 @@ class GrooveShootingProblem:
     the loaded edge (:func:`skicarve.analyses.groove.loaded_side`)."""
 
     def __init__(self, arrays, snow: GrooveSnow, *, Fz, My, boot_half_length, sigma, rtol=1e-9):
+        if math.isinf(snow.ku):
+            raise InputError(
+                "method",
+                "multiple shooting takes a finite unloading stiffness only (at k_u = inf the "
+                'pressure jumps at the floor); use method="fem"',
+            )
         self.arrays, self.snow = arrays, snow
         self.Fz, self.My, self.b = float(Fz), float(My), float(boot_half_length)
         self.sigma, self.rtol = float(sigma), float(rtol)

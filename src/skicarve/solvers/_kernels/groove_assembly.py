@@ -3,7 +3,8 @@ full law under the floor of :func:`skicarve.solvers._kernels.groove_section.groo
 with the couplings of each point to the point ahead that attains its floor.
 
 The element loop follows :func:`skicarve.solvers._kernels.assembly.assemble` (its plain
-Gauss rule), with the groove section in place of the local law.
+Gauss rule), with the groove section in place of the local law (which takes ``ku =
+inf`` too: no pressure below the floor, the no-spring-back limit).
 """
 
 import math

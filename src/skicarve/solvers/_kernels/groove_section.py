@@ -106,6 +106,8 @@ def _piece(k, ku, E, T, w, sigma, Sa, Ga, dG, P0, P1, level, acc):
     Returns ``(cg, h6, q0, qm, q1)`` for :func:`_piece_floor_derivative`."""
     qm = 0.5 * (P0 + P1)
     unload = (Ga + dG * (qm - Sa)) - (E - T * qm) > 0.0
+    if unload and ku == math.inf:  # no spring-back: nothing pushes below the floor
+        return 0.0, 0.0, P0, P0, P0
     c = ku if unload else k
     cg = ku - k if unload else 0.0
     L0 = c * (E - T * P0) - cg * (Ga + dG * (P0 - Sa))

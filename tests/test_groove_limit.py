@@ -1,0 +1,193 @@
+"""The groove law without spring-back, k_u = inf (issue 15, item 1).
+
+The limit law: p = k e where the penetration reaches the floor (e >= g), 0 below it
+(the floor contact pressure k g where a section touches the floor from above), solved
+by an inexact Newton method (residual of the limit law, Jacobian of the finite law at
+k_u = 1e6 k). Independent checks: a brute-force width quadrature of the law, the exact
+reductions to the linear law, the sequence of finite-k_u solutions (their own law, their
+own solver path) converging to it, global balance, mesh refinement, the turn.
+"""
+
+import math
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+import skicarve as sc
+from skicarve.analyses.equilibrium import solve_equilibrium
+from skicarve.analyses.groove import GrooveNewton, ku_path
+from skicarve.analyses.groove_laws import gauss_point_reactions
+from skicarve.model.groove import GrooveSnow, floor_line_reaction, groove_pressure, track_grid
+from skicarve.model.snow import linear_line_reaction
+from skicarve.solvers.backend import groove_kernels, kernels
+
+INF = math.inf
+KW = dict(Fz=1200, edging_angle_deg=45)
+
+
+@pytest.fixture(scope="module")
+def ski_a():
+    return sc.builtin_ski("A")
+
+
+@pytest.fixture(scope="module")
+def sections():
+    rng = np.random.default_rng(5)
+    n = 40
+    return dict(
+        w=rng.uniform(0.03, 0.06, n),
+        t=rng.uniform(-1.0, 2.0, n),
+        a=rng.uniform(-0.05, 0.05, n),
+        s=track_grid(0.06, 21),
+        G=rng.uniform(-0.05, 0.05, (n, 21)),
+    )
+
+
+def test_inf_is_accepted():
+    snow = GrooveSnow(1e8, INF)
+    assert snow.ku == INF and snow.unloading_ratio == INF
+    assert groove_pressure(1e8, INF, [1e-3, 1e-3, -1e-3], [5e-4, 2e-3, -2e-3]).tolist() == [1e5, 0.0, 0.0]
+
+
+def test_limit_law_against_a_brute_force_width_quadrature(sections):
+    """The exact width integral of p = k e 1[e >= g] (numpy and compiled) against the
+    midpoint rule on 200 000 points across each section."""
+    d, k = sections, 1e7
+    r = floor_line_reaction(k, INF, d["a"], d["t"], d["w"], 1.0, d["s"], d["G"]).reaction
+    gk = groove_kernels(kernels("auto")) if kernels("auto") is not None else None
+    if gk is not None:
+        out = np.empty((9, d["a"].size))
+        gk.groove_line_reaction(k, INF, d["a"], d["t"], d["w"], 1.0, d["s"], d["G"], -1.0, out)
+        assert np.allclose(out[0], r.f, rtol=1e-12, atol=1e-9) and np.allclose(
+            out[1], r.m, rtol=1e-12, atol=1e-9
+        )
+    for q in range(d["a"].size):
+        w = d["w"][q]
+        n = 200_000
+        sq = (np.arange(n) + 0.5) * (2 * w / n)
+        e = d["t"][q] * w - d["a"][q] - d["t"][q] * sq
+        p = groove_pressure(k, INF, e, np.interp(sq, d["s"], d["G"][q]))
+        y = sq - w
+        f, m = p.sum() * 2 * w / n, (p * y).sum() * 2 * w / n
+        scale = k * 0.05 * 2 * w
+        assert abs(r.f[q] - f) < 2e-5 * scale and abs(r.m[q] - m) < 2e-5 * scale * w
+
+
+def test_limit_law_reduces_to_the_linear_law_and_to_nothing(sections):
+    """Floors below the penetration everywhere: the linear law exactly; above: no force."""
+    d, k = sections, 1e7
+    E = d["t"] * d["w"] - d["a"]
+    e_tracks = E[:, None] - d["t"][:, None] * d["s"][None, :]
+    below = floor_line_reaction(k, INF, d["a"], d["t"], d["w"], 1.0, d["s"], e_tracks - 1e-3).reaction
+    lin = linear_line_reaction(k, d["a"], d["t"], d["w"])
+    for f in lin._fields:
+        ref = getattr(lin, f)
+        assert np.max(np.abs(getattr(below, f) - ref)) <= 1e-12 * np.max(np.abs(ref)) + 1e-18
+    above = floor_line_reaction(k, INF, d["a"], d["t"], d["w"], 1.0, d["s"], e_tracks + 1e-3).reaction
+    assert np.all(above.f == 0.0) and np.all(above.m == 0.0)
+
+
+def test_monotone_penetration_gives_the_linear_law_exactly():
+    """The stiff flat beam of tests/test_groove.py, whose penetration grows toward the
+    tail on every track: k_u = inf is the linear law there too."""
+    from helpers import straight_beam
+
+    beam = straight_beam(EI=1e5, GJ=1e5)
+    kw = dict(Fz=800.0, My=-120.0, edging_angle_deg=30.0)
+    lin = sc.equilibrium(beam, sc.LinearSnow(1e7), **kw)
+    gr = sc.equilibrium(beam, GrooveSnow(1e7, INF), **kw)
+    assert lin.converged and gr.converged
+    assert np.max(np.abs(gr.h - lin.h)) < 1e-10 and np.max(np.abs(gr.phi - lin.phi)) < 1e-10
+
+
+@pytest.fixture(scope="module")
+def limit(ski_a):
+    return sc.equilibrium(ski_a, GrooveSnow(1e8, INF), n_elements=400, **KW)
+
+
+def test_no_spring_back_equilibrium_balances(ski_a, limit):
+    """Converged, and the global balance of the post-processing holds (for k_u = inf it
+    integrates the section resultants the solver balanced, interpolated between its
+    Gauss points: the limit law evaluated afresh between them misses by 2 %)."""
+    e = limit
+    assert e.converged
+    load = 1200 + ski_a.mass * 9.81
+    assert abs(e.force_residual) < 1e-5 * load  # measured 1.1e-4 N
+    assert abs(e.moment_residual) < 1e-5 * load * 0.5
+    assert abs(e.torque_residual) < 1e-5 * load * 0.05
+
+
+def test_finite_ku_solutions_converge_to_it(ski_a, limit):
+    """The finite-k_u solutions (the finite law, solved along the path in k_u from the
+    linear start) approach the k_u = inf solution: measured |r(k_u) - r(inf)| = 0.3236,
+    0.0480, 0.00446, 0.00177, 0.00033, 0.000042 m at 10 ... 1e6 k (400 elements): about
+    (k_u)^-0.8 overall, not a clean power (the rate per decade is 0.09-0.40)."""
+    ws, err = None, {}
+    for r in ku_path(1e6):
+        ws = solve_equilibrium(ski_a, GrooveSnow(1e8, r * 1e8), n_elements=400, warm_start=ws, **KW)
+        assert ws.converged
+        if abs(math.log10(r) - round(math.log10(r))) < 1e-9:
+            err[round(math.log10(r))] = abs(ws.turn_radius - limit.turn_radius)
+    e = [err[i] for i in range(1, 7)]
+    assert all(b < a for a, b in zip(e, e[1:], strict=False))
+    assert e[0] > 0.2 and e[4] < 5e-5 * limit.turn_radius and e[5] < 1e-5 * limit.turn_radius
+    assert abs(ws.Mx - limit.Mx) < 1e-5 * abs(limit.Mx)
+
+
+def test_no_section_lies_on_its_floor(ski_a, limit):
+    """The set-valued part of the limit law (p anywhere in [0, k g] where e = g) is where
+    a section's penetration coincides with its floor over a track interval; in the
+    solution no interval does, so the limit law's single value is the pressure: 0 below
+    the floor, k e >= k g on and above it (measured smallest |e - g| over the intervals
+    of the contact: far above round-off)."""
+    sol = solve_equilibrium(ski_a, GrooveSnow(1e8, INF), n_elements=400, **KW)
+    law, disc, u = sol.snow.law, sol.disc, sol.u
+    nt = GrooveNewton(disc, law, Fz=1200, My=0.0, Mx=None, phi0=math.radians(45), sigma=1.0)
+    g = nt.floor_of(u)[0]
+    from skicarve.model.groove import section_penetrations
+
+    a, t = nt.pts.fields(u)
+    e = section_penetrations(a, t, nt.w, 1.0, nt.s)[nt.pts.gauss]
+    d = np.abs(e - g)
+    both = np.maximum(d[:, :-1], d[:, 1:])[(g[:, :-1] > 0) & (e[:, :-1] > 0)]
+    assert both.size > 1000 and np.min(both) > 1e-12
+    fr = gauss_point_reactions(law, disc, nt.pts, nt.s, u, 1.0)
+    # the largest pressure: k times the deepest penetration on or above the floor
+    assert fr.p_max.max() <= law.k * np.max(e) * (1 + 1e-12)
+    assert limit.max_pressure <= law.k * limit.max_penetration * (1 + 1e-9)
+
+
+def test_mesh_refinement(ski_a, limit):
+    """Measured r = 11.44689, 11.43917, 11.44049 m at 200, 400, 800 elements: within
+    7e-4 of r, where the default law (k_u = 10 k) is within 1e-6 (the limit is less
+    regular: the afterbody touches the floor from above, and where along x its crossing
+    with the floor lies follows micrometres of penetration)."""
+    r = {400: limit.turn_radius}
+    for n in (200, 800):
+        e = solve_equilibrium(ski_a, GrooveSnow(1e8, INF), n_elements=n, **KW)
+        assert e.converged
+        r[n] = e.turn_radius
+    assert max(r.values()) - min(r.values()) < 1e-3 * r[400]
+
+
+def test_carved_turn_without_spring_back(ski_a):
+    gr = sc.carved_turn(ski_a, GrooveSnow(1e8), mass=80, speed=12, slope_deg=20, traverse_deg=90)
+    gi = sc.carved_turn(ski_a, GrooveSnow(1e8, INF), mass=80, speed=12, slope_deg=20, traverse_deg=90)
+    assert gr.converged and gi.converged
+    assert gi.radius > gr.radius  # measured 7.794 against 7.134 m
+
+
+def test_multiple_shooting_is_refused(ski_a):
+    with pytest.raises(sc.InputError, match=r"^method: multiple shooting takes a finite unloading stiffness"):
+        sc.equilibrium(ski_a, GrooveSnow(1e8, INF), method="multiple-shooting", **KW)
+
+
+def test_cli_no_spring_back():
+    base = [sys.executable, "-m", "skicarve", "solve", "A", "--Fz", "1200", "--edging-angle", "45"]
+    base += ["--law", "groove", "--k", "1e8", "--unloading-stiffness", "inf"]
+    p = subprocess.run(base, capture_output=True, text=True)
+    assert p.returncode == 0 and "turn radius" in p.stdout, p.stderr
+    p = subprocess.run(base + ["--method", "multiple-shooting"], capture_output=True, text=True)
+    assert p.returncode == 2 and len(p.stderr.strip().splitlines()) == 1
