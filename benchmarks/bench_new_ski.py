@@ -20,7 +20,10 @@ median of each timing over the rounds and the ratio new / old.
 4. Reference (new tree's process only): OpenSeesPy's build + solve of the planar schuss
    case of the same ski (2-D elastic beam elements with the ski's EI per element, a
    compression-only Winkler spring k 2w dx at every node, the boot's load spread over
-   its nodes, the dead load), if ``openseespy`` imports; else the reason.
+   its nodes, the dead load), if ``openseespy`` imports; else the reason. It is a
+   benchmark-only dependency: ``pip install -e '.[bench]'`` (its Linux wheel bundles a
+   BLAS/LAPACK that this script preloads; a plain ``import openseespy.opensees`` in a
+   fresh venv fails, see :func:`_preload_opensees_libs`).
 """
 
 from __future__ import annotations
@@ -107,28 +110,54 @@ def worker(opensees: bool) -> dict:
 
 
 def _preload_opensees_libs() -> None:
-    """openseespylinux bundles its BLAS/LAPACK (and gfortran runtime) in its lib folder but
-    its extension does not find them by itself: load them first, globally."""
+    """Load the shared libraries openseespylinux bundles (BLAS/LAPACK, the gfortran runtime,
+    libgomp; in ``openseespylinux/lib``) globally, before its extension is imported.
+
+    Its ``opensees.so`` finds them through its run path except ``libblas.so.3``, which its
+    ``liblapack.so.3`` needs and which is not on the loader's path of a fresh venv: a plain
+    ``import openseespy.opensees`` then fails with "RuntimeError: Failed to import openseespy
+    on Linux" (it hides the loader's message). Loaded here with ``RTLD_GLOBAL``, each in
+    turn until none is left (a library whose dependency is not loaded yet is tried again
+    after the others), the extension imports. Nothing to do off Linux or without the package.
+    """
     import ctypes
     import importlib.util
 
     spec = importlib.util.find_spec("openseespylinux")
     if spec is None or spec.origin is None:
         return
-    lib = Path(spec.origin).parent / "lib"
-    for name in ("libquadmath.so.0", "libgfortran.so.4", "libgomp.so.1", "libblas.so.3", "liblapack.so.3"):
-        if (lib / name).exists():
-            ctypes.CDLL(str(lib / name), mode=ctypes.RTLD_GLOBAL)
+    pending = sorted((Path(spec.origin).parent / "lib").glob("*.so*"))
+    while pending:
+        failed = []
+        for path in pending:
+            try:
+                ctypes.CDLL(str(path), mode=ctypes.RTLD_GLOBAL)
+            except OSError:
+                failed.append(path)
+        if len(failed) == len(pending):
+            names = ", ".join(p.name for p in failed)
+            raise OSError(f"openseespylinux's bundled libraries do not load: {names}")
+        pending = failed
+
+
+def _import_opensees():
+    """``openseespy.opensees`` with its bundled libraries preloaded (the reason it cannot
+    be imported is raised as ImportError or OSError)."""
+    _preload_opensees_libs()
+    try:
+        import openseespy.opensees as ops
+    except RuntimeError as exc:  # its own wrapper around the loader's ImportError
+        raise ImportError(f"{exc} ({exc.__context__})") from exc
+    return ops
 
 
 def opensees_schuss(ski, snow, n_elements=200, Fz=1200.0) -> dict:
     """Build + solve of the planar schuss case in OpenSeesPy (the median of 20), and its
     deflection at the binding next to ours, or the reason it cannot run."""
     try:
-        _preload_opensees_libs()
-        import openseespy.opensees as ops
-    except Exception as exc:  # ImportError, or its bundled BLAS/LAPACK not loading
-        return {"openseespy": f"not available: {type(exc).__name__}: {str(exc)[:120]}"}
+        ops = _import_opensees()
+    except (ImportError, OSError) as exc:  # not installed, or its bundled BLAS/LAPACK not loading
+        return {"openseespy": f"not available: {type(exc).__name__}: {str(exc)[:160]}"}
     import numpy as np
 
     import skicarve as sc
