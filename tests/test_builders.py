@@ -546,7 +546,11 @@ def test_csr_pattern_matches_scipy_coo():
     ours = CsrPattern(rows, cols, (40, 30)).matrix(vals)
     ref = coo_matrix((vals, (rows, cols)), shape=(40, 30)).tocsr()
     np.testing.assert_allclose(ours.toarray(), ref.toarray(), rtol=1e-14, atol=1e-14)
-    assert ours.has_sorted_indices
+    # each row's columns sorted and unique (duplicates summed), as a canonical CSR's
+    ptr = ours.indptr
+    assert all(np.all(np.diff(ours.indices[a:b]) > 0) for a, b in zip(ptr[:-1], ptr[1:], strict=True))
+    v = rng.normal(size=30)
+    np.testing.assert_allclose(ours @ v, ref @ v, rtol=1e-14, atol=1e-14)
 
 
 def test_shared_mesh_parts_give_the_fresh_result():

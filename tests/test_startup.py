@@ -72,8 +72,60 @@ def test_the_solve_command_imports_only_its_own_command_module():
     assert got["rc"] == 0
     commands = {m for m in got["mods"] if m.startswith("skicarve.cli._") and m != "skicarve.cli._common"}
     assert commands == {"skicarve.cli._solve", "skicarve.cli._snow_ski"}
-    for heavy in ("matplotlib", "numba", "scipy.optimize", "scipy.integrate", "skicarve.analyses.turn"):
-        assert heavy not in got["mods"], heavy
+    heavy = ("matplotlib", "numba", "scipy.optimize", "scipy.integrate", "skicarve.analyses.turn")
+    # scipy.sparse and scipy.linalg: ~0.3 s of start-up (their array-API layer imports
+    # numpy.testing, numpy.f2py, ...); the numpy path reads skicarve.solvers._sparse instead
+    for name in (*heavy, "scipy.sparse", "scipy.linalg", "scipy._lib._util"):
+        assert name not in got["mods"], name
+
+
+def test_the_numpy_paths_sparse_products_are_scipys_to_the_bit():
+    import numpy as np
+    import scipy.linalg.lapack
+    import scipy.sparse
+    from scipy.sparse import _sparsetools
+
+    from skicarve.analyses.equilibrium import ski_arrays
+    from skicarve.solvers import _sparse
+    from skicarve.solvers.discretisation import discretise
+
+    # the very compiled functions scipy's packages call (read without their __init__)
+    assert _sparse.dgbtrf is scipy.linalg.lapack.dgbtrf
+    assert _sparse.dgbtrs is scipy.linalg.lapack.dgbtrs
+    assert _sparse._MATVEC is _sparsetools.csr_matvec
+    rng = np.random.default_rng(20)
+    for ski, ne in ((sc.builtin_ski("A"), 200), (sc.Ski.from_catalogue(sidecut_radius=13.0), 57)):
+        disc = discretise(ski_arrays(ski), ne)
+        c = disc.sections._c
+        for name in ("K_csr", "G_h", "G_phi", "G_h_Tw", "G_phi_Tw", "grid"):
+            A = disc._grid_operator if name == "grid" else c[name]
+            assert isinstance(A, _sparse.CsrMatrix)
+            ref = scipy.sparse.csr_matrix((A.data, A.indices, A.indptr), shape=A.shape)
+            np.testing.assert_array_equal(A.toarray(), ref.toarray())
+            for v in (rng.standard_normal(A.shape[1]), 1e-3 * rng.standard_normal(A.shape[1]) + 1.0):
+                want = ref @ v
+                assert np.array_equal(A @ v, want), name
+                assert np.array_equal(A._numpy_matvec(v), want), name  # the fallback
+                assert np.array_equal(A @ v[::-1][::-1], want), name  # any strides
+        try:
+            c["G_h"] @ np.ones(3)
+        except ValueError as exc:
+            assert "expected" in str(exc)
+        else:
+            raise AssertionError("expected a ValueError for a vector of the wrong length")
+
+
+def test_scipy_imports_as_usual_after_the_direct_loads():
+    got = _fresh(
+        "import json, numpy as np\n"
+        "from skicarve.solvers import _sparse\n"
+        "import scipy.sparse, scipy.linalg\n"
+        "A = scipy.sparse.csr_matrix(np.array([[2.0, 1.0], [0.0, 3.0]]))\n"
+        "x = scipy.linalg.solve(A.toarray(), np.array([3.0, 3.0]))\n"
+        "print(json.dumps({'Ax': (A @ np.ones(2)).tolist(), 'x': x.tolist(),\n"
+        "                  'lu': _sparse.dgbtrf is scipy.linalg.lapack.dgbtrf}))"
+    )
+    assert got == {"Ax": [3.0, 3.0], "x": [1.0, 1.0], "lu": True}
 
 
 def test_the_registry_names_the_commands_the_full_parser_has():

@@ -15,9 +15,9 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.linalg.lapack import dgbtrf, dgbtrs
 
 from ..model.groove import NO_FLOOR, GrooveSnow, section_penetrations, track_grid
+from ..solvers._sparse import dgbtrf, dgbtrs
 from ..solvers.fem import NewtonResult
 from .groove_laws import FloorPoints, GaussFloorSnow, floor_points
 

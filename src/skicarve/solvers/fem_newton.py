@@ -11,9 +11,9 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 import numpy as np
-from scipy.linalg.lapack import dgbtrf, dgbtrs
 
 from ._kernels import KL, KU
+from ._sparse import dgbtrf, dgbtrs
 from .newton import MX_SCALE, PHI_GUARD, NewtonOutcome, damped_newton
 
 if TYPE_CHECKING:

@@ -62,11 +62,20 @@ class CsrPattern:
             a.flags.writeable = False
 
     def matrix(self, values: np.ndarray):
-        """The CSR matrix with these entry values (in the order of ``rows, cols``)."""
-        from scipy.sparse import csr_matrix
+        """The CSR matrix with these entry values (in the order of ``rows, cols``): a
+        :class:`~skicarve.solvers._sparse.CsrMatrix` (its products the same numbers as a
+        ``scipy.sparse.csr_matrix``'s, without importing scipy.sparse)."""
+        from ._sparse import CsrMatrix
 
         data = np.bincount(self.inverse, np.asarray(values, float).ravel(), minlength=self.indices.size)
-        return csr_matrix((data, self.indices, self.indptr), shape=self.shape)
+        return CsrMatrix(data, self.indices, self.indptr, self.shape, self._layout)
+
+    @cached_property
+    def _layout(self) -> tuple[np.ndarray, np.ndarray]:
+        """The row and the place in its row of each stored entry (:class:`CsrMatrix`)."""
+        from ._sparse import csr_layout
+
+        return csr_layout(self.indptr)
 
 
 def hermite_values(xi, le):
