@@ -97,7 +97,7 @@ class CsrMatrix:
         self.indptr = indptr
         self.shape = (int(shape[0]), int(shape[1]))
         self._layout = layout
-        self._padded = None
+        self._padded: tuple[np.ndarray, np.ndarray] | None = None
 
     def __matmul__(self, x) -> np.ndarray:
         """A x for a vector x (scipy's ``csr_matvec``, or the same sums in numpy)."""
