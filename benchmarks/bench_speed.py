@@ -13,7 +13,9 @@ Cases (the targets of issue 20):
   ``converged`` (the status needs the edge, the loads and the balance), then reading
   every field; with the compiled kernels and with the numpy code;
 - one carved turn, ski A, 80 kg, 20° slope, 9 m/s, 90°; a 37-angle sweep along a turn;
-- the carving diagram 40 × 37 (ski A, ``hard``; not with ``--quick``);
+- the carving diagram 40 × 37 (ski A, ``hard``; not with ``--quick``), and the same on
+  ``LinearSnow(3e8, yield_pressure=220e3)`` in both trees (the preset's snow changed after
+  c483968);
 - ``skicarve solve example --Fz 1200 --edging-angle 50``, the whole process, by the wall
   clock and by its CPU time (user + system);
 - the first use of the kernels: numba's compilation into an empty cache, and their
@@ -87,6 +89,11 @@ if not QUICK and HAVE:
     hard = snow_preset("hard")
     t, d = median(lambda: carving_diagram(A, hard, mass=80, slope_deg=20), 1, warm=0)
     out["carving diagram 40 x 37 (numba)"] = (t, int((d.status == 0).sum()))
+    # the "hard" preset changed after c483968 (k 1.5e8 -> 3e8, a shear strength): the same
+    # snow in both trees: the new preset's k and p_y
+    same = sc.LinearSnow(3e8, yield_pressure=220e3)
+    t, d = median(lambda: carving_diagram(A, same, mass=80, slope_deg=20), 1, warm=0)
+    out["diagram 40 x 37, k 3e8 p_y 220 kPa (numba)"] = (t, int((d.status == 0).sum()))
 print(json.dumps(out))
 """
 

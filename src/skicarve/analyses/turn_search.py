@@ -129,6 +129,8 @@ class _Bracket:
     a: float | None = None
     b: float | None = None
     failed: tuple[float, str] | None = None
+    #: failures within FOLD_GAP of b (the search pressing against the end of the branch)
+    at_fold: int = 0
 
     def record(self, x: float, g: float) -> None:
         if g > 0:
@@ -148,13 +150,38 @@ def _tighter_than_loaded(r: float, why: str) -> str:
     )
 
 
+#: Relative gap below the smallest solved r with g < 0 within which a failed equilibrium
+#: means the search has reached the end of the solution branch (a fold).
+FOLD_GAP = 1e-4
+
+
 def _after_failure(br: _Bracket, x: float, x_prev: float, eq: Solved, last_eq: Solved) -> float | _Found:
-    """The next r after a failed equilibrium at x (too much edging), or the end."""
+    """The next r after a failed equilibrium at x (too much edging), or the end.
+
+    When the equilibria fail just below b (within :data:`FOLD_GAP`) where the ski still
+    carves tighter than loaded, the solution branch ends there: without a g > 0 seen the
+    root lies beyond it (no turn); with one (on the far side of the failures, another
+    branch) the search stops the second time it fails there, not converged: its steps
+    from b only ever return to the gap (each failure costs the equilibrium's whole
+    fallback sequence, a load ramp included).
+    """
     if br.failed is None or x > br.failed[0]:
         br.failed = (x, eq.message)
-    if br.a is None and br.b is not None and br.b - x < 1e-4 * br.b:
-        return _Found(None, last_eq, _NO_TURN, _tighter_than_loaded(br.b, eq.message))
+    if br.b is not None and br.b - x < FOLD_GAP * br.b:
+        if br.a is None:
+            return _Found(None, last_eq, _NO_TURN, _tighter_than_loaded(br.b, eq.message))
+        br.at_fold += 1
+        if br.at_fold >= 2:
+            return _Found(None, last_eq, RADIUS_NOT_CONVERGED, _stuck_at_fold(br, x, eq.message))
     return 0.5 * (x + (br.b if br.b is not None else x_prev))
+
+
+def _stuck_at_fold(br: _Bracket, x: float, why: str) -> str:
+    return (
+        f"no convergence of the turn radius: the ski carves tighter than loaded down to "
+        f"r = {br.b:.6g} m, just below it (r = {x:.6g} m) the equilibrium fails ({why}), and "
+        f"the radius where it carves wider (r = {br.a:.4g} m) lies beyond the failures"
+    )
 
 
 def _safeguard(br: _Bracket, x: float, x_new: float, rm: float, last_eq: Solved) -> float | _Found:
