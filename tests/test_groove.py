@@ -329,6 +329,23 @@ def test_large_ku_is_solved_along_a_path_in_ku(ski_a):
     assert not full.converged and "global force balance" in full.message
 
 
+def test_a_failed_step_of_the_path_is_halved(ski_a):
+    """In schuss at 600 N the path's step from 10^2.5 k to 1e3 k stalls (measured);
+    retried from halfway in log k_u it goes on (9 values to 1e4 k, 139 iterations), and
+    the result is the solution at 1e4 k: the same radius as the path walked by hand in
+    steps of 10^0.25."""
+    from skicarve.analyses.equilibrium import solve_equilibrium
+
+    kw = dict(Fz=600, edging_angle_deg=0.0)
+    s4 = solve_equilibrium(ski_a, GrooveSnow(1e8, 1e12), **kw)
+    assert s4.converged and "continuation in k_u over 9 values" in s4.message
+    ws = None
+    for q in np.arange(1.0, 4.01, 0.25):
+        ws = solve_equilibrium(ski_a, GrooveSnow(1e8, 10.0**q * 1e8), warm_start=ws, **kw)
+        assert ws.converged
+    assert np.max(np.abs(ws.u - s4.u)) < 1e-7 * np.max(np.abs(s4.u))
+
+
 def test_afterbody_keeps_the_depth_of_the_most_loaded_part(ski_a, ku_series):
     """VALIDATION.md: with compaction that stays, the afterbody keeps nearly the depth
     of the most loaded part (the Innsbruck sledge experiments)."""

@@ -191,3 +191,12 @@ def test_cli_no_spring_back():
     assert p.returncode == 0 and "turn radius" in p.stdout, p.stderr
     p = subprocess.run(base + ["--method", "multiple-shooting"], capture_output=True, text=True)
     assert p.returncode == 2 and len(p.stderr.strip().splitlines()) == 1
+
+
+def test_schuss_is_not_treated_and_says_why(ski_a):
+    """In schuss every section lies flat (φ = 0: its penetration is the same across the
+    width), so a section that rides the floor lies on it across the whole width, where
+    the floor's contact pressure is set-valued: the limit law's Newton stalls there
+    (measured at 600 and 1200 N) and the result says so."""
+    s = solve_equilibrium(ski_a, GrooveSnow(1e8, INF), Fz=1200, edging_angle_deg=0.0)
+    assert not s.converged and "schuss" in s.message and "set-valued" in s.message

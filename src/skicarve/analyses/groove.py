@@ -108,6 +108,8 @@ MAX_OUTER = 60
 #: k_u / k above which a failed semismooth Newton is retried along a path in k_u
 #: (:func:`ku_path`), and where that path starts.
 KU_PATH_FROM = 10.0
+#: How often a failed step of that path is halved (in log k_u) before it gives up.
+KU_PATH_HALVINGS = 3
 #: k_u / k of the law whose Jacobian the Newton method on the no-spring-back limit uses
 #: (:class:`GrooveLimitNewton`), and of the solution it starts from when it fails.
 LIMIT_JACOBIAN_RATIO = 1e6
@@ -234,6 +236,12 @@ def _solve_limit(disc, snow, pts, loads, sigma, u, M, info, opts) -> NewtonResul
             else f"converged (no spring-back, from k_u = {LIMIT_JACOBIAN_RATIO:g} k)"
         )
         res, total = lim, total + lim.iterations
+    if not res.converged:
+        res.message = (
+            f"no spring-back (k_u = inf): {res.message}; the limit law is solved where no "
+            "section lies on its floor across the width (in schuss, φ = 0, they do: there "
+            "the floor's contact pressure is set-valued, which is not treated)"
+        )
     res.iterations = total
     return res
 
@@ -250,23 +258,31 @@ def ku_path(ratio: float) -> list[float]:
 
 def _ku_path(disc, snow, pts, loads, sigma, u, M, info, opts, failed) -> NewtonResult:
     """The continuation in k_u when the semismooth Newton from the start fails at a
-    large k_u: the solutions at the ratios of :func:`ku_path`, each from the last one
-    (measured on ski A, 1200 N, 45°: from the linear start the Newton stalls at k_u >=
-    1e4 k; the path converges up to 1e6 k in 3-9 iterations a ratio)."""
+    large k_u: the solutions at the ratios of :func:`ku_path`, each from the last one;
+    a failed step is retried from halfway (in log k_u), up to :data:`KU_PATH_HALVINGS`
+    times. Measured on ski A: at 1200 N, 45°, from the linear start the Newton stalls at
+    k_u >= 1e4 k and the path converges up to 1e6 k in 3-9 iterations a ratio; in
+    schuss at 600 N the step 10^2.5 -> 10^3 k needs halving."""
     tol, max_iter, backend = opts
-    res, total = failed, failed.iterations
-    for r in ku_path(snow.unloading_ratio):
+    res, total, solved, last = failed, failed.iterations, 0, None
+    todo = ku_path(snow.unloading_ratio)[::-1]
+    while todo:
+        r = todo[-1]
         law = dataclasses.replace(snow, unloading_stiffness=r * snow.k)
         nt = GrooveNewton(disc, law, **loads, sigma=sigma, backend=backend, points=pts)
         res = nt.solve(u, M, tol=tol, max_iter=max_iter)
         info.newton_iterations.append(res.iterations)
         total += res.iterations
-        if not res.converged:
+        if res.converged:
+            u, M, last, solved = res.u, res.Mx, r, solved + 1
+            todo.pop()
+        elif last is None or r / last < 10.0 ** (0.5 / 2**KU_PATH_HALVINGS) * (1 + 1e-9):
             res.message = f"continuation in k_u, at k_u = {r:.3g} k: {res.message}"
             break
-        u, M = res.u, res.Mx
+        else:
+            todo.append(math.sqrt(last * r))
     else:
-        res.message = f"converged (continuation in k_u over {len(ku_path(snow.unloading_ratio))} values)"
+        res.message = f"converged (continuation in k_u over {solved} values)"
     res.iterations = total
     return res
 
