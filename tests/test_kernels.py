@@ -180,6 +180,7 @@ def test_block_lu_refuses_a_matrix_that_needs_pivoting_and_lapack_takes_over():
         _kern = kern
         Mx = 0.0
         mesh = None
+        dR_dMx = np.zeros(n)
 
         class sections:
             _c = {"inv_scale": np.ones(n)}
@@ -222,6 +223,76 @@ def test_block_lu_refuses_growth():
     A[0, 0] = 1.0  # and without the tiny pivot it factors
     A[0, 1] = A[1, 0] = 0.5
     assert kernels("numba").block_lu(_band(A), np.empty((n // 4, 3, 4, 4)), 1e8)
+
+
+@pytest.mark.parametrize("snow", LAWS[:2], ids=repr)
+def test_jacobian_blocks_are_the_blocks_of_the_band_bit_for_bit(example_ski, snow):
+    """The compiled Newton loop assembles the Jacobian straight into the node blocks
+    (jacobian_blocks) and factors them in place (block_factor): the same numbers, bit for
+    bit, as the band of assemble_plain and its block_lu (so the same iterates)."""
+    from skicarve.solvers._kernels import assembly, linalg
+
+    disc, u, Mx = _state(example_ski, snow)
+    prob = disc.problem(snow, Fz=1200.0, My=0.0, Mx=None, phi0=math.radians(50), backend="numba")
+    s, c, m = prob.sections, prob.sections._c, prob.mesh
+    n = m.n_dofs
+    k, ey = prob._kern_params
+    args = (u, m.nodes, c["i0"], Mx, k, ey, m.N, m.wg, s.camber, s.half_width, prob.skier_force)
+    args += (s.force_shape, c["rho_g"], c["Kh"], c["Kp"])
+    R, abT = np.empty(n), np.empty((n, 2 * KL + KU + 1))
+    assembly.assemble_plain(*args, R, abT)
+    R2, cgs = np.empty(n), np.empty((m.nodes.size - 1, 4, _kernels.NG))
+    assembly.residual_plain(*args, R2, cgs)
+    assert np.array_equal(R, R2)
+    J = np.full((n // 4, 3, 4, 4), np.nan)
+    assembly.jacobian_blocks(c["Kh"], c["Kp"], m.N, cgs, J)
+    ref = np.full_like(J, np.nan)
+    linalg.band_blocks(abT, ref)
+    assert np.array_equal(J[:, 0], ref[:, 0]) and np.array_equal(J[1:, 1], ref[1:, 1])
+    assert np.array_equal(J[:-1, 2], ref[:-1, 2])
+    A = disc.sections.dense(abT.T)  # and the blocks are those of the dense matrix
+    i = 57
+    assert np.array_equal(J[i, 0], A[4 * i : 4 * i + 4, 4 * i : 4 * i + 4])
+    assert np.array_equal(J[i, 1], A[4 * i : 4 * i + 4, 4 * i - 4 : 4 * i])
+    assert np.array_equal(J[i, 2], A[4 * i : 4 * i + 4, 4 * i + 4 : 4 * i + 8])
+    lu = np.empty_like(J)
+    assert linalg.block_lu(abT, lu, 1e8) and linalg.block_factor(J, 1e8)
+    assert np.array_equal(J[:, 0], lu[:, 0]) and np.array_equal(J[1:, 1], lu[1:, 1])
+    assert np.array_equal(J[:-1, 2], lu[:-1, 2])
+
+
+#: Solves of every kind on the compiled backend; then no kernel may have been compiled
+#: for more than one signature (a second compilation costs seconds on the first run).
+_ONE_SIGNATURE = """
+import gc, numpy as np, skicarve as sc
+from numba.core.registry import CPUDispatcher
+A = sc.builtin_ski("A")
+for law in (sc.LinearSnow(1e7), sc.YieldingSnow(1e7, 40e3), sc.LinearSnow(1e9)):
+    r = sc.equilibrium(A, law, Fz=1500.0, edging_angle_deg=50.0, backend="numba")
+    r.converged, r.max_pressure, r.turn_radius
+sc.equilibrium(A, sc.LinearSnow(1e7), Fz=1000.0, Mx=30.0, backend="numba").converged
+sc.carved_turn(A, mass=80, speed=9, slope_deg=20, traverse_deg=90, backend="numba")
+sc.equilibrium(A, sc.LinearSnow(1e7), Fz=1000.0, edging_angle_deg=40.0, method="multiple-shooting",
+               backend="numba")
+mods = {f"skicarve.solvers._kernels.{m}" for m in
+        ("assembly", "kinks", "linalg", "fe_newton", "line", "circle", "edge", "rk45")}
+for d in gc.get_objects():
+    if isinstance(d, CPUDispatcher) and d.py_func.__module__ in mods and len(d.signatures) > 1:
+        print(d.py_func.__module__, d.__name__, len(d.signatures))
+"""
+
+
+def test_each_kernel_is_compiled_once():
+    """The smoke test of load() and the solver call every kernel with the same argument
+    types (read-only where the solver's arrays are; no literal constants into a kernel
+    that is also called with variables), so a first run compiles each kernel once (they
+    were compiled twice: assemble, assemble_plain, newton_step, block_solve, ...). A
+    fresh process (this one's kernels have been called with other types by the tests)."""
+    import subprocess
+    import sys
+
+    out = subprocess.run([sys.executable, "-c", _ONE_SIGNATURE], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == ""
 
 
 @pytest.mark.parametrize("R", [7.8, 15.0, 40.0])

@@ -310,7 +310,9 @@ class BeamProblem:
             mode = self._par[2]
             try:
                 return int(
-                    self._kern.split_count(u, m.nodes, k, ey, m.N, s.camber, s.half_width, *self._kargs)
+                    self._kern.split_count(
+                        u, m.nodes, k, ey, m.N, s.camber, s.half_width, s.force_shape, *self._kargs
+                    )
                 )
             finally:
                 self._par[2] = mode

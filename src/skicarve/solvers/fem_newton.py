@@ -86,6 +86,7 @@ class _Factor:
         self.free_mx = problem.Mx is None
         self.i_phi0 = 4 * problem.mesh.zero_node + 2 if self.free_mx else -1
         self.dR_dMx = problem.dR_dMx if self.free_mx else None
+        self._dR = problem.dR_dMx  # (for the kernel: always this read-only array, one type)
         self.inv_scale = problem.sections._c["inv_scale"]
         self.z2 = None  # J⁻¹ ∂R/∂Mx, once per factorisation (with the first step)
 
@@ -117,7 +118,7 @@ class _Factor:
             dMx, nrm, dphi = self.kern.newton_step(
                 self.lu,
                 R,
-                self.dR_dMx if need else R,
+                self._dR,
                 z2,
                 need,
                 self.i_phi0,

@@ -155,7 +155,7 @@ class ShootingProblem:
         status, y1 = self._kern.rk45_piece(
             float(a),
             float(bnd),
-            Y,
+            np.ascontiguousarray(Y, dtype=float),  # (a strided Y would compile the kernel twice)
             float(opts["rtol"]),
             atol,
             float(opts.get("first_step", 0.0)),

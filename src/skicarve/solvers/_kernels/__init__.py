@@ -111,6 +111,7 @@ def _smoke_test(ns) -> None:
     N = np.ascontiguousarray(rng.random((ne, NG, 4)))
     sec = [np.full((ne, NG), v) for v in (0.1, 0.0, 0.03, -100.0, 1.0, 10.0)]
     wg, camber, half_width, skier_force, force_shape, rho_g = sec
+    fs = _ro(force_shape)  # (read-only in every call, as the solver's)
     K = np.broadcast_to(np.eye(4) * 1e3, (ne, 4, 4)).copy()
     R, abT = np.empty(n), np.empty((n, 2 * KL + KU + 1))
     gx = 0.5 * (np.polynomial.legendre.leggauss(NG)[0] + 1.0)  # Gauss points on [0, 1]
@@ -121,7 +122,7 @@ def _smoke_test(ns) -> None:
     nodal = np.vstack([np.zeros(3), np.full(3, 0.03)])
     prof = np.vstack([xs, ws, cs])
     stations = np.array([[0.0, 1.0], [-0.25, 0.25], [0.008, 0.008], [0.0, 0.0]])
-    args = (u, nodes, 1, 1.0, 1e7, math.inf, N, wg, camber, half_width, skier_force, force_shape, rho_g)
+    args = (u, nodes, 1, 1.0, 1e7, math.inf, N, wg, camber, half_width, skier_force, fs, rho_g)
     ns.assemble_plain(*args, K, K, R, abT)
     R_plain = R.copy()
     ns.assemble(*args, K, K, R, abT, xg, nodal, prof, stations, np.array([0.01, 1e9, 1.0]), info)
@@ -136,6 +137,7 @@ def _smoke_test(ns) -> None:
         N,
         camber,
         half_width,
+        fs,
         xg,
         nodal,
         prof,
@@ -154,12 +156,11 @@ def _smoke_test(ns) -> None:
     if not ns.block_lu(eye, lu, 1e8):
         raise ArithmeticError("block_lu refused the identity")
     du, z2 = np.empty(n), np.empty(n)
-    ns.newton_step(lu, u, u, z2, True, 2, 0.0, np.ones(n), 1.0, du)
+    ns.newton_step(lu, u, _ro(u), z2, True, 2, 0.0, _ro(np.ones(n)), 1.0, du)
     if not np.allclose(z2, 0.5 * u):
         raise ArithmeticError("block_solve does not invert 2 I")
     x = np.append(u, 0.0)
     par = np.array([1e-7, 3.0, 1e-4, 4.0, 1e-4, 1.55, 1.0, 1e8])
-    fs = _ro(force_shape)
     ns.newton_plain(
         x, True, 0.0, 6, 0.0, nodes, 1, 1e7, math.inf, N, wg, camber, half_width, skier_force, fs,
         rho_g, K, K, _ro(u), _ro(np.ones(n)), par, np.empty(8), np.empty(8),

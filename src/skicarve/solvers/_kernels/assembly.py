@@ -149,24 +149,15 @@ def assemble_plain(
     u, nodes, i0, Mx, k, ey, N, wg, camber, half_width, skier_force, force_shape, rho_g, Kh, Kp, R, abT
 ):
     """:func:`assemble` with the plain Gauss rule (its mode 0; its first 17 arguments): the
-    loop without the kink tracking, which costs ~10 % of it."""
-    R[:] = 0.0
-    abT[:, :] = 0.0
-    ur = np.empty_like(u)
-    _relative_dofs(u, nodes, i0, ur)
-    fw = np.empty(NG)  # w_g f at the Gauss points of an element
-    mw = np.empty(NG)
-    cg = np.empty((4, NG))  # -w_g ∂(f, m)/∂(h, φ) in the block order hh, hφ, φh, φφ
-    for e in range(wg.shape[0]):
-        for g in range(NG):
-            h, phi = _gauss_fields(u, N, e, g)
-            ix = (_U(e), _U(g))
-            sec = (wg[ix], camber[ix], half_width[ix], skier_force[ix], rho_g[ix], force_shape[ix])
-            _, _, fw[_U(g)], mw[_U(g)], cg[0, _U(g)], cg[1, _U(g)], cg[2, _U(g)], cg[3, _U(g)] = _gauss_loads(
-                h, phi, Mx, k, ey, *sec
-            )
-        add_element_terms(R, abT, e, Kh, Kp, ur, N, fw, mw, cg, True, True, KL + KU)
-    return _status(u, R, nodes)
+    loop without the kink tracking, which costs ~10 % of it. :func:`residual_plain`, then
+    :func:`jacobian_plain` from its Gauss-point factors (the Python loop's assembly; the
+    compiled Newton loop calls the two itself)."""
+    cgs = np.empty((wg.shape[0], 4, NG))
+    status = residual_plain(
+        u, nodes, i0, Mx, k, ey, N, wg, camber, half_width, skier_force, force_shape, rho_g, Kh, Kp, R, cgs
+    )
+    jacobian_plain(Kh, Kp, N, cgs, abT)
+    return status
 
 
 @jit
@@ -204,6 +195,50 @@ def jacobian_plain(Kh, Kp, N, cgs, abT):
     abT[:, :] = 0.0
     for e in range(cgs.shape[0]):
         add_element_jacobian(abT, e, Kh, Kp, N, cgs[_U(e)], True, KL + KU)
+
+
+@jit
+def jacobian_blocks(Kh, Kp, N, cgs, J):
+    """The Jacobian of :func:`jacobian_plain` straight into the blocks of the nodes, ``J``
+    (n_nodes, 3, 4, 4): ``J[i, 0] = A[i, i]``, ``J[i, 1] = A[i, i-1]``, ``J[i, 2] =
+    A[i, i+1]`` (the layout of :func:`skicarve.solvers._kernels.linalg.block_factor`),
+    bit for bit the entries of the band: each element's terms are summed as there, and
+    a node's diagonal block gets its two elements' terms in the same order (the first
+    written onto 0.0, so that no zeroing pass is needed; ``J[0, 1]`` and ``J[-1, 2]``
+    are not touched)."""
+    for e in range(cgs.shape[0]):
+        cg = cgs[_U(e)]
+        for ia in range(4):
+            p = ia >> 1  # the element's node of the row: 0 (node e) or 1 (node e + 1)
+            ar = ia & 1  # the row's h dof in that node's block (its φ dof: ar + 2)
+            for ib in range(4):
+                q = ib >> 1
+                bc = ib & 1
+                j0 = Kh[_U(e), _U(ia), _U(ib)]
+                j1 = 0.0
+                j2 = 0.0
+                j3 = Kp[_U(e), _U(ia), _U(ib)]
+                for g in range(NG):
+                    nn = N[_U(e), _U(g), _U(ia)] * N[_U(e), _U(g), _U(ib)]
+                    j0 += cg[0, _U(g)] * nn
+                    j1 += cg[1, _U(g)] * nn
+                    j2 += cg[2, _U(g)] * nn
+                    j3 += cg[3, _U(g)] * nn
+                # block (node, slot): diagonal (e + p, 0), above (e, 2), below (e + 1, 1)
+                node = e + p
+                slot = 0 if p == q else (2 if q > p else 1)
+                i = _U(node)
+                k = _U(slot)
+                if p == 0 and q == 0 and e > 0:  # the second element of node e's block
+                    J[i, k, _U(ar), _U(bc)] += j0
+                    J[i, k, _U(ar), _U(bc + 2)] += j1
+                    J[i, k, _U(ar + 2), _U(bc)] += j2
+                    J[i, k, _U(ar + 2), _U(bc + 2)] += j3
+                else:
+                    J[i, k, _U(ar), _U(bc)] = 0.0 + j0
+                    J[i, k, _U(ar), _U(bc + 2)] = 0.0 + j1
+                    J[i, k, _U(ar + 2), _U(bc)] = 0.0 + j2
+                    J[i, k, _U(ar + 2), _U(bc + 2)] = 0.0 + j3
 
 
 @jit
@@ -300,7 +335,7 @@ def _sample_elements(u, nodes, N, Mx, k, ey, sec, xg, nodal, c_kink, full, kinks
     c_e, c_i, c_j, bound, C, tmax = kinks
     c_nodes = nodal[0]
     w_nodes = nodal[1]
-    nc = 0
+    nc = np.int64(0)  # (a literal 0 would compile _record_kinks, _candidate a second time)
     fw = np.empty(NG)  # w_g f at the Gauss points of an element
     mw = np.empty(NG)
     cg = np.empty((4, NG))  # -w_g ∂(f, m)/∂(h, φ) in the block order hh, hφ, φh, φφ
@@ -438,15 +473,19 @@ def assemble(
 
 
 @jit
-def split_count(u, nodes, k, ey, N, camber, half_width, xg, nodal, prof, stations, par, info):
+def split_count(u, nodes, k, ey, N, camber, half_width, force_shape, xg, nodal, prof, stations, par, info):
     """The number of elements the contact-aware rule would split at ``u`` (into
     ``info[0]``): :func:`assemble` in its counting mode, with fewer arguments (each costs
-    dispatch time)."""
+    dispatch time).
+
+    The arguments it passes on have the types of the solver's own :func:`assemble` call
+    (``force_shape`` read-only as the solver's, ``i0`` an int64, not the literal 0), so
+    that numba compiles :func:`assemble` once, not a second time for this call (~5 s)."""
     par[2] = 2.0
     assemble(
         u,
         nodes,
-        0,
+        np.int64(0),
         0.0,
         k,
         ey,
@@ -455,7 +494,7 @@ def split_count(u, nodes, k, ey, N, camber, half_width, xg, nodal, prof, station
         camber,
         half_width,
         camber,
-        camber,
+        force_shape,
         camber,
         N,
         N,

@@ -14,10 +14,10 @@ import math
 
 import numpy as np
 
-from . import KL, KU, NG
+from . import NG
 from ._jit import jit
-from .assembly import assemble_plain, jacobian_plain, residual_plain
-from .linalg import block_lu, newton_step
+from .assembly import jacobian_blocks, residual_plain
+from .linalg import block_factor, newton_step
 
 _U = np.uint64  # cast of an index known to be >= 0 (see linalg.block_lu)
 
@@ -38,16 +38,6 @@ def _scaled_norm(v, n, inv_scale, free_mx, mx_scale):
     if free_mx:
         m = max(m, abs(v[_U(n)]) / mx_scale)
     return m if math.isfinite(m) else math.inf
-
-
-@jit
-def _evaluate(x, n, free_mx, Mx, nodes, i0, k, ey, N, wg, camber, half_width, sf, fs, rho_g, Kh, Kp, R, abT):
-    """The residual and Jacobian at ``x`` (dofs, then Mx when it is an unknown): the
-    status of :func:`~skicarve.solvers._kernels.assembly.assemble_plain`."""
-    Mx_x = x[_U(n)] if free_mx else Mx
-    return assemble_plain(
-        x[:n], nodes, i0, Mx_x, k, ey, N, wg, camber, half_width, sf, fs, rho_g, Kh, Kp, R, abT
-    )
 
 
 @jit
@@ -104,12 +94,13 @@ def _line_search(x, dx, lam, nrm, n, free_mx, Mx, sec, lu, Rt, cgs, xt, dxb, z2,
     phi_guard = par[5]
     mx_scale = par[6]
     nx = x.size
+    no_z2 = free_mx and not free_mx  # False, typed bool (a literal compiles _step twice)
     while True:
         for i in range(nx):
             xt[_U(i)] = x[_U(i)] + lam * dx[_U(i)]
         st = _residual(xt, n, free_mx, Mx, *sec, Rt, cgs)
         if st < phi_guard:
-            nb, _ = _step(lu, Rt, xt, n, free_mx, False, z2, dR_dMx, i_phi0, phi0, inv_scale, mx_scale, dxb)
+            nb, _ = _step(lu, Rt, xt, n, free_mx, no_z2, z2, dR_dMx, i_phi0, phi0, inv_scale, mx_scale, dxb)
             if nb <= (1.0 - lam / 4.0) * nrm:
                 if lam == 1.0 and nb <= tol:
                     return _SIMPLIFIED, lam, nb
@@ -129,10 +120,10 @@ def _line_search(x, dx, lam, nrm, n, free_mx, Mx, sec, lu, Rt, cgs, xt, dxb, z2,
 @jit
 def _work(n, ne):
     """The work arrays of :func:`newton_plain` for ``n`` dofs and ``ne`` elements: the
-    residual and band of the iterate, the residual and the Jacobian's Gauss-point factors
-    of the trial point, the block LU and J⁻¹ ∂R/∂Mx."""
-    lu = np.empty((n // 4, 3, 4, 4))
-    return np.empty(n), np.empty((n, 2 * KL + KU + 1)), np.empty(n), np.empty((ne, 4, NG)), lu, np.empty(n)
+    residual of the iterate, its Jacobian's blocks (factored in place), the residual and
+    the Jacobian's Gauss-point factors of the trial point, and J⁻¹ ∂R/∂Mx."""
+    J = np.empty((n // 4, 3, 4, 4))
+    return np.empty(n), J, np.empty(n), np.empty((ne, 4, NG)), np.empty(n)
 
 
 @jit
@@ -175,18 +166,21 @@ def newton_plain(
     mx_scale = par[6]
     n = nodes.size * 4
     nx = x.size
-    R, abT, Rt, cgs, lu, z2 = _work(n, wg.shape[0])
+    R, lu, Rt, cgs, z2 = _work(n, wg.shape[0])
     dx, dxb, xt = np.empty(nx), np.empty(nx), np.empty(nx)
     nd = 0
     nn = 0
     sec = (nodes, i0, k, ey, N, wg, camber, half_width, skier_force, force_shape, rho_g, Kh, Kp)
     aux = (dR_dMx, i_phi0, phi0, inv_scale)
-    st = _evaluate(x, n, free_mx, Mx, *sec, R, abT)
+    # the residual and the Jacobian (its blocks, factored in place into lu) of the start:
+    # the values of assemble_plain, whose band the Python loop factors
+    st = _residual(x, n, free_mx, Mx, *sec, R, cgs)
     if not math.isfinite(st):
         return BAD_START, 0, nd, nn
+    jacobian_blocks(Kh, Kp, N, cgs, lu)
     lam = 1.0
     for it in range(1, max_iter + 1):
-        if not block_lu(abT, lu, par[7]):
+        if not block_factor(lu, par[7]):
             return FALLBACK, it - 1, nd, nn
         nrm, dphi = _step(lu, R, x, n, free_mx, free_mx, z2, dR_dMx, i_phi0, phi0, inv_scale, mx_scale, dx)
         norms[nn] = nrm
@@ -218,5 +212,5 @@ def newton_plain(
         for i in range(nx):
             x[_U(i)] = xt[_U(i)]
         R, Rt = Rt, R
-        jacobian_plain(Kh, Kp, N, cgs, abT)  # (the LU of the last one is done)
+        jacobian_blocks(Kh, Kp, N, cgs, lu)  # (the LU of the last one is done)
     return MAX_ITER, max_iter, nd, nn

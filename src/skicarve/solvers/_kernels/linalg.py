@@ -18,59 +18,88 @@ _U = np.uint64  # cast of an index known to be >= 0 (see block_lu)
 @jit
 def block_lu(abT, lu, max_growth):
     """Block LU factorisation, without pivoting, of the band matrix ``abT`` (layout of
-    :func:`assemble`) seen as block tridiagonal with the 4x4 blocks of the nodes.
+    :func:`assemble`) seen as block tridiagonal with the 4x4 blocks of the nodes:
+    the blocks copied into ``lu`` (:func:`band_blocks`), then :func:`block_factor`.
 
-    With node-major dofs the Jacobian is exactly block tridiagonal: ``A[i, i±1]`` couple
-    the nodes of one element. Block elimination ``S_0 = A_00``, ``L_i = A[i, i-1]
+    Into ``lu`` (n_nodes, 3, 4, 4): ``[i, 0] = S_i⁻¹``, ``[i, 1] = L_i``, ``[i, 2] =
+    A[i, i+1]``. Returns False when :func:`block_factor` refuses the matrix (the caller
+    then factors with LAPACK's partially pivoted ``dgbtrf``).
+    """
+    band_blocks(abT, lu)
+    return block_factor(lu, max_growth)
+
+
+@jit
+def band_blocks(abT, J):
+    """The blocks of the band matrix ``abT`` (layout of :func:`assemble`) into ``J``
+    (n_nodes, 3, 4, 4): ``J[i, 0] = A[i, i]``, ``J[i, 1] = A[i, i-1]``, ``J[i, 2] =
+    A[i, i+1]`` (the layout the compiled Newton loop assembles directly,
+    :func:`skicarve.solvers._kernels.assembly.jacobian_blocks`)."""
+    nn = abT.shape[0] // 4
+    d = KL + KU  # abT[j, d + i - j] = A[i, j]
+    for i in range(nn):
+        r = 4 * i
+        for a in range(4):
+            for b in range(4):
+                J[_U(i), 0, _U(a), _U(b)] = abT[_U(r + b), _U(d + a - b)]
+                if i > 0:
+                    J[_U(i), 1, _U(a), _U(b)] = abT[_U(r - 4 + b), _U(d + 4 + a - b)]
+                if i + 1 < nn:
+                    J[_U(i), 2, _U(a), _U(b)] = abT[_U(r + 4 + b), _U(d + a - 4 - b)]
+
+
+@jit
+def block_factor(J, max_growth):
+    """Block LU factorisation, without pivoting, in place, of the block tridiagonal
+    matrix ``J`` (n_nodes, 3, 4, 4) of :func:`band_blocks` (the 4x4 blocks of the nodes).
+
+    With node-major dofs the FE Jacobian is exactly block tridiagonal: ``A[i, i±1]``
+    couple the nodes of one element. Block elimination ``S_0 = A_00``, ``L_i = A[i, i-1]
     S_{i-1}⁻¹``, ``S_i = A_ii - L_i A[i-1, i]`` makes the same pivots as the scalar
     elimination without pivoting, in fixed 4x4 loops that the compiler unrolls.
-    Into ``lu`` (n_nodes, 3, 4, 4): ``[i, 0] = S_i⁻¹``, ``[i, 1] = L_i``, ``[i, 2] =
-    A[i, i+1]``.
+    ``J`` becomes ``[i, 0] = S_i⁻¹``, ``[i, 1] = L_i``, ``[i, 2] = A[i, i+1]`` (kept).
 
     Gaussian elimination without pivoting is backward stable when the growth of the
     entries stays bounded; the FE Jacobian is a stiffness matrix (symmetric, positive
-    semi-definite) plus a much smaller snow term, where it does. Returns False, and
-    the caller factors with LAPACK's partially pivoted ``dgbtrf`` instead, when a
-    pivot is zero or not finite, or when a pivot or an entry of a Schur complement
-    ``S_i`` outgrows ``max_growth`` times the largest diagonal entry of the matrix.
+    semi-definite) plus a much smaller snow term, where it does. Returns False (``J``
+    then partly overwritten), and the caller factors with LAPACK's partially pivoted
+    ``dgbtrf`` instead, when a pivot is zero or not finite, or when a pivot or an entry
+    of a Schur complement ``S_i`` outgrows ``max_growth`` times the largest diagonal
+    entry of the matrix.
 
     Indices are cast to unsigned (``_U``) in the loops: numba then skips the
     negative-index wrap-around, which halves the time.
     """
-    n, wd = abT.shape
-    nn = n // 4
-    d = KL + KU  # abT[j, d + i - j] = A[i, j]
+    nn = J.shape[0]
     amax = 0.0  # the largest diagonal entry: the largest entry of a semi-definite matrix
-    for j in range(n):
-        amax = max(amax, abs(abT[_U(j), _U(d)]))
+    for i in range(nn):
+        for a in range(4):
+            amax = max(amax, abs(J[_U(i), 0, _U(a), _U(a)]))
     if not (amax > 0.0 and math.isfinite(amax)):
         return False
     limit = max_growth * amax
     S = np.empty((4, 4))
     T = np.empty((4, 4))
     for i in range(nn):
-        r = 4 * i
         for a in range(4):
             for b in range(4):
-                S[_U(a), _U(b)] = abT[_U(r + b), _U(d + a - b)]
+                S[_U(a), _U(b)] = J[_U(i), 0, _U(a), _U(b)]
         if i > 0:
-            q = r - 4
             for a in range(4):  # L_i = A[i, i-1] S_{i-1}⁻¹
                 for b in range(4):
                     acc = 0.0
                     for c in range(4):
-                        acc += abT[_U(q + c), _U(d + 4 + a - c)] * lu[_U(i - 1), 0, _U(c), _U(b)]
-                    lu[_U(i), 1, _U(a), _U(b)] = acc
+                        acc += J[_U(i), 1, _U(a), _U(c)] * J[_U(i - 1), 0, _U(c), _U(b)]
+                    T[_U(a), _U(b)] = acc
+            for a in range(4):
+                for b in range(4):
+                    J[_U(i), 1, _U(a), _U(b)] = T[_U(a), _U(b)]
             for a in range(4):  # S_i = A_ii - L_i A[i-1, i]
                 for b in range(4):
                     acc = S[_U(a), _U(b)]
                     for c in range(4):
-                        acc -= lu[_U(i), 1, _U(a), _U(c)] * lu[_U(i - 1), 2, _U(c), _U(b)]
+                        acc -= J[_U(i), 1, _U(a), _U(c)] * J[_U(i - 1), 2, _U(c), _U(b)]
                     S[_U(a), _U(b)] = acc
-        if i + 1 < nn:
-            for a in range(4):
-                for b in range(4):
-                    lu[_U(i), 2, _U(a), _U(b)] = abT[_U(r + 4 + b), _U(d + a - 4 - b)]
         for a in range(4):
             for b in range(4):
                 if not abs(S[_U(a), _U(b)]) <= limit:  # growth, or not finite
@@ -92,7 +121,7 @@ def block_lu(abT, lu, max_growth):
                         T[_U(a), _U(b)] -= g * T[_U(k), _U(b)]
         for a in range(4):
             for b in range(4):
-                lu[_U(i), 0, _U(a), _U(b)] = T[_U(a), _U(b)]
+                J[_U(i), 0, _U(a), _U(b)] = T[_U(a), _U(b)]
     return True
 
 
@@ -157,10 +186,9 @@ def newton_step(lu, R, dR_dMx, z2, need_z2, i_phi, r_phi, inv_scale, mx_scale, d
     b = np.empty(n)
     for i in range(n):
         b[_U(i)] = -R[_U(i)]
-    if need_z2:
-        block_solve(lu, b, dR_dMx, du, z2)
-    else:
-        block_solve(lu, b, b, du, b)  # the unneeded second solve goes in place
+    # the unneeded second solve goes in place (one call site: one compilation of
+    # block_solve whether dR_dMx is read-only or not)
+    block_solve(lu, b, dR_dMx if need_z2 else b, du, z2 if need_z2 else b)
     dMx = 0.0
     norm = 0.0
     if i_phi >= 0:
