@@ -230,7 +230,7 @@ def test_jacobian_blocks_are_the_blocks_of_the_band_bit_for_bit(example_ski, sno
     """The compiled Newton loop assembles the Jacobian straight into the node blocks
     (jacobian_blocks) and factors them in place (block_factor): the same numbers, bit for
     bit, as the band of assemble_plain and its block_lu (so the same iterates)."""
-    from skicarve.solvers._kernels import assembly, linalg
+    from skicarve.solvers._kernels import assembly, fe_newton, linalg
 
     disc, u, Mx = _state(example_ski, snow)
     prob = disc.problem(snow, Fz=1200.0, My=0.0, Mx=None, phi0=math.radians(50), backend="numba")
@@ -259,6 +259,14 @@ def test_jacobian_blocks_are_the_blocks_of_the_band_bit_for_bit(example_ski, sno
     assert linalg.block_lu(abT, lu, 1e8) and linalg.block_factor(J, 1e8)
     assert np.array_equal(J[:, 0], lu[:, 0]) and np.array_equal(J[1:, 1], lu[1:, 1])
     assert np.array_equal(J[:-1, 2], lu[:-1, 2])
+    # the compiled loop's Jacobian built and factored in one pass: the same factors
+    J2 = np.full_like(J, np.nan)
+    assert fe_newton._jacobian_factor(c["Kh"], c["Kp"], m.N, cgs, J2, 1e8)
+    assert np.array_equal(J2[:, 0], lu[:, 0]) and np.array_equal(J2[1:, 1], lu[1:, 1])
+    assert np.array_equal(J2[:-1, 2], lu[:-1, 2])
+    # and the same verdict on growth: refused at a bound below the growth that occurs
+    assert not fe_newton._jacobian_factor(c["Kh"], c["Kp"], m.N, cgs, J2, 1e-3)
+    assert not linalg.block_lu(abT, lu, 1e-3)
 
 
 #: Solves of every kind on the compiled backend; then no kernel may have been compiled

@@ -202,43 +202,48 @@ def jacobian_blocks(Kh, Kp, N, cgs, J):
     """The Jacobian of :func:`jacobian_plain` straight into the blocks of the nodes, ``J``
     (n_nodes, 3, 4, 4): ``J[i, 0] = A[i, i]``, ``J[i, 1] = A[i, i-1]``, ``J[i, 2] =
     A[i, i+1]`` (the layout of :func:`skicarve.solvers._kernels.linalg.block_factor`),
-    bit for bit the entries of the band: each element's terms are summed as there, and
-    a node's diagonal block gets its two elements' terms in the same order (the first
-    written onto 0.0, so that no zeroing pass is needed; ``J[0, 1]`` and ``J[-1, 2]``
-    are not touched)."""
+    bit for bit the entries of the band (:func:`element_blocks`; ``J[0, 1]`` and
+    ``J[-1, 2]`` are not touched)."""
     for e in range(cgs.shape[0]):
-        cg = cgs[_U(e)]
-        for ia in range(4):
-            p = ia >> 1  # the element's node of the row: 0 (node e) or 1 (node e + 1)
-            ar = ia & 1  # the row's h dof in that node's block (its φ dof: ar + 2)
-            for ib in range(4):
-                q = ib >> 1
-                bc = ib & 1
-                j0 = Kh[_U(e), _U(ia), _U(ib)]
-                j1 = 0.0
-                j2 = 0.0
-                j3 = Kp[_U(e), _U(ia), _U(ib)]
-                for g in range(NG):
-                    nn = N[_U(e), _U(g), _U(ia)] * N[_U(e), _U(g), _U(ib)]
-                    j0 += cg[0, _U(g)] * nn
-                    j1 += cg[1, _U(g)] * nn
-                    j2 += cg[2, _U(g)] * nn
-                    j3 += cg[3, _U(g)] * nn
-                # block (node, slot): diagonal (e + p, 0), above (e, 2), below (e + 1, 1)
-                node = e + p
-                slot = 0 if p == q else (2 if q > p else 1)
-                i = _U(node)
-                k = _U(slot)
-                if p == 0 and q == 0 and e > 0:  # the second element of node e's block
-                    J[i, k, _U(ar), _U(bc)] += j0
-                    J[i, k, _U(ar), _U(bc + 2)] += j1
-                    J[i, k, _U(ar + 2), _U(bc)] += j2
-                    J[i, k, _U(ar + 2), _U(bc + 2)] += j3
-                else:
-                    J[i, k, _U(ar), _U(bc)] = 0.0 + j0
-                    J[i, k, _U(ar), _U(bc + 2)] = 0.0 + j1
-                    J[i, k, _U(ar + 2), _U(bc)] = 0.0 + j2
-                    J[i, k, _U(ar + 2), _U(bc + 2)] = 0.0 + j3
+        element_blocks(Kh, Kp, N, cgs, J, e)
+
+
+@jit(inline="always")
+def element_blocks(Kh, Kp, N, cgs, J, e):
+    """Element ``e``'s Jacobian terms ``K + ∫ cg N N`` into the node blocks ``J`` of
+    :func:`jacobian_blocks`, summed as :func:`add_element_jacobian` sums them into the
+    band; the diagonal block of node e gets them onto element e - 1's terms (the same
+    order as the band), every other block onto 0.0 (no zeroing pass needed). Called for
+    e = 0, 1, ... in order: after element e, the blocks of node e are complete."""
+    for ia in range(4):
+        p = ia >> 1  # the element's node of the row: 0 (node e) or 1 (node e + 1)
+        ar = ia & 1  # the row's h dof in that node's block (its φ dof: ar + 2)
+        for ib in range(4):
+            q = ib >> 1
+            bc = ib & 1
+            j0 = Kh[_U(e), _U(ia), _U(ib)]
+            j1 = 0.0
+            j2 = 0.0
+            j3 = Kp[_U(e), _U(ia), _U(ib)]
+            for g in range(NG):
+                nn = N[_U(e), _U(g), _U(ia)] * N[_U(e), _U(g), _U(ib)]
+                j0 += cgs[_U(e), 0, _U(g)] * nn
+                j1 += cgs[_U(e), 1, _U(g)] * nn
+                j2 += cgs[_U(e), 2, _U(g)] * nn
+                j3 += cgs[_U(e), 3, _U(g)] * nn
+            # block (node, slot): diagonal (e + p, 0), above (e, 2), below (e + 1, 1)
+            i = _U(e + p)
+            k = _U(0 if p == q else (2 if q > p else 1))
+            if p == 0 and q == 0 and e > 0:  # the second element of node e's block
+                J[i, k, _U(ar), _U(bc)] += j0
+                J[i, k, _U(ar), _U(bc + 2)] += j1
+                J[i, k, _U(ar + 2), _U(bc)] += j2
+                J[i, k, _U(ar + 2), _U(bc + 2)] += j3
+            else:
+                J[i, k, _U(ar), _U(bc)] = 0.0 + j0
+                J[i, k, _U(ar), _U(bc + 2)] = 0.0 + j1
+                J[i, k, _U(ar + 2), _U(bc)] = 0.0 + j2
+                J[i, k, _U(ar + 2), _U(bc + 2)] = 0.0 + j3
 
 
 @jit

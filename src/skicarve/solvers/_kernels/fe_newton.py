@@ -16,8 +16,8 @@ import numpy as np
 
 from . import NG
 from ._jit import jit
-from .assembly import jacobian_blocks, residual_plain
-from .linalg import block_factor, newton_step
+from .assembly import element_blocks, residual_plain
+from .linalg import factor_node, growth_ok, newton_step
 
 _U = np.uint64  # cast of an index known to be >= 0 (see linalg.block_lu)
 
@@ -48,6 +48,30 @@ def _residual(x, n, free_mx, Mx, nodes, i0, k, ey, N, wg, camber, half_width, sf
     return residual_plain(
         x[:n], nodes, i0, Mx_x, k, ey, N, wg, camber, half_width, sf, fs, rho_g, Kh, Kp, R, cgs
     )
+
+
+@jit
+def _jacobian_factor(Kh, Kp, N, cgs, J, max_growth):
+    """The Jacobian from the Gauss-point factors ``cgs`` of :func:`_residual` into the node
+    blocks ``J``, factored in place as it is built: node e factored as soon as element e
+    has completed its blocks. The operations of
+    :func:`~skicarve.solvers._kernels.assembly.jacobian_blocks` followed by
+    :func:`~skicarve.solvers._kernels.linalg.block_factor` (bit for bit their factors and
+    their verdict), in one pass over ``J``."""
+    ne = cgs.shape[0]
+    S = np.empty((4, 4))
+    T = np.empty((4, 4))
+    amax = 0.0  # the largest diagonal entry (nodes 0 ... e so far)
+    smax = 0.0
+    for e in range(ne + 1):
+        if e < ne:
+            element_blocks(Kh, Kp, N, cgs, J, e)
+        for a in range(4):
+            amax = max(amax, abs(J[_U(e), 0, _U(a), _U(a)]))
+        smax = factor_node(J, e, S, T, smax)
+        if smax < 0.0:  # a zero pivot
+            return False
+    return growth_ok(amax, smax, max_growth)
 
 
 @jit
@@ -172,15 +196,15 @@ def newton_plain(
     nn = 0
     sec = (nodes, i0, k, ey, N, wg, camber, half_width, skier_force, force_shape, rho_g, Kh, Kp)
     aux = (dR_dMx, i_phi0, phi0, inv_scale)
-    # the residual and the Jacobian (its blocks, factored in place into lu) of the start:
-    # the values of assemble_plain, whose band the Python loop factors
+    # the residual of the start (the values of assemble_plain, whose band the Python loop
+    # factors); each iteration's Jacobian is built from the Gauss-point factors ``cgs`` of
+    # its iterate's residual, into the node blocks ``lu`` factored in place
     st = _residual(x, n, free_mx, Mx, *sec, R, cgs)
     if not math.isfinite(st):
         return BAD_START, 0, nd, nn
-    jacobian_blocks(Kh, Kp, N, cgs, lu)
     lam = 1.0
     for it in range(1, max_iter + 1):
-        if not block_factor(lu, par[7]):
+        if not _jacobian_factor(Kh, Kp, N, cgs, lu, par[7]):
             return FALLBACK, it - 1, nd, nn
         nrm, dphi = _step(lu, R, x, n, free_mx, free_mx, z2, dR_dMx, i_phi0, phi0, inv_scale, mx_scale, dx)
         norms[nn] = nrm
@@ -211,6 +235,5 @@ def newton_plain(
             return CONVERGED, it, nd, nn + 1
         for i in range(nx):
             x[_U(i)] = xt[_U(i)]
-        R, Rt = Rt, R
-        jacobian_blocks(Kh, Kp, N, cgs, lu)  # (the LU of the last one is done)
+        R, Rt = Rt, R  # (cgs: the accepted point's, for the next Jacobian)
     return MAX_ITER, max_iter, nd, nn

@@ -55,9 +55,10 @@ def block_factor(J, max_growth):
 
     With node-major dofs the FE Jacobian is exactly block tridiagonal: ``A[i, i±1]``
     couple the nodes of one element. Block elimination ``S_0 = A_00``, ``L_i = A[i, i-1]
-    S_{i-1}⁻¹``, ``S_i = A_ii - L_i A[i-1, i]`` makes the same pivots as the scalar
-    elimination without pivoting, in fixed 4x4 loops that the compiler unrolls.
-    ``J`` becomes ``[i, 0] = S_i⁻¹``, ``[i, 1] = L_i``, ``[i, 2] = A[i, i+1]`` (kept).
+    S_{i-1}⁻¹``, ``S_i = A_ii - L_i A[i-1, i]`` (:func:`factor_node`) makes the same
+    pivots as the scalar elimination without pivoting, in fixed 4x4 loops that the
+    compiler unrolls. ``J`` becomes ``[i, 0] = S_i⁻¹``, ``[i, 1] = L_i``, ``[i, 2] =
+    A[i, i+1]`` (kept).
 
     Gaussian elimination without pivoting is backward stable when the growth of the
     entries stays bounded; the FE Jacobian is a stiffness matrix (symmetric, positive
@@ -65,7 +66,7 @@ def block_factor(J, max_growth):
     then partly overwritten), and the caller factors with LAPACK's partially pivoted
     ``dgbtrf`` instead, when a pivot is zero or not finite, or when a pivot or an entry
     of a Schur complement ``S_i`` outgrows ``max_growth`` times the largest diagonal
-    entry of the matrix.
+    entry of the matrix (:func:`growth_ok`).
 
     Indices are cast to unsigned (``_U``) in the loops: numba then skips the
     negative-index wrap-around, which halves the time.
@@ -77,52 +78,81 @@ def block_factor(J, max_growth):
             amax = max(amax, abs(J[_U(i), 0, _U(a), _U(a)]))
     if not (amax > 0.0 and math.isfinite(amax)):
         return False
-    limit = max_growth * amax
     S = np.empty((4, 4))
     T = np.empty((4, 4))
+    smax = 0.0
     for i in range(nn):
+        smax = factor_node(J, i, S, T, smax)
+        if smax < 0.0:
+            return False
+    return growth_ok(amax, smax, max_growth)
+
+
+@jit(inline="always")
+def growth_ok(amax, smax, max_growth):
+    """Whether the factorisation's largest Schur-complement entry or pivot ``smax`` (inf
+    for a NaN) stays within ``max_growth`` times the largest diagonal entry ``amax``."""
+    return amax > 0.0 and math.isfinite(amax) and smax <= max_growth * amax
+
+
+@jit(inline="always")
+def _track(m, x):
+    """``max(m, |x|)``, inf when x is NaN."""
+    a = abs(x)
+    if not a <= m:
+        m = a if a == a else math.inf
+    return m
+
+
+@jit(inline="always")
+def factor_node(J, i, S, T, smax):
+    """Node ``i``'s step of :func:`block_factor` in place (node i - 1 factored, node i's
+    blocks complete): ``L_i = A[i, i-1] S_{i-1}⁻¹``, ``S_i = A_ii - L_i A[i-1, i]`` and
+    ``S_i⁻¹`` by Gauss–Jordan with its pivots in order. Returns ``smax`` updated with the
+    largest entry of S_i and pivot (their growth is checked once at the end,
+    :func:`growth_ok`), or -1 for a zero pivot. ``S``, ``T``: 4x4 work arrays."""
+    for a in range(4):
+        for b in range(4):
+            S[_U(a), _U(b)] = J[_U(i), 0, _U(a), _U(b)]
+    if i > 0:
+        for a in range(4):  # L_i = A[i, i-1] S_{i-1}⁻¹
+            for b in range(4):
+                acc = 0.0
+                for c in range(4):
+                    acc += J[_U(i), 1, _U(a), _U(c)] * J[_U(i - 1), 0, _U(c), _U(b)]
+                T[_U(a), _U(b)] = acc
         for a in range(4):
             for b in range(4):
-                S[_U(a), _U(b)] = J[_U(i), 0, _U(a), _U(b)]
-        if i > 0:
-            for a in range(4):  # L_i = A[i, i-1] S_{i-1}⁻¹
-                for b in range(4):
-                    acc = 0.0
-                    for c in range(4):
-                        acc += J[_U(i), 1, _U(a), _U(c)] * J[_U(i - 1), 0, _U(c), _U(b)]
-                    T[_U(a), _U(b)] = acc
-            for a in range(4):
-                for b in range(4):
-                    J[_U(i), 1, _U(a), _U(b)] = T[_U(a), _U(b)]
-            for a in range(4):  # S_i = A_ii - L_i A[i-1, i]
-                for b in range(4):
-                    acc = S[_U(a), _U(b)]
-                    for c in range(4):
-                        acc -= J[_U(i), 1, _U(a), _U(c)] * J[_U(i - 1), 2, _U(c), _U(b)]
-                    S[_U(a), _U(b)] = acc
+                J[_U(i), 1, _U(a), _U(b)] = T[_U(a), _U(b)]
+        for a in range(4):  # S_i = A_ii - L_i A[i-1, i]
+            for b in range(4):
+                acc = S[_U(a), _U(b)]
+                for c in range(4):
+                    acc -= J[_U(i), 1, _U(a), _U(c)] * J[_U(i - 1), 2, _U(c), _U(b)]
+                S[_U(a), _U(b)] = acc
+    for a in range(4):
+        for b in range(4):
+            smax = _track(smax, S[_U(a), _U(b)])
+            T[_U(a), _U(b)] = 1.0 if a == b else 0.0
+    for k in range(4):  # S_i⁻¹ by Gauss–Jordan, pivots in order (no pivoting)
+        p = S[_U(k), _U(k)]
+        if p == 0.0:
+            return -1.0
+        smax = _track(smax, p)
+        ip = 1.0 / p
+        for b in range(4):
+            S[_U(k), _U(b)] *= ip
+            T[_U(k), _U(b)] *= ip
         for a in range(4):
-            for b in range(4):
-                if not abs(S[_U(a), _U(b)]) <= limit:  # growth, or not finite
-                    return False
-                T[_U(a), _U(b)] = 1.0 if a == b else 0.0
-        for k in range(4):  # S_i⁻¹ by Gauss–Jordan, pivots in order (no pivoting)
-            p = S[_U(k), _U(k)]
-            if p == 0.0 or not abs(p) <= limit:
-                return False
-            ip = 1.0 / p
-            for b in range(4):
-                S[_U(k), _U(b)] *= ip
-                T[_U(k), _U(b)] *= ip
-            for a in range(4):
-                if a != k:
-                    g = S[_U(a), _U(k)]
-                    for b in range(4):
-                        S[_U(a), _U(b)] -= g * S[_U(k), _U(b)]
-                        T[_U(a), _U(b)] -= g * T[_U(k), _U(b)]
-        for a in range(4):
-            for b in range(4):
-                J[_U(i), 0, _U(a), _U(b)] = T[_U(a), _U(b)]
-    return True
+            if a != k:
+                g = S[_U(a), _U(k)]
+                for b in range(4):
+                    S[_U(a), _U(b)] -= g * S[_U(k), _U(b)]
+                    T[_U(a), _U(b)] -= g * T[_U(k), _U(b)]
+    for a in range(4):
+        for b in range(4):
+            J[_U(i), 0, _U(a), _U(b)] = T[_U(a), _U(b)]
+    return smax
 
 
 @jit
