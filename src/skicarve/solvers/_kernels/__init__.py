@@ -25,7 +25,11 @@ next to the sources).
 
 The kernels see plain arrays only, in the layout of :mod:`skicarve.solvers.fem`:
 node-major dofs ``(h, h', φ, φ')``, band storage with :data:`KL` = :data:`KU` = 7,
-:data:`NG` Gauss points per element.
+:data:`NG` Gauss points per element (the compiled Newton loop keeps its Jacobian as the
+4x4 blocks of the nodes instead, :func:`.assembly.jacobian_blocks`). Each kernel is
+compiled for one set of argument types: :func:`_smoke_test` passes the solver's (its
+read-only arrays read-only), and no kernel is called with a literal constant where it is
+also called with a variable (numba would compile it again for the literal).
 """
 
 from __future__ import annotations
