@@ -15,7 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..solvers.backend import Backend, fit_circle
+from ..solvers.backend import Backend, fit_circle, kernels
 from ..solvers.discretisation import Discretisation
 
 
@@ -55,7 +55,12 @@ class EdgeGeometry:
 def edge_geometry(disc: Discretisation, u: np.ndarray, *, backend: Backend = "auto") -> EdgeGeometry:
     """The loaded edge on the grid: penetration, projection Y, turn radius, and the
     depth below the snow surface (docs/model.md §6), without the rest of the post-processing,
-    and the fields at all post points that :func:`postprocess` goes on with."""
+    and the fields at all post points that :func:`postprocess` goes on with: by the
+    compiled kernel (:mod:`skicarve.solvers._kernels.status`) where it runs, the same to
+    round-off (its turn radius is that of :func:`trial_edge`)."""
+    kern = kernels(backend)
+    if kern is not None:
+        return _edge_geometry_compiled(disc, u, kern)
     x = disc.x
     nx = x.size
     h_all, phi_all, psi = disc.fields(u)
@@ -84,6 +89,55 @@ def edge_geometry(disc: Discretisation, u: np.ndarray, *, backend: Backend = "au
         phi_b=phi_b,
         turn_radius=radius,
         depth=depth,
+        h_all=h_all,
+        phi_all=phi_all,
+        a_all=a_all,
+        t_all=t_all,
+        cos_all=cos_all,
+        pen_max_all=pen_max_all,
+    )
+
+
+def _edge_geometry_compiled(disc: Discretisation, u: np.ndarray, kern) -> EdgeGeometry:
+    """:func:`edge_geometry` by the kernel ``status.edge_arrays`` (one pass over the post
+    points; ``tan φ`` as ``sin φ / cos φ``)."""
+    op = disc._grid_operator
+    sec = disc.sec_all
+    x = disc.x
+    nx = x.size
+    w_all = sec["half_width"]
+    out = np.empty((6, w_all.size))
+    grid = np.empty((3, nx))
+    phi_b, radius, depth = kern.edge_arrays(
+        op.data,
+        op.indices,
+        op.indptr,
+        np.ascontiguousarray(u, dtype=float),
+        x,
+        w_all.size,
+        sec["camber"],
+        w_all,
+        disc.i0,
+        _FIT_UNIT,
+        20,
+        out,
+        grid,
+    )
+    h_all, phi_all, a_all, t_all, cos_all, pen_max_all = out
+    w = w_all[:nx]
+    return EdgeGeometry(
+        h=h_all[:nx],
+        phi=phi_all[:nx],
+        psi=grid[0],
+        a=a_all[:nx],
+        t=t_all[:nx],
+        w=w,
+        e_edge=grid[1],
+        Y=grid[2],
+        y_e=(-1.0 if phi_b >= 0 else 1.0) * w,
+        phi_b=float(phi_b),
+        turn_radius=None if math.isnan(radius) else float(radius),
+        depth=float(depth),
         h_all=h_all,
         phi_all=phi_all,
         a_all=a_all,

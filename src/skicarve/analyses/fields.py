@@ -17,7 +17,7 @@ import numpy as np
 
 from ..model.constants import GRAVITY
 from ..model.snow import SnowLaw
-from ..solvers.backend import Backend, line_reaction
+from ..solvers.backend import Backend, kernels, line_reaction
 from ..solvers.discretisation import Discretisation
 from ..solvers.fem import QUADRATURE_BUDGET, split_rule
 from ..solvers.mesh import HermiteMesh
@@ -187,6 +187,9 @@ def _load_integrals(disc: Discretisation, snow: SnowLaw, u, Mx, Fz, My, edge: Ed
     s0, s1 = disc.shape_all
     fm = np.empty((2, a_all.size))
     f_all, m_all = fm
+    kern = kernels(backend)
+    if kern is not None:
+        return _load_integrals_compiled(disc, snow, u, Mx, Fz, My, edge, split, backend, r, fm, kern)
     # the dead load f2 = -ρ g cos φ (loads.dead_load) with the edge geometry's cos φ
     np.add(-np.asarray(sec["line_density"]) * GRAVITY * edge.cos_all, r.f, out=f_all)
     f_all -= Fz * s0
@@ -206,3 +209,56 @@ def _load_integrals(disc: Discretisation, snow: SnowLaw, u, Mx, Fz, My, edge: Ed
     if corr is not None:
         contact_area += corr[1]
     return r, fm, (Qx, Nint, Mxx), contact_area
+
+
+def _load_integrals_compiled(
+    disc: Discretisation, snow: SnowLaw, u, Mx, Fz, My, edge, split, backend, r, fm, kern
+):
+    """:func:`_load_integrals` with the loads and their element and cumulative sums in the
+    kernel ``status.load_integrals`` (the same operations in the same order: the same
+    numbers); the contact-aware corrections as before."""
+    nx = disc.x.size
+    post = disc.post
+    sec = disc.sec_all
+    s0, s1 = disc.shape_all
+    f_all, m_all = fm
+    corr = None
+    if split and snow.kernel_parameters() is not None:
+        # (the corrections read the snow's loads at the post points only)
+        corr = _split_correction(disc, snow, u, Fz, edge.a_all, edge.t_all, sec["half_width"], r, backend)
+    Qx, Nint, Mxx = kern.load_integrals(
+        f_all,
+        m_all,
+        np.ascontiguousarray(r.f),
+        np.ascontiguousarray(r.m),
+        _dead_load_factor(disc),
+        edge.cos_all,
+        s0,
+        s1,
+        float(Fz),
+        float(My),
+        float(Mx),
+        nx,
+        _integral_weights(post),
+        post.le,
+        _no_correction(post.n_elements) if corr is None else corr[0],
+    )
+    contact_area = float(np.sum(post.wg.ravel() * r.width[nx:]))
+    if corr is not None:
+        contact_area += corr[1]
+    return r, fm, (Qx, Nint, Mxx), contact_area
+
+
+@functools.lru_cache(maxsize=16)
+def _dead_load_factor(disc: Discretisation) -> np.ndarray:
+    """``-ρ g`` [N/m] at all post points (the dead load is this times cos φ, as
+    :func:`_load_integrals` computes it)."""
+    return -np.asarray(disc.sec_all["line_density"]) * GRAVITY
+
+
+@functools.lru_cache(maxsize=16)
+def _no_correction(ne: int) -> np.ndarray:
+    """The zero corrections (2, 2, ne) of the plain rule (read-only)."""
+    z = np.zeros((2, 2, ne))
+    z.flags.writeable = False
+    return z

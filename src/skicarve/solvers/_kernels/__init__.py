@@ -13,6 +13,7 @@ things in single passes without temporaries, by topic:
 - :mod:`.line`: the line resultants of the built-in snow laws;
 - :mod:`.circle`: the least-squares circle fit;
 - :mod:`.edge`: the turn radius and depth of a solution in one pass (a turn's trials);
+- :mod:`.status`: the post-processing's edge geometry and load integrals (the status);
 - :mod:`.rk45`: scipy's RK45 with the shooting right-hand side.
 
 One equilibrium is about 3x faster, a Newton iteration 5x, a shooting solve 12x
@@ -60,7 +61,7 @@ def load() -> SimpleNamespace | None:
     try:
         import numba
 
-        from . import assembly, circle, edge, fe_newton, linalg, line, rk45
+        from . import assembly, circle, edge, fe_newton, linalg, line, rk45, status
     except ImportError:
         logger.info("numba is not installed: the numpy code is used")
         return None
@@ -82,6 +83,8 @@ def load() -> SimpleNamespace | None:
         NEWTON_FALLBACK=fe_newton.FALLBACK,
         fit_circle=circle.fit_circle,
         trial_edge=edge.trial_edge,
+        edge_arrays=status.edge_arrays,  # (status: the post-processing's passes)
+        load_integrals=status.load_integrals,
         shoot_rhs=rk45.shoot_rhs,
         rk45_piece=rk45.rk45_piece,
     )
