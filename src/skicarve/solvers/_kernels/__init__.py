@@ -15,6 +15,11 @@ things in single passes without temporaries, by topic:
 - :mod:`.edge`: the turn radius and depth of a solution in one pass (a turn's trials);
 - :mod:`.status`: the post-processing's edge geometry and load integrals (the status);
 - :mod:`.rk45`: scipy's RK45 with the shooting right-hand side.
+- :mod:`.rk45_groove`: the same integrator with the groove law's floors as states (the
+  groove law's multiple shooting);
+- :mod:`.groove`, :mod:`.groove_assembly`, :mod:`.groove_section`, :mod:`.groove_linalg`:
+  the groove law's FE residual, Jacobian and Newton correction;
+- :mod:`.discretise`: a new ski's discretisation (mesh, Hermite basis, sections).
 
 One equilibrium is about 3x faster, a Newton iteration 5x, a shooting solve 12x
 (``benchmarks/bench_equilibrium.py`` and ``bench_shooting.py`` print both paths).
