@@ -1,6 +1,8 @@
 """A new ski's first equilibrium (issue 19 item 4): what a design loop pays per ski.
 
-Prints medians and ratios; no pass/fail. Run: ``python benchmarks/bench_new_ski.py``
+Prints medians and ratios, and the issue's measure, a new ski's first equilibrium over
+OpenSeesPy's build + solve timed in the same worker process (same load); no pass/fail.
+Run: ``python benchmarks/bench_new_ski.py``
 (``--old REF``, default ``main``: the baseline, a ``git archive`` of that ref; ``--rounds``;
 ``--clock cpu`` times the process's CPU time, the figure that means something on a shared
 machine).
@@ -17,8 +19,8 @@ median of each timing over the rounds and the ratio new / old.
 3. 2000 design evaluations: build a catalogue ski and solve its first equilibrium
    (kernels), the total in s; and the cost per evaluation of ``skicarve design``'s
    evaluation, a carved turn of a new ski (100 elements, as the design uses).
-4. Reference (new tree's process only): OpenSeesPy's build + solve of the planar schuss
-   case of the same ski (2-D elastic beam elements with the ski's EI per element, a
+4. Reference (in every round, in the new tree's worker): OpenSeesPy's build + solve of
+   the planar schuss case of the same ski (2-D elastic beam elements with the ski's EI per element, a
    compression-only Winkler spring k 2w dx at every node, the boot's load spread over
    its nodes, the dead load), if ``openseespy`` imports; else the reason. It is a
    benchmark-only dependency: ``pip install -e '.[bench]'`` (its Linux wheel bundles a
@@ -240,6 +242,7 @@ def main() -> None:
     if args.worker:
         print(json.dumps(worker(args.opensees)))
         return
+    load0 = os.getloadavg()[0]
     with tempfile.TemporaryDirectory() as tmp:
         data = subprocess.run(
             ["git", "-C", str(ROOT), "archive", args.old, "src"], check=True, capture_output=True
@@ -256,23 +259,27 @@ def main() -> None:
             subprocess.run(["tar", "-x", "-C", str(Path(tmp) / which)], input=data.stdout, check=True)
             trees[which] = Path(tmp) / which / "src"
         runs: dict[str, list[dict]] = {"old": [], "new": []}
-        for r in range(args.rounds):
+        for _ in range(args.rounds):
             for which in ("old", "new"):
                 env = dict(os.environ, PYTHONPATH=str(trees[which]))
                 cmd = [sys.executable, __file__, "--worker", "--clock", args.clock] + (
-                    ["--opensees"] if which == "new" and r == 0 else []
+                    ["--opensees"] if which == "new" else []
                 )
                 res = subprocess.run(cmd, env=env, check=True, capture_output=True, text=True)
                 runs[which].append(json.loads(res.stdout.strip().splitlines()[-1]))
     new_name = args.new or "the working tree"
     print(
         f"new ski's first equilibrium: median of {args.rounds} rounds, old = {args.old}, new = {new_name}, "
-        f"{args.clock} clock"
+        f"{args.clock} clock, load average {load0:.1f} -> {os.getloadavg()[0]:.1f}"
     )
     print(f"{'':62} {'old':>10} {'new':>10} {'new/old':>8}")
     for key in runs["new"][0]:
         if key == "openseespy":
             print(f"  openseespy: {runs['new'][0][key]}")
+            continue
+        if key == "openseespy schuss build + solve (200 el.)":
+            vals = [r[key] for r in runs["new"] if key in r]
+            print(f"{key:62} {'':>10} {statistics.median(vals):8.2f} ms (median of {len(vals)} rounds)")
             continue
         new = statistics.median(r[key] for r in runs["new"] if key in r)
         olds = [r[key] for r in runs["old"] if key in r]
@@ -281,10 +288,25 @@ def main() -> None:
             continue
         old = statistics.median(olds)
         print(f"{key:62} {old:8.2f} ms {new:8.2f} ms {new / old:8.2f}")
-    ref = runs["new"][0].get("openseespy schuss build + solve (200 el.)")
-    if ref:
-        mine = statistics.median(r["first equilibrium, new ski, numba, phi 0"] for r in runs["new"])
-        print(f"first equilibrium of a new ski (schuss) / OpenSeesPy build + solve: {mine / ref:.2f}")
+    _print_opensees_ratios(runs["new"])
+
+
+def _print_opensees_ratios(new_runs: list[dict]) -> None:
+    """The issue's measure: a new ski's first equilibrium against OpenSeesPy's build + solve
+    of the schuss case, each round's ratio from the same worker process (the same load),
+    and their median; at 0° (OpenSeesPy's case) and at 45°."""
+    ref_key = "openseespy schuss build + solve (200 el.)"
+    rounds = [r for r in new_runs if ref_key in r]
+    if not rounds:
+        return
+    for phi in ("0", "45"):
+        key = f"first equilibrium, new ski, numba, phi {phi}"
+        ratios = [r[key] / r[ref_key] for r in rounds]
+        each = ", ".join(f"{q:.3f}" for q in ratios)
+        print(
+            f"first equilibrium of a new ski at {phi} deg / OpenSeesPy schuss build + solve, same process: "
+            f"median {statistics.median(ratios):.3f} (rounds: {each}; target <= 0.2)"
+        )
 
 
 if __name__ == "__main__":

@@ -10,13 +10,11 @@ from __future__ import annotations
 
 import argparse
 import contextlib
-import csv
 import math
 import os
 import re
 import stat
 import sys
-import tempfile
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -244,6 +242,8 @@ def check_output(
     if not probe_dir.is_dir():
         raise InputError(flag, f"{short(str(probe_dir), 80)} is not a folder")
     if not (p.exists() and not p.is_file() and not folder):  # devices (/dev/null) are written as they are
+        import tempfile  # (here: ~5 ms of start-up a command that writes nothing never needs)
+
         try:
             fd, tmp = tempfile.mkstemp(dir=probe_dir, prefix=".skicarve-probe-")
             os.close(fd)
@@ -289,6 +289,8 @@ def atomic_path(path: Path) -> Iterator[Path]:
     if path.exists() and not path.is_file():
         yield path
         return
+    import tempfile
+
     target = Path(os.path.realpath(path))
     fd, tmp = tempfile.mkstemp(dir=target.parent, prefix=f".{target.name}.", suffix=f".part{target.suffix}")
     os.close(fd)
@@ -307,6 +309,8 @@ def write_csv(
     path: Path, header: Sequence[str], rows: Sequence[Sequence], *, comment: str | None = None
 ) -> None:
     """Write a CSV atomically; ``comment`` is a trailing ``# ...`` line (e.g. partial)."""
+    import csv
+
     with atomic_path(path) as tmp, open(tmp, "w", newline="", encoding="utf-8") as fh:
         wr = csv.writer(fh)
         wr.writerow(list(header))
