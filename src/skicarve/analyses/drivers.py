@@ -417,7 +417,7 @@ def solve_groove_shooting(
         raise InputError(
             "backend",
             "the groove law by multiple shooting needs the compiled kernels (numba: pip install "
-            "skicarve[fast]); use method='fem' with backend='numpy'",
+            "skicarve[fast]); use the FE method instead (method='fem'; at the CLI --method fem)",
         )
     sigma = loaded_side(phi0, Mx)
     tracks = track_grid(float(np.max(disc.arrays.half_width)), snow.n_tracks)

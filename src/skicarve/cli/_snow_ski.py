@@ -104,7 +104,8 @@ def add_snow_args(
         type=number,
         default=None,
         metavar="N/M3",
-        help="groove law: unloading stiffness k_u [N/m³], at least k, or inf (no spring-back; default 10 k)",
+        help="groove law: unloading stiffness k_u [N/m³] in [k, 1e6 k], or inf (no spring-back); "
+        "default 10 k",
     )
     g.add_argument(
         "--law",
