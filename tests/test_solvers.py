@@ -151,3 +151,28 @@ def test_fe_and_shooting_run_the_same_newton(monkeypatch):
         )
         assert r.converged and calls["n"] > before, method
     assert math.isfinite(r.Mx)
+
+
+@pytest.mark.parametrize("backend", ["numpy", "numba"])
+def test_a_stalled_contact_aware_stage_returns_the_plain_rule_solution(backend):
+    # A catalogue ski (found by a design benchmark) whose plain-rule Newton converges at
+    # 1200 N, 45°, 200 elements, and whose contact-aware stage from there stalls (1 split
+    # element): it failed outright, load continuation included, before.
+    if backend == "numba":
+        pytest.importorskip("numba")
+    ski = sc.Ski.from_catalogue(sidecut_radius=17.1, EI_max=810.0)
+    snow = sc.LinearSnow(1e7)
+
+    def solve(fz):
+        return sc.equilibrium(ski, snow, Fz=fz, edging_angle_deg=45.0, n_elements=200, backend=backend)
+
+    r = solve(1200.0)
+    assert r.converged
+    assert r.message.startswith("converged with the plain Gauss rule")
+    # Independent: the contact-aware solutions 1 N either side, which converge by the
+    # ordinary path; Mx is smooth in Fz, so their mean is within O(1 N²) of Mx(1200 N).
+    lo, hi = solve(1199.0), solve(1201.0)
+    assert lo.converged and hi.converged and lo.message == hi.message == "converged"
+    assert abs(r.Mx - 0.5 * (lo.Mx + hi.Mx)) < 1e-4 * abs(r.Mx)
+    # and the global balance the post-processing checks holds on its own rule
+    assert abs(r.force_residual) < 1e-4 * 1200.0

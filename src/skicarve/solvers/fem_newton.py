@@ -209,19 +209,39 @@ def solve_newton(
     snow reaction at the solution need it (:meth:`BeamProblem.split_count`), on with the
     contact-aware rule (:func:`split_rule`) from there: most equilibria need no split,
     and checking once at the end costs less than tracking the kinks at every iteration.
+    When the contact-aware stage does not converge, the plain rule's solution is returned
+    with a message that says so (``split`` False: the post-processing integrates it by
+    the same rule).
 
     Never raises on non-convergence; the result says what happened.
     """
     problem.set_contact_aware(False)
     res = _newton(problem, u0, Mx0, tol=tol, max_iter=max_iter, lambda_min=lambda_min)
     res.split = False
-    if not res.converged or problem.split_count(res.u) == 0:
+    if not res.converged:
+        return res
+    n_split = problem.split_count(res.u)
+    if n_split == 0:
         return res
     problem.set_contact_aware(True)
     try:
         more = _newton(problem, res.u, res.Mx, tol=tol, max_iter=max_iter, lambda_min=lambda_min)
     finally:
         problem.set_contact_aware(False)
+    if not more.converged:
+        # The contact-aware rule's residual is only piecewise smooth in u (its split points
+        # move with the solution), and from a converged plain-rule solution its damped
+        # Newton can stall a few 1e-4 (scaled) away. The plain-rule solution is a solution
+        # of the same FE equations with the ordinary Gauss rule: return it, and say so.
+        logger.info("contact-aware Newton stalled (%s): the plain Gauss rule's solution", more.message)
+        res.message = (
+            f"converged with the plain Gauss rule (the contact-aware rule for {n_split} "
+            f"element(s) with a kink of the snow reaction did not converge: {more.message})"
+        )
+        res.iterations += more.iterations
+        res.damping = res.damping + more.damping
+        res.step_norms = res.step_norms + more.step_norms
+        return res
     more.iterations += res.iterations
     more.damping = res.damping + more.damping
     more.step_norms = res.step_norms + more.step_norms
