@@ -282,11 +282,25 @@ sc.equilibrium(A, sc.LinearSnow(1e7), Fz=1000.0, Mx=30.0, backend="numba").conve
 sc.carved_turn(A, mass=80, speed=9, slope_deg=20, traverse_deg=90, backend="numba")
 sc.equilibrium(A, sc.LinearSnow(1e7), Fz=1000.0, edging_angle_deg=40.0, method="multiple-shooting",
                backend="numba")
+# schuss on hard snow: the post-processing splits an element (status.load_integrals gets
+# the contact-aware corrections; at 50 deg above it gets the read-only zeros)
+r = sc.equilibrium(A, sc.LinearSnow(1e9), Fz=1500.0, edging_angle_deg=0.0, backend="numba")
+r.converged, r.max_pressure, r.contact_area
+for ku in (1e8, float("inf")):  # the groove law: finite k_u and no spring-back
+    g = sc.equilibrium(A, sc.GrooveSnow(1e7, ku), Fz=1000.0, edging_angle_deg=40.0, backend="numba")
+    g.converged, g.max_pressure
 mods = {f"skicarve.solvers._kernels.{m}" for m in
-        ("assembly", "kinks", "linalg", "fe_newton", "line", "circle", "edge", "rk45")}
+        ("assembly", "kinks", "linalg", "fe_newton", "line", "circle", "edge", "rk45", "status",
+         "discretise", "groove_assembly", "groove_linalg", "groove_section")}
+called = set()
 for d in gc.get_objects():
-    if isinstance(d, CPUDispatcher) and d.py_func.__module__ in mods and len(d.signatures) > 1:
-        print(d.py_func.__module__, d.__name__, len(d.signatures))
+    if isinstance(d, CPUDispatcher) and d.py_func.__module__ in mods:
+        if d.signatures:
+            called.add(d.py_func.__module__)
+        if len(d.signatures) > 1:
+            print(d.py_func.__module__, d.__name__, len(d.signatures))
+# every module but kinks (whose kernels only assembly calls) has a kernel Python calls
+print("not called:", *sorted(mods - called - {"skicarve.solvers._kernels.kinks"}))
 """
 
 
@@ -300,7 +314,7 @@ def test_each_kernel_is_compiled_once():
     import sys
 
     out = subprocess.run([sys.executable, "-c", _ONE_SIGNATURE], capture_output=True, text=True, check=True)
-    assert out.stdout.strip() == ""
+    assert out.stdout.strip() == "not called:"
 
 
 @pytest.mark.parametrize("R", [7.8, 15.0, 40.0])

@@ -106,7 +106,9 @@ def test_the_numpy_paths_sparse_products_are_scipys_to_the_bit():
                 want = ref @ v
                 assert np.array_equal(A @ v, want), name
                 assert np.array_equal(A._numpy_matvec(v), want), name  # the fallback
-                assert np.array_equal(A @ v[::-1][::-1], want), name  # any strides
+                strided = np.repeat(v, 2)[::2]  # (the same values, every other element)
+                assert not strided.flags.c_contiguous
+                assert np.array_equal(A @ strided, want), name  # any strides
         try:
             c["G_h"] @ np.ones(3)
         except ValueError as exc:

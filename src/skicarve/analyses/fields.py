@@ -226,6 +226,8 @@ def _load_integrals_compiled(
     if split and snow.kernel_parameters() is not None:
         # (the corrections read the snow's loads at the post points only)
         corr = _split_correction(disc, snow, u, Fz, edge.a_all, edge.t_all, sec["half_width"], r, backend)
+    dE = _no_correction(post.n_elements) if corr is None else corr[0]
+    dE.flags.writeable = False  # (read-only in both cases: one compiled signature)
     Qx, Nint, Mxx = kern.load_integrals(
         f_all,
         m_all,
@@ -241,7 +243,7 @@ def _load_integrals_compiled(
         nx,
         _integral_weights(post),
         post.le,
-        _no_correction(post.n_elements) if corr is None else corr[0],
+        dE,
     )
     contact_area = float(np.sum(post.wg.ravel() * r.width[nx:]))
     if corr is not None:

@@ -114,10 +114,19 @@ def line_reaction_with(snow: SnowLaw, a, t, w, kern: SimpleNamespace | None) -> 
     ):
         arrs = list(np.broadcast_arrays(*(np.asarray(v, float) for v in arrs)))
     shape = arrs[0].shape
-    flat = [np.ascontiguousarray(v).reshape(-1) for v in arrs]
+    flat = [_read_only(np.ascontiguousarray(v).reshape(-1)) for v in arrs]
     out = np.empty((7, flat[0].size))
     kern.line_reaction(float(params[0]), float(params[1]), *flat, out)
     return LineReaction(*(row.reshape(shape) for row in out))
+
+
+def _read_only(v: np.ndarray) -> np.ndarray:
+    """``v``, or a read-only view of it: the kernels get read-only inputs whoever calls
+    (numba compiles a kernel once per argument type, writable and read-only differ)."""
+    if v.flags.writeable:
+        v = v.view()
+        v.flags.writeable = False
+    return v
 
 
 def line_reaction(snow: SnowLaw, a, t, w, *, backend: Backend = "auto") -> LineReaction:
