@@ -159,7 +159,9 @@ def _smoke_test(ns) -> None:
     )
     ns.snow_torque(u, 1e7, 1e-3, N, wg, camber, half_width)
     out = np.empty((7, 3))
-    ns.line_reaction(1e7, math.inf, _ro([-0.01, 0.0, 0.01]), _ro(np.zeros(3)), _ro(np.full(3, 0.03)), out)
+    ns.line_reaction(
+        1e7, math.inf, _ro(np.array([-0.01, 0.0, 0.01])), _ro(np.zeros(3)), _ro(np.full(3, 0.03)), out
+    )
     if abs(out[0, 0] - 1e7 * 0.01 * 0.06) > 1e-6:  # flat section, 1 cm deep: k e 2w
         raise ArithmeticError("line_reaction gives a wrong flat-section force")
     lu = np.empty((n // 4, 3, 4, 4))
