@@ -1,7 +1,7 @@
 """Speed of the groove law (issue 15, item 1) against the linear law, in the same run.
 
 Prints medians and the ratios groove / linear on the same code path; no pass/fail.
-Run: ``python benchmarks/bench_groove.py [repeat]``.
+Run: ``python benchmarks/bench_groove.py [--repeat N]`` (``--help``: the options).
 
 Cases (ski A, k = 1e8 N/m³, the groove law at its default k_u = 10 k):
 
@@ -16,7 +16,7 @@ ratio of at most 3 (with the compiled kernels, the default where numba is instal
 
 from __future__ import annotations
 
-import sys
+import argparse
 import time
 
 import numpy as np
@@ -40,13 +40,17 @@ def median_time(fn, repeat):
     return float(np.median(cpu)), float(np.median(wall)), out
 
 
-def main(repeat: int = 5) -> None:
+def main(repeat: int = 5, compiled_only: bool = False) -> None:
     ski = sc.builtin_ski("A")
     lin = sc.LinearSnow(1e8)
     gro = sc.GrooveSnow(1e8)
     eq_kw = dict(Fz=1200.0, edging_angle_deg=45.0, n_elements=200)
     turn_kw = dict(mass=80.0, speed=12.0, slope_deg=20.0, traverse_deg=90.0)
     backends = ["auto", "numpy"] if kernels("auto") is not None else ["numpy"]
+    if compiled_only:
+        if kernels("auto") is None:
+            raise SystemExit("bench_groove.py: --compiled-only needs the compiled kernels (numba)")
+        backends = ["auto"]
     cases = (
         ("equilibrium", lambda snow, b: sc.equilibrium(ski, snow, backend=b, **eq_kw), 10),
         ("turn", lambda snow, b: sc.carved_turn(ski, snow, backend=b, **turn_kw), 1),
@@ -69,5 +73,40 @@ def main(repeat: int = 5) -> None:
             )
 
 
+def _positive(text: str) -> int:
+    try:
+        n = int(text)
+    except ValueError:
+        n = 0
+    if n < 1:
+        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}")
+    return n
+
+
+def parse_args(argv=None) -> argparse.Namespace:
+    """The command line (``--help``)."""
+    ap = argparse.ArgumentParser(
+        description=__doc__.split("\n\n")[0],
+        epilog="Prints medians of CPU and wall times and the ratios groove / linear; no pass/fail.",
+    )
+    ap.add_argument(
+        "repeat_pos", nargs="?", type=_positive, default=None, metavar="REPEAT",
+        help="the same as --repeat (the old positional form)",
+    )  # fmt: skip
+    ap.add_argument(
+        "--repeat", type=_positive, default=5,
+        help="timed calls per median (equilibria: 10 times as many); default 5",
+    )  # fmt: skip
+    ap.add_argument(
+        "--compiled-only", action="store_true",
+        help="time the compiled path only (the numpy path's groove turn takes seconds)",
+    )  # fmt: skip
+    args = ap.parse_args(argv)
+    if args.repeat_pos is not None:
+        args.repeat = args.repeat_pos
+    return args
+
+
 if __name__ == "__main__":
-    main(int(sys.argv[1]) if len(sys.argv) > 1 else 5)
+    a = parse_args()
+    main(a.repeat, a.compiled_only)

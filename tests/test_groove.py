@@ -477,3 +477,46 @@ def test_cli_groove_solve():
     )
     assert p.returncode == 0, p.stderr
     assert "GrooveSnow" in p.stdout
+
+
+def _cold_and_linear_start(ski, deg, Fz, monkeypatch=None, cold_max_iter=None):
+    """solve_groove cold (no warm start) and from the linear law's solution, with a
+    counting ``solve_linear``; returns both results, the cold one's info and the calls."""
+    from skicarve.analyses import groove as groove_mod
+    from skicarve.solvers.fem import NewtonResult
+
+    if cold_max_iter is not None:
+        monkeypatch.setattr(groove_mod, "COLD_MAX_ITER", cold_max_iter)
+    lin = solve_equilibrium(ski, sc.LinearSnow(1e8), Fz=Fz, edging_angle_deg=deg)
+    calls = []
+
+    def linear():
+        calls.append(1)
+        return NewtonResult(lin.u, lin.Mx, True, "", lin.iterations, [], [])
+
+    kw = dict(Fz=Fz, My=0.0, Mx=None, phi0=np.radians(deg), tol=1e-7, max_iter=60, solve_linear=linear)
+    cold, post = solve_groove(lin.disc, GrooveSnow(1e8), warm_u=None, warm_Mx=None, **kw)
+    ref, _ = solve_groove(lin.disc, GrooveSnow(1e8), warm_u=lin.u, warm_Mx=lin.Mx, **kw)
+    return cold, ref, post.info, calls, lin
+
+
+@pytest.mark.parametrize("deg, Fz", [(45.0, 1200.0), (70.0, 2500.0), (15.0, 300.0), (-30.0, 800.0)])
+def test_cold_start_is_the_default_start(ski_a, deg, Fz):
+    """At k_u = 10 k a cold solve starts from the default start, without the linear law's
+    solve, and finds the solution the old start (the linear law's equilibrium) finds."""
+    cold, ref, info, calls, _ = _cold_and_linear_start(ski_a, deg, Fz)
+    assert cold.converged and ref.converged
+    assert not calls and len(info.newton_iterations) == 1
+    assert np.max(np.abs(cold.u[0::4] - ref.u[0::4])) < 1e-9  # h [m]
+    assert np.max(np.abs(cold.u[2::4] - ref.u[2::4])) < 1e-8  # φ [rad]
+    assert abs(cold.Mx - ref.Mx) < 1e-6 * abs(ref.Mx)
+
+
+def test_a_failed_cold_start_falls_back_to_the_linear_start(ski_a, monkeypatch):
+    """Where the default start does not converge (here: forced, one iteration allowed),
+    the linear law's solution is the start, and the iterations of all three solves count."""
+    cold, ref, info, calls, lin = _cold_and_linear_start(ski_a, 45.0, 1200.0, monkeypatch, 1)
+    assert cold.converged and calls == [1]
+    assert info.newton_iterations[0] == 1 and len(info.newton_iterations) == 3
+    assert cold.iterations == sum(info.newton_iterations)
+    assert np.array_equal(cold.u, ref.u) and cold.Mx == ref.Mx

@@ -3,13 +3,16 @@
 :class:`skicarve.model.groove.GrooveSnow` makes the snow under a station remember
 the deepest penetration of the stations ahead on the same track, the *floor*
 ``g(x, s)`` (the formulation is in :mod:`skicarve.model.groove`).
-:func:`solve_groove` starts from the equilibrium on the linear law with the same k
-(or a warm start) and then either
+:func:`solve_groove` starts from a warm start, or, cold, up to k_u = 10 k from the
+default start of the linear law (the ski conforming to its sidecut; :func:`_solve_cold`)
+and, where that fails or beyond 10 k, from the equilibrium on the linear law with the
+same k, and then either
 
 * ``scheme="newton"`` (default): :class:`GrooveNewton`, the project's damped Newton
   (:func:`skicarve.solvers.newton.damped_newton`) on the full law with the argmax
-  dependence of the floor in the Jacobian; about 10 iterations from the linear
-  solution on ski A at k_u = 10 k (15-25 at 100-1000 k), the last ones quadratic; or
+  dependence of the floor in the Jacobian; about 10 iterations from the default start
+  or the linear solution on ski A at k_u = 10 k (15-25 at 100-1000 k), the last ones
+  quadratic; or
 * ``scheme="fixed-point"``: iterate ``u^{n+1}`` = the FE equilibrium (the existing
   damped Newton, banded) of the local law ``p(e; g^n)`` with ``g^n`` the floor of
   ``u^n``, until the positive part of the floor changes by less than
@@ -45,6 +48,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..model.groove import GrooveSnow, section_penetrations, track_grid
+from ..model.snow import LinearSnow
 from ..solvers.backend import Backend
 from ..solvers.fem import NewtonResult, solve_newton
 from .groove_laws import (
@@ -108,6 +112,8 @@ MAX_OUTER = 60
 #: k_u / k above which a failed semismooth Newton is retried along a path in k_u
 #: (:func:`ku_path`), and where that path starts.
 KU_PATH_FROM = 10.0
+#: Most iterations of the cold start of :func:`_solve_cold` before the linear law's start.
+COLD_MAX_ITER = 30
 #: How often a failed step of that path is halved (in log k_u) before it gives up.
 KU_PATH_HALVINGS = 3
 #: k_u / k of the law whose Jacobian the Newton method on the no-spring-back limit uses
@@ -174,14 +180,45 @@ def solve_groove(
     if warm_u is not None:
         u, M, total = np.array(warm_u, float), float(warm_Mx), 0
     else:
+        res, spent = _solve_cold(disc, snow, pts, loads, sigma, info, opts)
+        if res is not None:
+            return res, _post(snow, disc, res.u, sigma, s, info, backend, pts)
         lin = solve_linear()
         info.newton_iterations.append(lin.iterations)
         if not lin.converged:
+            lin.iterations += spent
             return lin, _post(snow, disc, lin.u, sigma, s, info, backend, pts)
-        u, M, total = lin.u, lin.Mx, lin.iterations
+        u, M, total = lin.u, lin.Mx, lin.iterations + spent
     res = _solve_from(disc, snow, pts, loads, s, sigma, u, M, info, opts)
     res.iterations += total
     return res, _post(snow, disc, res.u, sigma, s, info, backend, pts)
+
+
+def _solve_cold(disc, snow, pts, loads, sigma, info, opts) -> tuple[NewtonResult | None, int]:
+    """A cold solve of the finite law up to k_u = :data:`KU_PATH_FROM` k by the semismooth
+    Newton method from the default start (:func:`~skicarve.analyses.drivers.initial_guess`
+    of the linear law: the ski conforming to its sidecut at uniform penetration, close to
+    the afterbody that rides on its groove), in at most :data:`COLD_MAX_ITER` iterations:
+    ``(result, 0)`` when it converges, else ``(None, iterations spent)`` (the caller then
+    starts from the linear law's solution, as before). Measured on ski A, 10 k, 200
+    elements, 0-70° and 600-2000 N: 9-10 iterations, against 4-8 of the linear law plus
+    9-16 of the groove law from its solution; at 81° and 4900 N it fails in 2."""
+    scheme, tol, max_iter, _, _, backend = opts
+    if scheme != "newton" or snow.unloading_ratio > KU_PATH_FROM:
+        return None, 0
+    from .drivers import initial_guess
+
+    lin = LinearSnow(snow.k)
+    u0, M0 = initial_guess(disc, lin, Fz=loads["Fz"], Mx=loads["Mx"], phi0=loads["phi0"], backend=backend)
+    nt = GrooveNewton(disc, snow, **loads, sigma=sigma, backend=backend, points=pts)
+    res = nt.solve(u0, M0, tol=tol, max_iter=min(max_iter, COLD_MAX_ITER))
+    info.newton_iterations.append(res.iterations)
+    if not res.converged:
+        return None, res.iterations
+    info.floor_changes = list(res.step_norms)
+    info.outer_iterations = 1
+    info.converged = True
+    return res, 0
 
 
 def _solve_from(disc, snow, pts, loads, s, sigma, u, M, info, opts) -> NewtonResult:
