@@ -226,10 +226,17 @@ def opensees_schuss(ski, snow, n_elements=200, Fz=1200.0) -> dict:
 
 
 def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    # the whole docstring: what each timing is, and how to read the table
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--old", default="main", help="git ref of the baseline (default main)")
     ap.add_argument("--new", default=None, help="git ref of the new code (default: the working tree)")
-    ap.add_argument("--rounds", type=int, default=3)
+    ap.add_argument(
+        "--rounds",
+        type=int,
+        default=3,
+        help="rounds of the whole set of timings, old and new alternately (default 3); the table "
+        "gives each timing's median over the rounds",
+    )
     ap.add_argument(
         "--clock", choices=("wall", "cpu"), default="wall",
         help="wall clock (default) or the process's CPU time (a shared machine)",

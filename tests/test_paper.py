@@ -354,3 +354,26 @@ def test_the_summary_of_a_study_with_failed_turns_says_so_and_prints_no_nan():
     assert "holds the carve" not in text
     if not np.isfinite(st.metrics()["r45_over_r135"]):
         assert "cannot be formed" in text
+
+
+def test_tab5_yielding_row_has_the_turn_commands_verdict(study):
+    """Tab. 5's yielding-law row and ``Turn.verdict()`` (what ``skicarve turn ... --law
+    yielding`` prints) judge the same turn alike: the pressure criterion compares the
+    elastic peak k e with p_y on every law, also where the law caps the pressure at p_y
+    (user trial, session 8: the row said "carved turn" where the command said "skids")."""
+    from skicarve.analyses.skid import SKID_NAMES
+    from skicarve.paper.tables import tab5_yield
+
+    st, _ = study
+    hdr, rows = tab5_yield(st)
+    for ski, t in st.yielding.items():
+        row = next(r for r in rows if r[0] == ski and r[2].startswith("yielding"))
+        cell = dict(zip(hdr, row, strict=True))
+        e = t.equilibrium
+        assert e.max_pressure <= e.yield_pressure * (1 + 1e-12) < e.elastic_max_pressure
+        assert float(cell["max p [kPa]"]) == pytest.approx(e.elastic_max_pressure / 1e3, abs=0.5)
+        assert float(cell["max p / p_y [-]"]) == pytest.approx(e.yield_margin, abs=0.005)
+        assert e.yield_margin == pytest.approx(e.elastic_max_pressure / e.yield_pressure)
+        words = SKID_NAMES[t.skid_status]
+        assert cell["verdict"].startswith(words) and t.verdict().startswith(words)
+        assert f"r = {t.radius:.2f} m" in cell["verdict"]

@@ -24,10 +24,10 @@ from skicarve.validation import sources as src
 #: From VALIDATION.md (Scott et al. 2007; Reid et al. 2020; Mössner et al. 2013).
 SCOTT_MEAN_KPA, SCOTT_PEAK_KPA = 50.0, 300.0
 REID = {"10m": (65.7, 3.96), "13m": (71.0, 4.94)}
-#: From the paper's surviving text (docs/model.md §8).
+#: From the paper's surviving text (docs/model.md §8); the contact in %, as the tables give it.
 PAPER = {
-    "schuss_contact": 0.63,
-    "turn_contact": 0.15,
+    "schuss_contact": 63.0,
+    "turn_contact": 15.0,
     "pmax_9": 180.0,
     "pmax_10": 320.0,
     "r45_over_r135": 2.0,

@@ -187,6 +187,39 @@ def check_finite_range(
     raise InputError(field, f"expected {rng}, got {v:g}")
 
 
+def toml_float(field: str, text: str, where: str = ""):
+    """A ``parse_float`` for :func:`tomllib.loads`: ``float``, except that a literal which
+    overflows (``1e400``, which ``float`` reads as inf) is an InputError naming ``field``,
+    the line of ``text`` and the literal; only the words ``inf``/``nan`` are not finite.
+
+    Examples
+    --------
+    >>> import tomllib
+    >>> tomllib.loads("k_u = inf", parse_float=toml_float("study", "k_u = inf"))
+    {'k_u': inf}
+    >>> try:
+    ...     tomllib.loads("k_u = 1e400", parse_float=toml_float("study", "k_u = 1e400"))
+    ... except InputError as exc:
+    ...     print(exc)
+    study: line 1: the number 1e400 overflows a float (magnitude above 1.8e308); write inf for infinity
+    """
+
+    def parse(literal: str) -> float:
+        v = float(literal)
+        if math.isinf(v) and literal.lstrip("+-").lower() != "inf":
+            at = text.find(literal)
+            line = f"line {text.count(chr(10), 0, at) + 1}" if at >= 0 else "a number"
+            place = f"{where}:{line}" if where else line
+            raise InputError(
+                field,
+                f"{place}: the number {clip(literal, 30)} overflows a float (magnitude above 1.8e308); "
+                "write inf for infinity",
+            )
+        return v
+
+    return parse
+
+
 def check_int(field: str, value, lo: int, hi: int | None = None) -> int:
     """Return ``int(value)`` for an integer (not a bool) in ``[lo, hi]``, else InputError."""
     import numbers
@@ -256,15 +289,27 @@ def check_string(field: str, value) -> str:
 
 
 def check_keys(where: str, table: dict, allowed, *, required=()) -> None:
-    """Unknown keys of a parsed table are errors, with a "did you mean" suggestion."""
+    """Unknown keys of a parsed table are errors, with a "did you mean" suggestion (the
+    nearest allowed key, whatever the case: ``Gj`` suggests ``GJ``).
+
+    Examples
+    --------
+    >>> try:
+    ...     check_keys("stations", {"Gj": [1.0]}, ("x", "EI", "GJ"))
+    ... except InputError as exc:
+    ...     print(exc)
+    stations.Gj: unknown key; did you mean 'GJ'?
+    """
     import difflib
 
     allowed = list(allowed)
     for key in table:
         if key in allowed:
             continue
-        near = difflib.get_close_matches(str(key).strip().lower(), allowed, n=1, cutoff=0.6)
-        hint = f"; did you mean {near[0]!r}?" if near else f"; expected {', '.join(allowed)}"
+        # case-blind: "Gj" is near "GJ", "stations" near "Stations"
+        folded = {a.lower(): a for a in allowed}
+        near = difflib.get_close_matches(str(key).strip().lower(), list(folded), n=1, cutoff=0.6)
+        hint = f"; did you mean {folded[near[0]]!r}?" if near else f"; expected {', '.join(allowed)}"
         shown = str(key) if str(key).isidentifier() else short(str(key), 40)
         raise InputError(f"{where}.{shown}" if where else shown, f"unknown key{hint}")
     for key in required:

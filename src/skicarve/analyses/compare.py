@@ -43,7 +43,7 @@ COLUMNS: dict[str, str] = {
     "contact_length_m": "m",
     "mass_kg": "kg",
     "EI_mean_Nm2": "N m²",
-    "contact_ratio": "",
+    "contact_ratio": "1",
     "max_pressure_kPa": "kPa",
     "r_45_m": "m",
     "r_90_m": "m",
@@ -53,6 +53,26 @@ COLUMNS: dict[str, str] = {
     "limited_by_90": "",
     "limit_speed_min_m_s": "m/s",
 }
+
+
+#: How the text and HTML tables show a column: its label and the factor to that unit
+#: (the contact ratio in %, as every other text output of the CLI; the CSV, JSON and
+#: DataFrame keep the fraction under ``contact_ratio``).
+DISPLAY: dict[str, tuple[str, float]] = {"contact_ratio": ("contact A_c/A [%]", 100.0)}
+
+
+def display_cell(name: str, value) -> tuple[str, str]:
+    """The label of column ``name`` and ``value`` as the text and HTML tables show them.
+
+    Examples
+    --------
+    >>> display_cell("contact_ratio", 0.1492), display_cell("r_90_m", 9.1)
+    (('contact A_c/A [%]', '14.92'), ('r_90_m', '9.1'))
+    """
+    label, scale = DISPLAY.get(name, (name, 1.0))
+    if isinstance(value, float) and scale != 1.0:
+        value = value * scale
+    return label, format_value(value)
 
 
 @dataclass(frozen=True)
@@ -102,12 +122,13 @@ class ComparisonTable:
     def text(self) -> str:
         """The table as aligned text with the skis side by side (one column per row)."""
         heads = [f"{r[0]} / {r[1]}" for r in self.rows]
-        cells = [[format_value(v) for v in r] for r in self.rows]
+        cells = [[display_cell(c, v)[1] for c, v in zip(self.columns, r, strict=True)] for r in self.rows]
+        labels = [display_cell(c, None)[0] for c in self.columns]
         lines = []
-        w0 = max(len(c) for c in self.columns)
+        w0 = max(len(c) for c in labels)
         widths = [max(len(h), *(len(c) for c in col)) for h, col in zip(heads, cells, strict=True)]
         lines.append(" " * w0 + "".join(f"  {h:>{w}}" for h, w in zip(heads, widths, strict=True)))
-        for k, name in enumerate(self.columns[2:], start=2):
+        for k, name in enumerate(labels[2:], start=2):
             vals = "".join(f"  {col[k]:>{w}}" for col, w in zip(cells, widths, strict=True))
             lines.append(f"{name:<{w0}}{vals}")
         return "\n".join(lines)

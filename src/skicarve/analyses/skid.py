@@ -90,7 +90,7 @@ def skid_verdict(
         return "no yield pressure or shear strength given: cannot tell carving from skidding"
     parts = []
     if pressure_margin is not None:
-        parts.append(f"max pressure {_pct(pressure_margin)} the yield pressure")
+        parts.append(f"max elastic pressure k e {_pct(pressure_margin)} the yield pressure")
     if shear_margin_ is not None:
         txt = f"lateral force {_pct(shear_margin_)} the shear capacity of the groove wall"
         if lateral_force is not None and capacity is not None:

@@ -33,10 +33,51 @@ MAX_CELLS_FORCED = 10_000_000
 
 
 class Parser(argparse.ArgumentParser):
-    """argparse with one-line errors and exit code 2."""
+    """argparse with one-line errors and exit code 2; an unknown option is reported by
+    the subcommand it was given to (``see skicarve solve --help``), with the nearest
+    option of that command where one is close."""
 
     def error(self, message):
         self.exit(EXIT_INPUT, f"skicarve: error: {clip(message)} (see {self.prog} --help)\n")
+
+    def _get_value(self, action, arg_string):
+        # a number that overflows: the message gives the flag's range (from its help)
+        if action.type is number and overflows(arg_string):
+            rng = help_range(action)
+            raise argparse.ArgumentError(
+                action,
+                f"{clip(arg_string, 40)} overflows a float (magnitude above 1.8e308)"
+                + (f"; expected {rng}" if rng else "; expected a finite number"),
+            )
+        return super()._get_value(action, arg_string)
+
+    def parse_args(self, args=None, namespace=None):  # type: ignore[override]
+        ns, extras = self.parse_known_args(args, namespace)
+        if extras:
+            owner = self._command_parser(ns)
+            owner.error(f"unrecognized arguments: {' '.join(extras)}{owner._nearest_option(extras)}")
+        return ns
+
+    def _command_parser(self, ns) -> argparse.ArgumentParser:
+        """The (sub)command parser that ``ns`` was parsed by: the innermost chosen one."""
+        for act in self._actions:
+            if isinstance(act, argparse._SubParsersAction):
+                sub = act.choices.get(getattr(ns, act.dest, None) or "")
+                if sub is not None:
+                    return sub._command_parser(ns) if isinstance(sub, Parser) else sub
+        return self
+
+    def _nearest_option(self, extras: Sequence[str]) -> str:
+        """``"; did you mean --x?"`` for the first unknown option near one of this parser's."""
+        import difflib
+
+        known = [o for act in self._actions for o in act.option_strings if o.startswith("--")]
+        for tok in extras:
+            if tok.startswith("--"):
+                near = difflib.get_close_matches(tok.split("=", 1)[0], known, n=1, cutoff=0.7)
+                if near:
+                    return f"; did you mean {near[0]}?"
+        return ""
 
 
 # ------------------------------------------------------------------------ numbers
@@ -70,12 +111,52 @@ def value_options(parser: argparse.ArgumentParser) -> set[str]:
     return found
 
 
-def number(text: str) -> float:
-    """An argparse type: a float (range checks come later, naming the flag)."""
+#: The words ``float()`` reads as infinite; any other literal that reads as inf overflowed.
+_INF_WORD = re.compile(r"[+-]?(inf|infinity)", re.IGNORECASE)
+#: A flag's range as its help text gives it: an interval, ``(0, 300]`` or ``[k, 1e6 k]``, or
+#: ``0 to 60`` / ``F1 to 1e5``, with a trailing ``, or inf`` where inf is allowed; and its unit,
+#: the first ``[...]`` without a comma.
+_NUM = r"-?\d[\d.]*(?:e[+-]?\d+)?"
+_HELP_RANGE = re.compile(
+    rf"(?:[(\[]\s*(?:{_NUM}|[A-Za-z]\w*)\s*,\s*{_NUM}(?:\s*[A-Za-z]\w*)?\s*[)\]]"
+    rf"|(?<![\w.-])(?:{_NUM}|[A-Za-z]\w*)\s+to\s+{_NUM}(?![\w.]))(,?\s*or inf)?"
+)
+_HELP_UNIT = re.compile(r"\[([^\],]+)\]")
+
+
+def overflows(text: str) -> bool:
+    """Whether the numeric literal ``text`` is finite as written but too large for a
+    float (``1e400``), which ``float()`` would silently read as inf."""
     try:
-        return float(text)
+        v = float(text)
+    except ValueError:
+        return False
+    return math.isinf(v) and not _INF_WORD.fullmatch(text.strip())
+
+
+def number(text: str) -> float:
+    """An argparse type: a float (range checks come later, naming the flag). A literal
+    that overflows (``1e400``) is refused here: only the word ``inf`` is infinite
+    (:meth:`Parser._get_value` adds the flag's range to the message)."""
+    try:
+        v = float(text)
     except ValueError:
         raise argparse.ArgumentTypeError(f"expected a number, got {short(text, 40)}") from None
+    if overflows(text):
+        raise argparse.ArgumentTypeError(f"{clip(text, 40)} overflows a float (magnitude above 1.8e308)")
+    return v
+
+
+def help_range(action: argparse.Action) -> str | None:
+    """The range in a flag's help text (``(0, 300]``, ``0 to 60``), or None."""
+    text = action.help or ""
+    m = _HELP_RANGE.search(text)
+    if m is None:
+        return None
+    unit = _HELP_UNIT.search(text[: m.start()])
+    tail = m.group(1) or ""
+    rng = m.group(0)[: len(m.group(0)) - len(tail)].strip()
+    return rng + (f" {unit.group(1)}" if unit else "") + tail
 
 
 def check_range(

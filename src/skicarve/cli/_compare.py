@@ -11,7 +11,7 @@ import sys
 from pathlib import Path
 
 from .._errors import InputError
-from ..model.snow import SNOW_PRESETS, snow_preset
+from ..model.snow import K_RANGE, SNOW_PRESETS, snow_preset
 from ._common import (
     atomic_path,
     check_output,
@@ -70,10 +70,17 @@ def register(sub) -> None:
         help=f"snow presets, comma separated: {', '.join(SNOW_PRESETS)} (default hard)",
     )
     p.add_argument(
-        "--k", type=number, default=None, help="with --yield-pressure: a snow of your own [N/m³], added"
+        "--k",
+        type=number,
+        default=None,
+        help=f"with --yield-pressure: a snow of your own [N/m³], {K_RANGE[0]:g} to {K_RANGE[1]:g}, added",
     )
     p.add_argument(
-        "--yield-pressure", type=number, default=None, metavar="KPA", help="its yield pressure [kPa]"
+        "--yield-pressure",
+        type=number,
+        default=None,
+        metavar="KPA",
+        help="its yield pressure [kPa], (0, 1e6]",
     )
     p.add_argument("--Fz", type=number, default=None, help="common normal force [N] (default 1.5 x mass x g)")
     p.add_argument("--edging-angle", type=number, default=45.0, help="common edging angle [deg] (default 45)")
@@ -159,7 +166,7 @@ def cmd_compare(args) -> int:
 
 def report_html(comp, images: dict[str, bytes], command: str) -> str:
     """One HTML page: the conditions, the table, the figures (PNG, embedded)."""
-    from .._format import format_value
+    from ..analyses.compare import display_cell
     from ..paper.report import _CSS, _html_table
 
     names = ", ".join(s.name for s in comp.skis)
@@ -181,7 +188,11 @@ def report_html(comp, images: dict[str, bytes], command: str) -> str:
     ]
     t = comp.table
     hdr = ["", *(f"{r[0]} / {r[1]}" for r in t.rows)]
-    body = [[c, *(format_value(r[k]) for r in t.rows)] for k, c in enumerate(t.columns) if k >= 2]
+    body = [
+        [display_cell(c, None)[0], *(display_cell(c, r[k])[1] for r in t.rows)]
+        for k, c in enumerate(t.columns)
+        if k >= 2
+    ]
     parts = [
         "<!doctype html><html><head><meta charset='utf-8'>"
         f"<title>skicarve: {html.escape(names)}</title><style>{_CSS}</style></head><body>",

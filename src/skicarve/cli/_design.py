@@ -67,13 +67,22 @@ def register(sub) -> None:
     p.add_argument("--skier-mass", type=number, default=80.0, help="skier mass [kg], (0, 300] (default 80)")
     p.add_argument("--slope", type=number, default=20.0, help="slope [deg], 0 to 60 (default 20)")
     p.add_argument("--snow", default="hard", help=f"snow preset: {', '.join(SNOW_PRESETS)} (default hard)")
-    p.add_argument("--k", type=number, default=None, help="snow stiffness [N/m³] (replaces the preset's)")
     p.add_argument(
-        "--yield-pressure", type=number, default=None, metavar="KPA", help="yield pressure [kPa] (replaces)"
+        "--k",
+        type=number,
+        default=None,
+        help=f"snow stiffness [N/m³], {K_RANGE[0]:g} to {K_RANGE[1]:g} (replaces the preset's)",
+    )
+    p.add_argument(
+        "--yield-pressure",
+        type=number,
+        default=None,
+        metavar="KPA",
+        help="yield pressure [kPa], (0, 1e6] (replaces)",
     )
     p.add_argument(
         "--shear-strength", type=number, default=None, metavar="KPA",
-        help="shear strength S_f [kPa] of the groove wall (replaces the preset's)",
+        help="shear strength S_f [kPa] of the groove wall, (0, 1e6] (replaces the preset's)",
     )  # fmt: skip
     p.add_argument(
         "--law", choices=("linear", "yielding"), default="linear",

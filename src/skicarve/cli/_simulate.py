@@ -65,11 +65,11 @@ def register(sub) -> None:
         "--heading",
         type=number,
         default=30.0,
-        help="start direction [deg below the horizontal]: 0 traverse, 90 fall line (default 30)",
+        help="start direction [deg below the horizontal], 0 to 180: 0 traverse, 90 fall line (default 30)",
     )
     n = p.add_mutually_exclusive_group(required=True)
     n.add_argument("--turns", type=int, default=None, help="number of turns (edge changes), 1 to 1000")
-    n.add_argument("--duration", type=number, default=None, help="simulated time [s]")
+    n.add_argument("--duration", type=number, default=None, help="simulated time [s], (0, 3600]")
     _add_control_args(p)
     g = p.add_argument_group("skier")
     g.add_argument("--drag-area", type=number, default=0.5, help="drag area c_d A [m²], 0 to 2 (default 0.5)")
@@ -93,7 +93,12 @@ def register(sub) -> None:
         default="table",
         help="the ski's equilibria: a table built on the fly (default) or one per query",
     )
-    p.add_argument("--rate", type=number, default=50.0, help="samples per second of the output (default 50)")
+    p.add_argument(
+        "--rate",
+        type=number,
+        default=50.0,
+        help="samples per second of the output [Hz], (0, 10000] (default 50)",
+    )
     p.add_argument("--json", action="store_true", help="print the summary and the turns as JSON")
     p.add_argument("--csv", default=None, help="write the samples along time to this CSV file")
     p.add_argument(

@@ -282,7 +282,9 @@ def write_ski(ski: Ski, out: Path) -> None:
 def _register_show(ss) -> None:
     p = ss.add_parser("show", help="a ski's derived numbers (L, D, R, mass, EI) and plots")
     p.add_argument("ski", metavar="SKI", help="ski file (.toml, or .csv of stations) or a built-in name")
-    p.add_argument("--mass", type=number, default=None, help="mass [kg] for a CSV without line_density")
+    p.add_argument(
+        "--mass", type=number, default=None, help="mass [kg] for a CSV without line_density, (0, 20]"
+    )
     p.add_argument("--plot", default=None, help="figure of planform, camber, EI and GJ (.png/.pdf/.svg)")
     p.add_argument("--json", action="store_true", help="print one JSON object (SI units)")
     p.set_defaults(func=cmd_show, flags={"mass": "--mass", "ski": "SKI"})
@@ -368,7 +370,9 @@ def _register_convert(ss) -> None:
     p.add_argument(
         "--name", default=None, help="name for the TOML (default: the ski's, or IN's stem for a CSV)"
     )
-    p.add_argument("--mass", type=number, default=None, help="mass [kg] for a CSV without line_density")
+    p.add_argument(
+        "--mass", type=number, default=None, help="mass [kg] for a CSV without line_density, (0, 20]"
+    )
     p.set_defaults(func=cmd_convert, flags={"mass": "--mass", "ski": "IN", "name": "--name"})
 
 

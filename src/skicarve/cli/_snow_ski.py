@@ -168,6 +168,14 @@ def verdict_rows(res) -> list[tuple[str, str]]:
     (with a shear strength) and the verdict (with a yield pressure or a shear strength)."""
     eq = getattr(res, "equilibrium", res)
     rows = []
+    if eq.yield_pressure is not None and eq.elastic_max_pressure > eq.max_pressure * (1 + 1e-9):
+        # a law that caps the pressure (yielding): the criterion compares the elastic peak
+        rows.append(
+            (
+                "elastic max pressure k e",
+                f"{eq.elastic_max_pressure / 1e3:.0f} kPa (the pressure criterion's)",
+            )
+        )
     if eq.shear_capacity is not None:
         rows += [
             ("lateral force to hold", f"{abs(res.lateral_force):.0f} N"),

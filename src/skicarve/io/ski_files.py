@@ -17,6 +17,7 @@ from .._errors import (
     number_array,
     read_text,
     short,
+    toml_float,
 )
 from ..model.ski import _REQUIRED, PROFILE_FIELDS, Ski
 
@@ -59,7 +60,7 @@ def read_toml(path, field: str) -> dict:
     is an InputError naming ``field``."""
     text = read_text(path, field, what="TOML file")
     try:
-        return tomllib.loads(text)
+        return tomllib.loads(text, parse_float=toml_float(field, text, clip(Path(path).name, 60)))
     except tomllib.TOMLDecodeError as exc:
         raise InputError(field, f"not valid TOML ({clip(str(path), 60)}): {exc}") from None
 

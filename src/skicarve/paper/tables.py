@@ -100,10 +100,12 @@ def tab4_contact(study: StudyResult) -> Table:
 
 
 def _verdict(e) -> str:
+    """The pressure criterion's verdict in the words of ``Equilibrium.verdict()`` (the
+    study's snow has no shear strength)."""
     if not e.yield_exceeded:
         return "carves"
     x = e.yield_x
-    return "skids" if x is None else f"skids, x = {x[0]:+.2f} to {x[1]:+.2f} m"
+    return "skids (pressure)" if x is None else f"skids (pressure), x = {x[0]:+.2f} to {x[1]:+.2f} m"
 
 
 def tab5_yield(study: StudyResult) -> Table:
@@ -145,23 +147,28 @@ def tab5_yield(study: StudyResult) -> Table:
             rows.append([s, case, ylaw, "", "", "", "", f"no carved turn: {why}".rstrip(": ")])
             continue
         e = t.equilibrium
+        # the same numbers and verdict as `skicarve turn ... --law yielding`: the pressure
+        # criterion compares the elastic peak k e with p_y on every law (docs/carve_or_skid.md);
+        # the yielding law carries at most p_y (Fig. 14) and finds the turn's radius
         rows.append(
             [
                 s,
                 case,
                 ylaw,
-                fmt(e.max_pressure / 1e3, 0),
+                fmt(e.elastic_max_pressure / 1e3, 0),
                 fmt(e.yield_pressure / 1e3, 0),
                 fmt(e.yield_margin, 2),
                 fmt(e.yield_area * 1e4, 1),
-                f"carved turn, r = {t.radius:.2f} m, A_c/A = {100 * e.contact_ratio:.1f} %",
+                f"{_verdict(e)}; equilibrium turn r = {t.radius:.2f} m, A_c/A = "
+                f"{100 * e.contact_ratio:.1f} %, pressure capped at {e.max_pressure / 1e3:.0f} kPa",
             ]
         )
     return hdr, rows
 
 
-#: targets rows: shown in these units (scale from TARGETS' unit) with these decimals
-_TARGET_FORMAT = {
+#: targets rows: shown in these units (scale from TARGETS' unit) with these decimals (also
+#: the units of ``skicarve validate``'s paper table: the contact ratio in %)
+TARGET_FORMAT = {
     "schuss_contact": ("%", 100, 0),
     "turn_contact": ("%", 100, 0),
     "pmax_9": ("kPa", 1, 0),
@@ -174,7 +181,7 @@ def targets(study: StudyResult) -> Table:
     m = study.metrics()
     rows = []
     for key, (desc, paper, _) in TARGETS.items():
-        unit, scale, nd = _TARGET_FORMAT[key]
+        unit, scale, nd = TARGET_FORMAT[key]
         ours = m[key]
         rows.append(
             [

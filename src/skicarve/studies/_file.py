@@ -30,7 +30,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from .._errors import InputError, check_keys, check_string, short
+from .._errors import InputError, check_keys, check_string, short, toml_float
 from ..analyses.equilibrium import ski_arrays
 from ..analyses.sweep import COMPUTES, Compute
 from ..model.ski import Ski
@@ -371,7 +371,7 @@ def auto_lines(axes: list[Axis], inner: str | None) -> int:
 def loads_study(text: str, *, base: str | os.PathLike | None = None) -> Study:
     """:func:`load_study` of TOML text."""
     try:
-        doc = tomllib.loads(text)
+        doc = tomllib.loads(text, parse_float=toml_float("study", text))
     except tomllib.TOMLDecodeError as exc:
         raise InputError("study", f"not valid TOML: {exc}") from None
     return load_study(doc, base=base)

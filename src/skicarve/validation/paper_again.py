@@ -14,6 +14,7 @@ from ..model.groove import GrooveSnow
 from ..model.snow import SNOW_PRESETS, LinearSnow, SnowLaw
 from ..paper.skis import PAPER_K
 from ..paper.study import SPEEDS, TARGETS, StudyResult, compute_study
+from ..paper.tables import TARGET_FORMAT
 from . import sources as src
 from .result import Comparison
 
@@ -85,16 +86,20 @@ def paper_rows(skis: dict, *, quick: bool = False) -> list[Comparison]:
         claims = qualitative_claims_met(study)
         tail = "" if ok else f"; {len(study.failures)} turns without a carved solution"
         for key, (what, value, unit) in TARGETS.items():
+            # in the units of the paper report's targets table: the contact in %, as every
+            # other contact the CLI prints
+            unit_shown, scale, _ = TARGET_FORMAT.get(key, (unit, 1, 0))
+            value, got = value * scale, m[key] * scale
             rows.append(
                 Comparison(
                     "paper",
                     f"paper_{key}_{label}",
                     what,
-                    unit,
+                    unit_shown,
                     value,
-                    f"{value:g} {unit}".replace(" -", ""),
+                    f"{value:g} {unit_shown}".replace(" -", ""),
                     src.KAPS_2001,
-                    m[key],
+                    got,
                     "reconstruction",
                     desc + f", skis {' and '.join(skis)} (reconstructions)" + tail,
                     "",
