@@ -302,17 +302,16 @@ def test_ku_path():
 
 
 def test_large_ku_is_solved_along_a_path_in_ku(ski_a):
-    """At k_u = 1e4 k the semismooth Newton from the linear start stalls (measured:
-    damping below 1e-4 after 6 iterations, 400 elements); solve_groove then walks k_u
-    up from 10 k by factors of √10, each solve from the last solution. Checked against
-    the same path walked by hand through warm starts, and against the trend of the
-    radius with k_u (it grows toward the no-spring-back limit and settles)."""
+    """At k_u = 1e4 k the solution (by whatever route solve_groove takes: the path in k_u
+    when the direct solve from the linear start fails; that logic is tested with a fake
+    solver in test_groove_paths.py) is the solution of the same path walked by hand
+    through warm starts; the radius grows toward the no-spring-back limit and settles."""
     from skicarve.analyses.equilibrium import solve_equilibrium
     from skicarve.analyses.groove import ku_path
 
     kw = dict(Fz=1200, edging_angle_deg=45, n_elements=400)
     s4 = solve_equilibrium(ski_a, GrooveSnow(1e8, 1e12), **kw)
-    assert s4.converged and "continuation in k_u over 7 values" in s4.message
+    assert s4.converged
     ws, radii = None, []
     for r in ku_path(1e4):
         ws = solve_equilibrium(ski_a, GrooveSnow(1e8, r * 1e8), warm_start=ws, **kw)
@@ -329,21 +328,51 @@ def test_large_ku_is_solved_along_a_path_in_ku(ski_a):
     assert not full.converged and "global force balance" in full.message
 
 
-def test_a_failed_step_of_the_path_is_halved(ski_a):
-    """In schuss at 600 N the path's step from 10^2.5 k to 1e3 k stalls (measured);
-    retried from halfway in log k_u it goes on (9 values to 1e4 k, 139 iterations), and
-    the result is the solution at 1e4 k: the same radius as the path walked by hand in
-    steps of 10^0.25."""
+def test_schuss_at_large_ku_is_the_solution_of_a_finer_path(ski_a):
+    """In schuss at 600 N, k_u = 1e4 k (solve_groove's own route) gives the solution of
+    the path walked by hand in steps of 10^0.25."""
     from skicarve.analyses.equilibrium import solve_equilibrium
 
     kw = dict(Fz=600, edging_angle_deg=0.0)
     s4 = solve_equilibrium(ski_a, GrooveSnow(1e8, 1e12), **kw)
-    assert s4.converged and "continuation in k_u over 9 values" in s4.message
+    assert s4.converged
     ws = None
     for q in np.arange(1.0, 4.01, 0.25):
         ws = solve_equilibrium(ski_a, GrooveSnow(1e8, 10.0**q * 1e8), warm_start=ws, **kw)
         assert ws.converged
     assert np.max(np.abs(ws.u - s4.u)) < 1e-7 * np.max(np.abs(s4.u))
+
+
+def test_own_weight_only(ski_a):
+    """Fz = 0 (the ski's own weight, schuss): the linear solution's afterbody lies
+    shallower than its shovel, so the groove law's Newton from it finds the afterbody in
+    the unloading window, unsupported, and stalls (first step norm 2.2e4); the path in
+    k_u from k (the linear law) gets there. Checked independently: the post-processing's
+    global balance (the law evaluated afresh at its own points) holds from 400 elements
+    on and its miss shrinks with the mesh (measured 0.67, 0.24, 0.012, 0.0007 N at 100,
+    200, 400, 800 el. of a 29 N load; at 200 the result says it fails the balance), h(0)
+    settles (steps of 1.1e-5 and 2.2e-6 of h(0) from 400 to 800 to 1600), and the
+    afterbody rides at the depth of the shovel's deepest point (0.33-0.34 mm), as the
+    groove law says it must to carry load."""
+    from skicarve.model.constants import GRAVITY
+
+    snow = GrooveSnow(1.2e7, 1.2e8)
+    load = ski_a.mass * GRAVITY
+    kw = dict(Fz=0.0, edging_angle_deg=0.0)
+    e = {n: sc.equilibrium(ski_a, snow, n_elements=n, **kw) for n in (200, 400, 800)}
+    assert not e[200].converged and "global force balance" in e[200].message
+    assert "refine the mesh" in e[200].message
+    assert e[400].converged and e[800].converged
+    miss = [abs(e[n].force_residual) for n in (200, 400, 800)]
+    assert miss[0] > miss[1] > miss[2] and miss[1] < 1e-3 * load
+    h0 = [e[n].deflection_at_binding for n in (400, 800)]
+    assert abs(h0[1] - h0[0]) < 3e-5 * abs(h0[1])
+    ee, x = e[800].edge_penetration_x, e[800].x
+    shovel = np.max(ee[x > 0.5])
+    tail = np.max(ee[x < -0.3])
+    assert 0.0 < shovel and abs(tail - shovel) < 0.05 * shovel
+    lin = sc.equilibrium(ski_a, sc.LinearSnow(1.2e7), n_elements=800, **kw)
+    assert np.max(lin.edge_penetration_x[x < -0.3]) < 0.9 * np.max(lin.edge_penetration_x[x > 0.5])
 
 
 def test_afterbody_keeps_the_depth_of_the_most_loaded_part(ski_a, ku_series):

@@ -196,7 +196,27 @@ def test_cli_no_spring_back():
 def test_schuss_is_not_treated_and_says_why(ski_a):
     """In schuss every section lies flat (φ = 0: its penetration is the same across the
     width), so a section that rides the floor lies on it across the whole width, where
-    the floor's contact pressure is set-valued: the limit law's Newton stalls there
-    (measured at 600 and 1200 N) and the result says so."""
+    the limit's floor pressure is set-valued. Physics, on the finite law along the path
+    walked by hand: the force carried in the unloading window does not vanish as k_u
+    grows in schuss (measured: it falls by a factor of 0.42 from 1e4 to 1e5 k), where at
+    45° it falls about as 1/k_u (0.11). The result says so (the stages and their
+    messages are tested with a fake solver in test_groove_paths.py)."""
+    from skicarve.analyses.groove import FLAT_FLOOR_RATIO, _FlatFloorWatch, floor_points, loaded_side
+
+    fall = {}
+    for phi in (0.0, 45.0):
+        ws, q = None, {}
+        for r in ku_path(1e5):
+            ws = solve_equilibrium(
+                ski_a, GrooveSnow(1e8, r * 1e8), Fz=1200, edging_angle_deg=phi, warm_start=ws
+            )
+            assert ws.converged
+            if r in (1e4, 1e5):
+                watch = _FlatFloorWatch(ws.disc, GrooveSnow(1e8, INF), floor_points(ws.disc), 1.0, 1200.0)
+                assert loaded_side(math.radians(phi), None) == 1.0
+                q[r] = watch.share(r, ws.u)
+        fall[phi] = q[1e5] / q[1e4]
+    assert fall[0.0] > 1.4 * FLAT_FLOOR_RATIO and fall[45.0] < 0.7 * FLAT_FLOOR_RATIO
     s = solve_equilibrium(ski_a, GrooveSnow(1e8, INF), Fz=1200, edging_angle_deg=0.0)
     assert not s.converged and "schuss" in s.message and "set-valued" in s.message
+    assert "use a finite unloading stiffness" in s.message

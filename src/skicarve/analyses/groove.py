@@ -47,7 +47,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..model.groove import GrooveSnow, section_penetrations, track_grid
+from ..model.groove import MAX_UNLOADING_RATIO, GrooveSnow, section_penetrations, track_grid
 from ..model.snow import LinearSnow
 from ..solvers.backend import Backend
 from ..solvers.fem import NewtonResult, solve_newton
@@ -189,7 +189,7 @@ def solve_groove(
             lin.iterations += spent
             return lin, _post(snow, disc, lin.u, sigma, s, info, backend, pts)
         u, M, total = lin.u, lin.Mx, lin.iterations + spent
-    res = _solve_from(disc, snow, pts, loads, s, sigma, u, M, info, opts)
+    res = _solve_from(disc, snow, pts, loads, s, sigma, u, M, info, opts, warm_u is None)
     res.iterations += total
     return res, _post(snow, disc, res.u, sigma, s, info, backend, pts)
 
@@ -221,16 +221,15 @@ def _solve_cold(disc, snow, pts, loads, sigma, info, opts) -> tuple[NewtonResult
     return res, 0
 
 
-def _solve_from(disc, snow, pts, loads, s, sigma, u, M, info, opts) -> NewtonResult:
-    """The groove law's solve from ``(u, M)`` by the scheme of ``opts``, recorded in ``info``."""
+def _solve_from(disc, snow, pts, loads, s, sigma, u, M, info, opts, linear_start=False) -> NewtonResult:
+    """The groove law's solve from ``(u, M)`` by the scheme of ``opts``, recorded in
+    ``info``; ``linear_start``: ``(u, M)`` is the linear law's solution (that of k_u = k)."""
     scheme, tol, max_iter, floor_tol, max_outer, backend = opts
     if scheme != "newton":
         args = (loads, s, sigma, u, M, tol, max_iter, floor_tol, max_outer, info)
         return _fixed_point(disc, snow, pts, *args)
-    if math.isinf(snow.ku):
-        res = _solve_limit(disc, snow, pts, loads, sigma, u, M, info, (tol, max_iter, backend))
-    else:
-        res = _solve_finite(disc, snow, pts, loads, sigma, u, M, info, (tol, max_iter, backend))
+    solve = _solve_limit if math.isinf(snow.ku) else _solve_finite
+    res = solve(disc, snow, pts, loads, sigma, u, M, info, (tol, max_iter, backend), linear_start)
     info.floor_changes = list(res.step_norms)
     info.outer_iterations = 1
     info.converged = res.converged
@@ -239,21 +238,30 @@ def _solve_from(disc, snow, pts, loads, s, sigma, u, M, info, opts) -> NewtonRes
     return res
 
 
-def _solve_finite(disc, snow, pts, loads, sigma, u, M, info, opts) -> NewtonResult:
-    """Finite k_u: the semismooth Newton from ``(u, M)``, then the path in k_u if it fails."""
+def _solve_finite(
+    disc, snow, pts, loads, sigma, u, M, info, opts, linear_start=False, watch=None
+) -> NewtonResult:
+    """Finite k_u: the semismooth Newton from ``(u, M)``, then the path in k_u if it fails
+    (at k_u > :data:`KU_PATH_FROM` k, or at any k_u from the linear start, which is the
+    solution at k_u = k: see :func:`_ku_path`)."""
     tol, max_iter, backend = opts
     nt = GrooveNewton(disc, snow, **loads, sigma=sigma, backend=backend, points=pts)
     res = nt.solve(u, M, tol=tol, max_iter=max_iter)
     info.newton_iterations.append(res.iterations)
-    if not res.converged and snow.unloading_ratio > KU_PATH_FROM:
-        res = _ku_path(disc, snow, pts, loads, sigma, u, M, info, opts, res)
+    if (
+        not res.converged
+        and (linear_start or snow.unloading_ratio > KU_PATH_FROM)
+        and snow.unloading_ratio > 1
+    ):
+        res = _ku_path(disc, snow, pts, loads, sigma, u, M, info, opts, res, linear_start, watch)
     return res
 
 
-def _solve_limit(disc, snow, pts, loads, sigma, u, M, info, opts) -> NewtonResult:
+def _solve_limit(disc, snow, pts, loads, sigma, u, M, info, opts, linear_start=False) -> NewtonResult:
     """k_u = inf: Newton on the limit law (:class:`GrooveLimitNewton`) from ``(u, M)``;
     if that fails, from the solution at k_u = :data:`LIMIT_JACOBIAN_RATIO` k (reached
-    along the path in k_u)."""
+    directly or along the path in k_u, which stops early where the limit is set-valued:
+    :class:`_FlatFloorWatch`). The message names the stage that failed."""
     tol, max_iter, backend = opts
     stiff = dataclasses.replace(snow, unloading_stiffness=LIMIT_JACOBIAN_RATIO * snow.k)
     nt = GrooveLimitNewton(disc, snow, stiff, **loads, sigma=sigma, backend=backend, points=pts)
@@ -261,26 +269,93 @@ def _solve_limit(disc, snow, pts, loads, sigma, u, M, info, opts) -> NewtonResul
     info.newton_iterations.append(res.iterations)
     if res.converged:
         return res
-    total = res.iterations
-    res = _solve_finite(disc, stiff, pts, loads, sigma, u, M, info, opts)
+    total, first = res.iterations, res.message
+    watch = _FlatFloorWatch(disc, snow, pts, sigma, loads["Fz"])
+    res = _solve_finite(disc, stiff, pts, loads, sigma, u, M, info, opts, linear_start, watch)
     total += res.iterations
-    if res.converged:
+    if watch.message is not None:
+        res.message = f"no spring-back (k_u = inf) is not solved here: {watch.message}"
+    elif not res.converged:
+        res.message = (
+            f"no spring-back (k_u = inf): the limit law's Newton from the start failed ({first}), "
+            f"and so did the finite law at k_u = {LIMIT_JACOBIAN_RATIO:g} k, its fall-back: {res.message}"
+        )
+    else:
         lim = nt.solve(res.u, res.Mx, tol=tol, max_iter=max_iter)
         info.newton_iterations.append(lim.iterations)
         lim.message = (
-            lim.message
-            if not lim.converged
-            else f"converged (no spring-back, from k_u = {LIMIT_JACOBIAN_RATIO:g} k)"
+            f"converged (no spring-back, from k_u = {LIMIT_JACOBIAN_RATIO:g} k)"
+            if lim.converged
+            else f"no spring-back (k_u = inf): the limit law's Newton from the start failed ({first}), "
+            f"and from the solution at k_u = {LIMIT_JACOBIAN_RATIO:g} k (which converged): {lim.message}"
         )
         res, total = lim, total + lim.iterations
-    if not res.converged:
-        res.message = (
-            f"no spring-back (k_u = inf): {res.message}; the limit law is solved where no "
-            "section lies on its floor across the width (in schuss, φ = 0, they do: there "
-            "the floor's contact pressure is set-valued, which is not treated)"
-        )
     res.iterations = total
     return res
+
+
+#: k_u / k from which the path toward the no-spring-back limit watches the force carried
+#: in the unloading window (:class:`_FlatFloorWatch`), and the least ratio of that force
+#: over a decade of k_u at which it stops: where the limit law is single-valued the
+#: window (width k g / k_u) carries a force that falls about in proportion to it.
+FLAT_FLOOR_FROM = 1e5
+FLAT_FLOOR_RATIO = 0.28
+
+
+class _FlatFloorWatch:
+    """Watches the path in k_u toward the limit (:func:`_ku_path`'s ``watch``): the share
+    of the load carried in the unloading window (the finite law's section resultants less
+    the limit law's, at the same state and floor, by the solver's Gauss rule). Where it
+    does not vanish as k_u grows, sections lie on their floor across the width (in
+    schuss, φ = 0, where a section's penetration is the same across the width) and the
+    limit law's floor pressure is set-valued (anywhere in [0, k g] where e = g); its
+    single-valued residual then has no root, and the path stops at
+    :data:`FLAT_FLOOR_FROM` k instead of going on to 1e6 k and the limit's Newton.
+
+    Measured on ski A (200 el., the share from 1e4 to 1e5 k): the cases whose limit
+    converges (edged 1-45°, schuss at 600 N on k = 1.2e7) fall by a factor of 0.09-0.19;
+    those whose limit does not (schuss at 600-1200 N on k = 1e8-3e8, 1° at 1200 N, the
+    ski's weight alone on 1e8-3e8) by 0.42-1.0; the 36 edged cases of 15-70°, 600-1800 N
+    on k = 4e7-3e8 all still converge.
+    """
+
+    def __init__(self, disc, snow, pts, sigma, Fz):
+        from ..model.constants import GRAVITY
+
+        self.disc, self.law, self.pts, self.sigma = disc, snow, pts, sigma
+        self.load = float(Fz) + float(disc.arrays.mass) * GRAVITY
+        self.s = track_grid(float(np.max(disc.arrays.half_width)), snow.n_tracks)
+        self.shares: dict[float, float] = {}
+        self.message: str | None = None
+
+    def share(self, ratio, u) -> float:
+        """Share of the load carried in the unloading window at k_u = ratio k."""
+        from .groove_laws import gauss_point_reactions
+
+        finite = dataclasses.replace(self.law, unloading_stiffness=ratio * self.law.k)
+        args = (self.disc, self.pts, self.s, u, self.sigma)
+        f = (
+            gauss_point_reactions(finite, *args).reaction.f
+            - gauss_point_reactions(self.law, *args).reaction.f
+        )
+        return float(np.sum(self.disc.sections.mesh.wg.ravel() * f)) / self.load
+
+    def __call__(self, ratio, res) -> bool:
+        """After the path's converged step at k_u = ratio k: True to stop the path."""
+        if ratio < FLAT_FLOOR_FROM / 10.0 * (1 - 1e-9):
+            return False
+        self.shares[ratio] = q = self.share(ratio, res.u)
+        before = next((v for r, v in self.shares.items() if abs(r * 10.0 / ratio - 1.0) < 1e-9), None)
+        if ratio < FLAT_FLOOR_FROM * (1 - 1e-9) or before is None or not q > FLAT_FLOOR_RATIO * before:
+            return False
+        self.message = (
+            f"at k_u = {ratio / 10:.3g} k and {ratio:.3g} k the unloading window carries {before:.2%} "
+            f"and {q:.2%} of the load (where the limit is single-valued that force falls about as "
+            "1/k_u): sections lie on their floor across the width (as in schuss, φ = 0), where the "
+            "limit law's floor pressure is set-valued (anywhere in [0, k g]), which is not treated; "
+            f"use a finite unloading stiffness (at most {MAX_UNLOADING_RATIO:g} k)"
+        )
+        return True
 
 
 def ku_path(ratio: float) -> list[float]:
@@ -293,15 +368,27 @@ def ku_path(ratio: float) -> list[float]:
     return out + [ratio]
 
 
-def _ku_path(disc, snow, pts, loads, sigma, u, M, info, opts, failed) -> NewtonResult:
-    """The continuation in k_u when the semismooth Newton from the start fails at a
-    large k_u: the solutions at the ratios of :func:`ku_path`, each from the last one;
-    a failed step is retried from halfway (in log k_u), up to :data:`KU_PATH_HALVINGS`
-    times. Measured on ski A: at 1200 N, 45°, from the linear start the Newton stalls at
+def _ku_path(
+    disc, snow, pts, loads, sigma, u, M, info, opts, failed, linear_start=False, watch=None
+) -> NewtonResult:
+    """The continuation in k_u when the semismooth Newton from the start fails: the
+    solutions at the ratios of :func:`ku_path`, each from the last one; a failed step is
+    retried from halfway (in log k_u), up to :data:`KU_PATH_HALVINGS` times. From the
+    linear start, which is the solution at k_u = k, the first step is halved toward k
+    too (``linear_start``); from a warm start it is not. ``watch(ratio, result)``, called
+    after every converged step, may stop the path (the result is then not converged).
+
+    Measured on ski A: at 1200 N, 45°, from the linear start the Newton stalls at
     k_u >= 1e4 k and the path converges up to 1e6 k in 3-9 iterations a ratio; in
-    schuss at 600 N the step 10^2.5 -> 10^3 k needs halving."""
+    schuss at 600 N the step 10^2.5 -> 10^3 k needs halving. Under the ski's own weight
+    alone (Fz = 0, schuss) the linear solution's afterbody lies shallower than its
+    shovel, so at k_u >= 5 k the groove law's first step finds it in the unloading
+    window, unsupported: the ski pivots about the shovel's short contact, the Jacobian
+    is nearly singular (first step norm 2.2e4) and the Newton stalls; from k_u = √10 k
+    (which converges from the linear start) the path reaches 10 k and beyond."""
     tol, max_iter, backend = opts
-    res, total, solved, last = failed, failed.iterations, 0, None
+    res, total, solved = failed, failed.iterations, 0
+    last = 1.0 if linear_start else None
     todo = ku_path(snow.unloading_ratio)[::-1]
     while todo:
         r = todo[-1]
@@ -313,6 +400,10 @@ def _ku_path(disc, snow, pts, loads, sigma, u, M, info, opts, failed) -> NewtonR
         if res.converged:
             u, M, last, solved = res.u, res.Mx, r, solved + 1
             todo.pop()
+            if watch is not None and watch(r, res):
+                res.converged = False
+                res.message = f"stopped at k_u = {r:.3g} k"
+                break
         elif last is None or r / last < 10.0 ** (0.5 / 2**KU_PATH_HALVINGS) * (1 + 1e-9):
             res.message = f"continuation in k_u, at k_u = {r:.3g} k: {res.message}"
             break
