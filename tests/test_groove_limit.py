@@ -107,16 +107,95 @@ def limit(ski_a):
     return sc.equilibrium(ski_a, GrooveSnow(1e8, INF), n_elements=400, **KW)
 
 
-def test_no_spring_back_equilibrium_balances(ski_a, limit):
-    """Converged, and the global balance of the post-processing holds (for k_u = inf it
-    integrates the section resultants the solver balanced, interpolated between its
-    Gauss points: the limit law evaluated afresh between them misses by 2 %)."""
+def test_solver_residual_of_the_limit(ski_a, limit):
+    """The solver's own residual, summed again: at k_u = inf the post-processing
+    interpolates the solver's Gauss-point section resultants (PostGrooveSnow), so its
+    global balance is the residual the Newton method drove to zero, not an independent
+    check (that is test_balance_by_an_independent_reintegration)."""
     e = limit
     assert e.converged
     load = 1200 + ski_a.mass * 9.81
     assert abs(e.force_residual) < 1e-5 * load  # measured 1.1e-4 N
     assert abs(e.moment_residual) < 1e-5 * load * 0.5
     assert abs(e.torque_residual) < 1e-5 * load * 0.05
+
+
+def _reintegrate(sol, law, Fz, sub=16, ng=4):
+    """The limit law evaluated afresh, independently of the solver's quadrature: on a
+    composite Gauss rule (sub pieces of ng points in every element), the deflection and
+    torsion from the FE dofs (Hermite), width and camber interpolated from the ski's
+    stations, the floor the maximum over those fine points strictly ahead (a finer
+    approximation of the continuum's maximum than the solver's Gauss points and
+    stations), the width integral exact (floor_line_reaction, checked against a
+    brute-force quadrature above). Returns the misses of the force, the moment about the
+    binding and the torque against the applied loads, and the total variation of the
+    line force f(x) over those points."""
+    from skicarve.model import loads as L
+    from skicarve.model.groove import NO_FLOOR, section_penetrations
+    from skicarve.solvers.mesh import hermite_basis
+
+    disc, u, arr = sol.disc, np.asarray(sol.u), sol.disc.arrays
+    nodes = disc.sections.mesh.nodes
+    gx, gw = np.polynomial.legendre.leggauss(ng)
+    xi = ((np.arange(sub)[:, None] + 0.5 * (gx[None, :] + 1.0)) / sub).ravel()
+    le = np.diff(nodes)
+    N = hermite_basis(np.broadcast_to(xi, (le.size, xi.size)), le[:, None])[0]
+    dof = 4 * np.arange(le.size)[:, None] + np.array([0, 1, 4, 5])[None, :]
+    h = np.einsum("epa,ea->ep", N, u[dof]).ravel()
+    phi = np.einsum("epa,ea->ep", N, u[dof + 2]).ravel()
+    x = (nodes[:-1, None] + le[:, None] * xi[None, :]).ravel()
+    wx = (le[:, None] * np.tile(gw / (2.0 * sub), sub)[None, :]).ravel()
+    a = h + np.interp(x, arr.x, arr.camber)
+    t, w = np.tan(phi), np.interp(x, arr.x, arr.half_width)
+    s = track_grid(float(np.max(arr.half_width)), law.n_tracks)
+    e = section_penetrations(a, t, w, 1.0, s)
+    g = np.vstack([np.maximum.accumulate(e[::-1], axis=0)[::-1][1:], np.full((1, s.size), NO_FLOOR)])
+    r = floor_line_reaction(law.k, law.ku, a, t, w, 1.0, s, g).reaction
+    b = disc.boot_half_length
+    q = r.f - Fz * L.boot_hat(x, b) + L.dead_load(np.interp(x, arr.x, arr.line_density), phi)
+    return dict(
+        force=float(np.sum(wx * q)),
+        moment=float(np.sum(wx * x * q)),
+        torque=float(np.sum(wx * (r.m + sol.Mx * L.boot_hat(x, b)))),
+        variation=float(np.sum(np.abs(np.diff(r.f)))),
+    )
+
+
+@pytest.fixture(scope="module")
+def limits(ski_a):
+    return {n: solve_equilibrium(ski_a, GrooveSnow(1e8, INF), n_elements=n, **KW) for n in (200, 400, 800)}
+
+
+def test_balance_by_an_independent_reintegration(ski_a, limits):
+    """The independent balance of k_u = inf: the limit law evaluated afresh on 64 points
+    an element with the floor over those points (_reintegrate). On the default law
+    (k_u = 10 k) the same re-integration closes the balance to 2e-5 of the load, which
+    checks it. On the limit it misses by 88.7, 54.8, 38.6 N (7.2, 4.5, 3.1 % of the load;
+    28.5 N at 1600 el.) at 200, 400, 800 elements: a discretisation error, the afresh
+    floor being higher than the solver's (less force), that shrinks with the mesh but
+    slowly (by 0.62, 0.70, 0.74 a doubling, about h^0.5; torque 2.94, 1.85, 1.31, 0.96
+    N m). With the solver's own floor points (the maximum over its Gauss points and
+    stations) evaluated between them it misses by 42.4, 24.6, 15.8, 11.2 N (3.4, 2.0,
+    1.3, 0.9 %). The cause: the limit law's line force is rough along x (each section's
+    line crosses its floor, and where it is nearly parallel to the floor's envelope the
+    crossing moves across the width with micrometres of penetration): its total
+    variation over the ski is 24 times the default law's on the same rule, grows with a
+    finer rule and a finer mesh, and a Gauss rule samples such an integrand with an
+    error that falls slowly. docs/model.md says so."""
+    load = 1200 + ski_a.mass * 9.81
+    default = solve_equilibrium(ski_a, GrooveSnow(1e8, 1e9), n_elements=400, **KW)
+    ref = _reintegrate(default, GrooveSnow(1e8, 1e9), 1200.0)
+    assert abs(ref["force"]) < 1e-4 * load and abs(ref["torque"]) < 1e-4 * load * 0.05
+    miss = {n: _reintegrate(limits[n], GrooveSnow(1e8, INF), 1200.0) for n in (200, 400, 800)}
+    f = [miss[n]["force"] for n in (200, 400, 800)]
+    m = [abs(miss[n]["torque"]) for n in (200, 400, 800)]
+    assert all(v < 0 for v in f)
+    assert -f[0] < 0.1 * load and -f[2] < 0.04 * load
+    assert -f[1] < 0.8 * -f[0] and -f[2] < 0.8 * -f[1]
+    assert m[1] < 0.8 * m[0] and m[2] < 0.8 * m[1] and m[2] < 0.002 * load
+    assert miss[400]["variation"] > 10 * ref["variation"]
+    finer = _reintegrate(limits[400], GrooveSnow(1e8, INF), 1200.0, sub=64)
+    assert finer["variation"] > 1.1 * miss[400]["variation"]
 
 
 def test_finite_ku_solutions_converge_to_it(ski_a, limit):
@@ -159,16 +238,17 @@ def test_no_section_lies_on_its_floor(ski_a, limit):
     assert limit.max_pressure <= law.k * limit.max_penetration * (1 + 1e-9)
 
 
-def test_mesh_refinement(ski_a, limit):
-    """Measured r = 11.44689, 11.43917, 11.44049 m at 200, 400, 800 elements: within
-    7e-4 of r, where the default law (k_u = 10 k) is within 1e-6 (the limit is less
-    regular: the afterbody touches the floor from above, and where along x its crossing
-    with the floor lies follows micrometres of penetration)."""
-    r = {400: limit.turn_radius}
-    for n in (200, 800):
-        e = solve_equilibrium(ski_a, GrooveSnow(1e8, INF), n_elements=n, **KW)
-        assert e.converged
-        r[n] = e.turn_radius
+def test_mesh_refinement(ski_a, limits):
+    """A bound on the spread, not a convergence order: measured r = 11.44689, 11.43917,
+    11.44049, 11.44323 m at 200, 400, 800, 1600 elements, within 7e-4 of r and not
+    monotone, where the default law (k_u = 10 k) converges to 1e-6. Not a bug found: the
+    limit law's line force is rough along x (test_balance_by_an_independent_reintegration:
+    its independent balance misses by 7.2, 4.5, 3.1 % at 200-800 el., shrinking about as
+    h^0.5), so the solutions approach the continuum's slowly and the radius wanders at
+    that level; the same spread at k_u = 1e6 k (finite) shows it belongs to the limit,
+    not to its solver."""
+    r = {n: e.turn_radius for n, e in limits.items()}
+    assert all(e.converged for e in limits.values())
     assert max(r.values()) - min(r.values()) < 1e-3 * r[400]
 
 
