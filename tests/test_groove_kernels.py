@@ -220,3 +220,71 @@ def test_post_processing_cache_follows_its_arguments():
     f2 = law.line_reaction(a - 0.001, t, w).f
     fresh = law._evaluate(a - 0.001, t, w, None).reaction.f
     assert np.array_equal(f2, fresh) and not np.allclose(f1, f2)
+
+
+def test_wide_lu_is_the_dense_lu_without_pivoting():
+    """The wide band's LU (which stops each row's update at its profile: the last column
+    that can be nonzero after the fill-in) against a dense Doolittle LU of the same
+    matrix, on a random diagonally dominant band where most rows end at the FE band (7
+    above the diagonal) and a few reach the wide band's 19, as the floor couplings do."""
+    rng = np.random.default_rng(11)
+    n = 120
+    A = np.zeros((n, n))
+    for i in range(n):
+        hi = WKU if rng.random() < 0.1 else 7
+        for j in range(max(0, i - WKL), min(n, i + hi + 1)):
+            if rng.random() < 0.8:
+                A[i, j] = rng.standard_normal()
+        A[i, i] = 30.0 + rng.random()
+    W = np.zeros((n, WKL + WKU + 1))
+    i, j = np.nonzero(A)
+    W[i, WKL + j - i] = A[i, j]
+    assert gk.wide_lu(W, 1e8)
+    L, U = np.eye(n), A.copy()
+    for k in range(n):  # Doolittle, no pivoting
+        L[k + 1 :, k] = U[k + 1 :, k] / U[k, k]
+        U[k + 1 :, :] -= np.outer(L[k + 1 :, k], U[k, :])
+        U[k + 1 :, k] = 0.0
+    Wd = np.zeros_like(W)
+    o = np.arange(WKL + WKU + 1) - WKL
+    ii, oo = np.meshgrid(np.arange(n), o, indexing="ij")
+    jj = ii + oo
+    ok = (jj >= 0) & (jj < n)
+    Wd[ok] = np.where(oo[ok] < 0, L[ii[ok], jj[ok]], U[ii[ok], jj[ok]])
+    assert np.max(np.abs(W - Wd)) <= 1e-13 * np.max(np.abs(A))
+    assert np.max(np.abs(L @ U - A)) <= 1e-13 * np.max(np.abs(A))
+    # the fill-in stays inside the band (the dense U has nothing beyond 19 above the diagonal)
+    assert np.all(np.triu(U, WKU + 1) == 0.0)
+
+
+def test_floor_kernel_resets_only_the_tracks_it_used_before(groove_state):
+    """groove_floor resets only the tracks between this call's last touched track and the
+    last call's (``m_prev``): after a flat state that touches every track and then the
+    edged state, G and KK equal those of a call on fresh arrays."""
+    disc, snow, kw, u, Mx = groove_state
+    nt = GrooveNewton(disc, snow, backend="numba", **kw)
+    pts, m = nt.pts, nt.s.size
+    flat = u.copy()
+    flat[2::4] = flat[3::4] = 0.0  # φ = 0 and h below the base everywhere: the whole
+    flat[0::4], flat[1::4] = -0.05, 0.0  # width of every section touches (T = 0)
+
+    def work(fill):
+        npt = pts.x.size
+        return (
+            np.empty(npt), np.empty(npt), np.full((npt, m), fill), np.full((npt, m), fill),
+            np.full((npt, m), 7, np.int64),
+        )  # fmt: skip
+
+    def call(state, arrays, m_prev):
+        at, tt, e, G, KK = arrays
+        args = (pts.el, pts.N, pts.camber, nt.w, nt.sigma, nt.s, at, tt, e, G, KK, m_prev)
+        return gk.groove_floor(state, *args)
+
+    reused = work(np.nan)
+    m_flat = call(flat, reused, m)
+    m_edged = call(u, reused, m_flat)
+    fresh = work(np.nan)
+    assert call(u, fresh, m) == m_edged
+    assert m_flat == m > m_edged  # the flat state touches all tracks, the edged one fewer
+    assert np.array_equal(reused[3], fresh[3]) and np.array_equal(reused[4], fresh[4])
+    assert np.all(fresh[3][:, m_edged:] == gk.NO_FLOOR) and np.all(fresh[4][:, m_edged:] == -1)

@@ -275,6 +275,9 @@ class GrooveNewton:
         self.gk = groove_kernels(self.kern) if self.mesh.n_gauss == NG else None
         self._skier_force = -Fz * self.sec.force_shape - My * self.sec.moment_shape
         self._work: tuple | None = None
+        #: the tracks groove_floor computed on its last call into the work space (beyond
+        #: them its G, KK are NO_FLOOR, -1); all, before the first call
+        self._m_floor = self.s.size
 
     # ---- floor, residual and Jacobian
     def floor_of(self, u):
@@ -322,7 +325,9 @@ class GrooveNewton:
                 np.empty((ngp * nt, 2)),
             )  # fmt: skip
         at, tt, e, G, KK, far_i, far_j, far_v = self._work
-        gk.groove_floor(u, pts.el, pts.N, pts.camber, self.w, self.sigma, self.s, at, tt, e, G, KK)
+        self._m_floor = gk.groove_floor(
+            u, pts.el, pts.N, pts.camber, self.w, self.sigma, self.s, at, tt, e, G, KK, self._m_floor
+        )
         R = np.empty(self.n)
         W = np.empty((self.n, WKL + WKU + 1) if jacobian else (1, 1))
         status, nfar = gk.groove_assemble(

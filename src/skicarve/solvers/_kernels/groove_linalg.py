@@ -35,18 +35,30 @@ def wide_lu(W, max_growth):
     if not (amax > 0.0 and math.isfinite(amax)):
         return False
     limit = max_growth * amax
+    # the profile: the last column of each row that can be nonzero, before and (growing
+    # as rows are eliminated into it) after the fill-in; most rows of the wide band end
+    # at the FE band (7 above the diagonal), only those with near floor couplings reach
+    # farther, so the updates stop there (the entries beyond are exact zeros)
+    last = np.empty(n, np.int64)
+    for i in range(n):
+        c = min(WKU, n - 1 - i)
+        while c > 0 and W[_U(i), _U(WKL + c)] == 0.0:
+            c -= 1
+        last[_U(i)] = i + c
     for k in range(n):
         p = W[_U(k), WKL]
         if p == 0.0 or not abs(p) <= limit:
             return False
         ip = 1.0 / p
+        lastk = last[_U(k)]
         for i in range(k + 1, min(n, k + WKL + 1)):
             lk = W[_U(i), _U(WKL + k - i)] * ip
             W[_U(i), _U(WKL + k - i)] = lk
             if lk == 0.0:
                 continue
-            for j in range(k + 1, min(n, k + WKU + 1)):
+            for j in range(k + 1, lastk + 1):
                 W[_U(i), _U(WKL + j - i)] -= lk * W[_U(k), _U(WKL + j - k)]
+            last[_U(i)] = max(last[_U(i)], lastk)
     return True
 
 

@@ -261,14 +261,18 @@ def groove_line_reaction(k, ku, a, t, w, sigma, s, G, level, out):
 
 
 @jit
-def groove_floor(u, pel, pN, camber, half_width, sigma, s, at, tt, e, G, KK):
+def groove_floor(u, pel, pN, camber, half_width, sigma, s, at, tt, e, G, KK, m_prev):
     """The fields at the floor points (``at = h + c``, ``tt = tan φ``; the points of
     :class:`skicarve.analyses.groove_laws.FloorPoints`: element ``pel``, Hermite values
     ``pN``, camber and half width, sorted by x) and the floor ``G`` with its argmax
     ``KK`` over them, of the dofs ``u``; ``e`` is work space (n_points, m).
 
     Only the tracks up to the last one any section can touch are computed (the others
-    cannot change a reaction); returns their number, the rest of G is :data:`NO_FLOOR`."""
+    cannot change a reaction); returns their number m_eff. The rest of G is
+    :data:`NO_FLOOR` and of KK -1, given that G and KK are so from the track ``m_prev``
+    on when called (the m_eff of the last call on the same G, KK; ``s.size`` for new
+    arrays): only the tracks from m_eff to ``m_prev`` are reset (on ski A at 45°, 8 of
+    41 tracks are touched; resetting all 33 others took a third of this kernel's time)."""
     n = pel.size
     m = s.size
     m_eff = 1
@@ -297,7 +301,7 @@ def groove_floor(u, pel, pN, camber, half_width, sigma, s, at, tt, e, G, KK):
             e[_U(i), _U(j)] = E - T * s[_U(j)] if s[_U(j)] <= lim else NO_FLOOR
     suffix_floor(e, G, KK, m_eff)
     for i in range(n):
-        for j in range(m_eff, m):
+        for j in range(m_eff, min(m_prev, m)):
             G[_U(i), _U(j)] = NO_FLOOR
             KK[_U(i), _U(j)] = -1
     return m_eff
