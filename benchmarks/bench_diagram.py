@@ -1,17 +1,37 @@
-"""Benchmark: the carving diagram (issue: carve or skid), target ≤ 30 s for 40 × 37 cells.
+"""Benchmark: the carving diagram (issue: carve or skid), target ≤ 30 s for 40 × 37 cells;
+and (issue 20) the same diagram timed against a baseline tree in the same run.
 
-Prints the wall time of the default 40 speeds × 37 traverse angles for ski A on the
-"hard" preset, the time per cell, and as the baseline measured in the same run the
-median time of single cold carved turns (no warm start) on a sample of the cells.
+Without ``--old``: prints the wall time of the default 40 speeds × 37 traverse angles for
+ski A (80 kg, 20°) on the "hard" preset, the time per cell, and as the baseline measured
+in the same run the median time of single cold carved turns (no warm start) on a sample
+of the cells.
 
-    python benchmarks/bench_diagram.py [--repeat N]
+With ``--old SRC --new SRC``: each round times the diagram once in a fresh process per
+tree (``PYTHONPATH`` the tree's src, old and new alternating, pinned to one core, the
+kernels loaded by one carved turn first), by the wall clock or the process's CPU time,
+and prints the medians, the ratio new/old and its per-round range, the load average,
+and the cell-by-cell comparison of the two trees' diagrams: the status and the verdict
+(skid status) of every cell, and the largest relative change of the maximum pressure
+and (where both trees expose them) of the radii. ``--snow same`` is
+``LinearSnow(3e8, yield_pressure=220e3)``, the case of ``bench_speed.py`` (the ``hard``
+preset changed after c483968).
+
+    python benchmarks/bench_diagram.py [--repeat N] [--snow hard]
+    python benchmarks/bench_diagram.py --old /path/to/old/src --new src [--rounds 3]
+        [--clock cpu] [--snow same|hard]
 """
 
 from __future__ import annotations
 
 import argparse
+import json
+import os
 import statistics
+import subprocess
+import sys
+import tempfile
 import time
+from pathlib import Path
 
 import numpy as np
 
@@ -19,12 +39,131 @@ import skicarve as sc
 from skicarve.analyses.limits import carving_diagram, carving_limit
 from skicarve.model.snow import snow_preset
 
+#: The worker of the same-run comparison: one diagram in this process (argv: snow, clock,
+#: the .npz file for its cells); prints its time as JSON.
+WORKER = r"""
+import json, os, sys, time
+import numpy as np
+if hasattr(os, "sched_setaffinity"):
+    os.sched_setaffinity(0, {min(os.sched_getaffinity(0))})
+import skicarve as sc
+from skicarve.analyses import limits
+from skicarve.analyses.limits import carving_diagram
+A = sc.builtin_ski("A")
+snow = sc.LinearSnow(3e8, yield_pressure=220e3) if sys.argv[1] == "same" else sc.snow_preset(sys.argv[1])
+clock = time.process_time if sys.argv[2] == "cpu" else time.perf_counter
+radii = {}
+try:  # the radii of the cells, where the tree fills its diagram from lines of turns
+    from skicarve.analyses import diagram as _dg
+    _fill = _dg._Cells.fill
+    def _record(self, i, line):
+        def tee():
+            for j, (v, t) in enumerate(line):
+                radii[(i, j)] = getattr(t, "radius", None)
+                yield v, t
+        return _fill(self, i, tee())
+    _dg._Cells.fill = _record
+except (ImportError, AttributeError):
+    pass
+sc.carved_turn(A, snow, mass=80, speed=9, slope_deg=20, traverse_deg=90)  # (kernels loaded)
+t = clock()
+d = carving_diagram(A, snow, mass=80, slope_deg=20)
+dt = clock() - t
+r = np.full(d.status.shape, np.nan)
+for (i, j), v in radii.items():
+    r[i, j] = np.nan if v is None else v
+skid = getattr(d, "skid_status", None)
+np.savez(sys.argv[3], status=d.status, max_pressure=d.max_pressure, radius=r, has_radius=bool(radii),
+         skid_status=np.full(d.status.shape, -9) if skid is None else skid)
+print(json.dumps({"seconds": dt, "carved": int((d.status == 0).sum())}))
+"""
+
+
+def _run_worker(src: str, snow: str, clock: str, out: Path) -> dict:
+    env = dict(os.environ, PYTHONPATH=str(Path(src).resolve()))
+    res = subprocess.run(
+        [sys.executable, "-c", WORKER, snow, clock, str(out)], env=env, capture_output=True, text=True
+    )
+    if res.returncode != 0:
+        raise SystemExit(f"the worker failed for {src}:\n{res.stderr[-2000:]}")
+    return json.loads(res.stdout.strip().splitlines()[-1])
+
+
+def _compare_cells(old: Path, new: Path) -> None:
+    """Print the cell-by-cell comparison of two saved diagrams."""
+    a, b = np.load(old), np.load(new)
+    st = a["status"] != b["status"]
+    sk = a["skid_status"] != b["skid_status"]
+    print(f"cells: {st.size}; status differs in {int(st.sum())}, verdict (skid status) in {int(sk.sum())}")
+    for i, j in zip(*np.nonzero(st | sk), strict=True):
+        print(
+            f"  cell ({i}, {j}): status {a['status'][i, j]} -> {b['status'][i, j]}, "
+            f"skid {a['skid_status'][i, j]} -> {b['skid_status'][i, j]}"
+        )
+    both = (a["status"] == 0) & (b["status"] == 0)
+    for name in ("max_pressure", "radius"):
+        if name == "radius" and not (bool(a["has_radius"]) and bool(b["has_radius"])):
+            print("  radii: not exposed by both trees")
+            continue
+        x, y = a[name][both], b[name][both]
+        rel = np.abs(y - x) / np.abs(x)
+        worst = float(np.max(rel)) if rel.size else 0.0
+        n12, n9 = int(np.sum(rel > 1e-12)), int(np.sum(rel > 1e-9))
+        print(
+            f"  {name}: largest relative change over the {int(both.sum())} cells carved in both "
+            f"{worst:.3g}; {n12} cells beyond 1e-12, {n9} beyond 1e-9"
+        )
+
+
+def compare(args) -> None:
+    """The same-run comparison of two trees (``--old``/``--new``)."""
+    times: dict[str, list[float]] = {"old": [], "new": []}
+    carved: dict[str, set[int]] = {"old": set(), "new": set()}
+    loads = [os.getloadavg()[0]] if hasattr(os, "getloadavg") else []
+    with tempfile.TemporaryDirectory() as tmp:
+        files = {w: Path(tmp) / f"{w}.npz" for w in ("old", "new")}
+        for i in range(args.rounds):
+            for which in ("old", "new") if i % 2 == 0 else ("new", "old"):
+                r = _run_worker(getattr(args, which), args.snow, args.clock, files[which])
+                times[which].append(r["seconds"])
+                carved[which].add(r["carved"])
+            if loads:
+                loads.append(os.getloadavg()[0])
+            print(f"round {i + 1}/{args.rounds} done", file=sys.stderr, flush=True)
+        print(f"old: {args.old}\nnew: {args.new}")
+        print(
+            f"carving diagram 40 x 37, ski A, 80 kg, 20 deg, snow {args.snow!r}; {args.rounds} rounds, "
+            f"old/new alternating, one core, {args.clock} clock"
+            + (f"; load average {min(loads):.1f}-{max(loads):.1f} on {os.cpu_count()} cores" if loads else "")
+        )
+        t_old, t_new = statistics.median(times["old"]), statistics.median(times["new"])
+        per = [n / o for o, n in zip(times["old"], times["new"], strict=True)]
+        print(
+            f"median old {t_old:.3f} s, new {t_new:.3f} s, new/old {t_new / t_old:.3f} "
+            f"(per round {min(per):.3f}-{max(per):.3f}); carved cells old {sorted(carved['old'])}, "
+            f"new {sorted(carved['new'])}"
+        )
+        _compare_cells(files["old"], files["new"])
+
 
 def main() -> None:
-    ap = argparse.ArgumentParser()
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--repeat", type=int, default=1, help="diagram repeats (median)")
-    ap.add_argument("--snow", default="hard")
+    ap.add_argument("--snow", default=None, help="a snow preset, or 'same' (default: hard; with --old: same)")
+    ap.add_argument("--old", help="src folder of the baseline tree (same-run comparison)")
+    ap.add_argument("--new", help="src folder of the new tree (with --old)")
+    ap.add_argument("--rounds", type=int, default=3, help="rounds of the comparison (with --old)")
+    ap.add_argument(
+        "--clock", choices=("wall", "cpu"), default="wall", help="the comparison's clock (with --old)"
+    )
     args = ap.parse_args()
+    if (args.old is None) != (args.new is None):
+        ap.error("--old and --new go together")
+    if args.old is not None:
+        args.snow = args.snow or "same"
+        compare(args)
+        return
+    args.snow = args.snow or "hard"
     ski = sc.builtin_ski("A")
     snow = snow_preset(args.snow)
     times, diag = [], None

@@ -19,30 +19,40 @@ from ..model.constants import GRAVITY
 from ..model.snow import SnowLaw
 from ..solvers.backend import Backend, kernels, line_reaction
 from ..solvers.discretisation import Discretisation
-from ..solvers.fem import QUADRATURE_BUDGET, split_rule
-from ..solvers.mesh import HermiteMesh
+from ..solvers.fem import QUADRATURE_BUDGET, _gauss_kink_constant, split_rule
+from ..solvers.mesh import HermiteMesh, _gauss
 from .edge import EdgeGeometry, _stretches
 from .result import CONVERGED, MAX_PENETRATION, NON_FINITE, OUTSIDE_MODEL, outside_model_message
 
 
-def _yield_check(snow: SnowLaw, x, e_max, ag, tg, wg_half, post_w, e_edge, contact_area):
-    """The yield-check scalars of :class:`Equilibrium` (docs/model.md §2, issue: carve or
-    skid); ``e_max`` is the deepest penetration of the whole ski [m]. (The field
-    ``yielded`` over the width grid is :func:`_yielded`.)"""
+def _yield_margin(snow: SnowLaw, e_max) -> dict:
+    """The yield check's margin (docs/model.md §2, issue: carve or skid): the scalars of
+    :class:`Equilibrium` that need only ``e_max``, the deepest penetration of the whole
+    ski [m] (a diagram's verdict reads only these; the area where the snow yields is
+    :func:`_yield_area`)."""
     py = snow.yield_pressure
     if py is None:
         return {}
-    pe = snow.elastic_pressure
-    emax = float(pe(e_max))
-    area = float(np.sum(post_w * snow.yield_width(ag, tg, wg_half)))
+    emax = float(snow.elastic_pressure(e_max))
     return dict(
         yield_pressure=float(py),
         yield_exceeded=bool(emax > py),
+        yield_margin=emax / py,
+        elastic_max_pressure=emax,
+    )
+
+
+def _yield_area(snow: SnowLaw, x, ag, tg, wg_half, post_w, e_edge, contact_area) -> dict:
+    """The yield check's area, share of the contact and stretches along the loaded edge
+    where ``k e > p_y`` (the fields ``yielded`` over the width grid are :func:`_yielded`)."""
+    py = snow.yield_pressure
+    if py is None:
+        return {}
+    area = float(np.sum(post_w * snow.yield_width(ag, tg, wg_half)))
+    return dict(
         yield_area=area,
         yield_share=area / contact_area if contact_area > 0 else 0.0,
-        yield_margin=emax / py,
-        yield_stretches=_stretches(x, pe(e_edge) - py),
-        elastic_max_pressure=emax,
+        yield_stretches=_stretches(x, snow.elastic_pressure(e_edge) - py),
     )
 
 
@@ -216,24 +226,26 @@ def _load_integrals_compiled(
 ):
     """:func:`_load_integrals` with the loads and their element and cumulative sums in the
     kernel ``status.load_integrals`` (the same operations in the same order: the same
-    numbers); the contact-aware corrections as before."""
+    numbers), and the contact-aware corrections by ``status.post_split`` (those of
+    :func:`_split_correction`, to round-off)."""
     nx = disc.x.size
     post = disc.post
     sec = disc.sec_all
     s0, s1 = disc.shape_all
     f_all, m_all = fm
-    corr = None
+    dE = np.empty((2, 2, post.n_elements))  # (zeros from post_split without a cut)
+    d_area = 0.0
     if split and snow.kernel_parameters() is not None:
-        # (the corrections read the snow's loads at the post points only)
-        corr = _split_correction(disc, snow, u, Fz, edge.a_all, edge.t_all, sec["half_width"], r, backend)
-    dE = _no_correction(post.n_elements) if corr is None else corr[0]
-    dE.flags.writeable = False  # (read-only in both cases: one compiled signature)
+        d_area = _split_correction_compiled(disc, snow, u, Fz, edge, r, kern, dE)
+    else:
+        dE[:] = 0.0
+    dE.flags.writeable = False  # (read-only, as every input of the kernel: one compiled signature)
     Qx, Nint, Mxx = kern.load_integrals(
         f_all,
         m_all,
         np.ascontiguousarray(r.f),
         np.ascontiguousarray(r.m),
-        _dead_load_factor(disc),
+        -np.asarray(sec["line_density"]) * GRAVITY,  # the dead load's -ρ g [N/m]
         edge.cos_all,
         s0,
         s1,
@@ -245,22 +257,57 @@ def _load_integrals_compiled(
         post.le,
         dE,
     )
-    contact_area = float(np.sum(post.wg.ravel() * r.width[nx:]))
-    if corr is not None:
-        contact_area += corr[1]
+    contact_area = float(np.sum(post.wg.ravel() * r.width[nx:])) + d_area
     return r, fm, (Qx, Nint, Mxx), contact_area
 
 
-@functools.lru_cache(maxsize=16)
-def _dead_load_factor(disc: Discretisation) -> np.ndarray:
-    """``-ρ g`` [N/m] at all post points (the dead load is this times cos φ, as
-    :func:`_load_integrals` computes it)."""
-    return -np.asarray(disc.sec_all["line_density"]) * GRAVITY
+def _ro(a) -> np.ndarray:
+    """``a`` as a read-only contiguous float or int array (one argument type for the kernel,
+    whichever flags the caller's arrays have: numba compiles once per type)."""
+    a = np.ascontiguousarray(a)
+    if a.flags.writeable:
+        a = a.view()
+        a.flags.writeable = False
+    return a
 
 
-@functools.lru_cache(maxsize=16)
-def _no_correction(ne: int) -> np.ndarray:
-    """The zero corrections (2, 2, ne) of the plain rule (read-only)."""
-    z = np.zeros((2, 2, ne))
-    z.flags.writeable = False
-    return z
+def _split_correction_compiled(disc: Discretisation, snow: SnowLaw, u, Fz, edge, r, kern, dE) -> float:
+    """:func:`_split_correction` by the kernel ``status.post_split``: the corrections of
+    the element integrals into ``dE`` (zeros where no element is cut); returns that of the
+    contact area [m²]. (The dofs and the ski's profile go in writable and the rest
+    read-only, so that the kink helpers the kernel shares with the assembly,
+    ``kinks._point_fields`` and ``_interp1``, keep their one compiled signature.)"""
+    post = disc.post
+    law = snow.kernel_parameters()
+    assert law is not None  # (the caller checks)
+    arrays = disc.arrays
+    table = disc.post_stations
+    gx, gw = _gauss(post.n_gauss)
+    n_cut, d_area = kern.post_split(
+        np.array(u, dtype=float),  # (u and the profile writable: as the assembly passes them)
+        _ro(disc.mesh.nodes),
+        _ro(post.nodes),
+        _ro(post.xg.ravel()),
+        _ro(post.wg.ravel()),
+        _ro(edge.a_all),
+        _ro(edge.t_all),
+        _ro(disc.sec_all["half_width"]),
+        _ro(r.f),
+        _ro(r.m),
+        _ro(r.width),
+        _ro(table["st_e"].astype(np.int64)),
+        _ro(table["st_x"]),
+        _ro(table["st_jc"]),
+        _ro(table["st_jw"]),
+        np.array(arrays.x),
+        np.array(arrays.half_width),
+        np.array(arrays.camber),
+        _gauss_kink_constant(post.n_gauss) * float(law[0]),
+        float(law[0]),
+        float(law[1]),
+        QUADRATURE_BUDGET * (abs(Fz) + arrays.mass * GRAVITY),
+        _ro(gx),
+        _ro(0.5 * gw),
+        dE,
+    )
+    return float(d_area) if n_cut else 0.0

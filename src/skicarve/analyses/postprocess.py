@@ -31,7 +31,8 @@ from .fields import (
     _load_integrals,
     _max_pressure,
     _penetration,
-    _yield_check,
+    _yield_area,
+    _yield_margin,
     _yielded,
 )
 from .result import CONVERGED, Equilibrium, Method, _State
@@ -73,8 +74,9 @@ def postprocess(
     The fields come in groups, each computed, all at once, when one of them is first
     read (:class:`_LazyEquilibrium`): the solver's scalars and ``x`` at once; the edge
     geometry (h, φ, the loaded edge, the turn radius); the loads (Q, M, N, f, m, the
-    contact); the largest pressure; the yield check's scalars; the pressure field across
-    the width (and where it yielded); the status, which needs the edge, the loads (the
+    contact); the largest pressure; the yield check's margin (from the deepest
+    penetration alone: what a diagram's verdict reads); the area and stretches where the
+    snow yields; the pressure field across the width (and where it yielded); the status, which needs the edge, the loads (the
     balance) and the largest pressure. A turn, sweep or diagram that reads only some
     fields pays for only their groups.
     """
@@ -182,15 +184,26 @@ def _pmax_fields(lz: _Lazy) -> dict:
 
 
 def _yield_fields(lz: _Lazy, eq) -> dict:
-    """The yield check's scalars (and the elastic largest pressure), without the pressure
-    field across the width (a diagram reads only these)."""
-    disc, snow = lz.disc, lz.snow
+    """The yield check's margin (and the elastic largest pressure): what a diagram's
+    verdict reads, from the deepest penetration alone."""
+    defaults = dict(
+        yield_pressure=None,
+        yield_exceeded=False,
+        yield_margin=None,
+        elastic_max_pressure=eq.max_pressure,
+    )
+    return defaults | _yield_margin(lz.snow, eq.max_penetration)
+
+
+def _yield_area_fields(lz: _Lazy, eq) -> dict:
+    """The yield check's area, share and stretches (without the pressure field across
+    the width)."""
+    disc = lz.disc
     nx = disc.x.size
     edge = lz.edge()
-    ycheck = _yield_check(
-        snow,
+    area = _yield_area(
+        lz.snow,
         disc.x,
-        eq.max_penetration,
         edge.a_all[nx:],
         edge.t_all[nx:],
         disc.sec_all["half_width"][nx:],
@@ -198,16 +211,7 @@ def _yield_fields(lz: _Lazy, eq) -> dict:
         edge.e_edge,
         eq.contact_area,
     )
-    defaults = dict(
-        yield_pressure=None,
-        yield_exceeded=False,
-        yield_area=0.0,
-        yield_share=0.0,
-        yield_margin=None,
-        yield_stretches=[],
-        elastic_max_pressure=eq.max_pressure,
-    )
-    return defaults | ycheck
+    return dict(yield_area=0.0, yield_share=0.0, yield_stretches=[]) | area
 
 
 def _pressure_fields(lz: _Lazy, eq) -> dict:
@@ -251,10 +255,8 @@ _GROUP_FIELDS = {
         "contact_lo contact_hi"
     ),
     "pmax": "max_pressure max_pressure_x max_penetration",
-    "yield": (
-        "yield_pressure yield_exceeded yield_area yield_share yield_margin yield_stretches "
-        "elastic_max_pressure"
-    ),
+    "yield": "yield_pressure yield_exceeded yield_margin elastic_max_pressure",
+    "yield_area": "yield_area yield_share yield_stretches",
     "pressure": "y pressure edge_pressure yielded",
     "status": "status message",
 }
@@ -309,7 +311,12 @@ for _name in _GROUP_OF:
     setattr(_LazyEquilibrium, _name, _LazyField(_name))
 
 
-_DEPENDENT = {"yield": _yield_fields, "pressure": _pressure_fields, "status": _status_fields}
+_DEPENDENT = {
+    "yield": _yield_fields,
+    "yield_area": _yield_area_fields,
+    "pressure": _pressure_fields,
+    "status": _status_fields,
+}
 
 
 def _rebuild(values: dict) -> Equilibrium:

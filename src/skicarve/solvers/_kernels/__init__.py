@@ -90,6 +90,7 @@ def load() -> SimpleNamespace | None:
         trial_edge=edge.trial_edge,
         edge_arrays=status.edge_arrays,  # (status: the post-processing's passes)
         load_integrals=status.load_integrals,
+        post_split=status.post_split,
         shoot_rhs=rk45.shoot_rhs,
         rk45_piece=rk45.rk45_piece,
     )

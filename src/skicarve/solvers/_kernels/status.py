@@ -18,6 +18,8 @@ import numpy as np
 from ._jit import jit
 from .circle import fit_circle
 from .edge import _fit_points, _row
+from .kinks import KINK_ITERATIONS, KINK_XTOL, _interp1, _point_fields
+from .line import _law_section
 
 _U = np.uint64  # cast of an index known to be >= 0 (see linalg.block_lu)
 
@@ -112,3 +114,256 @@ def load_integrals(f_all, m_all, rf, rm, dead, cos_all, s0, s1, Fz, My, Mx, nx, 
         Q[_U(e + 1)] = Q[_U(e)] + e0f
         Nint[_U(e + 1)] = Nint[_U(e)] + e0m
     return Q, Nint, M
+
+
+@jit
+def _fe_element(nodes, x):
+    """The element of the mesh ``nodes`` that ``x`` lies in, as ``HermiteMesh.evaluate``
+    finds it (``searchsorted(nodes, x, "right") - 1``, clipped to the elements)."""
+    lo = 0
+    hi = nodes.size
+    while lo < hi:  # (first node > x)
+        mid = (lo + hi) // 2
+        if nodes[_U(mid)] <= x:
+            lo = mid + 1
+        else:
+            hi = mid
+    return min(max(lo - 1, 0), nodes.size - 2)
+
+
+@jit
+def _section_at(u, nodes, x, xs, ws, cs):
+    """``(a, tan φ, w)`` at ``x`` [m]: ``a = h + c``, the fields of the dofs ``u`` on the mesh
+    ``nodes`` and the ski data ``(xs, ws, cs)`` interpolated (as ``fields._split_correction``'s
+    ``fields_at``)."""
+    e = _fe_element(nodes, x)
+    h, phi, _, _, _, _ = _point_fields(u, e, nodes[_U(e)], nodes[_U(e + 1)], x)
+    return h + _interp1(x, xs, cs), math.tan(phi), _interp1(x, xs, ws)
+
+
+@jit
+def _post_bounds(nx, ng, p_nodes, xg, an_all, t_all, w_all, ey, c_gk, st_e, st_jc, st_jw, cand, bound):
+    """The kink candidates of the post mesh and their error bounds [N] (as
+    ``contact_rule._kink_bounds``): ``cand`` (4, m) rows element, sample, function and
+    ``bound`` (m + stations); returns the number of contact candidates."""
+    ne = p_nodes.size - 1
+    ns = ng + 2
+    nf = 4 if math.isfinite(ey) else 2
+    tmax = np.empty(ne)
+    C = np.empty(ne)
+    F = np.empty((ns, 4))
+    X = np.empty(ns)
+    nc = 0
+    for e in range(ne):
+        i0 = 0.0
+        tm = 0.0
+        for s in range(ns):
+            if s == 0:
+                p = e
+                X[0] = p_nodes[_U(e)]
+            elif s == ns - 1:
+                p = e + 1
+                X[_U(s)] = p_nodes[_U(e + 1)]
+            else:
+                p = nx + e * ng + s - 1
+                X[_U(s)] = xg[_U(e * ng + s - 1)]
+            a = an_all[_U(p)]
+            t = abs(t_all[_U(p)])
+            w = w_all[_U(p)]
+            tw = t * w
+            F[_U(s), 0] = tw - a
+            F[_U(s), 1] = -tw - a
+            F[_U(s), 2] = F[_U(s), 0] - ey
+            F[_U(s), 3] = F[_U(s), 1] - ey
+            width = min(2.0 * w, max(F[_U(s), 0], 0.0) / max(t, 1e-300))
+            if width > i0 or s == 0:
+                i0 = width
+            if t > tm or s == 0:
+                tm = t
+        le = p_nodes[_U(e + 1)] - p_nodes[_U(e)]
+        C[_U(e)] = c_gk * i0 * le * le
+        tmax[_U(e)] = tm
+        for i in range(ns - 1):
+            for j in range(nf):
+                if (F[_U(i), _U(j)] > 0.0) != (F[_U(i + 1), _U(j)] > 0.0):
+                    cand[0, _U(nc)] = e
+                    cand[1, _U(nc)] = i
+                    cand[2, _U(nc)] = j
+                    bound[_U(nc)] = (
+                        C[_U(e)] * abs(F[_U(i + 1), _U(j)] - F[_U(i), _U(j)]) / (X[_U(i + 1)] - X[_U(i)])
+                    )
+                    nc += 1
+    for s in range(st_e.size):
+        e = st_e[_U(s)]
+        bound[_U(nc + s)] = C[_U(e)] * (st_jc[_U(s)] + tmax[_U(e)] * st_jw[_U(s)])
+    return nc
+
+
+@jit
+def _locate(u, nodes, xa, xb, fa, fb, j, ey, x_tol, xs, ws, cs):
+    """x [m] of the kink of function ``j`` bracketed by ``[xa, xb]`` (values ``fa, fb``), by
+    the Illinois method of ``contact_rule._locate_kinks``."""
+    sign = 1.0 if j % 2 == 0 else -1.0
+    shift = ey if j >= 2 else 0.0
+    for _ in range(KINK_ITERATIONS):
+        d = fb - fa
+        xc = xb - fb * (xb - xa) / d if d != 0.0 else xb
+        xc = min(max(xc, min(xa, xb)), max(xa, xb))
+        a, t, w = _section_at(u, nodes, xc, xs, ws, cs)
+        fc = sign * abs(t) * w - a - shift
+        if (fc > 0.0) == (fb > 0.0):
+            fa = 0.5 * fa
+        else:
+            xa = xb
+            fa = fb
+        step = abs(xc - xb)
+        xb = xc
+        fb = fc
+        if not step > x_tol:
+            break
+    return xb
+
+
+@jit
+def post_split(
+    u,
+    nodes,
+    p_nodes,
+    xg,
+    wg,
+    a_all,
+    t_all,
+    w_all,
+    rf,
+    rm,
+    rw,
+    st_e,
+    st_x,
+    st_jc,
+    st_jw,
+    xs,
+    ws,
+    cs,
+    c_gk,
+    k,
+    ey,
+    budget,
+    gx,
+    gw,
+    dE,
+):
+    """The contact-aware corrections of the post-processing's integrals (what
+    ``fields._split_correction`` computes with numpy, the rule of
+    :func:`skicarve.solvers.contact_rule.split_rule` on the post mesh): the corrections of
+    the element integrals into ``dE`` (2, 2, ne) (zeros where no element is cut) and the
+    correction of the contact area [m²], returned with the number of elements cut (0: the
+    plain rule is within ``budget``).
+
+    ``u`` the dofs on the FE mesh ``nodes``; ``p_nodes``, ``xg``, ``wg`` the post mesh's nodes
+    (the grid x) and Gauss points and weights (raveled); ``a_all, t_all, w_all`` and the
+    snow's line force, torque and contact width ``rf, rm, rw`` at all post points (the grid
+    x first); the post mesh's station table ``st_*``; the ski data ``xs, ws, cs``; ``c_gk``
+    the Gauss rule's kink constant times k; ``gx``, ``gw`` the Gauss points and weights on
+    [0, 1] (weights summing to 1)."""
+    nx = p_nodes.size
+    ne = nx - 1
+    ng = gx.size
+    nf = 4 if math.isfinite(ey) else 2
+    m_max = ne * (ng + 1) * nf
+    cand = np.empty((3, m_max), np.int64)
+    bound = np.empty(m_max + st_e.size)
+    nc = _post_bounds(nx, ng, p_nodes, xg, a_all, t_all, w_all, ey, c_gk, st_e, st_jc, st_jw, cand, bound)
+    nb = nc + st_e.size
+    total = 0.0
+    for c in range(nb):
+        total += bound[_U(c)]
+    dE[:] = 0.0
+    if not total > budget:
+        return 0, 0.0
+    order = np.argsort(bound[:nb], kind="mergesort")
+    flag = np.ones(nb, np.bool_)
+    acc = 0.0
+    for r in range(nb):
+        acc += bound[order[_U(r)]]
+        if acc <= budget:
+            flag[order[_U(r)]] = False
+        else:
+            break
+    x_tol = math.inf
+    for e in range(ne):
+        x_tol = min(x_tol, p_nodes[_U(e + 1)] - p_nodes[_U(e)])
+    x_tol *= KINK_XTOL
+    ke = np.empty(nb, np.int64)
+    kx = np.empty(nb)
+    m = 0
+    for c in range(nb):
+        if not flag[_U(c)]:
+            continue
+        if c < nc:
+            e = cand[0, _U(c)]
+            i = cand[1, _U(c)]
+            j = cand[2, _U(c)]
+            pa = e if i == 0 else nx + e * ng + i - 1
+            pb = e + 1 if i == ng else nx + e * ng + i
+            xa = p_nodes[_U(e)] if i == 0 else xg[_U(e * ng + i - 1)]
+            xb = p_nodes[_U(e + 1)] if i == ng else xg[_U(e * ng + i)]
+            sa = 1.0 if j % 2 == 0 else -1.0
+            fa = sa * abs(t_all[_U(pa)]) * w_all[_U(pa)] - a_all[_U(pa)]
+            fb = sa * abs(t_all[_U(pb)]) * w_all[_U(pb)] - a_all[_U(pb)]
+            if j >= 2:
+                fa -= ey
+                fb -= ey
+            kx[_U(m)] = _locate(u, nodes, xa, xb, fa, fb, j, ey, x_tol, xs, ws, cs)
+            ke[_U(m)] = e
+        else:
+            s = c - nc
+            kx[_U(m)] = st_x[_U(s)]
+            ke[_U(m)] = st_e[_U(s)]
+        m += 1
+    # the pieces of each cut element, by element and then along x (contact_rule._split_points)
+    o1 = np.argsort(kx[:m], kind="mergesort")
+    o2 = np.argsort(ke[:m][o1], kind="mergesort")
+    order_k = o1[o2]
+    n_cut = 0
+    area = 0.0
+    r = 0
+    while r < m:
+        e = ke[order_k[_U(r)]]
+        r_end = r
+        while r_end < m and ke[order_k[_U(r_end)]] == e:
+            r_end += 1
+        n_cut += 1
+        x_end = p_nodes[_U(e + 1)]
+        p0 = p_nodes[_U(e)]
+        sf0 = sm0 = sf1 = sm1 = 0.0
+        for q in range(r, r_end + 1):
+            p1 = kx[order_k[_U(q)]] if q < r_end else x_end
+            L = p1 - p0
+            for g in range(ng):
+                xq = p0 + L * gx[_U(g)]
+                wq = L * gw[_U(g)]
+                a, t, w = _section_at(u, nodes, xq, xs, ws, cs)
+                f, mm, _, _, _, width = _law_section(k, ey, a, t, w)
+                lever = wq * (x_end - xq)
+                sf0 += wq * f
+                sm0 += wq * mm
+                sf1 += lever * f
+                sm1 += lever * mm
+                area += wq * width
+            p0 = p1
+        r = r_end
+        # minus the plain rule of the element
+        for g in range(ng):
+            q = e * ng + g
+            wgt = wg[_U(q)]
+            w1 = wgt * (x_end - xg[_U(q)])
+            sf0 -= wgt * rf[_U(nx + q)]
+            sm0 -= wgt * rm[_U(nx + q)]
+            sf1 -= w1 * rf[_U(nx + q)]
+            sm1 -= w1 * rm[_U(nx + q)]
+            area -= wgt * rw[_U(nx + q)]
+        dE[0, 0, _U(e)] = sf0
+        dE[0, 1, _U(e)] = sm0
+        dE[1, 0, _U(e)] = sf1
+        dE[1, 1, _U(e)] = sm1
+    return n_cut, area
