@@ -73,8 +73,10 @@ r = np.full(d.status.shape, np.nan)
 for (i, j), v in radii.items():
     r[i, j] = np.nan if v is None else v
 skid = getattr(d, "skid_status", None)
+shear = getattr(d, "shear_margin", None)
 np.savez(sys.argv[3], status=d.status, max_pressure=d.max_pressure, radius=r, has_radius=bool(radii),
-         skid_status=np.full(d.status.shape, -9) if skid is None else skid)
+         skid_status=np.full(d.status.shape, -9) if skid is None else skid,
+         shear_margin=np.full(d.status.shape, np.nan) if shear is None else shear)
 print(json.dumps({"seconds": dt, "carved": int((d.status == 0).sum())}))
 """
 
@@ -101,11 +103,13 @@ def _compare_cells(old: Path, new: Path) -> None:
             f"skid {a['skid_status'][i, j]} -> {b['skid_status'][i, j]}"
         )
     both = (a["status"] == 0) & (b["status"] == 0)
-    for name in ("max_pressure", "radius"):
+    for name in ("max_pressure", "shear_margin", "radius"):
         if name == "radius" and not (bool(a["has_radius"]) and bool(b["has_radius"])):
             print("  radii: not exposed by both trees")
             continue
         x, y = a[name][both], b[name][both]
+        if name == "shear_margin" and not (np.isfinite(x).any() and np.isfinite(y).any()):
+            continue  # (no shear strength)
         rel = np.abs(y - x) / np.abs(x)
         worst = float(np.max(rel)) if rel.size else 0.0
         n12, n9 = int(np.sum(rel > 1e-12)), int(np.sum(rel > 1e-9))

@@ -76,9 +76,9 @@ def postprocess(
     geometry (h, φ, the loaded edge, the turn radius); the loads (Q, M, N, f, m, the
     contact); the largest pressure; the yield check's margin (from the deepest
     penetration alone: what a diagram's verdict reads); the area and stretches where the
-    snow yields; the pressure field across the width (and where it yielded); the status, which needs the edge, the loads (the
-    balance) and the largest pressure. A turn, sweep or diagram that reads only some
-    fields pays for only their groups.
+    snow yields; the pressure field across the width (and where it yielded); the status,
+    which needs the edge, the loads (the balance) and the largest pressure. A turn, sweep
+    or diagram that reads only some fields pays for only their groups.
     """
     lazy = _Lazy(disc, snow, np.asarray(u), float(Mx), float(Fz), float(My), int(status), message)
     lazy.options = (n_width, split, backend, check)
