@@ -107,6 +107,8 @@ def _compare_cells(old: Path, new: Path) -> None:
         if name == "radius" and not (bool(a["has_radius"]) and bool(b["has_radius"])):
             print("  radii: not exposed by both trees")
             continue
+        if name not in a.files or name not in b.files:
+            continue  # (a file of an older worker)
         x, y = a[name][both], b[name][both]
         if name == "shear_margin" and not (np.isfinite(x).any() and np.isfinite(y).any()):
             continue  # (no shear strength)
