@@ -19,7 +19,10 @@ Cases (the targets of issue 20):
 - ``skicarve solve example --Fz 1200 --edging-angle 50``, the whole process, by the wall
   clock and by its CPU time (user + system);
 - the first use of the kernels: numba's compilation into an empty cache, and their
-  load from the cache (``NUMBA_CACHE_DIR`` a fresh folder per tree).
+  load from the cache (``NUMBA_CACHE_DIR`` a fresh folder per tree); the first solve of
+  a process on ``backend="auto"`` into an empty cache (the new tree answers with the
+  numpy code and builds the kernels in the background) and the time until the kernels
+  are ready. Every other case runs with ``SKICARVE_BACKGROUND_COMPILE=0``.
 
 Run: ``python benchmarks/bench_speed.py --old /path/to/old/src --new src [--rounds 5]
 [--quick]`` (e.g. ``--old`` a ``git worktree`` of the baseline commit).
@@ -105,6 +108,9 @@ LOAD = (
 
 
 def _env(src: str, **extra) -> dict:
+    # (backend="auto" compiles in-process, as in the old trees: no background build of the
+    # kernels runs beside a timing; first_auto times the background route itself)
+    extra.setdefault("SKICARVE_BACKGROUND_COMPILE", "0")
     return dict(os.environ, PYTHONPATH=str(Path(src).resolve()), **extra)
 
 
@@ -170,6 +176,34 @@ def first_use(src: str) -> tuple[float, float, float, float]:
     return float(cold.stdout.split()[-1]), float(warm.stdout.split()[-1]), cpu[0], cpu[1]
 
 
+#: The first solve of a process on ``backend="auto"`` (the default), whole process.
+FIRST_AUTO = (
+    "import skicarve as sc\n"
+    "sc.equilibrium(sc.builtin_ski('example'), Fz=1200.0, edging_angle_deg=50.0).converged\n"
+)
+
+
+def first_auto(src: str) -> tuple[float, float]:
+    """Into an empty numba cache: the wall time of a process's first solve on
+    ``backend="auto"`` [s] (the old trees compile the kernels in it; the new one runs the
+    numpy code and builds them in the background), and the wall time from its start until
+    the kernels are ready [s] (the background build's stamp; the old trees: the same)."""
+    with tempfile.TemporaryDirectory() as cache:
+        env = _env(src, NUMBA_CACHE_DIR=cache, SKICARVE_BACKGROUND_COMPILE="")
+        t = time.perf_counter()
+        subprocess.run([sys.executable, "-c", FIRST_AUTO], env=env, capture_output=True, check=True)
+        first = time.perf_counter() - t
+        folder = Path(cache)
+        ready = first
+        if any(folder.glob("*/skicarve-kernels.lock")):  # (a background build was started)
+            done = ("*/skicarve-kernels.ready", "*/skicarve-kernels.failed")
+            while time.perf_counter() - t < 3600 and not any(any(folder.glob(g)) for g in done):
+                time.sleep(0.25)
+            ready = time.perf_counter() - t
+            time.sleep(1.0)  # (the build process exits after its stamp)
+        return first, ready
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--old", required=True, help="src folder of the old tree")
@@ -200,6 +234,9 @@ def main() -> None:
                 r["kernels: load from the cache"] = (warm, 0)
                 r["all kernels + groove: compile, CPU"] = (cold_all, 0)
                 r["all kernels + groove: from cache, CPU"] = (warm_all, 0)
+                first, ready = first_auto(src)
+                r["first 'auto' solve, empty cache (wall)"] = (first, 0)
+                r["  ... until the kernels are ready (wall)"] = (ready, 0)
             runs[which].append(r)
         if loads:
             loads.append(os.getloadavg()[0])

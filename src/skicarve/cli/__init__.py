@@ -61,6 +61,7 @@ REGISTRY: list[tuple[str, str, str]] = [
     ("compare", "_compare", "register"),
     ("design", "_design", "register"),
     ("explore", "_explore", "register"),
+    ("warm-up", "_warm_up", "register"),
 ]
 
 #: Names this package re-exports from its modules (imported on first access).

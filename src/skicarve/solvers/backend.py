@@ -11,7 +11,11 @@ Every public entry point that solves (:func:`skicarve.equilibrium`,
   :class:`~skicarve.InputError` when numba is not installed (``pip install
   skicarve[fast]``) or the kernels fail to build;
 - ``"auto"`` (the default): the kernels when numba is installed and they build,
-  unless the environment variable ``SKICARVE_NUMBA`` is ``0``.
+  unless the environment variable ``SKICARVE_NUMBA`` is ``0``. While numba's cache does
+  not hold them yet (the first use of an installation) they are built in a background
+  process and ``"auto"`` runs the numpy code until they are ready
+  (:mod:`skicarve.solvers._kernels.stamp`; ``SKICARVE_BACKGROUND_COMPILE=0`` compiles
+  them in the calling process instead, as ``"numba"`` always does).
 
 Both give the same results to round-off (``tests/test_kernels.py``). The kernels know
 the built-in snow laws (those whose :meth:`~skicarve.model.snow.SnowLaw.kernel_parameters`
@@ -19,7 +23,8 @@ is not None) and meshes with :data:`~skicarve.solvers._kernels.NG` Gauss points 
 element; any other law or mesh runs the numpy code whatever the backend.
 
 Nothing here is switched at run time: the only state is the cache of the loaded
-kernels (:func:`skicarve.solvers._kernels.load`).
+kernels (:func:`skicarve.solvers._kernels.load`) and, for ``"auto"``, whether the
+background build has finished.
 """
 
 from __future__ import annotations
@@ -34,6 +39,7 @@ from .._errors import InputError
 from ..model import geometry
 from ..model.snow import LineReaction, SnowLaw
 from . import _kernels
+from ._kernels.stamp import may_load
 
 Backend = Literal["auto", "numba", "numpy"]
 BACKENDS: tuple[Backend, ...] = ("auto", "numba", "numpy")
@@ -45,6 +51,11 @@ ENV_VAR = "SKICARVE_NUMBA"
 
 def _env() -> str:
     return os.environ.get(ENV_VAR, "").strip()
+
+
+def numba_off() -> bool:
+    """Whether ``SKICARVE_NUMBA=0`` turns the kernels off for ``"auto"``."""
+    return _env() == "0"
 
 
 def check_backend(backend) -> Backend:
@@ -63,7 +74,7 @@ def kernels(backend: Backend = "auto") -> SimpleNamespace | None:
         For an unknown backend, or ``"numba"`` without working kernels.
     """
     backend = check_backend(backend)
-    if backend == "numpy" or (backend == "auto" and _env() == "0"):
+    if backend == "numpy" or (backend == "auto" and (_env() == "0" or not may_load())):
         return None
     ns = _kernels.load()
     if ns is None and backend == "numba":

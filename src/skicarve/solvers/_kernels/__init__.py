@@ -19,15 +19,18 @@ things in single passes without temporaries, by topic:
   groove law's multiple shooting);
 - :mod:`.groove`, :mod:`.groove_assembly`, :mod:`.groove_section`, :mod:`.groove_linalg`:
   the groove law's FE residual, Jacobian and Newton correction;
-- :mod:`.discretise`: a new ski's discretisation (mesh, Hermite basis, sections).
+- :mod:`.discretise`: a new ski's discretisation (mesh, Hermite basis, sections);
+- :mod:`.stamp` (no kernels): the cache's stamp and lock, the background build.
 
 One equilibrium is about 3x faster, a Newton iteration 5x, a shooting solve 12x
 (``benchmarks/bench_equilibrium.py`` and ``bench_shooting.py`` print both paths).
 Which code runs is the ``backend`` argument of the entry points
 (:mod:`skicarve.solvers.backend`); this package only builds the kernels: :func:`load`
 imports numba and the kernel modules on first use (about 0.5 s per process; the first
-run of a new installation also compiles them, about 10 s, then caches the machine code
-next to the sources).
+run of a new installation also compiles them, about 50 s, then caches the machine code
+next to the sources). :mod:`.stamp` knows whether the cache holds them (for
+``backend="auto"``, which builds them in the background meanwhile) and clears the cache
+of kernels that inline a changed module.
 
 The kernels see plain arrays only, in the layout of :mod:`skicarve.solvers.fem`:
 node-major dofs ``(h, h', φ, φ')``, band storage with :data:`KL` = :data:`KU` = 7,
@@ -63,16 +66,21 @@ NG = 4
 def load() -> SimpleNamespace | None:
     """The compiled kernels as a namespace, or None when numba is not installed or the
     kernels fail to build (both logged; the numpy code then runs)."""
+    from . import stamp
+
     try:
         import numba
 
+        stamp.clear_stale()  # (before any kernel reads its cache)
         from . import assembly, circle, edge, fe_newton, linalg, line, rk45, status
     except ImportError:
         logger.info("numba is not installed: the numpy code is used")
         return None
+
     logger.info(
-        "loading the compiled kernels (numba %s); the first run after installing compiles them, ~10 s",
+        "loading the compiled kernels (numba %s)%s",
         numba.__version__,
+        "" if stamp.is_ready() else "; compiling them into an empty cache takes about a minute",
     )
     t0 = time.perf_counter()
     ns = SimpleNamespace(

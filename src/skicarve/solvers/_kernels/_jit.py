@@ -16,9 +16,10 @@ _warned: list[str] = []
 
 def jit(fn=None, *, inline: Literal["never", "always"] = "never"):
     """``numba.njit`` of a kernel, compiled on first use and cached (``cache=True``): only
-    the first run of a new installation pays the compilation (about 10-15 s for all the
-    kernels). numba keeps the cache next to the sources, or, where they are read-only
-    (a system site-packages), in the user's cache folder (``~/.cache/numba``, or
+    the first run of a new installation pays the compilation (about 50 s for all the
+    kernels; ``backend="auto"`` builds them in the background, :mod:`.stamp`). numba
+    keeps the cache next to the sources, or, where they are read-only (a system
+    site-packages), in the user's cache folder (``~/.cache/numba``, or
     ``NUMBA_CACHE_DIR``). Where neither can be written numba refuses ``cache=True``; the
     kernel is then compiled in every process instead, with one warning.
 
