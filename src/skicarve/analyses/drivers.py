@@ -156,12 +156,17 @@ def _starts(disc, snow, warm_start, *, Fz, Mx, phi0, backend):
     return starts
 
 
-def solve_fem(disc, snow, *, Fz, My, Mx, phi0, warm_start, tol, max_iter, backend):
+def solve_fem(disc, snow, *, Fz, My, Mx, phi0, warm_start, tol, max_iter, backend, contact_aware=True):
+    """FE Newton (:func:`~skicarve.solvers.fem.solve_newton`) through the fallback sequence
+    (:func:`_fallbacks`); ``contact_aware=False`` leaves out the contact-aware stage from
+    a warm or the default start (a loose trial of a radius search)."""
     problem = disc.problem(snow, Fz=Fz, My=My, Mx=Mx, phi0=phi0, backend=backend)
     res, ramped, total = _fallbacks(
         "Newton",
         _starts(disc, snow, warm_start, Fz=Fz, Mx=Mx, phi0=phi0, backend=backend),
-        lambda u0, Mx0: solve_newton(problem, u0, Mx0, tol=tol, max_iter=max_iter),
+        lambda u0, Mx0: solve_newton(
+            problem, u0, Mx0, tol=tol, max_iter=max_iter, contact_aware=contact_aware
+        ),
         _fe_ramp_step(
             disc, snow, Fz=Fz, My=My, Mx=Mx, phi0=phi0, tol=tol, max_iter=max_iter, backend=backend
         ),

@@ -297,7 +297,10 @@ def trial_solver(ski: Ski, snow: SnowLaw, *, n_elements: int = 200, backend: Bac
     a sequence of load cases of one ski on one snow (a turn's radius search), with the
     ski, the snow, the mesh and the backend checked and discretised once; each call
     checks only its load and angle. Other snow laws than those the FE path solves
-    directly (the groove law) go through :func:`solve_equilibrium` every time."""
+    directly (the groove law) go through :func:`solve_equilibrium` every time (at its
+    default tolerance). ``tol``: the Newton tolerance (:func:`equilibrium`'s; a radius
+    search solves its trials far from the root to a looser one, and those by the plain
+    Gauss rule without the contact-aware stage)."""
     _validate(ski, snow, 0.0, 0.0, None, 0.0, n_elements, "fem", DEFAULT_BOOT_HALF_LENGTH)
     backend = check_backend(backend)
     if backend == "auto":  # resolved once (each "auto" reads the environment: ~10 times a trial)
@@ -305,7 +308,7 @@ def trial_solver(ski: Ski, snow: SnowLaw, *, n_elements: int = 200, backend: Bac
     n_elements = int(n_elements)
     disc = discretise(ski_arrays(ski), n_elements, DEFAULT_BOOT_HALF_LENGTH)
 
-    def solve(Fz: float, edging_angle_deg: float, warm_start=None) -> Solved:
+    def solve(Fz: float, edging_angle_deg: float, warm_start=None, tol: float = 1e-7) -> Solved:
         if isinstance(snow, GrooveSnow):
             return solve_equilibrium(
                 ski,
@@ -319,7 +322,7 @@ def trial_solver(ski: Ski, snow: SnowLaw, *, n_elements: int = 200, backend: Bac
         Fz = check_finite_range("Fz", Fz, 0.0, 1e5, "N")
         deg = check_finite_range("edging_angle_deg", edging_angle_deg, -89.0, 89.0, "deg")
         phi0 = math.radians(deg)
-        case = _Case(disc, snow, Fz, 0.0, None, phi0, "fem", 1e-7, 60, backend, ski)
+        case = _Case(disc, snow, Fz, 0.0, None, phi0, "fem", tol, 60, backend, ski)
         res = solve_fem(
             disc,
             snow,
@@ -328,9 +331,10 @@ def trial_solver(ski: Ski, snow: SnowLaw, *, n_elements: int = 200, backend: Bac
             Mx=None,
             phi0=phi0,
             warm_start=_warm_state(warm_start),
-            tol=1e-7,
+            tol=tol,
             max_iter=60,
             backend=backend,
+            contact_aware=tol <= 1e-7,
         )
         return _solved(case, res)
 

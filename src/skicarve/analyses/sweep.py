@@ -298,15 +298,22 @@ def turn_line(
 ) -> Iterator[tuple[float, Any]]:
     """Carved turns along one quantity (``along``, a keyword of :func:`skicarve.carved_turn`
     such as ``"traverse_deg"`` or ``"speed"``), each warm-started from the last converged
-    turn of the line. Yields ``(value, Turn or NoCarvedTurnError)`` per value; the
-    consumer decides whether a cell without a carved turn ends the line."""
-    from .turn import carved_turn
+    turn of the line, its radius search started from the equilibria the line has solved
+    (:class:`~skicarve.analyses.turn_memory.LineMemory`: along a line of fixed mass, slope
+    and angulation every trial is a sample of the same ``r_model(φ)``). Yields ``(value,
+    Turn or NoCarvedTurnError)`` per value; the consumer decides whether a cell without a
+    carved turn ends the line."""
+    from .turn import _carved_turn
+    from .turn_memory import LineMemory
 
     warm = None
+    memory = LineMemory()
     for v in values:
         kw: dict[str, Any] = {**fixed, along: float(v)}
         try:
-            t = carved_turn(ski, snow, warm_start=warm, n_elements=n_elements, backend=backend, **kw)
+            t = _carved_turn(
+                ski, snow, warm_start=warm, n_elements=n_elements, backend=backend, memory=memory, **kw
+            )
         except NoCarvedTurnError as exc:
             yield v, exc
             continue

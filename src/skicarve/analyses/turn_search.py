@@ -28,6 +28,7 @@ from ..model.constants import GRAVITY
 from .drivers import shifted_start
 from .equilibrium import Solved, extrapolated_state, trial_solver
 from .result import OUTSIDE_MODEL, Equilibrium, _State, outside_model_message
+from .turn_memory import LineMemory, Sample, memory_search, nearest_pair, quadratic_state, third
 from .turn_result import CONVERGED, EQUILIBRIUM_FAILED, RADIUS_NOT_CONVERGED
 
 logger = logging.getLogger(__name__)
@@ -44,6 +45,22 @@ TurnMethod = Literal["secant", "fixed-point"]
 _NO_TURN = -1
 
 
+#: The Newton tolerance of the equilibria of :func:`skicarve.equilibrium` (scaled step).
+FULL_TOL = 1e-7
+#: The Newton tolerance of a trial far from the root: the iterate returned is the one
+#: after the simplified correction below it, about as far from the solution as the next
+#: correction (quadratic convergence: 1e-9-1e-7 in the scaled norm, 1e-12-1e-10 m), so
+#: its r_model is accurate to far below the |g| that such a trial sees.
+TRIAL_TOL = 1e-2
+#: A trial is solved to TRIAL_TOL when the previous one was further than this (relative)
+#: from the root.
+LOOSE_ABOVE = 1e-2
+#: The tolerance of the first trial of a search without samples (from the default start,
+#: typically 5-17 % from the root: its iterate after the simplified correction below 0.1
+#: is within about 1e-4 of the solution, 1e-7 m).
+FIRST_TOL = 1e-1
+
+
 class _Found(NamedTuple):
     """The outcome of a radius search: r (None on failure), the last equilibrium, a
     status (:data:`TURN_STATUS`, or _NO_TURN) and the message."""
@@ -57,7 +74,9 @@ class _Found(NamedTuple):
 class _TurnModel:
     """r ↦ loads ↦ equilibrium ↦ r_model, with warm starts."""
 
-    def __init__(self, ski, snow, mass, speed, alpha, beta, ang, eq_kw, warm) -> None:
+    def __init__(
+        self, ski, snow, mass, speed, alpha, beta, ang, eq_kw, warm, memory: LineMemory | None = None
+    ) -> None:
         self.ski, self.snow = ski, snow
         self.mass, self.speed, self.alpha, self.beta, self.ang = mass, speed, alpha, beta, ang
         self.N = float(dynamics.normal_force(mass, alpha))
@@ -70,9 +89,22 @@ class _TurnModel:
         # default start is made for)
         self._disc = getattr(self._solve, "disc", None) if snow.kernel_parameters() is not None else None
         self.last: Equilibrium | Solved | None = warm
-        self.solved: list[tuple[float, Solved]] = []
+        #: ``(φ, r_model, Solved)`` of the converged trials: this turn's, and with a
+        #: :class:`LineMemory` those of the line's earlier turns
+        self.solved: list[Sample] = []
+        if memory is not None:
+            key = (self.N, float(ang), getattr(self._solve, "disc", None), snow, eq_kw.get("backend"))
+            self.solved = memory.bind(key)
         self.calls = 0
+        self._quad: tuple[float, ...] | None = None
         self.history: list[tuple[float, float | None]] = []
+        #: |r_model − r| / r of the latest solved trial (None before the first)
+        self.last_g: float | None = None
+        #: a trial within this relative |g| of the root is solved to the full tolerance
+        #: (the radius searches set it to 10 rtol)
+        self.refine_below = 1e-5
+        #: ids of the solved trials of :data:`TRIAL_TOL` (refined by :meth:`final`)
+        self._loose: set[int] = set()
 
     def loads(self, r):
         """``(L, T, φ)`` at the radius r: :func:`~skicarve.model.dynamics.lateral_force`,
@@ -80,6 +112,36 @@ class _TurnModel:
         floats (the two terms of L computed once per turn)."""
         L = self._mv2 / r - self._g_lat
         return L, float(np.hypot(self.N, L)), float(np.arctan2(L, self.N)) + self.ang
+
+    def skiing_radius(self, Rp: float) -> float | None:
+        """r of the skiing equation (Eq. 12) with the sidecut radius R' [m], or None where
+        :func:`~skicarve.model.dynamics.skiing_equation_radius` finds no carved turn (its
+        operations on floats, the coefficients that do not depend on R' computed once)."""
+        q = self._quad
+        if q is None:
+            qa, qb, _ = dynamics._quadratic(1.0, self.speed, self.alpha, self.beta)
+            ca = np.cos(self.alpha)
+            v2g = np.asarray(self.speed) ** 2 / GRAVITY
+            q = self._quad = (float(qa), float(qb), float(v2g**2), float(ca**2))
+        A, B, v4, ca2 = q
+        C = v4 - Rp**2 * ca2
+        disc = B * B / 4.0 - A * C
+        if disc < 0:
+            return None
+        r = (-B / 2.0 + math.sqrt(disc)) / A
+        if r <= 0 or self._mv2 / r - self._g_lat < 0:
+            return None
+        return r
+
+    def phi(self, r: float) -> float:
+        """φ [rad] at the radius r (as :meth:`loads`)."""
+        return math.atan2(self._mv2 / r - self._g_lat, self.N) + self.ang
+
+    def radius_at(self, phi: float) -> float:
+        """The radius r [m] whose loads edge the ski to φ [rad] (the inverse of :meth:`phi`;
+        inf or negative where no positive radius does)."""
+        lat = self.N * math.tan(phi - self.ang) + self._g_lat
+        return self._mv2 / lat if lat > 0 else math.inf
 
     def r_min(self):
         """Radius at which φ reaches MAX_EDGING_DEG."""
@@ -93,24 +155,55 @@ class _TurnModel:
         L, T, phi = self.loads(r)
         last = self.last
         warm: Equilibrium | Solved | _State | None = last
-        if len(self.solved) >= 2:
-            # extrapolate the state linearly in φ from the two latest solutions
-            (p1, s1), (p2, s2) = self.solved[-2:]
-            if p2 != p1 and s1.disc is s2.disc:
-                warm = extrapolated_state(s1, s2, (phi - p1) / (p2 - p1))
+        pair = nearest_pair(self.solved, phi)
+        if pair is not None:
+            # inter- or extrapolate the state linearly in φ from the two solutions nearest
+            # in φ (in a radius search the two latest ones)
+            (p1, _, s1), (p2, _, s2) = pair
+            warm = extrapolated_state(s1, s2, (phi - p1) / (p2 - p1))
+            far = third(self.solved, phi, p1, p2, s1)
+            if far is not None:
+                warm = quadratic_state(far, (p1, s1), (p2, s2), phi)
         elif last is not None and self._disc is not None and _on_mesh(last, self._disc):
             # one solution at another load: shifted by the change of the default start
             warm = shifted_start(self._disc, self.snow, last, T, phi)
-        eq = self._solve(T, math.degrees(phi), warm)
+        if not self.solved:  # the first trial of a search without samples
+            tol = FIRST_TOL if self.last_g is None else TRIAL_TOL
+        else:
+            tol = TRIAL_TOL if (self.last_g or 0.0) > LOOSE_ABOVE else FULL_TOL
+        loose = tol > FULL_TOL
+        eq = self._trial(T, phi, warm, tol)
+        rm = eq.turn_radius if eq.converged else None
+        if loose and rm is not None and abs(rm - r) <= self.refine_below * r:
+            # near the root: its r_model to the full tolerance (the search may accept it)
+            eq = self._trial(T, phi, eq, FULL_TOL)
+            rm, loose = (eq.turn_radius if eq.converged else None), False
         self.calls += 1
-        if eq.converged and not eq.inside_model:
-            eq = replace(eq, status=OUTSIDE_MODEL, message=outside_model_message(eq.depth))
         if eq.converged:
             self.last = eq
-            self.solved.append((phi, eq))
-        rm = eq.turn_radius if eq.converged else None
+            self.solved.append((phi, rm, eq))
+            if loose:
+                self._loose.add(id(eq))
+        if rm is not None:
+            self.last_g = abs(rm - r) / r
         self.history.append((r, rm))
         return rm, eq
+
+    def _trial(self, T: float, phi: float, warm, tol: float) -> Solved:
+        """The equilibrium under ``(T, φ)`` from ``warm`` to the Newton tolerance ``tol``
+        (outside the model when it sinks too deep)."""
+        eq = self._solve(T, math.degrees(phi), warm, tol)
+        if eq.converged and not eq.inside_model:
+            eq = replace(eq, status=OUTSIDE_MODEL, message=outside_model_message(eq.depth))
+        return eq
+
+    def final(self, eq: Solved) -> Solved:
+        """``eq``, re-solved to the full tolerance if it is a trial solved loosely."""
+        if id(eq) not in self._loose or not eq.converged:
+            return eq
+        self._loose.discard(id(eq))
+        phi = next(p for p, _, s in self.solved if s is eq)
+        return self._trial(float(eq.Fz), phi, eq, FULL_TOL)
 
 
 def _on_mesh(sol: Equilibrium | Solved, disc) -> bool:
@@ -272,12 +365,10 @@ def _effective_radius_root(
     root of the skiing equation, too much edging, a failed equilibrium); the caller
     then falls back to the safeguarded secant in r.
     """
-    v, alpha, beta = model.speed, model.alpha, model.beta
 
     def F(Rp):
-        try:
-            r = dynamics.skiing_equation_radius(Rp, v, alpha, beta)
-        except NoCarvedTurnError:
+        r = model.skiing_radius(Rp)
+        if r is None:
             return None
         L, _, phi = model.loads(r)
         if math.degrees(phi) > MAX_EDGING_DEG:
@@ -285,7 +376,7 @@ def _effective_radius_root(
         rm, eq = model(r)
         if rm is None:
             return None
-        phi_dyn = float(dynamics.edging_angle(model.N, L))
+        phi_dyn = float(np.arctan2(L, model.N))  # (dynamics.edging_angle)
         return rm / math.cos(phi_dyn), r, rm, eq
 
     def done(fx):
@@ -351,9 +442,19 @@ def _find_radius(
 ) -> _Found:
     """The radius search of ``method``: for "secant", the secant on the effective radius,
     falling back to the safeguarded secant in r."""
+    model.refine_below = 10.0 * rtol
     if method == "fixed-point":
         return _fixed_point(model, r_seq, rtol, max_iter)
-    found = _effective_radius_root(model, R, rtol, 12, start=start_R)
+    found = None
+    if len(model.solved) >= 2:  # (samples of earlier turns of a line)
+        guess = r_seq if start_R is None else model.skiing_radius(start_R)
+        hit = memory_search(model, r_seq if guess is None else guess, rtol)
+        if hit is not None:
+            found = _Found(hit[0], hit[1], CONVERGED, "converged")
+        else:
+            logger.info("radius search from the line's equilibria did not converge; secant")
+    if found is None:
+        found = _effective_radius_root(model, R, rtol, 12, start=start_R)
     if found is None:
         logger.info("effective-radius secant left its domain; safeguarded secant in r")
         found = _secant_root(model, r_seq, rtol, max_iter)

@@ -204,6 +204,7 @@ def solve_newton(
     tol: float = 1e-7,
     max_iter: int = 60,
     lambda_min: float = 1e-4,
+    contact_aware: bool = True,
 ) -> NewtonResult:
     """Damped Newton (:func:`_newton`) with the plain Gauss rule, then, if the kinks of the
     snow reaction at the solution need it (:meth:`BeamProblem.split_count`), on with the
@@ -213,12 +214,15 @@ def solve_newton(
     with a message that says so (``split`` False: the post-processing integrates it by
     the same rule).
 
+    ``contact_aware=False``: the plain rule's solution without that check (a loose trial
+    of a radius search, far from its root).
+
     Never raises on non-convergence; the result says what happened.
     """
     problem.set_contact_aware(False)
     res = _newton(problem, u0, Mx0, tol=tol, max_iter=max_iter, lambda_min=lambda_min)
     res.split = False
-    if not res.converged:
+    if not res.converged or not contact_aware:
         return res
     n_split = problem.split_count(res.u)
     if n_split == 0:
