@@ -1,10 +1,14 @@
 """The radius search's ends (analyses/turn_search.py) on model functions with known
-answers: a fold of the solution branch, with and without a g > 0 seen beyond it."""
+answers: a fold of the solution branch, with and without a g > 0 seen beyond it; the
+search of a line of turns from its earlier equilibria (analyses/turn_memory.py)."""
 
+import math
 from types import SimpleNamespace
 
 import pytest
 
+import skicarve as sc
+from skicarve.analyses import turn_memory as tm
 from skicarve.analyses import turn_search as ts
 from skicarve.analyses.turn_result import CONVERGED, RADIUS_NOT_CONVERGED
 
@@ -80,14 +84,6 @@ def test_fold_rule_leaves_a_root_above_the_fold_alone(gap, monkeypatch):
 
 
 # ------------------------------------------------------------------ the line memory
-import math  # noqa: E402
-
-import numpy as np  # noqa: E402
-
-import skicarve as sc  # noqa: E402
-from skicarve.analyses import turn_memory as tm  # noqa: E402
-
-
 def _turn_alone(ski, beta, backend):
     return sc.carved_turn(ski, mass=80, speed=9, slope_deg=20, traverse_deg=beta, backend=backend)
 

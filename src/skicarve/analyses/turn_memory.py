@@ -102,6 +102,11 @@ def quadratic_state(a, b, c, phi) -> _State:
     return _State(sc.disc.mesh.nodes, u, float(la * sa.Mx + lb * sb.Mx + lc * sc.Mx))
 
 
+#: :func:`memory_search` accepts a trial with ``|r_model − r| <= MEMORY_ACCEPT rtol r``:
+#: its next trial, from a sample that close, lands within about 1e-9 r, so the tighter
+#: test costs few trials, and a line's turns stay as close to the same turns solved alone
+#: as those are to the root (a search from far off usually ends far below rtol).
+MEMORY_ACCEPT = 0.1
 #: Trials of :func:`memory_search` before it hands over to the other searches of
 #: ``turn_search._find_radius``.
 MEMORY_TRIALS = 4
@@ -165,6 +170,7 @@ def memory_search(model: Any, r_guess: float, rtol: float) -> tuple[float, Solve
     :class:`LineMemory`): each trial at the radius the interpolated ``r_model`` predicts,
     every trial a new sample. ``model``: a radius search's ``_TurnModel`` (its ``solved``
     samples, ``phi(r)``, ``r_min()``, and ``model(r) -> (r_model or None, Solved)``).
+    Accepts a trial within ``MEMORY_ACCEPT * rtol`` of the root (:data:`MEMORY_ACCEPT`).
     Returns the converged ``(r, Solved)``, or None when there are too few samples, a
     prediction or a trial fails, or :data:`MEMORY_TRIALS` do not converge (the caller
     then runs the other searches of ``turn_search._find_radius``)."""
@@ -176,7 +182,7 @@ def memory_search(model: Any, r_guess: float, rtol: float) -> tuple[float, Solve
         rm, eq = model(rp)
         if rm is None:
             return None
-        if abs(rm - rp) <= rtol * rp:
+        if abs(rm - rp) <= MEMORY_ACCEPT * rtol * rp:
             return rp, eq
         r = rp
     return None
