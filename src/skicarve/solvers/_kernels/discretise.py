@@ -90,7 +90,7 @@ def _gauss_sections(nodes, xi, xs, stations):
     npt = ne * ng
     jp = np.empty(npt, np.int64)
     dp = np.empty(npt)
-    j = 0
+    j = np.int64(0)  # (a literal 0 would compile _interval a second time)
     for e in range(ne):
         L = nodes[e + 1] - nodes[e]
         le[e] = L
@@ -172,7 +172,7 @@ def build(nodes, xi, gw, b, xs, stations):
             for f in range(nf):
                 r = sec[f, e, g]
                 if r != r:  # (rare: an infinite slope)
-                    sec[f, e, g] = _interp_guard(x, _interval(x, xs, 0), xs, stations, f, r)
+                    sec[f, e, g] = _interp_guard(x, _interval(x, xs, np.int64(0)), xs, stations, f, r)
             wEI = w * sec[2, e, g]
             wGJ = w * sec[3, e, g]
             for a in range(4):
@@ -270,7 +270,7 @@ def _interp_sorted(x, xp, fp):
     searched onwards from the last one)."""
     n = xp.size
     out = np.empty(x.size)
-    j = 0
+    j = np.int64(0)  # (a literal 0 would compile _interval a second time)
     for i in range(x.size):
         xi = x[i]
         if xi != xi:

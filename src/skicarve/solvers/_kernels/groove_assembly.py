@@ -100,7 +100,8 @@ def groove_assemble(
     out = np.empty(18)
     Arow = np.zeros((1, m))
     Brow = np.zeros((1, m))
-    nfar = 0
+    nfar = np.int64(0)  # (a literal 0 would compile _couple a second time)
+    i0 = np.int64(0)  # (likewise groove_section's row index)
     for e in range(ne):
         b = 4 * e
         for g in range(ng):
@@ -118,7 +119,7 @@ def groove_assemble(
             ip = gpos[_U(pt)]
             Grow = G[_U(ip) : _U(ip + 1)]
             groove_section(
-                k, ku, a, t, half_width[_U(e), _U(g)], sigma, s, Grow, 0, 0.0, jac, Arow, Brow, out
+                k, ku, a, t, half_width[_U(e), _U(g)], sigma, s, Grow, i0, 0.0, jac, Arow, Brow, out
             )
             if jac and out[9] >= out[8]:
                 nfar = _couple(

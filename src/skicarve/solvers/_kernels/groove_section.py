@@ -247,8 +247,9 @@ def groove_line_reaction(k, ku, a, t, w, sigma, s, G, level, out):
     ``out`` (9, n) (``level <= 0``: no level)."""
     r = np.empty(18)
     dummy = np.empty((1, 1))
+    no_deriv = a.size < 0  # False, typed bool (a literal compiles groove_section twice)
     for i in range(a.size):
-        groove_section(k, ku, a[_U(i)], t[_U(i)], w[_U(i)], sigma, s, G, i, level, False, dummy, dummy, r)
+        groove_section(k, ku, a[_U(i)], t[_U(i)], w[_U(i)], sigma, s, G, i, level, no_deriv, dummy, dummy, r)
         out[0, _U(i)] = r[0]
         out[1, _U(i)] = r[1]
         out[2, _U(i)] = r[2]
@@ -275,7 +276,7 @@ def groove_floor(u, pel, pN, camber, half_width, sigma, s, at, tt, e, G, KK, m_p
     41 tracks are touched; resetting all 33 others took a third of this kernel's time)."""
     n = pel.size
     m = s.size
-    m_eff = 1
+    m_eff = np.int64(1)  # (a literal 1 would compile suffix_floor a second time)
     for i in range(n):
         el = pel[_U(i)]
         h = 0.0

@@ -75,7 +75,8 @@ def groove_rhs(x, Y, dY, par, pr, s, mode, Gf, dGf, G, A, B, out):
     m = s.size
     for j in range(m):
         G[0, j] = sigma * t * (w - s[j]) - a if mode[j] == LOADING else Gf[j]
-    groove_section(k, ku, a, t, w, sigma, s, G, 0, 0.0, True, A, B, out)
+    # no literal arguments (a literal would compile groove_section a second time)
+    groove_section(k, ku, a, t, w, sigma, s, G, np.int64(0), 0.0, m >= 0, A, B, out)
     dfa, dft, dma, dmt = out[2], out[3], out[3], out[4]
     j0, j1 = int(out[8]), int(out[9])
     for j in range(j0, j1 + 1):  # loading floors move with a and t
