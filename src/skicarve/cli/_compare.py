@@ -54,7 +54,7 @@ def register(sub) -> None:
     p.add_argument("skis", metavar="SKI", nargs="+", help="ski files (.toml, .csv) or built-in names")
     p.add_argument("--mass", type=number, default=80.0, help="skier mass [kg], (0, 300] (default 80)")
     p.add_argument(
-        "--speed", type=number, default=10.0, help="speed of the turns [m/s], (0, 100] (default 10)"
+        "--speed", type=number, default=10.0, help="speed of the turns [m/s], (0, 60] (default 10)"
     )
     p.add_argument("--slope", type=number, default=20.0, help="slope [deg], 0 to 60 (default 20)")
     p.add_argument(
