@@ -101,28 +101,11 @@ def edge_geometry(disc: Discretisation, u: np.ndarray, *, backend: Backend = "au
 def _edge_geometry_compiled(disc: Discretisation, u: np.ndarray, kern) -> EdgeGeometry:
     """:func:`edge_geometry` by the kernel ``status.edge_arrays`` (one pass over the post
     points; ``tan φ`` as ``sin φ / cos φ``)."""
-    op = disc._grid_operator
-    sec = disc.sec_all
-    x = disc.x
-    nx = x.size
-    w_all = sec["half_width"]
+    nx = disc.x.size
+    w_all = disc.sec_all["half_width"]
     out = np.empty((6, w_all.size))
     grid = np.empty((3, nx))
-    phi_b, radius, depth = kern.edge_arrays(
-        op.data,
-        op.indices,
-        op.indptr,
-        np.ascontiguousarray(u, dtype=float),
-        x,
-        w_all.size,
-        sec["camber"],
-        w_all,
-        disc.i0,
-        _FIT_UNIT,
-        20,
-        out,
-        grid,
-    )
+    phi_b, radius, depth = kern.edge_arrays(*_kernel_args(disc, u), out, grid)
     h_all, phi_all, a_all, t_all, cos_all, pen_max_all = out
     w = w_all[:nx]
     return EdgeGeometry(
@@ -152,26 +135,37 @@ def trial_edge(disc: Discretisation, u: np.ndarray, kern) -> tuple[float | None,
     (:mod:`skicarve.solvers._kernels.edge`), in one pass without the other fields: what a
     trial of the turn-radius search reads (the same operations, but ``tan φ`` as
     ``sin φ / cos φ``: equal to round-off)."""
-    op = disc._grid_operator
-    sec = disc.sec_all
     xp = disc.post.xg.ravel()
     if not xp.flags.writeable:  # (the kernel is compiled for the writable mesh array)
         xp = xp.copy()
-    _, radius, depth = kern.trial_edge(
+    _, radius, depth = kern.trial_edge(*_kernel_args(disc, u, xp))
+    return (None if math.isnan(radius) else float(radius)), float(depth)
+
+
+def _kernel_args(disc: Discretisation, u: np.ndarray, *post_x: np.ndarray) -> tuple:
+    """The arguments of the edge kernels ``status.edge_arrays`` and ``edge.trial_edge``
+    but their outputs: the grid operator (CSR), the dofs, the grid's x [m], ``post_x``
+    (trial_edge's post Gauss points), the number of grid and post points, the camber and
+    half width there [m], the binding's node, the fit's unit and iterations."""
+    op = disc._grid_operator
+    sec = disc.sec_all
+    u = np.ascontiguousarray(u, dtype=float)
+    nall = disc.x.size + disc.post.xg.size
+    camber, w = sec["camber"], sec["half_width"]
+    return (
         op.data,
         op.indices,
         op.indptr,
-        np.ascontiguousarray(u, dtype=float),
+        u,
         disc.x,
-        xp,
-        disc.x.size + disc.post.xg.size,
-        sec["camber"],
-        sec["half_width"],
+        *post_x,
+        nall,
+        camber,
+        w,
         disc.i0,
         _FIT_UNIT,
-        20,
+        _FIT_ITERATIONS,
     )
-    return (None if math.isnan(radius) else float(radius)), float(depth)
 
 
 def _edge_radius(x: np.ndarray, e_edge: np.ndarray, Y: np.ndarray, backend: Backend = "auto") -> float | None:
@@ -199,6 +193,8 @@ def _stretches(x: np.ndarray, v: np.ndarray) -> list[tuple[float, float]]:
 #: Points of the circle fit, spread evenly over the loaded edge's contact.
 N_FIT_POINTS = 201
 _FIT_UNIT = np.linspace(0.0, 1.0, N_FIT_POINTS)
+#: Gauss-Newton iterations of the compiled circle fit (those of ``fit_circle``'s default).
+_FIT_ITERATIONS = 20
 
 
 def _edge_fit_points(x: np.ndarray, e_edge: np.ndarray) -> np.ndarray | None:

@@ -11,13 +11,11 @@ References
 
 from __future__ import annotations
 
-import functools
-
 import numpy as np
 
 from ..model.constants import GRAVITY
 from ..model.snow import SnowLaw
-from ..solvers.backend import Backend, kernels, line_reaction
+from ..solvers.backend import Backend, kernels, line_reaction, read_only
 from ..solvers.discretisation import Discretisation
 from ..solvers.fem import QUADRATURE_BUDGET, _gauss_kink_constant, split_rule
 from ..solvers.mesh import HermiteMesh, _gauss
@@ -142,10 +140,17 @@ def _split_correction(
     return dE, d_area
 
 
-@functools.lru_cache(maxsize=16)
 def _integral_weights(mesh: HermiteMesh) -> np.ndarray:
-    """``[w_g, w_g (x_{e+1} - x_g)]``: Gauss weights of ∫_e v dx and ∫_e (x_{e+1} - x) v dx."""
-    return np.stack([mesh.wg, mesh.wg * (mesh.nodes[1:, None] - mesh.xg)])
+    """``[w_g, w_g (x_{e+1} - x_g)]``: Gauss weights of ∫_e v dx and ∫_e (x_{e+1} - x) v dx.
+
+    Kept with the mesh (its ``_derived`` cache), so they live as long as it does; an
+    ``lru_cache(16)`` here kept the last 16 meshes alive after their discretisations
+    were gone (a mesh of 100 000 elements holds 46 MB)."""
+    W = mesh._derived.get("integral_weights")
+    if W is None:
+        W = np.stack([mesh.wg, mesh.wg * (mesh.nodes[1:, None] - mesh.xg)])
+        mesh._derived["integral_weights"] = W
+    return W
 
 
 def _penetration(a: np.ndarray, t: np.ndarray, yy: np.ndarray) -> np.ndarray:
@@ -261,16 +266,6 @@ def _load_integrals_compiled(
     return r, fm, (Qx, Nint, Mxx), contact_area
 
 
-def _ro(a) -> np.ndarray:
-    """``a`` as a read-only contiguous float or int array (one argument type for the kernel,
-    whichever flags the caller's arrays have: numba compiles once per type)."""
-    a = np.ascontiguousarray(a)
-    if a.flags.writeable:
-        a = a.view()
-        a.flags.writeable = False
-    return a
-
-
 def _split_correction_compiled(disc: Discretisation, snow: SnowLaw, u, Fz, edge, r, kern, dE) -> float:
     """:func:`_split_correction` by the kernel ``status.post_split``: the corrections of
     the element integrals into ``dE`` (zeros where no element is cut); returns that of the
@@ -285,20 +280,20 @@ def _split_correction_compiled(disc: Discretisation, snow: SnowLaw, u, Fz, edge,
     gx, gw = _gauss(post.n_gauss)
     n_cut, d_area = kern.post_split(
         np.array(u, dtype=float),  # (u and the profile writable: as the assembly passes them)
-        _ro(disc.mesh.nodes),
-        _ro(post.nodes),
-        _ro(post.xg.ravel()),
-        _ro(post.wg.ravel()),
-        _ro(edge.a_all),
-        _ro(edge.t_all),
-        _ro(disc.sec_all["half_width"]),
-        _ro(r.f),
-        _ro(r.m),
-        _ro(r.width),
-        _ro(table["st_e"].astype(np.int64)),
-        _ro(table["st_x"]),
-        _ro(table["st_jc"]),
-        _ro(table["st_jw"]),
+        read_only(disc.mesh.nodes),
+        read_only(post.nodes),
+        read_only(post.xg.ravel()),
+        read_only(post.wg.ravel()),
+        read_only(edge.a_all),
+        read_only(edge.t_all),
+        read_only(disc.sec_all["half_width"]),
+        read_only(r.f),
+        read_only(r.m),
+        read_only(r.width),
+        read_only(table["st_e"].astype(np.int64)),
+        read_only(table["st_x"]),
+        read_only(table["st_jc"]),
+        read_only(table["st_jw"]),
         np.array(arrays.x),
         np.array(arrays.half_width),
         np.array(arrays.camber),
@@ -306,8 +301,8 @@ def _split_correction_compiled(disc: Discretisation, snow: SnowLaw, u, Fz, edge,
         float(law[0]),
         float(law[1]),
         QUADRATURE_BUDGET * (abs(Fz) + arrays.mass * GRAVITY),
-        _ro(gx),
-        _ro(0.5 * gw),
+        read_only(gx),
+        read_only(0.5 * gw),
         dE,
     )
     return float(d_area) if n_cut else 0.0

@@ -39,6 +39,7 @@ from .._errors import InputError
 from ..model import geometry
 from ..model.snow import LineReaction, SnowLaw
 from . import _kernels
+from ._kernels import read_only
 from ._kernels.stamp import may_load
 
 Backend = Literal["auto", "numba", "numpy"]
@@ -74,7 +75,7 @@ def kernels(backend: Backend = "auto") -> SimpleNamespace | None:
         For an unknown backend, or ``"numba"`` without working kernels.
     """
     backend = check_backend(backend)
-    if backend == "numpy" or (backend == "auto" and (_env() == "0" or not may_load())):
+    if backend == "numpy" or (backend == "auto" and (numba_off() or not may_load())):
         return None
     ns = _kernels.load()
     if ns is None and backend == "numba":
@@ -125,19 +126,10 @@ def line_reaction_with(snow: SnowLaw, a, t, w, kern: SimpleNamespace | None) -> 
     ):
         arrs = list(np.broadcast_arrays(*(np.asarray(v, float) for v in arrs)))
     shape = arrs[0].shape
-    flat = [_read_only(np.ascontiguousarray(v).reshape(-1)) for v in arrs]
+    flat = [read_only(np.ascontiguousarray(v).reshape(-1)) for v in arrs]
     out = np.empty((7, flat[0].size))
     kern.line_reaction(float(params[0]), float(params[1]), *flat, out)
     return LineReaction(*(row.reshape(shape) for row in out))
-
-
-def _read_only(v: np.ndarray) -> np.ndarray:
-    """``v``, or a read-only view of it: the kernels get read-only inputs whoever calls
-    (numba compiles a kernel once per argument type, writable and read-only differ)."""
-    if v.flags.writeable:
-        v = v.view()
-        v.flags.writeable = False
-    return v
 
 
 def line_reaction(snow: SnowLaw, a, t, w, *, backend: Backend = "auto") -> LineReaction:

@@ -113,12 +113,19 @@ def load() -> SimpleNamespace | None:
     return ns
 
 
-def _ro(a: np.ndarray) -> np.ndarray:
-    """A read-only copy of ``a``: numba compiles a kernel once per argument type, and the
-    solver passes its cached arrays read-only, so the smoke test must too (else the
-    first solve compiles those kernels a second time)."""
-    a = np.array(a)
-    a.flags.writeable = False
+def read_only(a) -> np.ndarray:
+    """``a`` as a C-contiguous array that numba types read-only: ``a`` itself when it is
+    one, else a read-only view (of a contiguous copy when ``a`` is not contiguous).
+
+    numba compiles a kernel once per argument type, and writable and read-only arrays
+    are different types: the solver passes its cached arrays read-only, so every other
+    caller (:mod:`skicarve.solvers.backend`, the post-processing, the smoke test) passes
+    read-only arrays there too (else a kernel is compiled a second time).
+    """
+    a = np.ascontiguousarray(a)
+    if a.flags.writeable:
+        a = a.view()
+        a.flags.writeable = False
     return a
 
 
@@ -132,7 +139,7 @@ def _smoke_test(ns) -> None:
     N = np.ascontiguousarray(rng.random((ne, NG, 4)))
     sec = [np.full((ne, NG), v) for v in (0.1, 0.0, 0.03, -100.0, 1.0, 10.0)]
     wg, camber, half_width, skier_force, force_shape, rho_g = sec
-    fs = _ro(force_shape)  # (read-only in every call, as the solver's)
+    fs = read_only(force_shape)  # (read-only in every call, as the solver's)
     K = np.broadcast_to(np.eye(4) * 1e3, (ne, 4, 4)).copy()
     R, abT = np.empty(n), np.empty((n, 2 * KL + KU + 1))
     gx = 0.5 * (np.polynomial.legendre.leggauss(NG)[0] + 1.0)  # Gauss points on [0, 1]
@@ -169,7 +176,12 @@ def _smoke_test(ns) -> None:
     ns.snow_torque(u, 1e7, 1e-3, N, wg, camber, half_width)
     out = np.empty((7, 3))
     ns.line_reaction(
-        1e7, math.inf, _ro(np.array([-0.01, 0.0, 0.01])), _ro(np.zeros(3)), _ro(np.full(3, 0.03)), out
+        1e7,
+        math.inf,
+        read_only(np.array([-0.01, 0.0, 0.01])),
+        read_only(np.zeros(3)),
+        read_only(np.full(3, 0.03)),
+        out,
     )
     if abs(out[0, 0] - 1e7 * 0.01 * 0.06) > 1e-6:  # flat section, 1 cm deep: k e 2w
         raise ArithmeticError("line_reaction gives a wrong flat-section force")
@@ -179,14 +191,14 @@ def _smoke_test(ns) -> None:
     if not ns.block_lu(eye, lu, 1e8):
         raise ArithmeticError("block_lu refused the identity")
     du, z2 = np.empty(n), np.empty(n)
-    ns.newton_step(lu, u, _ro(u), z2, True, 2, 0.0, _ro(np.ones(n)), 1.0, du)
+    ns.newton_step(lu, u, read_only(u), z2, True, 2, 0.0, read_only(np.ones(n)), 1.0, du)
     if not np.allclose(z2, 0.5 * u):
         raise ArithmeticError("block_solve does not invert 2 I")
     x = np.append(u, 0.0)
     par = np.array([1e-7, 3.0, 1e-4, 4.0, 1e-4, 1.55, 1.0, 1e8])
     ns.newton_plain(
         x, True, 0.0, 6, 0.0, nodes, 1, 1e7, math.inf, N, wg, camber, half_width, skier_force, fs,
-        rho_g, K, K, _ro(u), _ro(np.ones(n)), par, np.empty(8), np.empty(8),
+        rho_g, K, K, read_only(u), read_only(np.ones(n)), par, np.empty(8), np.empty(8),
     )  # fmt: skip
     th = np.linspace(0.0, 1.0, 7)
     xc, yc, r = ns.fit_circle(2.0 * np.cos(th), 2.0 * np.sin(th), 20)
@@ -217,14 +229,14 @@ def _smoke_trial_edge(ns) -> None:
     u = np.concatenate([10.0 - np.sqrt(100.0 - x**2) - 0.01, np.full(nall, 0.1)])
     phi_b, r, depth = ns.trial_edge(
         data,
-        _ro(indices),
-        _ro(indptr),
+        read_only(indices),
+        read_only(indptr),
         u,
-        _ro(x),
+        read_only(x),
         np.empty(0),  # (no post Gauss points; writable, as the solver's)
         nall,
-        _ro(np.zeros(nall)),
-        _ro(np.full(nall, 0.03)),
+        read_only(np.zeros(nall)),
+        read_only(np.full(nall, 0.03)),
         5,
         np.linspace(0, 1, 21),
         20,

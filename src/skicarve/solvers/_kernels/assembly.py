@@ -102,6 +102,26 @@ def add_element_terms(R, B, e, Kh, Kp, ur, N, fw, mw, cg, jac, band_t, off):
 
 
 @jit(inline="always")
+def _entry_terms(Kh, Kp, N, cg, e, ia, ib):
+    """The four terms ``K + ∫ cg N N`` (blocks hh, hφ, φh, φφ) of element ``e``'s Jacobian
+    at its basis functions ``ia`` (row) and ``ib`` (column), ``cg`` the element's
+    Gauss-point factors (4, NG): summed over the Gauss points in order, so that the band
+    (:func:`add_element_jacobian`) and the node blocks (:func:`element_blocks`) get the
+    same bits."""
+    j0 = Kh[_U(e), _U(ia), _U(ib)]
+    j1 = 0.0
+    j2 = 0.0
+    j3 = Kp[_U(e), _U(ia), _U(ib)]
+    for g in range(NG):
+        nn = N[_U(e), _U(g), _U(ia)] * N[_U(e), _U(g), _U(ib)]
+        j0 += cg[0, _U(g)] * nn
+        j1 += cg[1, _U(g)] * nn
+        j2 += cg[2, _U(g)] * nn
+        j3 += cg[3, _U(g)] * nn
+    return j0, j1, j2, j3
+
+
+@jit(inline="always")
 def add_element_jacobian(B, e, Kh, Kp, N, cg, band_t, off):
     """Add element ``e``'s Jacobian ``K + ∫ cg N N`` to the band ``B`` (the layouts of
     :func:`add_element_terms`)."""
@@ -110,16 +130,7 @@ def add_element_jacobian(B, e, Kh, Kp, N, cg, band_t, off):
         ra = b + ia + (ia & 2)
         for ib in range(4):
             cb = b + ib + (ib & 2)
-            j0 = Kh[_U(e), _U(ia), _U(ib)]
-            j1 = 0.0
-            j2 = 0.0
-            j3 = Kp[_U(e), _U(ia), _U(ib)]
-            for g in range(NG):
-                nn = N[_U(e), _U(g), _U(ia)] * N[_U(e), _U(g), _U(ib)]
-                j0 += cg[0, _U(g)] * nn
-                j1 += cg[1, _U(g)] * nn
-                j2 += cg[2, _U(g)] * nn
-                j3 += cg[3, _U(g)] * nn
+            j0, j1, j2, j3 = _entry_terms(Kh, Kp, N, cg, e, ia, ib)
             if band_t:
                 B[_U(cb), _U(off + ra - cb)] += j0
                 B[_U(cb + 2), _U(off + ra - cb - 2)] += j1
@@ -215,22 +226,14 @@ def element_blocks(Kh, Kp, N, cgs, J, e):
     band; the diagonal block of node e gets them onto element e - 1's terms (the same
     order as the band), every other block onto 0.0 (no zeroing pass needed). Called for
     e = 0, 1, ... in order: after element e, the blocks of node e are complete."""
+    cg = cgs[_U(e)]
     for ia in range(4):
         p = ia >> 1  # the element's node of the row: 0 (node e) or 1 (node e + 1)
         ar = ia & 1  # the row's h dof in that node's block (its φ dof: ar + 2)
         for ib in range(4):
             q = ib >> 1
             bc = ib & 1
-            j0 = Kh[_U(e), _U(ia), _U(ib)]
-            j1 = 0.0
-            j2 = 0.0
-            j3 = Kp[_U(e), _U(ia), _U(ib)]
-            for g in range(NG):
-                nn = N[_U(e), _U(g), _U(ia)] * N[_U(e), _U(g), _U(ib)]
-                j0 += cgs[_U(e), 0, _U(g)] * nn
-                j1 += cgs[_U(e), 1, _U(g)] * nn
-                j2 += cgs[_U(e), 2, _U(g)] * nn
-                j3 += cgs[_U(e), 3, _U(g)] * nn
+            j0, j1, j2, j3 = _entry_terms(Kh, Kp, N, cg, e, ia, ib)
             # block (node, slot): diagonal (e + p, 0), above (e, 2), below (e + 1, 1)
             i = _U(e + p)
             k = _U(0 if p == q else (2 if q > p else 1))

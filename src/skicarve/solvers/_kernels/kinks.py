@@ -104,6 +104,30 @@ def _snow_piece(u, e, x0, x1, p0, p1, sign, k, ey, xs, ws, cs, re, jb):
 
 
 @jit
+def falsi_point(xa, xb, fa, fb):
+    """The regula falsi point of the bracket ``[xa, xb]`` with values ``fa, fb`` (``xb``
+    where they are equal), clipped to the bracket: the first half of a step of the
+    Illinois method (:func:`skicarve.solvers.contact_rule._locate_kinks`)."""
+    d = fb - fa
+    xc = xb - fb * (xb - xa) / d if d != 0.0 else xb
+    return min(max(xc, min(xa, xb)), max(xa, xb))
+
+
+@jit
+def illinois_update(xa, xb, fa, fb, xc, fc):
+    """The second half of the Illinois step: the bracket ``(xa, xb, fa, fb)`` after the
+    value ``fc`` at the point ``xc`` of :func:`falsi_point` (``xc`` becomes ``xb``; the
+    retained end's value is halved when ``fc`` has the sign of ``fb``), and the step
+    ``|xc - xb|`` [m]. Shared by :func:`_select_kinks` and ``status._locate``."""
+    if (fc > 0.0) == (fb > 0.0):
+        fa = 0.5 * fa
+    else:
+        xa = xb
+        fa = fb
+    return xa, xc, fa, fc, abs(xc - xb)
+
+
+@jit
 def _select_kinks(u, nodes, ey, xg, nc, c_e, c_i, c_j, bound, C, tmax, stations, budget, xs, ws, cs):
     """The kinks to split at, sorted along x, and their elements: the choice of
     :func:`skicarve.solvers.fem.split_rule` (same bounds, same budget rule), from the ``nc``
@@ -158,18 +182,9 @@ def _select_kinks(u, nodes, ey, xg, nc, c_e, c_i, c_j, bound, C, tmax, stations,
             fb = _kink_value(u, e, x0, x1, xb, j, ey, xs, ws, cs)
             # Illinois, as in fem.split_rule
             for _ in range(KINK_ITERATIONS):
-                d = fb - fa
-                xc = xb - fb * (xb - xa) / d if d != 0.0 else xb
-                xc = min(max(xc, min(xa, xb)), max(xa, xb))
+                xc = falsi_point(xa, xb, fa, fb)
                 fc = _kink_value(u, e, x0, x1, xc, j, ey, xs, ws, cs)
-                if (fc > 0.0) == (fb > 0.0):
-                    fa = 0.5 * fa
-                else:
-                    xa = xb
-                    fa = fb
-                step = abs(xc - xb)
-                xb = xc
-                fb = fc
+                xa, xb, fa, fb, step = illinois_update(xa, xb, fa, fb, xc, fc)
                 if step <= x_tol:
                     break
             kx[m] = xb

@@ -18,7 +18,7 @@ import numpy as np
 from ._jit import jit
 from .circle import fit_circle
 from .edge import _fit_points, _row
-from .kinks import KINK_ITERATIONS, KINK_XTOL, _interp1, _point_fields
+from .kinks import KINK_ITERATIONS, KINK_XTOL, _interp1, _point_fields, falsi_point, illinois_update
 from .line import _law_section
 
 _U = np.uint64  # cast of an index known to be >= 0 (see linalg.block_lu)
@@ -206,19 +206,10 @@ def _locate(u, nodes, xa, xb, fa, fb, j, ey, x_tol, xs, ws, cs):
     sign = 1.0 if j % 2 == 0 else -1.0
     shift = ey if j >= 2 else 0.0
     for _ in range(KINK_ITERATIONS):
-        d = fb - fa
-        xc = xb - fb * (xb - xa) / d if d != 0.0 else xb
-        xc = min(max(xc, min(xa, xb)), max(xa, xb))
+        xc = falsi_point(xa, xb, fa, fb)
         a, t, w = _section_at(u, nodes, xc, xs, ws, cs)
         fc = sign * abs(t) * w - a - shift
-        if (fc > 0.0) == (fb > 0.0):
-            fa = 0.5 * fa
-        else:
-            xa = xb
-            fa = fb
-        step = abs(xc - xb)
-        xb = xc
-        fb = fc
+        xa, xb, fa, fb, step = illinois_update(xa, xb, fa, fb, xc, fc)
         if not step > x_tol:
             break
     return xb
