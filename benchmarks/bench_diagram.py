@@ -8,7 +8,8 @@ of the cells.
 
 With ``--old SRC --new SRC``: each round times the diagram once in a fresh process per
 tree (``PYTHONPATH`` the tree's src, old and new alternating, pinned to one core, the
-kernels loaded by one carved turn first), by the wall clock or the process's CPU time,
+kernels loaded by one carved turn first, compiled there where the cache lacks them:
+``SKICARVE_BACKGROUND_COMPILE=0``), by the wall clock or the process's CPU time,
 and prints the medians, the ratio new/old and its per-round range, the load average,
 and the cell-by-cell comparison of the two trees' diagrams: the status and the verdict
 (skid status) of every cell, and the largest relative change of the maximum pressure
@@ -25,7 +26,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import statistics
 import subprocess
 import sys
@@ -34,6 +34,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+from _same_run import PIN_ONE_CORE, alternate, conditions, tree_env
 
 import skicarve as sc
 from skicarve.analyses.limits import carving_diagram, carving_limit
@@ -41,11 +42,10 @@ from skicarve.model.snow import snow_preset
 
 #: The worker of the same-run comparison: one diagram in this process (argv: snow, clock,
 #: the .npz file for its cells); prints its time as JSON.
-WORKER = r"""
-import json, os, sys, time
-import numpy as np
-if hasattr(os, "sched_setaffinity"):
-    os.sched_setaffinity(0, {min(os.sched_getaffinity(0))})
+WORKER = (
+    "import json, os, sys, time\nimport numpy as np\n"
+    + PIN_ONE_CORE
+    + r"""
 import skicarve as sc
 from skicarve.analyses import limits
 from skicarve.analyses.limits import carving_diagram
@@ -79,29 +79,43 @@ np.savez(sys.argv[3], status=d.status, max_pressure=d.max_pressure, radius=r, ha
          shear_margin=np.full(d.status.shape, np.nan) if shear is None else shear)
 print(json.dumps({"seconds": dt, "carved": int((d.status == 0).sum())}))
 """
+)
 
 
 def _run_worker(src: str, snow: str, clock: str, out: Path) -> dict:
-    env = dict(os.environ, PYTHONPATH=str(Path(src).resolve()))
     res = subprocess.run(
-        [sys.executable, "-c", WORKER, snow, clock, str(out)], env=env, capture_output=True, text=True
+        [sys.executable, "-c", WORKER, snow, clock, str(out)],
+        env=tree_env(src),
+        capture_output=True,
+        text=True,
     )
     if res.returncode != 0:
         raise SystemExit(f"the worker failed for {src}:\n{res.stderr[-2000:]}")
     return json.loads(res.stdout.strip().splitlines()[-1])
 
 
+#: Cells listed one by one where the trees differ (the rest are counted).
+MAX_CELL_LINES = 20
+
+
 def _compare_cells(old: Path, new: Path) -> None:
     """Print the cell-by-cell comparison of two saved diagrams."""
     a, b = np.load(old), np.load(new)
     st = a["status"] != b["status"]
-    sk = a["skid_status"] != b["skid_status"]
-    print(f"cells: {st.size}; status differs in {int(st.sum())}, verdict (skid status) in {int(sk.sum())}")
-    for i, j in zip(*np.nonzero(st | sk), strict=True):
-        print(
-            f"  cell ({i}, {j}): status {a['status'][i, j]} -> {b['status'][i, j]}, "
-            f"skid {a['skid_status'][i, j]} -> {b['skid_status'][i, j]}"
-        )
+    # (-9 everywhere: the worker's tree has no skid status; then only the status compares)
+    exposed = [bool(np.any(d["skid_status"] != -9)) for d in (a, b)]
+    sk = a["skid_status"] != b["skid_status"] if all(exposed) else np.zeros_like(st)
+    verdict = f"verdict (skid status) in {int(sk.sum())}"
+    if not all(exposed):
+        lacking = " and the ".join(w for w, e in zip(("old", "new"), exposed, strict=True) if not e)
+        verdict = f"verdicts not compared (the {lacking} tree has no skid status)"
+    print(f"cells: {st.size}; status differs in {int(st.sum())}, {verdict}")
+    cells = list(zip(*np.nonzero(st | sk), strict=True))
+    for i, j in cells[:MAX_CELL_LINES]:
+        skid = f", skid {a['skid_status'][i, j]} -> {b['skid_status'][i, j]}" if all(exposed) else ""
+        print(f"  cell ({i}, {j}): status {a['status'][i, j]} -> {b['status'][i, j]}{skid}")
+    if len(cells) > MAX_CELL_LINES:
+        print(f"  ... and {len(cells) - MAX_CELL_LINES} more cells")
     both = (a["status"] == 0) & (b["status"] == 0)
     for name in ("max_pressure", "shear_margin", "radius"):
         if name == "radius" and not (bool(a["has_radius"]) and bool(b["has_radius"])):
@@ -123,24 +137,18 @@ def _compare_cells(old: Path, new: Path) -> None:
 
 def compare(args) -> None:
     """The same-run comparison of two trees (``--old``/``--new``)."""
-    times: dict[str, list[float]] = {"old": [], "new": []}
-    carved: dict[str, set[int]] = {"old": set(), "new": set()}
-    loads = [os.getloadavg()[0]] if hasattr(os, "getloadavg") else []
     with tempfile.TemporaryDirectory() as tmp:
         files = {w: Path(tmp) / f"{w}.npz" for w in ("old", "new")}
-        for i in range(args.rounds):
-            for which in ("old", "new") if i % 2 == 0 else ("new", "old"):
-                r = _run_worker(getattr(args, which), args.snow, args.clock, files[which])
-                times[which].append(r["seconds"])
-                carved[which].add(r["carved"])
-            if loads:
-                loads.append(os.getloadavg()[0])
-            print(f"round {i + 1}/{args.rounds} done", file=sys.stderr, flush=True)
+        runs, loads = alternate(
+            args.rounds,
+            lambda which, _: _run_worker(getattr(args, which), args.snow, args.clock, files[which]),
+        )
+        times = {w: [r["seconds"] for r in rs] for w, rs in runs.items()}
+        carved = {w: {r["carved"] for r in rs} for w, rs in runs.items()}
         print(f"old: {args.old}\nnew: {args.new}")
         print(
-            f"carving diagram 40 x 37, ski A, 80 kg, 20 deg, snow {args.snow!r}; {args.rounds} rounds, "
-            f"old/new alternating, one core, {args.clock} clock"
-            + (f"; load average {min(loads):.1f}-{max(loads):.1f} on {os.cpu_count()} cores" if loads else "")
+            f"carving diagram 40 x 37, ski A, 80 kg, 20 deg, snow {args.snow!r}; "
+            + conditions(args.rounds, args.clock, loads)
         )
         t_old, t_new = statistics.median(times["old"]), statistics.median(times["new"])
         per = [n / o for o, n in zip(times["old"], times["new"], strict=True)]

@@ -32,7 +32,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import resource
 import subprocess
 import sys
@@ -41,12 +40,12 @@ import time
 from pathlib import Path
 
 import numpy as np
+from _same_run import PIN_ONE_CORE, alternate, conditions, tree_env
 
-TIMING = r"""
-import dataclasses, json, os, sys, time
-import numpy as np
-if hasattr(os, "sched_setaffinity"):
-    os.sched_setaffinity(0, {min(os.sched_getaffinity(0))})
+TIMING = (
+    "import dataclasses, json, os, sys, time\nimport numpy as np\n"
+    + PIN_ONE_CORE
+    + r"""
 import skicarve as sc
 from skicarve.analyses.result import Equilibrium
 from skicarve.solvers.backend import kernels
@@ -99,6 +98,7 @@ if not QUICK and HAVE:
     out["diagram 40 x 37, k 3e8 p_y 220 kPa (numba)"] = (t, int((d.status == 0).sum()))
 print(json.dumps(out))
 """
+)
 
 CLI = ["-m", "skicarve", "solve", "example", "--Fz", "1200", "--edging-angle", "50"]
 LOAD = (
@@ -110,8 +110,7 @@ LOAD = (
 def _env(src: str, **extra) -> dict:
     # (backend="auto" compiles in-process, as in the old trees: no background build of the
     # kernels runs beside a timing; first_auto times the background route itself)
-    extra.setdefault("SKICARVE_BACKGROUND_COMPILE", "0")
-    return dict(os.environ, PYTHONPATH=str(Path(src).resolve()), **extra)
+    return tree_env(src, **extra)
 
 
 def timing(src: str, quick: bool, clock: str) -> dict:
@@ -204,6 +203,24 @@ def first_auto(src: str) -> tuple[float, float]:
         return first, ready
 
 
+def _round(src: str, i: int, args) -> dict:
+    """One tree's cases in round ``i`` (the first-use cases in the first round only)."""
+    r = timing(src, args.quick, args.clock)
+    wall, cpu = process(src)
+    r["skicarve solve, whole process (wall)"] = (wall, 0)
+    r["skicarve solve, whole process (CPU)"] = (cpu, 0)
+    if not args.quick and i == 0:
+        cold, warm, cold_all, warm_all = first_use(src)
+        r["kernels: first use, compile"] = (cold, 0)
+        r["kernels: load from the cache"] = (warm, 0)
+        r["all kernels + groove: compile, CPU"] = (cold_all, 0)
+        r["all kernels + groove: from cache, CPU"] = (warm_all, 0)
+        first, ready = first_auto(src)
+        r["first 'auto' solve, empty cache (wall)"] = (first, 0)
+        r["  ... until the kernels are ready (wall)"] = (ready, 0)
+    return r
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--old", required=True, help="src folder of the old tree")
@@ -219,34 +236,9 @@ def main() -> None:
         "times; the whole process is timed both ways)",
     )
     args = ap.parse_args()
-    runs: dict[str, list[dict]] = {"old": [], "new": []}
-    loads = [os.getloadavg()[0]] if hasattr(os, "getloadavg") else []
-    for i in range(args.rounds):
-        for which in ("old", "new") if i % 2 == 0 else ("new", "old"):
-            src = getattr(args, which)
-            r = timing(src, args.quick, args.clock)
-            wall, cpu = process(src)
-            r["skicarve solve, whole process (wall)"] = (wall, 0)
-            r["skicarve solve, whole process (CPU)"] = (cpu, 0)
-            if not args.quick and i == 0:
-                cold, warm, cold_all, warm_all = first_use(src)
-                r["kernels: first use, compile"] = (cold, 0)
-                r["kernels: load from the cache"] = (warm, 0)
-                r["all kernels + groove: compile, CPU"] = (cold_all, 0)
-                r["all kernels + groove: from cache, CPU"] = (warm_all, 0)
-                first, ready = first_auto(src)
-                r["first 'auto' solve, empty cache (wall)"] = (first, 0)
-                r["  ... until the kernels are ready (wall)"] = (ready, 0)
-            runs[which].append(r)
-        if loads:
-            loads.append(os.getloadavg()[0])
-        print(f"round {i + 1}/{args.rounds} done", file=sys.stderr, flush=True)
+    runs, loads = alternate(args.rounds, lambda which, i: _round(getattr(args, which), i, args))
     print(f"old: {args.old}\nnew: {args.new}")
-    print(
-        f"{args.rounds} rounds, old/new alternating, one core, {args.clock} clock; medians over rounds "
-        "of the per-round medians"
-        + (f"; load average {min(loads):.1f}-{max(loads):.1f} on {os.cpu_count()} cores" if loads else "")
-    )
+    print(conditions(args.rounds, args.clock, loads) + "; medians over rounds of the per-round medians")
     print(f"{'case':<44} {'old':>10} {'new':>10} {'new/old':>8}  {'per round':>11}  iterations old / new")
     for case in runs["old"][0]:
         olds = [r[case][0] for r in runs["old"] if case in r]
