@@ -16,7 +16,7 @@ import pytest
 import skicarve as sc
 from skicarve._errors import InputError, check_keys, toml_float
 from skicarve.cli import build_parser, main
-from skicarve.cli._common import help_range, number, overflows
+from skicarve.cli._common import as_interval, help_range, number, overflows
 
 ROOT = Path(__file__).parent.parent
 
@@ -69,7 +69,7 @@ def test_every_float_flag_refuses_a_literal_that_overflows(capsys, words, flag):
     assert f"argument {flag}: 1e400 overflows a float" in line, line
     assert line.endswith(f"(see skicarve {' '.join(words)} --help)"), line
     act = next(a for w, f, a in NUMBER_FLAGS if w == words and f == flag)
-    rng = help_range(act)
+    rng = as_interval(help_range(act))  # (written as the range checks write it: [0, 60] deg)
     assert (f"expected {rng}" if rng else "expected a finite number") in line, line
 
 
@@ -84,7 +84,7 @@ def test_unloading_stiffness_inf_stays_legal_and_its_range_is_named(capsys):
     acts = {(w, f): a for w, f, a in NUMBER_FLAGS}
     assert help_range(acts[("turn",), "--mass"]) == "(0, 300] kg"
     assert help_range(acts[("solve",), "--edging-angle"]) == "-89 to 89 deg"
-    assert help_range(acts[("solve",), "--k"]) == "100000 to 1e+10 N/m³"
+    assert help_range(acts[("solve",), "--k"]) == "1e5 to 1e10 N/m³"
     assert help_range(acts[("fit-ei",), "--F2"]) == "F1 to 1e5 N"
 
 

@@ -38,6 +38,9 @@ QUANTITIES = {
     "mass": "kg",
     "swing_weight": "kg m²",
 }
+#: The fastest turn a target can be measured in [m/s]: that of :func:`skicarve.carved_turn`
+#: (a faster one was accepted here and refused by the turn, naming no target).
+MAX_SPEED = 60.0
 TURN_QUANTITIES = ("turn_radius", "pressure_ratio", "contact_ratio", "shear_margin", "carving_speed")
 
 
@@ -90,11 +93,11 @@ class DesignTarget:
         if q == "carving_speed":
             if self.value is not None or self.max is not None or self.min is None:
                 raise InputError(q, "takes min only (the carving limit at least min m/s)")
-            check_finite_range(f"{q}.min", self.min, 0.0, 100.0, "m/s", lo_open=True)
+            check_finite_range(f"{q}.min", self.min, 0.0, MAX_SPEED, "m/s", lo_open=True)
         elif q in TURN_QUANTITIES:
             if self.speed is None:
                 raise InputError(f"{q}.speed", "is required: the speed [m/s] of the turn it is measured in")
-            check_finite_range(f"{q}.speed", self.speed, 0.0, 100.0, "m/s", lo_open=True)
+            check_finite_range(f"{q}.speed", self.speed, 0.0, MAX_SPEED, "m/s", lo_open=True)
 
     @property
     def turn_key(self) -> tuple[float, float] | None:

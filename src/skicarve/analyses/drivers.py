@@ -403,7 +403,12 @@ def solve_groove_shooting(
     """
     from ..model.groove import section_penetrations, track_grid
     from ..solvers.backend import kernels
-    from ..solvers.shooting_groove import GrooveShootingProblem, groove_dense_states, solve_groove_multiple
+    from ..solvers.shooting_groove import (
+        KU_INF_MESSAGE,
+        GrooveShootingProblem,
+        groove_dense_states,
+        solve_groove_multiple,
+    )
     from .groove import GrooveInfo, PostGrooveSnow, _FloorTable, _post, loaded_side
 
     if method == "shooting":
@@ -418,6 +423,8 @@ def solve_groove_shooting(
         raise InputError(
             "mx_iteration", "the groove law by multiple shooting solves Mx as a Newton unknown ('coupled')"
         )
+    if math.isinf(snow.ku):  # (first: with or without the kernels, the same answer)
+        raise InputError("method", KU_INF_MESSAGE)
     if kernels(backend) is None:
         raise InputError(
             "backend",

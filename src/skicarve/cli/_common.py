@@ -35,7 +35,12 @@ MAX_CELLS_FORCED = 10_000_000
 class Parser(argparse.ArgumentParser):
     """argparse with one-line errors and exit code 2; an unknown option is reported by
     the subcommand it was given to (``see skicarve solve --help``), with the nearest
-    option of that command where one is close."""
+    option of that command where one is close. No abbreviations: ``--edging`` is not
+    ``--edging-angle`` (a prefix that names one flag today names two tomorrow)."""
+
+    def __init__(self, *args, **kwargs):
+        kwargs.setdefault("allow_abbrev", False)
+        super().__init__(*args, **kwargs)
 
     def error(self, message):
         self.exit(EXIT_INPUT, f"skicarve: error: {clip(message)} (see {self.prog} --help)\n")
@@ -43,7 +48,7 @@ class Parser(argparse.ArgumentParser):
     def _get_value(self, action, arg_string):
         # a number that overflows: the message gives the flag's range (from its help)
         if action.type is number and overflows(arg_string):
-            rng = help_range(action)
+            rng = as_interval(help_range(action))
             raise argparse.ArgumentError(
                 action,
                 f"{clip(arg_string, 40)} overflows a float (magnitude above 1.8e308)"
@@ -134,14 +139,45 @@ def overflows(text: str) -> bool:
     return math.isinf(v) and not _INF_WORD.fullmatch(text.strip())
 
 
+#: Why a number with Python's digit-group underscores is refused.
+UNDERSCORE = "digit-group underscores are not read (write 1000, not 1_000)"
+
+
+def plain_float(text: str) -> float:
+    """``float(text)``, but a ``ValueError`` for digit-group underscores (``1_000``), which
+    ``float()`` accepts and no other tool a user pipes numbers from writes."""
+    if "_" in text:
+        raise ValueError(UNDERSCORE)
+    return float(text)
+
+
+def plain_int(text: str) -> int:
+    """``int(text)`` without digit-group underscores (:func:`plain_float`)."""
+    if "_" in text:
+        raise ValueError(UNDERSCORE)
+    return int(text)
+
+
+def integer(text: str) -> int:
+    """An argparse type: a whole number, without digit-group underscores (range checks
+    come later, naming the flag)."""
+    try:
+        return plain_int(text)
+    except ValueError:
+        why = f"; {UNDERSCORE}" if "_" in text else ""
+        raise argparse.ArgumentTypeError(f"expected a whole number, got {short(text, 40)}{why}") from None
+
+
 def number(text: str) -> float:
     """An argparse type: a float (range checks come later, naming the flag). A literal
     that overflows (``1e400``) is refused here: only the word ``inf`` is infinite
-    (:meth:`Parser._get_value` adds the flag's range to the message)."""
+    (:meth:`Parser._get_value` adds the flag's range to the message); so are digit-group
+    underscores (``1_000``, :func:`plain_float`)."""
     try:
-        v = float(text)
+        v = plain_float(text)
     except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a number, got {short(text, 40)}") from None
+        why = f"; {UNDERSCORE}" if "_" in text else ""
+        raise argparse.ArgumentTypeError(f"expected a number, got {short(text, 40)}{why}") from None
     if overflows(text):
         raise argparse.ArgumentTypeError(f"{clip(text, 40)} overflows a float (magnitude above 1.8e308)")
     return v
@@ -157,6 +193,34 @@ def help_range(action: argparse.Action) -> str | None:
     tail = m.group(1) or ""
     rng = m.group(0)[: len(m.group(0)) - len(tail)].strip()
     return rng + (f" {unit.group(1)}" if unit else "") + tail
+
+
+_RANGE_END = re.compile(rf"{_NUM}|[A-Za-z]\w*")
+
+
+def as_interval(rng: str | None) -> str | None:
+    """A range from a flag's help (:func:`help_range`) written as :func:`check_range` writes
+    it in its errors: ``0 to 60 deg`` as ``[0, 60] deg``, ``100000`` as ``1e5``.
+
+    Examples
+    --------
+    >>> as_interval("100000 to 1e+10 N/m³"), as_interval("(0, 300] kg"), as_interval("F1 to 1e5 N")
+    ('[1e5, 1e10] N/m³', '(0, 300] kg', '[F1, 1e5] N')
+    """
+    if rng is None:
+        return None
+
+    def end(m: re.Match) -> str:
+        try:
+            return bound(float(m.group(0)))
+        except ValueError:  # a name (F1, k)
+            return m.group(0)
+
+    m = re.match(rf"({_NUM}|[A-Za-z]\w*)\s+to\s+({_NUM})(.*)$", rng)
+    if m:
+        rng = f"[{m.group(1)}, {m.group(2)}]{m.group(3)}"
+    close = max(rng.find("]"), rng.find(")"))
+    return _RANGE_END.sub(end, rng[: close + 1]) + rng[close + 1 :]
 
 
 def check_range(
@@ -205,9 +269,10 @@ def parse_span(flag: str, text: str, lo: float, hi: float, unit: str) -> Span:
     what = f"a value or START:STOP:STEP in {unit}"
     parts = text.split(":")
     try:
-        nums = [float(p) for p in parts]
+        nums = [plain_float(p) for p in parts]
     except ValueError:
-        raise InputError(flag, f"expected {what}, got {short(text, 40)}") from None
+        why = f"; {UNDERSCORE}" if "_" in text else ""
+        raise InputError(flag, f"expected {what}, got {short(text, 40)}{why}") from None
     if len(nums) not in (1, 3):
         raise InputError(flag, f"expected {what}, got {short(text, 40)}")
     if not all(math.isfinite(v) for v in nums):

@@ -10,7 +10,7 @@ import shlex
 import sys
 from pathlib import Path
 
-from .._errors import InputError
+from .._errors import InputError, bound
 from ..model.snow import K_RANGE, SNOW_PRESETS, snow_preset
 from ._common import (
     atomic_path,
@@ -73,7 +73,8 @@ def register(sub) -> None:
         "--k",
         type=number,
         default=None,
-        help=f"with --yield-pressure: a snow of your own [N/m³], {K_RANGE[0]:g} to {K_RANGE[1]:g}, added",
+        help=f"with --yield-pressure: a snow of your own [N/m³], {bound(K_RANGE[0])} to "
+        f"{bound(K_RANGE[1])}, added",
     )
     p.add_argument(
         "--yield-pressure",

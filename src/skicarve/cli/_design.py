@@ -7,10 +7,19 @@ from __future__ import annotations
 import json
 import math
 
-from .._errors import InputError, short
+from .._errors import InputError, bound, short
 from ..model.skier import SKIER_MASS_RANGE, SLOPE_RANGE_DEG
 from ..model.snow import K_RANGE, SNOW_PRESETS, snow_preset
-from ._common import EXIT_NO_TURN, check_output, check_range, json_value, number
+from ._common import (
+    EXIT_NO_TURN,
+    UNDERSCORE,
+    check_output,
+    check_range,
+    integer,
+    json_value,
+    number,
+    plain_float,
+)
 from ._ski import FIGURES, write_ski
 
 FLAGS = {
@@ -71,7 +80,7 @@ def register(sub) -> None:
         "--k",
         type=number,
         default=None,
-        help=f"snow stiffness [N/m³], {K_RANGE[0]:g} to {K_RANGE[1]:g} (replaces the preset's)",
+        help=f"snow stiffness [N/m³], {bound(K_RANGE[0])} to {bound(K_RANGE[1])} (replaces the preset's)",
     )
     p.add_argument(
         "--yield-pressure",
@@ -89,7 +98,7 @@ def register(sub) -> None:
         help="snow law: linear (the paper's, default) or yielding (the pressure capped at p_y)",
     )  # fmt: skip
     p.add_argument(
-        "--starts", type=int, default=4, help="optimisations from different starts, 1 to 100 (default 4)"
+        "--starts", type=integer, default=4, help="optimisations from different starts, 1 to 100 (default 4)"
     )
     p.add_argument(
         "--pareto",
@@ -98,7 +107,9 @@ def register(sub) -> None:
         help="also the trade-off of two quantities to minimise (ε-constraint), "
         "e.g. turn_radius,pressure_ratio@10",
     )
-    p.add_argument("--pareto-points", type=int, default=7, help="points on the front, 2 to 50 (default 7)")
+    p.add_argument(
+        "--pareto-points", type=integer, default=7, help="points on the front, 2 to 50 (default 7)"
+    )
     p.add_argument("--plot", default=None, help="figure of the Pareto front (.png/.pdf/.svg; needs --pareto)")
     p.add_argument(
         "--scheduler", default="serial", metavar="serial|local|ADDRESS",
@@ -111,9 +122,10 @@ def register(sub) -> None:
 
 def _num(flag: str, text: str, what: str) -> float:
     try:
-        v = float(text)
+        v = plain_float(text)
     except ValueError:
-        raise InputError(flag, f"{what} is not a number: {short(text, 30)}") from None
+        why = f" ({UNDERSCORE})" if "_" in text else ""
+        raise InputError(flag, f"{what} is not a number: {short(text, 30)}{why}") from None
     if not math.isfinite(v):
         raise InputError(flag, f"{what} must be finite, got {short(text, 30)}")
     return v

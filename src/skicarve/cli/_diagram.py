@@ -11,6 +11,7 @@ from .._errors import InputError, Interrupted
 from ..analyses.skid import SKID_NAMES
 from ._common import (
     EXIT_INTERRUPTED,
+    UNDERSCORE,
     add_force_arg,
     add_progress_args,
     check_cells,
@@ -18,13 +19,15 @@ from ._common import (
     distinct_outputs,
     fmt_num,
     parse_span,
+    plain_float,
+    plain_int,
     progress,
     save_figure,
     sigint_ignored,
     stderr_line,
     write_csv,
 )
-from ._skier import FLAGS, _add_skier_args, _check_skier, _prefer_kernels
+from ._skier import FLAGS, _add_skier_args, _check_skier, _prefer_kernels, ready_kernels
 from ._snow_ski import add_snow_args, describe_snow, resolve_ski, snow_from_args
 
 
@@ -57,10 +60,11 @@ def parse_speeds(text: str) -> list[float]:
     try:
         if len(parts) != 3:
             raise ValueError
-        a, b, n = float(parts[0]), float(parts[1]), int(parts[2])
+        a, b, n = plain_float(parts[0]), plain_float(parts[1]), plain_int(parts[2])
     except ValueError:
+        why = f"; {UNDERSCORE}" if "_" in text else ""
         raise InputError(
-            "--speeds", f"expected START:STOP:N in m/s (N an integer), got {text[:40]!r}"
+            "--speeds", f"expected START:STOP:N in m/s (N an integer), got {text[:40]!r}{why}"
         ) from None
     if not (math.isfinite(a) and math.isfinite(b) and 0 < a < b <= 60 and 2 <= n <= 1000):
         raise InputError(
@@ -118,6 +122,7 @@ def cmd_diagram(args) -> int:
     ski = resolve_ski(args.ski)
     snow = snow_from_args(args)
     backend = _prefer_kernels(len(angles) * n_v)
+    ready_kernels(backend)  # (before the diagram's clock; one line when that waits)
     try:
         diag = carving_diagram(
             ski,

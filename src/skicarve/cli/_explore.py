@@ -2,13 +2,13 @@
 
 from __future__ import annotations
 
-from ._common import stderr_line
+from ._common import integer, stderr_line
 
 
 def register(sub) -> None:
     ex = sub.add_parser("explore", help="interactive explorer in the browser (needs skicarve[explorer])")
     ex.add_argument(
-        "--port", type=int, default=5006, help="port on 127.0.0.1, 1 to 65535 (default %(default)s)"
+        "--port", type=integer, default=5006, help="port on 127.0.0.1, 1 to 65535 (default %(default)s)"
     )
     ex.add_argument("--no-browser", action="store_true", help="do not open a browser")
     ex.set_defaults(func=cmd_explore, flags={"port": "--port"})

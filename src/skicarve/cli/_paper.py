@@ -9,6 +9,7 @@ import sys
 import tempfile
 from pathlib import Path
 
+from .._errors import bound
 from ..model.snow import K_RANGE
 from ._common import (
     EXIT_INTERRUPTED,
@@ -36,7 +37,8 @@ def register(sub) -> None:
         "--k",
         type=number,
         default=None,
-        help=f"snow stiffness [N/m³], {K_RANGE[0]:g} to {K_RANGE[1]:g} (default: the calibrated value)",
+        help=f"snow stiffness [N/m³], {bound(K_RANGE[0])} to {bound(K_RANGE[1])} "
+        "(default: the calibrated value)",
     )
     pp.add_argument(
         "--ski",

@@ -19,6 +19,7 @@ from ._common import (
     check_range,
     distinct_outputs,
     fmt,
+    integer,
     json_value,
     number,
     print_table,
@@ -68,7 +69,7 @@ def register(sub) -> None:
         help="start direction [deg below the horizontal], 0 to 180: 0 traverse, 90 fall line (default 30)",
     )
     n = p.add_mutually_exclusive_group(required=True)
-    n.add_argument("--turns", type=int, default=None, help="number of turns (edge changes), 1 to 1000")
+    n.add_argument("--turns", type=integer, default=None, help="number of turns (edge changes), 1 to 1000")
     n.add_argument("--duration", type=number, default=None, help="simulated time [s], (0, 3600]")
     _add_control_args(p)
     g = p.add_argument_group("skier")

@@ -19,6 +19,7 @@ from ._common import (
     check_range,
     distinct_outputs,
     fmt,
+    integer,
     json_value,
     number,
     print_table,
@@ -66,26 +67,45 @@ def _no_subcommand(p) -> int:
 
 
 # ------------------------------------------------------------------------ new
+#: The defaults of ``ski new``'s --length [cm] and --widths [mm].
+DEFAULT_LENGTH_CM, DEFAULT_WIDTHS_MM = 170.0, "110/66/100"
+
+
+def _default_radius_range() -> str:
+    """The sidecut radii the defaults of --length and --widths allow, as the error of
+    :func:`skicarve.model.catalogue.layout` states them (``4.63 to 18.5 m``)."""
+    from ..model.catalogue import sidecut_radius_range
+    from ..model.geometry import sidecut_depth
+
+    tip, waist, tail = (1e-3 * float(w) for w in DEFAULT_WIDTHS_MM.split("/"))
+    lo, hi = sidecut_radius_range(1e-2 * DEFAULT_LENGTH_CM, float(sidecut_depth(waist, tip, tail)))
+    return f"{lo:.3g} to {hi:.3g} m"
+
+
 def _register_new(ss) -> None:
     p = ss.add_parser("new", help="a ski file from catalogue numbers")
     p.add_argument("out", metavar="OUT", help="ski file to write (.toml; .csv writes the stations alone)")
     p.add_argument("--name", default=None, help="the ski's name (default: OUT's stem)")
     g = p.add_argument_group("planform and camber (catalogue units)")
     g.add_argument(
-        "--length", type=number, default=170.0, help="projected length [cm], 50 to 350 (default 170)"
+        "--length",
+        type=number,
+        default=DEFAULT_LENGTH_CM,
+        help=f"projected length [cm], 50 to 350 (default {DEFAULT_LENGTH_CM:g})",
     )
     g.add_argument(
         "--widths",
-        default="110/66/100",
+        default=DEFAULT_WIDTHS_MM,
         metavar="TIP/WAIST/TAIL",
-        help="full widths [mm], each 20 to 250, waist the narrowest (default 110/66/100)",
+        help=f"full widths [mm], each 20 to 250, waist the narrowest (default {DEFAULT_WIDTHS_MM})",
     )
     g.add_argument(
         "--radius",
         type=number,
         default=15.0,
-        help="sidecut radius R [m] (default 15): its contact length sqrt(8 D R) from half "
-        "the length up to the length (for 176 cm, 110/66/100 mm: 4.96 to 19.9 m)",
+        help=f"sidecut radius R [m], 1 to 1000 (default 15), with its contact length sqrt(8 D R) "
+        f"from half the length up to the length: {_default_radius_range()} at the default length "
+        "and widths",
     )
     g.add_argument(
         "--camber", type=number, default=4.0, help="camber height under the foot [mm], -50 to 50 (default 4)"
@@ -124,7 +144,7 @@ def _register_new(ss) -> None:
         "--gj", default=None, metavar="X:GJ,...", help="GJ [N m²] at positions x [m] (replaces --gj-ratio)"
     )
     p.add_argument(
-        "--stations", type=int, default=121,
+        "--stations", type=integer, default=121,
         help="evenly spaced stations from tail to tip, 5 to 5000 (default 121); the contact points, the "
         "waist, the mounting point and any --ei/--gj points are added where they fall between",
     )  # fmt: skip

@@ -9,7 +9,7 @@ from collections.abc import Callable
 from pathlib import Path
 
 from ..solvers.backend import Backend, preferred
-from ._common import check_cells, check_range, fmt_num, number, parse_span
+from ._common import check_cells, check_range, fmt_num, number, parse_span, stderr_line
 from ._snow_ski import SNOW_FLAGS
 
 FLAGS = {
@@ -33,6 +33,63 @@ def _prefer_kernels(n_turns: int) -> Backend:
     """The backend of a command: the compiled kernels if its ``n_turns`` carved turns repay
     loading them (or ``SKICARVE_NUMBA=1`` asks for them), else the numpy code."""
     return preferred(n_turns * TURN_SAVING_S > KERNEL_LOAD_S)
+
+
+#: Loading the kernels from numba's cache takes ~0.5-1.5 s; a load still running after
+#: this many seconds is compiling them, and :func:`ready_kernels` says so.
+WAIT_NOTICE_S = 3.0
+#: What :func:`ready_kernels` says.
+COMPILING = (
+    "skicarve: compiling the kernels (about a minute, once per installation; "
+    "'skicarve warm-up' builds them ahead) ..."
+)
+FAILED = (
+    "skicarve: the background build of the compiled kernels failed: the numpy code runs; "
+    "'skicarve warm-up' builds them and shows why"
+)
+BUILDING = (
+    "skicarve: the compiled kernels are being built in the background (about a minute, once per "
+    "installation; 'skicarve warm-up' builds them ahead): the numpy code runs meanwhile"
+)
+
+
+def ready_kernels(backend: Backend, notice_s: float = WAIT_NOTICE_S) -> str | None:
+    """Load the compiled kernels for ``backend`` now, before a command starts its clock
+    (a diagram's time is then its cells' alone), with one line on stderr when that waits
+    for a compilation (:data:`COMPILING`, once the load has taken ``notice_s`` [s]) or
+    when ``"auto"`` runs the numpy code while the kernels are built in the background
+    (:data:`BUILDING`) or because that build failed (:data:`FAILED`). Returns the line
+    said, or None."""
+    import importlib.util
+    import threading
+
+    from ..solvers._kernels import stamp
+    from ..solvers.backend import kernels, numba_off
+
+    if backend == "numpy" or (backend == "auto" and numba_off()) or importlib.util.find_spec("numba") is None:
+        return None
+    folder = stamp.cache_dir()
+    if backend == "auto" and folder is not None and stamp.background_enabled() and not stamp.is_ready(folder):
+        if kernels(backend) is not None:  # (the build finished just now)
+            return None
+        failed = stamp._read(folder / stamp.FAILED) == stamp.build_key()
+        line = FAILED if failed else BUILDING
+        stderr_line(line)
+        return line
+    said: list[str] = []
+
+    def notice() -> None:
+        said.append(COMPILING)
+        stderr_line(COMPILING)
+
+    timer = threading.Timer(notice_s, notice)
+    timer.daemon = True
+    timer.start()
+    try:
+        kernels(backend)
+    finally:
+        timer.cancel()
+    return said[0] if said else None
 
 
 def _add_skier_args(p, *, speed: bool, traverse: str, traverse_help: str) -> None:

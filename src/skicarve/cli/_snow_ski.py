@@ -6,7 +6,7 @@ import argparse
 import os
 from pathlib import Path
 
-from .._errors import InputError, short
+from .._errors import InputError, bound, short
 from ..builtin import BUILTIN_SKIS, builtin_ski
 from ..io.ski_files import load_ski
 from ..model.constants import DEFAULT_SNOW_STIFFNESS
@@ -80,7 +80,7 @@ def add_snow_args(
         "--k",
         type=number,
         default=None,
-        help=f"snow stiffness [N/m³], {K_RANGE[0]:g} to {K_RANGE[1]:g} (default: the "
+        help=f"snow stiffness [N/m³], {bound(K_RANGE[0])} to {bound(K_RANGE[1])} (default: the "
         f"preset's, else {default_k})",
     )
     g.add_argument(

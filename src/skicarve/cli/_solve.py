@@ -6,7 +6,7 @@ import json
 
 from ..analyses.equilibrium import equilibrium
 from ..solvers.backend import preferred
-from ._common import EXIT_NOT_CONVERGED, fmt, json_value, number, print_table, stderr_line
+from ._common import EXIT_NOT_CONVERGED, fmt, integer, json_value, number, print_table, stderr_line
 from ._snow_ski import (
     SNOW_FLAGS,
     add_ski_arg,
@@ -42,7 +42,9 @@ def register(sub) -> None:
     )
     g.add_argument("--Mx", type=number, default=None, help="edging moment [N m], -1e4 to 1e4")
     s.add_argument("--My", type=number, default=0.0, help="forward-lean torque [N m], -1e4 to 1e4")
-    s.add_argument("--n-elements", type=int, default=200, help="finite elements, 10 to 100000 (default 200)")
+    s.add_argument(
+        "--n-elements", type=integer, default=200, help="finite elements, 10 to 100000 (default 200)"
+    )
     s.add_argument(
         "--method",
         choices=("fem", "shooting", "multiple-shooting"),

@@ -10,7 +10,7 @@ import time
 from .._errors import InputError, short
 from ..studies import MAX_CELLS, load_study, sweep
 from ..studies._engine import RunInfo, check_scheduler, plan
-from ._common import EXIT_INTERRUPTED, EXIT_OK, check_output, stderr_line
+from ._common import EXIT_INTERRUPTED, EXIT_OK, check_output, integer, stderr_line
 from ._snow_ski import check_input_file
 
 #: ``--scheduler auto`` runs a LocalCluster from this many cells on (when Dask is installed
@@ -42,7 +42,7 @@ def register(sub) -> None:
         f"{AUTO_LOCAL_CELLS} cells on when Dask is installed, else serial)",
     )
     p.add_argument(
-        "--workers", type=int, default=None, help="worker processes of --scheduler local (default: cores)"
+        "--workers", type=integer, default=None, help="worker processes of --scheduler local (default: cores)"
     )
     p.add_argument("--force", action="store_true", help=f"run a study of more than {MAX_CELLS:,} cells")
     p.add_argument("--keep-parts", action="store_true", help="keep OUT.parts/ after the results are written")
@@ -65,6 +65,19 @@ def _scheduler(text: str, n_cells: int, n_tasks: int) -> str:
     if importlib.util.find_spec("distributed") and cores > 1 and n_cells >= AUTO_LOCAL_CELLS and n_tasks > 1:
         return "local"
     return "serial"
+
+
+def _check_reachable(scheduler: str) -> None:
+    """What a run would find first, for ``--dry-run``: ``local`` needs Dask installed, an
+    address must answer (within the run's connection timeout; the client is closed
+    again). An InputError naming ``scheduler`` (``--scheduler``) otherwise."""
+    from ..analyses.scheduler import _need_extra, open_client
+
+    if scheduler == "local":
+        _need_extra("distributed")
+    elif scheduler != "serial":
+        with open_client(scheduler):
+            pass
 
 
 class _Bar:
@@ -139,6 +152,7 @@ def cmd_sweep(args) -> int:
     tasks = plan(study)
     scheduler = _scheduler(args.scheduler, n, len(tasks))
     if args.dry_run:
+        _check_reachable(scheduler)
         print(
             f"{study!r}: {len(tasks):,} tasks of {study.lines_per_task} line(s) along "
             f"{study.inner or 'one cell'}; scheduler {scheduler}"

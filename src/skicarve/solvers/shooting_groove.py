@@ -43,6 +43,11 @@ from .shooting_problem import STATE_SCALE, ShootingResult
 logger = logging.getLogger(__name__)
 
 _END_ROWS = [2, 3, 5]  # M, Q, N
+#: Why k_u = inf is refused (also by ``analyses.drivers`` before it looks for the kernels).
+KU_INF_MESSAGE = (
+    "multiple shooting takes a finite unloading stiffness only (at k_u = inf the pressure "
+    "jumps at the floor); use the FE method instead (method='fem'; at the CLI --method fem)"
+)
 
 
 def _kernel():
@@ -60,11 +65,7 @@ class GrooveShootingProblem:
 
     def __init__(self, arrays, snow: GrooveSnow, *, Fz, My, boot_half_length, sigma, rtol=1e-9):
         if math.isinf(snow.ku):
-            raise InputError(
-                "method",
-                "multiple shooting takes a finite unloading stiffness only (at k_u = inf the "
-                'pressure jumps at the floor); use method="fem"',
-            )
+            raise InputError("method", KU_INF_MESSAGE)
         self.arrays, self.snow = arrays, snow
         self.Fz, self.My, self.b = float(Fz), float(My), float(boot_half_length)
         self.sigma, self.rtol = float(sigma), float(rtol)
