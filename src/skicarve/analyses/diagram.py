@@ -25,6 +25,7 @@ from ..model.snow import SnowLaw
 from ..solvers.backend import Backend, check_backend
 from .sweep import turn_line
 from .turn import _validate as _validate_turn
+from .turn_memory import LineMemory, Sample
 
 logger = logging.getLogger(__name__)
 
@@ -201,13 +202,23 @@ def carving_diagram(
         )
 
     n_done = 0
+    rows = _RowMemory()
     try:
         for i, b in enumerate(betas):
             fixed = dict(mass=mass, slope_deg=slope_deg, traverse_deg=float(b), angulation_deg=angulation_deg)
+            memory = rows.next_row()
             line = turn_line(
-                ski, snow, along="speed", values=vs, fixed=fixed, n_elements=n_elements, backend=backend
+                ski,
+                snow,
+                along="speed",
+                values=vs,
+                fixed=fixed,
+                n_elements=n_elements,
+                backend=backend,
+                memory=memory,
             )
             cells.fill(i, line)
+            rows.done(memory)
             n_done = i + 1
             if progress:
                 progress(n_done, betas.size)
@@ -237,6 +248,39 @@ def _diagram_grids(ski: Ski, alpha: float, speeds, traverse_deg):
         "m/s",
     )
     return betas, v_lim, vs
+
+
+class _RowMemory:
+    """The radius searches' memory of each row (:class:`~skicarve.analyses.turn_memory.LineMemory`),
+    seeded with the equilibria the row before solved.
+
+    Every row has the same normal force N (the slope and the mass are the diagram's) and
+    one angulation, so a trial equilibrium depends only on its edging angle φ, in any row:
+    every trial of the diagram samples one function ``r_model(φ)``. The row before's
+    samples lie between this row's at the same speeds (its traverse angle differs by one
+    step), so they predict this row's radii too; only the last row's are kept, so that the
+    searches' look-ups stay as cheap as along one row.
+    """
+
+    def __init__(self) -> None:
+        self.key: tuple | None = None
+        self.samples: list[Sample] = []
+        self.n_seed = 0
+
+    def next_row(self) -> LineMemory:
+        """A row's memory: the samples the row before added (none for the first row)."""
+        memory = LineMemory()
+        memory.key, memory.samples = self.key, list(self.samples)
+        self.n_seed = len(self.samples)
+        return memory
+
+    def done(self, memory: LineMemory) -> None:
+        """Keep the samples ``memory`` added in its row (all of them if its key changed)."""
+        seeded = memory.key is self.key and len(memory.samples) >= self.n_seed
+        if seeded and len(memory.samples) == self.n_seed:
+            return  # (a row without a turn: the seeds stay)
+        self.key = memory.key
+        self.samples = memory.samples[self.n_seed :] if seeded else list(memory.samples)
 
 
 class _Cells:

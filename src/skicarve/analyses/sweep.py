@@ -21,7 +21,7 @@ from __future__ import annotations
 import math
 from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import Any, Literal
+from typing import TYPE_CHECKING, Any, Literal
 
 import numpy as np
 
@@ -30,6 +30,9 @@ from ..model.ski import Ski
 from ..model.snow import SnowLaw
 from ..solvers.backend import Backend
 from .skid import SKID_NAMES
+
+if TYPE_CHECKING:
+    from .turn_memory import LineMemory
 
 #: What a study computes per cell.
 Compute = Literal["turn", "equilibrium", "limit"]
@@ -295,6 +298,7 @@ def turn_line(
     fixed: Mapping[str, float],
     n_elements: int = 200,
     backend: Backend = "auto",
+    memory: LineMemory | None = None,
 ) -> Iterator[tuple[float, Any]]:
     """Carved turns along one quantity (``along``, a keyword of :func:`skicarve.carved_turn`
     such as ``"traverse_deg"`` or ``"speed"``), each warm-started from the last converged
@@ -302,12 +306,13 @@ def turn_line(
     (:class:`~skicarve.analyses.turn_memory.LineMemory`: along a line of fixed mass, slope
     and angulation every trial is a sample of the same ``r_model(φ)``). Yields ``(value,
     Turn or NoCarvedTurnError)`` per value; the consumer decides whether a cell without a
-    carved turn ends the line."""
+    carved turn ends the line. ``memory``: the line's LineMemory (default a new one; the
+    carving diagram seeds each row's with the samples of the row before)."""
     from .turn import _carved_turn
     from .turn_memory import LineMemory
 
     warm = None
-    memory = LineMemory()
+    memory = LineMemory() if memory is None else memory
     for v in values:
         kw: dict[str, Any] = {**fixed, along: float(v)}
         try:
