@@ -25,9 +25,12 @@ import numpy as np
 from .._errors import NoCarvedTurnError
 from ..model import dynamics
 from ..model.constants import GRAVITY
+from ..model.groove import GrooveSnow
+from ..model.snow import LinearSnow
 from .drivers import shifted_start
 from .equilibrium import Solved, extrapolated_state, trial_solver
 from .result import OUTSIDE_MODEL, Equilibrium, _State, outside_model_message
+from .turn_groove import groove_search
 from .turn_memory import LineMemory, Sample, memory_search, nearest_pair, quadratic_state, third
 from .turn_result import CONVERGED, EQUILIBRIUM_FAILED, RADIUS_NOT_CONVERGED
 
@@ -149,14 +152,18 @@ class _TurnModel:
         denom = self.N * t + self.mass * GRAVITY * math.sin(self.alpha) * math.cos(self.beta)
         return self.mass * self.speed**2 / denom
 
-    def __call__(self, r) -> tuple[float | None, Solved]:
+    def __call__(self, r, start: _State | None = None) -> tuple[float | None, Solved]:
         """r_model(r), from an equilibrium without its full post-processing (only the
-        turn radius is needed; the final one is post-processed by carved_turn)."""
+        turn radius is needed; the final one is post-processed by carved_turn).
+        ``start``: the state to start from, solved to the full tolerance (else the start
+        comes from the solutions nearest in φ)."""
         L, T, phi = self.loads(r)
         last = self.last
         warm: Equilibrium | Solved | _State | None = last
         pair = nearest_pair(self.solved, phi)
-        if pair is not None:
+        if start is not None:
+            warm = start
+        elif pair is not None:
             # inter- or extrapolate the state linearly in φ from the two solutions nearest
             # in φ (in a radius search the two latest ones)
             (p1, _, s1), (p2, _, s2) = pair
@@ -167,7 +174,9 @@ class _TurnModel:
         elif last is not None and self._disc is not None and _on_mesh(last, self._disc):
             # one solution at another load: shifted by the change of the default start
             warm = shifted_start(self._disc, self.snow, last, T, phi)
-        if not self.solved:  # the first trial of a search without samples
+        if start is not None:
+            tol = FULL_TOL
+        elif not self.solved:  # the first trial of a search without samples
             tol = FIRST_TOL if self.last_g is None else TRIAL_TOL
         else:
             tol = TRIAL_TOL if (self.last_g or 0.0) > LOOSE_ABOVE else FULL_TOL
@@ -446,7 +455,13 @@ def _find_radius(
     if method == "fixed-point":
         return _fixed_point(model, r_seq, rtol, max_iter)
     found = None
-    if len(model.solved) >= 2:  # (samples of earlier turns of a line)
+    if isinstance(model.snow, GrooveSnow):
+        hit = groove_search(model, r_seq, rtol, start_R, lambda: _linear_radius(model, r_seq))
+        if hit is not None:
+            found = _Found(hit[0], hit[1], CONVERGED, "converged")
+        else:
+            logger.info("coupled radius search of the groove law did not converge; secant")
+    if found is None and len(model.solved) >= 2:  # (samples of earlier turns of a line)
         guess = r_seq if start_R is None else model.skiing_radius(start_R)
         hit = memory_search(model, r_seq if guess is None else guess, rtol)
         if hit is not None:
@@ -459,3 +474,16 @@ def _find_radius(
         logger.info("effective-radius secant left its domain; safeguarded secant in r")
         found = _secant_root(model, r_seq, rtol, max_iter)
     return found
+
+
+#: rtol of the linear law's radius search that gives the groove law's first trial its
+#: radius (:func:`~skicarve.analyses.turn_groove.groove_search`) when neither a line's
+#: samples nor a neighbour's effective radius give one.
+PRE_SEARCH_RTOL = 1e-3
+
+
+def _linear_radius(model: _TurnModel, r_seq: float) -> float | None:
+    """The turn radius of the linear law with the groove law's k (to :data:`PRE_SEARCH_RTOL`)."""
+    m = model
+    lin = _TurnModel(m.ski, LinearSnow(m.snow.k), m.mass, m.speed, m.alpha, m.beta, m.ang, m.eq_kw, None)
+    return _find_radius(lin, "secant", m.ski.sidecut_radius, r_seq, PRE_SEARCH_RTOL, 40, None).radius
