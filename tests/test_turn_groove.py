@@ -83,7 +83,10 @@ def test_radius_is_the_root_of_a_cold_equilibrium(ski_a, groove_turn):
     """The equilibrium under the turn's loads, solved alone from the default start,
     carves the turn's radius (to the search's rtol, 1e-6)."""
     t = groove_turn
-    assert t.converged and t.iterations <= 3  # the first trial, the coupled solve, the last trial
+    assert t.converged and t.iterations == 2  # the first trial and the last (the coupled solve between)
+    # the skiing equation's radius needs 81.4° here: the cold first trial is edged 70°
+    model = _model(sc.builtin_ski("A"), GrooveSnow(1e8))
+    assert math.degrees(model.phi(t.history[0][0])) == pytest.approx(turn_groove.COLD_EDGING_DEG, abs=1e-9)
     eq = sc.equilibrium(ski_a, GrooveSnow(1e8), Fz=t.total_force, edging_angle_deg=t.edging_angle_deg)
     assert eq.converged
     assert abs(eq.turn_radius - t.radius) < 1e-6 * t.radius

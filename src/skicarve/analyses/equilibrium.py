@@ -297,10 +297,10 @@ def trial_solver(ski: Ski, snow: SnowLaw, *, n_elements: int = 200, backend: Bac
     a sequence of load cases of one ski on one snow (a turn's radius search), with the
     ski, the snow, the mesh and the backend checked and discretised once; each call
     checks only its load and angle. Other snow laws than those the FE path solves
-    directly (the groove law) go through :func:`solve_equilibrium` every time (at its
-    default tolerance). ``tol``: the Newton tolerance (:func:`equilibrium`'s; a radius
-    search solves its trials far from the root to a looser one, and those by the plain
-    Gauss rule without the contact-aware stage)."""
+    directly (the groove law) go through :func:`solve_equilibrium` every time (at
+    ``tol``, at most 1e-2). ``tol``: the Newton tolerance (:func:`equilibrium`'s; a
+    radius search solves its trials far from the root to a looser one, and those by the
+    plain Gauss rule without the contact-aware stage)."""
     _validate(ski, snow, 0.0, 0.0, None, 0.0, n_elements, "fem", DEFAULT_BOOT_HALF_LENGTH)
     backend = check_backend(backend)
     if backend == "auto":  # resolved once (each "auto" reads the environment: ~10 times a trial)
@@ -317,6 +317,7 @@ def trial_solver(ski: Ski, snow: SnowLaw, *, n_elements: int = 200, backend: Bac
                 edging_angle_deg=edging_angle_deg,
                 n_elements=n_elements,
                 warm_start=warm_start,
+                tol=min(tol, 1e-2),  # (the groove law's loosest: solve_equilibrium's limit)
                 backend=backend,
             )
         Fz = check_finite_range("Fz", Fz, 0.0, 1e5, "N")

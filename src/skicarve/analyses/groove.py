@@ -147,6 +147,21 @@ def loaded_side(phi0, Mx) -> float:
     return -1.0 if v is not None and v < 0.0 else 1.0
 
 
+_LAST_POINTS: tuple = (None, None)
+
+
+def points_of(disc) -> FloorPoints:
+    """:func:`floor_points` of ``disc``, kept for the last discretisation asked for (a
+    turn's trials and a sweep's equilibria share one; building them takes ~1 ms, as long
+    as 10 % of a groove equilibrium). The arrays are only read by the solvers."""
+    global _LAST_POINTS
+    last, pts = _LAST_POINTS
+    if last is not disc:
+        pts = floor_points(disc)
+        _LAST_POINTS = (disc, pts)
+    return pts
+
+
 def solve_groove(
     disc,
     snow: GrooveSnow,
@@ -173,7 +188,7 @@ def solve_groove(
     """
     s = track_grid(float(np.max(disc.arrays.half_width)), snow.n_tracks)
     sigma = loaded_side(phi0, Mx)
-    pts = floor_points(disc)
+    pts = points_of(disc)
     loads = dict(Fz=Fz, My=My, Mx=Mx, phi0=phi0)
     opts = (scheme, tol, max_iter, floor_tol, max_outer, backend)
     info = GrooveInfo()

@@ -43,8 +43,7 @@ from ..model.groove import GrooveSnow
 from ..solvers.backend import kernels
 from ..solvers.newton import damped_newton
 from .edge import edge_geometry, trial_edge
-from .groove import loaded_side
-from .groove_laws import floor_points
+from .groove import loaded_side, points_of
 from .groove_newton import GrooveNewton
 from .result import _State
 
@@ -79,7 +78,7 @@ class CoupledTurn:
         self.disc = disc
         self.backend = backend
         self.kern = kernels(backend)
-        pts = floor_points(disc)
+        pts = points_of(disc)
         sigma = loaded_side(phi0, None)
         self.nt = _LoadedGrooveNewton(
             disc, snow, Fz=Fz, My=0.0, Mx=None, phi0=phi0, sigma=sigma, backend=backend, points=pts
@@ -190,7 +189,15 @@ def coupled_radius(model, start, r0: float, tol: float) -> tuple[float, _State, 
     return math.exp(float(out.x[-1])), state, out.iterations
 
 
-def groove_search(model, r_seq: float, rtol: float, start_R: float | None, linear_radius):
+#: Largest edging [deg] of the groove law's first trial when it starts cold: the cold
+#: start of a groove equilibrium (:func:`~skicarve.analyses.groove._solve_cold`) is
+#: measured to converge in 9-10 iterations up to 70° and fails at 81° (the skiing
+#: equation's radius of ``bench_groove.py``'s turn, whence it fell back to the linear
+#: law's start: 20 iterations).
+COLD_EDGING_DEG = 70.0
+
+
+def groove_search(model, r_seq: float, rtol: float, start_R: float | None):
     """The groove law's radius search: one trial at a first guess, the coupled Newton solve
     of the radius and the equilibrium from it (:func:`coupled_radius`), and the trial at
     the radius found, from that solution, which must meet ``rtol``: ``(r, Solved)``, or
@@ -199,21 +206,21 @@ def groove_search(model, r_seq: float, rtol: float, start_R: float | None, linea
     ``model``: the search's ``_TurnModel``.
 
     The first guess: the radius the line's samples predict, or the skiing equation's
-    with a neighbour's effective radius ``start_R``, else ``linear_radius()``, the linear
-    law's turn radius with the same k (its trials are cheap). Measured on skis A and B,
-    9-12 m/s, 10-25° slopes, k = 1e8 and 3e8 (20 turns): from r_seq (up to 81° of edging
-    at 12 m/s) the coupled solve took 8-21 iterations and failed once (ski A, 12 m/s,
-    20°, k = 3e8: 184 factorisations with the fallback, against 163 of the ordinary
-    search); from the linear turn's radius it converged in every case, with 15-20
-    factorisations of the groove law a turn in all, against 12-163 of the ordinary
-    search (77 on the benchmark's turn, ski A at 12 m/s on k = 1e8)."""
+    with a neighbour's effective radius ``start_R``, else ``r_seq``; a cold first trial
+    (no solution to start from) is edged at most :data:`COLD_EDGING_DEG`. Measured on
+    skis A and B, 9-13.5 m/s, 10-25° slopes, k = 1e8 and 3e8 (40 turns): every one
+    converged this way, with 11-28 factorisations of the groove law (558 in all) against
+    10-147 (910) of the ordinary search with the same trials; the radii agree to
+    2.1e-6 (the ordinary search stops where ``|r_model − r| <= rtol r``, the coupled solve
+    at the root)."""
     from .turn_memory import _predicted_radius
 
     guess = r_seq if start_R is None else (model.skiing_radius(start_R) or r_seq)
     r0 = _predicted_radius(model, guess) if len(model.solved) >= 2 else None
-    if r0 is None and start_R is None:
-        r0 = linear_radius()
     r0 = guess if r0 is None or r0 <= model.r_min() else r0
+    cap = math.radians(COLD_EDGING_DEG)
+    if model.last is None and not model.solved and model.phi(r0) > cap:
+        r0 = model.radius_at(cap)
     rm, eq = model(r0)
     if rm is None:
         return None

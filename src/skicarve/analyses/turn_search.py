@@ -26,7 +26,6 @@ from .._errors import NoCarvedTurnError
 from ..model import dynamics
 from ..model.constants import GRAVITY
 from ..model.groove import GrooveSnow
-from ..model.snow import LinearSnow
 from .drivers import shifted_start
 from .equilibrium import Solved, extrapolated_state, trial_solver
 from .result import OUTSIDE_MODEL, Equilibrium, _State, outside_model_message
@@ -456,7 +455,7 @@ def _find_radius(
         return _fixed_point(model, r_seq, rtol, max_iter)
     found = None
     if isinstance(model.snow, GrooveSnow):
-        hit = groove_search(model, r_seq, rtol, start_R, lambda: _linear_radius(model, r_seq))
+        hit = groove_search(model, r_seq, rtol, start_R)
         if hit is not None:
             found = _Found(hit[0], hit[1], CONVERGED, "converged")
         else:
@@ -474,16 +473,3 @@ def _find_radius(
         logger.info("effective-radius secant left its domain; safeguarded secant in r")
         found = _secant_root(model, r_seq, rtol, max_iter)
     return found
-
-
-#: rtol of the linear law's radius search that gives the groove law's first trial its
-#: radius (:func:`~skicarve.analyses.turn_groove.groove_search`) when neither a line's
-#: samples nor a neighbour's effective radius give one.
-PRE_SEARCH_RTOL = 1e-3
-
-
-def _linear_radius(model: _TurnModel, r_seq: float) -> float | None:
-    """The turn radius of the linear law with the groove law's k (to :data:`PRE_SEARCH_RTOL`)."""
-    m = model
-    lin = _TurnModel(m.ski, LinearSnow(m.snow.k), m.mass, m.speed, m.alpha, m.beta, m.ang, m.eq_kw, None)
-    return _find_radius(lin, "secant", m.ski.sidecut_radius, r_seq, PRE_SEARCH_RTOL, 40, None).radius
