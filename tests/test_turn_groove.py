@@ -134,3 +134,16 @@ def test_linear_law_does_not_take_the_coupled_path(ski_a, monkeypatch):
     monkeypatch.setattr(turn_search, "groove_search", boom)
     monkeypatch.setattr(turn_groove, "coupled_radius", boom)
     assert sc.carved_turn(ski_a, sc.LinearSnow(1e8), **TURN).converged
+
+
+def test_a_final_equilibrium_that_fails_says_why():
+    """Ski A on hard snow at 81° of edging: the radius converges, the final groove
+    equilibrium fails the global balance check (0.1 % of the load at 200 elements); the
+    turn's message said "converged" (the search's) beside status 3."""
+    snow = GrooveSnow(sc.snow_preset("hard").k)
+    t = sc.carved_turn(
+        sc.builtin_ski("A"), snow, mass=80, speed=12, slope_deg=20, traverse_deg=60, angulation_deg=10
+    )
+    assert t.status == 3 and not t.converged
+    assert t.message.startswith("the radius converged, but not its final equilibrium: ")
+    assert "global force balance" in t.message

@@ -241,8 +241,11 @@ def _build_turn(
     L, T, phi = model.loads(r_final if r_final else r_seq)
     r_hard = float(geometry.howe_radius_hard(R, phi))
     r_soft = float(geometry.howe_radius_soft(R, phi, eq.edge_penetration, ski.side_cut))
+    message = found.message
+    if status == FINAL_NOT_CONVERGED:  # (the search's message would say "converged")
+        message = f"the radius converged, but not its final equilibrium: {eq.message}"
     if status != CONVERGED:
-        logger.warning("carved turn did not converge: %s", found.message)
+        logger.warning("carved turn did not converge: %s", message)
     return Turn(
         radius=r_final,
         r_seq=r_seq,
@@ -255,7 +258,7 @@ def _build_turn(
         edging_moment=eq.Mx,
         iterations=model.calls,
         status=status,
-        message=found.message,
+        message=message,
         equilibrium=eq,
         mass=model.mass,
         speed=model.speed,
