@@ -45,7 +45,7 @@ def test_line_reaction_kernel_matches_numpy(sections, sigma):
     k, ku, level = 1e7, 1e8, 2e5
     ref = floor_line_reaction(k, ku, d["a"], d["t"], d["w"], sigma, d["s"], d["G"], level)
     out = np.empty((9, d["a"].size))
-    gk.groove_line_reaction(k, ku, d["a"], d["t"], d["w"], sigma, d["s"], d["G"], level, out)
+    gk.groove_line_reaction(k, ku, d["a"], d["t"], d["w"], sigma, 0.0, d["s"], d["G"], level, out)
     rows = [*ref.reaction, ref.p_max, ref.width_above]
     for name, r, o in zip([*ref.reaction._fields, "p_max", "width_above"], rows, out, strict=True):
         scale = np.max(np.abs(r)) + 1e-300
@@ -277,7 +277,7 @@ def test_floor_kernel_resets_only_the_tracks_it_used_before(groove_state):
 
     def call(state, arrays, m_prev):
         at, tt, e, G, KK = arrays
-        args = (pts.el, pts.N, pts.camber, nt.w, nt.sigma, nt.s, at, tt, e, G, KK, m_prev)
+        args = (pts.el, pts.N, pts.camber, nt.w, nt.sigma, nt.wc, nt.s, at, tt, e, G, KK, m_prev)
         return gk.groove_floor(state, *args)
 
     reused = work(np.nan)

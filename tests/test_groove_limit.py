@@ -59,7 +59,7 @@ def test_limit_law_against_a_brute_force_width_quadrature(sections):
     gk = groove_kernels(kernels("auto")) if kernels("auto") is not None else None
     if gk is not None:
         out = np.empty((9, d["a"].size))
-        gk.groove_line_reaction(k, INF, d["a"], d["t"], d["w"], 1.0, d["s"], d["G"], -1.0, out)
+        gk.groove_line_reaction(k, INF, d["a"], d["t"], d["w"], 1.0, 0.0, d["s"], d["G"], -1.0, out)
         assert np.allclose(out[0], r.f, rtol=1e-12, atol=1e-9) and np.allclose(
             out[1], r.m, rtol=1e-12, atol=1e-9
         )

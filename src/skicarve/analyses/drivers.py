@@ -401,7 +401,7 @@ def solve_groove_shooting(
     ``solve_linear()``, the FE solution of the linear law with the same k. Returns
     ``(NewtonResult, PostGrooveSnow)``.
     """
-    from ..model.groove import section_penetrations, track_grid
+    from ..model.groove import section_penetrations, straight_running, track_layout
     from ..solvers.backend import kernels
     from ..solvers.shooting_groove import (
         KU_INF_MESSAGE,
@@ -432,19 +432,21 @@ def solve_groove_shooting(
             "skicarve[fast]); use the FE method instead (method='fem'; at the CLI --method fem)",
         )
     sigma = loaded_side(phi0, Mx)
-    tracks = track_grid(float(np.max(disc.arrays.half_width)), snow.n_tracks)
+    straight = straight_running(phi0, Mx)  # schuss: the tracks are lines of constant y
+    tracks, wc = track_layout(float(np.max(disc.arrays.half_width)), snow.n_tracks, straight)
     info = GrooveInfo()
     its = 0
     if warm_u is None:
         lin = solve_linear()
         if not lin.converged:
-            return lin, _post(snow, disc, lin.u, sigma, tracks, info, backend)
+            return lin, _post(snow, disc, lin.u, sigma, tracks, info, backend, wc=wc)
         u, M0, its = lin.u, lin.Mx, lin.iterations
     else:
         u, M0 = np.asarray(warm_u, float), float(warm_Mx)
     prob = GrooveShootingProblem(
-        disc.arrays, snow, Fz=Fz, My=My, boot_half_length=disc.boot_half_length, sigma=sigma, rtol=rtol
-    )
+        disc.arrays, snow, Fz=Fz, My=My, boot_half_length=disc.boot_half_length, sigma=sigma, rtol=rtol,
+        straight=straight,
+    )  # fmt: skip
     start = postprocess(
         disc, snow, u, M0, Fz=Fz, My=My, status=NOT_CONVERGED, message="start", iterations=0, n_width=3,
         backend=backend,
@@ -474,14 +476,14 @@ def solve_groove_shooting(
         out = NewtonResult(
             u, M0, False, f"multiple-shooting (groove law): {why}", its, res.damping, res.norms
         )
-        return out, _post(snow, disc, out.u, sigma, tracks, info, backend)
+        return out, _post(snow, disc, out.u, sigma, tracks, info, backend, wc=wc)
     msg = f"{res.message} (groove law by multiple shooting from the shovel)"
     at_nodes = ys[np.searchsorted(x_tab, nodes_x)]
     out = NewtonResult(_dofs_from_states(disc, at_nodes), res.Mx, True, msg, its, res.damping, res.norms)
     a = ys[:, 0] + np.interp(x_tab, disc.arrays.x, disc.arrays.camber)
     w = np.interp(x_tab, disc.arrays.x, disc.arrays.half_width)
-    table = _FloorTable(x_tab, section_penetrations(a, np.tan(ys[:, 4]), w, sigma, tracks))
-    return out, PostGrooveSnow(snow, disc, table, sigma, tracks, info, backend)
+    table = _FloorTable(x_tab, section_penetrations(a, np.tan(ys[:, 4]), w, sigma, tracks, wc))
+    return out, PostGrooveSnow(snow, disc, table, sigma, tracks, info, backend, wc=wc)
 
 
 def shifted_start(

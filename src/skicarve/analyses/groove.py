@@ -41,13 +41,20 @@ balanced.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import logging
 import math
 from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..model.groove import MAX_UNLOADING_RATIO, GrooveSnow, section_penetrations, track_grid
+from ..model.groove import (
+    MAX_UNLOADING_RATIO,
+    GrooveSnow,
+    section_penetrations,
+    straight_running,
+    track_layout,
+)
 from ..model.snow import LinearSnow
 from ..solvers.backend import Backend
 from ..solvers.fem import NewtonResult, solve_newton
@@ -186,27 +193,28 @@ def solve_groove(
     :class:`NewtonResult`, with the fall-backs of the FE solve), the start unless
     ``warm_u, warm_Mx`` are given. Returns ``(NewtonResult, PostGrooveSnow)``.
     """
-    s = track_grid(float(np.max(disc.arrays.half_width)), snow.n_tracks)
+    s, wc = track_layout(float(np.max(disc.arrays.half_width)), snow.n_tracks, straight_running(phi0, Mx))
     sigma = loaded_side(phi0, Mx)
     pts = points_of(disc)
     loads = dict(Fz=Fz, My=My, Mx=Mx, phi0=phi0)
     opts = (scheme, tol, max_iter, floor_tol, max_outer, backend)
     info = GrooveInfo()
+    post = functools.partial(_post, snow, disc, sigma=sigma, s=s, info=info, backend=backend, pts=pts, wc=wc)
     if warm_u is not None:
         u, M, total = np.array(warm_u, float), float(warm_Mx), 0
     else:
         res, spent = _solve_cold(disc, snow, pts, loads, sigma, info, opts)
         if res is not None:
-            return res, _post(snow, disc, res.u, sigma, s, info, backend, pts)
+            return res, post(res.u)
         lin = solve_linear()
         info.newton_iterations.append(lin.iterations)
         if not lin.converged:
             lin.iterations += spent
-            return lin, _post(snow, disc, lin.u, sigma, s, info, backend, pts)
+            return lin, post(lin.u)
         u, M, total = lin.u, lin.Mx, lin.iterations + spent
-    res = _solve_from(disc, snow, pts, loads, s, sigma, u, M, info, opts, warm_u is None)
+    res = _solve_from(disc, snow, pts, loads, (s, wc), sigma, u, M, info, opts, warm_u is None)
     res.iterations += total
-    return res, _post(snow, disc, res.u, sigma, s, info, backend, pts)
+    return res, post(res.u)
 
 
 def _solve_cold(disc, snow, pts, loads, sigma, info, opts) -> tuple[NewtonResult | None, int]:
@@ -236,12 +244,13 @@ def _solve_cold(disc, snow, pts, loads, sigma, info, opts) -> tuple[NewtonResult
     return res, 0
 
 
-def _solve_from(disc, snow, pts, loads, s, sigma, u, M, info, opts, linear_start=False) -> NewtonResult:
+def _solve_from(disc, snow, pts, loads, tracks, sigma, u, M, info, opts, linear_start=False) -> NewtonResult:
     """The groove law's solve from ``(u, M)`` by the scheme of ``opts``, recorded in
-    ``info``; ``linear_start``: ``(u, M)`` is the linear law's solution (that of k_u = k)."""
+    ``info``; ``linear_start``: ``(u, M)`` is the linear law's solution (that of k_u = k);
+    ``tracks = (s, wc)`` (:func:`~skicarve.model.groove.track_layout`)."""
     scheme, tol, max_iter, floor_tol, max_outer, backend = opts
     if scheme != "newton":
-        args = (loads, s, sigma, u, M, tol, max_iter, floor_tol, max_outer, info)
+        args = (loads, tracks, sigma, u, M, tol, max_iter, floor_tol, max_outer, info)
         return _fixed_point(disc, snow, pts, *args)
     solve = _solve_limit if math.isinf(snow.ku) else _solve_finite
     res = solve(disc, snow, pts, loads, sigma, u, M, info, (tol, max_iter, backend), linear_start)
@@ -285,7 +294,8 @@ def _solve_limit(disc, snow, pts, loads, sigma, u, M, info, opts, linear_start=F
     if res.converged:
         return res
     total, first = res.iterations, res.message
-    watch = _FlatFloorWatch(disc, snow, pts, sigma, loads["Fz"])
+    straight = straight_running(loads["phi0"], loads["Mx"])
+    watch = _FlatFloorWatch(disc, snow, pts, sigma, loads["Fz"], straight)
     res = _solve_finite(disc, stiff, pts, loads, sigma, u, M, info, opts, linear_start, watch)
     total += res.iterations
     if watch.message is not None:
@@ -334,12 +344,12 @@ class _FlatFloorWatch:
     on k = 4e7-3e8 all still converge.
     """
 
-    def __init__(self, disc, snow, pts, sigma, Fz):
+    def __init__(self, disc, snow, pts, sigma, Fz, straight=False):
         from ..model.constants import GRAVITY
 
         self.disc, self.law, self.pts, self.sigma = disc, snow, pts, sigma
         self.load = float(Fz) + float(disc.arrays.mass) * GRAVITY
-        self.s = track_grid(float(np.max(disc.arrays.half_width)), snow.n_tracks)
+        self.s, self.wc = track_layout(float(np.max(disc.arrays.half_width)), snow.n_tracks, straight)
         self.shares: dict[float, float] = {}
         self.message: str | None = None
 
@@ -350,8 +360,8 @@ class _FlatFloorWatch:
         finite = dataclasses.replace(self.law, unloading_stiffness=ratio * self.law.k)
         args = (self.disc, self.pts, self.s, u, self.sigma)
         f = (
-            gauss_point_reactions(finite, *args).reaction.f
-            - gauss_point_reactions(self.law, *args).reaction.f
+            gauss_point_reactions(finite, *args, wc=self.wc).reaction.f
+            - gauss_point_reactions(self.law, *args, wc=self.wc).reaction.f
         )
         return float(np.sum(self.disc.sections.mesh.wg.ravel() * f)) / self.load
 
@@ -430,20 +440,21 @@ def _ku_path(
     return res
 
 
-def _fixed_point(disc, snow, pts, loads, s, sigma, u, M, tol, max_iter, floor_tol, max_outer, info):
+def _fixed_point(disc, snow, pts, loads, tracks, sigma, u, M, tol, max_iter, floor_tol, max_outer, info):
     """The outer fixed point on the floor (``scheme="fixed-point"``, numpy): the FE
     equilibrium of the local law ``p(e; g^n)`` with the floor of the last iterate."""
     shape = disc.sections.mesh.xg.shape
+    s, wc = tracks
 
     def floor(uu):
         a, t = pts.fields(uu)
-        return suffix_argmax(section_penetrations(a, t, pts.half_width, sigma, s))[0][pts.gauss]
+        return suffix_argmax(section_penetrations(a, t, pts.half_width, sigma, s, wc))[0][pts.gauss]
 
     g = floor(u)
     res = NewtonResult(u, M, False, "groove: no outer iteration", 0, [], [])
     total = 0
     for it in range(1, max_outer + 1):
-        prob = disc.problem(GaussFloorSnow(snow, s, sigma, g, shape), **loads)
+        prob = disc.problem(GaussFloorSnow(snow, s, sigma, g, shape, wc=wc), **loads)
         res = solve_newton(prob, u, M if loads["Mx"] is None else loads["Mx"], tol=tol, max_iter=max_iter)
         info.newton_iterations.append(res.iterations)
         total += res.iterations
@@ -470,6 +481,9 @@ def _fixed_point(disc, snow, pts, loads, s, sigma, u, M, tol, max_iter, floor_to
     return res
 
 
-def _post(snow, disc, u, sigma, s, info, backend: Backend = "auto", pts: FloorPoints | None = None):
+def _post(
+    snow, disc, u, sigma, s, info, backend: Backend = "auto", pts: FloorPoints | None = None, wc: float = 0.0
+):
     pts = floor_points(disc) if pts is None else pts
-    return PostGrooveSnow(snow, disc, floor_table(pts, s, u, sigma), sigma, s, info, backend, (pts, u))
+    table = floor_table(pts, s, u, sigma, wc)
+    return PostGrooveSnow(snow, disc, table, sigma, s, info, backend, (pts, u), wc=wc)

@@ -24,6 +24,7 @@ from ..model.groove import (
     floor_line_reaction,
     groove_pressure,
     section_penetrations,
+    track_centre,
 )
 from ..model.snow import LinearSnow, LineReaction, SnowLaw
 from ..solvers.backend import Backend
@@ -114,10 +115,11 @@ def _sides(sections, u, i0):
     return a, t, sections.half_width.ravel(), sigma
 
 
-def floor_table(pts: FloorPoints, s: np.ndarray, u, sigma) -> _FloorTable:
-    """The :class:`_FloorTable` of the dofs ``u`` over the floor points ``pts``."""
+def floor_table(pts: FloorPoints, s: np.ndarray, u, sigma, wc: float = 0.0) -> _FloorTable:
+    """The :class:`_FloorTable` of the dofs ``u`` over the floor points ``pts`` (tracks
+    centred as ``wc`` says: :func:`~skicarve.model.groove.track_centre`)."""
     a, t = pts.fields(u)
-    return _FloorTable(pts.x, section_penetrations(a, t, pts.half_width, sigma, s))
+    return _FloorTable(pts.x, section_penetrations(a, t, pts.half_width, sigma, s, wc))
 
 
 class GaussFloorSnow(SnowLaw):
@@ -129,10 +131,10 @@ class GaussFloorSnow(SnowLaw):
 
     yield_pressure = None
 
-    def __init__(self, snow: GrooveSnow, s, sigma, floor, shape, floor_derivative=False):
+    def __init__(self, snow: GrooveSnow, s, sigma, floor, shape, floor_derivative=False, wc=0.0):
         self.k = snow.k
         self.ku = snow.ku
-        self.s, self.sigma, self.floor, self.shape = s, sigma, floor, shape
+        self.s, self.sigma, self.floor, self.shape, self.wc = s, sigma, floor, shape, wc
         self.floor_derivative = floor_derivative
         self.last: FloorReaction | None = None
 
@@ -155,22 +157,25 @@ class GaussFloorSnow(SnowLaw):
             self.s,
             self.floor,
             floor_derivative=self.floor_derivative,
+            wc=self.wc,
         )
         self.last = fr
         return LineReaction(*(np.reshape(v, self.shape) for v in fr.reaction))
 
 
-def gauss_point_reactions(snow: GrooveSnow, disc, pts: FloorPoints, s, u, sigma, level=None) -> FloorReaction:
+def gauss_point_reactions(
+    snow: GrooveSnow, disc, pts: FloorPoints, s, u, sigma, level=None, wc: float = 0.0
+) -> FloorReaction:
     """The section reactions of the solved state at the solver's own Gauss points
     (flattened, element by element), under the floor the solver used there."""
     sec = disc.sections
     h, phi = sec.fields_at_gauss(u)
     a, t = pts.fields(u)
-    e = section_penetrations(a, t, pts.half_width, sigma, s)
+    e = section_penetrations(a, t, pts.half_width, sigma, s, wc)
     rev = np.vstack([np.maximum.accumulate(e[::-1], axis=0)[::-1], np.full((1, s.size), NO_FLOOR)])
     g = rev[pts.gauss + 1]  # the maximum over the floor points strictly ahead
     a_g, t_g = (h + sec.camber).ravel(), np.tan(phi).ravel()
-    return floor_line_reaction(snow.k, snow.ku, a_g, t_g, sec.half_width.ravel(), sigma, s, g, level)
+    return floor_line_reaction(snow.k, snow.ku, a_g, t_g, sec.half_width.ravel(), sigma, s, g, level, wc=wc)
 
 
 def interpolate_gauss(mesh, values: np.ndarray, x) -> np.ndarray:
@@ -212,6 +217,7 @@ class PostGrooveSnow(SnowLaw):
         info,
         backend: Backend = "auto",
         gauss: tuple | None = None,
+        wc: float = 0.0,
     ):
         from ..solvers.backend import groove_kernels, kernels
 
@@ -222,7 +228,7 @@ class PostGrooveSnow(SnowLaw):
         self.yield_pressure = snow.yield_pressure
         self.shear_strength = snow.shear_strength
         self.info = info
-        self.s, self.sigma = s, sigma
+        self.s, self.sigma, self.wc = s, sigma, float(wc)
         x = np.asarray(disc.x)
         self.nx = x.size
         x_all = np.concatenate([x, disc.post.xg.ravel()])
@@ -245,7 +251,7 @@ class PostGrooveSnow(SnowLaw):
         elements); interpolated, the post-processing's integrals are the solver's. The
         largest pressure and the yielded width of a section are the law's at the point
         (bounded by k times the penetration; no integral of them is balanced)."""
-        fr = gauss_point_reactions(self.law, disc, pts, self.s, u, self.sigma)
+        fr = gauss_point_reactions(self.law, disc, pts, self.s, u, self.sigma, wc=self.wc)
         mesh = disc.sections.mesh
         return LineReaction(*(interpolate_gauss(mesh, np.asarray(v, float), x_all) for v in fr.reaction))
 
@@ -274,14 +280,15 @@ class PostGrooveSnow(SnowLaw):
         if self.gk is not None:
             return self._reaction_compiled(a, t, w, floor, level)
         return floor_line_reaction(
-            self.k, self.ku, a, np.asarray(t, float), np.asarray(w, float), self.sigma, self.s, floor, level
-        )
+            self.k, self.ku, a, np.asarray(t, float), np.asarray(w, float), self.sigma, self.s, floor, level,
+            wc=self.wc,
+        )  # fmt: skip
 
     def _reaction_compiled(self, a, t, w, floor, level) -> FloorReaction:
         a, t, w = (np.ascontiguousarray(np.broadcast_to(np.asarray(v, float), a.shape)) for v in (a, t, w))
         out = np.empty((9, a.size))
         lev = -1.0 if level is None else float(level)
-        self.gk.groove_line_reaction(self.k, self.ku, a, t, w, self.sigma, self.s, floor, lev, out)
+        self.gk.groove_line_reaction(self.k, self.ku, a, t, w, self.sigma, self.wc, self.s, floor, lev, out)
         return FloorReaction(LineReaction(*out[:7]), out[7], None if level is None else out[8])
 
     def line_reaction(self, a, t, w) -> LineReaction:
@@ -309,7 +316,7 @@ class PostGrooveSnow(SnowLaw):
             if hit is not None:
                 return hit
             y = self.w_grid[:, None] * np.linspace(-1.0, 1.0, n)[None, :]
-            s_pts = self.sigma * y + self.w_grid[:, None]
+            s_pts = self.sigma * y + track_centre(self.w_grid, self.wc)[:, None]
             G = self.floor_all[: self.nx]
             j = np.clip(np.searchsorted(self.s, s_pts, side="right") - 1, 0, self.s.size - 2)
             lam = (s_pts - self.s[j]) / (self.s[j + 1] - self.s[j])

@@ -16,7 +16,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..model.groove import NO_FLOOR, GrooveSnow, section_penetrations, track_grid
+from ..model.groove import (
+    NO_FLOOR,
+    GrooveSnow,
+    section_penetrations,
+    straight_running,
+    track_centre,
+    track_layout,
+)
 from ..solvers._sparse import dgbtrf, dgbtrs
 from ..solvers.fem import NewtonResult
 from .groove_laws import FloorPoints, GaussFloorSnow, floor_points
@@ -59,7 +66,7 @@ def band_to_wide(ab) -> np.ndarray:
     return W
 
 
-def coupling_numpy(kk, A, B, t, w, s, sigma, mesh, W, pts: FloorPoints):
+def coupling_numpy(kk, A, B, t, w, s, sigma, mesh, W, pts: FloorPoints, wc: float = 0.0):
     """The non-local part of the Jacobian (numpy; as the compiled
     :func:`skicarve.solvers._kernels.groove.groove_coupling`): the couplings to points at
     most :data:`D_NEAR` elements ahead are added to the wide band ``W``; the others are
@@ -69,8 +76,10 @@ def coupling_numpy(kk, A, B, t, w, s, sigma, mesh, W, pts: FloorPoints):
 
     The floor on track j under Gauss point i is the penetration of the floor point
     ``q = kk[i, j]`` ahead (a row of ``pts``; ``t``, ``w`` at those points) that attains
-    the maximum, ``e_q(s_j) = -a_q + σ t_q (w_q -
-    s_j)``, so ``∂g_ij/∂u = -N_h(q) + λ N_φ(q)`` with ``λ = σ (w_q - s_j)(1 + t_q²)``;
+    the maximum, ``e_q(s_j) = -a_q + σ t_q (y_q -
+    s_j)`` (``y_q`` the centre of its section on the tracks,
+    :func:`~skicarve.model.groove.track_centre`), so ``∂g_ij/∂u = -N_h(q) + λ N_φ(q)``
+    with ``λ = σ (y_q - s_j)(1 + t_q²)``;
     R has ``-∫ f N_h - ∫ m N_φ``, whence ``∂R/∂u += w_i N(i) (A_ij, B_ij) ⊗ (N_h(q) -
     λ N_φ(q))``. Only pairs with a nonzero floor derivative (points on the unloading
     branch) contribute, and tracks beyond the section at q (a constant floor) do not.
@@ -78,10 +87,12 @@ def coupling_numpy(kk, A, B, t, w, s, sigma, mesh, W, pts: FloorPoints):
     ng = mesh.n_gauss
     i, j = np.nonzero((kk >= 0) & ((A != 0.0) | (B != 0.0)))
     q = kk[i, j]
-    keep = s[j] <= 2.0 * w[q] * (1 + 1e-12)
-    i, j, q = i[keep], j[keep], q[keep]
+    yc = track_centre(w[q], wc)
+    lim = (yc + w[q]) * (1 + 1e-12)
+    keep = (s[j] <= lim) & (s[j] >= (yc - w[q]) - 1e-12 * lim)
+    i, j, q, yc = i[keep], j[keep], q[keep], yc[keep]
     av, bv = A[i, j], B[i, j]
-    lev = sigma * (w[q] - s[j]) * (1.0 + t[q] ** 2)
+    lev = sigma * (yc - s[j]) * (1.0 + t[q] ** 2)
     el, gi = np.divmod(i, ng)
     eq = pts.el[q]
     val = mesh.wg[el, gi][:, None] * mesh.N[el, gi]  # (P, 4): test functions at i
@@ -261,7 +272,11 @@ class GrooveNewton:
         self.Mx_given, self.phi0 = Mx, phi0
         self.sec = disc.sections
         self.mesh = self.sec.mesh
-        self.s = track_grid(float(np.max(disc.arrays.half_width)), snow.n_tracks)
+        #: the tracks and their centre: from the loaded edge in a carve, lines of constant
+        #: y in schuss (:func:`~skicarve.model.groove.track_layout`)
+        self.s, self.wc = track_layout(
+            float(np.max(disc.arrays.half_width)), snow.n_tracks, straight_running(phi0, Mx)
+        )
         self.sigma = sigma
         self.n = self.mesh.n_dofs
         self.i_phi0 = 4 * self.mesh.zero_node + 2
@@ -284,7 +299,7 @@ class GrooveNewton:
         """Floor at the Gauss points (n_gauss_points, n_tracks), its argmax (rows of
         :attr:`pts`) and tan φ at the floor points :attr:`pts`."""
         a, t = self.pts.fields(u)
-        g, kk = suffix_argmax(section_penetrations(a, t, self.w, self.sigma, self.s))
+        g, kk = suffix_argmax(section_penetrations(a, t, self.w, self.sigma, self.s, self.wc))
         return g[self.pts.gauss], kk[self.pts.gauss], t
 
     def _split(self, x):
@@ -302,7 +317,9 @@ class GrooveNewton:
 
     def _assemble_numpy(self, u, Mx, jacobian):
         g, kk, t = self.floor_of(u)
-        law = GaussFloorSnow(self.snow, self.s, self.sigma, g, self.mesh.xg.shape, floor_derivative=jacobian)
+        law = GaussFloorSnow(
+            self.snow, self.s, self.sigma, g, self.mesh.xg.shape, floor_derivative=jacobian, wc=self.wc
+        )
         prob = self.disc.problem(law, **self.kw, backend="numpy")
         R, ab, status = prob.assemble_checked(u, Mx, jacobian)
         if not jacobian or not math.isfinite(status):
@@ -310,7 +327,7 @@ class GrooveNewton:
         fr = law.last
         W = band_to_wide(ab)
         U, v_idx, v_val = coupling_numpy(
-            kk, fr.df_dg, fr.dm_dg, t, self.w, self.s, self.sigma, self.mesh, W, self.pts
+            kk, fr.df_dg, fr.dm_dg, t, self.w, self.s, self.sigma, self.mesh, W, self.pts, self.wc
         )
         return R, (W, U, v_idx, v_val), status
 
@@ -326,12 +343,12 @@ class GrooveNewton:
             )  # fmt: skip
         at, tt, e, G, KK, far_i, far_j, far_v = self._work
         self._m_floor = gk.groove_floor(
-            u, pts.el, pts.N, pts.camber, self.w, self.sigma, self.s, at, tt, e, G, KK, self._m_floor
+            u, pts.el, pts.N, pts.camber, self.w, self.sigma, self.wc, self.s, at, tt, e, G, KK, self._m_floor
         )
         R = np.empty(self.n)
         W = np.empty((self.n, WKL + WKU + 1) if jacobian else (1, 1))
         status, nfar = gk.groove_assemble(
-            u, m.nodes, c["i0"], float(Mx), self.snow.k, self.snow.ku, self.sigma, self.s,
+            u, m.nodes, c["i0"], float(Mx), self.snow.k, self.snow.ku, self.sigma, self.wc, self.s,
             m.N, m.wg, sec.camber, sec.half_width, self._skier_force, sec.force_shape, c["rho_g"],
             c["Kh"], c["Kp"], R, W, G, KK, tt, pts.gauss, pts.el, pts.N, self.w, jacobian, far_i, far_j,
             far_v,
@@ -339,8 +356,8 @@ class GrooveNewton:
         if not jacobian or not math.isfinite(status):
             return R, None, status
         U, v_idx, v_val = gk.far_coupling(
-            far_i, far_j, far_v, nfar, KK, tt, pts.gauss, pts.el, pts.N, self.w, self.s, self.sigma, m.N,
-            m.wg, self.n,
+            far_i, far_j, far_v, nfar, KK, tt, pts.gauss, pts.el, pts.N, self.w, self.s, self.sigma,
+            self.wc, m.N, m.wg, self.n,
         )  # fmt: skip
         return R, (W, U, v_idx, v_val), status
 

@@ -12,7 +12,8 @@ the groove formed by the front.
 The law
 -------
 Let ``s`` be the distance across the running surface from the loaded edge (``s = y
-+ w`` for ``φ(0) ≥ 0``, ``s = w - y`` otherwise; ``0 ≤ s ≤ 2 w(x)``). In pure
++ w`` for ``φ(0) ≥ 0``, ``s = w - y`` otherwise; ``0 ≤ s ≤ 2 w(x)``; in schuss the
+lines of constant y instead, below). In pure
 carving the ski turns about the centre of the circle its edge lies on, so every
 point of the running surface follows the circle of the points at the same ``s``
 ahead of it (toward the shovel, ``x' > x``). The snow under ``(x, s)`` has
@@ -51,6 +52,20 @@ the contact is Δφ ≤ 0.9° at 45° and ≤ 1.8° at 70° edging, i.e. at most
 8.6 % of the local depth at the inner end of the contact, where the pressure is
 smallest. (The same small-angle step as Eq. 7, which measures e normal to the base.)
 
+In schuss, lines of constant y. At edging 0 (``φ(0) = 0`` given, or the edging free
+and ``Mx = 0``: :func:`straight_running`) the ski does not turn: it runs straight
+(the paper's schuss), and every point of the base follows the line of constant ``y``
+through it. There the floor is the issue's literal ``g(x, y) = max_{x' > x} e(x',
+y)``, over the stations ahead that reach ``y`` (``|y| ≤ w(x')``): the tail, wider than
+the waist, runs beside the waist's groove in snow only the shovel has compacted. The
+solvers take the tracks ``s = w_max + σ y`` then (:func:`track_layout`: a section of
+half width ``w`` covers ``[w_max - w, w_max + w]``, :func:`track_centre`), on n
+evenly spaced tracks symmetric about the axis, so that the law does not depend on
+which edge is called loaded and the solution is left/right symmetric: ``Mx = 0`` and
+``φ = 0`` to round-off (counted from one edge, as in a carve, ski A at 1200 N got Mx
+= -1.0 N m on ``medium``). The switch is at edging 0 exactly: at any edging the carve's
+tracks from the loaded edge hold, and ``±φ`` are mirror images of each other.
+
 How it is solved
 ----------------
 The floor is non-local along ``x``: ``g`` at a station depends on every station
@@ -62,7 +77,8 @@ frozen) plus ``∂R/∂g · ∂g/∂u``, in which the floor on track ``j`` under
 points on the unloading branch contribute. Their argmax is most often a point just
 ahead (kept in a wider band) or the deepest station of the track (a few points: a
 low-rank term, solved by the Woodbury identity). The start is the linear law's
-solution. The alternative, an outer fixed point on the floor around the
+default start (the ski conforming to its sidecut) up to ``k_u = 10 k``, else the
+linear law's solution (:func:`skicarve.analyses.groove.solve_groove`). The alternative, an outer fixed point on the floor around the
 existing local FE solve (``scheme="fixed-point"``), converges to the same solution
 but only linearly, with a contraction of 0.85–0.95 per outer step on the built-in
 skis (23 to more than 60 outer steps), because the afterbody resting on the floor
@@ -245,20 +261,71 @@ def track_grid(w_max: float, n: int = DEFAULT_TRACKS) -> np.ndarray:
     return 2.0 * w_max * (0.25 * xi + 0.75 * xi * xi)
 
 
-def edge_line(a, t, w, sigma: float):
+def straight_running(phi0, Mx) -> bool:
+    """Whether the ski runs straight (schuss: the edging 0 given, or with the edging free
+    the edging moment 0), so that its tracks are the lines of constant y (module
+    docstring), not the carve's tracks from the loaded edge."""
+    if phi0 is not None:
+        return float(phi0) == 0.0
+    return Mx is not None and float(Mx) == 0.0
+
+
+def track_layout(w_max: float, n: int = DEFAULT_TRACKS, straight: bool = False) -> tuple[np.ndarray, float]:
+    """The tracks ``s_j`` [m] and their centre ``wc`` [m] (:func:`track_centre`).
+
+    In a carve (``straight=False``) the tracks run from the loaded edge of every section
+    (``wc = 0``) on the grid :func:`track_grid`, graded toward that edge. In schuss
+    (``straight=True``) they are the lines of constant ``y``: ``s = w_max + σ y`` on every
+    section (``wc = w_max``), on n evenly spaced tracks symmetric about the ski's axis, so
+    that the law is the same for ``σ = ±1`` and left/right symmetric.
+
+    Examples
+    --------
+    >>> from skicarve.model.groove import track_layout
+    >>> s, wc = track_layout(0.05, 5, straight=True)
+    >>> [round(v, 4) for v in s], wc
+    ([0.0, 0.025, 0.05, 0.075, 0.1], 0.05)
+    """
+    if not straight:
+        return track_grid(w_max, n), 0.0
+    eta = np.linspace(-1.0, 1.0, n)
+    eta = 0.5 * (eta - eta[::-1])  # exactly antisymmetric
+    s = w_max + w_max * eta
+    s[0], s[-1] = 0.0, 2.0 * w_max
+    return s, float(w_max)
+
+
+def track_centre(w, wc: float = 0.0):
+    """The track coordinate [m] of a section's centre line ``y = 0``: ``max(w, wc)``.
+
+    A section of half width w covers the tracks ``[y_c - w, y_c + w]``, the track of the
+    point y being ``s = y_c + σ y``: with ``wc = 0`` that is ``s = w + σ y``, the distance
+    from the loaded edge ``y = -σ w`` (the carve); with ``wc = w_max`` it is ``s = w_max +
+    σ y``, a line of constant y whatever the section's width (the schuss).
+    """
+    return np.maximum(np.asarray(w, float), wc)
+
+
+def edge_line(a, t, w, sigma: float, wc: float = 0.0):
     """``(E, T)`` of ``e(s) = E - T s`` [m, -]: the penetration across a section as a
-    line in the distance s from the loaded edge (``sigma = ±1``: the loaded edge is at
-    ``y = -sigma w``)."""
+    line in the track coordinate s (``sigma = ±1``: the loaded edge is at ``y = -sigma
+    w``; ``wc``: :func:`track_centre`; ``wc = 0``: s is the distance from the loaded
+    edge)."""
     t = np.asarray(t, float)
-    return sigma * t * np.asarray(w, float) - np.asarray(a, float), sigma * t
+    return sigma * t * track_centre(w, wc) - np.asarray(a, float), sigma * t
 
 
-def section_penetrations(a, t, w, sigma: float, s):
+def section_penetrations(a, t, w, sigma: float, s, wc: float = 0.0):
     """Penetration [m] of every section (1-D a, t, w) on every track ``s`` (2-D result);
-    tracks beyond the section's width get :data:`NO_FLOOR`."""
-    E, T = edge_line(a, t, w, sigma)
+    tracks beside the section (outside ``[y_c - w, y_c + w]``, :func:`track_centre`) get
+    :data:`NO_FLOOR`."""
+    E, T = edge_line(a, t, w, sigma, wc)
     e = E[:, None] - T[:, None] * s[None, :]
-    return np.where(s[None, :] <= 2.0 * np.asarray(w, float)[:, None] * (1 + 1e-12), e, NO_FLOOR)
+    w = np.asarray(w, float)[:, None]
+    yc = track_centre(w, wc)
+    lim = (yc + w) * (1 + 1e-12)
+    on = (s[None, :] <= lim) & (s[None, :] >= (yc - w) - 1e-12 * lim)
+    return np.where(on, e, NO_FLOOR)
 
 
 def running_floor(e_tracks: np.ndarray) -> np.ndarray:
@@ -293,6 +360,7 @@ def floor_line_reaction(
     floor: np.ndarray,
     level: float | None = None,
     floor_derivative: bool = False,
+    wc: float = 0.0,
 ) -> FloorReaction:
     """Exact line resultants of the groove law under a given floor (module docstring).
 
@@ -314,12 +382,15 @@ def floor_line_reaction(
         Also return the derivatives of f3 and m3 with respect to the floor values at the
         track nodes (``∂p/∂g = -(k_u - k)`` on the unloading branch where p > 0, times
         the hat function of the node), for the Newton method on the full law.
+    wc : float
+        Centre of the tracks (:func:`track_centre`): 0 in a carve (s from the loaded
+        edge), ``w_max`` in schuss (s = w_max + σ y).
     """
     a = np.asarray(a, float)
     t = np.asarray(t, float)
     w = np.asarray(w, float)
     n = floor.shape[0]
-    pc = _pieces(k, ku, a, t, w, sigma, s, floor)
+    pc = _pieces(k, ku, a, t, w, sigma, s, floor, wc)
     if pc is None:
         z = np.zeros(n)
         zero = LineReaction(z, z.copy(), z.copy(), z.copy(), z.copy(), z.copy(), z.copy())
@@ -332,7 +403,7 @@ def floor_line_reaction(
     q0, q1 = _positive(pc.L0, pc.L1, pc.P0, pc.P1, 0.0)
     qm = 0.5 * (q0 + q1)
     Lq0, Lqm, Lq1 = pc.L_at(q0), pc.L_at(qm), pc.L_at(q1)
-    wv = w[sec][:, None]
+    wv = track_centre(w[sec], wc)[:, None]
     y0, ym, y1 = sigma * (q0 - wv), sigma * (qm - wv), sigma * (q1 - wv)
     h6 = (q1 - q0) / 6.0
 
@@ -402,18 +473,25 @@ class _Pieces:
         return self.c * (self.E - self.T * q) - self.cg * (self.G0 + self.dG * (q - self.S0))
 
 
-def _pieces(k, ku, a, t, w, sigma, s, floor) -> _Pieces | None:
+def _pieces(k, ku, a, t, w, sigma, s, floor, wc=0.0) -> _Pieces | None:
     """The track intervals of every section where the snow can push (``p <= k e``, so
     ``e > 0`` somewhere), each split at ``e = g`` into a loading and an unloading piece,
-    with the floor clipped to the section (the first node beyond 2w gets the value at
-    2w); None when no section touches."""
-    E, T = edge_line(a, t, w, sigma)
-    S = np.minimum(s[None, :], 2.0 * w[:, None])  # nodes clipped to the section: (n, m)
+    with the floor clipped to the section ``[y_c - w, y_c + w]`` (a node beside it gets
+    the floor's value at the section's edge); None when no section touches."""
+    E, T = edge_line(a, t, w, sigma, wc)
+    yc = track_centre(w, wc)[:, None]
+    lo, hi = yc - w[:, None], yc + w[:, None]
+    S = np.minimum(np.maximum(s[None, :], lo), hi)  # nodes clipped to the section: (n, m)
     ds = np.diff(s)
     lam = np.clip((S[:, 1:] - s[None, :-1]) / ds[None, :], 0.0, 1.0)
     Gc = np.empty_like(floor)
     Gc[:, 0] = floor[:, 0]
     Gc[:, 1:] = floor[:, :-1] + lam * (floor[:, 1:] - floor[:, :-1])
+    before = S[:, :-1] > s[None, :-1]  # a node before the section's first point lo
+    if np.any(before):
+        lb = np.clip((S[:, :-1] - s[None, :-1]) / ds[None, :], 0.0, 1.0)
+        inside = floor[:, :-1] + lb * (floor[:, 1:] - floor[:, :-1])
+        Gc[:, :-1] = np.where(before, inside, Gc[:, :-1])
     en = E[:, None] - T[:, None] * S
     act = (np.maximum(en[:, :-1], en[:, 1:]) > 0.0) & (S[:, 1:] > S[:, :-1])
     sec, jj = np.nonzero(act)

@@ -35,7 +35,7 @@ import numpy as np
 
 from .._errors import InputError
 from ..model.constants import GRAVITY
-from ..model.groove import NO_FLOOR, GrooveSnow, track_grid
+from ..model.groove import NO_FLOOR, GrooveSnow, track_centre, track_layout
 from .newton import MX_SCALE, PHI_GUARD
 from .shooting import TOL, solve_nodes
 from .shooting_problem import STATE_SCALE, ShootingResult
@@ -61,9 +61,13 @@ class GrooveShootingProblem:
     """The ODE of a loaded ski on the groove law, integrated segment by segment from the
     shovel (module docstring). ``arrays`` as for
     :class:`~skicarve.solvers.shooting_problem.ShootingProblem`; ``sigma`` is the side of
-    the loaded edge (:func:`skicarve.analyses.groove.loaded_side`)."""
+    the loaded edge (:func:`skicarve.analyses.groove.loaded_side`); ``straight``: the ski
+    runs straight (schuss), its tracks are the lines of constant y
+    (:func:`skicarve.model.groove.track_layout`)."""
 
-    def __init__(self, arrays, snow: GrooveSnow, *, Fz, My, boot_half_length, sigma, rtol=1e-9):
+    def __init__(
+        self, arrays, snow: GrooveSnow, *, Fz, My, boot_half_length, sigma, rtol=1e-9, straight=False
+    ):
         if math.isinf(snow.ku):
             raise InputError("method", KU_INF_MESSAGE)
         self.arrays, self.snow = arrays, snow
@@ -73,7 +77,7 @@ class GrooveShootingProblem:
         self.xs = xs
         self.x_T, self.x_S = float(xs[0]), float(xs[-1])
         w = np.asarray(arrays.half_width, float)
-        self.s = track_grid(float(np.max(w)), snow.n_tracks)
+        self.s, self.wc = track_layout(float(np.max(w)), snow.n_tracks, straight)
         vals = [
             np.asarray(getattr(arrays, n), float)
             for n in ("half_width", "camber", "EI", "GJ", "line_density")
@@ -87,14 +91,24 @@ class GrooveShootingProblem:
         self._run = _kernel()
 
     def _edge_crossings(self, xs, w):
-        """The x where a track crosses the section's edge ``s = 2 w(x)``."""
-        w2a, w2b = 2.0 * w[:-1, None], 2.0 * w[1:, None]
+        """The x where a track crosses a section's edge ``s = y_c ± w(x)`` (``y_c``:
+        :func:`~skicarve.model.groove.track_centre`; in a carve ``0`` and ``2 w``)."""
+        yc = track_centre(w, self.wc)
+        out = []
         s = self.s[None, :]
-        cross = (w2a - s) * (w2b - s) < 0.0
-        with np.errstate(divide="ignore", invalid="ignore"):
-            lam = (s - w2a) / (w2b - w2a)
-        xc = xs[:-1, None] + lam * np.diff(xs)[:, None]
-        return xc[cross]
+        for edge in (yc - w, yc + w):  # linear between the stations, as the width
+            ea, eb = edge[:-1, None], edge[1:, None]
+            cross = (ea - s) * (eb - s) < 0.0
+            with np.errstate(divide="ignore", invalid="ignore"):
+                lam = (s - ea) / (eb - ea)
+            xc = xs[:-1, None] + lam * np.diff(xs)[:, None]
+            out.append(xc[cross])
+        xc = np.concatenate(out)
+        # a crossing within round-off of a station is that station (the schuss's tracks
+        # meet the edge exactly where the width has a corner, e.g. w = 0.95 w_max): a
+        # piece of 1e-16 m would be shorter than the integrator's event resolution
+        near = np.min(np.abs(xc[:, None] - xs[None, :]), axis=1) <= 1e-12 if xc.size else xc > 0
+        return xc[~near]
 
     def decay_length(self) -> float:
         """Shortest λ = (4 EI/(k_u · 2w))^¼ [m] along the ski, on the unloading stiffness."""
@@ -130,7 +144,9 @@ class GrooveShootingProblem:
         y_eval = np.empty((te.size, 6))
         m = self.s.size
         G_out, dG_out = np.empty(m), np.empty((m, nc if sens else 1))
-        par = np.array([Mx, self.Fz, self.My, self.b, self.snow.k, self.snow.ku, self.sigma, GRAVITY])
+        par = np.array(
+            [Mx, self.Fz, self.My, self.b, self.snow.k, self.snow.ku, self.sigma, GRAVITY, self.wc]
+        )
         y1 = np.empty_like(Y)
         status = self._run(
             float(x0), float(x1), Y, self.rtol, atol, par, self.xs, self.prof, self.breaks, self.s,

@@ -15,14 +15,22 @@ from . import NG
 from ._jit import jit
 from .assembly import add_element_terms
 from .groove_linalg import D_NEAR, WKL
-from .groove_section import groove_section
+from .groove_section import groove_section, track_centre
 
 _U = np.uint64  # cast of an index known to be >= 0 (see linalg.block_lu)
 
 
 @jit
+def _on(sj, w, wc):
+    """Whether the track sj lies on a section of half width w (:func:`track_centre`)."""
+    yc = track_centre(w, wc)
+    lim = (yc + w) * (1 + 1e-12)
+    return (yc - w) - 1e-12 * lim <= sj <= lim
+
+
+@jit
 def _couple(
-    i, ip, el, gi, lo, hi, Arow, Brow, KK, tt, pel, pN, w, s, sigma, N, wg, W, far_i, far_j, far_v, nfar
+    i, ip, el, gi, lo, hi, Arow, Brow, KK, tt, pel, pN, w, s, sigma, wc, N, wg, W, far_i, far_j, far_v, nfar
 ):
     """The non-local Jacobian entries of point i (element el, Gauss point gi), whose floor
     derivatives on the tracks ``lo .. hi`` are ``Arow = ∂f3/∂g``, ``Brow = ∂m3/∂g``: the
@@ -31,16 +39,17 @@ def _couple(
     number of records.
 
     The floor on track j is the penetration of the point ``q = KK[i, j]`` ahead, so it
-    moves with ``∂e_q(s_j)/∂u = -N_h(q) + λ N_φ(q)``, ``λ = σ (w_q - s_j)(1 + tan² φ_q)``,
-    and ``R = K u - ∫ f N_h - ∫ m N_φ`` gets ``w_i N(i) (A, B) ⊗ (N_h(q) - λ N_φ(q))``.
-    Tracks beyond the section at q (a constant floor) do not contribute. ``ip`` is the row
+    moves with ``∂e_q(s_j)/∂u = -N_h(q) + λ N_φ(q)``, ``λ = σ (y_q - s_j)(1 + tan² φ_q)``
+    (``y_q`` the section's centre on the tracks, :func:`track_centre`), and ``R = K u -
+    ∫ f N_h - ∫ m N_φ`` gets ``w_i N(i) (A, B) ⊗ (N_h(q) - λ N_φ(q))``. Tracks beside the
+    section at q (a constant floor) do not contribute. ``ip`` is the row
     of point i among the floor points, q a floor point (element ``pel[q]``, Hermite
     values ``pN[q]``, tan φ ``tt[q]``, half width ``w[q]``)."""
     for j in range(lo, hi + 1):
         av = Arow[0, _U(j)]
         bv = Brow[0, _U(j)]
         q = KK[_U(ip), _U(j)]
-        if (av == 0.0 and bv == 0.0) or q < 0 or s[_U(j)] > 2.0 * w[_U(q)] * (1 + 1e-12):
+        if (av == 0.0 and bv == 0.0) or q < 0 or not _on(s[_U(j)], w[_U(q)], wc):
             continue
         eq = pel[_U(q)]
         if eq - el > D_NEAR:
@@ -51,7 +60,7 @@ def _couple(
             nfar += 1
             continue
         tq = tt[_U(q)]
-        lev = sigma * (w[_U(q)] - s[_U(j)]) * (1.0 + tq * tq)
+        lev = sigma * (track_centre(w[_U(q)], wc) - s[_U(j)]) * (1.0 + tq * tq)
         for ia in range(4):
             r = 4 * el + ia + (ia & 2)
             val = wg[_U(el), _U(gi)] * N[_U(el), _U(gi), _U(ia)]
@@ -67,11 +76,12 @@ def _couple(
 
 @jit
 def groove_assemble(
-    u, nodes, i0, Mx, k, ku, sigma, s, N, wg, camber, half_width, skier_force, force_shape, rho_g, Kh, Kp,
+    u, nodes, i0, Mx, k, ku, sigma, wc, s, N, wg, camber, half_width, skier_force, force_shape, rho_g, Kh, Kp,
     R, W, G, KK, tt, gpos, pel, pN, pw, jac, far_i, far_j, far_v,
 ):  # fmt: skip
     """Residual ``R`` and, with ``jac``, the Jacobian of the FE problem on the groove law
-    under the floor ``G`` of :func:`groove_floor` (argmax ``KK``, tan φ ``tt`` at the
+    under the floor ``G`` of :func:`groove_floor` (tracks centred as ``wc`` says:
+    :func:`track_centre`; argmax ``KK``, tan φ ``tt`` at the
     floor points; ``gpos`` the row of each Gauss point among them, ``pel, pN, pw`` their
     elements, Hermite values and half widths), in place, as
     :class:`skicarve.analyses.groove.GrooveNewton` computes them with the numpy code (the
@@ -119,12 +129,12 @@ def groove_assemble(
             ip = gpos[_U(pt)]
             Grow = G[_U(ip) : _U(ip + 1)]
             groove_section(
-                k, ku, a, t, half_width[_U(e), _U(g)], sigma, s, Grow, i0, 0.0, jac, Arow, Brow, out
+                k, ku, a, t, half_width[_U(e), _U(g)], sigma, wc, s, Grow, i0, 0.0, jac, Arow, Brow, out
             )
             if jac and out[9] >= out[8]:
                 nfar = _couple(
                     pt, ip, e, g, int(out[8]), int(out[9]), Arow, Brow, KK, tt, pel, pN, pw, s, sigma,
-                    N, wg, W, far_i, far_j, far_v, nfar,
+                    wc, N, wg, W, far_i, far_j, far_v, nfar,
                 )  # fmt: skip
             sec2 = 1.0 + t * t
             wq = wg[_U(e), _U(g)]
@@ -145,7 +155,7 @@ def groove_assemble(
 
 
 @jit
-def far_coupling(far_i, far_j, far_v, nfar, KK, tt, gpos, pel, pN, w, s, sigma, N, wg, n_dofs):
+def far_coupling(far_i, far_j, far_v, nfar, KK, tt, gpos, pel, pN, w, s, sigma, wc, N, wg, n_dofs):
     """The far couplings recorded by :func:`groove_assemble` as ``U Vᵀ``: returns ``(U,
     v_idx, v_val)``; column ``2c`` of U multiplies the row ``N_h(q_c)`` of the c-th
     distinct far point ``q_c``, column ``2c + 1`` its row ``N_φ(q_c)``; V by the dofs and
@@ -169,7 +179,7 @@ def far_coupling(far_i, far_j, far_v, nfar, KK, tt, gpos, pel, pN, w, s, sigma, 
         el = i // NG
         gi = i % NG
         tq = tt[_U(q)]
-        lev = sigma * (w[_U(q)] - s[_U(j)]) * (1.0 + tq * tq)
+        lev = sigma * (track_centre(w[_U(q)], wc) - s[_U(j)]) * (1.0 + tq * tq)
         av = far_v[_U(p), 0]
         bv = far_v[_U(p), 1]
         for ia in range(4):

@@ -79,17 +79,26 @@ def _track_range(E, T, s):
 
 
 @jit
-def _loading(E, T, w2, s, G, i, j0, j1, Sa, Ga):
+def track_centre(w, wc):
+    """The track coordinate of the section's centre line ``y = 0`` [m]: ``max(w, wc)``
+    (:func:`skicarve.model.groove.track_centre`; ``wc = 0``: the carve's tracks from the
+    loaded edge, ``s = w + σ y``; ``wc = w_max``: the schuss's straight tracks, ``s = w_max
+    + σ y``, lines of constant y)."""
+    return max(w, wc)
+
+
+@jit
+def _loading(E, T, hi, s, G, i, j0, j1, Sa, Ga):
     """Whether ``e >= g`` at every node of the intervals ``j0 .. j1 - 1`` that
     :func:`groove_section` visits (then everywhere on them: both are linear in between)."""
     if Ga > E - T * Sa:
         return False
     for j in range(j0, j1):
-        if Sa >= w2:
+        if Sa >= hi:
             break
         sl = s[_U(j)]
         sr = s[_U(j + 1)]
-        Sb = min(sr, w2)
+        Sb = min(sr, hi)
         lam = min(max((Sb - sl) / (sr - sl), 0.0), 1.0)
         Gb = G[_U(i), _U(j)] + lam * (G[_U(i), _U(j + 1)] - G[_U(i), _U(j)])
         if Gb > E - T * Sb:
@@ -99,11 +108,12 @@ def _loading(E, T, w2, s, G, i, j0, j1, Sa, Ga):
 
 
 @jit
-def _piece(k, ku, E, T, w, sigma, Sa, Ga, dG, P0, P1, level, acc):
+def _piece(k, ku, E, T, yc, sigma, Sa, Ga, dG, P0, P1, level, acc):
     """Add the integrals of one linear piece ``[P0, P1]`` of the pressure (floor ``Ga +
-    dG (q - Sa)``, penetration ``E - T q``) to ``acc``: the branch is the one at its
-    middle, the part where ``p > 0`` is integrated by Simpson's rule (exact: p is linear).
-    Returns ``(cg, h6, q0, qm, q1)`` for :func:`_piece_floor_derivative`."""
+    dG (q - Sa)``, penetration ``E - T q``, lever ``y = σ (q - yc)``) to ``acc``: the
+    branch is the one at its middle, the part where ``p > 0`` is integrated by Simpson's
+    rule (exact: p is linear). Returns ``(cg, h6, q0, qm, q1)`` for
+    :func:`_piece_floor_derivative`."""
     qm = 0.5 * (P0 + P1)
     unload = (Ga + dG * (qm - Sa)) - (E - T * qm) > 0.0
     if unload and ku == math.inf:  # no spring-back: nothing pushes below the floor
@@ -118,9 +128,9 @@ def _piece(k, ku, E, T, w, sigma, Sa, Ga, dG, P0, P1, level, acc):
     Lq0 = c * (E - T * q0) - cg * (Ga + dG * (q0 - Sa))
     Lqm = c * (E - T * qm) - cg * (Ga + dG * (qm - Sa))
     Lq1 = c * (E - T * q1) - cg * (Ga + dG * (q1 - Sa))
-    y0 = sigma * (q0 - w)
-    ym = sigma * (qm - w)
-    y1 = sigma * (q1 - w)
+    y0 = sigma * (q0 - yc)
+    ym = sigma * (qm - yc)
+    y1 = sigma * (q1 - yc)
     h6 = (q1 - q0) / 6.0
     acc[0] += h6 * (Lq0 + 4.0 * Lqm + Lq1)
     acc[1] += h6 * (Lq0 * y0 + 4.0 * Lqm * ym + Lq1 * y1)
@@ -135,13 +145,13 @@ def _piece(k, ku, E, T, w, sigma, Sa, Ga, dG, P0, P1, level, acc):
 
 
 @jit
-def _piece_floor_derivative(cg, h6, q0, qm, q1, w, sigma, sl, sr, i, j, A, B):
+def _piece_floor_derivative(cg, h6, q0, qm, q1, yc, sigma, sl, sr, i, j, A, B):
     """Add the derivatives of f3, m3 on a piece with respect to the floor at the track
     nodes j, j + 1 (``∂p/∂g = -cg`` times the nodes' hat functions on ``[sl, sr]``)."""
     dsv = sr - sl
-    y0 = sigma * (q0 - w)
-    ym = sigma * (qm - w)
-    y1 = sigma * (q1 - w)
+    y0 = sigma * (q0 - yc)
+    ym = sigma * (qm - yc)
+    y1 = sigma * (q1 - yc)
     g6 = -cg * h6
     hl0 = (sr - q0) / dsv
     hlm = (sr - qm) / dsv
@@ -156,31 +166,49 @@ def _piece_floor_derivative(cg, h6, q0, qm, q1, w, sigma, sl, sr, i, j, A, B):
 
 
 @jit
-def groove_section(k, ku, a, t, w, sigma, s, G, i, level, deriv, A, B, out):
+def _start(E, T, lo, hi, s):
+    """The first track interval j0 that :func:`groove_section` visits, the last node j1
+    (``j1 <= j0``: none) and the start ``Sa`` (the section's first point ``lo`` or the
+    first track on which e can be positive, clipped to ``[lo, hi]``)."""
+    j0, j1 = _track_range(E, T, s)
+    jl = min(max(int(np.searchsorted(s, lo, side="right")) - 1, 0), s.size - 2)
+    j0 = max(j0, jl)
+    return j0, j1, min(max(s[_U(j0)], lo), hi)
+
+
+@jit
+def groove_section(k, ku, a, t, w, sigma, wc, s, G, i, level, deriv, A, B, out):
     """Line resultants of the groove law at section i (``a = h + c``, ``t = tan φ``, half
     width ``w``) under the floor ``G[i]`` on the tracks ``s`` (linear in between), as
     :func:`skicarve.model.groove.floor_line_reaction`, into ``out``: ``f, m, ∂f/∂a,
     ∂f/∂t (= ∂m/∂a), ∂m/∂t``, contact width, largest pressure, width where ``p > level``.
-    With ``deriv`` the derivatives of f and m with respect to the floor at the track
-    nodes go to the rows ``A[i]``, ``B[i]``. ``out`` has 18 entries: 0-7 the results, 8-9
-    the track range of the floor derivatives, 10-17 work space."""
+    The section covers the tracks ``[yc - w, yc + w]`` around its centre ``yc =``
+    :func:`track_centre` ``(w, wc)``. With ``deriv`` the derivatives of f and m with
+    respect to the floor at the track nodes go to the rows ``A[i]``, ``B[i]``. ``out`` has
+    18 entries: 0-7 the results, 8-9 the track range of the floor derivatives, 10-17 work
+    space."""
     T = sigma * t
-    E = T * w - a
-    w2 = 2.0 * w
+    El = T * w - a  # e at the loaded edge
+    yc = track_centre(w, wc)
+    E = El + T * (yc - w)  # e = E - T s on the tracks
+    lo = yc - w
+    hi = yc + w
     # f, m, J0 = ∫ c, J1 = ∫ c y, J2 = ∫ c y², width, p_max, width above: work space in
     # out[10:18] (an allocation per section cost more than the closed-form section)
     acc = out[10:18]
     for q in range(8):
         acc[q] = 0.0
-    j0, j1 = _track_range(E, T, s)
+    j0, j1, Sa = _start(E, T, lo, hi, s)
     out[8] = j0
     out[9] = j0 - 1
-    Sa = min(s[_U(j0)], w2)
     Ga = G[_U(i), _U(j0)]
-    if j0 > 0:  # the floor at a clipped start (as the numpy code: the value at 2w)
+    if Sa > s[_U(j0)]:  # a start inside the interval j0 (the section's first point)
+        lam0 = min(max((Sa - s[_U(j0)]) / (s[_U(j0 + 1)] - s[_U(j0)]), 0.0), 1.0)
+        Ga = G[_U(i), _U(j0)] + lam0 * (G[_U(i), _U(j0 + 1)] - G[_U(i), _U(j0)])
+    elif j0 > 0:  # the floor at the start, as the numpy code (clipped to hi: the value there)
         lam0 = min(max((Sa - s[_U(j0 - 1)]) / (s[_U(j0)] - s[_U(j0 - 1)]), 0.0), 1.0)
         Ga = G[_U(i), _U(j0 - 1)] + lam0 * (G[_U(i), _U(j0)] - G[_U(i), _U(j0 - 1)])
-    if _loading(E, T, w2, s, G, i, j0, j1, Sa, Ga):
+    if _loading(E, T, hi, s, G, i, j0, j1, Sa, Ga):
         # e >= g on the whole contact: the compaction (linear) law, in closed form
         lf, lm, lfa, lft, lmt, lw = _linear_section(k, a, t, w)
         out[0] = lf
@@ -189,9 +217,10 @@ def groove_section(k, ku, a, t, w, sigma, s, G, i, level, deriv, A, B, out):
         out[3] = lft
         out[4] = lmt
         out[5] = lw
-        out[6] = max(max(k * E, k * (E - T * w2)), 0.0)
+        w2 = 2.0 * w
+        out[6] = max(max(k * El, k * (El - T * w2)), 0.0)
         if level > 0.0:
-            r0, r1 = _above(k * E, k * (E - T * w2), 0.0, w2, level)
+            r0, r1 = _above(k * El, k * (El - T * w2), 0.0, w2, level)
             out[7] = r1 - r0
         else:
             out[7] = 0.0
@@ -202,12 +231,12 @@ def groove_section(k, ku, a, t, w, sigma, s, G, i, level, deriv, A, B, out):
             B[_U(i), _U(j)] = 0.0
         out[9] = j1
     for j in range(j0, j1):
-        if Sa >= w2:
+        if Sa >= hi:
             break
         sl = s[_U(j)]
         sr = s[_U(j + 1)]
         dsv = sr - sl
-        Sb = min(sr, w2)
+        Sb = min(sr, hi)
         lam = min(max((Sb - sl) / dsv, 0.0), 1.0)
         g0 = G[_U(i), _U(j)]
         Gb = g0 + lam * (G[_U(i), _U(j + 1)] - g0)
@@ -225,9 +254,9 @@ def groove_section(k, ku, a, t, w, sigma, s, G, i, level, deriv, A, B, out):
                 P0 = Sa if piece == 0 else sm
                 P1 = sm if piece == 0 else Sb
                 if P1 > P0:
-                    cg, h6, q0, qm, q1 = _piece(k, ku, E, T, w, sigma, Sa, Ga, dG, P0, P1, level, acc)
+                    cg, h6, q0, qm, q1 = _piece(k, ku, E, T, yc, sigma, Sa, Ga, dG, P0, P1, level, acc)
                     if deriv and cg != 0.0:
-                        _piece_floor_derivative(cg, h6, q0, qm, q1, w, sigma, sl, sr, i, j, A, B)
+                        _piece_floor_derivative(cg, h6, q0, qm, q1, yc, sigma, sl, sr, i, j, A, B)
         Sa = Sb
         Ga = Gb
     out[0] = acc[0]
@@ -241,15 +270,18 @@ def groove_section(k, ku, a, t, w, sigma, s, G, i, level, deriv, A, B, out):
 
 
 @jit
-def groove_line_reaction(k, ku, a, t, w, sigma, s, G, level, out):
-    """:func:`groove_section` at every point (1-D ``a, t, w``; floors ``G`` (n, m)) into
+def groove_line_reaction(k, ku, a, t, w, sigma, wc, s, G, level, out):
+    """:func:`groove_section` at every point (1-D ``a, t, w``; floors ``G`` (n, m); tracks
+    ``s`` centred as ``wc`` says, see :func:`track_centre`) into
     the rows ``f, m, ∂f/∂a, ∂f/∂t, ∂m/∂a, ∂m/∂t, width, p_max, width above level`` of
     ``out`` (9, n) (``level <= 0``: no level)."""
     r = np.empty(18)
     dummy = np.empty((1, 1))
     no_deriv = a.size < 0  # False, typed bool (a literal compiles groove_section twice)
     for i in range(a.size):
-        groove_section(k, ku, a[_U(i)], t[_U(i)], w[_U(i)], sigma, s, G, i, level, no_deriv, dummy, dummy, r)
+        groove_section(
+            k, ku, a[_U(i)], t[_U(i)], w[_U(i)], sigma, wc, s, G, i, level, no_deriv, dummy, dummy, r
+        )
         out[0, _U(i)] = r[0]
         out[1, _U(i)] = r[1]
         out[2, _U(i)] = r[2]
@@ -262,11 +294,12 @@ def groove_line_reaction(k, ku, a, t, w, sigma, s, G, level, out):
 
 
 @jit
-def groove_floor(u, pel, pN, camber, half_width, sigma, s, at, tt, e, G, KK, m_prev):
+def groove_floor(u, pel, pN, camber, half_width, sigma, wc, s, at, tt, e, G, KK, m_prev):
     """The fields at the floor points (``at = h + c``, ``tt = tan φ``; the points of
     :class:`skicarve.analyses.groove_laws.FloorPoints`: element ``pel``, Hermite values
     ``pN``, camber and half width, sorted by x) and the floor ``G`` with its argmax
-    ``KK`` over them, of the dofs ``u``; ``e`` is work space (n_points, m).
+    ``KK`` over them, of the dofs ``u`` (tracks centred as ``wc`` says:
+    :func:`track_centre`); ``e`` is work space (n_points, m).
 
     Only the tracks up to the last one any section can touch are computed (the others
     cannot change a reaction); returns their number m_eff. The rest of G is
@@ -290,16 +323,19 @@ def groove_floor(u, pel, pN, camber, half_width, sigma, s, at, tt, e, G, KK, m_p
         at[_U(i)] = a
         tt[_U(i)] = t
         T = sigma * t
-        j0, j1 = _track_range(T * half_width[_U(i)] - a, T, s)
+        yc = track_centre(half_width[_U(i)], wc)
+        j0, j1 = _track_range(T * yc - a, T, s)
         if j1 > j0:
             m_eff = max(m_eff, j1 + 1)
     w = half_width
     for i in range(n):
         T = sigma * tt[_U(i)]
-        E = T * w[_U(i)] - at[_U(i)]
-        lim = 2.0 * w[_U(i)] * (1 + 1e-12)
+        yc = track_centre(w[_U(i)], wc)
+        E = T * yc - at[_U(i)]
+        lim = (yc + w[_U(i)]) * (1 + 1e-12)
+        low = (yc - w[_U(i)]) - 1e-12 * lim
         for j in range(m_eff):
-            e[_U(i), _U(j)] = E - T * s[_U(j)] if s[_U(j)] <= lim else NO_FLOOR
+            e[_U(i), _U(j)] = E - T * s[_U(j)] if low <= s[_U(j)] <= lim else NO_FLOOR
     suffix_floor(e, G, KK, m_eff)
     for i in range(n):
         for j in range(m_eff, min(m_prev, m)):

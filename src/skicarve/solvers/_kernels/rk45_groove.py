@@ -17,7 +17,8 @@ to the floor (``e = g``). Both switches are located by the dense output of the s
 mode changes there, so every step integrates a smooth right-hand side. The right-hand
 side is continuous at both switches (``g = e`` there), so the sensitivities need no
 jump (the saltation matrix is the identity). Where a track crosses the section's edge
-``s = 2 w(x)`` (known points of the data) the mode is re-evaluated; those points are
+(``s = y_c ± w(x)``, :func:`~.groove_section.track_centre`; known points of the data)
+the mode is re-evaluated; those points are
 breaks of the integration like the ski's stations.
 
 Sensitivities are with respect to the start state (6), Mx (1) and the floor entering
@@ -32,7 +33,7 @@ import math
 import numpy as np
 
 from ._jit import jit
-from .groove_section import groove_section
+from .groove_section import groove_section, track_centre
 from .rk45 import _RK_C, dense_state, error_norm, initial_h0, initial_h1, stage_state, step_factor, step_state
 
 LOADING = 1
@@ -48,12 +49,15 @@ def _profile(x, pr):
 
 
 @jit
-def track_e(x, Y, pr, sigma, sj):
-    """Penetration e and its slope de/dx of the track sj at x (state Y, interval pr)."""
+def track_e(x, Y, pr, sigma, wc, sj):
+    """Penetration e and its slope de/dx of the track sj at x (state Y, interval pr;
+    tracks centred as ``wc`` says: :func:`~.groove_section.track_centre`)."""
     w, c, EI, GJ, rho = _profile(x, pr)
     t = math.tan(Y[4])
-    e = sigma * t * (w - sj) - (Y[0] + c)
-    de = sigma * ((1.0 + t * t) * Y[5] / GJ * (w - sj) + t * pr[6]) - Y[1] - pr[7]
+    yc = track_centre(w, wc)
+    dyc = pr[6] if w > wc else 0.0
+    e = sigma * t * (yc - sj) - (Y[0] + c)
+    de = sigma * ((1.0 + t * t) * Y[5] / GJ * (yc - sj) + t * dyc) - Y[1] - pr[7]
     return e, de
 
 
@@ -62,9 +66,11 @@ def groove_rhs(x, Y, dY, par, pr, s, mode, Gf, dGf, G, A, B, out):
     """The shooting system of docs/model.md §4 on the groove law, into ``dY``: the state
     (6) and the sensitivities S (6 x nc, row-major; columns: start state, Mx, floor in).
     Floors: ``e`` on loading tracks, ``Gf`` (sensitivities ``dGf``) on frozen ones.
-    ``par = (Mx, Fz, My, b, k, k_u, σ, g)``; G (1, m), A, B (1, m) and out (18) are work
+    ``par = (Mx, Fz, My, b, k, k_u, σ, g, wc)`` (``wc``: the tracks' centre,
+    :func:`~.groove_section.track_centre`); G (1, m), A, B (1, m) and out (18) are work
     space."""
     Mx, Fz, My, b, k, ku, sigma, grav = par[0], par[1], par[2], par[3], par[4], par[5], par[6], par[7]
+    wc = par[8]
     w, c, EI, GJ, rho = _profile(x, pr)
     h, psi, M, Q, phi, N = Y[0], Y[1], Y[2], Y[3], Y[4], Y[5]
     ax = abs(x)
@@ -73,18 +79,19 @@ def groove_rhs(x, Y, dY, par, pr, s, mode, Gf, dGf, G, A, B, out):
     t = math.tan(phi)
     a = h + c
     m = s.size
+    yc = track_centre(w, wc)
     for j in range(m):
-        G[0, j] = sigma * t * (w - s[j]) - a if mode[j] == LOADING else Gf[j]
+        G[0, j] = sigma * t * (yc - s[j]) - a if mode[j] == LOADING else Gf[j]
     # no literal arguments (a literal would compile groove_section a second time)
-    groove_section(k, ku, a, t, w, sigma, s, G, np.int64(0), 0.0, m >= 0, A, B, out)
+    groove_section(k, ku, a, t, w, sigma, wc, s, G, np.int64(0), 0.0, m >= 0, A, B, out)
     dfa, dft, dma, dmt = out[2], out[3], out[3], out[4]
     j0, j1 = int(out[8]), int(out[9])
     for j in range(j0, j1 + 1):  # loading floors move with a and t
         if mode[j] == LOADING:
             dfa -= A[0, j]
             dma -= B[0, j]
-            dft += A[0, j] * sigma * (w - s[j])
-            dmt += B[0, j] * sigma * (w - s[j])
+            dft += A[0, j] * sigma * (yc - s[j])
+            dmt += B[0, j] * sigma * (yc - s[j])
     dY[0] = psi
     dY[1] = M / EI
     dY[2] = Q
@@ -116,65 +123,69 @@ def groove_rhs(x, Y, dY, par, pr, s, mode, Gf, dGf, G, A, B, out):
 
 
 @jit
-def _freeze(j, x, Y, pr, sigma, s, mode, Gf, dGf):
+def _freeze(j, x, Y, pr, sigma, wc, s, mode, Gf, dGf):
     """Track j frozen at its penetration at x, with that penetration's sensitivity."""
     nc = (Y.size - 6) // 6
     w = _profile(x, pr)[0]
-    e, _ = track_e(x, Y, pr, sigma, s[j])
+    e, _ = track_e(x, Y, pr, sigma, wc, s[j])
     Gf[j] = e
     t = math.tan(Y[4])
-    de_dphi = sigma * (1.0 + t * t) * (w - s[j])
+    de_dphi = sigma * (1.0 + t * t) * (track_centre(w, wc) - s[j])
     for col in range(nc):
         dGf[j, col] = -Y[6 + col] + de_dphi * Y[6 + 4 * nc + col]
     mode[j] = FROZEN
 
 
 @jit
-def _present(x, pr, sj):
-    return sj <= 2.0 * _profile(x, pr)[0] * (1.0 + 1e-12)
+def _present(x, pr, sj, wc):
+    """Whether the track sj lies on the section at x (between its edges)."""
+    w = _profile(x, pr)[0]
+    yc = track_centre(w, wc)
+    lim = (yc + w) * (1.0 + 1e-12)
+    return (yc - w) - 1e-12 * lim <= sj <= lim
 
 
 @jit
-def update_modes(x, xm, Y, direction, pr, sigma, s, mode, Gf, dGf, present):
+def update_modes(x, xm, Y, direction, pr, sigma, wc, s, mode, Gf, dGf, present):
     """The modes at a break x for the piece ahead (midpoint xm), and which tracks lie on
     the section there (``present``): a track beyond the section freezes; a track on it
     whose penetration is at least its floor takes the penetration as its floor, and
     loads while the penetration grows along the direction of integration."""
     for j in range(s.size):
-        present[j] = _present(xm, pr, s[j])
+        present[j] = _present(xm, pr, s[j], wc)
         if not present[j]:
             if mode[j] == LOADING:
-                _freeze(j, x, Y, pr, sigma, s, mode, Gf, dGf)
+                _freeze(j, x, Y, pr, sigma, wc, s, mode, Gf, dGf)
             continue
-        e, de = track_e(x, Y, pr, sigma, s[j])
+        e, de = track_e(x, Y, pr, sigma, wc, s[j])
         if mode[j] == LOADING or e >= Gf[j]:
-            _freeze(j, x, Y, pr, sigma, s, mode, Gf, dGf)
+            _freeze(j, x, Y, pr, sigma, wc, s, mode, Gf, dGf)
             if direction * de >= 0.0:
                 mode[j] = LOADING
 
 
 @jit
-def _event_sign(j, x, Y, direction, pr, sigma, s, mode, Gf):
+def _event_sign(j, x, Y, direction, pr, sigma, wc, s, mode, Gf):
     """Event function of track j, positive while its mode holds: the growth of a loading
     track's penetration along the direction of integration, or a frozen track's
     distance below its floor."""
-    e, de = track_e(x, Y, pr, sigma, s[j])
+    e, de = track_e(x, Y, pr, sigma, wc, s[j])
     return direction * de if mode[j] == LOADING else Gf[j] - e
 
 
 @jit
-def first_event(t, h, y, K, ynew, direction, pr, sigma, s, mode, Gf, present, ytmp):
+def first_event(t, h, y, K, ynew, direction, pr, sigma, wc, s, mode, Gf, present, ytmp):
     """The earliest switch of a mode in the step ``(t, t + h]`` (stages K): ``(θ, j)``
     with the fraction θ of the step, or ``(2, -1)`` when none."""
     best, arg = 2.0, -1
     for j in range(s.size):
-        if not present[j] or _event_sign(j, t + h, ynew, direction, pr, sigma, s, mode, Gf) >= 0.0:
+        if not present[j] or _event_sign(j, t + h, ynew, direction, pr, sigma, wc, s, mode, Gf) >= 0.0:
             continue
         lo, hi = 0.0, 1.0
         for _ in range(60):
             mid = 0.5 * (lo + hi)
             dense_state(mid, y, K, h, ytmp, 6)
-            if _event_sign(j, t + mid * h, ytmp, direction, pr, sigma, s, mode, Gf) >= 0.0:
+            if _event_sign(j, t + mid * h, ytmp, direction, pr, sigma, wc, s, mode, Gf) >= 0.0:
                 lo = mid
             else:
                 hi = mid
@@ -237,11 +248,11 @@ def _step(t, h_abs, direction, nb, y, K, ynew, ytmp, err, scale, rtol, atol, par
 
 
 @jit
-def _segment_end(t, y, pr, sigma, s, mode, Gf, dGf, Gout, dGout):
+def _segment_end(t, y, pr, sigma, wc, s, mode, Gf, dGf, Gout, dGout):
     """The floors leaving the segment at t and their sensitivities."""
     for j in range(s.size):
         if mode[j] == LOADING:
-            _freeze(j, t, y, pr, sigma, s, mode, Gf, dGf)
+            _freeze(j, t, y, pr, sigma, wc, s, mode, Gf, dGf)
         Gout[j] = Gf[j]
         dGout[j, :] = dGf[j, :]
 
@@ -262,10 +273,10 @@ def _first_step(t0, t1, y, K, ytmp, err, scale, rtol, atol, par, pr, s, mode, Gf
 
 
 @jit
-def _switch(j, t, y, pr, sigma, s, mode, Gf, dGf):
+def _switch(j, t, y, pr, sigma, wc, s, mode, Gf, dGf):
     """The mode switch of track j at t: loading to frozen (at its penetration), or back."""
     if mode[j] == LOADING:
-        _freeze(j, t, y, pr, sigma, s, mode, Gf, dGf)
+        _freeze(j, t, y, pr, sigma, wc, s, mode, Gf, dGf)
     else:
         mode[j] = LOADING
 
@@ -283,6 +294,7 @@ def groove_segment(t0, t1, y0, rtol, atol, par, xs, prof, breaks, s, Gin, Gout, 
     nc = (n - 6) // 6
     m = s.size
     sigma = par[6]
+    wc = par[8]
     direction = 1.0 if t1 >= t0 else -1.0
     y = y0.copy()
     mode = np.zeros(m, np.int64)
@@ -299,10 +311,11 @@ def groove_segment(t0, t1, y0, rtol, atol, par, xs, prof, breaks, s, Gin, Gout, 
     t = t0
     nb = _next_break(t, direction, breaks, t1)
     pr = prof[_interval(0.5 * (t + nb), xs)]
-    update_modes(t, 0.5 * (t + nb), y, direction, pr, sigma, s, mode, Gf, dGf, present)
+    update_modes(t, 0.5 * (t + nb), y, direction, pr, sigma, wc, s, mode, Gf, dGf, present)
     h_abs = _first_step(t0, t1, y, K, ytmp, err, scale, rtol, atol, par, pr, s, mode, Gf, dGf, wk)
     i_eval = 0
     status = -3
+    stalls = 0  # switches in a row at the same t
     for _ in range(_MAX_STEPS):
         if direction * (t - t1) >= 0.0:
             status = 0
@@ -313,16 +326,21 @@ def groove_segment(t0, t1, y0, rtol, atol, par, xs, prof, breaks, s, Gin, Gout, 
         if h == 0.0:
             status = -1
             break
-        theta, jev = first_event(t, h, y, K, ynew, direction, pr, sigma, s, mode, Gf, present, ytmp)
+        theta, jev = first_event(t, h, y, K, ynew, direction, pr, sigma, wc, s, mode, Gf, present, ytmp)
         if jev >= 0 and theta < 1.0:
             if theta * abs(h) > 1e-13 * max(1.0, abs(t)):
                 h = theta * h
                 t_new = t + h
                 _stages(t, h, y, K, ynew, ytmp, par, pr, s, mode, Gf, dGf, G, A, B, out)
-            else:  # the switch at t itself
+            elif stalls <= 2 * m:  # the switch at t itself
+                stalls += 1
                 h = 0.0
                 t_new = t
                 ynew[:] = y
+            else:  # switches at t that undo each other (a reload by round-off on a piece
+                jev = -1  # shorter than the event resolution): take the step unswitched
+        if h != 0.0:
+            stalls = 0
         while h != 0.0 and i_eval < t_eval.size and direction * (t_eval[i_eval] - t_new) <= 0.0:
             dense_state((t_eval[i_eval] - t) / h, y, K, h, y_eval[i_eval], 6)
             i_eval += 1
@@ -334,11 +352,11 @@ def groove_segment(t0, t1, y0, rtol, atol, par, xs, prof, breaks, s, Gin, Gout, 
         h_abs = h_next
         changed = jev >= 0
         if changed:  # a loading track freezes at its maximum, a frozen one reloads
-            _switch(jev, t, y, pr, sigma, s, mode, Gf, dGf)
+            _switch(jev, t, y, pr, sigma, wc, s, mode, Gf, dGf)
         if t == nb and direction * (t - t1) < 0.0:
             nb = _next_break(t, direction, breaks, t1)
             pr = prof[_interval(0.5 * (t + nb), xs)]
-            update_modes(t, 0.5 * (t + nb), y, direction, pr, sigma, s, mode, Gf, dGf, present)
+            update_modes(t, 0.5 * (t + nb), y, direction, pr, sigma, wc, s, mode, Gf, dGf, present)
             changed = True
         if changed:
             groove_rhs(t, y, K[0], par, pr, s, mode, Gf, dGf, G, A, B, out)
@@ -347,6 +365,6 @@ def groove_segment(t0, t1, y0, rtol, atol, par, xs, prof, breaks, s, Gin, Gout, 
     while i_eval < t_eval.size:  # points at t1 itself (a zero-length last piece)
         y_eval[i_eval, :6] = y[:6]
         i_eval += 1
-    _segment_end(t, y, pr, sigma, s, mode, Gf, dGf, Gout, dGout)
+    _segment_end(t, y, pr, sigma, wc, s, mode, Gf, dGf, Gout, dGout)
     y1[:] = y
     return status
