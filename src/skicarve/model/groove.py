@@ -78,8 +78,9 @@ points on the unloading branch contribute. Their argmax is most often a point ju
 ahead (kept in a wider band) or the deepest station of the track (a few points: a
 low-rank term, solved by the Woodbury identity). The start is the linear law's
 default start (the ski conforming to its sidecut) up to ``k_u = 10 k``, else the
-linear law's solution (:func:`skicarve.analyses.groove.solve_groove`). The alternative, an outer fixed point on the floor around the
-existing local FE solve (``scheme="fixed-point"``), converges to the same solution
+linear law's solution (:func:`skicarve.analyses.groove.solve_groove`). The
+alternative, an outer fixed point on the floor around the existing local FE solve
+(``scheme="fixed-point"``), converges to the same solution
 but only linearly, with a contraction of 0.85–0.95 per outer step on the built-in
 skis (23 to more than 60 outer steps), because the afterbody resting on the floor
 feeds a change of the floor almost fully back into the forebody; it is kept as the
@@ -283,7 +284,7 @@ def track_layout(w_max: float, n: int = DEFAULT_TRACKS, straight: bool = False) 
     --------
     >>> from skicarve.model.groove import track_layout
     >>> s, wc = track_layout(0.05, 5, straight=True)
-    >>> [round(v, 4) for v in s], wc
+    >>> [round(float(v), 4) for v in s], wc
     ([0.0, 0.025, 0.05, 0.075, 0.1], 0.05)
     """
     if not straight:
