@@ -292,7 +292,8 @@ def test_schuss_is_not_treated_and_says_why(ski_a):
             )
             assert ws.converged
             if r in (1e4, 1e5):
-                watch = _FlatFloorWatch(ws.disc, GrooveSnow(1e8, INF), floor_points(ws.disc), 1.0, 1200.0)
+                pts = floor_points(ws.disc)  # (the solver's tracks: straight in schuss)
+                watch = _FlatFloorWatch(ws.disc, GrooveSnow(1e8, INF), pts, 1.0, 1200.0, phi == 0.0)
                 assert loaded_side(math.radians(phi), None) == 1.0
                 q[r] = watch.share(r, ws.u)
         fall[phi] = q[1e5] / q[1e4]
@@ -300,3 +301,76 @@ def test_schuss_is_not_treated_and_says_why(ski_a):
     s = solve_equilibrium(ski_a, GrooveSnow(1e8, INF), Fz=1200, edging_angle_deg=0.0)
     assert not s.converged and "schuss" in s.message and "set-valued" in s.message
     assert "use a finite unloading stiffness" in s.message
+
+
+def test_result_carries_the_reintegrated_balance(ski_a, limits):
+    """A converged k_u = inf result carries the independent re-integration's balance
+    (the lead's decision, issue 15 (d)): the library's check is _reintegrate above to
+    round-off, its miss (7.2 % at 200 elements, 4.5 % at 400) is in the message of a
+    result that still says converged, and a warning is logged; on the finite law the
+    field is None (the post-processing's own balance check stands there)."""
+    import logging
+
+    from skicarve.analyses.groove_balance import REINTEGRATION_WARN, reintegration_note
+
+    load = 1200 + ski_a.mass * 9.81
+    for n, share in ((200, 0.072), (400, 0.045)):
+        e = limits[n].full()
+        assert e.converged
+        ref = _reintegrate(limits[n], GrooveSnow(1e8, INF), 1200.0)["force"]
+        assert abs(e.reintegrated_force_residual - ref) < 1e-9 * load
+        assert abs(-e.reintegrated_force_residual / load - share) < 0.001
+        assert "re-integrated independently" in e.message and "use more elements" in e.message
+        assert f"{-e.reintegrated_force_residual / load:.1%}" in e.message
+    default = sc.equilibrium(ski_a, GrooveSnow(1e8, 1e9), **KW)
+    assert default.converged and default.reintegrated_force_residual is None
+    assert "re-integrated" not in default.message
+    # the threshold: 1 % of the load, either sign
+    assert reintegration_note(-0.99 * REINTEGRATION_WARN * load, 1200.0, ski_a.mass) is None
+    assert reintegration_note(1.01 * REINTEGRATION_WARN * load, 1200.0, ski_a.mass) is not None
+    assert reintegration_note(None, 1200.0, ski_a.mass) is None
+    logger = logging.getLogger("skicarve.analyses.solved")
+    seen = []
+    handler = logging.Handler()
+    handler.emit = lambda rec: seen.append(rec.getMessage())  # type: ignore[method-assign]
+    logger.addHandler(handler)
+    try:
+        e = sc.equilibrium(ski_a, GrooveSnow(1e8, INF), n_elements=200, **KW)
+        assert e.converged
+    finally:
+        logger.removeHandler(handler)
+    assert any("misses the load by" in m for m in seen)
+
+
+def test_reintegration_closes_the_finite_law():
+    """The re-integration is a sound check: on the default law (k_u = 10 k) it closes the
+    balance to 1e-4 of the load at 45° and to the post-processing's tolerance (1e-3) in
+    schuss (the straight tracks; measured 0.66 N, 5.4e-4, at 400 elements: the floor
+    steps where a narrower section's lines end, which the finer floor points of the
+    re-integration place differently)."""
+    from skicarve.analyses.groove_balance import reintegrated_force_residual
+    from skicarve.model.groove import track_layout
+
+    ski = sc.builtin_ski("A")
+    law = GrooveSnow(1e8, 1e9)
+    load = 1200 + ski.mass * 9.81
+    for phi, tol in ((45.0, 1e-4), (0.0, 1e-3)):
+        sol = solve_equilibrium(ski, law, Fz=1200, edging_angle_deg=phi, n_elements=400)
+        assert sol.converged
+        s, wc = track_layout(float(np.max(sol.disc.arrays.half_width)), law.n_tracks, phi == 0.0)
+        miss = reintegrated_force_residual(sol.disc, law, sol.u, Fz=1200.0, sigma=1.0, s=s, wc=wc)
+        assert abs(miss) < tol * load
+
+
+def test_cli_warns_of_the_reintegrated_balance():
+    """At the CLI a converged k_u = inf solve prints one warning line naming the miss and
+    suggesting more elements (exit 0); the finite law prints none."""
+    base = [sys.executable, "-m", "skicarve", "solve", "A", "--Fz", "1200", "--edging-angle", "45"]
+    base += ["--law", "groove", "--k", "1e8"]
+    p = subprocess.run(base + ["--unloading-stiffness", "inf"], capture_output=True, text=True)
+    assert p.returncode == 0, p.stderr
+    lines = [ln for ln in p.stderr.splitlines() if ln.startswith("skicarve: warning:")]
+    assert len(lines) == 1 and "misses the load by -88.7 N (7.2%)" in lines[0]
+    assert "--n-elements; now 200" in lines[0]
+    p = subprocess.run(base, capture_output=True, text=True)
+    assert p.returncode == 0 and "warning" not in p.stderr

@@ -58,6 +58,7 @@ from ..model.groove import (
 from ..model.snow import LinearSnow
 from ..solvers.backend import Backend
 from ..solvers.fem import NewtonResult, solve_newton
+from .groove_balance import reintegrated_force_residual
 from .groove_laws import (
     FloorPoints,
     GaussFloorSnow,
@@ -136,6 +137,9 @@ class GrooveInfo:
     newton_iterations: list[int] = field(default_factory=list)
     floor_changes: list[float] = field(default_factory=list)  #: max |Δ g⁺| per step [m]
     converged: bool = False
+    #: k_u = inf, converged: the global force balance [N] of the law re-integrated
+    #: independently (:func:`~skicarve.analyses.groove_balance.reintegrated_force_residual`)
+    reintegrated_force_residual: float | None = None
 
 
 def _floor_change(g_new, g_old) -> float:
@@ -214,6 +218,10 @@ def solve_groove(
         u, M, total = lin.u, lin.Mx, lin.iterations + spent
     res = _solve_from(disc, snow, pts, loads, (s, wc), sigma, u, M, info, opts, warm_u is None)
     res.iterations += total
+    if math.isinf(snow.ku) and res.converged:  # the limit's own Gauss rule is not enough
+        info.reintegrated_force_residual = reintegrated_force_residual(
+            disc, snow, res.u, Fz=Fz, sigma=sigma, s=s, wc=wc
+        )
     return res, post(res.u)
 
 

@@ -99,6 +99,8 @@ def postprocess(
         state=_State(disc.mesh.nodes, np.asarray(u).copy(), float(Mx)),
         _lazy=lazy,
         shear_strength=None if snow.shear_strength is None else float(snow.shear_strength),
+        # the groove law's independent balance check (k_u = inf; analyses.groove_balance)
+        reintegrated_force_residual=getattr(getattr(snow, "info", None), "reintegrated_force_residual", None),
     )
     return eq
 

@@ -139,6 +139,11 @@ class Equilibrium:
         outside the model and marked not converged.
     shear_strength : float or None
         Failure shear stress S_f [Pa] of the snow law (None: no shear criterion).
+    reintegrated_force_residual : float or None
+        Groove law without spring-back (``k_u = inf``), converged: the global force
+        balance [N] with the law re-integrated independently on 64 points an element
+        (:func:`skicarve.analyses.groove_balance.reintegrated_force_residual`); beyond 1 %
+        of the load the message says so. None otherwise.
     groove_wall_area, shear_capacity, lateral_force, shear_margin : float
         The shear criterion (properties): the groove wall's area [m²], its capacity
         ``S_f × area`` [N], the lateral force the snow must hold [N] and their ratio
@@ -214,6 +219,7 @@ class Equilibrium:
     yielded: np.ndarray | None = field(default=None, repr=False)
     max_penetration: float = float("nan")
     shear_strength: float | None = None
+    reintegrated_force_residual: float | None = None
 
     @cached_property
     def groove_wall_area(self) -> float:

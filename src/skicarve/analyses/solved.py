@@ -8,6 +8,7 @@ Split out of :mod:`skicarve.analyses.equilibrium` (issue 13), which re-exports t
 from __future__ import annotations
 
 import functools
+import logging
 from dataclasses import dataclass
 
 import numpy as np
@@ -19,6 +20,7 @@ from ..solvers.backend import Backend, kernels
 from ..solvers.discretisation import Discretisation
 from .edge import trial_edge
 from .groove import PostGrooveSnow
+from .groove_balance import reintegration_note
 from .postprocess import EdgeGeometry, edge_geometry, postprocess
 from .result import (
     CONVERGED,
@@ -28,6 +30,8 @@ from .result import (
     Method,
     _State,
 )
+
+logger = logging.getLogger(__name__)
 
 
 @dataclass(frozen=True, eq=False)
@@ -150,6 +154,10 @@ class Solved:
                 f"{what}: the solution fails the global force balance by "
                 f"{out.force_residual:.3g} N ({off:.1%} of the load): {why}"
             )
+        note = reintegration_note(out.reintegrated_force_residual, self.Fz, self.disc.arrays.mass)
+        if status == CONVERGED and note is not None:  # converged, but say how well (lead's decision)
+            message = f"{message}; {note}"
+            logger.warning("%s", note)
         if (
             status != CONVERGED
             and self.given_Mx

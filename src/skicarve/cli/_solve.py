@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 
 from ..analyses.equilibrium import equilibrium
+from ..analyses.groove_balance import reintegration_note
 from ..solvers.backend import preferred
 from ._common import EXIT_NOT_CONVERGED, fmt, integer, json_value, number, print_table, stderr_line
 from ._snow_ski import (
@@ -106,4 +107,7 @@ def cmd_solve(args) -> int:
     if not res.converged:
         stderr_line(f"skicarve: solver did not converge: {res.message}")
         return EXIT_NOT_CONVERGED
+    note = reintegration_note(res.reintegrated_force_residual, res.Fz, ski.mass)
+    if note is not None:  # converged by its own Gauss rule, not by an independent one
+        stderr_line(f"skicarve: warning: {note} (--n-elements; now {args.n_elements})")
     return 0

@@ -1,0 +1,93 @@
+"""An independent check of the global force balance of a groove-law solution (issue 15).
+
+The FE solver balances the groove law by its own Gauss rule, and the post-processing
+evaluates the law between those points; on the no-spring-back limit (``k_u = inf``) the
+post-processing takes the solver's section resultants interpolated
+(:class:`~skicarve.analyses.groove_laws.PostGrooveSnow`), because the limit law's line
+force is rough along x and evaluated afresh it disagrees with what the solver balanced.
+So that a converged limit result does not hide that disagreement,
+:func:`reintegrated_force_residual` integrates the law afresh: on a composite Gauss rule
+of :data:`SUB_PIECES` pieces of :data:`SUB_POINTS` points in every element (64), with
+the deflection and torsion from the FE dofs, width and camber from the ski's stations,
+the floor the maximum over those fine points strictly ahead, the width integral exact
+(:func:`skicarve.model.groove.floor_line_reaction`). Measured on ski A (1200 N, 45°,
+k = 1e8, ``k_u = inf``): it misses the load by 7.2, 4.5, 3.1, 2.3 % at 200, 400, 800,
+1600 elements (``tests/test_groove_limit.py``); on the default law (``k_u = 10 k``) it
+closes the balance to 2e-5 of the load, which checks it.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..model import loads as L
+from ..model.constants import GRAVITY
+from ..model.groove import NO_FLOOR, GrooveSnow, floor_line_reaction, section_penetrations
+
+#: Pieces per element and Gauss points per piece of the re-integration.
+SUB_PIECES, SUB_POINTS = 16, 4
+#: Share of the load (Fz plus the ski's weight) above which a converged no-spring-back
+#: result says that the re-integration misses the balance (a decision of the lead).
+REINTEGRATION_WARN = 0.01
+
+
+def reintegrated_force_residual(
+    disc, snow: GrooveSnow, u, *, Fz: float, sigma: float, s, wc: float = 0.0,
+    sub: int = SUB_PIECES, ng: int = SUB_POINTS,
+) -> float:  # fmt: skip
+    """The global force balance [N] of the FE dofs ``u`` with the groove law evaluated
+    afresh (module docstring): ``∫ (f3 - Fz s_boot - ρ g cos φ) dx`` on ``sub x ng``
+    points an element (negative: the snow carries less than the load).
+
+    Parameters
+    ----------
+    disc : Discretisation
+        The solution's discretisation (mesh, stations).
+    snow : GrooveSnow
+        The law (any k_u).
+    u : ndarray
+        The FE nodal dofs.
+    Fz : float
+        The skier's normal force [N].
+    sigma, s, wc
+        The loaded edge's side and the tracks (:func:`skicarve.model.groove.track_layout`).
+    """
+    from ..solvers.mesh import hermite_basis
+
+    u, arr = np.asarray(u, float), disc.arrays
+    nodes = disc.sections.mesh.nodes
+    gx, gw = np.polynomial.legendre.leggauss(ng)
+    xi = ((np.arange(sub)[:, None] + 0.5 * (gx[None, :] + 1.0)) / sub).ravel()
+    le = np.diff(nodes)
+    N = hermite_basis(np.broadcast_to(xi, (le.size, xi.size)), le[:, None])[0]
+    dof = 4 * np.arange(le.size)[:, None] + np.array([0, 1, 4, 5])[None, :]
+    h = np.einsum("epa,ea->ep", N, u[dof]).ravel()
+    phi = np.einsum("epa,ea->ep", N, u[dof + 2]).ravel()
+    x = (nodes[:-1, None] + le[:, None] * xi[None, :]).ravel()
+    wx = (le[:, None] * np.tile(gw / (2.0 * sub), sub)[None, :]).ravel()
+    a = h + np.interp(x, arr.x, arr.camber)
+    t, w = np.tan(phi), np.interp(x, arr.x, arr.half_width)
+    e = section_penetrations(a, t, w, sigma, s, wc)
+    g = np.vstack([np.maximum.accumulate(e[::-1], axis=0)[::-1][1:], np.full((1, s.size), NO_FLOOR)])
+    f = floor_line_reaction(snow.k, snow.ku, a, t, w, sigma, s, g, wc=wc).reaction.f
+    q = (
+        f
+        - Fz * L.boot_hat(x, disc.boot_half_length)
+        + L.dead_load(np.interp(x, arr.x, arr.line_density), phi)
+    )
+    return float(np.sum(wx * q))
+
+
+def reintegration_note(miss: float | None, Fz: float, mass: float) -> str | None:
+    """The sentence a converged result carries when the re-integrated balance ``miss``
+    [N] exceeds :data:`REINTEGRATION_WARN` of the load (None otherwise)."""
+    if miss is None:
+        return None
+    load = Fz + mass * GRAVITY
+    share = abs(miss) / load
+    if not share > REINTEGRATION_WARN:
+        return None
+    return (
+        f"the no-spring-back law re-integrated independently ({SUB_PIECES * SUB_POINTS} points an "
+        f"element) misses the load by {miss:.3g} N ({share:.1%}); use more elements"
+    )
