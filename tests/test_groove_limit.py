@@ -306,7 +306,8 @@ def test_schuss_is_not_treated_and_says_why(ski_a):
 def test_result_carries_the_reintegrated_balance(ski_a, limits):
     """A converged k_u = inf result carries the independent re-integration's balance
     (the lead's decision, issue 15 (d)): the library's check is _reintegrate above to
-    round-off, its miss (7.2 % at 200 elements, 4.5 % at 400) is in the message of a
+    0.6 N (it adds the stations to the floor's points, which do not matter here: 89.3
+    against 88.7 N), its miss (7.3 % at 200 elements, 4.5 % at 400) is in the message of a
     result that still says converged, and a warning is logged; on the finite law the
     field is None (the post-processing's own balance check stands there)."""
     import logging
@@ -314,11 +315,11 @@ def test_result_carries_the_reintegrated_balance(ski_a, limits):
     from skicarve.analyses.groove_balance import REINTEGRATION_WARN, reintegration_note
 
     load = 1200 + ski_a.mass * 9.81
-    for n, share in ((200, 0.072), (400, 0.045)):
+    for n, share in ((200, 0.0727), (400, 0.0446)):
         e = limits[n].full()
         assert e.converged
         ref = _reintegrate(limits[n], GrooveSnow(1e8, INF), 1200.0)["force"]
-        assert abs(e.reintegrated_force_residual - ref) < 1e-9 * load
+        assert abs(e.reintegrated_force_residual - ref) < 1e-3 * load
         assert abs(-e.reintegrated_force_residual / load - share) < 0.001
         assert "re-integrated independently" in e.message and "use more elements" in e.message
         assert f"{-e.reintegrated_force_residual / load:.1%}" in e.message
@@ -345,9 +346,11 @@ def test_result_carries_the_reintegrated_balance(ski_a, limits):
 def test_reintegration_closes_the_finite_law():
     """The re-integration is a sound check: on the default law (k_u = 10 k) it closes the
     balance to 1e-4 of the load at 45° and to the post-processing's tolerance (1e-3) in
-    schuss (the straight tracks; measured 0.66 N, 5.4e-4, at 400 elements: the floor
-    steps where a narrower section's lines end, which the finer floor points of the
-    re-integration place differently)."""
+    schuss (the straight tracks; measured 0.027 N and 0.41 N, 3.3e-4, at 400 elements).
+    Without the stations among its floor points it would miss a corner maximum of the
+    penetration by a first-order error: under the ski's weight alone on hard snow in
+    schuss it found 2.0 N of 29 N (6.8 %) at 400 elements and 1.8 N at 1600, against
+    0.23 and 0.040 N with them (the post-processing: 0.27 and 0.032 N)."""
     from skicarve.analyses.groove_balance import reintegrated_force_residual
     from skicarve.model.groove import track_layout
 
@@ -370,7 +373,7 @@ def test_cli_warns_of_the_reintegrated_balance():
     p = subprocess.run(base + ["--unloading-stiffness", "inf"], capture_output=True, text=True)
     assert p.returncode == 0, p.stderr
     lines = [ln for ln in p.stderr.splitlines() if ln.startswith("skicarve: warning:")]
-    assert len(lines) == 1 and "misses the load by -88.7 N (7.2%)" in lines[0]
+    assert len(lines) == 1 and "misses the load by -89.3 N (7.3%)" in lines[0]
     assert "--n-elements; now 200" in lines[0]
     p = subprocess.run(base, capture_output=True, text=True)
     assert p.returncode == 0 and "warning" not in p.stderr

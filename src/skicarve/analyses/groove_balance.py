@@ -9,11 +9,12 @@ So that a converged limit result does not hide that disagreement,
 :func:`reintegrated_force_residual` integrates the law afresh: on a composite Gauss rule
 of :data:`SUB_PIECES` pieces of :data:`SUB_POINTS` points in every element (64), with
 the deflection and torsion from the FE dofs, width and camber from the ski's stations,
-the floor the maximum over those fine points strictly ahead, the width integral exact
-(:func:`skicarve.model.groove.floor_line_reaction`). Measured on ski A (1200 N, 45°,
-k = 1e8, ``k_u = inf``): it misses the load by 7.2, 4.5, 3.1, 2.3 % at 200, 400, 800,
-1600 elements (``tests/test_groove_limit.py``); on the default law (``k_u = 10 k``) it
-closes the balance to 2e-5 of the load, which checks it.
+the floor the maximum over those fine points and the stations strictly ahead, the width
+integral exact (:func:`skicarve.model.groove.floor_line_reaction`). Measured on ski A
+(1200 N, 45°, k = 1e8, ``k_u = inf``): it misses the load by 7.3 and 4.5 % at 200 and
+400 elements (without the stations, ``tests/test_groove_limit.py``: 7.2, 4.5, 3.1,
+2.3 % at 200-1600); on the default law (``k_u = 10 k``, 400 elements) it closes the
+balance to 2e-5 of the load at 45° and to 3.3e-4 in schuss, which checks it.
 """
 
 from __future__ import annotations
@@ -52,30 +53,46 @@ def reintegrated_force_residual(
     sigma, s, wc
         The loaded edge's side and the tracks (:func:`skicarve.model.groove.track_layout`).
     """
-    from ..solvers.mesh import hermite_basis
-
     u, arr = np.asarray(u, float), disc.arrays
     nodes = disc.sections.mesh.nodes
     gx, gw = np.polynomial.legendre.leggauss(ng)
     xi = ((np.arange(sub)[:, None] + 0.5 * (gx[None, :] + 1.0)) / sub).ravel()
     le = np.diff(nodes)
-    N = hermite_basis(np.broadcast_to(xi, (le.size, xi.size)), le[:, None])[0]
-    dof = 4 * np.arange(le.size)[:, None] + np.array([0, 1, 4, 5])[None, :]
-    h = np.einsum("epa,ea->ep", N, u[dof]).ravel()
-    phi = np.einsum("epa,ea->ep", N, u[dof + 2]).ravel()
     x = (nodes[:-1, None] + le[:, None] * xi[None, :]).ravel()
     wx = (le[:, None] * np.tile(gw / (2.0 * sub), sub)[None, :]).ravel()
-    a = h + np.interp(x, arr.x, arr.camber)
-    t, w = np.tan(phi), np.interp(x, arr.x, arr.half_width)
+    # the floor's points: the rule's and the stations, where the interpolated width and
+    # camber put corners into e (a corner maximum that the rule's points alone miss by a
+    # first-order error: 2.0 N of 29 N under the ski's weight alone on hard snow, in
+    # schuss, against 0.23 N with the stations)
+    xs = np.asarray(arr.x, float)
+    xs = xs[(xs > nodes[0]) & (xs < nodes[-1])]
+    xa = np.concatenate([x, xs])
+    order = np.argsort(xa, kind="stable")
+    rank = np.empty_like(order)
+    rank[order] = np.arange(order.size)
+    xa = xa[order]
+    h, phi = _dofs_at(nodes, u, xa)
+    a = h + np.interp(xa, arr.x, arr.camber)
+    t, w = np.tan(phi), np.interp(xa, arr.x, arr.half_width)
     e = section_penetrations(a, t, w, sigma, s, wc)
     g = np.vstack([np.maximum.accumulate(e[::-1], axis=0)[::-1][1:], np.full((1, s.size), NO_FLOOR)])
-    f = floor_line_reaction(snow.k, snow.ku, a, t, w, sigma, s, g, wc=wc).reaction.f
-    q = (
-        f
-        - Fz * L.boot_hat(x, disc.boot_half_length)
-        + L.dead_load(np.interp(x, arr.x, arr.line_density), phi)
-    )
+    r = rank[: x.size]  # the rule's points among them
+    f = floor_line_reaction(snow.k, snow.ku, a[r], t[r], w[r], sigma, s, g[r], wc=wc).reaction.f
+    dead = L.dead_load(np.interp(x, arr.x, arr.line_density), phi[r])
+    q = f - Fz * L.boot_hat(x, disc.boot_half_length) + dead
     return float(np.sum(wx * q))
+
+
+def _dofs_at(nodes, u, x):
+    """h and φ [m, rad] of the FE dofs u (Hermite) at the points x."""
+    from ..solvers.mesh import hermite_basis
+
+    ne = nodes.size - 1
+    el = np.clip(np.searchsorted(nodes, x, side="right") - 1, 0, ne - 1)
+    le = np.diff(nodes)[el]
+    N = hermite_basis((x - nodes[el]) / le, le)[0].reshape(-1, 4)
+    dof = 4 * el[:, None] + np.array([0, 1, 4, 5])[None, :]
+    return np.einsum("pa,pa->p", N, u[dof]), np.einsum("pa,pa->p", N, u[dof + 2])
 
 
 def reintegration_note(miss: float | None, Fz: float, mass: float) -> str | None:
