@@ -12,11 +12,17 @@ Cases (ski A, k = 1e8 N/m³, the groove law at its default k_u = 10 k):
 Both laws are timed on both code paths: the compiled kernels (numba; the groove law's
 in :mod:`skicarve.solvers._kernels.groove`) and the numpy code. The issue's target is a
 ratio of at most 3 (with the compiled kernels, the default where numba is installed).
+
+``--profile`` adds, for the compiled equilibrium, what one groove equilibrium does: the
+Newton evaluations, factorisations and steps it makes, and the CPU time of each
+compiled kernel per call and per equilibrium (timers around the calls: about a
+microsecond each), against the whole equilibrium's.
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import time
 
 import numpy as np
@@ -40,7 +46,66 @@ def median_time(fn, repeat):
     return float(np.median(cpu)), float(np.median(wall)), out
 
 
-def main(repeat: int = 5, compiled_only: bool = False) -> None:
+#: The groove law's compiled kernels that --profile times, and the GrooveNewton methods it counts.
+PROFILED_KERNELS = (
+    "groove_floor", "groove_assemble", "far_coupling", "woodbury_factor", "groove_step", "floor_table_rows",
+)  # fmt: skip
+PROFILED_METHODS = ("evaluate", "factorise", "step")
+
+
+@contextlib.contextmanager
+def _timed(targets):
+    """Wrap ``name`` of each ``(owner, name)`` in ``targets`` by a counter of its calls and
+    their CPU time; yields the ``{name: [calls, seconds]}`` record."""
+    record: dict[str, list] = {}
+    saved = []
+    for owner, name in targets:
+        fn = getattr(owner, name)
+        record[name] = [0, 0.0]
+
+        def wrapped(*args, _fn=fn, _rec=record[name], **kw):
+            c = time.process_time()
+            try:
+                return _fn(*args, **kw)
+            finally:
+                _rec[0] += 1
+                _rec[1] += time.process_time() - c
+
+        saved.append((owner, name, fn))
+        setattr(owner, name, wrapped)
+    try:
+        yield record
+    finally:
+        for owner, name, fn in saved:
+            setattr(owner, name, fn)
+
+
+def profile(ski, snow, eq_kw, calls: int) -> None:
+    """Print what one compiled groove equilibrium does (module docstring, ``--profile``)."""
+    from skicarve.analyses.groove_newton import GrooveNewton
+    from skicarve.solvers._kernels import groove as gk
+
+    sc.equilibrium(ski, snow, **eq_kw)
+    targets = [(gk, n) for n in PROFILED_KERNELS] + [(GrooveNewton, n) for n in PROFILED_METHODS]
+    with _timed(targets) as rec:
+        c = time.process_time()
+        for _ in range(calls):
+            sc.equilibrium(ski, snow, **eq_kw)
+        total = (time.process_time() - c) / calls
+    print(f"\nprofile of the compiled groove equilibrium ({calls} calls): {total * 1e3:.2f} ms CPU each")
+    print(f"{'':22s} {'calls/eq.':>9s} {'ms/call':>9s} {'ms/eq.':>8s} {'share':>6s}")
+    for name in PROFILED_METHODS + PROFILED_KERNELS:
+        n, t = rec[name]
+        if n:
+            print(
+                f"{name:22s} {n / calls:9.1f} {t / n * 1e3:9.4f} {t / calls * 1e3:8.3f} "
+                f"{t / calls / total:6.1%}"
+            )
+    kern = sum(rec[n][1] for n in PROFILED_KERNELS) / calls
+    print(f"{'kernels together':22s} {'':9s} {'':9s} {kern * 1e3:8.3f} {kern / total:6.1%}")
+
+
+def main(repeat: int = 5, compiled_only: bool = False, with_profile: bool = False) -> None:
     ski = sc.builtin_ski("A")
     lin = sc.LinearSnow(1e8)
     gro = sc.GrooveSnow(1e8)
@@ -71,6 +136,10 @@ def main(repeat: int = 5, compiled_only: bool = False) -> None:
                 f"{c_gro * 1e3:9.2f} ms ({w_gro * 1e3:9.2f}) {c_gro / c_lin:7.2f}"
                 f"  {rad[0]:.3f} / {rad[1]:.3f} m"
             )
+    if with_profile:
+        if kernels("auto") is None:
+            raise SystemExit("bench_groove.py: --profile needs the compiled kernels (numba)")
+        profile(ski, gro, eq_kw, 10 * repeat)
 
 
 def _positive(text: str) -> int:
@@ -101,6 +170,10 @@ def parse_args(argv=None) -> argparse.Namespace:
         "--compiled-only", action="store_true",
         help="time the compiled path only (the numpy path's groove turn takes seconds)",
     )  # fmt: skip
+    ap.add_argument(
+        "--profile", action="store_true",
+        help="also count what one compiled groove equilibrium does and time its kernels",
+    )  # fmt: skip
     args = ap.parse_args(argv)
     if args.repeat_pos is not None:
         args.repeat = args.repeat_pos
@@ -109,4 +182,4 @@ def parse_args(argv=None) -> argparse.Namespace:
 
 if __name__ == "__main__":
     a = parse_args()
-    main(a.repeat, a.compiled_only)
+    main(a.repeat, a.compiled_only, a.profile)

@@ -288,3 +288,111 @@ def test_floor_kernel_resets_only_the_tracks_it_used_before(groove_state):
     assert m_flat == m > m_edged  # the flat state touches all tracks, the edged one fewer
     assert np.array_equal(reused[3], fresh[3]) and np.array_equal(reused[4], fresh[4])
     assert np.all(fresh[3][:, m_edged:] == gk.NO_FLOOR) and np.all(fresh[4][:, m_edged:] == -1)
+
+
+@pytest.mark.parametrize("sigma", [1.0, -1.0])
+def test_floor_table_kernel_matches_numpy(groove_state, sigma):
+    """The post-processing's floor table by the compiled kernel and by numpy: the same
+    rows to round-off on every track (also those no section touches), and the floor at
+    the post points."""
+    from skicarve.analyses.groove_laws import floor_points, floor_table
+
+    disc, snow, kw, u, Mx = groove_state
+    pts = floor_points(disc)
+    s = track_grid(float(np.max(disc.arrays.half_width)), snow.n_tracks)
+    ref = floor_table(pts, s, u, sigma, backend="numpy")
+    fast = floor_table(pts, s, u, sigma, backend="numba")
+    assert fast.rev.shape == ref.rev.shape == (pts.x.size + 1, s.size)
+    assert np.max(np.abs(fast.rev - ref.rev)) <= 1e-15
+    assert np.count_nonzero(ref.rev > 0.0) > 100 and np.all(fast.rev[-1] == gk.NO_FLOOR)
+    x = np.linspace(disc.x[0], disc.x[-1], 77)
+    assert np.max(np.abs(fast.at(x) - ref.at(x))) <= 1e-15
+
+
+def test_floor_points_built_once_per_discretisation(groove_state):
+    from skicarve.analyses.groove_laws import _build_floor_points, floor_points
+
+    disc = groove_state[0]
+    assert floor_points(disc) is floor_points(disc)
+    fresh = _build_floor_points(disc)
+    for name in ("x", "el", "N", "camber", "half_width", "gauss", "dofs"):
+        assert np.array_equal(getattr(fresh, name), getattr(floor_points(disc), name)), name
+
+
+@pytest.mark.parametrize("free", [True, False])
+def test_groove_step_kernel_matches_numpy(groove_state, free):
+    """The compiled Newton correction (one right-hand side, rows stopped at the LU's
+    profile) against the LAPACK/numpy step of the same evaluation."""
+    disc, snow, kw, u, Mx = groove_state
+    nt = GrooveNewton(disc, snow, backend="numba", **kw)
+    _, ev, _ = nt.assemble(u, Mx)
+    extra = nt.dR_dMx if free else None
+    a = _Woodbury(ev, None, extra)
+    b = _Woodbury(ev, nt.gk, extra)
+    assert a.gk is None and b.gk is not None and ev.U.shape[1] >= 2
+    R = ev.F[: nt.n]
+    dxa, na, pa = a.step(R, 1e-3, nt.i_phi0, nt.inv_scale, free)
+    dxb, nb, pb = b.step(R, 1e-3, nt.i_phi0, nt.inv_scale, free)
+    assert np.max(np.abs(dxa - dxb)) < 1e-6 * np.max(np.abs(dxa))
+    assert abs(na - nb) < 1e-6 * na and abs(pa - pb) < 1e-6 * pa
+    assert np.all(b.last >= np.arange(nt.n)) and np.all(b.last <= np.minimum(np.arange(nt.n) + WKU, nt.n - 1))
+
+
+@pytest.mark.parametrize("sigma, straight", [(1.0, False), (-1.0, False), (1.0, True)])
+def test_section_runs_match_the_per_track_section(groove_state, sigma, straight):
+    """groove_section_runs (the assembly's section: tracks on one floor point's line
+    integrated as one segment, floor derivatives summed by that point) against
+    groove_section (interval by interval, a derivative per track), summed by the argmax
+    as the couplings need them: ``Σ A, Σ B, Σ A (y_q - s_j), Σ B (y_q - s_j)``; on the
+    carve's tracks and on the schuss's (``straight``: lines of constant y, wc = w_max)."""
+    from skicarve.model.groove import track_centre
+
+    disc, snow, kw, u, Mx = groove_state
+    kw = {**kw, "sigma": sigma, "phi0": 0.0 if straight else kw["phi0"]}
+    nt = GrooveNewton(disc, snow, backend="numba", **kw)
+    assert (nt.wc > 0.0) == straight
+    nt.evaluate(np.append(u, Mx), False)  # the floor G, KK of u in the work space
+    _, _, _, G, KK, *_ = nt._work
+    sec, pts, s, wc = nt.sec, nt.pts, nt.s, nt.wc
+    h, phi = sec.fields_at_gauss(u)
+    a, t, w = (h + sec.camber).ravel(), np.tan(phi).ravel(), sec.half_width.ravel()
+    m = s.size
+    A, B, out, out2 = np.zeros((1, m)), np.zeros((1, m)), np.empty(18), np.empty(18)
+    PQ, PV = np.empty(m + 1, np.int64), np.empty((m + 1, 4))
+    tracks = runs = 0
+    for p in range(a.size):
+        ip = pts.gauss[p]
+        A[:], B[:] = 0.0, 0.0
+        gk.groove_section(
+            snow.k, snow.ku, a[p], t[p], w[p], sigma, wc, s, G[ip : ip + 1], 0, 0.0, True, A, B, out
+        )
+        gk.groove_section_runs(
+            snow.k, snow.ku, a[p], t[p], w[p], sigma, wc, s, G, KK, nt.w, ip, True, PQ, PV, out2
+        )
+        # the crossing of a section's line with its floor, where the afterbody rides the
+        # floor (nearly parallel lines), moves with the round-off of the segment's ends:
+        # ∂f/∂a = -∫ c jumps by k_u - k across it (1.7e-12 relative seen at 45°)
+        for r, o in zip(out[:8], out2[:8], strict=True):
+            assert abs(r - o) <= 1e-10 * (abs(r) + snow.k * 1e-6), p
+        ref: dict[int, np.ndarray] = {}
+        for j in range(int(out[8]), int(out[9]) + 1):
+            q = KK[ip, j]
+            if (A[0, j] == 0.0 and B[0, j] == 0.0) or q < 0:
+                continue
+            yc = float(track_centre(nt.w[q], wc))
+            lim = (yc + nt.w[q]) * (1 + 1e-12)
+            if not (yc - nt.w[q]) - 1e-12 * lim <= s[j] <= lim:
+                continue
+            lev = yc - s[j]
+            ref.setdefault(q, np.zeros(4))[:] += [A[0, j], B[0, j], A[0, j] * lev, B[0, j] * lev]
+            tracks += 1
+        got: dict[int, np.ndarray] = {}
+        for r in range(int(out2[8])):
+            got.setdefault(PQ[r], np.zeros(4))[:] += PV[r]
+        runs += int(out2[8])
+        assert set(got) == set(ref), p
+        for q, v in ref.items():
+            assert np.max(np.abs(got[q] - v)) <= 1e-10 * np.max(np.abs(v)), (p, q)
+    assert tracks > 300
+    if sigma > 0 and not straight:  # the solved case (u edged to +45°): most tracks on a line
+        assert runs < tracks / 2, (tracks, runs)

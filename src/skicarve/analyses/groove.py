@@ -493,5 +493,5 @@ def _post(
     snow, disc, u, sigma, s, info, backend: Backend = "auto", pts: FloorPoints | None = None, wc: float = 0.0
 ):
     pts = floor_points(disc) if pts is None else pts
-    table = floor_table(pts, s, u, sigma, wc)
+    table = floor_table(pts, s, u, sigma, wc, backend)
     return PostGrooveSnow(snow, disc, table, sigma, s, info, backend, (pts, u), wc=wc)

@@ -13,6 +13,7 @@ corners of the interpolated geometry; :class:`_FloorTable`). The solvers are in
 from __future__ import annotations
 
 import math
+import weakref
 from dataclasses import dataclass
 
 import numpy as np
@@ -63,8 +64,22 @@ class FloorPoints:
         return a, np.tan(np.einsum("pa,pa->p", self.N, u[self.dofs + 2]))
 
 
+#: The floor points of the discretisations in use (a discretisation is immutable and
+#: cached by :func:`skicarve.solvers.discretisation.discretise`; its points cost as
+#: much as two Newton iterations of the groove law, and every equilibrium needs them).
+_POINTS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+
+
 def floor_points(disc) -> FloorPoints:
-    """The :class:`FloorPoints` of a discretisation (Gauss points and interior stations)."""
+    """The :class:`FloorPoints` of a discretisation (Gauss points and interior stations),
+    built once per discretisation (shared: do not write into its arrays)."""
+    pts = _POINTS.get(disc)
+    if pts is None:
+        pts = _POINTS[disc] = _build_floor_points(disc)
+    return pts
+
+
+def _build_floor_points(disc) -> FloorPoints:
     from ..solvers.mesh import hermite_basis
 
     sec, arrays = disc.sections, disc.arrays
@@ -85,6 +100,8 @@ def floor_points(disc) -> FloorPoints:
     rank = np.empty_like(order)
     rank[order] = np.arange(order.size)
     el = el[order]
+    # (writable arrays: the compiled kernels take them, and a read-only array is another
+    # numba type, a second compilation of every kernel)
     return FloorPoints(
         x[order], el, np.ascontiguousarray(N[order]), c[order], w[order],
         rank[: ne * ng].astype(np.int64), 4 * el[:, None] + _H_OFF[None, :],
@@ -115,11 +132,27 @@ def _sides(sections, u, i0):
     return a, t, sections.half_width.ravel(), sigma
 
 
-def floor_table(pts: FloorPoints, s: np.ndarray, u, sigma, wc: float = 0.0) -> _FloorTable:
+def floor_table(
+    pts: FloorPoints, s: np.ndarray, u, sigma, wc: float = 0.0, backend: Backend = "numpy"
+) -> _FloorTable:
     """The :class:`_FloorTable` of the dofs ``u`` over the floor points ``pts`` (tracks
-    centred as ``wc`` says: :func:`~skicarve.model.groove.track_centre`)."""
-    a, t = pts.fields(u)
-    return _FloorTable(pts.x, section_penetrations(a, t, pts.half_width, sigma, s, wc))
+    centred as ``wc`` says: :func:`~skicarve.model.groove.track_centre`; with the compiled
+    kernels, :func:`~skicarve.solvers._kernels.groove.floor_table_rows`: the same numbers
+    to round-off, a tenth of the time)."""
+    from ..solvers.backend import groove_kernels, kernels
+
+    gk = groove_kernels(kernels(backend)) if backend != "numpy" else None
+    if gk is None:
+        a, t = pts.fields(u)
+        return _FloorTable(pts.x, section_penetrations(a, t, pts.half_width, sigma, s, wc))
+    table = _FloorTable.__new__(_FloorTable)
+    table.xg = pts.x
+    table.rev = np.empty((pts.x.size + 1, s.size))
+    gk.floor_table_rows(
+        np.ascontiguousarray(u, float), pts.el, pts.N, pts.camber, pts.half_width, float(sigma), float(wc), s,
+        table.rev,
+    )  # fmt: skip
+    return table
 
 
 class GaussFloorSnow(SnowLaw):

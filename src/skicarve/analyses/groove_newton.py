@@ -25,7 +25,8 @@ from ..model.groove import (
     track_layout,
 )
 from ..solvers._sparse import dgbtrf, dgbtrs
-from ..solvers.fem import NewtonResult
+from ..solvers.fem import MAX_GROWTH, NG, ROUNDOFF_STEP, NewtonResult
+from ..solvers.newton import MX_SCALE, PHI_GUARD, damped_newton
 from .groove_laws import FloorPoints, GaussFloorSnow, floor_points
 
 
@@ -149,8 +150,6 @@ class _Woodbury:
     B⁻¹ U``; ``extra`` (∂R/∂Mx) is solved once, for the bordered elimination of Mx."""
 
     def __init__(self, ev: _Evaluation, gk, extra=None):
-        from ..solvers.fem import MAX_GROWTH
-
         self.gk = None
         self.ok = True
         self.v_idx, self.v_val = ev.v_idx, ev.v_val
@@ -180,12 +179,13 @@ class _Woodbury:
         False when its LU without pivoting is refused (LAPACK then takes over)."""
         n, r = ev.W.shape[0], ev.U.shape[1]
         Wf, Z, Sinv, xe = ev.W.copy(), np.empty((n, r)), np.empty((r, r)), np.empty(n)
+        last = np.empty(n, np.int64)
         has = extra is not None
         rhs = np.ascontiguousarray(extra, float) if has else xe
-        code = gk.woodbury_factor(Wf, ev.U, rhs, has, ev.v_idx, ev.v_val, max_growth, Z, Sinv, xe)
+        code = gk.woodbury_factor(Wf, ev.U, rhs, has, ev.v_idx, ev.v_val, max_growth, last, Z, Sinv, xe)
         if code == 1:
             return False
-        self.gk, self.lu, self.Z, self.Sinv = gk, Wf, Z, Sinv
+        self.gk, self.lu, self.last, self.Z, self.Sinv = gk, Wf, last, Z, Sinv
         self.extra = xe if has else None
         self.ok = code == 0
         return True
@@ -194,7 +194,7 @@ class _Woodbury:
         """B⁻¹ b for b (n, r)."""
         if self.gk is not None:
             X = np.empty_like(b)
-            self.gk.wide_solve_many(self.lu, np.ascontiguousarray(b), X)
+            self.gk.wide_solve_many(self.lu, self.last, np.ascontiguousarray(b), X)
             return X
         return dgbtrs(self.lu, WKL, WKU, b, self.piv)[0]
 
@@ -212,15 +212,13 @@ class _Woodbury:
     def step(self, R, r_phi, i_phi0, inv_scale, free):
         """``(dx, ‖dx‖, max |Δφ|)`` of the Newton correction (with the bordered elimination
         of Mx of :class:`skicarve.solvers.fem._Factor` when ``free``)."""
-        from ..solvers.newton import MX_SCALE
-
         n = R.size
         dx = np.empty(n + 1 if free else n)
         if self.gk is not None:
             z2 = self.extra if free else R
             nrm, dphi = self.gk.groove_step(
-                self.lu, self.Z, self.Sinv, self.v_idx, self.v_val, R, z2, i_phi0, r_phi, inv_scale,
-                MX_SCALE, free, dx,
+                self.lu, self.last, self.Z, self.Sinv, self.v_idx, self.v_val, R, z2, i_phi0, r_phi,
+                inv_scale, MX_SCALE, free, dx,
             )  # fmt: skip
             return dx, nrm, dphi
         z1 = self.solve(-R)
@@ -264,7 +262,6 @@ class GrooveNewton:
 
     def __init__(self, disc, snow: GrooveSnow, *, Fz, My, Mx, phi0, sigma, backend="auto", points=None):
         from ..solvers.backend import groove_kernels, kernels
-        from ..solvers.fem import NG, ROUNDOFF_STEP
 
         self.roundoff_step = ROUNDOFF_STEP
         self.disc, self.snow = disc, snow
@@ -309,10 +306,12 @@ class GrooveNewton:
         """``(F, ev, status)`` at ``(u, Mx)``: the residual (with the edging row when Mx is
         solved for) and, with ``jacobian``, the :class:`_Evaluation` (else None)."""
         if self.gk is not None:
-            R, parts, status = self._assemble_compiled(u, Mx, jacobian)
+            F, parts, status = self._assemble_compiled(u, Mx, jacobian)
         else:
             R, parts, status = self._assemble_numpy(u, Mx, jacobian)
-        F = np.append(R, u[self.i_phi0] - self.phi0) if self.free else R
+            F = np.append(R, 0.0) if self.free else R
+        if self.free:
+            F[self.n] = u[self.i_phi0] - self.phi0
         return F, None if parts is None else _Evaluation(F, *parts), status
 
     def _assemble_numpy(self, u, Mx, jacobian):
@@ -339,27 +338,25 @@ class GrooveNewton:
             self._work = (
                 np.empty(npt), np.empty(npt), np.empty((npt, nt)), np.empty((npt, nt)),
                 np.empty((npt, nt), np.int64), np.empty(ngp * nt, np.int64), np.empty(ngp * nt, np.int64),
-                np.empty((ngp * nt, 2)),
+                np.empty((ngp * nt, 4)),
             )  # fmt: skip
-        at, tt, e, G, KK, far_i, far_j, far_v = self._work
+        at, tt, e, G, KK, far_i, far_q, far_v = self._work
         self._m_floor = gk.groove_floor(
             u, pts.el, pts.N, pts.camber, self.w, self.sigma, self.wc, self.s, at, tt, e, G, KK, self._m_floor
         )
-        R = np.empty(self.n)
+        F = np.empty(self.n + 1 if self.free else self.n)  # R, then the edging row (assemble)
+        R = F[: self.n]
         W = np.empty((self.n, WKL + WKU + 1) if jacobian else (1, 1))
         status, nfar = gk.groove_assemble(
             u, m.nodes, c["i0"], float(Mx), self.snow.k, self.snow.ku, self.sigma, self.wc, self.s,
             m.N, m.wg, sec.camber, sec.half_width, self._skier_force, sec.force_shape, c["rho_g"],
-            c["Kh"], c["Kp"], R, W, G, KK, tt, pts.gauss, pts.el, pts.N, self.w, jacobian, far_i, far_j,
+            c["Kh"], c["Kp"], R, W, G, KK, tt, pts.gauss, pts.el, pts.N, self.w, jacobian, far_i, far_q,
             far_v,
         )  # fmt: skip
         if not jacobian or not math.isfinite(status):
-            return R, None, status
-        U, v_idx, v_val = gk.far_coupling(
-            far_i, far_j, far_v, nfar, KK, tt, pts.gauss, pts.el, pts.N, self.w, self.s, self.sigma,
-            self.wc, m.N, m.wg, self.n,
-        )  # fmt: skip
-        return R, (W, U, v_idx, v_val), status
+            return F, None, status
+        U, v_idx, v_val = gk.far_coupling(far_i, far_q, far_v, nfar, pts.el, pts.N, m.N, m.wg, self.n)
+        return F, (W, U, v_idx, v_val), status
 
     def jacobian(self, u, Mx):
         """The full Jacobian ``∂F/∂(u, Mx)`` as a dense matrix (for tests and checks)."""
@@ -384,8 +381,6 @@ class GrooveNewton:
     def evaluate(self, x, trial):
         """An :class:`_Evaluation`, or None when F is not finite or, on a trial, when |φ|
         reaches :data:`~skicarve.solvers.newton.PHI_GUARD`."""
-        from ..solvers.newton import PHI_GUARD
-
         _, ev, status = self.assemble(*self._split(x))
         return ev if (status < PHI_GUARD if trial else math.isfinite(status)) else None
 
@@ -403,8 +398,6 @@ class GrooveNewton:
         return fac.step(ev.F[:n], r_phi, self.i_phi0, self.inv_scale, self.free)
 
     def norm(self, v):
-        from ..solvers.newton import MX_SCALE
-
         r = float(np.max(np.abs(v[: self.n] * self.inv_scale)))
         if self.free:
             r = max(r, abs(v[self.n]) / MX_SCALE)
@@ -412,8 +405,6 @@ class GrooveNewton:
 
     def solve(self, u0, Mx0, *, tol, max_iter=60, lambda_min=1e-4) -> NewtonResult:
         """Damped Newton (:func:`~skicarve.solvers.newton.damped_newton`) from ``(u0, Mx0)``."""
-        from ..solvers.newton import damped_newton
-
         x0 = np.append(np.asarray(u0, float), float(Mx0)) if self.free else np.array(u0, float)
         out = damped_newton(self, x0, tol=tol, max_iter=max_iter, lambda_min=lambda_min)
         u, Mx = self._split(out.x)

@@ -25,11 +25,21 @@ from .groove_linalg import (
     groove_step,
     small_inverse,
     wide_lu,
+    wide_lu_profile,
+    wide_solve,
     wide_solve_many,
     woodbury_apply,
     woodbury_factor,
 )
-from .groove_section import NO_FLOOR, groove_floor, groove_line_reaction, groove_section, suffix_floor
+from .groove_section import (
+    NO_FLOOR,
+    floor_table_rows,
+    groove_floor,
+    groove_line_reaction,
+    groove_section,
+    groove_section_runs,
+    suffix_floor,
+)
 
 __all__ = [
     "D_NEAR",
@@ -37,14 +47,18 @@ __all__ = [
     "WKL",
     "WKU",
     "far_coupling",
+    "floor_table_rows",
     "groove_assemble",
     "groove_floor",
     "groove_line_reaction",
     "groove_section",
+    "groove_section_runs",
     "groove_step",
     "small_inverse",
     "suffix_floor",
     "wide_lu",
+    "wide_lu_profile",
+    "wide_solve",
     "wide_solve_many",
     "woodbury_apply",
     "woodbury_factor",

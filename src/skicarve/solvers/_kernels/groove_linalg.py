@@ -27,7 +27,16 @@ def wide_lu(W, max_growth):
     :func:`band_to_wide`), in place (unit lower L below the diagonal, U on and above).
     Returns False when a pivot is zero or not finite or an entry outgrows ``max_growth``
     times the largest diagonal entry (the caller then factors with LAPACK's pivoting
-    ``dgbtrf``), as :func:`skicarve.solvers._kernels.linalg.block_lu` guards."""
+    ``dgbtrf``), as :func:`skicarve.solvers._kernels.linalg.block_lu` guards
+    (:func:`wide_lu_profile`, whose row profile it drops)."""
+    return wide_lu_profile(W, max_growth, np.empty(W.shape[0], np.int64))
+
+
+@jit
+def wide_lu_profile(W, max_growth, last):
+    """:func:`wide_lu`, with the profile of U into ``last`` (n,): the last column of each
+    row that can be nonzero after the fill-in (the solves stop there,
+    :func:`wide_solve_many`)."""
     n = W.shape[0]
     amax = 0.0
     for i in range(n):
@@ -39,7 +48,6 @@ def wide_lu(W, max_growth):
     # as rows are eliminated into it) after the fill-in; most rows of the wide band end
     # at the FE band (7 above the diagonal), only those with near floor couplings reach
     # farther, so the updates stop there (the entries beyond are exact zeros)
-    last = np.empty(n, np.int64)
     for i in range(n):
         c = min(WKU, n - 1 - i)
         while c > 0 and W[_U(i), _U(WKL + c)] == 0.0:
@@ -63,8 +71,9 @@ def wide_lu(W, max_growth):
 
 
 @jit
-def wide_solve_many(W, Bm, X):
-    """``X = A⁻¹ Bm`` (n, r) with the factors of :func:`wide_lu` (all columns in one sweep)."""
+def wide_solve_many(W, last, Bm, X):
+    """``X = A⁻¹ Bm`` (n, r) with the factors of :func:`wide_lu_profile` and its profile
+    ``last`` (all columns in one sweep; every row's upper part stops at its profile)."""
     n = W.shape[0]
     r = Bm.shape[1]
     for i in range(n):
@@ -72,57 +81,75 @@ def wide_solve_many(W, Bm, X):
             X[_U(i), _U(c)] = Bm[_U(i), _U(c)]
         for j in range(max(0, i - WKL), i):
             lk = W[_U(i), _U(WKL + j - i)]
-            if lk != 0.0:
-                for c in range(r):
-                    X[_U(i), _U(c)] -= lk * X[_U(j), _U(c)]
+            for c in range(r):
+                X[_U(i), _U(c)] -= lk * X[_U(j), _U(c)]
     for i in range(n - 1, -1, -1):
-        for j in range(i + 1, min(n, i + WKU + 1)):
+        for j in range(i + 1, last[_U(i)] + 1):
             uk = W[_U(i), _U(WKL + j - i)]
-            if uk != 0.0:
-                for c in range(r):
-                    X[_U(i), _U(c)] -= uk * X[_U(j), _U(c)]
+            for c in range(r):
+                X[_U(i), _U(c)] -= uk * X[_U(j), _U(c)]
         ip = 1.0 / W[_U(i), WKL]
         for c in range(r):
             X[_U(i), _U(c)] *= ip
 
 
 @jit
-def woodbury_apply(W, Z, Sinv, v_idx, v_val, b, x):
-    """``x = J⁻¹ b`` for ``J = B + U Vᵀ``: ``y = B⁻¹ b`` (the factors of :func:`wide_lu`),
-    then ``x = y - Z S⁻¹ Vᵀ y`` with ``Z = B⁻¹ U``, ``S = I + Vᵀ Z`` (the Woodbury
-    identity). V is given by its rows' dofs ``v_idx`` and values ``v_val`` (r, 4)."""
-    n = b.size
-    Y = np.empty((n, 1))
-    wide_solve_many(W, b.reshape(n, 1), Y)
+def wide_solve(W, last, b, sign, x):
+    """``x = A⁻¹ (sign b)`` for one right-hand side (n,), as :func:`wide_solve_many`
+    (one accumulator a row, no test for zeros: the band's zeros cost less than the
+    branches; ~4x faster than the many-column sweep with one column)."""
+    n = W.shape[0]
+    for i in range(n):
+        acc = sign * b[_U(i)]
+        for j in range(max(0, i - WKL), i):
+            acc -= W[_U(i), _U(WKL + j - i)] * x[_U(j)]
+        x[_U(i)] = acc
+    for i in range(n - 1, -1, -1):
+        acc = x[_U(i)]
+        for j in range(i + 1, last[_U(i)] + 1):
+            acc -= W[_U(i), _U(WKL + j - i)] * x[_U(j)]
+        x[_U(i)] = acc / W[_U(i), WKL]
+
+
+@jit
+def woodbury_apply(W, last, Z, Sinv, v_idx, v_val, b, sign, x):
+    """``x = J⁻¹ (sign b)`` for ``J = B + U Vᵀ``: ``y = B⁻¹ b`` (the factors of
+    :func:`wide_lu_profile`, profile ``last``), then ``x = y - Z S⁻¹ Vᵀ y`` with ``Z =
+    B⁻¹ U``, ``S = I + Vᵀ Z`` (the Woodbury identity), in place in x. V is given by its
+    rows' dofs ``v_idx`` and values ``v_val`` (r, 4)."""
+    wide_solve(W, last, b, sign, x)
     r = Z.shape[1]
-    c = np.zeros(r)
+    if r == 0:
+        return
+    c = np.empty(r)
     for p in range(r):
         acc = 0.0
         for a in range(4):
-            acc += v_val[_U(p), _U(a)] * Y[_U(v_idx[_U(p), _U(a)]), 0]
+            acc += v_val[_U(p), _U(a)] * x[_U(v_idx[_U(p), _U(a)])]
         c[_U(p)] = acc
-    d = np.zeros(r)
+    d = np.empty(r)
     for p in range(r):
         acc = 0.0
         for q in range(r):
             acc += Sinv[_U(p), _U(q)] * c[_U(q)]
         d[_U(p)] = acc
-    for i in range(n):
-        acc = Y[_U(i), 0]
+    for i in range(x.size):
+        acc = x[_U(i)]
         for p in range(r):
             acc -= Z[_U(i), _U(p)] * d[_U(p)]
         x[_U(i)] = acc
 
 
 @jit
-def groove_step(W, Z, Sinv, v_idx, v_val, R, z2, i_phi0, r_phi, inv_scale, mx_scale, free, dx):
+def groove_step(W, last, Z, Sinv, v_idx, v_val, R, z2, i_phi0, r_phi, inv_scale, mx_scale, free, dx):
     """The Newton correction ``dx = -J⁻¹ F`` of the groove law into ``dx`` (with the
     edging moment eliminated as in :class:`skicarve.solvers.fem._Factor` when ``free``:
-    ``z2 = J⁻¹ ∂R/∂Mx``, the constraint residual ``r_phi``); returns its scaled max norm
-    and the largest change of φ at the nodes."""
+    ``z2 = J⁻¹ ∂R/∂Mx``, the constraint residual ``r_phi``; the factors of
+    :func:`woodbury_factor`, profile ``last``); returns its scaled max norm and the
+    largest change of φ at the nodes."""
     n = R.size
     z1 = np.empty(n)
-    woodbury_apply(W, Z, Sinv, v_idx, v_val, -R, z1)
+    woodbury_apply(W, last, Z, Sinv, v_idx, v_val, R, -1.0, z1)
     nrm = 0.0
     dphi = 0.0
     if free:
@@ -190,14 +217,15 @@ def small_inverse(S, out):
 
 
 @jit
-def woodbury_factor(W, U, extra, has_extra, v_idx, v_val, max_growth, Z, Sinv, xe):
+def woodbury_factor(W, U, extra, has_extra, v_idx, v_val, max_growth, last, Z, Sinv, xe):
     """The whole set-up of :class:`skicarve.analyses.groove_newton._Woodbury` in one pass:
-    the LU of the wide band W in place (:func:`wide_lu`), ``Z = B⁻¹ U``, ``S⁻¹ = (I +
-    Vᵀ Z)⁻¹`` and, with ``has_extra``, ``xe = J⁻¹ extra`` (Woodbury-corrected).
+    the LU of the wide band W in place with its profile ``last``
+    (:func:`wide_lu_profile`), ``Z = B⁻¹ U``, ``S⁻¹ = (I + Vᵀ Z)⁻¹`` and, with
+    ``has_extra``, ``xe = J⁻¹ extra`` (Woodbury-corrected).
 
     Returns 0 on success, 1 when the LU without pivoting is refused (the caller then
     factors with LAPACK, as before), 2 when S is singular or a result is not finite."""
-    if not wide_lu(W, max_growth):
+    if not wide_lu_profile(W, max_growth, last):
         return 1
     n = W.shape[0]
     r = U.shape[1]
@@ -207,7 +235,7 @@ def woodbury_factor(W, U, extra, has_extra, v_idx, v_val, max_growth, Z, Sinv, x
             X[_U(i), _U(c)] = U[_U(i), _U(c)]
         X[_U(i), _U(r)] = extra[_U(i)] if has_extra else 0.0
     B = X.copy()
-    wide_solve_many(W, B, X)
+    wide_solve_many(W, last, B, X)
     for i in range(n):
         for c in range(r + 1):
             if not math.isfinite(X[_U(i), _U(c)]):

@@ -342,3 +342,224 @@ def groove_floor(u, pel, pN, camber, half_width, sigma, wc, s, at, tt, e, G, KK,
             G[_U(i), _U(j)] = NO_FLOOR
             KK[_U(i), _U(j)] = -1
     return m_eff
+
+
+@jit
+def floor_table_rows(u, pel, pN, camber, half_width, sigma, wc, s, rev):
+    """The rows of :class:`skicarve.analyses.groove_laws._FloorTable` of the dofs ``u``
+    on every track (centred as ``wc`` says, :func:`track_centre`), into ``rev``
+    (n_points + 1, m): ``rev[i, j]`` the largest penetration on track j of the floor
+    points ``>= i`` (the points of :func:`groove_floor`; tracks beside a section
+    :data:`NO_FLOOR`), the last row :data:`NO_FLOOR`; as
+    :func:`skicarve.model.groove.section_penetrations` and a reversed running maximum."""
+    n = pel.size
+    m = s.size
+    for j in range(m):
+        rev[_U(n), _U(j)] = NO_FLOOR
+    for i in range(n - 1, -1, -1):
+        el = pel[_U(i)]
+        h = 0.0
+        phi = 0.0
+        for ia in range(4):
+            d = 4 * el + ia + (ia & 2)
+            h += pN[_U(i), _U(ia)] * u[_U(d)]
+            phi += pN[_U(i), _U(ia)] * u[_U(d + 2)]
+        T = sigma * math.tan(phi)
+        w = half_width[_U(i)]
+        yc = track_centre(w, wc)
+        E = T * yc - (h + camber[_U(i)])
+        lim = (yc + w) * (1 + 1e-12)
+        low = (yc - w) - 1e-12 * lim
+        for j in range(m):
+            v = E - T * s[_U(j)] if low <= s[_U(j)] <= lim else NO_FLOOR
+            rev[_U(i), _U(j)] = max(v, rev[_U(i + 1), _U(j)])
+
+
+@jit
+def _label(KK, pw, wc, s, i, j):
+    """The floor point whose line the floor on track j of row i is (``KK[i, j]``), or -1
+    where there is none or the track lies beside that point's section (``[y_c - w, y_c +
+    w]``, :func:`track_centre`: a constant floor there, :data:`NO_FLOOR`)."""
+    q = KK[_U(i), _U(j)]
+    if q < 0:
+        return np.int64(-1)
+    w = pw[_U(q)]
+    yc = track_centre(w, wc)
+    lim = (yc + w) * (1 + 1e-12)
+    if not ((yc - w) - 1e-12 * lim <= s[_U(j)] <= lim):
+        return np.int64(-1)
+    return q
+
+
+@jit
+def _add_run(PQ, PV, nr, q, da, db, dal, dbl):
+    """Add a floor derivative on the floor point q (``Σ A, Σ B, Σ A (w_q - s), Σ B (w_q -
+    s)``) to the runs ``PQ, PV`` of :func:`groove_section_runs`: to the last run when it
+    is on the same point, else as a new run; returns the number of runs."""
+    if nr > 0 and PQ[_U(nr - 1)] == q:
+        PV[_U(nr - 1), 0] += da
+        PV[_U(nr - 1), 1] += db
+        PV[_U(nr - 1), 2] += dal
+        PV[_U(nr - 1), 3] += dbl
+        return nr
+    PQ[_U(nr)] = q
+    PV[_U(nr), 0] = da
+    PV[_U(nr), 1] = db
+    PV[_U(nr), 2] = dal
+    PV[_U(nr), 3] = dbl
+    return nr + 1
+
+
+@jit
+def _segment_derivative(cg, h6, q0, qm, q1, yc, sigma, sl, sr, wl, wr, pure, dv):
+    """Add the floor derivatives of one piece ``[q0, q1]`` of a segment ``[sl, sr]`` of a
+    section centred at ``yc`` to ``dv`` (8,): on a pure segment (one floor point's line,
+    lever ``wl - s``) in closed form, ``∫ ∂p/∂g (1, y) (1, wl - s)`` into ``dv[0:4]``; on
+    an interval between two labels by the hat functions of its two tracks (as
+    :func:`_piece_floor_derivative`), ``(A, B, A lev, B lev)`` of the left track into
+    ``dv[0:4]`` (lever ``wl``, the point's centre on the tracks less the track), of the
+    right one into ``dv[4:8]`` (lever ``wr``)."""
+    y0 = sigma * (q0 - yc)
+    ym = sigma * (qm - yc)
+    y1 = sigma * (q1 - yc)
+    g6 = -cg * h6
+    if pure:
+        l0 = wl - q0
+        lm = wl - qm
+        l1 = wl - q1
+        dv[0] += 6.0 * g6
+        dv[1] += g6 * (y0 + 4.0 * ym + y1)
+        dv[2] += g6 * (l0 + 4.0 * lm + l1)
+        dv[3] += g6 * (l0 * y0 + 4.0 * lm * ym + l1 * y1)
+        return
+    dsv = sr - sl
+    hl0 = (sr - q0) / dsv
+    hlm = (sr - qm) / dsv
+    hl1 = (sr - q1) / dsv
+    da = g6 * (hl0 + 4.0 * hlm + hl1)
+    db = g6 * (hl0 * y0 + 4.0 * hlm * ym + hl1 * y1)
+    dv[0] += da
+    dv[1] += db
+    dv[2] += da * wl
+    dv[3] += db * wl
+    hr0 = (q0 - sl) / dsv
+    hrm = (qm - sl) / dsv
+    hr1 = (q1 - sl) / dsv
+    da = g6 * (hr0 + 4.0 * hrm + hr1)
+    db = g6 * (hr0 * y0 + 4.0 * hrm * ym + hr1 * y1)
+    dv[4] += da
+    dv[5] += db
+    dv[6] += da * wr
+    dv[7] += db * wr
+
+
+@jit
+def groove_section_runs(k, ku, a, t, w, sigma, wc, s, G, KK, pw, i, deriv, PQ, PV, out):
+    """:func:`groove_section` (no level) for the FE assembly, where the argmax ``KK[i]``
+    of the floor is known: the tracks whose floor is the line of one floor point (``q =
+    KK[i, j]`` on both ends of each interval, on q's section, :func:`_label`) form one
+    segment, integrated as one piece (the floor is that line on all of it, so the
+    integrals are those of the intervals, to round-off). On the afterbody, which rides
+    the floor of one or two deepest points, that is one or two segments instead of up to
+    a dozen intervals.
+
+    With ``deriv`` the derivatives of f and m with respect to the floor go, summed by
+    the floor point they move with, to the runs ``PQ[r]`` (the point), ``PV[r] = (Σ A,
+    Σ B, Σ A (y_q - s_j), Σ B (y_q - s_j))`` (``A = ∂f/∂g_j``, ``B = ∂m/∂g_j`` as
+    :func:`groove_section`'s rows; ``y_q`` the point's centre on the tracks,
+    :func:`track_centre`: the lever of its line, as
+    :func:`skicarve.solvers._kernels.groove_assembly.groove_assemble` needs it); their
+    number goes to ``out[8]``. ``out`` as :func:`groove_section` (18 entries)."""
+    T = sigma * t
+    El = T * w - a  # e at the loaded edge
+    yc = track_centre(w, wc)
+    E = El + T * (yc - w)  # e = E - T s on the tracks
+    lo = yc - w
+    hi = yc + w
+    acc = out[10:18]
+    for q in range(8):
+        acc[q] = 0.0
+    out[8] = 0.0
+    j0, j1, Sa = _start(E, T, lo, hi, s)
+    Ga = G[_U(i), _U(j0)]
+    if Sa > s[_U(j0)]:  # a start inside the interval j0 (the section's first point)
+        lam0 = min(max((Sa - s[_U(j0)]) / (s[_U(j0 + 1)] - s[_U(j0)]), 0.0), 1.0)
+        Ga = G[_U(i), _U(j0)] + lam0 * (G[_U(i), _U(j0 + 1)] - G[_U(i), _U(j0)])
+    elif j0 > 0:  # the floor at the start, as the numpy code (clipped to hi: the value there)
+        lam0 = min(max((Sa - s[_U(j0 - 1)]) / (s[_U(j0)] - s[_U(j0 - 1)]), 0.0), 1.0)
+        Ga = G[_U(i), _U(j0 - 1)] + lam0 * (G[_U(i), _U(j0)] - G[_U(i), _U(j0 - 1)])
+    if _loading(E, T, hi, s, G, i, j0, j1, Sa, Ga):
+        lf, lm, lfa, lft, lmt, lw = _linear_section(k, a, t, w)
+        out[0] = lf
+        out[1] = lm
+        out[2] = lfa
+        out[3] = lft
+        out[4] = lmt
+        out[5] = lw
+        out[6] = max(max(k * El, k * (El - T * 2.0 * w)), 0.0)
+        out[7] = 0.0
+        return
+    nr = np.int64(0)  # (a literal 0 would compile _add_run a second time)
+    no_level = 0.0 * w  # (a variable: a literal would compile _piece a second time)
+    dv = out[0:8]  # (the results are written at the end: work space meanwhile)
+    j = j0
+    la = _label(KK, pw, wc, s, i, j)
+    while j < j1:
+        if Sa >= hi:
+            break
+        jb = j + 1
+        lb = _label(KK, pw, wc, s, i, jb)
+        pure = la >= 0 and lb == la
+        if pure:  # extend over the next intervals on the same line
+            while jb < j1 and s[_U(jb)] < hi:
+                if _label(KK, pw, wc, s, i, jb + 1) != la:
+                    break
+                jb += 1
+        sl = s[_U(j)]
+        sr = s[_U(jb)]
+        Sb = min(sr, hi)
+        lam = min(max((Sb - sl) / (sr - sl), 0.0), 1.0)
+        g0 = G[_U(i), _U(j)]
+        Gb = g0 + lam * (G[_U(i), _U(jb)] - g0)
+        ea = E - T * Sa
+        eb = E - T * Sb
+        if max(ea, eb) > 0.0 and Sb > Sa:
+            d0 = Ga - ea
+            d1 = Gb - eb
+            sm = Sb
+            if (d0 > 0.0) != (d1 > 0.0):
+                sm = Sa + (Sb - Sa) * d0 / (d0 - d1)
+            sm = min(max(sm, Sa), Sb)
+            dG = (Gb - Ga) / (Sb - Sa)
+            for q in range(8):
+                dv[q] = 0.0
+            # the levers y_q - s of the tracks' points (only where the label is one)
+            wl = track_centre(pw[_U(la)], wc) - (0.0 if pure else sl) if la >= 0 else 0.0
+            wr = track_centre(pw[_U(lb)], wc) - sr if lb >= 0 else 0.0
+            touched = False
+            for piece in range(2):
+                P0 = Sa if piece == 0 else sm
+                P1 = sm if piece == 0 else Sb
+                if P1 > P0:
+                    cg, h6, q0, qm, q1 = _piece(k, ku, E, T, yc, sigma, Sa, Ga, dG, P0, P1, no_level, acc)
+                    if deriv and cg != 0.0 and q1 > q0:  # (none where p <= 0 on the piece)
+                        _segment_derivative(cg, h6, q0, qm, q1, yc, sigma, sl, sr, wl, wr, pure, dv)
+                        touched = True
+            if touched:
+                if la >= 0:
+                    nr = _add_run(PQ, PV, nr, la, dv[0], dv[1], dv[2], dv[3])
+                if lb >= 0 and not pure:
+                    nr = _add_run(PQ, PV, nr, lb, dv[4], dv[5], dv[6], dv[7])
+        Sa = Sb
+        Ga = Gb
+        j = jb
+        la = lb  # (the label at jb: on a pure segment the same as at j)
+    out[0] = acc[0]
+    out[1] = acc[1]
+    out[2] = -acc[2]
+    out[3] = -acc[3]
+    out[4] = -acc[4]
+    out[5] = acc[5]
+    out[6] = acc[6]
+    out[7] = 0.0
+    out[8] = nr
