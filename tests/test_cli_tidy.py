@@ -10,8 +10,10 @@ from __future__ import annotations
 
 import argparse
 import gc
+import importlib.util
 import math
 import re
+import sys
 import time
 import weakref
 from pathlib import Path
@@ -90,6 +92,10 @@ traverse_deg = [60, 90]
 
 
 def test_sweep_dry_run_checks_the_scheduler(capsys, tmp_path, monkeypatch):
+    # the sweep extra: README's plain '.[test]' install has neither (the next tests check
+    # what a dry run says without them)
+    pytest.importorskip("distributed")
+    pytest.importorskip("xarray")
     from skicarve.analyses import scheduler
 
     monkeypatch.setattr(scheduler, "CONNECT_TIMEOUT_S", 1)
@@ -127,6 +133,26 @@ def test_sweep_dry_run_local_needs_dask(capsys, tmp_path, monkeypatch):
     )
     assert line.startswith(
         "skicarve: error: --scheduler: needs the sweep extra (distributed is not installed)"
+    )
+
+
+def test_sweep_dry_run_without_xarray_says_the_run_needs_it(capsys, tmp_path, monkeypatch):
+    # a dry run checks the study where it may not be run (tests/test_sweep.py keeps it at
+    # exit 0 without the extra), but it no longer lets the user believe the run would work
+    study = tmp_path / "s.toml"
+    study.write_text(STUDY)
+    real = importlib.util.find_spec
+    monkeypatch.setitem(sys.modules, "xarray", None)
+    monkeypatch.setattr(
+        importlib.util, "find_spec", lambda name, *a: None if name == "xarray" else real(name, *a)
+    )
+    rc, text, err = _run(
+        capsys, "sweep", study, "--out", tmp_path / "r.nc", "--dry-run", "--scheduler", "serial"
+    )
+    assert rc == 0 and "2 cells" in text
+    assert err == (
+        "skicarve: note: the run itself needs the sweep extra (xarray is not installed): "
+        "pip install 'skicarve[sweep]'\n"
     )
 
 

@@ -8,6 +8,7 @@ import sys
 import time
 
 from .._errors import InputError, short
+from ..analyses.scheduler import EXTRA_HINT
 from ..studies import MAX_CELLS, load_study, sweep
 from ..studies._engine import RunInfo, check_scheduler, plan
 from ._common import EXIT_INTERRUPTED, EXIT_OK, check_output, integer, stderr_line
@@ -157,6 +158,11 @@ def cmd_sweep(args) -> int:
             f"{study!r}: {len(tasks):,} tasks of {study.lines_per_task} line(s) along "
             f"{study.inner or 'one cell'}; scheduler {scheduler}"
         )
+        if importlib.util.find_spec("xarray") is None:  # a study may be checked where it is not run
+            stderr_line(
+                "skicarve: note: the run itself needs the sweep extra (xarray is not installed): "
+                + EXTRA_HINT
+            )
         return EXIT_OK
     if scheduler != "serial" and not args.verbose:
         _quiet_dask()
