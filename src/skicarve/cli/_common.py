@@ -60,8 +60,23 @@ class Parser(argparse.ArgumentParser):
         ns, extras = self.parse_known_args(args, namespace)
         if extras:
             owner = self._command_parser(ns)
-            owner.error(f"unrecognized arguments: {' '.join(extras)}{owner._nearest_option(extras)}")
+            hint = self._top_level_hint(owner, extras) or owner._nearest_option(extras)
+            owner.error(f"unrecognized arguments: {' '.join(extras)}{hint}")
         return ns
+
+    def _top_level_hint(self, owner: argparse.ArgumentParser, extras: Sequence[str]) -> str:
+        """``"; -v/--verbose goes before the command: skicarve -v solve ..."`` when an
+        unknown option of a subcommand is one of this (top-level) parser's."""
+        if owner is self:
+            return ""
+        for tok in (t.split("=", 1)[0] for t in extras):
+            for act in self._actions:
+                if tok in act.option_strings and not isinstance(act, argparse._HelpAction):
+                    words = owner.prog.split()
+                    rest = [] if isinstance(act, argparse._VersionAction) else [*words[1:], "..."]
+                    example = " ".join([words[0], tok, *rest])
+                    return f"; {'/'.join(act.option_strings)} goes before the command: {example}"
+        return ""
 
     def _command_parser(self, ns) -> argparse.ArgumentParser:
         """The (sub)command parser that ``ns`` was parsed by: the innermost chosen one."""

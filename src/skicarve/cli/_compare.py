@@ -155,9 +155,8 @@ def cmd_compare(args) -> int:
     if args.json:
         print(json.dumps([{k: json_value(v) for k, v in r.items()} for r in rows]))
     else:
-        print(
-            f"skicarve compare: {len(skis)} skis, {args.mass:g} kg at {args.speed:g} m/s on {args.slope:g}°"
-        )
+        count = f"{len(skis)} ski" + ("" if len(skis) == 1 else "s")
+        print(f"skicarve compare: {count}, {args.mass:g} kg at {args.speed:g} m/s on {args.slope:g}°")
         print(comp.table.text())
         print(
             f"\nwritten to {out.resolve()}/ (report.html, table.csv, {', '.join(f'{n}.png' for n in images)})"

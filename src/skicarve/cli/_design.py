@@ -21,8 +21,10 @@ from ._common import (
     plain_float,
 )
 from ._ski import FIGURES, write_ski
+from ._snow_ski import SHEAR_KPA, SNOW_FLAGS, YIELD_KPA
 
 FLAGS = {
+    **{f: SNOW_FLAGS[f] for f in ("k", "yield_pressure", "shear_strength", "snow", "law")},
     "mass": "--skier-mass",
     "slope_deg": "--slope",
     "starts": "--starts",
@@ -87,11 +89,11 @@ def register(sub) -> None:
         type=number,
         default=None,
         metavar="KPA",
-        help="yield pressure [kPa], (0, 1e6] (replaces)",
+        help=f"yield pressure [kPa], (0, {bound(YIELD_KPA[1])}] (replaces the preset's)",
     )
     p.add_argument(
         "--shear-strength", type=number, default=None, metavar="KPA",
-        help="shear strength S_f [kPa] of the groove wall, (0, 1e6] (replaces the preset's)",
+        help=f"shear strength S_f [kPa] of the groove wall, (0, {SHEAR_KPA[1]:g}] (replaces the preset's)",
     )  # fmt: skip
     p.add_argument(
         "--law", choices=("linear", "yielding"), default="linear",
@@ -244,8 +246,8 @@ def _snow(args):
     if args.snow not in SNOW_PRESETS:
         raise InputError("--snow", f"expected one of {', '.join(SNOW_PRESETS)}, got {short(args.snow, 30)}")
     check_range("--k", args.k, *K_RANGE, "N/m³")
-    check_range("--yield-pressure", args.yield_pressure, 0.0, 1e6, "kPa", lo_open=True)
-    check_range("--shear-strength", args.shear_strength, 0.0, 1e6, "kPa", lo_open=True)
+    check_range("--yield-pressure", args.yield_pressure, *YIELD_KPA, "kPa", lo_open=True)
+    check_range("--shear-strength", args.shear_strength, *SHEAR_KPA, "kPa", lo_open=True)
     py = None if args.yield_pressure is None else args.yield_pressure * 1e3
     sf = None if args.shear_strength is None else args.shear_strength * 1e3
     return snow_preset(args.snow, k=args.k, yield_pressure=py, shear_strength=sf, law=args.law)

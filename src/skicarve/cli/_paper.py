@@ -44,7 +44,7 @@ def register(sub) -> None:
         "--ski",
         action="append",
         default=None,
-        help="ski to study (repeatable; built-in name or TOML; default A and B)",
+        help="ski to study (repeatable; built-in name, .toml or .csv of stations; default A and B)",
     )
     pp.add_argument(
         "--yield-pressure",

@@ -58,7 +58,7 @@ def register(sub) -> None:
         "simulate",
         help="dynamic simulation of consecutive turns (point-mass skier, quasi-static ski; carve or skid)",
     )
-    p.add_argument("ski", metavar="SKI", help="ski TOML file or built-in name")
+    p.add_argument("ski", metavar="SKI", help="ski file (.toml, or .csv of stations) or a built-in name")
     p.add_argument("--mass", type=number, default=80.0, help="skier mass [kg], (0, 300] (default 80)")
     p.add_argument("--slope", type=number, required=True, help="slope [deg], 0 to 60")
     p.add_argument("--speed", type=number, required=True, help="start speed [m/s], (0.1, 60]")

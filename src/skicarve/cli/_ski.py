@@ -24,7 +24,7 @@ from ._common import (
     number,
     print_table,
 )
-from ._snow_ski import check_input_file, resolve_ski
+from ._snow_ski import resolve_ski
 
 FIGURES = (".png", ".pdf", ".svg")
 SKI_FILES = (".toml", ".csv")
@@ -312,15 +312,12 @@ def _register_show(ss) -> None:
 
 def read_ski(spec: str, mass: float | None = None, flag: str = "SKI") -> Ski:
     """A built-in name, a ski TOML file, or a CSV file of stations (``mass`` [kg] when it
-    has no line_density)."""
-    from ..io.ski_files import load_stations_csv
-
+    has no line_density): :func:`resolve_ski`, which every command's SKI reads, with --mass."""
     if Path(spec).suffix.lower() == ".csv":
         check_range("--mass", mass, 0.0, 20.0, "kg", lo_open=True)
-        return load_stations_csv(check_input_file(flag, spec), mass=mass)
-    if mass is not None:
+    elif mass is not None:
         raise InputError("--mass", "is for a CSV file of stations; a ski file carries its mass")
-    return resolve_ski(spec, flag)
+    return resolve_ski(spec, flag, mass)
 
 
 def cmd_show(args) -> int:

@@ -94,7 +94,7 @@ def ready_kernels(backend: Backend, notice_s: float = WAIT_NOTICE_S) -> str | No
 
 def _add_skier_args(p, *, speed: bool, traverse: str, traverse_help: str) -> None:
     """SKI, --mass, [--speed], --slope, --traverse, --angulation (turn, limit, diagram)."""
-    p.add_argument("ski", metavar="SKI", help="ski TOML file or built-in name")
+    p.add_argument("ski", metavar="SKI", help="ski file (.toml, or .csv of stations) or a built-in name")
     p.add_argument("--mass", type=number, required=True, help="skier mass [kg], (0, 300]")
     if speed:
         p.add_argument("--speed", type=number, required=True, help="speed [m/s], (0, 60]")

@@ -8,7 +8,7 @@ from pathlib import Path
 
 from .._errors import InputError, bound, short
 from ..builtin import BUILTIN_SKIS, builtin_ski
-from ..io.ski_files import load_ski
+from ..io.ski_files import load_ski, load_stations_csv
 from ..model.constants import DEFAULT_SNOW_STIFFNESS
 from ..model.shear import SHEAR_STRENGTH_RANGE
 from ..model.ski import Ski
@@ -38,28 +38,44 @@ def check_input_file(flag: str, spec: str | os.PathLike) -> Path:
     return p
 
 
-def resolve_ski(spec: str, flag: str = "SKI") -> Ski:
-    """A built-in ski name, or a path to a ski TOML file."""
+def resolve_ski(spec: str, flag: str = "SKI", mass: float | None = None) -> Ski:
+    """A built-in ski name, a ski TOML file or a CSV file of stations (the file kinds of
+    ``skicarve ski show``; ``mass`` [kg] for a CSV without a line_density column)."""
     if spec in BUILTIN_SKIS:
         return builtin_ski(spec)
     p = Path(spec)
-    if spec.strip() and p.suffix.lower() != ".toml" and not p.exists():
+    csv = p.suffix.lower() == ".csv"
+    if spec.strip() and not csv and p.suffix.lower() != ".toml" and not p.exists():
         raise InputError(
-            flag, f"{short(spec, 60)} is neither a built-in ski ({', '.join(BUILTIN_SKIS)}) nor a .toml file"
+            flag,
+            f"{short(spec, 60)} is neither a built-in ski ({', '.join(BUILTIN_SKIS)}) "
+            "nor a .toml or .csv ski file",
         )
     path = check_input_file(flag, spec)
     try:
-        return load_ski(path)
+        return load_stations_csv(path, mass=mass) if csv else load_ski(path)
     except InputError as exc:
-        if spec in str(exc) or str(path) in str(exc):
-            raise
+        if csv and exc.field == "line_density":
+            raise InputError(
+                flag,
+                f"{short(spec, 60)} has no line_density column: add one, give the mass "
+                "(skicarve ski convert IN.csv OUT.toml --mass KG) or use a ski TOML file",
+            ) from None
+        if csv and exc.field == "mass":  # --mass of ski show/convert
+            raise InputError("--mass", f"{short(spec, 60)} has a line_density column: {exc.detail}") from None
+        if csv or spec in str(exc) or str(path) in str(exc):
+            raise  # the CSV reader's messages name the file and line
         # a field of the file (``name``, ``EI``, ...): say which file it is in
         name = spec if len(spec) <= 60 else short(spec, 60)
         raise InputError(f"{name}: {exc.field}", exc.detail) from None
 
 
 def add_ski_arg(p: argparse.ArgumentParser) -> None:
-    p.add_argument("ski", metavar="SKI", help=f"ski TOML file or built-in name ({', '.join(BUILTIN_SKIS)})")
+    p.add_argument(
+        "ski",
+        metavar="SKI",
+        help=f"ski file (.toml, or .csv of stations) or a built-in name ({', '.join(BUILTIN_SKIS)})",
+    )
 
 
 def add_snow_args(

@@ -33,11 +33,13 @@ References
 
 from __future__ import annotations
 
-from typing import NamedTuple
+from typing import TYPE_CHECKING, NamedTuple
 
 from .._errors import InputError
 from .constants import DEFAULT_SNOW_STIFFNESS
-from .snow import LinearSnow, SnowLaw, SnowLawName, YieldingSnow
+
+if TYPE_CHECKING:  # .snow re-exports this module: import its laws where they are used
+    from .snow import SnowLaw, SnowLawName
 
 #: The hardness range measured on groomed slopes by Mössner et al. (2013), as k [N/m³].
 MEASURED_K_RANGE = (4.0e7, 9.0e10)
@@ -140,6 +142,7 @@ def snow_preset(
     k: float | None = None,
     yield_pressure: float | None = None,
     shear_strength: float | None = None,
+    unloading_stiffness: float | None = None,
 ) -> SnowLaw:
     """A snow law from a named preset (see :data:`SNOW_PRESETS`).
 
@@ -148,11 +151,18 @@ def snow_preset(
     name : str
         ``"paper"``, ``"soft"``, ``"medium"``, ``"hard"``, ``"very-hard"`` or
         ``"world-cup"`` (case, spaces and underscores do not matter).
-    law : {"linear", "yielding"}
-        :class:`LinearSnow` with the yield check, or :class:`YieldingSnow`.
+    law : {"linear", "yielding", "groove"}
+        :class:`LinearSnow` with the yield check, :class:`YieldingSnow`, or
+        :class:`~skicarve.model.groove.GrooveSnow` (the snow remembers the groove of
+        the stations ahead) with the preset's k as its loading stiffness and the
+        preset's yield pressure and shear strength for the checks: the snow of the
+        command line's ``--snow NAME --law groove``.
     k, yield_pressure, shear_strength : float, optional
         Override the preset's stiffness [N/m³], yield pressure [Pa] or shear
         strength [Pa].
+    unloading_stiffness : float, optional
+        ``law="groove"`` only: k_u [N/m³] in [k, 1e6 k] or ``inf``; default 10 k
+        (as :class:`~skicarve.model.groove.GrooveSnow`).
 
     Examples
     --------
@@ -162,6 +172,9 @@ def snow_preset(
     (300000000.0, 220000.0, 220000.0)
     >>> sc.snow_preset("hard", law="yielding", k=2e8)
     YieldingSnow(k=200000000.0, yield_pressure=220000.0, shear_strength=220000.0)
+    >>> groove = sc.snow_preset("hard", law="groove")
+    >>> groove.k, groove.unloading_stiffness, groove.yield_pressure
+    (300000000.0, 3000000000.0, 220000.0)
     """
     key = _preset_key(name)
     if key not in SNOW_PRESETS:
@@ -172,6 +185,7 @@ def snow_preset(
         k=p.k if k is None else k,
         yield_pressure=p.yield_pressure if yield_pressure is None else yield_pressure,
         shear_strength=p.shear_strength if shear_strength is None else shear_strength,
+        unloading_stiffness=unloading_stiffness,
     )
 
 
@@ -181,12 +195,25 @@ def make_snow(
     k: float = DEFAULT_SNOW_STIFFNESS,
     yield_pressure: float | None = None,
     shear_strength: float | None = None,
+    unloading_stiffness: float | None = None,
 ) -> SnowLaw:
-    """:class:`LinearSnow` or :class:`YieldingSnow` by name."""
+    """:class:`LinearSnow`, :class:`YieldingSnow` or
+    :class:`~skicarve.model.groove.GrooveSnow` by name (``unloading_stiffness`` [N/m³]
+    is the groove law's k_u, default 10 k)."""
+    from .snow import LinearSnow, YieldingSnow
+
+    if unloading_stiffness is not None and law != "groove":
+        raise InputError("unloading_stiffness", f"is a parameter of law='groove', not of {law!r}")
     if law == "linear":
         return LinearSnow(k, yield_pressure, shear_strength)
     if law == "yielding":
         if yield_pressure is None:
             raise InputError("yield_pressure", "the yielding law needs a yield pressure in (0, 1e9] Pa")
         return YieldingSnow(k, yield_pressure, shear_strength)
-    raise InputError("law", f"expected 'linear' or 'yielding', got {law!r}")
+    if law == "groove":
+        from .groove import GrooveSnow  # the groove model imports this module's snow laws
+
+        return GrooveSnow(
+            k, unloading_stiffness, yield_pressure=yield_pressure, shear_strength=shear_strength
+        )
+    raise InputError("law", f"expected 'linear', 'yielding' or 'groove', got {law!r}")

@@ -31,8 +31,9 @@ from .shear import check_shear_strength
 
 #: Range of snow stiffness k [N/m³] accepted by :class:`LinearSnow`.
 K_RANGE = (1.0e5, 1.0e10)
-#: The built-in laws by name: :class:`LinearSnow` and :class:`YieldingSnow`.
-SnowLawName = Literal["linear", "yielding"]
+#: The built-in laws by name: :class:`LinearSnow`, :class:`YieldingSnow` and
+#: :class:`skicarve.model.groove.GrooveSnow` (:func:`make_snow`, :func:`snow_preset`).
+SnowLawName = Literal["linear", "yielding", "groove"]
 
 
 class LineReaction(NamedTuple):

@@ -215,12 +215,24 @@ def markdown(header: list[str], rows: list[list[str]]) -> str:
     return "\n".join(lines)
 
 
+def _is_number(cell: str) -> bool:
+    """An empty cell or a number ("+0.12", "-3", "1e5")."""
+    try:
+        float(cell or 0)
+    except ValueError:
+        return False
+    return True
+
+
 def text(header: list[str], rows: list[list[str]]) -> str:
-    """A plain-text table, columns right-aligned."""
+    """A plain-text table: columns of numbers right-aligned, columns of words (a verdict,
+    a case) left-aligned, so that one long cell does not pad the others; no trailing blanks."""
     cols = [header, *rows]
     widths = [max(len(r[i]) for r in cols) for i in range(len(header))]
+    numeric = [all(_is_number(r[i]) for r in rows) for i in range(len(header))]
 
     def line(r):
-        return "  ".join(c.rjust(w) for c, w in zip(r, widths, strict=True))
+        cells = (c.rjust(w) if num else c.ljust(w) for c, w, num in zip(r, widths, numeric, strict=True))
+        return "  ".join(cells).rstrip()
 
     return "\n".join([line(header), "  ".join("-" * w for w in widths), *map(line, rows)])

@@ -18,7 +18,7 @@ from typing import Any
 
 from .._errors import InputError, check_keys, check_string, short
 from ..builtin import BUILTIN_SKIS, builtin_ski
-from ..io.ski_files import load_ski
+from ..io.ski_files import load_ski, load_stations_csv
 from ..model.catalogue import catalogue_ski
 from ..model.ski import Ski
 from ..model.snow import SNOW_PRESETS, SnowLaw, make_snow, snow_preset
@@ -162,17 +162,19 @@ def _resolve_ski(field: str, spec, base: Path | None) -> Ski:
     if name in BUILTIN_SKIS:
         return builtin_ski(name)
     p = Path(name)
-    if p.suffix.lower() != ".toml":
+    if p.suffix.lower() not in (".toml", ".csv"):
         raise InputError(
             field,
-            f"{short(name, 60)} is neither a built-in ski ({', '.join(BUILTIN_SKIS)}) nor a .toml ski file",
+            f"{short(name, 60)} is neither a built-in ski ({', '.join(BUILTIN_SKIS)}) "
+            "nor a .toml or .csv ski file",
         )
     if not p.is_absolute() and base is not None:
         p = base / p
     if not p.is_file():
         raise InputError(field, f"no such ski file: {short(str(p), 80)}")
     try:
-        return load_ski(p)
+        # the file kinds of every command's SKI (a CSV of stations with its line_density)
+        return load_stations_csv(p) if p.suffix.lower() == ".csv" else load_ski(p)
     except InputError as exc:
         raise InputError(field, f"{short(name, 40)}: {exc.field}: {exc.detail}") from None
 
