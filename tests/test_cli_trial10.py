@@ -140,6 +140,16 @@ def test_top_level_flag_after_the_command_says_where_it_goes(argv, example, caps
     assert "did you mean" not in err  # not "--traverse?"
 
 
+def test_top_level_flag_hint_comes_before_a_missing_option(capsys):
+    # turn without --mass/--slope: the hint, not "the following arguments are required"
+    rc, _, err = _run(capsys, "turn", "A", "--verbose")
+    _one_line_error(rc, err, "-v/--verbose goes before the command: skicarve --verbose turn ...")
+    rc, _, err = _run(capsys, "ski", "-v", "show", "A")
+    _one_line_error(rc, err, "goes before the command: skicarve -v ski ...")
+    rc, _, err = _run(capsys, "solve", "A", "--Fz", 1200, "--version")
+    _one_line_error(rc, err, "--version goes before the command: skicarve --version (see")
+
+
 def test_unknown_option_still_gets_the_nearest_one(capsys):
     rc, _, err = _run(capsys, "turn", "A", "--mass", 80, "--slope", 20, "--speed", 10, "--travers", 45)
     _one_line_error(rc, err, "did you mean --traverse?")

@@ -57,12 +57,26 @@ class Parser(argparse.ArgumentParser):
         return super()._get_value(action, arg_string)
 
     def parse_args(self, args=None, namespace=None):  # type: ignore[override]
+        self._top_level_after_command(sys.argv[1:] if args is None else list(args))
         ns, extras = self.parse_known_args(args, namespace)
         if extras:
             owner = self._command_parser(ns)
             hint = self._top_level_hint(owner, extras) or owner._nearest_option(extras)
             owner.error(f"unrecognized arguments: {' '.join(extras)}{hint}")
         return ns
+
+    def _top_level_after_command(self, argv: list[str]) -> None:
+        """The hint of :meth:`_top_level_hint` before any other error of the command (a
+        missing required option would hide it): a top-level flag among the command's."""
+        owner: argparse.ArgumentParser = self
+        for i, tok in enumerate(argv):
+            if tok == "--":
+                return
+            subs = [a for a in owner._actions if isinstance(a, argparse._SubParsersAction)]
+            if not tok.startswith("-") and subs and tok in subs[0].choices:
+                owner = subs[0].choices[tok]
+            elif owner is not self and self._top_level_hint(owner, argv[i : i + 1]):
+                owner.error(f"unrecognized arguments: {tok}{self._top_level_hint(owner, [tok])}")
 
     def _top_level_hint(self, owner: argparse.ArgumentParser, extras: Sequence[str]) -> str:
         """``"; -v/--verbose goes before the command: skicarve -v solve ..."`` when an
