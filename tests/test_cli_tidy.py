@@ -68,6 +68,25 @@ def test_design_pareto_speed_names_the_flag(capsys, tmp_path):
     assert line.startswith("skicarve: error: --pareto: turn_radius.speed: expected (0, 60] m/s"), line
 
 
+@pytest.mark.parametrize(
+    "flag,value,message",
+    [
+        ("--target", "turn_radius=-12@10", "turn_radius.value: expected (0, 1e9] m, got -12"),
+        ("--target", "mass=-2", "mass.value: expected (0, 1e9] kg, got -2"),
+        ("--range", "contact_ratio=:1.5@10", "contact_ratio.max: expected [0, 1], got 1.5"),
+        ("--range", "shear_margin=-0.5:@10", "shear_margin.min: expected [0, 1e9], got -0.5"),
+    ],
+)
+def test_design_target_outside_what_the_quantity_can_be(capsys, tmp_path, flag, value, message):
+    # a turn radius of -12 m or a mass of -2 kg was accepted and the design reported
+    # "feasible ... miss 1.5" (user trial D8)
+    line = _one_error_line(
+        capsys, "design", tmp_path / "d.toml", "--free", "sidecut_radius=12:18", flag, value
+    )
+    assert line == f"skicarve: error: {flag}: {message}", line
+    assert not (tmp_path / "d.toml").exists()
+
+
 def test_design_target_speed_is_that_of_the_turn():
     from skicarve.analyses.design import Target
 

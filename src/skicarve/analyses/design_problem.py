@@ -38,6 +38,18 @@ QUANTITIES = {
     "mass": "kg",
     "swing_weight": "kg m²",
 }
+#: The values each quantity can take (lower bound, upper bound, lower bound open): a
+#: target outside them cannot be met, and the optimiser reported one as "feasible" with
+#: a miss (a turn radius of -12 m, a mass of -2 kg; user trial).
+QUANTITY_RANGES: dict[str, tuple[float, float, bool]] = {
+    "turn_radius": (0.0, 1e9, True),
+    "pressure_ratio": (0.0, 1e9, False),
+    "contact_ratio": (0.0, 1.0, False),
+    "shear_margin": (0.0, 1e9, False),
+    "carving_speed": (0.0, 1e9, True),
+    "mass": (0.0, 1e9, True),
+    "swing_weight": (0.0, 1e9, True),
+}
 #: The fastest turn a target can be measured in [m/s]: that of :func:`skicarve.carved_turn`
 #: (a faster one was accepted here and refused by the turn, naming no target).
 MAX_SPEED = 60.0
@@ -77,10 +89,18 @@ class DesignTarget:
                 "target", f"unknown quantity {short(self.quantity)}; expected {', '.join(QUANTITIES)}"
             )
         q = self.quantity
-        for name in ("value", "min", "max", "speed"):
+        lo, hi, lo_open = QUANTITY_RANGES[q]
+        for name in ("value", "min", "max"):
             v = getattr(self, name)
             if v is not None:
-                object.__setattr__(self, name, check_finite_range(f"{q}.{name}", v, -1e9, 1e9, QUANTITIES[q]))
+                # a min at the bound itself is no constraint, but a meaningful one
+                is_open = lo_open and name != "min"
+                v = check_finite_range(f"{q}.{name}", v, lo, hi, QUANTITIES[q], lo_open=is_open)
+                object.__setattr__(self, name, v)
+        if self.speed is not None:
+            object.__setattr__(
+                self, "speed", check_finite_range(f"{q}.speed", self.speed, -1e9, 1e9, "m/s")
+            )
         object.__setattr__(
             self, "traverse_deg", check_finite_range(f"{q}.traverse", self.traverse_deg, 0.0, 180.0, "deg")
         )
