@@ -98,9 +98,7 @@ class DesignTarget:
                 v = check_finite_range(f"{q}.{name}", v, lo, hi, QUANTITIES[q], lo_open=is_open)
                 object.__setattr__(self, name, v)
         if self.speed is not None:
-            object.__setattr__(
-                self, "speed", check_finite_range(f"{q}.speed", self.speed, -1e9, 1e9, "m/s")
-            )
+            object.__setattr__(self, "speed", check_finite_range(f"{q}.speed", self.speed, -1e9, 1e9, "m/s"))
         object.__setattr__(
             self, "traverse_deg", check_finite_range(f"{q}.traverse", self.traverse_deg, 0.0, 180.0, "deg")
         )
