@@ -178,3 +178,27 @@ def test_same_solution_on_fewer_segments(ski_a, shot):
     r = solve_groove_multiple(prob, nodes, Y0, 0.9 * ms.Mx, phi0=math.radians(CASE["edging_angle_deg"]))
     assert r.converged, r.message
     assert abs(r.Mx - ms.Mx) < 1e-9 * ms.Mx
+
+
+def test_auto_compiles_rather_than_refuse_while_a_background_build_runs(ski_a, monkeypatch, caplog, capsys):
+    # "auto" serves the numpy code while the kernels are built in the background; the
+    # groove shooting has no numpy path, and it was refused ("needs the compiled kernels",
+    # naming 'backend') with numba installed (user trial D5)
+    from skicarve.cli import main
+    from skicarve.solvers import backend
+
+    monkeypatch.setattr(backend, "may_load", lambda: False)  # a background build is running
+    assert backend.kernels("auto") is None
+    with caplog.at_level("WARNING", logger="skicarve.analyses.drivers"):
+        res = sc.equilibrium(ski_a, SNOW, **CASE, method="multiple-shooting", backend="auto")
+    assert res.converged and res.method == "multiple-shooting"
+    assert "compiling them now" in caplog.text
+    ref = sc.equilibrium(ski_a, SNOW, **CASE, method="multiple-shooting", backend="numba")
+    # (its linear start ran on the numpy code: the same solution to round-off)
+    assert res.turn_radius == pytest.approx(ref.turn_radius, rel=1e-10)
+    assert res.Mx == pytest.approx(ref.Mx, rel=1e-10)
+    capsys.readouterr()
+    rc = main(["solve", "A", "--Fz", "1200", "--edging-angle", "45", "--law", "groove",
+               "--method", "multiple-shooting"])  # fmt: skip
+    out, err = capsys.readouterr()
+    assert rc == 0 and err == "" and "multiple-shooting" in out

@@ -17,7 +17,7 @@ import numpy as np
 from .._errors import InputError, check_finite_range
 from ..model.constants import GRAVITY
 from ..model.snow import SnowLaw
-from ..solvers.backend import Backend
+from ..solvers.backend import Backend, numba_wanted
 from ..solvers.discretisation import Discretisation
 from ..solvers.fem import NewtonResult, snow_torque, solve_newton
 from ..solvers.mesh import HermiteMesh
@@ -425,6 +425,11 @@ def solve_groove_shooting(
         )
     if math.isinf(snow.ku):  # (first: with or without the kernels, the same answer)
         raise InputError("method", KU_INF_MESSAGE)
+    if backend == "auto" and kernels(backend) is None and numba_wanted():
+        # "auto" serves the numpy code while the kernels are built in the background, but
+        # this method has no numpy path: compile them here (once per installation)
+        logger.warning("the groove law by multiple shooting needs the compiled kernels: compiling them now")
+        backend = "numba"
     if kernels(backend) is None:
         raise InputError(
             "backend",

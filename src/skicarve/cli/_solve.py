@@ -3,11 +3,14 @@
 from __future__ import annotations
 
 import json
+import math
 
 from ..analyses.equilibrium import equilibrium
 from ..analyses.groove_balance import reintegration_note
-from ..solvers.backend import preferred
+from ..model.groove import GrooveSnow
+from ..solvers.backend import numba_wanted, preferred
 from ._common import EXIT_NOT_CONVERGED, fmt, integer, json_value, number, print_table, stderr_line
+from ._skier import ready_kernels
 from ._snow_ski import (
     SNOW_FLAGS,
     add_ski_arg,
@@ -62,6 +65,12 @@ def cmd_solve(args) -> int:
     backend = preferred(args.method != "fem")
     ski = resolve_ski(args.ski)
     snow = snow_from_args(args)
+    if args.method == "multiple-shooting" and isinstance(snow, GrooveSnow) and math.isfinite(snow.ku):
+        # no numpy path: while a background build runs, "auto" would refuse the method;
+        # compile in the foreground instead, with a line on stderr when that takes long
+        if numba_wanted():
+            backend = "numba"
+            ready_kernels(backend)
     edging = args.edging_angle
     if edging is None and args.Mx is None:
         edging = 0.0

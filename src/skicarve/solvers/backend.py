@@ -29,6 +29,7 @@ background build has finished.
 
 from __future__ import annotations
 
+import importlib.util
 import os
 from types import SimpleNamespace
 from typing import Literal
@@ -57,6 +58,12 @@ def _env() -> str:
 def numba_off() -> bool:
     """Whether ``SKICARVE_NUMBA=0`` turns the kernels off for ``"auto"``."""
     return _env() == "0"
+
+
+def numba_wanted() -> bool:
+    """Whether numba is installed and ``SKICARVE_NUMBA=0`` does not turn it off (a caller
+    without a numpy path then compiles the kernels rather than wait for a background build)."""
+    return not numba_off() and importlib.util.find_spec("numba") is not None
 
 
 def check_backend(backend) -> Backend:
