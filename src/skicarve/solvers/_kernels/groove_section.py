@@ -177,6 +177,33 @@ def _start(E, T, lo, hi, s):
 
 
 @jit
+def _start_floor(s, G, i, j0, Sa):
+    """The floor at the start ``Sa`` of :func:`_start`, interpolated on the tracks as
+    the numpy code does (clipped to the section: the value there)."""
+    if Sa > s[_U(j0)]:  # a start inside the interval j0 (the section's first point)
+        lam0 = min(max((Sa - s[_U(j0)]) / (s[_U(j0 + 1)] - s[_U(j0)]), 0.0), 1.0)
+        return G[_U(i), _U(j0)] + lam0 * (G[_U(i), _U(j0 + 1)] - G[_U(i), _U(j0)])
+    if j0 > 0:
+        lam0 = min(max((Sa - s[_U(j0 - 1)]) / (s[_U(j0)] - s[_U(j0 - 1)]), 0.0), 1.0)
+        return G[_U(i), _U(j0 - 1)] + lam0 * (G[_U(i), _U(j0)] - G[_U(i), _U(j0 - 1)])
+    return G[_U(i), _U(j0)]
+
+
+@jit
+def _linear_out(k, a, t, w, El, T, out):
+    """``out[0:7]`` of a section loading on its whole contact (e >= g): the compaction
+    (linear) law in closed form, and its largest pressure."""
+    lf, lm, lfa, lft, lmt, lw = _linear_section(k, a, t, w)
+    out[0] = lf
+    out[1] = lm
+    out[2] = lfa
+    out[3] = lft
+    out[4] = lmt
+    out[5] = lw
+    out[6] = max(max(k * El, k * (El - T * 2.0 * w)), 0.0)
+
+
+@jit
 def groove_section(k, ku, a, t, w, sigma, wc, s, G, i, level, deriv, A, B, out):
     """Line resultants of the groove law at section i (``a = h + c``, ``t = tan φ``, half
     width ``w``) under the floor ``G[i]`` on the tracks ``s`` (linear in between), as
@@ -201,24 +228,11 @@ def groove_section(k, ku, a, t, w, sigma, wc, s, G, i, level, deriv, A, B, out):
     j0, j1, Sa = _start(E, T, lo, hi, s)
     out[8] = j0
     out[9] = j0 - 1
-    Ga = G[_U(i), _U(j0)]
-    if Sa > s[_U(j0)]:  # a start inside the interval j0 (the section's first point)
-        lam0 = min(max((Sa - s[_U(j0)]) / (s[_U(j0 + 1)] - s[_U(j0)]), 0.0), 1.0)
-        Ga = G[_U(i), _U(j0)] + lam0 * (G[_U(i), _U(j0 + 1)] - G[_U(i), _U(j0)])
-    elif j0 > 0:  # the floor at the start, as the numpy code (clipped to hi: the value there)
-        lam0 = min(max((Sa - s[_U(j0 - 1)]) / (s[_U(j0)] - s[_U(j0 - 1)]), 0.0), 1.0)
-        Ga = G[_U(i), _U(j0 - 1)] + lam0 * (G[_U(i), _U(j0)] - G[_U(i), _U(j0 - 1)])
+    Ga = _start_floor(s, G, i, j0, Sa)
     if _loading(E, T, hi, s, G, i, j0, j1, Sa, Ga):
         # e >= g on the whole contact: the compaction (linear) law, in closed form
-        lf, lm, lfa, lft, lmt, lw = _linear_section(k, a, t, w)
-        out[0] = lf
-        out[1] = lm
-        out[2] = lfa
-        out[3] = lft
-        out[4] = lmt
-        out[5] = lw
+        _linear_out(k, a, t, w, El, T, out)
         w2 = 2.0 * w
-        out[6] = max(max(k * El, k * (El - T * w2)), 0.0)
         if level > 0.0:
             r0, r1 = _above(k * El, k * (El - T * w2), 0.0, w2, level)
             out[7] = r1 - r0
@@ -481,22 +495,9 @@ def groove_section_runs(k, ku, a, t, w, sigma, wc, s, G, KK, pw, i, deriv, PQ, P
         acc[q] = 0.0
     out[8] = 0.0
     j0, j1, Sa = _start(E, T, lo, hi, s)
-    Ga = G[_U(i), _U(j0)]
-    if Sa > s[_U(j0)]:  # a start inside the interval j0 (the section's first point)
-        lam0 = min(max((Sa - s[_U(j0)]) / (s[_U(j0 + 1)] - s[_U(j0)]), 0.0), 1.0)
-        Ga = G[_U(i), _U(j0)] + lam0 * (G[_U(i), _U(j0 + 1)] - G[_U(i), _U(j0)])
-    elif j0 > 0:  # the floor at the start, as the numpy code (clipped to hi: the value there)
-        lam0 = min(max((Sa - s[_U(j0 - 1)]) / (s[_U(j0)] - s[_U(j0 - 1)]), 0.0), 1.0)
-        Ga = G[_U(i), _U(j0 - 1)] + lam0 * (G[_U(i), _U(j0)] - G[_U(i), _U(j0 - 1)])
+    Ga = _start_floor(s, G, i, j0, Sa)
     if _loading(E, T, hi, s, G, i, j0, j1, Sa, Ga):
-        lf, lm, lfa, lft, lmt, lw = _linear_section(k, a, t, w)
-        out[0] = lf
-        out[1] = lm
-        out[2] = lfa
-        out[3] = lft
-        out[4] = lmt
-        out[5] = lw
-        out[6] = max(max(k * El, k * (El - T * 2.0 * w)), 0.0)
+        _linear_out(k, a, t, w, El, T, out)
         out[7] = 0.0
         return
     nr = np.int64(0)  # (a literal 0 would compile _add_run a second time)
