@@ -10,7 +10,6 @@ from ..analyses.groove_balance import reintegration_note
 from ..model.groove import GrooveSnow
 from ..solvers.backend import numba_wanted, preferred
 from ._common import EXIT_NOT_CONVERGED, fmt, integer, json_value, number, print_table, stderr_line
-from ._skier import ready_kernels
 from ._snow_ski import (
     SNOW_FLAGS,
     add_ski_arg,
@@ -69,6 +68,8 @@ def cmd_solve(args) -> int:
         # no numpy path: while a background build runs, "auto" would refuse the method;
         # compile in the foreground instead, with a line on stderr when that takes long
         if numba_wanted():
+            from ._skier import ready_kernels  # (here: solve imports only its own command module)
+
             backend = "numba"
             ready_kernels(backend)
     edging = args.edging_angle
