@@ -114,6 +114,26 @@ def test_a_sweep_from_the_line_memory_meets_the_radius_tolerance(backend):
     assert sum(t.iterations for t in sweep.turns[1:]) < 3 * (len(betas) - 1)
 
 
+def test_a_lent_memory_serves_one_carved_turn_of_its_block():
+    """turn_line lends its LineMemory to the public carved_turn (``turn_memory.lent``): the
+    turn's search adds its trials to it, a second carved_turn in the same block and one
+    after the block start without it, and the block leaves no memory behind."""
+    from skicarve.analyses.sweep import turn_line
+
+    A = sc.builtin_ski("A")
+    mem = tm.LineMemory()
+    with tm.lent(mem):
+        first = _turn_alone(A, 90.0, "numba")
+        n = len(mem.samples)
+        _turn_alone(A, 100.0, "numba")  # (took no memory: adds nothing)
+    assert first.converged and n >= 1 and len(mem.samples) == n
+    assert tm.take_lent() is None
+    line = tm.LineMemory()
+    turns = [t for _, t in turn_line(A, None, along="traverse_deg", values=[90.0, 100.0], fixed={
+        "mass": 80.0, "speed": 9.0, "slope_deg": 20.0}, memory=line)]  # fmt: skip
+    assert len(line.samples) > n and abs(turns[0].radius - first.radius) <= 4e-6 * first.radius
+
+
 def test_the_line_memory_forgets_on_another_key():
     mem = tm.LineMemory()
     snow = sc.LinearSnow()

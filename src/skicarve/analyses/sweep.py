@@ -308,17 +308,16 @@ def turn_line(
     Turn or NoCarvedTurnError)`` per value; the consumer decides whether a cell without a
     carved turn ends the line. ``memory``: the line's LineMemory (default a new one; the
     carving diagram seeds each row's with the samples of the row before)."""
-    from .turn import _carved_turn
-    from .turn_memory import LineMemory
+    from .turn import carved_turn
+    from .turn_memory import LineMemory, lent
 
     warm = None
     memory = LineMemory() if memory is None else memory
     for v in values:
         kw: dict[str, Any] = {**fixed, along: float(v)}
         try:
-            t = _carved_turn(
-                ski, snow, warm_start=warm, n_elements=n_elements, backend=backend, memory=memory, **kw
-            )
+            with lent(memory):
+                t = carved_turn(ski, snow, warm_start=warm, n_elements=n_elements, backend=backend, **kw)
         except NoCarvedTurnError as exc:
             yield v, exc
             continue

@@ -33,7 +33,7 @@ from ..solvers.backend import Backend, check_backend
 from .equilibrium import equilibrium
 from .result import Equilibrium
 from .sweep import turn_line
-from .turn_memory import LineMemory
+from .turn_memory import take_lent
 from .turn_result import (
     CONVERGED,
     EQUILIBRIUM_FAILED,
@@ -151,42 +151,6 @@ def carved_turn(
     >>> turn.radius < turn.r_seq
     True
     """
-    return _carved_turn(
-        ski,
-        snow,
-        mass=mass,
-        speed=speed,
-        slope_deg=slope_deg,
-        traverse_deg=traverse_deg,
-        angulation_deg=angulation_deg,
-        method=method,
-        rtol=rtol,
-        max_iter=max_iter,
-        warm_start=warm_start,
-        n_elements=n_elements,
-        backend=backend,
-    )
-
-
-def _carved_turn(
-    ski: Ski,
-    snow: SnowLaw | None = None,
-    *,
-    mass: float,
-    speed: float,
-    slope_deg: float,
-    traverse_deg: float,
-    angulation_deg: float = 0.0,
-    method: TurnMethod = "secant",
-    rtol: float = 1e-6,
-    max_iter: int = 40,
-    warm_start: Equilibrium | Turn | None = None,
-    n_elements: int = 200,
-    backend: Backend = "auto",
-    memory: LineMemory | None = None,
-) -> Turn:
-    """:func:`carved_turn`, and with ``memory`` (a :class:`~skicarve.analyses.turn_memory.LineMemory`)
-    the radius search from the equilibria of the line's earlier turns (and adding its own)."""
     if snow is None:
         snow = LinearSnow()
     mass, speed, slope_deg, traverse_deg, angulation_deg = _validate(
@@ -215,7 +179,7 @@ def _carved_turn(
         ang,
         {"n_elements": n_elements, "backend": check_backend(backend)},
         warm_start,
-        memory,
+        take_lent(),  # (a line's memory: turn_line lends it; the signature stays public)
     )
     _check_edging(model, R, r_seq)
     found = _find_radius(model, method, R, r_seq, rtol, max_iter, start_R)

@@ -11,6 +11,9 @@ so every trial of every turn of the line is a sample of one function ``r_model(Ï
 from __future__ import annotations
 
 import math
+from collections.abc import Iterator
+from contextlib import contextmanager
+from contextvars import ContextVar
 from typing import Any
 
 import numpy as np
@@ -49,6 +52,31 @@ class LineMemory:
         if not same:
             self.key, self.samples = key, []
         return self.samples
+
+
+#: The memory :func:`lent` lends to the next carved turn of this context.
+_LENT: ContextVar[LineMemory | None] = ContextVar("skicarve_line_memory", default=None)
+
+
+@contextmanager
+def lent(memory: LineMemory) -> Iterator[None]:
+    """Lend ``memory`` to the :func:`skicarve.carved_turn` called in the block: its radius
+    search starts from the memory's samples and adds its own
+    (:func:`skicarve.analyses.sweep.turn_line`), and the public function keeps its
+    signature. Thread- and task-local (a :class:`~contextvars.ContextVar`)."""
+    token = _LENT.set(memory)
+    try:
+        yield
+    finally:
+        _LENT.reset(token)
+
+
+def take_lent() -> LineMemory | None:
+    """The memory of the enclosing :func:`lent` (None outside one), handed on once: a
+    carved turn solved inside the one that took it starts without it."""
+    memory = _LENT.get()
+    _LENT.set(None)
+    return memory
 
 
 def _same(a, b) -> bool:
