@@ -68,34 +68,16 @@ def edge_geometry(disc: Discretisation, u: np.ndarray, *, backend: Backend = "au
     a_all = h_all + disc.sec_all["camber"]
     t_all = np.tan(phi_all)
     cos_all = np.cos(phi_all)
-    h, phi, a, t, w = h_all[:nx], phi_all[:nx], a_all[:nx], t_all[:nx], w_all[:nx]
+    phi, a, t, w = phi_all[:nx], a_all[:nx], t_all[:nx], w_all[:nx]
     phi_b = float(phi[disc.i0])
-    y_e = (-1.0 if phi_b >= 0 else 1.0) * w
+    y_e = _edge_y(phi_b, w)
     e_edge = -(a + t * y_e)
     Y = y_e * cos_all[:nx] - a * np.sin(phi)
     radius = _edge_radius(x, e_edge, Y, backend) if abs(phi_b) > 1e-12 else None
     pen_max_all = -a_all + np.abs(t_all) * w_all  # deepest penetration of each section
     depth = float(np.max(pen_max_all * cos_all))
-    return EdgeGeometry(
-        h=h,
-        phi=phi,
-        psi=psi,
-        a=a,
-        t=t,
-        w=w,
-        e_edge=e_edge,
-        Y=Y,
-        y_e=y_e,
-        phi_b=phi_b,
-        turn_radius=radius,
-        depth=depth,
-        h_all=h_all,
-        phi_all=phi_all,
-        a_all=a_all,
-        t_all=t_all,
-        cos_all=cos_all,
-        pen_max_all=pen_max_all,
-    )
+    fields = (h_all, phi_all, a_all, t_all, cos_all, pen_max_all)
+    return _geometry(disc, fields, (psi, e_edge, Y), phi_b, radius, depth)
 
 
 def _edge_geometry_compiled(disc: Discretisation, u: np.ndarray, kern) -> EdgeGeometry:
@@ -106,21 +88,44 @@ def _edge_geometry_compiled(disc: Discretisation, u: np.ndarray, kern) -> EdgeGe
     out = np.empty((6, w_all.size))
     grid = np.empty((3, nx))
     phi_b, radius, depth = kern.edge_arrays(*_kernel_args(disc, u), out, grid)
-    h_all, phi_all, a_all, t_all, cos_all, pen_max_all = out
-    w = w_all[:nx]
+    r = None if math.isnan(radius) else float(radius)
+    return _geometry(disc, tuple(out), tuple(grid), float(phi_b), r, float(depth))
+
+
+def _edge_y(phi_b: float, w: np.ndarray) -> np.ndarray:
+    """y of the loaded edge [m] at the half widths ``w``: ``-w`` where φ at the binding is
+    ≥ 0, else ``+w``."""
+    return (-1.0 if phi_b >= 0 else 1.0) * w
+
+
+def _geometry(
+    disc: Discretisation,
+    fields: tuple[np.ndarray, ...],
+    grid: tuple[np.ndarray, ...],
+    phi_b: float,
+    radius: float | None,
+    depth: float,
+) -> EdgeGeometry:
+    """The :class:`EdgeGeometry` of ``fields`` at all post points (h, φ, a, tan φ, cos φ and
+    the deepest penetration), ``grid`` on the x grid (ψ, e_edge, Y) and the scalars: the
+    grid's fields are the first ``nx`` post points'."""
+    nx = disc.x.size
+    h_all, phi_all, a_all, t_all, cos_all, pen_max_all = fields
+    psi, e_edge, Y = grid
+    w = disc.sec_all["half_width"][:nx]
     return EdgeGeometry(
         h=h_all[:nx],
         phi=phi_all[:nx],
-        psi=grid[0],
+        psi=psi,
         a=a_all[:nx],
         t=t_all[:nx],
         w=w,
-        e_edge=grid[1],
-        Y=grid[2],
-        y_e=(-1.0 if phi_b >= 0 else 1.0) * w,
-        phi_b=float(phi_b),
-        turn_radius=None if math.isnan(radius) else float(radius),
-        depth=float(depth),
+        e_edge=e_edge,
+        Y=Y,
+        y_e=_edge_y(phi_b, w),
+        phi_b=phi_b,
+        turn_radius=radius,
+        depth=depth,
         h_all=h_all,
         phi_all=phi_all,
         a_all=a_all,

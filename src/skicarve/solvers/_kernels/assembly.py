@@ -19,17 +19,25 @@ from .line import _law_section
 _U = np.uint64  # cast of an index known to be >= 0 (see linalg.block_lu)
 
 
+@jit(inline="always")
+def _row_dot(A, B, e, i, u):
+    """``(Σ_j A[e, i, j] u_h(j), Σ_j B[e, i, j] u_φ(j))``: rows ``i`` of element ``e``'s
+    ``A`` and ``B`` times its h dofs (h, h' of its two nodes) and φ dofs (φ, φ'), summed
+    in the order j = 0..3 from 0 (the fields at a Gauss point, ``A = B = N``, and K u)."""
+    b = 4 * e
+    sh = 0.0
+    sp = 0.0
+    for j in range(4):
+        d = b + j + (j & 2)
+        sh += A[_U(e), _U(i), _U(j)] * u[_U(d)]
+        sp += B[_U(e), _U(i), _U(j)] * u[_U(d + 2)]
+    return sh, sp
+
+
 @jit
 def _gauss_fields(u, N, e, g):
     """h [m] and φ [rad] at Gauss point ``g`` of element ``e`` (cubic Hermite basis N)."""
-    b = 4 * e
-    h = 0.0
-    phi = 0.0
-    for ia in range(4):
-        d = b + ia + (ia & 2)
-        h += N[_U(e), _U(g), _U(ia)] * u[_U(d)]
-        phi += N[_U(e), _U(g), _U(ia)] * u[_U(d + 2)]
-    return h, phi
+    return _row_dot(N, N, e, g, u)
 
 
 @jit
@@ -86,12 +94,7 @@ def add_element_terms(R, B, e, Kh, Kp, ur, N, fw, mw, cg, jac, band_t, off):
     b = 4 * e
     for ia in range(4):
         ra = b + ia + (ia & 2)
-        sh = 0.0
-        sp = 0.0
-        for ib in range(4):
-            cb = b + ib + (ib & 2)
-            sh += Kh[_U(e), _U(ia), _U(ib)] * ur[_U(cb)]
-            sp += Kp[_U(e), _U(ia), _U(ib)] * ur[_U(cb + 2)]
+        sh, sp = _row_dot(Kh, Kp, e, ia, ur)
         for g in range(NG):
             sh -= fw[_U(g)] * N[_U(e), _U(g), _U(ia)]
             sp -= mw[_U(g)] * N[_U(e), _U(g), _U(ia)]
