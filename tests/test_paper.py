@@ -376,4 +376,18 @@ def test_tab5_yielding_row_has_the_turn_commands_verdict(study):
         assert e.yield_margin == pytest.approx(e.elastic_max_pressure / e.yield_pressure)
         words = SKID_NAMES[t.skid_status]
         assert cell["verdict"].startswith(words) and t.verdict().startswith(words)
-        assert f"r = {t.radius:.2f} m" in cell["verdict"]
+        assert cell["r [m]"] == f"{t.radius:.2f}" and cell["A_c/A [%]"] == f"{100 * e.contact_ratio:.1f}"
+
+
+def test_tab5_lines_stay_narrow(study):
+    """Tab. 5's plain text: the yielding rows' radius and contact in columns of their own,
+    not in the verdict (user trial, session 10: D13, ~220 characters a line)."""
+    from skicarve.paper.tables import tab5_yield, text
+
+    st, _ = study
+    hdr, rows = tab5_yield(st)
+    lines = text(hdr, rows).splitlines()
+    assert max(map(len, lines)) <= 160
+    verdicts = [dict(zip(hdr, r, strict=True))["verdict"] for r in rows]
+    assert all(v == "carves" or v.startswith(("skids (pressure)", "no carved turn")) for v in verdicts)
+    assert not any("r = " in v for v in verdicts)

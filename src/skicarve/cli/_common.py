@@ -551,9 +551,34 @@ def print_table(rows: list[tuple[str, str]], out=None) -> None:
         print(f"  {name:<{width}}  {val}", file=out)
 
 
+def fmt_moment(v, scale: float, digits: int = 4) -> str:
+    """``fmt(v, "N m")``, but 0 where ``|v|`` is at most :data:`ROUNDOFF_MOMENT` times
+    ``scale`` [N m] (the load's force times the ski's length): the round-off of a moment
+    that is zero by symmetry, e.g. 1e-15 N m in schuss (--json keeps the value)."""
+    if isinstance(v, float) and abs(v) <= ROUNDOFF_MOMENT * scale:
+        v = 0.0
+    return fmt(v, "N m", digits)
+
+
+#: Share of the load's scale below which :func:`fmt_moment` prints a moment as 0.
+ROUNDOFF_MOMENT = 1e-12
+
+
 def stderr_line(text: str) -> None:
-    """One line on stderr, at most ~200 characters."""
-    print(clip(text, 240), file=sys.stderr, flush=True)
+    """One line on stderr, at most 240 characters: a longer one keeps its start and, after
+    "…", its last clause (after the last "; ", where the messages give their advice)."""
+    print(clip_to_advice(text, 240), file=sys.stderr, flush=True)
+
+
+def clip_to_advice(text: str, limit: int) -> str:
+    """``text`` on one line of at most ``limit`` characters: cut in the middle so that its
+    last clause (after the last "; ") stays whole where it fits in half the line, else cut
+    at the end (:func:`~skicarve._errors.clip`)."""
+    text = " ".join(str(text).split())
+    _, sep, tail = text.rpartition("; ")
+    if len(text) <= limit or not sep or len(tail) > limit // 2:
+        return clip(text, limit)
+    return text[: limit - len(tail) - 4].rstrip() + " …; " + tail
 
 
 def progress(args, unit: str) -> Callable[[int, int], None] | None:

@@ -301,17 +301,34 @@ def _print(run, args, snow_text: str) -> None:
     print_table(rows)
     if run.turns:
         print()
-        print(
-            f"{'turn':>4} {'t [s]':>7} {'dur [s]':>7} {'v in':>6} {'v out':>6} {'r_min [m]':>9} "
-            f"{'carved':>7} {'φ_max':>6} {'p_el kPa':>9} {'E_fric':>7} {'E_drag':>7} {'E_skid':>7}"
-        )
-        for t in run.turns:
-            print(
-                f"{t.index:>4} {t.t_start:>7.2f} {t.duration:>7.2f} {t.speed_in:>6.2f} {t.speed_out:>6.2f} "
-                f"{t.min_path_radius:>9.2f} {100 * t.carved_share:>6.0f}% {t.max_edging_deg:>6.1f} "
-                f"{t.max_pressure / 1e3:>9.0f} {t.energy_friction:>7.0f} {t.energy_drag:>7.0f} "
-                f"{t.energy_skid:>7.0f}"
-            )
+        _print_turns(run.turns)
+
+
+#: The columns of simulate's turn table: header (with the unit), TurnSummary field, scale
+#: to the unit, format.
+_TURN_COLUMNS = [
+    ("turn", "index", 1, "d"),
+    ("t [s]", "t_start", 1, ".2f"),
+    ("dur [s]", "duration", 1, ".2f"),
+    ("v in [m/s]", "speed_in", 1, ".2f"),
+    ("v out [m/s]", "speed_out", 1, ".2f"),
+    ("r_min [m]", "min_path_radius", 1, ".2f"),
+    ("carved [%]", "carved_share", 100, ".0f"),
+    ("φ_max [deg]", "max_edging_deg", 1, ".1f"),
+    ("p_el [kPa]", "max_pressure", 1e-3, ".0f"),
+    ("E_fric [J]", "energy_friction", 1, ".0f"),
+    ("E_drag [J]", "energy_drag", 1, ".0f"),
+    ("E_skid [J]", "energy_skid", 1, ".0f"),
+]
+
+
+def _print_turns(turns) -> None:
+    """One line per turn, each column right-aligned under its header."""
+    widths = [max(len(h), 6) for h, *_ in _TURN_COLUMNS]
+    print(" ".join(h.rjust(w) for (h, *_), w in zip(_TURN_COLUMNS, widths, strict=True)))
+    for t in turns:
+        cells = (format(getattr(t, f) * k, spec) for _, f, k, spec in _TURN_COLUMNS)
+        print(" ".join(c.rjust(w) for c, w in zip(cells, widths, strict=True)))
 
 
 def _write_out(run, out: Path, snow_text: str) -> None:

@@ -7,9 +7,19 @@ import math
 
 from ..analyses.equilibrium import equilibrium
 from ..analyses.groove_balance import reintegration_note
+from ..model.constants import GRAVITY
 from ..model.groove import GrooveSnow
 from ..solvers.backend import numba_wanted, preferred
-from ._common import EXIT_NOT_CONVERGED, fmt, integer, json_value, number, print_table, stderr_line
+from ._common import (
+    EXIT_NOT_CONVERGED,
+    fmt,
+    fmt_moment,
+    integer,
+    json_value,
+    number,
+    print_table,
+    stderr_line,
+)
 from ._snow_ski import (
     SNOW_FLAGS,
     add_ski_arg,
@@ -54,7 +64,12 @@ def register(sub) -> None:
         default="fem",
         help="solver: finite elements (default), the paper's simple shooting, or multiple shooting",
     )
-    s.add_argument("--json", action="store_true", help="print one JSON object")
+    s.add_argument(
+        "--json",
+        action="store_true",
+        help="print one JSON object (the table prints a moment below 1e-12 of (Fz + the ski's "
+        "weight) x its length as 0: round-off; the JSON keeps it)",
+    )
     s.set_defaults(func=cmd_solve, flags=FLAGS)
 
 
@@ -93,12 +108,13 @@ def cmd_solve(args) -> int:
         if not res.converged:
             print_table([("converged", f"NO ({res.message})"), ("Newton iterations", fmt(res.iterations))])
         else:
+            scale = (abs(res.Fz) + ski.mass * GRAVITY) * ski.length  # [N m]
             print_table(
                 [
                     ("converged", fmt(res.converged)),
                     ("solver", f"{res.method}, {res.iterations} Newton iterations"),
                     ("normal force Fz", fmt(res.Fz, "N")),
-                    ("edging moment Mx", fmt(res.Mx, "N m")),
+                    ("edging moment Mx", fmt_moment(res.Mx, scale)),
                     ("forward-lean torque My", fmt(res.My, "N m")),
                     ("edging angle φ(0)", fmt(res.edging_angle_deg, "deg")),
                     ("contact A_c/A", fmt(res.contact_ratio * 100, "%", 3)),
@@ -110,7 +126,7 @@ def cmd_solve(args) -> int:
                     ("edge penetration e", fmt(res.edge_penetration * 1e3, "mm")),
                     ("deflection h(0)", fmt(res.deflection_at_binding * 1e3, "mm")),
                     ("force residual ∫f", fmt(res.force_residual, "N", 2)),
-                    ("torque residual ∫m", fmt(res.torque_residual, "N m", 2)),
+                    ("torque residual ∫m", fmt_moment(res.torque_residual, scale, 2)),
                     *verdict_rows(res),
                 ]
             )

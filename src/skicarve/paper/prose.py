@@ -236,7 +236,8 @@ TABLE_NOTES = {
     "tab3_radii": "The model's radius r against Howe's formulas and the skiing equation.",
     "tab4_contact": "The contact area of each case, in % of the running surface.",
     "tab5_yield": "Beyond the paper: the elastic pressure against the yield pressure of the snow, "
-    "and the turn of Fig. 14 on yielding snow.",
+    "and the turn of Fig. 14 on yielding snow, whose pressure is capped at p_y; r and A_c/A are "
+    "the radius and contact of each case's equilibrium (a schuss has no radius).",
 }
 
 

@@ -109,6 +109,9 @@ def _verdict(e) -> str:
 
 
 def tab5_yield(study: StudyResult) -> Table:
+    """The pressure criterion of every case (the elastic peak k e against p_y), then the
+    turns of Fig. 14 on the yielding law, which carries at most p_y: each with its turn's
+    radius and contact (what the verdict was wordy with: one column each)."""
     hdr = [
         "ski",
         "case",
@@ -117,53 +120,46 @@ def tab5_yield(study: StudyResult) -> Table:
         "p_y [kPa]",
         "max p / p_y [-]",
         "yielded area [cm²]",
+        "r [m]",
+        "A_c/A [%]",
         "verdict",
     ]
     py = study.snow.yield_pressure
     if py is None:
         raise ValueError("Tab. 5 needs a snow with a yield pressure")
-    law = f"linear, p_y {py / 1e3:.0f} kPa"
     cases = [(s, "schuss", study.schuss[s]) for s in study.skis]
     cases += [(s, f"{v:g} m/s, β = {b:g}°", t) for (s, v, b), t in study.turns.items()]
-    rows = [
-        [
-            s,
-            case,
-            law,
-            fmt(t.equilibrium.elastic_max_pressure / 1e3, 0),
-            fmt(py / 1e3, 0),
-            fmt(t.equilibrium.yield_margin, 2),
-            fmt(t.equilibrium.yield_area * 1e4, 1),
-            _verdict(t.equilibrium),
-        ]
-        for s, case, t in cases
-    ]
+    rows = [_tab5_row(s, case, "linear", t) for s, case, t in cases]
     v, b = YIELD_CASE
-    ylaw = f"yielding, p_y {YIELD_LAW_PRESSURE / 1e3:.0f} kPa"
     for s, t in study.yielding.items():
         case = f"{v:g} m/s, β = {b:g}°"
         if t is None:
             why = study.yielding_failures.get(s, "")
-            rows.append([s, case, ylaw, "", "", "", "", f"no carved turn: {why}".rstrip(": ")])
+            no_turn = f"no carved turn: {why}".rstrip(": ")
+            rows.append([s, case, "yielding", "", fmt(YIELD_LAW_PRESSURE / 1e3, 0), "", "", "", "", no_turn])
             continue
-        e = t.equilibrium
         # the same numbers and verdict as `skicarve turn ... --law yielding`: the pressure
         # criterion compares the elastic peak k e with p_y on every law (docs/carve_or_skid.md);
         # the yielding law carries at most p_y (Fig. 14) and finds the turn's radius
-        rows.append(
-            [
-                s,
-                case,
-                ylaw,
-                fmt(e.elastic_max_pressure / 1e3, 0),
-                fmt(e.yield_pressure / 1e3, 0),
-                fmt(e.yield_margin, 2),
-                fmt(e.yield_area * 1e4, 1),
-                f"{_verdict(e)}; equilibrium turn r = {t.radius:.2f} m, A_c/A = "
-                f"{100 * e.contact_ratio:.1f} %, pressure capped at {e.max_pressure / 1e3:.0f} kPa",
-            ]
-        )
+        rows.append(_tab5_row(s, case, "yielding", t))
     return hdr, rows
+
+
+def _tab5_row(ski: str, case: str, law: str, t) -> list[str]:
+    """One row of Tab. 5: the case's Turn ``t`` (a schuss has no radius)."""
+    e = t.equilibrium
+    return [
+        ski,
+        case,
+        law,
+        fmt(e.elastic_max_pressure / 1e3, 0),
+        fmt(e.yield_pressure / 1e3, 0),
+        fmt(e.yield_margin, 2),
+        fmt(e.yield_area * 1e4, 1),
+        fmt(t.radius, 2),
+        fmt(100 * e.contact_ratio, 1),
+        _verdict(e),
+    ]
 
 
 #: targets rows: shown in these units (scale from TARGETS' unit) with these decimals (also
