@@ -349,11 +349,12 @@ def test_own_weight_only(ski_a):
     the unloading window, unsupported, and stalls (first step norm 2.2e4); the path in
     k_u from k (the linear law) gets there. Checked independently: the post-processing's
     global balance (the law evaluated afresh at its own points) holds from 400 elements
-    on and its miss shrinks with the mesh (measured 0.67, 0.24, 0.012, 0.0007 N at 100,
-    200, 400, 800 el. of a 29 N load; at 200 the result says it fails the balance), h(0)
-    settles (steps of 1.1e-5 and 2.2e-6 of h(0) from 400 to 800 to 1600), and the
-    afterbody rides at the depth of the shovel's deepest point (0.33-0.34 mm), as the
-    groove law says it must to carry load."""
+    on and its miss shrinks with the mesh to 800 el. (measured 0.67, 0.24, 0.012, 0.0007 N
+    at 100, 200, 400, 800 el. of a 29 N load, 0.0016 N at 1600; at 200 the result says it
+    fails the balance), h(0) settles (steps of 1.1e-5 and 2.2e-6 of h(0) from 400 to 800
+    to 1600), and the afterbody rides at the depth of the shovel's deepest point (0.360 mm
+    at 800 el., 0.361 mm at 1600; 0.33-0.34 mm before the straight tracks of schuss),
+    as the groove law says it must to carry load."""
     from skicarve.model.constants import GRAVITY
 
     snow = GrooveSnow(1.2e7, 1.2e8)
