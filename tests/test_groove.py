@@ -544,9 +544,10 @@ def test_cold_start_is_the_default_start(ski_a, deg, Fz):
 
 def test_a_failed_cold_start_falls_back_to_the_linear_start(ski_a, monkeypatch):
     """Where the default start does not converge (here: forced, one iteration allowed),
-    the linear law's solution is the start, and the iterations of all three solves count."""
+    the linear law's solution is the start, and the iterations of all three solves count
+    (the cold one's: the linear predictor's iteration and the groove law's one)."""
     cold, ref, info, calls, lin = _cold_and_linear_start(ski_a, 45.0, 1200.0, monkeypatch, 1)
     assert cold.converged and calls == [1]
-    assert info.newton_iterations[0] == 1 and len(info.newton_iterations) == 3
+    assert info.newton_iterations[0] == 2 and len(info.newton_iterations) == 3
     assert cold.iterations == sum(info.newton_iterations)
     assert np.array_equal(cold.u, ref.u) and cold.Mx == ref.Mx

@@ -10,8 +10,9 @@ same k, and then either
 
 * ``scheme="newton"`` (default): :class:`GrooveNewton`, the project's damped Newton
   (:func:`skicarve.solvers.newton.damped_newton`) on the full law with the argmax
-  dependence of the floor in the Jacobian; about 10 iterations from the default start
-  or the linear solution on ski A at k_u = 10 k (15-25 at 100-1000 k), the last ones
+  dependence of the floor in the Jacobian; about 6 iterations from the default start
+  with the predictor of :mod:`~skicarve.analyses.groove_start` on ski A at k_u = 10 k
+  (about 10 from the linear solution) (15-25 at 100-1000 k), the last ones
   quadratic; or
 * ``scheme="fixed-point"``: iterate ``u^{n+1}`` = the FE equilibrium (the existing
   damped Newton, banded) of the local law ``p(e; g^n)`` with ``g^n`` the floor of
@@ -80,6 +81,7 @@ from .groove_newton import (
     coupling_numpy,
     suffix_argmax,
 )
+from .groove_start import solve_from_cold
 
 __all__ = [
     "D_NEAR",
@@ -158,21 +160,6 @@ def loaded_side(phi0, Mx) -> float:
     return -1.0 if v is not None and v < 0.0 else 1.0
 
 
-_LAST_POINTS: tuple = (None, None)
-
-
-def points_of(disc) -> FloorPoints:
-    """:func:`floor_points` of ``disc``, kept for the last discretisation asked for (a
-    turn's trials and a sweep's equilibria share one; building them takes ~1 ms, as long
-    as 10 % of a groove equilibrium). The arrays are only read by the solvers."""
-    global _LAST_POINTS
-    last, pts = _LAST_POINTS
-    if last is not disc:
-        pts = floor_points(disc)
-        _LAST_POINTS = (disc, pts)
-    return pts
-
-
 def solve_groove(
     disc,
     snow: GrooveSnow,
@@ -199,7 +186,7 @@ def solve_groove(
     """
     s, wc = track_layout(float(np.max(disc.arrays.half_width)), snow.n_tracks, straight_running(phi0, Mx))
     sigma = loaded_side(phi0, Mx)
-    pts = points_of(disc)
+    pts = floor_points(disc)
     loads = dict(Fz=Fz, My=My, Mx=Mx, phi0=phi0)
     opts = (scheme, tol, max_iter, floor_tol, max_outer, backend)
     info = GrooveInfo()
@@ -229,11 +216,13 @@ def _solve_cold(disc, snow, pts, loads, sigma, info, opts) -> tuple[NewtonResult
     """A cold solve of the finite law up to k_u = :data:`KU_PATH_FROM` k by the semismooth
     Newton method from the default start (:func:`~skicarve.analyses.drivers.initial_guess`
     of the linear law: the ski conforming to its sidecut at uniform penetration, close to
-    the afterbody that rides on its groove), in at most :data:`COLD_MAX_ITER` iterations:
-    ``(result, 0)`` when it converges, else ``(None, iterations spent)`` (the caller then
-    starts from the linear law's solution, as before). Measured on ski A, 10 k, 200
-    elements, 0-70° and 600-2000 N: 9-10 iterations, against 4-8 of the linear law plus
-    9-16 of the groove law from its solution; at 81° and 4900 N it fails in 2."""
+    the afterbody that rides on its groove) with the predictor step and the lift onto the
+    groove of :func:`~skicarve.analyses.groove_start.solve_from_cold`, in at most
+    :data:`COLD_MAX_ITER` iterations: ``(result, 0)`` when it converges, else ``(None,
+    iterations spent)`` (the caller then starts from the linear law's solution, as
+    before). Measured on skis A and B, 10 k, 200 and 400 elements, 0-70° and 600-1800 N:
+    4-8 factorisations of the groove law carved (6-7 at 45°), 8-17 in schuss, plus the
+    predictor's linear iteration."""
     scheme, tol, max_iter, _, _, backend = opts
     if scheme != "newton" or snow.unloading_ratio > KU_PATH_FROM:
         return None, 0
@@ -242,7 +231,7 @@ def _solve_cold(disc, snow, pts, loads, sigma, info, opts) -> tuple[NewtonResult
     lin = LinearSnow(snow.k)
     u0, M0 = initial_guess(disc, lin, Fz=loads["Fz"], Mx=loads["Mx"], phi0=loads["phi0"], backend=backend)
     nt = GrooveNewton(disc, snow, **loads, sigma=sigma, backend=backend, points=pts)
-    res = nt.solve(u0, M0, tol=tol, max_iter=min(max_iter, COLD_MAX_ITER))
+    res = solve_from_cold(nt, u0, M0, tol=tol, max_iter=min(max_iter, COLD_MAX_ITER), backend=backend)
     info.newton_iterations.append(res.iterations)
     if not res.converged:
         return None, res.iterations

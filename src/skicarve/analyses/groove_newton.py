@@ -291,6 +291,13 @@ class GrooveNewton:
         #: them its G, KK are NO_FLOOR, -1); all, before the first call
         self._m_floor = self.s.size
 
+    def set_loads(self, Fz: float, phi0: float) -> None:
+        """Change the skier's force Fz [N] and the edging φ(0) [rad] of the problem (a
+        carved turn's coupled solve, :mod:`~skicarve.analyses.turn_groove`, moves them with
+        the radius); the tracks and the loaded side stay those of the construction."""
+        self.kw["Fz"], self.kw["phi0"], self.phi0 = Fz, phi0, phi0
+        self._skier_force = -Fz * self.sec.force_shape - self.kw["My"] * self.sec.moment_shape
+
     # ---- floor, residual and Jacobian
     def floor_of(self, u):
         """Floor at the Gauss points (n_gauss_points, n_tracks), its argmax (rows of

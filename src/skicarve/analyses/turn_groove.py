@@ -43,7 +43,8 @@ from ..model.groove import GrooveSnow
 from ..solvers.backend import kernels
 from ..solvers.newton import damped_newton
 from .edge import edge_geometry, trial_edge
-from .groove import loaded_side, points_of
+from .groove import loaded_side
+from .groove_laws import floor_points
 from .groove_newton import GrooveNewton
 from .result import _State
 
@@ -60,14 +61,6 @@ COUPLED_MAX_ITER = 40
 FD_STEP = 1e-4
 
 
-class _LoadedGrooveNewton(GrooveNewton):
-    """:class:`GrooveNewton` whose loads (Fz, φ(0)) may change between evaluations."""
-
-    def set_loads(self, Fz: float, phi0: float) -> None:
-        self.kw["Fz"], self.kw["phi0"], self.phi0 = Fz, phi0, phi0
-        self._skier_force = -Fz * self.sec.force_shape - self.kw["My"] * self.sec.moment_shape
-
-
 class CoupledTurn:
     """The turn on the groove law as a :class:`~skicarve.solvers.newton.NewtonSystem`
     in ``x = (u, Mx, ln r)`` (module docstring). ``model``: the radius search's
@@ -78,9 +71,9 @@ class CoupledTurn:
         self.disc = disc
         self.backend = backend
         self.kern = kernels(backend)
-        pts = points_of(disc)
+        pts = floor_points(disc)
         sigma = loaded_side(phi0, None)
-        self.nt = _LoadedGrooveNewton(
+        self.nt = GrooveNewton(
             disc, snow, Fz=Fz, My=0.0, Mx=None, phi0=phi0, sigma=sigma, backend=backend, points=pts
         )
         nt = self.nt
@@ -191,9 +184,11 @@ def coupled_radius(model, start, r0: float, tol: float) -> tuple[float, _State, 
 
 #: Largest edging [deg] of the groove law's first trial when it starts cold: the cold
 #: start of a groove equilibrium (:func:`~skicarve.analyses.groove._solve_cold`) is
-#: measured to converge in 9-10 iterations up to 70° and fails at 81° (the skiing
+#: measured to converge in 9-10 iterations up to 70° and fail at 81° (the skiing
 #: equation's radius of ``bench_groove.py``'s turn, whence it fell back to the linear
-#: law's start: 20 iterations).
+#: law's start: 20 iterations). With the predicted start of
+#: :mod:`~skicarve.analyses.groove_start` (session 11) it converges at 81° too (ski A,
+#: 4900 N: 14 iterations against 12 at 70°); the cap is kept (not re-measured in turns).
 COLD_EDGING_DEG = 70.0
 
 

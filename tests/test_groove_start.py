@@ -1,0 +1,110 @@
+"""The cold start of the groove law (issue 15 (a)): the linear predictor and the lift onto
+the groove (:mod:`skicarve.analyses.groove_start`).
+
+The lift only moves the start of the Newton method, so a cold solve must find the solution
+that the old start (the linear law's equilibrium) finds, on every case of the set; the
+lift's rule is checked against a direct loop over the nodes; the benchmark equilibrium's
+evaluations and factorisations (load-free counts) are those the issue asks for.
+"""
+
+import itertools
+
+import numpy as np
+import pytest
+
+import skicarve as sc
+from skicarve.analyses import groove_newton as gn
+from skicarve.analyses.equilibrium import ski_arrays, solve_equilibrium
+from skicarve.analyses.groove import solve_groove
+from skicarve.analyses.groove_start import LIFT_DEPTH, lift_onto_groove
+from skicarve.model.groove import GrooveSnow, section_penetrations
+from skicarve.solvers.discretisation import discretise
+from skicarve.solvers.fem import NewtonResult
+
+
+def _edge_penetration(disc, u, sigma):
+    """The loaded edge's penetration at the nodes by the model's own function."""
+    nodes = disc.mesh.nodes
+    w = disc.arrays.interp("half_width", nodes)
+    a = u[0::4] + disc.arrays.interp("camber", nodes)
+    return section_penetrations(a, np.tan(u[2::4]), w, sigma, np.array([0.0]))[:, 0]
+
+
+@pytest.mark.parametrize("sigma", [1.0, -1.0])
+def test_lift_puts_the_nodes_deep_below_their_floor_to_the_stated_depth(sigma):
+    disc = discretise(ski_arrays(sc.builtin_ski("A")), 40, 0.15)
+    snow = GrooveSnow(1e8)  # k_u = 10 k: the window is g/10 deep
+    nt = gn.GrooveNewton(disc, snow, Fz=1000.0, My=0.0, Mx=None, phi0=sigma * 0.6, sigma=sigma)
+    nodes = disc.mesh.nodes
+    rng = np.random.default_rng(3)
+    e = 4e-3 * (1.0 + 0.3 * np.sin(5.0 * nodes)) + 2e-4 * rng.standard_normal(nodes.size)
+    w = disc.arrays.interp("half_width", nodes)
+    u = np.zeros((nodes.size, 4))
+    u[:, 2] = sigma * 0.6
+    u[:, 1] = rng.standard_normal(nodes.size)  # h' is not touched
+    u[:, 0] = sigma * np.tan(u[:, 2]) * w - disc.arrays.interp("camber", nodes) - e
+    u = u.ravel()
+    assert np.allclose(_edge_penetration(disc, u, sigma), e, rtol=0, atol=1e-15)
+    e = _edge_penetration(disc, u, sigma)  # (as the state has it, to the last bit)
+    x = np.append(u, 12.0)
+    out = lift_onto_groove(nt, x)
+    e_out = _edge_penetration(disc, out[:-1], sigma)
+    lifted = 0
+    for i in range(nodes.size):
+        g = max(e[i + 1 :], default=-np.inf)
+        target = (1.0 - LIFT_DEPTH * 0.1) * g
+        if g > 0 and e[i] < target and nodes[i] >= disc.arrays.x_tail_contact:
+            assert e_out[i] == pytest.approx(target, abs=1e-15)
+            lifted += 1
+        else:
+            assert e_out[i] == e[i]
+    assert lifted > 5
+    assert out[-1] == 12.0
+    d = (out[:-1] - u).reshape(-1, 4)
+    assert not np.any(d[:, 1:])  # only h moves
+
+
+def _cases():
+    carved = itertools.product("AB", (600.0, 1800.0), (15.0, 45.0, 70.0), (1e8, 3e8))
+    schuss = itertools.product("AB", (600.0, 1800.0), (0.0,), (1e8,))
+    return list(carved) + list(schuss)
+
+
+@pytest.mark.parametrize("ski, Fz, deg, k", _cases())
+def test_cold_solve_finds_the_linear_starts_solution(ski, Fz, deg, k):
+    """28 equilibria (skis A, B; 600 and 1800 N; 15/45/70° on k = 1e8 and 3e8, schuss on
+    1e8; k_u = 10 k): the cold solve converges without the linear law's equilibrium and
+    agrees with the solve from it (a different start, the same equations)."""
+    lin = solve_equilibrium(sc.builtin_ski(ski), sc.LinearSnow(k), Fz=Fz, edging_angle_deg=deg)
+    calls = []
+
+    def linear():
+        calls.append(1)
+        return NewtonResult(lin.u, lin.Mx, True, "", lin.iterations, [], [])
+
+    snow = GrooveSnow(k)
+    kw = dict(Fz=Fz, My=0.0, Mx=None, phi0=np.radians(deg), tol=1e-7, max_iter=60, solve_linear=linear)
+    cold, _ = solve_groove(lin.disc, snow, warm_u=None, warm_Mx=None, **kw)
+    ref, _ = solve_groove(lin.disc, snow, warm_u=lin.u, warm_Mx=lin.Mx, **kw)
+    assert cold.converged and ref.converged and not calls
+    assert np.max(np.abs(cold.u[0::4] - ref.u[0::4])) < 1e-9  # h [m]
+    assert np.max(np.abs(cold.u[2::4] - ref.u[2::4])) < 1e-8  # φ [rad]
+    assert abs(cold.Mx - ref.Mx) <= 1e-6 * max(abs(ref.Mx), 1.0)
+
+
+def test_benchmark_equilibrium_needs_at_most_seven_evaluations(monkeypatch):
+    """bench_groove.py's equilibrium (ski A, k = 1e8, k_u = 10 k, 1200 N, 45°, 200
+    elements): at most 7 evaluations and 6 factorisations of the groove law (13 and 10
+    from the default start without the predictor; the issue's goal)."""
+    count = {"evaluate": 0, "factorise": 0}
+    for name in count:
+        fn = getattr(gn.GrooveNewton, name)
+
+        def wrapped(self, *args, _fn=fn, _name=name):
+            count[_name] += 1
+            return _fn(self, *args)
+
+        monkeypatch.setattr(gn.GrooveNewton, name, wrapped)
+    r = solve_equilibrium(sc.builtin_ski("A"), GrooveSnow(1e8), Fz=1200.0, edging_angle_deg=45.0)
+    assert r.converged
+    assert count["evaluate"] <= 7 and count["factorise"] <= 6, count
