@@ -362,7 +362,7 @@ def test_own_weight_only(ski_a):
     kw = dict(Fz=0.0, edging_angle_deg=0.0)
     e = {n: sc.equilibrium(ski_a, snow, n_elements=n, **kw) for n in (200, 400, 800)}
     assert not e[200].converged and "global force balance" in e[200].message
-    assert "refine the mesh" in e[200].message
+    assert "use more elements" in e[200].message
     assert e[400].converged and e[800].converged
     miss = [abs(e[n].force_residual) for n in (200, 400, 800)]
     assert miss[0] > miss[1] > miss[2] and miss[1] < 1e-3 * load

@@ -273,3 +273,71 @@ def test_fe_against_multiple_shooting_in_schuss():
     assert abs(fe[1600].deflection_at_binding - h0) < 5e-6 * abs(h0)
     assert abs(fe[1600].contact_area - ms.contact_area) < 1e-2 * ms.contact_area
     assert abs(fe[1600].max_pressure - ms.max_pressure) < 1e-3 * ms.max_pressure
+
+
+def _fine_balance(sol, law, Fz, sub=16, ng=4):
+    """Per element, the solver's own law (its floor: the maximum over its floor points
+    strictly ahead) on its converged state integrated by a composite Gauss rule of
+    ``sub x ng`` points, minus the load there: independent of the solver's Gauss rule,
+    which sums the same integrand to exactly the load."""
+    from skicarve.analyses.groove_balance import _dofs_at
+    from skicarve.analyses.groove_laws import floor_table
+    from skicarve.model import loads as L
+
+    disc, arr = sol.disc, sol.disc.arrays
+    s, wc = track_layout(float(np.max(arr.half_width)), law.n_tracks, True)
+    table = floor_table(floor_points(disc), s, sol.u, 1.0, wc, "numpy")
+    nodes = disc.sections.mesh.nodes
+    gx, gw = np.polynomial.legendre.leggauss(ng)
+    xi = ((np.arange(sub)[:, None] + 0.5 * (gx[None, :] + 1.0)) / sub).ravel()
+    le = np.diff(nodes)
+    x = (nodes[:-1, None] + le[:, None] * xi[None, :]).ravel()
+    wx = (le[:, None] * np.tile(gw / (2.0 * sub), sub)[None, :]).ravel()
+    h, phi = _dofs_at(nodes, sol.u, x)
+    a = h + np.interp(x, arr.x, arr.camber)
+    w = np.interp(x, arr.x, arr.half_width)
+    f = floor_line_reaction(law.k, law.ku, a, np.tan(phi), w, 1.0, s, table.at(x), wc=wc).reaction.f
+    dead = L.dead_load(np.interp(x, arr.x, arr.line_density), phi)
+    q = f - Fz * L.boot_hat(x, disc.boot_half_length) + dead
+    return (wx * q).reshape(le.size, -1).sum(axis=1), nodes
+
+
+def test_light_load_balance_miss_is_the_corner_peaks():
+    """User trial D3: ``solve A --Fz 0 --law groove --snow medium`` fails the balance
+    check at 200 elements. The cause, checked independently of the solver's Gauss rule:
+    integrated on 64 points an element, the solver's own law on its own converged state
+    misses the 29 N load by more than the check's tolerance (so the discrete solution,
+    not the check, is off), and nearly all of that miss lies in the elements at
+    the ends of the running length (within 2 mm of the stations where the camber has its
+    minima: corners of the piecewise-linear profile, where the pressure has a peak a
+    millimetre wide or less that the elements' Gauss points miss). Measured: 0.251 N,
+    95 % of it in those three elements. The result says so and to use more elements,
+    which is true: at 1600 elements the check passes."""
+    from skicarve.analyses.solved import BALANCE_TOL
+    from skicarve.model.constants import GRAVITY
+
+    ski = sc.builtin_ski("A")
+    law = sc.snow_preset("medium", law="groove")
+    load = ski.mass * GRAVITY
+    sol = solve_equilibrium(ski, law, Fz=0.0, edging_angle_deg=0.0, n_elements=200)
+    assert sol.converged  # by the solver's own rule
+    miss, nodes = _fine_balance(sol, law, 0.0)
+    ng = sol.disc.sections.mesh.n_gauss
+    plain = _fine_balance(sol, law, 0.0, sub=1, ng=ng)[0]  # the solver's rule, by this code
+    assert abs(plain.sum()) < 1e-9 * load  # (what the Newton method drove to zero)
+    assert abs(miss.sum()) > BALANCE_TOL * load
+    miss = miss - plain  # the quadrature error, element by element
+    arr = sol.disc.arrays
+    x, c = np.asarray(arr.x), np.asarray(arr.camber)
+    ends = [x[x < 0][np.argmin(c[x < 0])], x[x > 0][np.argmin(c[x > 0])]]
+    near = np.zeros(miss.size, bool)  # the elements within 2 mm of those stations
+    for xe in ends:
+        near |= (nodes[1:] > xe - 2e-3) & (nodes[:-1] < xe + 2e-3)
+    holding = np.flatnonzero(near)
+    assert 2 <= holding.size <= 4
+    assert abs(miss[holding].sum() - miss.sum()) < 0.1 * abs(miss.sum())
+    eq = sol.full()
+    assert not eq.converged and "global force balance" in eq.message
+    assert "corners of the ski's profile" in eq.message and "use more elements" in eq.message
+    fine = sc.equilibrium(ski, law, Fz=0.0, edging_angle_deg=0.0, n_elements=1600)
+    assert fine.converged, fine.message

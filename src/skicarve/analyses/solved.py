@@ -147,7 +147,7 @@ class Solved:
             if self.method != "fem":
                 why = "lost accuracy"
             elif groove:
-                why = "lost accuracy (refine the mesh, or a smaller unloading stiffness)"
+                why = GROOVE_QUADRATURE_ADVICE
             else:
                 why = "the mesh does not resolve the contact; try more elements"
             message = (
@@ -171,6 +171,21 @@ class Solved:
             )
         return status, message
 
+
+#: Why a converged FE solution of the groove law misses the global balance, and what
+#: helps (issue 15, user trial D3). The law has no contact-aware Gauss rule: where a
+#: corner of the ski's piecewise-linear profile is in contact (the ends of the running
+#: length, where the camber has its minima) the pressure has a peak a fraction of a
+#: millimetre wide (p = k e ahead of the corner, the stiff unloading branch behind it),
+#: which the element's Gauss points miss. Measured on ski A, Fz = 0, schuss, by a 64-point
+#: rule of the solver's own law and state (tests/test_groove_schuss.py): 0.2-0.3 N of the
+#: 29 N load, 80-100 % of it in the elements holding those two stations; the check passes
+#: from 1600 elements on medium and 3200 on hard; k_u = 3.3 k instead of 10 k misses more.
+GROOVE_QUADRATURE_ADVICE = (
+    "lost accuracy (the FE Gauss rule does not resolve the groove law's narrow pressure peaks "
+    "at corners of the ski's profile in contact, which matter under a light load on hard snow; "
+    "use more elements, up to 8-16 times as many; a smaller unloading stiffness does not help)"
+)
 
 #: Largest global force residual, relative to Fz + the ski's weight, of a result reported
 #: as converged (issue 12: "converged means balanced"); the contact-aware quadrature
