@@ -341,3 +341,65 @@ def test_light_load_balance_miss_is_the_corner_peaks():
     assert "corners of the ski's profile" in eq.message and "use more elements" in eq.message
     fine = sc.equilibrium(ski, law, Fz=0.0, edging_angle_deg=0.0, n_elements=1600)
     assert fine.converged, fine.message
+
+
+@pytest.mark.skipif(kernels("auto") is None, reason="the groove shooting needs numba")
+def test_shooting_floor_is_the_literal_running_maximum():
+    """The floors the shooting's integrator leaves (integrated past the shovel's widest
+    station from the solution's state 16 mm ahead of it) against the literal
+    ``max_{x' > x} e(x', y)`` over the stations ahead that reach the track, by brute
+    force on its own dense output (20 001 points and every break). In schuss the
+    outermost tracks (``y = ±w_max``) lie on the ski at the widest station only; the
+    integrator decided a track's presence on the piece after a break and left them at
+    NO_FLOOR (-1 m), so that the outer strip of every section near the shovel was fresh
+    snow under the interpolated floor: the shooting then missed the balance by ~1 N and
+    h(0) by up to 8e-5 of the FE's (next test)."""
+    from skicarve.model.groove import NO_FLOOR
+    from skicarve.solvers.shooting_groove import GrooveShootingProblem
+
+    ski = sc.builtin_ski("A")
+    law = GrooveSnow(1e8, 1e9)
+    kw = dict(Fz=600.0, edging_angle_deg=0.0, n_elements=400)
+    eq = sc.equilibrium(ski, law, method="multiple-shooting", **kw)
+    assert eq.converged, eq.message
+    disc = solve_equilibrium(ski, law, **kw).disc
+    arr = disc.arrays
+    prob = GrooveShootingProblem(
+        arr, law, Fz=600.0, My=0.0, boot_half_length=disc.boot_half_length, sigma=1.0, straight=True
+    )
+    x0, x1 = 0.77, 0.72  # the widest station (0.7542) between them; the solution's state at x0
+    y0 = np.array([np.interp(x0, eq.x, f) for f in (eq.h, eq.psi, eq.M, eq.Q, eq.phi, eq.N)])
+    brk = prob.breaks[(prob.breaks < x0) & (prob.breaks > x1)]
+    xe = np.unique(np.concatenate([np.linspace(x0, x1, 20_001), brk]))[::-1]
+    G_in = np.full(prob.s.size, NO_FLOOR)
+    _, _, G, _, ok, ys = prob.integrate(x0, x1, y0, 0.0, G_in, sens=False, t_eval=xe)
+    assert ok
+    a = ys[:, 0] + np.interp(xe, arr.x, arr.camber)
+    w = np.interp(xe, arr.x, arr.half_width)
+    e = section_penetrations(a, np.tan(ys[:, 4]), w, 1.0, prob.s, prob.wc)  # NO_FLOOR off the ski
+    literal = np.max(e, axis=0)
+    assert literal[0] > 0.0 and literal[-1] > 0.0  # the outermost tracks touch, at the widest station
+    assert np.max(np.abs(G - literal)) < 1e-9 * np.max(np.abs(literal))
+
+
+@pytest.mark.skipif(kernels("auto") is None, reason="the groove shooting needs numba")
+def test_hard_snow_light_load_fe_and_shooting_agree():
+    """Groove schuss at k = 3e8, 600 N (issue 15 (b): "does not converge" on skis A and
+    B). Both methods failed the balance check: the FE at 200 elements by its Gauss rule
+    at the corners of the profile (test_light_load_balance_miss_is_the_corner_peaks; it
+    passes from 800 elements), the shooting by its floor on the outermost tracks
+    (test_shooting_floor_is_the_literal_running_maximum: -1.64 N, h(0) 1.4e-4 off the
+    FE's). Now the shooting balances and agrees with FE at 1600 elements: h(0) to 3e-6
+    (measured 1.0e-6), the largest pressure to 1e-3 (5e-5) and the contact area to 1 %
+    (0.1 %)."""
+    ski = sc.builtin_ski("A")
+    law = GrooveSnow(3e8, 3e9)
+    kw = dict(Fz=600.0, edging_angle_deg=0.0)
+    ms = sc.equilibrium(ski, law, method="multiple-shooting", n_elements=400, **kw)
+    assert ms.converged, ms.message
+    fe = sc.equilibrium(ski, law, n_elements=1600, **kw)
+    assert fe.converged, fe.message
+    h0 = ms.deflection_at_binding
+    assert abs(fe.deflection_at_binding - h0) < 3e-6 * abs(h0)
+    assert abs(fe.max_pressure - ms.max_pressure) < 1e-3 * ms.max_pressure
+    assert abs(fe.contact_area - ms.contact_area) < 1e-2 * ms.contact_area

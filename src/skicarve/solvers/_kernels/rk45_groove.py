@@ -156,6 +156,11 @@ def update_modes(x, xm, Y, direction, pr, sigma, wc, s, mode, Gf, dGf, present):
         if not present[j]:
             if mode[j] == LOADING:
                 _freeze(j, x, Y, pr, sigma, wc, s, mode, Gf, dGf)
+            elif _present(x, pr, s[j], wc) and track_e(x, Y, pr, sigma, wc, s[j])[0] > Gf[j]:
+                # on the section at the break only (the outermost tracks of schuss at the
+                # widest station, w = w_max): its penetration there is part of the floor,
+                # as it is of the FE's floor, which has every station among its points
+                _freeze(j, x, Y, pr, sigma, wc, s, mode, Gf, dGf)
             continue
         e, de = track_e(x, Y, pr, sigma, wc, s[j])
         if mode[j] == LOADING or e >= Gf[j]:
