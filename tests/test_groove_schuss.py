@@ -254,12 +254,11 @@ def test_fe_against_multiple_shooting_in_schuss():
     """FE and multiple shooting (integrated from the shovel with the floors on the same
     straight tracks) agree in schuss: Mx = 0 and φ = 0 in both (before: FE -1.016, the
     shooting -1.130 N m), h(0) to 5e-6, the contact area to 1 % and the largest
-    pressure to 1e-3. Measured (ski A, 1200 N, k = 1e8, k_u = 10 k): the FE's h(0) moves
-    by 1.0e-8, 3.3e-9, 1.4e-9 m from 400 to 3200 elements and lies 1.6-1.8e-8 m (2.2e-6)
-    from the shooting's; contact 0.04495 against 0.04482 m² (0.27 %), p_max 61332 against
-    61344 Pa (1.9e-4). That gap does not shrink with the FE mesh: it is of the same
-    order as the shooting's own post-processing miss of the balance (0.98 N of 1229 N,
-    FE 0.02-0.1 N)."""
+    pressure to 1e-3. Measured (ski A, 1200 N, k = 1e8, k_u = 10 k), session 11, after
+    the shooting's floor on the outermost tracks was fixed: h(0) 9.7e-7 and 5.3e-7 off
+    at 800 and 1600 elements, contact 0.044954 against 0.044943 m² (0.02 %), p_max
+    61332.6 against 61331.8 Pa (1.3e-5); the shooting's balance miss 0.029 N of 1229 N
+    (before the fix 0.98 N, which set a gap of 2.2e-6 in h(0) and 0.27 % in contact)."""
     ski = sc.builtin_ski("A")
     law = GrooveSnow(K, KU)
     kw = dict(Fz=1200.0, edging_angle_deg=0.0)
