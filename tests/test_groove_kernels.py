@@ -396,3 +396,58 @@ def test_section_runs_match_the_per_track_section(groove_state, sigma, straight)
     assert tracks > 300
     if sigma > 0 and not straight:  # the solved case (u edged to +45°): most tracks on a line
         assert runs < tracks / 2, (tracks, runs)
+
+
+@pytest.mark.parametrize("sigma", [1.0, -1.0])
+def test_floor_kernel_is_the_numpy_floor(groove_state, sigma):
+    """groove_floor (the penetrations folded into the suffix maximum in one backward
+    sweep) against the numpy reference (section_penetrations, then suffix_argmax) at the
+    kernel's own a and tan φ: the same floor and argmax, bit for bit, on the tracks it
+    computes; a and tan φ those of FloorPoints.fields to round-off."""
+    disc, snow, kw, u, Mx = groove_state
+    nt = GrooveNewton(disc, snow, backend="numba", **{**kw, "sigma": sigma})
+    pts, m = nt.pts, nt.s.size
+    npt = pts.x.size
+    at, tt, e = np.empty(npt), np.empty(npt), np.empty((npt, m))
+    G, KK = np.full((npt, m), gk.NO_FLOOR), np.full((npt, m), -1, np.int64)
+    m_eff = gk.groove_floor(u, pts.el, pts.N, pts.camber, nt.w, sigma, nt.wc, nt.s, at, tt, e, G, KK, m)
+    g_ref, kk_ref = suffix_argmax(section_penetrations(at, tt, nt.w, sigma, nt.s, nt.wc))
+    assert 1 < m_eff <= m
+    assert np.array_equal(G[:, :m_eff], g_ref[:, :m_eff])
+    assert np.array_equal(KK[:, :m_eff], kk_ref[:, :m_eff])
+    assert np.count_nonzero(KK[:, :m_eff] >= 0) > npt  # floors from points ahead
+    a_ref, t_ref = pts.fields(u)
+    assert np.max(np.abs(at - a_ref)) < 1e-15 and np.max(np.abs(tt - t_ref)) < 1e-14
+
+
+@pytest.mark.parametrize("r", [0, 1, 2, 3, 4, 7])
+def test_woodbury_factor_against_dense_solves(r):
+    """woodbury_factor (its band solves four columns at a time, the last block padded)
+    with r low-rank columns (V by rows of four dofs, as far_coupling gives it) on a
+    random diagonally dominant band: ``Z = B⁻¹ U``, ``S⁻¹ = (I + Vᵀ Z)⁻¹`` and ``xe =
+    (B + U Vᵀ)⁻¹ extra`` against numpy's dense solves."""
+    rng = np.random.default_rng(20 + r)
+    n = 96
+    B = np.zeros((n, n))
+    for i in range(n):
+        for j in range(max(0, i - WKL), min(n, i + (WKU if rng.random() < 0.1 else 7) + 1)):
+            B[i, j] = rng.standard_normal()
+        B[i, i] = 30.0 + rng.random()
+    W = np.zeros((n, WKL + WKU + 1))
+    i, j = np.nonzero(B)
+    W[i, WKL + j - i] = B[i, j]
+    U = rng.standard_normal((n, r))
+    v_idx = rng.integers(0, n, (r, 4)).astype(np.int64)
+    v_val = rng.standard_normal((r, 4))
+    V = np.zeros((n, r))
+    np.add.at(V, (v_idx, np.arange(r)[:, None]), v_val)
+    extra = rng.standard_normal(n)
+    last, Z, Sinv, xe = np.empty(n, np.int64), np.empty((n, r)), np.empty((r, r)), np.empty(n)
+    code = gk.woodbury_factor(W, U, extra, True, v_idx, v_val, 1e8, last, Z, Sinv, xe)
+    assert code == 0
+    Z_ref = np.linalg.solve(B, U)
+    assert np.max(np.abs(Z - Z_ref), initial=0.0) < 1e-12 * max(1.0, np.max(np.abs(Z_ref), initial=0.0))
+    S_ref = np.eye(r) + V.T @ Z_ref
+    assert np.max(np.abs(Sinv @ S_ref - np.eye(r)), initial=0.0) < 1e-10
+    x_ref = np.linalg.solve(B + U @ V.T, extra)
+    assert np.max(np.abs(xe - x_ref)) < 1e-10 * np.max(np.abs(x_ref))

@@ -20,7 +20,7 @@ from .groove_section import groove_section_runs
 _U = np.uint64  # cast of an index known to be >= 0 (see linalg.block_lu)
 
 
-@jit
+@jit(inline="always")
 def _pair(i, el, gi, q, sa, sb, sal, sbl, pel, pN, N, wg, W, far_i, far_q, far_v, nfar):
     """The couplings of point i (element el, Gauss point gi) to the floor point q ahead,
     summed over the tracks whose floor is q's line (the runs of
@@ -91,17 +91,16 @@ def groove_assemble(
         b = 4 * e
         for g in range(ng):
             h = 0.0
-            phi = 0.0
             for ia in range(4):
-                d = b + ia + (ia & 2)
-                h += N[_U(e), _U(g), _U(ia)] * u[_U(d)]
-                phi += N[_U(e), _U(g), _U(ia)] * u[_U(d + 2)]
-            cphi = math.cos(phi)
-            sphi = math.sin(phi)
-            t = sphi / cphi
+                h += N[_U(e), _U(g), _U(ia)] * u[_U(b + ia + (ia & 2))]
             pt = e * ng + g
             a = h + camber[_U(e), _U(g)]
             ip = gpos[_U(pt)]
+            # tan φ as groove_floor computed it at this point (the same φ: the same dofs
+            # and Hermite values); cos φ, sin φ from it (|φ| < π/2): no sin, cos, tan here
+            t = tt[_U(ip)]
+            cphi = 1.0 / math.sqrt(1.0 + t * t)
+            sphi = t * cphi
             groove_section_runs(
                 k, ku, a, t, half_width[_U(e), _U(g)], sigma, wc, s, G, KK, pw, ip, jac, PQ, PV, out
             )

@@ -53,19 +53,24 @@ def wide_lu_profile(W, max_growth, last):
         while c > 0 and W[_U(i), _U(WKL + c)] == 0.0:
             c -= 1
         last[_U(i)] = i + c
+    nc = W.shape[1]
+    F = W.reshape(n * nc)  # (flat: the row updates as runs of one array, ~2x faster)
     for k in range(n):
-        p = W[_U(k), WKL]
+        pk = k * nc + WKL  # the diagonal of row k
+        p = F[_U(pk)]
         if p == 0.0 or not abs(p) <= limit:
             return False
         ip = 1.0 / p
         lastk = last[_U(k)]
+        wk = lastk - k
         for i in range(k + 1, min(n, k + WKL + 1)):
-            lk = W[_U(i), _U(WKL + k - i)] * ip
-            W[_U(i), _U(WKL + k - i)] = lk
+            pi = i * nc + WKL + k - i  # the entry (i, k)
+            lk = F[_U(pi)] * ip
+            F[_U(pi)] = lk
             if lk == 0.0:
                 continue
-            for j in range(k + 1, lastk + 1):
-                W[_U(i), _U(WKL + j - i)] -= lk * W[_U(k), _U(WKL + j - k)]
+            for c in range(1, wk + 1):
+                F[_U(pi + c)] -= lk * F[_U(pk + c)]
             last[_U(i)] = max(last[_U(i)], lastk)
     return True
 
@@ -91,6 +96,46 @@ def wide_solve_many(W, last, Bm, X):
         ip = 1.0 / W[_U(i), WKL]
         for c in range(r):
             X[_U(i), _U(c)] *= ip
+
+
+@jit
+def _solve_four(W, last, X, c0):
+    """``X[:, c0:c0 + 4] = A⁻¹ X[:, c0:c0 + 4]`` in place (the factors of
+    :func:`wide_lu_profile`, its profile ``last``): four columns at once in local
+    accumulators (independent chains of multiply-adds, no store between them; ~2x
+    faster than the sweep of :func:`wide_solve_many`)."""
+    n = W.shape[0]
+    for i in range(n):
+        a0 = X[_U(i), _U(c0)]
+        a1 = X[_U(i), _U(c0 + 1)]
+        a2 = X[_U(i), _U(c0 + 2)]
+        a3 = X[_U(i), _U(c0 + 3)]
+        for j in range(max(0, i - WKL), i):
+            lk = W[_U(i), _U(WKL + j - i)]
+            a0 -= lk * X[_U(j), _U(c0)]
+            a1 -= lk * X[_U(j), _U(c0 + 1)]
+            a2 -= lk * X[_U(j), _U(c0 + 2)]
+            a3 -= lk * X[_U(j), _U(c0 + 3)]
+        X[_U(i), _U(c0)] = a0
+        X[_U(i), _U(c0 + 1)] = a1
+        X[_U(i), _U(c0 + 2)] = a2
+        X[_U(i), _U(c0 + 3)] = a3
+    for i in range(n - 1, -1, -1):
+        a0 = X[_U(i), _U(c0)]
+        a1 = X[_U(i), _U(c0 + 1)]
+        a2 = X[_U(i), _U(c0 + 2)]
+        a3 = X[_U(i), _U(c0 + 3)]
+        for j in range(i + 1, last[_U(i)] + 1):
+            uk = W[_U(i), _U(WKL + j - i)]
+            a0 -= uk * X[_U(j), _U(c0)]
+            a1 -= uk * X[_U(j), _U(c0 + 1)]
+            a2 -= uk * X[_U(j), _U(c0 + 2)]
+            a3 -= uk * X[_U(j), _U(c0 + 3)]
+        ip = 1.0 / W[_U(i), WKL]
+        X[_U(i), _U(c0)] = a0 * ip
+        X[_U(i), _U(c0 + 1)] = a1 * ip
+        X[_U(i), _U(c0 + 2)] = a2 * ip
+        X[_U(i), _U(c0 + 3)] = a3 * ip
 
 
 @jit
@@ -229,13 +274,14 @@ def woodbury_factor(W, U, extra, has_extra, v_idx, v_val, max_growth, last, Z, S
         return 1
     n = W.shape[0]
     r = U.shape[1]
-    X = np.empty((n, r + 1))
+    nb = (r + 4) // 4  # blocks of four columns (:func:`_solve_four`), the last padded
+    X = np.zeros((n, 4 * nb))
     for i in range(n):
         for c in range(r):
             X[_U(i), _U(c)] = U[_U(i), _U(c)]
         X[_U(i), _U(r)] = extra[_U(i)] if has_extra else 0.0
-    B = X.copy()
-    wide_solve_many(W, last, B, X)
+    for b in range(nb):
+        _solve_four(W, last, X, 4 * b)
     for i in range(n):
         for c in range(r + 1):
             if not math.isfinite(X[_U(i), _U(c)]):

@@ -41,7 +41,7 @@ def suffix_floor(e, g, kk, m):
             kk[_U(i), _U(j)] = arg[_U(j)]
 
 
-@jit
+@jit(inline="always")
 def _above(lo, hi, q0, q1, lev):
     """The part ``[r0, r1]`` of ``[q0, q1]`` where the linear function with the values lo,
     hi at its ends exceeds lev (``r0 = r1`` when nowhere)."""
@@ -59,7 +59,7 @@ def _above(lo, hi, q0, q1, lev):
     return zc, max(q1, zc)
 
 
-@jit
+@jit(inline="always")
 def _track_range(E, T, s):
     """The track intervals ``j0 .. j1 - 1`` on which ``e = E - T s`` can be positive
     (``s < E/T`` for T > 0, ``s > E/T`` for T < 0); ``j1 = 0``: none."""
@@ -78,7 +78,7 @@ def _track_range(E, T, s):
     return j0, j1
 
 
-@jit
+@jit(inline="always")
 def track_centre(w, wc):
     """The track coordinate of the section's centre line ``y = 0`` [m]: ``max(w, wc)``
     (:func:`skicarve.model.groove.track_centre`; ``wc = 0``: the carve's tracks from the
@@ -87,7 +87,17 @@ def track_centre(w, wc):
     return max(w, wc)
 
 
-@jit
+@jit(inline="always")
+def _fraction(Sb, sl, sr):
+    """The fraction of the track interval ``[sl, sr]`` up to ``Sb`` (clipped to [0, 1]);
+    1 without a division where ``Sb = sr`` (every interval but a section's last: the
+    same bits, ``x / x = 1``)."""
+    if Sb == sr:
+        return 1.0
+    return min(max((Sb - sl) / (sr - sl), 0.0), 1.0)
+
+
+@jit(inline="always")
 def _loading(E, T, hi, s, G, i, j0, j1, Sa, Ga):
     """Whether ``e >= g`` at every node of the intervals ``j0 .. j1 - 1`` that
     :func:`groove_section` visits (then everywhere on them: both are linear in between)."""
@@ -99,7 +109,7 @@ def _loading(E, T, hi, s, G, i, j0, j1, Sa, Ga):
         sl = s[_U(j)]
         sr = s[_U(j + 1)]
         Sb = min(sr, hi)
-        lam = min(max((Sb - sl) / (sr - sl), 0.0), 1.0)
+        lam = _fraction(Sb, sl, sr)
         Gb = G[_U(i), _U(j)] + lam * (G[_U(i), _U(j + 1)] - G[_U(i), _U(j)])
         if Gb > E - T * Sb:
             return False
@@ -107,7 +117,7 @@ def _loading(E, T, hi, s, G, i, j0, j1, Sa, Ga):
     return True
 
 
-@jit
+@jit(inline="always")
 def _piece(k, ku, E, T, yc, sigma, Sa, Ga, dG, P0, P1, level, acc):
     """Add the integrals of one linear piece ``[P0, P1]`` of the pressure (floor ``Ga +
     dG (q - Sa)``, penetration ``E - T q``, lever ``y = σ (q - yc)``) to ``acc``: the
@@ -144,7 +154,7 @@ def _piece(k, ku, E, T, yc, sigma, Sa, Ga, dG, P0, P1, level, acc):
     return cg, h6, q0, qm, q1
 
 
-@jit
+@jit(inline="always")
 def _piece_floor_derivative(cg, h6, q0, qm, q1, yc, sigma, sl, sr, i, j, A, B):
     """Add the derivatives of f3, m3 on a piece with respect to the floor at the track
     nodes j, j + 1 (``∂p/∂g = -cg`` times the nodes' hat functions on ``[sl, sr]``)."""
@@ -165,18 +175,20 @@ def _piece_floor_derivative(cg, h6, q0, qm, q1, yc, sigma, sl, sr, i, j, A, B):
     B[_U(i), _U(j + 1)] += g6 * (hr0 * y0 + 4.0 * hrm * ym + hr1 * y1)
 
 
-@jit
+@jit(inline="always")
 def _start(E, T, lo, hi, s):
     """The first track interval j0 that :func:`groove_section` visits, the last node j1
     (``j1 <= j0``: none) and the start ``Sa`` (the section's first point ``lo`` or the
     first track on which e can be positive, clipped to ``[lo, hi]``)."""
     j0, j1 = _track_range(E, T, s)
-    jl = min(max(int(np.searchsorted(s, lo, side="right")) - 1, 0), s.size - 2)
+    jl = 0  # (lo below the second track, always in a carve: lo = 0; no bisection)
+    if lo >= s[1]:
+        jl = min(max(int(np.searchsorted(s, lo, side="right")) - 1, 0), s.size - 2)
     j0 = max(j0, jl)
     return j0, j1, min(max(s[_U(j0)], lo), hi)
 
 
-@jit
+@jit(inline="always")
 def _start_floor(s, G, i, j0, Sa):
     """The floor at the start ``Sa`` of :func:`_start`, interpolated on the tracks as
     the numpy code does (clipped to the section: the value there)."""
@@ -189,7 +201,7 @@ def _start_floor(s, G, i, j0, Sa):
     return G[_U(i), _U(j0)]
 
 
-@jit
+@jit(inline="always")
 def _linear_out(k, a, t, w, El, T, out):
     """``out[0:7]`` of a section loading on its whole contact (e >= g): the compaction
     (linear) law in closed form, and its largest pressure."""
@@ -201,6 +213,27 @@ def _linear_out(k, a, t, w, El, T, out):
     out[4] = lmt
     out[5] = lw
     out[6] = max(max(k * El, k * (El - T * 2.0 * w)), 0.0)
+
+
+@jit(inline="always")
+def _split_segment(E, T, Sa, Sb, Ga, Gb):
+    """Where the penetration ``e = E - T s`` crosses the floor (``Ga``, ``Gb`` at the ends,
+    linear in between) on the track segment ``[Sa, Sb]`` of a section: ``(active, sm,
+    dG)``, ``active`` False when the segment is empty or ``e <= 0`` on all of it (nothing
+    to integrate), ``sm`` the crossing (``Sb`` when e and the floor do not cross), ``dG``
+    the floor's slope. The pieces ``[Sa, sm]`` and ``[sm, Sb]`` are each on one branch of
+    the law (:func:`_piece`)."""
+    ea = E - T * Sa
+    eb = E - T * Sb
+    if not (max(ea, eb) > 0.0 and Sb > Sa):
+        return False, Sb, 0.0
+    d0 = Ga - ea
+    d1 = Gb - eb
+    sm = Sb
+    if (d0 > 0.0) != (d1 > 0.0):
+        sm = Sa + (Sb - Sa) * d0 / (d0 - d1)
+    sm = min(max(sm, Sa), Sb)
+    return True, sm, (Gb - Ga) / (Sb - Sa)
 
 
 @jit
@@ -249,21 +282,12 @@ def groove_section(k, ku, a, t, w, sigma, wc, s, G, i, level, deriv, A, B, out):
             break
         sl = s[_U(j)]
         sr = s[_U(j + 1)]
-        dsv = sr - sl
         Sb = min(sr, hi)
-        lam = min(max((Sb - sl) / dsv, 0.0), 1.0)
+        lam = _fraction(Sb, sl, sr)
         g0 = G[_U(i), _U(j)]
         Gb = g0 + lam * (G[_U(i), _U(j + 1)] - g0)
-        ea = E - T * Sa
-        eb = E - T * Sb
-        if max(ea, eb) > 0.0 and Sb > Sa:
-            d0 = Ga - ea
-            d1 = Gb - eb
-            sm = Sb
-            if (d0 > 0.0) != (d1 > 0.0):
-                sm = Sa + (Sb - Sa) * d0 / (d0 - d1)
-            sm = min(max(sm, Sa), Sb)
-            dG = (Gb - Ga) / (Sb - Sa)
+        active, sm, dG = _split_segment(E, T, Sa, Sb, Ga, Gb)
+        if active:
             for piece in range(2):
                 P0 = Sa if piece == 0 else sm
                 P1 = sm if piece == 0 else Sb
@@ -313,7 +337,8 @@ def groove_floor(u, pel, pN, camber, half_width, sigma, wc, s, at, tt, e, G, KK,
     :class:`skicarve.analyses.groove_laws.FloorPoints`: element ``pel``, Hermite values
     ``pN``, camber and half width, sorted by x) and the floor ``G`` with its argmax
     ``KK`` over them, of the dofs ``u`` (tracks centred as ``wc`` says:
-    :func:`track_centre`); ``e`` is work space (n_points, m).
+    :func:`track_centre`); ``e`` (n_points, m) is not used (the penetrations are
+    folded into the suffix maximum as they are computed).
 
     Only the tracks up to the last one any section can touch are computed (the others
     cannot change a reaction); returns their number m_eff. The rest of G is
@@ -341,16 +366,29 @@ def groove_floor(u, pel, pN, camber, half_width, sigma, wc, s, at, tt, e, G, KK,
         j0, j1 = _track_range(T * yc - a, T, s)
         if j1 > j0:
             m_eff = max(m_eff, j1 + 1)
+    # the penetrations of each point on the tracks and their suffix maximum
+    # (:func:`suffix_floor`) in one backward sweep
     w = half_width
-    for i in range(n):
-        T = sigma * tt[_U(i)]
-        yc = track_centre(w[_U(i)], wc)
-        E = T * yc - at[_U(i)]
-        lim = (yc + w[_U(i)]) * (1 + 1e-12)
-        low = (yc - w[_U(i)]) - 1e-12 * lim
+    best = np.full(m_eff, -math.inf)
+    arg = np.full(m_eff, -1, np.int64)
+    for j in range(m_eff):
+        G[_U(n - 1), _U(j)] = NO_FLOOR
+        KK[_U(n - 1), _U(j)] = -1
+    for i in range(n - 2, -1, -1):
+        q = i + 1
+        T = sigma * tt[_U(q)]
+        yc = track_centre(w[_U(q)], wc)
+        E = T * yc - at[_U(q)]
+        lim = (yc + w[_U(q)]) * (1 + 1e-12)
+        low = (yc - w[_U(q)]) - 1e-12 * lim
         for j in range(m_eff):
-            e[_U(i), _U(j)] = E - T * s[_U(j)] if low <= s[_U(j)] <= lim else NO_FLOOR
-    suffix_floor(e, G, KK, m_eff)
+            sj = s[_U(j)]
+            v = E - T * sj if low <= sj <= lim else NO_FLOOR
+            take = v >= best[_U(j)]
+            best[_U(j)] = v if take else best[_U(j)]
+            arg[_U(j)] = q if take else arg[_U(j)]
+            G[_U(i), _U(j)] = best[_U(j)]
+            KK[_U(i), _U(j)] = arg[_U(j)]
     for i in range(n):
         for j in range(m_eff, min(m_prev, m)):
             G[_U(i), _U(j)] = NO_FLOOR
@@ -389,7 +427,7 @@ def floor_table_rows(u, pel, pN, camber, half_width, sigma, wc, s, rev):
             rev[_U(i), _U(j)] = max(v, rev[_U(i + 1), _U(j)])
 
 
-@jit
+@jit(inline="always")
 def _label(KK, pw, wc, s, i, j):
     """The floor point whose line the floor on track j of row i is (``KK[i, j]``), or -1
     where there is none or the track lies beside that point's section (``[y_c - w, y_c +
@@ -405,7 +443,7 @@ def _label(KK, pw, wc, s, i, j):
     return q
 
 
-@jit
+@jit(inline="always")
 def _add_run(PQ, PV, nr, q, da, db, dal, dbl):
     """Add a floor derivative on the floor point q (``Σ A, Σ B, Σ A (w_q - s), Σ B (w_q -
     s)``) to the runs ``PQ, PV`` of :func:`groove_section_runs`: to the last run when it
@@ -424,7 +462,7 @@ def _add_run(PQ, PV, nr, q, da, db, dal, dbl):
     return nr + 1
 
 
-@jit
+@jit(inline="always")
 def _segment_derivative(cg, h6, q0, qm, q1, yc, sigma, sl, sr, wl, wr, pure, dv):
     """Add the floor derivatives of one piece ``[q0, q1]`` of a segment ``[sl, sr]`` of a
     section centred at ``yc`` to ``dv`` (8,): on a pure segment (one floor point's line,
@@ -519,19 +557,11 @@ def groove_section_runs(k, ku, a, t, w, sigma, wc, s, G, KK, pw, i, deriv, PQ, P
         sl = s[_U(j)]
         sr = s[_U(jb)]
         Sb = min(sr, hi)
-        lam = min(max((Sb - sl) / (sr - sl), 0.0), 1.0)
+        lam = _fraction(Sb, sl, sr)
         g0 = G[_U(i), _U(j)]
         Gb = g0 + lam * (G[_U(i), _U(jb)] - g0)
-        ea = E - T * Sa
-        eb = E - T * Sb
-        if max(ea, eb) > 0.0 and Sb > Sa:
-            d0 = Ga - ea
-            d1 = Gb - eb
-            sm = Sb
-            if (d0 > 0.0) != (d1 > 0.0):
-                sm = Sa + (Sb - Sa) * d0 / (d0 - d1)
-            sm = min(max(sm, Sa), Sb)
-            dG = (Gb - Ga) / (Sb - Sa)
+        active, sm, dG = _split_segment(E, T, Sa, Sb, Ga, Gb)
+        if active:
             for q in range(8):
                 dv[q] = 0.0
             # the levers y_q - s of the tracks' points (only where the label is one)
