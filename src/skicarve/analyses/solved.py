@@ -183,8 +183,8 @@ class Solved:
 #: from 1600 elements on medium and 3200 on hard; k_u = 3.3 k instead of 10 k misses more.
 GROOVE_QUADRATURE_ADVICE = (
     "lost accuracy (the FE Gauss rule does not resolve the groove law's narrow pressure peaks "
-    "at corners of the ski's profile in contact, which matter under a light load on hard snow; "
-    "use more elements, up to 8-16 times as many; a smaller unloading stiffness does not help)"
+    "at corners of the ski's profile in contact, which matter under a light load on hard snow, "
+    "and a smaller unloading stiffness does not help; use more elements, up to 8-16 times as many)"
 )
 
 #: Largest global force residual, relative to Fz + the ski's weight, of a result reported
