@@ -376,6 +376,26 @@ def test_own_weight_only(ski_a):
     assert np.max(lin.edge_penetration_x[x < -0.3]) < 0.9 * np.max(lin.edge_penetration_x[x > 0.5])
 
 
+def test_stiff_unloading_balance_miss_says_more_elements(ski_a):
+    """User trial 11, D2: a stiff unloading law (k_u = 1000 k) at 200 elements misses the
+    global balance where the afterbody leaves its groove over a window g k/k_u wide; the
+    message must not say that a smaller k_u does not help (100 k passes) and must end with
+    the advice that works: at 1600 elements the same case passes the balance check, which
+    evaluates the law afresh at the post-processing's own points."""
+    from skicarve.model.constants import GRAVITY
+
+    kw = dict(Fz=1200.0, edging_angle_deg=45.0)
+    coarse = sc.equilibrium(ski_a, GrooveSnow(1e8, 1e11), n_elements=200, **kw)
+    assert not coarse.converged and "global force balance" in coarse.message
+    assert "does not help" not in coarse.message
+    assert coarse.message.endswith("use more elements, up to 8-16 times as many)")
+    softer = sc.equilibrium(ski_a, GrooveSnow(1e8, 1e10), n_elements=200, **kw)
+    fine = sc.equilibrium(ski_a, GrooveSnow(1e8, 1e11), n_elements=1600, **kw)
+    for res in (softer, fine):
+        assert res.converged
+        assert abs(res.force_residual) < 1e-3 * (1200.0 + ski_a.mass * GRAVITY)
+
+
 def test_afterbody_keeps_the_depth_of_the_most_loaded_part(ski_a, ku_series):
     """VALIDATION.md: with compaction that stays, the afterbody keeps nearly the depth
     of the most loaded part (the Innsbruck sledge experiments)."""

@@ -181,10 +181,14 @@ class Solved:
 #: rule of the solver's own law and state (tests/test_groove_schuss.py): 0.2-0.3 N of the
 #: 29 N load, 80-100 % of it in the elements holding those two stations; the check passes
 #: from 1600 elements on medium and 3200 on hard; k_u = 3.3 k instead of 10 k misses more.
+#: A stiff unloading law has the same trouble where the afterbody leaves its groove (the
+#: window of width g k / k_u is narrow): ski A, k = 1e8, 1200 N, 45 deg, 200 elements fails
+#: at k_u = 1000 k and passes at 100 k and at 1600 elements (user trial 11, D2).
 GROOVE_QUADRATURE_ADVICE = (
-    "lost accuracy (the FE Gauss rule does not resolve the groove law's narrow pressure peaks "
-    "at corners of the ski's profile in contact, which matter under a light load on hard snow, "
-    "and a smaller unloading stiffness does not help; use more elements, up to 8-16 times as many)"
+    "lost accuracy (the FE Gauss rule does not resolve the groove law's narrow pressure peaks: "
+    "at corners of the ski's profile in contact, which matter under a light load, and where a "
+    "stiff unloading law ends the contact over a short stretch; use more elements, up to 8-16 "
+    "times as many)"
 )
 
 #: Largest global force residual, relative to Fz + the ski's weight, of a result reported
