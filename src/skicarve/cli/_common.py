@@ -564,6 +564,20 @@ def fmt_moment(v, scale: float, digits: int = 4) -> str:
 ROUNDOFF_MOMENT = 1e-12
 
 
+def fmt_angle(v, digits: int = 4) -> str:
+    """``fmt(v, "deg")``, but 0 where ``|v|`` is at most :data:`ROUNDOFF_ANGLE` [deg]: the
+    round-off of an angle that is zero by symmetry, e.g. φ(0) = -1.8e-33 deg of the multiple
+    shooting in schuss (--json keeps the value)."""
+    if isinstance(v, float) and abs(v) <= ROUNDOFF_ANGLE:
+        v = 0.0
+    return fmt(v, "deg", digits)
+
+
+#: Angle [deg] at or below which :func:`fmt_angle` prints 0 (a radian's round-off is
+#: ~1e-16; 1e-10 deg leaves every angle a solver resolves).
+ROUNDOFF_ANGLE = 1e-10
+
+
 def stderr_line(text: str) -> None:
     """One line on stderr, at most 240 characters: a longer one keeps its start and, after
     "…", its last clause (after the last "; ", where the messages give their advice)."""

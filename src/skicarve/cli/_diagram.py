@@ -133,6 +133,7 @@ def cmd_diagram(args) -> int:
             traverse_deg=angles,
             angulation_deg=args.angulation,
             progress=progress(args, "traverse angles"),
+            n_elements=args.n_elements,
             backend=backend,
         )
     except Interrupted as exc:

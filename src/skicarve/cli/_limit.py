@@ -103,6 +103,7 @@ def cmd_limit(args) -> int:
                 b,
                 angulation_deg=args.angulation,
                 criterion=crit,
+                n_elements=args.n_elements,
                 backend=backend,
             )
             rows.append(lim.summary())

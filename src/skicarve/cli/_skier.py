@@ -8,8 +8,9 @@ from __future__ import annotations
 from collections.abc import Callable
 from pathlib import Path
 
+from .._errors import InputError
 from ..solvers.backend import Backend, preferred
-from ._common import check_cells, check_range, fmt_num, number, parse_span, stderr_line
+from ._common import check_cells, check_range, fmt_num, integer, number, parse_span, stderr_line
 from ._snow_ski import SNOW_FLAGS
 
 FLAGS = {
@@ -20,6 +21,7 @@ FLAGS = {
     "traverse_deg": "--traverse",
     "angulation_deg": "--angulation",
     "speeds": "--speeds",
+    "n_elements": "--n-elements",
 }
 
 #: Loading the compiled kernels costs ~0.7 s per process; they save ~7 ms per carved turn
@@ -93,7 +95,8 @@ def ready_kernels(backend: Backend, notice_s: float = WAIT_NOTICE_S) -> str | No
 
 
 def _add_skier_args(p, *, speed: bool, traverse: str, traverse_help: str) -> None:
-    """SKI, --mass, [--speed], --slope, --traverse, --angulation (turn, limit, diagram)."""
+    """SKI, --mass, [--speed], --slope, --traverse, --angulation, --n-elements (turn, limit,
+    diagram)."""
     p.add_argument("ski", metavar="SKI", help="ski file (.toml, or .csv of stations) or a built-in name")
     p.add_argument("--mass", type=number, required=True, help="skier mass [kg], (0, 300]")
     if speed:
@@ -101,6 +104,12 @@ def _add_skier_args(p, *, speed: bool, traverse: str, traverse_help: str) -> Non
     p.add_argument("--slope", type=number, required=True, help="slope [deg], 0 to 60")
     p.add_argument("--traverse", default=traverse, help=traverse_help)
     p.add_argument("--angulation", type=number, default=0.0, help="angulation [deg], 0 to 60 (default 0)")
+    p.add_argument(
+        "--n-elements",
+        type=integer,
+        default=200,
+        help="finite elements of each equilibrium, 10 to 100000 (default 200)",
+    )
 
 
 def _check_skier(args) -> None:
@@ -110,6 +119,9 @@ def _check_skier(args) -> None:
         check_range("--speed", args.speed, 0.0, 60.0, "m/s", lo_open=True)
     check_range("--slope", args.slope, 0.0, 60.0, "deg")
     check_range("--angulation", args.angulation, 0.0, 60.0, "deg")
+    n = getattr(args, "n_elements", None)
+    if n is not None and not 10 <= n <= 100_000:  # (solve's range and words)
+        raise InputError("--n-elements", f"expected [10, 100000], got {n}")
 
 
 def parse_angles(text: str, *, force: bool = True) -> list[float]:

@@ -13,6 +13,7 @@ from ..solvers.backend import numba_wanted, preferred
 from ._common import (
     EXIT_NOT_CONVERGED,
     fmt,
+    fmt_angle,
     fmt_moment,
     integer,
     json_value,
@@ -68,7 +69,7 @@ def register(sub) -> None:
         "--json",
         action="store_true",
         help="print one JSON object (the table prints a moment below 1e-12 of (Fz + the ski's "
-        "weight) x its length as 0: round-off; the JSON keeps it)",
+        "weight) x its length, and an angle below 1e-10 deg, as 0: round-off; the JSON keeps it)",
     )
     s.set_defaults(func=cmd_solve, flags=FLAGS)
 
@@ -102,7 +103,7 @@ def cmd_solve(args) -> int:
         backend=backend,
     )
     if args.json:
-        print(json.dumps({k: json_value(v) for k, v in res.summary().items()}))
+        print(json.dumps(_solve_json(res)))
     else:
         print(f"skicarve solve: {ski.name} on {describe_snow(snow)}")
         if not res.converged:
@@ -116,7 +117,7 @@ def cmd_solve(args) -> int:
                     ("normal force Fz", fmt(res.Fz, "N")),
                     ("edging moment Mx", fmt_moment(res.Mx, scale)),
                     ("forward-lean torque My", fmt(res.My, "N m")),
-                    ("edging angle φ(0)", fmt(res.edging_angle_deg, "deg")),
+                    ("edging angle φ(0)", fmt_angle(res.edging_angle_deg)),
                     ("contact A_c/A", fmt(res.contact_ratio * 100, "%", 3)),
                     (
                         "max pressure",
@@ -137,3 +138,15 @@ def cmd_solve(args) -> int:
     if note is not None:  # converged by its own Gauss rule, not by an independent one
         stderr_line(f"skicarve: warning: {note} (--n-elements; now {args.n_elements})")
     return 0
+
+
+def _solve_json(res) -> dict:
+    """The JSON object of ``solve --json``: the result's summary, its message (why it did
+    not converge, or what it converged to) and the independently re-integrated force
+    balance [N] of the groove law (null when not computed)."""
+    out = {k: json_value(v) for k, v in res.summary().items()}
+    out["message"] = res.message
+    if not res.converged:  # (no carve-or-skid verdict of an unconverged iterate)
+        out.update({key: None for key in ("verdict", "skid_status") if key in out})
+    out["reintegrated_force_residual_N"] = json_value(res.reintegrated_force_residual)
+    return out

@@ -9,6 +9,7 @@ import json
 from pathlib import Path
 
 from .._errors import Interrupted, NoCarvedTurnError
+from ..analyses.groove_balance import reintegration_note
 from ..solvers.backend import Backend
 from ._common import (
     EXIT_INTERRUPTED,
@@ -86,7 +87,8 @@ def _turn_table(sweep, yc: bool) -> None:
             f"{fmt_num(b, '>8.1f')} {fmt(t.radius, '', 4):>8} {fmt_num(t.edging_angle_deg, '>8.1f')} "
             f"{fmt_num(t.edging_moment, '>9.1f')} {fmt_num(t.contact_ratio * 100, '>9.1f')} "
             f"{fmt_num(t.max_pressure / 1e3, '>11.0f')} {_ratio(t.shear_margin)} "
-            f"{'yes' if t.converged else 'NO':<9}" + (f"  {t.verdict()}" if yc else "")
+            f"{'yes' if t.converged else 'NO':<9}"
+            + (f"  {t.verdict() if t.converged else '- (did not converge)'}" if yc else "")
         )
 
 
@@ -122,6 +124,7 @@ def _one_turn(args, ski, snow, angle: float, csv_path: Path | None, backend: Bac
             slope_deg=args.slope,
             traverse_deg=angle,
             angulation_deg=args.angulation,
+            n_elements=args.n_elements,
             backend=backend,
         )
     except NoCarvedTurnError as exc:
@@ -131,7 +134,7 @@ def _one_turn(args, ski, snow, angle: float, csv_path: Path | None, backend: Bac
     if csv_path:
         write_dict_rows(csv_path, [{"traverse_deg": angle, **t.summary()}])
     if args.json:
-        print(json.dumps({k: json_value(v) for k, v in t.summary().items()}))
+        print(json.dumps(_turn_json(t)))
     else:
         print(
             f"skicarve turn: {ski.name}, {args.mass:g} kg at {args.speed:g} m/s, slope "
@@ -141,11 +144,39 @@ def _one_turn(args, ski, snow, angle: float, csv_path: Path | None, backend: Bac
     if not t.converged:
         stderr_line(f"skicarve: turn did not converge: {t.message}")
         return EXIT_NOT_CONVERGED
+    note = _reintegration(t, ski)
+    if note is not None:  # converged by its own Gauss rule, not by an independent one
+        stderr_line(f"skicarve: warning: {note} (--n-elements; now {args.n_elements})")
     return 0
 
 
+def _reintegration(t, ski) -> str | None:
+    """``solve``'s warning sentence when the turn's final equilibrium misses its load by
+    more than 1 % re-integrated independently (the groove law), else None."""
+    eq = t.equilibrium
+    return reintegration_note(eq.reintegrated_force_residual, eq.Fz, ski.mass)
+
+
+def _turn_json(t) -> dict:
+    """One turn's JSON object: its summary, the message and the final equilibrium's
+    independently re-integrated force balance [N] (null when not computed)."""
+    out = {k: json_value(v) for k, v in t.summary().items()}
+    out["message"] = t.message
+    if not t.converged:  # (no carve-or-skid verdict of an unconverged iterate)
+        out.update({key: None for key in ("verdict", "skid_status") if key in out})
+    out["reintegrated_force_residual_N"] = json_value(t.equilibrium.reintegrated_force_residual)
+    return out
+
+
 def _turn_rows(t) -> list[tuple[str, str]]:
-    """The (label, value with unit) rows of one turn's table."""
+    """The (label, value with unit) rows of one turn's table; a turn that did not
+    converge shows no numbers of its last iterate and no verdict."""
+    if not t.converged:
+        return [
+            ("converged", f"NO ({t.message})"),
+            ("outer iterations", fmt(t.iterations)),
+            ("verdict", "none: the turn did not converge"),
+        ]
     return [
         ("converged", fmt(t.converged) + ("" if t.converged else f" ({t.message})")),
         ("outer iterations", fmt(t.iterations)),
@@ -179,6 +210,7 @@ def _turn_sweep(args, ski, snow, angles: list[float], csv_path: Path | None, bac
             traverse_deg=angles,
             angulation_deg=args.angulation,
             progress=progress(args, "traverse angles"),
+            n_elements=args.n_elements,
             backend=backend,
         )
     except Interrupted as exc:
@@ -199,7 +231,15 @@ def _turn_sweep(args, ski, snow, angles: list[float], csv_path: Path | None, bac
         print(_sweep_json(sweep))
     else:
         _turn_table(sweep, yc)
-    return _sweep_exit(sweep, len(angles))
+    code = _sweep_exit(sweep, len(angles))
+    missed = [(b, t) for b, t in zip(sweep.traverse_deg, sweep.turns, strict=True) if t.converged]
+    missed = [(b, note) for b, t in missed if (note := _reintegration(t, ski)) is not None]
+    if missed:
+        stderr_line(
+            f"skicarve: warning: {len(missed)} of {len(sweep.turns)} turns (first at {missed[0][0]:g}°): "
+            f"{missed[0][1]} (--n-elements; now {args.n_elements})"
+        )
+    return code
 
 
 def _stopped_note(sweep, n_angles: int) -> str | None:
