@@ -186,5 +186,7 @@ def test_warm_up_solves_one_case_of_each_kind_on_the_kernels():
     if kernels("auto") is None:
         assert times == {}
     else:
-        assert sorted(times) == ["fe", "groove", "load", "shooting"]
+        # the groove law's multiple shooting too (rk45_groove and its RK45 signatures,
+        # otherwise compiled by the first such solve after a warm-up)
+        assert sorted(times) == ["fe", "groove", "groove-shooting", "load", "shooting"]
         assert all(t >= 0.0 for t in times.values())

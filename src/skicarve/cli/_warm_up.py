@@ -24,7 +24,7 @@ def register(sub) -> None:
         help="compile the compiled kernels into numba's cache now (once per installation)",
         description="Compile every compiled kernel (numba) into numba's cache and stamp it, so "
         "that no later command waits for a compilation or runs the numpy code while the kernels "
-        "are built in the background. About a minute on a quiet machine; loading them afterwards "
+        "are built in the background. About two minutes of CPU time; loading them afterwards "
         "takes about 1.5 s. Waits for a background build that is running instead of compiling twice.",
     )
     p.set_defaults(func=run)
@@ -48,14 +48,14 @@ def run(args) -> int:
         print(f"the compiled kernels are ready in {folder} (loading them checks the cache)")
     else:
         stderr_line(f"compiling the kernels into {folder} (about a minute, once per installation) ...")
-    from ..analyses.warm_up import warm_up
+    from ..analyses.warm_up import STEPS, warm_up
     from ..builtin import builtin_ski
 
     times: dict[str, float] = {}
 
     def build() -> bool:
         times.update(warm_up(builtin_ski("A")))
-        return len(times) == 4
+        return len(times) == len(STEPS)
 
     rc = stamp.run_build(build, wait=True)
     if rc != 0:

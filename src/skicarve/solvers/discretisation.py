@@ -260,6 +260,8 @@ def _build_compiled(kd, arrays: SkiArrays, n_elements: int, b: float, n_gauss: i
     nodes = kd.nodes_with_zero(arrays.x_tail, arrays.x_tip, n_left, n_right)
     xi, gw = _gauss(n_gauss)
     le, xg, wg, N, dN, d2N, force, moment, sec, Kh, Kp = kd.build(nodes, xi, gw, b, arrays.x, arrays.stations)
+    # read-only as the cached grid's (_Grid freezes it): one signature of section_parts
+    force.flags.writeable = False
     grid = _GRIDS.get(key)
     if grid is not None:
         xg, wg, N, force = grid.mesh.xg, grid.mesh.wg, grid.mesh.N, grid.force_shape
