@@ -66,3 +66,20 @@ def local_cluster_client(n_workers=2):
     ):
         c.wait_for_workers(n_workers, timeout=120)
         yield c
+
+
+def run_cli(capsys, *args):
+    """``(exit code, stdout, stderr)`` of ``skicarve ARGS`` run in this process."""
+    from skicarve.cli import main
+
+    rc = main([str(a) for a in args])
+    out, err = capsys.readouterr()
+    return rc, out, err
+
+
+def assert_one_line_error(rc, err, *words):
+    """A bad-input refusal: exit 2 and one ``skicarve: error:`` line holding every word."""
+    assert rc == 2, err
+    assert err.count("\n") == 1 and err.startswith("skicarve: error: "), err
+    for w in words:
+        assert w in err, (w, err)

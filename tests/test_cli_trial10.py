@@ -9,40 +9,28 @@ import json
 import math
 
 import pytest
+from helpers import assert_one_line_error, run_cli
 
 import skicarve as sc
-from skicarve.cli import build_parser, main
+from skicarve.cli import build_parser
 from skicarve.cli._snow_ski import snow_from_args
 from skicarve.model.groove import GrooveSnow
 from skicarve.model.snow import make_snow
-
-
-def _run(capsys, *args):
-    rc = main([str(a) for a in args])
-    out, err = capsys.readouterr()
-    return rc, out, err
-
-
-def _one_line_error(rc, err, *words):
-    assert rc == 2, err
-    assert err.count("\n") == 1 and err.startswith("skicarve: error: "), err
-    for w in words:
-        assert w in err, (w, err)
 
 
 # ------------------------------------------------------------------ D7: CSV skis
 @pytest.fixture
 def csv_ski(tmp_path, capsys):
     path = tmp_path / "a.csv"
-    rc, _, err = _run(capsys, "ski", "convert", "A", path)
+    rc, _, err = run_cli(capsys, "ski", "convert", "A", path)
     assert rc == 0, err
     return path
 
 
 def test_csv_of_ski_convert_solves_as_the_builtin_ski(csv_ski, capsys):
-    rc, out_csv, err = _run(capsys, "solve", csv_ski, "--Fz", 1200, "--edging-angle", 45, "--json")
+    rc, out_csv, err = run_cli(capsys, "solve", csv_ski, "--Fz", 1200, "--edging-angle", 45, "--json")
     assert rc == 0, err
-    rc, out_a, err = _run(capsys, "solve", "A", "--Fz", 1200, "--edging-angle", 45, "--json")
+    rc, out_a, err = run_cli(capsys, "solve", "A", "--Fz", 1200, "--edging-angle", 45, "--json")
     assert rc == 0, err
     a, c = json.loads(out_a), json.loads(out_csv)
     # the CSV keeps every station with repr: the same numbers, only the name differs
@@ -74,8 +62,8 @@ def test_every_command_reads_a_csv_ski_as_csv(argv, csv_ski, tmp_path, capsys, m
     bad = tmp_path / "bad.csv"
     bad.write_text("\n".join([*lines[:3], ",".join(cells), *lines[4:]]) + "\n")
     monkeypatch.chdir(tmp_path)
-    rc, _, err = _run(capsys, *["bad.csv" if a == "{}" else a for a in argv])
-    _one_line_error(rc, err, "stations.'EI'", "'bad.csv':4: not a number: 'stiff'")
+    rc, _, err = run_cli(capsys, *["bad.csv" if a == "{}" else a for a in argv])
+    assert_one_line_error(rc, err, "stations.'EI'", "'bad.csv':4: not a number: 'stiff'")
     assert "TOML" not in err
 
 
@@ -84,25 +72,25 @@ def test_csv_without_line_density_says_how_to_give_the_mass(csv_ski, tmp_path, c
     i = rows[0].index("line_density")
     light = tmp_path / "light.csv"
     light.write_text("\n".join(",".join(c for j, c in enumerate(r) if j != i) for r in rows) + "\n")
-    rc, _, err = _run(capsys, "solve", light, "--Fz", 1200)
-    _one_line_error(rc, err, "SKI:", "no line_density column", "--mass")
+    rc, _, err = run_cli(capsys, "solve", light, "--Fz", 1200)
+    assert_one_line_error(rc, err, "SKI:", "no line_density column", "--mass")
     # ski show has --mass for it, and says which flag is wrong when the CSV has the column
-    rc, out, err = _run(capsys, "ski", "show", light, "--mass", 1.6)
+    rc, out, err = run_cli(capsys, "ski", "show", light, "--mass", 1.6)
     assert rc == 0 and "1.6 kg" in out, err
-    rc, _, err = _run(capsys, "ski", "show", csv_ski, "--mass", 1.6)
-    _one_line_error(rc, err, "--mass:", "line_density")
+    rc, _, err = run_cli(capsys, "ski", "show", csv_ski, "--mass", 1.6)
+    assert_one_line_error(rc, err, "--mass:", "line_density")
 
 
 def test_unknown_ski_kind_names_both_file_kinds(capsys):
-    rc, _, err = _run(capsys, "turn", "a.txt", "--mass", 80, "--slope", 20, "--speed", 10)
-    _one_line_error(rc, err, "SKI:", ".toml or .csv")
+    rc, _, err = run_cli(capsys, "turn", "a.txt", "--mass", 80, "--slope", 20, "--speed", 10)
+    assert_one_line_error(rc, err, "SKI:", ".toml or .csv")
 
 
 # ------------------------------------------------------ D9: design --shear-strength
 def test_design_shear_strength_is_the_other_commands_flag(tmp_path, capsys):
     argv = ["design", tmp_path / "d.toml", "--free", "sidecut_radius=12:20", "--target", "turn_radius=15@10"]
-    rc, _, err = _run(capsys, *argv, "--shear-strength", 5e5)
-    _one_line_error(rc, err, "--shear-strength: expected (0, 10000] kPa, got 500000")
+    rc, _, err = run_cli(capsys, *argv, "--shear-strength", 5e5)
+    assert_one_line_error(rc, err, "--shear-strength: expected (0, 10000] kPa, got 500000")
     assert not (tmp_path / "d.toml").exists()
     helps = {}
     for cmd in ("design", "solve", "turn"):
@@ -135,24 +123,24 @@ def test_design_shear_strength_in_kpa_reaches_the_snow():
     ],
 )
 def test_top_level_flag_after_the_command_says_where_it_goes(argv, example, capsys):
-    rc, _, err = _run(capsys, *argv)
-    _one_line_error(rc, err, "unrecognized arguments", "-v/--verbose goes before the command", example)
+    rc, _, err = run_cli(capsys, *argv)
+    assert_one_line_error(rc, err, "unrecognized arguments", "-v/--verbose goes before the command", example)
     assert "did you mean" not in err  # not "--traverse?"
 
 
 def test_top_level_flag_hint_comes_before_a_missing_option(capsys):
     # turn without --mass/--slope: the hint, not "the following arguments are required"
-    rc, _, err = _run(capsys, "turn", "A", "--verbose")
-    _one_line_error(rc, err, "-v/--verbose goes before the command: skicarve --verbose turn ...")
-    rc, _, err = _run(capsys, "ski", "-v", "show", "A")
-    _one_line_error(rc, err, "goes before the command: skicarve -v ski ...")
-    rc, _, err = _run(capsys, "solve", "A", "--Fz", 1200, "--version")
-    _one_line_error(rc, err, "--version goes before the command: skicarve --version (see")
+    rc, _, err = run_cli(capsys, "turn", "A", "--verbose")
+    assert_one_line_error(rc, err, "-v/--verbose goes before the command: skicarve --verbose turn ...")
+    rc, _, err = run_cli(capsys, "ski", "-v", "show", "A")
+    assert_one_line_error(rc, err, "goes before the command: skicarve -v ski ...")
+    rc, _, err = run_cli(capsys, "solve", "A", "--Fz", 1200, "--version")
+    assert_one_line_error(rc, err, "--version goes before the command: skicarve --version (see")
 
 
 def test_unknown_option_still_gets_the_nearest_one(capsys):
-    rc, _, err = _run(capsys, "turn", "A", "--mass", 80, "--slope", 20, "--speed", 10, "--travers", 45)
-    _one_line_error(rc, err, "did you mean --traverse?")
+    rc, _, err = run_cli(capsys, "turn", "A", "--mass", 80, "--slope", 20, "--speed", 10, "--travers", 45)
+    assert_one_line_error(rc, err, "did you mean --traverse?")
     assert "goes before" not in err
 
 
@@ -184,7 +172,7 @@ def test_groove_law_names_in_the_library():
 
 
 def test_groove_preset_equilibrium_matches_the_cli(capsys):
-    rc, out, err = _run(
+    rc, out, err = run_cli(
         capsys, "solve", "A", "--Fz", 800, "--edging-angle", 45, "--snow", "hard", "--law", "groove", "--json"
     )
     assert rc == 0, err
@@ -196,7 +184,7 @@ def test_groove_preset_equilibrium_matches_the_cli(capsys):
 
 # --------------------------------------------------------------------- D13: cosmetics
 def test_compare_one_ski_is_singular(tmp_path, capsys):
-    rc, out, err = _run(capsys, "compare", "A", "--out", tmp_path / "cmp")
+    rc, out, err = run_cli(capsys, "compare", "A", "--out", tmp_path / "cmp")
     assert rc == 0, err
     assert out.startswith("skicarve compare: 1 ski, ")
 

@@ -11,9 +11,10 @@ from __future__ import annotations
 import json
 
 import pytest
+from helpers import assert_one_line_error, run_cli
 
 import skicarve as sc
-from skicarve.cli import build_parser, main
+from skicarve.cli import build_parser
 from skicarve.cli._common import EXIT_NOT_CONVERGED, ROUNDOFF_ANGLE, fmt_angle
 from skicarve.cli._snow_ski import snow_from_args
 from skicarve.model.constants import GRAVITY
@@ -29,19 +30,6 @@ def _snow(argv):
     return snow_from_args(build_parser().parse_args([str(a) for a in argv]))
 
 
-def _run(capsys, *args):
-    rc = main([str(a) for a in args])
-    out, err = capsys.readouterr()
-    return rc, out, err
-
-
-def _one_line_error(rc, err, *words):
-    assert rc == 2, err
-    assert err.count("\n") == 1 and err.startswith("skicarve: error: "), err
-    for w in words:
-        assert w in err, (w, err)
-
-
 # ------------------------------------------------------------ D3: --n-elements
 @pytest.mark.parametrize(
     "argv",
@@ -54,10 +42,10 @@ def _one_line_error(rc, err, *words):
 )
 @pytest.mark.parametrize("bad", ["9", "100001", "2.5"])
 def test_n_elements_is_a_flag_with_solves_range(capsys, argv, bad):
-    rc, _, err = _run(capsys, *argv, "--n-elements", bad)
-    _one_line_error(rc, err, "--n-elements")
+    rc, _, err = run_cli(capsys, *argv, "--n-elements", bad)
+    assert_one_line_error(rc, err, "--n-elements")
     # the same refusal as solve's (its range, or its "whole number")
-    rc_s, _, err_s = _run(capsys, "solve", "A", "--Fz", "1200", "--n-elements", bad)
+    rc_s, _, err_s = run_cli(capsys, "solve", "A", "--Fz", "1200", "--n-elements", bad)
     assert rc_s == 2
     if bad != "2.5":
         assert "10" in err and "100000" in err.replace("1e+05", "100000"), err
@@ -73,7 +61,7 @@ def test_turn_n_elements_reaches_the_library(capsys):
     lib60 = sc.carved_turn(ski, _snow(argv), n_elements=60, **case)
     lib200 = sc.carved_turn(ski, _snow(argv), **case)
     assert lib60.radius != lib200.radius
-    rc, out, err = _run(capsys, *argv)
+    rc, out, err = run_cli(capsys, *argv)
     assert rc == 0, err
     assert json.loads(out)["turn_radius_m"] == pytest.approx(lib60.radius, rel=1e-9)
 
@@ -91,11 +79,11 @@ def test_unconverged_turn_says_so_and_prints_no_carving_verdict(capsys):
     )
     if lib.converged:
         pytest.skip("the groove solver now converges on the trial's case; nothing to check")
-    rc, out, err = _run(capsys, *D3_TURN, *GROOVE_HARD)
+    rc, out, err = run_cli(capsys, *D3_TURN, *GROOVE_HARD)
     assert rc == EXIT_NOT_CONVERGED
     assert "carves" not in out and "skids" not in out, out
     assert "did not converge" in out and "did not converge" in err, (out, err)
-    rc, out, err = _run(capsys, *D3_TURN, *GROOVE_HARD, "--json")
+    rc, out, err = run_cli(capsys, *D3_TURN, *GROOVE_HARD, "--json")
     assert rc == EXIT_NOT_CONVERGED
     data = json.loads(out)
     assert data["converged"] is False and data["message"] == lib.message
@@ -128,13 +116,13 @@ def test_turn_warns_exactly_when_the_reintegrated_miss_exceeds_1_percent(capsys,
     share = _share(lib, ski)
     if law == "linear":
         assert share is None
-    rc, out, err = _run(capsys, *argv)
+    rc, out, err = run_cli(capsys, *argv)
     assert rc == 0, err
     warned = [line for line in err.splitlines() if line.startswith("skicarve: warning:")]
     assert len(warned) == (1 if share is not None and share > 0.01 else 0), (share, err)
     if warned:
         assert "--n-elements" in warned[0]
-    rc, out, _ = _run(capsys, *argv, "--json")
+    rc, out, _ = run_cli(capsys, *argv, "--json")
     data = json.loads(out)
     assert "reintegrated_force_residual_N" in data
     miss = lib.equilibrium.reintegrated_force_residual
@@ -159,7 +147,7 @@ def test_solve_json_has_the_reintegrated_residual(capsys, law):
     ski = sc.builtin_ski("A")
     argv = ["solve", "A", "--Fz", 1200, "--edging-angle", 45, "--snow", "medium", "--law", law, "--json"]
     lib = sc.equilibrium(ski, _snow(argv), Fz=1200, edging_angle_deg=45)
-    rc, out, err = _run(capsys, *argv)
+    rc, out, err = run_cli(capsys, *argv)
     assert rc == 0, err
     data = json.loads(out)
     assert "reintegrated_force_residual_N" in data
@@ -178,7 +166,7 @@ def test_solve_json_of_an_unconverged_result_has_converged_and_message(capsys):
     lib = sc.equilibrium(ski, _snow(argv), Fz=1200, edging_angle_deg=89)
     if lib.converged:
         pytest.skip("the groove solver now converges at 89 deg; nothing to check")
-    rc, out, _ = _run(capsys, *argv)
+    rc, out, _ = run_cli(capsys, *argv)
     assert rc == EXIT_NOT_CONVERGED
     data = json.loads(out)
     assert data["converged"] is False
@@ -186,9 +174,9 @@ def test_solve_json_of_an_unconverged_result_has_converged_and_message(capsys):
 
 
 def test_solve_and_turn_json_of_converged_results_have_a_message(capsys):
-    rc, out, _ = _run(capsys, "solve", "A", "--Fz", 1200, "--json")
+    rc, out, _ = run_cli(capsys, "solve", "A", "--Fz", 1200, "--json")
     assert rc == 0 and json.loads(out)["converged"] is True and "message" in json.loads(out)
-    rc, out, _ = _run(capsys, *D4_TURN, "--json")
+    rc, out, _ = run_cli(capsys, *D4_TURN, "--json")
     assert rc == 0 and json.loads(out)["converged"] is True and "message" in json.loads(out)
 
 
@@ -214,10 +202,10 @@ def test_multiple_shooting_schuss_prints_zero_edging_angle_and_json_keeps_it(cap
         "--method",
         "multiple-shooting",
     ]
-    rc, out, err = _run(capsys, *argv)
+    rc, out, err = run_cli(capsys, *argv)
     assert rc == 0, err
     (row,) = [line for line in out.splitlines() if "edging angle" in line]
     assert row.split()[-2:] == ["0", "deg"], row
-    rc, out, _ = _run(capsys, *argv, "--json")
+    rc, out, _ = run_cli(capsys, *argv, "--json")
     phi = json.loads(out)["edging_angle_deg"]
     assert abs(phi) <= ROUNDOFF_ANGLE  # schuss: zero by symmetry, raw value kept

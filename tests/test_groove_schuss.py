@@ -279,7 +279,7 @@ def _fine_balance(sol, law, Fz, sub=16, ng=4):
     strictly ahead) on its converged state integrated by a composite Gauss rule of
     ``sub x ng`` points, minus the load there: independent of the solver's Gauss rule,
     which sums the same integrand to exactly the load."""
-    from skicarve.analyses.groove_balance import _dofs_at
+    from skicarve.analyses.groove_balance import _dofs_at, composite_rule
     from skicarve.analyses.groove_laws import floor_table
     from skicarve.model import loads as L
 
@@ -287,18 +287,14 @@ def _fine_balance(sol, law, Fz, sub=16, ng=4):
     s, wc = track_layout(float(np.max(arr.half_width)), law.n_tracks, True)
     table = floor_table(floor_points(disc), s, sol.u, 1.0, wc, "numpy")
     nodes = disc.sections.mesh.nodes
-    gx, gw = np.polynomial.legendre.leggauss(ng)
-    xi = ((np.arange(sub)[:, None] + 0.5 * (gx[None, :] + 1.0)) / sub).ravel()
-    le = np.diff(nodes)
-    x = (nodes[:-1, None] + le[:, None] * xi[None, :]).ravel()
-    wx = (le[:, None] * np.tile(gw / (2.0 * sub), sub)[None, :]).ravel()
+    x, wx = composite_rule(nodes, sub, ng)
     h, phi = _dofs_at(nodes, sol.u, x)
     a = h + np.interp(x, arr.x, arr.camber)
     w = np.interp(x, arr.x, arr.half_width)
     f = floor_line_reaction(law.k, law.ku, a, np.tan(phi), w, 1.0, s, table.at(x), wc=wc).reaction.f
     dead = L.dead_load(np.interp(x, arr.x, arr.line_density), phi)
     q = f - Fz * L.boot_hat(x, disc.boot_half_length) + dead
-    return (wx * q).reshape(le.size, -1).sum(axis=1), nodes
+    return (wx * q).reshape(nodes.size - 1, -1).sum(axis=1), nodes
 
 
 def test_light_load_balance_miss_is_the_corner_peaks():

@@ -55,11 +55,7 @@ def reintegrated_force_residual(
     """
     u, arr = np.asarray(u, float), disc.arrays
     nodes = disc.sections.mesh.nodes
-    gx, gw = np.polynomial.legendre.leggauss(ng)
-    xi = ((np.arange(sub)[:, None] + 0.5 * (gx[None, :] + 1.0)) / sub).ravel()
-    le = np.diff(nodes)
-    x = (nodes[:-1, None] + le[:, None] * xi[None, :]).ravel()
-    wx = (le[:, None] * np.tile(gw / (2.0 * sub), sub)[None, :]).ravel()
+    x, wx = composite_rule(nodes, sub, ng)
     # the floor's points: the rule's and the stations, where the interpolated width and
     # camber put corners into e (a corner maximum that the rule's points alone miss by a
     # first-order error: 2.0 N of 29 N under the ski's weight alone on hard snow, in
@@ -81,6 +77,25 @@ def reintegrated_force_residual(
     dead = L.dead_load(np.interp(x, arr.x, arr.line_density), phi[r])
     q = f - Fz * L.boot_hat(x, disc.boot_half_length) + dead
     return float(np.sum(wx * q))
+
+
+def composite_rule(nodes, sub: int = SUB_PIECES, ng: int = SUB_POINTS):
+    """Points and weights ``(x, wx)`` [m] of the composite Gauss rule: ``sub`` equal
+    pieces of ``ng`` Gauss-Legendre points in every element between ``nodes``.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> x, wx = composite_rule(np.array([0.0, 0.5, 2.0]), 2, 3)
+    >>> x.size, round(float(np.sum(wx)), 12), round(float(np.sum(wx * x**5)), 12)  # 64/6
+    (12, 2.0, 10.666666666667)
+    """
+    gx, gw = np.polynomial.legendre.leggauss(ng)
+    xi = ((np.arange(sub)[:, None] + 0.5 * (gx[None, :] + 1.0)) / sub).ravel()
+    le = np.diff(nodes)
+    x = (nodes[:-1, None] + le[:, None] * xi[None, :]).ravel()
+    wx = (le[:, None] * np.tile(gw / (2.0 * sub), sub)[None, :]).ravel()
+    return x, wx
 
 
 def _dofs_at(nodes, u, x):
