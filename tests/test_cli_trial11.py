@@ -48,8 +48,8 @@ def test_n_elements_is_a_flag_with_solves_range(capsys, argv, bad):
     rc_s, _, err_s = run_cli(capsys, "solve", "A", "--Fz", "1200", "--n-elements", bad)
     assert rc_s == 2
     if bad != "2.5":
-        assert "10" in err and "100000" in err.replace("1e+05", "100000"), err
-        assert "10" in err_s and "100000" in err_s.replace("1e+05", "100000"), err_s
+        for e in (err, err_s):
+            assert "expected [10, 100000]" in e.replace("1e+05", "100000"), e
 
 
 def test_turn_n_elements_reaches_the_library(capsys):

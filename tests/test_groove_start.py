@@ -107,4 +107,5 @@ def test_benchmark_equilibrium_needs_at_most_seven_evaluations(monkeypatch):
         monkeypatch.setattr(gn.GrooveNewton, name, wrapped)
     r = solve_equilibrium(sc.builtin_ski("A"), GrooveSnow(1e8), Fz=1200.0, edging_angle_deg=45.0)
     assert r.converged
-    assert count["evaluate"] <= 7 and count["factorise"] <= 6, count
+    # the solve goes through GrooveNewton (not a fall-back that bypasses it) in few steps
+    assert 1 <= count["evaluate"] <= 7 and 1 <= count["factorise"] <= 6, count

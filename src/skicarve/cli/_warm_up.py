@@ -47,7 +47,9 @@ def run(args) -> int:
     if stamp.is_ready(folder):
         print(f"the compiled kernels are ready in {folder} (loading them checks the cache)")
     else:
-        stderr_line(f"compiling the kernels into {folder} (about a minute, once per installation) ...")
+        stderr_line(
+            f"compiling the kernels into {folder} (about two minutes of CPU, once per installation) ..."
+        )
     from ..analyses.warm_up import STEPS, warm_up
     from ..builtin import builtin_ski
 
