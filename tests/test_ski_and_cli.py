@@ -158,6 +158,8 @@ def test_cli_solve_json_keys(capsys):
         "deflection_at_binding_m",
         "force_residual_N",
         "torque_residual_Nm",
+        "message",
+        "reintegrated_force_residual_N",
     }
     assert out["converged"] is True and out["turn_radius_m"] > 0
 

@@ -142,6 +142,8 @@ def test_cli_turn_json_and_bad_input(capsys):
         "r_soft_m",
         "contact_ratio",
         "max_pressure_kPa",
+        "message",
+        "reintegrated_force_residual_N",
     }
     assert main(["turn", "A", "--mass", "80", "--speed", "9", "--slope", "20", "--angulation", "-2"]) == 2
     assert "angulation" in capsys.readouterr().err
