@@ -178,7 +178,7 @@ def _turn_rows(t) -> list[tuple[str, str]]:
             ("verdict", "none: the turn did not converge"),
         ]
     return [
-        ("converged", fmt(t.converged) + ("" if t.converged else f" ({t.message})")),
+        ("converged", fmt(t.converged)),
         ("outer iterations", fmt(t.iterations)),
         ("normal force N", fmt(t.normal_force, "N")),
         ("lateral force L", fmt(t.lateral_force, "N")),
