@@ -41,10 +41,13 @@ balanced.
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import functools
 import logging
 import math
+import threading
+from collections import OrderedDict
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -212,6 +215,52 @@ def solve_groove(
     return res, post(res.u)
 
 
+#: Most idle :class:`GrooveNewton` problems that :func:`checked_out` keeps, and most
+#: floor points x tracks over all of them (their work arrays hold about 9 numbers per
+#: entry: 2.4 MB at 200 elements and 41 tracks; the budget is about 36 MB).
+POOL_SIZE = 8
+POOL_ENTRIES = 500_000
+_POOL: OrderedDict[tuple, GrooveNewton] = OrderedDict()
+_POOL_LOCK = threading.Lock()
+
+
+def _entries(nt: GrooveNewton) -> int:
+    return int(nt.pts.x.size * nt.s.size)
+
+
+@contextlib.contextmanager
+def checked_out(disc, snow: GrooveSnow, loads: dict, sigma: float, backend: Backend, pts: FloorPoints):
+    """A :class:`GrooveNewton` problem for ``loads`` (``Fz, My, Mx, phi0``): the idle one
+    of an earlier solve on the same discretisation with the same law, loaded side, My,
+    given Mx (or none) and tracks, with its Fz and φ(0) set
+    (:meth:`~GrooveNewton.set_loads`), else a new one; it goes back to the pool (at most
+    :data:`POOL_SIZE` and :data:`POOL_ENTRIES`, the least recently used dropped) when the
+    block ends.
+
+    A new problem's work arrays (the floor and its argmax at every floor point on every
+    track: 2.3 MB at 200 elements) are fresh memory, whose first touch costs page faults:
+    measured 160 minor faults a benchmark equilibrium (ski A, 1200 N, 45°, 200 elements)
+    and about 0.6 ms of its 3.5-4.5 ms of CPU on a loaded machine; a reused problem has
+    none. A problem is out of the pool while a solve uses it, so two threads never share
+    one (the second one builds its own).
+    """
+    key = (disc, snow, sigma, loads["My"], loads["Mx"], straight_running(loads["phi0"], loads["Mx"]), backend)
+    with _POOL_LOCK:
+        nt = _POOL.pop(key, None)
+    if nt is None:
+        nt = GrooveNewton(disc, snow, **loads, sigma=sigma, backend=backend, points=pts)
+    else:
+        nt.set_loads(loads["Fz"], loads["phi0"])
+    yield nt
+    if _entries(nt) > POOL_ENTRIES:
+        return
+    with _POOL_LOCK:
+        _POOL[key] = nt
+        total = sum(_entries(v) for v in _POOL.values())
+        while len(_POOL) > POOL_SIZE or total > POOL_ENTRIES:
+            total -= _entries(_POOL.popitem(last=False)[1])
+
+
 def _solve_cold(disc, snow, pts, loads, sigma, info, opts) -> tuple[NewtonResult | None, int]:
     """A cold solve of the finite law up to k_u = :data:`KU_PATH_FROM` k by the semismooth
     Newton method from the default start (:func:`~skicarve.analyses.drivers.initial_guess`
@@ -230,8 +279,8 @@ def _solve_cold(disc, snow, pts, loads, sigma, info, opts) -> tuple[NewtonResult
 
     lin = LinearSnow(snow.k)
     u0, M0 = initial_guess(disc, lin, Fz=loads["Fz"], Mx=loads["Mx"], phi0=loads["phi0"], backend=backend)
-    nt = GrooveNewton(disc, snow, **loads, sigma=sigma, backend=backend, points=pts)
-    res = solve_from_cold(nt, u0, M0, tol=tol, max_iter=min(max_iter, COLD_MAX_ITER), backend=backend)
+    with checked_out(disc, snow, loads, sigma, backend, pts) as nt:
+        res = solve_from_cold(nt, u0, M0, tol=tol, max_iter=min(max_iter, COLD_MAX_ITER), backend=backend)
     info.newton_iterations.append(res.iterations)
     if not res.converged:
         return None, res.iterations
@@ -266,8 +315,8 @@ def _solve_finite(
     (at k_u > :data:`KU_PATH_FROM` k, or at any k_u from the linear start, which is the
     solution at k_u = k: see :func:`_ku_path`)."""
     tol, max_iter, backend = opts
-    nt = GrooveNewton(disc, snow, **loads, sigma=sigma, backend=backend, points=pts)
-    res = nt.solve(u, M, tol=tol, max_iter=max_iter)
+    with checked_out(disc, snow, loads, sigma, backend, pts) as nt:
+        res = nt.solve(u, M, tol=tol, max_iter=max_iter)
     info.newton_iterations.append(res.iterations)
     if (
         not res.converged
@@ -481,6 +530,8 @@ def _fixed_point(disc, snow, pts, loads, tracks, sigma, u, M, tol, max_iter, flo
 def _post(
     snow, disc, u, sigma, s, info, backend: Backend = "auto", pts: FloorPoints | None = None, wc: float = 0.0
 ):
+    """The post-processing law of the solution ``u`` (:class:`PostGrooveSnow`), its floor
+    table built when the post-processing first reads the floor (the radius does not)."""
     pts = floor_points(disc) if pts is None else pts
-    table = floor_table(pts, s, u, sigma, wc, backend)
+    table = functools.partial(floor_table, pts, s, u, sigma, wc, backend)
     return PostGrooveSnow(snow, disc, table, sigma, s, info, backend, (pts, u), wc=wc)

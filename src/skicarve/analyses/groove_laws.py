@@ -12,8 +12,10 @@ corners of the interpolated geometry; :class:`_FloorTable`). The solvers are in
 
 from __future__ import annotations
 
+import functools
 import math
 import weakref
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -238,13 +240,18 @@ class PostGrooveSnow(SnowLaw):
     points (grid x then post Gauss points) for the line reaction and the largest
     pressure, the post Gauss points for the yielded width, the grid x for the loaded
     edge's pressure, and the (grid x, width) field. Any other shape is fresh snow.
+
+    ``table`` is the floor (:class:`_FloorTable`), or a function without arguments that
+    returns it: then it is built when the post-processing first needs the floor (a
+    solve whose fields are never read, such as a turn's trial, or an equilibrium of
+    which only the radius is read, does not pay for it).
     """
 
     def __init__(
         self,
         snow: GrooveSnow,
         disc,
-        table: _FloorTable,
+        table: _FloorTable | Callable[[], _FloorTable],
         sigma: float,
         s,
         info,
@@ -262,16 +269,27 @@ class PostGrooveSnow(SnowLaw):
         self.shear_strength = snow.shear_strength
         self.info = info
         self.s, self.sigma, self.wc = s, sigma, float(wc)
-        x = np.asarray(disc.x)
-        self.nx = x.size
-        x_all = np.concatenate([x, disc.post.xg.ravel()])
-        self.n_all = x_all.size
-        self.floor_all = table.at(x_all)
+        self._disc = disc
+        self.nx = disc.x.size
+        self.n_all = self.nx + disc.post.xg.size
+        self._table: _FloorTable | Callable[[], _FloorTable] | None = table
         self.w_grid = np.asarray(disc.sec_x["half_width"])
         self._cache: dict = {}
         self._limit = None
         if gauss is not None and math.isinf(snow.ku):
-            self._limit = self._limit_reactions(disc, x_all, *gauss)
+            self._limit = self._limit_reactions(disc, self._x_all(), *gauss)
+
+    def _x_all(self) -> np.ndarray:
+        """All post points: the grid x, then the post Gauss points (raveled)."""
+        return np.concatenate([np.asarray(self._disc.x), self._disc.post.xg.ravel()])
+
+    @functools.cached_property
+    def floor_all(self) -> np.ndarray:
+        """The floor [m] at all post points on every track (n_all, n_tracks)."""
+        table = self._table() if callable(self._table) else self._table
+        assert table is not None
+        self._table = None  # (the table's rows are not needed any more)
+        return table.at(self._x_all())
 
     def _limit_reactions(self, disc, x_all, pts, u) -> LineReaction:
         """k_u = inf: the reactions at the post points interpolated from the solver's

@@ -44,6 +44,8 @@ start): with the predictor it would take more iterations there (45°: 30.9 again
 
 from __future__ import annotations
 
+import weakref
+
 import numpy as np
 
 from ..model.groove import track_centre
@@ -71,19 +73,36 @@ def lift_onto_groove(nt: GrooveNewton, x: np.ndarray, depth: float = LIFT_DEPTH)
     (:func:`~skicarve.model.groove.edge_line` on the edge's track), its floor the
     deepest of the nodes ahead (toward the tip).
     """
-    disc = nt.disc
-    nodes = disc.mesh.nodes
-    arrays = disc.arrays
-    w = arrays.interp("half_width", nodes)
-    u = np.array(x[: nt.n], float).reshape(-1, 4)
-    e = nt.sigma * np.tan(u[:, 2]) * track_centre(w, nt.wc) - (u[:, 0] + arrays.interp("camber", nodes))
-    g = np.append(np.maximum.accumulate(e[::-1])[::-1][1:], -np.inf)
+    w, camber, ahead = _node_geometry(nt.disc)
+    out = np.array(x, float)
+    u = out[: nt.n].reshape(-1, 4)  # (a view: h is lowered in place)
+    e = nt.sigma * np.tan(u[:, 2]) * track_centre(w, nt.wc) - (u[:, 0] + camber)
+    g = np.empty_like(e)
+    g[-1] = -np.inf
+    np.maximum.accumulate(e[:0:-1], out=g[-2::-1])
     ratio = nt.snow.k / nt.snow.ku
     target = (1.0 - depth * ratio) * g
-    below = (g > 0.0) & (e < target) & (nodes >= arrays.x_tail_contact)
+    below = (g > 0.0) & (e < target) & ahead
     u[below, 0] -= target[below] - e[below]
-    out = np.array(x, float)
-    out[: nt.n] = u.ravel()
+    return out
+
+
+#: Half width, camber [m] at the nodes of a discretisation and whether each node is at or
+#: ahead of the tail's contact point (:func:`_node_geometry`).
+_NODES: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+
+
+def _node_geometry(disc) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``(w, c, ahead)`` at the nodes of ``disc`` for :func:`lift_onto_groove`, built once
+    per discretisation (shared: do not write into them)."""
+    out = _NODES.get(disc)
+    if out is None:
+        nodes, arrays = disc.mesh.nodes, disc.arrays
+        out = _NODES[disc] = (
+            arrays.interp("half_width", nodes),
+            arrays.interp("camber", nodes),
+            nodes >= arrays.x_tail_contact,
+        )
     return out
 
 

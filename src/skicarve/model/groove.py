@@ -119,6 +119,7 @@ References
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 from typing import cast
@@ -287,6 +288,15 @@ def track_layout(w_max: float, n: int = DEFAULT_TRACKS, straight: bool = False) 
     >>> [round(float(v), 4) for v in s], wc
     ([0.0, 0.025, 0.05, 0.075, 0.1], 0.05)
     """
+    s, wc = _track_layout(float(w_max), int(n), bool(straight))
+    return s.copy(), wc  # (a copy: the caller may write into it; the cache's stays)
+
+
+@functools.lru_cache(maxsize=64)
+def _track_layout(w_max: float, n: int, straight: bool) -> tuple[np.ndarray, float]:
+    """:func:`track_layout`, built once per ``(w_max, n, straight)`` (every groove
+    equilibrium asks for its tracks two to three times; built, they cost about as much as
+    the rest of the set-up of a solve)."""
     if not straight:
         return track_grid(w_max, n), 0.0
     eta = np.linspace(-1.0, 1.0, n)
