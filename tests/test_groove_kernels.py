@@ -53,15 +53,6 @@ def test_line_reaction_kernel_matches_numpy(sections, sigma):
     assert np.count_nonzero(ref.reaction.f) > 100  # the sample touches
 
 
-def test_suffix_floor_matches_numpy(sections):
-    e = section_penetrations(sections["a"], sections["t"], sections["w"], 1.0, sections["s"])
-    e[::7] = e[1::7][: e[::7].shape[0]]  # ties
-    g, kk = np.empty_like(e), np.empty(e.shape, np.int64)
-    gk.suffix_floor(e, g, kk, e.shape[1])
-    g_ref, kk_ref = suffix_argmax(e)
-    assert np.array_equal(g, g_ref) and np.array_equal(kk, kk_ref)
-
-
 @pytest.fixture(scope="module")
 def groove_state():
     """A groove-law solution of ski A with a perturbation (points on every branch)."""
@@ -418,6 +409,31 @@ def test_floor_kernel_is_the_numpy_floor(groove_state, sigma):
     assert np.count_nonzero(KK[:, :m_eff] >= 0) > npt  # floors from points ahead
     a_ref, t_ref = pts.fields(u)
     assert np.max(np.abs(at - a_ref)) < 1e-15 and np.max(np.abs(tt - t_ref)) < 1e-14
+
+
+def test_floor_kernel_ties_go_to_the_nearest_point(groove_state):
+    """groove_floor's suffix maximum on ties (the test of the former ``suffix_floor``
+    kernel, whose sweep groove_floor has): every seventh floor point repeated (the same
+    element, Hermite values, camber and width: the same penetrations, bit for bit), the
+    floor and argmax equal the numpy reference's (suffix_argmax: the nearest point
+    attains a tie), and some rows do take the nearer of two equal points."""
+    disc, snow, kw, u, Mx = groove_state
+    nt = GrooveNewton(disc, snow, backend="numba", **kw)
+    pts, m = nt.pts, nt.s.size
+    idx = np.arange(pts.x.size)
+    idx[1::7] = idx[::7][: idx[1::7].size]  # point 7c + 1 is a copy of point 7c
+    el, N, cam, w = pts.el[idx], np.ascontiguousarray(pts.N[idx]), pts.camber[idx], nt.w[idx]
+    npt = idx.size
+    at, tt, e = np.empty(npt), np.empty(npt), np.empty((npt, m))
+    G, KK = np.full((npt, m), gk.NO_FLOOR), np.full((npt, m), -1, np.int64)
+    m_eff = gk.groove_floor(u, el, N, cam, w, 1.0, nt.wc, nt.s, at, tt, e, G, KK, m)
+    g_ref, kk_ref = suffix_argmax(section_penetrations(at, tt, w, 1.0, nt.s, nt.wc))
+    assert 1 < m_eff <= m
+    assert np.array_equal(G[:, :m_eff], g_ref[:, :m_eff])
+    assert np.array_equal(KK[:, :m_eff], kk_ref[:, :m_eff])
+    kk = KK[:, :m_eff]
+    tie = (kk >= 0) & (kk % 7 == 0) & (kk + 1 < npt)
+    assert np.all(at[kk[tie] + 1] == at[kk[tie]]) and np.count_nonzero(tie) > 10
 
 
 @pytest.mark.parametrize("r", [0, 1, 2, 3, 4, 7])

@@ -38,7 +38,6 @@ from .groove_section import (
     groove_line_reaction,
     groove_section,
     groove_section_runs,
-    suffix_floor,
 )
 
 __all__ = [
@@ -55,7 +54,6 @@ __all__ = [
     "groove_section_runs",
     "groove_step",
     "small_inverse",
-    "suffix_floor",
     "wide_lu",
     "wide_lu_profile",
     "wide_solve",

@@ -21,22 +21,24 @@ _U = np.uint64  # cast of an index known to be >= 0 (see linalg.block_lu)
 
 
 @jit(inline="always")
-def _pair(i, el, gi, q, sa, sb, sal, sbl, pel, pN, N, wg, W, far_i, far_q, far_v, nfar):
-    """The couplings of point i (element el, Gauss point gi) to the floor point q ahead,
-    summed over the tracks whose floor is q's line (the runs of
-    :func:`~skicarve.solvers._kernels.groove_section.groove_section_runs`): ``sa = Σ A``, ``sb =
-    Σ B``, ``sal = Σ A λ``, ``sbl = Σ B λ``. Into the wide band W when q is at most
-    :data:`D_NEAR` elements ahead, else recorded in ``far_*``; returns the new number of
-    records."""
-    eq = pel[_U(q)]
-    if eq - el > D_NEAR:
-        far_i[_U(nfar)] = i
-        far_q[_U(nfar)] = q
-        far_v[_U(nfar), 0] = sa
-        far_v[_U(nfar), 1] = sb
-        far_v[_U(nfar), 2] = sal
-        far_v[_U(nfar), 3] = sbl
-        return nfar + 1
+def _record(far_i, far_q, far_v, rec, i, q, sa, sb, sal, sbl):
+    """Record the couplings of point i (a Gauss point, flattened) to the floor point q
+    ahead, summed over the tracks whose floor is q's line (the runs of
+    :func:`~skicarve.solvers._kernels.groove_section.groove_section_runs`): ``sa = Σ A``,
+    ``sb = Σ B``, ``sal = Σ A λ``, ``sbl = Σ B λ``, as entry ``rec`` of ``far_*``."""
+    far_i[_U(rec)] = i
+    far_q[_U(rec)] = q
+    far_v[_U(rec), 0] = sa
+    far_v[_U(rec), 1] = sb
+    far_v[_U(rec), 2] = sal
+    far_v[_U(rec), 3] = sbl
+
+
+@jit(inline="always")
+def _near_pair(el, gi, q, eq, sa, sb, sal, sbl, pN, N, wg, W):
+    """Add the couplings of a record (:func:`_record`) of Gauss point ``gi`` of element
+    ``el`` to the floor point q in element ``eq``, at most :data:`D_NEAR` elements ahead,
+    into the wide band W."""
     for ia in range(4):
         r = 4 * el + ia + (ia & 2)
         val = wg[_U(el), _U(gi)] * N[_U(el), _U(gi), _U(ia)]
@@ -47,7 +49,6 @@ def _pair(i, el, gi, q, sa, sb, sal, sbl, pel, pN, N, wg, W, far_i, far_q, far_v
             W[_U(r + 2), _U(WKL + cb - r - 2)] += sb * nq
             W[_U(r), _U(WKL + cb + 2 - r)] -= sal * nq
             W[_U(r + 2), _U(WKL + cb - r)] -= sbl * nq
-    return nfar
 
 
 @jit
@@ -63,7 +64,9 @@ def groove_assemble(
     :class:`skicarve.analyses.groove.GrooveNewton` computes them with the numpy code (the
     plain Gauss rule): the local part and the couplings to
     points at most :data:`D_NEAR` elements ahead into the wide band ``W`` (layout of
-    :func:`band_to_wide`), the farther couplings recorded in ``far_*``.
+    :func:`band_to_wide`), the farther couplings recorded in ``far_*`` (from the start;
+    they hold one record per Gauss point and track, ``n_gauss_points * s.size``: the
+    records of the near ones wait at their end, work space).
 
     Returns ``(max |φ| over the nodes, or inf when R is not finite; number of far
     records)``."""
@@ -86,9 +89,16 @@ def groove_assemble(
     out = np.empty(18)
     PQ = np.empty(m + 1, np.int64)  # the runs of groove_section_runs
     PV = np.empty((m + 1, 4))
-    nfar = np.int64(0)  # (a literal 0 would compile _pair a second time)
+    nfar = np.int64(0)
+    # the near couplings of an element are kept at the top of far_* (the records of all
+    # runs, far and near, fit in it: at most m runs a Gauss point) and added to W after
+    # its Gauss points, in the order found (the same sums as when they were added at
+    # once); written into W inside the loop over the Gauss points they made the sections
+    # ~15 % slower (the compiler then reloads the sections' data after every store to W)
+    top = far_i.size
     for e in range(ne):
         b = 4 * e
+        nnear = 0
         for g in range(ng):
             h = 0.0
             for ia in range(4):
@@ -112,9 +122,15 @@ def groove_assemble(
                     q = PQ[_U(r)]
                     tq = tt[_U(q)]
                     f = sigma * (1.0 + tq * tq)
-                    nfar = _pair(
-                        pt, e, g, q, PV[_U(r), 0], PV[_U(r), 1], f * PV[_U(r), 2], f * PV[_U(r), 3],
-                        pel, pN, N, wg, W, far_i, far_q, far_v, nfar,
+                    if pel[_U(q)] - e > D_NEAR:  # far: the low-rank part (far_coupling)
+                        rec = nfar
+                        nfar += 1
+                    else:  # near: kept at the top of far_* until the element's loop ends
+                        nnear += 1
+                        rec = top - nnear
+                    _record(
+                        far_i, far_q, far_v, rec, pt, q, PV[_U(r), 0], PV[_U(r), 1], f * PV[_U(r), 2],
+                        f * PV[_U(r), 3],
                     )  # fmt: skip
             sec2 = 1.0 + t * t
             wq = wg[_U(e), _U(g)]
@@ -124,6 +140,13 @@ def groove_assemble(
             cg[1, _U(g)] = -(out[3] * sec2 + rho_g[_U(e), _U(g)] * sphi) * wq
             cg[2, _U(g)] = -out[3] * wq
             cg[3, _U(g)] = -out[4] * sec2 * wq
+        for p in range(nnear):
+            rec = top - 1 - p
+            q = far_q[_U(rec)]
+            _near_pair(
+                e, far_i[_U(rec)] - e * ng, q, pel[_U(q)], far_v[_U(rec), 0], far_v[_U(rec), 1],
+                far_v[_U(rec), 2], far_v[_U(rec), 3], pN, N, wg, W,
+            )  # fmt: skip
         add_element_terms(R, W, e, Kh, Kp, ur, N, fw, mw, cg, jac, False, WKL)
     status = 0.0
     for i in range(nodes.size):
@@ -141,7 +164,7 @@ def far_coupling(far_i, far_q, far_v, nfar, pel, pN, N, wg, n_dofs):
     distinct far point ``q_c``, column ``2c + 1`` its row ``N_φ(q_c)``; V by the dofs and
     values of those rows' nonzeros (2K, 4). A record is a Gauss point (flattened), the
     floor point q and the sums ``Σ A, Σ B, Σ A λ, Σ B λ`` over its tracks on q
-    (:func:`_pair`); pel, pN are by floor point."""
+    (:func:`_record`); pel, pN are by floor point."""
     slot = np.full(pel.size, -1, np.int64)
     pts = np.empty(nfar, np.int64)
     K = 0

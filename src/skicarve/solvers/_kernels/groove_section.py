@@ -20,27 +20,6 @@ _U = np.uint64  # cast of an index known to be >= 0 (see linalg.block_lu)
 NO_FLOOR = -1.0
 
 
-@jit
-def suffix_floor(e, g, kk, m):
-    """``g[i, j] = max_{q > i} e[q, j]`` and the nearest ``q`` attaining it (``kk``) on the
-    first m tracks, as :func:`skicarve.analyses.groove.suffix_argmax`; :data:`NO_FLOOR` and
-    -1 for the last row."""
-    n = e.shape[0]
-    best = np.full(m, -math.inf)
-    arg = np.full(m, -1, np.int64)
-    for j in range(m):
-        g[_U(n - 1), _U(j)] = NO_FLOOR
-        kk[_U(n - 1), _U(j)] = -1
-    for i in range(n - 2, -1, -1):
-        for j in range(m):
-            v = e[_U(i + 1), _U(j)]
-            take = v >= best[_U(j)]
-            best[_U(j)] = v if take else best[_U(j)]
-            arg[_U(j)] = i + 1 if take else arg[_U(j)]
-            g[_U(i), _U(j)] = best[_U(j)]
-            kk[_U(i), _U(j)] = arg[_U(j)]
-
-
 @jit(inline="always")
 def _above(lo, hi, q0, q1, lev):
     """The part ``[r0, r1]`` of ``[q0, q1]`` where the linear function with the values lo,
@@ -118,21 +97,23 @@ def _loading(E, T, hi, s, G, i, j0, j1, Sa, Ga):
 
 
 @jit(inline="always")
-def _piece(k, ku, E, T, yc, sigma, Sa, Ga, dG, P0, P1, level, acc):
-    """Add the integrals of one linear piece ``[P0, P1]`` of the pressure (floor ``Ga +
-    dG (q - Sa)``, penetration ``E - T q``, lever ``y = σ (q - yc)``) to ``acc``: the
-    branch is the one at its middle, the part where ``p > 0`` is integrated by Simpson's
-    rule (exact: p is linear). Returns ``(cg, h6, q0, qm, q1)`` for
-    :func:`_piece_floor_derivative`."""
+def _piece_sums(k, ku, E, T, yc, sigma, Sa, Ga, dG, P0, P1):
+    """The integrals of one linear piece ``[P0, P1]`` of the pressure (floor ``Ga + dG (q
+    - Sa)``, penetration ``E - T q``, lever ``y = σ (q - yc)``): the branch is the one at
+    its middle, the part where ``p > 0`` is integrated by Simpson's rule (exact: p is
+    linear). Returns ``(f, m, ∫ c, ∫ c y, ∫ c y², width, p_max)`` of the piece, its end
+    pressures ``L0, L1`` and ``(cg, h6, q0, qm, q1)`` for :func:`_piece_floor_derivative`
+    (all zero but ``q* = P0`` below the floor of the no-spring-back limit). As values, so
+    that the callers sum them in locals (an array of accumulators was loaded and stored
+    at every piece)."""
     qm = 0.5 * (P0 + P1)
     unload = (Ga + dG * (qm - Sa)) - (E - T * qm) > 0.0
     if unload and ku == math.inf:  # no spring-back: nothing pushes below the floor
-        return 0.0, 0.0, P0, P0, P0
+        return 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, P0, P0, P0
     c = ku if unload else k
     cg = ku - k if unload else 0.0
     L0 = c * (E - T * P0) - cg * (Ga + dG * (P0 - Sa))
     L1 = c * (E - T * P1) - cg * (Ga + dG * (P1 - Sa))
-    acc[6] = max(acc[6], max(max(L0, L1), 0.0))
     q0, q1 = _above(L0, L1, P0, P1, 0.0)
     qm = 0.5 * (q0 + q1)
     Lq0 = c * (E - T * q0) - cg * (Ga + dG * (q0 - Sa))
@@ -142,12 +123,39 @@ def _piece(k, ku, E, T, yc, sigma, Sa, Ga, dG, P0, P1, level, acc):
     ym = sigma * (qm - yc)
     y1 = sigma * (q1 - yc)
     h6 = (q1 - q0) / 6.0
-    acc[0] += h6 * (Lq0 + 4.0 * Lqm + Lq1)
-    acc[1] += h6 * (Lq0 * y0 + 4.0 * Lqm * ym + Lq1 * y1)
-    acc[2] += c * (q1 - q0)
-    acc[3] += c * h6 * (y0 + 4.0 * ym + y1)
-    acc[4] += c * h6 * (y0 * y0 + 4.0 * ym * ym + y1 * y1)
-    acc[5] += q1 - q0
+    return (
+        h6 * (Lq0 + 4.0 * Lqm + Lq1),
+        h6 * (Lq0 * y0 + 4.0 * Lqm * ym + Lq1 * y1),
+        c * (q1 - q0),
+        c * h6 * (y0 + 4.0 * ym + y1),
+        c * h6 * (y0 * y0 + 4.0 * ym * ym + y1 * y1),
+        q1 - q0,
+        max(max(L0, L1), 0.0),
+        L0,
+        L1,
+        cg,
+        h6,
+        q0,
+        qm,
+        q1,
+    )
+
+
+@jit(inline="always")
+def _piece(k, ku, E, T, yc, sigma, Sa, Ga, dG, P0, P1, level, acc):
+    """Add the integrals of one linear piece ``[P0, P1]`` (:func:`_piece_sums`) to
+    ``acc`` and, with ``level > 0``, the width where ``p > level`` to ``acc[7]``.
+    Returns ``(cg, h6, q0, qm, q1)`` for :func:`_piece_floor_derivative`."""
+    f, m, j0, j1, j2, wd, pm, L0, L1, cg, h6, q0, qm, q1 = _piece_sums(
+        k, ku, E, T, yc, sigma, Sa, Ga, dG, P0, P1
+    )
+    acc[6] = max(acc[6], pm)
+    acc[0] += f
+    acc[1] += m
+    acc[2] += j0
+    acc[3] += j1
+    acc[4] += j2
+    acc[5] += wd
     if level > 0.0:
         r0, r1 = _above(L0, L1, P0, P1, level)
         acc[7] += r1 - r0
@@ -348,7 +356,7 @@ def groove_floor(u, pel, pN, camber, half_width, sigma, wc, s, at, tt, e, G, KK,
     41 tracks are touched; resetting all 33 others took a third of this kernel's time)."""
     n = pel.size
     m = s.size
-    m_eff = np.int64(1)  # (a literal 1 would compile suffix_floor a second time)
+    m_eff = np.int64(1)
     for i in range(n):
         el = pel[_U(i)]
         h = 0.0
@@ -367,7 +375,8 @@ def groove_floor(u, pel, pN, camber, half_width, sigma, wc, s, at, tt, e, G, KK,
         if j1 > j0:
             m_eff = max(m_eff, j1 + 1)
     # the penetrations of each point on the tracks and their suffix maximum
-    # (:func:`suffix_floor`) in one backward sweep
+    # (:func:`skicarve.analyses.groove_newton.suffix_argmax`: the nearest point attains a
+    # tie) in one backward sweep
     w = half_width
     best = np.full(m_eff, -math.inf)
     arg = np.full(m_eff, -1, np.int64)
@@ -463,14 +472,14 @@ def _add_run(PQ, PV, nr, q, da, db, dal, dbl):
 
 
 @jit(inline="always")
-def _segment_derivative(cg, h6, q0, qm, q1, yc, sigma, sl, sr, wl, wr, pure, dv):
-    """Add the floor derivatives of one piece ``[q0, q1]`` of a segment ``[sl, sr]`` of a
-    section centred at ``yc`` to ``dv`` (8,): on a pure segment (one floor point's line,
-    lever ``wl - s``) in closed form, ``∫ ∂p/∂g (1, y) (1, wl - s)`` into ``dv[0:4]``; on
-    an interval between two labels by the hat functions of its two tracks (as
-    :func:`_piece_floor_derivative`), ``(A, B, A lev, B lev)`` of the left track into
-    ``dv[0:4]`` (lever ``wl``, the point's centre on the tracks less the track), of the
-    right one into ``dv[4:8]`` (lever ``wr``)."""
+def _segment_derivative(cg, h6, q0, qm, q1, yc, sigma, sl, sr, wl, wr, pure):
+    """The floor derivatives of one piece ``[q0, q1]`` of a segment ``[sl, sr]`` of a
+    section centred at ``yc``, eight values: on a pure segment (one floor point's line,
+    lever ``wl - s``) in closed form, ``∫ ∂p/∂g (1, y) (1, wl - s)`` in the first four
+    (the others zero); on an interval between two labels by the hat functions of its two
+    tracks (as :func:`_piece_floor_derivative`), ``(A, B, A lev, B lev)`` of the left
+    track in the first four (lever ``wl``, the point's centre on the tracks less the
+    track), of the right one in the last four (lever ``wr``)."""
     y0 = sigma * (q0 - yc)
     ym = sigma * (qm - yc)
     y1 = sigma * (q1 - yc)
@@ -479,33 +488,31 @@ def _segment_derivative(cg, h6, q0, qm, q1, yc, sigma, sl, sr, wl, wr, pure, dv)
         l0 = wl - q0
         lm = wl - qm
         l1 = wl - q1
-        dv[0] += 6.0 * g6
-        dv[1] += g6 * (y0 + 4.0 * ym + y1)
-        dv[2] += g6 * (l0 + 4.0 * lm + l1)
-        dv[3] += g6 * (l0 * y0 + 4.0 * lm * ym + l1 * y1)
-        return
+        return (
+            6.0 * g6,
+            g6 * (y0 + 4.0 * ym + y1),
+            g6 * (l0 + 4.0 * lm + l1),
+            g6 * (l0 * y0 + 4.0 * lm * ym + l1 * y1),
+            0.0,
+            0.0,
+            0.0,
+            0.0,
+        )
     dsv = sr - sl
     hl0 = (sr - q0) / dsv
     hlm = (sr - qm) / dsv
     hl1 = (sr - q1) / dsv
-    da = g6 * (hl0 + 4.0 * hlm + hl1)
-    db = g6 * (hl0 * y0 + 4.0 * hlm * ym + hl1 * y1)
-    dv[0] += da
-    dv[1] += db
-    dv[2] += da * wl
-    dv[3] += db * wl
+    la = g6 * (hl0 + 4.0 * hlm + hl1)
+    lb = g6 * (hl0 * y0 + 4.0 * hlm * ym + hl1 * y1)
     hr0 = (q0 - sl) / dsv
     hrm = (qm - sl) / dsv
     hr1 = (q1 - sl) / dsv
-    da = g6 * (hr0 + 4.0 * hrm + hr1)
-    db = g6 * (hr0 * y0 + 4.0 * hrm * ym + hr1 * y1)
-    dv[4] += da
-    dv[5] += db
-    dv[6] += da * wr
-    dv[7] += db * wr
+    ra = g6 * (hr0 + 4.0 * hrm + hr1)
+    rb = g6 * (hr0 * y0 + 4.0 * hrm * ym + hr1 * y1)
+    return la, lb, la * wl, lb * wl, ra, rb, ra * wr, rb * wr
 
 
-@jit
+@jit(inline="always")
 def groove_section_runs(k, ku, a, t, w, sigma, wc, s, G, KK, pw, i, deriv, PQ, PV, out):
     """:func:`groove_section` (no level) for the FE assembly, where the argmax ``KK[i]``
     of the floor is known: the tracks whose floor is the line of one floor point (``q =
@@ -528,9 +535,6 @@ def groove_section_runs(k, ku, a, t, w, sigma, wc, s, G, KK, pw, i, deriv, PQ, P
     E = El + T * (yc - w)  # e = E - T s on the tracks
     lo = yc - w
     hi = yc + w
-    acc = out[10:18]
-    for q in range(8):
-        acc[q] = 0.0
     out[8] = 0.0
     j0, j1, Sa = _start(E, T, lo, hi, s)
     Ga = _start_floor(s, G, i, j0, Sa)
@@ -539,8 +543,15 @@ def groove_section_runs(k, ku, a, t, w, sigma, wc, s, G, KK, pw, i, deriv, PQ, P
         out[7] = 0.0
         return
     nr = np.int64(0)  # (a literal 0 would compile _add_run a second time)
-    no_level = 0.0 * w  # (a variable: a literal would compile _piece a second time)
-    dv = out[0:8]  # (the results are written at the end: work space meanwhile)
+    # f, m, ∫ c, ∫ c y, ∫ c y², width, p_max: in locals (in an array they were loaded and
+    # stored at every piece; the same sums in the same order)
+    f = 0.0
+    mm = 0.0
+    c0 = 0.0
+    c1 = 0.0
+    c2 = 0.0
+    wd = 0.0
+    pm = 0.0
     j = j0
     la = _label(KK, pw, wc, s, i, j)
     while j < j1:
@@ -562,8 +573,7 @@ def groove_section_runs(k, ku, a, t, w, sigma, wc, s, G, KK, pw, i, deriv, PQ, P
         Gb = g0 + lam * (G[_U(i), _U(jb)] - g0)
         active, sm, dG = _split_segment(E, T, Sa, Sb, Ga, Gb)
         if active:
-            for q in range(8):
-                dv[q] = 0.0
+            d0 = d1 = d2 = d3 = d4 = d5 = d6 = d7 = 0.0
             # the levers y_q - s of the tracks' points (only where the label is one)
             wl = track_centre(pw[_U(la)], wc) - (0.0 if pure else sl) if la >= 0 else 0.0
             wr = track_centre(pw[_U(lb)], wc) - sr if lb >= 0 else 0.0
@@ -572,25 +582,44 @@ def groove_section_runs(k, ku, a, t, w, sigma, wc, s, G, KK, pw, i, deriv, PQ, P
                 P0 = Sa if piece == 0 else sm
                 P1 = sm if piece == 0 else Sb
                 if P1 > P0:
-                    cg, h6, q0, qm, q1 = _piece(k, ku, E, T, yc, sigma, Sa, Ga, dG, P0, P1, no_level, acc)
+                    pf, pmo, p0, p1, p2, pw_, pp, _, _, cg, h6, q0, qm, q1 = _piece_sums(
+                        k, ku, E, T, yc, sigma, Sa, Ga, dG, P0, P1
+                    )
+                    pm = max(pm, pp)
+                    f += pf
+                    mm += pmo
+                    c0 += p0
+                    c1 += p1
+                    c2 += p2
+                    wd += pw_
                     if deriv and cg != 0.0 and q1 > q0:  # (none where p <= 0 on the piece)
-                        _segment_derivative(cg, h6, q0, qm, q1, yc, sigma, sl, sr, wl, wr, pure, dv)
+                        e0, e1, e2, e3, e4, e5, e6, e7 = _segment_derivative(
+                            cg, h6, q0, qm, q1, yc, sigma, sl, sr, wl, wr, pure
+                        )
+                        d0 += e0
+                        d1 += e1
+                        d2 += e2
+                        d3 += e3
+                        d4 += e4
+                        d5 += e5
+                        d6 += e6
+                        d7 += e7
                         touched = True
             if touched:
                 if la >= 0:
-                    nr = _add_run(PQ, PV, nr, la, dv[0], dv[1], dv[2], dv[3])
+                    nr = _add_run(PQ, PV, nr, la, d0, d1, d2, d3)
                 if lb >= 0 and not pure:
-                    nr = _add_run(PQ, PV, nr, lb, dv[4], dv[5], dv[6], dv[7])
+                    nr = _add_run(PQ, PV, nr, lb, d4, d5, d6, d7)
         Sa = Sb
         Ga = Gb
         j = jb
         la = lb  # (the label at jb: on a pure segment the same as at j)
-    out[0] = acc[0]
-    out[1] = acc[1]
-    out[2] = -acc[2]
-    out[3] = -acc[3]
-    out[4] = -acc[4]
-    out[5] = acc[5]
-    out[6] = acc[6]
+    out[0] = f
+    out[1] = mm
+    out[2] = -c0
+    out[3] = -c1
+    out[4] = -c2
+    out[5] = wd
+    out[6] = pm
     out[7] = 0.0
     out[8] = nr
