@@ -14,9 +14,11 @@ in :mod:`skicarve.solvers._kernels.groove`) and the numpy code. The issue's targ
 ratio of at most 3 (with the compiled kernels, the default where numba is installed).
 
 ``--profile`` adds, for the compiled equilibrium, what one groove equilibrium does: the
-Newton evaluations, factorisations and steps it makes, and the CPU time of each
-compiled kernel per call and per equilibrium (timers around the calls: about a
-microsecond each), against the whole equilibrium's.
+Newton evaluations, factorisations and steps it makes (load-free counts) and the CPU
+time of the compiled Newton loop (one call, :mod:`skicarve.solvers._kernels.groove_loop`)
+against the whole equilibrium's; then, with the compiled loop off (the Python loop,
+which calls the same kernels one by one), the CPU time of each kernel per call and per
+equilibrium (timers around the calls: about a microsecond each).
 """
 
 from __future__ import annotations
@@ -80,11 +82,70 @@ def _timed(targets):
             setattr(owner, name, fn)
 
 
+def _counted_solves(GrooveNewton):
+    """Wrap ``GrooveNewton.solve`` by a record of the evaluations, factorisations and
+    steps each solve made and its CPU time: returns ``(record, restore)``."""
+    rec = {"solves": 0, "evaluations": 0, "factorisations": 0, "steps": 0, "cpu": 0.0}
+    solve = GrooveNewton.solve
+
+    def wrapped(self, *args, **kw):
+        before = (self.evaluations, self.factorisations, self.steps)
+        c = time.process_time()
+        try:
+            return solve(self, *args, **kw)
+        finally:
+            rec["cpu"] += time.process_time() - c
+            rec["solves"] += 1
+            for key, b in zip(("evaluations", "factorisations", "steps"), before, strict=True):
+                rec[key] += getattr(self, key) - b
+
+    GrooveNewton.solve = wrapped
+    return rec, lambda: setattr(GrooveNewton, "solve", solve)
+
+
 def profile(ski, snow, eq_kw, calls: int) -> None:
-    """Print what one compiled groove equilibrium does (module docstring, ``--profile``)."""
+    """Print what one compiled groove equilibrium does (module docstring, ``--profile``):
+    its counts and the share of the compiled Newton loop, then the kernels one by one on
+    the Python loop (the compiled loop off: the same kernels called from Python)."""
     from skicarve.analyses.groove_newton import GrooveNewton
     from skicarve.solvers._kernels import groove as gk
 
+    sc.equilibrium(ski, snow, **eq_kw)
+    rec, restore = _counted_solves(GrooveNewton)
+    try:
+        with _timed([(gk, "groove_newton")]) as loop:
+            c = time.process_time()
+            for _ in range(calls):
+                sc.equilibrium(ski, snow, **eq_kw)
+            total = (time.process_time() - c) / calls
+    finally:
+        restore()
+    print(f"\nprofile of the compiled groove equilibrium ({calls} calls): {total * 1e3:.2f} ms CPU each")
+    print(
+        f"counts an equilibrium: {rec['solves'] / calls:.1f} GrooveNewton.solve, "
+        f"{rec['evaluations'] / calls:.1f} evaluations, {rec['factorisations'] / calls:.1f} "
+        f"factorisations, {rec['steps'] / calls:.1f} steps"
+    )
+    n, t = loop["groove_newton"]
+    share = t / calls / total
+    print(
+        f"compiled Newton loop (groove_newton): {n / calls:.1f} calls, {t / calls * 1e3:.3f} ms ({share:.1%})"
+    )
+    s = rec["cpu"] / calls - t / calls
+    print(
+        f"GrooveNewton.solve around it: {s * 1e3:.3f} ms; the rest of the equilibrium: "
+        f"{(total - rec['cpu'] / calls) * 1e3:.3f} ms"
+    )
+    own = GrooveNewton._loop_ok
+    GrooveNewton._loop_ok = lambda self: False  # type: ignore[method-assign]
+    try:
+        _profile_python_loop(ski, snow, eq_kw, calls, GrooveNewton, gk)
+    finally:
+        GrooveNewton._loop_ok = own  # type: ignore[method-assign]
+
+
+def _profile_python_loop(ski, snow, eq_kw, calls, GrooveNewton, gk) -> None:
+    """The kernels and GrooveNewton's methods timed one by one on the Python loop."""
     sc.equilibrium(ski, snow, **eq_kw)
     targets = [(gk, n) for n in PROFILED_KERNELS] + [(GrooveNewton, n) for n in PROFILED_METHODS]
     with _timed(targets) as rec:
@@ -92,7 +153,7 @@ def profile(ski, snow, eq_kw, calls: int) -> None:
         for _ in range(calls):
             sc.equilibrium(ski, snow, **eq_kw)
         total = (time.process_time() - c) / calls
-    print(f"\nprofile of the compiled groove equilibrium ({calls} calls): {total * 1e3:.2f} ms CPU each")
+    print(f"\nthe same on the Python loop ({calls} calls): {total * 1e3:.2f} ms CPU each")
     print(f"{'':22s} {'calls/eq.':>9s} {'ms/call':>9s} {'ms/eq.':>8s} {'share':>6s}")
     for name in PROFILED_METHODS + PROFILED_KERNELS:
         n, t = rec[name]

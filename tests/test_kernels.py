@@ -291,7 +291,7 @@ for ku in (1e8, float("inf")):  # the groove law: finite k_u and no spring-back
     g.converged, g.max_pressure
 mods = {f"skicarve.solvers._kernels.{m}" for m in
         ("assembly", "kinks", "linalg", "fe_newton", "line", "circle", "edge", "rk45", "status",
-         "discretise", "groove_assembly", "groove_linalg", "groove_section")}
+         "discretise", "groove_assembly", "groove_linalg", "groove_section", "groove_loop")}
 called = set()
 for d in gc.get_objects():
     if isinstance(d, CPUDispatcher) and d.py_func.__module__ in mods:

@@ -25,8 +25,10 @@ from ..model.groove import (
     track_layout,
 )
 from ..solvers._sparse import dgbtrf, dgbtrs
+from ..solvers.backend import groove_kernels, kernels
 from ..solvers.fem import MAX_GROWTH, NG, ROUNDOFF_STEP, NewtonResult
 from ..solvers.newton import MX_SCALE, PHI_GUARD, damped_newton
+from .groove_compiled import SINGULAR, WorkSpace, shared_work, solve_compiled
 from .groove_laws import FloorPoints, GaussFloorSnow, floor_points
 
 
@@ -261,8 +263,6 @@ class GrooveNewton:
     bad_start = "non-finite residual or Jacobian"
 
     def __init__(self, disc, snow: GrooveSnow, *, Fz, My, Mx, phi0, sigma, backend="auto", points=None):
-        from ..solvers.backend import groove_kernels, kernels
-
         self.roundoff_step = ROUNDOFF_STEP
         self.disc, self.snow = disc, snow
         self.kw = dict(Fz=Fz, My=My, Mx=Mx, phi0=phi0)
@@ -272,7 +272,7 @@ class GrooveNewton:
         #: the tracks and their centre: from the loaded edge in a carve, lines of constant
         #: y in schuss (:func:`~skicarve.model.groove.track_layout`)
         self.s, self.wc = track_layout(
-            float(np.max(disc.arrays.half_width)), snow.n_tracks, straight_running(phi0, Mx)
+            float(disc.arrays.half_width.max()), snow.n_tracks, straight_running(phi0, Mx)
         )
         self.sigma = sigma
         self.n = self.mesh.n_dofs
@@ -286,10 +286,13 @@ class GrooveNewton:
         self.kern = kernels(backend)
         self.gk = groove_kernels(self.kern) if self.mesh.n_gauss == NG else None
         self._skier_force = -Fz * self.sec.force_shape - My * self.sec.moment_shape
+        #: the kernels' work space (:func:`~.groove_compiled.shared_work`) and its arrays,
+        #: on first use
+        self._ws: WorkSpace | None = None
         self._work: tuple | None = None
-        #: the tracks groove_floor computed on its last call into the work space (beyond
-        #: them its G, KK are NO_FLOOR, -1); all, before the first call
-        self._m_floor = self.s.size
+        #: the evaluations, factorisations and Newton steps made (both loops; load-free
+        #: counts of the cost)
+        self.evaluations = self.factorisations = self.steps = 0
 
     def set_loads(self, Fz: float, phi0: float) -> None:
         """Change the skier's force Fz [N] and the edging φ(0) [rad] of the problem (a
@@ -340,16 +343,10 @@ class GrooveNewton:
     def _assemble_compiled(self, u, Mx, jacobian):
         gk, sec, m, pts = self.gk, self.sec, self.mesh, self.pts
         c = sec._c
-        if self._work is None:  # work space of the kernels, reused by every evaluation
-            npt, nt, ngp = self.w.size, self.s.size, pts.gauss.size
-            self._work = (
-                np.empty(npt), np.empty(npt), np.empty((npt, nt)), np.empty((npt, nt)),
-                np.empty((npt, nt), np.int64), np.empty(ngp * nt, np.int64), np.empty(ngp * nt, np.int64),
-                np.empty((ngp * nt, 4)),
-            )  # fmt: skip
-        at, tt, e, G, KK, far_i, far_q, far_v = self._work
-        self._m_floor = gk.groove_floor(
-            u, pts.el, pts.N, pts.camber, self.w, self.sigma, self.wc, self.s, at, tt, e, G, KK, self._m_floor
+        ws = self._work_space()
+        at, tt, e, G, KK, far_i, far_q, far_v = ws.arrays
+        ws.m_floor = gk.groove_floor(
+            u, pts.el, pts.N, pts.camber, self.w, self.sigma, self.wc, self.s, at, tt, e, G, KK, ws.m_floor
         )
         F = np.empty(self.n + 1 if self.free else self.n)  # R, then the edging row (assemble)
         R = F[: self.n]
@@ -364,6 +361,14 @@ class GrooveNewton:
             return F, None, status
         U, v_idx, v_val = gk.far_coupling(far_i, far_q, far_v, nfar, pts.el, pts.N, m.N, m.wg, self.n)
         return F, (W, U, v_idx, v_val), status
+
+    def _work_space(self) -> WorkSpace:
+        """The kernels' work space (shared, :func:`~.groove_compiled.shared_work`), looked
+        up on first use."""
+        if self._ws is None:
+            self._ws = shared_work(self.w.size, self.s.size, self.pts.gauss.size)
+            self._work = self._ws.arrays
+        return self._ws
 
     def jacobian(self, u, Mx):
         """The full Jacobian ``∂F/∂(u, Mx)`` as a dense matrix (for tests and checks)."""
@@ -388,18 +393,19 @@ class GrooveNewton:
     def evaluate(self, x, trial):
         """An :class:`_Evaluation`, or None when F is not finite or, on a trial, when |φ|
         reaches :data:`~skicarve.solvers.newton.PHI_GUARD`."""
+        self.evaluations += 1
         _, ev, status = self.assemble(*self._split(x))
         return ev if (status < PHI_GUARD if trial else math.isfinite(status)) else None
 
     def factorise(self, ev: _Evaluation):
         fac = _Woodbury(ev, self.gk, self.dR_dMx if self.free else None)
+        self.factorisations += 1
         if not fac.ok:
-            return None, (
-                "singular Jacobian (the ski has lost contact with the snow, or the load cannot be balanced)"
-            )
+            return None, SINGULAR
         return fac, None
 
     def step(self, fac: _Woodbury, ev: _Evaluation, x):
+        self.steps += 1
         n = self.n
         r_phi = float(ev.F[n]) if self.free else 0.0
         return fac.step(ev.F[:n], r_phi, self.i_phi0, self.inv_scale, self.free)
@@ -411,11 +417,30 @@ class GrooveNewton:
         return r if math.isfinite(r) else math.inf
 
     def solve(self, u0, Mx0, *, tol, max_iter=60, lambda_min=1e-4) -> NewtonResult:
-        """Damped Newton (:func:`~skicarve.solvers.newton.damped_newton`) from ``(u0, Mx0)``."""
+        """Damped Newton (:func:`~skicarve.solvers.newton.damped_newton`) from ``(u0, Mx0)``:
+        with the compiled kernels in one compiled call
+        (:func:`~skicarve.solvers._kernels.groove_loop.groove_newton`, the same iterates),
+        else, or where that call cannot go (its LU without pivoting refused a Jacobian; a
+        subclass or a wrapper that replaces one of the methods the loop calls), by the
+        Python loop."""
+        if self._loop_ok():
+            res = solve_compiled(self, np.array(u0, float), float(Mx0), tol, max_iter, lambda_min)
+            if res is not None:
+                return res
         x0 = np.append(np.asarray(u0, float), float(Mx0)) if self.free else np.array(u0, float)
         out = damped_newton(self, x0, tol=tol, max_iter=max_iter, lambda_min=lambda_min)
         u, Mx = self._split(out.x)
         return NewtonResult(u, Mx, out.converged, out.message, out.iterations, out.damping, out.norms, False)
+
+    def _loop_ok(self) -> bool:
+        """Whether the compiled loop computes what the Python loop would: the kernels, and
+        this class's own residual and Newton system (not a subclass's or a wrapper's)."""
+        return self.gk is not None and all(getattr(type(self), k) is f for k, f in _OWN_METHODS.items())
+
+
+#: The methods of the NewtonSystem protocol (and the residual) that the compiled loop
+#: stands in for: a class or a wrapper that replaces one of them gets the Python loop.
+_OWN_METHODS = {k: GrooveNewton.__dict__[k] for k in ("assemble", "evaluate", "factorise", "step", "norm")}
 
 
 class GrooveLimitNewton(GrooveNewton):

@@ -33,8 +33,10 @@ def warm_up(ski: Ski, *, groove: bool = True, shooting: bool = True) -> dict[str
     load from numba's cache), by solving one case of each kind of ``ski`` on the compiled
     backend: the FE equilibrium and a turn's trial (:func:`trial_solver`), multiple
     shooting (the RK45 kernel), the groove law (:mod:`skicarve.solvers._kernels.groove`,
-    otherwise compiled on its first use) and its multiple shooting (``rk45_groove`` and the
-    groove law's signatures of the RK45 kernels).
+    otherwise compiled on its first use: the equilibrium compiles its Newton loop
+    ``groove_loop.groove_newton`` and with it, for the same argument types, the kernels
+    the Python loop and the turn call one by one) and its multiple shooting
+    (``rk45_groove`` and the groove law's signatures of the RK45 kernels).
 
     Returns the CPU time [s] of each step (:data:`STEPS`; ``"load"``: importing numba and
     building the kernels of :func:`skicarve.solvers._kernels.load`; ``"fe"``,

@@ -5,7 +5,8 @@ assembly of the full law and the pieces of its Newton correction, by topic:
   line resultants of a section under it;
 - :mod:`.groove_assembly`: the FE residual and Jacobian of the full law, with the
   couplings to the points that attain the floors;
-- :mod:`.groove_linalg`: the wide band's LU, the Woodbury identity, the Newton step.
+- :mod:`.groove_linalg`: the wide band's LU, the Woodbury identity, the Newton step;
+- :mod:`.groove_loop`: the damped Newton loop of the groove law in one call.
 
 They compute what the numpy reference computes (:func:`skicarve.model.groove.floor_line_reaction`,
 :mod:`skicarve.analyses.groove`), in single passes, so both codes agree to round-off
@@ -31,6 +32,8 @@ from .groove_linalg import (
     woodbury_apply,
     woodbury_factor,
 )
+from .groove_loop import FALLBACK as NEWTON_FALLBACK
+from .groove_loop import groove_newton
 from .groove_section import (
     NO_FLOOR,
     floor_table_rows,
@@ -42,6 +45,7 @@ from .groove_section import (
 
 __all__ = [
     "D_NEAR",
+    "NEWTON_FALLBACK",
     "NO_FLOOR",
     "WKL",
     "WKU",
@@ -50,6 +54,7 @@ __all__ = [
     "groove_assemble",
     "groove_floor",
     "groove_line_reaction",
+    "groove_newton",
     "groove_section",
     "groove_section_runs",
     "groove_step",
