@@ -273,34 +273,102 @@ def test_cli_no_spring_back():
     assert p.returncode == 2 and len(p.stderr.strip().splitlines()) == 1
 
 
-def test_schuss_is_not_treated_and_says_why(ski_a):
-    """In schuss every section lies flat (φ = 0: its penetration is the same across the
-    width), so a section that rides the floor lies on it across the whole width, where
-    the limit's floor pressure is set-valued. Physics, on the finite law along the path
-    walked by hand: the force carried in the unloading window does not vanish as k_u
-    grows in schuss (measured: it falls by a factor of 0.42 from 1e4 to 1e5 k), where at
-    45° it falls about as 1/k_u (0.11). The result says so (the stages and their
-    messages are tested with a fake solver in test_groove_paths.py)."""
-    from skicarve.analyses.groove import FLAT_FLOOR_RATIO, _FlatFloorWatch, floor_points, loaded_side
+SCHUSS = dict(Fz=1200, edging_angle_deg=0.0)
 
-    fall = {}
-    for phi in (0.0, 45.0):
-        ws, q = None, {}
-        for r in ku_path(1e5):
-            ws = solve_equilibrium(
-                ski_a, GrooveSnow(1e8, r * 1e8), Fz=1200, edging_angle_deg=phi, warm_start=ws
-            )
-            assert ws.converged
-            if r in (1e4, 1e5):
-                pts = floor_points(ws.disc)  # (the solver's tracks: straight in schuss)
-                watch = _FlatFloorWatch(ws.disc, GrooveSnow(1e8, INF), pts, 1.0, 1200.0, phi == 0.0)
-                assert loaded_side(math.radians(phi), None) == 1.0
-                q[r] = watch.share(r, ws.u)
-        fall[phi] = q[1e5] / q[1e4]
-    assert fall[0.0] > 1.4 * FLAT_FLOOR_RATIO and fall[45.0] < 0.7 * FLAT_FLOOR_RATIO
-    s = solve_equilibrium(ski_a, GrooveSnow(1e8, INF), Fz=1200, edging_angle_deg=0.0)
-    assert not s.converged and "schuss" in s.message and "set-valued" in s.message
-    assert "use a finite unloading stiffness" in s.message
+
+@pytest.fixture(scope="module")
+def schuss(ski_a):
+    """k_u = inf in schuss (ski A, 1200 N, k = 1e8, 200 el.) and the finite law at 1e4,
+    1e5 and 1e6 k, each solved cold on its own (its own path in k_u)."""
+    finite = {r: solve_equilibrium(ski_a, GrooveSnow(1e8, r * 1e8), **SCHUSS) for r in (1e4, 1e5, 1e6)}
+    return solve_equilibrium(ski_a, GrooveSnow(1e8, INF), **SCHUSS), finite
+
+
+def _h0(sol):
+    return float(np.interp(0.0, sol.disc.sections.mesh.nodes, np.asarray(sol.u)[0::4]))
+
+
+def test_schuss_is_the_limit_of_the_finite_law(ski_a, schuss):
+    """In schuss (φ = 0) sections that ride the floor lie on it across the width, where
+    the limit law's floor pressure is set-valued (anywhere in [0, k g]) and its
+    single-valued residual has no root: the force carried in the unloading window of the
+    finite law does not vanish as k_u grows (measured 2.20 % of the load at 1e5 and at 1e6
+    k; at 45° it falls about as 1/k_u). The result is then the limit k_u -> inf of the
+    finite law, represented by its solution at 1e6 k, and says so. Independent of that
+    solve: the finite laws solved cold, each on its own path, converge to it (h(0) moves
+    by 1.69e-6 m from 1e4 to 1e5 k and by 9.9e-9 m from 1e5 to 1e6 k; the 1e6 k one is
+    the same state to round-off)."""
+    from skicarve.analyses.groove import FLAT_FLOOR_RATIO, _FlatFloorWatch, floor_points
+
+    lim, finite = schuss
+    assert lim.converged and all(f.converged for f in finite.values())
+    m = lim.message
+    assert "as the limit k_u -> inf of the finite law" in m and "set-valued" in m and "schuss" in m
+    assert lim.snow.info.solved_law.unloading_ratio == pytest.approx(1e6)
+    h = {r: _h0(f) for r, f in finite.items()}
+    d1, d2 = abs(h[1e5] - h[1e4]), abs(h[1e6] - h[1e5])
+    assert 5e-7 < d1 < 5e-6 and d2 < 0.05 * d1 and d2 < 1e-7
+    assert abs(_h0(lim) - h[1e6]) < 1e-9
+    assert np.max(np.abs(np.asarray(lim.u) - np.asarray(finite[1e6].u))[0::4]) < 1e-8
+    watch = _FlatFloorWatch(lim.disc, GrooveSnow(1e8, INF), floor_points(lim.disc), 1.0, 1200.0, True)
+    q = {r: watch.share(r, finite[r].u) for r in (1e5, 1e6)}
+    assert 0.01 < q[1e6] < 0.05 and q[1e6] > 0.9 * q[1e5] > FLAT_FLOOR_RATIO * q[1e5]
+
+
+def test_schuss_limit_meets_the_limit_conditions(ski_a, schuss):
+    """The conditions of the set-valued limit law, at the solver's Gauss points with the
+    floor of the numpy path (suffix_argmax, not the compiled kernels): on every track
+    the pressure of the solved law (1e6 k) is k e where e >= g, 0 where e lies more than
+    k g / k_u below the floor, and in between (the unloading window, where the limit's
+    e = g) within [0, k g]; the window is no wider than k g / k_u = 1e-6 g (a few nm),
+    so the penetrations meet the limit's e = g to that width."""
+    from skicarve.model.groove import section_penetrations
+
+    lim, _ = schuss
+    law = lim.snow.info.solved_law
+    nt = GrooveNewton(lim.disc, law, Fz=1200, My=0.0, Mx=None, phi0=0.0, sigma=1.0)
+    g = nt.floor_of(lim.u)[0]
+    a, t = nt.pts.fields(lim.u)
+    e = section_penetrations(a, t, nt.w, 1.0, nt.s, nt.wc)[nt.pts.gauss]
+    p = groove_pressure(law.k, law.ku, e, g)
+    single = groove_pressure(law.k, INF, e, g)
+    window = p != single
+    assert window.sum() > 100  # the set-valued part is there
+    assert np.all(g[window] - e[window] > 0.0)
+    assert np.all(g[window] - e[window] <= law.k * g[window] / law.ku * (1 + 1e-9))
+    assert np.all((p[window] > 0.0) & (p[window] <= law.k * g[window] * (1 + 1e-12)))
+    assert np.max(law.k * g[window] / law.ku) < 1e-9
+
+
+def test_schuss_limit_balance_by_an_independent_reintegration(ski_a, schuss):
+    """The result's independent balance (the solved law, 1e6 k, re-integrated on 64 points
+    an element with the floor over those points): it misses 3.6 % of the load at 200
+    elements and 0.14 % at 800 (-44.2 and -1.70 N), where the post-processing's own
+    balance is the solver's (interpolated, as on the limit law). The cause is the turn's
+    (test_balance_by_an_independent_reintegration): the floor over the finer points lies
+    higher than the solver's, by more than the window's width of nm, so the window's force
+    is lost; it shrinks with the mesh, as the message's advice says."""
+    lim, _ = schuss
+    load = 1200 + ski_a.mass * 9.81
+    e200 = lim.full()
+    assert e200.converged and abs(e200.force_residual) < 1e-4 * load
+    assert -0.05 * load < e200.reintegrated_force_residual < -0.02 * load
+    assert "use more elements" in e200.message
+    e800 = sc.equilibrium(ski_a, GrooveSnow(1e8, INF), n_elements=800, **SCHUSS)
+    assert e800.converged and "as the limit k_u -> inf" in e800.message
+    assert abs(e800.reintegrated_force_residual) < 0.005 * load
+    assert abs(np.interp(0.0, e800.x, e800.h) - _h0(lim)) < 2e-6  # measured 6.5e-7 m
+
+
+def test_cli_schuss_no_spring_back():
+    """At the CLI the schuss limit exits 0 and says in one note line what it solved, with
+    the re-integration's warning line."""
+    base = [sys.executable, "-m", "skicarve", "solve", "A", "--Fz", "1200", "--law", "groove"]
+    p = subprocess.run(base + ["--k", "1e8", "--unloading-stiffness", "inf"], capture_output=True, text=True)
+    assert p.returncode == 0 and "deflection h(0)         -7.637 mm" in p.stdout, p.stderr
+    lines = p.stderr.strip().splitlines()
+    assert len(lines) == 2 and lines[0].startswith("skicarve: note: k_u = inf solved as the limit")
+    assert "misses the load by -44.2 N (3.6%)" in lines[1]
 
 
 def test_result_carries_the_reintegrated_balance(ski_a, limits):

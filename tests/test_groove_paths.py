@@ -32,7 +32,7 @@ class Fake:
     k_u/k of every solve and where it started, and fails where ``fails(ratio, start)``;
     the cold start (:func:`skicarve.analyses.groove._solve_cold`) is switched off."""
 
-    def __init__(self, monkeypatch, fails):
+    def __init__(self, monkeypatch, fails, mark=lambda r: r):
         self.calls: list[tuple[float, float]] = []
         fake = self
 
@@ -42,7 +42,7 @@ class Fake:
             fake.calls.append((r, start))
             ok = not fails(r, start)
             u = np.array(u0, float)
-            u[0] = r if ok else start  # a converged solve leaves its ratio as a marker
+            u[0] = mark(r) if ok else start  # a converged solve leaves a marker of its ratio
             msg = "converged" if ok else f"stalled at {r:g}"
             return NewtonResult(u, float(Mx0), ok, msg, 1, [], [])
 
@@ -137,8 +137,9 @@ def test_limit_from_the_stiff_finite_solution(disc, monkeypatch):
 
 
 def test_limit_message_when_the_finite_path_fails(disc, monkeypatch):
-    """A failure of the path to 1e6 k is reported as that, without the schuss story."""
-    Fake(monkeypatch, lambda r, start: r == INF or r > 1e4)
+    """A failure of the path to 1e6 k below 1e4 k (before the watch records any
+    solution) is reported as that, without the schuss story."""
+    Fake(monkeypatch, lambda r, start: r == INF or r > 1e3)
     monkeypatch.setattr(G._FlatFloorWatch, "share", lambda self, ratio, u: 1e-3 * 10 / ratio)
     res = _solve(disc, INF)
     assert not res.converged
@@ -147,28 +148,63 @@ def test_limit_message_when_the_finite_path_fails(disc, monkeypatch):
     assert "schuss" not in res.message and "set-valued" not in res.message
 
 
-def test_limit_message_when_the_last_newton_fails(disc, monkeypatch):
-    Fake(monkeypatch, lambda r, start: r == INF)
+SETTLED = lambda r: 1.0 + 1e-7 / r  # noqa: E731  (a marker that moves by < 1e-6 m from 1e4 k on)
+
+
+def test_limit_of_the_path_when_the_last_newton_fails(disc, monkeypatch):
+    """The limit law's Newton fails from the 1e6 k solution too: the result is that
+    solution, the limit of the finite law, when it has settled over the last half decade
+    (the change of the marker dof: |1e-7/1e6 - 1e-7/10^5.5| m), with the finite law as the
+    solved law; where it has not, it is not converged and says by how much it moves."""
+    f = Fake(monkeypatch, lambda r, start: r == INF or (start == 1.0 and r == 1e6), mark=SETTLED)
+    res = _solve(disc, INF)
+    assert res.converged and f.ratios[-2:] == [1e6, INF] and f.ratios.count(round(10**5.5, 6)) == 1
+    m = res.message
+    assert m.startswith("converged (no spring-back (k_u = inf) as the limit k_u -> inf of the finite law")
+    assert "the limit law's Newton from the solution at k_u = 1e+06 k failed (stalled at inf)" in m
+    assert f"moves by {1e-7 / 10**5.5 - 1e-7 / 1e6:.2g} m from 3.16e+05 k" in m
+    assert res.u[0] == SETTLED(1e6)
+    Fake(monkeypatch, lambda r, start: r == INF or (start == 1.0 and r == 1e6))  # marker r: not settled
     res = _solve(disc, INF)
     assert not res.converged
-    assert "from the solution at k_u = 1e+06 k (which converged): stalled at inf" in res.message
-    assert "schuss" not in res.message
+    assert "still moves by 6.84e+05 m from 3.16e+05 k (more than 1e-06 m)" in res.message
+    assert res.message.endswith("use a finite unloading stiffness (at most 1e+06 k)")
 
 
-def test_limit_stops_early_where_the_window_force_does_not_vanish(disc, monkeypatch):
-    """The path toward the limit stops at 1e5 k when the force in the unloading window
-    falls by less than FLAT_FLOOR_RATIO over the decade before (a flat floor), and says
-    why and what to use instead; where it falls like 1/k_u the path goes on."""
-    f = Fake(monkeypatch, lambda r, start: r == INF or (start == 1.0 and r == 1e6))
+def test_limit_of_a_path_that_stalls_above_1e4_k(disc, monkeypatch):
+    """The path stalls between 1e4 and 1e6 k: the solution at the largest k_u it reached
+    is the limit if it has settled over the half decade below; the advice then names the
+    largest k_u reached (the finite law does not converge beyond)."""
+    Fake(monkeypatch, lambda r, start: r == INF or r > 2e4, mark=SETTLED)
+    res = _solve(disc, INF)
+    assert res.converged and "its solution at k_u = 1.78e+04 k" in res.message  # 10^4.25
+    assert "the finite law's continuation in k_u, at k_u = " in res.message
+    Fake(monkeypatch, lambda r, start: r == INF or r > 2e4)
+    res = _solve(disc, INF)
+    assert not res.converged and res.message.endswith("use a finite unloading stiffness (at most 1.78e+04 k)")
+
+
+def test_limit_solved_directly_at_1e6_k_solves_half_a_decade_below(disc, monkeypatch):
+    """The finite law converges at 1e6 k from the start (no path): the check of the
+    limit solves 10^5.5 k from it."""
+    f = Fake(monkeypatch, lambda r, start: r == INF, mark=SETTLED)
+    res = _solve(disc, INF, warm=True)
+    assert res.converged and f.ratios == [INF, 1e6, INF, round(10**5.5, 6)]
+
+
+def test_limit_where_the_window_force_does_not_vanish(disc, monkeypatch):
+    """When the force in the unloading window falls by less than FLAT_FLOOR_RATIO over
+    the last decade of the path (a flat floor), the limit law's Newton is not tried from
+    1e6 k, and the result is the finite law's limit with the reason; where the force falls
+    like 1/k_u the limit's Newton is tried."""
+    f = Fake(monkeypatch, lambda r, start: r == INF or (start == 1.0 and r == 1e6), mark=SETTLED)
     monkeypatch.setattr(G._FlatFloorWatch, "share", lambda self, ratio, u: 0.02 * (1e4 / ratio) ** 0.2)
     res = _solve(disc, INF, phi0=0.0)
-    assert not res.converged and f.ratios[:2] == [INF, 1e6]  # the limit, the direct 1e6 k
-    assert max(f.ratios[2:]) == pytest.approx(1e5)  # the path stops there, and the limit's
-    assert f.ratios[-1] != INF  # Newton from there is not tried
+    assert res.converged and f.ratios[:2] == [INF, 1e6]  # the limit, the direct 1e6 k
+    assert max(f.ratios[2:]) == pytest.approx(1e6) and f.ratios[-1] != INF  # no limit Newton
     m = res.message
-    assert "no spring-back (k_u = inf) is not solved here" in m and "set-valued" in m
-    assert "schuss" in m and "use a finite unloading stiffness (at most 1e+06 k)" in m
-    assert "2.00% and 1.26% of the load" in m
+    assert "set-valued" in m and "schuss" in m
+    assert "the unloading window carries 1.26% and 0.80% of the load at 1e5 k and 1e6 k" in m
     f.calls.clear()
     monkeypatch.setattr(G._FlatFloorWatch, "share", lambda self, ratio, u: 0.02 * 1e4 / ratio)
     res = _solve(disc, INF, phi0=0.0)

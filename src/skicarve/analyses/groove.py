@@ -91,6 +91,8 @@ __all__ = [
     "FLOOR_TOL",
     "KU_PATH_FROM",
     "LIMIT_JACOBIAN_RATIO",
+    "LIMIT_OF_FINITE",
+    "LIMIT_PATH_TOL",
     "FloorPoints",
     "MAX_OUTER",
     "SCHEMES",
@@ -145,6 +147,9 @@ class GrooveInfo:
     #: k_u = inf, converged: the global force balance [N] of the law re-integrated
     #: independently (:func:`~skicarve.analyses.groove_balance.reintegrated_force_residual`)
     reintegrated_force_residual: float | None = None
+    #: k_u = inf solved as the limit of the finite law (:func:`_path_limit`): the finite
+    #: law whose solution the result is (None: the law asked for)
+    solved_law: GrooveSnow | None = None
 
 
 def _floor_change(g_new, g_old) -> float:
@@ -210,7 +215,7 @@ def solve_groove(
     res.iterations += total
     if math.isinf(snow.ku) and res.converged:  # the limit's own Gauss rule is not enough
         info.reintegrated_force_residual = reintegrated_force_residual(
-            disc, snow, res.u, Fz=Fz, sigma=sigma, s=s, wc=wc
+            disc, info.solved_law or snow, res.u, Fz=Fz, sigma=sigma, s=s, wc=wc
         )
     return res, post(res.u)
 
@@ -330,8 +335,13 @@ def _solve_finite(
 def _solve_limit(disc, snow, pts, loads, sigma, u, M, info, opts, linear_start=False) -> NewtonResult:
     """k_u = inf: Newton on the limit law (:class:`GrooveLimitNewton`) from ``(u, M)``;
     if that fails, from the solution at k_u = :data:`LIMIT_JACOBIAN_RATIO` k (reached
-    directly or along the path in k_u, which stops early where the limit is set-valued:
-    :class:`_FlatFloorWatch`). The message names the stage that failed."""
+    directly or along the path in k_u, watched by :class:`_FlatFloorWatch`). Where the
+    limit law's Newton does not converge from there either, or is not tried because
+    sections lie on their floor across the width (schuss: the limit's floor pressure is
+    set-valued and its single-valued residual has no root), or where the path stalls
+    before that k_u, the result is the limit k_u -> inf of the finite law's solutions,
+    represented by the one at the path's largest k_u when the path has settled there
+    (:func:`_path_limit`). The message names the stage that failed."""
     tol, max_iter, backend = opts
     stiff = dataclasses.replace(snow, unloading_stiffness=LIMIT_JACOBIAN_RATIO * snow.k)
     nt = GrooveLimitNewton(disc, snow, stiff, **loads, sigma=sigma, backend=backend, points=pts)
@@ -344,48 +354,127 @@ def _solve_limit(disc, snow, pts, loads, sigma, u, M, info, opts, linear_start=F
     watch = _FlatFloorWatch(disc, snow, pts, sigma, loads["Fz"], straight)
     res = _solve_finite(disc, stiff, pts, loads, sigma, u, M, info, opts, linear_start, watch)
     total += res.iterations
-    if watch.message is not None:
-        res.message = f"no spring-back (k_u = inf) is not solved here: {watch.message}"
-    elif not res.converged:
+    if res.converged and _ratio_key(LIMIT_JACOBIAN_RATIO) not in watch.states:
+        watch(LIMIT_JACOBIAN_RATIO, res)  # (solved directly: no path)
+    if not res.converged and not watch.states:
         res.message = (
             f"no spring-back (k_u = inf): the limit law's Newton from the start failed ({first}), "
             f"and so did the finite law at k_u = {LIMIT_JACOBIAN_RATIO:g} k, its fall-back: {res.message}"
         )
-    else:
+        res.iterations = total
+        return res
+    why = watch.flat() if res.converged else f"the finite law's {res.message}"
+    if why is None:
         lim = nt.solve(res.u, res.Mx, tol=tol, max_iter=max_iter)
         info.newton_iterations.append(lim.iterations)
-        lim.message = (
-            f"converged (no spring-back, from k_u = {LIMIT_JACOBIAN_RATIO:g} k)"
-            if lim.converged
-            else f"no spring-back (k_u = inf): the limit law's Newton from the start failed ({first}), "
-            f"and from the solution at k_u = {LIMIT_JACOBIAN_RATIO:g} k (which converged): {lim.message}"
+        total += lim.iterations
+        if lim.converged:
+            lim.message = f"converged (no spring-back, from k_u = {LIMIT_JACOBIAN_RATIO:g} k)"
+            lim.iterations = total
+            return lim
+        share = watch.shares[_ratio_key(LIMIT_JACOBIAN_RATIO)]
+        why = (
+            f"the limit law's Newton from the solution at k_u = {LIMIT_JACOBIAN_RATIO:g} k failed "
+            f"({lim.message}); the unloading window carries {share:.2%} of the load there"
         )
-        res, total = lim, total + lim.iterations
-    res.iterations = total
-    return res
+    out = _path_limit(disc, stiff, pts, loads, sigma, res, watch, info, opts, why)
+    out.iterations += total
+    return out
+
+
+#: How a no-spring-back result solved as the limit of the finite law says so in its message.
+LIMIT_OF_FINITE = "as the limit k_u -> inf of the finite law"
+#: Largest change [m] of the deflection and of the edge's rise ``w tan φ`` (at any node)
+#: over the last half decade of the path in k_u (at least) at which the finite law's
+#: solution at the path's end is reported as the limit k_u -> inf (:func:`_path_limit`):
+#: below the default mesh's own error of the deflection (h(0) of ski A in schuss, 1200 N,
+#: k = 1e8, k_u = 1e6 k: 0.6 um between 200 and 800 elements) and about 1e-4 of the
+#: penetration. Measured there (200 el.): h(0) moves 1.7e-6, 2.3e-8, 7.5e-9, 2.4e-9 m
+#: over the half decades from 10^4 to 10^6 k.
+LIMIT_PATH_TOL = 1e-6
+
+
+def _path_limit(disc, stiff, pts, loads, sigma, res, watch, info, opts, why) -> NewtonResult:
+    """The no-spring-back result as the limit of the finite law: the solution at the
+    largest k_u the path reached (``watch.states``; ``res`` the path's last result) is
+    reported (converged) when it differs from the one half a decade or more below (from
+    the watch, or, if the path had no such step, solved here from it) by at most
+    :data:`LIMIT_PATH_TOL`. The law the result satisfies, the finite law at that k_u,
+    goes to ``info.solved_law`` (the post-processing and the independent balance use it)."""
+    tol, max_iter, backend = opts
+    top = max(watch.states)
+    u, Mx = watch.states[top]
+    below = [r for r in watch.states if r <= top - 0.5 + 1e-6]
+    spent = 0
+    if not below:
+        law = dataclasses.replace(stiff, unloading_stiffness=10.0 ** (top - 0.5) * stiff.k)
+        nt = GrooveNewton(disc, law, **loads, sigma=sigma, backend=backend, points=pts)
+        low = nt.solve(u, Mx, tol=tol, max_iter=max_iter)
+        info.newton_iterations.append(low.iterations)
+        spent = low.iterations
+        if low.converged:
+            watch.states[top - 0.5] = (low.u, low.Mx)
+            below = [top - 0.5]
+    out = NewtonResult(u, Mx, False, "", spent, list(res.damping), list(res.step_norms), False)
+    ratio = 10.0**top
+    head = f"no spring-back (k_u = inf) {LIMIT_OF_FINITE} ({why}): its solution at k_u = {ratio:.3g} k"
+    if not below:
+        out.message = (
+            f"{head}; the solution at {ratio / math.sqrt(10.0):.3g} k, which would check that it "
+            "has settled, did not converge"
+        )
+        return out
+    low_key = max(below)
+    change = _state_change(disc, u, watch.states[low_key][0])
+    lower = 10.0**low_key
+    if not change <= LIMIT_PATH_TOL:
+        most = MAX_UNLOADING_RATIO if top >= math.log10(MAX_UNLOADING_RATIO) - 1e-6 else ratio
+        out.message = (
+            f"{head} still moves by {change:.3g} m from {lower:.3g} k (more than {LIMIT_PATH_TOL:g} m); "
+            f"use a finite unloading stiffness (at most {most:.3g} k)"
+        )
+        return out
+    info.solved_law = dataclasses.replace(stiff, unloading_stiffness=ratio * stiff.k)
+    out.converged = True
+    out.message = f"converged ({head} moves by {change:.2g} m from {lower:.3g} k)"
+    return out
+
+
+def _ratio_key(ratio: float) -> float:
+    return round(math.log10(ratio), 6)
+
+
+def _state_change(disc, u, v) -> float:
+    """Largest change [m] of the deflection and of the edge's rise ``w tan φ`` at the
+    nodes between the FE dofs ``u`` and ``v``."""
+    du = np.asarray(u, float) - np.asarray(v, float)
+    w = np.interp(disc.sections.mesh.nodes, disc.arrays.x, disc.arrays.half_width)
+    return float(max(np.max(np.abs(du[0::4])), np.max(np.abs(w * du[2::4]))))
 
 
 #: k_u / k from which the path toward the no-spring-back limit watches the force carried
 #: in the unloading window (:class:`_FlatFloorWatch`), and the least ratio of that force
-#: over a decade of k_u at which it stops: where the limit law is single-valued the
-#: window (width k g / k_u) carries a force that falls about in proportion to it.
+#: over a decade of k_u above which it counts as not vanishing: where the limit law is
+#: single-valued the window (width k g / k_u) carries a force that falls about in
+#: proportion to it.
 FLAT_FLOOR_FROM = 1e5
 FLAT_FLOOR_RATIO = 0.28
 
 
 class _FlatFloorWatch:
-    """Watches the path in k_u toward the limit (:func:`_ku_path`'s ``watch``): the share
-    of the load carried in the unloading window (the finite law's section resultants less
-    the limit law's, at the same state and floor, by the solver's Gauss rule). Where it
+    """Watches the path in k_u toward the limit (:func:`_ku_path`'s ``watch``): records
+    the solutions from :data:`FLAT_FLOOR_FROM` / 10 k on, and the share of the load
+    carried in the unloading window (the finite law's section resultants less the limit
+    law's, at the same state and floor, by the solver's Gauss rule). Where that share
     does not vanish as k_u grows, sections lie on their floor across the width (in
     schuss, φ = 0, where a section's penetration is the same across the width) and the
     limit law's floor pressure is set-valued (anywhere in [0, k g] where e = g); its
-    single-valued residual then has no root, and the path stops at
-    :data:`FLAT_FLOOR_FROM` k instead of going on to 1e6 k and the limit's Newton.
+    single-valued residual then has no root (:meth:`flat`), and the limit is that of the
+    finite law's solutions (:func:`_path_limit`).
 
     Measured on ski A (200 el., the share from 1e4 to 1e5 k): the cases whose limit
-    converges (edged 1-45°, schuss at 600 N on k = 1.2e7) fall by a factor of 0.09-0.19;
-    those whose limit does not (schuss at 600-1200 N on k = 1e8-3e8, 1° at 1200 N, the
+    law's Newton converges (edged 1-45°, schuss at 600 N on k = 1.2e7) fall by a factor
+    of 0.09-0.19; those where it does not (schuss at 600-1200 N on k = 1e8-3e8, 1° at 1200 N, the
     ski's weight alone on 1e8-3e8) by 0.42-1.0; the 36 edged cases of 15-70°, 600-1800 N
     on k = 4e7-3e8 all still converge.
     """
@@ -396,8 +485,8 @@ class _FlatFloorWatch:
         self.disc, self.law, self.pts, self.sigma = disc, snow, pts, sigma
         self.load = float(Fz) + float(disc.arrays.mass) * GRAVITY
         self.s, self.wc = track_layout(float(np.max(disc.arrays.half_width)), snow.n_tracks, straight)
-        self.shares: dict[float, float] = {}
-        self.message: str | None = None
+        self.shares: dict[float, float] = {}  #: by log10 of k_u/k
+        self.states: dict[float, tuple] = {}  #: (u, Mx) by log10 of k_u/k
 
     def share(self, ratio, u) -> float:
         """Share of the load carried in the unloading window at k_u = ratio k."""
@@ -411,22 +500,30 @@ class _FlatFloorWatch:
         )
         return float(np.sum(self.disc.sections.mesh.wg.ravel() * f)) / self.load
 
-    def __call__(self, ratio, res) -> bool:
-        """After the path's converged step at k_u = ratio k: True to stop the path."""
+    def __call__(self, ratio, res) -> None:
+        """After the path's converged step at k_u = ratio k: record it."""
         if ratio < FLAT_FLOOR_FROM / 10.0 * (1 - 1e-9):
-            return False
-        self.shares[ratio] = q = self.share(ratio, res.u)
-        before = next((v for r, v in self.shares.items() if abs(r * 10.0 / ratio - 1.0) < 1e-9), None)
-        if ratio < FLAT_FLOOR_FROM * (1 - 1e-9) or before is None or not q > FLAT_FLOOR_RATIO * before:
-            return False
-        self.message = (
-            f"at k_u = {ratio / 10:.3g} k and {ratio:.3g} k the unloading window carries {before:.2%} "
-            f"and {q:.2%} of the load (where the limit is single-valued that force falls about as "
-            "1/k_u): sections lie on their floor across the width (as in schuss, φ = 0), where the "
-            "limit law's floor pressure is set-valued (anywhere in [0, k g]), which is not treated; "
-            f"use a finite unloading stiffness (at most {MAX_UNLOADING_RATIO:g} k)"
+            return
+        key = _ratio_key(ratio)
+        self.states[key] = (res.u, res.Mx)
+        if abs(key - round(key)) < 1e-6:  # the shares at whole decades
+            self.shares[key] = self.share(ratio, res.u)
+
+    def flat(self) -> str | None:
+        """Why the limit law's Newton is not tried (None: it is): the share at the top of
+        the path fell by less than :data:`FLAT_FLOOR_RATIO` over the decade before."""
+        top = max((r for r in self.shares if r - 1.0 in self.shares), default=None)
+        if top is None or top < math.log10(FLAT_FLOOR_FROM) - 1e-6:
+            return None
+        before, q = self.shares[top - 1.0], self.shares[top]
+        if not q > FLAT_FLOOR_RATIO * before:
+            return None
+        return (
+            f"sections lie on their floor across the width, as in schuss, where the limit law's floor "
+            f"pressure is set-valued, anywhere in [0, k g], and its single-valued residual has no root: "
+            f"the unloading window carries {before:.2%} and {q:.2%} of the load at 1e{top - 1:g} k and "
+            f"1e{top:g} k, where a single-valued limit's falls about as 1/k_u"
         )
-        return True
 
 
 def ku_path(ratio: float) -> list[float]:
@@ -446,8 +543,8 @@ def _ku_path(
     solutions at the ratios of :func:`ku_path`, each from the last one; a failed step is
     retried from halfway (in log k_u), up to :data:`KU_PATH_HALVINGS` times. From the
     linear start, which is the solution at k_u = k, the first step is halved toward k
-    too (``linear_start``); from a warm start it is not. ``watch(ratio, result)``, called
-    after every converged step, may stop the path (the result is then not converged).
+    too (``linear_start``); from a warm start it is not. ``watch(ratio, result)`` is
+    called after every converged step (:class:`_FlatFloorWatch` records them).
 
     Measured on ski A: at 1200 N, 45°, from the linear start the Newton stalls at
     k_u >= 1e4 k and the path converges up to 1e6 k in 3-9 iterations a ratio; in
@@ -471,10 +568,8 @@ def _ku_path(
         if res.converged:
             u, M, last, solved = res.u, res.Mx, r, solved + 1
             todo.pop()
-            if watch is not None and watch(r, res):
-                res.converged = False
-                res.message = f"stopped at k_u = {r:.3g} k"
-                break
+            if watch is not None:
+                watch(r, res)
         elif last is None or r / last < 10.0 ** (0.5 / 2**KU_PATH_HALVINGS) * (1 + 1e-9):
             res.message = f"continuation in k_u, at k_u = {r:.3g} k: {res.message}"
             break

@@ -263,8 +263,10 @@ class PostGrooveSnow(SnowLaw):
 
         self.gk = groove_kernels(kernels(backend))
         self.law = snow
+        # the law the solution satisfies: k_u = inf solved as the finite law's limit has it
+        self._solved = getattr(info, "solved_law", None) or snow
         self.k = snow.k
-        self.ku = snow.ku
+        self.ku = self._solved.ku
         self.yield_pressure = snow.yield_pressure
         self.shear_strength = snow.shear_strength
         self.info = info
@@ -302,7 +304,7 @@ class PostGrooveSnow(SnowLaw):
         elements); interpolated, the post-processing's integrals are the solver's. The
         largest pressure and the yielded width of a section are the law's at the point
         (bounded by k times the penetration; no integral of them is balanced)."""
-        fr = gauss_point_reactions(self.law, disc, pts, self.s, u, self.sigma, wc=self.wc)
+        fr = gauss_point_reactions(self._solved, disc, pts, self.s, u, self.sigma, wc=self.wc)
         mesh = disc.sections.mesh
         return LineReaction(*(interpolate_gauss(mesh, np.asarray(v, float), x_all) for v in fr.reaction))
 

@@ -6,6 +6,7 @@ import json
 import math
 
 from ..analyses.equilibrium import equilibrium
+from ..analyses.groove import LIMIT_OF_FINITE
 from ..analyses.groove_balance import reintegration_note
 from ..model.constants import GRAVITY
 from ..model.groove import GrooveSnow
@@ -134,6 +135,11 @@ def cmd_solve(args) -> int:
     if not res.converged:
         stderr_line(f"skicarve: solver did not converge: {res.message}")
         return EXIT_NOT_CONVERGED
+    if LIMIT_OF_FINITE in res.message:
+        stderr_line(
+            "skicarve: note: k_u = inf solved as the limit k_u -> inf of the finite law, by its "
+            "solution at the largest k_u of the path (--json's message: why, and how far it moved)"
+        )
     note = reintegration_note(res.reintegrated_force_residual, res.Fz, ski.mass)
     if note is not None:  # converged by its own Gauss rule, not by an independent one
         stderr_line(f"skicarve: warning: {note} (--n-elements; now {args.n_elements})")

@@ -161,7 +161,8 @@ class GrooveSnow(SnowLaw):
     unloading_stiffness : float, optional
         k_u [N/m³], at least k and at most 1e6 k, or ``inf``; default 10 k. ``k_u = k``
         is the linear law; ``inf`` is snow that does not spring back (the limit law ``p
-        = k e`` where ``e >= g``, 0 below the floor; FE only, not multiple shooting).
+        = k e`` where ``e >= g``, 0 below the floor; in schuss, where it is set-valued, the
+        limit of the finite law; FE only, not multiple shooting).
     yield_pressure : float, optional
         p_y [Pa] for the carve-or-skid check, as for :class:`LinearSnow`.
     n_tracks : int
