@@ -398,3 +398,58 @@ def test_hard_snow_light_load_fe_and_shooting_agree():
     assert abs(fe.deflection_at_binding - h0) < 3e-6 * abs(h0)
     assert abs(fe.max_pressure - ms.max_pressure) < 1e-3 * ms.max_pressure
     assert abs(fe.contact_area - ms.contact_area) < 1e-2 * ms.contact_area
+
+
+def _shooting_problem(ski, law, rtol):
+    from skicarve.analyses.equilibrium import ski_arrays
+    from skicarve.model.loads import DEFAULT_BOOT_HALF_LENGTH
+    from skicarve.solvers.shooting_groove import GrooveShootingProblem
+
+    kw = dict(Fz=1200.0, My=0.0, boot_half_length=DEFAULT_BOOT_HALF_LENGTH, sigma=1.0, straight=True)
+    return GrooveShootingProblem(ski_arrays(ski), law, rtol=rtol, **kw)
+
+
+def test_multiple_shooting_in_schuss_at_rtol_1e_11():
+    """At rtol 1e-11 a flat section meets a flat floor in schuss (ski A, 1200 N, k = 1e8,
+    k_u = 10 k: every track crosses the edge of its unloading window at x = 0.276194 at
+    once), where the sensitivities' right side jumps by k_u times the width and the step
+    size underflowed on the first integration. Such a segment is integrated again with
+    the state alone under the error control (GrooveShootingProblem.integrate). Checked:
+    the solve converges (measured 21 iterations, 16 of its segment integrations retried);
+    h(0) equals the solve at rtol 1e-10 to 1e-12 m (measured: the same to 1e-15) and FE
+    at 1600 elements to 1e-6 m (measured 5.3e-7 at rtol 1e-9, session 11). Segment by
+    segment from the shovel, from the solve's start (the linear law's FE states at the
+    nodes, floors chained): the segment 0.353 -> 0.294 m is retried, and its state equals
+    the state integrated without sensitivities (the state alone under the error control,
+    no retry) to 1e-12 of the state's scale (measured: bit for bit) and the state at rtol
+    1e-12 to 1e-8 (measured 1.5e-9)."""
+    from skicarve.model.groove import NO_FLOOR
+    from skicarve.solvers.shooting_problem import STATE_SCALE
+
+    ski = sc.builtin_ski("A")
+    law = GrooveSnow(K, KU)
+    kw = dict(Fz=1200.0, edging_angle_deg=0.0, method="multiple-shooting")
+    ms = {r: sc.equilibrium(ski, law, rtol=r, **kw) for r in (1e-11, 1e-10)}
+    assert all(e.converged for e in ms.values()), ms[1e-11].message
+    h0 = ms[1e-11].deflection_at_binding
+    assert abs(h0 - ms[1e-10].deflection_at_binding) < 1e-12
+    fe = sc.equilibrium(ski, law, Fz=1200.0, edging_angle_deg=0.0, n_elements=1600)
+    assert fe.converged and abs(fe.deflection_at_binding - h0) < 1e-6
+    e = sc.equilibrium(ski, sc.LinearSnow(K), Fz=1200.0, edging_angle_deg=0.0)
+    prob, fine = _shooting_problem(ski, law, 1e-11), _shooting_problem(ski, law, 1e-12)
+    nodes = prob.nodes()
+    Y = np.column_stack([np.interp(nodes, e.x, f) for f in (e.h, e.psi, e.M, e.Q, e.phi, e.N)])
+    G = np.full(prob.s.size, NO_FLOOR)
+    retried = []
+    for j in range(nodes.size - 2, -1, -1):
+        before = prob.state_only_segments
+        y1, S, G_out, _, ok, _ = prob.integrate(nodes[j + 1], nodes[j], Y[j + 1], 0.0, G)
+        z1, _, _, _, ok_plain, _ = prob.integrate(nodes[j + 1], nodes[j], Y[j + 1], 0.0, G, sens=False)
+        assert ok and ok_plain and np.all(np.isfinite(S))
+        d = np.max(np.abs(y1 - z1) / STATE_SCALE)
+        if prob.state_only_segments > before:
+            retried.append(round(float(nodes[j + 1]), 3))
+            v1 = fine.integrate(nodes[j + 1], nodes[j], Y[j + 1], 0.0, G, sens=False)[0]
+            assert d < 1e-12 and np.max(np.abs(y1 - v1) / STATE_SCALE) < 1e-8
+        G = G_out
+    assert retried == [0.353]

@@ -89,6 +89,9 @@ class GrooveShootingProblem:
         self.breaks = np.unique(np.concatenate([xs, [-self.b, 0.0, self.b], self._edge_crossings(xs, w)]))
         self.nc = 7 + self.s.size
         self._run = _kernel()
+        #: segment integrations retried with the state alone under the error control
+        #: (:meth:`integrate`)
+        self.state_only_segments = 0
 
     def _edge_crossings(self, xs, w):
         """The x where a track crosses a section's edge ``s = y_c ± w(x)`` (``y_c``:
@@ -132,6 +135,16 @@ class GrooveShootingProblem:
         Returns ``(y1, S, G_out, dG_out, ok, ys)``: the end state, its sensitivity (6 x nc:
         start state, Mx, floors in), the floors leaving and their sensitivity (m x nc), and
         the states (first 6) at ``t_eval`` (ordered from x0 to x1).
+
+        Where the step size underflows with the sensitivities under the error control, the
+        segment is integrated again with the state alone under it, at the same tolerance
+        (partial error control, as CVODES offers it: Serban & Hindmarsh 2005, ASME IDETC
+        2005-85597). In schuss a flat section meets a flat floor: every track crosses the
+        edge of its unloading window ``e = g (1 - k/k_u)`` at once, and the sensitivities'
+        right side jumps by ``k_u`` times the width there, which at rtol 1e-11 no step
+        passes (ski A, 1200 N, k = 1e8, at x = 0.276194). The state's right side is
+        continuous there, so the state keeps its accuracy; the sensitivities, which only
+        the Newton matrix uses, lose some near the jump.
         """
         nc = self.nc
         Y = np.array(y0, float)
@@ -148,10 +161,15 @@ class GrooveShootingProblem:
             [Mx, self.Fz, self.My, self.b, self.snow.k, self.snow.ku, self.sigma, GRAVITY, self.wc]
         )
         y1 = np.empty_like(Y)
-        status = self._run(
-            float(x0), float(x1), Y, self.rtol, atol, par, self.xs, self.prof, self.breaks, self.s,
-            np.ascontiguousarray(G_in, float), G_out, dG_out, te, y_eval, y1,
-        )  # fmt: skip
+        args = (par, self.xs, self.prof, self.breaks, self.s, np.ascontiguousarray(G_in, float))
+        status = self._run(float(x0), float(x1), Y, self.rtol, atol, *args, G_out, dG_out, te, y_eval, y1)
+        if status == -1 and sens:  # step-size underflow: the state alone under the error control
+            c = math.sqrt(6.0 / Y.size)  # (the RMS norm over 6 of Y.size entries at rtol)
+            atol = np.concatenate([STATE_SCALE * self.rtol * c, np.full(Y.size - 6, math.inf)])
+            status = self._run(
+                float(x0), float(x1), Y, self.rtol * c, atol, *args, G_out, dG_out, te, y_eval, y1
+            )
+            self.state_only_segments += 1
         if status != 0 or not np.all(np.isfinite(y1)) or np.max(np.abs(y1[:6] / STATE_SCALE)) > 1e12:
             logger.debug("groove integration %g -> %g failed: status %d", x0, x1, status)
             return None, None, None, None, False, None
