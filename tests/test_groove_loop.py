@@ -59,15 +59,19 @@ def _problem(ski="A", n_el=200, k=1e8, ratio=10.0, Fz=1200.0, deg=45.0, Mx=None)
     return nt, lift_onto_groove(nt, x), (u0, M0)
 
 
+def _counts(nt):
+    return (nt.evaluations, nt.factorisations, nt.steps, nt.residuals)
+
+
 def _both(nt, x0, tol=1e-7, max_iter=60):
     """``(compiled, python)``: GrooveNewton.solve (the compiled loop) and damped_newton on
     the same system, with the counts each made."""
     assert nt._loop_ok()
-    c0 = (nt.evaluations, nt.factorisations, nt.steps)
+    c0 = _counts(nt)
     fast = nt.solve(*nt._split(x0), tol=tol, max_iter=max_iter)
-    c1 = (nt.evaluations, nt.factorisations, nt.steps)
+    c1 = _counts(nt)
     ref = damped_newton(nt, np.array(x0), tol=tol, max_iter=max_iter)
-    c2 = (nt.evaluations, nt.factorisations, nt.steps)
+    c2 = _counts(nt)
     counts = (
         tuple(b - a for a, b in zip(c0, c1, strict=True)),
         tuple(b - a for a, b in zip(c1, c2, strict=True)),
@@ -102,8 +106,9 @@ def test_compiled_loop_makes_the_python_loops_iterates(ski, n_el, k, ratio, Fz, 
     assert ref.converged
     _assert_same(fast, ref, counts, nt)
     # the counts are the Python loop's calls: one factorisation and one step per
-    # iteration, plus a step and an evaluation per trial point
+    # iteration, plus a step and an evaluation per trial point (and the chord test's)
     assert counts[0][1] == ref.iterations and counts[0][0] >= ref.iterations
+    assert counts[0][3] <= 1
 
 
 def test_the_set_has_the_cases_the_issue_names():
@@ -148,7 +153,7 @@ def test_a_start_that_cannot_be_evaluated_says_the_same():
     x0[10] = math.nan
     fast, ref, counts = _both(nt, x0)
     assert not fast.converged and fast.message == nt.bad_start == ref.message
-    assert fast.iterations == 0 and counts == ((1, 0, 0), (1, 0, 0))
+    assert fast.iterations == 0 and counts == ((1, 0, 0, 0), (1, 0, 0, 0))
 
 
 def test_a_refused_lu_falls_back_to_the_python_loop(monkeypatch):
@@ -168,13 +173,13 @@ def test_a_refused_lu_falls_back_to_the_python_loop(monkeypatch):
         return out
 
     monkeypatch.setattr(nt.gk, "groove_newton", spy)
-    c0 = (nt.evaluations, nt.factorisations, nt.steps)
+    c0 = _counts(nt)[:3]
     res = nt.solve(*nt._split(x0), tol=1e-7)
-    c1 = (nt.evaluations, nt.factorisations, nt.steps)
+    c1 = _counts(nt)[:3]
     assert codes == [nt.gk.NEWTON_FALLBACK]
     assert res.converged
     ref = damped_newton(nt, np.array(x0), tol=1e-7, max_iter=60)  # (LAPACK too)
-    c2 = (nt.evaluations, nt.factorisations, nt.steps)
+    c2 = _counts(nt)[:3]
     assert res.iterations == ref.iterations and res.damping == ref.damping
     assert np.array_equal(res.u, nt._split(ref.x)[0])
     # the compiled call's evaluation and refused factorisation, then the Python loop's
@@ -203,15 +208,17 @@ def test_the_limit_law_and_wrapped_methods_take_the_python_loop(monkeypatch):
 
 def test_benchmark_equilibrium_counts_on_the_compiled_path():
     """bench_groove.py's equilibrium (ski A, k = 1e8, k_u = 10 k, 1200 N, 45°, 200 el.)
-    through the public entry point: the compiled loop's 7 evaluations and 6
-    factorisations (the Python loop's counts, test_groove_start)."""
+    through the public entry point: the compiled loop's 7 evaluations (the last, the
+    chord test's, of the residual alone) and 5 factorisations (6 without the chord test;
+    the Python loop's counts, test_groove_start)."""
     seen = []
     solve = gn.GrooveNewton.solve
 
     def spy(self, *a, **kw):
-        before = (self.evaluations, self.factorisations)
+        before = (self.evaluations, self.factorisations, self.residuals)
         out = solve(self, *a, **kw)
-        seen.append((self.evaluations - before[0], self.factorisations - before[1], self._loop_ok()))
+        now = (self.evaluations, self.factorisations, self.residuals)
+        seen.append((*(b - a for a, b in zip(before, now, strict=True)), self._loop_ok()))
         return out
 
     gn.GrooveNewton.solve = spy
@@ -222,7 +229,7 @@ def test_benchmark_equilibrium_counts_on_the_compiled_path():
     finally:
         gn.GrooveNewton.solve = solve
     assert r.converged
-    assert seen == [(7, 6, True)]
+    assert seen == [(7, 5, 1, True)]
 
 
 def test_problems_that_share_the_work_space_do_not_disturb_each_other():
@@ -243,3 +250,61 @@ def test_problems_that_share_the_work_space_do_not_disturb_each_other():
     for res in (again, third):
         assert np.array_equal(res.u, first.u) and res.Mx == first.Mx
         assert res.step_norms == first.step_norms
+
+
+def _scaled(nt, a, b):
+    """The scaled max norm (the Newton steps' norm) of ``a - b`` (u, Mx)."""
+    return nt.norm(np.append(a.u - b.u, a.Mx - b.Mx) if nt.free else a.u - b.u)
+
+
+@pytest.mark.parametrize(
+    "ski, n_el, k, ratio, Fz, deg",
+    [("A", 200, 1e8, 10.0, 1200.0, 45.0), ("A", 400, 1e8, 10.0, 600.0, 70.0),
+     ("A", 200, 3e8, 100.0, 1200.0, 45.0), ("B", 200, 3e8, 10.0, 1800.0, 70.0),
+     ("A", 200, 1e8, 10.0, 1200.0, 0.0)],
+)  # fmt: skip
+def test_the_chord_test_ends_at_the_solution_with_one_factorisation_fewer(ski, n_el, k, ratio, Fz, deg):
+    """Where the chord test ends a solve (its residual-only evaluation), the solution is the
+    one Newton's method finds without it, within the tolerance of the scaled step norm of
+    a solve at a 1000 times tighter tolerance (the reference, chord test off), with one
+    factorisation fewer; the iterates before it are the same (step norms, damping)."""
+    tol = 1e-7
+    nt, x0, _ = _problem(ski, n_el, k, ratio, Fz, deg)
+    c0 = _counts(nt)
+    res = nt.solve(*nt._split(x0), tol=tol)
+    c1 = _counts(nt)
+    nt.chord_test = False
+    plain = nt.solve(*nt._split(x0), tol=tol)
+    c2 = _counts(nt)
+    tight = nt.solve(*nt._split(x0), tol=1e-3 * tol)
+    assert res.converged and plain.converged and tight.converged
+    d_res = [b - a for a, b in zip(c0, c1, strict=True)]
+    d_plain = [b - a for a, b in zip(c1, c2, strict=True)]
+    assert d_res[3] == 1 and d_plain[3] == 0  # the chord test's evaluation of the residual alone
+    assert d_res[1] == d_plain[1] - 1 == res.iterations  # one factorisation fewer
+    assert d_res[0] == d_plain[0]  # the same number of evaluations (one without the Jacobian)
+    m = len(res.damping) - 1
+    assert res.damping[:m] == plain.damping[:m] and res.step_norms[:m] == plain.step_norms[:m]
+    # the chord step's norm is the last simplified correction before it, below the tolerance
+    assert res.step_norms[-1] <= tol and res.step_norms[-1] <= 0.75 * res.step_norms[-2]
+    assert _scaled(nt, res, tight) <= tol
+    assert _scaled(nt, plain, tight) <= tol
+
+
+def test_a_chord_test_that_fails_leaves_the_iterates_as_they_were():
+    """Ski B, 200 el., 3e8, 10 k, schuss 1200 N: the chord test is tried and its correction
+    is not below the tolerance; the solve goes on from the same iterate as without the test
+    (the same iterates, solution bit for bit) at the cost of one residual evaluation and one
+    step."""
+    nt, x0, _ = _problem("B", 200, 3e8, 10.0, 1200.0, 0.0)
+    c0 = _counts(nt)
+    res = nt.solve(*nt._split(x0), tol=1e-7)
+    c1 = _counts(nt)
+    nt.chord_test = False
+    plain = nt.solve(*nt._split(x0), tol=1e-7)
+    c2 = _counts(nt)
+    d_res = [b - a for a, b in zip(c0, c1, strict=True)]
+    d_plain = [b - a for a, b in zip(c1, c2, strict=True)]
+    assert d_res == [d_plain[0] + 1, d_plain[1], d_plain[2] + 1, 1]
+    assert res.converged and np.array_equal(res.u, plain.u) and res.Mx == plain.Mx
+    assert res.step_norms == plain.step_norms and res.damping == plain.damping

@@ -94,8 +94,9 @@ def test_cold_solve_finds_the_linear_starts_solution(ski, Fz, deg, k):
 
 def test_benchmark_equilibrium_needs_at_most_seven_evaluations(monkeypatch):
     """bench_groove.py's equilibrium (ski A, k = 1e8, k_u = 10 k, 1200 N, 45°, 200
-    elements): at most 7 evaluations and 6 factorisations of the groove law (13 and 10
-    from the default start without the predictor; the issue's goal)."""
+    elements): at most 7 evaluations and 5 factorisations of the groove law (13 and 10
+    from the default start without the predictor, 6 factorisations without the chord test
+    of damped_newton; the issue's goal)."""
     count = {"evaluate": 0, "factorise": 0}
     for name in count:
         fn = getattr(gn.GrooveNewton, name)
@@ -108,4 +109,4 @@ def test_benchmark_equilibrium_needs_at_most_seven_evaluations(monkeypatch):
     r = solve_equilibrium(sc.builtin_ski("A"), GrooveSnow(1e8), Fz=1200.0, edging_angle_deg=45.0)
     assert r.converged
     # the solve goes through GrooveNewton (not a fall-back that bypasses it) in few steps
-    assert 1 <= count["evaluate"] <= 7 and 1 <= count["factorise"] <= 6, count
+    assert 1 <= count["evaluate"] <= 7 and 1 <= count["factorise"] <= 5, count

@@ -80,8 +80,9 @@ def solve_compiled(nt: GrooveNewton, u, Mx0: float, tol, max_iter, lambda_min) -
     at, tt, e, G, KK = ws.arrays[:5]
     Mx = Mx0 if nt.free else float(nt.Mx_given)
     damping, norms = np.empty(2 * max_iter + 2), np.empty(2 * max_iter + 2)
-    par = np.array([tol, max_iter, lambda_min, nt.growth, nt.roundoff_step, PHI_GUARD, MX_SCALE, MAX_GROWTH])
-    counts = np.zeros(3, np.int64)
+    tests = (nt.growth, nt.roundoff_step, PHI_GUARD, MX_SCALE, MAX_GROWTH, float(nt.chord_test))
+    par = np.array([tol, max_iter, lambda_min, *tests])
+    counts = np.zeros(4, np.int64)
     code, it, nd, nn, Mx, ws.m_floor = gk.groove_newton(
         u, Mx, nt.free, nt.i_phi0, float(nt.phi0) if nt.free else 0.0,
         pts.el, pts.N, pts.camber, nt.w, nt.sigma, nt.wc, nt.s, at, tt, e, G, KK, ws.m_floor,
@@ -92,6 +93,7 @@ def solve_compiled(nt: GrooveNewton, u, Mx0: float, tol, max_iter, lambda_min) -
     nt.evaluations += int(counts[0])
     nt.factorisations += int(counts[1])
     nt.steps += int(counts[2])
+    nt.residuals += int(counts[3])
     if code == gk.NEWTON_FALLBACK:
         logger.debug("groove law: the LU without pivoting refused a Jacobian; the Python loop, dgbtrf")
         return None

@@ -260,6 +260,10 @@ class GrooveNewton:
 
     growth = 4.0
     simplified_test = True
+    #: the predicted last chord step of :func:`~skicarve.solvers.newton.damped_newton`
+    #: (both loops): one factorisation and the last evaluation's Jacobian fewer where a
+    #: solve converges
+    chord_test = True
     bad_start = "non-finite residual or Jacobian"
 
     def __init__(self, disc, snow: GrooveSnow, *, Fz, My, Mx, phi0, sigma, backend="auto", points=None):
@@ -291,8 +295,9 @@ class GrooveNewton:
         self._ws: WorkSpace | None = None
         self._work: tuple | None = None
         #: the evaluations, factorisations and Newton steps made (both loops; load-free
-        #: counts of the cost)
-        self.evaluations = self.factorisations = self.steps = 0
+        #: counts of the cost), and the evaluations among them of the residual alone
+        #: (without the Jacobian: the chord test's)
+        self.evaluations = self.factorisations = self.steps = self.residuals = 0
 
     def set_loads(self, Fz: float, phi0: float) -> None:
         """Change the skier's force Fz [N] and the edging φ(0) [rad] of the problem (a
@@ -390,14 +395,23 @@ class GrooveNewton:
         return out
 
     # ---- the NewtonSystem protocol
-    def evaluate(self, x, trial):
-        """An :class:`_Evaluation`, or None when F is not finite or, on a trial, when |φ|
-        reaches :data:`~skicarve.solvers.newton.PHI_GUARD`."""
+    def evaluate(self, x, trial, jacobian=True):
+        """An :class:`_Evaluation` (without ``jacobian``, of the residual alone: its band
+        and U empty), or None when F is not finite or, on a trial, when |φ| reaches
+        :data:`~skicarve.solvers.newton.PHI_GUARD`."""
         self.evaluations += 1
-        _, ev, status = self.assemble(*self._split(x))
-        return ev if (status < PHI_GUARD if trial else math.isfinite(status)) else None
+        F, ev, status = self.assemble(*self._split(x), jacobian)
+        if not (status < PHI_GUARD if trial else math.isfinite(status)):
+            return None
+        if ev is None:
+            self.residuals += 1
+            empty = np.empty((0, 4), np.int64)
+            return _Evaluation(F, np.empty((0, WKL + WKU + 1)), np.empty((self.n, 0)), empty, empty * 0.0)
+        return ev
 
     def factorise(self, ev: _Evaluation):
+        if ev.W.shape[0] != self.n:
+            raise ValueError("an evaluation of the residual alone cannot be factorised")
         fac = _Woodbury(ev, self.gk, self.dR_dMx if self.free else None)
         self.factorisations += 1
         if not fac.ok:
@@ -457,6 +471,10 @@ class GrooveLimitNewton(GrooveNewton):
     is exact), linearly, at the rate of the Jacobian's mismatch (Dembo, Eisenstat &
     Steihaug 1982, SIAM J. Numer. Anal. 19, 400-408).
     """
+
+    #: (not tried on this inexact Newton method: its tail contracts at the Jacobian's
+    #: mismatch, not as Newton's Lipschitz model predicts)
+    chord_test = False
 
     def __init__(self, disc, snow: GrooveSnow, jacobian_snow: GrooveSnow, **kw):
         super().__init__(disc, snow, **kw)

@@ -29,7 +29,8 @@ linear law's equilibrium).
 Measured (load-free counts of GrooveNewton evaluations / factorisations, mean (max); skis
 A and B, 600/1200/1800 N, k = 1e8 and 3e8, k_u = 10 k, 200 and 400 elements: 24 cases per
 angle, all converged before and after, h unchanged to 4e-12 m, r to 2e-11): the benchmark
-case (ski A, 1e8, 1200 N, 45°, 200 el.) 7 / 6 against 13 / 10, plus the predictor's one
+case (ski A, 1e8, 1200 N, 45°, 200 el.) 7 / 6 against 13 / 10 (7 / 5 since the chord
+test of :func:`~skicarve.solvers.newton.damped_newton`), plus the predictor's one
 linear iteration; at 15° 7.9 (9) / 6.5 (7) against 14.6 (22) / 11.0 (16); at 45° 8.1 (10) /
 6.4 (7) against 11.6 (16) / 8.9 (12); at 70° 7.3 (10) / 5.8 (8) against 11.9 (19) / 8.9
 (14); in schuss 16.6 (24) / 12.6 (17) against 18.7 (35) / 12.3 (20). Also tried on the
@@ -129,8 +130,8 @@ def solve_from_cold(
     >>> nt = GrooveNewton(disc, sc.GrooveSnow(1e8), Fz=1200.0, My=0.0, Mx=None, phi0=phi0, sigma=1.0)
     >>> u0, M0 = initial_guess(disc, sc.LinearSnow(1e8), Fz=1200.0, Mx=None, phi0=phi0)
     >>> res = solve_from_cold(nt, u0, M0, tol=1e-7, max_iter=30)
-    >>> res.converged, res.iterations  # one linear iteration, six of the groove law
-    (True, 7)
+    >>> res.converged, res.iterations  # one linear iteration, five of the groove law
+    (True, 6)
     """
     loads = dict(nt.kw)
     prob = nt.disc.problem(LinearSnow(nt.snow.k), **loads, backend=backend)

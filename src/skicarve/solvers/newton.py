@@ -16,6 +16,20 @@ by :attr:`NewtonSystem.growth`. Converged when ``‖Δ‖ ≤ tol``, or, with
 ``x + Δ + Δ̄`` is returned: Δ̄ differs from the next Newton step by O(‖Δ‖ ‖Δ̄‖), so
 this saves the last Jacobian and factorisation).
 
+With the optional :attr:`chord_test` of a system (default False; the groove law's,
+:class:`~skicarve.analyses.groove_newton.GrooveNewton`) a converging tail saves one more:
+after a full step (λ = 1) whose contraction ``Θ = ‖Δ̄‖/‖Δ‖`` predicts that a simplified
+Newton (chord) step ``x + Δ̄`` with the same factor would end the iteration, ``2 Θ ‖Δ̄‖
+≤ tol``, that step is tried first with the residual alone (``evaluate(x + Δ̄, True,
+False)``): its simplified correction ``Δ̄' = -J⁻¹ F(x + Δ̄)`` (the old factor again)
+ends the iteration, at ``x + Δ̄ + Δ̄'``, when ``‖Δ̄'‖ ≤ tol`` and ``‖Δ̄'‖ ≤ ¾ ‖Δ̄‖`` (the
+monotonicity test of a full step); otherwise it is dropped and the iteration goes on
+from ``x`` as without it. The prediction is Newton's affine covariant Lipschitz model
+[1]_: ``Θ ≈ ω ‖Δ‖ / 2``, and the old Jacobian's error at ``x + Δ``
+contracts a chord step by about ``ω ‖Δ‖ = 2 Θ``. The convergence test stays error
+based: a correction computed at the final iterate (with a Jacobian of the tail) below
+the tolerance, as the simplified test.
+
 References
 ----------
 .. [1] P. Deuflhard, *Newton Methods for Nonlinear Problems*, Springer, 2004.
@@ -50,6 +64,11 @@ class NewtonSystem(Protocol):
         floor, so that the iterate is converged (0: never).
     bad_start : str
         The message when ``x0`` cannot be evaluated.
+    chord_test : bool, optional
+        Whether a predicted last chord step is tried (module docstring); a system that
+        sets it True must take ``evaluate(x, trial, jacobian)``, ``jacobian=False`` for
+        the residual alone (whose ``step`` works, whose ``factorise`` is not called).
+        Absent: False.
     """
 
     growth: float
@@ -99,6 +118,7 @@ def damped_newton(
     if ev is None:
         return NewtonOutcome(x, False, system.bad_start, 0, damping, norms)
     lam = 1.0
+    chord = bool(getattr(system, "chord_test", False))
     for it in range(1, max_iter + 1):
         fac, why = system.factorise(ev)
         if why is not None:
@@ -144,6 +164,16 @@ def damped_newton(
                 )
         damping.append(lam)
         x, ev = xt, evt
+        if chord and lam == 1.0 and 2.0 * nb * nb <= tol * nrm:  # 2 Θ ‖Δ̄‖ ≤ tol
+            xc = xt + dxb
+            chordal: Any = system  # (evaluate with the jacobian argument: chord_test)
+            evc = chordal.evaluate(xc, True, False)
+            if evc is not None:
+                dxc, nc, _ = system.step(fac, evc, xc)
+                if nc <= tol and nc <= 0.75 * nb:
+                    damping.append(1.0)
+                    norms.extend((nb, nc))
+                    return NewtonOutcome(xc + dxc, True, "converged", it, damping, norms)
     return NewtonOutcome(
         x,
         False,

@@ -9,7 +9,8 @@ factors and step norms as the Python loop): at every point the floor
 couplings (:func:`.groove_assembly.groove_assemble`, :func:`.groove_assembly.far_coupling`),
 the band's LU without pivoting and the Woodbury set-up (:func:`.groove_linalg.woodbury_factor`)
 and the Newton corrections (:func:`.groove_linalg.groove_step`); Deuflhard's
-natural-monotonicity test with the simplified-correction convergence test, λ growth, the
+natural-monotonicity test with the simplified-correction convergence test and the chord
+test (a predicted last simplified Newton step on the residual alone), λ growth, the
 0.5 rad limit of the φ updates, the |φ| guard of the trial points and the round-off
 floor. When the LU without pivoting refuses a Jacobian it returns :data:`FALLBACK` and
 the caller solves the problem again by the Python loop (LAPACK's pivoted LU).
@@ -80,10 +81,13 @@ def groove_newton(
     (∂R/∂Mx), ``inv_scale`` (the dofs' scales).
 
     ``par = (tol, max_iter, lambda_min, growth, roundoff_step, phi_guard, mx_scale,
-    max_growth)``; the damping factors and step norms go to ``damping``, ``norms``
-    (length at least ``2 max_iter + 2``), the counts of evaluations, factorisations and
-    steps to ``counts`` (int64, 3). Returns ``(code, iterations, n_damping, n_norms, Mx,
-    m_floor)`` with ``code`` one of :data:`CONVERGED` ... :data:`SINGULAR`.
+    max_growth, chord_test)`` (``chord_test`` 1.0 or 0.0: the predicted last chord step
+    of :func:`skicarve.solvers.newton.damped_newton`); the damping factors and step norms
+    go to ``damping``, ``norms`` (length at least ``2 max_iter + 2``), the counts of
+    evaluations, factorisations, steps and evaluations of the residual alone (the chord
+    test's, among the evaluations) to ``counts`` (int64, 4). Returns ``(code,
+    iterations, n_damping, n_norms, Mx, m_floor)`` with ``code`` one of
+    :data:`CONVERGED` ... :data:`SINGULAR`.
     """
     tol = par[0]
     max_iter = int(par[1])
@@ -100,6 +104,8 @@ def groove_newton(
     flo = (pel, pN, pcamber, pw, sigma, wc, s, at, tt, e, G, KK, mf)
     asm = (nodes, i0, k, ku, N, wg, camber, half_width, skier_force, force_shape, rho_g, Kh, Kp, gpos)
     jac = free or not free  # True, typed bool (a literal would compile groove_assemble twice)
+    nojac = not jac
+    chord = par[8] != 0.0
     nw = WKL + WKU + 1
     # the iterate's residual, band (factored in place) and far records; the trial's
     R, W = np.empty(n), np.empty((n, nw))
@@ -107,12 +113,13 @@ def groove_newton(
     far = (np.empty(ngp, np.int64), np.empty(ngp, np.int64), np.empty((ngp, 4)))
     fart = (np.empty(ngp, np.int64), np.empty(ngp, np.int64), np.empty((ngp, 4)))
     nx = n + 1 if free else n
-    dx, dxb, ut = np.empty(nx), np.empty(nx), np.empty(n)
+    dx, dxb, dxc, ut = np.empty(nx), np.empty(nx), np.empty(nx), np.empty(n)
     last, xe = np.empty(n, np.int64), np.empty(n)
     nd = 0
     nn = 0
-    for i in range(3):
+    for i in range(4):
         counts[i] = 0
+    nb = 0.0
     st, nfar = _evaluate(u, Mx, jac, flo, asm, R, W, far)
     counts[0] += 1
     if not math.isfinite(st):
@@ -196,4 +203,27 @@ def groove_newton(
         W, Wt = Wt, W
         far, fart = fart, far
         nfar = nfart
+        if chord and lam == 1.0 and 2.0 * nb * nb <= tol * nrm:  # the chord test, 2 Θ ‖Δ̄‖ ≤ tol
+            # x + Δ̄ by its residual alone (into the old iterate's Rt; Wt, the old factor,
+            # and fart are not written without the Jacobian), Δ̄' with the old factor
+            for i in range(n):
+                ut[_U(i)] = u[_U(i)] + dxb[_U(i)]
+            Mxc = Mx + dxb[_U(n)] if free else Mx
+            stc, _ = _evaluate(ut, Mxc, nojac, flo, asm, Rt, Wt, fart)
+            counts[0] += 1
+            counts[3] += 1
+            if stc < phi_guard:
+                z2c = xe if free else Rt
+                rpc = ut[_U(i_phi0)] - phi0 if free else 0.0
+                nc, _ = groove_step(
+                    Wt, last, Z, Sinv, v_idx, v_val, Rt, z2c, i_phi0, rpc, inv_scale, mx_scale, free, dxc
+                )
+                counts[2] += 1
+                if nc <= tol and nc <= 0.75 * nb:
+                    damping[nd] = 1.0
+                    norms[nn] = nb
+                    norms[nn + 1] = nc
+                    for i in range(n):
+                        u[_U(i)] = ut[_U(i)] + dxc[_U(i)]
+                    return CONVERGED, it, nd + 1, nn + 2, Mxc + dxc[_U(n)] if free else Mx, mf[0]
     return MAX_ITER, max_iter, nd, nn, Mx, mf[0]
