@@ -8,6 +8,7 @@ turns it into exit code 2.
 from __future__ import annotations
 
 import math
+import numbers
 from typing import Literal, get_args
 
 import numpy as np
@@ -173,7 +174,10 @@ def check_finite_range(
 
     Booleans and strings are not numbers here.
     """
-    if isinstance(value, (bool, np.bool_, str, bytes)):
+    if type(value) is float:  # (the common case: no other test needed)
+        if (lo < value if lo_open else lo <= value) and value <= hi and math.isfinite(value):
+            return value
+    elif isinstance(value, (bool, np.bool_, str, bytes)):
         raise InputError(field, f"expected a number, got {short(value)}")
     try:
         v = float(value)
@@ -222,15 +226,19 @@ def toml_float(field: str, text: str, where: str = ""):
 
 def check_int(field: str, value, lo: int, hi: int | None = None) -> int:
     """Return ``int(value)`` for an integer (not a bool) in ``[lo, hi]``, else InputError."""
-    import numbers
-
-    rng = f"[{lo}, {hi}]" if hi is not None else f">= {lo}"
-    if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Integral):
-        raise InputError(field, f"expected an integer {rng}, got {short(value)}")
-    v = int(value)
+    if type(value) is int:  # (the common case: not a bool, no ABC check)
+        v = value
+    elif isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Integral):
+        raise InputError(field, f"expected an integer {_int_range(lo, hi)}, got {short(value)}")
+    else:
+        v = int(value)
     if v < lo or (hi is not None and v > hi):
-        raise InputError(field, f"expected an integer {rng}, got {v}")
+        raise InputError(field, f"expected an integer {_int_range(lo, hi)}, got {v}")
     return v
+
+
+def _int_range(lo: int, hi: int | None) -> str:
+    return f"[{lo}, {hi}]" if hi is not None else f">= {lo}"
 
 
 def _bad_element(values) -> object | None:

@@ -41,14 +41,16 @@ balanced.
 
 from __future__ import annotations
 
-import contextlib
 import dataclasses
 import functools
 import logging
 import math
 import threading
+import weakref
 from collections import OrderedDict
+from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import Literal
 
 import numpy as np
 
@@ -62,6 +64,7 @@ from ..model.groove import (
 from ..model.snow import LinearSnow
 from ..solvers.backend import Backend
 from ..solvers.fem import NewtonResult, solve_newton
+from .drivers import initial_guess
 from .groove_balance import reintegrated_force_residual
 from .groove_laws import (
     FloorPoints,
@@ -144,12 +147,27 @@ class GrooveInfo:
     newton_iterations: list[int] = field(default_factory=list)
     floor_changes: list[float] = field(default_factory=list)  #: max |Δ g⁺| per step [m]
     converged: bool = False
-    #: k_u = inf, converged: the global force balance [N] of the law re-integrated
-    #: independently (:func:`~skicarve.analyses.groove_balance.reintegrated_force_residual`)
-    reintegrated_force_residual: float | None = None
     #: k_u = inf solved as the limit of the finite law (:func:`_path_limit`): the finite
     #: law whose solution the result is (None: the law asked for)
     solved_law: GrooveSnow | None = None
+    _reintegrated: float | None = field(default=None, repr=False)
+    #: the re-integration not done yet (:attr:`reintegrated_force_residual`)
+    _reintegrate: Callable[[], float] | None = field(default=None, repr=False, compare=False)
+
+    @property
+    def reintegrated_force_residual(self) -> float | None:
+        """k_u = inf, converged: the global force balance [N] of the law re-integrated
+        independently (:func:`~skicarve.analyses.groove_balance.reintegrated_force_residual`),
+        computed when first read (:func:`solve_groove` leaves it to be done: about 90 ms at
+        200 elements, which a turn's trials, never checked, do not need); else None."""
+        todo = self._reintegrate
+        if todo is not None:
+            self._reintegrated, self._reintegrate = float(todo()), None
+        return self._reintegrated
+
+    @reintegrated_force_residual.setter
+    def reintegrated_force_residual(self, value: float | None) -> None:
+        self._reintegrated, self._reintegrate = value, None
 
 
 def _floor_change(g_new, g_old) -> float:
@@ -192,32 +210,74 @@ def solve_groove(
     :class:`NewtonResult`, with the fall-backs of the FE solve), the start unless
     ``warm_u, warm_Mx`` are given. Returns ``(NewtonResult, PostGrooveSnow)``.
     """
-    s, wc = track_layout(float(np.max(disc.arrays.half_width)), snow.n_tracks, straight_running(phi0, Mx))
+    s, wc = disc_tracks(disc, snow.n_tracks, straight_running(phi0, Mx))
     sigma = loaded_side(phi0, Mx)
     pts = floor_points(disc)
     loads = dict(Fz=Fz, My=My, Mx=Mx, phi0=phi0)
     opts = (scheme, tol, max_iter, floor_tol, max_outer, backend)
     info = GrooveInfo()
-    post = functools.partial(_post, snow, disc, sigma=sigma, s=s, info=info, backend=backend, pts=pts, wc=wc)
     if warm_u is not None:
         u, M, total = np.array(warm_u, float), float(warm_Mx), 0
     else:
         res, spent = _solve_cold(disc, snow, pts, loads, sigma, info, opts)
+        if res is None:
+            lin = solve_linear()
+            info.newton_iterations.append(lin.iterations)
+            if not lin.converged:
+                lin.iterations += spent
+                res = lin
+            else:
+                u, M, total = lin.u, lin.Mx, lin.iterations + spent
         if res is not None:
-            return res, post(res.u)
-        lin = solve_linear()
-        info.newton_iterations.append(lin.iterations)
-        if not lin.converged:
-            lin.iterations += spent
-            return lin, post(lin.u)
-        u, M, total = lin.u, lin.Mx, lin.iterations + spent
+            return res, _post(snow, disc, res.u, sigma, s, info, backend, pts, wc)
     res = _solve_from(disc, snow, pts, loads, (s, wc), sigma, u, M, info, opts, warm_u is None)
     res.iterations += total
     if math.isinf(snow.ku) and res.converged:  # the limit's own Gauss rule is not enough
-        info.reintegrated_force_residual = reintegrated_force_residual(
-            disc, info.solved_law or snow, res.u, Fz=Fz, sigma=sigma, s=s, wc=wc
+        # (done when the result's balance is first read: GrooveInfo.reintegrated_force_residual)
+        info._reintegrate = functools.partial(
+            reintegrated_force_residual, disc, info.solved_law or snow, res.u, Fz=Fz, sigma=sigma, s=s, wc=wc
         )
-    return res, post(res.u)
+    return res, _post(snow, disc, res.u, sigma, s, info, backend, pts, wc)
+
+
+#: The largest half width [m] of each discretisation's ski and its tracks by (number,
+#: straight running) (:func:`disc_tracks`).
+_TRACKS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+#: Most track layouts :func:`disc_tracks` keeps per discretisation.
+TRACKS_PER_DISC = 8
+
+
+def disc_tracks(disc, n_tracks: int, straight: bool) -> tuple[np.ndarray, float]:
+    """:func:`~skicarve.model.groove.track_layout` of the ski of ``disc`` (its largest
+    half width) for ``n_tracks`` tracks: ``(s, wc)``, ``s`` [m] a fresh copy each call.
+
+    Kept per discretisation (at most :data:`TRACKS_PER_DISC` layouts; the largest
+    width is a reduction over the stations that costs more than the rest of the
+    layout's look-up), the same numbers as ``track_layout(max(w), n_tracks, straight)``.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> import skicarve as sc
+    >>> from skicarve.analyses.equilibrium import ski_arrays
+    >>> from skicarve.model.groove import track_layout
+    >>> from skicarve.solvers.discretisation import discretise
+    >>> disc = discretise(ski_arrays(sc.builtin_ski("A")), 40)
+    >>> s, wc = disc_tracks(disc, 41, False)
+    >>> s0, wc0 = track_layout(float(np.max(disc.arrays.half_width)), 41, False)
+    >>> bool(np.array_equal(s, s0)) and wc == wc0 and s is not disc_tracks(disc, 41, False)[0]
+    True
+    """
+    by = _TRACKS.get(disc)
+    if by is None:
+        by = _TRACKS[disc] = {"w_max": float(np.max(disc.arrays.half_width))}
+    key = (int(n_tracks), bool(straight))
+    hit = by.get(key)
+    if hit is None:
+        if len(by) > TRACKS_PER_DISC:
+            by = _TRACKS[disc] = {"w_max": by["w_max"]}
+        hit = by[key] = track_layout(by["w_max"], *key)
+    return hit[0].copy(), hit[1]
 
 
 #: Most idle :class:`GrooveNewton` problems that :func:`checked_out` keeps, and most
@@ -233,8 +293,9 @@ def _entries(nt: GrooveNewton) -> int:
     return int(nt.pts.x.size * nt.s.size)
 
 
-@contextlib.contextmanager
-def checked_out(disc, snow: GrooveSnow, loads: dict, sigma: float, backend: Backend, pts: FloorPoints):
+def checked_out(
+    disc, snow: GrooveSnow, loads: dict, sigma: float, backend: Backend, pts: FloorPoints
+) -> _CheckedOut:
     """A :class:`GrooveNewton` problem for ``loads`` (``Fz, My, Mx, phi0``): the idle one
     of an earlier solve on the same discretisation with the same law, loaded side, My,
     given Mx (or none) and tracks, with its Fz and φ(0) set
@@ -247,23 +308,51 @@ def checked_out(disc, snow: GrooveSnow, loads: dict, sigma: float, backend: Back
     measured 160 minor faults a benchmark equilibrium (ski A, 1200 N, 45°, 200 elements)
     and about 0.6 ms of its 3.5-4.5 ms of CPU on a loaded machine; a reused problem has
     none. A problem is out of the pool while a solve uses it, so two threads never share
-    one (the second one builds its own).
+    one (the second one builds its own). A block that raises does not give its problem
+    back.
+
+    (A context manager of its own, :class:`_CheckedOut`, rather than a generator's:
+    every groove equilibrium goes through it, and the generator's machinery cost about
+    as much as the pool's look-up.)
     """
-    key = (disc, snow, sigma, loads["My"], loads["Mx"], straight_running(loads["phi0"], loads["Mx"]), backend)
-    with _POOL_LOCK:
-        nt = _POOL.pop(key, None)
-    if nt is None:
-        nt = GrooveNewton(disc, snow, **loads, sigma=sigma, backend=backend, points=pts)
-    else:
-        nt.set_loads(loads["Fz"], loads["phi0"])
-    yield nt
-    if _entries(nt) > POOL_ENTRIES:
-        return
-    with _POOL_LOCK:
-        _POOL[key] = nt
-        total = sum(_entries(v) for v in _POOL.values())
-        while len(_POOL) > POOL_SIZE or total > POOL_ENTRIES:
-            total -= _entries(_POOL.popitem(last=False)[1])
+    return _CheckedOut(disc, snow, loads, sigma, backend, pts)
+
+
+class _CheckedOut:
+    """The context manager of :func:`checked_out`: takes the problem from the pool (or
+    builds it) on entry, gives it back on a normal exit."""
+
+    __slots__ = ("key", "nt", "args")
+
+    def __init__(self, disc, snow, loads, sigma, backend, pts):
+        self.key = (
+            disc, snow, sigma, loads["My"], loads["Mx"], straight_running(loads["phi0"], loads["Mx"]), backend
+        )  # fmt: skip
+        self.args = (disc, snow, loads, sigma, backend, pts)
+        self.nt: GrooveNewton | None = None
+
+    def __enter__(self) -> GrooveNewton:
+        with _POOL_LOCK:
+            nt = _POOL.pop(self.key, None)
+        if nt is None:
+            disc, snow, loads, sigma, backend, pts = self.args
+            nt = GrooveNewton(disc, snow, **loads, sigma=sigma, backend=backend, points=pts)
+        else:
+            loads = self.args[2]
+            nt.set_loads(loads["Fz"], loads["phi0"])
+        self.nt = nt
+        return nt
+
+    def __exit__(self, exc_type, exc, tb) -> Literal[False]:
+        nt, self.nt, self.args = self.nt, None, ()
+        if exc_type is not None or nt is None or _entries(nt) > POOL_ENTRIES:
+            return False
+        with _POOL_LOCK:
+            _POOL[self.key] = nt
+            total = sum(_entries(v) for v in _POOL.values())
+            while len(_POOL) > POOL_SIZE or total > POOL_ENTRIES:
+                total -= _entries(_POOL.popitem(last=False)[1])
+        return False
 
 
 def _solve_cold(disc, snow, pts, loads, sigma, info, opts) -> tuple[NewtonResult | None, int]:
@@ -280,9 +369,7 @@ def _solve_cold(disc, snow, pts, loads, sigma, info, opts) -> tuple[NewtonResult
     scheme, tol, max_iter, _, _, backend = opts
     if scheme != "newton" or snow.unloading_ratio > KU_PATH_FROM:
         return None, 0
-    from .drivers import initial_guess
-
-    lin = LinearSnow(snow.k)
+    lin = _linear_law(snow.k)
     u0, M0 = initial_guess(disc, lin, Fz=loads["Fz"], Mx=loads["Mx"], phi0=loads["phi0"], backend=backend)
     with checked_out(disc, snow, loads, sigma, backend, pts) as nt:
         res = solve_from_cold(nt, u0, M0, tol=tol, max_iter=min(max_iter, COLD_MAX_ITER), backend=backend)
@@ -293,6 +380,12 @@ def _solve_cold(disc, snow, pts, loads, sigma, info, opts) -> tuple[NewtonResult
     info.outer_iterations = 1
     info.converged = True
     return res, 0
+
+
+@functools.lru_cache(maxsize=16)
+def _linear_law(k: float) -> LinearSnow:
+    """``LinearSnow(k)`` (immutable; the cold start's law, built once per k, bounded)."""
+    return LinearSnow(k)
 
 
 def _solve_from(disc, snow, pts, loads, tracks, sigma, u, M, info, opts, linear_start=False) -> NewtonResult:

@@ -19,6 +19,9 @@ balance to 2e-5 of the load at 45° and to 3.3e-4 in schuss, which checks it.
 
 from __future__ import annotations
 
+import weakref
+from dataclasses import dataclass
+
 import numpy as np
 
 from ..model import loads as L
@@ -53,7 +56,59 @@ def reintegrated_force_residual(
     sigma, s, wc
         The loaded edge's side and the tracks (:func:`skicarve.model.groove.track_layout`).
     """
-    u, arr = np.asarray(u, float), disc.arrays
+    u = np.asarray(u, float)
+    geo = _rule_geometry(disc, int(sub), int(ng))
+    h, phi = (np.einsum("pa,pa->p", geo.N, u[geo.dof + off]) for off in (0, 2))
+    a = h + geo.camber
+    t, w = np.tan(phi), geo.half_width
+    e = section_penetrations(a, t, w, sigma, s, wc)
+    g = np.vstack([np.maximum.accumulate(e[::-1], axis=0)[::-1][1:], np.full((1, s.size), NO_FLOOR)])
+    r = geo.rank  # the rule's points among them
+    f = floor_line_reaction(snow.k, snow.ku, a[r], t[r], w[r], sigma, s, g[r], wc=wc).reaction.f
+    dead = L.dead_load(geo.density, phi[r])
+    q = f - Fz * geo.boot + dead
+    return float(np.sum(geo.wx * q))
+
+
+@dataclass(frozen=True)
+class _RuleGeometry:
+    """What :func:`reintegrated_force_residual` needs of the discretisation alone: the
+    composite rule's weights, its points and the stations strictly inside the mesh
+    sorted by x (the floor's points), the Hermite values and dofs there, the camber
+    and half width [m] there, the rank of the rule's points among them, and the line
+    density [kg/m] and boot hat [1/m] at the rule's points."""
+
+    wx: np.ndarray
+    N: np.ndarray
+    dof: np.ndarray
+    camber: np.ndarray
+    half_width: np.ndarray
+    rank: np.ndarray
+    density: np.ndarray
+    boot: np.ndarray
+
+
+#: The :class:`_RuleGeometry` of the discretisations in use, by ``(sub, ng)``.
+_GEOMETRY: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+
+
+def _rule_geometry(disc, sub: int, ng: int) -> _RuleGeometry:
+    """The :class:`_RuleGeometry` of ``disc`` for ``sub x ng`` points an element, built
+    once per discretisation (at most 4 rules each; about a tenth of a re-integration's
+    time at 200 elements). Shared: do not write into its arrays."""
+    by = _GEOMETRY.get(disc)
+    if by is None:
+        by = _GEOMETRY[disc] = {}
+    geo = by.get((sub, ng))
+    if geo is None:
+        if len(by) >= 4:
+            by.clear()
+        geo = by[sub, ng] = _build_rule_geometry(disc, sub, ng)
+    return geo
+
+
+def _build_rule_geometry(disc, sub: int, ng: int) -> _RuleGeometry:
+    arr = disc.arrays
     nodes = disc.sections.mesh.nodes
     x, wx = composite_rule(nodes, sub, ng)
     # the floor's points: the rule's and the stations, where the interpolated width and
@@ -67,16 +122,17 @@ def reintegrated_force_residual(
     rank = np.empty_like(order)
     rank[order] = np.arange(order.size)
     xa = xa[order]
-    h, phi = _dofs_at(nodes, u, xa)
-    a = h + np.interp(xa, arr.x, arr.camber)
-    t, w = np.tan(phi), np.interp(xa, arr.x, arr.half_width)
-    e = section_penetrations(a, t, w, sigma, s, wc)
-    g = np.vstack([np.maximum.accumulate(e[::-1], axis=0)[::-1][1:], np.full((1, s.size), NO_FLOOR)])
-    r = rank[: x.size]  # the rule's points among them
-    f = floor_line_reaction(snow.k, snow.ku, a[r], t[r], w[r], sigma, s, g[r], wc=wc).reaction.f
-    dead = L.dead_load(np.interp(x, arr.x, arr.line_density), phi[r])
-    q = f - Fz * L.boot_hat(x, disc.boot_half_length) + dead
-    return float(np.sum(wx * q))
+    N, dof = _hermite_at(nodes, xa)
+    return _RuleGeometry(
+        wx=wx,
+        N=N,
+        dof=dof,
+        camber=np.interp(xa, arr.x, arr.camber),
+        half_width=np.interp(xa, arr.x, arr.half_width),
+        rank=rank[: x.size],
+        density=np.interp(x, arr.x, arr.line_density),
+        boot=L.boot_hat(x, disc.boot_half_length),
+    )
 
 
 def composite_rule(nodes, sub: int = SUB_PIECES, ng: int = SUB_POINTS):
@@ -100,6 +156,13 @@ def composite_rule(nodes, sub: int = SUB_PIECES, ng: int = SUB_POINTS):
 
 def _dofs_at(nodes, u, x):
     """h and φ [m, rad] of the FE dofs u (Hermite) at the points x."""
+    N, dof = _hermite_at(nodes, x)
+    return np.einsum("pa,pa->p", N, u[dof]), np.einsum("pa,pa->p", N, u[dof + 2])
+
+
+def _hermite_at(nodes, x):
+    """``(N, dof)``: the Hermite values (P, 4) of the element holding each point x and
+    the h dofs of that element (φ: + 2)."""
     from ..solvers.mesh import hermite_basis
 
     ne = nodes.size - 1
@@ -107,7 +170,7 @@ def _dofs_at(nodes, u, x):
     le = np.diff(nodes)[el]
     N = hermite_basis((x - nodes[el]) / le, le)[0].reshape(-1, 4)
     dof = 4 * el[:, None] + np.array([0, 1, 4, 5])[None, :]
-    return np.einsum("pa,pa->p", N, u[dof]), np.einsum("pa,pa->p", N, u[dof + 2])
+    return N, dof
 
 
 def reintegration_note(miss: float | None, Fz: float, mass: float) -> str | None:

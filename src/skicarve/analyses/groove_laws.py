@@ -30,7 +30,7 @@ from ..model.groove import (
     track_centre,
 )
 from ..model.snow import LinearSnow, LineReaction, SnowLaw
-from ..solvers.backend import Backend
+from ..solvers.backend import Backend, groove_kernels, kernels
 
 #: Local dofs (h, h' of both nodes) of an element's Hermite functions; φ: + 2.
 _H_OFF = np.array([0, 1, 4, 5])
@@ -218,6 +218,12 @@ def interpolate_gauss(mesh, values: np.ndarray, x) -> np.ndarray:
     each element the polynomial through its Gauss points (exact for degree ng - 1, so
     that a Gauss rule of as many points on a part of the element integrates it to the
     same moments as the solver's rule)."""
+    return _interpolate(mesh, _gauss_weights(mesh, x), values)
+
+
+def _gauss_weights(mesh, x) -> tuple[np.ndarray, np.ndarray]:
+    """``(el, L)`` of :func:`interpolate_gauss` at the points x: the element of each
+    point and the Lagrange weights (len(x), ng) of its Gauss points there."""
     ne, ng = mesh.xg.shape
     nodes, le = mesh.nodes, mesh.le
     x = np.asarray(x, float)
@@ -229,7 +235,50 @@ def interpolate_gauss(mesh, values: np.ndarray, x) -> np.ndarray:
         for j in range(ng):
             if i != j:
                 L[:, i] *= (xi - xg[j]) / (xg[i] - xg[j])
+    return el, L
+
+
+def _interpolate(mesh, weights: tuple[np.ndarray, np.ndarray], values: np.ndarray) -> np.ndarray:
+    """:func:`interpolate_gauss` with the weights of :func:`_gauss_weights`."""
+    el, L = weights
+    ne, ng = mesh.xg.shape
     return np.einsum("pg,pg->p", L, values.reshape(ne, ng)[el])
+
+
+#: ``(nx, n_all, w_grid)`` of the discretisations in use (:func:`_post_sizes`).
+_SIZES: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+#: What the post-processing of a groove solution needs of its discretisation alone, by
+#: discretisation (:func:`_post_geometry`): the rows of the floor table at all post
+#: points, and the tracks and weights of the width field's floor.
+_GEOMETRY: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+#: Most entries :func:`_post_geometry` keeps per discretisation.
+GEOMETRY_PER_DISC = 8
+
+
+def _post_sizes(disc) -> tuple[int, int, np.ndarray]:
+    """The grid's size, that of all post points (grid and post Gauss points) and the
+    half width [m] on the grid (read-only) of ``disc``, looked up once per
+    discretisation."""
+    out = _SIZES.get(disc)
+    if out is None:
+        nx = disc.x.size
+        out = _SIZES[disc] = (nx, nx + disc.post.xg.size, np.asarray(disc.sec_x["half_width"]))
+    return out
+
+
+def _post_geometry(disc, key: tuple, build: Callable[[], tuple]) -> tuple:
+    """``build()``, kept per discretisation under ``key`` (at most
+    :data:`GEOMETRY_PER_DISC` entries; a key must name everything ``build`` reads
+    besides the discretisation). Shared: do not write into the arrays."""
+    by = _GEOMETRY.get(disc)
+    if by is None:
+        by = _GEOMETRY[disc] = {}
+    out = by.get(key)
+    if out is None:
+        if len(by) >= GEOMETRY_PER_DISC:
+            by.clear()
+        out = by[key] = build()
+    return out
 
 
 class PostGrooveSnow(SnowLaw):
@@ -259,9 +308,7 @@ class PostGrooveSnow(SnowLaw):
         gauss: tuple | None = None,
         wc: float = 0.0,
     ):
-        from ..solvers.backend import groove_kernels, kernels
-
-        self.gk = groove_kernels(kernels(backend))
+        self._backend = backend
         self.law = snow
         # the law the solution satisfies: k_u = inf solved as the finite law's limit has it
         self._solved = getattr(info, "solved_law", None) or snow
@@ -272,14 +319,18 @@ class PostGrooveSnow(SnowLaw):
         self.info = info
         self.s, self.sigma, self.wc = s, sigma, float(wc)
         self._disc = disc
-        self.nx = disc.x.size
-        self.n_all = self.nx + disc.post.xg.size
+        self.nx, self.n_all, self.w_grid = _post_sizes(disc)
         self._table: _FloorTable | Callable[[], _FloorTable] | None = table
-        self.w_grid = np.asarray(disc.sec_x["half_width"])
         self._cache: dict = {}
-        self._limit = None
-        if gauss is not None and math.isinf(snow.ku):
-            self._limit = self._limit_reactions(disc, self._x_all(), *gauss)
+        # k_u = inf: the solver's (points, dofs), whose reactions :attr:`_limit` interpolates
+        self._limit_of = gauss if gauss is not None and math.isinf(snow.ku) else None
+
+    @functools.cached_property
+    def gk(self):
+        """The compiled groove kernels of the backend (None: the numpy code), looked up
+        when the post-processing first evaluates the law (as the floor table's, which is
+        built then too; a solve whose fields are never read does not look them up)."""
+        return groove_kernels(kernels(self._backend))
 
     def _x_all(self) -> np.ndarray:
         """All post points: the grid x, then the post Gauss points (raveled)."""
@@ -287,11 +338,29 @@ class PostGrooveSnow(SnowLaw):
 
     @functools.cached_property
     def floor_all(self) -> np.ndarray:
-        """The floor [m] at all post points on every track (n_all, n_tracks)."""
+        """The floor [m] at all post points on every track (n_all, n_tracks):
+        ``table.at(x_all)``, its rows looked up once per discretisation and table points."""
         table = self._table() if callable(self._table) else self._table
         assert table is not None
         self._table = None  # (the table's rows are not needed any more)
-        return table.at(self._x_all())
+        xg = table.xg
+        # (by the points' identity: the entry holds them, so no other array has their id;
+        # the FE solve's are the discretisation's floor points, the same every solve)
+        kept, rows = _post_geometry(
+            self._disc, ("rows", id(xg)), lambda: (xg, np.searchsorted(xg, self._x_all(), side="right"))
+        )
+        if kept is not xg:  # pragma: no cover - (cannot happen while the entry holds xg)
+            rows = np.searchsorted(xg, self._x_all(), side="right")
+        return table.rev[rows]
+
+    @functools.cached_property
+    def _limit(self) -> LineReaction | None:
+        """k_u = inf: :meth:`_limit_reactions`, computed when the post-processing first
+        asks for a reaction (about 6 ms at 200 elements, which a solve whose loads are
+        never read, such as a turn's trial, does not pay); else None."""
+        if self._limit_of is None:
+            return None
+        return self._limit_reactions(self._disc, self._x_all(), *self._limit_of)
 
     def _limit_reactions(self, disc, x_all, pts, u) -> LineReaction:
         """k_u = inf: the reactions at the post points interpolated from the solver's
@@ -306,7 +375,8 @@ class PostGrooveSnow(SnowLaw):
         (bounded by k times the penetration; no integral of them is balanced)."""
         fr = gauss_point_reactions(self._solved, disc, pts, self.s, u, self.sigma, wc=self.wc)
         mesh = disc.sections.mesh
-        return LineReaction(*(interpolate_gauss(mesh, np.asarray(v, float), x_all) for v in fr.reaction))
+        weights = _gauss_weights(mesh, x_all)  # (the same for every resultant)
+        return LineReaction(*(_interpolate(mesh, weights, np.asarray(v, float)) for v in fr.reaction))
 
     def _reaction(self, a, t, w) -> FloorReaction:
         """The line reaction at the points of a's shape, with the yielded width when the
@@ -368,16 +438,29 @@ class PostGrooveSnow(SnowLaw):
             hit = self._cache.get(("field", n))
             if hit is not None:
                 return hit
-            y = self.w_grid[:, None] * np.linspace(-1.0, 1.0, n)[None, :]
-            s_pts = self.sigma * y + track_centre(self.w_grid, self.wc)[:, None]
             G = self.floor_all[: self.nx]
-            j = np.clip(np.searchsorted(self.s, s_pts, side="right") - 1, 0, self.s.size - 2)
-            lam = (s_pts - self.s[j]) / (self.s[j + 1] - self.s[j])
-            rows = np.arange(self.nx)[:, None]
+            rows, j, lam = self._field_weights(n)
             out = G[rows, j] + lam * (G[rows, j + 1] - G[rows, j])
             self._cache["field", n] = out
             return out
         return None
+
+    def _field_weights(self, n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``(rows, j, lam)`` of the width field of ``n`` points: the floor at a field
+        point is ``G[rows, j] + lam (G[rows, j + 1] - G[rows, j])``, linear between the
+        tracks around it; they depend on the discretisation, the tracks, the side and
+        the centre alone (kept per discretisation, :func:`_post_geometry`)."""
+        s, sigma, wc = self.s, self.sigma, self.wc
+        s = np.array(s, float)  # (a copy: the key's bytes must stay those of the weights)
+
+        def build():
+            y = self.w_grid[:, None] * np.linspace(-1.0, 1.0, n)[None, :]
+            s_pts = sigma * y + track_centre(self.w_grid, wc)[:, None]
+            j = np.clip(np.searchsorted(s, s_pts, side="right") - 1, 0, s.size - 2)
+            lam = (s_pts - s[j]) / (s[j + 1] - s[j])
+            return np.arange(self.nx)[:, None], j, lam
+
+        return _post_geometry(self._disc, ("field", n, sigma, wc, s.size, s.tobytes()), build)
 
     def pressure(self, penetration):
         e = np.asarray(penetration, float)

@@ -76,9 +76,10 @@ def postprocess(
     geometry (h, φ, the loaded edge, the turn radius); the loads (Q, M, N, f, m, the
     contact); the largest pressure; the yield check's margin (from the deepest
     penetration alone: what a diagram's verdict reads); the area and stretches where the
-    snow yields; the pressure field across the width (and where it yielded); the status,
-    which needs the edge, the loads (the balance) and the largest pressure. A turn, sweep
-    or diagram that reads only some fields pays for only their groups.
+    snow yields; the pressure field across the width (and where it yielded); the groove
+    law's re-integrated balance (k_u = inf); the status, which needs the edge, the loads
+    (the balance), the largest pressure and the re-integrated balance. A turn, sweep or
+    diagram that reads only some fields pays for only their groups.
     """
     lazy = _Lazy(disc, snow, np.asarray(u), float(Mx), float(Fz), float(My), int(status), message)
     lazy.options = (n_width, split, backend, check)
@@ -99,8 +100,6 @@ def postprocess(
         state=_State(disc.mesh.nodes, np.asarray(u).copy(), float(Mx)),
         _lazy=lazy,
         shear_strength=None if snow.shear_strength is None else float(snow.shear_strength),
-        # the groove law's independent balance check (k_u = inf; analyses.groove_balance)
-        reintegrated_force_residual=getattr(getattr(snow, "info", None), "reintegrated_force_residual", None),
     )
     return eq
 
@@ -261,9 +260,25 @@ _GROUP_FIELDS = {
     "yield_area": "yield_area yield_share yield_stretches",
     "pressure": "y pressure edge_pressure yielded",
     "status": "status message",
+    # the groove law's independent balance check (k_u = inf; analyses.groove_balance), done
+    # when first read (the status reads it)
+    "reintegration": "reintegrated_force_residual",
 }
 _GROUP_OF = {f: g for g, names in _GROUP_FIELDS.items() for f in names.split()}
-_GROUPS = {"edge": _edge_fields, "loads": _load_fields, "pmax": _pmax_fields}
+
+
+def _reintegration_fields(lz: _Lazy) -> dict:
+    """The groove law's re-integrated balance (None for any other law, or k_u finite)."""
+    info = getattr(lz.snow, "info", None)
+    return dict(reintegrated_force_residual=getattr(info, "reintegrated_force_residual", None))
+
+
+_GROUPS = {
+    "edge": _edge_fields,
+    "loads": _load_fields,
+    "pmax": _pmax_fields,
+    "reintegration": _reintegration_fields,
+}
 
 
 class _LazyField:

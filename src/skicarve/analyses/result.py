@@ -143,7 +143,8 @@ class Equilibrium:
         Groove law without spring-back (``k_u = inf``), converged: the global force
         balance [N] with the law re-integrated independently on 64 points an element
         (:func:`skicarve.analyses.groove_balance.reintegrated_force_residual`); beyond 1 %
-        of the load the message says so. None otherwise.
+        of the load the message says so. None otherwise. Computed when first read (the
+        status and message read it), as the other post-processed fields.
     groove_wall_area, shear_capacity, lateral_force, shear_margin : float
         The shear criterion (properties): the groove wall's area [m²], its capacity
         ``S_f × area`` [N], the lateral force the snow must hold [N] and their ratio

@@ -29,6 +29,7 @@ background build has finished.
 
 from __future__ import annotations
 
+import functools
 import importlib.util
 import os
 from types import SimpleNamespace
@@ -112,6 +113,13 @@ def groove_kernels(kern: SimpleNamespace | None):
     run of an installation compiled, on first use)."""
     if kern is None:
         return None
+    return _groove_module()
+
+
+@functools.cache
+def _groove_module():
+    """:mod:`skicarve.solvers._kernels.groove`, imported once (the import statement of
+    every call cost about a microsecond, and every groove solve asks two to three times)."""
     from ._kernels import groove
 
     return groove
