@@ -9,8 +9,10 @@ Cases (ski A, k = 1e8 N/m³, the groove law at its default k_u = 10 k):
    from the linear law's equilibrium, which it solves first);
 2. one carved turn, 80 kg at 12 m/s on a 20° slope in the fall line.
 
-Both laws are timed on both code paths: the compiled kernels (numba; the groove law's
-in :mod:`skicarve.solvers._kernels.groove`) and the numpy code. The issue's target is a
+Both laws are timed on both code paths: the compiled kernels (numba; the groove law's in
+:mod:`skicarve.solvers._kernels.groove`) and the numpy code. On the compiled path the
+calls of the two laws alternate, one of each in turn, so that a change of the machine's
+load during the run weighs on both alike. The issue's target is a
 ratio of at most 3 (with the compiled kernels, the default where numba is installed).
 
 ``--profile`` adds, for the compiled equilibrium, what one groove equilibrium does: the
@@ -46,6 +48,22 @@ def median_time(fn, repeat):
         cpu.append(time.process_time() - c)
         wall.append(time.perf_counter() - t)
     return float(np.median(cpu)), float(np.median(wall)), out
+
+
+def median_times_alternated(fns, repeat):
+    """:func:`median_time` of each of ``fns``, their calls alternated (one of each in
+    turn, ``repeat`` rounds), so that a change of the machine's load during the run
+    weighs on all of them alike; a list of ``(cpu, wall, result)``."""
+    cpu: list[list[float]] = [[] for _ in fns]
+    wall: list[list[float]] = [[] for _ in fns]
+    out: list = [None] * len(fns)
+    for _ in range(repeat):
+        for i, fn in enumerate(fns):
+            c, t = time.process_time(), time.perf_counter()
+            out[i] = fn()
+            cpu[i].append(time.process_time() - c)
+            wall[i].append(time.perf_counter() - t)
+    return [(float(np.median(c)), float(np.median(w)), r) for c, w, r in zip(cpu, wall, out, strict=True)]
 
 
 #: The groove law's compiled kernels that --profile times, and the GrooveNewton methods it counts.
@@ -188,8 +206,13 @@ def main(repeat: int = 5, compiled_only: bool = False, with_profile: bool = Fals
         for b in backends:
             fn(lin, b)  # compile / warm caches
             fn(gro, b)
-            c_lin, w_lin, r_lin = median_time(lambda: fn(lin, b), more * repeat)
-            c_gro, w_gro, r_gro = median_time(lambda: fn(gro, b), repeat if b == "numpy" else more * repeat)
+            if b == "numpy":  # the numpy groove turn takes seconds: fewer of them
+                c_lin, w_lin, r_lin = median_time(lambda: fn(lin, b), more * repeat)
+                c_gro, w_gro, r_gro = median_time(lambda: fn(gro, b), repeat)
+            else:
+                (c_lin, w_lin, r_lin), (c_gro, w_gro, r_gro) = median_times_alternated(
+                    (lambda: fn(lin, b), lambda: fn(gro, b)), more * repeat
+                )
             rad = [r.turn_radius if name == "equilibrium" else r.radius for r in (r_lin, r_gro)]
             path = "compiled" if b == "auto" else "numpy"
             print(
