@@ -110,3 +110,100 @@ def test_benchmark_equilibrium_needs_at_most_seven_evaluations(monkeypatch):
     assert r.converged
     # the solve goes through GrooveNewton (not a fall-back that bypasses it) in few steps
     assert 1 <= count["evaluate"] <= 7 and 1 <= count["factorise"] <= 5, count
+
+
+class _Quadratic:
+    """F(x) = x² - 4 in one unknown, the second read as a φ for the 0.5 rad limit: a
+    :class:`~skicarve.solvers.newton.NewtonSystem` whose Newton step is known in closed
+    form, Δ = -(x² - 4) / (2 x)."""
+
+    growth = 4.0
+    simplified_test = True
+    roundoff_step = 1e-12
+    bad_start = "bad start"
+
+    def __init__(self):
+        self.evaluations = 0
+
+    def evaluate(self, x, trial):
+        self.evaluations += 1
+        return x[0] ** 2 - 4.0, 2.0 * x[0]
+
+    def factorise(self, ev):
+        return (None, "singular") if ev[1] == 0.0 else (ev[1], None)
+
+    def step(self, fac, ev, x):
+        d = -ev[0] / fac
+        return np.array([d]), abs(d), abs(d)
+
+    def norm(self, v):
+        return float(np.abs(v).max())
+
+
+def test_newton_predictor_takes_the_closed_form_step_without_a_trial():
+    from skicarve.solvers.newton import newton_predictor
+
+    sys_ = _Quadratic()
+    out = newton_predictor(sys_, np.array([1.9]))  # Δ = (4 - 3.61) / 3.8
+    assert out.x[0] == pytest.approx(1.9 + 0.39 / 3.8, rel=1e-15)
+    assert (out.converged, out.iterations, out.damping, sys_.evaluations) == (False, 1, [1.0], 1)
+    # from x = 1 the step is 1.5: the φ limit of 0.5 rad cuts it to λ = 1/3
+    out = newton_predictor(_Quadratic(), np.array([1.0]))
+    assert out.damping == [pytest.approx(1.0 / 3.0)]
+    assert out.x[0] == pytest.approx(1.5, rel=1e-15)
+    out = newton_predictor(_Quadratic(), np.array([0.0]))  # F' = 0
+    assert (out.converged, out.message, out.iterations) == (False, "singular", 0)
+
+
+@pytest.mark.parametrize("backend", ["auto", "numpy"])
+@pytest.mark.parametrize(("ski", "Fz", "deg"), [("A", 600.0, 15.0), ("A", 1200.0, 45.0), ("B", 1800.0, 70.0)])
+def test_predictor_step_is_the_damped_iterations_full_step(ski, Fz, deg, backend):
+    """Where the damped first iteration of solve_newton accepts its full step, the
+    predictor's point is that iterate, bit for bit (on the compiled loop and the numpy
+    code alike), without the trial point's evaluation."""
+    from skicarve.analyses.drivers import initial_guess
+    from skicarve.solvers.fem_newton import predictor_step, solve_newton
+
+    disc = discretise(ski_arrays(sc.builtin_ski(ski)), 200)
+    snow, phi0 = sc.LinearSnow(1e8), np.radians(deg)
+    prob = disc.problem(snow, Fz=Fz, My=0.0, Mx=None, phi0=phi0, backend=backend)
+    u0, M0 = initial_guess(disc, snow, Fz=Fz, Mx=None, phi0=phi0)
+    damped = solve_newton(prob, u0, M0, max_iter=1, contact_aware=False)
+    pred = predictor_step(prob, u0, M0)
+    assert damped.damping == [1.0]
+    assert np.array_equal(pred.u, damped.u) and pred.Mx == damped.Mx
+    assert (pred.converged, pred.message) == (False, "predictor step")
+    assert (pred.iterations, pred.damping) == (1, [1.0])
+    assert pred.step_norms == damped.step_norms[:1]  # (the damped one adds the trial's correction)
+
+
+def test_an_unusable_predictor_step_falls_back_to_the_damped_iteration(monkeypatch):
+    """A predictor point with a non-finite dof (or |φ| at the guard) is not used: the cold
+    solve then takes the damped iteration, and finds the same solution to the bit as a
+    cold solve that always takes it."""
+    from skicarve.analyses import groove_start as gs
+
+    kw = dict(Fz=1200.0, edging_angle_deg=45.0, n_elements=100)
+    ski = sc.builtin_ski("A")
+
+    def damped(prob, u0, Mx0, *, tol):
+        return gs.solve_newton(prob, u0, Mx0, tol=tol, max_iter=1, contact_aware=False)
+
+    monkeypatch.setattr(gs, "predictor_step", damped)
+    ref = sc.equilibrium(ski, GrooveSnow(1e8), **kw)
+
+    def broken(prob, u0, Mx0, *, tol):
+        res = damped(prob, u0, Mx0, tol=tol)
+        res.u = res.u.copy()
+        res.u[2] = np.nan
+        return res
+
+    monkeypatch.setattr(gs, "predictor_step", broken)
+    out = sc.equilibrium(ski, GrooveSnow(1e8), **kw)
+    assert ref.converged and out.converged
+    assert np.array_equal(out.h, ref.h) and np.array_equal(out.phi, ref.phi)
+    assert (out.Mx, out.turn_radius, out.iterations) == (ref.Mx, ref.turn_radius, ref.iterations)
+    u = np.zeros(8)
+    assert gs._usable(u)
+    u[6] = 1.56  # |φ| beyond the guard, 1.55 rad
+    assert not gs._usable(u)

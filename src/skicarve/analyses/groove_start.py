@@ -14,14 +14,20 @@ drops the tail by 20-25 mm, which the damping cuts back to λ = 0.01-0.001; the 
 45°: 13 evaluations, 10 factorisations). The converged afterbody rides on its groove, in
 the window (``e`` at 0.9-1.0 of ``g``, mean 0.92-0.94 on skis A and B).
 
-So the cold solve (:func:`solve_from_cold`) predicts instead: one damped Newton iteration
-of the linear law with the same k from the default start (cheap: the linear law's compiled
+So the cold solve (:func:`solve_from_cold`) predicts instead: one Newton step of the
+linear law with the same k from the default start (cheap: the linear law's compiled
 Newton loop), which moves the ski most of the way but springs the afterbody back out of
 its groove, then lifts every node of the loaded edge between the tail's contact point and
 the tip that lies deeper than :data:`LIFT_DEPTH` of the unloading window below its floor
 (in the window's lower part or below it) to that depth (:func:`lift_onto_groove`; the
 floor at a node: the deepest edge penetration of the nodes ahead), and starts the groove
-law's damped Newton there. The predictor only moves the start of the Newton method; the
+law's damped Newton there. The linear step is taken without its monotonicity test
+(:func:`~skicarve.solvers.fem_newton.predictor_step`), since the groove law's Newton
+that follows is damped itself: on the 96 cold solves of the set below the damped
+iteration accepted the full step every time, so the start is the same to the bit, and
+the trial point's evaluation, ~0.06 of the iteration's ~0.21 ms, is saved; where the
+step is not finite or leaves a |φ| at or beyond the trial points' guard (about 89°),
+the damped iteration is taken instead. The predictor only moves the start of the Newton method; the
 residual, the Jacobian and the stopping test are unchanged, so the solution is the same to
 the tolerance (``tests/test_groove_start.py``: 28 equilibria against the solve from the
 linear law's equilibrium).
@@ -53,14 +59,16 @@ from ..model.groove import track_centre
 from ..model.snow import LinearSnow
 from ..solvers.backend import Backend
 from ..solvers.fem import NewtonResult
-from ..solvers.fem_newton import solve_newton
+from ..solvers.fem_newton import predictor_step, solve_newton
+from ..solvers.newton import PHI_GUARD
 from .groove_newton import GrooveNewton
 
 #: Where the lift puts a node below its unloading window: this fraction of the window's
 #: width ``g k / k_u`` below the floor g (0: onto the floor, 1: onto the window's bottom).
 LIFT_DEPTH = 0.35
-#: Damped Newton iterations of the linear law that predict the groove law's start (two
-#: are worse: 45° 9.8 evaluations a solve against 8.1 with one).
+#: Damped Newton iterations of the linear law that predict the groove law's start where
+#: the undamped step does not do (two are worse: 45° 9.8 evaluations a solve against 8.1
+#: with one).
 PREDICTOR_ITERATIONS = 1
 
 
@@ -107,12 +115,21 @@ def _node_geometry(disc) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return out
 
 
+def _usable(u: np.ndarray) -> bool:
+    """Whether the undamped predictor's dofs ``u`` are a start the damped iteration would
+    have given too, as far as one can tell without evaluating them: finite, every |φ|
+    below the guard of the trial points (:data:`~skicarve.solvers.newton.PHI_GUARD`)."""
+    return bool(np.isfinite(u).all() and np.abs(u[2::4]).max() < PHI_GUARD)
+
+
 def solve_from_cold(
     nt: GrooveNewton, u0, Mx0, *, tol: float, max_iter: int, backend: Backend = "auto"
 ) -> NewtonResult:
     """The semismooth Newton from the default start ``(u0, Mx0)`` with the predictor
-    (module docstring): one damped Newton iteration of the linear law with the same k
-    (:func:`~skicarve.solvers.fem_newton.solve_newton`, plain Gauss rule),
+    (module docstring): one Newton step of the linear law with the same k
+    (:func:`~skicarve.solvers.fem_newton.predictor_step`, plain Gauss rule; the damped
+    iteration of :func:`~skicarve.solvers.fem_newton.solve_newton` where that step is not
+    usable: :func:`_usable`),
     :func:`lift_onto_groove`, then :meth:`GrooveNewton.solve` in at most ``max_iter``
     iterations. The iterations, damping factors and step norms reported include the
     predictor's (one linear Jacobian).
@@ -135,7 +152,9 @@ def solve_from_cold(
     """
     loads = dict(nt.kw)
     prob = nt.disc.problem(LinearSnow(nt.snow.k), **loads, backend=backend)
-    pred = solve_newton(prob, u0, Mx0, tol=tol, max_iter=PREDICTOR_ITERATIONS, contact_aware=False)
+    pred = predictor_step(prob, u0, Mx0, tol=tol)
+    if not _usable(pred.u):
+        pred = solve_newton(prob, u0, Mx0, tol=tol, max_iter=PREDICTOR_ITERATIONS, contact_aware=False)
     x = np.append(pred.u, pred.Mx) if nt.free else np.array(pred.u, float)
     res = nt.solve(*nt._split(lift_onto_groove(nt, x)), tol=tol, max_iter=max_iter)
     res.iterations += pred.iterations

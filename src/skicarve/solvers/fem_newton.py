@@ -14,7 +14,7 @@ import numpy as np
 
 from ._kernels import KL, KU
 from ._sparse import dgbtrf, dgbtrs
-from .newton import MX_SCALE, PHI_GUARD, NewtonOutcome, damped_newton
+from .newton import MX_SCALE, PHI_GUARD, NewtonOutcome, damped_newton, newton_predictor
 
 if TYPE_CHECKING:
     from .fem import BeamProblem
@@ -253,6 +253,49 @@ def solve_newton(
     return more
 
 
+def predictor_step(problem: BeamProblem, u0: np.ndarray, Mx0: float, *, tol: float = 1e-7) -> NewtonResult:
+    """One Newton step from ``(u0, Mx0)`` with the plain Gauss rule, taken without the
+    monotonicity test (:func:`~skicarve.solvers.newton.newton_predictor`; the compiled
+    loop where the kernels are loaded): the first iterate of :func:`solve_newton` where
+    that accepts its full step, without the evaluation of the trial point. A predictor
+    for another law's damped Newton (the groove law's cold start). Never converged
+    (``message`` 'predictor step', or why no step could be taken); a step of norm below
+    ``tol`` is taken too.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> import skicarve as sc
+    >>> from skicarve.analyses.drivers import initial_guess
+    >>> from skicarve.analyses.equilibrium import ski_arrays
+    >>> from skicarve.solvers.discretisation import discretise
+    >>> disc = discretise(ski_arrays(sc.builtin_ski("A")), 200)
+    >>> snow, phi0 = sc.LinearSnow(1e8), np.radians(45.0)
+    >>> prob = disc.problem(snow, Fz=1200.0, My=0.0, Mx=None, phi0=phi0)
+    >>> u0, M0 = initial_guess(disc, snow, Fz=1200.0, Mx=None, phi0=phi0)
+    >>> pred = predictor_step(prob, u0, M0)
+    >>> damped = solve_newton(prob, u0, M0, max_iter=1, contact_aware=False)
+    >>> pred.message, damped.damping == pred.damping == [1.0]
+    ('predictor step', True)
+    >>> bool(np.array_equal(pred.u, damped.u) and pred.Mx == damped.Mx)
+    True
+    """
+    problem.set_contact_aware(False)
+    system = _FESystem(problem)
+    u = np.array(u0, float)
+    x0 = np.append(u, float(Mx0)) if system.free_mx else u
+    out = None
+    if problem._kern is not None:
+        out = _compiled_newton(problem, system, x0, tol, 1, 1e-4, predictor=True)
+    if out is None:
+        out = newton_predictor(system, x0)
+    if system.free_mx:
+        u, Mx = out.x[: system.n], float(out.x[system.n])
+    else:
+        u, Mx = out.x, system.Mx
+    return NewtonResult(u, Mx, False, out.message, out.iterations, out.damping, out.norms, False)
+
+
 def _newton(
     problem: BeamProblem,
     u0: np.ndarray,
@@ -294,11 +337,12 @@ def _newton(
     )
 
 
-def _compiled_newton(problem: BeamProblem, system: _FESystem, x0, tol, max_iter, lambda_min):
+def _compiled_newton(problem: BeamProblem, system: _FESystem, x0, tol, max_iter, lambda_min, predictor=False):
     """:func:`~skicarve.solvers.newton.damped_newton` on ``system`` by the compiled loop
     (:func:`skicarve.solvers._kernels.fe_newton.newton_plain`: the same iterates, without
     the Python around each iteration), or None when its block LU refused a Jacobian (the
-    Python loop then solves it with LAPACK's pivoted LU)."""
+    Python loop then solves it with LAPACK's pivoted LU). ``predictor``: instead
+    :func:`~skicarve.solvers.newton.newton_predictor`'s step (never converged)."""
     kern = problem._kern
     assert kern is not None
     s = problem.sections
@@ -310,6 +354,7 @@ def _compiled_newton(problem: BeamProblem, system: _FESystem, x0, tol, max_iter,
     norms = np.empty(2 * max_iter + 2)
     par = np.array(
         [tol, max_iter, lambda_min, system.growth, system.roundoff_step, PHI_GUARD, MX_SCALE, MAX_GROWTH]
+        + ([1.0] if predictor else [])
     )
     code, it, nd, nn = kern.newton_plain(
         x,
@@ -341,6 +386,10 @@ def _compiled_newton(problem: BeamProblem, system: _FESystem, x0, tol, max_iter,
         return None
     problem._info[0] = 0  # type: ignore[attr-defined]  # (no element split)
     d, nrm = damping[:nd].tolist(), norms[:nn].tolist()
+    if predictor and code in (kern.NEWTON_CONVERGED, kern.NEWTON_MAX_ITER):  # (a step below tol: taken)
+        return NewtonOutcome(x, False, "predictor step", it, d, nrm)
+    if predictor:
+        return NewtonOutcome(x, False, _message(code, system, nrm, lambda_min, max_iter), it, d, nrm)
     return NewtonOutcome(x, code <= 1, _message(code, system, nrm, lambda_min, max_iter), it, d, nrm)
 
 

@@ -104,6 +104,32 @@ class NewtonOutcome:
     norms: list[float] = field(default_factory=list)
 
 
+def newton_predictor(system: NewtonSystem, x0: np.ndarray) -> NewtonOutcome:
+    """One Newton step from ``x0`` taken without the monotonicity test: ``x0 + λ Δ`` with
+    λ = 1, or smaller only where the 0.5 rad limit of the φ updates of
+    :func:`damped_newton` cuts it (the point is not evaluated). A predictor for another
+    system's Newton method, which is damped itself (the groove law's cold start,
+    :func:`skicarve.analyses.groove_start.solve_from_cold`): where the first iteration of
+    :func:`damped_newton` accepts its full step, this is its iterate, bit for bit, without
+    the evaluation and the simplified correction of the trial point.
+
+    The outcome is never ``converged``; ``iterations`` is 1 after a step, 0 when ``x0``
+    cannot be evaluated or its Jacobian factorised (``message`` says which).
+    """
+    x = np.array(x0, float)
+    ev = system.evaluate(x, False)
+    if ev is None:
+        return NewtonOutcome(x, False, system.bad_start, 0, [], [])
+    fac, why = system.factorise(ev)
+    if why is not None:
+        return NewtonOutcome(x, False, why, 0, [], [])
+    dx, nrm, dphi = system.step(fac, ev, x)
+    if not math.isfinite(nrm):
+        return NewtonOutcome(x, False, "non-finite Newton step", 1, [], [nrm])
+    lam = min(1.0, 0.5 / dphi) if dphi > 0 else 1.0
+    return NewtonOutcome(x + lam * dx, False, "predictor step", 1, [lam], [nrm])
+
+
 def damped_newton(
     system: NewtonSystem, x0: np.ndarray, *, tol: float, max_iter: int, lambda_min: float = 1e-4
 ) -> NewtonOutcome:

@@ -94,6 +94,8 @@ def load() -> SimpleNamespace | None:
         newton_step=linalg.newton_step,
         newton_plain=fe_newton.newton_plain,
         NEWTON_FALLBACK=fe_newton.FALLBACK,
+        NEWTON_CONVERGED=fe_newton.CONVERGED,
+        NEWTON_MAX_ITER=fe_newton.MAX_ITER,
         fit_circle=circle.fit_circle,
         trial_edge=edge.trial_edge,
         edge_arrays=status.edge_arrays,  # (status: the post-processing's passes)

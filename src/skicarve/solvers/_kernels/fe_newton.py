@@ -182,7 +182,10 @@ def newton_plain(
     ``par = (tol, max_iter, lambda_min, growth, roundoff_step, phi_guard, mx_scale,
     max_growth)``; the damping factors and step norms go to ``damping``, ``norms``
     (length at least ``2 max_iter``). Returns ``(code, iterations, n_damping, n_norms)``
-    with ``code`` one of :data:`CONVERGED` ... :data:`FALLBACK`.
+    with ``code`` one of :data:`CONVERGED` ... :data:`FALLBACK`. With a ninth entry
+    ``par[8]`` nonzero, the predictor of :func:`skicarve.solvers.newton.newton_predictor`:
+    the first step is taken without the monotonicity test (λ = 1, or the 0.5 rad limit
+    of φ), code :data:`MAX_ITER` after it.
     """
     tol = par[0]
     max_iter = int(par[1])
@@ -219,6 +222,11 @@ def newton_plain(
         lam = min(1.0, growth * lam)
         if dphi > 0:
             lam = min(lam, 0.5 / dphi)
+        if par.size > 8 and par[8] != 0.0:  # the predictor: the step without the test
+            damping[nd] = lam
+            for i in range(nx):
+                x[_U(i)] += lam * dx[_U(i)]
+            return MAX_ITER, it, nd + 1, nn
         out, lam, nb = _line_search(x, dx, lam, nrm, n, free_mx, Mx, sec, lu, Rt, cgs, xt, dxb, z2, aux, par)
         if out == _LOST:
             return STALLED, it, nd, nn
