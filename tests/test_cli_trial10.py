@@ -63,7 +63,7 @@ def test_every_command_reads_a_csv_ski_as_csv(argv, csv_ski, tmp_path, capsys, m
     bad.write_text("\n".join([*lines[:3], ",".join(cells), *lines[4:]]) + "\n")
     monkeypatch.chdir(tmp_path)
     rc, _, err = run_cli(capsys, *["bad.csv" if a == "{}" else a for a in argv])
-    assert_one_line_error(rc, err, "stations.'EI'", "'bad.csv':4: not a number: 'stiff'")
+    assert_one_line_error(rc, err, "stations.EI", "'bad.csv':4: not a number: 'stiff'")
     assert "TOML" not in err
 
 

@@ -386,7 +386,8 @@ def yield_summary(res: Equilibrium, lateral_force: float | None = None) -> dict:
 
 
 def yield_verdict(res: Equilibrium, lateral_force: float | None = None) -> str:
-    """ "carves (...)", "skids (pressure) at the edge between x = a and b m (...)" or
+    """ "carves (...)", "skids (pressure) at the edge between x = a and b m (...)" (or
+    "at x = a to b and c to d m" when the snow yields in several stretches) or
     "skids (shear) (...)", with the margins (:func:`skicarve.analyses.skid.skid_verdict`);
     ``lateral_force`` [N] replaces the equilibrium's own (a turn's L)."""
     lat = res.lateral_force if lateral_force is None else lateral_force
@@ -395,5 +396,10 @@ def yield_verdict(res: Equilibrium, lateral_force: float | None = None) -> str:
         where = (res.max_pressure_x, res.max_pressure_x)
     cap = res.shear_capacity
     return skid_verdict(
-        res.yield_margin, shear_margin(lat, cap), yield_x=where, lateral_force=lat, capacity=cap
+        res.yield_margin,
+        shear_margin(lat, cap),
+        yield_x=where,
+        lateral_force=lat,
+        capacity=cap,
+        yield_stretches=res.yield_stretches,
     )

@@ -24,6 +24,7 @@ References
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 
 #: Skid status codes (:attr:`Equilibrium.skid_status`, :attr:`Turn.skid_status`) and
 #: their meaning; the words of a case are :meth:`Equilibrium.verdict`.
@@ -75,6 +76,20 @@ def _pct(v: float) -> str:
     return f"{v:.4f} x" if txt == "1.00" else f"{txt} x"  # never "1.00 x" for a skid
 
 
+#: At most this many yield stretches are listed one by one in a verdict.
+MAX_LISTED_STRETCHES = 3
+
+
+def _where(stretches: Sequence[tuple[float, float]]) -> str:
+    """ "at x = a to b and c to d m" (up to :data:`MAX_LISTED_STRETCHES` stretches), else
+    "in N stretches between x = a and b m"."""
+    if len(stretches) > MAX_LISTED_STRETCHES:
+        lo, hi = stretches[0][0], stretches[-1][1]
+        return f"in {len(stretches)} stretches between x = {lo:+.2f} and {hi:+.2f} m"
+    parts = [f"{a:+.2f} to {b:+.2f}" for a, b in stretches]
+    return "at x = " + (", ".join(parts[:-1]) + " and " + parts[-1]) + " m"
+
+
 def skid_verdict(
     pressure_margin: float | None,
     shear_margin_: float | None,
@@ -82,9 +97,23 @@ def skid_verdict(
     yield_x: tuple[float, float] | None = None,
     lateral_force: float | None = None,
     capacity: float | None = None,
+    yield_stretches: Sequence[tuple[float, float]] | None = None,
 ) -> str:
     """The verdict in words: "carves (...)", "skids (pressure) ..." or "skids (shear) ...",
-    each with the margins of the criteria that were given."""
+    each with the margins of the criteria that were given.
+
+    Where the snow yields: ``yield_stretches`` (the stretches of the loaded edge, in
+    order) when there are several, so that two short stretches at the ends of the ski do
+    not read as the whole edge; else ``yield_x`` (first, last).
+
+    Examples
+    --------
+    >>> from skicarve.analyses.skid import skid_verdict
+    >>> skid_verdict(1.5, None, yield_x=(-0.2, 0.3))[:58]
+    'skids (pressure) at the edge between x = -0.20 and +0.30 m'
+    >>> skid_verdict(1.5, None, yield_stretches=[(-0.77, -0.73), (0.73, 0.77)])[:71]
+    'skids (pressure) at the edge at x = -0.77 to -0.73 and +0.73 to +0.77 m'
+    """
     code = skid_status(pressure_margin, shear_margin_)
     if code == CANNOT_TELL:
         return "no yield pressure or shear strength given: cannot tell carving from skidding"
@@ -97,6 +126,10 @@ def skid_verdict(
             txt += f" ({abs(lateral_force):.0f} N of {capacity:.0f} N)"
         parts.append(txt)
     detail = "; ".join(parts)
+    if code == SKIDS_PRESSURE and yield_stretches is not None and len(yield_stretches) > 1:
+        return f"skids (pressure) at the edge {_where(yield_stretches)} ({detail})"
+    if code == SKIDS_PRESSURE and yield_stretches:
+        yield_x = (yield_stretches[0][0], yield_stretches[-1][1])
     if code == SKIDS_PRESSURE and yield_x is not None:
         return (
             f"skids (pressure) at the edge between x = {yield_x[0]:+.2f} and {yield_x[1]:+.2f} m ({detail})"

@@ -15,6 +15,7 @@ import os
 import re
 import stat
 import sys
+import threading
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -582,6 +583,28 @@ def stderr_line(text: str) -> None:
     """One line on stderr, at most 240 characters: a longer one keeps its start and, after
     "…", its last clause (after the last "; ", where the messages give their advice)."""
     print(clip_to_advice(text, 240), file=sys.stderr, flush=True)
+
+
+#: A single computation without a progress bar (``solve``) still running after this many
+#: seconds says so on a terminal (:func:`notice_if_slow`).
+SLOW_NOTICE_S = 5.0
+
+
+@contextlib.contextmanager
+def notice_if_slow(line: str, after_s: float = SLOW_NOTICE_S) -> Iterator[None]:
+    """Say ``line`` once on stderr when the block is still running after ``after_s`` [s]
+    and stderr is a terminal: the progress hint of a computation that has no bar (a
+    redirected or captured stderr gets nothing, as with the bars)."""
+    if not sys.stderr.isatty():
+        yield
+        return
+    timer = threading.Timer(after_s, stderr_line, args=(line,))
+    timer.daemon = True
+    timer.start()
+    try:
+        yield
+    finally:
+        timer.cancel()
 
 
 def clip_to_advice(text: str, limit: int) -> str:

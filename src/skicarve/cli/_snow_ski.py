@@ -63,7 +63,7 @@ def resolve_ski(spec: str, flag: str = "SKI", mass: float | None = None) -> Ski:
             ) from None
         if csv and exc.field == "mass":  # --mass of ski show/convert
             raise InputError("--mass", f"{short(spec, 60)} has a line_density column: {exc.detail}") from None
-        if csv or spec in str(exc) or str(path) in str(exc):
+        if spec in str(exc) or str(path) in str(exc):
             raise  # the CSV reader's messages name the file and line
         # a field of the file (``name``, ``EI``, ...): say which file it is in
         name = spec if len(spec) <= 60 else short(spec, 60)

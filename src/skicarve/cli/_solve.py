@@ -18,6 +18,7 @@ from ._common import (
     fmt_moment,
     integer,
     json_value,
+    notice_if_slow,
     number,
     print_table,
     stderr_line,
@@ -92,17 +93,18 @@ def cmd_solve(args) -> int:
     edging = args.edging_angle
     if edging is None and args.Mx is None:
         edging = 0.0
-    res = equilibrium(
-        ski,
-        snow,
-        Fz=args.Fz,
-        My=args.My,
-        Mx=args.Mx,
-        edging_angle_deg=edging,
-        n_elements=args.n_elements,
-        method=args.method,
-        backend=backend,
-    )
+    with notice_if_slow(slow_line(snow, edging, args.method, args.n_elements)):
+        res = equilibrium(
+            ski,
+            snow,
+            Fz=args.Fz,
+            My=args.My,
+            Mx=args.Mx,
+            edging_angle_deg=edging,
+            n_elements=args.n_elements,
+            method=args.method,
+            backend=backend,
+        )
     if args.json:
         print(json.dumps(_solve_json(res)))
     else:
@@ -144,6 +146,18 @@ def cmd_solve(args) -> int:
     if note is not None:  # converged by its own Gauss rule, not by an independent one
         stderr_line(f"skicarve: warning: {note} (--n-elements; now {args.n_elements})")
     return 0
+
+
+def slow_line(snow, edging_angle_deg: float | None, method: str, n_elements: int) -> str:
+    """What ``solve`` says on a terminal when the equilibrium takes long
+    (:func:`~skicarve.cli._common.notice_if_slow`): why, where the case is known to be slow."""
+    head = f"skicarve: still solving ({method}, {n_elements} elements)"
+    if isinstance(snow, GrooveSnow) and math.isinf(snow.ku) and edging_angle_deg == 0.0 and method == "fem":
+        return (
+            f"{head}: k_u = inf in schuss is solved as the limit of the finite law, along a "
+            "path of growing k_u (tens of seconds; a finite --unloading-stiffness is one solve) ..."
+        )
+    return f"{head} ..."
 
 
 def _solve_json(res) -> dict:

@@ -43,11 +43,16 @@ def _read_csv_stations(path: Path) -> dict[str, list[float]]:
             for key, val in row.items():
                 if key is None:
                     raise InputError("stations", f"{shown}:{lineno}: more values than header names")
+                if val is None:  # the row ends before this column
+                    raise InputError(
+                        f"stations.{clip(key.strip(), 30)}",
+                        f"{shown}:{lineno}: no value (fewer values than header names)",
+                    )
                 try:
                     cols[key.strip()].append(float(val))
-                except (TypeError, ValueError):
+                except ValueError:
                     raise InputError(
-                        f"stations.{short(key.strip(), 30)}",
+                        f"stations.{clip(key.strip(), 30)}",
                         f"{shown}:{lineno}: not a number: {short(val, 30)}",
                     ) from None
     except csv.Error as exc:
