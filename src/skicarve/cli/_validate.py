@@ -50,7 +50,9 @@ def register(sub) -> None:
     )
     p.add_argument("--table", choices=TABLE_CHOICES, default="all", help="print one table only (default all)")
     p.add_argument(
-        "--quick", action="store_true", help="leave out the paper study under the groove law (the slow part)"
+        "--quick",
+        action="store_true",
+        help="leave out the paper study under the groove law (about 0.3 s of CPU with the compiled kernels)",
     )
     p.add_argument(
         "--wide",
