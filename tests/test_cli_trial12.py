@@ -157,3 +157,58 @@ def test_the_schuss_no_spring_back_notice_says_why():
     assert "--unloading-stiffness" in line
     assert slow_line(inf, 45.0, "fem", 200) == "skicarve: still solving (fem, 200 elements) ..."
     assert slow_line(sc.GrooveSnow(1e8), 0.0, "fem", 200) == "skicarve: still solving (fem, 200 elements) ..."
+
+
+# ------------------------------- 7. limit warns when its turns miss the re-integrated balance
+def _fake_turn(miss, Fz=500.0, converged=True):
+    from types import SimpleNamespace
+
+    eq = SimpleNamespace(reintegrated_force_residual=miss, Fz=Fz)
+    return SimpleNamespace(converged=converged, equilibrium=eq)
+
+
+def test_reintegration_warning_counts_the_converged_turns_that_miss_by_more_than_1_percent():
+    from skicarve.cli._skier import reintegration_warning
+
+    # load Fz + m g = 500 + 10 x 9.80665 = 598.07 N: 10 N is 1.67 %, 5 N 0.84 %
+    pairs = [
+        (30.0, _fake_turn(5.0)),
+        (60.0, _fake_turn(-10.0)),
+        (90.0, _fake_turn(None)),  # not computed (a finite k_u)
+        (120.0, _fake_turn(50.0, converged=False)),  # no balance of an unconverged turn
+        (150.0, None),  # no carved turn
+        (180.0, _fake_turn(12.0)),
+    ]
+    line = reintegration_warning(pairs, 7, "carving limits' turns", 400, 10.0)
+    assert line is not None and "\n" not in line
+    assert line.startswith("skicarve: warning: 2 of 7 carving limits' turns (first at 60°): ")
+    assert "misses the load by -10 N (1.7%)" in line and line.endswith("(--n-elements; now 400)")
+    assert reintegration_warning(pairs[:1] + pairs[2:5], 4, "turns", 200, 10.0) is None
+
+
+def test_limit_prints_the_reintegration_warning_of_its_turns(capsys, monkeypatch):
+    """Trial 12, D7: `limit A --snow hard --law groove --unloading-stiffness inf` printed
+    1.966 m/s (the finite law's 2.294) with no word, where `turn` warns that the turn's
+    load re-integrated misses by 6.8 % at 200 elements. The wiring, on a finite law whose
+    re-integration is not computed: the note is faked for every turn it is given."""
+    import skicarve.cli._skier as skier
+
+    seen = []
+
+    def note(miss, Fz, mass):
+        seen.append((miss, Fz, mass))
+        return "FAKE NOTE"
+
+    monkeypatch.setattr(skier, "reintegration_note", note)
+    args = ("limit", "A", "--mass", 80, "--slope", 20, "--snow", "hard", "--traverse", "60:90:30")
+    rc, out, err = run_cli(capsys, *args)
+    assert rc == 0, err
+    assert "v_limit" in out
+    assert (
+        err.strip()
+        == "skicarve: warning: 2 of 2 carving limits' turns (first at 60°): FAKE NOTE (--n-elements; now 200)"
+    )
+    ski_mass = sc.builtin_ski("A").mass
+    assert len(seen) == 2 and all(m is None and mass == ski_mass and Fz > 0 for m, Fz, mass in seen)
+    rc, out, err = run_cli(capsys, *args, "--json")
+    assert rc == 0 and out.lstrip().startswith("[") and "FAKE NOTE" in err

@@ -18,7 +18,16 @@ from ._common import (
     stderr_line,
     write_dict_rows,
 )
-from ._skier import FLAGS, _add_skier_args, _check_skier, _keep_partial, _prefer_kernels, _ratio, parse_angles
+from ._skier import (
+    FLAGS,
+    _add_skier_args,
+    _check_skier,
+    _keep_partial,
+    _prefer_kernels,
+    _ratio,
+    parse_angles,
+    reintegration_warning,
+)
 from ._snow_ski import add_snow_args, describe_snow, resolve_ski, snow_from_args
 
 
@@ -90,7 +99,7 @@ def cmd_limit(args) -> int:
         raise InputError(
             "--criterion", "shear needs a shear strength: give --snow PRESET or --shear-strength KPA"
         )
-    rows = []
+    rows, turns = [], []
     backend = _prefer_kernels(11 * len(angles))  # a carving limit takes about 11 turns
     bar = progress(args, "traverse angles")
     try:
@@ -107,6 +116,7 @@ def cmd_limit(args) -> int:
                 backend=backend,
             )
             rows.append(lim.summary())
+            turns.append((b, lim.turn))
             if bar:
                 bar(i + 1, len(angles))
     except KeyboardInterrupt:
@@ -123,7 +133,11 @@ def cmd_limit(args) -> int:
         write_dict_rows(csv_path, rows)
     if args.json:
         print(json.dumps([{k: json_value(v) for k, v in r.items()} for r in rows]))
-        return 0
-    print(f"skicarve limit: {ski.name}, {args.mass:g} kg, slope {args.slope:g}°, {describe_snow(snow)}")
-    _limit_table(rows)
+    else:
+        print(f"skicarve limit: {ski.name}, {args.mass:g} kg, slope {args.slope:g}°, {describe_snow(snow)}")
+        _limit_table(rows)
+    # the turn at each limit speed, converged by its own Gauss rule: re-integrated too
+    warning = reintegration_warning(turns, len(angles), "carving limits' turns", args.n_elements, ski.mass)
+    if warning is not None:
+        stderr_line(warning)
     return 0

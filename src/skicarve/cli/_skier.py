@@ -9,6 +9,7 @@ from collections.abc import Callable
 from pathlib import Path
 
 from .._errors import InputError
+from ..analyses.groove_balance import reintegration_note
 from ..solvers.backend import Backend, preferred
 from ._common import check_cells, check_range, fmt_num, integer, number, parse_span, stderr_line
 from ._snow_ski import SNOW_FLAGS
@@ -143,3 +144,26 @@ def _keep_partial(path: Path | None, write: Callable[[Path], object]) -> str:
         return "no output file was asked for (the finished rows are on stdout)"
     write(path)
     return f"partial results in {path}"
+
+
+def reintegration_warning(labelled_turns, total: int, what: str, n_elements: int, mass: float) -> str | None:
+    """One stderr line for the converged turns of ``labelled_turns`` (``(traverse [°],
+    Turn or None)`` pairs, ``total`` of them asked for) whose final equilibrium misses
+    its load by more than 1 % re-integrated independently (the groove law without
+    spring-back: :func:`~skicarve.analyses.groove_balance.reintegration_note`): how many,
+    the first one's angle and its sentence; None when none does. ``what`` names the
+    results ("turns", "carving limits' turns")."""
+    missed = []
+    for b, t in labelled_turns:
+        if t is None or not t.converged:
+            continue
+        eq = t.equilibrium
+        note = reintegration_note(eq.reintegrated_force_residual, eq.Fz, mass)
+        if note is not None:
+            missed.append((b, note))
+    if not missed:
+        return None
+    return (
+        f"skicarve: warning: {len(missed)} of {total} {what} (first at {missed[0][0]:g}°): "
+        f"{missed[0][1]} (--n-elements; now {n_elements})"
+    )

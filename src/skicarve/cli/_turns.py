@@ -44,6 +44,7 @@ from ._skier import (  # noqa: F401
     _prefer_kernels,
     _ratio,
     parse_angles,
+    reintegration_warning,
 )
 from ._snow_ski import add_snow_args, describe_snow, resolve_ski, snow_from_args, verdict_rows
 
@@ -232,13 +233,10 @@ def _turn_sweep(args, ski, snow, angles: list[float], csv_path: Path | None, bac
     else:
         _turn_table(sweep, yc)
     code = _sweep_exit(sweep, len(angles))
-    missed = [(b, t) for b, t in zip(sweep.traverse_deg, sweep.turns, strict=True) if t.converged]
-    missed = [(b, note) for b, t in missed if (note := _reintegration(t, ski)) is not None]
-    if missed:
-        stderr_line(
-            f"skicarve: warning: {len(missed)} of {len(sweep.turns)} turns (first at {missed[0][0]:g}°): "
-            f"{missed[0][1]} (--n-elements; now {args.n_elements})"
-        )
+    pairs = zip(sweep.traverse_deg, sweep.turns, strict=True)
+    warning = reintegration_warning(pairs, len(sweep.turns), "turns", args.n_elements, ski.mass)
+    if warning is not None:
+        stderr_line(warning)
     return code
 
 
