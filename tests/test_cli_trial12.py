@@ -212,3 +212,17 @@ def test_limit_prints_the_reintegration_warning_of_its_turns(capsys, monkeypatch
     assert len(seen) == 2 and all(m is None and mass == ski_mass and Fz > 0 for m, Fz, mass in seen)
     rc, out, err = run_cli(capsys, *args, "--json")
     assert rc == 0 and out.lstrip().startswith("[") and "FAKE NOTE" in err
+
+
+# --------------------------------------- 9. a single number's plausibility has no "min"/"max"
+def test_a_ski_mass_in_grams_is_refused_without_calling_it_a_maximum():
+    """Trial 12, D9: `mass = 500` said "mass: max 500 exceeds the plausible 20"; a total
+    mass is one number. The stations' fields keep "max"/"min" (a profile has both)."""
+    a = sc.builtin_ski("A")
+    kw = dict(x=a.x, half_width=a.half_width, camber=a.camber, EI=a.EI, GJ=a.GJ)
+    with pytest.raises(sc.InputError) as err:
+        sc.Ski.from_mass(**kw, mass=500.0)
+    assert str(err.value) == "mass: 500 exceeds the plausible 20: mass looks like grams; give it in kg"
+    with pytest.raises(sc.InputError) as err:
+        sc.Ski.from_mass(**{**kw, "EI": np.asarray(a.EI) * 1e6}, mass=1.5)
+    assert str(err.value).startswith("EI: max ")

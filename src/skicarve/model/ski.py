@@ -68,12 +68,15 @@ def _check_plausible(name: str, arr: np.ndarray, *, positive: bool, field_name: 
     lo, hi, hint_lo, hint_hi = _PLAUSIBLE[name]
     if field_name is not None:
         name = field_name
+    one = arr.size == 1  # a single number (the mass): no "min"/"max" of it
     if positive and np.any(arr <= 0.0):
-        raise InputError(name, f"must be > 0 at every station, got min {arr.min():g}")
+        got = f"got {arr.min():g}" if one else f"got min {arr.min():g}"
+        raise InputError(name, f"must be > 0{'' if one else ' at every station'}, {got}")
     if np.max(arr) > hi:
-        raise InputError(name, f"max {np.max(arr):g} exceeds the plausible {hi:g}: {hint_hi}")
+        what = f"{np.max(arr):g}" if one else f"max {np.max(arr):g}"
+        raise InputError(name, f"{what} exceeds the plausible {hi:g}: {hint_hi}")
     if np.min(arr) < lo:
-        msg = f"min {np.min(arr):g} is below the plausible {lo:g}"
+        msg = f"{'' if one else 'min '}{np.min(arr):g} is below the plausible {lo:g}"
         raise InputError(name, msg + (f": {hint_lo}" if hint_lo else ""))
 
 
