@@ -44,8 +44,11 @@ def _disc(ski: str, n_el: int):
 
 
 def _problem(ski="A", n_el=200, k=1e8, ratio=10.0, Fz=1200.0, deg=45.0, Mx=None):
-    """A GrooveNewton on the compiled backend and the start the solver uses (the linear
-    predictor's iteration, lifted onto the groove: :mod:`skicarve.analyses.groove_start`)."""
+    """A GrooveNewton on the compiled backend and a cold start as the solver's (the
+    linear predictor's damped iteration, lifted onto the groove:
+    :mod:`skicarve.analyses.groove_start`; the solver now takes that step undamped,
+    :func:`~skicarve.solvers.fem_newton.predictor_step`, the same point wherever the
+    damped iteration accepts its full step)."""
     disc = _disc(ski, n_el)
     phi0 = math.radians(deg) if Mx is None else None
     snow = GrooveSnow(k, ratio * k)

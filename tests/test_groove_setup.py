@@ -268,3 +268,34 @@ def test_the_input_checks_fast_paths_still_refuse_what_they_refused():
             check_finite_range("Fz", bad, 0.0, 1e5, "N")
     with pytest.raises(InputError, match=r"expected \(0, 1\], got 0"):
         check_finite_range("tol", 0.0, 0.0, 1.0, lo_open=True)
+
+
+def test_a_problem_back_from_another_thread_takes_this_threads_work_space():
+    """The kernels' work arrays are the solving thread's (shared_work, per thread): a
+    problem solved on one thread and checked out on another must not keep the first
+    thread's arrays, which that thread's next solve of the same shape writes into (the
+    kernels release the GIL: two threads would race on one floor)."""
+    import threading
+
+    from skicarve.analyses.groove_compiled import shared_work
+
+    disc = _solve("A", GrooveSnow(1e8), 1200.0, 45.0, n=40).disc
+    snow, pts = GrooveSnow(1e8), floor_points(disc)
+    loads = dict(Fz=1200.0, My=0.0, Mx=None, phi0=math.radians(45.0))
+    G._POOL.clear()
+    seen = {}
+
+    def on_thread():
+        with G.checked_out(disc, snow, loads, 1.0, "auto", pts) as nt:
+            seen["nt"], seen["ws"] = nt, nt._work_space()
+            seen["own"] = shared_work(nt.w.size, nt.s.size, nt.pts.gauss.size)
+
+    t = threading.Thread(target=on_thread)
+    t.start()
+    t.join()
+    assert seen["ws"] is seen["own"]
+    with G.checked_out(disc, snow, loads, 1.0, "auto", pts) as nt:
+        assert nt is seen["nt"]  # the pooled problem came back
+        ws = nt._work_space()
+        assert ws is shared_work(nt.w.size, nt.s.size, nt.pts.gauss.size)
+        assert ws is not seen["ws"]

@@ -235,8 +235,15 @@ def solve_groove(
     if math.isinf(snow.ku) and res.converged:  # the limit's own Gauss rule is not enough
         # (done when the result's balance is first read: GrooveInfo.reintegrated_force_residual)
         info._reintegrate = functools.partial(
-            reintegrated_force_residual, disc, info.solved_law or snow, res.u, Fz=Fz, sigma=sigma, s=s, wc=wc
-        )
+            reintegrated_force_residual,
+            disc,
+            info.solved_law or snow,
+            res.u.copy(),
+            Fz=Fz,
+            sigma=sigma,
+            s=s,
+            wc=wc,
+        )  # (a copy: the result's dofs are public, and this reads them later)
     return res, _post(snow, disc, res.u, sigma, s, info, backend, pts, wc)
 
 
@@ -281,8 +288,9 @@ def disc_tracks(disc, n_tracks: int, straight: bool) -> tuple[np.ndarray, float]
 
 
 #: Most idle :class:`GrooveNewton` problems that :func:`checked_out` keeps, and most
-#: floor points x tracks over all of them (their work arrays hold about 9 numbers per
-#: entry: 2.4 MB at 200 elements and 41 tracks; the budget is about 36 MB).
+#: floor points x tracks over all of them (a bound on the problems' own arrays, which
+#: grow with that number; the kernels' work arrays are not theirs but the thread's,
+#: :func:`~skicarve.analyses.groove_compiled.shared_work`).
 POOL_SIZE = 8
 POOL_ENTRIES = 500_000
 _POOL: OrderedDict[tuple, GrooveNewton] = OrderedDict()
@@ -303,13 +311,13 @@ def checked_out(
     :data:`POOL_SIZE` and :data:`POOL_ENTRIES`, the least recently used dropped) when the
     block ends.
 
-    A new problem's work arrays (the floor and its argmax at every floor point on every
-    track: 2.3 MB at 200 elements) are fresh memory, whose first touch costs page faults:
-    measured 160 minor faults a benchmark equilibrium (ski A, 1200 N, 45°, 200 elements)
-    and about 0.6 ms of its 3.5-4.5 ms of CPU on a loaded machine; a reused problem has
-    none. A problem is out of the pool while a solve uses it, so two threads never share
-    one (the second one builds its own). A block that raises does not give its problem
-    back.
+    What a reused problem saves is its construction (the law's arrays at the floor
+    points, the scales, the loads' shapes). Its work arrays (the floor and its argmax at
+    every floor point on every track) are not its own: the kernels write into the work
+    space of the thread that solves (:func:`~skicarve.analyses.groove_compiled.shared_work`),
+    looked up anew at each checkout, since a problem may come back from another thread.
+    A problem is out of the pool while a solve uses it, so two threads never share one
+    (the second one builds its own). A block that raises does not give its problem back.
 
     (A context manager of its own, :class:`_CheckedOut`, rather than a generator's:
     every groove equilibrium goes through it, and the generator's machinery cost about
@@ -340,6 +348,9 @@ class _CheckedOut:
         else:
             loads = self.args[2]
             nt.set_loads(loads["Fz"], loads["phi0"])
+            # the kernels' work space is this thread's (shared_work), looked up anew: the
+            # problem may come back from a solve on another thread, whose space it held
+            nt._ws = nt._work = None
         self.nt = nt
         return nt
 

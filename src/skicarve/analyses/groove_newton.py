@@ -400,11 +400,11 @@ class GrooveNewton:
         and U empty), or None when F is not finite or, on a trial, when |φ| reaches
         :data:`~skicarve.solvers.newton.PHI_GUARD`."""
         self.evaluations += 1
+        self.residuals += not jacobian  # (counted as the compiled loop counts: guard or not)
         F, ev, status = self.assemble(*self._split(x), jacobian)
         if not (status < PHI_GUARD if trial else math.isfinite(status)):
             return None
         if ev is None:
-            self.residuals += 1
             empty = np.empty((0, 4), np.int64)
             return _Evaluation(F, np.empty((0, WKL + WKU + 1)), np.empty((self.n, 0)), empty, empty * 0.0)
         return ev
