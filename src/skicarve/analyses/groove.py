@@ -315,7 +315,7 @@ def checked_out(
     points, the scales, the loads' shapes). Its work arrays (the floor and its argmax at
     every floor point on every track) are not its own: the kernels write into the work
     space of the thread that solves (:func:`~skicarve.analyses.groove_compiled.shared_work`),
-    looked up anew at each checkout, since a problem may come back from another thread.
+    looked up at each use, since a problem may come back from another thread.
     A problem is out of the pool while a solve uses it, so two threads never share one
     (the second one builds its own). A block that raises does not give its problem back.
 
@@ -348,9 +348,6 @@ class _CheckedOut:
         else:
             loads = self.args[2]
             nt.set_loads(loads["Fz"], loads["phi0"])
-            # the kernels' work space is this thread's (shared_work), looked up anew: the
-            # problem may come back from a solve on another thread, whose space it held
-            nt._ws = nt._work = None
         self.nt = nt
         return nt
 

@@ -290,10 +290,6 @@ class GrooveNewton:
         self.kern = kernels(backend)
         self.gk = groove_kernels(self.kern) if self.mesh.n_gauss == NG else None
         self._skier_force = -Fz * self.sec.force_shape - My * self.sec.moment_shape
-        #: the kernels' work space (:func:`~.groove_compiled.shared_work`) and its arrays,
-        #: on first use
-        self._ws: WorkSpace | None = None
-        self._work: tuple | None = None
         #: the evaluations, factorisations and Newton steps made (both loops; load-free
         #: counts of the cost), and the evaluations among them of the residual alone
         #: (without the Jacobian: the chord test's)
@@ -368,12 +364,11 @@ class GrooveNewton:
         return F, (W, U, v_idx, v_val), status
 
     def _work_space(self) -> WorkSpace:
-        """The kernels' work space (shared, :func:`~.groove_compiled.shared_work`), looked
-        up on first use."""
-        if self._ws is None:
-            self._ws = shared_work(self.w.size, self.s.size, self.pts.gauss.size)
-            self._work = self._ws.arrays
-        return self._ws
+        """The kernels' work space: the calling thread's for this shape
+        (:func:`~.groove_compiled.shared_work`), looked up at every use, not kept, so that
+        a problem solved on one thread and then on another (the pool of
+        :func:`~skicarve.analyses.groove.checked_out`) writes into the second thread's."""
+        return shared_work(self.w.size, self.s.size, self.pts.gauss.size)
 
     def jacobian(self, u, Mx):
         """The full Jacobian ``∂F/∂(u, Mx)`` as a dense matrix (for tests and checks)."""

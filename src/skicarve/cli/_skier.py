@@ -146,6 +146,14 @@ def _keep_partial(path: Path | None, write: Callable[[Path], object]) -> str:
     return f"partial results in {path}"
 
 
+def turn_reintegration_note(t, mass: float) -> str | None:
+    """``solve``'s warning sentence when the final equilibrium of the turn ``t`` misses
+    its load by more than 1 % re-integrated independently (the groove law), else None
+    (``mass``: the ski's [kg])."""
+    eq = t.equilibrium
+    return reintegration_note(eq.reintegrated_force_residual, eq.Fz, mass)
+
+
 def reintegration_warning(labelled_turns, total: int, what: str, n_elements: int, mass: float) -> str | None:
     """One stderr line for the converged turns of ``labelled_turns`` (``(traverse [°],
     Turn or None)`` pairs, ``total`` of them asked for) whose final equilibrium misses
@@ -157,8 +165,7 @@ def reintegration_warning(labelled_turns, total: int, what: str, n_elements: int
     for b, t in labelled_turns:
         if t is None or not t.converged:
             continue
-        eq = t.equilibrium
-        note = reintegration_note(eq.reintegrated_force_residual, eq.Fz, mass)
+        note = turn_reintegration_note(t, mass)
         if note is not None:
             missed.append((b, note))
     if not missed:

@@ -9,7 +9,6 @@ import json
 from pathlib import Path
 
 from .._errors import Interrupted, NoCarvedTurnError
-from ..analyses.groove_balance import reintegration_note
 from ..solvers.backend import Backend
 from ._common import (
     EXIT_INTERRUPTED,
@@ -45,6 +44,7 @@ from ._skier import (  # noqa: F401
     _ratio,
     parse_angles,
     reintegration_warning,
+    turn_reintegration_note,
 )
 from ._snow_ski import add_snow_args, describe_snow, resolve_ski, snow_from_args, verdict_rows
 
@@ -145,17 +145,10 @@ def _one_turn(args, ski, snow, angle: float, csv_path: Path | None, backend: Bac
     if not t.converged:
         stderr_line(f"skicarve: turn did not converge: {t.message}")
         return EXIT_NOT_CONVERGED
-    note = _reintegration(t, ski)
+    note = turn_reintegration_note(t, ski.mass)
     if note is not None:  # converged by its own Gauss rule, not by an independent one
         stderr_line(f"skicarve: warning: {note} (--n-elements; now {args.n_elements})")
     return 0
-
-
-def _reintegration(t, ski) -> str | None:
-    """``solve``'s warning sentence when the turn's final equilibrium misses its load by
-    more than 1 % re-integrated independently (the groove law), else None."""
-    eq = t.equilibrium
-    return reintegration_note(eq.reintegrated_force_residual, eq.Fz, ski.mass)
 
 
 def _turn_json(t) -> dict:

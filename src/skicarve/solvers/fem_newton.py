@@ -289,11 +289,17 @@ def predictor_step(problem: BeamProblem, u0: np.ndarray, Mx0: float, *, tol: flo
         out = _compiled_newton(problem, system, x0, tol, 1, 1e-4, predictor=True)
     if out is None:
         out = newton_predictor(system, x0)
+    return _result(system, out, False)
+
+
+def _result(system: _FESystem, out: NewtonOutcome, split: bool) -> NewtonResult:
+    """The :class:`NewtonResult` of an outcome on ``system``: its unknowns split into the
+    dofs and Mx (the given Mx when it was not solved for)."""
     if system.free_mx:
         u, Mx = out.x[: system.n], float(out.x[system.n])
     else:
         u, Mx = out.x, system.Mx
-    return NewtonResult(u, Mx, False, out.message, out.iterations, out.damping, out.norms, False)
+    return NewtonResult(u, Mx, out.converged, out.message, out.iterations, out.damping, out.norms, split)
 
 
 def _newton(
@@ -320,21 +326,8 @@ def _newton(
         out = _compiled_newton(problem, system, x0, tol, max_iter, lambda_min)
     if out is None:
         out = damped_newton(system, x0, tol=tol, max_iter=max_iter, lambda_min=lambda_min)
-    if system.free_mx:
-        u, Mx = out.x[: system.n], float(out.x[system.n])
-    else:
-        u, Mx = out.x, system.Mx
     # split: whether the last assembly split elements (unknown, so True, when not converged)
-    return NewtonResult(
-        u,
-        Mx,
-        out.converged,
-        out.message,
-        out.iterations,
-        out.damping,
-        out.norms,
-        problem.split_used if out.converged else True,
-    )
+    return _result(system, out, problem.split_used if out.converged else True)
 
 
 def _compiled_newton(problem: BeamProblem, system: _FESystem, x0, tol, max_iter, lambda_min, predictor=False):
@@ -386,10 +379,10 @@ def _compiled_newton(problem: BeamProblem, system: _FESystem, x0, tol, max_iter,
         return None
     problem._info[0] = 0  # type: ignore[attr-defined]  # (no element split)
     d, nrm = damping[:nd].tolist(), norms[:nn].tolist()
-    if predictor and code in (kern.NEWTON_CONVERGED, kern.NEWTON_MAX_ITER):  # (a step below tol: taken)
-        return NewtonOutcome(x, False, "predictor step", it, d, nrm)
-    if predictor:
-        return NewtonOutcome(x, False, _message(code, system, nrm, lambda_min, max_iter), it, d, nrm)
+    if predictor:  # never converged; a step below tol (code CONVERGED) is taken too
+        stepped = code in (kern.NEWTON_CONVERGED, kern.NEWTON_MAX_ITER)
+        msg = "predictor step" if stepped else _message(code, system, nrm, lambda_min, max_iter)
+        return NewtonOutcome(x, False, msg, it, d, nrm)
     return NewtonOutcome(x, code <= 1, _message(code, system, nrm, lambda_min, max_iter), it, d, nrm)
 
 
