@@ -343,7 +343,7 @@ def test_section_runs_match_the_per_track_section(groove_state, sigma, straight)
     nt = GrooveNewton(disc, snow, backend="numba", **kw)
     assert (nt.wc > 0.0) == straight
     nt.evaluate(np.append(u, Mx), False)  # the floor G, KK of u in the work space
-    _, _, _, G, KK, *_ = nt._work
+    _, _, _, G, KK, *_ = nt._work_space().arrays
     sec, pts, s, wc = nt.sec, nt.pts, nt.s, nt.wc
     h, phi = sec.fields_at_gauss(u)
     a, t, w = (h + sec.camber).ravel(), np.tan(phi).ravel(), sec.half_width.ravel()

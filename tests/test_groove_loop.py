@@ -248,7 +248,7 @@ def test_problems_that_share_the_work_space_do_not_disturb_each_other():
     again = nt.solve(*nt._split(x0), tol=1e-7)
     assert nt._work_space().m_floor < m_schuss  # (the carve's floor on fewer tracks)
     fresh = groove_compiled.WorkSpace(nt.w.size, nt.s.size, nt.pts.gauss.size)
-    nt._ws, nt._work = fresh, fresh.arrays
+    nt._work_space = lambda: fresh  # (this problem's solves on fresh arrays)
     third = nt.solve(*nt._split(x0), tol=1e-7)
     for res in (again, third):
         assert np.array_equal(res.u, first.u) and res.Mx == first.Mx
