@@ -224,6 +224,19 @@ def test_compare_table_matches_direct_results(comp_AB):
         assert row["r_45_m"] > row["r_90_m"] > row["r_135_m"]
 
 
+def test_compare_lowest_limit_counts_angles_where_the_snow_always_gives_way(comp_AB):
+    """Ski A on hard snow: at 135° (one of the table's angles, computed with the 90° asked
+    for) the snow gives way at every speed (no speed carves), so the lowest limit is 0 m/s
+    at 135°, not the lowest of the angles that have a limit speed."""
+    ski, snow = comp_AB.skis[0], sc.snow_preset("hard")
+    assert 135.0 in list(comp_AB.traverse_deg)
+    at135 = sc.carving_limit(ski, snow, mass=80, slope_deg=20, traverse_deg=135)
+    assert at135.limited_by == "yield-at-every-speed" and at135.speed is None
+    row = comp_AB.table.to_dicts()[0]
+    assert row["limit_speed_90_m_s"] > 0
+    assert (row["limit_speed_min_m_s"], row["limit_speed_min_at_deg"]) == (0.0, 135.0)
+
+
 def test_compare_same_ski_twice_gives_equal_rows():
     from skicarve.analyses.compare import comparison
 
@@ -232,6 +245,7 @@ def test_compare_same_ski_twice_gives_equal_rows():
     a, b = c.table.to_dicts()
     assert {k: v for k, v in a.items() if k != "ski"} == {k: v for k, v in b.items() if k != "ski"}
     assert a["limit_speed_90_m_s"] is None  # no yield pressure, no limit
+    assert a["limit_speed_min_m_s"] is None and a["limit_speed_min_at_deg"] is None
 
 
 def test_compare_dataframe_or_table():

@@ -174,8 +174,8 @@ def test_compare_tables_print_the_contact_in_percent():
 
     t = ComparisonTable(("ski", "snow", "contact_ratio", "r_90_m"), (("A", "hard", 0.1492, 9.1),))
     row = next(ln for ln in t.text().splitlines() if ln.startswith("contact"))
-    assert row.split() == ["contact", "A_c/A", "[%]", "14.92"]
-    assert display_cell("contact_ratio", None) == ("contact A_c/A [%]", "—")
+    assert row.split() == ["contact_ratio_pct", "14.92"]
+    assert display_cell("contact_ratio", None) == ("contact_ratio_pct", "—")
     assert t.to_dicts()[0]["contact_ratio"] == 0.1492  # the data keep the fraction
 
 

@@ -52,13 +52,14 @@ COLUMNS: dict[str, str] = {
     "limit_speed_90_m_s": "m/s",
     "limited_by_90": "",
     "limit_speed_min_m_s": "m/s",
+    "limit_speed_min_at_deg": "deg",
 }
 
 
 #: How the text and HTML tables show a column: its label and the factor to that unit
 #: (the contact ratio in %, as every other text output of the CLI; the CSV, JSON and
 #: DataFrame keep the fraction under ``contact_ratio``).
-DISPLAY: dict[str, tuple[str, float]] = {"contact_ratio": ("contact A_c/A [%]", 100.0)}
+DISPLAY: dict[str, tuple[str, float]] = {"contact_ratio": ("contact_ratio_pct", 100.0)}
 
 
 def display_cell(name: str, value) -> tuple[str, str]:
@@ -67,7 +68,7 @@ def display_cell(name: str, value) -> tuple[str, str]:
     Examples
     --------
     >>> display_cell("contact_ratio", 0.1492), display_cell("r_90_m", 9.1)
-    (('contact A_c/A [%]', '14.92'), ('r_90_m', '9.1'))
+    (('contact_ratio_pct', '14.92'), ('r_90_m', '9.1'))
     """
     label, scale = DISPLAY.get(name, (name, 1.0))
     if isinstance(value, float) and scale != 1.0:
@@ -83,7 +84,10 @@ class ComparisonTable:
     ``contact_ratio`` and ``max_pressure_kPa`` are at the common load; ``r_*_m`` the
     carved turn's radius at 45, 90 and 135° of traverse; ``limit_speed_90_m_s`` the
     carving limit in the fall line (with what limits it), ``limit_speed_min_m_s`` the
-    lowest limit speed over the traverse angles computed.
+    lowest limit speed over the traverse angles computed and ``limit_speed_min_at_deg``
+    the angle where it is. Where the snow gives way at every speed at some angle
+    (``limited_by`` ``"yield-at-every-speed"``: no speed carves there) the lowest limit
+    speed is 0 m/s, at the first such angle; None where no angle has a limit.
     """
 
     columns: tuple[str, ...]
@@ -341,9 +345,28 @@ def _row(ski: Ski, label: str, eq: Equilibrium, sw: TurnSweep, lims, angles) -> 
     lim90 = next((lm for b, lm in zip(angles, lims, strict=False) if b == 90.0), None)
     r["limit_speed_90_m_s"] = None if lim90 is None else lim90.speed
     r["limited_by_90"] = None if lim90 is None else lim90.limited_by
-    speeds = [lm.speed for lm in lims if lm is not None and lm.speed is not None]
-    r["limit_speed_min_m_s"] = min(speeds) if speeds else None
+    r["limit_speed_min_m_s"], r["limit_speed_min_at_deg"] = _lowest_limit(angles, lims)
     return r
+
+
+def _lowest_limit(angles, lims) -> tuple[float | None, float | None]:
+    """The lowest carving-limit speed [m/s] over the traverse angles and the angle [deg]
+    where it is: 0 at the first angle where the snow gives way at every speed (no speed
+    carves there), ``(None, None)`` where no angle has a limit.
+
+    Examples
+    --------
+    >>> from types import SimpleNamespace as L
+    >>> held, every = L(speed=4.0, limited_by="yield"), L(speed=None, limited_by="yield-at-every-speed")
+    >>> _lowest_limit([45.0, 90.0], [held, None]), _lowest_limit([45.0, 90.0, 135.0], [held, every, every])
+    ((4.0, 45.0), (0.0, 90.0))
+    """
+    pairs = [(float(b), lm) for b, lm in zip(angles, lims, strict=False) if lm is not None]
+    for b, lm in pairs:  # (no limits at all without a yield pressure or shear strength)
+        if lm.limited_by == "yield-at-every-speed":
+            return 0.0, b
+    found = [(lm.speed, b) for b, lm in pairs if lm.speed is not None]
+    return min(found) if found else (None, None)
 
 
 def compare(skis: Sequence[Ski], snows=None, **kwargs):

@@ -155,7 +155,8 @@ def slow_line(snow, edging_angle_deg: float | None, method: str, n_elements: int
     if isinstance(snow, GrooveSnow) and math.isinf(snow.ku) and edging_angle_deg == 0.0 and method == "fem":
         return (
             f"{head}: k_u = inf in schuss is solved as the limit of the finite law, along a "
-            "path of growing k_u (tens of seconds; a finite --unloading-stiffness is one solve) ..."
+            "path of growing k_u (a few hundred Newton iterations, more with more elements; a "
+            "finite --unloading-stiffness is one solve) ..."
         )
     return f"{head} ..."
 
