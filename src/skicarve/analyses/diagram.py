@@ -20,6 +20,7 @@ import numpy as np
 
 from .._errors import InputError, Interrupted, NoCarvedTurnError
 from ..model import dynamics
+from ..model.constants import GRAVITY
 from ..model.ski import Ski
 from ..model.snow import SnowLaw
 from ..solvers.backend import Backend, check_backend
@@ -61,6 +62,12 @@ class CarvingDiagram:
         no carved turn.
     shear_strength : float or None
         S_f [Pa].
+    reintegrated_miss : ndarray (nb, ns) or None
+        The groove law without spring-back (``k_u = inf``): the global force balance of
+        each carved cell's turn with the law re-integrated independently
+        (:attr:`Equilibrium.reintegrated_force_residual`), as a fraction of the load
+        ``Fz + m g`` [-], signed; NaN where there is no carved turn. None for the other
+        snow laws (which do not compute it).
     """
 
     speed: np.ndarray
@@ -77,6 +84,7 @@ class CarvingDiagram:
     shear_margin: np.ndarray | None = None
     skid_status: np.ndarray | None = None
     shear_strength: float | None = None
+    reintegrated_miss: np.ndarray | None = None
 
     def __repr__(self) -> str:
         carved = int((self.status == 0).sum())
@@ -185,7 +193,7 @@ def carving_diagram(
         ski, snow, mass, 1.0, slope_deg, None, angulation_deg
     )
     betas, v_lim, vs = _diagram_grids(ski, math.radians(slope_deg), speeds, traverse_deg)
-    cells = _Cells(betas.size, vs.size, snow.shear_strength is not None)
+    cells = _Cells(betas.size, vs.size, snow.shear_strength is not None, ski.mass)
     t0 = time.perf_counter()
 
     def result(n_rows):
@@ -286,12 +294,15 @@ class _RowMemory:
 class _Cells:
     """The diagram's cell arrays (traverse angle x speed), filled one line at a time."""
 
-    def __init__(self, nb: int, ns: int, has_tau: bool) -> None:
+    def __init__(self, nb: int, ns: int, has_tau: bool, ski_mass: float) -> None:
+        self.ski_mass = ski_mass  # [kg] (the load a balance is measured against: Fz + m g)
         self.pmax = np.full((nb, ns), np.nan)
         self.status = np.zeros((nb, ns), int)
         self.has_tau = has_tau
         self.smarg = np.full((nb, ns), np.nan)
         self.skid = np.full((nb, ns), -1, int)
+        self.miss = np.full((nb, ns), np.nan)
+        self.has_miss = False
 
     def fill(self, i: int, line) -> None:
         """Row i from the turns (or NoCarvedTurnError) of one line along the speeds."""
@@ -306,6 +317,10 @@ class _Cells:
                     sm = t.shear_margin
                     self.smarg[i, j] = np.inf if sm is None else sm
                 self.skid[i, j] = t.skid_status
+                eq = t.equilibrium
+                if eq.reintegrated_force_residual is not None:
+                    self.has_miss = True
+                    self.miss[i, j] = eq.reintegrated_force_residual / (eq.Fz + self.ski_mass * GRAVITY)
 
     def diagram(self, vs, betas, v_lim, n_rows: int, seconds: float, *, ski_name, snow, mass, slope_deg):
         """The :class:`CarvingDiagram` of the first ``n_rows`` rows."""
@@ -324,6 +339,7 @@ class _Cells:
             shear_margin=self.smarg[:n_rows] if self.has_tau else None,
             skid_status=self.skid[:n_rows],
             shear_strength=snow.shear_strength,
+            reintegrated_miss=self.miss[:n_rows] if self.has_miss else None,
         )
 
 

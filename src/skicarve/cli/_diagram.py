@@ -8,6 +8,7 @@ import math
 import numpy as np
 
 from .._errors import InputError, Interrupted
+from ..analyses.groove_balance import REINTEGRATION_WARN, SUB_PIECES, SUB_POINTS
 from ..analyses.skid import SKID_NAMES
 from ._common import (
     EXIT_INTERRUPTED,
@@ -147,7 +148,31 @@ def cmd_diagram(args) -> int:
     for line in _diagram_summary(diag, snow):
         print(line)
     print(f"  written to {out.resolve()}" + (f" and {csv_path.resolve()}" if csv_path else ""))
+    warning = balance_warning(diag, args.n_elements)
+    if warning is not None:
+        stderr_line(warning)
     return 0
+
+
+def balance_warning(diag, n_elements: int) -> str | None:
+    """One stderr line when carved cells of ``diag`` miss their load by more than
+    :data:`~skicarve.analyses.groove_balance.REINTEGRATION_WARN` with the law re-integrated
+    independently (the groove law without spring-back: ``diag.reintegrated_miss``): how
+    many, the first one's angle, speed and miss; None when none does (or the law does not
+    compute it)."""
+    miss = diag.reintegrated_miss
+    if miss is None:
+        return None
+    bad = np.abs(np.where(np.isfinite(miss), miss, 0.0)) > REINTEGRATION_WARN
+    if not bad.any():
+        return None
+    i, j = np.argwhere(bad)[0]
+    return (
+        f"skicarve: warning: {bad.sum()} of {np.isfinite(miss).sum()} carved cells (first at "
+        f"{diag.traverse_deg[i]:g}°, {diag.speed[j]:.3g} m/s): the no-spring-back law re-integrated "
+        f"independently ({SUB_PIECES * SUB_POINTS} points an element) misses the load by "
+        f"{miss[i, j]:.1%} there; use more elements (--n-elements; now {n_elements})"
+    )
 
 
 def _diagram_grid(args) -> tuple[list[float] | None, list[float], int]:
@@ -204,7 +229,9 @@ def _diagram_summary(diag, snow) -> list[str]:
     if diag.shear_margin is not None:
         n_shear = (diag.shear_margin[ok] > 1.0).sum()
         lines.append(f"  groove wall shears off (L > C) in {n_shear} of the {ok.sum()} carved cells")
-    if diag.skid_status is not None and (diag.skid_status >= 0).any():
+    if diag.skid_status is not None and np.isin(diag.skid_status, list(SKID_NAMES)).any():
         counts = ", ".join(f"{name} {(diag.skid_status == c).sum()}" for c, name in SKID_NAMES.items())
         lines.append(f"  verdicts: {counts}")
+    elif ok.any():  # (every carved cell "cannot tell": there was a line of zeros)
+        lines.append("  verdicts: none (the snow has neither a yield pressure nor a shear strength)")
     return lines
