@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from skicarve._errors import InputError, Interrupted
-from skicarve.analyses.skid import CARVES, SKIDS_PRESSURE, SKIDS_SHEAR
+from skicarve.analyses.skid import CANNOT_TELL, CARVES, SKIDS_PRESSURE, SKIDS_SHEAR
 from skicarve.cli._diagram import _diagram_grid, _diagram_summary, _keep_partial_diagram
 
 NAN = float("nan")
@@ -67,6 +67,10 @@ def test_diagram_summary_counts_the_cells():
         "  verdicts: carves 1, skids (pressure) 0, skids (shear) 1",
     ]
     assert SKIDS_PRESSURE not in d.skid_status
+    # no strengths: every carved cell "cannot tell"; one line says so (not three zero counts)
+    d = grid(skid_status=np.array([[CANNOT_TELL, -1], [-1, CANNOT_TELL]]))
+    lines = _diagram_summary(d, SimpleNamespace(yield_pressure=None))
+    assert lines[2:] == ["  verdicts: none (the snow has neither a yield pressure nor a shear strength)"]
 
 
 def test_after_ctrl_c_the_diagram_keeps_what_it_can(tmp_path):

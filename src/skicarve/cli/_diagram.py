@@ -9,7 +9,7 @@ import numpy as np
 
 from .._errors import InputError, Interrupted
 from ..analyses.groove_balance import REINTEGRATION_WARN, SUB_PIECES, SUB_POINTS
-from ..analyses.skid import SKID_NAMES
+from ..analyses.skid import CANNOT_TELL, SKID_NAMES
 from ._common import (
     EXIT_INTERRUPTED,
     UNDERSCORE,
@@ -232,6 +232,6 @@ def _diagram_summary(diag, snow) -> list[str]:
     if diag.skid_status is not None and np.isin(diag.skid_status, list(SKID_NAMES)).any():
         counts = ", ".join(f"{name} {(diag.skid_status == c).sum()}" for c, name in SKID_NAMES.items())
         lines.append(f"  verdicts: {counts}")
-    elif ok.any():  # (every carved cell "cannot tell": there was a line of zeros)
+    elif diag.skid_status is not None and (diag.skid_status == CANNOT_TELL).any():  # (was a line of zeros)
         lines.append("  verdicts: none (the snow has neither a yield pressure nor a shear strength)")
     return lines
