@@ -315,17 +315,19 @@ def test_schuss_is_the_limit_of_the_finite_law(ski_a, schuss):
     assert 0.01 < q[1e6] < 0.05 and q[1e6] > 0.9 * q[1e5] > FLAT_FLOOR_RATIO * q[1e5]
 
 
-def test_schuss_limit_meets_the_limit_conditions(ski_a, schuss):
-    """The conditions of the set-valued limit law, at the solver's Gauss points with the
-    floor of the numpy path (suffix_argmax, not the compiled kernels): on every track
-    the pressure of the solved law (1e6 k) is k e where e >= g, 0 where e lies more than
-    k g / k_u below the floor, and in between (the unloading window, where the limit's
-    e = g) within [0, k g]; the window is no wider than k g / k_u = 1e-6 g (a few nm),
-    so the penetrations meet the limit's e = g to that width."""
+def _check_limit_conditions(lim, least_window: int) -> None:
+    """The conditions of the set-valued limit law on a schuss result ``lim`` (solved as
+    the limit of the finite law), at the solver's Gauss points with the floor of the
+    numpy path (suffix_argmax, not the compiled kernels): on every track the pressure of
+    the solved law (1e6 k) is k e where e >= g, 0 where e lies more than k g / k_u below
+    the floor, and in between (the unloading window, where the limit's e = g) within
+    [0, k g] (the floor contact pressure, the limit's multiplier); the window is no wider
+    than k g / k_u = 1e-6 g (a few nm), so the penetrations meet the limit's e = g to
+    that width."""
     from skicarve.model.groove import section_penetrations
 
-    lim, _ = schuss
     law = lim.snow.info.solved_law
+    assert law.unloading_ratio == pytest.approx(1e6)
     nt = GrooveNewton(lim.disc, law, Fz=1200, My=0.0, Mx=None, phi0=0.0, sigma=1.0)
     g = nt.floor_of(lim.u)[0]
     a, t = nt.pts.fields(lim.u)
@@ -333,11 +335,17 @@ def test_schuss_limit_meets_the_limit_conditions(ski_a, schuss):
     p = groove_pressure(law.k, law.ku, e, g)
     single = groove_pressure(law.k, INF, e, g)
     window = p != single
-    assert window.sum() > 100  # the set-valued part is there
+    assert window.sum() > least_window  # the set-valued part is there
     assert np.all(g[window] - e[window] > 0.0)
     assert np.all(g[window] - e[window] <= law.k * g[window] / law.ku * (1 + 1e-9))
     assert np.all((p[window] > 0.0) & (p[window] <= law.k * g[window] * (1 + 1e-12)))
     assert np.max(law.k * g[window] / law.ku) < 1e-9
+
+
+def test_schuss_limit_meets_the_limit_conditions(ski_a, schuss):
+    """The set-valued limit law's conditions (:func:`_check_limit_conditions`) at 200
+    elements (168 point-track pairs in the window)."""
+    _check_limit_conditions(schuss[0], 100)
 
 
 def test_schuss_limit_balance_by_an_independent_reintegration(ski_a, schuss):
@@ -358,6 +366,65 @@ def test_schuss_limit_balance_by_an_independent_reintegration(ski_a, schuss):
     assert e800.converged and "as the limit k_u -> inf" in e800.message
     assert abs(e800.reintegrated_force_residual) < 0.005 * load
     assert abs(np.interp(0.0, e800.x, e800.h) - _h0(lim)) < 2e-6  # measured 6.5e-7 m
+
+
+@pytest.fixture(scope="module")
+def schuss_meshes(ski_a):
+    """k_u = inf in schuss (ski A, 1200 N, k = 1e8) at 400 and 1600 elements, where the
+    path in k_u stalled at 2.05e4 and 2.05e5 k before its failed steps were retried from
+    the secant in 1/k_u (groove.ku_secant), and at 800."""
+    law = GrooveSnow(1e8, INF)
+    return {n: solve_equilibrium(ski_a, law, n_elements=n, **SCHUSS) for n in (400, 800, 1600)}
+
+
+def test_schuss_limit_converges_at_400_and_1600_elements(ski_a, schuss, schuss_meshes):
+    """The schuss limit at 400 and 1600 elements: converged as the limit of the finite law
+    (its solution at 1e6 k moves by 1.5e-8 and 4.7e-7 m from 10^5.5 k), meeting the limit
+    conditions; mesh convergence over 200/400/800/1600 elements: h(0) -7.63743, -7.63540,
+    -7.63808, -7.63855 mm (all within 3.2 µm of 1600's, 800 within 0.5 µm; not monotone:
+    the floor's plateau under the afterbody, where the ski lies at one depth over 0.2 m,
+    is resolved by the Gauss points that ride it), the contact's length 1.5174, 1.5131,
+    1.5141, 1.5141 m, the tip's deflection 1.915, 1.948, 1.945, 1.937 mm; the independent
+    re-integration misses 3.6, 1.8, 0.14 and 0.17 % of the load."""
+    sols = {200: schuss[0], **schuss_meshes}
+    load = 1200 + ski_a.mass * 9.81
+    full = {}
+    for n, lim in sols.items():
+        assert lim.converged, (n, lim.message)
+        assert "as the limit k_u -> inf of the finite law" in lim.message
+        full[n] = lim.full()
+    for n in (400, 1600):
+        _check_limit_conditions(sols[n], 100)
+    h0 = {n: _h0(lim) for n, lim in sols.items()}
+    assert all(abs(h0[n] - h0[1600]) < 4e-6 for n in sols) and abs(h0[800] - h0[1600]) < 1e-6
+
+    def length(e):
+        on = e.contact_hi > e.contact_lo
+        return float(e.x[on].max() - e.x[on].min())
+
+    lengths = {n: length(e) for n, e in full.items()}
+    assert all(abs(v - lengths[1600]) < 5e-3 for v in lengths.values())
+    assert abs(lengths[800] - lengths[1600]) < 1e-3
+    tip = {n: float(e.h[-1]) for n, e in full.items()}
+    assert all(abs(v - tip[1600]) < 4e-5 for v in tip.values()) and abs(tip[800] - tip[1600]) < 1e-5
+    miss = {n: e.reintegrated_force_residual for n, e in full.items()}
+    assert abs(miss[400]) < 0.025 * load and abs(miss[800]) < 0.005 * load and abs(miss[1600]) < 0.005 * load
+
+
+def test_schuss_limit_at_400_elements_is_the_limit_of_the_finite_law(ski_a, schuss_meshes):
+    """At 400 elements the finite law solved cold at 1e3, 1e4 and 1e5 k (each on its own
+    path in k_u; 1e5 k stalled at 2.05e4 k before the secant's retry) approaches the
+    limit: |h(0) - h(0)_inf| = 9.06e-6, 1.83e-6, 1.19e-8 m, falling faster than 1/k_u
+    over the last decade (the window's offsets, (k g - p)/k_u, reach the 1/k_u regime
+    where the loaded points no longer change)."""
+    lim = schuss_meshes[400]
+    d = {}
+    for r in (1e3, 1e4, 1e5):
+        f = solve_equilibrium(ski_a, GrooveSnow(1e8, r * 1e8), n_elements=400, **SCHUSS)
+        assert f.converged, (r, f.message)
+        d[r] = abs(_h0(f) - _h0(lim))
+    assert d[1e3] > d[1e4] > d[1e5] and d[1e4] < 0.5 * d[1e3] and d[1e5] < 0.1 * d[1e4]
+    assert 2e-6 < d[1e3] < 2e-5 and d[1e5] < 1e-7
 
 
 def test_cli_schuss_no_spring_back():

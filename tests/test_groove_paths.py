@@ -47,6 +47,8 @@ class Fake:
             return NewtonResult(u, float(Mx0), ok, msg, 1, [], [])
 
         monkeypatch.setattr(G.GrooveNewton, "solve", solve)
+        # the a-posteriori check of a solve's state (its next Newton step) passes on the fakes
+        monkeypatch.setattr(G, "_next_step_norm", lambda nt, res: 0.0)
         # the cold start from the default start (up to 10 k; the helper "groove"'s, tested
         # in test_groove.py) is skipped: these tests start from the linear solution
         monkeypatch.setattr(G, "_solve_cold", lambda *args: (None, 0))
@@ -80,19 +82,46 @@ def test_large_ku_walks_the_path_when_the_direct_solve_fails(disc, monkeypatch):
 
 
 def test_a_failed_step_is_halved_in_log_ku(disc, monkeypatch):
-    tried = set()
+    tried: dict[float, int] = {}
 
-    def fails(r, start):  # the first try of 10^3 k fails, and the direct solve
-        first = r not in tried
-        tried.add(r)
-        return start == 1.0 and r > 10 or (abs(r - 1e3) < 1e-6 and first)
+    def fails(r, start):  # the first two tries of 10^3 k fail (the plain start and the
+        # secant's retry), and the direct solve
+        n = tried[round(r, 6)] = tried.get(round(r, 6), 0) + 1
+        return start == 1.0 and r > 10 or (abs(r - 1e3) < 1e-6 and n <= 2)
 
     f = Fake(monkeypatch, fails)
     res = _solve(disc, 1e4)
     assert res.converged and "over 8 values" in res.message
     i = f.ratios.index(1e3)
-    assert f.ratios[i + 1] == pytest.approx(math.sqrt(10**2.5 * 1e3))  # from halfway
-    assert f.ratios[i + 2] == 1e3
+    assert f.ratios[i + 1] == 1e3  # the retry from the secant in 1/k_u
+    assert f.ratios[i + 2] == pytest.approx(math.sqrt(10**2.5 * 1e3))  # from halfway
+    assert f.ratios[i + 3] == 1e3
+
+
+def test_a_failed_step_is_retried_from_the_secant_in_one_over_ku(disc, monkeypatch):
+    """A step that fails from the last solution is retried from the two last solutions
+    extrapolated linearly in 1/k_u (exact for a state a + b/k_u: the marker here), and
+    the path goes on from there without halving; the path's first steps (fewer than two
+    solutions of its own) are not retried."""
+    mark = lambda r: 2.0 + 3.0 / r  # noqa: E731
+
+    def fails(r, start):  # from 100 k on, every step fails from the last solution and
+        # converges from the secant's start (which is the marker of its own ratio)
+        if start == 1.0:  # the linear start: the direct solve fails, 10 k converges
+            return r > 10.0
+        return r > 50.0 and start != pytest.approx(mark(r), rel=1e-12, abs=0.0)
+
+    f = Fake(monkeypatch, fails, mark=mark)
+    res = _solve(disc, 1e4)
+    assert res.converged and "over 7 values" in res.message, res.message
+    path = [round(v, 6) for v in G.ku_path(1e4)]
+    # the direct solve; 10 and 10^1.5 k plainly; from 100 k each step twice, the second
+    # time from the secant's start
+    assert f.ratios == [1e4, *path[:2], *[r for r in path[2:] for _ in (0, 1)]]
+    starts = [s for _, s in f.calls]
+    for i, r in enumerate(f.ratios[4::2]):
+        assert starts[4 + 2 * i] == pytest.approx(mark(r), rel=1e-12)
+    assert res.u[0] == mark(1e4)
 
 
 def test_the_path_gives_up_after_three_halvings(disc, monkeypatch):
@@ -101,7 +130,9 @@ def test_the_path_gives_up_after_three_halvings(disc, monkeypatch):
     assert not res.converged
     assert res.message.startswith("groove law (semismooth Newton): continuation in k_u, at k_u = ")
     tail = f.ratios[f.ratios.index(100.0) + 1 :]
-    assert len(tail) == 4 and all(b < a for a, b in zip(tail, tail[1:], strict=False))
+    # each ratio tried twice (the last solution, then the secant's start)
+    assert len(tail) == 8 and tail[1::2] == tail[::2]
+    assert all(b < a for a, b in zip(tail[::2], tail[2::2], strict=False))
     assert tail[-1] / 100.0 < 10 ** (0.5 / 8) * (1 + 1e-9)
 
 
@@ -168,6 +199,31 @@ def test_limit_of_the_path_when_the_last_newton_fails(disc, monkeypatch):
     res = _solve(disc, INF)
     assert not res.converged
     assert "still moves by 6.84e+05 m from 3.16e+05 k (more than 1e-06 m)" in res.message
+    assert res.message.endswith("use a finite unloading stiffness (at most 1e+06 k)")
+
+
+def test_limit_state_is_checked_and_polished(disc, monkeypatch):
+    """The state at the path's top is checked a posteriori (its next Newton step): where
+    that fails it is solved once more from itself (one more solve at 1e6 k, from its own
+    marker) and reported when that passes; where it fails again the result is not
+    converged and says why."""
+    f = Fake(monkeypatch, lambda r, start: r == INF or (start == 1.0 and r == 1e6), mark=SETTLED)
+    checks: list[float] = []
+
+    def check(nt, res):  # the first check fails, the one after the polish passes
+        checks.append(nt.snow.unloading_ratio)
+        return 1.0 if len(checks) == 1 else 0.0
+
+    monkeypatch.setattr(G, "_next_step_norm", check)
+    res = _solve(disc, INF)
+    assert res.converged and checks == [pytest.approx(1e6)] * 2
+    assert f.calls[-1] == (pytest.approx(1e6), SETTLED(1e6))  # the polish, from the top's state
+    monkeypatch.setattr(G, "_next_step_norm", lambda nt, res: 1.0)
+    res = _solve(disc, INF)
+    assert not res.converged
+    m = res.message
+    assert "its solution at k_u = 1e+06 k is not an equilibrium to the tolerance" in m
+    assert "(its next Newton step is 1, also after one more solve from it)" in m
     assert res.message.endswith("use a finite unloading stiffness (at most 1e+06 k)")
 
 

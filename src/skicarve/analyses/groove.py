@@ -111,6 +111,7 @@ __all__ = [
     "floor_points",
     "floor_table",
     "ku_path",
+    "ku_secant",
     "loaded_side",
     "solve_groove",
     "suffix_argmax",
@@ -507,6 +508,20 @@ def _path_limit(disc, stiff, pts, loads, sigma, res, watch, info, opts, why) -> 
     u, Mx = watch.states[top]
     below = [r for r in watch.states if r <= top - 0.5 + 1e-6]
     spent = 0
+    # the a-posteriori check of the state at the top (_next_step_norm), polished by one more
+    # Newton solve from it where it fails
+    law = dataclasses.replace(stiff, unloading_stiffness=10.0**top * stiff.k)
+    nt = GrooveNewton(disc, law, **loads, sigma=sigma, backend=backend, points=pts)
+    state = NewtonResult(u, Mx, True, "", 0, [], [], False)
+    step = _next_step_norm(nt, state)
+    if not step <= tol:
+        polished = nt.solve(u, Mx, tol=tol, max_iter=max_iter)
+        info.newton_iterations.append(polished.iterations)
+        spent += polished.iterations
+        if polished.converged:
+            step = _next_step_norm(nt, polished)
+            if step <= tol:
+                u, Mx = watch.states[top] = polished.u, polished.Mx
     if not below:
         law = dataclasses.replace(stiff, unloading_stiffness=10.0 ** (top - 0.5) * stiff.k)
         nt = GrooveNewton(disc, law, **loads, sigma=sigma, backend=backend, points=pts)
@@ -519,6 +534,12 @@ def _path_limit(disc, stiff, pts, loads, sigma, res, watch, info, opts, why) -> 
     out = NewtonResult(u, Mx, False, "", spent, list(res.damping), list(res.step_norms), False)
     ratio = 10.0**top
     head = f"no spring-back (k_u = inf) {LIMIT_OF_FINITE} ({why}): its solution at k_u = {ratio:.3g} k"
+    if not step <= tol:
+        out.message = (
+            f"{head} is not an equilibrium to the tolerance (its next Newton step is {step:.3g}, "
+            f"also after one more solve from it); use a finite unloading stiffness (at most {ratio:.3g} k)"
+        )
+        return out
     if not below:
         out.message = (
             f"{head}; the solution at {ratio / math.sqrt(10.0):.3g} k, which would check that it "
@@ -642,7 +663,10 @@ def _ku_path(
 ) -> NewtonResult:
     """The continuation in k_u when the semismooth Newton from the start fails: the
     solutions at the ratios of :func:`ku_path`, each from the last one; a failed step is
-    retried from halfway (in log k_u), up to :data:`KU_PATH_HALVINGS` times. From the
+    retried from the last two of the path's own solutions extrapolated in 1/k_u
+    (:func:`ku_secant`; accepted when its next Newton step is below ``tol``,
+    :func:`_next_step_norm`), and then from halfway (in log k_u), up to
+    :data:`KU_PATH_HALVINGS` times. From the
     linear start, which is the solution at k_u = k, the first step is halved toward k
     too (``linear_start``); from a warm start it is not. ``watch(ratio, result)`` is
     called after every converged step (:class:`_FlatFloorWatch` records them).
@@ -658,6 +682,7 @@ def _ku_path(
     tol, max_iter, backend = opts
     res, total, solved = failed, failed.iterations, 0
     last = 1.0 if linear_start else None
+    solved_at: list[tuple[float, np.ndarray, float]] = []  # the path's own solutions
     todo = ku_path(snow.unloading_ratio)[::-1]
     while todo:
         r = todo[-1]
@@ -666,8 +691,16 @@ def _ku_path(
         res = nt.solve(u, M, tol=tol, max_iter=max_iter)
         info.newton_iterations.append(res.iterations)
         total += res.iterations
+        if not res.converged and len(solved_at) >= 2:
+            up, Mp = ku_secant(solved_at[-2], solved_at[-1], r)
+            retry = nt.solve(up, Mp, tol=tol, max_iter=max_iter)
+            info.newton_iterations.append(retry.iterations)
+            total += retry.iterations
+            if retry.converged and _next_step_norm(nt, retry) <= tol:
+                res = retry
         if res.converged:
             u, M, last, solved = res.u, res.Mx, r, solved + 1
+            solved_at = [*solved_at[-1:], (r, u, M)]
             todo.pop()
             if watch is not None:
                 watch(r, res)
@@ -680,6 +713,54 @@ def _ku_path(
         res.message = f"converged (continuation in k_u over {solved} values)"
     res.iterations = total
     return res
+
+
+def _next_step_norm(nt: GrooveNewton, res: NewtonResult) -> float:
+    """The scaled norm of the Newton step from the converged ``res`` of ``nt`` (one more
+    evaluation and factorisation): the a-posteriori check of a solve that started from
+    :func:`ku_secant`'s extrapolation. Near the limit the Newton method's test (its last
+    step below ``tol``) does not bound the residual: the unloading window's stiffness
+    k_u (1e14 Pa/m at 1e6 k) corrects a force of newtons by a step of a nm, which can
+    cross the window's kinks. Measured on ski B in schuss (600 N, k = 1e8, 200
+    elements): the secant's start at 1e6 k converged in one iteration to a state whose
+    residual is 7.5 N and whose next step is 7.3e-3 (the plain path's: 1.9e-6 N, 1.7e-9)."""
+    x = np.append(res.u, res.Mx) if nt.free else np.array(res.u, float)
+    ev = nt.evaluate(x, False)
+    if ev is None:
+        return math.inf
+    fac, why = nt.factorise(ev)
+    if why is not None:
+        return math.inf
+    return float(nt.step(fac, ev, x)[1])
+
+
+def ku_secant(
+    a: tuple[float, np.ndarray, float], b: tuple[float, np.ndarray, float], ratio: float
+) -> tuple[np.ndarray, float]:
+    """The start at k_u = ``ratio`` k extrapolated linearly in 1/k_u from the solutions
+    ``a = (r_a, u_a, Mx_a)`` and ``b`` at k_u = r_a k and r_b k (:func:`_ku_path`'s retry).
+
+    Where sections ride their floor (in schuss: the afterbody lying on the groove the
+    forebody cut, at one depth over 0.2 m), the finite law holds the floor pressure
+    ``p`` in the unloading window, ``g - e = (k g - p) / k_u``: as k_u grows at a fixed
+    pressure those offsets (tens of nm) shrink as 1/k_u, and the solution at the last
+    k_u puts them in the wrong place for the next one (points beyond the new, narrower
+    window: unloaded; the Newton step, µm, crosses many windows' kinks and stalls).
+    The secant in 1/k_u scales them to the new window (exact where the pressures and
+    the loaded points stay the same).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> state = lambda r: (r, np.array([1.0 + 1.0 / r]), 2.0 / r)  # exact in 1/k_u
+    >>> u, M = ku_secant(state(1e4), state(2e4), 4e4)
+    >>> round(float(u[0] - 1.0) * 4e4, 9), round(M * 4e4, 9)
+    (1.0, 2.0)
+    """
+    ra, ua, Ma = a
+    rb, ub, Mb = b
+    c = (1.0 / ratio - 1.0 / rb) / (1.0 / rb - 1.0 / ra)
+    return ub + c * (ub - ua), float(Mb + c * (Mb - Ma))
 
 
 def _fixed_point(disc, snow, pts, loads, tracks, sigma, u, M, tol, max_iter, floor_tol, max_outer, info):
