@@ -169,8 +169,9 @@ def test_small_inverse():
 
 
 def test_track_range_bisection_is_the_walk():
-    """_track_range finds the track intervals where e = E - T s can be positive by
-    bisection; the definition is the walk over the tracks (written out here)."""
+    """_track_range finds the track intervals where e = E - T s can be positive by a scan
+    and a bisection (_count_below); the definition is the walk over the tracks (written
+    out here)."""
     from skicarve.solvers._kernels.groove_section import _track_range
 
     def walk(E, T, s):
@@ -193,6 +194,69 @@ def test_track_range_bisection_is_the_walk():
         T = rng.choice([rng.uniform(-3, 3), 0.0])
         E = T * rng.choice(s) if rng.random() < 0.2 else rng.uniform(-0.1, 0.2)  # ties on tracks
         assert _track_range(E, T, s) == walk(E, T, s), (E, T)
+
+
+@pytest.mark.parametrize("m", [5, 41])
+def test_count_below_is_numpy_searchsorted(m):
+    """_count_below (a scan of the first tracks, then a bisection of the rest) is
+    np.searchsorted on both sides: values on the tracks (ties), between them, past the
+    scanned ones, outside the tracks, ±inf and NaN (numpy sorts NaN last)."""
+    from skicarve.solvers._kernels.groove_section import _SCAN, _count_below
+
+    s = track_grid(0.06, m)
+    rng = np.random.default_rng(11)
+    values = [*s, *rng.uniform(-0.01, 0.13, 400), -np.inf, np.inf, np.nan, -0.0, 0.0]
+    past_scan = 0
+    for v in values:
+        for right in (False, True):
+            ref = int(np.searchsorted(s, v, side="right" if right else "left"))
+            assert _count_below(s, v, right) == ref, (v, right)
+            past_scan += ref > _SCAN
+    assert m < _SCAN or past_scan > 100  # the bisection after the scan is exercised
+
+
+def test_piece_sums_against_quadrature():
+    """_piece_sums (one linear piece of the pressure under a linear floor) against a
+    midpoint rule of the law on the piece: f, m, the stiffness integrals over p > 0, the
+    width and p_max; pieces wholly at p <= 0 (its early return) give exact zeros."""
+    from skicarve.solvers._kernels.groove_section import _piece_sums
+
+    rng = np.random.default_rng(12)
+    k, ku, sigma, yc = 1e8, 1e9, 1.0, 0.03
+    n_empty = n_part = 0
+    for _ in range(400):
+        E, T = rng.uniform(-0.01, 0.03), rng.uniform(-0.3, 0.6)
+        Sa, Ga, dG = 0.0, rng.uniform(-0.01, 0.03), rng.uniform(-0.5, 0.5)
+        P0, P1 = np.sort(rng.uniform(0.0, 0.06, 2))
+        q = P0 + (P1 - P0) * (np.arange(20000) + 0.5) / 20000
+        e, g = E - T * q, Ga + dG * (q - Sa)
+        # the branch is the one at the piece's middle (a piece lies on one branch)
+        qm = 0.5 * (P0 + P1)
+        unload = (Ga + dG * (qm - Sa)) - (E - T * qm) > 0.0
+        c = ku if unload else k
+        p = c * e - (ku - k) * g if unload else k * e
+        on = p > 0
+        dq, y = (P1 - P0) / q.size, sigma * (q - yc)
+        ref = [
+            np.sum(np.where(on, p, 0.0)) * dq,
+            np.sum(np.where(on, p * y, 0.0)) * dq,
+            c * np.count_nonzero(on) * dq,
+            c * np.sum(np.where(on, y, 0.0)) * dq,
+            c * np.sum(np.where(on, y * y, 0.0)) * dq,
+            np.count_nonzero(on) * dq,
+        ]
+        got = _piece_sums(k, ku, E, T, yc, sigma, Sa, Ga, dG, P0, P1)
+        if not on.any():
+            n_empty += 1
+            assert got[:6] == (0.0,) * 6 and got[6] == 0.0
+            continue
+        n_part += not on.all()
+        scale = [np.max(np.abs(p)) * (P1 - P0), np.max(np.abs(p * y)) * (P1 - P0), c * (P1 - P0)]
+        scale += [c * (P1 - P0) * 0.1, c * (P1 - P0) * 0.01, P1 - P0]
+        for name, r, gv, sc_ in zip(("f", "m", "J0", "J1", "J2", "width"), ref, got[:6], scale, strict=True):
+            assert abs(gv - r) <= 1e-3 * sc_, name  # (the midpoint rule's error at a kink)
+        assert got[6] == pytest.approx(max(np.max(p), p[0], p[-1], 0.0), rel=1e-3)
+    assert n_empty > 50 and n_part > 20
 
 
 def test_post_processing_cache_follows_its_arguments():

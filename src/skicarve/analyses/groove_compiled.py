@@ -103,15 +103,14 @@ def solve_compiled(nt: GrooveNewton, u, Mx0: float, tol, max_iter, lambda_min) -
 
 
 def _message(nt: GrooveNewton, code: int, nrm: list, lambda_min: float, max_iter: int) -> str:
-    """The message of an outcome code of the compiled loop (damped_newton's words)."""
+    """The message of an outcome code of the compiled loop (damped_newton's words; only
+    the one asked for is formatted: all eight took ~5 µs of every solve)."""
+    if code == 0:
+        return "converged"
     last = nrm[-1] if nrm else math.nan
-    return (
-        "converged",
-        "converged (round-off level)",
-        nt.bad_start,
-        "non-finite Newton step",
-        f"damped Newton stalled (damping factor below {lambda_min:g}); step norm {last:.3g}",
-        f"no convergence in {max_iter} Newton iterations (last step norm {last:.3g})",
-        "",
-        SINGULAR,
-    )[code]
+    if code == 4:
+        return f"damped Newton stalled (damping factor below {lambda_min:g}); step norm {last:.3g}"
+    if code == 5:
+        return f"no convergence in {max_iter} Newton iterations (last step norm {last:.3g})"
+    words = ("converged", "converged (round-off level)", nt.bad_start, "non-finite Newton step")
+    return words[code] if code < 4 else SINGULAR if code == 7 else ""

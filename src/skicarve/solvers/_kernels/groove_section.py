@@ -38,6 +38,29 @@ def _above(lo, hi, q0, q1, lev):
     return zc, max(q1, zc)
 
 
+#: Tracks that :func:`_count_below` scans before it bisects the rest: the contact of a
+#: carving section spans the first few tracks (8 of 41 on ski A at 45°), where a scan
+#: from the edge costs about half numpy's bisection (~15 against ~26 ns).
+_SCAN = 12
+
+
+@jit(inline="always")
+def _count_below(s, v, right):
+    """``np.searchsorted(s, v, side="right" if right else "left")`` for the increasing
+    tracks ``s``: the number of tracks below v (``right``: at or below), scanned from the
+    first track, the rest bisected after :data:`_SCAN` of them (the same index: a NaN v
+    counts all of them, as numpy sorts NaN last)."""
+    m = s.size
+    for j in range(min(_SCAN, m)):
+        if (s[_U(j)] > v) if right else (s[_U(j)] >= v):
+            return j
+    if m <= _SCAN:
+        return m
+    if right:
+        return _SCAN + int(np.searchsorted(s[_SCAN:], v, side="right"))
+    return _SCAN + int(np.searchsorted(s[_SCAN:], v, side="left"))
+
+
 @jit(inline="always")
 def _track_range(E, T, s):
     """The track intervals ``j0 .. j1 - 1`` on which ``e = E - T s`` can be positive
@@ -49,9 +72,9 @@ def _track_range(E, T, s):
         if E <= 0.0:
             j1 = 0
         else:  # the number of tracks below E/T (at most m - 1), by bisection
-            j1 = min(m - 1, int(np.searchsorted(s, E / T, side="left")))
+            j1 = min(m - 1, _count_below(s, E / T, False))
     elif T < 0.0:  # the last track at or below E/T (at least 0)
-        j0 = min(m - 1, max(0, int(np.searchsorted(s, E / T, side="right")) - 1))
+        j0 = min(m - 1, max(0, _count_below(s, E / T, True) - 1))
     elif E <= 0.0:
         j1 = 0
     return j0, j1
@@ -115,6 +138,9 @@ def _piece_sums(k, ku, E, T, yc, sigma, Sa, Ga, dG, P0, P1):
     L0 = c * (E - T * P0) - cg * (Ga + dG * (P0 - Sa))
     L1 = c * (E - T * P1) - cg * (Ga + dG * (P1 - Sa))
     q0, q1 = _above(L0, L1, P0, P1, 0.0)
+    if q1 == q0:  # p <= 0 on the whole piece (391 of 1118 pieces on the benchmark case)
+        # nothing to integrate: the zeros the sums below give (h6 = 0), without them
+        return 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, max(max(L0, L1), 0.0), L0, L1, cg, 0.0, q0, q0, q1
     qm = 0.5 * (q0 + q1)
     Lq0 = c * (E - T * q0) - cg * (Ga + dG * (q0 - Sa))
     Lqm = c * (E - T * qm) - cg * (Ga + dG * (qm - Sa))
@@ -191,7 +217,7 @@ def _start(E, T, lo, hi, s):
     j0, j1 = _track_range(E, T, s)
     jl = 0  # (lo below the second track, always in a carve: lo = 0; no bisection)
     if lo >= s[1]:
-        jl = min(max(int(np.searchsorted(s, lo, side="right")) - 1, 0), s.size - 2)
+        jl = min(max(_count_below(s, lo, True) - 1, 0), s.size - 2)
     j0 = max(j0, jl)
     return j0, j1, min(max(s[_U(j0)], lo), hi)
 
