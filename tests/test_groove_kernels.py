@@ -312,6 +312,40 @@ def test_wide_lu_is_the_dense_lu_without_pivoting():
     assert np.all(np.triu(U, WKU + 1) == 0.0)
 
 
+@pytest.mark.parametrize("n", [5, 7, 8, 15, 120])
+def test_wide_solves_against_dense(n):
+    """The band's solves after its LU (wide_solve with the last seven unknowns in locals,
+    from the eighth row on, and the many-column wide_solve_many) against a dense solve, on
+    a random diagonally dominant band as above (rows to 7 above the diagonal and a few to
+    19, the near floor couplings, whose farther columns the back substitution adds by its
+    loop); the single solve equals the many-column one to the bit (the same sums in the
+    same order), with either sign."""
+    rng = np.random.default_rng(13 + n)
+    A = np.zeros((n, n))
+    for i in range(n):
+        hi = WKU if rng.random() < 0.15 else 7
+        for j in range(max(0, i - WKL), min(n, i + hi + 1)):
+            if rng.random() < 0.8:
+                A[i, j] = rng.standard_normal()
+        A[i, i] = 30.0 + rng.random()
+    W = np.zeros((n, WKL + WKU + 1))
+    i, j = np.nonzero(A)
+    W[i, WKL + j - i] = A[i, j]
+    last = np.empty(n, np.int64)
+    assert gk.wide_lu_profile(W, 1e8, last)
+    assert n < 60 or np.count_nonzero(last - np.arange(n) > 7) > 5  # rows beyond the FE band
+    B = rng.standard_normal((n, 3))
+    X = np.empty_like(B)
+    gk.wide_solve_many(W, last, B, X)
+    ref = np.linalg.solve(A, B)
+    assert np.max(np.abs(X - ref)) <= 1e-13 * np.max(np.abs(ref))
+    for c in range(3):
+        for sign in (1.0, -1.0):
+            x = np.empty(n)
+            gk.wide_solve(W, last, B[:, c].copy(), sign, x)
+            assert np.array_equal(x, sign * X[:, c])
+
+
 def test_floor_kernel_resets_only_the_tracks_it_used_before(groove_state):
     """groove_floor resets only the tracks between this call's last touched track and the
     last call's (``m_prev``): after a flat state that touches every track and then the

@@ -176,18 +176,54 @@ def wide_solve(W, last, b, sign, x):
     ``x[i + 1]``, enters last, so the row's chain of subtractions does not wait for it
     and the division is off the chain (latency-bound in the other order: ~25 % faster on
     the benchmark case; the same order in all three solves, whose columns so agree
-    bit for bit)."""
+    bit for bit). Both sweeps keep the seven unknowns last computed in locals (a row
+    of the FE band reaches seven columns on either side; an unknown stored and loaded
+    again waited for the store: another ~40 %); the back substitution's terms beyond a
+    row's profile are the band's exact zeros, which leave the sums' bits, and the rows
+    with near floor couplings add their farther columns first, by the loop."""
     n = W.shape[0]
-    for i in range(n):
+    nh = min(n, WKL)  # (the rows with all seven neighbours: the last seven unknowns in locals)
+    for i in range(nh):
         acc = sign * b[_U(i)]
         for j in range(max(0, i - WKL), i):
             acc -= W[_U(i), _U(WKL + j - i)] * x[_U(j)]
         x[_U(i)] = acc
-    for i in range(n - 1, -1, -1):
+    if n > WKL:
+        x1, x2, x3, x4, x5, x6, x7 = x[6], x[5], x[4], x[3], x[2], x[1], x[0]
+        for i in range(WKL, n):
+            acc = sign * b[_U(i)]
+            acc -= W[_U(i), 0] * x7
+            acc -= W[_U(i), 1] * x6
+            acc -= W[_U(i), 2] * x5
+            acc -= W[_U(i), 3] * x4
+            acc -= W[_U(i), 4] * x3
+            acc -= W[_U(i), 5] * x2
+            acc -= W[_U(i), 6] * x1
+            x[_U(i)] = acc
+            x7, x6, x5, x4, x3, x2, x1 = x6, x5, x4, x3, x2, x1, acc
+    for i in range(n - 1, n - 1 - nh, -1):
         acc = x[_U(i)]
         for j in range(last[_U(i)], i, -1):
             acc -= W[_U(i), _U(WKL + j - i)] * x[_U(j)]
         x[_U(i)] = acc * (1.0 / W[_U(i), WKL])
+    if n > WKL:
+        y1, y2, y3, y4, y5, y6, y7 = x[n - 7], x[n - 6], x[n - 5], x[n - 4], x[n - 3], x[n - 2], x[n - 1]
+        for i in range(n - 1 - WKL, -1, -1):
+            acc = x[_U(i)]
+            for j in range(last[_U(i)], i + WKL, -1):  # (rows with near floor couplings)
+                acc -= W[_U(i), _U(WKL + j - i)] * x[_U(j)]
+            # the seven next unknowns (the band's exact zeros beyond a shorter profile: the
+            # same bits)
+            acc -= W[_U(i), WKL + 7] * y7
+            acc -= W[_U(i), WKL + 6] * y6
+            acc -= W[_U(i), WKL + 5] * y5
+            acc -= W[_U(i), WKL + 4] * y4
+            acc -= W[_U(i), WKL + 3] * y3
+            acc -= W[_U(i), WKL + 2] * y2
+            acc -= W[_U(i), WKL + 1] * y1
+            acc *= 1.0 / W[_U(i), WKL]
+            x[_U(i)] = acc
+            y7, y6, y5, y4, y3, y2, y1 = y6, y5, y4, y3, y2, y1, acc
 
 
 @jit
