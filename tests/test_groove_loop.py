@@ -211,9 +211,9 @@ def test_the_limit_law_and_wrapped_methods_take_the_python_loop(monkeypatch):
 
 def test_benchmark_equilibrium_counts_on_the_compiled_path():
     """bench_groove.py's equilibrium (ski A, k = 1e8, k_u = 10 k, 1200 N, 45°, 200 el.)
-    through the public entry point: the compiled loop's 7 evaluations (the last, the
-    chord test's, of the residual alone) and 5 factorisations (6 without the chord test;
-    the Python loop's counts, test_groove_start)."""
+    through the public entry point: the compiled loop's 6 evaluations (the last, the
+    chord test's, of the residual alone) and 4 factorisations (7 and 5 with the lift at a
+    uniform 0.35 of the window; the Python loop's counts, test_groove_start)."""
     seen = []
     solve = gn.GrooveNewton.solve
 
@@ -232,7 +232,7 @@ def test_benchmark_equilibrium_counts_on_the_compiled_path():
     finally:
         gn.GrooveNewton.solve = solve
     assert r.converged
-    assert seen == [(7, 5, 1, True)]
+    assert seen == [(6, 4, 1, True)]
 
 
 def test_problems_that_share_the_work_space_do_not_disturb_each_other():
@@ -295,11 +295,11 @@ def test_the_chord_test_ends_at_the_solution_with_one_factorisation_fewer(ski, n
 
 
 def test_a_chord_test_that_fails_leaves_the_iterates_as_they_were():
-    """Ski B, 200 el., 3e8, 10 k, schuss 1200 N: the chord test is tried and its correction
+    """Ski A, 200 el., 1e8, 10 k, schuss 600 N: the chord test is tried and its correction
     is not below the tolerance; the solve goes on from the same iterate as without the test
     (the same iterates, solution bit for bit) at the cost of one residual evaluation and one
     step."""
-    nt, x0, _ = _problem("B", 200, 3e8, 10.0, 1200.0, 0.0)
+    nt, x0, _ = _problem("A", 200, 1e8, 10.0, 600.0, 0.0)
     c0 = _counts(nt)
     res = nt.solve(*nt._split(x0), tol=1e-7)
     c1 = _counts(nt)

@@ -16,7 +16,7 @@ import skicarve as sc
 from skicarve.analyses import groove_newton as gn
 from skicarve.analyses.equilibrium import ski_arrays, solve_equilibrium
 from skicarve.analyses.groove import solve_groove
-from skicarve.analyses.groove_start import LIFT_DEPTH, lift_onto_groove
+from skicarve.analyses.groove_start import LIFT_DEPTH, TAIL_DEPTH, lift_onto_groove
 from skicarve.model.groove import GrooveSnow, section_penetrations
 from skicarve.solvers.discretisation import discretise
 from skicarve.solvers.fem import NewtonResult
@@ -49,16 +49,23 @@ def test_lift_puts_the_nodes_deep_below_their_floor_to_the_stated_depth(sigma):
     x = np.append(u, 12.0)
     out = lift_onto_groove(nt, x)
     e_out = _edge_penetration(disc, out[:-1], sigma)
-    lifted = 0
+    on = [i for i in range(nodes.size) if nodes[i] >= disc.arrays.x_tail_contact]
+    deep = max(on, key=lambda i: e[i])  # the deepest node of the edge in the snow
+    assert on[0] < deep < on[-1]  # (so that both rules are checked)
+    lifted = {"afterbody": 0, "forebody": 0}
     for i in range(nodes.size):
         g = max(e[i + 1 :], default=-np.inf)
-        target = (1.0 - LIFT_DEPTH * 0.1) * g
+        if i < deep:  # TAIL_DEPTH at the tail's contact point, 0 at the deepest point
+            d = TAIL_DEPTH * (nodes[deep] - nodes[i]) / (nodes[deep] - nodes[on[0]])
+        else:
+            d = LIFT_DEPTH
+        target = (1.0 - d * 0.1) * g
         if g > 0 and e[i] < target and nodes[i] >= disc.arrays.x_tail_contact:
             assert e_out[i] == pytest.approx(target, abs=1e-15)
-            lifted += 1
+            lifted["afterbody" if i < deep else "forebody"] += 1
         else:
             assert e_out[i] == e[i]
-    assert lifted > 5
+    assert min(lifted.values()) >= 2, lifted  # (both rules lift nodes here)
     assert out[-1] == 12.0
     d = (out[:-1] - u).reshape(-1, 4)
     assert not np.any(d[:, 1:])  # only h moves
@@ -92,11 +99,12 @@ def test_cold_solve_finds_the_linear_starts_solution(ski, Fz, deg, k):
     assert abs(cold.Mx - ref.Mx) <= 1e-6 * max(abs(ref.Mx), 1.0)
 
 
-def test_benchmark_equilibrium_needs_at_most_seven_evaluations(monkeypatch):
+def test_benchmark_equilibrium_needs_at_most_six_evaluations(monkeypatch):
     """bench_groove.py's equilibrium (ski A, k = 1e8, k_u = 10 k, 1200 N, 45°, 200
-    elements): at most 7 evaluations and 5 factorisations of the groove law (13 and 10
-    from the default start without the predictor, 6 factorisations without the chord test
-    of damped_newton; the issue's goal)."""
+    elements): at most 6 evaluations and 4 factorisations of the groove law (13 and 10
+    from the default start without the predictor, 7 and 5 with the lift at a uniform 0.35
+    of the window, 6 factorisations without the chord test of damped_newton; the issue's
+    goal)."""
     count = {"evaluate": 0, "factorise": 0}
     for name in count:
         fn = getattr(gn.GrooveNewton, name)
@@ -109,7 +117,7 @@ def test_benchmark_equilibrium_needs_at_most_seven_evaluations(monkeypatch):
     r = solve_equilibrium(sc.builtin_ski("A"), GrooveSnow(1e8), Fz=1200.0, edging_angle_deg=45.0)
     assert r.converged
     # the solve goes through GrooveNewton (not a fall-back that bypasses it) in few steps
-    assert 1 <= count["evaluate"] <= 7 and 1 <= count["factorise"] <= 5, count
+    assert 1 <= count["evaluate"] <= 6 and 1 <= count["factorise"] <= 4, count
 
 
 class _Quadratic:
