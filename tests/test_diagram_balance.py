@@ -54,6 +54,6 @@ def test_cli_warns_with_the_count_of_cells_that_miss(diag, tmp_path, capsys):
     assert rc == 0, err
     warned = [line for line in err.splitlines() if line.startswith("skicarve: warning:")]
     n_bad = int((np.abs(diag.reintegrated_miss) > REINTEGRATION_WARN).sum())
-    assert n_bad > 0  # (ski A at 200 elements misses 6-9 %: the case does warn)
+    assert n_bad == 4  # (measured 2026-12-21: ski A at 200 elements misses 6.4-8.8 % in all four)
     assert len(warned) == 1 and f"{n_bad} of 4 carved cells" in warned[0] and "--n-elements" in warned[0]
     assert "verdicts: none" in out  # no strengths: no line of zero counts

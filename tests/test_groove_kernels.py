@@ -196,7 +196,7 @@ def test_track_range_bisection_is_the_walk():
         assert _track_range(E, T, s) == walk(E, T, s), (E, T)
 
 
-@pytest.mark.parametrize("m", [5, 41])
+@pytest.mark.parametrize("m", [5, 12, 13, 41])
 def test_count_below_is_numpy_searchsorted(m):
     """_count_below (a scan of the first tracks, then a bisection of the rest) is
     np.searchsorted on both sides: values on the tracks (ties), between them, past the
@@ -212,7 +212,7 @@ def test_count_below_is_numpy_searchsorted(m):
             ref = int(np.searchsorted(s, v, side="right" if right else "left"))
             assert _count_below(s, v, right) == ref, (v, right)
             past_scan += ref > _SCAN
-    assert m < _SCAN or past_scan > 100  # the bisection after the scan is exercised
+    assert past_scan > (100 if m > 2 * _SCAN else 0) or m <= _SCAN  # the bisection is exercised
 
 
 def test_piece_sums_against_quadrature():
@@ -251,10 +251,16 @@ def test_piece_sums_against_quadrature():
             assert got[:6] == (0.0,) * 6 and got[6] == 0.0
             continue
         n_part += not on.all()
-        scale = [np.max(np.abs(p)) * (P1 - P0), np.max(np.abs(p * y)) * (P1 - P0), c * (P1 - P0)]
-        scale += [c * (P1 - P0) * 0.1, c * (P1 - P0) * 0.01, P1 - P0]
-        for name, r, gv, sc_ in zip(("f", "m", "J0", "J1", "J2", "width"), ref, got[:6], scale, strict=True):
-            assert abs(gv - r) <= 1e-3 * sc_, name  # (the midpoint rule's error at a kink)
+        # the midpoint rule is exact on a linear integrand except in the cell of the kink
+        # p = 0: there f and m err by O(dq²) (p is continuous: 1e-7 of their scale), the
+        # integrals of the indicator p > 0 by up to a cell (dq / (P1 - P0) = 5e-5: 1e-4)
+        w, ymax = P1 - P0, np.max(np.abs(y))
+        scale = [np.max(np.abs(p)) * w, np.max(np.abs(p * y)) * w, c * w, c * w * ymax, c * w * ymax**2, w]
+        bound = [1e-7, 1e-7, 1e-4, 1e-4, 1e-4, 1e-4]
+        for name, r, gv, sc_, b in zip(
+            ("f", "m", "J0", "J1", "J2", "width"), ref, got[:6], scale, bound, strict=True
+        ):
+            assert abs(gv - r) <= b * sc_, name
         assert got[6] == pytest.approx(max(np.max(p), p[0], p[-1], 0.0), rel=1e-3)
     assert n_empty > 50 and n_part > 20
 

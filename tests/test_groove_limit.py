@@ -512,3 +512,32 @@ def test_cli_warns_of_the_reintegrated_balance():
     assert "--n-elements; now 200" in lines[0]
     p = subprocess.run(base, capture_output=True, text=True)
     assert p.returncode == 0 and "warning" not in p.stderr
+
+
+@pytest.mark.parametrize("free", [True, False], ids=["edging-angle-given", "Mx-given"])
+def test_next_step_norm_is_below_tol_at_a_solution_and_undoes_a_shift(free):
+    """The a-posteriori check of the k_u path (groove._next_step_norm) on the real solver:
+    at a converged solution the next Newton step is below the solve's tolerance; from the
+    solution with every node's h shifted by 1 µm it is the shift (Newton's step from x* + δ
+    is -δ to first order), in the problem's scaled norm."""
+    import skicarve.analyses.groove as G
+    from skicarve.analyses.drivers import initial_guess
+    from skicarve.analyses.equilibrium import ski_arrays
+    from skicarve.analyses.groove_start import solve_from_cold
+    from skicarve.solvers.discretisation import discretise
+    from skicarve.solvers.fem import NewtonResult
+
+    disc = discretise(ski_arrays(sc.builtin_ski("A")), 200)
+    phi0 = np.radians(45.0)
+    nt = GrooveNewton(disc, GrooveSnow(1e8), Fz=1200.0, My=0.0, Mx=None, phi0=phi0, sigma=1.0)
+    u0, M0 = initial_guess(disc, sc.LinearSnow(1e8), Fz=1200.0, Mx=None, phi0=phi0)
+    res = solve_from_cold(nt, u0, M0, tol=1e-7, max_iter=30)
+    assert res.converged
+    if not free:
+        nt = GrooveNewton(disc, GrooveSnow(1e8), Fz=1200.0, My=0.0, Mx=res.Mx, phi0=None, sigma=1.0)
+    assert nt.free is free
+    assert G._next_step_norm(nt, res) <= 1e-7
+    shifted = NewtonResult(res.u.copy(), res.Mx, True, "", 0, [], [], False)
+    shifted.u[0::4] += 1e-6
+    expected = 1e-6 * float(np.max(nt.inv_scale[0::4]))
+    assert G._next_step_norm(nt, shifted) == pytest.approx(expected, rel=0.02)

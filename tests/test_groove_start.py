@@ -65,7 +65,7 @@ def test_lift_puts_the_nodes_deep_below_their_floor_to_the_stated_depth(sigma):
             lifted["afterbody" if i < deep else "forebody"] += 1
         else:
             assert e_out[i] == e[i]
-    assert min(lifted.values()) >= 2, lifted  # (both rules lift nodes here)
+    assert min(lifted.values()) >= 2 and sum(lifted.values()) > 5, lifted  # (both rules lift here)
     assert out[-1] == 12.0
     d = (out[:-1] - u).reshape(-1, 4)
     assert not np.any(d[:, 1:])  # only h moves

@@ -85,9 +85,11 @@ class ComparisonTable:
     carved turn's radius at 45, 90 and 135° of traverse; ``limit_speed_90_m_s`` the
     carving limit in the fall line (with what limits it), ``limit_speed_min_m_s`` the
     lowest limit speed over the traverse angles computed and ``limit_speed_min_at_deg``
-    the angle where it is. Where the snow gives way at every speed at some angle
-    (``limited_by`` ``"yield-at-every-speed"``: no speed carves there) the lowest limit
-    speed is 0 m/s, at the first such angle; None where no angle has a limit.
+    the angle where it is. Where the snow gives way at every speed at an angle
+    (``limited_by`` ``"yield-at-every-speed"``: no speed carves there) its limit speed is
+    0 m/s (``limit_speed_90_m_s`` too, at 90°; :attr:`CarvingLimit.speed` is None
+    there), and the lowest is 0 m/s at the first such angle; None where no angle has a
+    limit.
     """
 
     columns: tuple[str, ...]
@@ -343,13 +345,21 @@ def _row(ski: Ski, label: str, eq: Equilibrium, sw: TurnSweep, lims, angles) -> 
     t90 = _turn_at(sw, 90.0)
     r["edging_90_deg"] = None if t90 is None else t90.edging_angle_deg
     lim90 = next((lm for b, lm in zip(angles, lims, strict=False) if b == 90.0), None)
-    r["limit_speed_90_m_s"] = None if lim90 is None else lim90.speed
+    r["limit_speed_90_m_s"] = None if lim90 is None else _limit_speed(lim90)
     r["limited_by_90"] = None if lim90 is None else lim90.limited_by
     r["limit_speed_min_m_s"], r["limit_speed_min_at_deg"] = _lowest_limit(angles, lims)
     return r
 
 
-def _lowest_limit(angles, lims) -> tuple[float | None, float | None]:
+def _limit_speed(lim: CarvingLimit) -> float | None:
+    """The table's limit speed [m/s] of ``lim``: 0 where the snow gives way at every speed
+    (no speed carves), else :attr:`CarvingLimit.speed` (None: no limit found)."""
+    return 0.0 if lim.limited_by == "yield-at-every-speed" else lim.speed
+
+
+def _lowest_limit(
+    angles: Sequence[float], lims: Sequence[CarvingLimit | None]
+) -> tuple[float | None, float | None]:
     """The lowest carving-limit speed [m/s] over the traverse angles and the angle [deg]
     where it is: 0 at the first angle where the snow gives way at every speed (no speed
     carves there), ``(None, None)`` where no angle has a limit.
@@ -362,7 +372,7 @@ def _lowest_limit(angles, lims) -> tuple[float | None, float | None]:
     ((4.0, 45.0), (0.0, 90.0))
     """
     pairs = [(float(b), lm) for b, lm in zip(angles, lims, strict=False) if lm is not None]
-    for b, lm in pairs:  # (no limits at all without a yield pressure or shear strength)
+    for b, lm in pairs:  # (lims is empty when the snow has no yield pressure)
         if lm.limited_by == "yield-at-every-speed":
             return 0.0, b
     found = [(lm.speed, b) for b, lm in pairs if lm.speed is not None]

@@ -20,10 +20,10 @@ import numpy as np
 
 from .._errors import InputError, Interrupted, NoCarvedTurnError
 from ..model import dynamics
-from ..model.constants import GRAVITY
 from ..model.ski import Ski
 from ..model.snow import SnowLaw
 from ..solvers.backend import Backend, check_backend
+from .groove_balance import reintegration_share
 from .sweep import turn_line
 from .turn import _validate as _validate_turn
 from .turn_memory import LineMemory, Sample
@@ -67,7 +67,7 @@ class CarvingDiagram:
         each carved cell's turn with the law re-integrated independently
         (:attr:`Equilibrium.reintegrated_force_residual`), as a fraction of the load
         ``Fz + m g`` [-], signed; NaN where there is no carved turn. None for the other
-        snow laws (which do not compute it).
+        snow laws (which do not compute it), and when no cell has a carved turn.
     """
 
     speed: np.ndarray
@@ -318,9 +318,10 @@ class _Cells:
                     self.smarg[i, j] = np.inf if sm is None else sm
                 self.skid[i, j] = t.skid_status
                 eq = t.equilibrium
-                if eq.reintegrated_force_residual is not None:
+                miss = eq.reintegrated_force_residual
+                if miss is not None:
                     self.has_miss = True
-                    self.miss[i, j] = eq.reintegrated_force_residual / (eq.Fz + self.ski_mass * GRAVITY)
+                    self.miss[i, j] = reintegration_share(miss, eq.Fz, self.ski_mass)
 
     def diagram(self, vs, betas, v_lim, n_rows: int, seconds: float, *, ski_name, snow, mass, slope_deg):
         """The :class:`CarvingDiagram` of the first ``n_rows`` rows."""

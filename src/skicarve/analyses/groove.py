@@ -522,24 +522,24 @@ def _path_limit(disc, stiff, pts, loads, sigma, res, watch, info, opts, why) -> 
             step = _next_step_norm(nt, polished)
             if step <= tol:
                 u, Mx = watch.states[top] = polished.u, polished.Mx
+    ratio = 10.0**top
+    head = f"no spring-back (k_u = inf) {LIMIT_OF_FINITE} ({why}): its solution at k_u = {ratio:.3g} k"
+    out = NewtonResult(u, Mx, False, "", spent, list(res.damping), list(res.step_norms), False)
+    if not step <= tol:
+        out.message = (
+            f"{head} is not an equilibrium to the tolerance (its next Newton step is {step:.3g}, "
+            f"also after one more solve from it); {_finite_advice(ratio)}"
+        )
+        return out
     if not below:
         law = dataclasses.replace(stiff, unloading_stiffness=10.0 ** (top - 0.5) * stiff.k)
         nt = GrooveNewton(disc, law, **loads, sigma=sigma, backend=backend, points=pts)
         low = nt.solve(u, Mx, tol=tol, max_iter=max_iter)
         info.newton_iterations.append(low.iterations)
-        spent = low.iterations
+        out.iterations = spent = spent + low.iterations
         if low.converged:
             watch.states[top - 0.5] = (low.u, low.Mx)
             below = [top - 0.5]
-    out = NewtonResult(u, Mx, False, "", spent, list(res.damping), list(res.step_norms), False)
-    ratio = 10.0**top
-    head = f"no spring-back (k_u = inf) {LIMIT_OF_FINITE} ({why}): its solution at k_u = {ratio:.3g} k"
-    if not step <= tol:
-        out.message = (
-            f"{head} is not an equilibrium to the tolerance (its next Newton step is {step:.3g}, "
-            f"also after one more solve from it); use a finite unloading stiffness (at most {ratio:.3g} k)"
-        )
-        return out
     if not below:
         out.message = (
             f"{head}; the solution at {ratio / math.sqrt(10.0):.3g} k, which would check that it "
@@ -553,13 +553,18 @@ def _path_limit(disc, stiff, pts, loads, sigma, res, watch, info, opts, why) -> 
         most = MAX_UNLOADING_RATIO if top >= math.log10(MAX_UNLOADING_RATIO) - 1e-6 else ratio
         out.message = (
             f"{head} still moves by {change:.3g} m from {lower:.3g} k (more than {LIMIT_PATH_TOL:g} m); "
-            f"use a finite unloading stiffness (at most {most:.3g} k)"
+            f"{_finite_advice(most)}"
         )
         return out
     info.solved_law = dataclasses.replace(stiff, unloading_stiffness=ratio * stiff.k)
     out.converged = True
     out.message = f"converged ({head} moves by {change:.2g} m from {lower:.3g} k)"
     return out
+
+
+def _finite_advice(ratio: float) -> str:
+    """The advice of a k_u = inf result that did not converge: a finite k_u up to ``ratio`` k."""
+    return f"use a finite unloading stiffness (at most {ratio:.3g} k)"
 
 
 def _ratio_key(ratio: float) -> float:
@@ -725,7 +730,7 @@ def _next_step_norm(nt: GrooveNewton, res: NewtonResult) -> float:
     elements): the secant's start at 1e6 k converged in one iteration to a state whose
     residual is 7.5 N and whose next step is 7.3e-3 (the plain path's: 1.9e-6 N, 1.7e-9)."""
     x = np.append(res.u, res.Mx) if nt.free else np.array(res.u, float)
-    ev = nt.evaluate(x, False)
+    ev = nt.evaluate(x, trial=False)
     if ev is None:
         return math.inf
     fac, why = nt.factorise(ev)
@@ -749,6 +754,26 @@ def ku_secant(
     The secant in 1/k_u scales them to the new window (exact where the pressures and
     the loaded points stay the same).
 
+    Parameters
+    ----------
+    a, b : tuple of (float, ndarray, float)
+        Two solutions ``(ratio, u, Mx)``: k_u / k [-], the dofs (SI) and the edging
+        moment [N m]; their ratios must differ.
+    ratio : float
+        k_u / k [-] of the start wanted.
+
+    Returns
+    -------
+    u : ndarray
+        The extrapolated dofs.
+    Mx : float
+        The extrapolated edging moment [N m].
+
+    Raises
+    ------
+    ValueError
+        When the two ratios are equal (no secant).
+
     Examples
     --------
     >>> import numpy as np
@@ -759,6 +784,8 @@ def ku_secant(
     """
     ra, ua, Ma = a
     rb, ub, Mb = b
+    if ra == rb:
+        raise ValueError(f"ku_secant: the two solutions are at the same k_u / k ({ra:g}); a secant needs two")
     c = (1.0 / ratio - 1.0 / rb) / (1.0 / rb - 1.0 / ra)
     return ub + c * (ub - ua), float(Mb + c * (Mb - Ma))
 

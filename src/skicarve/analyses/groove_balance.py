@@ -173,13 +173,25 @@ def _hermite_at(nodes, x):
     return N, dof
 
 
+def reintegration_share(miss: float, Fz: float, mass: float) -> float:
+    """The re-integrated balance ``miss`` [N] as a signed fraction of the load ``Fz + m g``
+    [-] (``Fz`` [N], ``mass`` the ski's [kg]): what :func:`reintegration_note` compares
+    with :data:`REINTEGRATION_WARN`.
+
+    Examples
+    --------
+    >>> round(reintegration_share(-12.0, 1190.0, 10.0 / 9.81), 6)
+    -0.01
+    """
+    return miss / (Fz + mass * GRAVITY)
+
+
 def reintegration_note(miss: float | None, Fz: float, mass: float) -> str | None:
     """The sentence a converged result carries when the re-integrated balance ``miss``
     [N] exceeds :data:`REINTEGRATION_WARN` of the load (None otherwise)."""
     if miss is None:
         return None
-    load = Fz + mass * GRAVITY
-    share = abs(miss) / load
+    share = abs(reintegration_share(miss, Fz, mass))
     if not share > REINTEGRATION_WARN:
         return None
     return (

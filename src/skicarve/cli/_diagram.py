@@ -4,6 +4,7 @@
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -30,6 +31,9 @@ from ._common import (
 )
 from ._skier import FLAGS, _add_skier_args, _check_skier, _prefer_kernels, ready_kernels
 from ._snow_ski import add_snow_args, describe_snow, resolve_ski, snow_from_args
+
+if TYPE_CHECKING:
+    from ..analyses.diagram import CarvingDiagram
 
 
 def register_diagram(sub) -> None:
@@ -154,7 +158,7 @@ def cmd_diagram(args) -> int:
     return 0
 
 
-def balance_warning(diag, n_elements: int) -> str | None:
+def balance_warning(diag: CarvingDiagram, n_elements: int) -> str | None:
     """One stderr line when carved cells of ``diag`` miss their load by more than
     :data:`~skicarve.analyses.groove_balance.REINTEGRATION_WARN` with the law re-integrated
     independently (the groove law without spring-back: ``diag.reintegrated_miss``): how

@@ -19,6 +19,9 @@ _U = np.uint64  # cast of an index known to be >= 0 (see linalg.block_lu)
 D_NEAR = 3
 WKL = KL
 WKU = 4 * D_NEAR + 7
+# wide_solve's unrolled sweeps keep seven unknowns in locals: a row's seven neighbours
+if WKL != 7 or WKU < 7:  # pragma: no cover (a change of the FE band)
+    raise ImportError(f"groove_linalg: the unrolled solves assume WKL = 7 and WKU >= 7, got {WKL}, {WKU}")
 
 
 #: Width of the rows that :func:`_eliminate_row` updates unrolled: the FE band's (a row

@@ -71,7 +71,7 @@ def _track_range(E, T, s):
     if T > 0.0:
         if E <= 0.0:
             j1 = 0
-        else:  # the number of tracks below E/T (at most m - 1), by bisection
+        else:  # the number of tracks below E/T (at most m - 1): a scan, then a bisection
             j1 = min(m - 1, _count_below(s, E / T, False))
     elif T < 0.0:  # the last track at or below E/T (at least 0)
         j0 = min(m - 1, max(0, _count_below(s, E / T, True) - 1))
