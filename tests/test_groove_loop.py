@@ -209,6 +209,30 @@ def test_the_limit_law_and_wrapped_methods_take_the_python_loop(monkeypatch):
     assert not gn.GrooveNewton(disc, GrooveSnow(1e8), **{**kw, "backend": "numpy"})._loop_ok()
 
 
+def test_instance_overrides_and_no_simplified_test_take_the_python_loop():
+    """A method replaced on one instance (not on the class) and a problem without the
+    simplified-correction test (which the compiled loop always applies) are solved by
+    the Python loop: the instance's own method is the one called."""
+    disc = _disc("A", 200)
+    kw = dict(Fz=1200.0, My=0.0, Mx=None, phi0=math.radians(45.0), sigma=1.0, backend="numba")
+    nt = gn.GrooveNewton(disc, GrooveSnow(1e8), **kw)
+    assert nt._loop_ok()
+    calls = []
+    own = nt.norm
+
+    def norm(v):
+        calls.append(1)
+        return own(v)
+
+    nt.norm = norm  # type: ignore[method-assign]
+    assert not nt._loop_ok()
+    u0, M0 = initial_guess(disc, sc.LinearSnow(1e8), Fz=1200.0, Mx=None, phi0=kw["phi0"])
+    assert nt.solve(u0, M0, tol=1e-7, max_iter=60).converged and calls
+    other = gn.GrooveNewton(disc, GrooveSnow(1e8), **kw)
+    other.simplified_test = False
+    assert not other._loop_ok()
+
+
 def test_benchmark_equilibrium_counts_on_the_compiled_path():
     """bench_groove.py's equilibrium (ski A, k = 1e8, k_u = 10 k, 1200 N, 45°, 200 el.)
     through the public entry point: the compiled loop's 6 evaluations (the last, the

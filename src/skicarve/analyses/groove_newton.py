@@ -443,8 +443,11 @@ class GrooveNewton:
 
     def _loop_ok(self) -> bool:
         """Whether the compiled loop computes what the Python loop would: the kernels, and
-        this class's own residual and Newton system (not a subclass's or a wrapper's)."""
-        return self.gk is not None and all(getattr(type(self), k) is f for k, f in _OWN_METHODS.items())
+        this class's own residual and Newton system (not a subclass's or a wrapper's, on
+        the class or on this instance), with the simplified-correction test the loop
+        always applies."""
+        own = all(getattr(type(self), k) is f and k not in vars(self) for k, f in _OWN_METHODS.items())
+        return self.gk is not None and own and self.simplified_test is True
 
 
 #: The methods of the NewtonSystem protocol (and the residual) that the compiled loop
