@@ -283,16 +283,13 @@ def test_post_processing_cache_follows_its_arguments():
     assert np.array_equal(f2, fresh) and not np.allclose(f1, f2)
 
 
-def test_wide_lu_is_the_dense_lu_without_pivoting():
-    """The wide band's LU (which stops each row's update at its profile: the last column
-    that can be nonzero after the fill-in) against a dense Doolittle LU of the same
-    matrix, on a random diagonally dominant band where most rows end at the FE band (7
-    above the diagonal) and a few reach the wide band's 19, as the floor couplings do."""
-    rng = np.random.default_rng(11)
-    n = 120
+def _random_wide_band(rng, n: int, p_wide: float) -> tuple[np.ndarray, np.ndarray]:
+    """A random diagonally dominant n x n matrix on the wide band and its band storage:
+    rows reach 7 above the diagonal (the FE band), a share ``p_wide`` of them the wide
+    band's WKU (the near floor couplings); 80 % of the entries in reach are nonzero."""
     A = np.zeros((n, n))
     for i in range(n):
-        hi = WKU if rng.random() < 0.1 else 7
+        hi = WKU if rng.random() < p_wide else 7
         for j in range(max(0, i - WKL), min(n, i + hi + 1)):
             if rng.random() < 0.8:
                 A[i, j] = rng.standard_normal()
@@ -300,6 +297,16 @@ def test_wide_lu_is_the_dense_lu_without_pivoting():
     W = np.zeros((n, WKL + WKU + 1))
     i, j = np.nonzero(A)
     W[i, WKL + j - i] = A[i, j]
+    return A, W
+
+
+def test_wide_lu_is_the_dense_lu_without_pivoting():
+    """The wide band's LU (which stops each row's update at its profile: the last column
+    that can be nonzero after the fill-in) against a dense Doolittle LU of the same
+    matrix, on a random diagonally dominant band where most rows end at the FE band (7
+    above the diagonal) and a few reach the wide band's 19, as the floor couplings do."""
+    n = 120
+    A, W = _random_wide_band(np.random.default_rng(11), n, 0.1)
     assert gk.wide_lu(W, 1e8)
     L, U = np.eye(n), A.copy()
     for k in range(n):  # Doolittle, no pivoting
@@ -327,16 +334,7 @@ def test_wide_solves_against_dense(n):
     loop); the single solve equals the many-column one to the bit (the same sums in the
     same order), with either sign."""
     rng = np.random.default_rng(13 + n)
-    A = np.zeros((n, n))
-    for i in range(n):
-        hi = WKU if rng.random() < 0.15 else 7
-        for j in range(max(0, i - WKL), min(n, i + hi + 1)):
-            if rng.random() < 0.8:
-                A[i, j] = rng.standard_normal()
-        A[i, i] = 30.0 + rng.random()
-    W = np.zeros((n, WKL + WKU + 1))
-    i, j = np.nonzero(A)
-    W[i, WKL + j - i] = A[i, j]
+    A, W = _random_wide_band(rng, n, 0.15)
     last = np.empty(n, np.int64)
     assert gk.wide_lu_profile(W, 1e8, last)
     assert n < 60 or np.count_nonzero(last - np.arange(n) > 7) > 5  # rows beyond the FE band
