@@ -235,6 +235,8 @@ def test_compare_lowest_limit_counts_angles_where_the_snow_always_gives_way(comp
     row = comp_AB.table.to_dicts()[0]
     assert row["limit_speed_90_m_s"] > 0
     assert (row["limit_speed_min_m_s"], row["limit_speed_min_at_deg"]) == (0.0, 135.0)
+    assert row["no_carving_speed_deg"] == "135"  # (45° and 90° have a limit speed)
+    assert sc.carving_limit(ski, snow, mass=80, slope_deg=20, traverse_deg=45).speed > 0
 
 
 def test_compare_same_ski_twice_gives_equal_rows():
@@ -246,6 +248,7 @@ def test_compare_same_ski_twice_gives_equal_rows():
     assert {k: v for k, v in a.items() if k != "ski"} == {k: v for k, v in b.items() if k != "ski"}
     assert a["limit_speed_90_m_s"] is None  # no yield pressure, no limit
     assert a["limit_speed_min_m_s"] is None and a["limit_speed_min_at_deg"] is None
+    assert a["no_carving_speed_deg"] is None
 
 
 def test_compare_dataframe_or_table():

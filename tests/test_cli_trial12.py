@@ -182,7 +182,8 @@ def test_reintegration_warning_counts_the_converged_turns_that_miss_by_more_than
     line = reintegration_warning(pairs, 7, "carving limits' turns", 400, 10.0)
     assert line is not None and "\n" not in line
     assert line.startswith("skicarve: warning: 2 of 7 carving limits' turns (first at 60°): ")
-    assert "misses the load by -10 N (1.7%)" in line and line.endswith("(--n-elements; now 400)")
+    assert "carries 10 N less than the load (1.7% of Fz + the ski's weight)" in line
+    assert line.endswith("(--n-elements; now 400)")
     assert reintegration_warning(pairs[:1] + pairs[2:5], 4, "turns", 200, 10.0) is None
 
 

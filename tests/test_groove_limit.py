@@ -432,10 +432,13 @@ def test_cli_schuss_no_spring_back():
     the re-integration's warning line."""
     base = [sys.executable, "-m", "skicarve", "solve", "A", "--Fz", "1200", "--law", "groove"]
     p = subprocess.run(base + ["--k", "1e8", "--unloading-stiffness", "inf"], capture_output=True, text=True)
-    assert p.returncode == 0 and "deflection h(0)         -7.637 mm" in p.stdout, p.stderr
+    assert p.returncode == 0, p.stderr
+    rows = {ln[:30].strip(): ln[30:].strip() for ln in p.stdout.splitlines()[1:]}
+    assert rows["deflection h(0)"] == "-7.637 mm" and rows["re-integrated ∫f (64 pt/el.)"] == "-44.2 N"
     lines = p.stderr.strip().splitlines()
-    assert len(lines) == 2 and lines[0].startswith("skicarve: note: k_u = inf solved as the limit")
-    assert "misses the load by -44.2 N (3.6%)" in lines[1]
+    note = "skicarve: note: k_u = inf is the limit k_u -> inf of the finite law here: the finite law's "
+    assert len(lines) == 2 and lines[0].startswith(note + "solution at k_u = 1e+06 k, which moved ")
+    assert "carries 44.2 N less than the load (3.6% of Fz + the ski's weight)" in lines[1]
 
 
 def test_result_carries_the_reintegrated_balance(ski_a, limits):
@@ -475,7 +478,7 @@ def test_result_carries_the_reintegrated_balance(ski_a, limits):
         assert e.converged
     finally:
         logger.removeHandler(handler)
-    assert any("misses the load by" in m for m in seen)
+    assert any("than the load" in m for m in seen)
 
 
 def test_reintegration_closes_the_finite_law():
@@ -508,7 +511,7 @@ def test_cli_warns_of_the_reintegrated_balance():
     p = subprocess.run(base + ["--unloading-stiffness", "inf"], capture_output=True, text=True)
     assert p.returncode == 0, p.stderr
     lines = [ln for ln in p.stderr.splitlines() if ln.startswith("skicarve: warning:")]
-    assert len(lines) == 1 and "misses the load by -89.3 N (7.3%)" in lines[0]
+    assert len(lines) == 1 and "carries 89.3 N less than the load (7.3% of Fz + the ski's weight)" in lines[0]
     assert "--n-elements; now 200" in lines[0]
     p = subprocess.run(base, capture_output=True, text=True)
     assert p.returncode == 0 and "warning" not in p.stderr

@@ -15,6 +15,7 @@ import pytest
 import skicarve as sc
 import skicarve.analyses.groove as G
 from skicarve.analyses.equilibrium import ski_arrays
+from skicarve.cli._common import clip_to_advice
 from skicarve.model.groove import GrooveSnow
 from skicarve.solvers.discretisation import discretise
 from skicarve.solvers.fem import NewtonResult
@@ -199,6 +200,9 @@ def test_limit_of_the_path_when_the_last_newton_fails(disc, monkeypatch):
     res = _solve(disc, INF)
     assert not res.converged
     assert "still moves by 6.84e+05 m from 3.16e+05 k (more than 1e-06 m)" in res.message
+    # the CLI's one stderr line (240 characters: the start and the advice) keeps the finding
+    line = clip_to_advice(f"skicarve: solver did not converge: {res.message}", 240)
+    assert "still moves by 6.84e+05 m from 3.16e+05 k" in line and line.endswith("(at most 1e+06 k)"), line
     assert res.message.endswith("use a finite unloading stiffness (at most 1e+06 k)")
 
 
@@ -222,7 +226,7 @@ def test_limit_state_is_checked_and_polished(disc, monkeypatch):
     res = _solve(disc, INF)
     assert not res.converged
     m = res.message
-    assert "its solution at k_u = 1e+06 k is not an equilibrium to the tolerance" in m
+    assert "its solution at 1e+06 k is not an equilibrium to the tolerance" in m
     assert "(its next Newton step is 1, also after one more solve from it)" in m
     assert res.message.endswith("use a finite unloading stiffness (at most 1e+06 k)")
 

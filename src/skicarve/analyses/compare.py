@@ -32,6 +32,9 @@ from .turn_result import TurnSweep
 
 logger = logging.getLogger(__name__)
 
+#: What a carving limit is limited by where the snow gives way at every speed.
+EVERY = "yield-at-every-speed"
+
 #: Traverse angles [deg] of the table's turn radii.
 TABLE_ANGLES = (45.0, 90.0, 135.0)
 
@@ -53,6 +56,7 @@ COLUMNS: dict[str, str] = {
     "limited_by_90": "",
     "limit_speed_min_m_s": "m/s",
     "limit_speed_min_at_deg": "deg",
+    "no_carving_speed_deg": "deg",
 }
 
 
@@ -88,8 +92,9 @@ class ComparisonTable:
     the angle where it is. Where the snow gives way at every speed at an angle
     (``limited_by`` ``"yield-at-every-speed"``: no speed carves there) its limit speed is
     0 m/s (``limit_speed_90_m_s`` too, at 90°; :attr:`CarvingLimit.speed` is None
-    there), and the lowest is 0 m/s at the first such angle; None where no angle has a
-    limit.
+    there), and the lowest is 0 m/s at the first such angle; ``no_carving_speed_deg``
+    lists those angles (text, e.g. ``"105, 120, 135"``; None where there is none). None
+    where no angle has a limit.
     """
 
     columns: tuple[str, ...]
@@ -348,13 +353,15 @@ def _row(ski: Ski, label: str, eq: Equilibrium, sw: TurnSweep, lims, angles) -> 
     r["limit_speed_90_m_s"] = None if lim90 is None else _limit_speed(lim90)
     r["limited_by_90"] = None if lim90 is None else lim90.limited_by
     r["limit_speed_min_m_s"], r["limit_speed_min_at_deg"] = _lowest_limit(angles, lims)
+    never = [f"{b:g}" for b, lm in zip(angles, lims, strict=False) if lm and lm.limited_by == EVERY]
+    r["no_carving_speed_deg"] = ", ".join(never) if never else None
     return r
 
 
 def _limit_speed(lim: CarvingLimit) -> float | None:
     """The table's limit speed [m/s] of ``lim``: 0 where the snow gives way at every speed
     (no speed carves), else :attr:`CarvingLimit.speed` (None: no limit found)."""
-    return 0.0 if lim.limited_by == "yield-at-every-speed" else lim.speed
+    return 0.0 if lim.limited_by == EVERY else lim.speed
 
 
 def _lowest_limit(
@@ -373,7 +380,7 @@ def _lowest_limit(
     """
     pairs = [(float(b), lm) for b, lm in zip(angles, lims, strict=False) if lm is not None]
     for b, lm in pairs:  # (lims is empty when the snow has no yield pressure)
-        if lm.limited_by == "yield-at-every-speed":
+        if lm.limited_by == EVERY:
             return 0.0, b
     found = [(lm.speed, b) for b, lm in pairs if lm.speed is not None]
     return min(found) if found else (None, None)

@@ -523,12 +523,16 @@ def _path_limit(disc, stiff, pts, loads, sigma, res, watch, info, opts, why) -> 
             if step <= tol:
                 u, Mx = watch.states[top] = polished.u, polished.Mx
     ratio = 10.0**top
-    head = f"no spring-back (k_u = inf) {LIMIT_OF_FINITE} ({why}): its solution at k_u = {ratio:.3g} k"
+    # the finding first, then why the path was taken (``why``, long), the advice last:
+    # the CLI's stderr line keeps a message's start and its last clause
+    head = f"no spring-back (k_u = inf) {LIMIT_OF_FINITE}: its solution at k_u = {ratio:.3g} k"
+    fail = f"no spring-back (k_u = inf) as the finite law's limit: its solution at {ratio:.3g} k"
+    ctx = f" ({why})"
     out = NewtonResult(u, Mx, False, "", spent, list(res.damping), list(res.step_norms), False)
     if not step <= tol:
         out.message = (
-            f"{head} is not an equilibrium to the tolerance (its next Newton step is {step:.3g}, "
-            f"also after one more solve from it); {_finite_advice(ratio)}"
+            f"{fail} is not an equilibrium to the tolerance (its next Newton step is {step:.3g}, "
+            f"also after one more solve from it){ctx}; {_finite_advice(ratio)}"
         )
         return out
     if not below:
@@ -542,8 +546,8 @@ def _path_limit(disc, stiff, pts, loads, sigma, res, watch, info, opts, why) -> 
             below = [top - 0.5]
     if not below:
         out.message = (
-            f"{head}; the solution at {ratio / math.sqrt(10.0):.3g} k, which would check that it "
-            "has settled, did not converge"
+            f"{fail} is not checked{ctx}; the solution at {ratio / math.sqrt(10.0):.3g} k, which "
+            "would check that it has settled, did not converge"
         )
         return out
     low_key = max(below)
@@ -552,13 +556,13 @@ def _path_limit(disc, stiff, pts, loads, sigma, res, watch, info, opts, why) -> 
     if not change <= LIMIT_PATH_TOL:
         most = MAX_UNLOADING_RATIO if top >= math.log10(MAX_UNLOADING_RATIO) - 1e-6 else ratio
         out.message = (
-            f"{head} still moves by {change:.3g} m from {lower:.3g} k (more than {LIMIT_PATH_TOL:g} m); "
-            f"{_finite_advice(most)}"
+            f"{fail} still moves by {change:.3g} m from {lower:.3g} k (more than {LIMIT_PATH_TOL:g} "
+            f"m){ctx}; {_finite_advice(most)}"
         )
         return out
     info.solved_law = dataclasses.replace(stiff, unloading_stiffness=ratio * stiff.k)
     out.converged = True
-    out.message = f"converged ({head} moves by {change:.2g} m from {lower:.3g} k)"
+    out.message = f"converged ({head} moves by {change:.2g} m from {lower:.3g} k{ctx})"
     return out
 
 

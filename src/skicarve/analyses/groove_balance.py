@@ -196,5 +196,6 @@ def reintegration_note(miss: float | None, Fz: float, mass: float) -> str | None
         return None
     return (
         f"the no-spring-back law re-integrated independently ({SUB_PIECES * SUB_POINTS} points an "
-        f"element) misses the load by {miss:.3g} N ({share:.1%}); use more elements"
+        f"element) carries {abs(miss):.3g} N {'less' if miss < 0 else 'more'} than the load "
+        f"({share:.1%} of Fz + the ski's weight); use more elements"
     )

@@ -171,11 +171,13 @@ def balance_warning(diag: CarvingDiagram, n_elements: int) -> str | None:
     if not bad.any():
         return None
     i, j = np.argwhere(bad)[0]
+    m = float(miss[i, j])
     return (
         f"skicarve: warning: {bad.sum()} of {np.isfinite(miss).sum()} carved cells (first at "
         f"{diag.traverse_deg[i]:g}°, {diag.speed[j]:.3g} m/s): the no-spring-back law re-integrated "
-        f"independently ({SUB_PIECES * SUB_POINTS} points an element) misses the load by "
-        f"{miss[i, j]:.1%} there; use more elements (--n-elements; now {n_elements})"
+        f"independently ({SUB_PIECES * SUB_POINTS} points an element) carries {abs(m):.1%} "
+        f"{'less' if m < 0 else 'more'} than the load (Fz + the ski's weight); use more elements "
+        f"(--n-elements, now {n_elements})"
     )
 
 

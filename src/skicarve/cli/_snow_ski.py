@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import math
 import os
 from pathlib import Path
 
@@ -10,6 +11,7 @@ from .._errors import InputError, bound, short
 from ..builtin import BUILTIN_SKIS, builtin_ski
 from ..io.ski_files import load_ski, load_stations_csv
 from ..model.constants import DEFAULT_SNOW_STIFFNESS
+from ..model.groove import GrooveSnow
 from ..model.shear import SHEAR_STRENGTH_RANGE
 from ..model.ski import Ski
 from ..model.snow import K_RANGE, SNOW_PRESETS, SnowLaw, make_snow, snow_preset
@@ -155,8 +157,6 @@ def snow_from_args(args, default_k: float = DEFAULT_SNOW_STIFFNESS) -> SnowLaw:
 
 def _groove_from_args(args, py, default_k, tau=None) -> SnowLaw:
     """GrooveSnow from --law groove, --unloading-stiffness and the other snow options."""
-    from ..model.groove import GrooveSnow
-
     if args.law != "groove":
         raise InputError("--unloading-stiffness", "is an option of --law groove")
     k = args.k
@@ -174,7 +174,10 @@ def describe_snow(snow: SnowLaw) -> str:
         txt += f", p_y = {snow.yield_pressure / 1e3:.0f} kPa"
     if snow.shear_strength is not None:
         txt += f", S_f = {snow.shear_strength / 1e3:.0f} kPa"
-    if type(snow).__name__ != "LinearSnow":
+    if isinstance(snow, GrooveSnow):
+        ku = "inf (no spring-back)" if math.isinf(snow.ku) else f"{snow.unloading_ratio:.3g} k"
+        txt += f" (GrooveSnow, unloading stiffness k_u = {ku})"
+    elif type(snow).__name__ != "LinearSnow":
         txt += f" ({type(snow).__name__})"
     return txt
 

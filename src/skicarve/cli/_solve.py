@@ -4,10 +4,11 @@ from __future__ import annotations
 
 import json
 import math
+import re
 
 from ..analyses.equilibrium import equilibrium
 from ..analyses.groove import LIMIT_OF_FINITE
-from ..analyses.groove_balance import reintegration_note
+from ..analyses.groove_balance import SUB_PIECES, SUB_POINTS, reintegration_note
 from ..model.constants import GRAVITY
 from ..model.groove import GrooveSnow
 from ..solvers.backend import numba_wanted, preferred
@@ -130,6 +131,7 @@ def cmd_solve(args) -> int:
                     ("edge penetration e", fmt(res.edge_penetration * 1e3, "mm")),
                     ("deflection h(0)", fmt(res.deflection_at_binding * 1e3, "mm")),
                     ("force residual ∫f", fmt(res.force_residual, "N", 2)),
+                    *_reintegrated_row(res),
                     ("torque residual ∫m", fmt_moment(res.torque_residual, scale, 2)),
                     *verdict_rows(res),
                 ]
@@ -137,15 +139,55 @@ def cmd_solve(args) -> int:
     if not res.converged:
         stderr_line(f"skicarve: solver did not converge: {res.message}")
         return EXIT_NOT_CONVERGED
-    if LIMIT_OF_FINITE in res.message:
-        stderr_line(
-            "skicarve: note: k_u = inf solved as the limit k_u -> inf of the finite law, by its "
-            "solution at the largest k_u of the path (--json's message: why, and how far it moved)"
-        )
+    note = limit_note(res.message)
+    if note is not None:
+        stderr_line(note)
     note = reintegration_note(res.reintegrated_force_residual, res.Fz, ski.mass)
     if note is not None:  # converged by its own Gauss rule, not by an independent one
         stderr_line(f"skicarve: warning: {note} (--n-elements; now {args.n_elements})")
     return 0
+
+
+def _reintegrated_row(res) -> list[tuple[str, str]]:
+    """The table's row of the force balance re-integrated independently (the groove law
+    without spring-back; none for the other laws)."""
+    miss = res.reintegrated_force_residual
+    if miss is None:
+        return []
+    return [(f"re-integrated ∫f ({SUB_PIECES * SUB_POINTS} pt/el.)", fmt(miss, "N", 3))]
+
+
+#: The figures of a no-spring-back result solved as the limit of the finite law
+#: (:func:`skicarve.analyses.groove._path_limit`'s message).
+_LIMIT_FIGURES = re.compile(r"its solution at k_u = (\S+) k moves by (\S+) m from (\S+) k")
+
+
+def limit_note(message: str) -> str | None:
+    """``solve``'s note line when ``message`` is that of a no-spring-back result solved as
+    the limit of the finite law (None otherwise): the k_u whose solution stands for the
+    limit and how far it moved over the half decade below.
+
+    Examples
+    --------
+    >>> from skicarve.analyses.groove import LIMIT_OF_FINITE
+    >>> m = f"converged (no spring-back (k_u = inf) {LIMIT_OF_FINITE}: its solution at k_u = 1e+06 k "
+    >>> m += "moves by 7.4e-09 m from 3.16e+05 k (sections lie on their floor ...))"
+    >>> print(limit_note(m))  # doctest: +NORMALIZE_WHITESPACE
+    skicarve: note: k_u = inf is the limit k_u -> inf of the finite law here: the finite law's
+    solution at k_u = 1e+06 k, which moved 7.4e-09 m from 3.16e+05 k (--json's message says why)
+    """
+    if LIMIT_OF_FINITE not in message:
+        return None
+    found = _LIMIT_FIGURES.search(message)
+    where = (
+        f"the finite law's solution at k_u = {found[1]} k, which moved {found[2]} m from {found[3]} k"
+        if found
+        else "the finite law's solution at the largest k_u reached"
+    )
+    return (
+        f"skicarve: note: k_u = inf is the limit k_u -> inf of the finite law here: {where} "
+        "(--json's message says why)"
+    )
 
 
 def slow_line(snow, edging_angle_deg: float | None, method: str, n_elements: int) -> str:
