@@ -378,11 +378,13 @@ def _lowest_limit(
     >>> _lowest_limit([45.0, 90.0], [held, None]), _lowest_limit([45.0, 90.0, 135.0], [held, every, every])
     ((4.0, 45.0), (0.0, 90.0))
     """
-    pairs = [(float(b), lm) for b, lm in zip(angles, lims, strict=False) if lm is not None]
-    for b, lm in pairs:  # (lims is empty when the snow has no yield pressure)
-        if lm.limited_by == EVERY:
-            return 0.0, b
-    found = [(lm.speed, b) for b, lm in pairs if lm.speed is not None]
+    # the table's speeds (0 where no speed carves): the least, at the first angle of a tie
+    # (the angles are sorted; lims is empty when the snow has no yield pressure)
+    found = [
+        (v, float(b))
+        for b, lm in zip(angles, lims, strict=False)
+        if lm and (v := _limit_speed(lm)) is not None
+    ]
     return min(found) if found else (None, None)
 
 

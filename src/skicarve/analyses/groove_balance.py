@@ -173,6 +173,13 @@ def _hermite_at(nodes, x):
     return N, dof
 
 
+#: How the warnings name the independent re-integration (:func:`reintegration_note`, the
+#: diagram's line).
+REINTEGRATED = (
+    f"the no-spring-back law re-integrated independently ({SUB_PIECES * SUB_POINTS} points an element)"
+)
+
+
 def reintegration_share(miss: float, Fz: float, mass: float) -> float:
     """The re-integrated balance ``miss`` [N] as a signed fraction of the load ``Fz + m g``
     [-] (``Fz`` [N], ``mass`` the ski's [kg]): what :func:`reintegration_note` compares
@@ -195,7 +202,6 @@ def reintegration_note(miss: float | None, Fz: float, mass: float) -> str | None
     if not share > REINTEGRATION_WARN:
         return None
     return (
-        f"the no-spring-back law re-integrated independently ({SUB_PIECES * SUB_POINTS} points an "
-        f"element) carries {abs(miss):.3g} N {'less' if miss < 0 else 'more'} than the load "
+        f"{REINTEGRATED} carries {abs(miss):.3g} N {'less' if miss < 0 else 'more'} than the load "
         f"({share:.1%} of Fz + the ski's weight); use more elements"
     )

@@ -9,7 +9,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from .._errors import InputError, Interrupted
-from ..analyses.groove_balance import REINTEGRATION_WARN, SUB_PIECES, SUB_POINTS
+from ..analyses.groove_balance import REINTEGRATED, REINTEGRATION_WARN
 from ..analyses.skid import CANNOT_TELL, SKID_NAMES
 from ._common import (
     EXIT_INTERRUPTED,
@@ -174,8 +174,7 @@ def balance_warning(diag: CarvingDiagram, n_elements: int) -> str | None:
     m = float(miss[i, j])
     return (
         f"skicarve: warning: {bad.sum()} of {np.isfinite(miss).sum()} carved cells (first at "
-        f"{diag.traverse_deg[i]:g}°, {diag.speed[j]:.3g} m/s): the no-spring-back law re-integrated "
-        f"independently ({SUB_PIECES * SUB_POINTS} points an element) carries {abs(m):.1%} "
+        f"{diag.traverse_deg[i]:g}°, {diag.speed[j]:.3g} m/s): {REINTEGRATED} carries {abs(m):.1%} "
         f"{'less' if m < 0 else 'more'} than the load (Fz + the ski's weight); use more elements "
         f"(--n-elements, now {n_elements})"
     )
